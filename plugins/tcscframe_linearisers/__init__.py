@@ -1,0 +1,1 @@
+"""Built-in tcscframe plugin package (tcscframe_linearisers)."""

@@ -1,0 +1,1 @@
+"""Built-in plugin: uncertainty sets from linear models (files, or the pipeline's own)."""

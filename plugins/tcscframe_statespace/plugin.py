@@ -1,0 +1,6 @@
+from tcscframe import hookimpl
+
+
+@hookimpl
+def tcsc_register_uncertainty_sets():
+    return []

@@ -1,0 +1,285 @@
+"""The interfaces of every pipeline stage, in one place.
+
+Each extension point is a small abstract base class. A plugin class declares
+
+- ``name`` (class attribute): the name users write in YAML ``name:`` fields;
+- ``Parameters`` (class attribute): a pydantic model of its YAML ``parameters:`` block
+  (unknown keys are rejected; the default accepts none);
+- ``requires`` (class attribute): importable modules it needs beyond the core dependencies,
+  checked with :func:`importlib.util.find_spec` without importing them (the cvxpy pattern);
+- ``licence_note`` (class attribute): say it when the plugin pulls in a non-BSD licence
+  (slycot, CVXOPT, SDPA are GPL).
+
+and is instantiated with its validated parameters: ``Plugin(Plugin.Parameters(**raw))``.
+
+Data flows one way::
+
+    Plant --equilibrium()--> Equilibrium --Lineariser--> LinearModel --> UncertaintySet
+      --Synthesiser(SolverBackend)--> DesignResult --Reducer--> ReductionResult
+      --verification--> VerificationResult;  Plant + controller --Simulator--> SimulationResult
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar, Mapping, Sequence
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from .types import (DesignResult, Equilibrium, Event, LinearModel, OperatingPoint,
+                    ReductionResult, SimulationResult, SolveReport, Specification)
+
+
+class NoParameters(BaseModel):
+    """The parameters model of a plugin that takes none."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class StrictParameters(BaseModel):
+    """Base class for plugin parameter models: unknown keys are errors, values immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Plugin(ABC):
+    """Common base of every plugin class (see the module docstring)."""
+
+    kind: ClassVar[str] = ""
+    name: ClassVar[str] = ""
+    Parameters: ClassVar[type[BaseModel]] = NoParameters
+    requires: ClassVar[tuple[str, ...]] = ()
+    licence_note: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+
+    def __init__(self, parameters: BaseModel | Mapping[str, Any] | None = None):
+        if parameters is None:
+            parameters = self.Parameters()
+        elif not isinstance(parameters, BaseModel):
+            parameters = self.Parameters(**dict(parameters))
+        self.parameters = parameters
+
+    @classmethod
+    def missing_requirements(cls) -> list[str]:
+        """Modules in ``requires`` that cannot be found (nothing is imported)."""
+        return [module for module in cls.requires if importlib.util.find_spec(module) is None]
+
+    @classmethod
+    def is_available(cls) -> bool:
+        return not cls.missing_requirements()
+
+    def __repr__(self):
+        return f"{type(self).__name__}(name={self.name!r})"
+
+
+# --------------------------------------------------------------------------------------------
+# Plants
+# --------------------------------------------------------------------------------------------
+class Plant(Plugin):
+    """A nonlinear DAE model ``x' = f(x, z, u)``, ``0 = g(x, z, u)``, ``y = h(x, z, u)``.
+
+    ``x`` (n,) are the states, ``z`` (k,) the algebraic variables (network voltages...),
+    ``u`` (m,) the inputs, ``y`` (p,) the outputs, each named and in the units the plant
+    documents. Plants are immutable: a disturbance gives a new plant (:meth:`perturbed`).
+    """
+
+    kind = "plant"
+
+    @property
+    @abstractmethod
+    def state_names(self) -> tuple[str, ...]: ...
+
+    @property
+    @abstractmethod
+    def algebraic_names(self) -> tuple[str, ...]: ...
+
+    @property
+    @abstractmethod
+    def input_names(self) -> tuple[str, ...]: ...
+
+    @property
+    @abstractmethod
+    def output_names(self) -> tuple[str, ...]: ...
+
+    @abstractmethod
+    def f(self, x: np.ndarray, z: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """State derivatives (n,), units of each state per second."""
+
+    @abstractmethod
+    def g(self, x: np.ndarray, z: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Algebraic residuals (k,); zero on the solution manifold."""
+
+    @abstractmethod
+    def h(self, x: np.ndarray, z: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Outputs (p,)."""
+
+    @abstractmethod
+    def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
+        """Solve for the equilibrium of an operating point.
+
+        Raises
+        ------
+        tcscframe.errors.ModelError
+            When the operating point is invalid or has no solution (e.g. power flow diverges).
+        """
+
+    def jacobians(self, equilibrium: Equilibrium) -> Mapping[str, np.ndarray] | None:
+        """Analytic Jacobians ``{"fx", "fz", "fu", "gx", "gz", "gu", "hx", "hz", "hu"}`` at an
+        equilibrium, or ``None`` when the plant has none (numerical linearisers still work)."""
+        return None
+
+    def perturbed(self, changes: Mapping[str, Any]) -> "Plant":
+        """A copy of this plant with a disturbance applied (e.g. load steps), used by
+        simulators for events. The default refuses: a plant opts in."""
+        raise NotImplementedError(f"plant {self.name!r} does not support events")
+
+    def linear_metadata(self) -> Mapping[str, Any]:
+        """Metadata copied onto every linear model of this plant (e.g. which states are rotor
+        speeds and which area they belong to, for the classification of modes)."""
+        return {}
+
+
+# --------------------------------------------------------------------------------------------
+# Linearisers
+# --------------------------------------------------------------------------------------------
+class Lineariser(Plugin):
+    """Plant + equilibrium -> linear state-space model with the algebraic variables eliminated:
+    ``A = fx - fz gz^-1 gx``, ``B = fu - fz gz^-1 gu``, ``C = hx - hz gz^-1 gx``,
+    ``D = hu - hz gz^-1 gu``."""
+
+    kind = "lineariser"
+
+    @abstractmethod
+    def linearise(self, plant: Plant, equilibrium: Equilibrium) -> LinearModel:
+        """Return the model named after the equilibrium's operating point, with the plant's
+        state, input and output names and its :meth:`Plant.linear_metadata`."""
+
+
+# --------------------------------------------------------------------------------------------
+# Uncertainty sets
+# --------------------------------------------------------------------------------------------
+class UncertaintySet(Plugin):
+    """A set of linear models with common signals.
+
+    Built from the linear models that the pipeline produced (one per operating point) and/or
+    from the plugin's own parameters (e.g. files). All models share state, input and output
+    names and sizes.
+    """
+
+    kind = "uncertainty set"
+
+    def __init__(self, parameters=None, models: Sequence[LinearModel] = ()):
+        super().__init__(parameters)
+        self._input_models = tuple(models)
+
+    @abstractmethod
+    def vertices(self) -> tuple[LinearModel, ...]:
+        """The generating models (vertices of a polytope)."""
+
+    @abstractmethod
+    def sample(self, count: int, seed: int | None = 0) -> tuple[LinearModel, ...]:
+        """``count`` models drawn from the interior of the set, reproducibly for a seed."""
+
+    @abstractmethod
+    def contains(self, model: LinearModel, tol: float = 1e-9) -> bool:
+        """Whether ``model`` belongs to the set (to tolerance ``tol`` on the matrices)."""
+
+    @property
+    def nominal(self) -> LinearModel:
+        """A representative model (the first vertex by default)."""
+        return self.vertices()[0]
+
+
+# --------------------------------------------------------------------------------------------
+# Solver backends
+# --------------------------------------------------------------------------------------------
+class SolverBackend(Plugin):
+    """An SDP/QP solver that a synthesiser calls through cvxpy.
+
+    ``Parameters`` holds the backend's options (tolerances, iteration limits) as given in
+    YAML under ``solver: {name: ..., options: ...}``.
+    """
+
+    kind = "solver backend"
+    #: Cone families the backend accepts: subset of {"lp", "soc", "psd", "qp"}.
+    cones: ClassVar[frozenset[str]] = frozenset()
+
+    @abstractmethod
+    def solve(self, problem, *, verbose: bool = False) -> SolveReport:
+        """Solve a ``cvxpy.Problem`` in place (its variables receive values when solved) and
+        return the report with the status mapped onto :class:`SolverStatus`. Never raises on
+        a solver failure: that is a status."""
+
+
+# --------------------------------------------------------------------------------------------
+# Synthesisers
+# --------------------------------------------------------------------------------------------
+class Synthesiser(Plugin):
+    """Uncertainty set + specification -> controller with certificate and diagnostics."""
+
+    kind = "synthesiser"
+
+    @abstractmethod
+    def synthesise(self, uncertainty: UncertaintySet, specification: Specification,
+                   backend: SolverBackend) -> DesignResult:
+        """Design a controller ``u = K(s) y`` for every model of ``uncertainty``.
+
+        Returns
+        -------
+        DesignResult
+            With ``controller=None`` and a status saying why whenever the design failed.
+        """
+
+
+# --------------------------------------------------------------------------------------------
+# Reducers
+# --------------------------------------------------------------------------------------------
+class Reducer(Plugin):
+    """Controller + target order -> reduced controller with error bound."""
+
+    kind = "reducer"
+
+    @abstractmethod
+    def reduce(self, controller: LinearModel, order: int) -> ReductionResult:
+        """Return a model of ``order`` states with the same inputs and outputs.
+
+        Raises
+        ------
+        tcscframe.errors.ReductionError
+            For an order outside ``1..n`` or a system the method cannot take.
+        """
+
+
+# --------------------------------------------------------------------------------------------
+# Simulators
+# --------------------------------------------------------------------------------------------
+class Simulator(Plugin):
+    """Nonlinear time-domain simulation of a plant with an optional linear controller."""
+
+    kind = "simulator"
+
+    @abstractmethod
+    def simulate(self, plant: Plant, equilibrium: Equilibrium,
+                 controller: LinearModel | None, events: Sequence[Event],
+                 duration: float) -> SimulationResult:
+        """Integrate from ``equilibrium`` for ``duration`` seconds.
+
+        The controller (when given) reads the plant outputs named by its ``input_names``
+        (deviations from the equilibrium) and adds its outputs to the plant inputs named by its
+        ``output_names`` (deviations again). Events change the plant with
+        :meth:`Plant.perturbed` at their times.
+        """
+
+
+#: Every plugin kind, keyed by the name used in YAML sections and in ``tcscframe plugins``.
+PLUGIN_KINDS: dict[str, type[Plugin]] = {
+    "plant": Plant,
+    "lineariser": Lineariser,
+    "uncertainty set": UncertaintySet,
+    "synthesiser": Synthesiser,
+    "reducer": Reducer,
+    "solver backend": SolverBackend,
+    "simulator": Simulator,
+}

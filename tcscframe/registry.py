@@ -1,0 +1,269 @@
+"""Plugin discovery and lookup by name.
+
+Plugins are modules exposed through the entry-point group ``tcscframe`` (the built-ins are
+registered in our own ``pyproject.toml`` exactly like a third party's). Discovery happens once,
+on first use of :func:`get_registry` (never at import time), and is cached; tests build their own
+:class:`Registry` from explicit modules with discovery switched off.
+
+Failure isolation: a plugin module that fails to import, implements an unknown hook, or returns
+something that is not a plugin class of the right kind is recorded as *broken* with its
+entry-point name and the error; every other plugin still loads. Two plugins of one kind with one
+name are an error naming both sources.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.metadata
+import os
+import traceback
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping
+
+import pluggy
+
+from . import hookspecs
+from .errors import ConfigurationError, PluginError, SolverUnavailableError
+from .interfaces import PLUGIN_KINDS, Plugin
+
+ENTRY_POINT_GROUP = "tcscframe"
+#: Set to 1 to skip entry-point discovery (only explicitly registered modules load).
+DISABLE_AUTOLOAD_ENV = "TCSCFRAME_DISABLE_PLUGIN_AUTOLOAD"
+#: The solver-backend name that picks the preferred installed backend.
+AUTO_BACKEND = "auto"
+
+
+@dataclass(frozen=True)
+class PluginEntry:
+    """One registered plugin class and where it came from."""
+
+    kind: str
+    name: str
+    cls: type
+    source: str  # entry-point name (or module name for explicit registration)
+    distribution: str = ""
+    version: str = ""
+
+    @property
+    def missing_requirements(self) -> list[str]:
+        return self.cls.missing_requirements()
+
+    @property
+    def available(self) -> bool:
+        return not self.missing_requirements
+
+
+@dataclass(frozen=True)
+class BrokenPlugin:
+    """A plugin source that could not be loaded, with the reason."""
+
+    source: str
+    distribution: str
+    error: str
+
+
+def get_plugin_manager() -> pluggy.PluginManager:
+    """A fresh plugin manager with tcscframe's hook specifications and nothing registered."""
+    manager = pluggy.PluginManager(hookspecs.PROJECT_NAME)
+    manager.add_hookspecs(hookspecs)
+    return manager
+
+
+def _describe(exc: BaseException) -> str:
+    last = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
+    where = f" ({last[0].filename}:{last[0].lineno})" if last else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+@dataclass
+class Registry:
+    """Every plugin class by kind and name, plus the broken sources."""
+
+    entries: dict[str, dict[str, PluginEntry]] = field(
+        default_factory=lambda: {kind: {} for kind in PLUGIN_KINDS})
+    broken: list[BrokenPlugin] = field(default_factory=list)
+
+    # -- building ---------------------------------------------------------------------------
+    @classmethod
+    def discover(cls, extra_modules: Iterable[Any] = (), autoload: bool | None = None):
+        """Load every entry point of the ``tcscframe`` group (unless ``autoload`` is false or
+        the environment switch is set) and the given modules."""
+        if autoload is None:
+            autoload = os.environ.get(DISABLE_AUTOLOAD_ENV, "") not in ("1", "true", "yes")
+        registry = cls()
+        if autoload:
+            for entry_point in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+                distribution = getattr(entry_point, "dist", None)
+                dist_name = distribution.name if distribution else ""
+                dist_version = distribution.version if distribution else ""
+                try:
+                    module = entry_point.load()
+                except Exception as exc:  # a broken plugin must not take the others down
+                    registry.broken.append(BrokenPlugin(entry_point.name, dist_name,
+                                                        _describe(exc)))
+                    continue
+                registry.add_module(module, entry_point.name, dist_name, dist_version)
+        for module in extra_modules:
+            registry.add_module(module, getattr(module, "__name__", repr(module)))
+        return registry
+
+    def add_module(self, module, source: str, distribution: str = "", version: str = ""):
+        """Register one plugin module (an object with ``tcsc_register_*`` hookimpls).
+
+        Each module is checked in a plugin manager of its own so that a bad one is isolated.
+        """
+        manager = get_plugin_manager()
+        try:
+            manager.register(module, name=source)
+            manager.check_pending()
+        except Exception as exc:
+            self.broken.append(BrokenPlugin(source, distribution, _describe(exc)))
+            return
+        staged: list[PluginEntry] = []
+        for hook_name, kind in hookspecs.HOOK_KINDS.items():
+            try:
+                results = getattr(manager.hook, hook_name)()
+            except Exception as exc:
+                self.broken.append(BrokenPlugin(source, distribution,
+                                                f"{hook_name}: {_describe(exc)}"))
+                return
+            interface = PLUGIN_KINDS[kind]
+            for returned in results:
+                for cls in (returned if isinstance(returned, (list, tuple)) else [returned]):
+                    problem = self._check_class(cls, interface)
+                    if problem:
+                        self.broken.append(BrokenPlugin(source, distribution,
+                                                        f"{hook_name}: {problem}"))
+                        return
+                    staged.append(PluginEntry(kind, cls.name, cls, source, distribution,
+                                              version))
+        for entry in staged:
+            existing = self.entries[entry.kind].get(entry.name)
+            if existing is not None and existing.cls is not entry.cls:
+                raise PluginError(
+                    f"duplicate {entry.kind} name {entry.name!r}: registered by "
+                    f"{existing.source!r} ({existing.cls.__module__}.{existing.cls.__qualname__})"
+                    f" and by {entry.source!r} ({entry.cls.__module__}.{entry.cls.__qualname__})")
+            self.entries[entry.kind][entry.name] = entry
+
+    @staticmethod
+    def _check_class(cls, interface) -> str:
+        if not (isinstance(cls, type) and issubclass(cls, interface)):
+            return f"{cls!r} is not a subclass of {interface.__name__}"
+        if not isinstance(getattr(cls, "name", None), str) or not cls.name:
+            return f"{cls.__qualname__} has no name"
+        if getattr(cls, "__abstractmethods__", None):
+            return (f"{cls.__qualname__} leaves abstract methods unimplemented: "
+                    f"{sorted(cls.__abstractmethods__)}")
+        return ""
+
+    # -- lookup -----------------------------------------------------------------------------
+    def names(self, kind: str) -> list[str]:
+        return sorted(self.entries[kind])
+
+    def entry(self, kind: str, name: str) -> PluginEntry:
+        """The entry of a plugin, or a :class:`PluginError` that lists what exists."""
+        if kind not in self.entries:
+            raise PluginError(f"unknown plugin kind {kind!r}; kinds are {sorted(self.entries)}")
+        try:
+            return self.entries[kind][name]
+        except KeyError:
+            available = ", ".join(self.names(kind)) or "(none)"
+            broken = ""
+            if self.broken:
+                broken = "; broken plugins: " + ", ".join(b.source for b in self.broken)
+            raise PluginError(f"unknown {kind} {name!r}; available: {available}{broken}"
+                              ) from None
+
+    def get(self, kind: str, name: str) -> type[Plugin]:
+        return self.entry(kind, name).cls
+
+    def create(self, kind: str, name: str, parameters: Mapping[str, Any] | None = None,
+               **kwargs) -> Plugin:
+        """Instantiate a plugin with validated parameters.
+
+        Raises
+        ------
+        PluginError
+            Unknown name, or missing optional requirements.
+        ConfigurationError
+            Parameters rejected by the plugin's own model.
+        """
+        entry = self.entry(kind, name)
+        if entry.missing_requirements:
+            raise PluginError(f"{kind} {name!r} needs {', '.join(entry.missing_requirements)},"
+                              f" which is not installed{_licence_hint(entry.cls)}")
+        params = validate_parameters(entry.cls, parameters or {})
+        return entry.cls(params, **kwargs)
+
+    # -- solver backends --------------------------------------------------------------------
+    def backend_preference(self) -> list[PluginEntry]:
+        """Installed solver backends in the order ``auto`` tries them (by ``auto_priority``,
+        lower first; backends without one are never chosen automatically)."""
+        ranked = [e for e in self.entries["solver backend"].values()
+                  if getattr(e.cls, "auto_priority", None) is not None and e.available]
+        return sorted(ranked, key=lambda e: (e.cls.auto_priority, e.name))
+
+    def create_backend(self, name: str = AUTO_BACKEND, options: Mapping[str, Any] | None = None):
+        """The backend called ``name``, or for ``"auto"`` the preferred installed one."""
+        if name == AUTO_BACKEND:
+            ranked = self.backend_preference()
+            if not ranked:
+                raise SolverUnavailableError("no solver backend is installed for 'auto'; "
+                                             f"registered: {self.names('solver backend')}")
+            name = ranked[0].name
+        entry = self.entry("solver backend", name)
+        if not entry.available:
+            installed = [e.name for e in self.entries["solver backend"].values() if e.available]
+            raise SolverUnavailableError(
+                f"solver backend {name!r} is not installed (needs "
+                f"{', '.join(entry.missing_requirements)}){_licence_hint(entry.cls)}; "
+                f"installed backends: {', '.join(sorted(installed)) or '(none)'}")
+        return self.create("solver backend", name, options)
+
+    # -- reporting --------------------------------------------------------------------------
+    def table(self) -> list[dict[str, str]]:
+        """Rows for ``tcscframe plugins``."""
+        rows = []
+        for kind in PLUGIN_KINDS:
+            for name in self.names(kind):
+                entry = self.entries[kind][name]
+                missing = entry.missing_requirements
+                status = "ok" if not missing else f"needs {', '.join(missing)}"
+                rows.append({"kind": kind, "name": name,
+                             "distribution": entry.distribution or entry.source,
+                             "version": entry.version, "status": status,
+                             "licence": entry.cls.licence_note,
+                             "summary": entry.cls.summary})
+        return rows
+
+
+def _licence_hint(cls) -> str:
+    return f" ({cls.licence_note})" if getattr(cls, "licence_note", "") else ""
+
+
+def validate_parameters(cls, raw: Mapping[str, Any]):
+    """Validate ``raw`` with ``cls.Parameters``; errors become a :class:`ConfigurationError`
+    whose paths are relative to the parameters block (the schema adds file and line)."""
+    from pydantic import ValidationError
+
+    try:
+        return cls.Parameters(**dict(raw))
+    except ValidationError as exc:
+        raise ConfigurationError(
+            [("", None, ".".join(str(p) for p in err["loc"]), err["msg"])
+             for err in exc.errors()]) from None
+    except TypeError as exc:
+        raise ConfigurationError([("", None, "", str(exc))]) from None
+
+
+@functools.lru_cache(maxsize=1)
+def get_registry() -> Registry:
+    """The process-wide registry, discovered on first call and cached."""
+    return Registry.discover()
+
+
+def refresh_registry() -> Registry:
+    """Forget the cached registry (after installing a plugin) and discover again."""
+    get_registry.cache_clear()
+    return get_registry()
