@@ -86,6 +86,9 @@ class Plant(Plugin):
     """
 
     kind = "plant"
+    #: pydantic model of an operating point's ``parameters`` block in YAML (validated by the
+    #: experiment schema, with file and line on error).
+    OperatingPointParameters: ClassVar[type[BaseModel]] = NoParameters
 
     @property
     @abstractmethod
