@@ -53,6 +53,9 @@ class Plugin(ABC):
     requires: ClassVar[tuple[str, ...]] = ()
     licence_note: ClassVar[str] = ""
     summary: ClassVar[str] = ""
+    #: Conformance checks this plugin is known to fail: check name -> reason (reported as
+    #: expected failures, like scikit-learn's ``_xfail_checks``).
+    known_failures: ClassVar[Mapping[str, str]] = {}
 
     def __init__(self, parameters: BaseModel | Mapping[str, Any] | None = None):
         if parameters is None:
@@ -60,6 +63,12 @@ class Plugin(ABC):
         elif not isinstance(parameters, BaseModel):
             parameters = self.Parameters(**dict(parameters))
         self.parameters = parameters
+
+    @classmethod
+    def conformance_examples(cls, workdir) -> list[dict]:
+        """Parameter sets the conformance suites instantiate this plugin with (the plugin may
+        write input files into ``workdir``). Default: the default parameters only."""
+        return [{}]
 
     @classmethod
     def missing_requirements(cls) -> list[str]:
@@ -173,9 +182,13 @@ class UncertaintySet(Plugin):
 
     kind = "uncertainty set"
 
-    def __init__(self, parameters=None, models: Sequence[LinearModel] = ()):
+    def __init__(self, parameters=None, models: Sequence[LinearModel] = (),
+                 base_dir=None):
         super().__init__(parameters)
         self._input_models = tuple(models)
+        #: folder against which relative file names in the parameters are resolved (the
+        #: experiment file's folder); ``None`` means the current directory.
+        self.base_dir = base_dir
 
     @abstractmethod
     def vertices(self) -> tuple[LinearModel, ...]:

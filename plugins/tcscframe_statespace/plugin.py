@@ -1,6 +1,69 @@
+"""Uncertainty sets built from linear models: the pipeline's own linearisations (``polytope``)
+or files exported from other tools (``statespace``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import Field
+
 from tcscframe import hookimpl
+from tcscframe.errors import ConfigurationError
+from tcscframe.interfaces import StrictParameters
+from tcscframe.polytope import VertexPolytope
+
+from tcscframe.modelio import read_models
+
+
+class LinearisedPolytope(VertexPolytope):
+    """The convex hull of the models linearised at the experiment's operating points."""
+
+    name = "polytope"
+    summary = "convex hull of the linearised operating points"
+
+    def _load_vertices(self):
+        if not self._input_models:
+            raise ConfigurationError([("uncertainty", None, "name", (
+                "the 'polytope' uncertainty set needs linearised models: give 'plant', "
+                "'lineariser' and 'operating_points', or use 'statespace' with files"))])
+        return self._input_models
+
+
+class StateSpaceFilesParameters(StrictParameters):
+    files: list[str] = Field(min_length=1, description=".npz or .mat files, relative to the "
+                             "experiment file")
+    include_pipeline_models: bool = Field(False, description="also use the linearised "
+                                          "operating points as vertices")
+
+
+class StateSpaceFiles(VertexPolytope):
+    """The convex hull of linear models read from ``.npz``/``.mat`` files (one model, or a stack
+    of models, per file; see :mod:`tcscframe_statespace.models_io`)."""
+
+    name = "statespace"
+    summary = "vertices read from .npz/.mat files"
+    Parameters = StateSpaceFilesParameters
+
+    @classmethod
+    def conformance_examples(cls, workdir):
+        from tcscframe.modelio import write_model
+        from tcscframe.synthetic import synthetic_polytope
+
+        files = []
+        for k, model in enumerate(synthetic_polytope(n_states=6, n_vertices=3, seed=7)):
+            suffix = ".npz" if k % 2 == 0 else ".mat"
+            files.append(str(write_model(model, Path(workdir) / f"vertex{k}{suffix}")))
+        return [{"files": files}]
+
+    def _load_vertices(self):
+        base = Path(self.base_dir) if self.base_dir is not None else Path.cwd()
+        models = list(self._input_models) if self.parameters.include_pipeline_models else []
+        for name in self.parameters.files:
+            path = Path(name) if Path(name).is_absolute() else base / name
+            models.extend(read_models(path))
+        return models
 
 
 @hookimpl
 def tcsc_register_uncertainty_sets():
-    return []
+    return [LinearisedPolytope, StateSpaceFiles]

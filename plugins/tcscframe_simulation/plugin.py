@@ -1,0 +1,10 @@
+"""Registration of the built-in simulators."""
+
+from tcscframe import hookimpl
+
+from .simulator import ScipyDaeSimulator
+
+
+@hookimpl
+def tcsc_register_simulators():
+    return [ScipyDaeSimulator]

@@ -1,0 +1,203 @@
+"""SDP solver backends: Clarabel, SCS, CVXOPT, SDPA and MOSEK through cvxpy, plus direct paths.
+
+Every backend solves a ``cvxpy.Problem`` (:meth:`solve`) and a :class:`tcscframe.lmi.LmiProblem`
+(:meth:`solve_lmi`). For the latter the default goes through cvxpy; CVXOPT and SDPA take the
+sparse standard form directly (``structured: true``, the default), which skips cvxpy's
+canonicalisation and hands them one sparse matrix per unknown, the data their Schur-complement
+algorithms exploit (Fujisawa, Kojima & Nakata 1997 for SDPA; Vandenberghe 2010 for CVXOPT).
+
+Statuses are mapped onto :class:`tcscframe.types.SolverStatus` here and nowhere else.
+
+``auto_priority`` (lower is preferred) follows ``benchmarks/bench_synthesis.py`` on the 23-state,
+5-vertex stand-in: SDPA (structured) was fastest, then CVXOPT (structured), MOSEK when licensed,
+then Clarabel (slow and inaccurate on large PSD blocks); SCS is never chosen automatically
+(first-order, it stalls at violated LMIs on these problems).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import ClassVar
+
+import numpy as np
+from pydantic import Field
+
+from tcscframe.interfaces import SolverBackend, StrictParameters
+from tcscframe.types import SolveReport, SolverStatus
+
+from .direct import solve_cvxopt_direct, solve_sdpa_direct
+
+#: cvxpy's status strings onto ours (cvxpy's own vocabulary is stable across its solvers).
+CVXPY_STATUS = {
+    "optimal": SolverStatus.OPTIMAL,
+    "optimal_inaccurate": SolverStatus.OPTIMAL_INACCURATE,
+    "infeasible": SolverStatus.INFEASIBLE,
+    "infeasible_inaccurate": SolverStatus.INFEASIBLE_INACCURATE,
+    "unbounded": SolverStatus.UNBOUNDED,
+    "unbounded_inaccurate": SolverStatus.UNBOUNDED_INACCURATE,
+    "user_limit": SolverStatus.ITERATION_LIMIT,
+    "solver_error": SolverStatus.SOLVER_ERROR,
+}
+
+
+class CvxpyBackend(SolverBackend):
+    """Base class: a solver reached through ``cvxpy.Problem.solve(solver=...)``."""
+
+    cvxpy_name: ClassVar[str] = ""
+    cones = frozenset({"lp", "soc", "psd"})
+    auto_priority: ClassVar[int | None] = None
+
+    def cvxpy_options(self) -> dict:
+        """Solver keyword arguments for cvxpy, from the validated parameters."""
+        return self.parameters.model_dump(exclude={"structured"})
+
+    def solve(self, problem, *, verbose: bool = False) -> SolveReport:
+        import cvxpy as cp
+
+        start = time.perf_counter()
+        try:
+            problem.solve(solver=self.cvxpy_name, verbose=verbose, **self.cvxpy_options())
+        except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
+            return SolveReport(self.name, SolverStatus.SOLVER_ERROR,
+                               solve_time_s=time.perf_counter() - start,
+                               message=f"{type(exc).__name__}: {exc}")
+        total = time.perf_counter() - start
+        stats = problem.solver_stats
+        solve_time = float(stats.solve_time) if stats and stats.solve_time else total
+        status = CVXPY_STATUS.get(problem.status, SolverStatus.SOLVER_ERROR)
+        objective = float(problem.value) if status.solved and problem.value is not None \
+            else None
+        return SolveReport(self.name, status, setup_time_s=max(total - solve_time, 0.0),
+                           solve_time_s=solve_time,
+                           iterations=getattr(stats, "num_iters", None),
+                           objective=objective, message=f"cvxpy status {problem.status}")
+
+    def solve_lmi(self, lmi_problem, *, verbose: bool = False):
+        """``(x, SolveReport)`` for a :class:`tcscframe.lmi.LmiProblem` (via cvxpy)."""
+        start = time.perf_counter()
+        problem, variable = lmi_problem.to_cvxpy()
+        built = time.perf_counter() - start
+        report = self.solve(problem, verbose=verbose)
+        report = SolveReport(report.backend, report.status, report.setup_time_s + built,
+                             report.solve_time_s, report.iterations, report.objective,
+                             report.message)
+        x = variable.value if report.status.solved else None
+        return x, report
+
+
+# --------------------------------------------------------------------------------------------
+class ClarabelParameters(StrictParameters):
+    max_iter: int = Field(200, gt=0, description="interior-point iteration limit")
+    tol_gap_abs: float = Field(1e-8, gt=0)
+    tol_gap_rel: float = Field(1e-8, gt=0)
+    tol_feas: float = Field(1e-8, gt=0)
+
+
+class ClarabelBackend(CvxpyBackend):
+    """Clarabel (Apache-2.0), interior point on a KKT system with dense PSD scalings."""
+
+    name = "clarabel"
+    cvxpy_name = "CLARABEL"
+    Parameters = ClarabelParameters
+    requires = ("clarabel",)
+    auto_priority = 30
+    summary = "Clarabel interior-point conic solver (Apache-2.0) via cvxpy"
+
+
+class ScsParameters(StrictParameters):
+    max_iters: int = Field(20000, gt=0)
+    eps_abs: float = Field(1e-6, gt=0)
+    eps_rel: float = Field(1e-6, gt=0)
+
+
+class ScsBackend(CvxpyBackend):
+    """SCS (MIT), first-order operator splitting; never chosen by ``auto``."""
+
+    name = "scs"
+    cvxpy_name = "SCS"
+    Parameters = ScsParameters
+    requires = ("scs",)
+    auto_priority = None
+    summary = "SCS first-order conic solver (MIT) via cvxpy; low accuracy on these LMIs"
+
+
+class CvxoptParameters(StrictParameters):
+    # 1e-5 rather than CVXOPT's 1e-7: at the defaults it ended with "singular KKT matrix"
+    # after converging on the stand-in (DESIGN.md sec. 4); the certificate is checked anyway.
+    abstol: float = Field(1e-6, gt=0)
+    reltol: float = Field(1e-6, gt=0)
+    feastol: float = Field(1e-7, gt=0)
+    max_iters: int = Field(100, gt=0)
+    structured: bool = Field(True, description="pass LMI problems to cvxopt.solvers.sdp "
+                             "directly instead of through cvxpy")
+
+
+class CvxoptBackend(CvxpyBackend):
+    """CVXOPT (GPL-3.0) primal-dual interior point with Nesterov-Todd scaling."""
+
+    name = "cvxopt"
+    cvxpy_name = "CVXOPT"
+    Parameters = CvxoptParameters
+    requires = ("cvxopt",)
+    licence_note = "GPL-3.0 via cvxopt"
+    auto_priority = 20
+    summary = "CVXOPT interior-point SDP solver (GPL-3.0), direct sparse or via cvxpy"
+
+    def solve_lmi(self, lmi_problem, *, verbose: bool = False):
+        if not self.parameters.structured:
+            return super().solve_lmi(lmi_problem, verbose=verbose)
+        return solve_cvxopt_direct(lmi_problem, self.name, self.cvxpy_options(), verbose)
+
+
+class SdpaParameters(StrictParameters):
+    maxIteration: int = Field(100, gt=0)
+    epsilonStar: float = Field(1e-7, gt=0, description="relative duality gap tolerance")
+    epsilonDash: float = Field(1e-7, gt=0, description="feasibility tolerance")
+    lambdaStar: float = Field(100.0, gt=0, description="initial point scale")
+    # One thread by default: the machines this runs on are shared and SDPA's own threading
+    # did not pay on the problem sizes of the benchmark.
+    numThreads: int = Field(1, gt=0)
+    structured: bool = Field(True, description="pass LMI problems to sdpap.solve directly "
+                             "instead of through cvxpy")
+
+
+class SdpaBackend(CvxpyBackend):
+    """SDPA (``sdpa-python``, GPL-2.0), primal-dual interior point exploiting sparsity in the
+    Schur complement (Fujisawa, Kojima & Nakata 1997)."""
+
+    name = "sdpa"
+    cvxpy_name = "SDPA"
+    Parameters = SdpaParameters
+    requires = ("sdpap",)
+    licence_note = "GPL-2.0 via sdpa-python"
+    auto_priority = 10
+    summary = "SDPA interior-point SDP solver (GPL-2.0), direct sparse or via cvxpy"
+
+    def solve_lmi(self, lmi_problem, *, verbose: bool = False):
+        if not self.parameters.structured:
+            return super().solve_lmi(lmi_problem, verbose=verbose)
+        return solve_sdpa_direct(lmi_problem, self.name, self.cvxpy_options(), verbose)
+
+
+class MosekParameters(StrictParameters):
+    mosek_params: dict[str, float | int | str] = Field(default_factory=dict,
+                                                       description="MOSEK parameters by name")
+
+
+class MosekBackend(CvxpyBackend):
+    """MOSEK (commercial; needs a licence), via cvxpy."""
+
+    name = "mosek"
+    cvxpy_name = "MOSEK"
+    Parameters = MosekParameters
+    requires = ("mosek",)
+    licence_note = "commercial, needs a MOSEK licence"
+    auto_priority = 15
+    summary = "MOSEK interior-point conic solver (licence required) via cvxpy"
+
+    def cvxpy_options(self) -> dict:
+        return {"mosek_params": dict(self.parameters.mosek_params)} \
+            if self.parameters.mosek_params else {}
+
+
+BACKENDS = [SdpaBackend, CvxoptBackend, MosekBackend, ClarabelBackend, ScsBackend]

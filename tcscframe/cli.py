@@ -1,0 +1,112 @@
+"""The ``tcscframe`` command line: ``plugins``, ``validate FILE...``, ``run FILE [--out DIR]``.
+
+User errors (:class:`tcscframe.errors.TcscframeError`) are printed as one line each (for
+configuration errors ``FILE:LINE: dotted.path: message``) and exit with the error's code; any
+other exception is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import enum
+import sys
+from pathlib import Path
+
+from .errors import ConfigurationError, TcscframeError
+
+
+class ExitCode(enum.IntEnum):
+    OK = 0
+    ERROR = 1
+    CONFIGURATION = 2
+    INFEASIBLE = 3
+
+
+def _print_table(rows, columns, stream):
+    widths = {c: max(len(c), *(len(str(r.get(c, ""))) for r in rows)) if rows else len(c)
+              for c in columns}
+    print("  ".join(c.upper().ljust(widths[c]) for c in columns), file=stream)
+    for row in rows:
+        print("  ".join(str(row.get(c, "")).ljust(widths[c]) for c in columns).rstrip(),
+              file=stream)
+
+
+def cmd_plugins(args, stream=None) -> int:
+    stream = stream or sys.stdout
+    from .registry import get_registry
+
+    registry = get_registry()
+    rows = registry.table()
+    for row in rows:
+        if row["licence"]:
+            row["status"] = f"{row['status']}; {row['licence']}"
+    _print_table(rows, ["kind", "name", "distribution", "version", "status"], stream)
+    if registry.broken:
+        print("\nBROKEN PLUGINS (not loaded):", file=stream)
+        for broken in registry.broken:
+            print(f"  {broken.source} ({broken.distribution or 'unknown distribution'}): "
+                  f"{broken.error}", file=stream)
+    return ExitCode.OK
+
+
+def cmd_validate(args, stream=None) -> int:
+    stream = stream or sys.stdout
+    from .schema import load_experiment
+
+    status = ExitCode.OK
+    for file in args.files:
+        try:
+            load_experiment(file)
+            print(f"{file}: ok", file=stream)
+        except ConfigurationError as exc:
+            for line in exc.format_lines():
+                print(line, file=sys.stderr)
+            status = ExitCode.CONFIGURATION
+    return status
+
+
+def cmd_run(args, stream=None) -> int:
+    stream = stream or sys.stdout
+    from .pipeline import run_experiment
+
+    out = Path(args.out) if args.out else Path("runs") / Path(args.file).stem
+    result = run_experiment(args.file, out)
+    print(f"{args.file}: {result['status']}; results in {out}/", file=stream)
+    return ExitCode.OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="tcscframe", description=(
+        "Robust damping-controller design for power systems (polytopic LMI synthesis, order "
+        "reduction, verification)."))
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("plugins", help="list every plugin by kind, and the broken ones"
+                   ).set_defaults(handler=cmd_plugins)
+    validate = sub.add_parser("validate", help="validate experiment files")
+    validate.add_argument("files", nargs="+")
+    validate.set_defaults(handler=cmd_validate)
+    run = sub.add_parser("run", help="run an experiment")
+    run.add_argument("file")
+    run.add_argument("--out", help="output folder (default runs/<file stem>)")
+    run.set_defaults(handler=cmd_run)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except ConfigurationError as exc:
+        for line in exc.format_lines():
+            print(line, file=sys.stderr)
+        return exc.exit_code
+    except TcscframeError as exc:
+        print(f"tcscframe: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("tcscframe: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

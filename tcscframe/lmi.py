@@ -1,0 +1,552 @@
+"""LMI building blocks shared by synthesis and verification.
+
+Three things live here:
+
+1. :class:`Affine` and :class:`LmiProblem`: matrix-valued affine expressions of a vector of scalar
+   unknowns, stored as one sparse coefficient matrix per expression, and a problem made of
+   negative-semidefinite blocks and a linear objective. Every backend can solve an
+   :class:`LmiProblem` through cvxpy (:meth:`LmiProblem.to_cvxpy`); a backend may also take its
+   sparse standard form directly (:meth:`LmiProblem.standard_form`), which is what SDPA and
+   CVXOPT want (one sparse matrix per unknown, the Schur-complement structure they exploit).
+2. The LMI regions of Chilali & Gahinet (1996): conic sector, vertical strip and disk, written for
+   an expression ``N`` that stands for either ``M X`` (Lyapunov matrix on the right) or ``P M``
+   (on the left). The functions work on numpy arrays and on :class:`Affine` alike, so the very
+   same code builds the constraints and checks the certificate afterwards.
+3. :class:`PolytopeScaling`: one common diagonal state balancing (``scipy.linalg.matrix_balance``
+   of the mean ``|A_i|``), a time scaling and input/output scalings of a family of models, with
+   what undoes them; and :func:`block_margins`, the eigenvalue check of a certificate.
+
+Why hand-written affine maps rather than cvxpy expressions: at 23 states the stage-2 blocks are
+92 x 92 with about 1 100 unknowns per vertex, and cvxpy's canonicalisation of matrix products
+with structured variables takes seconds, whereas the sparse Kronecker products below take
+milliseconds; and the direct solver paths need exactly these sparse matrices.
+
+References
+----------
+M. Chilali, P. Gahinet, "H-infinity design with pole placement constraints: an LMI approach",
+IEEE Trans. Automatic Control 41(3), 1996.
+S. Boyd, L. El Ghaoui, E. Feron, V. Balakrishnan, "Linear Matrix Inequalities in System and
+Control Theory", SIAM 1994.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+
+from .types import LinearModel, SolveReport, SolverStatus
+
+
+# --------------------------------------------------------------------------------------------
+# Affine matrix expressions
+# --------------------------------------------------------------------------------------------
+class Affine:
+    """A matrix ``E(x) = E0 + sum_j x_j E_j`` of shape ``(rows, cols)``.
+
+    Stored as ``coef`` (sparse, ``rows*cols`` x number of unknowns known when it was built) and
+    ``const`` (``rows*cols``), both in column-major ``vec`` order. Supports ``+ - *`` (by a
+    scalar), ``@`` by constant matrices on either side, ``.T``, :func:`bmat` and :meth:`trace`.
+    """
+
+    __array_priority__ = 100  # so that ndarray @ Affine calls __rmatmul__
+
+    def __init__(self, coef, const, shape):
+        self.coef = sp.csr_matrix(coef)
+        self.const = np.asarray(const, dtype=float).ravel()
+        self.shape = tuple(shape)
+
+    @classmethod
+    def constant(cls, value, n_unknowns=0):
+        value = np.atleast_2d(np.asarray(value, dtype=float))
+        return cls(sp.csr_matrix((value.size, n_unknowns)), value.ravel(order="F"), value.shape)
+
+    @property
+    def n_unknowns(self):
+        return self.coef.shape[1]
+
+    def _padded(self, width):
+        if self.coef.shape[1] == width:
+            return self.coef
+        coef = self.coef.copy()
+        coef.resize((coef.shape[0], width))
+        return coef
+
+    def value(self, x):
+        """The numeric matrix at the unknowns ``x``."""
+        x = np.asarray(x, dtype=float)
+        flat = self.const + self._padded(x.size) @ x
+        return flat.reshape(self.shape, order="F")
+
+    # -- arithmetic -------------------------------------------------------------------------
+    def __add__(self, other):
+        other = _as_affine(other)
+        if other.shape != self.shape:
+            raise ValueError(f"shape mismatch {self.shape} + {other.shape}")
+        width = max(self.n_unknowns, other.n_unknowns)
+        return Affine(self._padded(width) + other._padded(width), self.const + other.const,
+                      self.shape)
+
+    __radd__ = __add__
+
+    def __neg__(self):
+        return Affine(-self.coef, -self.const, self.shape)
+
+    def __sub__(self, other):
+        return self + (-_as_affine(other))
+
+    def __rsub__(self, other):
+        return _as_affine(other) + (-self)
+
+    def __mul__(self, scalar):
+        scalar = float(scalar)
+        return Affine(self.coef * scalar, self.const * scalar, self.shape)
+
+    __rmul__ = __mul__
+
+    def __matmul__(self, matrix):
+        # vec(E K) = (K^T kron I_r) vec(E)
+        matrix = np.atleast_2d(np.asarray(matrix, dtype=float))
+        rows, cols = self.shape
+        if matrix.shape[0] != cols:
+            raise ValueError(f"shape mismatch {self.shape} @ {matrix.shape}")
+        op = sp.kron(sp.csr_matrix(matrix.T), sp.identity(rows), format="csr")
+        return Affine(op @ self.coef, op @ self.const, (rows, matrix.shape[1]))
+
+    def __rmatmul__(self, matrix):
+        # vec(K E) = (I_c kron K) vec(E)
+        matrix = np.atleast_2d(np.asarray(matrix, dtype=float))
+        rows, cols = self.shape
+        if matrix.shape[1] != rows:
+            raise ValueError(f"shape mismatch {matrix.shape} @ {self.shape}")
+        op = sp.kron(sp.identity(cols), sp.csr_matrix(matrix), format="csr")
+        return Affine(op @ self.coef, op @ self.const, (matrix.shape[0], cols))
+
+    @property
+    def T(self):
+        rows, cols = self.shape
+        # entry (i, j) of E sits at i + j*rows; in E^T it sits at j + i*cols
+        perm = np.arange(rows * cols).reshape((rows, cols), order="F").ravel(order="C")
+        return Affine(self.coef[perm], self.const[perm], (cols, rows))
+
+    def trace(self):
+        rows, cols = self.shape
+        diagonal = np.arange(min(rows, cols)) * (rows + 1)
+        coef = sp.csr_matrix(self.coef[diagonal].sum(axis=0))
+        return Affine(coef, [self.const[diagonal].sum()], (1, 1))
+
+
+def _as_affine(value):
+    return value if isinstance(value, Affine) else Affine.constant(value)
+
+
+def is_affine(value) -> bool:
+    return isinstance(value, Affine)
+
+
+def bmat(blocks):
+    """Block matrix of :class:`Affine` and/or numeric blocks (``None`` for zeros).
+
+    Returns an ndarray when every block is numeric, otherwise an :class:`Affine`.
+    """
+    if not any(isinstance(b, Affine) for row in blocks for b in row):
+        return np.block([[np.zeros((0, 0)) if b is None else np.atleast_2d(b) for b in row]
+                         for row in blocks])
+    heights = [next(np.shape(b)[0] for b in row if b is not None) for row in blocks]
+    widths = [next(np.shape(row[j])[1] for row in blocks if row[j] is not None)
+              for j in range(len(blocks[0]))]
+    total_rows, total_cols = sum(heights), sum(widths)
+    width = max(b.n_unknowns for row in blocks for b in row if isinstance(b, Affine))
+    coefs, consts, targets = [], [], []
+    row0 = 0
+    for i, row in enumerate(blocks):
+        col0 = 0
+        for j, block in enumerate(row):
+            if block is not None:
+                block = _as_affine(block)
+                if block.shape != (heights[i], widths[j]):
+                    raise ValueError(f"block ({i}, {j}) has shape {block.shape}, expected "
+                                     f"{(heights[i], widths[j])}")
+                r, c = block.shape
+                local_rows, local_cols = np.meshgrid(np.arange(r), np.arange(c), indexing="ij")
+                target = (row0 + local_rows) + (col0 + local_cols) * total_rows
+                targets.append(target.ravel(order="F"))
+                coefs.append(block._padded(width))
+                consts.append(block.const)
+            col0 += widths[j]
+        row0 += heights[i]
+    target = np.concatenate(targets)
+    stacked = sp.vstack(coefs, format="coo")
+    coef = sp.csr_matrix((stacked.data, (target[stacked.row], stacked.col)),
+                         shape=(total_rows * total_cols, width))
+    const = np.zeros(total_rows * total_cols)
+    const[target] = np.concatenate(consts)
+    return Affine(coef, const, (total_rows, total_cols))
+
+
+def _transpose(value):
+    return value.T
+
+
+# --------------------------------------------------------------------------------------------
+# LMI problems
+# --------------------------------------------------------------------------------------------
+@dataclass
+class LmiBlock:
+    """The constraint ``expression <= -margin * I`` (negative semidefinite), ``expression``
+    symmetric by construction."""
+
+    name: str
+    expression: Affine
+    margin: float = 0.0
+
+    @property
+    def size(self) -> int:
+        return self.expression.shape[0]
+
+
+@dataclass
+class _Unknown:
+    name: str
+    kind: str
+    shape: tuple[int, int]
+    offset: int
+    size: int
+
+
+class LmiProblem:
+    """Minimise a linear objective subject to negative-semidefinite affine blocks.
+
+    Examples
+    --------
+    >>> problem = LmiProblem("lyapunov")
+    >>> X = problem.symmetric("X", 2)
+    >>> A = np.array([[-1.0, 2.0], [0.0, -3.0]])
+    >>> problem.require_negative("lyapunov", A @ X + X @ A.T, margin=1e-3)
+    >>> problem.require_positive("X>=I", X, margin=1.0)
+    >>> problem.minimise(X.trace())
+    """
+
+    def __init__(self, name: str):
+        self.name = name
+        self.unknowns: list[_Unknown] = []
+        self.blocks: list[LmiBlock] = []
+        self.objective: Affine | None = None
+        self.n_unknowns = 0
+
+    # -- unknowns -----------------------------------------------------------------------------
+    def _add(self, name, kind, shape, size, coef):
+        if any(u.name == name for u in self.unknowns):
+            raise ValueError(f"unknown {name!r} declared twice")
+        unknown = _Unknown(name, kind, shape, self.n_unknowns, size)
+        self.unknowns.append(unknown)
+        coef = sp.csr_matrix(coef)
+        coef = sp.hstack([sp.csr_matrix((coef.shape[0], self.n_unknowns)), coef], format="csr")
+        self.n_unknowns += size
+        return Affine(coef, np.zeros(coef.shape[0]), shape)
+
+    def symmetric(self, name: str, n: int) -> Affine:
+        """A symmetric n x n unknown, ``n(n+1)/2`` scalars (its upper triangle)."""
+        rows, cols = np.triu_indices(n)
+        index = np.arange(rows.size)
+        coef = sp.coo_matrix((np.ones(2 * rows.size),
+                              (np.concatenate([rows + cols * n, cols + rows * n]),
+                               np.concatenate([index, index]))), shape=(n * n, rows.size))
+        coef = sp.csr_matrix(coef)
+        coef.data[:] = 1.0  # the diagonal was counted twice
+        return self._add(name, "symmetric", (n, n), rows.size, coef)
+
+    def matrix(self, name: str, rows: int, cols: int) -> Affine:
+        """A general rows x cols unknown."""
+        return self._add(name, "matrix", (rows, cols), rows * cols, sp.identity(rows * cols))
+
+    def scalar(self, name: str) -> Affine:
+        return self.matrix(name, 1, 1)
+
+    # -- constraints and objective -------------------------------------------------------------
+    def require_negative(self, name: str, expression: Affine, margin: float = 0.0):
+        """``expression <= -margin I``. ``expression`` must be symmetric by construction."""
+        if expression.shape[0] != expression.shape[1]:
+            raise ValueError(f"LMI block {name!r} is not square: {expression.shape}")
+        self.blocks.append(LmiBlock(name, expression, margin))
+
+    def require_positive(self, name: str, expression: Affine, margin: float = 0.0):
+        """``expression >= margin I``."""
+        self.require_negative(name, -expression, margin)
+
+    def minimise(self, expression: Affine):
+        if expression.shape != (1, 1):
+            raise ValueError("the objective must be a scalar")
+        self.objective = expression
+
+    # -- sizes -------------------------------------------------------------------------------
+    def size_summary(self) -> dict:
+        return {"unknowns": self.n_unknowns, "blocks": len(self.blocks),
+                "block_sizes": sorted({b.size for b in self.blocks}, reverse=True),
+                "psd_entries": int(sum(b.size * (b.size + 1) // 2 for b in self.blocks))}
+
+    # -- forms for solvers ---------------------------------------------------------------------
+    def standard_form(self):
+        """``(c, blocks)`` for ``min c^T x  s.t.  F0_k + F_k x <= 0`` for every block ``k``.
+
+        ``blocks`` is a list of ``(name, size, F, F0)`` with ``F`` sparse CSR of shape
+        ``(size**2, n_unknowns)`` and ``F0`` of length ``size**2`` (column-major vec of a
+        symmetric matrix; the margin is included in ``F0``).
+        """
+        m = self.n_unknowns
+        c = np.zeros(m) if self.objective is None else \
+            np.asarray(self.objective._padded(m).toarray()).ravel()
+        out = []
+        for block in self.blocks:
+            k = block.size
+            const = block.expression.const + block.margin * np.eye(k).ravel()
+            out.append((block.name, k, block.expression._padded(m), const))
+        return c, out
+
+    def to_cvxpy(self):
+        """``(problem, x)``: the same problem as a ``cvxpy.Problem`` in one vector unknown."""
+        import cvxpy as cp
+
+        c, blocks = self.standard_form()
+        x = cp.Variable(self.n_unknowns, name="x")
+        constraints = []
+        for _name, k, F, F0 in blocks:
+            expression = cp.reshape(F @ x + F0, (k, k), order="F")
+            constraints.append(-expression >> 0)
+        return cp.Problem(cp.Minimize(c @ x), constraints), x
+
+    # -- reading a solution --------------------------------------------------------------------
+    def values(self, x) -> dict[str, np.ndarray]:
+        """The unknown matrices at the vector ``x``."""
+        x = np.asarray(x, dtype=float)
+        out = {}
+        for u in self.unknowns:
+            piece = x[u.offset:u.offset + u.size]
+            if u.kind == "symmetric":
+                n = u.shape[0]
+                mat = np.zeros((n, n))
+                mat[np.triu_indices(n)] = piece
+                out[u.name] = mat + np.triu(mat, 1).T
+            else:
+                out[u.name] = piece.reshape(u.shape, order="F")
+        return out
+
+    def block_margins(self, x) -> dict[str, float]:
+        """Largest eigenvalue of each block (without its margin) at ``x``: the solver's own
+        point checked in the coordinates it was solved in."""
+        return {b.name: float(np.linalg.eigvalsh(_symmetrise(b.expression.value(x)))[-1])
+                for b in self.blocks}
+
+
+def _symmetrise(matrix):
+    return 0.5 * (matrix + matrix.T)
+
+
+@dataclass(frozen=True)
+class LmiSolution:
+    """What :func:`solve_lmi` returns: the point (``None`` when the solver gave none), the
+    unknowns by name and the backend's report."""
+
+    x: np.ndarray | None
+    values: Mapping[str, np.ndarray]
+    report: SolveReport
+    solver_margins: Mapping[str, float] = field(default_factory=dict)
+
+
+def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolution:
+    """Solve ``problem`` with ``backend``.
+
+    A backend that offers ``solve_lmi(problem, verbose=...) -> (x, SolveReport)`` (a direct,
+    structured path) is used as such; any other :class:`~tcscframe.interfaces.SolverBackend` gets
+    the cvxpy form through its ``solve`` method.
+    """
+    if hasattr(backend, "solve_lmi"):
+        x, report = backend.solve_lmi(problem, verbose=verbose)
+    else:
+        start = time.perf_counter()
+        cvx_problem, variable = problem.to_cvxpy()
+        built = time.perf_counter() - start
+        report = backend.solve(cvx_problem, verbose=verbose)
+        report = SolveReport(report.backend, report.status, report.setup_time_s + built,
+                             report.solve_time_s, report.iterations, report.objective,
+                             report.message)
+        x = variable.value if report.status.solved else None
+    if x is None or not np.all(np.isfinite(x)):
+        return LmiSolution(None, {}, report)
+    return LmiSolution(np.asarray(x, float), problem.values(x), report, problem.block_margins(x))
+
+
+# --------------------------------------------------------------------------------------------
+# LMI regions (Chilali & Gahinet 1996)
+# --------------------------------------------------------------------------------------------
+def sector_block(N, min_damping_ratio: float):
+    """Conic sector ``zeta >= zeta_0`` for ``N = M X`` (or ``N = P M``).
+
+    ``[[sin(theta) (N + N^T), cos(theta) (N - N^T)], [cos(theta) (N^T - N), sin(theta)
+    (N + N^T)]] < 0`` with ``theta = arccos(zeta_0)``: the eigenvalues of ``M`` have damping
+    ratio above ``zeta_0`` iff a positive definite ``X`` (or ``P``) makes it hold. The 2n x 2n
+    real block is the image of the n x n complex Hermitian ``e^{-j phi} N + e^{j phi} N^T``
+    (``phi = pi/2 - theta``); solvers here take real cones only, so the real form is built.
+    """
+    theta = float(np.arccos(min_damping_ratio))
+    s, c = np.sin(theta), np.cos(theta)
+    Nt = _transpose(N)
+    symmetric = (N + Nt) * s
+    skew = (N - Nt) * c
+    return bmat([[symmetric, skew], [-skew, symmetric]])
+
+
+def strip_block(N, lyapunov, min_decay_rate: float):
+    """Half-plane ``Re(s) <= -alpha``: ``N + N^T + 2 alpha X < 0``."""
+    return N + _transpose(N) + lyapunov * (2.0 * float(min_decay_rate))
+
+
+def disk_block(N, lyapunov, radius: float):
+    """Disk ``|s| <= r`` centred at the origin: ``[[-r X, N], [N^T, -r X]] < 0``."""
+    scaled = lyapunov * (-float(radius))
+    return bmat([[scaled, N], [_transpose(N), scaled]])
+
+
+def region_blocks(N, lyapunov, min_damping_ratio: float, min_decay_rate: float | None = None,
+                  max_pole_magnitude: float | None = None, prefix: str = "") -> dict:
+    """Every region block of a specification for one ``N``, keyed ``{prefix}sector`` etc."""
+    blocks = {f"{prefix}sector": sector_block(N, min_damping_ratio)}
+    if min_decay_rate is not None:
+        blocks[f"{prefix}strip"] = strip_block(N, lyapunov, min_decay_rate)
+    if max_pole_magnitude is not None:
+        blocks[f"{prefix}disk"] = disk_block(N, lyapunov, max_pole_magnitude)
+    return blocks
+
+
+# --------------------------------------------------------------------------------------------
+# Certificate checks
+# --------------------------------------------------------------------------------------------
+def block_margins(negative: Mapping[str, np.ndarray],
+                  positive: Mapping[str, np.ndarray] = {}) -> dict[str, float]:
+    """Relative margins of numeric blocks: ``lambda_max(N)/||N||`` for blocks that must be
+    negative definite, ``-lambda_min(P)/||P||`` for those that must be positive definite.
+
+    All negative means the certificate holds; the normalisation by the spectral norm makes the
+    number comparable across scalings and keeps it honest about round-off (a value above
+    about ``-1e-12`` is not distinguishable from zero).
+    """
+    margins = {}
+    for name, block in negative.items():
+        eig = np.linalg.eigvalsh(_symmetrise(np.asarray(block, float)))
+        margins[name] = float(eig[-1] / max(np.max(np.abs(eig)), np.finfo(float).tiny))
+    for name, block in positive.items():
+        eig = np.linalg.eigvalsh(_symmetrise(np.asarray(block, float)))
+        margins[name] = float(-eig[0] / max(np.max(np.abs(eig)), np.finfo(float).tiny))
+    return margins
+
+
+#: Relative margin below which a block counts as definite (round-off floor with headroom).
+CERTIFICATE_TOLERANCE = -1e-10
+
+
+def certified(margins: Mapping[str, float], tolerance: float = CERTIFICATE_TOLERANCE) -> bool:
+    return bool(margins) and all(np.isfinite(v) and v < tolerance for v in margins.values())
+
+
+def condition_number(matrix) -> float:
+    eig = np.abs(np.linalg.eigvalsh(_symmetrise(np.asarray(matrix, float))))
+    return float(eig[-1] / eig[0]) if eig[0] > 0 else np.inf
+
+
+# --------------------------------------------------------------------------------------------
+# Scaling of a family of models
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PolytopeScaling:
+    """``x = T x_s``, ``t = t_s / frequency``, ``u = Su u_s``, ``y = Sy y_s`` with ``T``,
+    ``Su``, ``Sy`` diagonal (stored as vectors).
+
+    Scaled model: ``A_s = T^-1 A T / w``, ``B_s = T^-1 B Su / w``, ``C_s = Sy^-1 C T``. The conic
+    sector is a cone, so it is invariant under the time scaling; strip and disk bounds are
+    divided by ``w``.
+    """
+
+    state: np.ndarray
+    frequency: float
+    input: np.ndarray
+    output: np.ndarray
+
+    def model(self, A, B, C):
+        T, w = self.state, self.frequency
+        A_s = (A / T[:, None]) * T[None, :] / w
+        B_s = (B / T[:, None]) * self.input[None, :] / w
+        C_s = (C / self.output[:, None]) * T[None, :]
+        return A_s, B_s, C_s
+
+    def rate(self, value):
+        """A rate or a pole magnitude (1/s) in scaled time (``None`` stays ``None``)."""
+        return None if value is None else float(value) / self.frequency
+
+    def controller(self, Ac_s, Bc_s, Cc_s):
+        """Undo the scaling of a controller designed on the scaled models (controller states
+        scaled like the plant states: ``xc = T xc_s``)."""
+        T, w = self.state, self.frequency
+        Ac = (Ac_s * T[:, None]) / T[None, :] * w
+        Bc = (Bc_s * T[:, None]) / self.output[None, :] * w
+        Cc = (Cc_s * self.input[:, None]) / T[None, :]
+        return Ac, Bc, Cc
+
+
+def balance_polytope(A_list: Sequence[np.ndarray], B_list: Sequence[np.ndarray],
+                     C_list: Sequence[np.ndarray]) -> PolytopeScaling:
+    """One common scaling for every vertex.
+
+    The state scaling is ``scipy.linalg.matrix_balance`` (Parlett & Reinsch) of the mean
+    ``|A_i|`` (no permutation), so every vertex sees the same coordinates and a common Lyapunov
+    matrix keeps its meaning. The time scaling ``w`` is the geometric mean of the smallest and
+    largest non-negligible eigenvalue magnitudes of the mean ``A``, which centres the spectrum
+    around 1 on a log scale (0.1..100 1/s becomes about 0.03..30). Inputs and outputs are scaled
+    so that the scaled mean ``B`` columns and ``C`` rows have unit 2-norm.
+    """
+    mean_abs = np.mean([np.abs(A) for A in A_list], axis=0)
+    n = mean_abs.shape[0]
+    if n == 0:
+        raise ValueError("cannot balance models without states")
+    _, (state, _perm) = scipy.linalg.matrix_balance(mean_abs + np.finfo(float).tiny,
+                                                    permute=False, separate=True)
+    state = np.asarray(state, float)
+    magnitudes = np.abs(np.linalg.eigvals(np.mean(A_list, axis=0)))
+    significant = magnitudes[magnitudes > 1e-6 * max(magnitudes.max(), 1e-300)]
+    frequency = float(np.sqrt(significant.min() * significant.max())) if significant.size \
+        else 1.0
+    B_mean = np.mean(B_list, axis=0) / state[:, None] / frequency
+    C_mean = np.mean(C_list, axis=0) * state[None, :]
+    b_norm = np.linalg.norm(B_mean, axis=0)
+    c_norm = np.linalg.norm(C_mean, axis=1)
+    inputs = np.where(b_norm > 0, 1.0 / np.where(b_norm > 0, b_norm, 1.0), 1.0)
+    outputs = np.where(c_norm > 0, c_norm, 1.0)
+    return PolytopeScaling(state, frequency, inputs, outputs)
+
+
+def scale_models(models: Sequence[LinearModel]):
+    """``(scaling, [(A_s, B_s, C_s), ...])`` for a family of strictly proper models.
+
+    Raises
+    ------
+    ValueError
+        When a model has a direct feedthrough ``D != 0`` (the LMI stages assume ``D = 0``).
+    """
+    for model in models:
+        if np.any(model.D != 0):
+            raise ValueError(f"model {model.name!r} has D != 0; the LMI design assumes a "
+                             "strictly proper plant")
+    scaling = balance_polytope([m.A for m in models], [m.B for m in models],
+                               [m.C for m in models])
+    return scaling, [scaling.model(m.A, m.B, m.C) for m in models]
+
+
+__all__ = [
+    "Affine", "CERTIFICATE_TOLERANCE", "LmiBlock", "LmiProblem", "LmiSolution",
+    "PolytopeScaling", "balance_polytope", "block_margins", "bmat", "certified",
+    "condition_number", "disk_block", "is_affine", "region_blocks", "scale_models",
+    "sector_block", "solve_lmi", "strip_block",
+]

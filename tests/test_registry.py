@@ -1,0 +1,191 @@
+"""Plugin discovery: built-ins through entry points, isolation of broken plugins, duplicates,
+and a third-party plugin registered through a real entry point."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+import types
+
+import pytest
+
+from tcscframe import hookimpl
+from tcscframe.errors import PluginError
+from tcscframe.interfaces import PLUGIN_KINDS, UncertaintySet
+from tcscframe.polytope import VertexPolytope
+from tcscframe.registry import Registry
+from tcscframe.synthetic import synthetic_polytope
+
+BUILT_IN_SOURCES = {"statespace", "linearisers", "kundur", "dstab-lmi", "solvers", "reduction",
+                    "simulation"}
+
+
+def _module(name, **hooks):
+    module = types.ModuleType(name)
+    for hook_name, function in hooks.items():
+        setattr(module, hook_name, hookimpl(function))
+    return module
+
+
+class ToyPolytope(VertexPolytope):
+    name = "toy"
+    summary = "two synthetic vertices"
+
+    def _load_vertices(self):
+        return synthetic_polytope(n_states=3, n_vertices=2)
+
+
+def test_builtins_come_through_entry_points(registry):
+    sources = {entry.source for kind in registry.entries.values() for entry in kind.values()}
+    assert "statespace" in sources
+    assert not [b for b in registry.broken if b.source in BUILT_IN_SOURCES], registry.broken
+    assert {"polytope", "statespace"} <= set(registry.names("uncertainty set"))
+
+
+def test_explicit_module_registration():
+    registry = Registry.discover([_module("toy_plugin", tcsc_register_uncertainty_sets=lambda:
+                                          [ToyPolytope])], autoload=False)
+    assert registry.names("uncertainty set") == ["toy"]
+    instance = registry.create("uncertainty set", "toy")
+    assert len(instance.vertices()) == 2
+
+
+def test_broken_plugin_is_reported_and_others_load():
+    def boom():
+        raise RuntimeError("kaput")
+
+    good = _module("good_plugin", tcsc_register_uncertainty_sets=lambda: [ToyPolytope])
+    bad = _module("bad_plugin", tcsc_register_reducers=boom)
+    registry = Registry.discover([bad, good], autoload=False)
+    assert registry.names("uncertainty set") == ["toy"]
+    [broken] = registry.broken
+    assert broken.source == "bad_plugin"
+    assert "RuntimeError: kaput" in broken.error and "tcsc_register_reducers" in broken.error
+
+
+def test_misspelt_hook_is_caught_by_check_pending():
+    module = types.ModuleType("american_plugin")
+    module.tcsc_register_synthesizers = hookimpl(lambda: [])
+    registry = Registry.discover([module], autoload=False)
+    [broken] = registry.broken
+    assert broken.source == "american_plugin"
+    assert "tcsc_register_synthesizers" in broken.error
+
+
+def test_registering_a_non_plugin_object_is_reported():
+    registry = Registry.discover([_module("wrong_plugin", tcsc_register_reducers=lambda:
+                                          [ToyPolytope])], autoload=False)
+    [broken] = registry.broken
+    assert "not a subclass of Reducer" in broken.error
+
+
+def test_abstract_class_is_reported():
+    class Half(UncertaintySet):
+        name = "half"
+
+    registry = Registry.discover([_module("half_plugin", tcsc_register_uncertainty_sets=lambda:
+                                          [Half])], autoload=False)
+    assert "abstract methods" in registry.broken[0].error
+
+
+def test_duplicate_names_name_both_sources():
+    class Other(ToyPolytope):
+        pass
+
+    first = _module("first_plugin", tcsc_register_uncertainty_sets=lambda: [ToyPolytope])
+    second = _module("second_plugin", tcsc_register_uncertainty_sets=lambda: [Other])
+    with pytest.raises(PluginError) as exc_info:
+        Registry.discover([first, second], autoload=False)
+    message = str(exc_info.value)
+    assert "duplicate uncertainty set name 'toy'" in message
+    assert "first_plugin" in message and "second_plugin" in message
+
+
+def test_unknown_name_lists_available(registry):
+    with pytest.raises(PluginError, match="available: polytope, statespace"):
+        registry.get("uncertainty set", "nope")
+
+
+def test_every_kind_has_a_hook():
+    from tcscframe.hookspecs import HOOK_KINDS
+
+    assert set(HOOK_KINDS.values()) == set(PLUGIN_KINDS)
+
+
+PLUGIN_SOURCE = '''
+import numpy as np
+from tcscframe import hookimpl, LinearModel
+from tcscframe.polytope import VertexPolytope
+
+
+class ThirdPartyPolytope(VertexPolytope):
+    """Two first-order vertices, shipped by a third-party distribution."""
+    name = "third-party-pair"
+    summary = "from an external distribution"
+
+    def _load_vertices(self):
+        return [LinearModel([[-1.0]], [[1.0]], [[1.0]], name="a"),
+                LinearModel([[-2.0]], [[1.0]], [[1.0]], name="b")]
+
+
+@hookimpl
+def tcsc_register_uncertainty_sets():
+    return [ThirdPartyPolytope]
+'''
+
+
+@pytest.fixture
+def external_distribution(tmp_path):
+    """A real installed distribution (dist-info with entry_points.txt) on a temporary path."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "tcsc_thirdparty.py").write_text(PLUGIN_SOURCE)
+    info = site / "tcsc_thirdparty-1.2.3.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tcsc-thirdparty\n"
+                                   "Version: 1.2.3\n")
+    (info / "entry_points.txt").write_text("[tcscframe]\nthirdparty = tcsc_thirdparty\n")
+    (info / "RECORD").write_text("")
+    broken = site / "tcsc_broken-0.1.dist-info"
+    broken.mkdir()
+    (broken / "METADATA").write_text("Metadata-Version: 2.1\nName: tcsc-broken\nVersion: 0.1\n")
+    (broken / "entry_points.txt").write_text("[tcscframe]\nbrokenone = tcsc_does_not_exist\n")
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(site), env.get("PYTHONPATH", "")])
+    return env
+
+
+def _cli(args, env, cwd):
+    return subprocess.run([sys.executable, "-m", "tcscframe", *args], env=env, cwd=cwd,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_external_plugin_through_real_entry_point(external_distribution, tmp_path):
+    listing = _cli(["plugins"], external_distribution, tmp_path)
+    assert listing.returncode == 0, listing.stderr
+    row = [line for line in listing.stdout.splitlines() if "third-party-pair" in line]
+    assert row and "tcsc-thirdparty" in row[0] and "1.2.3" in row[0]
+    # the broken distribution is reported by name, and the built-ins still load
+    assert "brokenone (tcsc-broken)" in listing.stdout
+    assert "ModuleNotFoundError" in listing.stdout
+    assert "statespace" in listing.stdout
+
+    experiment = tmp_path / "external.yaml"
+    experiment.write_text(textwrap.dedent("""
+        name: external
+        uncertainty: {name: third-party-pair}
+        """))
+    checked = _cli(["validate", str(experiment)], external_distribution, tmp_path)
+    assert checked.returncode == 0, checked.stderr
+    ran = _cli(["run", str(experiment), "--out", str(tmp_path / "out")],
+               external_distribution, tmp_path)
+    assert ran.returncode == 0, ran.stderr
+    import json
+
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert result["uncertainty"]["vertices"] == ["a", "b"]
+    plugins = {p["name"]: p for p in result["software"]["plugins"]}
+    assert plugins["third-party-pair"]["distribution"] == "tcsc-thirdparty"
+    assert plugins["third-party-pair"]["version"] == "1.2.3"
