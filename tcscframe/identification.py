@@ -58,17 +58,21 @@ class ModalFit:
         Time origin of the residues (s).
     residual : float
         Relative RMS fit error ``||signal - fit|| / ||signal - mean(signal)||`` (0 = exact).
+    offset : float
+        The mean of the signal, subtracted before the fit and added back by :meth:`evaluate`
+        (the constant that remains is fitted as a mode at ``s = 0``).
     """
 
     eigenvalues: np.ndarray
     residues: np.ndarray
     t0: float
     residual: float
+    offset: float = 0.0
 
     def evaluate(self, t) -> np.ndarray:
         """The fitted signal at times ``t`` (real part)."""
         tau = np.asarray(t, dtype=float) - self.t0
-        return np.real(np.exp(np.outer(tau, self.eigenvalues)) @ self.residues)
+        return self.offset + np.real(np.exp(np.outer(tau, self.eigenvalues)) @ self.residues)
 
 
 @dataclass(frozen=True)
@@ -209,8 +213,12 @@ def matrix_pencil(t, signal, order=None, *, t_start=None, t_end=None,
     """
     t, signal, step = _window(t, signal, t_start, t_end)
     n_samples = t.size
-    if not np.any(signal):
-        raise IdentificationError("the signal is identically zero")
+    # Without the mean, the automatic order sees the oscillation rather than a large constant
+    # (a tie-line power of 400 MW swinging by 1 MW would otherwise look constant).
+    offset = float(np.mean(signal))
+    signal = signal - offset
+    if not np.any(np.abs(signal) > 1e-13 * max(abs(offset), 1e-300)):
+        raise IdentificationError("the signal is constant: there is no mode to identify")
     pencil = int(np.clip(round(pencil_fraction * n_samples), 2, n_samples - 2))
     rows = n_samples - pencil
     hankel = np.lib.stride_tricks.sliding_window_view(signal, pencil + 1)[:rows]
@@ -229,11 +237,8 @@ def matrix_pencil(t, signal, order=None, *, t_start=None, t_end=None,
     vandermonde = np.exp(np.outer(t - t[0], eigenvalues))
     residues = np.linalg.lstsq(vandermonde, signal.astype(complex), rcond=None)[0]
     fitted = np.real(vandermonde @ residues)
-    scale = np.linalg.norm(signal - np.mean(signal))
-    if scale == 0:
-        scale = np.linalg.norm(signal)
-    residual = float(np.linalg.norm(signal - fitted) / scale)
-    return ModalFit(eigenvalues, residues, float(t[0]), residual)
+    residual = float(np.linalg.norm(signal - fitted) / np.linalg.norm(signal))
+    return ModalFit(eigenvalues, residues, float(t[0]), residual, offset)
 
 
 def dominant_mode(t, signal, order=None, *, t_start=None, t_end=None,

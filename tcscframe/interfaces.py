@@ -137,6 +137,13 @@ class Plant(Plugin):
             When the operating point is invalid or has no solution (e.g. power flow diverges).
         """
 
+    def at(self, equilibrium: Equilibrium) -> "Plant":
+        """This plant bound to the setpoints of ``equilibrium`` (what an operating point fixes
+        besides the states: mechanical powers, voltage references, loads). ``f``, ``g``, ``h``
+        and :meth:`perturbed` of the returned plant refer to that operating point. Plants
+        without operating-point setpoints return themselves (the default)."""
+        return self
+
     def jacobians(self, equilibrium: Equilibrium) -> Mapping[str, np.ndarray] | None:
         """Analytic Jacobians ``{"fx", "fz", "fu", "gx", "gz", "gu", "hx", "hz", "hu"}`` at an
         equilibrium, or ``None`` when the plant has none (numerical linearisers still work)."""

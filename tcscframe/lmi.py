@@ -51,19 +51,31 @@ class Affine:
     Stored as ``coef`` (sparse, ``rows*cols`` x number of unknowns known when it was built) and
     ``const`` (``rows*cols``), both in column-major ``vec`` order. Supports ``+ - *`` (by a
     scalar), ``@`` by constant matrices on either side, ``.T``, :func:`bmat` and :meth:`trace`.
+
+    Alongside, ``terms`` keeps the same map in factored form, a list of ``(L, unknown, R,
+    transposed)`` meaning ``L X R`` (or ``L X^T R``) for a matrix unknown ``X`` (the
+    ``LmiProblem.unknowns`` index), and ``opaque`` the indices of unknowns (scalars) whose
+    contribution is only in ``coef``. A structured solver uses the factors to form the Schur
+    complement with Kronecker products (``O(T^2 n^4)`` for ``T`` terms) instead of sparse
+    matrix algebra over all entries (``O(m^2 k^2)``); ``terms=None`` means not tracked.
     """
 
-    __array_priority__ = 100  # so that ndarray @ Affine calls __rmatmul__
+    # numpy must defer to us so that ``ndarray @ Affine`` reaches __rmatmul__
+    __array_ufunc__ = None
+    __array_priority__ = 100
 
-    def __init__(self, coef, const, shape):
+    def __init__(self, coef, const, shape, terms=None, opaque=frozenset()):
         self.coef = sp.csr_matrix(coef)
         self.const = np.asarray(const, dtype=float).ravel()
         self.shape = tuple(shape)
+        self.terms = terms
+        self.opaque = frozenset(opaque)
 
     @classmethod
     def constant(cls, value, n_unknowns=0):
         value = np.atleast_2d(np.asarray(value, dtype=float))
-        return cls(sp.csr_matrix((value.size, n_unknowns)), value.ravel(order="F"), value.shape)
+        return cls(sp.csr_matrix((value.size, n_unknowns)), value.ravel(order="F"), value.shape,
+                   [])
 
     @property
     def n_unknowns(self):
@@ -88,13 +100,14 @@ class Affine:
         if other.shape != self.shape:
             raise ValueError(f"shape mismatch {self.shape} + {other.shape}")
         width = max(self.n_unknowns, other.n_unknowns)
+        terms = None if self.terms is None or other.terms is None else self.terms + other.terms
         return Affine(self._padded(width) + other._padded(width), self.const + other.const,
-                      self.shape)
+                      self.shape, terms, self.opaque | other.opaque)
 
     __radd__ = __add__
 
     def __neg__(self):
-        return Affine(-self.coef, -self.const, self.shape)
+        return self * -1.0
 
     def __sub__(self, other):
         return self + (-_as_affine(other))
@@ -104,7 +117,9 @@ class Affine:
 
     def __mul__(self, scalar):
         scalar = float(scalar)
-        return Affine(self.coef * scalar, self.const * scalar, self.shape)
+        terms = None if self.terms is None else [(L * scalar, u, R, t)
+                                                   for L, u, R, t in self.terms]
+        return Affine(self.coef * scalar, self.const * scalar, self.shape, terms, self.opaque)
 
     __rmul__ = __mul__
 
@@ -115,7 +130,10 @@ class Affine:
         if matrix.shape[0] != cols:
             raise ValueError(f"shape mismatch {self.shape} @ {matrix.shape}")
         op = sp.kron(sp.csr_matrix(matrix.T), sp.identity(rows), format="csr")
-        return Affine(op @ self.coef, op @ self.const, (rows, matrix.shape[1]))
+        terms = None if self.terms is None else [(L, u, R @ matrix, t)
+                                                   for L, u, R, t in self.terms]
+        return Affine(op @ self.coef, op @ self.const, (rows, matrix.shape[1]), terms,
+                      self.opaque)
 
     def __rmatmul__(self, matrix):
         # vec(K E) = (I_c kron K) vec(E)
@@ -124,20 +142,26 @@ class Affine:
         if matrix.shape[1] != rows:
             raise ValueError(f"shape mismatch {matrix.shape} @ {self.shape}")
         op = sp.kron(sp.identity(cols), sp.csr_matrix(matrix), format="csr")
-        return Affine(op @ self.coef, op @ self.const, (matrix.shape[0], cols))
+        terms = None if self.terms is None else [(matrix @ L, u, R, t)
+                                                   for L, u, R, t in self.terms]
+        return Affine(op @ self.coef, op @ self.const, (matrix.shape[0], cols), terms,
+                      self.opaque)
 
     @property
     def T(self):
         rows, cols = self.shape
         # entry (i, j) of E sits at i + j*rows; in E^T it sits at j + i*cols
         perm = np.arange(rows * cols).reshape((rows, cols), order="F").ravel(order="C")
-        return Affine(self.coef[perm], self.const[perm], (cols, rows))
+        # (L X R)^T = R^T X^T L^T; the flag is flipped by the caller's knowledge of symmetry
+        terms = None if self.terms is None else [(R.T, u, L.T, not t)
+                                                   for L, u, R, t in self.terms]
+        return Affine(self.coef[perm], self.const[perm], (cols, rows), terms, self.opaque)
 
     def trace(self):
         rows, cols = self.shape
         diagonal = np.arange(min(rows, cols)) * (rows + 1)
         coef = sp.csr_matrix(self.coef[diagonal].sum(axis=0))
-        return Affine(coef, [self.const[diagonal].sum()], (1, 1))
+        return Affine(coef, [self.const[diagonal].sum()], (1, 1))  # terms not tracked
 
 
 def _as_affine(value):
@@ -162,6 +186,7 @@ def bmat(blocks):
     total_rows, total_cols = sum(heights), sum(widths)
     width = max(b.n_unknowns for row in blocks for b in row if isinstance(b, Affine))
     coefs, consts, targets = [], [], []
+    terms, opaque = [], set()
     row0 = 0
     for i, row in enumerate(blocks):
         col0 = 0
@@ -177,6 +202,16 @@ def bmat(blocks):
                 targets.append(target.ravel(order="F"))
                 coefs.append(block._padded(width))
                 consts.append(block.const)
+                opaque |= block.opaque
+                if terms is not None and block.terms is not None:
+                    for L, u, R, t in block.terms:
+                        L_big = np.zeros((total_rows, L.shape[1]))
+                        L_big[row0:row0 + r] = L
+                        R_big = np.zeros((R.shape[0], total_cols))
+                        R_big[:, col0:col0 + c] = R
+                        terms.append((L_big, u, R_big, t))
+                else:
+                    terms = None
             col0 += widths[j]
         row0 += heights[i]
     target = np.concatenate(targets)
@@ -185,7 +220,7 @@ def bmat(blocks):
                          shape=(total_rows * total_cols, width))
     const = np.zeros(total_rows * total_cols)
     const[target] = np.concatenate(consts)
-    return Affine(coef, const, (total_rows, total_cols))
+    return Affine(coef, const, (total_rows, total_cols), terms, opaque)
 
 
 def _transpose(value):
@@ -203,6 +238,9 @@ class LmiBlock:
     name: str
     expression: Affine
     margin: float = 0.0
+    #: "region" blocks get the slack of :meth:`LmiProblem.with_slack`; "normalisation" and
+    #: "bound" blocks keep theirs.
+    kind: str = "region"
 
     @property
     def size(self) -> int:
@@ -247,7 +285,11 @@ class LmiProblem:
         coef = sp.csr_matrix(coef)
         coef = sp.hstack([sp.csr_matrix((coef.shape[0], self.n_unknowns)), coef], format="csr")
         self.n_unknowns += size
-        return Affine(coef, np.zeros(coef.shape[0]), shape)
+        index = len(self.unknowns) - 1
+        if size == 1:  # scalars are handled column by column, see Affine
+            return Affine(coef, np.zeros(coef.shape[0]), shape, [], {index})
+        return Affine(coef, np.zeros(coef.shape[0]), shape,
+                      [(np.eye(shape[0]), index, np.eye(shape[1]), False)])
 
     def symmetric(self, name: str, n: int) -> Affine:
         """A symmetric n x n unknown, ``n(n+1)/2`` scalars (its upper triangle)."""
@@ -268,15 +310,49 @@ class LmiProblem:
         return self.matrix(name, 1, 1)
 
     # -- constraints and objective -------------------------------------------------------------
-    def require_negative(self, name: str, expression: Affine, margin: float = 0.0):
+    def require_negative(self, name: str, expression: Affine, margin: float = 0.0,
+                         kind: str = "region"):
         """``expression <= -margin I``. ``expression`` must be symmetric by construction."""
         if expression.shape[0] != expression.shape[1]:
             raise ValueError(f"LMI block {name!r} is not square: {expression.shape}")
-        self.blocks.append(LmiBlock(name, expression, margin))
+        if any(b.name == name for b in self.blocks):
+            raise ValueError(f"LMI block {name!r} declared twice")
+        self.blocks.append(LmiBlock(name, expression, margin, kind))
 
-    def require_positive(self, name: str, expression: Affine, margin: float = 0.0):
+    def require_positive(self, name: str, expression: Affine, margin: float = 0.0,
+                         kind: str = "normalisation"):
         """``expression >= margin I``."""
-        self.require_negative(name, -expression, margin)
+        self.require_negative(name, -expression, margin, kind)
+
+    def with_slack(self, bound: float = 1e4) -> tuple["LmiProblem", Affine]:
+        """The "best margin" problem: minimise ``t`` subject to every region block
+        ``<= t I`` (no margin), the other blocks unchanged, every symmetric unknown
+        ``<= bound I``, every general unknown of spectral norm ``<= bound`` and
+        ``t >= -bound``. Its optimum says how far from feasible the original problem is
+        (``t* > 0``: infeasible by that much, in the problem's own scaling)."""
+        relaxed = LmiProblem(f"{self.name} (best margin)")
+        relaxed.unknowns = list(self.unknowns)
+        relaxed.n_unknowns = self.n_unknowns
+        slack = relaxed.scalar("best-margin")
+        for block in self.blocks:
+            if block.kind == "region":
+                relaxed.blocks.append(LmiBlock(block.name, block.expression +
+                                               _times_identity(slack, -1.0, block.size)))
+            else:
+                relaxed.blocks.append(block)
+        for u in self.unknowns:
+            piece = _unknown_expression(u, relaxed.n_unknowns, self.unknowns.index(u))
+            if u.kind == "symmetric":
+                relaxed.require_negative(f"bound:{u.name}", piece - bound * np.eye(u.shape[0]),
+                                         kind="bound")
+            else:
+                rows, cols = u.shape
+                relaxed.require_positive(f"bound:{u.name}", bmat(
+                    [[bound * np.eye(rows), piece], [piece.T, bound * np.eye(cols)]]),
+                    kind="bound")
+        relaxed.require_positive("bound:best-margin", slack + bound, kind="bound")
+        relaxed.minimise(slack)
+        return relaxed, slack
 
     def minimise(self, expression: Affine):
         if expression.shape != (1, 1):
@@ -340,6 +416,37 @@ class LmiProblem:
         point checked in the coordinates it was solved in."""
         return {b.name: float(np.linalg.eigvalsh(_symmetrise(b.expression.value(x)))[-1])
                 for b in self.blocks}
+
+
+def scalar_times(scalar: Affine, matrix) -> Affine:
+    """``scalar * matrix`` for a 1 x 1 affine ``scalar`` and a constant ``matrix``."""
+    if scalar.shape != (1, 1):
+        raise ValueError("scalar_times needs a 1 x 1 affine expression")
+    matrix = np.atleast_2d(np.asarray(matrix, float))
+    column = sp.csr_matrix(matrix.ravel(order="F")[:, None])
+    return Affine(column @ scalar.coef, column.toarray().ravel() * scalar.const[0],
+                  matrix.shape, [] if scalar.terms is not None and not scalar.terms else None,
+                  scalar.opaque)
+
+
+def _times_identity(scalar: Affine, factor: float, size: int) -> Affine:
+    return scalar_times(scalar, factor * np.eye(size))
+
+
+def _unknown_expression(unknown: _Unknown, width: int, index: int) -> Affine:
+    """The affine expression of one declared unknown (``index`` in its problem's list) in a
+    problem of ``width`` scalars."""
+    scratch = LmiProblem("scratch")
+    scratch.n_unknowns = unknown.offset
+    make = scratch.symmetric if unknown.kind == "symmetric" else scratch.matrix
+    piece = make(unknown.name, *((unknown.shape[0],) if unknown.kind == "symmetric"
+                                 else unknown.shape))
+    coef = piece.coef.copy()
+    coef.resize((coef.shape[0], width))
+    if unknown.size == 1:
+        return Affine(coef, piece.const, piece.shape, [], {index})
+    return Affine(coef, piece.const, piece.shape,
+                  [(L, index, R, t) for L, _u, R, t in piece.terms])
 
 
 def _symmetrise(matrix):
@@ -427,29 +534,59 @@ def region_blocks(N, lyapunov, min_damping_ratio: float, min_decay_rate: float |
 # --------------------------------------------------------------------------------------------
 def block_margins(negative: Mapping[str, np.ndarray],
                   positive: Mapping[str, np.ndarray] = {}) -> dict[str, float]:
-    """Relative margins of numeric blocks: ``lambda_max(N)/||N||`` for blocks that must be
-    negative definite, ``-lambda_min(P)/||P||`` for those that must be positive definite.
+    """Scale-free margins of numeric blocks: the largest eigenvalue of ``S N S`` for blocks
+    ``N`` that must be negative definite and minus the smallest of ``S P S`` for those that
+    must be positive definite, with ``S = diag(|diag|)^-1/2`` (Jacobi scaling).
 
-    All negative means the certificate holds; the normalisation by the spectral norm makes the
-    number comparable across scalings and keeps it honest about round-off (a value above
-    about ``-1e-12`` is not distinguishable from zero).
+    All negative means the certificate holds. The diagonal congruence changes no inertia
+    (Sylvester), so the sign is exactly that of the block's own extreme eigenvalue, but it makes
+    the number independent of the state scaling and lets ``eigvalsh`` resolve it: after the
+    original-coordinate unscaling the raw blocks span many decades (condition numbers of 1e6 and
+    more on the power-system models), where ``lambda_max/||N||`` sinks below round-off.
     """
     margins = {}
     for name, block in negative.items():
-        eig = np.linalg.eigvalsh(_symmetrise(np.asarray(block, float)))
-        margins[name] = float(eig[-1] / max(np.max(np.abs(eig)), np.finfo(float).tiny))
+        margins[name] = float(np.linalg.eigvalsh(_jacobi(block))[-1])
     for name, block in positive.items():
-        eig = np.linalg.eigvalsh(_symmetrise(np.asarray(block, float)))
-        margins[name] = float(-eig[0] / max(np.max(np.abs(eig)), np.finfo(float).tiny))
+        margins[name] = float(-np.linalg.eigvalsh(_jacobi(block))[0])
     return margins
 
 
-#: Relative margin below which a block counts as definite (round-off floor with headroom).
-CERTIFICATE_TOLERANCE = -1e-10
+def _jacobi(block):
+    block = _symmetrise(np.asarray(block, float))
+    diagonal = np.abs(np.diag(block))
+    floor = np.finfo(float).tiny + 1e-300 * np.max(diagonal, initial=0.0)
+    scale = 1.0 / np.sqrt(np.maximum(diagonal, floor))
+    return block * scale[:, None] * scale[None, :]
+
+
+#: Margin (of the Jacobi-scaled block, whose diagonal has unit magnitude) below which a block
+#: counts as definite: well above round-off, so that "certified" survives perturbation.
+CERTIFICATE_TOLERANCE = -1e-9
 
 
 def certified(margins: Mapping[str, float], tolerance: float = CERTIFICATE_TOLERANCE) -> bool:
     return bool(margins) and all(np.isfinite(v) and v < tolerance for v in margins.values())
+
+
+def region_certificate_margins(matrices: Mapping[str, np.ndarray], lyapunov: np.ndarray,
+                               specification, form: str = "X") -> dict[str, float]:
+    """Relative margins (see :func:`block_margins`) of the region LMIs of ``specification``
+    for every named matrix ``M`` with one common Lyapunov matrix, plus its positivity.
+
+    ``form="X"`` checks ``N = M X``; ``form="P"`` checks ``N = P M`` (the dual form, which
+    certifies the same eigenvalue property because ``M`` and ``M^T`` share eigenvalues).
+    """
+    if form not in ("X", "P"):
+        raise ValueError("form must be 'X' or 'P'")
+    lyapunov = _symmetrise(np.asarray(lyapunov, float))
+    negative = {}
+    for name, M in matrices.items():
+        N = M @ lyapunov if form == "X" else lyapunov @ M
+        negative.update(region_blocks(N, lyapunov, specification.min_damping_ratio,
+                                      specification.min_decay_rate,
+                                      specification.max_pole_magnitude, prefix=f"{name}:"))
+    return block_margins(negative, {"lyapunov>0": lyapunov})
 
 
 def condition_number(matrix) -> float:
@@ -547,6 +684,6 @@ def scale_models(models: Sequence[LinearModel]):
 __all__ = [
     "Affine", "CERTIFICATE_TOLERANCE", "LmiBlock", "LmiProblem", "LmiSolution",
     "PolytopeScaling", "balance_polytope", "block_margins", "bmat", "certified",
-    "condition_number", "disk_block", "is_affine", "region_blocks", "scale_models",
-    "sector_block", "solve_lmi", "strip_block",
+    "condition_number", "disk_block", "region_certificate_margins", "is_affine", "region_blocks", "scale_models",
+    "scalar_times", "sector_block", "solve_lmi", "strip_block",
 ]

@@ -142,7 +142,7 @@ class Pipeline:
         exp = self.experiment
         self.progress(f"plant {exp.plant.name!r}: equilibria and linear models")
         plant = self._plant()
-        models, equilibria = self._linearise_points(plant, exp.operating_points, "design model")
+        models, equilibria = self._linearise_points(plant, exp.operating_points, "design plant")
         self.artefacts.update(plant=plant, design_models=models, design_equilibria=equilibria)
         self.result["design_model"] = {
             "n_states": models[0].n_states, "state_names": list(models[0].state_names),

@@ -95,6 +95,11 @@ def frequency_response(model, frequencies_hz) -> np.ndarray:
     return _evaluate(A, B, C, D, 2j * np.pi * np.asarray(frequencies_hz, dtype=float))
 
 
+def transfer_function_at(model, s_values) -> np.ndarray:
+    """``G(s) = C (sI - A)^-1 B + D`` at complex points ``s`` (1/s), shape (k, p, m)."""
+    return _evaluate(*_matrices(model), s_values)
+
+
 def _sigma_max(A, B, C, D, omega) -> np.ndarray:
     response = _evaluate(A, B, C, D, 1j * np.atleast_1d(omega))
     return np.linalg.norm(response, ord=2, axis=(1, 2))
@@ -481,6 +486,11 @@ def closed_loop_min_damping(controller: LinearModel, plant_models: Sequence[Line
                      for plant in plant_models))
 
 
+class ReducedControllerWarning(UserWarning):
+    """Issued when a reduced controller does not meet the specification on the uncertainty
+    set (the full one may have)."""
+
+
 @dataclass(frozen=True)
 class OrderCandidate:
     """One order tried by :func:`select_order`.
@@ -517,6 +527,35 @@ class OrderSelection:
     @property
     def result(self) -> ReductionResult | None:
         return self.selected.result if self.selected else None
+
+    @property
+    def fallback(self) -> ReductionResult | None:
+        """The reduction at the largest order the reducer accepted (what to report when no
+        order passed)."""
+        return next((c.result for c in reversed(self.candidates) if c.result is not None),
+                    None)
+
+    def trace(self) -> dict:
+        """JSON-able record of the selection: criterion, chosen order and every candidate."""
+        rows = []
+        for candidate in self.candidates:
+            row = {"order": candidate.order, "passed": candidate.passed,
+                   "message": candidate.message}
+            if candidate.result is not None:
+                row.update(hinf_error=candidate.result.hinf_error,
+                           error_bound=candidate.result.error_bound)
+            zeta = getattr(candidate.check, "min_damping_ratio", None)
+            if zeta is not None:
+                row["min_damping_ratio"] = float(zeta)
+            rows.append(row)
+        return {"criterion": self.criterion, "selected_order": self.order,
+                "message": self.message, "candidates": rows}
+
+    def __iter__(self):
+        """Unpack as ``reduction, trace = select_order(...)``: the selected reduction (or, when
+        no order passed, the :attr:`fallback` -- the trace and a warning say so) and
+        :meth:`trace`."""
+        return iter((self.result if self.result is not None else self.fallback, self.trace()))
 
 
 def _passed(check) -> bool:
@@ -587,8 +626,12 @@ def select_order(reducer, controller: LinearModel, orders: Sequence[int],
             break
     selection = OrderSelection(describe, tuple(candidates))
     if selection.selected is None:
-        message = (f"no order in {orders} met the criterion ({describe}) with reducer "
-                   f"{getattr(reducer, 'name', reducer)!r}")
+        message = (f"NO ORDER in {orders} met the criterion ({describe}) with reducer "
+                   f"{getattr(reducer, 'name', reducer)!r}; the largest order tried is "
+                   "returned as the fallback and does not meet it")
+        import warnings
+
+        warnings.warn(message, ReducedControllerWarning, stacklevel=2)
     else:
         message = f"order {selection.order} is the smallest that meets {describe}"
     return OrderSelection(describe, tuple(candidates), message)
@@ -626,11 +669,6 @@ def compare_reducers(reducers: Mapping[str, Any], controller: LinearModel,
 # --------------------------------------------------------------------------------------------
 # A posteriori verification of a reduced controller
 # --------------------------------------------------------------------------------------------
-class ReducedControllerWarning(UserWarning):
-    """Issued when a reduced controller does not meet the specification on the uncertainty
-    set (the full one may have)."""
-
-
 @dataclass(frozen=True)
 class ReductionCheck:
     """A reduced controller verified on the uncertainty set with the core verification.
@@ -658,13 +696,14 @@ class ReductionCheck:
 
 def verify_reduction(reduction: ReductionResult, uncertainty, specification, backend,
                      interior_samples: int = 20, full_verification=None,
-                     warn: bool = True) -> ReductionCheck:
+                     warn: bool = True, **verify_options) -> ReductionCheck:
     """Verify a reduced controller on the same uncertainty set as the full one.
 
     Runs :func:`tcscframe.verification.verify` (the D-stability LMI with the controller fixed,
     plus closed-loop eigenvalues on the vertices and ``interior_samples`` interior points).
     When the reduced controller fails, a :class:`ReducedControllerWarning` is issued (unless
     ``warn`` is false) and logged at ERROR level, and ``message`` says so first.
+    ``verify_options`` (``seed``, ``lmi``, ``extra_models``, ``margin``) go to ``verify``.
     """
     import logging
     import warnings
@@ -672,7 +711,7 @@ def verify_reduction(reduction: ReductionResult, uncertainty, specification, bac
     from . import verification
 
     result = verification.verify(reduction.controller, uncertainty, specification, backend,
-                                 interior_samples=interior_samples)
+                                 interior_samples=interior_samples, **verify_options)
     zeta = result.min_damping_ratio
     target = specification.min_damping_ratio
     certificate = result.certificate
@@ -693,14 +732,14 @@ def verify_reduction(reduction: ReductionResult, uncertainty, specification, bac
     return ReductionCheck(reduction, result, full_verification, message)
 
 
-def verification_criterion(uncertainty, specification, backend, interior_samples: int = 20
-                           ) -> Callable[[LinearModel], Any]:
+def verification_criterion(uncertainty, specification, backend, interior_samples: int = 20,
+                           **verify_options) -> Callable[[LinearModel], Any]:
     """A :func:`select_order` criterion that verifies each candidate with the core
-    verification and returns its ``VerificationResult``."""
+    verification (``verify_options`` passed on) and returns its ``VerificationResult``."""
     from . import verification
 
     def verifies_on_uncertainty_set(controller: LinearModel):
         return verification.verify(controller, uncertainty, specification, backend,
-                                   interior_samples=interior_samples)
+                                   interior_samples=interior_samples, **verify_options)
 
     return verifies_on_uncertainty_set

@@ -166,10 +166,17 @@ def simulation_summary(simulations, spec) -> dict:
             run["outputs"][name] = {"max_abs_deviation": float(np.max(np.abs(y))),
                                     "final_deviation": float(y[-1])}
         window = sim.t > last_event + 0.2
-        if np.count_nonzero(window) > 20 and sim.output_names:
+        identified = (spec.signals or list(sim.output_names))[:1]
+        if np.count_nonzero(window) > 20 and identified:
             try:
-                mode = dominant_mode(sim.t[window], sim.y[window, 0])
-                run["dominant_mode"] = to_jsonable(mode)
+                # the electromechanical band: 0.1-2 Hz (inter-area and local modes)
+                mode = dominant_mode(sim.t[window], sim.signal(identified[0])[window],
+                                     min_frequency_hz=0.1, max_frequency_hz=2.0)
+                run["dominant_mode_signal"] = identified[0]
+                run["dominant_mode"] = {"frequency_hz": mode.frequency_hz,
+                                        "damping_ratio": mode.damping_ratio,
+                                        "amplitude": mode.amplitude,
+                                        "fit_residual": mode.residual}
             except Exception as exc:  # noqa: BLE001 - identification is advisory
                 run["dominant_mode"] = {"error": str(exc)}
         summary["runs"][label] = run

@@ -18,7 +18,7 @@ from tcscframe.polytope import VertexPolytope
 from tcscframe.registry import Registry
 from tcscframe.synthetic import synthetic_polytope
 
-BUILT_IN_SOURCES = {"statespace", "linearisers", "kundur", "dstab-lmi", "solvers", "reduction",
+BUILT_IN_SOURCES = {"statespace", "linearisers", "kundur", "dstab-lmi", "solvers", "reduction", "robust",
                     "simulation"}
 
 

@@ -55,6 +55,15 @@ LOADS = {
     "L7": dict(bus=7, p_mw=967.0, q_mvar=100.0),
     "L9": dict(bus=9, p_mw=1767.0, q_mvar=100.0),
 }
+#: The paper's five operating points (Kuiava et al. 2007, section V): load scalings (P and Q
+#: alike) of L7 ("L1" in the paper) and L9 ("L2"), in the shape of an operating point's
+#: ``parameters`` block.
+PAPER_OPERATING_POINTS = {
+    name: {"loads": {"L7": {"p": l7, "q": l7}, "L9": {"p": l9, "q": l9}}}
+    for name, (l7, l9) in {"base": (1.0, 1.0), "case-2": (1.1, 1.1), "case-3": (0.9, 0.9),
+                           "case-4": (1.1, 0.9), "case-5": (0.9, 1.1)}.items()
+}
+
 #: Shunt capacitors, MVAr at 1 pu voltage (modelled as constant admittances).
 SHUNT_CAPACITORS_MVAR = {7: 200.0, 9: 350.0}
 

@@ -52,6 +52,7 @@ class Network:
     tie_line_reactance: float
     n_buses: int = len(data.BUSES)
     shunt_admittance: np.ndarray = field(default=None)
+    y_fixed_dense: np.ndarray = field(default=None)
 
     def tcsc_branch_admittance(self, x_tcsc):
         """Series admittance of the bus 7-8 circuit with a TCSC of capacitive reactance
@@ -60,6 +61,16 @@ class Network:
         if abs(impedance) < 1e-9:
             raise ModelError(f"TCSC reactance {x_tcsc} cancels the bus 7-8 line impedance")
         return 1.0 / impedance
+
+    def network_currents(self, voltage: np.ndarray, x_tcsc: float) -> np.ndarray:
+        """``Y(x_tcsc) V``: current leaving each bus into the network (dense: at 11 buses a
+        dense product is ten times faster than a sparse one, and f, g are called often)."""
+        current = self.y_fixed_dense @ voltage
+        i, k = self.tcsc_from, self.tcsc_to
+        branch = self.tcsc_branch_admittance(x_tcsc) * (voltage[i] - voltage[k])
+        current[i] += branch
+        current[k] -= branch
+        return current
 
     def admittance_matrix(self, x_tcsc: float) -> sp.csr_matrix:
         """Full bus admittance matrix with the TCSC set to ``x_tcsc``."""
@@ -109,7 +120,8 @@ def build_network(network_data: data.NetworkData, machine_rating_mva: float) -> 
                 for a, b, length, circuits in data.LINES if (a, b) in data.TIE_LINE_CORRIDOR)
     return Network(y_fixed=y_fixed, tcsc_from=data.TCSC_BRANCH[0] - 1,
                    tcsc_to=data.TCSC_BRANCH[1] - 1, tcsc_line_impedance=complex(tcsc_impedance),
-                   tie_line_reactance=float(tie_x), shunt_admittance=shunt)
+                   tie_line_reactance=float(tie_x), shunt_admittance=shunt,
+                   y_fixed_dense=y_fixed.toarray())
 
 
 # --------------------------------------------------------------------------------------------
@@ -131,15 +143,47 @@ class PowerFlowResult:
     pickup: float
 
 
-def _power_flow_jacobian(ybus, voltage):
-    """dS/d(angle), dS/d(|V|) (MATPOWER ``dSbus_dV``, polar form), sparse."""
-    current = ybus @ voltage
-    diag_v = sp.diags(voltage)
-    diag_i = sp.diags(current)
-    diag_vnorm = sp.diags(voltage / np.abs(voltage))
-    ds_dangle = 1j * diag_v @ (diag_i - ybus @ diag_v).conj()
-    ds_dmag = diag_v @ (ybus @ diag_vnorm).conj() + diag_i.conj() @ diag_vnorm
-    return ds_dangle.tocsc(), ds_dmag.tocsc()
+def _power_flow_jacobian(rows, cols, values, voltage, current):
+    """dS/d(angle) and dS/d(|V|) as COO triplets over Y's sparsity pattern (MATPOWER
+    ``dSbus_dV``, polar form), with the diagonal terms appended:
+
+    dS/dangle = j diag(V) conj(diag(I) - Y diag(V)),
+    dS/d|V| = diag(V) conj(Y diag(V/|V|)) + conj(diag(I)) diag(V/|V|).
+    """
+    unit = voltage / np.abs(voltage)
+    buses = np.arange(voltage.size)
+    all_rows = np.concatenate([rows, buses])
+    all_cols = np.concatenate([cols, buses])
+    d_angle = np.concatenate([-1j * voltage[rows] * np.conj(values * voltage[cols]),
+                              1j * voltage * np.conj(current)])
+    d_mag = np.concatenate([voltage[rows] * np.conj(values * unit[cols]),
+                            np.conj(current) * unit])
+    return all_rows, all_cols, d_angle, d_mag
+
+
+def _reduced_jacobian(triplets, p_row, q_row, angle_col, mag_col, extra_column=None):
+    """Assemble the NR Jacobian from COO triplets; ``*_row``/``*_col`` map buses to rows and
+    columns (-1 where the equation or unknown is absent)."""
+    rows, cols, d_angle, d_mag = triplets
+    parts_r, parts_c, parts_v = [], [], []
+    for row_map, part in ((p_row, np.real), (q_row, np.imag)):
+        for col_map, block in ((angle_col, d_angle), (mag_col, d_mag)):
+            r, c = row_map[rows], col_map[cols]
+            keep = (r >= 0) & (c >= 0)
+            parts_r.append(r[keep])
+            parts_c.append(c[keep])
+            parts_v.append(part(block[keep]))
+    size = int(max(p_row.max(), q_row.max()) + 1)
+    width = int(max(angle_col.max(), mag_col.max()) + 1)
+    if extra_column is not None:
+        nonzero = np.flatnonzero(extra_column)
+        parts_r.append(nonzero)
+        parts_c.append(np.full(nonzero.size, width))
+        parts_v.append(extra_column[nonzero])
+        width += 1
+    return sp.csc_matrix((np.concatenate(parts_v), (np.concatenate(parts_r),
+                                                    np.concatenate(parts_c))),
+                         shape=(size, width))
 
 
 def solve_power_flow(ybus, load_power, generators, slack, participation=None,
@@ -170,12 +214,19 @@ def solve_power_flow(ybus, load_power, generators, slack, participation=None,
     n = ybus.shape[0]
     gen_bus = {name: bus for name, (bus, _, _) in generators.items()}
     ref = gen_bus[slack]
-    pv = sorted(bus for name, bus in gen_bus.items() if name != slack)
     pq = [k for k in range(n) if k not in gen_bus.values()]
     distributed = participation is not None
     p_rows = [k for k in range(n) if k != ref or distributed]
     angle_cols = [k for k in range(n) if k != ref]
 
+    ybus = sp.csr_matrix(ybus)
+    coo = ybus.tocoo()
+    p_row, q_row = np.full(n, -1), np.full(n, -1)
+    p_row[p_rows] = np.arange(len(p_rows))
+    q_row[pq] = len(p_rows) + np.arange(len(pq))
+    angle_col, mag_col = np.full(n, -1), np.full(n, -1)
+    angle_col[angle_cols] = np.arange(len(angle_cols))
+    mag_col[pq] = len(angle_cols) + np.arange(len(pq))
     scheduled = np.zeros(n, complex)
     share = np.zeros(n)
     magnitude = np.ones(n)
@@ -206,14 +257,10 @@ def solve_power_flow(ybus, load_power, generators, slack, participation=None,
             return PowerFlowResult(voltage, gen_p, gen_q, iteration, mismatch_norm, pickup)
         if iteration == max_iterations:
             break
-        ds_dangle, ds_dmag = _power_flow_jacobian(ybus, voltage)
-        blocks = [[ds_dangle.real[p_rows][:, angle_cols], ds_dmag.real[p_rows][:, pq]],
-                  [ds_dangle.imag[pq][:, angle_cols], ds_dmag.imag[pq][:, pq]]]
-        jacobian = sp.bmat(blocks, format="csc")
-        if distributed:
-            # d(mismatch)/d(pickup) = -share on the P rows.
-            column = sp.csc_matrix(np.concatenate([-share[p_rows], np.zeros(len(pq))])[:, None])
-            jacobian = sp.hstack([jacobian, column], format="csc")
+        triplets = _power_flow_jacobian(coo.row, coo.col, coo.data, voltage, ybus @ voltage)
+        # d(mismatch)/d(pickup) = -share on the P rows (distributed slack only).
+        extra = (np.concatenate([-share[p_rows], np.zeros(len(pq))]) if distributed else None)
+        jacobian = _reduced_jacobian(triplets, p_row, q_row, angle_col, mag_col, extra)
         with np.errstate(all="ignore"):
             try:
                 step = spla.spsolve(jacobian, -residual)

@@ -104,8 +104,10 @@ class KundurParameters(StrictParameters):
         None, description="(lower, upper) limits of the TCSC reactance as multiples of its "
                           "steady-state value, e.g. (0.9, 1.1); None = unlimited")
     field_voltage: Literal["exciter", "constant"] = "exciter"
-    exciter_gain: PositiveFloat = 200.0
-    exciter_time_constant: PositiveFloat = 0.01
+    exciter_gain: Union[PositiveFloat, dict[str, PositiveFloat]] = Field(
+        200.0, description="Ke, one value for all machines or per generator (unlisted: 200)")
+    exciter_time_constant: Union[PositiveFloat, dict[str, PositiveFloat]] = Field(
+        0.01, description="Te in s, one value or per generator (unlisted: 0.01)")
     mechanical_input: Literal["power", "torque"] = Field(
         "power", description="constant mechanical power (Tm = Pm/omega) or constant torque")
     load_model: LoadModel = LoadModel()
@@ -123,6 +125,22 @@ class KundurParameters(StrictParameters):
     @classmethod
     def _generator_exists(cls, name, info):
         return _known_generator(name, info.field_name.replace("_", " "))
+
+    @field_validator("exciter_gain", "exciter_time_constant")
+    @classmethod
+    def _per_machine(cls, value, info):
+        if isinstance(value, dict):
+            for name in value:
+                _known_generator(name, info.field_name.replace("_", " ") + " of")
+        return value
+
+    def per_machine(self, field: str, machines) -> list[float]:
+        """``exciter_gain`` / ``exciter_time_constant`` resolved for each named machine."""
+        value = getattr(self, field)
+        default = type(self).model_fields[field].default
+        if isinstance(value, dict):
+            return [float(value.get(name, default)) for name in machines]
+        return [float(value)] * len(machines)
 
     @field_validator("load_pickup")
     @classmethod

@@ -11,7 +11,7 @@ Ptie in pu on 100 MVA.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any, Mapping
 
 import numpy as np
@@ -21,50 +21,14 @@ from tcscframe.interfaces import Plant
 from tcscframe.types import Equilibrium, OperatingPoint
 
 from . import data
-from .machine import (MachineCoefficients, electrical_torque, flux_derivatives,
-                      initialise_machine, park)
+from .machine import MachineCoefficients, electrical_torque, flux_jacobian
 from .network import build_network, solve_power_flow
 from .params import KundurParameters, OperatingPointParameters
+from .setpoints import (Setpoints, equilibrium_diagnostics, initial_setpoints,
+                        initial_vectors, initialise_machines)
 
 OMEGA_S = 2 * np.pi * data.NOMINAL_FREQUENCY_HZ
 MACHINE_STATES = ("delta", "omega", "Eq_t", "Ed_t", "Eq_st", "Ed_st", "Efd")
-
-
-@dataclass(frozen=True)
-class Setpoints:
-    """What an operating point fixes besides the states: mechanical input and voltage
-    reference of each dynamic machine, load characteristics, infinite-bus voltage, reference
-    angle, TCSC steady-state reactance. JSON-able via :meth:`as_dict`."""
-
-    mechanical: np.ndarray      # Pm (power mode) or Tm (torque mode), machine base
-    voltage_reference: np.ndarray
-    field_voltage: np.ndarray   # Efd held constant when field_voltage == "constant"
-    load_p: np.ndarray          # pu on 100 MVA at the load's reference voltage
-    load_q: np.ndarray
-    load_v0: np.ndarray
-    fixed_voltage: np.ndarray   # complex voltage of every bus (only fixed buses are used)
-    reference_angle: float
-    tcsc_reactance: float
-
-    def as_dict(self) -> dict:
-        out = {}
-        for key, value in self.__dict__.items():
-            if np.iscomplexobj(value):
-                out[key] = {"re": np.real(value).tolist(), "im": np.imag(value).tolist()}
-            else:
-                out[key] = np.asarray(value).tolist() if np.ndim(value) else float(value)
-        return out
-
-    @classmethod
-    def from_dict(cls, raw: Mapping) -> "Setpoints":
-        values = {}
-        for key, value in raw.items():
-            if isinstance(value, Mapping):
-                values[key] = np.asarray(value["re"]) + 1j * np.asarray(value["im"])
-            else:
-                values[key] = np.asarray(value, float) if isinstance(value, (list, tuple)) \
-                    else float(value)
-        return cls(**values)
 
 
 class KundurTwoArea(Plant):
@@ -78,13 +42,22 @@ class KundurTwoArea(Plant):
     frame rotates with it), so no zero eigenvalue from the rotational symmetry remains.
 
     A plant is bound to one operating point by :meth:`at` (the setpoints that make
-    ``f = g = 0`` at the equilibrium): ``plant.at(plant.equilibrium(op)).f(x, z, u)``.
+    ``f = g = 0`` at the equilibrium): ``plant.at(plant.equilibrium(op)).f(x, z, u)``. An
+    unbound plant uses the setpoints of its latest :meth:`equilibrium`.
     """
 
     name = "kundur-two-area"
     summary = "Kundur two-area system, sixth-order machines, static exciters, TCSC in tie-line"
     Parameters = KundurParameters
     OperatingPointParameters = OperatingPointParameters
+
+    @classmethod
+    def conformance_examples(cls, workdir) -> list[dict]:
+        """The paper's design plant, the full model, and a full model with ZIP loads, constant
+        field voltage and no washout (so the conformance suites see every code path)."""
+        return [{}, {"variant": "full"},
+                {"variant": "full", "field_voltage": "constant", "washout": False,
+                 "load_model": {"p": {"impedance": 0.3, "current": 0.3, "power": 0.4}}}]
 
     def __init__(self, parameters=None, setpoints: Setpoints | None = None):
         super().__init__(parameters)
@@ -113,6 +86,9 @@ class KundurTwoArea(Plant):
             fixed_buses = set()
         self.machine_bus = np.array([data.GENERATORS[n]["bus"] - 1 for n in self.machines])
         self.inertia = np.array([data.GENERATORS[n]["inertia_s"] for n in self.machines])
+        self.exciter_gain = np.array(p.per_machine("exciter_gain", self.machines))
+        self.exciter_time_constant = np.array(p.per_machine("exciter_time_constant",
+                                                            self.machines))
         per_machine = [s for s in MACHINE_STATES if s != "Efd" or p.field_voltage == "exciter"]
         self.reference_index = (self.machines.index(p.reference_machine)
                                 if p.variant == "full" else None)
@@ -144,6 +120,16 @@ class KundurTwoArea(Plant):
             alg += [f"V{b + 1}.re", f"V{b + 1}.im"]
         self._algebraic_names = tuple(alg)
         self.load_bus = np.array([d["bus"] - 1 for d in data.LOADS.values()])
+        # Precomputed once: f and g run thousands of times per simulation.
+        self.free_columns = self.bus_column[self.free_buses]
+        self._delta_source = np.maximum(index["delta"], 0)
+        # (7, machines) table of state indices (-1 where a machine lacks that state) so that f
+        # gathers and scatters all machine states with one fancy index each.
+        self._state_table = np.vstack([index[name] for name in MACHINE_STATES])
+        self._state_present = self._state_table >= 0
+        self._state_gather = np.maximum(self._state_table, 0)
+        self._flux_matrices = flux_jacobian(p.machine, self.coefficients)
+        self._current_scale = p.machine.rating_mva / data.SYSTEM_BASE_MVA
 
     @property
     def state_names(self):
@@ -164,10 +150,15 @@ class KundurTwoArea(Plant):
     # -- binding to an operating point ------------------------------------------------------
     @property
     def setpoints(self) -> Setpoints:
-        if self._setpoints is None:
-            raise ModelError("this KundurTwoArea plant is not bound to an operating point: "
-                             "use plant.at(plant.equilibrium(operating_point))")
-        return self._setpoints
+        """The bound operating point's setpoints; for a plant not bound with :meth:`at`, those
+        of its most recent :meth:`equilibrium` (a convenience: with several operating points
+        in play, bind explicitly, as the linearisers and simulators do)."""
+        if self._setpoints is not None:
+            return self._setpoints
+        if getattr(self, "_latest_setpoints", None) is not None:
+            return self._latest_setpoints
+        raise ModelError("this KundurTwoArea plant has no operating point yet: use "
+                         "plant.at(plant.equilibrium(operating_point))")
 
     def at(self, equilibrium: Equilibrium) -> "KundurTwoArea":
         """A copy bound to the setpoints of ``equilibrium`` (from :meth:`equilibrium`)."""
@@ -194,7 +185,9 @@ class KundurTwoArea(Plant):
                                                    load_q=sp.load_q * q_scale))
 
     def linear_metadata(self):
-        return {
+        reference = ({"reference_area": data.GENERATORS[self.parameters.infinite_bus]["area"]}
+                     if self.parameters.variant == "design" else {})
+        return {**reference,
             "speed_states": {f"{m}.omega": data.GENERATORS[m]["area"] for m in self.machines},
             "plant": self.name,
             "variant": self.parameters.variant,
@@ -205,3 +198,201 @@ class KundurTwoArea(Plant):
             "system_base_mva": data.SYSTEM_BASE_MVA,
             "machine_base_mva": self.parameters.machine.rating_mva,
         }
+
+    # -- the DAE ----------------------------------------------------------------------------
+    def unpack(self, x, z, u) -> dict:
+        """Named views of ``x, z, u``: machine arrays, effective TCSC reactance, bus voltages."""
+        p, sp = self.parameters, self.setpoints
+        x, z, u = (np.asarray(v, float) for v in (x, z, u))
+        table = x[self._state_gather]
+        s = dict(zip(MACHINE_STATES, table))
+        s["fluxes"] = table[2:6]
+        delta = table[0]
+        if self.reference_index is not None:
+            delta[self.reference_index] = sp.reference_angle
+        s["delta"] = delta
+        # (d + jq) = V e^{-j(delta - pi/2)}: the rotation is shared by g's two uses
+        s["rotation"] = np.exp(1j * (delta - np.pi / 2))
+        if p.field_voltage != "exciter":
+            s["Efd"] = sp.field_voltage
+        s["Id"], s["Iq"] = z[0:2 * len(self.machines):2], z[1:2 * len(self.machines):2]
+        voltage = sp.fixed_voltage.copy()
+        cols = self.free_columns
+        voltage[self.free_buses] = z[cols] + 1j * z[cols + 1]
+        s["V"] = voltage
+        inputs = {"Xsup": 0.0, "Xref": sp.tcsc_reactance}
+        inputs.update(zip(p.inputs, u))
+        s["inputs"] = inputs
+        s["X"] = x[self.ix_tcsc]
+        s["X_eff"] = s["X"]
+        if p.tcsc_limits is not None:
+            s["X_eff"] = min(max(s["X"], p.tcsc_limits[0] * sp.tcsc_reactance),
+                             p.tcsc_limits[1] * sp.tcsc_reactance)
+        return s
+
+    def tie_line_power(self, voltage, x_tcsc) -> float:
+        """Active power into the series branch of the bus 7-8 circuit at bus 7 (through the
+        TCSC), pu on 100 MVA."""
+        net = self.network
+        vi, vk = voltage[net.tcsc_from], voltage[net.tcsc_to]
+        current = net.tcsc_branch_admittance(x_tcsc) * (vi - vk)
+        return float((vi * np.conj(current)).real)
+
+    def load_coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(c_z, c_i, c_p) with load current ``I = c_z V + c_i V/|V| + c_p V/|V|^2``, i.e.
+        ``conj(S(V)) / conj(V)`` for ``S = P0 (p_z v^2 + p_i v + p_p) + j Q0 (q_z v^2 + ...)``,
+        ``v = |V| / V0`` (cached: f and g are called many times per simulation)."""
+        if getattr(self, "_load_coefficients", None) is None:
+            sp, lm = self.setpoints, self.parameters.load_model
+            cz = (sp.load_p * lm.p.impedance - 1j * sp.load_q * lm.q.impedance) / sp.load_v0 ** 2
+            ci = (sp.load_p * lm.p.current - 1j * sp.load_q * lm.q.current) / sp.load_v0
+            cp = sp.load_p * lm.p.power - 1j * sp.load_q * lm.q.power
+            self._load_coefficients = (cz, ci, cp)
+        return self._load_coefficients
+
+    def load_currents(self, voltage) -> np.ndarray:
+        """Current drawn by each load (complex, pu on 100 MVA), ZIP model."""
+        cz, ci, cp = self.load_coefficients()
+        v = voltage[self.load_bus]
+        mag = np.abs(v)
+        return cz * v + ci * v / mag + cp * v / mag ** 2
+
+    def f(self, x, z, u):
+        p, sp, m = self.parameters, self.setpoints, self.parameters.machine
+        s = self.unpack(x, z, u)
+        omega = s["omega"]
+        dx = np.zeros(len(self._state_names))
+        ix = self.index
+        frame = omega[self.reference_index] if self.reference_index is not None else 1.0
+        dx[ix["delta"][self.has_delta]] = OMEGA_S * (omega - frame)[self.has_delta]
+        torque_e = electrical_torque(m, s["Ed_st"], s["Eq_st"], s["Id"], s["Iq"])
+        torque_m = sp.mechanical / omega if p.mechanical_input == "power" else sp.mechanical
+        dx[ix["omega"]] = (torque_m - torque_e - m.damping * (omega - 1.0)) / (2 * self.inertia)
+        # The flux equations are linear in (E'q, E'd, E''q, E''d), (Id, Iq) and Efd
+        # (machine.flux_derivatives written as matrices): one product per group.
+        flux_states, flux_currents, flux_field = self._flux_matrices
+        flux_rates = (flux_states @ s["fluxes"]
+                      + flux_currents @ np.vstack([s["Id"], s["Iq"]])
+                      + np.outer(flux_field, s["Efd"]))
+        rows = self._state_table[2:6]
+        dx[rows] = flux_rates
+        if p.field_voltage == "exciter":
+            terminal = np.abs(s["V"][self.machine_bus])
+            dx[ix["Efd"]] = (self.exciter_gain * (sp.voltage_reference - terminal)
+                             - s["Efd"]) / self.exciter_time_constant
+        command = s["inputs"]["Xref"] + s["inputs"]["Xsup"]
+        rate = (command - s["X"]) / p.tcsc_time_constant
+        if p.tcsc_limits is not None:
+            # Anti-windup: a state at its limit does not integrate further outwards.
+            low, high = (lim * sp.tcsc_reactance for lim in p.tcsc_limits)
+            if (s["X"] >= high and rate > 0) or (s["X"] <= low and rate < 0):
+                rate = 0.0
+        dx[self.ix_tcsc] = rate
+        if self.ix_washout is not None:
+            p_tie = self.tie_line_power(s["V"], s["X_eff"])
+            dx[self.ix_washout] = (p_tie - x[self.ix_washout]) / p.washout_time_constant
+        return dx
+
+    def g(self, x, z, u):
+        m = self.parameters.machine
+        s = self.unpack(x, z, u)
+        terminal = s["V"][self.machine_bus] * np.conj(s["rotation"])
+        v_d, v_q = terminal.real, terminal.imag
+        n = len(self.machines)
+        out = np.zeros(len(self._algebraic_names))
+        out[0:2 * n:2] = s["Ed_st"] + m.xq_subtransient * s["Iq"] - m.ra * s["Id"] - v_d
+        out[1:2 * n:2] = s["Eq_st"] - m.xd_subtransient * s["Id"] - m.ra * s["Iq"] - v_q
+        injection = -self.network.network_currents(s["V"], s["X_eff"])
+        # machine buses are distinct, and so are load buses: plain fancy-index updates
+        injection[self.machine_bus] += self._current_scale * (s["Id"] + 1j * s["Iq"]) \
+            * s["rotation"]
+        injection[self.load_bus] -= self.load_currents(s["V"])
+        cols = self.free_columns
+        out[cols] = injection[self.free_buses].real
+        out[cols + 1] = injection[self.free_buses].imag
+        return out
+
+    def h(self, x, z, u):
+        s = self.unpack(x, z, u)
+        p_tie = self.tie_line_power(s["V"], s["X_eff"])
+        values = {"Ptie": p_tie}
+        if self.ix_washout is not None:
+            values["Ptie_washout"] = p_tie - float(np.asarray(x)[self.ix_washout])
+        return np.array([values[name] for name in self.output_names])
+
+    def jacobians(self, equilibrium: Equilibrium):
+        """Analytic Jacobians at ``equilibrium`` (see :mod:`tcscframe_kundur.jacobian`)."""
+        from .jacobian import analytic_jacobians
+
+        plant = self.at(equilibrium)
+        return analytic_jacobians(plant, equilibrium.x, equilibrium.z, equilibrium.u)
+
+    # -- equilibrium ------------------------------------------------------------------------
+    def _power_flow(self, load_p, load_q):
+        p = self.parameters
+        load_power = np.zeros(self.network.n_buses, complex)
+        np.add.at(load_power, self.load_bus, load_p + 1j * load_q)
+        generators = {name: (g["bus"] - 1, g["p_mw"] / data.SYSTEM_BASE_MVA, g["v_pu"])
+                      for name, g in data.GENERATORS.items()}
+        participation = None
+        if p.load_pickup != "slack":
+            # Scheduled powers are the base case's, so the base case is the same under
+            # every policy; the listed generators share the change equally.
+            base = self._base_power_flow()
+            generators = {name: (bus, base.generator_p[name], v)
+                          for name, (bus, _, v) in generators.items()}
+            participation = {name: 1.0 / len(p.load_pickup) for name in p.load_pickup}
+        return solve_power_flow(self.network.admittance_matrix(self.tcsc_reactance),
+                                load_power, generators, p.slack_generator, participation,
+                                np.deg2rad(data.SLACK_ANGLE_DEG), p.power_flow_max_iterations,
+                                p.power_flow_tolerance)
+
+    def _base_power_flow(self):
+        if getattr(self, "_base_cache", None) is None:
+            base = replace_parameters(self, load_pickup="slack")
+            self._base_cache = base._power_flow(*_base_loads())
+        return self._base_cache
+
+    def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
+        """Power flow at the operating point's loads, then every state initialised from it.
+
+        Diagnostics: ``power_flow`` (iterations, mismatch), ``generators`` (P MW, Q MVAr,
+        |V| pu, angle deg), ``tie_line_mw`` (through the TCSC), ``tcsc_reactance_pu``,
+        ``bus_voltages`` and ``setpoints`` (used by :meth:`at`).
+        """
+        p = self.parameters
+        try:
+            op = OperatingPointParameters(**dict(operating_point.parameters))
+        except Exception as exc:
+            raise ModelError(f"operating point {operating_point.name!r}: {exc}") from None
+        base_p, base_q = _base_loads()
+        load_p = base_p * np.array([op.loads[n].p if n in op.loads else 1.0 for n in data.LOADS])
+        load_q = base_q * np.array([op.loads[n].q if n in op.loads else 1.0 for n in data.LOADS])
+        try:
+            flow = self._power_flow(load_p, load_q)
+        except ModelError as exc:
+            raise ModelError(f"operating point {operating_point.name!r}: {exc}") from None
+        init = initialise_machines(p.machine, flow)
+        setpoints = initial_setpoints(self, init, flow.voltage, load_p, load_q)
+        bound = type(self)(p, setpoints)
+        p_tie = bound.tie_line_power(flow.voltage, self.tcsc_reactance)
+        x, z, u = initial_vectors(self, init, flow.voltage, p_tie)
+        diagnostics = equilibrium_diagnostics(self, flow, load_p, load_q, p_tie)
+        diagnostics["setpoints"] = setpoints.as_dict()
+        if self._setpoints is None:
+            self._latest_setpoints = setpoints
+            self._load_coefficients = None  # cached for the previous operating point
+        return Equilibrium(operating_point, x, z, u, bound.h(x, z, u), diagnostics)
+
+
+def _base_loads():
+    p = np.array([d["p_mw"] for d in data.LOADS.values()]) / data.SYSTEM_BASE_MVA
+    q = np.array([d["q_mvar"] for d in data.LOADS.values()]) / data.SYSTEM_BASE_MVA
+    return p, q
+
+
+def replace_parameters(plant: KundurTwoArea, **changes) -> KundurTwoArea:
+    """A new unbound plant with some parameters changed (validated again)."""
+    raw = plant.parameters.model_dump()
+    raw.update(changes)
+    return type(plant)(KundurParameters(**raw))

@@ -63,6 +63,7 @@ class NewtonStatistics:
     iterations: int = 0
     jacobians: int = 0
     state_jacobians: int = 0
+    unchecked: int = 0
 
 
 class ClosedLoopDae:
@@ -79,14 +80,18 @@ class ClosedLoopDae:
     algebraic_tolerance : float
         Newton stops when ``max|g| <= algebraic_tolerance`` (plant units of ``g``).
     max_newton_iterations : int
-    jacobian : {"auto", "finite-difference"}
-        Source of the partial derivatives: the plant's analytic :meth:`Plant.jacobians` when it
-        offers them (evaluated at the current point, not only at an equilibrium), else forward
-        differences.
+    jacobian : {"auto", "analytic", "finite-difference"}
+        Source of the partial derivatives: forward differences of ``f, g, h``, or
+        the plant's :meth:`Plant.jacobians` called at the current point (an ``Equilibrium``
+        carrying the starting equilibrium's diagnostics, which is what plants such as the
+        Kundur plant read their setpoints from). Either is only an iteration matrix: for the
+        chord Newton of ``z`` and for the integrator's Newton, so an inexact Jacobian slows
+        convergence down but cannot change the converged result. ``auto`` takes the analytic
+        ones when the plant has them (its ``jacobians`` does not return ``None``).
     """
 
     def __init__(self, plant, equilibrium: Equilibrium, controller: LinearModel | None,
-                 input_limits=None, algebraic_tolerance: float = 1e-10,
+                 input_limits=None, algebraic_tolerance: float = 1e-9,
                  max_newton_iterations: int = 25, jacobian: str = "auto"):
         self.plant = plant
         self.equilibrium = equilibrium
@@ -108,7 +113,9 @@ class ClosedLoopDae:
         self._set_limits(input_limits or {})
         self.y0m = self.measure @ np.asarray(equilibrium.y, dtype=float)
         self.w = np.concatenate([np.asarray(equilibrium.z, float), self.y0m if self.loop else []])
-        self._lu = None
+        self._inverse = self._predictor = None
+        self._contraction, self._solves_since_check = 1.0, 0
+        self._w_state = np.concatenate([np.asarray(equilibrium.x, float), np.zeros(self.nc)])
         self._analytic = self._has_analytic_jacobians()
 
     # -- set-up -----------------------------------------------------------------------------
@@ -151,13 +158,19 @@ class ClosedLoopDae:
     def set_plant(self, plant):
         """Switch to another plant with the same signals (an event); forget cached factors."""
         self.plant = plant
-        self._lu = None
+        self._inverse = self._predictor = None
         self._analytic = self._has_analytic_jacobians()
 
     def _has_analytic_jacobians(self):
-        if self.jacobian_mode != "auto":
+        if self.jacobian_mode == "finite-difference":
             return False
-        return self.plant.jacobians(self.equilibrium) is not None
+        available = self.plant.jacobians(self.equilibrium) is not None
+        if self.jacobian_mode == "auto":
+            return available
+        if not available:
+            raise ConfigurationError([("", None, "jacobian", f"plant {self.plant.name!r} has "
+                                       "no analytic Jacobians; use 'finite-difference'")])
+        return True
 
     # -- signals ----------------------------------------------------------------------------
     def split(self, X):
@@ -191,76 +204,146 @@ class ClosedLoopDae:
         return residual
 
     # -- Newton for the algebraic variables -------------------------------------------------
-    def _algebraic_jacobian(self, w, x, xc):
-        """d(residual)/dw at the current point (analytic partials when available)."""
+    def _algebraic_derivatives(self, w, x, xc):
+        """d(residual)/dw and d(residual)/dX at the current point (analytic partials when the
+        plant has them); dX is used for the first-order predictor of the warm start."""
         self.stats.jacobians += 1
         z, measured = self.split_algebraic(w)
         u = self.inputs(xc, measured)
-        partials = self.partials(x, z, u, need=("gz", "gu", "hz", "hu") if self.loop else
-                                 ("gz",))
+        d = self.partials(x, z, u, need=("gx", "gz", "gu", "hx", "hz", "hu") if self.loop
+                          else ("gx", "gz", "gu"))
+        active = self._active(u)[:, None]
+        du_dxc = active * (self.actuate @ self.Cc) if self.nc else np.zeros((self.m, 0))
         if not self.loop:
-            return partials["gz"]
-        # u depends on the measured outputs through Dc (zero where a limit is active).
-        du_dv = self._active()[:, None] * (self.actuate @ self.Dc)
-        top = np.hstack([partials["gz"], partials["gu"] @ du_dv])
-        bottom = np.hstack([-self.measure @ partials["hz"],
-                            np.eye(self.pc) - self.measure @ partials["hu"] @ du_dv])
-        return np.vstack([top, bottom])
+            return d["gz"], np.hstack([d["gx"], d["gu"] @ du_dxc])
+        # u depends on the measured outputs through Dc (not where a limit is active).
+        du_dv = active * (self.actuate @ self.Dc)
+        jacobian = np.block([[d["gz"], d["gu"] @ du_dv],
+                             [-self.measure @ d["hz"],
+                              np.eye(self.pc) - self.measure @ d["hu"] @ du_dv]])
+        by_state = np.block([[d["gx"], d["gu"] @ du_dxc],
+                             [-self.measure @ d["hx"], -self.measure @ d["hu"] @ du_dxc]])
+        return jacobian, by_state
 
-    def _active(self):
-        """1 for an input not pinned at a limit (at the last evaluated point), else 0."""
+    def _active(self, u):
+        """1 for an input inside its limits, 0 for one pinned at a limit."""
         if not self.limited:
             return np.ones(self.m)
-        u = getattr(self, "_last_u", self.u0)
         return ((u > self.low) & (u < self.high)).astype(float)
 
-    def solve_algebraic(self, x, xc, guess=None):
-        """Solve the algebraic equations for ``w = [z; v]`` by a chord Newton iteration."""
+    def solve_algebraic(self, x, xc):
+        """Solve the algebraic equations for ``w = [z; v]`` from the last solution, moved by
+        the first-order predictor ``dw = -Jw^-1 JX dX``.
+
+        The iteration matrix is an approximate inverse ``H`` of ``Jw`` kept between calls and
+        improved by Broyden's rank-one ("good") update after every step (Dennis & Schnabel
+        1996, sec. 8.2), which follows the slow drift of the Jacobian along a trajectory at no
+        cost in residual evaluations; it is rebuilt from the partial derivatives only when a
+        step contracts the residual by less than ``REFRESH_RATIO``.
+        """
         self.stats.solves += 1
-        w = np.array(self.w if guess is None else guess, dtype=float)
-        if self.k + (self.pc if self.loop else 0) == 0:
-            return w
-        previous = np.inf
-        for iteration in range(self.max_newton_iterations):
-            residual = self.algebraic_residual(w, x, xc)
-            norm = float(np.max(np.abs(residual)))
+        if self.w.size == 0:
+            return self.w.copy()
+        X = np.concatenate([x, xc])
+        w = self.w.copy()
+        moved = X - self._w_state
+        if self._predictor is not None:
+            w += self._predictor @ moved
+        solution = self._chord_newton(w, x, xc)
+        self._learn_sensitivity(moved, solution - self.w)
+        return solution
+
+    def _learn_sensitivity(self, moved, change):
+        """Rank-one (Broyden) update of the predictor ``dw/dX`` along the direction the state
+        moved, so that the warm start keeps up with the trajectory between refreshes."""
+        if self._predictor is None:
+            return
+        squared = float(moved @ moved)
+        if squared > 0:
+            self._predictor += np.outer(change - self._predictor @ moved, moved / squared)
+
+    def _chord_newton(self, w, x, xc):
+        residual = self.algebraic_residual(w, x, xc)
+        norm = float(np.max(np.abs(residual)))
+        self._solves_since_check += 1
+        for _ in range(self.max_newton_iterations):
             if not np.isfinite(norm):
                 break
             if norm <= self.algebraic_tolerance:
                 return w
-            if self._lu is None or norm > 0.25 * previous:
-                # Slow (or no) contraction: the chord is stale, refresh it here.
+            if self._inverse is None:
                 self._factor(w, x, xc)
-            step = lu_solve(self._lu, residual)
-            w = w - step
+            step = self._inverse @ residual
+            trial = w - step
             self.stats.iterations += 1
-            previous = norm
-            if np.max(np.abs(step)) <= 1e-14 * (1.0 + np.max(np.abs(w))):
-                return w
+            if (self._contraction * norm <= self.SAFETY * self.algebraic_tolerance
+                    and self._solves_since_check < self.CHECK_EVERY):
+                # The observed contraction rate says this step lands well inside the
+                # tolerance: skip the residual evaluation that would only confirm it (the
+                # rate is re-measured every CHECK_EVERY solves and after every refresh).
+                self.stats.unchecked += 1
+                return trial
+            trial_residual = self.algebraic_residual(trial, x, xc)
+            trial_norm = float(np.max(np.abs(trial_residual)))
+            rate = trial_norm / norm
+            self._contraction = max(rate, 0.5 * self._contraction)
+            self._solves_since_check = 0
+            if not rate <= self.REFRESH_RATIO:
+                # Poor contraction: the iteration matrix is stale, rebuild it at the better
+                # of the two points.
+                if trial_norm < norm:
+                    w, residual, norm = trial, trial_residual, trial_norm
+                self._factor(w, x, xc)
+                continue
+            self._broyden(-step, trial_residual - residual)
+            w, residual, norm = trial, trial_residual, trial_norm
         raise AlgebraicSolveError(
             f"Newton's method for the algebraic variables of plant {self.plant.name!r} did not "
             f"converge in {self.max_newton_iterations} iterations (last max|g| = {norm:.3g}); the "
             "trajectory may have left the region where the network equations are solvable "
             "(voltage collapse, loss of synchronism)")
 
+    #: A step must shrink max|g| at least this much, else the iteration matrix is rebuilt.
+    REFRESH_RATIO = 0.1
+    #: A step is accepted unchecked when (observed contraction) x max|g| is below SAFETY x tol.
+    SAFETY = 0.1
+    #: ... but a residual is evaluated at least once every CHECK_EVERY solves.
+    CHECK_EVERY = 8
+
+    def _broyden(self, step, change):
+        """Good Broyden update of the inverse: ``H += (s - H y) s^T H / (s^T H y)``."""
+        h_change = self._inverse @ change
+        denominator = float(step @ h_change)
+        if abs(denominator) > 1e-14 * np.linalg.norm(step) * np.linalg.norm(h_change):
+            self._inverse += np.outer(step - h_change, step @ self._inverse) / denominator
+
     def _factor(self, w, x, xc):
-        jacobian = self._algebraic_jacobian(w, x, xc)
-        if not np.all(np.isfinite(jacobian)):
+        """Refresh the chord: an explicit inverse rather than LU factors, because the many
+        solves with one small dense matrix are then a single matrix-vector product."""
+        jacobian, by_state = self._algebraic_derivatives(w, x, xc)
+        if not (np.all(np.isfinite(jacobian)) and np.all(np.isfinite(by_state))):
             raise AlgebraicSolveError("the algebraic Jacobian has non-finite entries")
-        with np.errstate(all="ignore"):
-            self._lu = lu_factor(jacobian, check_finite=False)
-        if np.min(np.abs(np.diag(self._lu[0]))) <= 1e-14 * np.max(np.abs(jacobian)):
+        if np.linalg.cond(jacobian) > 1e13:
             raise AlgebraicSolveError("the algebraic Jacobian gz is singular: the DAE is not of "
                                       "index 1 at this point")
+        self._inverse = np.linalg.inv(jacobian)
+        self._predictor = -self._inverse @ by_state
+        self._contraction = 1.0  # unknown until measured with the new matrix
+
+    def restart(self, X):
+        """Solve the algebraic equations afresh at ``X`` (after an event) and warm-start from
+        there."""
+        x, xc = self.split(np.asarray(X, dtype=float))
+        self.w = self.solve_algebraic(x, xc)
+        self._w_state = np.array(X, dtype=float)
 
     # -- the ODE ----------------------------------------------------------------------------
     def evaluate(self, X):
         """``(Xdot, z, u, y)`` at the extended state ``X``; updates the warm start."""
         x, xc = self.split(X)
         w = self.solve_algebraic(x, xc)
-        self.w = w
+        self.w, self._w_state = w, np.array(X, dtype=float)
         z, u = self._point(x, xc, w)
-        self._last_u = u
         xdot = np.asarray(self.plant.f(x, z, u), dtype=float)
         y = np.asarray(self.plant.h(x, z, u), dtype=float)
         if self.controller is None:
@@ -281,7 +364,7 @@ class ClosedLoopDae:
         A, B, C, D = self.linearise(x, z, u)
         if self.controller is None:
             return A
-        active = self._active()
+        active = self._active(u)
         plant = LinearModel(A, B * active, C, D * active, state_names=self.plant.state_names,
                             input_names=self.plant.input_names,
                             output_names=self.plant.output_names)
@@ -302,11 +385,12 @@ class ClosedLoopDae:
         return d["fx"], d["fu"], d["hx"], d["hu"]
 
     def partials(self, x, z, u, need=None):
-        """Partial derivatives of f, g, h at ``(x, z, u)``: the plant's analytic ones when it has
-        them and ``jacobian == "auto"``, else forward differences."""
+        """Partial derivatives of f, g, h at ``(x, z, u)``: the plant's analytic ones when
+        ``jacobian == "analytic"``, else forward differences."""
         if self._analytic:
             y = np.asarray(self.plant.h(x, z, u), dtype=float)
-            point = Equilibrium(self.equilibrium.operating_point, x, z, u, y)
+            point = Equilibrium(self.equilibrium.operating_point, x, z, u, y,
+                                self.equilibrium.diagnostics)
             analytic = self.plant.jacobians(point)
             if analytic is not None:
                 return {key: np.asarray(value, dtype=float).reshape(self._shape(key))

@@ -39,13 +39,15 @@ class ScipyDaeParameters(StrictParameters):
         0.05, gt=0, description="largest integrator step (s); bounds how far a trial step can "
                                 "wander from the solvable region of the network equations")
     output_step: float = Field(0.01, gt=0, description="sampling step of the result (s)")
-    algebraic_tolerance: float = Field(1e-10, gt=0,
+    algebraic_tolerance: float = Field(1e-9, gt=0,
                                        description="Newton stops when max|g| is below this")
     max_newton_iterations: int = Field(25, ge=1)
-    jacobian: Literal["auto", "finite-difference", "solver"] = Field(
-        "auto", description="state Jacobian for the integrator: from the plant's analytic "
-        "partials when it has them (auto), from finite-difference partials, or estimated by "
-        "scipy itself (solver)")
+    jacobian: Literal["auto", "analytic", "finite-difference", "solver"] = Field(
+        "auto", description="partial derivatives behind the iteration matrices (Newton for "
+        "z, the integrator's Jacobian fx - fz gz^-1 gx): the plant's analytic jacobians() at "
+        "the current point (analytic; auto when the plant has them), forward differences of "
+        "f, g, h (finite-difference, auto otherwise), or, for the integrator only, scipy's "
+        "own differences of the reduced ODE (solver)")
     equilibrium_tolerance: float | None = Field(
         1e-6, gt=0, description="largest |f|, |g| and |h - y0| accepted at the start (flat-start "
         "check); null to skip the check")
@@ -114,6 +116,8 @@ class ScipyDaeSimulator(Simulator):
         options = self.parameters
         duration = _check_duration(duration)
         schedule, ignored = _schedule(events, duration)
+        # The plant bound to the equilibrium's setpoints; events are relative to it.
+        plant = plant.at(equilibrium)
         plants = _event_plants(plant, schedule)
         dae = ClosedLoopDae(plant, equilibrium, controller, options.input_limits,
                             options.algebraic_tolerance, options.max_newton_iterations,
@@ -132,7 +136,7 @@ class ScipyDaeSimulator(Simulator):
             for index, segment_end in enumerate(boundaries):
                 if index > 0:  # an event at segment_start
                     dae.set_plant(plants[index - 1])
-                    dae.w = dae.solve_algebraic(*dae.split(X))
+                    dae.restart(X)
                 if segment_end > segment_start:
                     X, t_now = self._integrate(dae, X, segment_start, segment_end, recorder,
                                                counters, last=index == len(boundaries) - 1)
@@ -150,7 +154,8 @@ class ScipyDaeSimulator(Simulator):
             "events_ignored": [e.label or e.time for e in ignored],
             "newton_solves": dae.stats.solves, "newton_iterations": dae.stats.iterations,
             "algebraic_jacobians": dae.stats.jacobians,
-            "state_jacobians": dae.stats.state_jacobians, **counters,
+            "state_jacobians": dae.stats.state_jacobians,
+            "newton_unchecked_steps": dae.stats.unchecked, **counters,
         }
         return recorder.result(plant, controller, schedule, diagnostics)
 

@@ -124,9 +124,9 @@ class ScsBackend(CvxpyBackend):
 class CvxoptParameters(StrictParameters):
     # 1e-5 rather than CVXOPT's 1e-7: at the defaults it ended with "singular KKT matrix"
     # after converging on the stand-in (DESIGN.md sec. 4); the certificate is checked anyway.
-    abstol: float = Field(1e-6, gt=0)
-    reltol: float = Field(1e-6, gt=0)
-    feastol: float = Field(1e-7, gt=0)
+    abstol: float = Field(1e-5, gt=0)
+    reltol: float = Field(1e-5, gt=0)
+    feastol: float = Field(1e-6, gt=0)
     max_iters: int = Field(100, gt=0)
     structured: bool = Field(True, description="pass LMI problems to cvxopt.solvers.sdp "
                              "directly instead of through cvxpy")
@@ -150,10 +150,12 @@ class CvxoptBackend(CvxpyBackend):
 
 
 class SdpaParameters(StrictParameters):
+    # Looser than SDPA's 1e-7 and a larger initial point than its 100: on the balanced design
+    # LMIs the defaults ended "dFEAS" (primal not converged) where these reached "pdOPT".
     maxIteration: int = Field(100, gt=0)
-    epsilonStar: float = Field(1e-7, gt=0, description="relative duality gap tolerance")
-    epsilonDash: float = Field(1e-7, gt=0, description="feasibility tolerance")
-    lambdaStar: float = Field(100.0, gt=0, description="initial point scale")
+    epsilonStar: float = Field(1e-5, gt=0, description="relative duality gap tolerance")
+    epsilonDash: float = Field(1e-5, gt=0, description="feasibility tolerance")
+    lambdaStar: float = Field(1e4, gt=0, description="initial point scale")
     # One thread by default: the machines this runs on are shared and SDPA's own threading
     # did not pay on the problem sizes of the benchmark.
     numThreads: int = Field(1, gt=0)

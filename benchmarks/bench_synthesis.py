@@ -1,0 +1,185 @@
+"""Benchmark of the dstab-lmi synthesis: construction and solve time per stage per backend.
+
+One command::
+
+    python benchmarks/bench_synthesis.py [--quick] [--sizes 10 23] [--backends sdpa cvxopt]
+                                         [--timeout 300]
+
+Cases: the Kundur design polytope (23 states, 5 operating points of the paper) when the plant
+``kundur-two-area`` is registered, and seeded synthetic polytopes (5 vertices about 2 % apart,
+poorly damped modes; ``tcscframe.synthetic``) of 10, 23, 40 and 80 states. Each (case, backend)
+runs in its own subprocess, so that its peak memory (``ru_maxrss``) is its own and a solver that
+runs away is stopped at ``--timeout`` seconds; once a backend times out at one size, larger sizes
+are skipped for it. Printed: per stage the LMI problem construction time, the backend's own
+setup time (cvxpy canonicalisation or data conversion), the solve time, the status, the
+certified margin (largest Jacobi-scaled eigenvalue of any LMI block after unscaling: negative
+means certified), the number of unknowns; per case the wall time, its ratio to the paper's
+4 800 s (MATLAB feasp, Pentium IV), the peak memory and whether the vertices meet zeta >= 0.05.
+``--quick`` runs the 10-state case with every installed backend and the 23-state case with
+``auto`` only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+
+PAPER_SECONDS = 4800.0
+SPECIFICATION = 0.05
+
+
+def kundur_models():
+    """The paper's five operating points on the Kundur design model, or ``None``.
+
+    The operating-point parameters follow the kundur plugin (``loads: {L7: {p, q}, L9: ...}``,
+    multipliers of the base case); adjust here if that plugin changes.
+    """
+    from tcscframe.registry import get_registry
+    from tcscframe.types import OperatingPoint
+
+    registry = get_registry()
+    if "kundur-two-area" not in registry.names("plant"):
+        return None
+    plant = registry.create("plant", "kundur-two-area", {})
+    lineariser = registry.create("lineariser", "analytic", {})
+    cases = {"base": (1.0, 1.0), "case-2": (1.1, 1.1), "case-3": (0.9, 0.9),
+             "case-4": (1.1, 0.9), "case-5": (0.9, 1.1)}
+    models = []
+    for name, (l7, l9) in cases.items():
+        point = OperatingPoint(name, {"loads": {"L7": {"p": l7, "q": l7},
+                                                "L9": {"p": l9, "q": l9}}})
+        models.append(lineariser.linearise(plant, plant.equilibrium(point)))
+    return models
+
+
+def run_case(case: str, backend_name: str) -> dict:
+    """Design on one case with one backend (runs inside the subprocess)."""
+    import numpy as np
+
+    from tcscframe.polytope import VertexPolytope
+    from tcscframe.registry import get_registry
+    from tcscframe.synthetic import synthetic_polytope
+    from tcscframe.types import Specification
+
+    class Polytope(VertexPolytope):
+        name = "benchmark"
+
+    if case == "kundur":
+        models = kundur_models()
+    else:
+        models = synthetic_polytope(int(case), 5, 0.02, seed=0)
+    registry = get_registry()
+    backend = registry.create_backend(backend_name)
+    synthesiser = registry.create("synthesiser", "dstab-lmi", {"diagnose": False})
+    start = time.perf_counter()
+    result = synthesiser.synthesise(Polytope(models=models), Specification(SPECIFICATION),
+                                    backend)
+    wall = time.perf_counter() - start
+    stages = []
+    for stage in result.stages:
+        margins = stage.certificate.margins if stage.certificate else {}
+        stages.append({
+            "stage": stage.name, "construction_s": stage.diagnostics["construction_time_s"],
+            "setup_s": stage.solve.setup_time_s, "solve_s": stage.solve.solve_time_s,
+            "status": stage.solve.status.value, "iterations": stage.solve.iterations,
+            "unknowns": stage.diagnostics["unknowns"],
+            "largest_block": max(stage.diagnostics["block_sizes"]),
+            "margin": max(margins.values()) if margins else float("nan"),
+            "certified": bool(stage.certificate and stage.certificate.feasible)})
+    damping = result.diagnostics.get("vertex_min_damping_ratio", {})
+    return {"case": case, "backend": backend.name, "n": models[0].n_states,
+            "status": result.status, "wall_s": wall, "stages": stages,
+            "vertex_min_damping": min(damping.values()) if damping else float("nan"),
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+
+
+def spawn(case: str, backend: str, timeout: float) -> dict:
+    command = [sys.executable, __file__, "--worker", case, backend]
+    start = time.perf_counter()
+    try:
+        completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"case": case, "backend": backend, "status": f"timeout > {timeout:.0f} s",
+                "wall_s": time.perf_counter() - start, "stages": []}
+    lines = [line for line in completed.stdout.splitlines() if line.startswith("{")]
+    if completed.returncode != 0 or not lines:
+        tail = (completed.stderr or completed.stdout).strip().splitlines()[-1:] or ["?"]
+        return {"case": case, "backend": backend, "status": f"crashed: {tail[0][:60]}",
+                "wall_s": time.perf_counter() - start, "stages": []}
+    return json.loads(lines[-1])
+
+
+def print_table(rows):
+    header = (f"{'case':>7} {'backend':>9} {'stage':>8} {'unknowns':>8} {'block':>5} "
+              f"{'build s':>8} {'setup s':>8} {'solve s':>8} {'iter':>5} {'status':>19} "
+              f"{'margin':>9} | {'wall s':>8} {'/4800 s':>8} {'peak MB':>8} {'min zeta':>8}")
+    print(header)
+    print("-" * len(header))
+    for row in rows:
+        tail = (f"| {row['wall_s']:8.2f} {row['wall_s'] / PAPER_SECONDS:8.2e} "
+                f"{row.get('peak_rss_mb', float('nan')):8.0f} "
+                f"{row.get('vertex_min_damping', float('nan')):8.4f}")
+        if not row["stages"]:
+            print(f"{row['case']:>7} {row['backend']:>9} {'-':>8} {'':>8} {'':>5} {'':>8} "
+                  f"{'':>8} {'':>8} {'':>5} {row['status'][:19]:>19} {'':>9} {tail}")
+        for k, stage in enumerate(row["stages"]):
+            print(f"{row['case']:>7} {row['backend']:>9} {stage['stage']:>8} "
+                  f"{stage['unknowns']:8d} {stage['largest_block']:5d} "
+                  f"{stage['construction_s']:8.3f} {stage['setup_s']:8.3f} "
+                  f"{stage['solve_s']:8.2f} {str(stage['iterations']):>5} "
+                  f"{stage['status'][:19]:>19} {stage['margin']:9.2e} "
+                  + (tail if k == len(row["stages"]) - 1 else "|"))
+        if row["stages"]:
+            print(f"{'':>7} {'':>9} design status: {row['status']}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--sizes", nargs="*", type=int, default=None)
+    parser.add_argument("--backends", nargs="*", default=None)
+    parser.add_argument("--timeout", type=float, default=300.0)
+    parser.add_argument("--worker", nargs=2, metavar=("CASE", "BACKEND"))
+    args = parser.parse_args(argv)
+    if args.worker:
+        print(json.dumps(run_case(*args.worker)))
+        return 0
+
+    from tcscframe.registry import get_registry
+
+    registry = get_registry()
+    installed = [e.name for e in registry.entries["solver backend"].values() if e.available]
+    auto = registry.create_backend("auto").name
+    if args.quick:
+        plan = [("10", b) for b in sorted(installed)] + [("23", "auto")]
+    else:
+        sizes = args.sizes or [10, 23, 40, 80]
+        backends = args.backends or [auto] + sorted(b for b in installed if b != auto)
+        plan = ([("kundur", b) for b in backends] if "kundur-two-area" in
+                registry.names("plant") else [])
+        plan += [(str(n), b) for b in backends for n in sizes]
+    print(f"backends installed: {', '.join(sorted(installed))}; auto = {auto}; "
+          f"specification zeta >= {SPECIFICATION}; 5 vertices; timeout {args.timeout:.0f} s")
+    rows, given_up = [], set()
+    for case, backend in plan:
+        if backend in given_up and case != "kundur":
+            rows.append({"case": case, "backend": backend, "status": "skipped (smaller n "
+                         "timed out)", "wall_s": float("nan"), "stages": []})
+            continue
+        row = spawn(case, backend, args.timeout)
+        if row["status"].startswith("timeout"):
+            given_up.add(backend)
+        rows.append(row)
+        print(f"  done {case} / {backend}: {row['status']} in {row['wall_s']:.1f} s",
+              flush=True)
+    print()
+    print_table(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

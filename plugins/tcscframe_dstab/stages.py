@@ -1,0 +1,334 @@
+"""The two stages of the polytopic D-stability design, as replaceable building blocks.
+
+Stage 1 (:func:`state_feedback_stage`) finds ``Cc`` from the sector LMI on ``A_i Y + B_i L``;
+stage 2 (:func:`controller_dynamics_stage`) finds ``Ac, Bc`` with ``Cc`` fixed, with the
+closed-loop Lyapunov matrix block diagonal in the coordinates ``(x, e = xc - x)``. Both work on a
+:class:`ScaledPolytope` (one common balancing of every vertex), return a :class:`StageOutcome`
+whose certificate was checked by eigenvalues in the original coordinates, and never return a
+gain that is not certified. Another synthesiser can recombine them (reorder, alternate, or
+replace one stage).
+
+The derivation is in ``docs/lmi-synthesis.md``. References: Chilali & Gahinet, IEEE TAC 1996;
+Ramos, Alberto & Bretas, IEEE Trans. Power Systems 2004; Kuiava, Ramos & Bretas, IEEE PES GM
+2007 (eqs. (22)-(35)).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from tcscframe.lmi import (CERTIFICATE_TOLERANCE, LmiProblem, PolytopeScaling, bmat,
+                           certified, condition_number, disk_block, region_blocks,
+                           region_certificate_margins, scalar_times, scale_models, solve_lmi)
+from tcscframe.types import (Certificate, LinearModel, SolveReport, SolverStatus,
+                             Specification, StageReport)
+
+
+@dataclass(frozen=True)
+class ScaledPolytope:
+    """The vertices, their scaled matrices ``(A_s, B_s, C_s)`` and the scaling that undoes it."""
+
+    models: tuple[LinearModel, ...]
+    scaling: PolytopeScaling
+    matrices: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
+
+    @classmethod
+    def from_models(cls, models: Sequence[LinearModel], balance: bool = True):
+        models = tuple(models)
+        if balance:
+            scaling, matrices = scale_models(models)
+        else:
+            first = models[0]
+            scaling = PolytopeScaling(np.ones(first.n_states), 1.0, np.ones(first.n_inputs),
+                                      np.ones(first.n_outputs))
+            matrices = [scaling.model(m.A, m.B, m.C) for m in models]
+        return cls(models, scaling, tuple(matrices))
+
+    @property
+    def sizes(self):
+        first = self.models[0]
+        return first.n_states, first.n_inputs, first.n_outputs
+
+
+@dataclass(frozen=True)
+class StageOptions:
+    """Numerical choices shared by the stages.
+
+    Parameters
+    ----------
+    margin : float
+        Strictness: every region block ``<= -margin I`` in scaled coordinates, where the
+        Lyapunov matrices are normalised by ``>= I``.
+    objective : str
+        ``"trace"`` (minimise the trace of the Lyapunov matrices: keeps them bounded),
+        ``"feasibility"`` (no objective; Lyapunov matrices bounded by ``lyapunov_bound``) or
+        ``"bounded-gains"`` (trace plus ``gain_weight`` times a bound on the gain unknowns).
+    gain_weight : float
+    lyapunov_bound : float
+    diagnose : bool
+        On failure, solve the best-margin problem to say how far from feasible the stage was.
+    verbose : bool
+    """
+
+    margin: float = 1e-3
+    objective: str = "bounded-gains"
+    gain_weight: float = 1e-2
+    lyapunov_bound: float = 1e3
+    diagnose: bool = True
+    verbose: bool = False
+
+
+@dataclass(frozen=True)
+class StageOutcome:
+    """A stage's report plus, when certified, its results in scaled and original coordinates."""
+
+    report: StageReport
+    ok: bool
+    scaled: Mapping[str, np.ndarray] = field(default_factory=dict)
+    original: Mapping[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        """``"feasible"``, ``"infeasible"``, ``"inaccurate"`` or ``"error"``."""
+        if self.ok:
+            return "feasible"
+        status = self.report.solve.status
+        if status in (SolverStatus.INFEASIBLE, SolverStatus.INFEASIBLE_INACCURATE):
+            return "infeasible"
+        if status.solved:
+            return "inaccurate"
+        return "error"
+
+
+def _scaled_region(region: Specification, scaling: PolytopeScaling):
+    return (region.min_damping_ratio, scaling.rate(region.min_decay_rate),
+            scaling.rate(region.max_pole_magnitude))
+
+
+def _add_objective(problem, lyapunov_terms, gain_terms, options: StageOptions):
+    """Objective and bounds per :class:`StageOptions`."""
+    if options.objective not in ("trace", "feasibility", "bounded-gains"):
+        raise ValueError(f"unknown objective {options.objective!r}")
+    if options.objective == "feasibility":
+        for name, term in lyapunov_terms.items():
+            problem.require_negative(f"{name}<=bound", term - options.lyapunov_bound *
+                                     np.eye(term.shape[0]), kind="bound")
+        for name, term in gain_terms.items():
+            rows, cols = term.shape
+            bound = options.lyapunov_bound
+            problem.require_positive(f"|{name}|<=bound", bmat(
+                [[bound * np.eye(rows), term], [term.T, bound * np.eye(cols)]]), kind="bound")
+        return
+    terms = list(lyapunov_terms.values())
+    objective = terms[0].trace()
+    for term in terms[1:]:
+        objective = objective + term.trace()
+    if options.objective == "bounded-gains":
+        bound = problem.scalar("gain-bound")
+        for name, term in gain_terms.items():
+            rows, cols = term.shape
+            problem.require_positive(f"|{name}|<=gain-bound", bmat(
+                [[scalar_times(bound, np.eye(rows)), term], [term.T, scalar_times(bound, np.eye(cols))]]),
+                kind="bound")
+        objective = objective + bound * options.gain_weight
+    problem.minimise(objective)
+
+
+def run_stage(name: str, problem: LmiProblem, backend, check: Callable, options: StageOptions,
+              construction_time: float, region: Specification) -> StageOutcome:
+    """Solve ``problem``; ``check(values) -> (margins, condition_numbers, lyapunov, original,
+    message)`` verifies the point in original coordinates. Failure is reported with the
+    solver's status and message, the worst margin and (``options.diagnose``) the best margin
+    reached."""
+    start = time.perf_counter()
+    solution = solve_lmi(problem, backend, verbose=options.verbose)
+    diagnostics = {"construction_time_s": construction_time, **problem.size_summary()}
+    margins, conditions, lyapunov, original, message = {}, {}, {}, {}, ""
+    if solution.x is not None:
+        margins, conditions, lyapunov, original, message = check(solution.values)
+        worst = max(solution.solver_margins.items(), key=lambda kv: kv[1])
+        diagnostics["solver_worst_block"] = {"name": worst[0], "max_eigenvalue": worst[1]}
+    ok = solution.x is not None and solution.report.status.solved and certified(margins)
+    if not ok:
+        message = _failure_message(name, solution.report, margins, message)
+        if options.diagnose:
+            best = best_margin(problem, backend, options)
+            diagnostics["best_margin"] = best
+            message += f"; best margin reached {best:.3g} (scaled, > 0 means infeasible)" \
+                if best is not None else "; best-margin problem not solved either"
+    certificate = Certificate(ok, f"{name}: quadratic-d-stability",
+                              region, margins, conditions, lyapunov,
+                              solution.report, message or "certified")
+    wall = time.perf_counter() - start + construction_time
+    report = StageReport(name, solution.report, certificate, wall, diagnostics)
+    return StageOutcome(report, ok, dict(solution.values) if ok else {},
+                        original if ok else {})
+
+
+def _failure_message(name, report: SolveReport, margins, extra):
+    parts = [f"{name} failed: solver {report.backend} status {report.status.value}"]
+    if report.message:
+        parts.append(f"({report.message})")
+    if margins:
+        worst = max(margins.items(), key=lambda kv: kv[1])
+        parts.append(f"; worst certificate block {worst[0]} has relative margin "
+                     f"{worst[1]:.3g} (needs < {CERTIFICATE_TOLERANCE:g})")
+    if extra:
+        parts.append(f"; {extra}")
+    return " ".join(parts)
+
+
+def best_margin(problem: LmiProblem, backend, options: StageOptions) -> float | None:
+    """Optimal ``t`` of :meth:`LmiProblem.with_slack` (``None`` when that fails too)."""
+    relaxed, slack = problem.with_slack(bound=min(options.lyapunov_bound, 1e4))
+    solution = solve_lmi(relaxed, backend)
+    if solution.x is None:
+        return None
+    return float(slack.value(solution.x)[0, 0])
+
+
+# --------------------------------------------------------------------------------------------
+# Stage 1: state feedback
+# --------------------------------------------------------------------------------------------
+def state_feedback_stage(polytope: ScaledPolytope, region: Specification, backend,
+                         options: StageOptions = StageOptions(),
+                         name: str = "stage-1") -> StageOutcome:
+    """Find ``Cc = L Y^-1`` placing every ``A_i + B_i Cc`` in ``region`` with one ``Y``.
+
+    LMIs (scaled coordinates): ``Y >= I``; for every vertex the region blocks of
+    ``N_i = A_i Y + B_i L`` (paper eq. (23)) ``<= -margin I``.
+
+    Returns
+    -------
+    StageOutcome
+        ``original["Cc"]`` and ``scaled["Cc"]`` when certified.
+    """
+    start = time.perf_counter()
+    n, m, _q = polytope.sizes
+    zeta, alpha, radius = _scaled_region(region, polytope.scaling)
+    problem = LmiProblem(name)
+    Y = problem.symmetric("Y", n)
+    L = problem.matrix("L", m, n)
+    for model, (A, B, _C) in zip(polytope.models, polytope.matrices):
+        N = A @ Y + B @ L
+        for block_name, block in region_blocks(N, Y, zeta, alpha, radius,
+                                               prefix=f"{model.name}:").items():
+            problem.require_negative(block_name, block, options.margin)
+    problem.require_positive("Y>=I", Y, 1.0)
+    _add_objective(problem, {"Y": Y}, {"L": L}, options)
+    construction = time.perf_counter() - start
+
+    def check(values):
+        T, scaling = polytope.scaling.state, polytope.scaling
+        Y_s, L_s = values["Y"], values["L"]
+        Cc_s = np.linalg.solve(Y_s.T, L_s.T).T
+        Cc = scaling.controller(np.zeros((n, n)), np.zeros((n, _q)), Cc_s)[2]
+        Y_o = Y_s * T[:, None] * T[None, :]
+        closed = {model.name: model.A + model.B @ Cc for model in polytope.models}
+        margins = region_certificate_margins(closed, Y_o, region, form="X")
+        conditions = {"Y": condition_number(Y_o), "Y (scaled)": condition_number(Y_s)}
+        values["Cc"] = Cc_s
+        return margins, conditions, {"Y": Y_o}, {"Cc": Cc}, ""
+
+    return run_stage(name, problem, backend, check, options, construction, region)
+
+
+# --------------------------------------------------------------------------------------------
+# Stage 2: controller dynamics with Cc fixed
+# --------------------------------------------------------------------------------------------
+def controller_dynamics_stage(polytope: ScaledPolytope, gain_scaled: np.ndarray,
+                              region: Specification, backend,
+                              options: StageOptions = StageOptions(), *,
+                              controller_max_pole_magnitude: float | None = None,
+                              fixed_state_lyapunov: np.ndarray | None = None,
+                              name: str = "stage-2") -> StageOutcome:
+    """Find ``Ac, Bc`` with ``Cc`` (scaled, ``gain_scaled``) fixed.
+
+    In the coordinates ``(x, e = xc - x)`` the closed loop is
+    ``[[A + B Cc, B Cc], [Bc C + Ac - A - B Cc, Ac - B Cc]]``; with the Lyapunov matrix
+    ``diag(P, W)`` (dual form ``N = P_cl A_cl``) and ``G = W Ac``, ``H = W Bc``::
+
+        N_i = [[P (A_i + B_i Cc),                 P B_i Cc    ],
+               [H C_i + G - W (A_i + B_i Cc),     G - W B_i Cc]]
+
+    is linear in ``(P, W, G, H)``. This is the paper's stage with ``X = P + W``,
+    ``U = -W`` (docs/lmi-synthesis.md). Recovery: ``Ac = W^-1 G``, ``Bc = W^-1 H``.
+
+    Parameters
+    ----------
+    controller_max_pole_magnitude : float, optional
+        Disk ``|eig(Ac)| <= r`` (rad/s) on the controller's own poles, through
+        ``[[-r W, G], [G^T, -r W]] <= 0``: keeps the controller implementable.
+    fixed_state_lyapunov : ndarray, optional
+        If given (scaled coordinates), ``P = tau * P0`` with one scalar ``tau`` instead of a
+        free ``P``: fewer unknowns, more conservative (``P0 = Y^-1`` of stage 1 fits).
+    """
+    start = time.perf_counter()
+    n, m, q = polytope.sizes
+    zeta, alpha, radius = _scaled_region(region, polytope.scaling)
+    Cc = np.asarray(gain_scaled, float)
+    problem = LmiProblem(name)
+    if fixed_state_lyapunov is None:
+        P = problem.symmetric("P", n)
+    else:
+        P0 = 0.5 * (fixed_state_lyapunov + fixed_state_lyapunov.T)
+        P0 = P0 / np.linalg.eigvalsh(P0)[0]
+        tau = problem.scalar("tau")
+        P = scalar_times(tau, P0)
+    W = problem.symmetric("W", n)
+    G = problem.matrix("G", n, n)
+    H = problem.matrix("H", n, q)
+    lyapunov = bmat([[P, None], [None, W]])
+    for model, (A, B, C) in zip(polytope.models, polytope.matrices):
+        A_sf, BK = A + B @ Cc, B @ Cc
+        N = bmat([[P @ A_sf, P @ BK], [H @ C + G - W @ A_sf, G - W @ BK]])
+        for block_name, block in region_blocks(N, lyapunov, zeta, alpha, radius,
+                                               prefix=f"{model.name}:").items():
+            problem.require_negative(block_name, block, options.margin)
+    controller_radius = polytope.scaling.rate(controller_max_pole_magnitude)
+    if controller_radius is not None:
+        problem.require_negative("controller:disk", disk_block(G, W, controller_radius),
+                                 options.margin)
+    problem.require_positive("P>=I", P, 1.0)
+    problem.require_positive("W>=I", W, 1.0)
+    _add_objective(problem, {"P": P, "W": W}, {"G": G, "H": H}, options)
+    construction = time.perf_counter() - start
+
+    def check(values):
+        scaling, T = polytope.scaling, polytope.scaling.state
+        P_s = values["P"] if "P" in values else float(values["tau"][0, 0]) * P0
+        W_s = values["W"]
+        Ac_s = np.linalg.solve(W_s, values["G"])
+        Bc_s = np.linalg.solve(W_s, values["H"])
+        Ac, Bc, Cc_o = scaling.controller(Ac_s, Bc_s, Cc)
+        P_o = P_s / T[:, None] / T[None, :]
+        W_o = W_s / T[:, None] / T[None, :]
+        identity, zeros = np.eye(n), np.zeros((n, n))
+        to_error = np.block([[identity, zeros], [identity, identity]])  # [x; xc] = Te [x; e]
+        from_error = np.block([[identity, zeros], [-identity, identity]])
+        closed = {}
+        for model in polytope.models:
+            A_cl = np.block([[model.A, model.B @ Cc_o], [Bc @ model.C, Ac]])
+            closed[model.name] = from_error @ A_cl @ to_error
+        lyapunov_o = np.block([[P_o, zeros], [zeros, W_o]])
+        margins = region_certificate_margins(closed, lyapunov_o, region, form="P")
+        if controller_max_pole_magnitude is not None:
+            disk = region_certificate_margins(
+                {"controller": Ac}, W_o, Specification(0.0, None, controller_max_pole_magnitude),
+                form="P")
+            margins["controller:disk"] = disk["controller:disk"]
+            margins["W>0"] = disk["lyapunov>0"]
+        P_cl = from_error.T @ lyapunov_o @ from_error
+        conditions = {"P": condition_number(P_o), "W": condition_number(W_o),
+                      "P_cl": condition_number(P_cl), "W (scaled)": condition_number(W_s)}
+        values.update({"Ac": Ac_s, "Bc": Bc_s, "P": P_s})
+        return margins, conditions, {"P": P_o, "W": W_o, "P_cl": P_cl}, \
+            {"Ac": Ac, "Bc": Bc, "Cc": Cc_o}, ""
+
+    return run_stage(name, problem, backend, check, options, construction, region)
+
+

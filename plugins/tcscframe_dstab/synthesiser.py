@@ -1,0 +1,171 @@
+"""The ``dstab-lmi`` synthesiser: full-order dynamic output feedback placing the poles of every
+model of a polytope in an LMI region, with one Lyapunov matrix (quadratic D-stability).
+
+Kuiava, Ramos & Bretas, "Robust design of a TCSC supplementary controller to damp inter-area
+oscillations", IEEE PES General Meeting 2007, sec. IV; Chilali & Gahinet, IEEE TAC 1996.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from tcscframe.errors import ModelError
+from tcscframe.interfaces import StrictParameters, Synthesiser
+from tcscframe.types import DesignResult, LinearModel, Specification
+
+from .stages import (ScaledPolytope, StageOptions, controller_dynamics_stage,
+                     state_feedback_stage)
+
+
+class DStabilityParameters(StrictParameters):
+    """Options of ``dstab-lmi`` (YAML ``synthesiser: {name: dstab-lmi, parameters: ...}``)."""
+
+    stage1_min_damping_ratio: float | None = Field(
+        None, ge=0, lt=1, description="damping ratio aimed at by stage 1; default zeta_0 + "
+        "stage1_damping_boost (stage 1 must aim above the target to leave stage 2 room)")
+    stage1_damping_boost: float = Field(0.05, ge=0, lt=1)
+    margin: float = Field(1e-3, gt=0, description="strictness of every region LMI (scaled)")
+    balance: bool = Field(True, description="common diagonal balancing and time scaling")
+    # bounded-gains by default: with trace alone the optimal face is not a point (the gain L
+    # is free along it) and solvers returned different gains; SDPA's high-gain one made
+    # stage 2 infeasible where CVXOPT's lower one did not. The gain bound breaks the tie.
+    objective: Literal["trace", "feasibility", "bounded-gains"] = "bounded-gains"
+    gain_weight: float = Field(1e-2, gt=0, description="weight of the gain bound "
+                               "(objective bounded-gains)")
+    controller_max_pole_magnitude: float | None = Field(
+        None, gt=0, description="disk |eig(Ac)| <= r, rad/s, on the controller's own poles; "
+        "default pole_bound_factor times the fastest plant pole")
+    pole_bound_factor: float | None = Field(
+        10.0, gt=0, description="default disks, as a multiple of the fastest vertex pole: on "
+        "the stage-1 closed loop (unless the specification has a disk) and on the controller's"
+        " poles. They keep the unknowns bounded (without them high-gain directions make the "
+        "optimum drift to infinity and interior-point solvers diverge) and the controller "
+        "implementable. None switches them off")
+    stage2_state_lyapunov: Literal["free", "from-stage-1"] = Field(
+        "free", description="free P in stage 2, or P = tau * Y^-1 from stage 1 (fewer "
+        "unknowns, more conservative)")
+    diagnose: bool = Field(True, description="on failure, solve the best-margin problem")
+    verbose: bool = False
+
+
+def _fastest_pole(models) -> float:
+    """Largest eigenvalue magnitude over the vertices (rad/s), at least 1e-6."""
+    return max(1e-6, max(float(np.max(np.abs(m.poles()))) for m in models))
+
+
+def _check_models(models):
+    if not models:
+        raise ModelError("the uncertainty set has no vertices")
+    first = models[0]
+    if first.n_states == 0 or first.n_inputs == 0 or first.n_outputs == 0:
+        raise ModelError(f"dstab-lmi needs states, inputs and outputs; vertex {first.name!r} "
+                         f"has {first.n_states}, {first.n_inputs}, {first.n_outputs}")
+    for model in models:
+        if np.any(model.D != 0):
+            raise ModelError(f"vertex {model.name!r} has a direct feedthrough D != 0; "
+                             "dstab-lmi needs strictly proper plants")
+    names = [m.name for m in models]
+    if len(set(names)) != len(names):
+        raise ModelError(f"vertex names must be distinct, got {names}")
+
+
+class DStabilityLmi(Synthesiser):
+    """Two-stage polytopic D-stability LMI design (state feedback, then controller dynamics).
+
+    Stage 1 finds ``Cc`` with the sector LMI on ``A_i Y + B_i L`` at a damping ratio above the
+    target; stage 2 finds ``Ac, Bc`` with ``Cc`` fixed and a common closed-loop Lyapunov matrix.
+    A stage that fails stops the design: no controller, a status and a message naming the stage,
+    the solver's status and residuals and the best margin reached.
+    """
+
+    name = "dstab-lmi"
+    Parameters = DStabilityParameters
+    summary = "polytopic D-stability LMI output feedback (Kuiava, Ramos & Bretas 2007)"
+
+    def options(self) -> StageOptions:
+        p = self.parameters
+        return StageOptions(margin=p.margin, objective=p.objective, gain_weight=p.gain_weight,
+                            diagnose=p.diagnose, verbose=p.verbose)
+
+    def stage1_region(self, specification: Specification, models) -> Specification:
+        p = self.parameters
+        zeta = p.stage1_min_damping_ratio
+        if zeta is None:
+            zeta = min(specification.min_damping_ratio + p.stage1_damping_boost, 0.99)
+        radius = specification.max_pole_magnitude
+        if radius is None and p.pole_bound_factor is not None:
+            radius = p.pole_bound_factor * _fastest_pole(models)
+        return Specification(zeta, specification.min_decay_rate, radius)
+
+    def controller_pole_bound(self, models) -> float | None:
+        p = self.parameters
+        if p.controller_max_pole_magnitude is not None:
+            return p.controller_max_pole_magnitude
+        if p.pole_bound_factor is not None:
+            return p.pole_bound_factor * _fastest_pole(models)
+        return None
+
+    def synthesise(self, uncertainty, specification: Specification, backend) -> DesignResult:
+        start = time.perf_counter()
+        models = tuple(uncertainty.vertices())
+        _check_models(models)
+        polytope = ScaledPolytope.from_models(models, balance=self.parameters.balance)
+        options = self.options()
+        diagnostics = {"backend": getattr(backend, "name", type(backend).__name__),
+                       "n_states": models[0].n_states, "n_vertices": len(models),
+                       "time_scale_rad_s": polytope.scaling.frequency}
+
+        first = state_feedback_stage(polytope, self.stage1_region(specification, models),
+                                     backend, options)
+        if not first.ok:
+            return self._failed(specification, first, (first.report,), diagnostics, start)
+        fixed = None
+        if self.parameters.stage2_state_lyapunov == "from-stage-1":
+            fixed = np.linalg.inv(first.scaled["Y"])
+        second = controller_dynamics_stage(
+            polytope, first.scaled["Cc"], specification, backend, options,
+            controller_max_pole_magnitude=self.controller_pole_bound(models),
+            fixed_state_lyapunov=fixed)
+        stages = (first.report, second.report)
+        if not second.ok:
+            return self._failed(specification, second, stages, diagnostics, start)
+
+        plant = models[0]
+        result = second.original
+        controller = LinearModel(
+            result["Ac"], result["Bc"], result["Cc"], np.zeros((plant.n_inputs,
+                                                                plant.n_outputs)),
+            state_names=tuple(f"xc{k}" for k in range(plant.n_states)),
+            input_names=plant.output_names, output_names=plant.input_names,
+            name=self.name, metadata={"synthesiser": self.name,
+                                      "backend": diagnostics["backend"],
+                                      "min_damping_ratio": specification.min_damping_ratio})
+        diagnostics.update(self._vertex_check(models, controller, specification))
+        diagnostics["wall_time_s"] = time.perf_counter() - start
+        return DesignResult(self.name, specification, controller, second.report.certificate,
+                            stages, "feasible", "both stages certified", diagnostics)
+
+    def _failed(self, specification, outcome, stages, diagnostics, start):
+        diagnostics["wall_time_s"] = time.perf_counter() - start
+        diagnostics["failed_stage"] = outcome.report.name
+        return DesignResult(self.name, specification, None, outcome.report.certificate, stages,
+                            outcome.status, outcome.report.certificate.message, diagnostics)
+
+    @staticmethod
+    def _vertex_check(models, controller, specification):
+        """Closed-loop eigenvalues of every vertex, as a second, independent check."""
+        from tcscframe.loops import closed_loop
+        from tcscframe.types import damping_ratio
+
+        damping = {}
+        inside = True
+        for model in models:
+            eigenvalues = np.linalg.eigvals(closed_loop(model, controller).A)
+            damping[model.name] = float(np.min(damping_ratio(eigenvalues)))
+            inside = inside and specification.contains(eigenvalues)
+        return {"vertex_min_damping_ratio": damping, "vertices_in_region": inside,
+                "controller_poles_max_magnitude": float(np.max(np.abs(controller.poles())))}

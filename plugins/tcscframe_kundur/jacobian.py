@@ -1,0 +1,167 @@
+"""Analytic Jacobians of the Kundur plant's f, g, h (derived by hand from the equations in
+:mod:`tcscframe_kundur.machine` and :mod:`tcscframe_kundur.plant`).
+
+Written out rather than obtained by automatic differentiation because the project depends on
+numpy/scipy only; the derivation is checked against central differences of f, g, h in
+``tests/test_linearisers.py``. TCSC limits are not differentiated (a linear model is taken
+inside the limits).
+
+The network part uses rectangular voltages ``V = e + j f``: for a complex-linear map ``I = Y V``,
+``dI/de = Y`` and ``dI/df = j Y``, so the real block is ``[[Re Y, -Im Y], [Im Y, Re Y]]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import data
+from .machine import flux_jacobian, park
+from .plant import OMEGA_S
+
+
+def _derivative_columns(complex_derivative):
+    """(d Re, d Im) of a complex quantity as a real 2-vector."""
+    return np.array([complex_derivative.real, complex_derivative.imag])
+
+
+def _load_current_partials(plant, voltage):
+    """For each load: 2x2 real Jacobian of its current (Re, Im) w.r.t. (Re V, Im V)."""
+    cz, ci, cp = plant.load_coefficients()
+    v = voltage[plant.load_bus]
+    mag = np.abs(v)
+    blocks = []
+    for k in range(len(v)):
+        parts = []
+        for dv, dmag in ((1.0, v[k].real / mag[k]), (1j, v[k].imag / mag[k])):
+            # d(V/|V|) = dV/|V| - V d|V|/|V|^2 ; d(V/|V|^2) = dV/|V|^2 - 2 V d|V|/|V|^3
+            d_current = (cz[k] * dv + ci[k] * (dv / mag[k] - v[k] * dmag / mag[k] ** 2)
+                         + cp[k] * (dv / mag[k] ** 2 - 2 * v[k] * dmag / mag[k] ** 3))
+            parts.append(_derivative_columns(d_current))
+        blocks.append(np.column_stack(parts))
+    return blocks
+
+
+def _tie_line_partials(plant, voltage, x_tcsc):
+    """dPtie/d(Re Vi, Im Vi, Re Vk, Im Vk) and dPtie/dX for the branch through the TCSC."""
+    net = plant.network
+    vi, vk = voltage[net.tcsc_from], voltage[net.tcsc_to]
+    y = net.tcsc_branch_admittance(x_tcsc)
+    current = y * (vi - vk)
+    w = vi * np.conj(y)
+    d_voltage = np.array([current.real + w.real, current.imag + w.imag, -w.real, -w.imag])
+    d_x = float((vi * np.conj(1j * y ** 2 * (vi - vk))).real)
+    return d_voltage, d_x
+
+
+def _machine_blocks(plant, s, blocks):
+    """Swing, flux, exciter and stator rows of machine j, and its current injection."""
+    p, sp, m = plant.parameters, plant.setpoints, plant.parameters.machine
+    fx, fz, gx, gz = blocks["fx"], blocks["fz"], blocks["gx"], blocks["gz"]
+    ix = plant.index
+    flux_states, flux_currents, flux_field = flux_jacobian(m, plant.coefficients)
+    scale = m.rating_mva / data.SYSTEM_BASE_MVA
+    gap = m.xq_subtransient - m.xd_subtransient
+    for j, bus in enumerate(plant.machine_bus):
+        delta, omega, i_d, i_q = s["delta"][j], s["omega"][j], s["Id"][j], s["Iq"][j]
+        sin, cos = np.sin(delta), np.cos(delta)
+        v_d, v_q = park(delta, s["V"][bus])
+        row_w, i_col, col_d = ix["omega"][j], 2 * j, ix["delta"][j]
+        v_col = plant.bus_column[bus]
+        if plant.has_delta[j]:
+            fx[col_d, row_w] = OMEGA_S
+            if plant.reference_index is not None:
+                fx[col_d, ix["omega"][plant.reference_index]] -= OMEGA_S
+        two_h = 2 * plant.inertia[j]
+        d_tm = -sp.mechanical[j] / omega ** 2 if p.mechanical_input == "power" else 0.0
+        fx[row_w, row_w] = (d_tm - m.damping) / two_h
+        fx[row_w, ix["Ed_st"][j]] = -i_d / two_h
+        fx[row_w, ix["Eq_st"][j]] = -i_q / two_h
+        fz[row_w, i_col] = -(s["Ed_st"][j] + gap * i_q) / two_h
+        fz[row_w, i_col + 1] = -(s["Eq_st"][j] + gap * i_d) / two_h
+        rows = [ix[name][j] for name in ("Eq_t", "Ed_t", "Eq_st", "Ed_st")]
+        fx[np.ix_(rows, rows)] = flux_states
+        fz[np.ix_(rows, [i_col, i_col + 1])] = flux_currents
+        if p.field_voltage == "exciter":
+            row_e, te = ix["Efd"][j], plant.exciter_time_constant[j]
+            fx[rows, row_e] = flux_field
+            fx[row_e, row_e] = -1.0 / te
+            if v_col >= 0:
+                gain = -plant.exciter_gain[j] / te / abs(s["V"][bus])
+                fz[row_e, v_col] = gain * s["V"][bus].real
+                fz[row_e, v_col + 1] = gain * s["V"][bus].imag
+        # stator equations: rows i_col (d axis) and i_col + 1 (q axis) of g
+        gz[i_col, i_col], gz[i_col, i_col + 1] = -m.ra, m.xq_subtransient
+        gz[i_col + 1, i_col], gz[i_col + 1, i_col + 1] = -m.xd_subtransient, -m.ra
+        gx[i_col, ix["Ed_st"][j]] = 1.0
+        gx[i_col + 1, ix["Eq_st"][j]] = 1.0
+        if plant.has_delta[j]:
+            gx[i_col, col_d], gx[i_col + 1, col_d] = -v_q, v_d
+        if v_col >= 0:
+            gz[i_col, v_col], gz[i_col, v_col + 1] = -sin, cos
+            gz[i_col + 1, v_col], gz[i_col + 1, v_col + 1] = -cos, -sin
+            # the machine's current injection into its bus's current balance
+            gz[v_col, i_col], gz[v_col, i_col + 1] = scale * sin, scale * cos
+            gz[v_col + 1, i_col], gz[v_col + 1, i_col + 1] = -scale * cos, scale * sin
+            if plant.has_delta[j]:
+                gx[v_col, col_d] = scale * (i_d * cos - i_q * sin)
+                gx[v_col + 1, col_d] = scale * (i_d * sin + i_q * cos)
+
+
+def _network_blocks(plant, s, blocks):
+    """-Y V and the loads on the free buses' current balances; the TCSC's effect on them."""
+    gx, gz = blocks["gx"], blocks["gz"]
+    voltage, x_tcsc, net = s["V"], s["X_eff"], plant.network
+    ybus = net.admittance_matrix(x_tcsc).toarray()
+    cols = plant.bus_column[plant.free_buses]
+    y_free = ybus[np.ix_(plant.free_buses, plant.free_buses)]
+    gz[np.ix_(cols, cols)] -= y_free.real
+    gz[np.ix_(cols, cols + 1)] += y_free.imag
+    gz[np.ix_(cols + 1, cols)] -= y_free.imag
+    gz[np.ix_(cols + 1, cols + 1)] -= y_free.real
+    for bus, block in zip(plant.load_bus, _load_current_partials(plant, voltage)):
+        c = plant.bus_column[bus]
+        gz[c:c + 2, c:c + 2] -= block
+    y = net.tcsc_branch_admittance(x_tcsc)
+    d_branch = 1j * y ** 2 * (voltage[net.tcsc_from] - voltage[net.tcsc_to])
+    for bus, sign in ((net.tcsc_from, 1.0), (net.tcsc_to, -1.0)):
+        c = plant.bus_column[bus]
+        if c >= 0:
+            gx[c:c + 2, plant.ix_tcsc] -= sign * _derivative_columns(d_branch)
+
+
+def _tcsc_and_output_blocks(plant, s, blocks):
+    """TCSC lag, washout and the outputs (all functions of Ptie)."""
+    p, net = plant.parameters, plant.network
+    fx, fz, fu = blocks["fx"], blocks["fz"], blocks["fu"]
+    fx[plant.ix_tcsc, plant.ix_tcsc] = -1.0 / p.tcsc_time_constant
+    fu[plant.ix_tcsc, :] = 1.0 / p.tcsc_time_constant  # Xref and Xsup both enter the sum
+    d_tie_v, d_tie_x = _tie_line_partials(plant, s["V"], s["X_eff"])
+    tie_z = np.zeros(len(plant.algebraic_names))
+    for bus, values in ((net.tcsc_from, d_tie_v[:2]), (net.tcsc_to, d_tie_v[2:])):
+        c = plant.bus_column[bus]
+        if c >= 0:
+            tie_z[c:c + 2] += values
+    tie_x = np.zeros(len(plant.state_names))
+    tie_x[plant.ix_tcsc] = d_tie_x
+    if plant.ix_washout is not None:
+        tw = p.washout_time_constant
+        fx[plant.ix_washout] += tie_x / tw
+        fx[plant.ix_washout, plant.ix_washout] -= 1.0 / tw
+        fz[plant.ix_washout] = tie_z / tw
+    for r, name in enumerate(plant.output_names):
+        blocks["hx"][r], blocks["hz"][r] = tie_x, tie_z
+        if name == "Ptie_washout":
+            blocks["hx"][r, plant.ix_washout] -= 1.0
+
+
+def analytic_jacobians(plant, x, z, u) -> dict:
+    """``{"fx", "fz", "fu", "gx", "gz", "gu", "hx", "hz", "hu"}`` of a bound plant at (x, z, u)."""
+    sizes = {"f": len(plant.state_names), "g": len(plant.algebraic_names),
+             "h": len(plant.output_names), "x": len(plant.state_names),
+             "z": len(plant.algebraic_names), "u": len(plant.input_names)}
+    blocks = {a + b: np.zeros((sizes[a], sizes[b])) for a in "fgh" for b in "xzu"}
+    s = plant.unpack(x, z, u)
+    _machine_blocks(plant, s, blocks)
+    _network_blocks(plant, s, blocks)
+    _tcsc_and_output_blocks(plant, s, blocks)
+    return blocks

@@ -1,0 +1,128 @@
+"""Setpoints of an operating point and the initialisation of every state from a power flow.
+
+Machine initialisation follows Sauer & Pai (1998), section 7.6 (see
+:func:`tcscframe_kundur.machine.initialise_machine`); the exciter reference, mechanical input,
+TCSC and washout states follow from zero derivatives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from . import data
+from .machine import initialise_machine
+
+
+@dataclass(frozen=True)
+class Setpoints:
+    """What an operating point fixes besides the states: mechanical input and voltage
+    reference of each dynamic machine, load characteristics, infinite-bus voltage, reference
+    angle, TCSC steady-state reactance. JSON-able via :meth:`as_dict`."""
+
+    mechanical: np.ndarray      # Pm (power mode) or Tm (torque mode), machine base
+    voltage_reference: np.ndarray
+    field_voltage: np.ndarray   # Efd held constant when field_voltage == "constant"
+    load_p: np.ndarray          # pu on 100 MVA at the load's reference voltage
+    load_q: np.ndarray
+    load_v0: np.ndarray
+    fixed_voltage: np.ndarray   # complex voltage of every bus (only fixed buses are used)
+    reference_angle: float
+    tcsc_reactance: float
+
+    def as_dict(self) -> dict:
+        out = {}
+        for key, value in self.__dict__.items():
+            if np.iscomplexobj(value):
+                out[key] = {"re": np.real(value).tolist(), "im": np.imag(value).tolist()}
+            else:
+                out[key] = np.asarray(value).tolist() if np.ndim(value) else float(value)
+        return out
+
+    @classmethod
+    def from_dict(cls, raw: Mapping) -> "Setpoints":
+        values = {}
+        for key, value in raw.items():
+            if isinstance(value, Mapping):
+                values[key] = np.asarray(value["re"]) + 1j * np.asarray(value["im"])
+            else:
+                values[key] = np.asarray(value, float) if isinstance(value, (list, tuple)) \
+                    else float(value)
+        return cls(**values)
+
+
+
+def initialise_machines(machine_data, flow) -> dict:
+    """Steady state of every generator (all four) from the power flow."""
+    scale = data.SYSTEM_BASE_MVA / machine_data.rating_mva
+    init = {}
+    for name, g in data.GENERATORS.items():
+        voltage = flow.voltage[g["bus"] - 1]
+        current = np.conj((flow.generator_p[name] + 1j * flow.generator_q[name]) / voltage)
+        init[name] = initialise_machine(machine_data, voltage, current * scale)
+    return init
+
+
+def initial_setpoints(plant, init, voltage, load_p, load_q) -> Setpoints:
+    """Setpoints that make the initial states a rest point of ``plant``."""
+    p = plant.parameters
+    states = [init[n] for n in plant.machines]
+    efd = np.array([s.efd for s in states])
+    terminal = np.abs(voltage[plant.machine_bus])
+    return Setpoints(
+        mechanical=np.array([s.torque for s in states]),
+        voltage_reference=terminal + efd / plant.exciter_gain, field_voltage=efd,
+        load_p=np.asarray(load_p, float), load_q=np.asarray(load_q, float),
+        load_v0=np.abs(voltage[plant.load_bus]), fixed_voltage=np.array(voltage, complex),
+        reference_angle=init[p.reference_machine].delta if p.variant == "full" else 0.0,
+        tcsc_reactance=plant.tcsc_reactance)
+
+
+def initial_vectors(plant, init, voltage, tie_line_power):
+    """(x, z, u) at rest, in the plant's layout."""
+    states = [init[n] for n in plant.machines]
+    x = np.zeros(len(plant.state_names))
+    values = {"delta": [s.delta for s in states], "omega": np.ones(len(states)),
+              "Eq_t": [s.eq for s in states], "Ed_t": [s.ed for s in states],
+              "Eq_st": [s.eqs for s in states], "Ed_st": [s.eds for s in states],
+              "Efd": [s.efd for s in states]}
+    for key, value in values.items():
+        mask = plant.index[key] >= 0
+        x[plant.index[key][mask]] = np.asarray(value)[mask]
+    x[plant.ix_tcsc] = plant.tcsc_reactance
+    if plant.ix_washout is not None:
+        x[plant.ix_washout] = tie_line_power
+    z = np.zeros(len(plant.algebraic_names))
+    z[0:2 * len(states):2] = [s.i_d for s in states]
+    z[1:2 * len(states):2] = [s.i_q for s in states]
+    cols = plant.bus_column[plant.free_buses]
+    z[cols], z[cols + 1] = voltage[plant.free_buses].real, voltage[plant.free_buses].imag
+    u = np.array([{"Xsup": 0.0, "Xref": plant.tcsc_reactance}[n] for n in plant.input_names])
+    return x, z, u
+
+
+def equilibrium_diagnostics(plant, flow, load_p, load_q, tie_line_power) -> dict:
+    """JSON-able dispatch table, loads, tie-line flow and bus voltages."""
+    base = data.SYSTEM_BASE_MVA
+    voltage = flow.voltage
+
+    def polar(bus):
+        return {"v_pu": float(abs(voltage[bus])),
+                "angle_deg": float(np.rad2deg(np.angle(voltage[bus])))}
+
+    generators = {name: {"p_mw": flow.generator_p[name] * base,
+                         "q_mvar": flow.generator_q[name] * base, **polar(g["bus"] - 1)}
+                  for name, g in data.GENERATORS.items()}
+    return {
+        "power_flow": {"iterations": flow.iterations, "mismatch_pu": flow.mismatch,
+                       "pickup_pu": flow.pickup, "policy": plant.parameters.load_pickup},
+        "generators": generators,
+        "loads": {n: {"p_mw": float(load_p[k] * base), "q_mvar": float(load_q[k] * base)}
+                  for k, n in enumerate(data.LOADS)},
+        "tie_line_mw": tie_line_power * base,
+        "tie_line_flow_mw": tie_line_power * base,  # the name the core report reads
+        "tcsc_reactance_pu": plant.tcsc_reactance,
+        "bus_voltages": {f"bus{b + 1}": polar(b) for b in range(plant.network.n_buses)},
+    }

@@ -1,0 +1,1 @@
+"""Built-in tcscframe plugin package (tcscframe_robust): less conservative robust designs."""

@@ -1,0 +1,290 @@
+"""Synthesisers that succeed where the paper's two-stage design does not.
+
+``robust-dstab`` is the two-stage design of the paper with every remedy as an option:
+
+=============================  ==========================================================
+``ordering``                   ``state-feedback-first`` (the paper: ``Cc``, then ``Ac, Bc``)
+                               or ``output-injection-first`` (``Bc`` first, then ``Ac, Cc``:
+                               the same stages on the transposed polytope)
+``stage1_min_damping_ratio``   ``zeta_1`` aimed at by stage 1 (default: the specification's);
+                               a stricter ``zeta_1 > zeta_0`` leaves stage 2 room
+``stage1_objective``           ``trace`` (of the Lyapunov matrix) or ``min-gain``
+``stage1_max_pole_magnitude``  disk on the stage-1 closed loop (bounds its speed, rad/s)
+``refinement``                 ``none`` or ``alternating`` (coordinate descent on the
+                               bilinear problem from the two-stage result)
+``condition``                  Lyapunov structure of the refinement and of the final
+                               certificate: ``quadratic`` or ``vertex-dependent``
+``maximise_damping``           after meeting the specification, raise ``zeta`` while it
+                               stays certified (monotone), and report the guaranteed ``zeta``
+=============================  ==========================================================
+
+``dstab-lmi-dual``, ``dstab-lmi-alternating`` and ``dstab-lmi-vertex`` are the same class with
+other defaults. The final certificate is always computed afresh by
+:mod:`tcscframe.robust_lmi` on the closed-loop vertices in original coordinates.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from tcscframe.errors import ConfigurationError
+from tcscframe.interfaces import StrictParameters, Synthesiser
+from tcscframe.robust_lmi import (AnalysisOptions, closed_loop_matrices, quadratic_certificate,
+                                  vertex_dependent_certificate)
+from tcscframe.types import (DesignResult, LinearModel, SolveReport, SolverStatus,
+                             Specification, StageReport, damping_ratio)
+
+from .alternating import AlternationOptions, climb, refine
+from .stages import (Scaled, controller_dynamics_stage, dual_models, state_feedback_stage,
+                     transpose_controller)
+
+
+class RobustParameters(StrictParameters):
+    """Options of the robust two-stage synthesiser (see the module docstring)."""
+
+    ordering: Literal["state-feedback-first", "output-injection-first"] = "state-feedback-first"
+    stage1_min_damping_ratio: float | None = Field(
+        None, ge=0.0, lt=1.0, description="zeta_1 of stage 1 (default: the specification's)")
+    stage1_objective: Literal["trace", "min-gain"] = "trace"
+    stage1_max_pole_magnitude: float | None = Field(
+        None, gt=0.0, description="disk radius (rad/s) on the stage-1 closed-loop poles")
+    controller_max_pole_magnitude: float | None = Field(
+        None, gt=0.0, description="disk radius (rad/s) on the controller's poles (stage 2)")
+    refinement: Literal["none", "alternating"] = "none"
+    condition: Literal["quadratic", "vertex-dependent"] = "quadratic"
+    maximise_damping: bool = False
+    max_iterations: int = Field(6, gt=0, description="alternation rounds per target")
+    max_rounds: int = Field(8, gt=0, description="targets tried when maximising damping")
+    margin: float = Field(1e-3, gt=0.0, description="strictness of the stage LMIs (scaled)")
+    balance: bool = True
+
+
+class RobustDStab(Synthesiser):
+    """Polytopic D-stability design with remedies for the conservatism of the two-stage LMI."""
+
+    name = "robust-dstab"
+    Parameters = RobustParameters
+    summary = ("two-stage polytopic D-stability LMI with remedies: stage-1 objectives, dual "
+               "ordering, alternating refinement, vertex-dependent Lyapunov matrices")
+
+    @classmethod
+    def conformance_examples(cls, workdir) -> list[dict]:
+        return [{}]
+
+    # -------------------------------------------------------------------------------------
+    def synthesise(self, uncertainty, specification: Specification, backend) -> DesignResult:
+        start = time.perf_counter()
+        p = self.parameters
+        models = tuple(uncertainty.vertices() if hasattr(uncertainty, "vertices")
+                       else uncertainty)
+        _check_models(models)
+        stages: list[StageReport] = []
+        controller, two_stage_ok, note = self._two_stage(models, specification, backend, stages)
+        diagnostics = {"ordering": p.ordering, "refinement": p.refinement,
+                       "condition": p.condition, "two_stage_feasible": two_stage_ok}
+        if controller is None:
+            return self._result(specification, None, None, stages, "infeasible", note,
+                                diagnostics, start)
+        scaled = Scaled.from_models(models, p.balance)
+        certified_controller = controller if two_stage_ok else None
+        if p.refinement == "alternating":
+            controller, certified_now, report = self._refine(scaled, controller, specification,
+                                                             backend, two_stage_ok)
+            stages.append(report)
+            certified_controller = controller if certified_now else certified_controller
+            diagnostics["alternation"] = dict(report.diagnostics)
+        if certified_controller is None:
+            return self._result(specification, None, None, stages, "infeasible",
+                                note + "; the refinement did not reach the specification"
+                                if p.refinement != "none" else note, diagnostics, start)
+        controller = certified_controller
+        certificate = self._final_certificate(models, controller, specification, backend)
+        stages.append(StageReport("certificate", certificate.solve, certificate,
+                                  diagnostics={"condition": certificate.condition}))
+        if not certificate.feasible:
+            return self._result(specification, None, certificate, stages, "inaccurate",
+                                "the design's own LMI held but the independent certificate "
+                                f"did not: {certificate.message}", diagnostics, start)
+        diagnostics.update(controller_summary(models, controller))
+        return self._result(specification, controller, certificate, stages, "feasible",
+                            "certified by " + certificate.condition, diagnostics, start)
+
+    # -------------------------------------------------------------------------------------
+    def _two_stage(self, models, specification, backend, stages):
+        """The paper's two stages, in the chosen ordering. Returns ``(controller, certified,
+        message)``; the controller is the best-margin stage-2 one when stage 2 failed."""
+        p = self.parameters
+        dual = p.ordering == "output-injection-first"
+        design_models = dual_models(models) if dual else models
+        scaled = Scaled.from_models(design_models, p.balance)
+        zeta1 = specification.min_damping_ratio if p.stage1_min_damping_ratio is None \
+            else p.stage1_min_damping_ratio
+        stage1_region = Specification(max(zeta1, specification.min_damping_ratio),
+                                      specification.min_decay_rate,
+                                      p.stage1_max_pole_magnitude or
+                                      specification.max_pole_magnitude)
+        label = "output-injection" if dual else "state-feedback"
+        first = state_feedback_stage(scaled, stage1_region, backend,
+                                     objective=p.stage1_objective, margin=p.margin,
+                                     name=f"stage-1 ({label})")
+        stages.append(first.report)
+        if not first.ok:
+            return None, False, first.report.certificate.message
+        second = controller_dynamics_stage(
+            scaled, first.values["Cc"], specification, backend, margin=p.margin,
+            controller_max_pole_magnitude=p.controller_max_pole_magnitude,
+            best_effort=p.refinement != "none", name="stage-2")
+        stages.append(second.report)
+        if not second.values:
+            return None, False, second.report.certificate.message
+        v = second.values
+        controller = scaled.controller(v["Ac"], v["Bc"], v["Cc"], self.name)
+        if dual:
+            controller = transpose_controller(controller, self.name)
+        return controller, second.ok, (second.report.certificate.message if not second.ok
+                                       else "two-stage design certified")
+
+    def _refine(self, scaled: Scaled, controller: LinearModel, specification, backend,
+                already_certified: bool):
+        p = self.parameters
+        start = time.perf_counter()
+        options = AlternationOptions(condition=p.condition, max_iterations=p.max_iterations)
+        scaled_controller = scaled.scaled_controller(controller)
+        result = refine(scaled, scaled_controller, specification, backend, options)
+        best, certified_now = result.controller, result.certified or already_certified
+        if not result.certified and already_certified:
+            best = scaled_controller
+        diagnostics = {"target_history": [{"target": specification.min_damping_ratio,
+                                           "certified": result.certified,
+                                           "best_margin": result.best_margin,
+                                           "rounds": len(result.history)}],
+                       "guaranteed_min_damping_ratio":
+                           specification.min_damping_ratio if certified_now else None}
+        if certified_now and p.maximise_damping:
+            zeta_max = _vertex_damping(scaled, best)
+            climbed = climb(scaled, best, specification, backend,
+                            zeta_certified=specification.min_damping_ratio,
+                            zeta_max=zeta_max, options=options, max_rounds=p.max_rounds)
+            best = climbed.controller
+            diagnostics["target_history"] += climbed.history
+            diagnostics["guaranteed_min_damping_ratio"] = climbed.zeta
+            diagnostics["bracket"] = list(climbed.bracket)
+        status = SolverStatus.OPTIMAL if certified_now else SolverStatus.INFEASIBLE
+        report = StageReport(f"alternating ({p.condition})",
+                             SolveReport("alternation", status,
+                                         solve_time_s=result.solve_time_s),
+                             wall_time_s=time.perf_counter() - start, diagnostics=diagnostics)
+        out = scaled.controller(*best, self.name)
+        return out, certified_now, report
+
+    def _final_certificate(self, models, controller, specification, backend):
+        matrices = closed_loop_matrices(controller, models)
+        if self.parameters.condition == "vertex-dependent":
+            first = quadratic_certificate(matrices, specification, backend, AnalysisOptions())
+            if first.feasible:
+                return first
+            return vertex_dependent_certificate(matrices, specification, backend)
+        return quadratic_certificate(matrices, specification, backend)
+
+    def _result(self, specification, controller, certificate, stages, status, message,
+                diagnostics, start):
+        diagnostics = {**diagnostics, "wall_time_s": time.perf_counter() - start}
+        return DesignResult(self.name, specification, controller, certificate, tuple(stages),
+                            status, message, diagnostics)
+
+
+def _vertex_damping(scaled: Scaled, controller) -> float:
+    closed = scaled.closed_loops(*controller)
+    return float(min(damping_ratio(np.linalg.eigvals(A)).min() for A in closed.values()))
+
+
+def _check_models(models):
+    if not models:
+        raise ConfigurationError([("synthesiser", None, "", "the uncertainty set has no "
+                                   "vertices")])
+    for model in models:
+        if np.any(model.D != 0):
+            raise ConfigurationError([("synthesiser", None, "", (
+                f"model {model.name!r} has D != 0; the LMI design assumes a strictly proper "
+                "plant"))])
+    first = models[0]
+    if any(m.A.shape != first.A.shape or m.B.shape != first.B.shape or
+           m.C.shape != first.C.shape for m in models):
+        raise ConfigurationError([("synthesiser", None, "", "vertices differ in size")])
+
+
+def controller_summary(models, controller: LinearModel) -> dict:
+    """Minimum damping on the vertices, the controller's peak gain (H-infinity norm on a
+    frequency grid), norms of its matrices and its fastest pole."""
+    closed = closed_loop_matrices(controller, models)
+    vertex = min(float(damping_ratio(np.linalg.eigvals(A)).min()) for A in closed.values())
+    return {"vertex_min_damping_ratio": vertex,
+            "controller_peak_gain": peak_gain(controller),
+            "controller_fastest_pole": float(np.max(np.abs(controller.poles()))),
+            "norm_Bc": float(np.linalg.norm(controller.B, 2)),
+            "norm_Cc": float(np.linalg.norm(controller.C, 2))}
+
+
+def peak_gain(model: LinearModel, points: int = 400) -> float:
+    """Largest singular value of ``C (jw I - A)^-1 B + D`` over a log grid 1e-3..1e5 rad/s
+    plus a refinement around the peak; a lower bound on the H-infinity norm (exact up to the
+    grid), which is what "controller gain" means in the trade-off tables."""
+    def gain(w):
+        response = model.C @ np.linalg.solve(1j * w * np.eye(model.n_states) - model.A,
+                                             model.B) + model.D
+        return float(np.linalg.svd(response, compute_uv=False)[0])
+
+    grid = np.logspace(-3, 5, points)
+    values = np.array([gain(w) for w in grid])
+    k = int(np.argmax(values))
+    fine = np.logspace(np.log10(grid[max(k - 1, 0)]), np.log10(grid[min(k + 1, points - 1)]), 50)
+    return float(max(values[k], max(gain(w) for w in fine)))
+
+
+# --------------------------------------------------------------------------------------------
+# The same synthesiser with other defaults
+# --------------------------------------------------------------------------------------------
+class DualParameters(RobustParameters):
+    ordering: Literal["state-feedback-first", "output-injection-first"] = \
+        "output-injection-first"
+
+
+class AlternatingParameters(RobustParameters):
+    refinement: Literal["none", "alternating"] = "alternating"
+
+
+class VertexParameters(RobustParameters):
+    refinement: Literal["none", "alternating"] = "alternating"
+    condition: Literal["quadratic", "vertex-dependent"] = "vertex-dependent"
+
+
+class DualDStab(RobustDStab):
+    """The dual ordering: output-injection gain ``Bc`` first, then ``Ac`` and ``Cc``."""
+
+    name = "dstab-lmi-dual"
+    Parameters = DualParameters
+    summary = "two-stage polytopic D-stability LMI, output injection Bc first, then Ac, Cc"
+
+
+class AlternatingDStab(RobustDStab):
+    """Two-stage design refined by alternating Lyapunov and controller steps."""
+
+    name = "dstab-lmi-alternating"
+    Parameters = AlternatingParameters
+    summary = "two-stage design refined by coordinate descent on the bilinear problem"
+
+
+class VertexDStab(RobustDStab):
+    """Alternating refinement with vertex-dependent Lyapunov matrices (extended LMIs)."""
+
+    name = "dstab-lmi-vertex"
+    Parameters = VertexParameters
+    summary = ("two-stage design refined with vertex-dependent Lyapunov matrices and slack "
+               "variables (Peaucelle et al. 2000)")
+
+
+SYNTHESISERS = [RobustDStab, DualDStab, AlternatingDStab, VertexDStab]

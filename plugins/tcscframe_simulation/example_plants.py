@@ -1,0 +1,270 @@
+"""Small DAE plants whose responses are known, for tests, benchmarks and documentation.
+
+They implement :class:`tcscframe.interfaces.Plant` completely (equilibrium, events) but are not
+registered: they exist to check simulators against analytic answers.
+
+- :class:`LinearDaePlant`: ``x' = Fx x + Fz z + Fu u + d``, ``0 = Gx x + Gz z + Gu u + e``,
+  ``y = Hx x + Hz z + Hu u``. Its response to a step of ``d`` is a matrix exponential.
+- :class:`SmibPlant`: a classical generator (Kundur 1994, sec. 12.3) behind its transient
+  reactance, a terminal bus whose voltage is algebraic, an optional constant-power load there,
+  and a line with a first-order series compensator (TCSC, ``X' = (Xref + u - X)/T`` with a
+  non-windup limiter keeping it capacitive) to an infinite bus. Without the load the
+  electromechanical mode is analytic: ``s^2 + (D/2H) s + omega_b K_s/(2H) = 0`` with
+  ``K_s = E V cos(delta0)/(X'd + XL - Xc)``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import numpy as np
+from pydantic import Field
+from scipy.optimize import fsolve
+
+from tcscframe.errors import ModelError
+from tcscframe.interfaces import Plant, StrictParameters
+from tcscframe.types import Equilibrium, OperatingPoint
+
+
+# --------------------------------------------------------------------------------------------
+# Linear DAE
+# --------------------------------------------------------------------------------------------
+class LinearDaeParameters(StrictParameters):
+    fx: list[list[float]]
+    fz: list[list[float]]
+    fu: list[list[float]]
+    gx: list[list[float]]
+    gz: list[list[float]]
+    gu: list[list[float]]
+    hx: list[list[float]]
+    hz: list[list[float]]
+    hu: list[list[float]]
+    forcing: list[float] | None = Field(None, description="d in f (default zeros)")
+    algebraic_forcing: list[float] | None = Field(None, description="e in g (default zeros)")
+    analytic_jacobians: bool = True
+
+
+class LinearDaePlant(Plant):
+    """A linear index-1 DAE with constant forcing terms (see the module docstring).
+
+    Events: ``{"forcing_offset": [...]}`` adds to ``d`` (relative to this plant's own ``d``).
+    Operating points: ``{"u": [...]}`` sets the constant input (default zeros).
+    """
+
+    name = "linear-dae-example"
+    Parameters = LinearDaeParameters
+
+    def __init__(self, parameters=None):
+        super().__init__(parameters)
+        p = self.parameters
+        self.matrices = {key: np.atleast_2d(np.array(getattr(p, key), float)).reshape(
+            len(getattr(p, key)), -1) for key in ("fx", "fz", "fu", "gx", "gz", "gu", "hx",
+                                                  "hz", "hu")}
+        n, k = self.matrices["fx"].shape[0], self.matrices["gz"].shape[0]
+        self.d = np.zeros(n) if p.forcing is None else np.array(p.forcing, float)
+        self.e = np.zeros(k) if p.algebraic_forcing is None else np.array(p.algebraic_forcing,
+                                                                           float)
+
+    @property
+    def state_names(self):
+        return tuple(f"x{i}" for i in range(self.matrices["fx"].shape[0]))
+
+    @property
+    def algebraic_names(self):
+        return tuple(f"z{i}" for i in range(self.matrices["gz"].shape[0]))
+
+    @property
+    def input_names(self):
+        return tuple(f"u{i}" for i in range(self.matrices["fu"].shape[1]))
+
+    @property
+    def output_names(self):
+        return tuple(f"y{i}" for i in range(self.matrices["hx"].shape[0]))
+
+    def f(self, x, z, u):
+        M = self.matrices
+        return M["fx"] @ x + M["fz"] @ z + M["fu"] @ u + self.d
+
+    def g(self, x, z, u):
+        M = self.matrices
+        return M["gx"] @ x + M["gz"] @ z + M["gu"] @ u + self.e
+
+    def h(self, x, z, u):
+        M = self.matrices
+        return M["hx"] @ x + M["hz"] @ z + M["hu"] @ u
+
+    def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
+        M = self.matrices
+        u = np.array(operating_point.parameters.get("u", np.zeros(len(self.input_names))), float)
+        system = np.block([[M["fx"], M["fz"]], [M["gx"], M["gz"]]])
+        right = -np.concatenate([M["fu"] @ u + self.d, M["gu"] @ u + self.e])
+        try:
+            solution = np.linalg.solve(system, right)
+        except np.linalg.LinAlgError:
+            raise ModelError("the linear DAE has no unique equilibrium") from None
+        n = len(self.state_names)
+        x, z = solution[:n], solution[n:]
+        return Equilibrium(operating_point, x, z, u, self.h(x, z, u))
+
+    def jacobians(self, equilibrium):
+        if not self.parameters.analytic_jacobians:
+            return None
+        return dict(self.matrices)
+
+    def perturbed(self, changes: Mapping[str, Any]) -> "LinearDaePlant":
+        unknown = set(changes) - {"forcing_offset"}
+        if unknown:
+            raise ModelError(f"unknown changes {sorted(unknown)}; this plant accepts "
+                             "'forcing_offset'")
+        offset = np.array(changes.get("forcing_offset", np.zeros(self.d.size)), float)
+        if offset.shape != self.d.shape:
+            raise ModelError(f"forcing_offset needs {self.d.size} entries")
+        return LinearDaePlant(self.parameters.model_copy(
+            update={"forcing": (self.d + offset).tolist()}))
+
+
+# --------------------------------------------------------------------------------------------
+# Single machine, terminal bus, series compensator, infinite bus
+# --------------------------------------------------------------------------------------------
+class SmibParameters(StrictParameters):
+    """Per-unit data on the machine base (defaults: a lightly damped 1-1.5 Hz swing mode)."""
+
+    inertia_h: float = Field(3.5, gt=0, description="H, s")
+    damping: float = Field(1.0, ge=0, description="D, pu torque per pu speed")
+    base_frequency_hz: float = Field(60.0, gt=0)
+    transient_reactance: float = Field(0.3, gt=0, description="X'd, pu")
+    line_reactance: float = Field(0.7, gt=0, description="XL, pu")
+    internal_voltage: float = Field(1.1, gt=0, description="E', pu (constant)")
+    infinite_bus_voltage: float = Field(1.0, gt=0)
+    mechanical_power: float = Field(0.8, ge=0, description="Pm, pu")
+    load_p: float = Field(0.0, description="constant-power load at the terminal bus, pu")
+    load_q: float = Field(0.0)
+    compensation: float = Field(0.2, ge=0, description="Xc reference (capacitive), pu")
+    tcsc_time_constant: float = Field(0.01, gt=0, description="T, s")
+    tcsc_min: float = Field(0.0, description="lowest Xc (0 keeps it capacitive), pu")
+    tcsc_max: float = Field(0.5, description="highest Xc, pu")
+
+
+class SmibPlant(Plant):
+    """Classical machine - terminal bus (load) - TCSC line - infinite bus.
+
+    States ``delta`` (rad), ``speed_deviation`` (pu), ``x_tcsc`` (pu); algebraic ``v_terminal``
+    (pu), ``theta_terminal`` (rad); input ``x_sup`` (pu, added to the TCSC reference); outputs
+    ``p_line`` (pu, sent into the line) and ``speed_deviation``.
+
+    Events: ``{"loads": {"L": {"p": 1.1, "q": 1.1}}, "mechanical_power": 1.05}`` scale the load
+    and the mechanical power relative to this plant's data (``{}`` is the plant itself).
+    """
+
+    name = "smib-example"
+    Parameters = SmibParameters
+
+    state_names = ("delta", "speed_deviation", "x_tcsc")
+    algebraic_names = ("v_terminal", "theta_terminal")
+    input_names = ("x_sup",)
+    output_names = ("p_line", "speed_deviation")
+
+    def _line(self, x_tcsc):
+        p = self.parameters
+        return p.line_reactance - min(max(float(x_tcsc), p.tcsc_min), p.tcsc_max)
+
+    def _powers(self, x, z):
+        """Generator (P, Q) into the terminal bus and line (P, Q) out of it."""
+        # Scalar math rather than numpy: these are a handful of scalars evaluated thousands
+        # of times, where numpy's per-call overhead would dominate.
+        p = self.parameters
+        delta, x_tcsc = float(x[0]), float(x[2])
+        v, theta = float(z[0]), float(z[1])
+        angle = delta - theta
+        e, xd = p.internal_voltage, p.transient_reactance
+        p_gen = e * v * math.sin(angle) / xd
+        q_gen = (e * v * math.cos(angle) - v * v) / xd
+        xe, vb = self._line(x_tcsc), p.infinite_bus_voltage
+        p_line = v * vb * math.sin(theta) / xe
+        q_line = (v * v - v * vb * math.cos(theta)) / xe
+        return p_gen, q_gen, p_line, q_line
+
+    def f(self, x, z, u):
+        p = self.parameters
+        p_gen = self._powers(x, z)[0]
+        omega_b = 2 * np.pi * p.base_frequency_hz
+        speed = x[1]
+        rate = (p.compensation + u[0] - x[2]) / p.tcsc_time_constant
+        # Non-windup limiter (Kundur 1994, sec. 8.6.1): the state stops at a limit while the
+        # input pushes it further, and leaves as soon as the input turns back.
+        if (x[2] >= p.tcsc_max and rate > 0) or (x[2] <= p.tcsc_min and rate < 0):
+            rate = 0.0
+        return np.array([omega_b * speed,
+                         (p.mechanical_power - p_gen - p.damping * speed) / (2 * p.inertia_h),
+                         rate])
+
+    def g(self, x, z, u):
+        p = self.parameters
+        p_gen, q_gen, p_line, q_line = self._powers(x, z)
+        return np.array([p_gen - p.load_p - p_line, q_gen - p.load_q - q_line])
+
+    def h(self, x, z, u):
+        return np.array([self._powers(x, z)[2], x[1]])
+
+    def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
+        p = self.parameters
+        if operating_point.parameters:
+            raise ModelError(f"operating points of {self.name!r} take no parameters; use "
+                             "perturbed() or the plant parameters")
+        if not p.tcsc_min <= p.compensation <= p.tcsc_max:
+            raise ModelError("the compensation reference lies outside the TCSC limits")
+        x_tcsc = p.compensation
+        # No-load closed form as the first guess: E' and V_inf through X'd + Xe.
+        total = p.transient_reactance + self._line(x_tcsc)
+        ratio = p.mechanical_power * total / (p.internal_voltage * p.infinite_bus_voltage)
+        if abs(ratio) >= 1:
+            raise ModelError("the mechanical power exceeds the transfer limit E V / X")
+        delta = np.arcsin(ratio)
+        terminal = p.infinite_bus_voltage + (p.internal_voltage * np.exp(1j * delta)
+                                             - p.infinite_bus_voltage) * self._line(x_tcsc) / total
+
+        def residual(unknowns):
+            delta_, v, theta = unknowns
+            x = np.array([delta_, 0.0, x_tcsc])
+            return np.concatenate([[self._powers(x, (v, theta))[0] - p.mechanical_power],
+                                   self.g(x, np.array([v, theta]), np.zeros(1))])
+
+        guess = np.array([delta, abs(terminal), np.angle(terminal)])
+        solution, info, flag, message = fsolve(residual, guess, full_output=True, xtol=1e-13)
+        if flag != 1 or np.max(np.abs(residual(solution))) > 1e-10:
+            raise ModelError(f"no equilibrium found for {self.name!r}: {message}")
+        x = np.array([solution[0], 0.0, x_tcsc])
+        z = solution[1:]
+        u = np.zeros(1)
+        return Equilibrium(operating_point, x, z, u, self.h(x, z, u),
+                           diagnostics={"residual": float(np.max(np.abs(residual(solution))))})
+
+    def perturbed(self, changes: Mapping[str, Any]) -> "SmibPlant":
+        unknown = set(changes) - {"loads", "mechanical_power"}
+        if unknown:
+            raise ModelError(f"unknown changes {sorted(unknown)}; accepted: 'loads', "
+                             "'mechanical_power'")
+        loads = dict(changes.get("loads", {}))
+        if set(loads) - {"L"}:
+            raise ModelError(f"unknown loads {sorted(set(loads) - {'L'})}; the only load is 'L'")
+        scale = dict(loads.get("L", {}))
+        p = self.parameters
+        return SmibPlant(p.model_copy(update={
+            "load_p": p.load_p * float(scale.get("p", 1.0)),
+            "load_q": p.load_q * float(scale.get("q", 1.0)),
+            "mechanical_power": p.mechanical_power * float(changes.get("mechanical_power", 1.0)),
+        }))
+
+    # -- analytic small-signal data (no load) -----------------------------------------------
+    def electromechanical_mode(self, equilibrium: Equilibrium) -> complex:
+        """The swing-mode eigenvalue (upper half-plane) without load: roots of
+        ``s^2 + (D/2H) s + omega_b K_s / (2H)`` (Kundur 1994, eq. 12.21)."""
+        p = self.parameters
+        if p.load_p or p.load_q:
+            raise ModelError("the closed form holds without the terminal load only")
+        total = p.transient_reactance + self._line(equilibrium.x[2])
+        k_s = p.internal_voltage * p.infinite_bus_voltage * np.cos(equilibrium.x[0]) / total
+        roots = np.roots([1.0, p.damping / (2 * p.inertia_h),
+                          2 * np.pi * p.base_frequency_hz * k_s / (2 * p.inertia_h)])
+        return complex(roots[np.argmax(roots.imag)])

@@ -1,0 +1,217 @@
+"""A structured KKT solver for CVXOPT: the Schur complement of LMI problems from Kronecker
+products of the factored terms ``L X R`` instead of sparse algebra over every entry.
+
+CVXOPT's ``conelp`` accepts a user ``kktsolver`` (Andersen, Dahl & Vandenberghe, "CVXOPT user's
+guide", sec. "Exploiting structure"). With only PSD blocks ``G x + s = h`` the KKT system reduces
+to ``H ux = bx + G^T (W^T W)^-1 bz`` with ``H = sum_k F_k^T (V_k kron V_k) F_k`` and
+``V_k = rti_k rti_k^T`` (Nesterov-Todd scaling ``W_k(U) = r_k^T U r_k``, ``rti_k = r_k^-T``).
+
+For an unknown matrix ``X`` entering a block as ``sum_t L_t X R_t`` (our LMIs: ``P A``, ``W B
+Cc``, ``G``, ``H C``... placed in the sector's 2 x 2 pattern), the entries of ``H`` are
+
+    tr(L_t E_ab R_t V L_s E_cd R_s V) = (R_t V L_s)[b, c] * (R_s V L_t)[d, a],
+
+so ``H`` for two unknowns is a sum over term pairs of outer products of the small matrices
+``R_t V L_s``: one GEMM with ``T^2`` inner dimension and ``n^4`` outputs, ``O(T^2 n^4)`` flops,
+against ``O(m^2 k^2) = O(n^6)`` for the generic formula. This is the structure the LMI Control
+Toolbox exploits (Gahinet & Nemirovski 1997). Scalars (and anything without factored terms)
+are handled column by column: ``H[:, j] = F^T vec(V F_j V)``.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+
+
+def _normalised(L, R):
+    """Move the scale of ``L`` into ``R`` so that equal selector patterns compare equal."""
+    flat = L.ravel()
+    nonzero = np.flatnonzero(flat)
+    if nonzero.size == 0:
+        return None
+    scale = flat[nonzero[np.argmax(np.abs(flat[nonzero]))]]
+    return L / scale, R * scale
+
+
+def merge_terms(terms, symmetric):
+    """Group ``(L, u, R, transposed)`` terms: same ``(u, flag, L)`` -> sum of ``R``; then same
+    ``(u, flag, R)`` -> sum of ``L``. ``symmetric[u]`` makes the flag irrelevant."""
+    groups = {}
+    for L, u, R, transposed in terms:
+        flag = False if symmetric[u] else bool(transposed)
+        normal = _normalised(L, R)
+        if normal is None:
+            continue
+        L, R = normal
+        key = (u, flag, L.tobytes())
+        if key in groups:
+            groups[key][2] = groups[key][2] + R
+        else:
+            groups[key] = [L, u, R, flag]
+    second = {}
+    for L, u, R, flag in groups.values():
+        normal = _normalised(R.T, L.T)  # normalise on R now
+        if normal is None:
+            continue
+        Rt, Lt = normal
+        R, L = Rt.T, Lt.T
+        key = (u, flag, R.tobytes())
+        if key in second:
+            second[key][0] = second[key][0] + L
+        else:
+            second[key] = [L, u, R, flag]
+    return [tuple(v) for v in second.values()]
+
+
+def _duplication(n):
+    """Sparse ``D`` with ``vec(X) = D svec(X)`` for our symmetric parametrisation (upper
+    triangle, row-major order of ``numpy.triu_indices``)."""
+    rows, cols = np.triu_indices(n)
+    index = np.arange(rows.size)
+    D = sp.coo_matrix((np.ones(2 * rows.size), (np.concatenate([rows + cols * n,
+                                                              cols + rows * n]),
+                                                np.concatenate([index, index]))),
+                      shape=(n * n, rows.size)).tocsr()
+    D.data[:] = 1.0
+    return D
+
+
+class StructuredSchur:
+    """Precomputed block structure of an :class:`tcscframe.lmi.LmiProblem` for the Schur
+    complement ``H(V_1..V_K)``."""
+
+    def __init__(self, problem):
+        self.problem = problem
+        self.m = problem.n_unknowns
+        unknowns = problem.unknowns
+        self.symmetric = [u.kind == "symmetric" for u in unknowns]
+        self.duplication = {i: _duplication(u.shape[0]) for i, u in enumerate(unknowns)
+                            if u.kind == "symmetric" and u.size > 1}
+        c, blocks = problem.standard_form()
+        self.blocks = []
+        for block, (_name, k, F, _F0) in zip(problem.blocks, blocks):
+            expression = block.expression
+            if expression.terms is None:
+                terms, opaque_units = [], None
+            else:
+                terms = merge_terms(expression.terms, self.symmetric)
+                opaque_units = expression.opaque
+            if opaque_units is None:
+                opaque = np.unique(F.indices)
+            else:
+                opaque = np.concatenate([np.arange(unknowns[u].offset, unknowns[u].offset +
+                                                   unknowns[u].size) for u in opaque_units]
+                                        ) if opaque_units else np.zeros(0, int)
+            by_unknown = defaultdict(list)
+            for L, u, R, flag in terms:
+                by_unknown[u].append((L, R, flag))
+            structured = np.setdiff1d(np.unique(F.indices), opaque)
+            self.blocks.append({"k": k, "F": F, "FT": F.T.tocsr(), "terms": dict(by_unknown),
+                                "opaque": opaque, "structured": structured})
+
+    @property
+    def term_counts(self):
+        return [sum(len(v) for v in b["terms"].values()) for b in self.blocks]
+
+    def schur(self, V_list):
+        """``H = sum_k F_k^T (V_k kron V_k) F_k`` (dense, symmetric)."""
+        H = np.zeros((self.m, self.m))
+        unknowns = self.problem.unknowns
+        for block, V in zip(self.blocks, V_list):
+            units = sorted(block["terms"])
+            for i, u in enumerate(units):
+                for v in units[i:]:
+                    piece = self._pair(block["terms"][u], block["terms"][v], V,
+                                       unknowns[u].shape, unknowns[v].shape)
+                    if u in self.duplication:
+                        piece = self.duplication[u].T @ piece
+                    if v in self.duplication:
+                        piece = (self.duplication[v].T @ piece.T).T
+                    ou, ov = unknowns[u].offset, unknowns[v].offset
+                    H[ou:ou + piece.shape[0], ov:ov + piece.shape[1]] += piece
+                    if u != v:
+                        H[ov:ov + piece.shape[1], ou:ou + piece.shape[0]] += piece.T
+            self._opaque_columns(H, block, V)
+        return H
+
+    @staticmethod
+    def _pair(terms_u, terms_v, V, shape_u, shape_v):
+        """``H_uv[(a,b), (c,d)]`` for column-major parameter indices of ``X_u`` and ``X_v``."""
+        ru, cu = shape_u
+        rv, cv = shape_v
+        total = np.zeros((ru, cu, rv, cv))
+        classes = defaultdict(lambda: ([], []))
+        for L_t, R_t, flag_t in terms_u:
+            for L_s, R_s, flag_s in terms_v:
+                A, B = classes[(flag_t, flag_s)]
+                A.append(R_t @ V @ L_s)   # [beta, gamma]
+                B.append(R_s @ V @ L_t)   # [delta, alpha]
+        for (flag_t, flag_s), (A, B) in classes.items():
+            A = np.array(A)
+            B = np.array(B)
+            nb, ng = A.shape[1:]
+            nd, na = B.shape[1:]
+            K = (A.reshape(len(A), -1).T @ B.reshape(len(B), -1)).reshape(nb, ng, nd, na)
+            K = K.transpose(3, 0, 1, 2)  # [alpha, beta, gamma, delta]
+            if flag_t:  # (alpha, beta) = (b, a)
+                K = K.transpose(1, 0, 2, 3)
+            if flag_s:  # (gamma, delta) = (d, c)
+                K = K.transpose(0, 1, 3, 2)
+            total += K
+        # column-major parameter index a + b*rows  ->  C-order over axes (b, a)
+        return total.transpose(1, 0, 3, 2).reshape(ru * cu, rv * cv)
+
+    @staticmethod
+    def _opaque_columns(H, block, V):
+        k, F, FT = block["k"], block["F"], block["FT"]
+        structured = block["structured"]
+        for j in block["opaque"]:
+            column = F[:, j].toarray().reshape(k, k, order="F")
+            Y = V @ column @ V
+            values = FT @ Y.ravel(order="F")
+            H[:, j] += values
+            H[j, structured] += values[structured]
+
+
+def structured_kktsolver(schur: StructuredSchur, F_stack, sizes):
+    """A ``kktsolver`` for ``cvxopt.solvers.conelp`` with ``dims = {'l': 0, 'q': [], 's':
+    sizes}`` and no equality constraints. ``F_stack`` is the sparse ``G``."""
+    import cvxopt
+
+    offsets = np.concatenate([[0], np.cumsum([k * k for k in sizes])])
+
+    def factor(W):
+        rti = [np.array(r) for r in W["rti"]]
+        V_list = [r @ r.T for r in rti]
+        H = schur.schur(V_list)
+        try:
+            cholesky = scipy.linalg.cho_factor(H, lower=True, check_finite=False)
+        except np.linalg.LinAlgError as exc:
+            raise ArithmeticError(f"singular KKT matrix (structured): {exc}") from None
+
+        def solve(x, y, z):
+            bx = np.array(x).ravel()
+            bz = np.array(z).ravel()
+            blocks = []
+            rhs = bx.copy()
+            for i, k in enumerate(sizes):
+                U = bz[offsets[i]:offsets[i + 1]].reshape(k, k, order="F")
+                U = np.tril(U) + np.tril(U, -1).T
+                blocks.append(U)
+                rhs += schur.blocks[i]["FT"] @ (V_list[i] @ U @ V_list[i]).ravel(order="F")
+            ux = scipy.linalg.cho_solve(cholesky, rhs, check_finite=False)
+            Gx = F_stack @ ux
+            out = np.empty_like(bz)
+            for i, k in enumerate(sizes):
+                residual = Gx[offsets[i]:offsets[i + 1]].reshape(k, k, order="F") - blocks[i]
+                out[offsets[i]:offsets[i + 1]] = (rti[i].T @ residual @ rti[i]).ravel(order="F")
+            x[:] = cvxopt.matrix(ux)
+            z[:] = cvxopt.matrix(out)
+
+        return solve
+
+    return factor

@@ -1,0 +1,180 @@
+"""A posteriori verification of a fixed controller on an uncertainty set.
+
+With the controller fixed, the sector LMI of every vertex's closed loop is an LMI in the
+Lyapunov matrix alone (Kuiava, Ramos & Bretas 2007, eq. (18)): one ``X > 0`` with
+``Phi(A_cl,i X) < 0`` for every vertex proves that every closed loop of the convex hull keeps its
+poles in the region (quadratic D-stability, Chilali & Gahinet 1996). The eigenvalues of every
+vertex, of sampled interior points and of any extra operating points back it up, and are the only
+evidence when the LMI is not run or fails.
+
+Caveat: the closed loop is affine in the plant matrices only when the controller is strictly
+proper (``Dc = 0``) or ``B`` and ``C`` do not both vary; with ``Dc != 0`` the term ``B Dc C`` is
+bilinear, the vertex certificate no longer covers the hull exactly, and the certificate's message
+says so (the interior samples still test it).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .lmi import (LmiProblem, balance_polytope, certified, condition_number, region_blocks,
+                  region_certificate_margins, solve_lmi)
+from .loops import closed_loop
+from .types import (Certificate, LinearModel, PointCheck, SolveReport, Specification,
+                    VerificationResult, damping_ratio)
+
+
+def _point(model: LinearModel, kind: str, specification: Specification) -> PointCheck:
+    eigenvalues = np.linalg.eigvals(model.A) if model.n_states else np.zeros(0, complex)
+    zeta = float(np.min(damping_ratio(eigenvalues))) if eigenvalues.size else np.inf
+    return PointCheck(model.name, kind, eigenvalues, zeta, specification.contains(eigenvalues))
+
+
+def _backend(backend):
+    if backend is None or isinstance(backend, str):
+        from .registry import get_registry
+
+        return get_registry().create_backend(backend or "auto")
+    return backend
+
+
+def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Specification,
+                          backend=None, *, margin: float = 1e-6, balance: bool = True,
+                          best_margin: bool = True) -> Certificate:
+    """One Lyapunov matrix ``X`` placing every closed loop's poles in the region.
+
+    Solved in balanced, time-scaled coordinates (common diagonal balancing of the mean
+    ``|A_cl,i|``) with ``X >= I``, every region block ``<= -margin I`` and ``trace(X)``
+    minimised; checked by eigenvalues after unscaling (:func:`tcscframe.lmi.block_margins`).
+
+    Parameters
+    ----------
+    closed_loops : sequence of LinearModel
+        The vertex closed loops (only ``A`` is used).
+    specification : Specification
+    backend : SolverBackend, str or None
+        ``None`` or ``"auto"``: the preferred installed backend.
+    margin : float
+        Strictness of the region blocks in scaled coordinates.
+    best_margin : bool
+        When not certified, also solve the best-margin problem and report ``t*`` (> 0 means
+        no common Lyapunov matrix exists, within the bounds of that problem).
+
+    Returns
+    -------
+    Certificate
+        ``condition="quadratic-d-stability"``; ``lyapunov["X"]`` in original coordinates.
+    """
+    backend = _backend(backend)
+    A_list = [np.asarray(m.A, float) for m in closed_loops]
+    n = A_list[0].shape[0]
+    if balance:
+        zeros_b, zeros_c = np.zeros((n, 1)), np.zeros((1, n))
+        scaling = balance_polytope(A_list, [zeros_b] * len(A_list), [zeros_c] * len(A_list))
+        T, w = scaling.state, scaling.frequency
+    else:
+        T, w = np.ones(n), 1.0
+    rate = lambda v: None if v is None else v / w  # noqa: E731
+    problem = LmiProblem("verification")
+    X = problem.symmetric("X", n)
+    for model, A in zip(closed_loops, A_list):
+        A_s = (A / T[:, None]) * T[None, :] / w
+        for name, block in region_blocks(A_s @ X, X, specification.min_damping_ratio,
+                                         rate(specification.min_decay_rate),
+                                         rate(specification.max_pole_magnitude),
+                                         prefix=f"{model.name}:").items():
+            problem.require_negative(name, block, margin)
+    problem.require_positive("X>=I", X, 1.0)
+    problem.minimise(X.trace())
+    solution = solve_lmi(problem, backend)
+    margins, conditions, lyapunov = {}, {}, {}
+    if solution.x is not None:
+        X_o = solution.values["X"] * T[:, None] * T[None, :]
+        margins = region_certificate_margins(
+            {m.name: A for m, A in zip(closed_loops, A_list)}, X_o, specification, form="X")
+        conditions = {"X": condition_number(X_o),
+                      "X (scaled)": condition_number(solution.values["X"])}
+        lyapunov = {"X": X_o}
+    feasible = solution.x is not None and solution.report.status.solved and certified(margins)
+    message = "certified" if feasible else _failure(solution.report, margins)
+    if not feasible and best_margin:
+        relaxed, slack = problem.with_slack()
+        relaxed_solution = solve_lmi(relaxed, backend)
+        if relaxed_solution.x is not None:
+            message += (f"; best margin reached {float(slack.value(relaxed_solution.x)[0, 0]):.3g}"
+                        " (scaled, > 0 means no common Lyapunov matrix)")
+    return Certificate(feasible, "quadratic-d-stability", specification, margins, conditions,
+                       lyapunov, solution.report, message)
+
+
+def _failure(report: SolveReport, margins) -> str:
+    text = f"verification LMI not certified: solver {report.backend} status {report.status.value}"
+    if report.message:
+        text += f" ({report.message})"
+    if margins:
+        worst = max(margins.items(), key=lambda kv: kv[1])
+        text += f"; worst block {worst[0]} margin {worst[1]:.3g}"
+    return text
+
+
+def verify(controller: LinearModel, uncertainty, specification: Specification, backend=None, *,
+           interior_samples: int = 200, seed: int = 0,
+           extra_models: Sequence[LinearModel] = (), lmi: bool = True,
+           margin: float = 1e-6) -> VerificationResult:
+    """Check ``controller`` on every model of ``uncertainty``.
+
+    Parameters
+    ----------
+    controller : LinearModel
+        Full or reduced; its inputs are plant outputs and its outputs plant inputs (matched by
+        name, positive feedback, :func:`tcscframe.loops.closed_loop`).
+    uncertainty : UncertaintySet
+    specification : Specification
+    backend : SolverBackend, str or None
+        For the LMI (``None``: ``auto``).
+    interior_samples : int
+        Number of interior points drawn with ``uncertainty.sample(interior_samples, seed)``.
+    extra_models : sequence of LinearModel
+        Further plants to check by eigenvalues (e.g. intermediate operating points).
+    lmi : bool
+        Run the quadratic D-stability LMI on the vertices (the paper's (18)).
+
+    Returns
+    -------
+    VerificationResult
+        ``certificate`` (``None`` when ``lmi`` is false) and one :class:`PointCheck` per
+        vertex, interior sample and extra model.
+    """
+    if interior_samples < 0:
+        raise ValueError("interior_samples must be >= 0")
+    vertices = tuple(uncertainty.vertices())
+    vertex_loops = [closed_loop(v, controller) for v in vertices]
+    points = [_point(loop, "vertex", specification) for loop in vertex_loops]
+    if interior_samples:
+        for model in uncertainty.sample(interior_samples, seed):
+            points.append(_point(closed_loop(model, controller), "interior", specification))
+    for model in extra_models:
+        points.append(_point(closed_loop(model, controller), "operating-point",
+                             specification))
+    certificate = None
+    if lmi:
+        certificate = quadratic_d_stability(vertex_loops, specification, backend,
+                                            margin=margin)
+        if np.any(controller.D != 0) and _varies(vertices, "B") and _varies(vertices, "C"):
+            from dataclasses import replace
+
+            certificate = replace(certificate, message=certificate.message + (
+                "; the controller has Dc != 0 and both B and C vary: the closed loop is not "
+                "affine in the polytope, so the vertex certificate does not cover the hull "
+                "exactly (see the interior samples)"))
+    return VerificationResult(certificate, tuple(points), specification)
+
+
+def _varies(models, attribute) -> bool:
+    first = getattr(models[0], attribute)
+    return any(not np.array_equal(getattr(m, attribute), first) for m in models[1:])
+
+
+__all__ = ["quadratic_d_stability", "verify"]

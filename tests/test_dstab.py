@@ -1,0 +1,163 @@
+"""The dstab-lmi synthesiser: analytic family, seeded synthetic polytope, failure reporting.
+
+Independent checks only: closed-loop eigenvalues (numpy) on every vertex and on 200 interior
+points, and the verification LMI (tcscframe.verification) run on the returned controller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tcscframe.errors import ModelError
+from tcscframe.loops import closed_loop
+from tcscframe.polytope import VertexPolytope
+from tcscframe.registry import get_registry
+from tcscframe.synthetic import synthetic_polytope
+from tcscframe.types import LinearModel, Specification, damping_ratio
+from tcscframe.verification import verify
+
+REGISTRY = get_registry()
+BACKENDS = REGISTRY.names("solver backend")
+
+
+class Hull(VertexPolytope):
+    name = "test-hull"
+
+
+def second_order(omega, zeta, gain, name):
+    """``y = gain / (s^2 + 2 zeta omega s + omega^2) u``; poles ``-zeta w +- j w sqrt(1-z^2)``."""
+    A = np.array([[0.0, 1.0], [-omega ** 2, -2 * zeta * omega]])
+    return LinearModel(A, [[0.0], [gain]], [[1.0, 0.0]], name=name,
+                       input_names=("u",), output_names=("y",))
+
+
+def analytic_family():
+    # Modest spread on purpose: the two-stage method is conservative (with b varying by 10 %
+    # stage 2 is already infeasible, by every backend), see docs/lmi-synthesis.md.
+    return Hull(models=[second_order(w, 0.02, b, f"w{w}-b{b}")
+                        for w in (2.0, 2.1) for b in (1.0, 1.03)])
+
+
+def synthesiser(**parameters):
+    return REGISTRY.create("synthesiser", "dstab-lmi", parameters)
+
+
+def backend_or_skip(name):
+    entry = REGISTRY.entry("solver backend", name)
+    if not entry.available:
+        pytest.skip(f"{name} not installed")
+    return REGISTRY.create_backend(name)
+
+
+def assert_in_sector(result, uncertainty, specification, samples=200):
+    assert result.feasible and result.controller is not None
+    controller = result.controller
+    assert controller.input_names == uncertainty.vertices()[0].output_names
+    assert controller.output_names == uncertainty.vertices()[0].input_names
+    assert controller.order == uncertainty.vertices()[0].n_states
+    for model in uncertainty.vertices() + uncertainty.sample(samples, seed=1):
+        eigenvalues = np.linalg.eigvals(closed_loop(model, controller).A)
+        assert specification.contains(eigenvalues), (model.name, damping_ratio(eigenvalues))
+    check = verify(controller, uncertainty, specification, interior_samples=samples)
+    assert check.certificate.feasible, check.certificate.message
+    assert check.meets_specification
+
+
+def test_analytic_family_is_what_it_says():
+    for model in analytic_family().vertices():
+        np.testing.assert_allclose(np.min(damping_ratio(model.poles())), 0.02, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+def test_analytic_family_every_backend(name):
+    backend = backend_or_skip(name)
+    uncertainty = analytic_family()
+    specification = Specification(0.1)
+    result = synthesiser().synthesise(uncertainty, specification, backend)
+    if name == "scs":  # first order: it may not reach a certifiable point, never a false one
+        if not result.feasible:
+            assert result.controller is None
+            return
+    assert_in_sector(result, uncertainty, specification)
+    assert [s.name for s in result.stages] == ["stage-1", "stage-2"]
+    assert all(s.solve.backend == name for s in result.stages)
+    assert result.certificate.feasible and result.certificate.worst_margin < 0
+
+
+def test_stage_certificates_are_checked_after_unscaling():
+    uncertainty = analytic_family()
+    result = synthesiser().synthesise(uncertainty, Specification(0.1),
+                                      REGISTRY.create_backend("auto"))
+    second = result.stages[1].certificate
+    P_cl = second.lyapunov["P_cl"]
+    assert np.linalg.eigvalsh(P_cl)[0] > 0
+    # P_cl certifies the closed loop directly: Phi(P_cl A_cl) < 0 on every vertex.
+    from tcscframe.lmi import sector_block
+
+    for model in uncertainty.vertices():
+        A_cl = closed_loop(model, result.controller).A
+        assert np.linalg.eigvalsh(sector_block(P_cl @ A_cl, 0.1))[-1] < 0
+
+
+def test_options_strip_disk_and_controller_poles():
+    # One vertex: with several, the disk and the sector sharing one block-diagonal Lyapunov
+    # matrix is very conservative (docs/lmi-synthesis.md), and the test is about the options.
+    uncertainty = Hull(models=[second_order(2.0, 0.02, 1.0, "a")])
+    specification = Specification(0.1, min_decay_rate=0.3, max_pole_magnitude=60.0)
+    result = synthesiser(controller_max_pole_magnitude=40.0).synthesise(
+        uncertainty, specification, REGISTRY.create_backend("auto"))
+    assert_in_sector(result, uncertainty, specification, samples=50)
+    assert np.max(np.abs(result.controller.poles())) <= 40.0 * (1 + 1e-9)
+    assert "controller:disk" in result.certificate.margins
+
+
+@pytest.mark.parametrize("objective", ["feasibility", "bounded-gains"])
+def test_objectives(objective):
+    uncertainty = analytic_family()
+    result = synthesiser(objective=objective).synthesise(uncertainty, Specification(0.1),
+                                                         REGISTRY.create_backend("auto"))
+    assert_in_sector(result, uncertainty, Specification(0.1), samples=50)
+
+
+def test_mimo_synthetic():
+    models = synthetic_polytope(6, 3, 0.02, seed=4, n_inputs=2, n_outputs=2)
+    uncertainty = Hull(models=models)
+    result = synthesiser().synthesise(uncertainty, Specification(0.05),
+                                      REGISTRY.create_backend("auto"))
+    assert_in_sector(result, uncertainty, Specification(0.05), samples=50)
+
+
+def test_infeasible_specification_returns_no_controller():
+    # An uncontrollable mode with zeta = 0.02 cannot be moved: zeta_0 = 0.9 is impossible.
+    A = np.zeros((3, 3))
+    A[:2, :2] = second_order(1.0, 0.02, 1.0, "").A
+    A[2, 2] = -1.0
+    plant = LinearModel(A, [[0.0], [0.0], [1.0]], [[1.0, 0.0, 1.0]], name="v1")
+    shifted = plant.replace(A=A * 1.01, name="v2")
+    result = synthesiser().synthesise(Hull(models=[plant, shifted]), Specification(0.9),
+                                      REGISTRY.create_backend("auto"))
+    assert result.controller is None and not result.feasible
+    assert result.status == "infeasible"
+    assert result.diagnostics["failed_stage"] == "stage-1"
+    assert "stage-1 failed" in result.message and "status infeasible" in result.message
+    assert len(result.stages) == 1
+    best = result.stages[0].diagnostics.get("best_margin")
+    assert best is not None and best > 0, result.message
+
+
+def test_feedthrough_is_a_clear_error():
+    plant = second_order(2.0, 0.02, 1.0, "v").replace(D=[[1.0]])
+    with pytest.raises(ModelError, match="feedthrough"):
+        synthesiser().synthesise(Hull(models=[plant]), Specification(0.1),
+                                 REGISTRY.create_backend("auto"))
+
+
+@pytest.mark.slow
+def test_synthetic_23_states_5_vertices():
+    models = synthetic_polytope(23, 5, 0.02, seed=0)
+    uncertainty = Hull(models=models)
+    specification = Specification(0.05)
+    result = synthesiser().synthesise(uncertainty, specification,
+                                      REGISTRY.create_backend("auto"))
+    assert_in_sector(result, uncertainty, specification, samples=200)

@@ -1,0 +1,218 @@
+"""Dynamic model of the Kundur two-area plant: initialisation, sizes, spectra against Kundur
+(1994) and the paper (Kuiava et al. 2007)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tcscframe import OperatingPoint
+from tcscframe.errors import ModelError
+from tcscframe.modal import electromechanical_modes
+from tcscframe.registry import get_registry
+
+PAPER_CASES = {
+    "base": (1.0, 1.0), "case-2": (1.1, 1.1), "case-3": (0.9, 0.9),
+    "case-4": (1.1, 0.9), "case-5": (0.9, 1.1),
+}
+#: Kundur (1994) Table E12.3 conditions: constant field voltage, P constant current, Q constant
+#: impedance, no TCSC. ``mechanical_input="torque"`` is Kundur's linearisation (Delta Tm = 0).
+KUNDUR_E12_3 = dict(variant="full", field_voltage="constant", tcsc_compensation=0.0,
+                    mechanical_input="torque",
+                    load_model={"p": {"impedance": 0.0, "current": 1.0}, "q": {"impedance": 1.0}})
+
+
+def plant(**parameters):
+    return get_registry().create("plant", "kundur-two-area", parameters)
+
+
+def linearise(kundur, op):
+    equilibrium = kundur.equilibrium(op)
+    return get_registry().create("lineariser", "analytic").linearise(kundur, equilibrium)
+
+
+def case(name):
+    l7, l9 = PAPER_CASES[name]
+    return OperatingPoint(name, {"loads": {"L7": {"p": l7, "q": l7}, "L9": {"p": l9, "q": l9}}})
+
+
+def test_design_model_has_23_states_named_as_in_the_paper():
+    kundur = plant()
+    assert len(kundur.state_names) == 23  # 3 x (6 + AVR) + TCSC + washout
+    assert not any(name.startswith("G3.") for name in kundur.state_names)
+    assert kundur.input_names == ("Xsup",)
+    assert kundur.output_names == ("Ptie_washout",)
+    assert plant(washout=False).output_names == ("Ptie",)
+    assert len(plant(field_voltage="constant").state_names) == 20
+
+
+def test_design_and_full_share_inputs_and_outputs():
+    design, full = plant(), plant(variant="full")
+    assert (design.input_names, design.output_names) == (full.input_names, full.output_names)
+    assert len(full.state_names) == 4 * 7 - 1 + 2  # reference machine's angle dropped
+    assert "G3.delta" not in full.state_names and "G3.omega" in full.state_names
+
+
+@pytest.mark.parametrize("parameters", [
+    {}, {"variant": "full"}, {"field_voltage": "constant", "washout": False},
+    {"load_model": {"p": {"impedance": 0.2, "current": 0.3, "power": 0.5},
+                    "q": {"current": 1.0, "impedance": 0.0}}},
+    {"infinite_bus": "G1", "inputs": ["Xsup", "Xref"], "outputs": ["Ptie", "Ptie_washout"]},
+    {"variant": "full", "reference_machine": "G2", "mechanical_input": "torque"},
+    {"tcsc_compensation": 0.0},
+    {"exciter_gain": {"G1": 100.0}, "exciter_time_constant": {"G2": 0.05}},
+])
+@pytest.mark.parametrize("name", ["base", "case-5"])
+def test_equilibrium_is_a_rest_point_to_machine_precision(parameters, name):
+    kundur = plant(**parameters)
+    eq = kundur.equilibrium(case(name))
+    bound = kundur.at(eq)
+    # f has terms up to Ke/Te = 2e4 times a voltage: rounding of 1e-16 relative gives ~1e-12.
+    # g is the power flow's own current balance: it is as small as the power flow's tolerance
+    # (1e-10 pu) lets it be.
+    assert np.max(np.abs(bound.f(eq.x, eq.z, eq.u))) < 1e-15 * 2e4 * 100
+    assert np.max(np.abs(bound.g(eq.x, eq.z, eq.u))) < 1e-10
+    assert np.allclose(eq.y[[n == "Ptie_washout" for n in kundur.output_names]], 0.0)
+
+
+def test_unbound_plant_says_how_to_bind():
+    kundur = plant()
+    with pytest.raises(ModelError, match=r"plant\.at"):
+        kundur.f(np.zeros(23), np.zeros(26), np.zeros(1))
+
+
+def test_unbound_plant_follows_its_latest_equilibrium_and_bound_ones_stay():
+    kundur = plant()
+    base = kundur.equilibrium(OperatingPoint("base"))
+    bound_base = kundur.at(base)
+    stressed = kundur.equilibrium(case("case-2"))
+    assert np.max(np.abs(kundur.g(stressed.x, stressed.z, stressed.u))) < 1e-10
+    assert np.max(np.abs(bound_base.g(base.x, base.z, base.u))) < 1e-10
+    # the base point is no rest point of the case-2 setpoints: binding matters
+    assert np.max(np.abs(kundur.g(base.x, base.z, base.u))) > 1e-3
+
+
+def test_full_model_has_no_zero_eigenvalue():
+    model = linearise(plant(variant="full"), OperatingPoint("base"))
+    eigenvalues = np.linalg.eigvals(model.A)
+    assert np.min(np.abs(eigenvalues)) > 1e-2
+    # With constant torque and no damping the uniform-speed mode is a true zero: the check
+    # above is not vacuous.
+    torque = linearise(plant(variant="full", mechanical_input="torque"), OperatingPoint("b"))
+    assert np.min(np.abs(np.linalg.eigvals(torque.A))) < 1e-8
+
+
+def test_open_loop_modes_match_kundur_table_e12_3():
+    # Kundur (1994), Table E12.3: inter-area -0.111 +/- j3.43, local -0.492 +/- j6.82 and
+    # -0.506 +/- j7.02. Tolerances from the issue: 2 % in frequency, 1.5 points of damping.
+    model = linearise(plant(**KUNDUR_E12_3), OperatingPoint("base"))
+    modes = electromechanical_modes(model)
+    assert [m.kind for m in modes].count("inter-area") == 1
+    assert {m.kind for m in modes} == {"inter-area", "local-area-1", "local-area-2"}
+    published = sorted([complex(-0.111, 3.43), complex(-0.492, 6.82), complex(-0.506, 7.02)],
+                       key=lambda s: s.imag)
+    assert len(modes) == 3
+    for ours, book in zip(modes, published):
+        assert ours.imag == pytest.approx(book.imag, rel=0.02)
+        assert ours.damping_ratio == pytest.approx(-book.real / abs(book), abs=0.015)
+    assert modes[0].kind == "inter-area"
+
+
+@pytest.mark.parametrize("name", list(PAPER_CASES))
+def test_open_loop_pattern_of_the_paper(name):
+    # Paper, Fig. 5: local modes damped > 5 % at every point; the inter-area mode is the
+    # least damped (below 5 %). Checked on the full model (generator 3 modelled).
+    modes = electromechanical_modes(linearise(plant(variant="full"), case(name)))
+    kinds = [m.kind for m in modes]
+    assert kinds.count("inter-area") == 1
+    inter = modes[kinds.index("inter-area")]
+    assert inter.damping_ratio < 0.05
+    assert all(m.damping_ratio > 0.05 for m in modes if m.kind != "inter-area")
+    assert 0.5 < inter.frequency_hz < 0.9
+
+
+def test_design_model_modes_are_classified():
+    modes = electromechanical_modes(linearise(plant(), OperatingPoint("base")))
+    assert sorted(m.kind for m in modes) == ["inter-area", "local-area-1", "local-area-2"]
+
+
+def test_perturbed_scales_the_loads_of_the_current_point():
+    kundur = plant()
+    eq = kundur.equilibrium(case("case-2"))
+    bound = kundur.at(eq)
+    stepped = bound.perturbed({"loads": {"L7": {"p": 1.1}}})
+    assert stepped.setpoints.load_p[0] == pytest.approx(1.1 * 1.1 * 9.67)
+    assert stepped.setpoints.load_p[1] == pytest.approx(bound.setpoints.load_p[1])
+    # the old algebraic solution no longer balances bus 7's currents
+    mismatch = stepped.g(eq.x, eq.z, eq.u)
+    bus7 = [stepped.algebraic_names.index(n) for n in ("V7.re", "V7.im")]
+    assert np.max(np.abs(mismatch[bus7])) > 0.5
+    with pytest.raises(ModelError, match="invalid plant change"):
+        bound.perturbed({"loads": {"L8": {"p": 1.1}}})
+
+
+def test_tcsc_limits_clamp_with_anti_windup():
+    kundur = plant(tcsc_limits=(0.9, 1.1))
+    eq = kundur.equilibrium(OperatingPoint("base"))
+    bound = kundur.at(eq)
+    ix = kundur.state_names.index("TCSC.X")
+    x = eq.x.copy()
+    x[ix] = 1.1 * eq.x[ix]
+    assert bound.f(x, eq.z, [0.5])[ix] == 0.0       # at the upper limit, pushed outwards
+    assert bound.f(x, eq.z, [-0.5])[ix] < 0.0       # allowed back inside
+    inside = bound.f(eq.x, eq.z, [0.001])[ix]
+    assert inside == pytest.approx(0.001 / 0.01)
+
+
+def test_supplementary_signal_raises_tie_line_flow_transiently():
+    # More series capacitance (positive Xsup) lowers the corridor impedance: at fixed angles,
+    # the flow through the TCSC increases (the sign the damping controller relies on).
+    model = linearise(plant(washout=False), OperatingPoint("base"))
+    ix = model.state_names.index("TCSC.X")
+    assert model.C[0, ix] > 0.0
+    assert model.B[ix, 0] == pytest.approx(100.0)
+
+
+@settings(max_examples=12, deadline=None)
+@given(l7=st.floats(0.85, 1.15), l9=st.floats(0.85, 1.15),
+       p_shares=st.tuples(st.floats(0, 1), st.floats(0, 1)),
+       variant=st.sampled_from(["design", "full"]))
+def test_any_nearby_point_is_a_rest_point_and_jacobians_agree(l7, l9, p_shares, variant):
+    impedance = p_shares[0]
+    current = (1.0 - impedance) * p_shares[1]
+    load_model = {"p": {"impedance": impedance, "current": current,
+                        "power": 1.0 - impedance - current}}
+    kundur = plant(variant=variant, load_model=load_model)
+    op = OperatingPoint("p", {"loads": {"L7": {"p": l7, "q": l7}, "L9": {"p": l9, "q": l9}}})
+    eq = kundur.equilibrium(op)
+    bound = kundur.at(eq)
+    assert np.max(np.abs(bound.f(eq.x, eq.z, eq.u))) < 2e-9
+    assert np.max(np.abs(bound.g(eq.x, eq.z, eq.u))) < 1e-10
+    analytic = get_registry().create("lineariser", "analytic").linearise(kundur, eq)
+    numeric = get_registry().create("lineariser", "central-difference").linearise(kundur, eq)
+    assert np.linalg.norm(analytic.A - numeric.A) < 1e-6 * np.linalg.norm(analytic.A)
+
+
+def test_paper_operating_points_are_the_five_cases():
+    from tcscframe_kundur.data import PAPER_OPERATING_POINTS
+
+    assert set(PAPER_OPERATING_POINTS) == set(PAPER_CASES)
+    for name, (l7, l9) in PAPER_CASES.items():
+        loads = PAPER_OPERATING_POINTS[name]["loads"]
+        assert (loads["L7"]["p"], loads["L9"]["q"]) == (l7, l9)
+
+
+def test_flux_matrices_are_the_written_equations():
+    # f uses the flux equations in matrix form; machine.flux_derivatives spells them out as in
+    # Sauer & Pai. Both must agree for any values (here: random, seeded, non-default data).
+    from tcscframe_kundur.data import MachineData
+    from tcscframe_kundur.machine import (MachineCoefficients, flux_derivatives,
+                                          flux_jacobian)
+
+    machine = MachineData(xd_subtransient=0.23, xq_transient=0.6, td0_subtransient=0.04)
+    coefficients = MachineCoefficients.from_data(machine)
+    values = np.random.default_rng(3).normal(size=(7, 5))
+    states, currents, field = flux_jacobian(machine, coefficients)
+    matrix_form = states @ values[:4] + currents @ values[4:6] + np.outer(field, values[6])
+    written = np.vstack(flux_derivatives(machine, coefficients, *values))
+    assert np.allclose(matrix_form, written, rtol=1e-13, atol=1e-13)

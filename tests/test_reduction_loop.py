@@ -1,0 +1,159 @@
+"""Reduction judged in the loop: the damping a reduced controller keeps on an uncertainty set.
+
+Two 20-state controllers: an observer-based LQG controller built with SciPy's Riccati solvers
+(independent of the LMI synthesiser, so these tests never wait for it), and, when the
+``dstab-lmi`` synthesiser is registered, an LMI design whose reduction to order 4 is verified
+with the core verification.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from tcscframe.polytope import convex_combination
+from tcscframe.reduction import (closed_loop_min_damping, compare_reducers, hinf_norm,
+                                 reduce_controller, select_order, verify_reduction)
+from tcscframe.registry import get_registry
+from tcscframe.synthetic import synthetic_polytope
+from tcscframe.types import LinearModel, Specification
+
+from tcscframe_reduction.reducers import closed_loop_weights
+
+ORDERS = range(2, 9)
+
+
+def lqg_controller(plant: LinearModel, decay_shift: float = 0.3) -> LinearModel:
+    """Observer-based controller ``xc' = (A + B F - L C) xc + L y, u = F xc`` (positive
+    feedback ``u = K y``), with LQR and Kalman gains of ``A + decay_shift I`` so that the
+    nominal closed-loop poles lie left of ``-decay_shift`` (Anderson & Moore, Optimal Control,
+    1990, sec. 3.5)."""
+    A, B, C = plant.A, plant.B, plant.C
+    n = A.shape[0]
+    shifted = A + decay_shift * np.eye(n)
+    X = sla.solve_continuous_are(shifted, B, C.T @ C + 1e-3 * np.eye(n), np.eye(B.shape[1]))
+    Y = sla.solve_continuous_are(shifted.T, C.T, B @ B.T + 1e-3 * np.eye(n),
+                                 np.eye(C.shape[0]))
+    F, L = -B.T @ X, Y @ C.T
+    return LinearModel(A + B @ F - L @ C, L, F, input_names=plant.output_names,
+                       output_names=plant.input_names, name="lqg")
+
+
+@pytest.fixture(scope="module")
+def lqg_case():
+    vertices = synthetic_polytope(n_states=20, n_vertices=5, spread=0.02, seed=0)
+    rng = np.random.default_rng(1)
+    samples = tuple(convex_combination(vertices, w, f"interior-{k}")
+                    for k, w in enumerate(rng.dirichlet(np.ones(len(vertices)), 10)))
+    return vertices, samples, lqg_controller(vertices[0])
+
+
+def available_reducers():
+    registry = get_registry()
+    return {name: registry.create("reducer", name) for name in registry.names("reducer")
+            if registry.entry("reducer", name).available}
+
+
+def test_comparison_table_covers_every_reducer_and_order(lqg_case):
+    vertices, samples, controller = lqg_case
+    reducers = available_reducers()
+    rows = compare_reducers(reducers, controller, ORDERS, vertices, vertices + samples)
+    assert rows[0]["method"] == "full" and rows[0]["order"] == 20
+    assert rows[0]["min_damping_ratio"] == pytest.approx(
+        closed_loop_min_damping(controller, vertices + samples))
+    assert rows[0]["min_damping_ratio"] > 0.05  # the full controller is a good one
+    table = {(r["method"], r["order"]): r for r in rows[1:]}
+    assert set(table) == {(name, order) for name in reducers for order in ORDERS}
+    for name in ("balanced-truncation", "residualisation", "closed-loop-weighted"):
+        # at order 8 the Hankel tail is tiny: the loop keeps the full controller's damping
+        assert table[name, 8]["min_damping_ratio"] == pytest.approx(
+            rows[0]["min_damping_ratio"], abs=5e-3)
+
+
+def test_small_gain_guarantee_holds(lqg_case):
+    """If ``||K - Kr|| * ||G (I - K G)^-1|| < 1`` with ``K - Kr`` stable, ``Kr`` stabilises
+    ``G`` (small-gain theorem, Zhou, Doyle & Glover 1996, thm 9.1): a property the measured
+    H-infinity errors must satisfy at every vertex."""
+    vertices, _, controller = lqg_case
+    loop_gains = []
+    for plant in vertices:
+        A, B, C, D = closed_loop_weights(plant, controller)["input"]
+        loop_gains.append(hinf_norm((A, B, C, D)))
+    checked = 0
+    for name, reducer in available_reducers().items():
+        for order in ORDERS:
+            result = reduce_controller(reducer, controller, order, vertices)
+            if np.any(result.controller.poles().real >= 0):
+                continue  # K - Kr is not stable: the theorem does not apply
+            for plant, gain in zip(vertices, loop_gains):
+                if result.hinf_error * gain < 1:
+                    checked += 1
+                    assert closed_loop_min_damping(result.controller, [plant]) > 0
+    assert checked > 0
+
+
+def test_order_selected_by_closed_loop_damping(lqg_case):
+    vertices, samples, controller = lqg_case
+    target = 0.05
+    models = vertices + samples
+
+    def keeps_five_percent(candidate):
+        return closed_loop_min_damping(candidate, models) >= target
+
+    reducer = get_registry().create("reducer", "balanced-truncation")
+    selection = select_order(reducer, controller, range(1, 11), keeps_five_percent)
+    assert selection.order is not None
+    assert closed_loop_min_damping(selection.result.controller, models) >= target
+    for candidate in selection.candidates[:-1]:
+        assert not candidate.passed
+        if candidate.result is not None:
+            assert closed_loop_min_damping(candidate.result.controller, models) < target
+
+
+# ------------------------------------------------------------- LMI design, order 20 -> 4 ----
+@pytest.fixture(scope="module")
+def lmi_design():
+    registry = get_registry()
+    if "dstab-lmi" not in registry.names("synthesiser"):
+        pytest.skip("the dstab-lmi synthesiser is not registered yet")
+    if "polytope" not in registry.names("uncertainty set"):
+        pytest.skip("the polytope uncertainty set is not registered yet")
+    vertices = synthetic_polytope(n_states=20, n_vertices=5, spread=0.02, seed=0)
+    uncertainty = registry.create("uncertainty set", "polytope", {}, models=vertices)
+    backend = registry.create_backend()
+    specification = Specification(min_damping_ratio=0.05)
+    design = registry.create("synthesiser", "dstab-lmi").synthesise(uncertainty,
+                                                                    specification, backend)
+    if not design.feasible:
+        pytest.fail(f"the LMI design on the 20-state stand-in failed: {design.message}")
+    return uncertainty, specification, backend, design.controller
+
+
+@pytest.mark.slow
+def test_lmi_controller_reduced_to_order_4_is_verified(lmi_design):
+    from tcscframe.verification import verify
+
+    uncertainty, specification, backend, controller = lmi_design
+    assert controller.n_states >= 20
+    full = verify(controller, uncertainty, specification, backend, interior_samples=10)
+    reduction = get_registry().create("reducer", "balanced-truncation").reduce(controller, 4)
+    assert reduction.order == 4 and reduction.original_order == controller.n_states
+    with warnings.catch_warnings(record=True) as record:  # a broken spec must be loud
+        warnings.simplefilter("always")
+        check = verify_reduction(reduction, uncertainty, specification, backend,
+                                 interior_samples=10, full_verification=full)
+    points = check.verification.points
+    assert len(points) == len(uncertainty.vertices()) + 10
+    # the reported damping is the closed-loop eigenvalues', recomputed here independently
+    vertex_damping = closed_loop_min_damping(reduction.controller, uncertainty.vertices())
+    assert min(p.min_damping_ratio for p in points if p.kind == "vertex") == pytest.approx(
+        vertex_damping)
+    if check.meets_specification:
+        assert check.message.startswith("reduced controller meets")
+    else:
+        assert check.message.startswith("REDUCTION BREAKS THE SPECIFICATION")
+        assert any("BREAKS" in str(w.message) for w in record)
+    print(check.message)

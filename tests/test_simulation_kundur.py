@@ -1,0 +1,114 @@
+"""The ``scipy-dae`` simulator on the Kundur two-area plant (skipped when it is not installed).
+
+- flat runs of the design (G3 as infinite bus) and full (four machines) variants;
+- a small load pulse whose ring-down shows the linear model's inter-area mode (eigenvalues of
+  the ``analytic`` lineariser, classified by :mod:`tcscframe.modal`);
+- the paper's disturbance (both loads +10 % at 2 s, removed at 2.5 s) open loop and with a
+  ``dstab-lmi`` controller in the loop (skipped while that synthesiser is not registered).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tcscframe.identification import dominant_mode, settling_time
+from tcscframe.registry import get_registry
+from tcscframe.types import Event, OperatingPoint, Specification
+
+PLANT = "kundur-two-area"
+pytestmark = pytest.mark.skipif(PLANT not in get_registry().names("plant"),
+                                reason=f"plant {PLANT!r} is not registered")
+
+BOTH = ("L7", "L9")
+
+
+def load_pulse(scale, start, stop):
+    up = {"loads": {name: {"p": scale, "q": scale} for name in BOTH}}
+    return [Event(start, up, f"both loads x{scale}"), Event(stop, {"loads": {}}, "restored")]
+
+
+@pytest.fixture(scope="module")
+def kundur():
+    registry = get_registry()
+    cache = {}
+
+    def get(variant, **extra):
+        key = (variant, tuple(sorted(extra.items())))
+        if key not in cache:
+            plant = registry.create("plant", PLANT, {"variant": variant,
+                                                     "outputs": ["Ptie_washout", "Ptie"],
+                                                     **extra})
+            cache[key] = (plant, plant.equilibrium(OperatingPoint("base")))
+        return cache[key]
+
+    return get
+
+
+def simulate(plant, equilibrium, controller=None, events=(), duration=1.0, **parameters):
+    simulator = get_registry().create("simulator", "scipy-dae", parameters)
+    return simulator.simulate(plant, equilibrium, controller, list(events), duration)
+
+
+@pytest.mark.parametrize("variant", ["design", "full"])
+def test_flat_run(kundur, variant):
+    plant, eq = kundur(variant)
+    result = simulate(plant, eq, duration=2.0)
+    assert result.diagnostics["status"] == "completed"
+    assert max(result.diagnostics["flat_start_residual"].values()) < 1e-8
+    assert np.max(np.abs(result.x - eq.x)) < 1e-8
+    assert np.max(np.abs(result.y - eq.y)) < 1e-8
+
+
+def inter_area_mode(plant, eq):
+    from tcscframe.modal import electromechanical_modes
+
+    model = get_registry().create("lineariser", "analytic").linearise(plant, eq)
+    modes = [m for m in electromechanical_modes(model) if m.kind == "inter-area"]
+    assert modes, "the linear model has no inter-area mode"
+    return min(modes, key=lambda m: m.damping_ratio)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", ["design", "full"])
+def test_small_load_pulse_shows_the_linear_inter_area_mode(kundur, variant):
+    plant, eq = kundur(variant)
+    linear = inter_area_mode(plant, eq)
+    result = simulate(plant, eq, events=load_pulse(1.01, 1.0, 1.2), duration=12.0)
+    mode = dominant_mode(result.t, result.signal("Ptie"), t_start=1.5,
+                         min_frequency_hz=0.1, max_frequency_hz=2.0)
+    assert mode.frequency_hz == pytest.approx(linear.frequency_hz, rel=5e-3)
+    assert mode.damping_ratio == pytest.approx(linear.damping_ratio, abs=2e-3)
+    assert mode.residual < 0.05
+
+
+@pytest.mark.slow
+def test_paper_load_pulse_closed_loop_damps_faster_than_open_loop(kundur):
+    registry = get_registry()
+    if "dstab-lmi" not in registry.names("synthesiser"):
+        pytest.skip("synthesiser 'dstab-lmi' is not registered yet: no robust controller to "
+                    "put in the loop (the lead runs this once it is)")
+    design_plant, _ = kundur("design")
+    lineariser = registry.create("lineariser", "analytic")
+    scalings = {"base": (1.0, 1.0), "case-2": (1.1, 1.1), "case-3": (0.9, 0.9),
+                "case-4": (1.1, 0.9), "case-5": (0.9, 1.1)}
+    models = []
+    for name, (l7, l9) in scalings.items():
+        point = OperatingPoint(name, {"loads": {"L7": {"p": l7, "q": l7},
+                                                "L9": {"p": l9, "q": l9}}})
+        models.append(lineariser.linearise(design_plant, design_plant.equilibrium(point)))
+    polytope = registry.create("uncertainty set", "polytope", {}, models=models)
+    design = registry.create("synthesiser", "dstab-lmi").synthesise(
+        polytope, Specification(min_damping_ratio=0.05), registry.create_backend("auto"))
+    assert design.feasible, design.message
+    plant, eq = kundur("full", tcsc_limits=(0.9, 1.1))
+    events = load_pulse(1.1, 2.0, 2.5)
+    open_loop = simulate(plant, eq, None, events, 15.0)
+    closed = simulate(plant, eq, design.controller, events, 15.0)
+    assert closed.diagnostics["status"] == "completed"
+    modes = [dominant_mode(run.t, run.signal("Ptie"), t_start=3.0, min_frequency_hz=0.1,
+                           max_frequency_hz=2.0) for run in (open_loop, closed)]
+    assert modes[1].damping_ratio > modes[0].damping_ratio
+    settle = [settling_time(run.t, run.signal("Ptie"), band=0.05, t_start=2.5,
+                            final_value=eq.y[1]) for run in (open_loop, closed)]
+    assert settle[1] < settle[0]
