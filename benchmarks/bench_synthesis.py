@@ -15,8 +15,8 @@ setup time (cvxpy canonicalisation or data conversion), the solve time, the stat
 certified margin (largest Jacobi-scaled eigenvalue of any LMI block after unscaling: negative
 means certified), the number of unknowns; per case the wall time, its ratio to the paper's
 4 800 s (MATLAB feasp, Pentium IV), the peak memory and whether the vertices meet zeta >= 0.05.
-``--quick`` runs the 10-state case with every installed backend and the 23-state case with
-``auto`` only.
+``--quick`` runs the 10-state case with every installed backend but SCS and the 23-state case
+with ``auto`` only.
 """
 
 from __future__ import annotations
@@ -155,7 +155,8 @@ def main(argv=None):
     installed = [e.name for e in registry.entries["solver backend"].values() if e.available]
     auto = registry.create_backend("auto").name
     if args.quick:
-        plan = [("10", b) for b in sorted(installed)] + [("23", "auto")]
+        # SCS is left out of the quick run: it needs ~10^5 iterations (minutes) even at 10 states
+        plan = [("10", b) for b in sorted(installed) if b != "scs"] + [("23", "auto")]
     else:
         sizes = args.sizes or [10, 23, 40, 80]
         backends = args.backends or [auto] + sorted(b for b in installed if b != auto)
@@ -171,7 +172,7 @@ def main(argv=None):
                          "timed out)", "wall_s": float("nan"), "stages": []})
             continue
         row = spawn(case, backend, args.timeout)
-        if row["status"].startswith("timeout"):
+        if row["status"].startswith("timeout") and case != "kundur":
             given_up.add(backend)
         rows.append(row)
         print(f"  done {case} / {backend}: {row['status']} in {row['wall_s']:.1f} s",

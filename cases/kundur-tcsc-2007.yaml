@@ -67,11 +67,12 @@ simulation:
   operating_point: base
   plant_parameters:
     variant: full
-    tcsc_limits: [0.9, 1.1]
+    outputs: [Ptie_washout, Ptie]
+    tcsc_limits: [0.9, 1.1]     # our reading of "1 % to 10 % of the TCSC reactance"
   events:
     - {time: 2.0, label: "both loads +10 %", changes: {loads: {L7: {p: 1.1, q: 1.1}, L9: {p: 1.1, q: 1.1}}}}
     - {time: 2.5, label: "loads restored", changes: {loads: {}}}
-  signals: [Ptie]
+  signals: [Ptie, G1.omega, G2.omega, TCSC.X]
 outputs:
   figures: true
   report: true

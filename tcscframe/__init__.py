@@ -6,8 +6,15 @@ registry (:mod:`tcscframe.registry`), the experiment schema (:mod:`tcscframe.sch
 pipeline (:mod:`tcscframe.pipeline`). Implementations live in plugins.
 """
 
-from .hookspecs import hookimpl
-from .types import (Certificate, DesignResult, Equilibrium, Event, LinearModel,
+import os
+
+# Our matrices are small (tens to a few hundred rows): OpenBLAS worker threads buy nothing and,
+# on shared 2-core machines, spin against other jobs (measured 10-130x slower SVDs and LMI
+# solves). Effective only when numpy is not imported yet; an explicit user setting wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from .hookspecs import hookimpl  # noqa: E402
+from .types import (Certificate,  # noqa: E402 DesignResult, Equilibrium, Event, LinearModel,
                     OperatingPoint, PointCheck, ReductionResult, SimulationResult, SolveReport,
                     SolverStatus, Specification, StageReport, VerificationResult)
 

@@ -166,7 +166,7 @@ def _window(t, signal, t_start=None, t_end=None, min_samples=8):
 # --------------------------------------------------------------------------------------------
 def matrix_pencil(t, signal, order=None, *, t_start=None, t_end=None,
                   singular_value_tolerance=1e-3, max_order=30,
-                  pencil_fraction=1 / 3) -> ModalFit:
+                  pencil_fraction=1 / 3, max_samples=600) -> ModalFit:
     """Fit ``signal(t) ~ sum_k b_k exp(s_k (t - t0))`` by the matrix pencil method.
 
     Parameters
@@ -174,7 +174,9 @@ def matrix_pencil(t, signal, order=None, *, t_start=None, t_end=None,
     t, signal : array_like (N,)
         Uniformly sampled times (s) and values.
     order : int, optional
-        Number of exponential components (a real oscillation counts 2, a constant offset 1).
+        Number of exponential components of the signal *minus its mean* (which is what is
+        fitted): a real oscillation counts 2, a real exponential 1, and the constant left
+        after removing the mean 1 (it is there unless the signal's asymptote is its mean).
         By default, the number of singular values of the Hankel data matrix above
         ``singular_value_tolerance`` times the largest, capped at ``max_order``.
     t_start, t_end : float, optional
@@ -186,6 +188,12 @@ def matrix_pencil(t, signal, order=None, *, t_start=None, t_end=None,
     pencil_fraction : float
         Pencil parameter ``L = pencil_fraction * N``; Hua & Sarkar recommend ``N/3 .. N/2``
         for the least noise sensitivity.
+    max_samples : int or None
+        Longer records are decimated by the smallest integer stride that leaves at most this
+        many samples (the SVD costs ``O(N^3)``: 1 500 samples took seconds on a busy machine,
+        600 a fraction of that). Decimation without a filter folds components above the new
+        Nyquist frequency: with a 10 ms record and 15 s, the stride 3 keeps everything below
+        16 Hz, far above electromechanical modes. ``None`` keeps every sample.
 
     Returns
     -------
@@ -201,17 +209,21 @@ def matrix_pencil(t, signal, order=None, *, t_start=None, t_end=None,
     -----
     With ``Y`` the ``(N-L) x (L+1)`` Hankel matrix of the samples and ``V`` its first ``M``
     right singular vectors, the signal poles ``z_k = exp(s_k dt)`` are the eigenvalues of
-    ``pinv(V[:-1]) V[1:]`` (the SVD-filtered pencil, Sarkar & Pereira 1995, eq. 20); the
+    ``pinv(V[:-1]) V[1:]`` (the SVD-filtered pencil of Sarkar & Pereira 1995); the
     residues then solve a Vandermonde least-squares problem.
 
     Examples
     --------
     >>> t = np.arange(0, 10, 0.01)
-    >>> fit = matrix_pencil(t, np.exp(-0.2 * t) * np.cos(3 * t), order=2)
-    >>> np.round(sorted(fit.eigenvalues, key=np.imag), 6)
-    array([-0.2-3.j, -0.2+3.j])
+    >>> fit = matrix_pencil(t, np.exp(-0.2 * t) * np.cos(3 * t), order=3)
+    >>> mode = fit.eigenvalues[np.argmax(fit.eigenvalues.imag)]
+    >>> float(round(mode.real, 6)), float(round(mode.imag, 6))
+    (-0.2, 3.0)
     """
     t, signal, step = _window(t, signal, t_start, t_end)
+    if max_samples is not None and t.size > max_samples:
+        stride = int(np.ceil(t.size / max_samples))
+        t, signal, step = t[::stride], signal[::stride], step * stride
     n_samples = t.size
     # Without the mean, the automatic order sees the oscillation rather than a large constant
     # (a tie-line power of 400 MW swinging by 1 MW would otherwise look constant).

@@ -39,7 +39,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from .types import LinearModel, SolveReport, SolverStatus
+from .types import LinearModel, SolveReport
 
 
 # --------------------------------------------------------------------------------------------
@@ -684,6 +684,7 @@ def scale_models(models: Sequence[LinearModel]):
 __all__ = [
     "Affine", "CERTIFICATE_TOLERANCE", "LmiBlock", "LmiProblem", "LmiSolution",
     "PolytopeScaling", "balance_polytope", "block_margins", "bmat", "certified",
-    "condition_number", "disk_block", "region_certificate_margins", "is_affine", "region_blocks", "scale_models",
-    "scalar_times", "sector_block", "solve_lmi", "strip_block",
+    "condition_number", "disk_block", "is_affine", "region_blocks",
+    "region_certificate_margins", "scalar_times", "scale_models", "sector_block", "solve_lmi",
+    "strip_block",
 ]

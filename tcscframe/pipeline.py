@@ -37,13 +37,18 @@ from .types import (DesignResult, Event, LinearModel, OperatingPoint, Specificat
 class Progress:
     """Stage messages with elapsed time on stderr (long stages announce themselves)."""
 
-    def __init__(self, stream: TextIO | None = sys.stderr):
+    #: the default stream: whatever ``sys.stderr`` is when a message is printed (test
+    #: runners swap it)
+    STDERR = "stderr"
+
+    def __init__(self, stream: TextIO | str | None = STDERR):
         self.stream = stream
         self.start = time.perf_counter()
 
     def __call__(self, message: str) -> None:
-        if self.stream is not None:
-            print(f"[{time.perf_counter() - self.start:7.2f} s] {message}", file=self.stream,
+        stream = sys.stderr if self.stream == self.STDERR else self.stream
+        if stream is not None:
+            print(f"[{time.perf_counter() - self.start:7.2f} s] {message}", file=stream,
                   flush=True)
 
 
@@ -207,25 +212,29 @@ class Pipeline:
 
     # -- 4. reduction -----------------------------------------------------------------------
     def _reduce(self):
-        from .reduction import select_order
+        from .reduction import reduce_controller, select_order
 
         spec = self.experiment.reduction
         controller = self.artefacts["controller"]
+        plants = self.artefacts["uncertainty"].vertices()
         reducer = self.registry.create("reducer", spec.name, spec.parameters)
         if spec.selection is not None:
             criterion = (spec.selection.tolerance if spec.selection.criterion == "error-bound"
                          else self._verification_criterion())
-            reduced, trace = select_order(reducer, controller, spec.selection.orders, criterion)
+            reduced, trace = select_order(reducer, controller, spec.selection.orders, criterion,
+                                          plant_models=plants)
             self.result["order_selection"] = trace
         else:
-            reduced = reducer.reduce(controller, spec.order)
+            reduced = reduce_controller(reducer, controller, spec.order, plants)
         self.artefacts["reduction"] = reduced
         self.result["reduction"] = reduction_summary(reduced)
         comparisons = {}
         for other in spec.compare:
-            candidate = self.registry.create("reducer", other).reduce(controller, reduced.order)
-            comparisons[other] = candidate
+            comparisons[other] = reduce_controller(self.registry.create("reducer", other),
+                                                   controller, reduced.order, plants)
         self.artefacts["reduction_comparison"] = comparisons
+        self.result["reduction_comparison"] = {name: reduction_summary(r)
+                                               for name, r in comparisons.items()}
         self.progress(f"reduction {spec.name!r}: order {reduced.original_order} -> "
                       f"{reduced.order}, H-inf error {reduced.hinf_error:.3g}")
 
@@ -247,10 +256,21 @@ class Pipeline:
         from .verification import verify
 
         spec = self.experiment.validation
-        return verify(controller, self.artefacts["uncertainty"], self.specification(),
-                      self._verification_backend() if spec.lmi else None,
-                      interior_samples=spec.interior_samples if samples is None else samples,
-                      seed=spec.seed, extra_models=extra_models)
+        backend = self._verification_backend() if spec.lmi else None
+        checked = verify(controller, self.artefacts["uncertainty"], self.specification(),
+                         backend,
+                         interior_samples=spec.interior_samples if samples is None else samples,
+                         seed=spec.seed, extra_models=extra_models)
+        if (spec.lmi and spec.lmi_condition == "vertex-dependent-if-needed"
+                and not checked.certificate.feasible):
+            from dataclasses import replace
+
+            from .robust_lmi import verify_vertex_dependent
+
+            self.progress("quadratic test failed; trying the vertex-dependent test")
+            checked = replace(checked, certificate=verify_vertex_dependent(
+                controller, self.artefacts["uncertainty"], self.specification(), backend))
+        return checked
 
     def _validation_models(self):
         """Linear models of the validation plant at every design and validation point."""
@@ -276,34 +296,38 @@ class Pipeline:
         return out
 
     def _verify(self):
-        from .verification import verification_summary
-
         spec = self.specification()
         validation_models = self._validation_models()
         summary = {"specification": spec, "validation_model": {
             "parameters": dict(self.experiment.validation.plant_parameters),
             "n_states": validation_models[0].n_states if validation_models else None}}
-        open_loop = {m.name: {"modes": mode_records(m), "min_damping_ratio": _min_damping(m)}
-                     for m in validation_models}
-        summary["open_loop"] = open_loop
-        verifications = {}
+        summary["open_loop"] = {m.name: {"modes": mode_records(m),
+                                         "min_damping_ratio": _min_damping(m)}
+                                for m in validation_models}
+        verifications, checked_by_label = {}, {}
         for label, controller in self.controllers().items():
             self.progress(f"verifying the {label} controller (order {controller.order})")
             checked = self._verify_controller(controller)
+            checked_by_label[label] = checked
+            entry = verification_summary(checked)
             closed = {}
             for model in validation_models:
                 loop = closed_loop(model, controller)
                 closed[model.name] = {"modes": mode_records(loop),
                                       "min_damping_ratio": _min_damping(loop),
                                       "in_region": spec.contains(loop.poles())}
-            entry = verification_summary(checked)
             entry["validation_model"] = closed
             entry["validation_min_damping_ratio"] = min(
                 (c["min_damping_ratio"] for c in closed.values()), default=None)
             entry["meets_specification_everywhere"] = bool(
                 checked.meets_specification and all(c["in_region"] for c in closed.values()))
+            if label != "full" and "full" in checked_by_label:
+                entry["message"] = reduction_message(label, controller, checked,
+                                                     checked_by_label["full"], entry)
+                if not entry["meets_specification_everywhere"]:
+                    self.progress(entry["message"])
             verifications[label] = entry
-            self.artefacts.setdefault("verification_results", {})[label] = checked
+        self.artefacts["verification_results"] = checked_by_label
         summary["controllers"] = verifications
         self.result["verification"] = summary
 
@@ -348,7 +372,7 @@ def design_summary(design: DesignResult, backend: str) -> dict:
         "message": design.message, "specification": design.specification,
         "order": design.controller.order if design.controller is not None else None,
         "certificate": certificate(design.certificate),
-        "stages": [{"name": s.name, "status": s.solve.status, "backend": s.solve.backend,
+        "stages": [{"name": s.name, "status": s.solve.status.value, "backend": s.solve.backend,
                     "setup_time_s": s.solve.setup_time_s, "solve_time_s": s.solve.solve_time_s,
                     "wall_time_s": s.wall_time_s, "iterations": s.solve.iterations,
                     "solver_message": s.solve.message,
@@ -356,6 +380,43 @@ def design_summary(design: DesignResult, backend: str) -> dict:
                     "diagnostics": dict(s.diagnostics)} for s in design.stages],
         "diagnostics": dict(design.diagnostics),
     }
+
+
+def verification_summary(checked) -> dict:
+    """JSON-able summary of a :class:`~tcscframe.types.VerificationResult`."""
+    certificate = checked.certificate
+    by_kind = {}
+    for point in checked.points:
+        by_kind.setdefault(point.kind, []).append(point.min_damping_ratio)
+    return {
+        "certified": None if certificate is None else certificate.feasible,
+        "certificate_condition": None if certificate is None else certificate.condition,
+        "certificate_margin": None if certificate is None else certificate.worst_margin,
+        "certificate_message": None if certificate is None else certificate.message,
+        "certificate_backend": (None if certificate is None or certificate.solve is None
+                                else certificate.solve.backend),
+        "min_damping_ratio": checked.min_damping_ratio,
+        "min_damping_ratio_by_kind": {k: min(v) for k, v in by_kind.items()},
+        "points_checked": {k: len(v) for k, v in by_kind.items()},
+        "all_points_in_region": checked.all_points_in_region,
+        "meets_specification": checked.meets_specification,
+        "vertices": {p.name: {"min_damping_ratio": p.min_damping_ratio, "in_region": p.in_region}
+                     for p in checked.points if p.kind == "vertex"},
+    }
+
+
+def reduction_message(label, controller, checked, full_checked, entry) -> str:
+    """One loud line when a reduced controller breaks the specification somewhere."""
+    worst = min(v for v in (entry["min_damping_ratio"], entry["validation_min_damping_ratio"])
+                if v is not None)
+    target = checked.specification.min_damping_ratio
+    detail = (f"{label} controller of order {controller.order}: minimum damping {worst:.2%} "
+              f"(target {target:.2%}; full controller {full_checked.min_damping_ratio:.2%} on "
+              f"the uncertainty set), LMI certificate "
+              f"{'not run' if entry['certified'] is None else entry['certified']}")
+    if entry["meets_specification_everywhere"]:
+        return f"reduced controller meets the specification: {detail}"
+    return f"REDUCTION BREAKS THE SPECIFICATION: {detail}"
 
 
 def reduction_summary(reduction) -> dict:

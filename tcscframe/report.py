@@ -113,15 +113,39 @@ def _poly(coefficients) -> str:
     return " ".join(f"{c:+.5g}" for c in coefficients)
 
 
+def siso_zpk(model: LinearModel):
+    """Zeros, poles and gain of a SISO model (``(None, None, None)`` otherwise).
+
+    Zeros are the finite generalised eigenvalues of the Rosenbrock pencil; the gain is matched
+    at a test point. We avoid ``scipy.signal.ss2zpk``: it goes through polynomial coefficients,
+    which for a 23rd-order controller with poles from 0.1 to 1000 1/s are badly conditioned.
+    """
+    import scipy.linalg
+
+    if model.n_inputs != 1 or model.n_outputs != 1:
+        return None, None, None
+    n = model.n_states
+    poles = np.linalg.eigvals(model.A) if n else np.zeros(0, complex)
+    pencil = np.block([[model.A, model.B], [model.C, model.D]])
+    mass = np.zeros_like(pencil)
+    mass[:n, :n] = np.eye(n)
+    with np.errstate(all="ignore"):
+        generalised = scipy.linalg.eigvals(pencil, mass)
+    zeros = generalised[np.isfinite(generalised) & (np.abs(generalised) < 1e12)]
+    s0 = 1j * (1.0 + np.max(np.abs(np.concatenate([poles, zeros, [1.0]]))))
+    value = (model.C @ np.linalg.solve(s0 * np.eye(n) - model.A, model.B) + model.D)[0, 0] \
+        if n else model.D[0, 0]
+    gain = value * np.prod(s0 - poles) / np.prod(s0 - zeros)
+    return zeros, poles, complex(gain).real
+
+
 def factored_transfer_function(model: LinearModel) -> str:
     """A SISO model as ``k * prod(tau s + 1 or s^2 + a s + b) / prod(...)``, the paper's (A.1)
     form: real roots as first-order factors ``(s/|r| ... )`` normalised to unit constant term,
     complex pairs as monic quadratics, roots at the origin as ``s``."""
-    from scipy.signal import ss2zpk
-
-    if model.n_inputs != 1 or model.n_outputs != 1:
+    zeros, poles, gain = siso_zpk(model)
+    if zeros is None:
         return "(not SISO)"
-    zeros, poles, gain = ss2zpk(model.A, model.B, model.C, model.D)
 
     def factors(roots):
         parts, constant = [], 1.0
@@ -217,6 +241,11 @@ def write_outputs(pipeline, result: dict, artefacts: dict, folder: Path) -> None
         (folder / "report.html").write_text(report.html(), encoding="utf-8")
 
 
+#: The window of the eigenvalue maps: the electromechanical band (as the paper's Figs. 5 and 7);
+#: fast exciter and TCSC poles (-100 1/s) would otherwise squash it.
+MAP_RANGES = {"real_range": (-1.5, 0.3), "imag_range": (0.0, 10.0)}
+
+
 def _figures(pipeline, artefacts, folder: Path) -> dict[str, Path]:
     import matplotlib
 
@@ -229,7 +258,7 @@ def _figures(pipeline, artefacts, folder: Path) -> dict[str, Path]:
 
         path = folder / "eigenvalues-open-loop.png"
         eigenvalue_map({m.name: m for m in open_models}, zeta0, path,
-                       "Electromechanical modes, open loop")
+                       "Electromechanical modes, open loop", **MAP_RANGES)
         figures["eigenvalues_open_loop"] = path
         from .loops import closed_loop
 
@@ -238,7 +267,8 @@ def _figures(pipeline, artefacts, folder: Path) -> dict[str, Path]:
                 continue
             path = folder / f"eigenvalues-closed-loop-{label}.png"
             eigenvalue_map({m.name: closed_loop(m, controller) for m in open_models}, zeta0,
-                           path, f"Electromechanical modes, closed loop ({label} controller)")
+                           path, f"Electromechanical modes, closed loop ({label} controller)",
+                           **MAP_RANGES)
             figures[f"eigenvalues_closed_loop_{label}"] = path
     controllers = pipeline.controllers()
     if "full" in controllers and len(controllers) > 1:

@@ -71,6 +71,8 @@ def _summary(report, result):
             rows.append([f"{label} controller: LMI certificate",
                          fmt(entry.get("certified")) if entry.get("certified") is not None
                          else "not run"])
+            if entry.get("message"):
+                report.paragraph(entry["message"])
             if not entry["meets_specification_everywhere"]:
                 report.paragraph(f"**WARNING: the {label} controller does NOT meet the "
                                  f"specification zeta >= {100 * zeta0:.1f} % everywhere** "

@@ -19,8 +19,9 @@ With ``N = [I_d (x) M, -I_dn]`` and ``W = [I; I_d (x) M]`` (a basis of the kerne
 makes ``Q < 0`` equivalent to ``Theta + He(H N) < 0`` for some slack ``H`` (``2dn x dn``). We
 restrict the slack to ``H = [R12 (x) F1 + I_d (x) F; I_d (x) G]`` (``F1, F, G`` are ``n x n``)::
 
-    [[R11 (x) P + He((R12 (x) F1 + I (x) F)(I (x) M)),  R12 (x) (P - F1) - I (x) F + I (x) M^T G^T],
-     [(.)^T,                                           -I (x) (G + G^T)                         ]] < 0.
+    [[R11 (x) P + He((R12 (x) F1 + I (x) F)(I (x) M)),  R12 (x) (P - F1) - I (x) F
+                                                           + I (x) M^T G^T],
+     [(.)^T,                                           -I (x) (G + G^T)]] < 0.
 
 Three facts make it the right test, each checked in the tests:
 
@@ -59,8 +60,8 @@ Perspectives in Robust Control, LNCIS 268, Springer 2001 (Finsler's lemma in thi
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -68,8 +69,7 @@ from .errors import ConfigurationError
 from .lmi import (Affine, LmiProblem, PolytopeScaling, balance_polytope, block_margins, bmat,
                   certified, condition_number, region_blocks, solve_lmi)
 from .loops import closed_loop
-from .types import (Certificate, LinearModel, SolveReport, SolverStatus, Specification,
-                    damping_ratio)
+from .types import Certificate, LinearModel, Specification, damping_ratio
 
 VERTEX_DEPENDENT = "vertex-dependent"
 QUADRATIC = "quadratic-d-stability"
@@ -205,7 +205,7 @@ class AnalysisOptions:
         Balance the family first (strongly advised for power-system models).
     """
 
-    lyapunov_bound: float = 1e6
+    lyapunov_bound: float = 1e4
     balance: bool = True
 
 
@@ -241,10 +241,30 @@ def _solve_best_margin(problem: LmiProblem, backend, options: "AnalysisOptions")
     ran to their iteration limit. The best-margin form is bounded, always strictly feasible,
     and its optimum says how far from certified a failure was.
     """
-    relaxed, slack = problem.with_slack(bound=options.lyapunov_bound)
+    bound = options.lyapunov_bound
+    solution, best = _best_margin_at(problem, backend, bound)
+    # A certificate may need a more ill-conditioned Lyapunov matrix than the bound allows
+    # (condition numbers near 1e4 were seen on stage-2 designs). When the bound is active at
+    # a failure, retry once with a larger one; the default stays moderate because SDPA failed
+    # outright on these problems with a bound of 1e6.
+    if best is not None and best >= 0 and _bound_active(problem, solution, bound):
+        retry, retry_best = _best_margin_at(problem, backend, 100.0 * bound)
+        if retry_best is not None and retry_best < best:
+            solution, best = retry, retry_best
+    return solution, best
+
+
+def _best_margin_at(problem, backend, bound):
+    relaxed, slack = problem.with_slack(bound=bound)
     solution = solve_lmi(relaxed, backend)
     best = float(slack.value(solution.x)[0, 0]) if solution.x is not None else None
     return solution, best
+
+
+def _bound_active(problem: LmiProblem, solution, bound) -> bool:
+    symmetric = [u.name for u in problem.unknowns if u.kind == "symmetric"]
+    return any(np.linalg.eigvalsh(solution.values[name])[-1] > 0.5 * bound
+               for name in symmetric if name in solution.values)
 
 
 def _failed(condition, specification, report, message) -> Certificate:
@@ -282,18 +302,14 @@ def vertex_dependent_certificate(matrices: Mapping[str, np.ndarray],
     scaling, scaled = _scaled(matrices, options)
     n = next(iter(scaled.values())).shape[0]
     problem = LmiProblem("vertex-dependent analysis")
-    unknowns = {}
     for piece, (R11, R12) in region_characteristics(specification, scaling.frequency).items():
         F = problem.matrix(f"F[{piece}]", n, n)
         G = problem.matrix(f"G[{piece}]", n, n)
         F1 = problem.matrix(f"F1[{piece}]", n, n) if R11.shape[0] > 1 else None
-        unknowns[piece] = (F, G, {})
         for name, M in scaled.items():
             P = problem.symmetric(f"P[{piece}][{name}]", n)
-            unknowns[piece][2][name] = P
             problem.require_negative(f"{name}:{piece}",
-                                     extended_region_block(P, F, G, M, R11, R12, F1),
-                                     )
+                                     extended_region_block(P, F, G, M, R11, R12, F1))
             problem.require_positive(f"P[{piece}][{name}]>=I", P, 1.0)
     solution, best = _solve_best_margin(problem, backend, options)
     if solution.x is None:
@@ -308,7 +324,7 @@ def vertex_dependent_certificate(matrices: Mapping[str, np.ndarray],
         F1_o = _unscale(scaling, values[f"F1[{piece}]"], 1) if f"F1[{piece}]" in values \
             else None
         if piece == "sector":
-            lyapunov.update({"F": F_o, "G": G_o, "F1": F1_o})
+            lyapunov.update({"F": F_o, "G": G_o, "F1": F1_o})  # the sector has d = 2
         for name, M in matrices.items():
             P_o = _unscale(scaling, values[f"P[{piece}][{name}]"], 1)
             negative[f"{name}:{piece}"] = extended_region_block(
@@ -370,7 +386,8 @@ def quadratic_certificate(matrices: Mapping[str, np.ndarray], specification: Spe
 
 
 CONDITIONS: dict[str, Callable] = {VERTEX_DEPENDENT: vertex_dependent_certificate,
-                                   QUADRATIC: quadratic_certificate, "quadratic": quadratic_certificate}
+                                   QUADRATIC: quadratic_certificate,
+                                   "quadratic": quadratic_certificate}
 
 
 def verify_vertex_dependent(controller: LinearModel | None, uncertainty,

@@ -107,6 +107,10 @@ class ValidationSpec(_Strict):
     """A posteriori checks of every controller."""
 
     lmi: bool = True
+    lmi_condition: Literal["quadratic", "vertex-dependent-if-needed"] = Field(
+        "quadratic", description="the quadratic test (one Lyapunov matrix, the paper's (18)); "
+        "or, when it fails, the less conservative vertex-dependent test (costly above about "
+        "20 closed-loop states)")
     interior_samples: int = Field(200, ge=0)
     seed: int = 0
     solver: SolverSpec | None = None

@@ -42,12 +42,13 @@ def _backend(backend):
 
 def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Specification,
                           backend=None, *, margin: float = 1e-6, balance: bool = True,
-                          best_margin: bool = True) -> Certificate:
+                          ) -> Certificate:
     """One Lyapunov matrix ``X`` placing every closed loop's poles in the region.
 
     Solved in balanced, time-scaled coordinates (common diagonal balancing of the mean
-    ``|A_cl,i|``) with ``X >= I``, every region block ``<= -margin I`` and ``trace(X)``
-    minimised; checked by eigenvalues after unscaling (:func:`tcscframe.lmi.block_margins`).
+    ``|A_cl,i|``) with ``I <= X <= 1e4 I`` and every region block ``<= t I``, minimising
+    ``t`` (the best margin; see the comment in the code); checked by eigenvalues after
+    unscaling (:func:`tcscframe.lmi.block_margins`).
 
     Parameters
     ----------
@@ -57,10 +58,9 @@ def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Sp
     backend : SolverBackend, str or None
         ``None`` or ``"auto"``: the preferred installed backend.
     margin : float
-        Strictness of the region blocks in scaled coordinates.
-    best_margin : bool
-        When not certified, also solve the best-margin problem and report ``t*`` (> 0 means
-        no common Lyapunov matrix exists, within the bounds of that problem).
+        Certified only when the best margin ``t* < -margin`` (scaled coordinates) and the
+        eigenvalue check after unscaling passes. ``t*`` is in the message (> 0: no common
+        Lyapunov matrix exists within the bounds).
 
     Returns
     -------
@@ -87,24 +87,28 @@ def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Sp
                                          prefix=f"{model.name}:").items():
             problem.require_negative(name, block, margin)
     problem.require_positive("X>=I", X, 1.0)
-    problem.minimise(X.trace())
-    solution = solve_lmi(problem, backend)
+    # Solved as the best-margin problem (minimise t with every region block <= t I and
+    # I <= X <= 1e4 I): compact, so interior-point solvers converge, and t* is the margin to
+    # report either way. With "minimise trace(X)" instead, CVXOPT diverged on the 46-state
+    # closed loop of the 23-state design while this form gave t* = -1.2.
+    relaxed, slack = problem.with_slack(bound=1e4)
+    solution = solve_lmi(relaxed, backend)
     margins, conditions, lyapunov = {}, {}, {}
+    best = None
     if solution.x is not None:
+        best = float(slack.value(solution.x)[0, 0])
         X_o = solution.values["X"] * T[:, None] * T[None, :]
         margins = region_certificate_margins(
             {m.name: A for m, A in zip(closed_loops, A_list)}, X_o, specification, form="X")
         conditions = {"X": condition_number(X_o),
                       "X (scaled)": condition_number(solution.values["X"])}
         lyapunov = {"X": X_o}
-    feasible = solution.x is not None and solution.report.status.solved and certified(margins)
+    feasible = solution.x is not None and solution.report.status.solved and \
+        best is not None and best < -margin and certified(margins)
     message = "certified" if feasible else _failure(solution.report, margins)
-    if not feasible and best_margin:
-        relaxed, slack = problem.with_slack()
-        relaxed_solution = solve_lmi(relaxed, backend)
-        if relaxed_solution.x is not None:
-            message += (f"; best margin reached {float(slack.value(relaxed_solution.x)[0, 0]):.3g}"
-                        " (scaled, > 0 means no common Lyapunov matrix)")
+    if best is not None:
+        message += (f"; best margin reached {best:.3g} (scaled, > 0 means no common Lyapunov "
+                    "matrix)")
     return Certificate(feasible, "quadratic-d-stability", specification, margins, conditions,
                        lyapunov, solution.report, message)
 
@@ -121,7 +125,7 @@ def _failure(report: SolveReport, margins) -> str:
 
 def verify(controller: LinearModel, uncertainty, specification: Specification, backend=None, *,
            interior_samples: int = 200, seed: int = 0,
-           extra_models: Sequence[LinearModel] = (), lmi: bool = True,
+           extra_models: Sequence[LinearModel] = (),
            margin: float = 1e-6) -> VerificationResult:
     """Check ``controller`` on every model of ``uncertainty``.
 
@@ -133,18 +137,17 @@ def verify(controller: LinearModel, uncertainty, specification: Specification, b
     uncertainty : UncertaintySet
     specification : Specification
     backend : SolverBackend, str or None
-        For the LMI (``None``: ``auto``).
+        Backend of the LMI (``"auto"``: the preferred installed one); ``None`` skips the LMI
+        (eigenvalue checks only, ``certificate=None``).
     interior_samples : int
         Number of interior points drawn with ``uncertainty.sample(interior_samples, seed)``.
     extra_models : sequence of LinearModel
         Further plants to check by eigenvalues (e.g. intermediate operating points).
-    lmi : bool
-        Run the quadratic D-stability LMI on the vertices (the paper's (18)).
 
     Returns
     -------
     VerificationResult
-        ``certificate`` (``None`` when ``lmi`` is false) and one :class:`PointCheck` per
+        ``certificate`` (``None`` when no backend was given) and one :class:`PointCheck` per
         vertex, interior sample and extra model.
     """
     if interior_samples < 0:
@@ -159,7 +162,7 @@ def verify(controller: LinearModel, uncertainty, specification: Specification, b
         points.append(_point(closed_loop(model, controller), "operating-point",
                              specification))
     certificate = None
-    if lmi:
+    if backend is not None:
         certificate = quadratic_d_stability(vertex_loops, specification, backend,
                                             margin=margin)
         if np.any(controller.D != 0) and _varies(vertices, "B") and _varies(vertices, "C"):

@@ -146,3 +146,17 @@ def test_atomic_directory_keeps_old_result_on_failure(tmp_path):
     with atomic_directory(target) as staging:
         write_json(staging / "result.json", {"run": 3})
     assert json.loads((target / "result.json").read_text()) == {"run": 3}
+
+
+def test_factored_transfer_function_reads_like_the_paper():
+    from tcscframe.report import factored_transfer_function
+
+    # 3 (2 s + 1) / ((s^2 + s + 4)(0.1 s + 1)) written out as polynomials
+    system = control.ss(control.tf([6, 3], np.polymul([1, 1, 4], [0.1, 1])))
+    model = LinearModel(system.A, system.B, system.C, system.D)
+    text = factored_transfer_function(model)
+    gain, rest = text.split(" * ", 1)
+    numerator, denominator = rest.split(" / ")
+    assert abs(float(gain) - 3.0) < 1e-6    # monic quadratics, first-order factors (tau s + 1)
+    assert numerator == "(2 s + 1)"
+    assert "(s^2 +1 s +4)" in denominator and "(0.1 s + 1)" in denominator

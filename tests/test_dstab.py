@@ -59,7 +59,7 @@ def assert_in_sector(result, uncertainty, specification, samples=200):
     for model in uncertainty.vertices() + uncertainty.sample(samples, seed=1):
         eigenvalues = np.linalg.eigvals(closed_loop(model, controller).A)
         assert specification.contains(eigenvalues), (model.name, damping_ratio(eigenvalues))
-    check = verify(controller, uncertainty, specification, interior_samples=samples)
+    check = verify(controller, uncertainty, specification, "auto", interior_samples=samples)
     assert check.certificate.feasible, check.certificate.message
     assert check.meets_specification
 
@@ -75,10 +75,6 @@ def test_analytic_family_every_backend(name):
     uncertainty = analytic_family()
     specification = Specification(0.1)
     result = synthesiser().synthesise(uncertainty, specification, backend)
-    if name == "scs":  # first order: it may not reach a certifiable point, never a false one
-        if not result.feasible:
-            assert result.controller is None
-            return
     assert_in_sector(result, uncertainty, specification)
     assert [s.name for s in result.stages] == ["stage-1", "stage-2"]
     assert all(s.solve.backend == name for s in result.stages)

@@ -15,8 +15,9 @@ import pytest
 import scipy.linalg as sla
 
 from tcscframe.polytope import convex_combination
-from tcscframe.reduction import (closed_loop_min_damping, compare_reducers, hinf_norm,
-                                 reduce_controller, select_order, verify_reduction)
+from tcscframe.reduction import (ReducedControllerWarning, closed_loop_min_damping,
+                                 compare_reducers, hinf_norm, reduce_controller, select_order,
+                                 verification_criterion, verify_reduction)
 from tcscframe.registry import get_registry
 from tcscframe.synthetic import synthetic_polytope
 from tcscframe.types import LinearModel, Specification
@@ -113,6 +114,49 @@ def test_order_selected_by_closed_loop_damping(lqg_case):
             assert closed_loop_min_damping(candidate.result.controller, models) < target
 
 
+def _polytope(vertices):
+    registry = get_registry()
+    if "polytope" not in registry.names("uncertainty set"):
+        pytest.skip("the polytope uncertainty set is not registered yet")
+    return registry.create("uncertainty set", "polytope", {}, models=vertices)
+
+
+def test_order_selected_by_the_core_verification(lqg_case):
+    """select_order with the core verification (eigenvalue part, LMI off to stay fast): the
+    selected candidate's VerificationResult meets the specification, the smaller ones not."""
+    vertices, _, controller = lqg_case
+    uncertainty = _polytope(vertices)
+    specification = Specification(min_damping_ratio=0.11)
+    criterion = verification_criterion(uncertainty, specification, None,
+                                       interior_samples=10, lmi=False)
+    reducer = get_registry().create("reducer", "residualisation")
+    selection = select_order(reducer, controller, range(2, 9), criterion)
+    assert selection.order is not None
+    assert selection.selected.check.meets_specification
+    assert selection.selected.check.min_damping_ratio >= 0.11
+    assert len(selection.candidates) > 1
+    assert all(not c.check.meets_specification for c in selection.candidates[:-1])
+    trace = selection.trace()
+    assert trace["candidates"][-1]["min_damping_ratio"] == pytest.approx(
+        selection.selected.check.min_damping_ratio)
+
+
+def test_verify_reduction_with_the_core_verification(lqg_case):
+    vertices, _, controller = lqg_case
+    uncertainty = _polytope(vertices)
+    specification = Specification(min_damping_ratio=0.09)
+    reducer = get_registry().create("reducer", "balanced-truncation")
+    good = verify_reduction(reducer.reduce(controller, 8), uncertainty, specification, None,
+                            interior_samples=5, lmi=False)
+    assert good.meets_specification, good.message
+    bad_reduction = reducer.reduce(controller, 3)
+    assert closed_loop_min_damping(bad_reduction.controller, vertices) < 0.09
+    with pytest.warns(ReducedControllerWarning, match="BREAKS"):
+        bad = verify_reduction(bad_reduction, uncertainty, specification, None,
+                               interior_samples=5, lmi=False)
+    assert not bad.meets_specification
+
+
 # ------------------------------------------------------------- LMI design, order 20 -> 4 ----
 @pytest.fixture(scope="module")
 def lmi_design():
@@ -138,7 +182,9 @@ def test_lmi_controller_reduced_to_order_4_is_verified(lmi_design):
 
     uncertainty, specification, backend, controller = lmi_design
     assert controller.n_states >= 20
-    full = verify(controller, uncertainty, specification, backend, interior_samples=10)
+    # the full controller's damping, for the message (its LMI is the synthesiser's business)
+    full = verify(controller, uncertainty, specification, backend, interior_samples=10,
+                  lmi=False)
     reduction = get_registry().create("reducer", "balanced-truncation").reduce(controller, 4)
     assert reduction.order == 4 and reduction.original_order == controller.n_states
     with warnings.catch_warnings(record=True) as record:  # a broken spec must be loud
@@ -157,3 +203,11 @@ def test_lmi_controller_reduced_to_order_4_is_verified(lmi_design):
         assert check.message.startswith("REDUCTION BREAKS THE SPECIFICATION")
         assert any("BREAKS" in str(w.message) for w in record)
     print(check.message)
+    # the order chosen by verification (eigenvalues on vertices and samples) meets it
+    selection = select_order(get_registry().create("reducer", "balanced-truncation"),
+                             controller, range(2, 11),
+                             verification_criterion(uncertainty, specification, backend,
+                                                    interior_samples=10, lmi=False))
+    if selection.order is not None:
+        assert selection.selected.check.min_damping_ratio >= specification.min_damping_ratio
+    print(selection.message)

@@ -197,3 +197,36 @@ def test_closed_loop_weighted_needs_the_plants():
 def test_frequency_limited_band_is_validated():
     with pytest.raises(ConfigurationError, match="band_hz"):
         create("frequency-limited", band_hz=(2.0, 0.1))
+
+
+def _reduced_is_stable(result) -> bool:
+    return bool(np.all(result.controller.poles().real < 0))
+
+
+def test_stability_preserving_gramians_give_stable_reductions():
+    """Theorem (Gugercin & Antoulas 2004; Wang, Sreeram & Liu 1999): with a semidefinite
+    forcing term every truncation is stable. The plain Gawronski-Juang Gramians, on the same
+    systems, are not always (the contrast shows the check has teeth)."""
+    plain_unstable = 0
+    for n, m, p, seed in [(8, 2, 1, 1), (10, 1, 2, 2), (12, 2, 2, 3), (9, 1, 1, 4)]:
+        controller = random_stable(n, m, p, seed)
+        plants = small_gain_plants(controller, 2, seed)
+        for order in range(1, n):
+            assert _reduced_is_stable(create("frequency-limited").reduce(controller, order))
+            assert _reduced_is_stable(create("closed-loop-weighted").reduce_in_loop(
+                controller, order, plants))
+            try:
+                plain = create("frequency-limited", stability_preserving=False).reduce(
+                    controller, order)
+            except ReductionError:  # band Gramians of numerically lower rank than `order`
+                continue
+            plain_unstable += not _reduced_is_stable(plain)
+    assert plain_unstable > 0
+
+
+def test_stability_preserving_gramian_dominates_the_forcing():
+    model = random_stable(6, 1, 1, 90)
+    P, _ = balancing.frequency_limited_gramians(model.A, model.B, model.C, (0.5, 3.0))
+    modified = balancing.stability_preserving_gramian(model.A, P)
+    # |X| >= X, so the modified Gramian dominates the band Gramian: P~ - P >= 0
+    assert np.linalg.eigvalsh(modified - P).min() >= -1e-10 * np.abs(P).max()

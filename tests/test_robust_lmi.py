@@ -91,7 +91,8 @@ def test_quadratic_certificate_embeds_in_extended_block():
 
 
 # --------------------------------------------------------------------- single models ------
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow),
+                                  pytest.param(2, marks=pytest.mark.slow)])
 def test_single_model_certified_iff_in_region(backend, seed):
     """(a) For one model the extended test is exact: certified just inside, not outside."""
     rng = np.random.default_rng(seed)
@@ -131,7 +132,8 @@ def test_certificate_matrices_satisfy_the_blocks(backend):
 
 
 # ------------------------------------------------------------------------ polytopes -------
-@pytest.mark.parametrize("seed, spread", [(1, 1.0), (1, 0.5), (6, 0.5)])
+@pytest.mark.parametrize("seed, spread", [(1, 1.0), pytest.param(1, 0.5, marks=pytest.mark.slow),
+                                          pytest.param(6, 0.5, marks=pytest.mark.slow)])
 def test_vertex_dependent_certifies_at_least_the_quadratic_and_only_true_damping(backend, seed,
                                                                                  spread):
     """(b) and (c): the extended test certifies at least what the quadratic one does, and
@@ -205,3 +207,14 @@ def test_bad_input_gives_clear_errors(backend):
         vertex_dependent_certificate({"a": np.full((2, 2), np.nan)}, Specification(0.1), backend)
     with pytest.raises(ConfigurationError, match="unknown condition"):
         certified_damping({"a": -np.eye(2)}, backend, "cubic")
+
+
+def test_verification_accepts_an_uncertainty_set(backend):
+    """The API the pipeline calls: an UncertaintySet from the registry, open loop (None)."""
+    family = _two_vertex_family(seed=1)
+    B, C = np.ones((3, 1)), np.ones((1, 3))
+    models = [LinearModel(A, B, C, name=name) for name, A in family.items()]
+    uncertainty = get_registry().create("uncertainty set", "polytope", {}, models=models)
+    certificate = verify_vertex_dependent(None, uncertainty, Specification(0.2), backend)
+    assert certificate.feasible and certificate.condition == "vertex-dependent"
+    assert not verify_vertex_dependent(None, uncertainty, Specification(0.3), backend).feasible

@@ -106,7 +106,7 @@ def test_out_of_range_specification(write_yaml, vertex_files, registry):
     with pytest.raises(ConfigurationError) as exc_info:
         load_experiment(path)
     _, line, field, message = _only_issue(exc_info)
-    assert (line, field) == (7, "synthesis.specification.min_damping_ratio")
+    assert (line, field) == (8, "synthesis.specification.min_damping_ratio")
     assert "less than 1" in message
 
 

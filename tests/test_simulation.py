@@ -321,7 +321,7 @@ def test_event_beyond_the_duration_is_ignored_and_reported(smib):
     plant, eq = smib
     result = simulator().simulate(plant, eq, None, [Event(5.0, {"mechanical_power": 2.0},
                                                            "late")], 1.0)
-    assert result.diagnostics["events_ignored"] == ["late"]
+    assert result.diagnostics["events_ignored"] == [{"time": 5.0, "label": "late"}]
     assert np.max(np.abs(result.x - eq.x)) < 1e-10
 
 

@@ -45,7 +45,7 @@ def oscillator(zeta, omega=2.0):
 @pytest.mark.parametrize("zeta0, expected", [(0.2, True), (0.4, False)])
 def test_single_model_is_exact(zeta0, expected):
     uncertainty = Hull(models=[plant(oscillator(0.3), "v")])
-    result = verify(fast_dummy_controller(), uncertainty, Specification(zeta0),
+    result = verify(fast_dummy_controller(), uncertainty, Specification(zeta0), "auto",
                     interior_samples=5)
     assert result.certificate.feasible is expected, result.certificate.message
     np.testing.assert_allclose(result.min_damping_ratio, 0.3, atol=1e-12)
@@ -57,7 +57,7 @@ def test_single_model_is_exact(zeta0, expected):
 def test_certificate_is_a_lyapunov_matrix_for_every_vertex():
     uncertainty = Hull(models=[plant(oscillator(0.3, 2.0), "a"), plant(oscillator(0.32, 2.1), "b")])
     controller = fast_dummy_controller()
-    result = verify(controller, uncertainty, Specification(0.2), interior_samples=20)
+    result = verify(controller, uncertainty, Specification(0.2), "auto", interior_samples=20)
     assert result.certificate.feasible
     X = result.certificate.lyapunov["X"]
     assert np.linalg.eigvalsh(X)[0] > 0
@@ -71,7 +71,7 @@ def test_no_common_lyapunov_matrix_when_hull_is_unstable():
     a = plant([[-1.0, 10.0], [0.0, -1.0]], "a")
     b = plant([[-1.0, 0.0], [10.0, -1.0]], "b")
     uncertainty = Hull(models=[a, b])
-    result = verify(fast_dummy_controller(), uncertainty, Specification(0.0),
+    result = verify(fast_dummy_controller(), uncertainty, Specification(0.0), "auto",
                     interior_samples=200, seed=2)
     vertices = [p for p in result.points if p.kind == "vertex"]
     interior = [p for p in result.points if p.kind == "interior"]
@@ -84,8 +84,8 @@ def test_no_common_lyapunov_matrix_when_hull_is_unstable():
 def test_points_are_counted_and_named():
     uncertainty = Hull(models=[plant(oscillator(0.3), "a"), plant(oscillator(0.31), "b")])
     extra = plant(oscillator(0.5), "extra")
-    result = verify(fast_dummy_controller(), uncertainty, Specification(0.1),
-                    interior_samples=7, extra_models=[extra], lmi=False)
+    result = verify(fast_dummy_controller(), uncertainty, Specification(0.1), None,
+                    interior_samples=7, extra_models=[extra])
     kinds = [p.kind for p in result.points]
     assert kinds == ["vertex"] * 2 + ["interior"] * 7 + ["operating-point"]
     assert result.certificate is None
@@ -103,18 +103,18 @@ def test_every_backend_agrees():
             continue
         backend = REGISTRY.create_backend(entry.name)
         assert quadratic_d_stability(loops, Specification(0.2), backend).feasible, entry.name
-        assert not quadratic_d_stability(loops, Specification(0.5), backend,
-                                         best_margin=False).feasible, entry.name
+        assert not quadratic_d_stability(loops, Specification(0.5), backend).feasible, \
+            entry.name
 
 
 def test_strip_and_disk_regions():
     uncertainty = Hull(models=[plant(oscillator(0.3, 2.0), "a")])
     # poles: -0.6 +- 1.91j and -100 (controller): |s| <= 150 holds, <= 50 does not
     ok = verify(fast_dummy_controller(), uncertainty,
-                Specification(0.2, min_decay_rate=0.5, max_pole_magnitude=150.0),
+                Specification(0.2, min_decay_rate=0.5, max_pole_magnitude=150.0), "auto",
                 interior_samples=0)
     assert ok.certificate.feasible, ok.certificate.message
     bad = verify(fast_dummy_controller(), uncertainty,
-                 Specification(0.2, min_decay_rate=0.5, max_pole_magnitude=50.0),
+                 Specification(0.2, min_decay_rate=0.5, max_pole_magnitude=50.0), "auto",
                  interior_samples=0)
     assert not bad.certificate.feasible

@@ -72,6 +72,9 @@ class StageOptions:
     diagnose : bool
         On failure, solve the best-margin problem to say how far from feasible the stage was.
     verbose : bool
+    accept_inaccurate : bool
+        Accept an ``optimal_inaccurate`` solve whose certificate passes the eigenvalue check
+        (the status stays in the report); if false, only ``optimal`` solves count.
     """
 
     margin: float = 1e-3
@@ -80,6 +83,7 @@ class StageOptions:
     lyapunov_bound: float = 1e3
     diagnose: bool = True
     verbose: bool = False
+    accept_inaccurate: bool = True
 
 
 @dataclass(frozen=True)
@@ -132,8 +136,8 @@ def _add_objective(problem, lyapunov_terms, gain_terms, options: StageOptions):
         for name, term in gain_terms.items():
             rows, cols = term.shape
             problem.require_positive(f"|{name}|<=gain-bound", bmat(
-                [[scalar_times(bound, np.eye(rows)), term], [term.T, scalar_times(bound, np.eye(cols))]]),
-                kind="bound")
+                [[scalar_times(bound, np.eye(rows)), term],
+                 [term.T, scalar_times(bound, np.eye(cols))]]), kind="bound")
         objective = objective + bound * options.gain_weight
     problem.minimise(objective)
 
@@ -152,7 +156,9 @@ def run_stage(name: str, problem: LmiProblem, backend, check: Callable, options:
         margins, conditions, lyapunov, original, message = check(solution.values)
         worst = max(solution.solver_margins.items(), key=lambda kv: kv[1])
         diagnostics["solver_worst_block"] = {"name": worst[0], "max_eigenvalue": worst[1]}
-    ok = solution.x is not None and solution.report.status.solved and certified(margins)
+    status_ok = solution.report.status == SolverStatus.OPTIMAL or (
+        options.accept_inaccurate and solution.report.status.solved)
+    ok = solution.x is not None and status_ok and certified(margins)
     if not ok:
         message = _failure_message(name, solution.report, margins, message)
         if options.diagnose:

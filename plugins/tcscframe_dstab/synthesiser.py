@@ -49,6 +49,9 @@ class DStabilityParameters(StrictParameters):
         "free", description="free P in stage 2, or P = tau * Y^-1 from stage 1 (fewer "
         "unknowns, more conservative)")
     diagnose: bool = Field(True, description="on failure, solve the best-margin problem")
+    accept_inaccurate: bool = Field(
+        True, description="accept an optimal_inaccurate solve whose certificate passes the "
+        "eigenvalue check after unscaling; false: only optimal solves count")
     verbose: bool = False
 
 
@@ -89,7 +92,8 @@ class DStabilityLmi(Synthesiser):
     def options(self) -> StageOptions:
         p = self.parameters
         return StageOptions(margin=p.margin, objective=p.objective, gain_weight=p.gain_weight,
-                            diagnose=p.diagnose, verbose=p.verbose)
+                            diagnose=p.diagnose, verbose=p.verbose,
+                            accept_inaccurate=p.accept_inaccurate)
 
     def stage1_region(self, specification: Specification, models) -> Specification:
         p = self.parameters

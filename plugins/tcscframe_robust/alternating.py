@@ -26,7 +26,6 @@ Everything here works in the balanced coordinates of :class:`.stages.Scaled`.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -229,8 +229,15 @@ def controller_dynamics_stage(scaled: Scaled, gain_scaled: np.ndarray,
         relaxed, slack = problem.with_slack(bound=bound)
         relaxed_solution = solve_lmi(relaxed, backend)
         if relaxed_solution.x is not None:
-            values = _stage2_values(relaxed_solution.values, gain_scaled)
             diagnostics["best_margin"] = float(slack.value(relaxed_solution.x)[0, 0])
+            relaxed_check = _stage2_check(scaled, gain_scaled, region, relaxed_solution,
+                                          controller_max_pole_magnitude)
+            values = relaxed_check[1]
+            if relaxed_check[0]:
+                # the bounded form is certified although the primary solve was not (a
+                # numerical failure of the latter): keep it, it is checked like any other
+                ok, values, margins, lyapunov, conditions = relaxed_check
+                solution = relaxed_solution
     message = "" if ok else _failure(name, solution.report, margins) + (
         f"; best margin {diagnostics['best_margin']:.3g} (scaled, > 0 means infeasible)"
         if "best_margin" in diagnostics else "")

@@ -59,6 +59,10 @@ class RobustParameters(StrictParameters):
     maximise_damping: bool = False
     max_iterations: int = Field(6, gt=0, description="alternation rounds per target")
     max_rounds: int = Field(8, gt=0, description="targets tried when maximising damping")
+    vertex_iterations: int = Field(3, gt=0, description="rounds per target of the "
+                                   "vertex-dependent phase (each costs two large SDPs)")
+    vertex_rounds: int = Field(4, gt=0, description="targets tried by the vertex-dependent "
+                               "phase when maximising damping")
     margin: float = Field(1e-3, gt=0.0, description="strictness of the stage LMIs (scaled)")
     balance: bool = True
 
@@ -102,7 +106,15 @@ class RobustDStab(Synthesiser):
                                 note + "; the refinement did not reach the specification"
                                 if p.refinement != "none" else note, diagnostics, start)
         controller = certified_controller
-        certificate = self._final_certificate(models, controller, specification, backend)
+        guaranteed = diagnostics.get("alternation", {}).get("guaranteed_min_damping_ratio")
+        certificate = None
+        if guaranteed is not None and guaranteed > specification.min_damping_ratio:
+            # certify the stronger region the climb reached; fall back to the specification
+            stronger = Specification(guaranteed, specification.min_decay_rate,
+                                     specification.max_pole_magnitude)
+            certificate = self._final_certificate(models, controller, stronger, backend)
+        if certificate is None or not certificate.feasible:
+            certificate = self._final_certificate(models, controller, specification, backend)
         stages.append(StageReport("certificate", certificate.solve, certificate,
                                   diagnostics={"condition": certificate.condition}))
         if not certificate.feasible:
@@ -150,36 +162,48 @@ class RobustDStab(Synthesiser):
 
     def _refine(self, scaled: Scaled, controller: LinearModel, specification, backend,
                 already_certified: bool):
+        """Alternating refinement. With ``condition="vertex-dependent"`` the cheap quadratic
+        iteration runs first and the vertex-dependent one continues from its result: the
+        extended test certifies whatever the quadratic one does, so the guaranteed damping
+        can only grow, and the expensive iteration starts close to its goal."""
         p = self.parameters
         start = time.perf_counter()
-        options = AlternationOptions(condition=p.condition, max_iterations=p.max_iterations)
-        scaled_controller = scaled.scaled_controller(controller)
-        result = refine(scaled, scaled_controller, specification, backend, options)
-        best, certified_now = result.controller, result.certified or already_certified
-        if not result.certified and already_certified:
-            best = scaled_controller
-        diagnostics = {"target_history": [{"target": specification.min_damping_ratio,
-                                           "certified": result.certified,
-                                           "best_margin": result.best_margin,
-                                           "rounds": len(result.history)}],
-                       "guaranteed_min_damping_ratio":
-                           specification.min_damping_ratio if certified_now else None}
-        if certified_now and p.maximise_damping:
-            zeta_max = _vertex_damping(scaled, best)
-            climbed = climb(scaled, best, specification, backend,
-                            zeta_certified=specification.min_damping_ratio,
-                            zeta_max=zeta_max, options=options, max_rounds=p.max_rounds)
-            best = climbed.controller
-            diagnostics["target_history"] += climbed.history
-            diagnostics["guaranteed_min_damping_ratio"] = climbed.zeta
-            diagnostics["bracket"] = list(climbed.bracket)
+        conditions = ["quadratic"] + (["vertex-dependent"] if p.condition == "vertex-dependent"
+                                      else [])
+        best = scaled.scaled_controller(controller)
+        certified_now, zeta, solve_time = already_certified, None, 0.0
+        history, bracket = [], None
+        for condition in conditions:
+            quadratic = condition == "quadratic"
+            options = AlternationOptions(condition=condition, max_iterations=(
+                p.max_iterations if quadratic else p.vertex_iterations))
+            rounds = p.max_rounds if quadratic else p.vertex_rounds
+            if not certified_now:
+                result = refine(scaled, best, specification, backend, options)
+                solve_time += result.solve_time_s
+                history.append({"condition": condition,
+                                "target": specification.min_damping_ratio,
+                                "certified": result.certified,
+                                "best_margin": result.best_margin,
+                                "rounds": len(result.history)})
+                best = result.controller
+                certified_now = result.certified
+            if certified_now:
+                zeta = specification.min_damping_ratio if zeta is None else zeta
+                if p.maximise_damping:
+                    climbed = climb(scaled, best, specification, backend, zeta_certified=zeta,
+                                    zeta_max=0.95, options=options, max_rounds=rounds)
+                    solve_time += climbed.solve_time_s
+                    history += [{"condition": condition, **h} for h in climbed.history]
+                    best, zeta, bracket = climbed.controller, climbed.zeta, climbed.bracket
+        diagnostics = {"target_history": history, "guaranteed_min_damping_ratio": zeta}
+        if bracket is not None:
+            diagnostics["bracket"] = list(bracket)
         status = SolverStatus.OPTIMAL if certified_now else SolverStatus.INFEASIBLE
         report = StageReport(f"alternating ({p.condition})",
-                             SolveReport("alternation", status,
-                                         solve_time_s=result.solve_time_s),
+                             SolveReport("alternation", status, solve_time_s=solve_time),
                              wall_time_s=time.perf_counter() - start, diagnostics=diagnostics)
-        out = scaled.controller(*best, self.name)
-        return out, certified_now, report
+        return scaled.controller(*best, self.name), certified_now, report
 
     def _final_certificate(self, models, controller, specification, backend):
         matrices = closed_loop_matrices(controller, models)
@@ -195,11 +219,6 @@ class RobustDStab(Synthesiser):
         diagnostics = {**diagnostics, "wall_time_s": time.perf_counter() - start}
         return DesignResult(self.name, specification, controller, certificate, tuple(stages),
                             status, message, diagnostics)
-
-
-def _vertex_damping(scaled: Scaled, controller) -> float:
-    closed = scaled.closed_loops(*controller)
-    return float(min(damping_ratio(np.linalg.eigvals(A)).min() for A in closed.values()))
 
 
 def _check_models(models):

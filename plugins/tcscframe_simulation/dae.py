@@ -7,8 +7,8 @@ plant inputs it names (``S`` selects them; the rest stay at ``u0``). Index 1 mea
 is invertible along the trajectory, so ``z`` is an implicit function of ``x`` and can be
 eliminated: the stiff integrator then sees the ODE ``X' = F(X)`` in ``X = [x; xc]``, and every
 evaluation of ``F`` solves ``g = 0`` for ``z`` by Newton's method (the "nested" or "state-space"
-approach of Brenan, Campbell & Petzold 1996, sec. 2.5; power-system simulators call it the
-partitioned solution, Kundur 1994, sec. 13.3.2).
+approach of Brenan, Campbell & Petzold 1996, ch. 2; power-system simulators call it the
+partitioned solution, Kundur 1994, ch. 13).
 
 When the controller has a feedthrough ``Dc`` the input depends on the measured outputs, which
 may depend on the input (``hu``) and on ``z`` whose equations may contain the input (``gu``): an
@@ -146,8 +146,9 @@ class ClosedLoopDae:
         self.high = np.full(self.m, np.inf)
         for name, (low, high) in dict(limits).items():
             if name not in self.plant.input_names:
+                inputs = list(self.plant.input_names)
                 raise ConfigurationError([("", None, "input_limits", f"{name!r} is not an input "
-                                           f"of the plant; inputs are {list(self.plant.input_names)}")])
+                                           f"of the plant; inputs are {inputs}")])
             if not low < high:
                 raise ConfigurationError([("", None, f"input_limits.{name}",
                                            f"need low < high, got ({low}, {high})")])
@@ -189,7 +190,7 @@ class ClosedLoopDae:
         u = self.u0 + self.actuate @ command
         return np.clip(u, self.low, self.high) if self.limited else u
 
-    def _point(self, x, xc, w):
+    def point(self, x, xc, w):
         """(z, u) at a state and a solution ``w`` of the algebraic equations."""
         z, measured = self.split_algebraic(w)
         return z, self.inputs(xc, measured)
@@ -237,7 +238,7 @@ class ClosedLoopDae:
 
         The iteration matrix is an approximate inverse ``H`` of ``Jw`` kept between calls and
         improved by Broyden's rank-one ("good") update after every step (Dennis & Schnabel
-        1996, sec. 8.2), which follows the slow drift of the Jacobian along a trajectory at no
+        1996, ch. 8), which follows the slow drift of the Jacobian along a trajectory at no
         cost in residual evaluations; it is rebuilt from the partial derivatives only when a
         step contracts the residual by less than ``REFRESH_RATIO``.
         """
@@ -259,12 +260,15 @@ class ClosedLoopDae:
         if self._predictor is None:
             return
         squared = float(moved @ moved)
-        if squared > 0:
-            self._predictor += np.outer(change - self._predictor @ moved, moved / squared)
+        # The change in w carries Newton's error (about the tolerance): learning from a tiny
+        # move would amplify it by 1/|move| and spoil the predictor.
+        if squared > self.LEARN_MIN_MOVE ** 2:
+            self._predictor += (change - self._predictor @ moved)[:, None] * (
+                moved / squared)[None, :]
 
     def _chord_newton(self, w, x, xc):
         residual = self.algebraic_residual(w, x, xc)
-        norm = float(np.max(np.abs(residual)))
+        norm = float(np.abs(residual).max())
         self._solves_since_check += 1
         for _ in range(self.max_newton_iterations):
             if not np.isfinite(norm):
@@ -284,7 +288,7 @@ class ClosedLoopDae:
                 self.stats.unchecked += 1
                 return trial
             trial_residual = self.algebraic_residual(trial, x, xc)
-            trial_norm = float(np.max(np.abs(trial_residual)))
+            trial_norm = float(np.abs(trial_residual).max())
             rate = trial_norm / norm
             self._contraction = max(rate, 0.5 * self._contraction)
             self._solves_since_check = 0
@@ -303,6 +307,8 @@ class ClosedLoopDae:
             "trajectory may have left the region where the network equations are solvable "
             "(voltage collapse, loss of synchronism)")
 
+    #: Smallest state move (2-norm) the predictor learns from.
+    LEARN_MIN_MOVE = 1e-4
     #: A step must shrink max|g| at least this much, else the iteration matrix is rebuilt.
     REFRESH_RATIO = 0.1
     #: A step is accepted unchecked when (observed contraction) x max|g| is below SAFETY x tol.
@@ -314,8 +320,10 @@ class ClosedLoopDae:
         """Good Broyden update of the inverse: ``H += (s - H y) s^T H / (s^T H y)``."""
         h_change = self._inverse @ change
         denominator = float(step @ h_change)
-        if abs(denominator) > 1e-14 * np.linalg.norm(step) * np.linalg.norm(h_change):
-            self._inverse += np.outer(step - h_change, step @ self._inverse) / denominator
+        if denominator * denominator > 1e-28 * float(step @ step) * float(h_change @ h_change):
+            # broadcasting rather than np.outer: this runs thousands of times on small arrays
+            self._inverse += (step - h_change)[:, None] * ((step @ self._inverse)
+                                                           / denominator)[None, :]
 
     def _factor(self, w, x, xc):
         """Refresh the chord: an explicit inverse rather than LU factors, because the many
@@ -343,7 +351,7 @@ class ClosedLoopDae:
         x, xc = self.split(X)
         w = self.solve_algebraic(x, xc)
         self.w, self._w_state = w, np.array(X, dtype=float)
-        z, u = self._point(x, xc, w)
+        z, u = self.point(x, xc, w)
         xdot = np.asarray(self.plant.f(x, z, u), dtype=float)
         y = np.asarray(self.plant.h(x, z, u), dtype=float)
         if self.controller is None:
@@ -360,7 +368,7 @@ class ClosedLoopDae:
         self.stats.state_jacobians += 1
         x, xc = self.split(X)
         w = self.solve_algebraic(x, xc)
-        z, u = self._point(x, xc, w)
+        z, u = self.point(x, xc, w)
         A, B, C, D = self.linearise(x, z, u)
         if self.controller is None:
             return A
@@ -413,7 +421,7 @@ class ClosedLoopDae:
             value = arguments[variable]
             for column in range(value.size):
                 # Forward differences with the square-root-of-epsilon step (Dennis & Schnabel
-                # 1996, sec. 5.4): accurate enough for Newton and the integrator's Jacobian.
+                # 1996, ch. 5): accurate enough for Newton and the integrator's Jacobian.
                 h = 1.5e-8 * max(1.0, abs(value[column]))
                 shifted = dict(arguments)
                 shifted[variable] = value.copy()

@@ -191,7 +191,7 @@ class SmibPlant(Plant):
         omega_b = 2 * np.pi * p.base_frequency_hz
         speed = x[1]
         rate = (p.compensation + u[0] - x[2]) / p.tcsc_time_constant
-        # Non-windup limiter (Kundur 1994, sec. 8.6.1): the state stops at a limit while the
+        # Non-windup limiter (IEEE Std 421.5 terminology): the state stops at a limit while the
         # input pushes it further, and leaves as soon as the input turns back.
         if (x[2] >= p.tcsc_max and rate > 0) or (x[2] <= p.tcsc_min and rate < 0):
             rate = 0.0
@@ -259,7 +259,7 @@ class SmibPlant(Plant):
     # -- analytic small-signal data (no load) -----------------------------------------------
     def electromechanical_mode(self, equilibrium: Equilibrium) -> complex:
         """The swing-mode eigenvalue (upper half-plane) without load: roots of
-        ``s^2 + (D/2H) s + omega_b K_s / (2H)`` (Kundur 1994, eq. 12.21)."""
+        ``s^2 + (D/2H) s + omega_b K_s / (2H)`` (Kundur 1994, sec. 12.3)."""
         p = self.parameters
         if p.load_p or p.load_q:
             raise ModelError("the closed form holds without the terminal load only")

@@ -123,71 +123,73 @@ class ScipyDaeSimulator(Simulator):
                             options.algebraic_tolerance, options.max_newton_iterations,
                             "auto" if options.jacobian == "solver" else options.jacobian)
         started = time.perf_counter()
-        flat = _flat_start(dae, plant, equilibrium, options.equilibrium_tolerance)
-        grid = options.output_step * np.arange(int(np.floor(duration / options.output_step
-                                                            + 1e-9)) + 1)
-        recorder = _Recorder(grid, dae)
-        X = np.concatenate([np.asarray(equilibrium.x, float), np.zeros(dae.nc)])
-        boundaries = [event.time for event in schedule] + [duration]
+        flat = _flat_start(plant, equilibrium, options.equilibrium_tolerance)
+        count = int(np.floor(duration / options.output_step + 1e-9)) + 1
+        recorder = _Recorder(options.output_step * np.arange(count), dae)
         counters = {"nfev": 0, "njev": 0, "nlu": 0, "steps": 0}
-        status, message, t_now = "completed", "", 0.0
-        segment_start = 0.0
+        status, message = "completed", ""
         try:
-            for index, segment_end in enumerate(boundaries):
-                if index > 0:  # an event at segment_start
-                    dae.set_plant(plants[index - 1])
-                    dae.restart(X)
-                if segment_end > segment_start:
-                    X, t_now = self._integrate(dae, X, segment_start, segment_end, recorder,
-                                               counters, last=index == len(boundaries) - 1)
-                segment_start = segment_end
+            self._run_segments(dae, equilibrium, schedule, plants, duration, recorder, counters)
         except (AlgebraicSolveError, _IntegrationFailure) as exc:
-            status, message = "failed", f"integration failed at t = {recorder.t_reached:.4g} s: {exc}"
+            status = "failed"
+            message = f"integration failed at t = {recorder.t_reached:.4g} s: {exc}"
             if options.on_failure == "raise":
                 raise ModelError(message) from None
             warnings.warn(message, RuntimeWarning, stacklevel=2)
-        wall = time.perf_counter() - started
         diagnostics = {
             "status": status, "message": message, "method": options.method,
-            "rtol": options.rtol, "atol": options.atol, "wall_time_s": wall,
-            "flat_start_residual": flat, "events_applied": [e.label or e.time for e in schedule],
-            "events_ignored": [e.label or e.time for e in ignored],
+            "rtol": options.rtol, "atol": options.atol,
+            "wall_time_s": time.perf_counter() - started, "flat_start_residual": flat,
+            "events_applied": [{"time": e.time, "label": e.label} for e in schedule],
+            "events_ignored": [{"time": e.time, "label": e.label} for e in ignored],
             "newton_solves": dae.stats.solves, "newton_iterations": dae.stats.iterations,
+            "newton_unchecked_steps": dae.stats.unchecked,
             "algebraic_jacobians": dae.stats.jacobians,
-            "state_jacobians": dae.stats.state_jacobians,
-            "newton_unchecked_steps": dae.stats.unchecked, **counters,
+            "state_jacobians": dae.stats.state_jacobians, **counters,
         }
-        return recorder.result(plant, controller, schedule, diagnostics)
+        return recorder.result(plant, schedule, diagnostics)
+
+    def _run_segments(self, dae, equilibrium, schedule, plants, duration, recorder, counters):
+        """Integrate between consecutive event times; at each event switch the plant, solve
+        the algebraic variables again from the same states and restart the integrator."""
+        X = np.concatenate([np.asarray(equilibrium.x, float), np.zeros(dae.nc)])
+        boundaries = [event.time for event in schedule] + [duration]
+        segment_start = 0.0
+        for index, segment_end in enumerate(boundaries):
+            if index > 0:  # the event schedule[index - 1] happens at segment_start
+                dae.set_plant(plants[index - 1])
+                dae.restart(X)
+            if segment_end > segment_start:
+                X = self._integrate(dae, X, segment_start, segment_end, recorder, counters,
+                                    last=index == len(boundaries) - 1)
+            segment_start = segment_end
 
     def _integrate(self, dae, X, t_start, t_end, recorder, counters, last):
-        """One segment between events with the step-by-step solver interface, so that the
-        response up to a failure is kept."""
+        """One segment with the step-by-step solver interface (rather than ``solve_ivp``), so
+        that the response up to a failure is kept. Returns the state at ``t_end``."""
         options = self.parameters
         kwargs = dict(rtol=options.rtol, atol=options.atol,
                       max_step=np.inf if options.max_step is None else options.max_step)
         if options.jacobian != "solver":
             kwargs["jac"] = dae.state_jacobian
         solver = _METHODS[options.method](dae.rhs, t_start, X, t_end, **kwargs)
-        recorder.sample_point(t_start, X, before=t_end, last=last)
-        while solver.status == "running":
-            t_old = solver.t
-            message = solver.step()
-            counters["steps"] += 1
-            if solver.status == "failed":
-                counters.update(_solver_counts(solver, counters))
-                raise _IntegrationFailure(message or "step size became too small")
-            recorder.sample_interval(solver.dense_output(), t_old, solver.t, t_end, last)
-        counters.update(_solver_counts(solver, counters))
-        return np.array(solver.y), solver.t
+        recorder.sample_point(t_start, X)
+        try:
+            while solver.status == "running":
+                t_old = solver.t
+                message = solver.step()
+                counters["steps"] += 1
+                if solver.status == "failed":
+                    raise _IntegrationFailure(message or "step size became too small")
+                recorder.sample_interval(solver.dense_output(), t_old, solver.t, t_end, last)
+        finally:
+            for key in ("nfev", "njev", "nlu"):
+                counters[key] += getattr(solver, key)
+        return np.array(solver.y)
 
 
 class _IntegrationFailure(RuntimeError):
     pass
-
-
-def _solver_counts(solver, counters):
-    return {"nfev": counters["nfev"] + solver.nfev, "njev": counters["njev"] + solver.njev,
-            "nlu": counters["nlu"] + solver.nlu}
 
 
 # --------------------------------------------------------------------------------------------
@@ -233,9 +235,7 @@ def _event_plants(plant, schedule):
             plants.append(plant.perturbed(dict(event.changes)) if event.changes else plant)
         except NotImplementedError as exc:
             raise ModelError(f"event at t = {event.time} s: {exc}") from None
-        except (KeyError, TypeError, ValueError) as exc:
-            if isinstance(exc, ModelError):
-                raise
+        except (ModelError, KeyError, TypeError, ValueError) as exc:
             raise ModelError(f"event at t = {event.time} s: plant {plant.name!r} rejected "
                              f"changes {dict(event.changes)!r}: {exc}") from None
         if (plants[-1].state_names, plants[-1].algebraic_names, plants[-1].input_names,
@@ -245,7 +245,7 @@ def _event_plants(plant, schedule):
     return plants
 
 
-def _flat_start(dae, plant, equilibrium, tolerance):
+def _flat_start(plant, equilibrium, tolerance):
     """Residuals of ``f``, ``g`` and ``h - y0`` at the initial point (the flat-start check)."""
     x, z, u = (np.asarray(v, float) for v in (equilibrium.x, equilibrium.z, equilibrium.u))
     residual = {
@@ -281,7 +281,7 @@ class _Recorder:
     def _store(self, index, X):
         x, xc = self.dae.split(X)
         w = self.dae.solve_algebraic(x, xc)
-        z, u = self.dae._point(x, xc, w)
+        z, u = self.dae.point(x, xc, w)
         self.X[index] = X
         self.u[index] = u
         self.y[index] = self.dae.plant.h(x, z, u)
@@ -290,7 +290,7 @@ class _Recorder:
     def _tolerance(self):
         return 1e-9 * max(1.0, float(self.grid[-1]))
 
-    def sample_point(self, t, X, before, last):
+    def sample_point(self, t, X):
         while self.next < self.grid.size and abs(self.grid[self.next] - t) <= self._tolerance():
             self._store(self.next, X)
             self.next += 1
@@ -304,7 +304,7 @@ class _Recorder:
             self.next += 1
         self.t_reached = max(self.t_reached, float(t_new))
 
-    def result(self, plant, controller, schedule, diagnostics):
+    def result(self, plant, schedule, diagnostics):
         filled = self.next
         n = self.dae.n
         return SimulationResult(

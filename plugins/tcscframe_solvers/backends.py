@@ -9,9 +9,11 @@ algorithms exploit (Fujisawa, Kojima & Nakata 1997 for SDPA; Vandenberghe 2010 f
 Statuses are mapped onto :class:`tcscframe.types.SolverStatus` here and nowhere else.
 
 ``auto_priority`` (lower is preferred) follows ``benchmarks/bench_synthesis.py`` on the 23-state,
-5-vertex stand-in: SDPA (structured) was fastest, then CVXOPT (structured), MOSEK when licensed,
-then Clarabel (slow and inaccurate on large PSD blocks); SCS is never chosen automatically
-(first-order, it stalls at violated LMIs on these problems).
+5-vertex stand-in: CVXOPT with the structured (Kronecker Schur complement) KKT solver was
+fastest (38 s for both stages on a loaded machine, against 230-420 s for SDPA through its direct
+sparse path), then MOSEK when licensed (not measured here), SDPA, then Clarabel (more than
+5 minutes at 23 states, inaccurate on large PSD blocks); SCS is never chosen automatically
+(first order, it stops at points that violate the LMIs on these problems).
 """
 
 from __future__ import annotations
@@ -19,13 +21,15 @@ from __future__ import annotations
 import time
 from typing import ClassVar
 
-import numpy as np
+from typing import Literal
+
 from pydantic import Field
 
 from tcscframe.interfaces import SolverBackend, StrictParameters
 from tcscframe.types import SolveReport, SolverStatus
 
 from .direct import solve_cvxopt_direct, solve_sdpa_direct
+from .threads import blas_threads
 
 #: cvxpy's status strings onto ours (cvxpy's own vocabulary is stable across its solvers).
 CVXPY_STATUS = {
@@ -49,14 +53,19 @@ class CvxpyBackend(SolverBackend):
 
     def cvxpy_options(self) -> dict:
         """Solver keyword arguments for cvxpy, from the validated parameters."""
-        return self.parameters.model_dump(exclude={"structured"})
+        return self.parameters.model_dump(exclude={"structured", "kkt", "blas_threads"})
+
+    @property
+    def blas_thread_count(self):
+        return getattr(self.parameters, "blas_threads", 1)
 
     def solve(self, problem, *, verbose: bool = False) -> SolveReport:
         import cvxpy as cp
 
         start = time.perf_counter()
         try:
-            problem.solve(solver=self.cvxpy_name, verbose=verbose, **self.cvxpy_options())
+            with blas_threads(self.blas_thread_count):
+                problem.solve(solver=self.cvxpy_name, verbose=verbose, **self.cvxpy_options())
         except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
             return SolveReport(self.name, SolverStatus.SOLVER_ERROR,
                                solve_time_s=time.perf_counter() - start,
@@ -105,9 +114,11 @@ class ClarabelBackend(CvxpyBackend):
 
 
 class ScsParameters(StrictParameters):
-    max_iters: int = Field(20000, gt=0)
-    eps_abs: float = Field(1e-6, gt=0)
-    eps_rel: float = Field(1e-6, gt=0)
+    # Tight by default: at 1e-6 SCS stopped at points whose certificate failed the eigenvalue
+    # check on the analytic test family; at 1e-8 it certified (6 s for both stages there).
+    max_iters: int = Field(100000, gt=0)
+    eps_abs: float = Field(1e-8, gt=0)
+    eps_rel: float = Field(1e-8, gt=0)
 
 
 class ScsBackend(CvxpyBackend):
@@ -128,8 +139,13 @@ class CvxoptParameters(StrictParameters):
     reltol: float = Field(1e-5, gt=0)
     feastol: float = Field(1e-6, gt=0)
     max_iters: int = Field(100, gt=0)
-    structured: bool = Field(True, description="pass LMI problems to cvxopt.solvers.sdp "
-                             "directly instead of through cvxpy")
+    structured: bool = Field(True, description="pass LMI problems to CVXOPT directly "
+                             "instead of through cvxpy")
+    kkt: Literal["structured", "default"] = Field(
+        "structured", description="KKT solver of the direct path: Kronecker Schur complement "
+        "from the factored LMI terms, or CVXOPT's own")
+    blas_threads: int | None = Field(1, gt=0, description="OpenBLAS threads while solving "
+                                     "(None: leave as is)")
 
 
 class CvxoptBackend(CvxpyBackend):
@@ -140,13 +156,15 @@ class CvxoptBackend(CvxpyBackend):
     Parameters = CvxoptParameters
     requires = ("cvxopt",)
     licence_note = "GPL-3.0 via cvxopt"
-    auto_priority = 20
+    auto_priority = 10
     summary = "CVXOPT interior-point SDP solver (GPL-3.0), direct sparse or via cvxpy"
 
     def solve_lmi(self, lmi_problem, *, verbose: bool = False):
         if not self.parameters.structured:
             return super().solve_lmi(lmi_problem, verbose=verbose)
-        return solve_cvxopt_direct(lmi_problem, self.name, self.cvxpy_options(), verbose)
+        options = dict(self.cvxpy_options(), kkt=self.parameters.kkt,
+                       blas_threads=self.parameters.blas_threads)
+        return solve_cvxopt_direct(lmi_problem, self.name, options, verbose)
 
 
 class SdpaParameters(StrictParameters):
@@ -159,6 +177,8 @@ class SdpaParameters(StrictParameters):
     # One thread by default: the machines this runs on are shared and SDPA's own threading
     # did not pay on the problem sizes of the benchmark.
     numThreads: int = Field(1, gt=0)
+    blas_threads: int | None = Field(1, gt=0, description="OpenBLAS threads while solving "
+                                     "(None: leave as is)")
     structured: bool = Field(True, description="pass LMI problems to sdpap.solve directly "
                              "instead of through cvxpy")
 
@@ -172,13 +192,14 @@ class SdpaBackend(CvxpyBackend):
     Parameters = SdpaParameters
     requires = ("sdpap",)
     licence_note = "GPL-2.0 via sdpa-python"
-    auto_priority = 10
+    auto_priority = 20
     summary = "SDPA interior-point SDP solver (GPL-2.0), direct sparse or via cvxpy"
 
     def solve_lmi(self, lmi_problem, *, verbose: bool = False):
         if not self.parameters.structured:
             return super().solve_lmi(lmi_problem, verbose=verbose)
-        return solve_sdpa_direct(lmi_problem, self.name, self.cvxpy_options(), verbose)
+        options = dict(self.cvxpy_options(), blas_threads=self.parameters.blas_threads)
+        return solve_sdpa_direct(lmi_problem, self.name, options, verbose)
 
 
 class MosekParameters(StrictParameters):

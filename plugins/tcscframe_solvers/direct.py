@@ -18,6 +18,8 @@ import scipy.sparse as sp
 
 from tcscframe.types import SolveReport, SolverStatus
 
+from .threads import blas_threads
+
 #: sdpap phase values onto ours (the same reading as cvxpy's ``SDPA.STATUS_MAP``: sdpap's
 #: primal is our problem).
 SDPA_STATUS = {
@@ -33,9 +35,11 @@ SDPA_STATUS = {
     "noINFO": SolverStatus.SOLVER_ERROR,
 }
 
-#: CVXOPT's residuals below which an 'unknown' exit (typically "singular KKT matrix" after
-#: convergence) still returns the point, as inaccurate, for the caller to check.
-CVXOPT_RESCUE_RESIDUAL = 1e-5
+#: CVXOPT's relative primal residual below which an 'unknown' exit ("singular KKT matrix" or
+#: a stall near the optimum) still returns the last point, as inaccurate, for the caller to
+#: check. Only the primal residual matters: the caller needs a feasible point (it checks the
+#: LMIs itself by eigenvalues), not optimality, so the dual residual is reported, not used.
+CVXOPT_RESCUE_RESIDUAL = 1e-3
 
 
 def solve_sdpa_direct(problem, backend_name: str, options: dict, verbose: bool):
@@ -48,13 +52,14 @@ def solve_sdpa_direct(problem, backend_name: str, options: dict, verbose: bool):
     b = np.concatenate([F0 for _name, _k, _F, F0 in blocks])
     K = sdpap.SymCone(f=problem.n_unknowns)
     J = sdpap.SymCone(s=tuple(k for _name, k, _F, _F0 in blocks))
-    option = dict(options)
+    option = {k: v for k, v in options.items() if k != "blas_threads"}
     option["print"] = "display" if verbose else "no"
     built = time.perf_counter() - start
     start = time.perf_counter()
     try:
         # sdpap's residual check calls ARPACK on tiny blocks and warns; that is its business
-        with redirect_stdout(io.StringIO()) as captured, warnings.catch_warnings():
+        with redirect_stdout(io.StringIO()) as captured, warnings.catch_warnings(), \
+                blas_threads(options.get("blas_threads")):
             warnings.simplefilter("ignore", RuntimeWarning)
             x, _y, info, _timeinfo, sdpainfo = sdpap.solve(
                 A, b, sp.csc_matrix(c.reshape(-1, 1)), K, J, option)
@@ -80,25 +85,81 @@ def _cvxopt_sparse(matrix):
     import cvxopt
 
     coo = sp.coo_matrix(matrix)
-    return cvxopt.spmatrix(coo.data.tolist(), coo.row.tolist(), coo.col.tolist(), coo.shape)
+    # cvxopt matrices, not Python lists: from lists this took 13 s for the 23-state stage 2
+    return cvxopt.spmatrix(cvxopt.matrix(coo.data.astype(float)),
+                           cvxopt.matrix(coo.row.astype(int)),
+                           cvxopt.matrix(coo.col.astype(int)), coo.shape)
+
+
+def _lower_symmetrised(z, sizes):
+    """CVXOPT stores 's' components full but reads only their lower triangle."""
+    out = np.array(z, dtype=float).ravel()
+    offset = 0
+    for k in sizes:
+        block = out[offset:offset + k * k].reshape(k, k, order="F")
+        out[offset:offset + k * k] = (np.tril(block) + np.tril(block, -1).T).ravel(order="F")
+        offset += k * k
+    return out
+
+
+def _operator(F_stack, sizes):
+    """``G`` as a function for ``conelp`` (scipy sparse products): building a cvxopt
+    ``spmatrix`` of the 23-state stage 2 (2 million entries) took 4 to 12 s by itself."""
+    import cvxopt
+
+    F_transpose = F_stack.T.tocsr()
+
+    def G(x, y, alpha=1.0, beta=0.0, trans="N"):
+        if trans == "N":
+            value = F_stack @ np.array(x, dtype=float).ravel()
+        else:
+            value = F_transpose @ _lower_symmetrised(x, sizes)
+        y[:] = cvxopt.matrix(alpha * value + beta * np.array(y, dtype=float).ravel())
+
+    return G
 
 
 def solve_cvxopt_direct(problem, backend_name: str, options: dict, verbose: bool):
-    """Solve with ``cvxopt.solvers.sdp``: ``sum_j x_j G_kj <= h_k`` for every block."""
+    """Solve with CVXOPT: ``sum_j x_j G_kj <= h_k`` for every block.
+
+    ``options["kkt"] == "structured"`` calls ``cvxopt.solvers.conelp`` with the Kronecker
+    Schur-complement KKT solver of :mod:`.structured`; ``"default"`` calls
+    ``cvxopt.solvers.sdp`` with CVXOPT's own.
+    """
     import cvxopt
     from cvxopt import solvers
 
+    from .structured import StructuredSchur, structured_kktsolver
+
     start = time.perf_counter()
     c, blocks = problem.standard_form()
-    Gs = [_cvxopt_sparse(F) for _name, _k, F, _F0 in blocks]
-    hs = [cvxopt.matrix(-F0.reshape(k, k, order="F")) for _name, k, _F, F0 in blocks]
     solver_options = {"show_progress": bool(verbose), "abstol": options["abstol"],
                       "reltol": options["reltol"], "feastol": options["feastol"],
                       "maxiters": options["max_iters"]}
+    structured = options.get("kkt", "structured") == "structured"
+    if structured:
+        sizes = [k for _name, k, _F, _F0 in blocks]
+        F_stack = sp.vstack([F for _name, _k, F, _F0 in blocks], format="csr")
+        G = _operator(F_stack, sizes)
+        h = cvxopt.matrix(-np.concatenate([F0 for _name, _k, _F, F0 in blocks]))
+        kktsolver = structured_kktsolver(StructuredSchur(problem), F_stack, sizes)
+    else:
+        Gs = [_cvxopt_sparse(F) for _name, _k, F, _F0 in blocks]
+        hs = [cvxopt.matrix(-F0.reshape(k, k, order="F")) for _name, k, _F, F0 in blocks]
     built = time.perf_counter() - start
     start = time.perf_counter()
     try:
-        result = solvers.sdp(cvxopt.matrix(c), Gs=Gs, hs=hs, options=solver_options)
+        with blas_threads(options.get("blas_threads")):
+            if structured:
+                # iterative refinement repairs the accuracy the normal equations lose near
+                # the optimum (4 steps: fewer stalled on the stand-in)
+                result = solvers.conelp(cvxopt.matrix(c), G, h,
+                                        {"l": 0, "q": [], "s": sizes},
+                                        kktsolver=kktsolver,
+                                        options=dict(solver_options,
+                                                     refinement=options.get("refinement", 4)))
+            else:
+                result = solvers.sdp(cvxopt.matrix(c), Gs=Gs, hs=hs, options=solver_options)
     except (ValueError, ArithmeticError) as exc:
         return None, SolveReport(backend_name, SolverStatus.SOLVER_ERROR, built,
                                  time.perf_counter() - start, message=f"cvxopt: {exc}")
@@ -113,8 +174,8 @@ def solve_cvxopt_direct(problem, backend_name: str, options: dict, verbose: bool
         status = SolverStatus.INFEASIBLE
     elif native == "dual infeasible":
         status = SolverStatus.UNBOUNDED
-    elif result.get("x") is not None and all(
-            r is not None and r < CVXOPT_RESCUE_RESIDUAL for r in residuals):
+    elif result.get("x") is not None and residuals[0] is not None and \
+            residuals[0] < CVXOPT_RESCUE_RESIDUAL:
         status = SolverStatus.OPTIMAL_INACCURATE
     elif result.get("iterations", 0) >= options["max_iters"]:
         status = SolverStatus.ITERATION_LIMIT

@@ -106,27 +106,43 @@ class StructuredSchur:
                 opaque = np.concatenate([np.arange(unknowns[u].offset, unknowns[u].offset +
                                                    unknowns[u].size) for u in opaque_units]
                                         ) if opaque_units else np.zeros(0, int)
-            by_unknown = defaultdict(list)
+            groups = defaultdict(list)  # (unknown, flag) -> [(L, R)]
             for L, u, R, flag in terms:
-                by_unknown[u].append((L, R, flag))
+                groups[(u, flag)].append((L, R))
+            layout, L_parts, R_parts, l0, r0 = {}, [], [], 0, 0
+            for key in sorted(groups):
+                Ls = [L for L, _R in groups[key]]
+                Rs = [R for _L, R in groups[key]]
+                width, height = Ls[0].shape[1], Rs[0].shape[0]
+                layout[key] = (len(Ls), slice(l0, l0 + width * len(Ls)),
+                               slice(r0, r0 + height * len(Rs)), width, height)
+                l0 += width * len(Ls)
+                r0 += height * len(Rs)
+                L_parts += Ls
+                R_parts += Rs
             structured = np.setdiff1d(np.unique(F.indices), opaque)
-            self.blocks.append({"k": k, "F": F, "FT": F.T.tocsr(), "terms": dict(by_unknown),
-                                "opaque": opaque, "structured": structured})
+            self.blocks.append({
+                "k": k, "F": F, "FT": F.T.tocsr(), "layout": layout,
+                "L": np.hstack(L_parts) if L_parts else np.zeros((k, 0)),
+                "R": np.vstack(R_parts) if R_parts else np.zeros((0, k)),
+                "units": sorted({u for u, _f in layout}), "opaque": opaque,
+                "structured": structured, "n_terms": len(terms)})
 
     @property
     def term_counts(self):
-        return [sum(len(v) for v in b["terms"].values()) for b in self.blocks]
+        return [b["n_terms"] for b in self.blocks]
 
     def schur(self, V_list):
         """``H = sum_k F_k^T (V_k kron V_k) F_k`` (dense, symmetric)."""
         H = np.zeros((self.m, self.m))
         unknowns = self.problem.unknowns
         for block, V in zip(self.blocks, V_list):
-            units = sorted(block["terms"])
+            Q = block["R"] @ V @ block["L"]  # every R_t V L_s at once
+            units = block["units"]
             for i, u in enumerate(units):
                 for v in units[i:]:
-                    piece = self._pair(block["terms"][u], block["terms"][v], V,
-                                       unknowns[u].shape, unknowns[v].shape)
+                    piece = self._pair(Q, block["layout"], u, v, unknowns[u].shape,
+                                       unknowns[v].shape)
                     if u in self.duplication:
                         piece = self.duplication[u].T @ piece
                     if v in self.duplication:
@@ -139,31 +155,30 @@ class StructuredSchur:
         return H
 
     @staticmethod
-    def _pair(terms_u, terms_v, V, shape_u, shape_v):
-        """``H_uv[(a,b), (c,d)]`` for column-major parameter indices of ``X_u`` and ``X_v``."""
+    def _pair(Q, layout, u, v, shape_u, shape_v):
+        """``H_uv[(a,b), (c,d)]`` for column-major parameter indices of ``X_u`` and ``X_v``,
+        returned C-ordered over ``(b, a), (d, c)``."""
         ru, cu = shape_u
         rv, cv = shape_v
-        total = np.zeros((ru, cu, rv, cv))
-        classes = defaultdict(lambda: ([], []))
-        for L_t, R_t, flag_t in terms_u:
-            for L_s, R_s, flag_s in terms_v:
-                A, B = classes[(flag_t, flag_s)]
-                A.append(R_t @ V @ L_s)   # [beta, gamma]
-                B.append(R_s @ V @ L_t)   # [delta, alpha]
-        for (flag_t, flag_s), (A, B) in classes.items():
-            A = np.array(A)
-            B = np.array(B)
-            nb, ng = A.shape[1:]
-            nd, na = B.shape[1:]
-            K = (A.reshape(len(A), -1).T @ B.reshape(len(B), -1)).reshape(nb, ng, nd, na)
-            K = K.transpose(3, 0, 1, 2)  # [alpha, beta, gamma, delta]
-            if flag_t:  # (alpha, beta) = (b, a)
-                K = K.transpose(1, 0, 2, 3)
-            if flag_s:  # (gamma, delta) = (d, c)
-                K = K.transpose(0, 1, 3, 2)
-            total += K
-        # column-major parameter index a + b*rows  ->  C-order over axes (b, a)
-        return total.transpose(1, 0, 3, 2).reshape(ru * cu, rv * cv)
+        total = np.zeros((cu, ru, cv, rv))
+        for flag_t in (False, True):
+            if (u, flag_t) not in layout:
+                continue
+            Tu, lu, rsl_u, na, nb = layout[(u, flag_t)]  # L width = alpha, R height = beta
+            for flag_s in (False, True):
+                if (v, flag_s) not in layout:
+                    continue
+                Tv, lv, rsl_v, ng, nd = layout[(v, flag_s)]
+                # A[t, s, beta, gamma] = (R_t V L_s); B[t, s, delta, alpha] = (R_s V L_t)
+                A = Q[rsl_u, lv].reshape(Tu, nb, Tv, ng).transpose(0, 2, 1, 3)
+                B = Q[rsl_v, lu].reshape(Tv, nd, Tu, na).transpose(2, 0, 1, 3)
+                K = (A.reshape(Tu * Tv, nb * ng).T @ B.reshape(Tu * Tv, nd * na))
+                K = K.reshape(nb, ng, nd, na)  # [beta, gamma, delta, alpha]
+                # to [b, a, d, c]: (alpha, beta) = (a, b) or (b, a) when transposed
+                first = (0, 3) if not flag_t else (3, 0)
+                second = (2, 1) if not flag_s else (1, 2)
+                total += K.transpose(first + second)
+        return total.reshape(ru * cu, rv * cv)
 
     @staticmethod
     def _opaque_columns(H, block, V):
@@ -188,8 +203,12 @@ def structured_kktsolver(schur: StructuredSchur, F_stack, sizes):
         rti = [np.array(r) for r in W["rti"]]
         V_list = [r @ r.T for r in rti]
         H = schur.schur(V_list)
+        # Jacobi equilibration before Cholesky: the normal equations square the conditioning
+        # and without it CVXOPT stalled near the optimum where its QR-based solver did not
+        diagonal = np.sqrt(np.maximum(np.diag(H), np.finfo(float).tiny))
+        equilibrated = H / diagonal[:, None] / diagonal[None, :]
         try:
-            cholesky = scipy.linalg.cho_factor(H, lower=True, check_finite=False)
+            cholesky = scipy.linalg.cho_factor(equilibrated, lower=True, check_finite=False)
         except np.linalg.LinAlgError as exc:
             raise ArithmeticError(f"singular KKT matrix (structured): {exc}") from None
 
@@ -203,7 +222,7 @@ def structured_kktsolver(schur: StructuredSchur, F_stack, sizes):
                 U = np.tril(U) + np.tril(U, -1).T
                 blocks.append(U)
                 rhs += schur.blocks[i]["FT"] @ (V_list[i] @ U @ V_list[i]).ravel(order="F")
-            ux = scipy.linalg.cho_solve(cholesky, rhs, check_finite=False)
+            ux = scipy.linalg.cho_solve(cholesky, rhs / diagonal, check_finite=False) / diagonal
             Gx = F_stack @ ux
             out = np.empty_like(bz)
             for i, k in enumerate(sizes):
@@ -215,3 +234,4 @@ def structured_kktsolver(schur: StructuredSchur, F_stack, sizes):
         return solve
 
     return factor
+

@@ -1,0 +1,102 @@
+"""The shipped cases, end to end, checked from their ``result.json``.
+
+The paper case (Kuiava, Ramos & Bretas 2007) is slow (about a minute: an SDP design, LMI
+verification of three controllers, three nonlinear simulations) and is marked so; CI runs it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tcscframe.cli import main
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+MODE_KEYS = {"real", "imag", "frequency_hz", "damping_ratio", "kind"}
+
+
+def _run(case, out):
+    status = main(["run", str(CASES / case), "--out", str(out)])
+    return status, json.loads((out / "result.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def open_loop(tmp_path_factory):
+    status, result = _run("kundur-open-loop.yaml", tmp_path_factory.mktemp("open") / "out")
+    assert status == 0
+    return result
+
+
+def test_open_loop_case_writes_mode_table(open_loop):
+    points = open_loop["operating_points"]
+    assert list(points) == ["base", "case-2", "case-3", "case-4", "case-5"]
+    for name, entry in points.items():
+        modes = entry["open_loop"]["modes"]
+        assert modes and all(MODE_KEYS <= set(m) for m in modes)
+        kinds = {m["kind"] for m in modes}
+        assert {"inter-area", "local-area-1", "local-area-2"} <= kinds, name
+        for mode in modes:  # the records are consistent with each other
+            s = complex(mode["real"], mode["imag"])
+            assert mode["frequency_hz"] == pytest.approx(abs(s.imag) / (2 * np.pi))
+            assert mode["damping_ratio"] == pytest.approx(-s.real / abs(s))
+    assert "eigenvalues_open_loop" in open_loop["figures"]
+
+
+def test_open_loop_pattern_matches_the_paper(open_loop):
+    """The paper (Fig. 5): local modes damped above 5 % at every point; the inter-area mode
+    poorly damped at the base case and cases 3 and 4, unstable at case 2 (and 5)."""
+    points = open_loop["operating_points"]
+
+    def inter_area(name):
+        return min(m["damping_ratio"] for m in points[name]["open_loop"]["modes"]
+                   if m["kind"] == "inter-area")
+
+    for name, entry in points.items():
+        local = [m["damping_ratio"] for m in entry["open_loop"]["modes"]
+                 if m["kind"].startswith("local")]
+        assert min(local) > 0.05, name
+    assert inter_area("case-2") < 0.0
+    for name in ("base", "case-3", "case-4", "case-5"):
+        assert 0.0 < inter_area(name) < 0.05, name
+    # heavier loading of area 2 (more tie-line power) is the less damped direction
+    assert inter_area("case-5") < inter_area("base") < inter_area("case-4") < inter_area("case-3")
+
+
+@pytest.mark.slow
+def test_paper_case_end_to_end(tmp_path):
+    out = tmp_path / "out"
+    status, result = _run("kundur-tcsc-2007.yaml", out)
+    assert status == 0
+    assert result["design_model"]["n_states"] == 23
+    design = result["design"]
+    assert design["status"] == "feasible" and design["order"] == 23
+    assert design["certificate"]["feasible"] and design["certificate"]["worst_margin"] < 0
+    full = result["verification"]["controllers"]["full"]
+    # the full-order controller: zeta >= 5 % on every vertex, certified by the LMI (18)
+    assert full["certified"] is True
+    assert all(v["min_damping_ratio"] >= 0.05 for v in full["vertices"].values())
+    assert full["points_checked"]["interior"] == 200
+    reduced = result["verification"]["controllers"]["reduced"]
+    assert result["reduction"]["order"] == 4
+    assert reduced["message"].startswith(("reduced controller meets", "REDUCTION BREAKS"))
+    report = (out / "report.md").read_text()
+    for label, entry in result["verification"]["controllers"].items():
+        if not entry["meets_specification_everywhere"]:
+            assert f"the {label} controller does NOT meet the specification" in report
+        for point in entry["validation_model"].values():
+            assert point["modes"] and all(MODE_KEYS <= set(m) for m in point["modes"])
+    assert len(result["verification"]["open_loop"]) == 5 + 12
+    for name in ("controller-full.npz", "controller-full.mat", "controller-reduced.mat",
+                 "report.html", "bode-full-vs-reduced.png", "time-Ptie.png"):
+        assert (out / name).exists(), name
+    assert "data:image/png;base64," in (out / "report.html").read_text()
+    # the nonlinear response: closed loops damp the inter-area oscillation faster
+    runs = result["simulation"]["runs"]
+    open_zeta = runs["open loop"]["dominant_mode"]["damping_ratio"]
+    for label in ("closed loop (full)", "closed loop (reduced)"):
+        assert runs[label]["dominant_mode"]["damping_ratio"] > 2 * open_zeta, label
+        assert abs(runs[label]["outputs"]["Ptie"]["final_deviation"]) < 0.1 * abs(
+            runs["open loop"]["outputs"]["Ptie"]["final_deviation"]) + 1e-3, label

@@ -1,0 +1,118 @@
+"""Building blocks: affine LMI expressions, regions, scaling, certificate margins and the
+structured Schur complement (each against an independent numpy computation)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tcscframe.lmi import (LmiProblem, balance_polytope, block_margins, bmat,
+                           region_certificate_margins, scalar_times, sector_block)
+from tcscframe.synthetic import synthetic_polytope
+from tcscframe.types import Specification, damping_ratio
+
+
+def random_problem(seed=0, n=4, m=2):
+    rng = np.random.default_rng(seed)
+    problem = LmiProblem("random")
+    X = problem.symmetric("X", n)
+    G = problem.matrix("G", n, n)
+    L = problem.matrix("L", m, n)
+    t = problem.scalar("t")
+    A, B = rng.standard_normal((n, n)), rng.standard_normal((n, m))
+    N = bmat([[A @ X + B @ L, X @ A.T + G], [G.T @ A, X + G]])
+    problem.require_negative("sector", sector_block(N, 0.2) + scalar_times(t, np.eye(4 * n)))
+    problem.require_positive("X", X, 1.0)
+    problem.require_positive("bound", bmat([[scalar_times(t, np.eye(m)), L],
+                                            [L.T, scalar_times(t, np.eye(n))]]))
+    return problem, (A, B), rng
+
+
+def test_affine_expressions_match_numpy():
+    problem, (A, B), rng = random_problem()
+    x = rng.standard_normal(problem.n_unknowns)
+    v = problem.values(x)
+    X, G, L, t = v["X"], v["G"], v["L"], v["t"][0, 0]
+    assert np.allclose(X, X.T)
+    N = np.block([[A @ X + B @ L, X @ A.T + G], [G.T @ A, X + G]])
+    expected = sector_block(N, 0.2) + t * np.eye(16)
+    np.testing.assert_allclose(problem.blocks[0].expression.value(x), expected, atol=1e-12)
+
+
+def test_factored_terms_reproduce_the_map():
+    problem, _, rng = random_problem(1)
+    x = rng.standard_normal(problem.n_unknowns)
+    values = problem.values(x)
+    for block in problem.blocks:
+        e = block.expression
+        total = e.const.reshape(e.shape, order="F").copy()
+        for L, u, R, transposed in e.terms:
+            X = values[problem.unknowns[u].name]
+            total += L @ (X.T if transposed else X) @ R
+        opaque_free = x.copy()
+        for u in e.opaque:
+            unknown = problem.unknowns[u]
+            opaque_free[unknown.offset:unknown.offset + unknown.size] = 0.0
+        np.testing.assert_allclose(total, e.value(opaque_free), atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_structured_schur_complement_equals_dense_formula(seed):
+    pytest.importorskip("cvxopt")
+    from tcscframe_solvers.structured import StructuredSchur
+
+    problem, _, rng = random_problem(seed)
+    for candidate in (problem, problem.with_slack()[0]):
+        schur = StructuredSchur(candidate)
+        V_list = []
+        for block in schur.blocks:
+            M = rng.standard_normal((block["k"], block["k"]))
+            V_list.append(M @ M.T + np.eye(block["k"]))
+        dense = sum(b["F"].T @ (np.kron(V, V) @ b["F"].toarray())
+                    for b, V in zip(schur.blocks, V_list))
+        np.testing.assert_allclose(schur.schur(V_list), dense,
+                                   atol=1e-11 * np.abs(dense).max())
+
+
+@pytest.mark.parametrize("zeta", [0.05, 0.3, 0.7])
+def test_sector_block_exact_for_one_matrix(zeta):
+    # For a normal matrix, X = I certifies the sector iff its eigenvalues are inside it.
+    omega = 3.0
+    M = np.array([[-zeta * omega, omega * np.sqrt(1 - zeta ** 2)],
+                  [-omega * np.sqrt(1 - zeta ** 2), -zeta * omega]])
+    np.testing.assert_allclose(damping_ratio(np.linalg.eigvals(M)), zeta)
+    assert np.linalg.eigvalsh(sector_block(M, zeta - 0.01))[-1] < 0
+    assert np.linalg.eigvalsh(sector_block(M, zeta + 0.01))[-1] > 0
+
+
+def test_scaling_is_undone_exactly():
+    models = synthetic_polytope(8, 3, 0.02, seed=2)
+    scaling = balance_polytope([m.A for m in models], [m.B for m in models],
+                               [m.C for m in models])
+    rng = np.random.default_rng(0)
+    Ac_s, Bc_s, Cc_s = (rng.standard_normal(s) for s in ((8, 8), (8, 1), (1, 8)))
+    Ac, Bc, Cc = scaling.controller(Ac_s, Bc_s, Cc_s)
+    for model in models:
+        A_s, B_s, C_s = scaling.model(model.A, model.B, model.C)
+        scaled = np.block([[A_s, B_s @ Cc_s], [Bc_s @ C_s, Ac_s]])
+        original = np.block([[model.A, model.B @ Cc], [Bc @ model.C, Ac]])
+        np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(original)),
+                                   np.sort_complex(scaling.frequency *
+                                                   np.linalg.eigvals(scaled)), rtol=1e-8)
+
+
+def test_margins_are_invariant_under_diagonal_congruence():
+    rng = np.random.default_rng(5)
+    M = rng.standard_normal((6, 6))
+    N = -(M @ M.T) - 0.1 * np.eye(6)
+    D = np.diag(np.exp(rng.uniform(-8, 8, 6)))
+    a = block_margins({"n": N})["n"]
+    b = block_margins({"n": D @ N @ D})["n"]
+    assert a < 0 and b == pytest.approx(a, rel=1e-6)
+
+
+def test_region_certificate_margins_sign():
+    M = np.array([[-1.0, 5.0], [-5.0, -1.0]])  # zeta = 0.196
+    good = region_certificate_margins({"m": M}, np.eye(2), Specification(0.15))
+    bad = region_certificate_margins({"m": M}, np.eye(2), Specification(0.25))
+    assert max(good.values()) < 0 < bad["m:sector"]
