@@ -14,8 +14,8 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from .hookspecs import hookimpl  # noqa: E402
-from .types import (Certificate,  # noqa: E402 DesignResult, Equilibrium, Event, LinearModel,
-                    OperatingPoint, PointCheck, ReductionResult, SimulationResult, SolveReport,
+from .types import (Certificate, DesignResult, Equilibrium, Event,  # noqa: E402
+                    LinearModel, OperatingPoint, PointCheck, ReductionResult, SimulationResult, SolveReport,
                     SolverStatus, Specification, StageReport, VerificationResult)
 
 __version__ = "0.1.0"

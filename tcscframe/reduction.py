@@ -703,7 +703,8 @@ def verify_reduction(reduction: ReductionResult, uncertainty, specification, bac
     plus closed-loop eigenvalues on the vertices and ``interior_samples`` interior points).
     When the reduced controller fails, a :class:`ReducedControllerWarning` is issued (unless
     ``warn`` is false) and logged at ERROR level, and ``message`` says so first.
-    ``verify_options`` (``seed``, ``lmi``, ``extra_models``, ``margin``) go to ``verify``.
+    ``verify_options`` (``seed``, ``extra_models``, ``margin``) go to ``verify``; a
+    ``backend`` of ``None`` skips the LMI.
     """
     import logging
     import warnings

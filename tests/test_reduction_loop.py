@@ -128,7 +128,7 @@ def test_order_selected_by_the_core_verification(lqg_case):
     uncertainty = _polytope(vertices)
     specification = Specification(min_damping_ratio=0.11)
     criterion = verification_criterion(uncertainty, specification, None,
-                                       interior_samples=10, lmi=False)
+                                       interior_samples=10)
     reducer = get_registry().create("reducer", "residualisation")
     selection = select_order(reducer, controller, range(2, 9), criterion)
     assert selection.order is not None
@@ -147,13 +147,13 @@ def test_verify_reduction_with_the_core_verification(lqg_case):
     specification = Specification(min_damping_ratio=0.09)
     reducer = get_registry().create("reducer", "balanced-truncation")
     good = verify_reduction(reducer.reduce(controller, 8), uncertainty, specification, None,
-                            interior_samples=5, lmi=False)
+                            interior_samples=5)
     assert good.meets_specification, good.message
     bad_reduction = reducer.reduce(controller, 3)
     assert closed_loop_min_damping(bad_reduction.controller, vertices) < 0.09
     with pytest.warns(ReducedControllerWarning, match="BREAKS"):
         bad = verify_reduction(bad_reduction, uncertainty, specification, None,
-                               interior_samples=5, lmi=False)
+                               interior_samples=5)
     assert not bad.meets_specification
 
 
@@ -183,8 +183,7 @@ def test_lmi_controller_reduced_to_order_4_is_verified(lmi_design):
     uncertainty, specification, backend, controller = lmi_design
     assert controller.n_states >= 20
     # the full controller's damping, for the message (its LMI is the synthesiser's business)
-    full = verify(controller, uncertainty, specification, backend, interior_samples=10,
-                  lmi=False)
+    full = verify(controller, uncertainty, specification, None, interior_samples=10)
     reduction = get_registry().create("reducer", "balanced-truncation").reduce(controller, 4)
     assert reduction.order == 4 and reduction.original_order == controller.n_states
     with warnings.catch_warnings(record=True) as record:  # a broken spec must be loud
@@ -206,8 +205,8 @@ def test_lmi_controller_reduced_to_order_4_is_verified(lmi_design):
     # the order chosen by verification (eigenvalues on vertices and samples) meets it
     selection = select_order(get_registry().create("reducer", "balanced-truncation"),
                              controller, range(2, 11),
-                             verification_criterion(uncertainty, specification, backend,
-                                                    interior_samples=10, lmi=False))
+                             verification_criterion(uncertainty, specification, None,
+                                                    interior_samples=10))
     if selection.order is not None:
         assert selection.selected.check.min_damping_ratio >= specification.min_damping_ratio
     print(selection.message)
