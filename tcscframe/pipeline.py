@@ -176,7 +176,10 @@ class Pipeline:
 
     # -- 3. design --------------------------------------------------------------------------
     def specification(self) -> Specification:
-        spec = self.experiment.synthesis.specification if self.experiment.synthesis else None
+        exp = self.experiment
+        spec = exp.synthesis.specification if exp.synthesis else None
+        if spec is None and exp.validation is not None:
+            spec = exp.validation.specification
         if spec is None:
             return Specification()
         return Specification(spec.min_damping_ratio, spec.min_decay_rate,

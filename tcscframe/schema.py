@@ -106,6 +106,9 @@ class ReductionSpec(PluginRef):
 class ValidationSpec(_Strict):
     """A posteriori checks of every controller."""
 
+    specification: SpecificationSpec | None = Field(
+        None, description="the region to verify when there is no synthesis section (a given "
+        "controller); with a synthesis, its specification is used")
     lmi: bool = True
     lmi_condition: Literal["quadratic", "vertex-dependent-if-needed"] = Field(
         "quadratic", description="the quadratic test (one Lyapunov matrix, the paper's (18)); "

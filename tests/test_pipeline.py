@@ -85,3 +85,45 @@ def test_infeasible_design_exits_3_and_records_why(tmp_path, write_yaml, registr
     assert result["design"]["order"] is None
     assert "infeasible" in result["design"]["message"].lower()
     assert not any(name.startswith("controller") for name in result["files"])
+
+
+def test_vertex_dependent_verification_when_the_quadratic_test_fails(tmp_path, write_yaml,
+                                                                     registry):
+    """A given controller that only the vertex-dependent test certifies (the seeded family of
+    tests/test_robust_lmi.py): the pipeline falls back to it and says which test certified."""
+    from test_robust_lmi import _hull_min_damping, _two_vertex_family
+    from tcscframe.robust_lmi import certified_damping, closed_loop_matrices
+    from tcscframe.types import LinearModel
+
+    backend = registry.create_backend("auto")
+    B, C = np.array([[1.0], [0.0], [0.0]]), np.array([[0.0, 1.0, 0.0]])
+    plants = [LinearModel(A, B, C, name=name) for name, A in _two_vertex_family(seed=1).items()]
+    controller = LinearModel([[-5.0]], [[0.2]], [[0.3]], input_names=("y0",),
+                             output_names=("u0",), name="K")
+    closed = closed_loop_matrices(controller, plants)
+    quadratic = certified_damping(closed, backend, "quadratic", tol=5e-3)
+    zeta = 0.5 * (quadratic.bracket[1] + _hull_min_damping(closed, count=3000))
+    files = [write_model(p, tmp_path / f"plant{k}.npz").name for k, p in enumerate(plants)]
+    write_model(controller, tmp_path / "K.npz")
+
+    def run(condition):
+        path = write_yaml(f"""
+            name: given-controller
+            uncertainty: {{name: statespace, parameters: {{files: {files}}}}}
+            controller: {{file: K.npz}}
+            validation:
+              specification: {{min_damping_ratio: {zeta:.6f}}}
+              lmi_condition: {condition}
+              interior_samples: 100
+            """, name=f"{condition}.yaml")
+        out = tmp_path / condition
+        assert main(["run", str(path), "--out", str(out)]) == 0
+        return json.loads((out / "result.json").read_text())["verification"]["controllers"]
+
+    quadratic_only = run("quadratic")["full"]
+    assert quadratic_only["certified"] is False
+    assert quadratic_only["all_points_in_region"] is True
+    fallback = run("vertex-dependent-if-needed")["full"]
+    assert fallback["certified"] is True
+    assert fallback["certificate_condition"] == "vertex-dependent"
+    assert fallback["meets_specification"] is True
