@@ -33,7 +33,7 @@ from tcscframe.polytope import convex_combination
 from tcscframe.registry import get_registry
 from tcscframe.robust_lmi import bisect_damping, certified_damping, closed_loop_matrices
 from tcscframe.synthetic import synthetic_polytope
-from tcscframe.types import LinearModel, OperatingPoint, Specification, damping_ratio
+from tcscframe.types import LinearModel, Specification, damping_ratio
 
 SPEC = Specification(0.05)
 
@@ -54,19 +54,11 @@ METHODS = [
 
 
 def kundur_polytope():
-    """The paper's five operating points on the registered Kundur plant (design variant)."""
-    registry = get_registry()
-    plant = registry.create("plant", "kundur-two-area", {})
-    lineariser = registry.create("lineariser", "analytic", {})
-    cases = {"base": (1.0, 1.0), "case-2": (1.1, 1.1), "case-3": (0.9, 0.9),
-             "case-4": (1.1, 0.9), "case-5": (0.9, 1.1)}
-    models = []
-    for name, (l7, l9) in cases.items():
-        point = OperatingPoint(name, {"loads": {"L7": {"p": l7, "q": l7},
-                                                "L9": {"p": l9, "q": l9}}})
-        equilibrium = plant.equilibrium(point)
-        models.append(lineariser.linearise(plant.at(equilibrium), equilibrium))
-    return tuple(models)
+    """The paper's five operating points on the Kundur plant (design variant), as the paper
+    case linearises them."""
+    from paper_polytope import paper_models
+
+    return tuple(paper_models())
 
 
 def sampled_damping(models, controller, count, seed=0):

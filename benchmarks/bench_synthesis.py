@@ -33,33 +33,14 @@ SPECIFICATION = 0.05
 
 
 def kundur_models():
-    """The paper's five operating points on the Kundur design model, or ``None``.
+    """The Kundur design polytope of the paper case (``None`` without the Kundur plant)."""
+    from paper_polytope import paper_models
 
-    The operating-point parameters follow the kundur plugin (``loads: {L7: {p, q}, L9: ...}``,
-    multipliers of the base case); adjust here if that plugin changes.
-    """
-    from tcscframe.registry import get_registry
-    from tcscframe.types import OperatingPoint
-
-    registry = get_registry()
-    if "kundur-two-area" not in registry.names("plant"):
-        return None
-    plant = registry.create("plant", "kundur-two-area", {})
-    lineariser = registry.create("lineariser", "analytic", {})
-    cases = {"base": (1.0, 1.0), "case-2": (1.1, 1.1), "case-3": (0.9, 0.9),
-             "case-4": (1.1, 0.9), "case-5": (0.9, 1.1)}
-    models = []
-    for name, (l7, l9) in cases.items():
-        point = OperatingPoint(name, {"loads": {"L7": {"p": l7, "q": l7},
-                                                "L9": {"p": l9, "q": l9}}})
-        models.append(lineariser.linearise(plant, plant.equilibrium(point)))
-    return models
+    return paper_models()
 
 
 def run_case(case: str, backend_name: str) -> dict:
     """Design on one case with one backend (runs inside the subprocess)."""
-    import numpy as np
-
     from tcscframe.polytope import VertexPolytope
     from tcscframe.registry import get_registry
     from tcscframe.synthetic import synthetic_polytope

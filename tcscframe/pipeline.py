@@ -26,7 +26,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from . import __version__
-from .errors import ConfigurationError, InfeasibleError
+from .errors import InfeasibleError
 from .loops import closed_loop
 from .registry import Registry, get_registry
 from .schema import LoadedExperiment, load_experiment
@@ -125,6 +125,13 @@ class Pipeline:
         return used
 
     # -- 1. linearisation -------------------------------------------------------------------
+    def design_models(self) -> tuple[LinearModel, ...]:
+        """The linear models of the experiment's plant at its operating points (linearising
+        them on first call): what benchmarks and studies take as "the case's polytope"."""
+        if "design_models" not in self.artefacts:
+            self._linearise()
+        return tuple(self.artefacts["design_models"])
+
     def _plant(self, overrides=None):
         exp = self.experiment
         params = {**exp.plant.parameters, **(overrides or {})}

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .modelio import write_model
-from .results import to_jsonable, write_json
+from .results import write_json
 from .types import LinearModel
 
 

@@ -11,6 +11,7 @@ vectors, which is how a change of operating point moves a power system's lineari
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
 from .types import LinearModel
 
@@ -73,20 +74,10 @@ def synthetic_polytope(n_states: int = 23, n_vertices: int = 5, spread: float = 
         sigma = -zk * wk / np.sqrt(1 - zk ** 2)
         blocks = [np.array([[s, w], [-w, s]]) for s, w in zip(sigma, wk)]
         blocks += [np.array([[p * perturb(1)[0]]]) for p in real_poles]
-        Am = _block_diag(blocks)
+        Am = scipy.linalg.block_diag(*blocks)
         Bm = B0 * perturb(B0.shape)
         Cm = C0 * perturb(C0.shape)
         models.append(LinearModel(T @ Am @ T_inv, T @ Bm, Cm @ T_inv,
                                   name=f"vertex-{k + 1}"))
     return tuple(models)
 
-
-def _block_diag(blocks):
-    size = sum(b.shape[0] for b in blocks)
-    out = np.zeros((size, size))
-    i = 0
-    for b in blocks:
-        k = b.shape[0]
-        out[i:i + k, i:i + k] = b
-        i += k
-    return out

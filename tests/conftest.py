@@ -7,7 +7,6 @@ import os
 # Before numpy is imported (see tcscframe/__init__.py for why).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import sys
 import textwrap
 from pathlib import Path
 

@@ -50,8 +50,12 @@ def test_design_reduce_verify_report(design_case, tmp_path):
     assert full["points_checked"] == {"vertex": 3, "interior": 50}
     # the saved controller closes the loop with every vertex inside the sector
     [controller] = read_models(out / "controller-full.npz")
-    vertices = read_models(out / "vertex-1.mat") if (out / "vertex-1.mat").exists() else None
-    assert vertices is None  # inputs are not copied into the result folder
+    from tcscframe.loops import closed_loop
+
+    vertices = [read_models(path)[0] for path in sorted(tmp_path.glob("vertex-*.mat"))]
+    assert len(vertices) == 3
+    for vertex in vertices:
+        assert damping_ratio(closed_loop(vertex, controller).poles()).min() >= 0.05
     reduced = result["verification"]["controllers"]["reduced"]
     assert reduced["message"].startswith(("reduced controller meets", "REDUCTION BREAKS"))
     assert result["reduction"]["order"] == 4
