@@ -100,3 +100,16 @@ def test_paper_case_end_to_end(tmp_path):
         assert runs[label]["dominant_mode"]["damping_ratio"] > 2 * open_zeta, label
         assert abs(runs[label]["outputs"]["Ptie"]["final_deviation"]) < 0.1 * abs(
             runs["open loop"]["outputs"]["Ptie"]["final_deviation"]) + 1e-3, label
+
+
+@pytest.mark.slow
+def test_designing_for_8_percent_keeps_5_percent_on_the_full_model(tmp_path):
+    """The remedy quoted in docs/paper-replica.md: with zeta_0 = 0.08 on the infinite-bus
+    design polytope, the full four-machine model keeps zeta >= 5 % at all 17 points."""
+    status, result = _run("kundur-tcsc-2007-zeta8.yaml", tmp_path / "out")
+    assert status == 0
+    for label in ("full", "reduced"):
+        entry = result["verification"]["controllers"][label]
+        assert entry["certified"] is True, label
+        assert entry["validation_min_damping_ratio"] >= 0.05, label
+        assert len(entry["validation_model"]) == 17
