@@ -15,26 +15,12 @@ import statistics
 import time
 
 import numpy as np
-import scipy.linalg as sla
 
 from tcscframe.polytope import convex_combination
 from tcscframe.reduction import compare_reducers, hinf_norm, reduce_controller
 from tcscframe.registry import get_registry
-from tcscframe.synthetic import synthetic_polytope
-from tcscframe.types import LinearModel, Specification
-
-
-def lqg_controller(plant: LinearModel, decay_shift: float = 0.3) -> LinearModel:
-    """Observer-based controller of ``plant`` with LQR/Kalman gains of ``A + decay_shift I``."""
-    A, B, C = plant.A, plant.B, plant.C
-    n = A.shape[0]
-    shifted = A + decay_shift * np.eye(n)
-    X = sla.solve_continuous_are(shifted, B, C.T @ C + 1e-3 * np.eye(n), np.eye(B.shape[1]))
-    Y = sla.solve_continuous_are(shifted.T, C.T, B @ B.T + 1e-3 * np.eye(n),
-                                 np.eye(C.shape[0]))
-    F, L = -B.T @ X, Y @ C.T
-    return LinearModel(A + B @ F - L @ C, L, F, input_names=plant.output_names,
-                       output_names=plant.input_names, name="lqg")
+from tcscframe.synthetic import lqg_controller, synthetic_polytope
+from tcscframe.types import Specification
 
 
 def reducers():

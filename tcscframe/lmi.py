@@ -464,6 +464,20 @@ class LmiSolution:
     solver_margins: Mapping[str, float] = field(default_factory=dict)
 
 
+def solve_lmi_via_cvxpy(problem: LmiProblem, backend, *, verbose: bool = False):
+    """``(x, SolveReport)``: ``problem`` posed in cvxpy and solved by ``backend.solve``; the
+    cvxpy construction time is added to the report's setup time. ``x`` is ``None`` unless the
+    solve returned a point."""
+    start = time.perf_counter()
+    cvx_problem, variable = problem.to_cvxpy()
+    built = time.perf_counter() - start
+    report = backend.solve(cvx_problem, verbose=verbose)
+    report = SolveReport(report.backend, report.status, report.setup_time_s + built,
+                         report.solve_time_s, report.iterations, report.objective,
+                         report.message)
+    return (variable.value if report.status.solved else None), report
+
+
 def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolution:
     """Solve ``problem`` with ``backend``.
 
@@ -474,14 +488,7 @@ def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolu
     if hasattr(backend, "solve_lmi"):
         x, report = backend.solve_lmi(problem, verbose=verbose)
     else:
-        start = time.perf_counter()
-        cvx_problem, variable = problem.to_cvxpy()
-        built = time.perf_counter() - start
-        report = backend.solve(cvx_problem, verbose=verbose)
-        report = SolveReport(report.backend, report.status, report.setup_time_s + built,
-                             report.solve_time_s, report.iterations, report.objective,
-                             report.message)
-        x = variable.value if report.status.solved else None
+        x, report = solve_lmi_via_cvxpy(problem, backend, verbose=verbose)
     if x is None or not np.all(np.isfinite(x)):
         return LmiSolution(None, {}, report)
     return LmiSolution(np.asarray(x, float), problem.values(x), report, problem.block_margins(x))

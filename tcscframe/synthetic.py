@@ -81,3 +81,22 @@ def synthetic_polytope(n_states: int = 23, n_vertices: int = 5, spread: float = 
                                   name=f"vertex-{k + 1}"))
     return tuple(models)
 
+
+
+def lqg_controller(plant: LinearModel, decay_shift: float = 0.3) -> LinearModel:
+    """An observer-based controller of ``plant``, a stand-in for a designed one.
+
+    ``xc' = (A + B F - L C) xc + L y``, ``u = F xc`` (positive feedback ``u = K y``), with LQR
+    and Kalman gains of ``A + decay_shift I`` so that the nominal closed-loop poles lie left
+    of ``-decay_shift`` (Anderson & Moore, Optimal Control, 1990, sec. 3.5).
+    """
+    A, B, C = plant.A, plant.B, plant.C
+    n = A.shape[0]
+    shifted = A + decay_shift * np.eye(n)
+    X = scipy.linalg.solve_continuous_are(shifted, B, C.T @ C + 1e-3 * np.eye(n),
+                                          np.eye(B.shape[1]))
+    Y = scipy.linalg.solve_continuous_are(shifted.T, C.T, B @ B.T + 1e-3 * np.eye(n),
+                                          np.eye(C.shape[0]))
+    F, L = -B.T @ X, Y @ C.T
+    return LinearModel(A + B @ F - L @ C, L, F, input_names=plant.output_names,
+                       output_names=plant.input_names, name="lqg")

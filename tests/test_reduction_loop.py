@@ -12,35 +12,18 @@ import warnings
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
 
 from tcscframe.polytope import convex_combination
 from tcscframe.reduction import (ReducedControllerWarning, closed_loop_min_damping,
                                  compare_reducers, hinf_norm, reduce_controller, select_order,
                                  verification_criterion, verify_reduction)
 from tcscframe.registry import get_registry
-from tcscframe.synthetic import synthetic_polytope
-from tcscframe.types import LinearModel, Specification
+from tcscframe.synthetic import lqg_controller, synthetic_polytope
+from tcscframe.types import Specification
 
 from tcscframe_reduction.reducers import closed_loop_weights
 
 ORDERS = range(2, 9)
-
-
-def lqg_controller(plant: LinearModel, decay_shift: float = 0.3) -> LinearModel:
-    """Observer-based controller ``xc' = (A + B F - L C) xc + L y, u = F xc`` (positive
-    feedback ``u = K y``), with LQR and Kalman gains of ``A + decay_shift I`` so that the
-    nominal closed-loop poles lie left of ``-decay_shift`` (Anderson & Moore, Optimal Control,
-    1990, sec. 3.5)."""
-    A, B, C = plant.A, plant.B, plant.C
-    n = A.shape[0]
-    shifted = A + decay_shift * np.eye(n)
-    X = sla.solve_continuous_are(shifted, B, C.T @ C + 1e-3 * np.eye(n), np.eye(B.shape[1]))
-    Y = sla.solve_continuous_are(shifted.T, C.T, B @ B.T + 1e-3 * np.eye(n),
-                                 np.eye(C.shape[0]))
-    F, L = -B.T @ X, Y @ C.T
-    return LinearModel(A + B @ F - L @ C, L, F, input_names=plant.output_names,
-                       output_names=plant.input_names, name="lqg")
 
 
 @pytest.fixture(scope="module")

@@ -26,6 +26,7 @@ from typing import Literal
 from pydantic import Field
 
 from tcscframe.interfaces import SolverBackend, StrictParameters
+from tcscframe.lmi import solve_lmi_via_cvxpy
 from tcscframe.types import SolveReport, SolverStatus
 
 from .direct import solve_cvxopt_direct, solve_sdpa_direct
@@ -83,15 +84,7 @@ class CvxpyBackend(SolverBackend):
 
     def solve_lmi(self, lmi_problem, *, verbose: bool = False):
         """``(x, SolveReport)`` for a :class:`tcscframe.lmi.LmiProblem` (via cvxpy)."""
-        start = time.perf_counter()
-        problem, variable = lmi_problem.to_cvxpy()
-        built = time.perf_counter() - start
-        report = self.solve(problem, verbose=verbose)
-        report = SolveReport(report.backend, report.status, report.setup_time_s + built,
-                             report.solve_time_s, report.iterations, report.objective,
-                             report.message)
-        x = variable.value if report.status.solved else None
-        return x, report
+        return solve_lmi_via_cvxpy(lmi_problem, self, verbose=verbose)
 
 
 # --------------------------------------------------------------------------------------------
