@@ -3,7 +3,7 @@
 One command::
 
     python benchmarks/bench_synthesis.py [--quick] [--sizes 10 23] [--backends sdpa cvxopt]
-                                         [--timeout 300]
+                                         [--timeout 300] [--repeat 3]
 
 Cases: the Kundur design polytope (23 states, 5 operating points of the paper) when the plant
 ``kundur-two-area`` is registered, and seeded synthetic polytopes (5 vertices about 2 % apart,
@@ -16,7 +16,8 @@ certified margin (largest Jacobi-scaled eigenvalue of any LMI block after unscal
 means certified), the number of unknowns; per case the wall time, its ratio to the paper's
 4 800 s (MATLAB feasp, Pentium IV), the peak memory and whether the vertices meet zeta >= 0.05.
 ``--quick`` runs the 10-state case with every installed backend but SCS and the 23-state case
-with ``auto`` only.
+with ``auto`` only. ``--repeat N`` runs every (case, backend) N times and prints the run of
+median wall time, with the spread: the machines are shared, single runs are noisy.
 """
 
 from __future__ import annotations
@@ -94,6 +95,22 @@ def spawn(case: str, backend: str, timeout: float) -> dict:
     return json.loads(lines[-1])
 
 
+def median_run(case: str, backend: str, timeout: float, repeat: int) -> dict:
+    """The run of median wall time among ``repeat`` (stops at the first failed run)."""
+    runs = []
+    for _ in range(repeat):
+        runs.append(spawn(case, backend, timeout))
+        if not runs[-1]["stages"]:
+            return runs[-1]
+    runs.sort(key=lambda row: row["wall_s"])
+    row = dict(runs[len(runs) // 2])
+    if repeat > 1:
+        walls = [r["wall_s"] for r in runs]
+        row["spread"] = f"median of {repeat}: {walls[len(walls) // 2]:.2f} s " \
+                        f"(min {walls[0]:.2f}, max {walls[-1]:.2f})"
+    return row
+
+
 def print_table(rows):
     header = (f"{'case':>7} {'backend':>9} {'stage':>8} {'unknowns':>8} {'block':>5} "
               f"{'build s':>8} {'setup s':>8} {'solve s':>8} {'iter':>5} {'status':>19} "
@@ -115,7 +132,8 @@ def print_table(rows):
                   f"{stage['status'][:19]:>19} {stage['margin']:9.2e} "
                   + (tail if k == len(row["stages"]) - 1 else "|"))
         if row["stages"]:
-            print(f"{'':>7} {'':>9} design status: {row['status']}")
+            print(f"{'':>7} {'':>9} design status: {row['status']}"
+                  + (f"; {row['spread']}" if "spread" in row else ""))
 
 
 def main(argv=None):
@@ -124,6 +142,7 @@ def main(argv=None):
     parser.add_argument("--sizes", nargs="*", type=int, default=None)
     parser.add_argument("--backends", nargs="*", default=None)
     parser.add_argument("--timeout", type=float, default=300.0)
+    parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--worker", nargs=2, metavar=("CASE", "BACKEND"))
     args = parser.parse_args(argv)
     if args.worker:
@@ -152,7 +171,7 @@ def main(argv=None):
             rows.append({"case": case, "backend": backend, "status": "skipped (smaller n "
                          "timed out)", "wall_s": float("nan"), "stages": []})
             continue
-        row = spawn(case, backend, args.timeout)
+        row = median_run(case, backend, args.timeout, max(1, args.repeat))
         if row["status"].startswith("timeout") and case != "kundur":
             given_up.add(backend)
         rows.append(row)

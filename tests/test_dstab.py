@@ -6,6 +6,8 @@ points, and the verification LMI (tcscframe.verification) run on the returned co
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,7 @@ from tcscframe.loops import closed_loop
 from tcscframe.polytope import VertexPolytope
 from tcscframe.registry import get_registry
 from tcscframe.synthetic import synthetic_polytope
-from tcscframe.types import LinearModel, Specification, damping_ratio
+from tcscframe.types import LinearModel, SolverStatus, Specification, damping_ratio
 from tcscframe.verification import verify
 
 REGISTRY = get_registry()
@@ -108,11 +110,11 @@ def test_options_strip_disk_and_controller_poles():
     assert "controller:disk" in result.certificate.margins
 
 
-@pytest.mark.parametrize("objective", ["feasibility", "bounded-gains"])
+@pytest.mark.parametrize("objective", ["feasibility", "bounded-gains", "trace"])
 def test_objectives(objective):
     uncertainty = analytic_family()
-    result = synthesiser(objective=objective).synthesise(uncertainty, Specification(0.1),
-                                                         REGISTRY.create_backend("auto"))
+    result = synthesiser(stage1_objective=objective, stage2_objective=objective).synthesise(
+        uncertainty, Specification(0.1), REGISTRY.create_backend("auto"))
     assert_in_sector(result, uncertainty, Specification(0.1), samples=50)
 
 
@@ -157,3 +159,35 @@ def test_synthetic_23_states_5_vertices():
     result = synthesiser().synthesise(uncertainty, specification,
                                       REGISTRY.create_backend("auto"))
     assert_in_sector(result, uncertainty, specification, samples=200)
+
+
+class InaccurateBackend:
+    """The installed ``auto`` backend, with every optimal status reported as inaccurate: the
+    points stay the same (they pass the eigenvalue check), only the solver's word changes."""
+
+    name = "inaccurate"
+
+    def __init__(self):
+        self.inner = REGISTRY.create_backend("auto")
+
+    def solve_lmi(self, problem, *, verbose=False):
+        from tcscframe.lmi import solve_lmi
+
+        solution = solve_lmi(problem, self.inner, verbose=verbose)
+        report = solution.report
+        if report.status is SolverStatus.OPTIMAL:
+            report = dataclasses.replace(report, status=SolverStatus.OPTIMAL_INACCURATE)
+        return solution.x, report
+
+
+def test_an_inaccurate_solve_never_yields_a_controller():
+    uncertainty = analytic_family()
+    accurate = synthesiser().synthesise(uncertainty, Specification(0.1),
+                                        REGISTRY.create_backend("auto"))
+    assert accurate.feasible  # the same points, reported optimal, give a controller
+    result = synthesiser().synthesise(uncertainty, Specification(0.1), InaccurateBackend())
+    assert result.controller is None and not result.feasible
+    assert result.status == "inaccurate"
+    assert result.diagnostics["failed_stage"] == "stage-1"
+    assert "status optimal_inaccurate" in result.message
+    assert "passes the eigenvalue check" in result.message  # said, for diagnosis

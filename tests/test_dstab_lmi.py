@@ -22,6 +22,10 @@ def random_problem(seed=0, n=4, m=2):
     A, B = rng.standard_normal((n, n)), rng.standard_normal((n, m))
     N = bmat([[A @ X + B @ L, X @ A.T + G], [G.T @ A, X + G]])
     problem.require_negative("sector", sector_block(N, 0.2) + scalar_times(t, np.eye(4 * n)))
+    # a second vertex: the structured Schur complement gathers the factors of every block
+    A2, B2 = A + 0.1 * rng.standard_normal((n, n)), B + 0.1 * rng.standard_normal((n, m))
+    N2 = bmat([[A2 @ X + B2 @ L, G @ A2], [X @ A2.T, G.T - X]])
+    problem.require_negative("sector-2", sector_block(N2, 0.3))
     problem.require_positive("X", X, 1.0)
     problem.require_positive("bound", bmat([[scalar_times(t, np.eye(m)), L],
                                             [L.T, scalar_times(t, np.eye(n))]]))
@@ -72,6 +76,28 @@ def test_structured_schur_complement_equals_dense_formula(seed):
                     for b, V in zip(schur.blocks, V_list))
         np.testing.assert_allclose(schur.schur(V_list), dense,
                                    atol=1e-11 * np.abs(dense).max())
+
+
+def test_cholesky_shifts_a_singular_schur_complement_within_its_budget():
+    pytest.importorskip("cvxopt")
+    from tcscframe_solvers.structured import SHIFTED_FACTORISATIONS, _regularised_cholesky
+
+    rng = np.random.default_rng(0)
+    factor = rng.standard_normal((6, 3))
+    singular = factor @ factor.T  # rank 3: plain Cholesky fails
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.cholesky(singular)
+    budget = [SHIFTED_FACTORISATIONS]
+    for _ in range(SHIFTED_FACTORISATIONS):
+        lower, _ = _regularised_cholesky(singular, budget)
+        shifted = np.tril(lower) @ np.tril(lower).T
+        assert np.abs(shifted - singular).max() <= 1e-8 * np.abs(singular).max()
+    assert budget == [0]
+    with pytest.raises(ArithmeticError, match="singular KKT matrix"):
+        _regularised_cholesky(singular, budget)
+    spd = singular + np.eye(6)  # positive definite: never shifted, budget untouched
+    lower, _ = _regularised_cholesky(spd, budget)
+    np.testing.assert_allclose(np.tril(lower) @ np.tril(lower).T, spd, atol=1e-12)
 
 
 @pytest.mark.parametrize("zeta", [0.05, 0.3, 0.7])

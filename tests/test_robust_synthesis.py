@@ -98,7 +98,7 @@ def test_maximised_damping_is_monotone_and_true(failing, backend):
 
 def test_dual_plant_closed_loop_is_the_transpose():
     """The identity behind the dual ordering (analytic, any matrices)."""
-    from tcscframe_robust.stages import dual_models, transpose_controller
+    from tcscframe_robust.dual import dual_models, transpose_controller
 
     rng = np.random.default_rng(2)
     plant = LinearModel(rng.standard_normal((3, 3)), rng.standard_normal((3, 2)),

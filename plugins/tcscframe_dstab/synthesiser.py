@@ -15,10 +15,9 @@ from pydantic import Field
 
 from tcscframe.errors import ModelError
 from tcscframe.interfaces import StrictParameters, Synthesiser
+from tcscframe.stages import (ScaledPolytope, StageOptions, controller_dynamics_stage,
+                              state_feedback_stage)
 from tcscframe.types import DesignResult, LinearModel, Specification
-
-from .stages import (ScaledPolytope, StageOptions, controller_dynamics_stage,
-                     state_feedback_stage)
 
 
 class DStabilityParameters(StrictParameters):
@@ -30,12 +29,26 @@ class DStabilityParameters(StrictParameters):
     stage1_damping_boost: float = Field(0.05, ge=0, lt=1)
     margin: float = Field(1e-3, gt=0, description="strictness of every region LMI (scaled)")
     balance: bool = Field(True, description="common diagonal balancing and time scaling")
-    # bounded-gains by default: with trace alone the optimal face is not a point (the gain L
-    # is free along it) and solvers returned different gains; SDPA's high-gain one made
-    # stage 2 infeasible where CVXOPT's lower one did not. The gain bound breaks the tie.
-    objective: Literal["trace", "feasibility", "bounded-gains"] = "bounded-gains"
+    # Feasibility by default, in both stages: with an objective the optimum is degenerate (a
+    # face of optimal gains) and the normal equations lose definiteness near it; CVXOPT then
+    # stopped short of its tolerances ("singular KKT matrix", optimal_inaccurate) after 25 to
+    # 30 iterations on stage 1 of the 20-state stand-in and stage 2 of the paper's polytope and
+    # of an 8-state one, whereas the bounded feasibility problem converged in 12 to 18
+    # iterations to an interior point with residuals below 1e-8, on every case we measured.
+    # The paper's own solver (the LMI Control Toolbox's feasp) solves a feasibility problem.
+    stage1_objective: Literal["trace", "feasibility", "bounded-gains"] = Field(
+        "feasibility", description="stage 1: no objective, the Lyapunov matrix and the gain "
+        "bounded by lyapunov_bound (feasibility); minimise trace(Y) (trace); or trace(Y) plus "
+        "gain_weight times a bound on the gain (bounded-gains)")
+    stage2_objective: Literal["trace", "feasibility", "bounded-gains"] = Field(
+        "feasibility", description="stage 2 objective, as stage1_objective (P, W, G, H)")
     gain_weight: float = Field(1e-2, gt=0, description="weight of the gain bound "
                                "(objective bounded-gains)")
+    # 1e4: at 1e3 stage 2 of the 8-state, 3-vertex stand-in was infeasible (best margin +2.0),
+    # at 1e4 and 1e5 feasible in the same number of iterations
+    lyapunov_bound: float = Field(1e4, gt=0, description="bound on the Lyapunov matrices "
+                                  "and on the norm of every gain unknown (scaled "
+                                  "coordinates) under the feasibility objective")
     controller_max_pole_magnitude: float | None = Field(
         None, gt=0, description="disk |eig(Ac)| <= r, rad/s, on the controller's own poles; "
         "default pole_bound_factor times the fastest plant pole")
@@ -49,9 +62,6 @@ class DStabilityParameters(StrictParameters):
         "free", description="free P in stage 2, or P = tau * Y^-1 from stage 1 (fewer "
         "unknowns, more conservative)")
     diagnose: bool = Field(True, description="on failure, solve the best-margin problem")
-    accept_inaccurate: bool = Field(
-        True, description="accept an optimal_inaccurate solve whose certificate passes the "
-        "eigenvalue check after unscaling; false: only optimal solves count")
     verbose: bool = False
 
 
@@ -89,11 +99,13 @@ class DStabilityLmi(Synthesiser):
     Parameters = DStabilityParameters
     summary = "polytopic D-stability LMI output feedback (Kuiava, Ramos & Bretas 2007)"
 
-    def options(self) -> StageOptions:
+    def options(self, stage: int) -> StageOptions:
+        """The :class:`StageOptions` of stage 1 or 2."""
         p = self.parameters
-        return StageOptions(margin=p.margin, objective=p.objective, gain_weight=p.gain_weight,
-                            diagnose=p.diagnose, verbose=p.verbose,
-                            accept_inaccurate=p.accept_inaccurate)
+        objective = p.stage1_objective if stage == 1 else p.stage2_objective
+        return StageOptions(margin=p.margin, objective=objective, gain_weight=p.gain_weight,
+                            lyapunov_bound=p.lyapunov_bound, diagnose=p.diagnose,
+                            verbose=p.verbose)
 
     def stage1_region(self, specification: Specification, models) -> Specification:
         p = self.parameters
@@ -118,20 +130,19 @@ class DStabilityLmi(Synthesiser):
         models = tuple(uncertainty.vertices())
         _check_models(models)
         polytope = ScaledPolytope.from_models(models, balance=self.parameters.balance)
-        options = self.options()
         diagnostics = {"backend": getattr(backend, "name", type(backend).__name__),
                        "n_states": models[0].n_states, "n_vertices": len(models),
                        "time_scale_rad_s": polytope.scaling.frequency}
 
         first = state_feedback_stage(polytope, self.stage1_region(specification, models),
-                                     backend, options)
+                                     backend, self.options(1))
         if not first.ok:
             return self._failed(specification, first, (first.report,), diagnostics, start)
         fixed = None
         if self.parameters.stage2_state_lyapunov == "from-stage-1":
             fixed = np.linalg.inv(first.scaled["Y"])
         second = controller_dynamics_stage(
-            polytope, first.scaled["Cc"], specification, backend, options,
+            polytope, first.scaled["Cc"], specification, backend, self.options(2),
             controller_max_pole_magnitude=self.controller_pole_bound(models),
             fixed_state_lyapunov=fixed)
         stages = (first.report, second.report)

@@ -21,7 +21,7 @@ never increases, and ``t < 0`` checked by eigenvalues is a certificate of the ta
 :func:`climb` raises the target damping only after a certified step, so the guaranteed damping
 it reports is monotone.
 
-Everything here works in the balanced coordinates of :class:`.stages.Scaled`.
+Everything here works in the balanced coordinates of :class:`tcscframe.stages.ScaledPolytope`.
 """
 
 from __future__ import annotations
@@ -33,9 +33,9 @@ import numpy as np
 from tcscframe.lmi import (LmiProblem, bmat, block_margins, certified, region_blocks,
                            scalar_times, solve_lmi)
 from tcscframe.robust_lmi import extended_region_block, region_characteristics
-from tcscframe.types import Specification
+from tcscframe.stages import ScaledPolytope
+from tcscframe.types import SolverStatus, Specification
 
-from .stages import Scaled
 
 CONDITIONS = ("quadratic", "vertex-dependent")
 
@@ -82,7 +82,7 @@ def _bounded_norm(problem, name, matrix, bound):
         [[bound * np.eye(rows), matrix], [matrix.T, bound * np.eye(cols)]]), kind="bound")
 
 
-def _closed_loop_affine(scaled: Scaled, problem: LmiProblem, gain_bound: float):
+def _closed_loop_affine(scaled: ScaledPolytope, problem: LmiProblem, gain_bound: float):
     n, m, q = scaled.sizes
     Ac = problem.matrix("Ac", n, n)
     Bc = problem.matrix("Bc", n, q)
@@ -113,7 +113,7 @@ def _lyapunov_unknown(problem, name, size, bound):
     return P
 
 
-def lyapunov_step(scaled: Scaled, controller, region: Specification, backend,
+def lyapunov_step(scaled: ScaledPolytope, controller, region: Specification, backend,
                   options: AlternationOptions):
     """Step A: the certificate for a fixed (scaled) controller. Returns ``(t, data, seconds)``
     with ``data`` the Lyapunov matrices (and slacks) or ``None`` when the solver failed."""
@@ -147,7 +147,7 @@ def lyapunov_step(scaled: Scaled, controller, region: Specification, backend,
     return float(solution.values["t"][0, 0]), solution.values, seconds
 
 
-def controller_step(scaled: Scaled, lyapunov: dict, region: Specification, backend,
+def controller_step(scaled: ScaledPolytope, lyapunov: dict, region: Specification, backend,
                     options: AlternationOptions, gain_bound: float):
     """Step B: the controller for fixed Lyapunov matrix (quadratic) or fixed slacks
     (vertex-dependent). Returns ``(t, (Ac, Bc, Cc), values, seconds)``."""
@@ -172,8 +172,8 @@ def controller_step(scaled: Scaled, lyapunov: dict, region: Specification, backe
                                 extended_region_block(P, F, G, M, R11, R12, F1))
     solution = solve_lmi(problem, backend)
     seconds = solution.report.setup_time_s + solution.report.solve_time_s
-    if solution.x is None:
-        return None, None, None, seconds
+    if solution.x is None or solution.report.status is not SolverStatus.OPTIMAL:
+        return None, None, None, seconds  # only an optimal solve yields a controller
     values = solution.values
     controller = (values["Ac"], values["Bc"], values["Cc"])
     if options.condition == "quadratic":
@@ -183,7 +183,7 @@ def controller_step(scaled: Scaled, lyapunov: dict, region: Specification, backe
     return float(solution.values["t"][0, 0]), controller, values, seconds
 
 
-def check_certificate(scaled: Scaled, controller, lyapunov: dict, region: Specification,
+def check_certificate(scaled: ScaledPolytope, controller, lyapunov: dict, region: Specification,
                       condition: str) -> dict[str, float]:
     """Relative margins (eigenvalues) of the region blocks at a numeric point, scaled
     coordinates: all negative means the pair (controller, certificate) proves the region."""
@@ -214,7 +214,7 @@ def _gain_bound(controller, options: AlternationOptions) -> float:
     return max(1e3, 2.0 * float(largest))
 
 
-def refine(scaled: Scaled, controller, region: Specification, backend,
+def refine(scaled: ScaledPolytope, controller, region: Specification, backend,
            options: AlternationOptions = AlternationOptions(), *,
            gain_bound: float | None = None, stop_when_certified: bool = True
            ) -> RefinementResult:
@@ -270,7 +270,7 @@ class ClimbResult:
     solve_time_s: float = 0.0
 
 
-def climb(scaled: Scaled, controller, region: Specification, backend, *,
+def climb(scaled: ScaledPolytope, controller, region: Specification, backend, *,
           zeta_certified: float | None, zeta_max: float,
           options: AlternationOptions = AlternationOptions(), step: float = 0.02,
           tol: float = 2e-3, max_rounds: int = 10) -> ClimbResult:

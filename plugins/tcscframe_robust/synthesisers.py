@@ -8,7 +8,8 @@
                                the same stages on the transposed polytope)
 ``stage1_min_damping_ratio``   ``zeta_1`` aimed at by stage 1 (default: the specification's);
                                a stricter ``zeta_1 > zeta_0`` leaves stage 2 room
-``stage1_objective``           ``trace`` (of the Lyapunov matrix) or ``min-gain``
+``stage1_objective``           ``trace`` (of the Lyapunov matrix), ``min-gain`` or
+                               ``feasibility`` (:class:`tcscframe.stages.StageOptions`)
 ``stage1_max_pole_magnitude``  disk on the stage-1 closed loop (bounds its speed, rad/s)
 ``refinement``                 ``none`` or ``alternating`` (coordinate descent on the
                                bilinear problem from the two-stage result)
@@ -35,12 +36,13 @@ from tcscframe.errors import ConfigurationError
 from tcscframe.interfaces import StrictParameters, Synthesiser
 from tcscframe.robust_lmi import (AnalysisOptions, closed_loop_matrices, quadratic_certificate,
                                   vertex_dependent_certificate)
+from tcscframe.stages import (ScaledPolytope, StageOptions, controller_dynamics_stage,
+                              state_feedback_stage)
 from tcscframe.types import (DesignResult, LinearModel, SolveReport, SolverStatus,
                              Specification, StageReport, damping_ratio)
 
 from .alternating import AlternationOptions, climb, refine
-from .stages import (Scaled, controller_dynamics_stage, dual_models, state_feedback_stage,
-                     transpose_controller)
+from .dual import dual_models, transpose_controller
 
 
 class RobustParameters(StrictParameters):
@@ -49,7 +51,7 @@ class RobustParameters(StrictParameters):
     ordering: Literal["state-feedback-first", "output-injection-first"] = "state-feedback-first"
     stage1_min_damping_ratio: float | None = Field(
         None, ge=0.0, lt=1.0, description="zeta_1 of stage 1 (default: the specification's)")
-    stage1_objective: Literal["trace", "min-gain"] = "trace"
+    stage1_objective: Literal["trace", "min-gain", "feasibility"] = "trace"
     stage1_max_pole_magnitude: float | None = Field(
         None, gt=0.0, description="disk radius (rad/s) on the stage-1 closed-loop poles")
     controller_max_pole_magnitude: float | None = Field(
@@ -93,7 +95,7 @@ class RobustDStab(Synthesiser):
         if controller is None:
             return self._result(specification, None, None, stages, "infeasible", note,
                                 diagnostics, start)
-        scaled = Scaled.from_models(models, p.balance)
+        scaled = ScaledPolytope.from_models(models, p.balance)
         certified_controller = controller if two_stage_ok else None
         if p.refinement == "alternating":
             controller, certified_now, report = self._refine(scaled, controller, specification,
@@ -132,7 +134,7 @@ class RobustDStab(Synthesiser):
         p = self.parameters
         dual = p.ordering == "output-injection-first"
         design_models = dual_models(models) if dual else models
-        scaled = Scaled.from_models(design_models, p.balance)
+        scaled = ScaledPolytope.from_models(design_models, p.balance)
         zeta1 = specification.min_damping_ratio if p.stage1_min_damping_ratio is None \
             else p.stage1_min_damping_ratio
         stage1_region = Specification(max(zeta1, specification.min_damping_ratio),
@@ -140,27 +142,30 @@ class RobustDStab(Synthesiser):
                                       p.stage1_max_pole_magnitude or
                                       specification.max_pole_magnitude)
         label = "output-injection" if dual else "state-feedback"
-        first = state_feedback_stage(scaled, stage1_region, backend,
-                                     objective=p.stage1_objective, margin=p.margin,
-                                     name=f"stage-1 ({label})")
+        first = state_feedback_stage(
+            scaled, stage1_region, backend,
+            StageOptions(margin=p.margin, objective=p.stage1_objective, diagnose=False),
+            name=f"stage-1 ({label})")
         stages.append(first.report)
         if not first.ok:
             return None, False, first.report.certificate.message
+        # stage 2 with the core's default (feasibility) objective; on failure its best-margin
+        # point is the alternating refinement's start
         second = controller_dynamics_stage(
-            scaled, first.values["Cc"], specification, backend, margin=p.margin,
-            controller_max_pole_magnitude=p.controller_max_pole_magnitude,
-            best_effort=p.refinement != "none", name="stage-2")
+            scaled, first.scaled["Cc"], specification, backend,
+            StageOptions(margin=p.margin, best_effort=p.refinement != "none"),
+            controller_max_pole_magnitude=p.controller_max_pole_magnitude, name="stage-2")
         stages.append(second.report)
-        if not second.values:
+        v = second.scaled if second.ok else second.best_effort
+        if not v:
             return None, False, second.report.certificate.message
-        v = second.values
         controller = scaled.controller(v["Ac"], v["Bc"], v["Cc"], self.name)
         if dual:
             controller = transpose_controller(controller, self.name)
         return controller, second.ok, (second.report.certificate.message if not second.ok
                                        else "two-stage design certified")
 
-    def _refine(self, scaled: Scaled, controller: LinearModel, specification, backend,
+    def _refine(self, scaled: ScaledPolytope, controller: LinearModel, specification, backend,
                 already_certified: bool):
         """Alternating refinement. With ``condition="vertex-dependent"`` the cheap quadratic
         iteration runs first and the vertex-dependent one continues from its result: the

@@ -54,7 +54,8 @@ class CvxpyBackend(SolverBackend):
 
     def cvxpy_options(self) -> dict:
         """Solver keyword arguments for cvxpy, from the validated parameters."""
-        return self.parameters.model_dump(exclude={"structured", "kkt", "blas_threads"})
+        return self.parameters.model_dump(
+            exclude={"structured", "kkt", "refinement", "retry_refinement", "blas_threads"})
 
     @property
     def blas_thread_count(self):
@@ -137,6 +138,14 @@ class CvxoptParameters(StrictParameters):
     kkt: Literal["structured", "default"] = Field(
         "structured", description="KKT solver of the direct path: Kronecker Schur complement "
         "from the factored LMI terms, or CVXOPT's own")
+    # 2 then 4: with feasibility problems (dstab-lmi's default) 2 steps always sufficed and
+    # cost 20-25 % less time than 4; with objectives (trace, bounded gains) 2 steps sometimes
+    # ended in a solver error where 4 converged, so such a solve is repeated with 4
+    refinement: int = Field(2, ge=0, description="iterative refinement steps of the "
+                            "structured KKT solver")
+    retry_refinement: int | None = Field(
+        4, ge=0, description="refinement steps of a second solve when the first ends in a "
+        "solver error or short of its tolerances (None: no second solve)")
     blas_threads: int | None = Field(1, gt=0, description="OpenBLAS threads while solving "
                                      "(None: leave as is)")
 
@@ -156,6 +165,8 @@ class CvxoptBackend(CvxpyBackend):
         if not self.parameters.structured:
             return super().solve_lmi(lmi_problem, verbose=verbose)
         options = dict(self.cvxpy_options(), kkt=self.parameters.kkt,
+                       refinement=self.parameters.refinement,
+                       retry_refinement=self.parameters.retry_refinement,
                        blas_threads=self.parameters.blas_threads)
         return solve_cvxopt_direct(lmi_problem, self.name, options, verbose)
 

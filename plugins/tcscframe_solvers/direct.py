@@ -119,6 +119,26 @@ def _operator(F_stack, sizes):
     return G
 
 
+def _cvxopt_status(result, max_iters):
+    """Our status and a message with CVXOPT's residuals."""
+    native = result["status"]
+    residuals = [result.get(key) for key in ("primal infeasibility", "dual infeasibility")]
+    message = (f"cvxopt status {native}; primal infeasibility {residuals[0]}, dual "
+               f"infeasibility {residuals[1]}, relative gap {result.get('relative gap')}")
+    if native == "optimal":
+        return SolverStatus.OPTIMAL, message
+    if native == "primal infeasible":
+        return SolverStatus.INFEASIBLE, message
+    if native == "dual infeasible":
+        return SolverStatus.UNBOUNDED, message
+    if result.get("x") is not None and residuals[0] is not None and \
+            residuals[0] < CVXOPT_RESCUE_RESIDUAL:
+        return SolverStatus.OPTIMAL_INACCURATE, message
+    if result.get("iterations", 0) >= max_iters:
+        return SolverStatus.ITERATION_LIMIT, message
+    return SolverStatus.SOLVER_ERROR, message
+
+
 def solve_cvxopt_direct(problem, backend_name: str, options: dict, verbose: bool):
     """Solve with CVXOPT: ``sum_j x_j G_kj <= h_k`` for every block.
 
@@ -142,45 +162,42 @@ def solve_cvxopt_direct(problem, backend_name: str, options: dict, verbose: bool
         F_stack = sp.vstack([F for _name, _k, F, _F0 in blocks], format="csr")
         G = _operator(F_stack, sizes)
         h = cvxopt.matrix(-np.concatenate([F0 for _name, _k, _F, F0 in blocks]))
-        kktsolver = structured_kktsolver(StructuredSchur(problem), F_stack, sizes)
+        schur = StructuredSchur(problem)
     else:
         Gs = [_cvxopt_sparse(F) for _name, _k, F, _F0 in blocks]
         hs = [cvxopt.matrix(-F0.reshape(k, k, order="F")) for _name, k, _F, F0 in blocks]
     built = time.perf_counter() - start
     start = time.perf_counter()
-    try:
-        with blas_threads(options.get("blas_threads")):
-            if structured:
-                # iterative refinement repairs the accuracy the normal equations lose near
-                # the optimum (4 steps: fewer stalled on the stand-in)
-                result = solvers.conelp(cvxopt.matrix(c), G, h,
-                                        {"l": 0, "q": [], "s": sizes},
-                                        kktsolver=kktsolver,
-                                        options=dict(solver_options,
-                                                     refinement=options.get("refinement", 4)))
-            else:
-                result = solvers.sdp(cvxopt.matrix(c), Gs=Gs, hs=hs, options=solver_options)
-    except (ValueError, ArithmeticError) as exc:
-        return None, SolveReport(backend_name, SolverStatus.SOLVER_ERROR, built,
-                                 time.perf_counter() - start, message=f"cvxopt: {exc}")
+    # iterative refinement repairs the accuracy the normal equations lose near the optimum:
+    # few steps first (fast), more only when that ended in an error or short of tolerances
+    schedule = [options.get("refinement", 2)]
+    retry = options.get("retry_refinement")
+    if structured and retry is not None and retry > schedule[0]:
+        schedule.append(retry)
+    notes = []
+    for refinement in schedule:
+        try:
+            with blas_threads(options.get("blas_threads")):
+                if structured:
+                    result = solvers.conelp(
+                        cvxopt.matrix(c), G, h, {"l": 0, "q": [], "s": sizes},
+                        kktsolver=structured_kktsolver(schur, F_stack, sizes),
+                        options=dict(solver_options, refinement=refinement))
+                else:
+                    result = solvers.sdp(cvxopt.matrix(c), Gs=Gs, hs=hs, options=solver_options)
+            status, message = _cvxopt_status(result, options["max_iters"])
+        except (ValueError, ArithmeticError) as exc:
+            result, status, message = None, SolverStatus.SOLVER_ERROR, f"cvxopt: {exc}"
+        if status in (SolverStatus.SOLVER_ERROR, SolverStatus.OPTIMAL_INACCURATE) and \
+                refinement != schedule[-1]:
+            notes.append(f"with {refinement} refinement steps: {status.value}")
+            continue
+        break
     elapsed = time.perf_counter() - start
-    native = result["status"]
-    residuals = [result.get(key) for key in ("primal infeasibility", "dual infeasibility")]
-    message = (f"cvxopt status {native}; primal infeasibility {residuals[0]}, dual "
-               f"infeasibility {residuals[1]}, relative gap {result.get('relative gap')}")
-    if native == "optimal":
-        status = SolverStatus.OPTIMAL
-    elif native == "primal infeasible":
-        status = SolverStatus.INFEASIBLE
-    elif native == "dual infeasible":
-        status = SolverStatus.UNBOUNDED
-    elif result.get("x") is not None and residuals[0] is not None and \
-            residuals[0] < CVXOPT_RESCUE_RESIDUAL:
-        status = SolverStatus.OPTIMAL_INACCURATE
-    elif result.get("iterations", 0) >= options["max_iters"]:
-        status = SolverStatus.ITERATION_LIMIT
-    else:
-        status = SolverStatus.SOLVER_ERROR
+    if notes:
+        message += f" (after a solve {'; '.join(notes)})"
+    if result is None:
+        return None, SolveReport(backend_name, status, built, elapsed, message=message)
     point = np.asarray(result["x"]).ravel() if status.solved else None
     objective = float(result["primal objective"]) if status.solved else None
     return point, SolveReport(backend_name, status, built, elapsed,

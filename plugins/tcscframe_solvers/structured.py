@@ -133,51 +133,64 @@ class StructuredSchur:
         return [b["n_terms"] for b in self.blocks]
 
     def schur(self, V_list):
-        """``H = sum_k F_k^T (V_k kron V_k) F_k`` (dense, symmetric)."""
+        """``H = sum_k F_k^T (V_k kron V_k) F_k`` (dense, symmetric).
+
+        The Kronecker factors of every block are gathered first and each pair of unknowns is
+        then formed by one GEMM over all blocks: per block, the GEMMs were small and the
+        ``n^4`` transposed additions dominated (3x slower on the 23-state stage 2).
+        """
         H = np.zeros((self.m, self.m))
         unknowns = self.problem.unknowns
+        # (u, flag_t, v, flag_s) -> (A rows, B rows, (beta, gamma, delta, alpha) sizes)
+        factors = defaultdict(lambda: ([], [], []))
         for block, V in zip(self.blocks, V_list):
-            Q = block["R"] @ V @ block["L"]  # every R_t V L_s at once
-            units = block["units"]
-            for i, u in enumerate(units):
-                for v in units[i:]:
-                    piece = self._pair(Q, block["layout"], u, v, unknowns[u].shape,
-                                       unknowns[v].shape)
-                    if u in self.duplication:
-                        piece = self.duplication[u].T @ piece
-                    if v in self.duplication:
-                        piece = (self.duplication[v].T @ piece.T).T
-                    ou, ov = unknowns[u].offset, unknowns[v].offset
-                    H[ou:ou + piece.shape[0], ov:ov + piece.shape[1]] += piece
-                    if u != v:
-                        H[ov:ov + piece.shape[1], ou:ou + piece.shape[0]] += piece.T
+            if block["units"]:
+                Q = block["R"] @ V @ block["L"]  # every R_t V L_s at once
+                self._gather(factors, Q, block["layout"])
             self._opaque_columns(H, block, V)
+        pairs = defaultdict(list)
+        for (u, flag_t, v, flag_s), (A, B, sizes) in factors.items():
+            pairs[(u, v)].append((flag_t, flag_s, np.vstack(A), np.vstack(B), sizes[0]))
+        for (u, v), products in pairs.items():
+            piece = self._pair(products, unknowns[u].shape, unknowns[v].shape)
+            if u in self.duplication:
+                piece = self.duplication[u].T @ piece
+            if v in self.duplication:
+                piece = (self.duplication[v].T @ piece.T).T
+            ou, ov = unknowns[u].offset, unknowns[v].offset
+            H[ou:ou + piece.shape[0], ov:ov + piece.shape[1]] += piece
+            if u != v:
+                H[ov:ov + piece.shape[1], ou:ou + piece.shape[0]] += piece.T
         return H
 
     @staticmethod
-    def _pair(Q, layout, u, v, shape_u, shape_v):
+    def _gather(factors, Q, layout):
+        """Append this block's ``A[t, s, beta, gamma] = (R_t V L_s)`` and ``B[t, s, delta,
+        alpha] = (R_s V L_t)`` for every pair ``u <= v`` of its unknowns (and flags)."""
+        for (u, flag_t), (Tu, lu, rsl_u, na, nb) in layout.items():
+            for (v, flag_s), (Tv, lv, rsl_v, ng, nd) in layout.items():
+                if v < u:
+                    continue
+                A = Q[rsl_u, lv].reshape(Tu, nb, Tv, ng).transpose(0, 2, 1, 3)
+                B = Q[rsl_v, lu].reshape(Tv, nd, Tu, na).transpose(2, 0, 1, 3)
+                rows, columns, sizes = factors[(u, flag_t, v, flag_s)]
+                rows.append(A.reshape(Tu * Tv, nb * ng))
+                columns.append(B.reshape(Tu * Tv, nd * na))
+                sizes.append((nb, ng, nd, na))
+
+    @staticmethod
+    def _pair(products, shape_u, shape_v):
         """``H_uv[(a,b), (c,d)]`` for column-major parameter indices of ``X_u`` and ``X_v``,
         returned C-ordered over ``(b, a), (d, c)``."""
         ru, cu = shape_u
         rv, cv = shape_v
         total = np.zeros((cu, ru, cv, rv))
-        for flag_t in (False, True):
-            if (u, flag_t) not in layout:
-                continue
-            Tu, lu, rsl_u, na, nb = layout[(u, flag_t)]  # L width = alpha, R height = beta
-            for flag_s in (False, True):
-                if (v, flag_s) not in layout:
-                    continue
-                Tv, lv, rsl_v, ng, nd = layout[(v, flag_s)]
-                # A[t, s, beta, gamma] = (R_t V L_s); B[t, s, delta, alpha] = (R_s V L_t)
-                A = Q[rsl_u, lv].reshape(Tu, nb, Tv, ng).transpose(0, 2, 1, 3)
-                B = Q[rsl_v, lu].reshape(Tv, nd, Tu, na).transpose(2, 0, 1, 3)
-                K = (A.reshape(Tu * Tv, nb * ng).T @ B.reshape(Tu * Tv, nd * na))
-                K = K.reshape(nb, ng, nd, na)  # [beta, gamma, delta, alpha]
-                # to [b, a, d, c]: (alpha, beta) = (a, b) or (b, a) when transposed
-                first = (0, 3) if not flag_t else (3, 0)
-                second = (2, 1) if not flag_s else (1, 2)
-                total += K.transpose(first + second)
+        for flag_t, flag_s, A, B, sizes in products:
+            K = (A.T @ B).reshape(sizes)  # [beta, gamma, delta, alpha]
+            # to [b, a, d, c]: (alpha, beta) = (a, b) or (b, a) when transposed
+            first = (0, 3) if not flag_t else (3, 0)
+            second = (2, 1) if not flag_s else (1, 2)
+            total += K.transpose(first + second)
         return total.reshape(ru * cu, rv * cv)
 
     @staticmethod
@@ -192,12 +205,45 @@ class StructuredSchur:
             H[j, structured] += values[structured]
 
 
+#: Diagonal shifts tried, in turn, when the equilibrated Schur complement is not numerically
+#: positive definite (its diagonal is 1, so they are relative). Near a degenerate optimum (a
+#: face of optimal points) the normal equations lose definiteness in the last digits; on the
+#: paper's stage 2 with a trace objective CVXOPT then stopped one iteration short of its
+#: tolerances ("singular KKT matrix") and, shifted, ended "optimal" one iteration later. The
+#: shift perturbs only the search direction, which iterative refinement corrects, never the
+#: point or the residuals CVXOPT tests (the static regularisation of interior-point solvers
+#: such as Clarabel: Goulart & Chen, arXiv:2405.12762, 2024).
+CHOLESKY_SHIFTS = (0.0, 1e-13, 1e-11, 1e-9)
+
+#: Shifted factorisations allowed per solve. On the 23-state stand-in a shifted CVXOPT did not
+#: recover but wandered (primal residual growing) to its iteration limit, 4x the time of
+#: stopping: past this budget the solve stops as singular, with its last point.
+SHIFTED_FACTORISATIONS = 3
+
+
+def _regularised_cholesky(matrix, budget):
+    """Cholesky factor of ``matrix``, shifted if need be while ``budget[0] > 0``."""
+    last = None
+    for shift in CHOLESKY_SHIFTS if budget[0] > 0 else CHOLESKY_SHIFTS[:1]:
+        try:
+            shifted = matrix + shift * np.eye(matrix.shape[0]) if shift else matrix
+            factor = scipy.linalg.cho_factor(shifted, lower=True, check_finite=False)
+        except np.linalg.LinAlgError as exc:
+            last = exc
+            continue
+        budget[0] -= 1 if shift else 0
+        return factor
+    raise ArithmeticError(f"singular KKT matrix (structured, after {SHIFTED_FACTORISATIONS} "
+                          f"shifted factorisations): {last}")
+
+
 def structured_kktsolver(schur: StructuredSchur, F_stack, sizes):
     """A ``kktsolver`` for ``cvxopt.solvers.conelp`` with ``dims = {'l': 0, 'q': [], 's':
     sizes}`` and no equality constraints. ``F_stack`` is the sparse ``G``."""
     import cvxopt
 
     offsets = np.concatenate([[0], np.cumsum([k * k for k in sizes])])
+    budget = [SHIFTED_FACTORISATIONS]
 
     def factor(W):
         rti = [np.array(r) for r in W["rti"]]
@@ -207,10 +253,7 @@ def structured_kktsolver(schur: StructuredSchur, F_stack, sizes):
         # and without it CVXOPT stalled near the optimum where its QR-based solver did not
         diagonal = np.sqrt(np.maximum(np.diag(H), np.finfo(float).tiny))
         equilibrated = H / diagonal[:, None] / diagonal[None, :]
-        try:
-            cholesky = scipy.linalg.cho_factor(equilibrated, lower=True, check_finite=False)
-        except np.linalg.LinAlgError as exc:
-            raise ArithmeticError(f"singular KKT matrix (structured): {exc}") from None
+        cholesky = _regularised_cholesky(equilibrated, budget)
 
         def solve(x, y, z):
             bx = np.array(x).ravel()

@@ -5,8 +5,10 @@ stage 2 (:func:`controller_dynamics_stage`) finds ``Ac, Bc`` with ``Cc`` fixed, 
 closed-loop Lyapunov matrix block diagonal in the coordinates ``(x, e = xc - x)``. Both work on a
 :class:`ScaledPolytope` (one common balancing of every vertex), return a :class:`StageOutcome`
 whose certificate was checked by eigenvalues in the original coordinates, and never return a
-gain that is not certified. Another synthesiser can recombine them (reorder, alternate, or
-replace one stage).
+gain that is not certified or that comes from a solve short of optimal. Synthesisers recombine
+them (``dstab-lmi`` runs them in order; ``robust-dstab`` reorders, alternates, or starts a
+refinement from a failed stage's best-margin point): they live in the core so that every
+synthesiser plugin shares one implementation.
 
 The derivation is in ``docs/lmi-synthesis.md``. References: Chilali & Gahinet, IEEE TAC 1996;
 Ramos, Alberto & Bretas, IEEE Trans. Power Systems 2004; Kuiava, Ramos & Bretas, IEEE PES GM
@@ -21,11 +23,11 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from tcscframe.lmi import (CERTIFICATE_TOLERANCE, LmiProblem, PolytopeScaling, bmat,
-                           certified, condition_number, disk_block, region_blocks,
-                           region_certificate_margins, scalar_times, scale_models, solve_lmi)
-from tcscframe.types import (Certificate, LinearModel, SolveReport, SolverStatus,
-                             Specification, StageReport)
+from .lmi import (CERTIFICATE_TOLERANCE, LmiProblem, PolytopeScaling, bmat, certified,
+                  condition_number, disk_block, region_blocks, region_certificate_margins,
+                  scalar_times, scale_models, solve_lmi)
+from .types import (Certificate, LinearModel, SolveReport, SolverStatus, Specification,
+                    StageReport)
 
 
 @dataclass(frozen=True)
@@ -49,9 +51,40 @@ class ScaledPolytope:
         return cls(models, scaling, tuple(matrices))
 
     @property
-    def sizes(self):
+    def sizes(self) -> tuple[int, int, int]:
+        """``(n states, m inputs, q outputs)`` of the plant."""
         first = self.models[0]
         return first.n_states, first.n_inputs, first.n_outputs
+
+    def scaled_region(self, specification: Specification):
+        """``(zeta, alpha_s, radius_s)``: rates in scaled time (the cone does not change)."""
+        return (specification.min_damping_ratio, self.scaling.rate(specification.min_decay_rate),
+                self.scaling.rate(specification.max_pole_magnitude))
+
+    def closed_loops(self, Ac, Bc, Cc, scaled: bool = True) -> dict[str, np.ndarray]:
+        """``{vertex: [[A, B Cc], [Bc C, Ac]]}`` in scaled (or original) coordinates."""
+        out = {}
+        for model, (A_s, B_s, C_s) in zip(self.models, self.matrices):
+            A, B, C = (A_s, B_s, C_s) if scaled else (model.A, model.B, model.C)
+            out[model.name] = np.block([[A, B @ Cc], [Bc @ C, Ac]])
+        return out
+
+    def controller(self, Ac_s, Bc_s, Cc_s, name: str) -> LinearModel:
+        """The controller in original coordinates as a model ``y -> u`` (states ``xc0..``)."""
+        Ac, Bc, Cc = self.scaling.controller(Ac_s, Bc_s, Cc_s)
+        first = self.models[0]
+        return LinearModel(Ac, Bc, Cc, state_names=tuple(f"xc{k}" for k in range(len(Ac))),
+                           input_names=first.output_names, output_names=first.input_names,
+                           name=name)
+
+    def scaled_controller(self, controller: LinearModel):
+        """``(Ac_s, Bc_s, Cc_s)`` of a controller given in original coordinates (inverse of
+        :meth:`controller`; the controller's order must equal the plant's)."""
+        T, w = self.scaling.state, self.scaling.frequency
+        Ac = (controller.A / T[:, None]) * T[None, :] / w
+        Bc = (controller.B / T[:, None]) * self.scaling.output[None, :] / w
+        Cc = (controller.C / self.scaling.input[:, None]) * T[None, :]
+        return Ac, Bc, Cc
 
 
 @dataclass(frozen=True)
@@ -69,31 +102,47 @@ class StageOptions:
         ``"bounded-gains"`` (trace plus ``gain_weight`` times a bound on the gain unknowns).
     gain_weight : float
     lyapunov_bound : float
+        ``"min-gain"`` is ``bounded-gains`` with the weights the other way round (the gain
+        bound plus ``1e-3`` trace: minimising the gain alone was ill-posed, DESIGN.md sec. 4).
+    gain_weight : float
+    lyapunov_bound : float
+        Bound on the Lyapunov matrices and the gain unknowns under ``"feasibility"``, and on
+        every unknown of the best-margin problem.
     diagnose : bool
         On failure, solve the best-margin problem to say how far from feasible the stage was.
+    best_effort : bool
+        On failure, solve the best-margin problem and keep its point in
+        :attr:`StageOutcome.best_effort` (a starting point for a refinement); if that solve is
+        optimal and its point certified, the stage succeeds with it.
     verbose : bool
-    accept_inaccurate : bool
-        Accept an ``optimal_inaccurate`` solve whose certificate passes the eigenvalue check
-        (the status stays in the report); if false, only ``optimal`` solves count.
     """
 
     margin: float = 1e-3
-    objective: str = "bounded-gains"
+    objective: str = "feasibility"
     gain_weight: float = 1e-2
-    lyapunov_bound: float = 1e3
+    lyapunov_bound: float = 1e4
     diagnose: bool = True
+    best_effort: bool = False
     verbose: bool = False
-    accept_inaccurate: bool = True
+
+    def objective_and_weight(self) -> tuple[str, float]:
+        """``(objective, gain_weight)`` with ``min-gain`` spelled as ``bounded-gains``."""
+        if self.objective == "min-gain":
+            return "bounded-gains", 1e3
+        return self.objective, self.gain_weight
 
 
 @dataclass(frozen=True)
 class StageOutcome:
-    """A stage's report plus, when certified, its results in scaled and original coordinates."""
+    """A stage's report plus, when certified, its results in scaled and original coordinates;
+    ``best_effort`` holds the best-margin point of a failed stage (scaled, with the recovered
+    gains) when :attr:`StageOptions.best_effort` asked for it."""
 
     report: StageReport
     ok: bool
     scaled: Mapping[str, np.ndarray] = field(default_factory=dict)
     original: Mapping[str, np.ndarray] = field(default_factory=dict)
+    best_effort: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def status(self) -> str:
@@ -108,16 +157,12 @@ class StageOutcome:
         return "error"
 
 
-def _scaled_region(region: Specification, scaling: PolytopeScaling):
-    return (region.min_damping_ratio, scaling.rate(region.min_decay_rate),
-            scaling.rate(region.max_pole_magnitude))
-
-
 def _add_objective(problem, lyapunov_terms, gain_terms, options: StageOptions):
     """Objective and bounds per :class:`StageOptions`."""
-    if options.objective not in ("trace", "feasibility", "bounded-gains"):
+    objective_name, gain_weight = options.objective_and_weight()
+    if objective_name not in ("trace", "feasibility", "bounded-gains"):
         raise ValueError(f"unknown objective {options.objective!r}")
-    if options.objective == "feasibility":
+    if objective_name == "feasibility":
         for name, term in lyapunov_terms.items():
             problem.require_negative(f"{name}<=bound", term - options.lyapunov_bound *
                                      np.eye(term.shape[0]), kind="bound")
@@ -131,48 +176,66 @@ def _add_objective(problem, lyapunov_terms, gain_terms, options: StageOptions):
     objective = terms[0].trace()
     for term in terms[1:]:
         objective = objective + term.trace()
-    if options.objective == "bounded-gains":
+    if objective_name == "bounded-gains":
         bound = problem.scalar("gain-bound")
         for name, term in gain_terms.items():
             rows, cols = term.shape
             problem.require_positive(f"|{name}|<=gain-bound", bmat(
                 [[scalar_times(bound, np.eye(rows)), term],
                  [term.T, scalar_times(bound, np.eye(cols))]]), kind="bound")
-        objective = objective + bound * options.gain_weight
+        objective = objective + bound * gain_weight
     problem.minimise(objective)
 
 
 def run_stage(name: str, problem: LmiProblem, backend, check: Callable, options: StageOptions,
               construction_time: float, region: Specification) -> StageOutcome:
     """Solve ``problem``; ``check(values) -> (margins, condition_numbers, lyapunov, original,
-    message)`` verifies the point in original coordinates. Failure is reported with the
-    solver's status and message, the worst margin and (``options.diagnose``) the best margin
-    reached."""
+    message)`` verifies the point in original coordinates (and adds the recovered gains to
+    ``values``). Failure is reported with the solver's status and message, the worst margin
+    and (``options.diagnose`` or ``options.best_effort``) the best margin reached."""
     start = time.perf_counter()
     solution = solve_lmi(problem, backend, verbose=options.verbose)
     diagnostics = {"construction_time_s": construction_time, **problem.size_summary()}
     margins, conditions, lyapunov, original, message = {}, {}, {}, {}, ""
+    values = solution.values
     if solution.x is not None:
-        margins, conditions, lyapunov, original, message = check(solution.values)
+        margins, conditions, lyapunov, original, message = check(values)
         worst = max(solution.solver_margins.items(), key=lambda kv: kv[1])
         diagnostics["solver_worst_block"] = {"name": worst[0], "max_eigenvalue": worst[1]}
-    status_ok = solution.report.status == SolverStatus.OPTIMAL or (
-        options.accept_inaccurate and solution.report.status.solved)
-    ok = solution.x is not None and status_ok and certified(margins)
+    ok = _certified_solve(solution, margins)
+    best_effort = {}
     if not ok:
         message = _failure_message(name, solution.report, margins, message)
-        if options.diagnose:
-            best = best_margin(problem, backend, options)
+        if options.diagnose or options.best_effort:
+            relaxed, slack = problem.with_slack(bound=options.lyapunov_bound)
+            relaxed_solution = solve_lmi(relaxed, backend)
+            best = None if relaxed_solution.x is None else \
+                float(slack.value(relaxed_solution.x)[0, 0])
             diagnostics["best_margin"] = best
             message += f"; best margin reached {best:.3g} (scaled, > 0 means infeasible)" \
                 if best is not None else "; best-margin problem not solved either"
+            if options.best_effort and relaxed_solution.x is not None:
+                best_effort = dict(relaxed_solution.values)
+                relaxed_check = check(best_effort)
+                if _certified_solve(relaxed_solution, relaxed_check[0]):
+                    # the bounded best-margin form is certified although the primary solve
+                    # was not: a design like any other, checked like any other
+                    solution, values, ok, message = relaxed_solution, best_effort, True, ""
+                    margins, conditions, lyapunov, original, _ = relaxed_check
     certificate = Certificate(ok, f"{name}: quadratic-d-stability",
                               region, margins, conditions, lyapunov,
                               solution.report, message or "certified")
     wall = time.perf_counter() - start + construction_time
     report = StageReport(name, solution.report, certificate, wall, diagnostics)
-    return StageOutcome(report, ok, dict(solution.values) if ok else {},
-                        original if ok else {})
+    return StageOutcome(report, ok, dict(values) if ok else {}, original if ok else {},
+                        best_effort)
+
+
+def _certified_solve(solution, margins) -> bool:
+    """Only an optimal solve yields gains: an inaccurate one is reported as such even when its
+    point passes the eigenvalue check (the message says so, for diagnosis)."""
+    return solution.x is not None and solution.report.status is SolverStatus.OPTIMAL and \
+        certified(margins)
 
 
 def _failure_message(name, report: SolveReport, margins, extra):
@@ -183,18 +246,14 @@ def _failure_message(name, report: SolveReport, margins, extra):
         worst = max(margins.items(), key=lambda kv: kv[1])
         parts.append(f"; worst certificate block {worst[0]} has relative margin "
                      f"{worst[1]:.3g} (needs < {CERTIFICATE_TOLERANCE:g})")
+    if report.status is SolverStatus.OPTIMAL_INACCURATE:
+        parts.append("; the solve stopped short of the solver's tolerances, so no gain is "
+                     "taken from it" + (" although its point passes the eigenvalue check"
+                                        if margins and certified(margins) else "")
+                     + " (another backend or tighter solver options may finish it)")
     if extra:
         parts.append(f"; {extra}")
     return " ".join(parts)
-
-
-def best_margin(problem: LmiProblem, backend, options: StageOptions) -> float | None:
-    """Optimal ``t`` of :meth:`LmiProblem.with_slack` (``None`` when that fails too)."""
-    relaxed, slack = problem.with_slack(bound=min(options.lyapunov_bound, 1e4))
-    solution = solve_lmi(relaxed, backend)
-    if solution.x is None:
-        return None
-    return float(slack.value(solution.x)[0, 0])
 
 
 # --------------------------------------------------------------------------------------------
@@ -215,7 +274,7 @@ def state_feedback_stage(polytope: ScaledPolytope, region: Specification, backen
     """
     start = time.perf_counter()
     n, m, _q = polytope.sizes
-    zeta, alpha, radius = _scaled_region(region, polytope.scaling)
+    zeta, alpha, radius = polytope.scaled_region(region)
     problem = LmiProblem(name)
     Y = problem.symmetric("Y", n)
     L = problem.matrix("L", m, n)
@@ -275,7 +334,7 @@ def controller_dynamics_stage(polytope: ScaledPolytope, gain_scaled: np.ndarray,
     """
     start = time.perf_counter()
     n, m, q = polytope.sizes
-    zeta, alpha, radius = _scaled_region(region, polytope.scaling)
+    zeta, alpha, radius = polytope.scaled_region(region)
     Cc = np.asarray(gain_scaled, float)
     problem = LmiProblem(name)
     if fixed_state_lyapunov is None:
@@ -331,7 +390,7 @@ def controller_dynamics_stage(polytope: ScaledPolytope, gain_scaled: np.ndarray,
         P_cl = from_error.T @ lyapunov_o @ from_error
         conditions = {"P": condition_number(P_o), "W": condition_number(W_o),
                       "P_cl": condition_number(P_cl), "W (scaled)": condition_number(W_s)}
-        values.update({"Ac": Ac_s, "Bc": Bc_s, "P": P_s})
+        values.update({"Ac": Ac_s, "Bc": Bc_s, "Cc": Cc, "P": P_s})
         return margins, conditions, {"P": P_o, "W": W_o, "P_cl": P_cl}, \
             {"Ac": Ac, "Bc": Bc, "Cc": Cc_o}, ""
 
