@@ -78,3 +78,7 @@ class SolverUnavailableError(PluginError):
 
 class ReductionError(TcscframeError, ValueError):
     """A reduction cannot be carried out (order out of range, imaginary-axis poles...)."""
+
+
+class IdentificationError(TcscframeError, ValueError):
+    """A signal cannot be analysed as asked (non-uniform or too few samples, no oscillation)."""

@@ -35,12 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TcscframeError
+from .errors import IdentificationError
 from .types import damping_ratio as _damping_ratio
-
-
-class IdentificationError(TcscframeError, ValueError):
-    """A signal cannot be analysed as asked (non-uniform or too few samples, no oscillation)."""
 
 
 @dataclass(frozen=True)

@@ -1,20 +1,13 @@
-"""LMI building blocks shared by synthesis and verification.
+"""Affine LMI expressions and LMI problems, shared by synthesis and verification.
 
-Three things live here:
-
-1. :class:`Affine` and :class:`LmiProblem`: matrix-valued affine expressions of a vector of scalar
-   unknowns, stored as one sparse coefficient matrix per expression, and a problem made of
-   negative-semidefinite blocks and a linear objective. Every backend can solve an
-   :class:`LmiProblem` through cvxpy (:meth:`LmiProblem.to_cvxpy`); a backend may also take its
-   sparse standard form directly (:meth:`LmiProblem.standard_form`), which is what SDPA and
-   CVXOPT want (one sparse matrix per unknown, the Schur-complement structure they exploit).
-2. The LMI regions of Chilali & Gahinet (1996): conic sector, vertical strip and disk, written for
-   an expression ``N`` that stands for either ``M X`` (Lyapunov matrix on the right) or ``P M``
-   (on the left). The functions work on numpy arrays and on :class:`Affine` alike, so the very
-   same code builds the constraints and checks the certificate afterwards.
-3. :class:`PolytopeScaling`: one common diagonal state balancing (``scipy.linalg.matrix_balance``
-   of the mean ``|A_i|``), a time scaling and input/output scalings of a family of models, with
-   what undoes them; and :func:`block_margins`, the eigenvalue check of a certificate.
+:class:`Affine` and :class:`LmiProblem`: matrix-valued affine expressions of a vector of scalar
+unknowns, stored as one sparse coefficient matrix per expression, and a problem made of
+negative-semidefinite blocks and a linear objective. Every backend can solve an
+:class:`LmiProblem` through cvxpy (:meth:`LmiProblem.to_cvxpy`); a backend may also take its
+sparse standard form directly (:meth:`LmiProblem.standard_form`), which is what SDPA and CVXOPT
+want (one sparse matrix per unknown, the Schur-complement structure they exploit). The LMI
+regions live in :mod:`tcscframe.regions`, the balancing of a family of models in
+:mod:`tcscframe.scaling`.
 
 Why hand-written affine maps rather than cvxpy expressions: at 23 states the stage-2 blocks are
 92 x 92 with about 1 100 unknowns per vertex, and cvxpy's canonicalisation of matrix products
@@ -23,8 +16,6 @@ milliseconds; and the direct solver paths need exactly these sparse matrices.
 
 References
 ----------
-M. Chilali, P. Gahinet, "H-infinity design with pole placement constraints: an LMI approach",
-IEEE Trans. Automatic Control 41(3), 1996.
 S. Boyd, L. El Ghaoui, E. Feron, V. Balakrishnan, "Linear Matrix Inequalities in System and
 Control Theory", SIAM 1994.
 """
@@ -33,13 +24,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
 
-from .types import LinearModel, SolveReport
+from .types import SolveReport
 
 
 # --------------------------------------------------------------------------------------------
@@ -221,10 +211,6 @@ def bmat(blocks):
     const = np.zeros(total_rows * total_cols)
     const[target] = np.concatenate(consts)
     return Affine(coef, const, (total_rows, total_cols), terms, opaque)
-
-
-def _transpose(value):
-    return value.T
 
 
 # --------------------------------------------------------------------------------------------
@@ -494,204 +480,5 @@ def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolu
     return LmiSolution(np.asarray(x, float), problem.values(x), report, problem.block_margins(x))
 
 
-# --------------------------------------------------------------------------------------------
-# LMI regions (Chilali & Gahinet 1996)
-# --------------------------------------------------------------------------------------------
-def sector_block(N, min_damping_ratio: float):
-    """Conic sector ``zeta >= zeta_0`` for ``N = M X`` (or ``N = P M``).
-
-    ``[[sin(theta) (N + N^T), cos(theta) (N - N^T)], [cos(theta) (N^T - N), sin(theta)
-    (N + N^T)]] < 0`` with ``theta = arccos(zeta_0)``: the eigenvalues of ``M`` have damping
-    ratio above ``zeta_0`` iff a positive definite ``X`` (or ``P``) makes it hold. The 2n x 2n
-    real block is the image of the n x n complex Hermitian ``e^{-j phi} N + e^{j phi} N^T``
-    (``phi = pi/2 - theta``); solvers here take real cones only, so the real form is built.
-    """
-    theta = float(np.arccos(min_damping_ratio))
-    s, c = np.sin(theta), np.cos(theta)
-    Nt = _transpose(N)
-    symmetric = (N + Nt) * s
-    skew = (N - Nt) * c
-    return bmat([[symmetric, skew], [-skew, symmetric]])
-
-
-def strip_block(N, lyapunov, min_decay_rate: float):
-    """Half-plane ``Re(s) <= -alpha``: ``N + N^T + 2 alpha X < 0``."""
-    return N + _transpose(N) + lyapunov * (2.0 * float(min_decay_rate))
-
-
-def disk_block(N, lyapunov, radius: float):
-    """Disk ``|s| <= r`` centred at the origin: ``[[-r X, N], [N^T, -r X]] < 0``."""
-    scaled = lyapunov * (-float(radius))
-    return bmat([[scaled, N], [_transpose(N), scaled]])
-
-
-def region_blocks(N, lyapunov, min_damping_ratio: float, min_decay_rate: float | None = None,
-                  max_pole_magnitude: float | None = None, prefix: str = "") -> dict:
-    """Every region block of a specification for one ``N``, keyed ``{prefix}sector`` etc."""
-    blocks = {f"{prefix}sector": sector_block(N, min_damping_ratio)}
-    if min_decay_rate is not None:
-        blocks[f"{prefix}strip"] = strip_block(N, lyapunov, min_decay_rate)
-    if max_pole_magnitude is not None:
-        blocks[f"{prefix}disk"] = disk_block(N, lyapunov, max_pole_magnitude)
-    return blocks
-
-
-# --------------------------------------------------------------------------------------------
-# Certificate checks
-# --------------------------------------------------------------------------------------------
-def block_margins(negative: Mapping[str, np.ndarray],
-                  positive: Mapping[str, np.ndarray] = {}) -> dict[str, float]:
-    """Scale-free margins of numeric blocks: the largest eigenvalue of ``S N S`` for blocks
-    ``N`` that must be negative definite and minus the smallest of ``S P S`` for those that
-    must be positive definite, with ``S = diag(|diag|)^-1/2`` (Jacobi scaling).
-
-    All negative means the certificate holds. The diagonal congruence changes no inertia
-    (Sylvester), so the sign is exactly that of the block's own extreme eigenvalue, but it makes
-    the number independent of the state scaling and lets ``eigvalsh`` resolve it: after the
-    original-coordinate unscaling the raw blocks span many decades (condition numbers of 1e6 and
-    more on the power-system models), where ``lambda_max/||N||`` sinks below round-off.
-    """
-    margins = {}
-    for name, block in negative.items():
-        margins[name] = float(np.linalg.eigvalsh(_jacobi(block))[-1])
-    for name, block in positive.items():
-        margins[name] = float(-np.linalg.eigvalsh(_jacobi(block))[0])
-    return margins
-
-
-def _jacobi(block):
-    block = _symmetrise(np.asarray(block, float))
-    diagonal = np.abs(np.diag(block))
-    floor = np.finfo(float).tiny + 1e-300 * np.max(diagonal, initial=0.0)
-    scale = 1.0 / np.sqrt(np.maximum(diagonal, floor))
-    return block * scale[:, None] * scale[None, :]
-
-
-#: Margin (of the Jacobi-scaled block, whose diagonal has unit magnitude) below which a block
-#: counts as definite: well above round-off, so that "certified" survives perturbation.
-CERTIFICATE_TOLERANCE = -1e-9
-
-
-def certified(margins: Mapping[str, float], tolerance: float = CERTIFICATE_TOLERANCE) -> bool:
-    return bool(margins) and all(np.isfinite(v) and v < tolerance for v in margins.values())
-
-
-def region_certificate_margins(matrices: Mapping[str, np.ndarray], lyapunov: np.ndarray,
-                               specification, form: str = "X") -> dict[str, float]:
-    """Relative margins (see :func:`block_margins`) of the region LMIs of ``specification``
-    for every named matrix ``M`` with one common Lyapunov matrix, plus its positivity.
-
-    ``form="X"`` checks ``N = M X``; ``form="P"`` checks ``N = P M`` (the dual form, which
-    certifies the same eigenvalue property because ``M`` and ``M^T`` share eigenvalues).
-    """
-    if form not in ("X", "P"):
-        raise ValueError("form must be 'X' or 'P'")
-    lyapunov = _symmetrise(np.asarray(lyapunov, float))
-    negative = {}
-    for name, M in matrices.items():
-        N = M @ lyapunov if form == "X" else lyapunov @ M
-        negative.update(region_blocks(N, lyapunov, specification.min_damping_ratio,
-                                      specification.min_decay_rate,
-                                      specification.max_pole_magnitude, prefix=f"{name}:"))
-    return block_margins(negative, {"lyapunov>0": lyapunov})
-
-
-def condition_number(matrix) -> float:
-    eig = np.abs(np.linalg.eigvalsh(_symmetrise(np.asarray(matrix, float))))
-    return float(eig[-1] / eig[0]) if eig[0] > 0 else np.inf
-
-
-# --------------------------------------------------------------------------------------------
-# Scaling of a family of models
-# --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PolytopeScaling:
-    """``x = T x_s``, ``t = t_s / frequency``, ``u = Su u_s``, ``y = Sy y_s`` with ``T``,
-    ``Su``, ``Sy`` diagonal (stored as vectors).
-
-    Scaled model: ``A_s = T^-1 A T / w``, ``B_s = T^-1 B Su / w``, ``C_s = Sy^-1 C T``. The conic
-    sector is a cone, so it is invariant under the time scaling; strip and disk bounds are
-    divided by ``w``.
-    """
-
-    state: np.ndarray
-    frequency: float
-    input: np.ndarray
-    output: np.ndarray
-
-    def model(self, A, B, C):
-        T, w = self.state, self.frequency
-        A_s = (A / T[:, None]) * T[None, :] / w
-        B_s = (B / T[:, None]) * self.input[None, :] / w
-        C_s = (C / self.output[:, None]) * T[None, :]
-        return A_s, B_s, C_s
-
-    def rate(self, value):
-        """A rate or a pole magnitude (1/s) in scaled time (``None`` stays ``None``)."""
-        return None if value is None else float(value) / self.frequency
-
-    def controller(self, Ac_s, Bc_s, Cc_s):
-        """Undo the scaling of a controller designed on the scaled models (controller states
-        scaled like the plant states: ``xc = T xc_s``)."""
-        T, w = self.state, self.frequency
-        Ac = (Ac_s * T[:, None]) / T[None, :] * w
-        Bc = (Bc_s * T[:, None]) / self.output[None, :] * w
-        Cc = (Cc_s * self.input[:, None]) / T[None, :]
-        return Ac, Bc, Cc
-
-
-def balance_polytope(A_list: Sequence[np.ndarray], B_list: Sequence[np.ndarray],
-                     C_list: Sequence[np.ndarray]) -> PolytopeScaling:
-    """One common scaling for every vertex.
-
-    The state scaling is ``scipy.linalg.matrix_balance`` (Parlett & Reinsch) of the mean
-    ``|A_i|`` (no permutation), so every vertex sees the same coordinates and a common Lyapunov
-    matrix keeps its meaning. The time scaling ``w`` is the geometric mean of the smallest and
-    largest non-negligible eigenvalue magnitudes of the mean ``A``, which centres the spectrum
-    around 1 on a log scale (0.1..100 1/s becomes about 0.03..30). Inputs and outputs are scaled
-    so that the scaled mean ``B`` columns and ``C`` rows have unit 2-norm.
-    """
-    mean_abs = np.mean([np.abs(A) for A in A_list], axis=0)
-    n = mean_abs.shape[0]
-    if n == 0:
-        raise ValueError("cannot balance models without states")
-    _, (state, _perm) = scipy.linalg.matrix_balance(mean_abs + np.finfo(float).tiny,
-                                                    permute=False, separate=True)
-    state = np.asarray(state, float)
-    magnitudes = np.abs(np.linalg.eigvals(np.mean(A_list, axis=0)))
-    significant = magnitudes[magnitudes > 1e-6 * max(magnitudes.max(), 1e-300)]
-    frequency = float(np.sqrt(significant.min() * significant.max())) if significant.size \
-        else 1.0
-    B_mean = np.mean(B_list, axis=0) / state[:, None] / frequency
-    C_mean = np.mean(C_list, axis=0) * state[None, :]
-    b_norm = np.linalg.norm(B_mean, axis=0)
-    c_norm = np.linalg.norm(C_mean, axis=1)
-    inputs = np.where(b_norm > 0, 1.0 / np.where(b_norm > 0, b_norm, 1.0), 1.0)
-    outputs = np.where(c_norm > 0, c_norm, 1.0)
-    return PolytopeScaling(state, frequency, inputs, outputs)
-
-
-def scale_models(models: Sequence[LinearModel]):
-    """``(scaling, [(A_s, B_s, C_s), ...])`` for a family of strictly proper models.
-
-    Raises
-    ------
-    ValueError
-        When a model has a direct feedthrough ``D != 0`` (the LMI stages assume ``D = 0``).
-    """
-    for model in models:
-        if np.any(model.D != 0):
-            raise ValueError(f"model {model.name!r} has D != 0; the LMI design assumes a "
-                             "strictly proper plant")
-    scaling = balance_polytope([m.A for m in models], [m.B for m in models],
-                               [m.C for m in models])
-    return scaling, [scaling.model(m.A, m.B, m.C) for m in models]
-
-
-__all__ = [
-    "Affine", "CERTIFICATE_TOLERANCE", "LmiBlock", "LmiProblem", "LmiSolution",
-    "PolytopeScaling", "balance_polytope", "block_margins", "bmat", "certified",
-    "condition_number", "disk_block", "is_affine", "region_blocks",
-    "region_certificate_margins", "scalar_times", "scale_models", "sector_block", "solve_lmi",
-    "strip_block",
-]
+__all__ = ["Affine", "LmiBlock", "LmiProblem", "LmiSolution", "bmat", "is_affine",
+           "scalar_times", "solve_lmi", "solve_lmi_via_cvxpy"]

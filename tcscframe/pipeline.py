@@ -417,6 +417,8 @@ def verification_summary(checked) -> dict:
 
 def reduction_message(label, controller, checked, full_checked, entry) -> str:
     """One loud line when a reduced controller breaks the specification somewhere."""
+    from .reduction import reduction_verdict
+
     worst = min(v for v in (entry["min_damping_ratio"], entry["validation_min_damping_ratio"])
                 if v is not None)
     target = checked.specification.min_damping_ratio
@@ -424,9 +426,7 @@ def reduction_message(label, controller, checked, full_checked, entry) -> str:
               f"(target {target:.2%}; full controller {full_checked.min_damping_ratio:.2%} on "
               f"the uncertainty set), LMI certificate "
               f"{'not run' if entry['certified'] is None else entry['certified']}")
-    if entry["meets_specification_everywhere"]:
-        return f"reduced controller meets the specification: {detail}"
-    return f"REDUCTION BREAKS THE SPECIFICATION: {detail}"
+    return reduction_verdict(entry["meets_specification_everywhere"], detail)
 
 
 def reduction_summary(reduction) -> dict:

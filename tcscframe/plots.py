@@ -1,4 +1,6 @@
-"""Figures that any plant's results can use (matplotlib, non-interactive Agg backend)."""
+"""Figures that any plant's results can use (matplotlib, non-interactive Agg backend): eigenvalue
+maps, and the frequency responses of a full and a reduced controller side by side (the paper's
+Fig. 6)."""
 
 from __future__ import annotations
 
@@ -7,7 +9,15 @@ from typing import Mapping
 
 import numpy as np
 
+from .errors import ReductionError
+from .norms import frequency_response
 from .types import LinearModel
+
+#: Default frequency grid of the comparisons, Hz (covers washout, electromechanical modes and
+#: the fast controller poles of an LMI design).
+DEFAULT_FREQUENCIES_HZ = np.logspace(-3, 3, 600)
+#: The band of electromechanical (local and inter-area) modes, Hz.
+ELECTROMECHANICAL_BAND_HZ = (0.1, 2.0)
 
 
 def _eigenvalues(item) -> np.ndarray:
@@ -92,3 +102,119 @@ def eigenvalue_map(models_or_eigs_by_name: Mapping[str, object], min_damping_rat
 
 
 __all__ = ["eigenvalue_map"]
+
+
+def _magnitude_phase(response):
+    magnitude_db = 20.0 * np.log10(np.maximum(np.abs(response), 1e-300))
+    phase_deg = np.degrees(np.unwrap(np.angle(response), axis=0))
+    return magnitude_db, phase_deg
+
+
+def frequency_response_comparison(full: LinearModel, reduced: LinearModel,
+                                  frequencies_hz=None) -> dict[str, np.ndarray]:
+    """The numbers behind a Bode comparison of a full and a reduced controller.
+
+    Parameters
+    ----------
+    full, reduced : LinearModel
+        Same inputs and outputs.
+    frequencies_hz : array_like, optional
+        Default :data:`DEFAULT_FREQUENCIES_HZ` (1 mHz to 1 kHz).
+
+    Returns
+    -------
+    dict of ndarray
+        ``frequency_hz`` (k,); ``magnitude_db_full``, ``phase_deg_full``,
+        ``magnitude_db_reduced``, ``phase_deg_reduced`` (k, p, m) with phases unwrapped along
+        frequency; ``absolute_error`` ``|G - Gr|`` and ``relative_error`` ``|G - Gr| / |G|``
+        (k, p, m), per channel.
+    """
+    if (full.n_inputs, full.n_outputs) != (reduced.n_inputs, reduced.n_outputs):
+        raise ReductionError("the full and reduced models have different numbers of inputs or "
+                             "outputs")
+    frequencies = np.asarray(DEFAULT_FREQUENCIES_HZ if frequencies_hz is None
+                             else frequencies_hz, dtype=float)
+    if frequencies.ndim != 1 or frequencies.size == 0 or np.any(frequencies < 0):
+        raise ReductionError("frequencies_hz must be a non-empty 1-d array of frequencies >= 0")
+    response_full = frequency_response(full, frequencies)
+    response_reduced = frequency_response(reduced, frequencies)
+    mag_full, phase_full = _magnitude_phase(response_full)
+    mag_reduced, phase_reduced = _magnitude_phase(response_reduced)
+    error = np.abs(response_full - response_reduced)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        relative = error / np.abs(response_full)
+    return {"frequency_hz": frequencies, "magnitude_db_full": mag_full,
+            "phase_deg_full": phase_full, "magnitude_db_reduced": mag_reduced,
+            "phase_deg_reduced": phase_reduced, "absolute_error": error,
+            "relative_error": relative}
+
+
+def bode_comparison_figure(full: LinearModel, reduced_by_label: Mapping[str, LinearModel],
+                           path, frequencies_hz=None, title: str = "",
+                           band_hz=ELECTROMECHANICAL_BAND_HZ):
+    """Write magnitude and phase of the full and reduced controllers to an image file.
+
+    Uses matplotlib's object API with the Agg canvas (no pyplot global state, no display).
+
+    Parameters
+    ----------
+    full : LinearModel
+    reduced_by_label : mapping label -> LinearModel
+        E.g. ``{"balanced truncation, order 4": ...}``.
+    path : str or Path
+        Output file; the format follows the suffix (``.png``, ``.pdf``, ``.svg``).
+    frequencies_hz : array_like, optional
+    title : str
+    band_hz : tuple or None
+        Band shaded on both axes (the electromechanical modes by default).
+
+    Returns
+    -------
+    dict
+        The numbers behind the figure: ``{label: frequency_response_comparison(...)}``.
+    """
+    from pathlib import Path
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(7.0, 6.0))
+    FigureCanvasAgg(figure)
+    ax_mag, ax_phase = figure.subplots(2, 1, sharex=True)
+    data = {label: frequency_response_comparison(full, model, frequencies_hz)
+            for label, model in reduced_by_label.items()}
+    if not data:
+        data = {"": frequency_response_comparison(full, full, frequencies_hz)}
+    first = next(iter(data.values()))
+    frequency = first["frequency_hz"]
+    channels = [(i, j) for i in range(full.n_outputs) for j in range(full.n_inputs)]
+
+    def channel_label(base, i, j):
+        if len(channels) == 1:
+            return base
+        return f"{base} [{full.output_names[i]} <- {full.input_names[j]}]"
+
+    for i, j in channels:
+        label = channel_label(f"full (order {full.n_states})", i, j)
+        ax_mag.semilogx(frequency, first["magnitude_db_full"][:, i, j], "k-", lw=2, label=label)
+        ax_phase.semilogx(frequency, first["phase_deg_full"][:, i, j], "k-", lw=2)
+        for (name, values), style in zip(data.items(), ["--", "-.", ":", (0, (5, 1))] * 4):
+            if name == "":
+                continue
+            ax_mag.semilogx(frequency, values["magnitude_db_reduced"][:, i, j], linestyle=style,
+                            label=channel_label(name, i, j))
+            ax_phase.semilogx(frequency, values["phase_deg_reduced"][:, i, j], linestyle=style)
+    if band_hz is not None:
+        for axis in (ax_mag, ax_phase):
+            axis.axvspan(*band_hz, color="0.9", zorder=0)
+    ax_mag.set_ylabel("magnitude (dB)")
+    ax_phase.set_ylabel("phase (deg)")
+    ax_phase.set_xlabel("frequency (Hz)")
+    ax_mag.legend(fontsize="small")
+    for axis in (ax_mag, ax_phase):
+        axis.grid(True, which="both", alpha=0.3)
+    if title:
+        ax_mag.set_title(title)
+    figure.tight_layout()
+    figure.savefig(Path(path))
+    return {} if "" in data else data

@@ -3,30 +3,22 @@
 Reducer-specific mathematics (Gramians, balancing, residualisation) lives in the reducer plugins
 (``tcscframe_reduction``); this module holds what every reducer and the pipeline share:
 
-- :func:`hinf_norm` -- the H-infinity (more precisely L-infinity) norm of a linear model by the
-  Hamiltonian bisection of Boyd & Balakrishnan (1990) in the form of Bruinsma & Steinbuch (1990);
 - :func:`stable_unstable_split` -- additive decomposition ``G = G_stable + G_kept`` by an ordered
   real Schur form and a Sylvester equation (Safonov, Jonckheere, Verma & Limebeer 1987);
-- :func:`frequency_response`, :func:`frequency_response_comparison` and
-  :func:`bode_comparison_figure` -- the full and reduced controllers side by side (the paper's
-  Fig. 6);
 - :func:`select_order` -- the smallest order whose error bound, or whose closed-loop
   verification, meets a criterion; :func:`reduce_controller` dispatches to a loop-aware reducer
   when plant models are given;
 - :func:`closed_loop_min_damping` and :func:`compare_reducers` -- the reduction judged by the
-  damping it keeps in the loop, not only by its open-loop error.
-
+  damping it keeps in the loop, not only by its open-loop error;
 - :func:`verify_reduction` and :func:`verification_criterion` -- the a posteriori check of a
   reduced controller with the core verification (:func:`tcscframe.verification.verify`), loud
   when the specification is lost.
 
+Norms and frequency responses are in :mod:`tcscframe.norms`, the Bode comparison of the full
+and reduced controllers (the paper's Fig. 6) in :mod:`tcscframe.plots`.
+
 References
 ----------
-Boyd, S., Balakrishnan, V. (1990). A regularity result for the singular values of a transfer
-matrix and a quadratically convergent algorithm for computing its L-infinity norm. Systems &
-Control Letters 15, 1-7.
-Bruinsma, N. A., Steinbuch, M. (1990). A fast algorithm to compute the H-infinity norm of a
-transfer function matrix. Systems & Control Letters 14, 287-293.
 Safonov, M. G., Jonckheere, E. A., Verma, M., Limebeer, D. J. N. (1987). Synthesis of positive
 real multivariable feedback systems. Int. J. Control 45, 817-842 (the stable/unstable split).
 """
@@ -41,175 +33,6 @@ import scipy.linalg as sla
 
 from .errors import ReductionError
 from .types import LinearModel, ReductionResult, damping_ratio
-
-#: Default frequency grid of the comparisons, Hz (covers washout, electromechanical modes and
-#: the fast controller poles of an LMI design).
-DEFAULT_FREQUENCIES_HZ = np.logspace(-3, 3, 600)
-#: The band of electromechanical (local and inter-area) modes, Hz.
-ELECTROMECHANICAL_BAND_HZ = (0.1, 2.0)
-
-
-# --------------------------------------------------------------------------------------------
-# Frequency responses and norms
-# --------------------------------------------------------------------------------------------
-def _matrices(model):
-    if isinstance(model, LinearModel):
-        return model.A, model.B, model.C, model.D
-    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in model)
-    return A, B, C, D
-
-
-def _evaluate(A, B, C, D, s_values) -> np.ndarray:
-    """``C (sI - A)^-1 B + D`` at each complex ``s``, shape (k, p, m)."""
-    s_values = np.atleast_1d(np.asarray(s_values, dtype=complex))
-    n = A.shape[0]
-    out = np.empty((s_values.size, C.shape[0], B.shape[1]), dtype=complex)
-    if n == 0:
-        out[:] = D
-        return out
-    # Batched dense solves: the models here have tens of states, so a Hessenberg-based
-    # evaluation would save little and the batch keeps the loop in LAPACK.
-    eye = np.eye(n)
-    for start in range(0, s_values.size, 256):
-        chunk = s_values[start:start + 256]
-        systems = chunk[:, None, None] * eye - A
-        solved = np.linalg.solve(systems, np.broadcast_to(B, (chunk.size,) + B.shape))
-        out[start:start + chunk.size] = C @ solved + D
-    return out
-
-
-def frequency_response(model, frequencies_hz) -> np.ndarray:
-    """Complex frequency response ``G(j 2 pi f)``.
-
-    Parameters
-    ----------
-    model : LinearModel or tuple (A, B, C, D)
-    frequencies_hz : array_like
-        Frequencies in Hz.
-
-    Returns
-    -------
-    ndarray of complex, shape (k, p, m)
-    """
-    A, B, C, D = _matrices(model)
-    return _evaluate(A, B, C, D, 2j * np.pi * np.asarray(frequencies_hz, dtype=float))
-
-
-def transfer_function_at(model, s_values) -> np.ndarray:
-    """``G(s) = C (sI - A)^-1 B + D`` at complex points ``s`` (1/s), shape (k, p, m)."""
-    return _evaluate(*_matrices(model), s_values)
-
-
-def _sigma_max(A, B, C, D, omega) -> np.ndarray:
-    response = _evaluate(A, B, C, D, 1j * np.atleast_1d(omega))
-    return np.linalg.norm(response, ord=2, axis=(1, 2))
-
-
-def _hamiltonian(A, B, C, D, gamma):
-    """Hamiltonian whose imaginary eigenvalues j*w are the frequencies where ``gamma`` is a
-    singular value of ``G(jw)`` (Bruinsma & Steinbuch 1990, eq. 5)."""
-    m, p = B.shape[1], C.shape[0]
-    R = D.T @ D - gamma ** 2 * np.eye(m)
-    S = D @ D.T - gamma ** 2 * np.eye(p)
-    R_inv = np.linalg.inv(R)
-    return np.block([
-        [A - B @ R_inv @ D.T @ C, -gamma * B @ R_inv @ B.T],
-        [gamma * C.T @ np.linalg.solve(S, C), -A.T + C.T @ D @ R_inv @ B.T]])
-
-
-def hinf_norm(model, rel_tol: float = 1e-7, return_frequency: bool = False,
-              max_iterations: int = 60):
-    """The L-infinity norm ``sup_w sigma_max(G(jw))`` of a continuous-time model.
-
-    For a stable model this is the H-infinity norm. python-control's ``hinfnorm`` needs slycot
-    (GPL), hence this implementation with SciPy: the two-step level-set iteration of Bruinsma &
-    Steinbuch (1990): a lower bound from candidate frequencies (the poles' magnitudes and a
-    coarse grid), then ``gamma = (1 + 2 rel_tol) * lower``; the imaginary eigenvalues of the
-    Hamiltonian at ``gamma`` bracket the frequency intervals where ``sigma_max > gamma``, whose
-    midpoints raise the lower bound. It converges quadratically; the loop ends when the
-    Hamiltonian has no imaginary eigenvalue, i.e. the true norm is below ``gamma``.
-
-    Parameters
-    ----------
-    model : LinearModel or tuple (A, B, C, D)
-    rel_tol : float
-        Relative accuracy of the result.
-    return_frequency : bool
-        Also return the peak frequency in rad/s.
-    max_iterations : int
-
-    Returns
-    -------
-    norm : float
-        ``inf`` when the model has a pole on the imaginary axis.
-    frequency : float
-        Peak frequency (rad/s), only with ``return_frequency``.
-
-    Examples
-    --------
-    >>> hinf_norm(([[-2.0]], [[1.0]], [[3.0]], [[0.0]]))   # 3/(s+2): peak 1.5 at w = 0
-    1.5
-    """
-    A, B, C, D = _matrices(model)
-    n = A.shape[0]
-    if n == 0 or not (B.any() and C.any()):
-        value = float(np.linalg.norm(D, 2)) if D.size else 0.0
-        return (value, np.inf) if return_frequency else value
-    # A diagonal similarity (LAPACK gebal) equalises stiff, badly scaled coordinates; the
-    # transfer function is unchanged.
-    A, (scaling, _) = sla.matrix_balance(A, permute=False, separate=True)
-    B, C = B / scaling[:, None], C * scaling[None, :]
-    poles = np.linalg.eigvals(A)
-    if np.any(np.abs(poles.real) <= 1e-13 * np.maximum(1.0, np.abs(poles))):
-        frequency = float(np.abs(poles[np.argmin(np.abs(poles.real))].imag))
-        return (np.inf, frequency) if return_frequency else np.inf
-    magnitudes = np.abs(poles)
-    grid = np.logspace(np.log10(max(magnitudes.min(), 1e-8)) - 2,
-                       np.log10(magnitudes.max()) + 2, 120)
-    candidates = np.concatenate([[0.0], magnitudes, np.abs(poles.imag), grid])
-    values = _sigma_max(A, B, C, D, candidates)
-    best = int(np.argmax(values))
-    lower, peak = float(values[best]), float(candidates[best])
-    d_norm = float(np.linalg.norm(D, 2))
-    if d_norm > lower:
-        lower, peak = d_norm, np.inf
-    if lower == 0.0:
-        return (0.0, 0.0) if return_frequency else 0.0
-    for _ in range(max_iterations):
-        gamma = (1.0 + 2.0 * rel_tol) * lower
-        eigenvalues = np.linalg.eigvals(_hamiltonian(A, B, C, D, gamma))
-        scale = max(1.0, float(np.max(np.abs(eigenvalues))))
-        on_axis = eigenvalues[np.abs(eigenvalues.real) <= 1e-8 * scale]
-        omegas = np.unique(np.round(np.sort(np.abs(on_axis.imag)), 12))
-        if omegas.size == 0:
-            break
-        if omegas.size == 1:  # a tangency: the peak itself
-            mids = omegas
-        else:
-            lo, hi = omegas[:-1], omegas[1:]
-            mids = np.where(lo > 0, np.sqrt(lo * np.maximum(hi, 1e-300)), 0.5 * (lo + hi))
-        values = _sigma_max(A, B, C, D, mids)
-        best = int(np.argmax(values))
-        if values[best] <= lower * (1.0 + 1e-12):
-            break  # no progress: rounding decides the last digits
-        lower, peak = float(values[best]), float(mids[best])
-    lower, peak = _polish_peak(A, B, C, D, lower, peak)
-    return (lower, peak) if return_frequency else lower
-
-
-def _polish_peak(A, B, C, D, value, peak):
-    """Refine the last digits of a peak by a bounded scalar search in log frequency (the
-    level-set loop stops within its tolerance, this makes the value a sharper lower bound)."""
-    from scipy.optimize import minimize_scalar
-
-    if not np.isfinite(peak) or peak <= 0:
-        return value, peak
-    found = minimize_scalar(lambda log_w: -_sigma_max(A, B, C, D, np.exp(log_w))[0],
-                            bounds=(np.log(peak) - 0.05, np.log(peak) + 0.05),
-                            method="bounded", options={"xatol": 1e-10})
-    if -found.fun > value:
-        return float(-found.fun), float(np.exp(found.x))
-    return value, peak
 
 
 # --------------------------------------------------------------------------------------------
@@ -313,16 +136,6 @@ def parallel(first: LinearModel, second: LinearModel, name: str = "",
                        name=name, metadata=metadata)
 
 
-def difference_norm(first, second) -> float:
-    """``|| first - second ||_inf`` of two models with the same inputs and outputs."""
-    A1, B1, C1, D1 = _matrices(first)
-    A2, B2, C2, D2 = _matrices(second)
-    A = sla.block_diag(A1, A2)
-    B = np.vstack([B1, B2])
-    C = np.hstack([C1, -C2])
-    return hinf_norm((A, B, C, D1 - D2))
-
-
 def check_order(controller: LinearModel, order) -> int:
     """Validate a requested reduced order: an integer in ``1..n``.
 
@@ -340,125 +153,6 @@ def check_order(controller: LinearModel, order) -> int:
         raise ReductionError(f"cannot reduce controller {controller.name!r} of order {n} to "
                              f"order {order}: the order must lie in 1..{n}")
     return int(order)
-
-
-# --------------------------------------------------------------------------------------------
-# Frequency-response comparison (the paper's Fig. 6)
-# --------------------------------------------------------------------------------------------
-def _magnitude_phase(response):
-    magnitude_db = 20.0 * np.log10(np.maximum(np.abs(response), 1e-300))
-    phase_deg = np.degrees(np.unwrap(np.angle(response), axis=0))
-    return magnitude_db, phase_deg
-
-
-def frequency_response_comparison(full: LinearModel, reduced: LinearModel,
-                                  frequencies_hz=None) -> dict[str, np.ndarray]:
-    """The numbers behind a Bode comparison of a full and a reduced controller.
-
-    Parameters
-    ----------
-    full, reduced : LinearModel
-        Same inputs and outputs.
-    frequencies_hz : array_like, optional
-        Default :data:`DEFAULT_FREQUENCIES_HZ` (1 mHz to 1 kHz).
-
-    Returns
-    -------
-    dict of ndarray
-        ``frequency_hz`` (k,); ``magnitude_db_full``, ``phase_deg_full``,
-        ``magnitude_db_reduced``, ``phase_deg_reduced`` (k, p, m) with phases unwrapped along
-        frequency; ``absolute_error`` ``|G - Gr|`` and ``relative_error`` ``|G - Gr| / |G|``
-        (k, p, m), per channel.
-    """
-    if (full.n_inputs, full.n_outputs) != (reduced.n_inputs, reduced.n_outputs):
-        raise ReductionError("the full and reduced models have different numbers of inputs or "
-                             "outputs")
-    frequencies = np.asarray(DEFAULT_FREQUENCIES_HZ if frequencies_hz is None
-                             else frequencies_hz, dtype=float)
-    if frequencies.ndim != 1 or frequencies.size == 0 or np.any(frequencies < 0):
-        raise ReductionError("frequencies_hz must be a non-empty 1-d array of frequencies >= 0")
-    response_full = frequency_response(full, frequencies)
-    response_reduced = frequency_response(reduced, frequencies)
-    mag_full, phase_full = _magnitude_phase(response_full)
-    mag_reduced, phase_reduced = _magnitude_phase(response_reduced)
-    error = np.abs(response_full - response_reduced)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        relative = error / np.abs(response_full)
-    return {"frequency_hz": frequencies, "magnitude_db_full": mag_full,
-            "phase_deg_full": phase_full, "magnitude_db_reduced": mag_reduced,
-            "phase_deg_reduced": phase_reduced, "absolute_error": error,
-            "relative_error": relative}
-
-
-def bode_comparison_figure(full: LinearModel, reduced_by_label: Mapping[str, LinearModel],
-                           path, frequencies_hz=None, title: str = "",
-                           band_hz=ELECTROMECHANICAL_BAND_HZ):
-    """Write magnitude and phase of the full and reduced controllers to an image file.
-
-    Uses matplotlib's object API with the Agg canvas (no pyplot global state, no display).
-
-    Parameters
-    ----------
-    full : LinearModel
-    reduced_by_label : mapping label -> LinearModel
-        E.g. ``{"balanced truncation, order 4": ...}``.
-    path : str or Path
-        Output file; the format follows the suffix (``.png``, ``.pdf``, ``.svg``).
-    frequencies_hz : array_like, optional
-    title : str
-    band_hz : tuple or None
-        Band shaded on both axes (the electromechanical modes by default).
-
-    Returns
-    -------
-    dict
-        The numbers behind the figure: ``{label: frequency_response_comparison(...)}``.
-    """
-    from pathlib import Path
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=(7.0, 6.0))
-    FigureCanvasAgg(figure)
-    ax_mag, ax_phase = figure.subplots(2, 1, sharex=True)
-    data = {label: frequency_response_comparison(full, model, frequencies_hz)
-            for label, model in reduced_by_label.items()}
-    if not data:
-        data = {"": frequency_response_comparison(full, full, frequencies_hz)}
-    first = next(iter(data.values()))
-    frequency = first["frequency_hz"]
-    channels = [(i, j) for i in range(full.n_outputs) for j in range(full.n_inputs)]
-
-    def channel_label(base, i, j):
-        if len(channels) == 1:
-            return base
-        return f"{base} [{full.output_names[i]} <- {full.input_names[j]}]"
-
-    for i, j in channels:
-        label = channel_label(f"full (order {full.n_states})", i, j)
-        ax_mag.semilogx(frequency, first["magnitude_db_full"][:, i, j], "k-", lw=2, label=label)
-        ax_phase.semilogx(frequency, first["phase_deg_full"][:, i, j], "k-", lw=2)
-        for (name, values), style in zip(data.items(), ["--", "-.", ":", (0, (5, 1))] * 4):
-            if name == "":
-                continue
-            ax_mag.semilogx(frequency, values["magnitude_db_reduced"][:, i, j], linestyle=style,
-                            label=channel_label(name, i, j))
-            ax_phase.semilogx(frequency, values["phase_deg_reduced"][:, i, j], linestyle=style)
-    if band_hz is not None:
-        for axis in (ax_mag, ax_phase):
-            axis.axvspan(*band_hz, color="0.9", zorder=0)
-    ax_mag.set_ylabel("magnitude (dB)")
-    ax_phase.set_ylabel("phase (deg)")
-    ax_phase.set_xlabel("frequency (Hz)")
-    ax_mag.legend(fontsize="small")
-    for axis in (ax_mag, ax_phase):
-        axis.grid(True, which="both", alpha=0.3)
-    if title:
-        ax_mag.set_title(title)
-    figure.tight_layout()
-    figure.savefig(Path(path))
-    return {} if "" in data else data
 
 
 # --------------------------------------------------------------------------------------------
@@ -669,6 +363,14 @@ def compare_reducers(reducers: Mapping[str, Any], controller: LinearModel,
 # --------------------------------------------------------------------------------------------
 # A posteriori verification of a reduced controller
 # --------------------------------------------------------------------------------------------
+def reduction_verdict(meets_specification: bool, detail: str) -> str:
+    """The one line reports print for a reduced controller, loud when it breaks the
+    specification (the same words here and in the pipeline's report)."""
+    verdict = ("reduced controller meets the specification" if meets_specification
+               else "REDUCTION BREAKS THE SPECIFICATION")
+    return f"{verdict}: {detail}"
+
+
 @dataclass(frozen=True)
 class ReductionCheck:
     """A reduced controller verified on the uncertainty set with the core verification.
@@ -723,10 +425,8 @@ def verify_reduction(reduction: ReductionResult, uncertainty, specification, bac
               f"LMI {lmi}")
     if full_verification is not None:
         detail += f"; full controller: {full_verification.min_damping_ratio:.2%}"
-    if result.meets_specification:
-        message = f"reduced controller meets the specification: {detail}"
-    else:
-        message = f"REDUCTION BREAKS THE SPECIFICATION: {detail}"
+    message = reduction_verdict(result.meets_specification, detail)
+    if not result.meets_specification:
         logging.getLogger(__name__).error(message)
         if warn:
             warnings.warn(message, ReducedControllerWarning, stacklevel=2)

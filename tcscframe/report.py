@@ -272,7 +272,7 @@ def _figures(pipeline, artefacts, folder: Path) -> dict[str, Path]:
             figures[f"eigenvalues_closed_loop_{label}"] = path
     controllers = pipeline.controllers()
     if "full" in controllers and len(controllers) > 1:
-        from .reduction import bode_comparison_figure
+        from .plots import bode_comparison_figure
 
         path = folder / "bode-full-vs-reduced.png"
         bode_comparison_figure(controllers["full"],

@@ -66,9 +66,10 @@ from typing import Callable, Mapping
 import numpy as np
 
 from .errors import ConfigurationError
-from .lmi import (Affine, LmiProblem, PolytopeScaling, balance_polytope, block_margins, bmat,
-                  certified, condition_number, region_blocks, solve_lmi)
+from .lmi import Affine, LmiProblem, bmat, solve_lmi
 from .loops import closed_loop
+from .regions import block_margins, certified, condition_number, region_blocks
+from .scaling import PolytopeScaling, balance_polytope
 from .types import Certificate, LinearModel, Specification, damping_ratio
 
 VERTEX_DEPENDENT = "vertex-dependent"
@@ -83,7 +84,7 @@ def region_characteristics(specification: Specification, rate_scale: float = 1.0
     """``{piece: (R11, R12)}`` of every region piece of ``specification``.
 
     ``D = {s : R11 + R12 s + R12^T conj(s) < 0}`` (Chilali & Gahinet 1996). The matrices match
-    :func:`tcscframe.lmi.region_blocks` (``N = P M``) term by term, so that the extended block
+    :func:`tcscframe.regions.region_blocks` (``N = P M``) term by term, so that the extended block
     projected on the kernel equals the quadratic block of :mod:`tcscframe.lmi`. Rates (decay,
     disk radius) are divided by ``rate_scale`` (the time scaling of :class:`PolytopeScaling`);
     the cone does not change under a time scaling.
@@ -170,7 +171,7 @@ def scale_matrices(matrices: Mapping[str, np.ndarray]):
     """One common balancing and time scaling of a family of state matrices.
 
     Returns ``(scaling, {name: A_s})`` with ``A_s = T^-1 A T / w``
-    (:func:`tcscframe.lmi.balance_polytope`: the certificate of the scaled family is a
+    (:func:`tcscframe.scaling.balance_polytope`: the certificate of the scaled family is a
     certificate of the original one after a congruence, see :func:`_unscale`).
     """
     A_list = [np.asarray(A, float) for A in matrices.values()]
@@ -349,7 +350,7 @@ def quadratic_certificate(matrices: Mapping[str, np.ndarray], specification: Spe
     """The quadratic D-stability test (one Lyapunov matrix ``P`` for the whole hull, the
     paper's eq. (18)) on the same scaled family, for comparison with
     :func:`vertex_dependent_certificate`. Region blocks of ``N = P M`` from
-    :func:`tcscframe.lmi.region_blocks`; ``condition="quadratic-d-stability"``."""
+    :func:`tcscframe.regions.region_blocks`; ``condition="quadratic-d-stability"``."""
     _check_inputs(matrices)
     scaling, scaled = _scaled(matrices, options)
     n = next(iter(scaled.values())).shape[0]

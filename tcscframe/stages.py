@@ -23,9 +23,10 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .lmi import (CERTIFICATE_TOLERANCE, LmiProblem, PolytopeScaling, bmat, certified,
-                  condition_number, disk_block, region_blocks, region_certificate_margins,
-                  scalar_times, scale_models, solve_lmi)
+from .lmi import LmiProblem, bmat, scalar_times, solve_lmi
+from .regions import (CERTIFICATE_TOLERANCE, certified, condition_number, disk_block,
+                      region_blocks, region_certificate_margins)
+from .scaling import PolytopeScaling, scale_models
 from .types import (Certificate, LinearModel, SolveReport, SolverStatus, Specification,
                     StageReport)
 

@@ -19,8 +19,9 @@ from typing import Sequence
 
 import numpy as np
 
-from .lmi import (LmiProblem, balance_polytope, certified, condition_number, region_blocks,
-                  region_certificate_margins, solve_lmi)
+from .lmi import LmiProblem, solve_lmi
+from .regions import certified, condition_number, region_blocks, region_certificate_margins
+from .scaling import balance_polytope
 from .loops import closed_loop
 from .types import (Certificate, LinearModel, PointCheck, SolveReport, Specification,
                     VerificationResult, damping_ratio)
@@ -48,7 +49,7 @@ def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Sp
     Solved in balanced, time-scaled coordinates (common diagonal balancing of the mean
     ``|A_cl,i|``) with ``I <= X <= 1e4 I`` and every region block ``<= t I``, minimising
     ``t`` (the best margin; see the comment in the code); checked by eigenvalues after
-    unscaling (:func:`tcscframe.lmi.block_margins`).
+    unscaling (:func:`tcscframe.regions.block_margins`).
 
     Parameters
     ----------

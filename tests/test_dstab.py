@@ -91,7 +91,7 @@ def test_stage_certificates_are_checked_after_unscaling():
     P_cl = second.lyapunov["P_cl"]
     assert np.linalg.eigvalsh(P_cl)[0] > 0
     # P_cl certifies the closed loop directly: Phi(P_cl A_cl) < 0 on every vertex.
-    from tcscframe.lmi import sector_block
+    from tcscframe.regions import sector_block
 
     for model in uncertainty.vertices():
         A_cl = closed_loop(model, result.controller).A

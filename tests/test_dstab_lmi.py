@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tcscframe.lmi import (LmiProblem, balance_polytope, block_margins, bmat,
-                           region_certificate_margins, scalar_times, sector_block)
+from tcscframe.lmi import LmiProblem, bmat, scalar_times
+from tcscframe.regions import block_margins, region_certificate_margins, sector_block
+from tcscframe.scaling import balance_polytope
 from tcscframe.synthetic import synthetic_polytope
 from tcscframe.types import Specification, damping_ratio
 

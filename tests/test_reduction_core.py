@@ -12,11 +12,10 @@ import pytest
 import tcscframe
 from tcscframe.errors import ReductionError
 from tcscframe.loops import closed_loop
-from tcscframe.reduction import (ReducedControllerWarning, bode_comparison_figure,
-                                 check_order, closed_loop_min_damping, frequency_response,
-                                 frequency_response_comparison, hinf_norm, select_order,
-                                 stable_unstable_split, transfer_function_at,
-                                 verify_reduction)
+from tcscframe.norms import frequency_response, hinf_norm, transfer_function_at
+from tcscframe.plots import bode_comparison_figure, frequency_response_comparison
+from tcscframe.reduction import (ReducedControllerWarning, check_order, closed_loop_min_damping,
+                                 select_order, stable_unstable_split, verify_reduction)
 from tcscframe.registry import get_registry
 from tcscframe.types import (LinearModel, PointCheck, Specification, VerificationResult,
                              damping_ratio)

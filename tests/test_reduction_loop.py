@@ -13,9 +13,10 @@ import warnings
 import numpy as np
 import pytest
 
+from tcscframe.norms import hinf_norm
 from tcscframe.polytope import convex_combination
 from tcscframe.reduction import (ReducedControllerWarning, closed_loop_min_damping,
-                                 compare_reducers, hinf_norm, reduce_controller, select_order,
+                                 compare_reducers, reduce_controller, select_order,
                                  verification_criterion, verify_reduction)
 from tcscframe.registry import get_registry
 from tcscframe.synthetic import lqg_controller, synthetic_polytope

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tcscframe.errors import ConfigurationError
-from tcscframe.lmi import region_blocks
+from tcscframe.regions import region_blocks
 from tcscframe.registry import get_registry
 from tcscframe.robust_lmi import (bisect_damping, certified_damping, closed_loop_matrices,
                                   extended_region_block, max_certified_damping,

@@ -416,6 +416,33 @@ def test_failure_raises_or_truncates():
     assert np.allclose(result.y[before, 0], np.sqrt(1 - result.t[before]), atol=1e-6)
 
 
+class _GrowthPlant(_FoldPlant):
+    """``x' = x``, ``0 = z - x``: exponential growth from ``x(0) = 1``, ``x = e^t``."""
+
+    name = "growth"
+
+    def f(self, x, z, u):
+        return np.array(x, float)
+
+    def g(self, x, z, u):
+        return z - x
+
+
+def test_a_diverging_loop_is_stopped_by_the_guards():
+    plant = _GrowthPlant()
+    start = Equilibrium(OperatingPoint("op"), [1.0], [1.0], [0.0], [1.0])
+    options = {"equilibrium_tolerance": None, "max_step": 0.01, "on_failure": "truncate"}
+    with pytest.warns(RuntimeWarning, match="state x deviates"):
+        result = simulator(divergence_limit=10.0, **options).simulate(plant, start, None, [],
+                                                                        60.0)
+    # |x - 1| = e^t - 1 passes 10 at t = ln 11 = 2.398 s (within one 0.01 s step)
+    assert result.diagnostics["status"] == "failed"
+    assert np.log(11.0) - 0.02 < result.t[-1] <= np.log(11.0) + 0.01
+    with pytest.raises(ModelError, match="max_wall_time"):
+        simulator(max_wall_time=1e-9, divergence_limit=None,
+                  equilibrium_tolerance=None).simulate(plant, start, None, [], 60.0)
+
+
 def test_bad_input_gets_clear_errors(smib):
     plant, eq = smib
     with pytest.raises(ConfigurationError, match="duration"):

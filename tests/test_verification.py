@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tcscframe.lmi import sector_block
+from tcscframe.regions import sector_block
 from tcscframe.loops import closed_loop
 from tcscframe.polytope import VertexPolytope
 from tcscframe.registry import get_registry

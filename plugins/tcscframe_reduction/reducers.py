@@ -21,8 +21,8 @@ from pydantic import Field, model_validator
 from tcscframe.errors import ReductionError
 from tcscframe.interfaces import Reducer, StrictParameters
 from tcscframe.loops import closed_loop
-from tcscframe.reduction import (check_order, difference_norm, parallel,
-                                 stable_unstable_split)
+from tcscframe.norms import difference_norm
+from tcscframe.reduction import check_order, parallel, stable_unstable_split
 from tcscframe.types import LinearModel, ReductionResult
 
 from . import balancing

@@ -30,8 +30,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tcscframe.lmi import (LmiProblem, bmat, block_margins, certified, region_blocks,
-                           scalar_times, solve_lmi)
+from tcscframe.lmi import LmiProblem, bmat, scalar_times, solve_lmi
+from tcscframe.regions import block_margins, certified, region_blocks
 from tcscframe.robust_lmi import extended_region_block, region_characteristics
 from tcscframe.stages import ScaledPolytope
 from tcscframe.types import SolverStatus, Specification
@@ -113,33 +113,43 @@ def _lyapunov_unknown(problem, name, size, bound):
     return P
 
 
-def lyapunov_step(scaled: ScaledPolytope, controller, region: Specification, backend,
-                  options: AlternationOptions):
-    """Step A: the certificate for a fixed (scaled) controller. Returns ``(t, data, seconds)``
-    with ``data`` the Lyapunov matrices (and slacks) or ``None`` when the solver failed."""
-    closed = scaled.closed_loops(*controller)
+def _require_regions(problem, t, closed: dict, region: Specification, scaled: ScaledPolytope,
+                     condition: str, fixed: dict, bound: float) -> None:
+    """Every region block of every closed loop ``<= t I``, for both steps: the Lyapunov matrix
+    ``P`` (quadratic) or the slacks ``F, G, F1`` (vertex-dependent) are taken from ``fixed``
+    when there (the controller step) and are unknowns of ``problem`` otherwise (the Lyapunov
+    step); the vertex-dependent ``P_i`` are always unknowns."""
     size = next(iter(closed.values())).shape[0]
-    problem, t = _margin_problem("alternation: Lyapunov step", options.bound)
-    zeta, alpha, radius = scaled.scaled_region(region)
-    if options.condition == "quadratic":
-        P = _lyapunov_unknown(problem, "P", size, options.bound)
+    if condition == "quadratic":
+        zeta, alpha, radius = scaled.scaled_region(region)
+        P = fixed["P"] if "P" in fixed else _lyapunov_unknown(problem, "P", size, bound)
         for name, M in closed.items():
             for block_name, block in region_blocks(P @ M, P, zeta, alpha, radius,
                                                    prefix=f"{name}:").items():
                 _require_region(problem, t, block_name, block)
-    else:
-        for piece, (R11, R12) in region_characteristics(region,
-                                                        scaled.scaling.frequency).items():
-            F = problem.matrix(f"F[{piece}]", size, size)
-            G = problem.matrix(f"G[{piece}]", size, size)
-            F1 = problem.matrix(f"F1[{piece}]", size, size) if R11.shape[0] > 1 else None
-            for slack_name, slack in (("F", F), ("G", G), ("F1", F1)):
-                if slack is not None:
-                    _bounded_norm(problem, f"{slack_name}[{piece}]", slack, options.bound)
-            for name, M in closed.items():
-                P = _lyapunov_unknown(problem, f"P[{piece}][{name}]", size, options.bound)
-                _require_region(problem, t, f"{name}:{piece}",
-                                extended_region_block(P, F, G, M, R11, R12, F1))
+        return
+    for piece, (R11, R12) in region_characteristics(region, scaled.scaling.frequency).items():
+        slacks = {}
+        for slack_name, needed in (("F", True), ("G", True), ("F1", R11.shape[0] > 1)):
+            key = f"{slack_name}[{piece}]"
+            if key in fixed or not needed:
+                slacks[slack_name] = fixed.get(key)
+            else:
+                slacks[slack_name] = problem.matrix(key, size, size)
+                _bounded_norm(problem, key, slacks[slack_name], bound)
+        for name, M in closed.items():
+            P = _lyapunov_unknown(problem, f"P[{piece}][{name}]", size, bound)
+            _require_region(problem, t, f"{name}:{piece}", extended_region_block(
+                P, slacks["F"], slacks["G"], M, R11, R12, slacks["F1"]))
+
+
+def lyapunov_step(scaled: ScaledPolytope, controller, region: Specification, backend,
+                  options: AlternationOptions):
+    """Step A: the certificate for a fixed (scaled) controller. Returns ``(t, data, seconds)``
+    with ``data`` the Lyapunov matrices (and slacks) or ``None`` when the solver failed."""
+    problem, t = _margin_problem("alternation: Lyapunov step", options.bound)
+    _require_regions(problem, t, scaled.closed_loops(*controller), region, scaled,
+                     options.condition, {}, options.bound)
     solution = solve_lmi(problem, backend)
     seconds = solution.report.setup_time_s + solution.report.solve_time_s
     if solution.x is None:
@@ -152,24 +162,9 @@ def controller_step(scaled: ScaledPolytope, lyapunov: dict, region: Specificatio
     """Step B: the controller for fixed Lyapunov matrix (quadratic) or fixed slacks
     (vertex-dependent). Returns ``(t, (Ac, Bc, Cc), values, seconds)``."""
     problem, t = _margin_problem("alternation: controller step", options.bound)
-    closed = _closed_loop_affine(scaled, problem, gain_bound)
-    size = next(iter(closed.values())).shape[0]
-    zeta, alpha, radius = scaled.scaled_region(region)
-    if options.condition == "quadratic":
-        P = lyapunov["P"]
-        for name, M in closed.items():
-            for block_name, block in region_blocks(P @ M, P, zeta, alpha, radius,
-                                                   prefix=f"{name}:").items():
-                _require_region(problem, t, block_name, block)
-    else:
-        for piece, (R11, R12) in region_characteristics(region,
-                                                        scaled.scaling.frequency).items():
-            F, G = lyapunov[f"F[{piece}]"], lyapunov[f"G[{piece}]"]
-            F1 = lyapunov.get(f"F1[{piece}]")
-            for name, M in closed.items():
-                P = _lyapunov_unknown(problem, f"P[{piece}][{name}]", size, options.bound)
-                _require_region(problem, t, f"{name}:{piece}",
-                                extended_region_block(P, F, G, M, R11, R12, F1))
+    fixed = {key: value for key, value in lyapunov.items() if not key.startswith("P[")}
+    _require_regions(problem, t, _closed_loop_affine(scaled, problem, gain_bound), region,
+                     scaled, options.condition, fixed, options.bound)
     solution = solve_lmi(problem, backend)
     seconds = solution.report.setup_time_s + solution.report.solve_time_s
     if solution.x is None or solution.report.status is not SolverStatus.OPTIMAL:

@@ -55,6 +55,13 @@ class ScipyDaeParameters(StrictParameters):
         default_factory=dict, description="clamp (low, high) on named plant inputs as applied, "
         "after the controller; limits inside the plant (TCSC range, anti-windup) are the "
         "plant's own")
+    divergence_limit: float | None = Field(
+        1e3, gt=0, description="stop, as a failed integration, when a plant state deviates "
+        "from its initial value by more than this (in its own units: rad, pu...): an unstable "
+        "loop is reported at once instead of integrated for minutes; null: no check")
+    max_wall_time: float | None = Field(
+        600.0, gt=0, description="stop, as a failed integration, after this many seconds of "
+        "wall time (null: no limit)")
     on_failure: Literal["raise", "truncate"] = Field(
         "raise", description="when the integration fails (Newton diverges, step too small): "
         "raise a ModelError, or return the response up to the failure with "
@@ -127,9 +134,12 @@ class ScipyDaeSimulator(Simulator):
         count = int(np.floor(duration / options.output_step + 1e-9)) + 1
         recorder = _Recorder(options.output_step * np.arange(count), dae)
         counters = {"nfev": 0, "njev": 0, "nlu": 0, "steps": 0}
+        guard = _Guard(np.asarray(equilibrium.x, float), plant.state_names,
+                       options.divergence_limit, options.max_wall_time)
         status, message = "completed", ""
         try:
-            self._run_segments(dae, equilibrium, schedule, plants, duration, recorder, counters)
+            self._run_segments(dae, equilibrium, schedule, plants, duration, recorder, counters,
+                               guard)
         except (AlgebraicSolveError, _IntegrationFailure) as exc:
             status = "failed"
             message = f"integration failed at t = {recorder.t_reached:.4g} s: {exc}"
@@ -149,7 +159,8 @@ class ScipyDaeSimulator(Simulator):
         }
         return recorder.result(plant, schedule, diagnostics)
 
-    def _run_segments(self, dae, equilibrium, schedule, plants, duration, recorder, counters):
+    def _run_segments(self, dae, equilibrium, schedule, plants, duration, recorder, counters,
+                      guard):
         """Integrate between consecutive event times; at each event switch the plant, solve
         the algebraic variables again from the same states and restart the integrator."""
         X = np.concatenate([np.asarray(equilibrium.x, float), np.zeros(dae.nc)])
@@ -161,10 +172,10 @@ class ScipyDaeSimulator(Simulator):
                 dae.restart(X)
             if segment_end > segment_start:
                 X = self._integrate(dae, X, segment_start, segment_end, recorder, counters,
-                                    last=index == len(boundaries) - 1)
+                                    guard, last=index == len(boundaries) - 1)
             segment_start = segment_end
 
-    def _integrate(self, dae, X, t_start, t_end, recorder, counters, last):
+    def _integrate(self, dae, X, t_start, t_end, recorder, counters, guard, last):
         """One segment with the step-by-step solver interface (rather than ``solve_ivp``), so
         that the response up to a failure is kept. Returns the state at ``t_end``."""
         options = self.parameters
@@ -182,6 +193,7 @@ class ScipyDaeSimulator(Simulator):
                 if solver.status == "failed":
                     raise _IntegrationFailure(message or "step size became too small")
                 recorder.sample_interval(solver.dense_output(), t_old, solver.t, t_end, last)
+                guard.check(dae.split(solver.y)[0])
         finally:
             for key in ("nfev", "njev", "nlu"):
                 counters[key] += getattr(solver, key)
@@ -190,6 +202,29 @@ class ScipyDaeSimulator(Simulator):
 
 class _IntegrationFailure(RuntimeError):
     pass
+
+
+class _Guard:
+    """Stops an integration that diverges or runs too long (raises _IntegrationFailure)."""
+
+    def __init__(self, x0, names, divergence_limit, max_wall_time):
+        self.x0, self.names = x0, names
+        self.divergence_limit, self.max_wall_time = divergence_limit, max_wall_time
+        self.started = time.perf_counter()
+
+    def check(self, x):
+        if self.divergence_limit is not None:
+            deviation = np.abs(x - self.x0)
+            worst = int(np.argmax(deviation))
+            if not np.isfinite(deviation[worst]) or deviation[worst] > self.divergence_limit:
+                raise _IntegrationFailure(
+                    f"state {self.names[worst]} deviates by {deviation[worst]:.3g} from its "
+                    f"initial value (divergence_limit {self.divergence_limit:g}): the loop is "
+                    "unstable or has lost synchronism")
+        if self.max_wall_time is not None and \
+                time.perf_counter() - self.started > self.max_wall_time:
+            raise _IntegrationFailure(f"wall time exceeded max_wall_time = "
+                                      f"{self.max_wall_time:g} s")
 
 
 # --------------------------------------------------------------------------------------------

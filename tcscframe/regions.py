@@ -1,0 +1,133 @@
+"""The LMI regions of Chilali & Gahinet (1996) and the eigenvalue check of a certificate.
+
+Conic sector, vertical strip and disk, written for an expression ``N`` that stands for either
+``M X`` (Lyapunov matrix on the right) or ``P M`` (on the left). The functions work on numpy
+arrays and on :class:`tcscframe.lmi.Affine` alike, so the very same code builds the constraints
+and checks the certificate afterwards (:func:`block_margins`, :func:`certified`).
+
+References
+----------
+M. Chilali, P. Gahinet, "H-infinity design with pole placement constraints: an LMI approach",
+IEEE Trans. Automatic Control 41(3), 1996.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from .lmi import bmat
+
+
+def _symmetrise(matrix):
+    return 0.5 * (matrix + matrix.T)
+
+
+def sector_block(N, min_damping_ratio: float):
+    """Conic sector ``zeta >= zeta_0`` for ``N = M X`` (or ``N = P M``).
+
+    ``[[sin(theta) (N + N^T), cos(theta) (N - N^T)], [cos(theta) (N^T - N), sin(theta)
+    (N + N^T)]] < 0`` with ``theta = arccos(zeta_0)``: the eigenvalues of ``M`` have damping
+    ratio above ``zeta_0`` iff a positive definite ``X`` (or ``P``) makes it hold. The 2n x 2n
+    real block is the image of the n x n complex Hermitian ``e^{-j phi} N + e^{j phi} N^T``
+    (``phi = pi/2 - theta``); solvers here take real cones only, so the real form is built.
+    """
+    theta = float(np.arccos(min_damping_ratio))
+    s, c = np.sin(theta), np.cos(theta)
+    Nt = N.T
+    symmetric = (N + Nt) * s
+    skew = (N - Nt) * c
+    return bmat([[symmetric, skew], [-skew, symmetric]])
+
+
+def strip_block(N, lyapunov, min_decay_rate: float):
+    """Half-plane ``Re(s) <= -alpha``: ``N + N^T + 2 alpha X < 0``."""
+    return N + N.T + lyapunov * (2.0 * float(min_decay_rate))
+
+
+def disk_block(N, lyapunov, radius: float):
+    """Disk ``|s| <= r`` centred at the origin: ``[[-r X, N], [N^T, -r X]] < 0``."""
+    scaled = lyapunov * (-float(radius))
+    return bmat([[scaled, N], [N.T, scaled]])
+
+
+def region_blocks(N, lyapunov, min_damping_ratio: float, min_decay_rate: float | None = None,
+                  max_pole_magnitude: float | None = None, prefix: str = "") -> dict:
+    """Every region block of a specification for one ``N``, keyed ``{prefix}sector`` etc."""
+    blocks = {f"{prefix}sector": sector_block(N, min_damping_ratio)}
+    if min_decay_rate is not None:
+        blocks[f"{prefix}strip"] = strip_block(N, lyapunov, min_decay_rate)
+    if max_pole_magnitude is not None:
+        blocks[f"{prefix}disk"] = disk_block(N, lyapunov, max_pole_magnitude)
+    return blocks
+
+
+# --------------------------------------------------------------------------------------------
+# Certificate checks
+# --------------------------------------------------------------------------------------------
+def block_margins(negative: Mapping[str, np.ndarray],
+                  positive: Mapping[str, np.ndarray] = {}) -> dict[str, float]:
+    """Scale-free margins of numeric blocks: the largest eigenvalue of ``S N S`` for blocks
+    ``N`` that must be negative definite and minus the smallest of ``S P S`` for those that
+    must be positive definite, with ``S = diag(|diag|)^-1/2`` (Jacobi scaling).
+
+    All negative means the certificate holds. The diagonal congruence changes no inertia
+    (Sylvester), so the sign is exactly that of the block's own extreme eigenvalue, but it makes
+    the number independent of the state scaling and lets ``eigvalsh`` resolve it: after the
+    original-coordinate unscaling the raw blocks span many decades (condition numbers of 1e6 and
+    more on the power-system models), where ``lambda_max/||N||`` sinks below round-off.
+    """
+    margins = {}
+    for name, block in negative.items():
+        margins[name] = float(np.linalg.eigvalsh(_jacobi(block))[-1])
+    for name, block in positive.items():
+        margins[name] = float(-np.linalg.eigvalsh(_jacobi(block))[0])
+    return margins
+
+
+def _jacobi(block):
+    block = _symmetrise(np.asarray(block, float))
+    diagonal = np.abs(np.diag(block))
+    floor = np.finfo(float).tiny + 1e-300 * np.max(diagonal, initial=0.0)
+    scale = 1.0 / np.sqrt(np.maximum(diagonal, floor))
+    return block * scale[:, None] * scale[None, :]
+
+
+#: Margin (of the Jacobi-scaled block, whose diagonal has unit magnitude) below which a block
+#: counts as definite: well above round-off, so that "certified" survives perturbation.
+CERTIFICATE_TOLERANCE = -1e-9
+
+
+def certified(margins: Mapping[str, float], tolerance: float = CERTIFICATE_TOLERANCE) -> bool:
+    return bool(margins) and all(np.isfinite(v) and v < tolerance for v in margins.values())
+
+
+def region_certificate_margins(matrices: Mapping[str, np.ndarray], lyapunov: np.ndarray,
+                               specification, form: str = "X") -> dict[str, float]:
+    """Relative margins (see :func:`block_margins`) of the region LMIs of ``specification``
+    for every named matrix ``M`` with one common Lyapunov matrix, plus its positivity.
+
+    ``form="X"`` checks ``N = M X``; ``form="P"`` checks ``N = P M`` (the dual form, which
+    certifies the same eigenvalue property because ``M`` and ``M^T`` share eigenvalues).
+    """
+    if form not in ("X", "P"):
+        raise ValueError("form must be 'X' or 'P'")
+    lyapunov = _symmetrise(np.asarray(lyapunov, float))
+    negative = {}
+    for name, M in matrices.items():
+        N = M @ lyapunov if form == "X" else lyapunov @ M
+        negative.update(region_blocks(N, lyapunov, specification.min_damping_ratio,
+                                      specification.min_decay_rate,
+                                      specification.max_pole_magnitude, prefix=f"{name}:"))
+    return block_margins(negative, {"lyapunov>0": lyapunov})
+
+
+def condition_number(matrix) -> float:
+    eig = np.abs(np.linalg.eigvalsh(_symmetrise(np.asarray(matrix, float))))
+    return float(eig[-1] / eig[0]) if eig[0] > 0 else np.inf
+
+
+__all__ = ["CERTIFICATE_TOLERANCE", "block_margins", "certified", "condition_number",
+           "disk_block", "region_blocks", "region_certificate_margins", "sector_block",
+           "strip_block"]
