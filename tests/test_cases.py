@@ -113,3 +113,25 @@ def test_designing_for_8_percent_keeps_5_percent_on_the_full_model(tmp_path):
         assert entry["certified"] is True, label
         assert entry["validation_min_damping_ratio"] >= 0.05, label
         assert len(entry["validation_model"]) == 17
+
+
+@pytest.mark.slow
+def test_designing_on_the_full_model_meets_5_percent_everywhere(tmp_path):
+    """The design on the four-machine model itself (29 states, zeta_1 = 7 %): certified on the
+    polytope, and the eigenvalues at all 17 points meet 5 % with the full and the order-4
+    controllers; the nonlinear response is damped faster than the open loop's."""
+    status, result = _run("kundur-tcsc-2007-full-model.yaml", tmp_path / "out")
+    assert status == 0
+    assert result["design_model"]["n_states"] == 29
+    assert result["design"]["status"] == "feasible"
+    assert all(stage["status"] == "optimal" for stage in result["design"]["stages"])
+    for label in ("full", "reduced"):
+        entry = result["verification"]["controllers"][label]
+        assert entry["certified"] is True, label
+        assert entry["min_damping_ratio"] >= 0.05, label
+        assert entry["validation_min_damping_ratio"] >= 0.05, label
+        assert len(entry["validation_model"]) == 17
+    runs = result["simulation"]["runs"]
+    open_zeta = runs["open loop"]["dominant_mode"]["damping_ratio"]
+    for label in ("closed loop (full)", "closed loop (reduced)"):
+        assert runs[label]["dominant_mode"]["damping_ratio"] > 2 * open_zeta, label

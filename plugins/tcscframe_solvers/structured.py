@@ -137,12 +137,11 @@ class StructuredSchur:
 
         The Kronecker factors of every block are gathered first and each pair of unknowns is
         then formed by one GEMM over all blocks: per block, the GEMMs were small and the
-        ``n^4`` transposed additions dominated (3x slower on the 23-state stage 2).
+        ``n^4`` transposed additions dominated (7x slower on the paper's stage 2).
         """
         H = np.zeros((self.m, self.m))
         unknowns = self.problem.unknowns
-        # (u, flag_t, v, flag_s) -> (A rows, B rows, (beta, gamma, delta, alpha) sizes)
-        factors = defaultdict(lambda: ([], [], []))
+        factors = {}  # (u, flag_t, v, flag_s) -> (A rows, B rows, (beta, gamma, delta, alpha))
         for block, V in zip(self.blocks, V_list):
             if block["units"]:
                 Q = block["R"] @ V @ block["L"]  # every R_t V L_s at once
@@ -150,7 +149,7 @@ class StructuredSchur:
             self._opaque_columns(H, block, V)
         pairs = defaultdict(list)
         for (u, flag_t, v, flag_s), (A, B, sizes) in factors.items():
-            pairs[(u, v)].append((flag_t, flag_s, np.vstack(A), np.vstack(B), sizes[0]))
+            pairs[(u, v)].append((flag_t, flag_s, np.vstack(A), np.vstack(B), sizes))
         for (u, v), products in pairs.items():
             piece = self._pair(products, unknowns[u].shape, unknowns[v].shape)
             if u in self.duplication:
@@ -173,10 +172,10 @@ class StructuredSchur:
                     continue
                 A = Q[rsl_u, lv].reshape(Tu, nb, Tv, ng).transpose(0, 2, 1, 3)
                 B = Q[rsl_v, lu].reshape(Tv, nd, Tu, na).transpose(2, 0, 1, 3)
-                rows, columns, sizes = factors[(u, flag_t, v, flag_s)]
+                rows, columns, _sizes = factors.setdefault((u, flag_t, v, flag_s),
+                                                           ([], [], (nb, ng, nd, na)))
                 rows.append(A.reshape(Tu * Tv, nb * ng))
                 columns.append(B.reshape(Tu * Tv, nd * na))
-                sizes.append((nb, ng, nd, na))
 
     @staticmethod
     def _pair(products, shape_u, shape_v):
