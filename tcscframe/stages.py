@@ -207,6 +207,11 @@ def run_stage(name: str, problem: LmiProblem, backend, check: Callable, options:
     best_effort = {}
     if not ok:
         message = _failure_message(name, solution.report, margins, message)
+        if options.objective_and_weight()[0] == "feasibility" and \
+                solution.report.status is SolverStatus.INFEASIBLE:
+            message += (f"; infeasible with the unknowns bounded by lyapunov_bound = "
+                        f"{options.lyapunov_bound:g} (scaled coordinates): a larger bound or "
+                        "another objective may find a point")
         if options.diagnose or options.best_effort:
             relaxed, slack = problem.with_slack(bound=options.lyapunov_bound)
             relaxed_solution = solve_lmi(relaxed, backend)

@@ -191,3 +191,16 @@ def test_an_inaccurate_solve_never_yields_a_controller():
     assert result.diagnostics["failed_stage"] == "stage-1"
     assert "status optimal_inaccurate" in result.message
     assert "passes the eigenvalue check" in result.message  # said, for diagnosis
+
+
+def test_feasibility_objective_says_when_its_bound_is_what_fails():
+    # Y >= I and Y <= 1.01 I leave almost no Lyapunov matrices: infeasible as posed, and the
+    # message says that the bound, not the specification, may be what fails
+    uncertainty = analytic_family()
+    tight = synthesiser(lyapunov_bound=1.01, diagnose=False).synthesise(
+        uncertainty, Specification(0.1), REGISTRY.create_backend("auto"))
+    assert tight.controller is None and tight.status == "infeasible"
+    assert "lyapunov_bound = 1.01" in tight.message
+    relaxed = synthesiser().synthesise(uncertainty, Specification(0.1),
+                                       REGISTRY.create_backend("auto"))
+    assert_in_sector(relaxed, uncertainty, Specification(0.1), samples=50)

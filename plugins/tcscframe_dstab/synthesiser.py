@@ -34,8 +34,10 @@ class DStabilityParameters(StrictParameters):
     # stopped short of its tolerances ("singular KKT matrix", optimal_inaccurate) after 25 to
     # 30 iterations on stage 1 of the 20-state stand-in and stage 2 of the paper's polytope and
     # of an 8-state one, whereas the bounded feasibility problem converged in 12 to 18
-    # iterations to an interior point with residuals below 1e-8, on every case we measured.
-    # The paper's own solver (the LMI Control Toolbox's feasp) solves a feasibility problem.
+    # iterations to an interior point with residuals below 1e-8 on every case we measured.
+    # Its "infeasible" means infeasible within lyapunov_bound, and the message says so (the
+    # 23-state stand-in with seed 1 needs 1e6). The paper's solver (the LMI Control Toolbox's
+    # feasp) solves a feasibility problem too.
     stage1_objective: Literal["trace", "feasibility", "bounded-gains"] = Field(
         "feasibility", description="stage 1: no objective, the Lyapunov matrix and the gain "
         "bounded by lyapunov_bound (feasibility); minimise trace(Y) (trace); or trace(Y) plus "
