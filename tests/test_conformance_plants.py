@@ -60,6 +60,7 @@ def test_names_and_sizes(registry, equilibria, name, params):
 @pytest.mark.parametrize("name, params", PLANTS)
 def test_equilibrium_is_an_equilibrium(registry, equilibria, name, params):
     plant, eq = equilibria(registry, name, params)
+    plant = plant.at(eq)  # the interface's binding (plants without setpoints return themselves)
     scale = 1.0 + np.max(np.abs(np.concatenate([eq.x, eq.z])))
     assert np.max(np.abs(plant.f(eq.x, eq.z, eq.u))) < 1e-9 * scale
     assert np.max(np.abs(plant.g(eq.x, eq.z, eq.u))) < 1e-9 * scale

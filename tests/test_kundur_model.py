@@ -81,15 +81,17 @@ def test_unbound_plant_says_how_to_bind():
         kundur.f(np.zeros(23), np.zeros(26), np.zeros(1))
 
 
-def test_unbound_plant_follows_its_latest_equilibrium_and_bound_ones_stay():
+def test_unbound_plant_refuses_and_bound_ones_stay():
     kundur = plant()
     base = kundur.equilibrium(OperatingPoint("base"))
-    bound_base = kundur.at(base)
     stressed = kundur.equilibrium(case("case-2"))
-    assert np.max(np.abs(kundur.g(stressed.x, stressed.z, stressed.u))) < 1e-10
+    with pytest.raises(ModelError, match="not bound to an operating point"):
+        kundur.g(base.x, base.z, base.u)
+    bound_base, bound_stressed = kundur.at(base), kundur.at(stressed)
+    assert np.max(np.abs(bound_stressed.g(stressed.x, stressed.z, stressed.u))) < 1e-10
     assert np.max(np.abs(bound_base.g(base.x, base.z, base.u))) < 1e-10
     # the base point is no rest point of the case-2 setpoints: binding matters
-    assert np.max(np.abs(kundur.g(base.x, base.z, base.u))) > 1e-3
+    assert np.max(np.abs(bound_stressed.g(base.x, base.z, base.u))) > 1e-3
 
 
 def test_full_model_has_no_zero_eigenvalue():

@@ -43,7 +43,7 @@ class KundurTwoArea(Plant):
 
     A plant is bound to one operating point by :meth:`at` (the setpoints that make
     ``f = g = 0`` at the equilibrium): ``plant.at(plant.equilibrium(op)).f(x, z, u)``. An
-    unbound plant uses the setpoints of its latest :meth:`equilibrium`.
+    unbound plant's ``f``, ``g``, ``h`` raise a :class:`ModelError` that says so.
     """
 
     name = "kundur-two-area"
@@ -150,14 +150,12 @@ class KundurTwoArea(Plant):
     # -- binding to an operating point ------------------------------------------------------
     @property
     def setpoints(self) -> Setpoints:
-        """The bound operating point's setpoints; for a plant not bound with :meth:`at`, those
-        of its most recent :meth:`equilibrium` (a convenience: with several operating points
-        in play, bind explicitly, as the linearisers and simulators do)."""
+        """The bound operating point's setpoints. An unbound plant has none and says so: the
+        first session fell back on the latest :meth:`equilibrium`, which silently mixed
+        operating points when several were in play."""
         if self._setpoints is not None:
             return self._setpoints
-        if getattr(self, "_latest_setpoints", None) is not None:
-            return self._latest_setpoints
-        raise ModelError("this KundurTwoArea plant has no operating point yet: use "
+        raise ModelError("this KundurTwoArea plant is not bound to an operating point: use "
                          "plant.at(plant.equilibrium(operating_point))")
 
     def at(self, equilibrium: Equilibrium) -> "KundurTwoArea":
@@ -379,9 +377,6 @@ class KundurTwoArea(Plant):
         x, z, u = initial_vectors(self, init, flow.voltage, p_tie)
         diagnostics = equilibrium_diagnostics(self, flow, load_p, load_q, p_tie)
         diagnostics["setpoints"] = setpoints.as_dict()
-        if self._setpoints is None:
-            self._latest_setpoints = setpoints
-            self._load_coefficients = None  # cached for the previous operating point
         return Equilibrium(operating_point, x, z, u, bound.h(x, z, u), diagnostics)
 
 
