@@ -50,6 +50,22 @@ validation:
   plant_parameters:
     variant: full
     washout: false
-# No nonlinear simulation here: with this reading the closed loop is unstable at every vertex
-# (a real pole near +6e4 1/s with the + sign, about +1.2 +- j0.6 1/s with the - sign; measured),
-# and integrating an exploding loop only burns time. The literal variant is simulated.
+# With this reading the closed loop is unstable at every vertex (a real pole near +6e4 1/s with
+# the + sign, about +1.2 +- j0.6 1/s with the - sign; measured). In the nonlinear simulation the
+# TCSC limits catch the fast unstable pole and the loop chatters between them after the load
+# step: the integrator's steps fall to about 1e-5 s (36 737 steps for 0.34 s in 600 s of wall
+# time, measured). max_wall_time stops that run after 30 s, and on_failure: truncate keeps the
+# response up to there for the report, which says that the run stopped early and why.
+simulation:
+  name: scipy-dae
+  parameters: {on_failure: truncate, max_wall_time: 30.0}
+  duration: 15.0
+  operating_point: base
+  plant_parameters:
+    variant: full
+    washout: false
+    tcsc_limits: [0.9, 1.1]
+  events:
+    - {time: 2.0, label: "both loads +10 %", changes: {loads: {L7: {p: 1.1, q: 1.1}, L9: {p: 1.1, q: 1.1}}}}
+    - {time: 2.5, label: "loads restored", changes: {loads: {}}}
+  signals: [Ptie, G1.omega, G2.omega, TCSC.X]

@@ -199,6 +199,11 @@ def _simulation(report, result, figures):
                          else "-"])
     report.table(["run", "output", "max |deviation|", "final deviation",
                   "dominant mode (Hz)", "dominant damping (%)"], rows)
+    for label, run in sim["runs"].items():
+        diagnostics = run.get("diagnostics", {})
+        if diagnostics.get("status") == "failed":  # a truncated run must not pass unnoticed
+            report.paragraph(f"**WARNING: the {label} simulation stopped early**: "
+                             f"{diagnostics.get('message', '')}")
     for key in figures:
         if key.startswith("time_"):
             report.figure(figures[key], key[5:])

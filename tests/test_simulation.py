@@ -470,3 +470,21 @@ def test_registered_with_strict_parameters(registry):
         registry.create("simulator", "scipy-dae", {"rtoll": 1e-3})
     with pytest.raises(ConfigurationError):
         registry.create("simulator", "scipy-dae", {"method": "RK45"})
+
+
+def test_the_report_says_when_a_simulation_stopped_early():
+    from tcscframe.report import Report
+    from tcscframe.report_content import _simulation
+
+    outputs = {"Ptie": {"max_abs_deviation": 0.2, "final_deviation": 0.1}}
+    result = {"simulation": {"duration_s": 15.0, "events": [], "runs": {
+        "open loop": {"diagnostics": {"status": "completed"}, "outputs": outputs},
+        "closed loop (full)": {"diagnostics": {"status": "failed", "message": "integration "
+                                               "failed at t = 2.016 s: wall time exceeded"},
+                               "outputs": outputs}}}}
+    report = Report("t")
+    _simulation(report, result, {})
+    text = report.markdown()
+    assert "WARNING: the closed loop (full) simulation stopped early" in text
+    assert "t = 2.016 s" in text
+    assert "open loop simulation stopped" not in text
