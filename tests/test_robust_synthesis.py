@@ -5,7 +5,7 @@ vertices and on sampled interior points (never by the design's own LMI alone).""
 import numpy as np
 import pytest
 
-from tcscframe.errors import ConfigurationError
+from tcscframe.errors import ConfigurationError, ModelError
 from tcscframe.loops import closed_loop
 from tcscframe.polytope import convex_combination
 from tcscframe.registry import get_registry
@@ -114,7 +114,7 @@ def test_dual_plant_closed_loop_is_the_transpose():
 def test_bad_input_is_a_clear_error(backend):
     models = synthetic_polytope(3, 2, 0.02, seed=0)
     with_feedthrough = [m.replace(D=np.ones((1, 1))) for m in models]
-    with pytest.raises(ConfigurationError, match="D != 0"):
+    with pytest.raises(ModelError, match="D != 0"):
         _design("robust-dstab", {}, with_feedthrough, backend)
     with pytest.raises(ConfigurationError):
         get_registry().create("synthesiser", "robust-dstab", {"ordering": "sideways"})

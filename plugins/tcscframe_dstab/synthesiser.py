@@ -13,10 +13,9 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from tcscframe.errors import ModelError
 from tcscframe.interfaces import StrictParameters, Synthesiser
-from tcscframe.stages import (ScaledPolytope, StageOptions, controller_dynamics_stage,
-                              state_feedback_stage)
+from tcscframe.stages import (ScaledPolytope, StageOptions, check_design_models,
+                              controller_dynamics_stage, state_feedback_stage)
 from tcscframe.types import DesignResult, LinearModel, Specification
 
 
@@ -72,22 +71,6 @@ def _fastest_pole(models) -> float:
     return max(1e-6, max(float(np.max(np.abs(m.poles()))) for m in models))
 
 
-def _check_models(models):
-    if not models:
-        raise ModelError("the uncertainty set has no vertices")
-    first = models[0]
-    if first.n_states == 0 or first.n_inputs == 0 or first.n_outputs == 0:
-        raise ModelError(f"dstab-lmi needs states, inputs and outputs; vertex {first.name!r} "
-                         f"has {first.n_states}, {first.n_inputs}, {first.n_outputs}")
-    for model in models:
-        if np.any(model.D != 0):
-            raise ModelError(f"vertex {model.name!r} has a direct feedthrough D != 0; "
-                             "dstab-lmi needs strictly proper plants")
-    names = [m.name for m in models]
-    if len(set(names)) != len(names):
-        raise ModelError(f"vertex names must be distinct, got {names}")
-
-
 class DStabilityLmi(Synthesiser):
     """Two-stage polytopic D-stability LMI design (state feedback, then controller dynamics).
 
@@ -130,7 +113,7 @@ class DStabilityLmi(Synthesiser):
     def synthesise(self, uncertainty, specification: Specification, backend) -> DesignResult:
         start = time.perf_counter()
         models = tuple(uncertainty.vertices())
-        _check_models(models)
+        check_design_models(models, self.name)
         polytope = ScaledPolytope.from_models(models, balance=self.parameters.balance)
         diagnostics = {"backend": getattr(backend, "name", type(backend).__name__),
                        "n_states": models[0].n_states, "n_vertices": len(models),

@@ -32,12 +32,11 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from tcscframe.errors import ConfigurationError
 from tcscframe.interfaces import StrictParameters, Synthesiser
 from tcscframe.robust_lmi import (AnalysisOptions, closed_loop_matrices, quadratic_certificate,
                                   vertex_dependent_certificate)
-from tcscframe.stages import (ScaledPolytope, StageOptions, controller_dynamics_stage,
-                              state_feedback_stage)
+from tcscframe.stages import (ScaledPolytope, StageOptions, check_design_models,
+                              controller_dynamics_stage, state_feedback_stage)
 from tcscframe.types import (DesignResult, LinearModel, SolveReport, SolverStatus,
                              Specification, StageReport, damping_ratio)
 
@@ -87,7 +86,7 @@ class RobustDStab(Synthesiser):
         p = self.parameters
         models = tuple(uncertainty.vertices() if hasattr(uncertainty, "vertices")
                        else uncertainty)
-        _check_models(models)
+        check_design_models(models, self.name)
         stages: list[StageReport] = []
         controller, two_stage_ok, note = self._two_stage(models, specification, backend, stages)
         diagnostics = {"ordering": p.ordering, "refinement": p.refinement,
@@ -224,21 +223,6 @@ class RobustDStab(Synthesiser):
         diagnostics = {**diagnostics, "wall_time_s": time.perf_counter() - start}
         return DesignResult(self.name, specification, controller, certificate, tuple(stages),
                             status, message, diagnostics)
-
-
-def _check_models(models):
-    if not models:
-        raise ConfigurationError([("synthesiser", None, "", "the uncertainty set has no "
-                                   "vertices")])
-    for model in models:
-        if np.any(model.D != 0):
-            raise ConfigurationError([("synthesiser", None, "", (
-                f"model {model.name!r} has D != 0; the LMI design assumes a strictly proper "
-                "plant"))])
-    first = models[0]
-    if any(m.A.shape != first.A.shape or m.B.shape != first.B.shape or
-           m.C.shape != first.C.shape for m in models):
-        raise ConfigurationError([("synthesiser", None, "", "vertices differ in size")])
 
 
 def controller_summary(models, controller: LinearModel) -> dict:
