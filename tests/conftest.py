@@ -37,3 +37,27 @@ def write_yaml(tmp_path):
 def registered(kind: str) -> list[str]:
     """Names of every registered plugin of a kind (for parametrising conformance suites)."""
     return get_registry().names(kind)
+
+
+class InaccurateBackend:
+    """A backend that solves with ``inner`` but reports every optimal solve as
+    ``optimal_inaccurate``: the points are unchanged (they pass any eigenvalue check), only the
+    solver's word is, which is what the rule "an inaccurate solve never yields a controller" is
+    about."""
+
+    name = "inaccurate"
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def solve_lmi(self, problem, *, verbose=False):
+        import dataclasses
+
+        from tcscframe.lmi import solve_lmi
+        from tcscframe.types import SolverStatus
+
+        solution = solve_lmi(problem, self.inner, verbose=verbose)
+        report = solution.report
+        if report.status is SolverStatus.OPTIMAL:
+            report = dataclasses.replace(report, status=SolverStatus.OPTIMAL_INACCURATE)
+        return solution.x, report

@@ -15,19 +15,16 @@ polytope that the paper's method can handle (second-order plants 2 % apart):
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 from tcscframe.errors import ModelError
-from tcscframe.lmi import solve_lmi
 from tcscframe.loops import closed_loop
 from tcscframe.polytope import VertexPolytope
-from tcscframe.types import LinearModel, SolverStatus, Specification, damping_ratio
+from tcscframe.types import LinearModel, Specification, damping_ratio
 from tcscframe.verification import verify
 
-from conftest import registered
+from conftest import InaccurateBackend, registered
 
 SPECIFICATION = Specification(0.1)
 
@@ -53,22 +50,6 @@ def _uncontrollable():
     A[2, 2] = -1.0
     plant = LinearModel(A, [[0.0], [0.0], [1.0]], [[1.0, 0.0, 1.0]], name="v1")
     return Hull(models=[plant, plant.replace(A=A * 1.01, name="v2")])
-
-
-class InaccurateBackend:
-    """The ``auto`` backend with every optimal status reported as inaccurate."""
-
-    name = "inaccurate"
-
-    def __init__(self, inner):
-        self.inner = inner
-
-    def solve_lmi(self, problem, *, verbose=False):
-        solution = solve_lmi(problem, self.inner, verbose=verbose)
-        report = solution.report
-        if report.status is SolverStatus.OPTIMAL:
-            report = dataclasses.replace(report, status=SolverStatus.OPTIMAL_INACCURATE)
-        return solution.x, report
 
 
 def _instances(registry, name, workdir):

@@ -6,8 +6,6 @@ points, and the verification LMI (tcscframe.verification) run on the returned co
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -16,8 +14,10 @@ from tcscframe.loops import closed_loop
 from tcscframe.polytope import VertexPolytope
 from tcscframe.registry import get_registry
 from tcscframe.synthetic import synthetic_polytope
-from tcscframe.types import LinearModel, SolverStatus, Specification, damping_ratio
+from tcscframe.types import LinearModel, Specification, damping_ratio
 from tcscframe.verification import verify
+
+from conftest import InaccurateBackend
 
 REGISTRY = get_registry()
 BACKENDS = REGISTRY.names("solver backend")
@@ -161,31 +161,13 @@ def test_synthetic_23_states_5_vertices():
     assert_in_sector(result, uncertainty, specification, samples=200)
 
 
-class InaccurateBackend:
-    """The installed ``auto`` backend, with every optimal status reported as inaccurate: the
-    points stay the same (they pass the eigenvalue check), only the solver's word changes."""
-
-    name = "inaccurate"
-
-    def __init__(self):
-        self.inner = REGISTRY.create_backend("auto")
-
-    def solve_lmi(self, problem, *, verbose=False):
-        from tcscframe.lmi import solve_lmi
-
-        solution = solve_lmi(problem, self.inner, verbose=verbose)
-        report = solution.report
-        if report.status is SolverStatus.OPTIMAL:
-            report = dataclasses.replace(report, status=SolverStatus.OPTIMAL_INACCURATE)
-        return solution.x, report
-
-
 def test_an_inaccurate_solve_never_yields_a_controller():
     uncertainty = analytic_family()
     accurate = synthesiser().synthesise(uncertainty, Specification(0.1),
                                         REGISTRY.create_backend("auto"))
     assert accurate.feasible  # the same points, reported optimal, give a controller
-    result = synthesiser().synthesise(uncertainty, Specification(0.1), InaccurateBackend())
+    result = synthesiser().synthesise(uncertainty, Specification(0.1),
+                                      InaccurateBackend(REGISTRY.create_backend("auto")))
     assert result.controller is None and not result.feasible
     assert result.status == "inaccurate"
     assert result.diagnostics["failed_stage"] == "stage-1"
