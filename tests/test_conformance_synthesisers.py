@@ -24,7 +24,7 @@ from tcscframe.polytope import VertexPolytope
 from tcscframe.types import LinearModel, Specification, damping_ratio
 from tcscframe.verification import verify
 
-from conftest import InaccurateBackend, registered
+from conftest import InaccurateBackend, conformance_instances, registered, xfail_if_known
 
 SPECIFICATION = Specification(0.1)
 
@@ -52,26 +52,15 @@ def _uncontrollable():
     return Hull(models=[plant, plant.replace(A=A * 1.01, name="v2")])
 
 
-def _instances(registry, name, workdir):
-    cls = registry.get("synthesiser", name)
-    return [registry.create("synthesiser", name, params)
-            for params in cls.conformance_examples(workdir)]
-
-
-def _xfail_if_known(registry, name, check):
-    reason = registry.get("synthesiser", name).known_failures.get(check)
-    if reason:
-        pytest.xfail(reason)
-
-
 @pytest.fixture(params=registered("synthesiser"))
 def instances(request, registry, tmp_path):
-    return request.param, _instances(registry, request.param, tmp_path)
+    return request.param, conformance_instances(registry, "synthesiser", request.param,
+                                                tmp_path)
 
 
 def test_designs_a_controller_that_meets_the_specification(instances, registry):
     name, synthesisers = instances
-    _xfail_if_known(registry, name, "designs")
+    xfail_if_known(registry, "synthesiser", name, "designs")
     backend = registry.create_backend("auto")
     plant = EASY.vertices()[0]
     for synthesiser in synthesisers:
@@ -91,7 +80,7 @@ def test_designs_a_controller_that_meets_the_specification(instances, registry):
 
 def test_an_impossible_specification_gives_no_controller(instances, registry):
     name, synthesisers = instances
-    _xfail_if_known(registry, name, "impossible")
+    xfail_if_known(registry, "synthesiser", name, "impossible")
     backend = registry.create_backend("auto")
     for synthesiser in synthesisers:
         result = synthesiser.synthesise(_uncontrollable(), Specification(0.9), backend)
@@ -102,7 +91,7 @@ def test_an_impossible_specification_gives_no_controller(instances, registry):
 
 def test_an_inaccurate_solve_never_yields_a_controller(instances, registry):
     name, synthesisers = instances
-    _xfail_if_known(registry, name, "inaccurate")
+    xfail_if_known(registry, "synthesiser", name, "inaccurate")
     backend = InaccurateBackend(registry.create_backend("auto"))
     for synthesiser in synthesisers:
         result = synthesiser.synthesise(EASY, SPECIFICATION, backend)
@@ -112,7 +101,7 @@ def test_an_inaccurate_solve_never_yields_a_controller(instances, registry):
 
 def test_feedthrough_is_a_clear_error(instances, registry):
     name, synthesisers = instances
-    _xfail_if_known(registry, name, "feedthrough")
+    xfail_if_known(registry, "synthesiser", name, "feedthrough")
     backend = registry.create_backend("auto")
     plant = EASY.vertices()[0].replace(D=[[1.0]])
     for synthesiser in synthesisers:

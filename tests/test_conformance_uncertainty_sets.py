@@ -7,32 +7,21 @@ import pytest
 
 from tcscframe.synthetic import synthetic_polytope
 
-from conftest import registered
+from conftest import conformance_instances, registered, xfail_if_known
 
 PIPELINE_MODELS = synthetic_polytope(n_states=5, n_vertices=4, seed=3)
 
 
-def _instances(registry, name, workdir):
-    cls = registry.get("uncertainty set", name)
-    return [registry.create("uncertainty set", name, params, models=PIPELINE_MODELS,
-                            base_dir=workdir)
-            for params in cls.conformance_examples(workdir)]
-
-
-def _xfail_if_known(registry, name, check):
-    reason = registry.get("uncertainty set", name).known_failures.get(check)
-    if reason:
-        pytest.xfail(reason)
-
-
 @pytest.fixture(params=registered("uncertainty set"))
 def instances(request, registry, tmp_path):
-    return request.param, _instances(registry, request.param, tmp_path)
+    return request.param, conformance_instances(registry, "uncertainty set", request.param,
+                                                tmp_path, models=PIPELINE_MODELS,
+                                                base_dir=tmp_path)
 
 
 def test_vertices_share_signals(instances, registry):
     name, sets = instances
-    _xfail_if_known(registry, name, "vertices_share_signals")
+    xfail_if_known(registry, "uncertainty set", name, "vertices_share_signals")
     for uncertainty in sets:
         vertices = uncertainty.vertices()
         assert vertices, "an uncertainty set has at least one model"
@@ -43,7 +32,7 @@ def test_vertices_share_signals(instances, registry):
 
 def test_samples_are_reproducible_members(instances, registry):
     name, sets = instances
-    _xfail_if_known(registry, name, "samples_are_reproducible_members")
+    xfail_if_known(registry, "uncertainty set", name, "samples_are_reproducible_members")
     for uncertainty in sets:
         first = uncertainty.sample(5, seed=11)
         again = uncertainty.sample(5, seed=11)
@@ -57,7 +46,7 @@ def test_samples_are_reproducible_members(instances, registry):
 
 def test_vertices_are_members_and_outsiders_are_not(instances, registry):
     name, sets = instances
-    _xfail_if_known(registry, name, "membership")
+    xfail_if_known(registry, "uncertainty set", name, "membership")
     for uncertainty in sets:
         vertices = uncertainty.vertices()
         for v in vertices:
