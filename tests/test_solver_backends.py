@@ -112,6 +112,39 @@ def test_min_trace_lyapunov(name):
 
 
 @pytest.mark.parametrize("name", BACKENDS)
+def test_feasibility_problem_without_objective_is_optimal(name):
+    # dstab-lmi poses its stages so: no objective, bounded unknowns. Every feasible point is
+    # optimal, and a backend must say "optimal" (or no controller comes of it).
+    backend = backend_or_skip(name)
+    A = np.array([[-1.0, 4.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
+    problem = LmiProblem("feasibility")
+    X = problem.symmetric("X", 3)
+    problem.require_positive("X>=I", X, 1.0)
+    problem.require_negative("X<=100 I", X - 100.0 * np.eye(3), kind="bound")
+    problem.require_negative("lyapunov", A.T @ X + X @ A + np.eye(3))
+    for status, _objective, point in solve_both_ways(problem, backend):
+        assert status is SolverStatus.OPTIMAL, status
+        X_value = problem.values(point)["X"]
+        slack = 10 * tolerance(name)
+        assert np.linalg.eigvalsh(X_value)[0] >= 1.0 - slack
+        assert np.linalg.eigvalsh(A.T @ X_value + X_value @ A + np.eye(3))[-1] <= slack
+
+
+def test_sdpa_feasible_phase_without_objective_is_optimal():
+    # SDPA's relative gap is 0/0 without an objective: it ends pdFEAS (seen on stage 1 of the
+    # 23-state stand-in, primal and dual errors below 1e-9); with an objective pdFEAS stays
+    # short of optimal
+    pytest.importorskip("sdpap")
+    from tcscframe_solvers.direct import sdpa_status
+
+    assert sdpa_status("pdFEAS", has_objective=False) is SolverStatus.OPTIMAL
+    assert sdpa_status("pFEAS", has_objective=False) is SolverStatus.OPTIMAL
+    assert sdpa_status("pdFEAS", has_objective=True) is SolverStatus.OPTIMAL_INACCURATE
+    assert sdpa_status("pdINF", has_objective=False) is SolverStatus.INFEASIBLE
+    assert sdpa_status("pdOPT", has_objective=True) is SolverStatus.OPTIMAL
+
+
+@pytest.mark.parametrize("name", BACKENDS)
 def test_infeasible_problem_is_reported(name):
     backend = backend_or_skip(name)
     problem = LmiProblem("infeasible")

@@ -42,6 +42,16 @@ SDPA_STATUS = {
 CVXOPT_RESCUE_RESIDUAL = 1e-3
 
 
+def sdpa_status(phase: str, has_objective: bool) -> SolverStatus:
+    """Our status for an sdpap phase. Without an objective SDPA's relative gap is 0/0 and it
+    ends ``pdFEAS`` (or ``pFEAS``) where it would end ``pdOPT``: a primal point feasible to its
+    tolerance is then optimal by definition (measured: stage 1 of the 23-state stand-in, dual
+    and primal errors below 1e-9, was reported inaccurate and gave no controller)."""
+    if not has_objective and phase in ("pdFEAS", "pFEAS"):
+        return SolverStatus.OPTIMAL
+    return SDPA_STATUS.get(phase, SolverStatus.SOLVER_ERROR)
+
+
 def solve_sdpa_direct(problem, backend_name: str, options: dict, verbose: bool):
     """Solve with ``sdpap.solve`` in its CLP form: ``A x - b in J`` (PSD blocks), ``x`` free."""
     import sdpap
@@ -70,10 +80,12 @@ def solve_sdpa_direct(problem, backend_name: str, options: dict, verbose: bool):
     if verbose:
         print(captured.getvalue())
     phase = info.get("phasevalue", "noINFO")
-    status = SDPA_STATUS.get(phase, SolverStatus.SOLVER_ERROR)
+    status = sdpa_status(phase, has_objective=bool(np.any(c)))
     message = (f"sdpa phase {phase}; primal error {sdpainfo.get('primalError', np.nan):.2e}, "
                f"dual error {sdpainfo.get('dualError', np.nan):.2e}, "
                f"relative gap {sdpainfo.get('relativeGap', np.nan):.2e}")
+    if status is SolverStatus.OPTIMAL and phase != "pdOPT":
+        message += " (no objective: a feasible point is optimal)"
     objective = float(info.get("primalObj", np.nan)) if status.solved else None
     point = np.asarray(x.toarray()).ravel() if status.solved else None
     return point, SolveReport(backend_name, status, built, elapsed,
