@@ -4,6 +4,7 @@ One command::
 
     python benchmarks/bench_synthesis.py [--quick] [--sizes 10 23] [--backends sdpa cvxopt]
                                          [--timeout 300] [--repeat 3]
+                                         [--seeds 0 1 2 3 4]
 
 Cases: the Kundur design polytope (23 states, 5 operating points of the paper) when the plant
 ``kundur-two-area`` is registered, and seeded synthetic polytopes (5 vertices about 2 % apart,
@@ -53,7 +54,8 @@ def run_case(case: str, backend_name: str) -> dict:
     if case == "kundur":
         models = kundur_models()
     else:
-        models = synthetic_polytope(int(case), 5, 0.02, seed=0)
+        size, _, seed = case.partition("s")  # "23" (seed 0) or "23s1"
+        models = synthetic_polytope(int(size), 5, 0.02, seed=int(seed or 0))
     registry = get_registry()
     backend = registry.create_backend(backend_name)
     synthesiser = registry.create("synthesiser", "dstab-lmi", {"diagnose": False})
@@ -143,6 +145,8 @@ def main(argv=None):
     parser.add_argument("--backends", nargs="*", default=None)
     parser.add_argument("--timeout", type=float, default=300.0)
     parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--seeds", nargs="*", type=int, default=[0],
+                        help="seeds of the synthetic polytopes (case names 23, 23s1, ...)")
     parser.add_argument("--worker", nargs=2, metavar=("CASE", "BACKEND"))
     args = parser.parse_args(argv)
     if args.worker:
@@ -162,7 +166,8 @@ def main(argv=None):
         backends = args.backends or [auto] + sorted(b for b in installed if b != auto)
         plan = ([("kundur", b) for b in backends] if "kundur-two-area" in
                 registry.names("plant") else [])
-        plan += [(str(n), b) for b in backends for n in sizes]
+        plan += [(f"{n}s{seed}" if seed else str(n), b) for b in backends for n in sizes
+                 for seed in args.seeds]
     print(f"backends installed: {', '.join(sorted(installed))}; auto = {auto}; "
           f"specification zeta >= {SPECIFICATION}; 5 vertices; timeout {args.timeout:.0f} s")
     rows, given_up = [], set()
