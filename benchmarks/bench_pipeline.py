@@ -3,15 +3,20 @@
 Usage::
 
     python benchmarks/bench_pipeline.py [cases/kundur-tcsc-2007.yaml] [--repeat 1]
+                                        [--workers 1 2]
 
-Prints each stage's time from ``result.json`` (median over repeats), the total, and the ratio
-to the paper's 4 800 s MATLAB design (Kuiava, Ramos & Bretas 2007: "approximately 1 hour and
-20 minutes" on a Pentium IV 2.4 GHz).
+Prints each stage's time from ``result.json`` (median over repeats), the total, the CPU time
+of this process and of the worker processes of the concurrent stages, and the ratio to the
+paper's 4 800 s MATLAB design (Kuiava, Ramos & Bretas 2007: "approximately 1 hour and 20
+minutes" on a Pentium IV 2.4 GHz). With several ``--workers`` values the runs alternate
+(``1`` = every stage serial) and the ratio of the median walls is printed: the same load for
+both.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -29,24 +34,55 @@ def main(argv=None):
     parser.add_argument("case", nargs="?", default=str(Path(__file__).resolve().parents[1]
                                                           / "cases" / "kundur-tcsc-2007.yaml"))
     parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--workers", type=int, nargs="+", default=[None],
+                        help="processes for the concurrent stages (default: the machine's)")
     args = parser.parse_args(argv)
-    runs = []
+    by_workers = {w: [] for w in args.workers}
     for _ in range(args.repeat):
-        with tempfile.TemporaryDirectory() as folder:
-            start = time.perf_counter()
-            try:
-                result = run_experiment(args.case, Path(folder) / "out", progress=Progress(None))
-            except InfeasibleError as exc:
-                print(f"infeasible: {exc}", file=sys.stderr)
+        for workers in args.workers:
+            outcome = _run(args.case, workers)
+            if outcome is None:
                 return 3
-            runs.append((time.perf_counter() - start, result))
+            by_workers[workers].append(outcome)
+    for workers, runs in by_workers.items():
+        _print(args, workers, runs)
+    if len(by_workers) > 1:
+        walls = {w: statistics.median(r[0] for r in runs) for w, runs in by_workers.items()}
+        first = args.workers[0]
+        print("wall ratios: " + ", ".join(f"workers={w}: {walls[w] / walls[first]:.2f}"
+                                          for w in args.workers))
+    return 0
+
+
+def _run(case, workers):
+    with tempfile.TemporaryDirectory() as folder:
+        before = os.times()
+        start = time.perf_counter()
+        try:
+            result = run_experiment(case, Path(folder) / "out", progress=Progress(None),
+                                    workers=workers)
+        except InfeasibleError as exc:
+            print(f"infeasible: {exc}", file=sys.stderr)
+            return None
+        wall = time.perf_counter() - start
+        after = os.times()
+    cpu_self = after.user + after.system - before.user - before.system
+    cpu_workers = (after.children_user + after.children_system - before.children_user
+                   - before.children_system)
+    return wall, result, cpu_self, cpu_workers
+
+
+def _print(args, workers, runs):
     stages = runs[0][1]["timings_s"].keys()
-    print(f"case: {args.case}   repeats: {args.repeat}")
-    print(f"{'stage':<14}{'median (s)':>12}")
+    print(f"case: {args.case}   repeats: {args.repeat}   workers: "
+          f"{'default' if workers is None else workers}   load: {os.getloadavg()[0]:.1f}")
+    print(f"{'stage':<24}{'median (s)':>12}")
     for stage in stages:
-        print(f"{stage:<14}{statistics.median(r['timings_s'][stage] for _, r in runs):>12.2f}")
-    wall = statistics.median(w for w, _ in runs)
-    print(f"{'wall (incl. report)':<20}{wall:>6.2f}")
+        print(f"{stage:<24}{statistics.median(r[1]['timings_s'][stage] for r in runs):>12.2f}")
+    wall = statistics.median(r[0] for r in runs)
+    print(f"{'wall (incl. report)':<24}{wall:>12.2f}")
+    print(f"CPU (s): this process {statistics.median(r[2] for r in runs):.2f}, worker "
+          f"processes {statistics.median(r[3] for r in runs):.2f}")
     design = runs[0][1].get("design", {})
     design_time = sum(s["wall_time_s"] for s in design.get("stages", []))
     if design_time:
@@ -54,7 +90,6 @@ def main(argv=None):
               f"{design.get('backend')}; ratio to the paper's {PAPER_DESIGN_TIME_S:.0f} s: "
               f"1/{PAPER_DESIGN_TIME_S / design_time:.0f}")
     print(f"whole run vs the paper's design alone: 1/{PAPER_DESIGN_TIME_S / wall:.0f}")
-    return 0
 
 
 if __name__ == "__main__":

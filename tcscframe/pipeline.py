@@ -23,6 +23,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from functools import partial
 from pathlib import Path
 from typing import TextIO
 
@@ -32,10 +33,11 @@ from .run.design import design
 from .run.linearise import linearise
 from .run.record import build_record
 from .run.reduce import reduce
-from .run.simulate import simulate
+from .run.concurrent import run_tasks
+from .run.simulate import simulation_outcome, simulation_tasks
 from .run.state import Linearisation, RunContext, RunState, RunStatus
 from .run.uncertainty import build_uncertainty
-from .run.verify import verify_all
+from .run.verify import verification_outcome, verification_tasks
 from .schema import LoadedExperiment, load_experiment
 from .types import LinearModel, Specification
 
@@ -76,8 +78,11 @@ class Pipeline:
     """Runs one loaded experiment; :meth:`run` returns the finished :class:`RunState`."""
 
     def __init__(self, loaded: LoadedExperiment, registry: Registry | None = None,
-                 progress: Progress | None = None):
+                 progress: Progress | None = None, workers: int | None = None):
         self.loaded = loaded
+        #: processes for the concurrent tasks of verify and simulate (None: the default of
+        #: :func:`tcscframe.run.concurrent.default_workers`; 1: one after the other)
+        self.workers = workers
         self.experiment = loaded.experiment
         self.registry = registry or get_registry()
         self.context = RunContext(loaded, self.registry, progress or Progress(None))
@@ -127,28 +132,25 @@ class Pipeline:
             state.reduction = reduce(context, state.design.controller, state.uncertainty,
                                      state.specification, state.backend())
 
-        def do_verify():
-            state.verification = verify_all(context, state.controllers(), state.uncertainty,
-                                            state.specification, state.backend())
-
         def do_maps():
             from .study.maps import run_maps
 
             state.maps = run_maps(self)
 
-        def do_simulate():
-            state.simulation = simulate(context, state.controllers())
-
         stages = [("linearise", exp.plant is not None, do_linearise),
                   ("uncertainty", True, do_uncertainty),
                   ("design", exp.synthesis is not None or exp.controller is not None, do_design),
                   ("reduce", exp.reduction is not None, do_reduce),
-                  ("verify", exp.validation is not None, do_verify),
-                  ("maps", bool(exp.maps), do_maps),
-                  ("simulate", exp.simulation is not None, do_simulate)]
+                  ("verify", exp.validation is not None, None),
+                  ("simulate", exp.simulation is not None, None),
+                  ("maps", bool(exp.maps), do_maps)]
         started = time.perf_counter()
         for name, wanted, stage in stages:
             if not wanted:
+                continue
+            if stage is None:  # verify and simulate: their independent tasks, side by side
+                if "verify" not in state.timings_s and "simulate" not in state.timings_s:
+                    self._verify_and_simulate(state)
                 continue
             t0 = time.perf_counter()
             numerical_guard(name, stage)
@@ -157,6 +159,47 @@ class Pipeline:
                 break
         state.timings_s["total"] = time.perf_counter() - started
         return state
+
+    def _verify_and_simulate(self, state: RunState) -> None:
+        """The ``verify`` and ``simulate`` stages: one task per controller to verify and per
+        simulation, run concurrently (:func:`tcscframe.run.concurrent.run_tasks`, ``workers``
+        processes). ``timings_s`` gets each stage's work (the sum of its tasks' times, which
+        may exceed the wall time they took together) and ``verify+simulate (wall)``."""
+        exp, context = self.experiment, self.context
+        started = time.perf_counter()
+        tasks, kinds, work = [], [], {}
+        if exp.validation is not None:
+            certificate = None if state.design.result is None else \
+                state.design.result.certificate
+            t0 = time.perf_counter()
+            models, verifications = numerical_guard("verify", lambda: verification_tasks(
+                context, state.controllers(), state.uncertainty, state.specification,
+                state.backend(), certificate))
+            work["verify"] = time.perf_counter() - t0
+            tasks += [partial(numerical_guard, "verify", task) for task in
+                      verifications.values()]
+            kinds += [("verify", role) for role in verifications]
+        if exp.simulation is not None:
+            t0 = time.perf_counter()
+            simulations = numerical_guard("simulate", lambda: simulation_tasks(
+                context, state.controllers()))
+            work["simulate"] = time.perf_counter() - t0
+            tasks += [partial(numerical_guard, "simulate", task) for task in
+                      simulations.values()]
+            kinds += [("simulate", label) for label in simulations]
+        results, seconds = run_tasks(tasks, self.workers)
+        done = dict(zip(kinds, results))
+        for (stage, _key), elapsed in zip(kinds, seconds):
+            work[stage] += elapsed
+        if exp.validation is not None:
+            state.verification = verification_outcome(
+                state.specification, models,
+                {role: done[("verify", role)] for role in verifications})
+        if exp.simulation is not None:
+            state.simulation = simulation_outcome(
+                context, {label: done[("simulate", label)] for label in simulations})
+        state.timings_s.update(work)
+        state.timings_s["verify+simulate (wall)"] = time.perf_counter() - started
 
     def record(self, state: RunState) -> dict:
         """The record of a finished run (``result.json``), with the names of the files the
@@ -189,11 +232,14 @@ def numerical_guard(name: str, stage):
 
 
 def run_experiment(path, out_dir, registry: Registry | None = None,
-                   progress: Progress | None = None, force: bool = False):
+                   progress: Progress | None = None, force: bool = False,
+                   workers: int | None = None):
     """Load, validate and run an experiment; write ``result.json`` and the report into
     ``out_dir`` atomically (see :mod:`tcscframe.outdir` for when an existing ``out_dir`` is
-    replaced; ``force`` replaces a tcscframe folder of another experiment). Returns the record
-    (the content of ``result.json``).
+    replaced; ``force`` replaces a tcscframe folder of another experiment). ``workers``: processes
+    for the independent tasks of the verify and simulate stages (default
+    :func:`tcscframe.run.concurrent.default_workers`, ``TCSCFRAME_WORKERS``; 1: serial).
+    Returns the record (the content of ``result.json``).
 
     Raises
     ------
@@ -219,10 +265,10 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
     # solves). Limited for the run only, not for the caller's process.
     with threadpool_limits(limits=1, user_api="blas"), \
             output_folder(out_dir, name, force, warn=progress) as staging:
-        pipeline = Pipeline(loaded, registry, progress)
+        pipeline = Pipeline(loaded, registry, progress, workers)
         state = pipeline.run()
         record = pipeline.record(state)
-        write_outputs(state, record, Path(staging))
+        write_outputs(state, record, Path(staging), workers)
     progress(f"wrote {Path(out_dir) / 'result.json'}")
     if state.status is RunStatus.INFEASIBLE:
         design_record = record.get("design", {})

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
@@ -33,9 +32,35 @@ def frozen_array(value, dtype=float, ndim=None) -> np.ndarray:
     return array
 
 
+class FrozenMapping(Mapping):
+    """A read-only mapping that pickles (unlike ``types.MappingProxyType``), so that the
+    types holding one cross process boundaries: the concurrent stages of a run
+    (:mod:`tcscframe.run.concurrent`), studies on a process pool or a Dask cluster."""
+
+    __slots__ = ("_data",)
+
+    def __init__(self, value: Mapping | None = None):
+        self._data = dict(value or {})
+
+    def __getitem__(self, key):
+        return self._data[key]
+
+    def __iter__(self):
+        return iter(self._data)
+
+    def __len__(self):
+        return len(self._data)
+
+    def __repr__(self):
+        return f"FrozenMapping({self._data!r})"
+
+    def __reduce__(self):
+        return FrozenMapping, (self._data,)
+
+
 def frozen_mapping(value: Mapping | None) -> Mapping:
-    """Return a read-only shallow copy of a mapping."""
-    return MappingProxyType(dict(value or {}))
+    """Return a read-only shallow copy of a mapping (a :class:`FrozenMapping`)."""
+    return FrozenMapping(value)
 
 
 def damping_ratio(eigenvalues) -> np.ndarray:
@@ -320,6 +345,10 @@ class SolveReport:
     message: str = ""
 
 
+#: Key of :attr:`Certificate.lyapunov` for a closed-loop Lyapunov matrix (see there).
+CLOSED_LOOP_LYAPUNOV = "P_cl"
+
+
 @dataclass(frozen=True)
 class Certificate:
     """The outcome of an LMI feasibility problem that certifies a region property.
@@ -339,7 +368,12 @@ class Certificate:
     condition_numbers : mapping str -> float
         Of the Lyapunov-type matrices (Y, P, X, U ...).
     lyapunov : mapping str -> ndarray
-        The certificate's matrices in the original coordinates.
+        The certificate's matrices in the original coordinates. A synthesiser whose
+        certificate covers the closed loop stores that Lyapunov matrix under
+        :data:`CLOSED_LOOP_LYAPUNOV`: ``P`` with every region block of ``P A_cl,i`` negative
+        definite, for the closed loop of the returned controller with every vertex, states
+        ordered as :func:`tcscframe.lti.loops.closed_loop` orders them (plant, then
+        controller). The verification then checks it before solving an LMI of its own.
     solve : SolveReport or None
     message : str
     """
@@ -621,5 +655,5 @@ __all__ = [
     "Certificate", "DesignResult", "Equilibrium", "Event", "LinearModel", "OperatingPoint",
     "PointCheck", "ReductionResult", "SimulationResult", "SolveReport", "SolverStatus",
     "Specification", "StageReport", "VerificationResult", "damping_ratio", "frozen_array",
-    "frozen_mapping",
+    "CLOSED_LOOP_LYAPUNOV", "FrozenMapping", "frozen_mapping",
 ]

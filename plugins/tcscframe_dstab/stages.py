@@ -28,8 +28,8 @@ from tcscframe.lmi.problem import LmiProblem, bmat, scalar_times, solve_lmi
 from tcscframe.lmi.regions import (CERTIFICATE_TOLERANCE, certified, condition_number,
                                    disk_block, region_blocks, region_certificate_margins)
 from tcscframe.lti.scaling import PolytopeScaling, scale_models
-from tcscframe.types import (Certificate, LinearModel, SolveReport, SolverStatus, Specification,
-                             StageReport)
+from tcscframe.types import (CLOSED_LOOP_LYAPUNOV, Certificate, LinearModel, SolveReport,
+                             SolverStatus, Specification, StageReport)
 
 
 @dataclass(frozen=True)
@@ -398,7 +398,7 @@ def controller_dynamics_stage(polytope: ScaledPolytope, gain_scaled: np.ndarray,
         conditions = {"P": condition_number(P_o), "W": condition_number(W_o),
                       "P_cl": condition_number(P_cl), "W (scaled)": condition_number(W_s)}
         values.update({"Ac": Ac_s, "Bc": Bc_s, "Cc": Cc, "P": P_s})
-        return margins, conditions, {"P": P_o, "W": W_o, "P_cl": P_cl}, \
+        return margins, conditions, {"P": P_o, "W": W_o, CLOSED_LOOP_LYAPUNOV: P_cl}, \
             {"Ac": Ac, "Bc": Bc, "Cc": Cc_o}, ""
 
     return run_stage(name, problem, backend, check, options, construction, region)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Mapping
 
@@ -225,10 +226,11 @@ def plan_outputs(state) -> OutputPlan:
     return OutputPlan(controller_files, figures, tuple(sorted(files)))
 
 
-def write_outputs(state, record: dict, folder: Path) -> None:
+def write_outputs(state, record: dict, folder: Path, workers: int | None = None) -> None:
     """Write every artefact of a finished run into ``folder`` (a staging folder made atomic by
     the caller): controller files, figures, time series, ``result.json``, the reports. Reads
-    ``state`` and ``record``; changes neither."""
+    ``state`` and ``record``; changes neither. ``workers``: processes drawing the figures
+    (:func:`tcscframe.run.concurrent.run_tasks`; None: its default, 1: here)."""
     folder = Path(folder)
     plan = plan_outputs(state)
     controllers = state.controllers()
@@ -236,7 +238,7 @@ def write_outputs(state, record: dict, folder: Path) -> None:
     for role, name, _ in plan.controller_files:
         write_model(controllers[role], folder / name, notes)
     figures = {key: folder / name for key, name in plan.figures.items()}
-    _draw_figures(state, figures)
+    _draw_figures(state, figures, workers)
     if state.simulation is not None:
         arrays = {}
         for k, (label, sim) in enumerate(state.simulation.runs.items()):
@@ -296,12 +298,23 @@ def _signals(state):
     return state.experiment.simulation.signals or list(first.output_names)
 
 
-def _draw_figures(state, figures: Mapping[str, Path]) -> None:
+def _draw_figures(state, figures: Mapping[str, Path], workers: int | None = None) -> None:
+    """Draw every figure of ``figures``; each is an independent task (it writes its own file),
+    so they are drawn side by side (:func:`tcscframe.run.concurrent.run_tasks`): on the paper
+    case nine figures, 3.8 s one after the other."""
     if not figures:
         return
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401 - imported once here, not in every worker
+
+    from ..run.concurrent import run_tasks
+
+    run_tasks(_figure_tasks(state, figures), workers)
+
+
+def _figure_tasks(state, figures: Mapping[str, Path]) -> list:
     from ..analysis.modal import mode_records
     from ..lti.loops import closed_loop
     from .figures import bode_comparison_figure, eigenvalue_map, map_window
@@ -310,51 +323,59 @@ def _draw_figures(state, figures: Mapping[str, Path]) -> None:
              else REFERENCE_DAMPING_RATIO)
     open_models = _map_models(state)
     controllers = state.controllers()
+    tasks = []
+
+    def draw_map(key, title, controller):
+        models = {m.name: m if controller is None else closed_loop(m, controller)
+                  for m in open_models}
+        # the window shows every electromechanical mode of the map
+        modes = [complex(r["real"], r["imag"]) for m in models.values()
+                 for r in mode_records(m)]
+        real_range, imag_range = map_window(modes, (MAP_RANGES["real_range"],
+                                                    MAP_RANGES["imag_range"]))
+        eigenvalue_map(models, zeta0, figures[key], title, real_range=real_range,
+                       imag_range=imag_range)
+
     if "eigenvalues_open_loop" in figures:
-        maps = {"eigenvalues_open_loop": ("Electromechanical modes, open loop",
-                                          {m.name: m for m in open_models})}
+        tasks.append(partial(draw_map, "eigenvalues_open_loop",
+                             "Electromechanical modes, open loop", None))
         for role, controller in controllers.items():
             key = f"eigenvalues_closed_loop_{role.label}"
             if key in figures:
-                maps[key] = (f"Electromechanical modes, closed loop ({role.label} controller)",
-                             {m.name: closed_loop(m, controller) for m in open_models})
-        for key, (title, models) in maps.items():
-            # the window shows every electromechanical mode of the map
-            modes = [complex(r["real"], r["imag"]) for m in models.values()
-                     for r in mode_records(m)]
-            real_range, imag_range = map_window(modes, (MAP_RANGES["real_range"],
-                                                        MAP_RANGES["imag_range"]))
-            eigenvalue_map(models, zeta0, figures[key], title, real_range=real_range,
-                           imag_range=imag_range)
+                tasks.append(partial(
+                    draw_map, key,
+                    f"Electromechanical modes, closed loop ({role.label} controller)",
+                    controller))
     if "bode" in figures:
-        bode_comparison_figure(controllers[FULL], {role.label: c for role, c
-                                                   in controllers.items() if role != FULL},
-                               figures["bode"])
+        tasks.append(partial(bode_comparison_figure, controllers[FULL],
+                             {role.label: c for role, c in controllers.items()
+                              if role != FULL}, figures["bode"]))
     if state.simulation is not None:
-        _simulation_figures(state, figures)
+        tasks += [partial(_time_response_figure, state, signal, figures)
+                  for signal in _signals(state)]
     for name, record in (state.maps or {}).items():
         from ..study.maps import map_figure
 
-        map_figure(record, figures[f"map_{name}"])
+        tasks.append(partial(map_figure, record, figures[f"map_{name}"]))
+    return tasks
 
 
-def _simulation_figures(state, figures: Mapping[str, Path]) -> None:
+def _time_response_figure(state, signal: str, figures: Mapping[str, Path]) -> None:
     import matplotlib.pyplot as plt
 
     simulations = state.simulation.runs
     models = state.linearisation.models if state.linearisation is not None else ()
     units = dict(models[0].metadata.get("units", {})) if models else {}
-    for signal in _signals(state):
-        fig, ax = plt.subplots(figsize=(7, 3.2))
-        for label, sim in simulations.items():
-            try:
-                ax.plot(sim.t, sim.signal(signal), label=label)
-            except KeyError:
-                continue
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(f"{signal} ({units.get(signal, 'in the plant units')})")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(figures[f"time_{_safe(signal)}"], dpi=110)
-        plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    for label, sim in simulations.items():
+        try:
+            ax.plot(sim.t, sim.signal(signal), label=label)
+        except KeyError:
+            continue
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(f"{signal} ({units.get(signal, 'in the plant units')})")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(figures[f"time_{_safe(signal)}"], dpi=110)
+    plt.close(fig)

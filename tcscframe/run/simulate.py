@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from ..types import Event, OperatingPoint
 from .state import ControllerKind, RunContext, SimulationOutcome
 
 
-def simulate(context: RunContext, controllers) -> SimulationOutcome:
-    """Open loop, then closed loop with the full and the chosen reduced controller (not the
-    comparison reductions), at the simulation's operating point (default: the first)."""
+def simulation_tasks(context: RunContext, controllers) -> dict:
+    """``{run label: task}``: open loop, then closed loop with the full and the chosen reduced
+    controller (not the comparison reductions), at the simulation's operating point (default:
+    the first). Each zero-argument task returns its :class:`~tcscframe.types.SimulationResult`;
+    they are independent (the runner may run them side by side)."""
     experiment = context.experiment
     spec = experiment.simulation
     plant = context.plant(spec.plant_parameters)
@@ -25,12 +29,24 @@ def simulate(context: RunContext, controllers) -> SimulationOutcome:
         for role, controller in controllers.items():
             if role.kind is kind and not role.compared:
                 runs[f"closed loop ({role.label})"] = controller
-    simulations = {}
-    for label, controller in runs.items():
+
+    def task(label, controller):
         context.progress(f"simulating {label} for {spec.duration:g} s")
-        simulations[label] = simulator.simulate(plant, equilibrium, controller, events,
-                                                spec.duration)
-    return SimulationOutcome(simulations, simulation_summary(simulations, spec))
+        return simulator.simulate(plant, equilibrium, controller, events, spec.duration)
+
+    return {label: partial(task, label, controller) for label, controller in runs.items()}
+
+
+def simulation_outcome(context: RunContext, simulations) -> SimulationOutcome:
+    """The ``simulate`` stage's output from the results of :func:`simulation_tasks`."""
+    return SimulationOutcome(simulations,
+                             simulation_summary(simulations, context.experiment.simulation))
+
+
+def simulate(context: RunContext, controllers) -> SimulationOutcome:
+    """The ``simulate`` stage, one run after the other."""
+    tasks = simulation_tasks(context, controllers)
+    return simulation_outcome(context, {label: task() for label, task in tasks.items()})
 
 
 #: settling band: a fraction of the peak deviation after the last event (5 %, the usual band of

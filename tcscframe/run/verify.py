@@ -4,13 +4,18 @@ interior samples) and on the validation model at every operating point (closed-l
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import partial
+
+import numpy as np
 
 from ..analysis.modal import mode_records
+from ..lmi.regions import certified, condition_number, region_certificate_margins
 from ..lti.loops import closed_loop
-from ..types import LinearModel, Specification, damping_ratio
+from ..types import (CLOSED_LOOP_LYAPUNOV, Certificate, LinearModel, Specification,
+                     damping_ratio)
 from .linearise import linearise_points
-from .state import (ClosedLoopPoint, ControllerVerification, RunContext, UncertaintyOutcome,
-                    VerificationOutcome)
+from .state import (ClosedLoopPoint, ControllerKind, ControllerVerification, RunContext,
+                    UncertaintyOutcome, VerificationOutcome)
 
 
 def min_damping(model: LinearModel) -> float:
@@ -34,15 +39,15 @@ def verification_backend(context: RunContext, design_backend):
 
 def verify_controller(context: RunContext, controller: LinearModel,
                       uncertainty: UncertaintyOutcome, specification: Specification,
-                      design_backend, samples: int | None = None):
+                      design_backend, samples: int | None = None, lmi: bool = True):
     """:func:`tcscframe.analysis.verify` with the validation section's settings; with
     ``lmi_condition: vertex-dependent-if-needed`` the vertex-dependent test replaces a failed
-    quadratic certificate."""
+    quadratic certificate. ``lmi=False``: the eigenvalue checks only (``certificate=None``)."""
     from ..analysis.certificates import verify_vertex_dependent
     from ..analysis.verification import verify
 
     spec = context.experiment.validation
-    backend = verification_backend(context, design_backend)
+    backend = verification_backend(context, design_backend) if lmi else None
     checked = verify(controller, uncertainty.uncertainty, specification, backend,
                      interior_samples=spec.interior_samples if samples is None else samples,
                      seed=spec.seed)
@@ -65,22 +70,92 @@ def validation_models(context: RunContext) -> tuple[LinearModel, ...]:
     return models
 
 
-def verify_all(context: RunContext, controllers, uncertainty: UncertaintyOutcome,
-               specification: Specification, design_backend) -> VerificationOutcome:
+def verification_tasks(context: RunContext, controllers, uncertainty: UncertaintyOutcome,
+                       specification: Specification, design_backend,
+                       design_certificate: Certificate | None = None):
+    """``(validation models, {role: task})``: one zero-argument task per controller the
+    validation section asks for, each returning its :class:`ControllerVerification`. The tasks
+    are independent (the runner may run them side by side, :mod:`tcscframe.run.concurrent`);
+    the validation models are linearised here, once, for all of them."""
     models = validation_models(context)
     wanted = context.experiment.validation.controllers  # labels; None: every controller
-    results = {}
+    tasks = {}
     for role, controller in controllers.items():
         if wanted is not None and role.label not in wanted:
             continue
-        context.progress(f"verifying the {role.label} controller (order {controller.order})")
+        offered = design_certificate if role.kind is ControllerKind.FULL else None
+        tasks[role] = partial(verify_one, context, role, controller, models, uncertainty,
+                              specification, design_backend, offered)
+    return models, tasks
+
+
+def verify_one(context: RunContext, role, controller: LinearModel, models, uncertainty,
+               specification: Specification, design_backend,
+               design_certificate: Certificate | None = None) -> ControllerVerification:
+    """One controller on the uncertainty set and on every validation model.
+
+    For the designed controller, the design's own closed-loop Lyapunov matrix
+    (:func:`design_lyapunov_certificate`) is tried before any LMI is solved: re-checked by
+    eigenvalues on the closed loops built here, it is as much a certificate as the one the
+    verification LMI would find, at the cost of a few eigenvalue decompositions instead of an
+    SDP (7.8 of the paper run's 20 s went into re-solving for the order-23 controller)."""
+    context.progress(f"verifying the {role.label} controller (order {controller.order})")
+    reused = None
+    if design_certificate is not None and context.experiment.validation.lmi:
+        reused = design_lyapunov_certificate(controller, uncertainty, specification,
+                                             design_certificate)
+    if reused is not None:
+        checked = verify_controller(context, controller, uncertainty, specification, None,
+                                    lmi=False)
+        checked = replace(checked, certificate=reused)
+    else:
         checked = verify_controller(context, controller, uncertainty, specification,
                                     design_backend)
-        points = {}
-        for model in models:
-            loop = closed_loop(model, controller)
-            points[model.name] = ClosedLoopPoint(tuple(mode_records(loop)), min_damping(loop),
-                                                 specification.contains(loop.poles()))
-        results[role] = ControllerVerification(role, controller, checked, points)
+    points = {}
+    for model in models:
+        loop = closed_loop(model, controller)
+        points[model.name] = ClosedLoopPoint(tuple(mode_records(loop)), min_damping(loop),
+                                             specification.contains(loop.poles()))
+    return ControllerVerification(role, controller, checked, points)
+
+
+def design_lyapunov_certificate(controller: LinearModel, uncertainty: UncertaintyOutcome,
+                                specification: Specification,
+                                design_certificate: Certificate) -> Certificate | None:
+    """The design's closed-loop Lyapunov matrix (``lyapunov[CLOSED_LOOP_LYAPUNOV]`` of its
+    certificate, dual form ``P A_cl``) checked on this controller's closed loops with every
+    vertex of the uncertainty set: a :class:`Certificate` when every region block is negative
+    definite by eigenvalues (:func:`tcscframe.lmi.regions.certified`), else ``None`` (the
+    verification LMI then decides)."""
+    P = design_certificate.lyapunov.get(CLOSED_LOOP_LYAPUNOV)
+    if P is None or not design_certificate.feasible:
+        return None
+    loops = {v.name: np.asarray(closed_loop(v, controller).A, float)
+             for v in uncertainty.uncertainty.vertices()}
+    if any(A.shape != P.shape for A in loops.values()):
+        return None
+    margins = region_certificate_margins(loops, P, specification, form="P")
+    if not certified(margins):
+        return None
+    return Certificate(True, "quadratic-d-stability", specification, margins,
+                       {"P": condition_number(P)}, {"P": np.asarray(P)}, None,
+                       "certified by the design's closed-loop Lyapunov matrix, re-checked by "
+                       "eigenvalues on every vertex's closed loop (worst block margin "
+                       f"{max(margins.values()):.3g}); no LMI solved")
+
+
+def verification_outcome(specification: Specification, models, verified
+                         ) -> VerificationOutcome:
+    """The ``verify`` stage's output from the results of :func:`verification_tasks`."""
     return VerificationOutcome(specification, models,
-                               {m.name: tuple(mode_records(m)) for m in models}, results)
+                               {m.name: tuple(mode_records(m)) for m in models}, verified)
+
+
+def verify_all(context: RunContext, controllers, uncertainty: UncertaintyOutcome,
+               specification: Specification, design_backend,
+               design_certificate: Certificate | None = None) -> VerificationOutcome:
+    """The ``verify`` stage, one controller after the other."""
+    models, tasks = verification_tasks(context, controllers, uncertainty, specification,
+                                       design_backend, design_certificate)
+    return verification_outcome(specification, models,
+                                {role: task() for role, task in tasks.items()})

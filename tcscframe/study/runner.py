@@ -70,10 +70,10 @@ def run_in_process(task: dict) -> dict:
         loaded = validate_experiment(task["data"], {}, task["base_path"])
         with atomic_directory(folder) as staging:
             (Path(staging) / "experiment.yaml").write_text(text, encoding="utf-8")
-            pipeline = Pipeline(loaded, progress=Progress(None))
+            pipeline = Pipeline(loaded, progress=Progress(None), workers=task.get("workers"))
             state = pipeline.run()
             result = pipeline.record(state)
-            write_outputs(state, result, Path(staging))
+            write_outputs(state, result, Path(staging), task.get("workers"))
     except Exception as exc:  # noqa: BLE001 - a failing combination is a row, never a crash
         wall = time.perf_counter() - started
         folder.mkdir(parents=True, exist_ok=True)

@@ -47,9 +47,12 @@ def _finished(folder: Path, task: dict) -> dict | None:
     return row
 
 
-def tasks_of(study: LoadedStudy, out: Path) -> list[dict]:
+def tasks_of(study: LoadedStudy, out: Path, jobs: int = 1) -> list[dict]:
+    """One task per combination. With ``jobs > 1`` combinations already run side by side,
+    so each runs its own stages one after the other (``workers: 1``): no processes of
+    processes competing for the same cores."""
     spec = study.spec
-    return [{"id": c.id, "sweep": c.sweep, "values": c.values, "data": c.data,
+    return [{"workers": 1 if jobs > 1 else None, "id": c.id, "sweep": c.sweep, "values": c.values, "data": c.data,
              "base_path": c.base_path, "digest": c.digest,
              "folder": str(combination_folder(out, c).resolve()),
              "max_wall_time": spec.max_wall_time, "max_memory_mb": spec.max_memory_mb,
@@ -71,7 +74,7 @@ def run_study(path, out, executor: str = "inprocess", jobs: int = 1,
     study = load_study(path, registry)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    tasks = tasks_of(study, out)
+    tasks = tasks_of(study, out, jobs)
     rows: dict[str, dict] = {}
     if resume:
         for task in tasks:

@@ -141,3 +141,69 @@ def test_vertex_dependent_verification_when_the_quadratic_test_fails(tmp_path, w
     assert fallback["certified"] is True
     assert fallback["certificate_condition"] == "vertex-dependent"
     assert fallback["meets_specification"] is True
+
+
+def _without_timings(value):
+    if isinstance(value, dict):
+        return {k: _without_timings(v) for k, v in value.items()
+                if k not in ("timings_s", "wall_time_s", "solve_time_s", "setup_time_s",
+                             "construction_time_s", "time_s", "software", "platform")}
+    if isinstance(value, list):
+        return [_without_timings(v) for v in value]
+    return value
+
+
+def test_concurrent_and_serial_runs_record_the_same(design_case, tmp_path):
+    from tcscframe.pipeline import Progress, run_experiment
+
+    serial = run_experiment(design_case, tmp_path / "serial", progress=Progress(None),
+                            workers=1)
+    concurrent = run_experiment(design_case, tmp_path / "concurrent", progress=Progress(None),
+                                workers=2)
+    assert set(serial["verification"]["controllers"]) == {"full", "reduced",
+                                                          "reduced:residualisation"}
+    written = [json.loads((tmp_path / name / "result.json").read_text())
+               for name in ("serial", "concurrent")]
+    assert _without_timings(written[0]) == _without_timings(written[1])
+    assert concurrent["timings_s"]["verify+simulate (wall)"] > 0
+
+
+def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, tmp_path):
+    """The full controller is certified by the design's closed-loop Lyapunov matrix, checked
+    by eigenvalues on the verification's own closed loops; the verification LMI, solved
+    independently, certifies the same controller, and a matrix that is no certificate is
+    refused (the LMI then decides)."""
+    from tcscframe.analysis.verification import verify
+    from tcscframe.pipeline import Progress, run_experiment
+    from tcscframe.run.state import UncertaintyOutcome
+    from tcscframe.run.verify import design_lyapunov_certificate
+    from tcscframe.types import CLOSED_LOOP_LYAPUNOV, Specification
+    from tcscframe.api import uncertainty_set
+
+    result = run_experiment(design_case, tmp_path / "out", progress=Progress(None))
+    full = result["verification"]["controllers"]["full"]
+    assert full["certified"] and "design's closed-loop Lyapunov matrix" in \
+        full["certificate_message"] and full["certificate_margin"] < 0
+    [controller] = read_models(tmp_path / "out" / "controller-full.npz")
+    vertices = [read_models(path)[0] for path in sorted(tmp_path.glob("vertex-*.mat"))]
+    polytope = uncertainty_set(vertices)
+    spec = Specification(0.05)
+    independent = verify(controller, polytope, spec, "auto", interior_samples=0)
+    assert independent.certificate.feasible
+    outcome = UncertaintyOutcome(polytope, tuple(vertices))
+    offered = independent.certificate.__class__(
+        True, "test", spec, {}, {}, {CLOSED_LOOP_LYAPUNOV: np.eye(2 * controller.order)})
+    reused = design_lyapunov_certificate(controller, outcome, spec, offered)
+    from tcscframe.lmi.regions import region_certificate_margins
+
+    loops = {v.name: closed_loop_matrix(v, controller) for v in vertices}
+    identity_certifies = max(region_certificate_margins(
+        loops, np.eye(2 * controller.order), spec, form="P").values()) < -1e-9
+    assert (reused is not None) == identity_certifies
+    assert design_lyapunov_certificate(controller, outcome, Specification(0.99), offered) is None
+
+
+def closed_loop_matrix(plant, controller):
+    from tcscframe.lti.loops import closed_loop
+
+    return np.asarray(closed_loop(plant, controller).A, float)

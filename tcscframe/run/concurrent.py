@@ -1,0 +1,138 @@
+"""Independent tasks of a run, side by side on the machine's cores.
+
+After the reduction, the verification of each controller and each nonlinear simulation depend
+on nothing but the earlier stages' outputs: on the paper case they are six tasks of 0.1-3 s.
+:func:`run_tasks` runs such tasks in forked worker processes, at most ``workers`` at a time,
+and returns their results in order.
+
+Why not :class:`concurrent.futures.ProcessPoolExecutor`: it pickles the callables, and a task
+here closes over the run's context (the experiment, the registry, plants with their cached
+equilibria), which need not be picklable and would be rebuilt in every worker. A forked child
+shares them as they are; only its result travels back, pickled, through a pipe. Forking is
+available on POSIX only; elsewhere, in a daemonic process (a worker of a process pool, which
+may not have children), for a single task or with ``workers <= 1`` the tasks run one after the
+other in this process. A task whose child fails in any way (an exception, a result that does
+not pickle, a crash) is run again here, so that its error is raised exactly as in a serial
+run, with its traceback.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import multiprocessing.connection
+import os
+import sys
+import time
+from typing import Callable, Sequence
+
+#: Environment variable that sets the number of worker processes (``1``: serial).
+WORKERS_ENV = "TCSCFRAME_WORKERS"
+
+#: Default cap on worker processes: the tasks of a run are few, and each holds a copy of the
+#: run's memory.
+MAX_DEFAULT_WORKERS = 4
+
+
+def default_workers() -> int:
+    """``TCSCFRAME_WORKERS`` if set, else the cores this process may use (at most
+    :data:`MAX_DEFAULT_WORKERS`)."""
+    value = os.environ.get(WORKERS_ENV, "").strip()
+    if value:
+        try:
+            return max(1, int(value))
+        except ValueError:
+            raise ValueError(f"{WORKERS_ENV} must be a whole number, got {value!r}") from None
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, MAX_DEFAULT_WORKERS))
+
+
+def can_fork() -> bool:
+    """True where :func:`run_tasks` may fork: a POSIX platform other than macOS (where
+    forking a process that has used system frameworks is unsafe) and not a daemonic process."""
+    return (sys.platform.startswith("linux") or sys.platform.startswith("freebsd")) and \
+        not multiprocessing.current_process().daemon
+
+
+def _child(task, connection):
+    try:
+        started = time.perf_counter()
+        value = task()
+        connection.send((True, value, time.perf_counter() - started))
+    except BaseException:  # noqa: BLE001 - the parent re-runs the task to raise it properly
+        try:
+            connection.send((False, None, 0.0))
+        except Exception:  # noqa: BLE001 - a broken pipe: the parent sees EOF
+            pass
+    finally:
+        connection.close()
+
+
+class _Failed:
+    """Marks a task whose child did not deliver a result."""
+
+
+def run_tasks(tasks: Sequence[Callable[[], object]], workers: int | None = None
+              ) -> tuple[list, list[float]]:
+    """Run zero-argument callables, at most ``workers`` at a time in forked processes.
+
+    Parameters
+    ----------
+    tasks : sequence of callable
+        Independent of each other: a task must not rely on another's side effects (each runs
+        in its own copy of this process). Put the longest first: they start in order.
+    workers : int, optional
+        Default :func:`default_workers`.
+
+    Returns
+    -------
+    (results, seconds)
+        ``results[i] = tasks[i]()``; ``seconds[i]`` the wall time task ``i`` took in its worker
+        (or here).
+    """
+    workers = default_workers() if workers is None else max(1, int(workers))
+    results: list = [_Failed] * len(tasks)
+    seconds = [0.0] * len(tasks)
+    if workers > 1 and len(tasks) > 1 and can_fork():
+        _run_forked(tasks, workers, results, seconds)
+    for index, task in enumerate(tasks):
+        if results[index] is _Failed:
+            started = time.perf_counter()
+            results[index] = task()
+            seconds[index] = time.perf_counter() - started
+    return results, seconds
+
+
+def _run_forked(tasks, workers, results, seconds):
+    context = multiprocessing.get_context("fork")
+    pending = list(enumerate(tasks))
+    running = {}
+    try:
+        while pending or running:
+            while pending and len(running) < workers:
+                index, task = pending.pop(0)
+                receiver, sender = context.Pipe(duplex=False)
+                process = context.Process(target=_child, args=(task, sender), daemon=True)
+                process.start()
+                sender.close()
+                running[receiver] = (index, process)
+            for receiver in multiprocessing.connection.wait(list(running)):
+                index, process = running.pop(receiver)
+                try:
+                    ok, value, elapsed = receiver.recv()
+                except (EOFError, OSError):  # the child died (killed, out of memory)
+                    ok, value, elapsed = False, None, 0.0
+                receiver.close()
+                process.join()
+                if ok:
+                    results[index], seconds[index] = value, elapsed
+    finally:
+        for receiver, (_index, process) in running.items():  # interrupted: stop the rest
+            process.terminate()
+            process.join()
+            receiver.close()
+
+
+__all__ = ["MAX_DEFAULT_WORKERS", "WORKERS_ENV", "can_fork", "default_workers", "run_tasks"]

@@ -1,0 +1,91 @@
+"""The concurrent tasks of a run (:mod:`tcscframe.run.concurrent`) and the types they return
+across the process boundary."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import threading
+
+import numpy as np
+import pytest
+
+from tcscframe.run.concurrent import WORKERS_ENV, can_fork, default_workers, run_tasks
+from tcscframe.types import Certificate, LinearModel, SimulationResult, Specification
+
+needs_fork = pytest.mark.skipif(not can_fork(), reason="forking is not available here")
+
+
+def _pid():
+    return os.getpid()
+
+
+def test_results_come_back_in_order_from_other_processes():
+    tasks = [lambda k=k: (k, os.getpid()) for k in range(5)]
+    results, seconds = run_tasks(tasks, workers=2)
+    assert [k for k, _pid in results] == list(range(5))
+    assert len(seconds) == 5 and all(s >= 0 for s in seconds)
+    if can_fork():
+        assert all(pid != os.getpid() for _k, pid in results)
+
+
+def test_one_worker_runs_here_one_after_the_other():
+    order = []
+    results, _ = run_tasks([lambda k=k: order.append(k) or os.getpid() for k in range(3)],
+                           workers=1)
+    assert results == [os.getpid()] * 3 and order == [0, 1, 2]
+
+
+@needs_fork
+def test_a_failing_task_raises_its_own_error_here():
+    def broken():
+        raise KeyError("the task's own error")
+
+    with pytest.raises(KeyError, match="the task's own error"):
+        run_tasks([lambda: 1, broken, lambda: 3], workers=2)
+
+
+@needs_fork
+def test_a_result_that_does_not_pickle_is_computed_again_here():
+    results, _ = run_tasks([lambda: threading.Lock(), _pid], workers=2)
+    assert type(results[0]).__name__ == "lock"  # made in this process
+    assert results[1] != os.getpid()
+
+
+@needs_fork
+def test_a_child_that_dies_is_replaced_by_a_run_here():
+    parent = os.getpid()
+
+    def dies_in_a_child():
+        if os.getpid() != parent:
+            os._exit(9)  # a crash: no result, no exception
+        return "ran here"
+
+    results, _ = run_tasks([dies_in_a_child, _pid], workers=2)
+    assert results[0] == "ran here"
+
+
+def test_workers_from_the_environment(monkeypatch):
+    monkeypatch.setenv(WORKERS_ENV, "3")
+    assert default_workers() == 3
+    monkeypatch.setenv(WORKERS_ENV, "two")
+    with pytest.raises(ValueError, match=WORKERS_ENV):
+        default_workers()
+    monkeypatch.delenv(WORKERS_ENV)
+    assert 1 <= default_workers() <= 4
+
+
+def test_the_types_of_a_run_survive_pickling():
+    model = LinearModel(-np.eye(2), np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1)),
+                        ("a", "b"), ("u",), ("y",), name="m", metadata={"speed_states": (0,)})
+    copy = pickle.loads(pickle.dumps(model))
+    assert copy.metadata == {"speed_states": (0,)} and np.array_equal(copy.A, model.A)
+    with pytest.raises(TypeError):
+        copy.metadata["speed_states"] = (1,)
+    certificate = Certificate(True, "quadratic-d-stability", Specification(0.05),
+                              {"b": -1.0}, {"P": 2.0}, {"P": np.eye(2)})
+    again = pickle.loads(pickle.dumps(certificate))
+    assert again.margins == {"b": -1.0} and np.array_equal(again.lyapunov["P"], np.eye(2))
+    run = SimulationResult(np.zeros(2), np.zeros((2, 1)), np.zeros((2, 1)), np.zeros((2, 1)),
+                           np.zeros((2, 0)), ("x",), ("y",), ("u",), (), {"steps": 3})
+    assert pickle.loads(pickle.dumps(run)).diagnostics == {"steps": 3}
