@@ -29,11 +29,11 @@ from typing import TextIO
 
 from .errors import InfeasibleError, NumericalError, TcscframeError
 from .registry import Registry, get_registry
+from .run.concurrent import run_tasks
 from .run.design import design
 from .run.linearise import linearise
 from .run.record import build_record
 from .run.reduce import reduce
-from .run.concurrent import run_tasks
 from .run.simulate import simulation_outcome, simulation_tasks
 from .run.state import Linearisation, RunContext, RunState, RunStatus
 from .run.uncertainty import build_uncertainty

@@ -43,12 +43,6 @@ def simulation_outcome(context: RunContext, simulations) -> SimulationOutcome:
                              simulation_summary(simulations, context.experiment.simulation))
 
 
-def simulate(context: RunContext, controllers) -> SimulationOutcome:
-    """The ``simulate`` stage, one run after the other."""
-    tasks = simulation_tasks(context, controllers)
-    return simulation_outcome(context, {label: task() for label, task in tasks.items()})
-
-
 #: settling band: a fraction of the peak deviation after the last event (5 %, the usual band of
 #: power-system oscillation studies; 2 % is common in control textbooks)
 SETTLING_BAND = 0.05

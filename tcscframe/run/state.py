@@ -224,4 +224,4 @@ class RunState:
 __all__ = ["RunStatus", "ControllerKind", "ControllerRole", "FULL", "Linearisation",
            "UncertaintyOutcome", "DesignOutcome", "ReductionOutcome", "ClosedLoopPoint",
            "ControllerVerification", "VerificationOutcome", "SimulationOutcome", "RunContext",
-           "RunState", "TextIO"]
+           "RunState"]

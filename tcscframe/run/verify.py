@@ -149,13 +149,3 @@ def verification_outcome(specification: Specification, models, verified
     """The ``verify`` stage's output from the results of :func:`verification_tasks`."""
     return VerificationOutcome(specification, models,
                                {m.name: tuple(mode_records(m)) for m in models}, verified)
-
-
-def verify_all(context: RunContext, controllers, uncertainty: UncertaintyOutcome,
-               specification: Specification, design_backend,
-               design_certificate: Certificate | None = None) -> VerificationOutcome:
-    """The ``verify`` stage, one controller after the other."""
-    models, tasks = verification_tasks(context, controllers, uncertainty, specification,
-                                       design_backend, design_certificate)
-    return verification_outcome(specification, models,
-                                {role: task() for role, task in tasks.items()})
