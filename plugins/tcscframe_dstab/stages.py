@@ -23,7 +23,6 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from tcscframe.errors import ModelError
 from tcscframe.lmi.problem import LmiProblem, bmat, scalar_times, solve_lmi
 from tcscframe.lmi.regions import (CERTIFICATE_TOLERANCE, certified, condition_number,
                                    disk_block, region_blocks, region_certificate_margins)

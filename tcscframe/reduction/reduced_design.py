@@ -39,7 +39,7 @@ G. E. Dullerud, F. Paganini, "A Course in Robust Control Theory", Springer 2000,
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
 import numpy as np
