@@ -12,5 +12,6 @@ syntax, which must stay free of the heavier study machinery):
 - :mod:`.executors` — where the work runs;
 - :mod:`.table` — the comparison table (``study.md``, ``study.csv``, ``study.json``) and the
   ranking figure;
+- :mod:`.folder` — the study's output folder: claimed only when no file of the user's is in it;
 - :mod:`.study` — the study driver behind ``tcscframe study``.
 """

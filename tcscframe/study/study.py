@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from .executors import make_executor
+from .folder import claim_study_folder
 from .progress import StudyProgress
 from .runner import ROW_FILE, run_task
 from .spec import LoadedStudy, load_study
@@ -70,10 +71,11 @@ def run_study(path, out, executor: str = "inprocess", jobs: int = 1,
     ------
     ConfigurationError
         When the study or any combination is invalid (nothing runs).
+    OutputFolderError
+        When ``out`` may not be claimed (:func:`.folder.claim_study_folder`; nothing runs).
     """
     study = load_study(path, registry)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = claim_study_folder(out, study.spec.name)
     tasks = tasks_of(study, out, jobs)
     rows: dict[str, dict] = {}
     if resume:

@@ -198,3 +198,61 @@ def test_cli_dry_run_lists_and_runs_nothing(workdir, capsys):
     bad = write_study(workdir, name="bad.yaml", axes={"synthesis.solver": ["no-such-backend"]})
     assert main(["study", str(bad), "--dry-run"]) == 2
     assert f"{bad}:" in capsys.readouterr().err
+
+
+def _snapshot(folder):
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*")
+            if p.is_file()}
+
+
+@pytest.mark.parametrize("setup", ["user-folder", "other-study", "added-file", "regular-file",
+                                   "symlink"])
+def test_study_out_never_costs_the_user_a_file(workdir, capsys, setup):
+    """``--out`` of a study: a folder that is not this study's is refused before anything runs
+    (exit 2, one line naming the folder), and nothing in it changes."""
+    from tcscframe.cli import main
+
+    path = write_study(workdir, axes={"synthesis.specification.min_damping_ratio": [0.15]})
+    out = workdir / "target"
+    if setup == "user-folder":  # e.g. --out . or --out cases/: a user's folder
+        (out / "combinations").mkdir(parents=True)
+        (out / "notes.txt").write_text("mine")
+        (out / "combinations" / "c000-0.15").mkdir()
+        (out / "combinations" / "c000-0.15" / "thesis.tex").write_text("mine too")
+    elif setup == "other-study":
+        other = write_study(workdir, name="other.yaml",
+                            axes={"synthesis.specification.min_damping_ratio": [0.15]})
+        document = yaml.safe_load(other.read_text())
+        document["name"] = "another-study"
+        other.write_text(yaml.safe_dump(document))
+        assert main(["study", str(other), "--out", str(out)]) == 0
+    elif setup == "added-file":  # this study's folder, with a file of the user's added
+        assert main(["study", str(path), "--out", str(out)]) == 0
+        (out / "my-notes.md").write_text("mine")
+    elif setup == "regular-file":
+        out.write_text("not a folder")
+    else:
+        (workdir / "elsewhere").mkdir()
+        out.symlink_to(workdir / "elsewhere")
+    before = _snapshot(out) if out.is_dir() and not out.is_symlink() else None
+    capsys.readouterr()
+    assert main(["study", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(out) in err[0] and "Traceback" not in err[0]
+    if before is not None:
+        assert _snapshot(out) == before
+    if setup == "added-file":  # once the user's file is moved away, the study re-runs
+        (out / "my-notes.md").unlink()
+        assert main(["study", str(path), "--out", str(out)]) == 0
+
+
+def test_a_study_folder_is_marked_and_reruns_into_itself(workdir):
+    from tcscframe.study.folder import STUDY_MARKER
+
+    path = write_study(workdir, axes={"synthesis.specification.min_damping_ratio": [0.15]})
+    out = workdir / "out"
+    out.mkdir()  # an empty folder may be claimed
+    first = run_study(path, out, stream=None)
+    assert json.loads((out / STUDY_MARKER).read_text())["study"] == "tiny"
+    again = run_study(path, out, stream=None)
+    assert comparable(again) == comparable(first)
