@@ -56,7 +56,26 @@ def can_fork() -> bool:
         not multiprocessing.current_process().daemon
 
 
-def _child(task, connection):
+def _die_with_parent():
+    """Ask Linux to send SIGTERM to this worker when its parent dies (``prctl
+    PR_SET_PDEATHSIG``): a parent killed outright (SIGKILL, or SIGTERM without a handler, as in
+    a script calling :func:`tcscframe.pipeline.run_experiment`) then leaves no worker computing
+    for nobody. Best effort: elsewhere the worker ends when it next writes to the closed pipe."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def _child(task, connection, parent: int):
+    _die_with_parent()
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
     try:
         started = time.perf_counter()
         value = task()
@@ -114,7 +133,8 @@ def _run_forked(tasks, workers, results, seconds):
             while pending and len(running) < workers:
                 index, task = pending.pop(0)
                 receiver, sender = context.Pipe(duplex=False)
-                process = context.Process(target=_child, args=(task, sender), daemon=True)
+                process = context.Process(target=_child, args=(task, sender, os.getpid()),
+                                          daemon=True)
                 process.start()
                 sender.close()
                 running[receiver] = (index, process)
