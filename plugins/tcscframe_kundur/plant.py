@@ -11,6 +11,7 @@ Ptie in pu on 100 MVA.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import replace
 from typing import Any, Mapping
 
@@ -24,6 +25,7 @@ from . import data
 from .machine import MachineCoefficients, electrical_torque, flux_jacobian
 from .network import build_network, solve_power_flow
 from .params import KundurParameters, OperatingPointParameters
+from .residuals import BoundResiduals
 from .setpoints import (Setpoints, equilibrium_diagnostics, initial_setpoints,
                         initial_vectors, initialise_machines)
 
@@ -65,6 +67,8 @@ class KundurTwoArea(Plant):
         self.network = build_network(p.network, p.machine.rating_mva)
         self.coefficients = MachineCoefficients.from_data(p.machine)
         self._setpoints = setpoints
+        self._residuals = None
+        self._load_coefficients = None
         tcsc_x = p.tcsc_compensation * self.network.tie_line_reactance
         if tcsc_x >= self.network.max_tcsc_reactance:  # KundurParameters refuses it first
             raise ModelError(
@@ -165,7 +169,17 @@ class KundurTwoArea(Plant):
         except KeyError:
             raise ModelError("equilibrium was not produced by KundurTwoArea.equilibrium "
                              "(no setpoints in its diagnostics)") from None
-        return type(self)(self.parameters, Setpoints.from_dict(raw))
+        return self._with_setpoints(Setpoints.from_dict(raw))
+
+    def _with_setpoints(self, setpoints: Setpoints) -> "KundurTwoArea":
+        """A copy bound to ``setpoints``: the network, coefficients and layout depend on the
+        parameters only and are shared (the simulator asks for Jacobians at hundreds of points,
+        each through :meth:`at`; rebuilding them took a third of a millisecond per call)."""
+        bound = copy.copy(self)
+        bound._setpoints = setpoints
+        bound._residuals = None
+        bound._load_coefficients = None
+        return bound
 
     def perturbed(self, changes: Mapping[str, Any]) -> "KundurTwoArea":
         """Scale loads of the current operating point, e.g. ``{"loads": {"L7": {"p": 1.1}}}``.
@@ -179,8 +193,8 @@ class KundurTwoArea(Plant):
                             for n in data.LOADS])
         q_scale = np.array([scaling.loads[n].q if n in scaling.loads else 1.0
                             for n in data.LOADS])
-        return type(self)(self.parameters, replace(sp, load_p=sp.load_p * p_scale,
-                                                   load_q=sp.load_q * q_scale))
+        return self._with_setpoints(replace(sp, load_p=sp.load_p * p_scale,
+                                            load_q=sp.load_q * q_scale))
 
     def summary_quantities(self, equilibrium):
         """The tie-line flow from area 1 to area 2 (MW), the quantity the operating points of
@@ -253,7 +267,7 @@ class KundurTwoArea(Plant):
         """(c_z, c_i, c_p) with load current ``I = c_z V + c_i V/|V| + c_p V/|V|^2``, i.e.
         ``conj(S(V)) / conj(V)`` for ``S = P0 (p_z v^2 + p_i v + p_p) + j Q0 (q_z v^2 + ...)``,
         ``v = |V| / V0`` (cached: f and g are called many times per simulation)."""
-        if getattr(self, "_load_coefficients", None) is None:
+        if self._load_coefficients is None:
             sp, lm = self.setpoints, self.parameters.load_model
             cz = (sp.load_p * lm.p.impedance - 1j * sp.load_q * lm.q.impedance) / sp.load_v0 ** 2
             ci = (sp.load_p * lm.p.current - 1j * sp.load_q * lm.q.current) / sp.load_v0
@@ -268,7 +282,22 @@ class KundurTwoArea(Plant):
         mag = np.abs(v)
         return cz * v + ci * v / mag + cp * v / mag ** 2
 
+    def residuals(self) -> "BoundResiduals":
+        """The fast evaluation of f, g, h for the bound operating point (built once)."""
+        if self._residuals is None:
+            self._residuals = BoundResiduals(self)
+        return self._residuals
+
     def f(self, x, z, u):
+        return self.residuals().f(x, z, u)
+
+    def g(self, x, z, u):
+        return self.residuals().g(x, z)
+
+    def h(self, x, z, u):
+        return self.residuals().h(x, z)
+
+    def f_reference(self, x, z, u):
         p, sp, m = self.parameters, self.setpoints, self.parameters.machine
         s = self.unpack(x, z, u)
         omega = s["omega"]
@@ -304,7 +333,7 @@ class KundurTwoArea(Plant):
             dx[self.ix_washout] = (p_tie - x[self.ix_washout]) / p.washout_time_constant
         return dx
 
-    def g(self, x, z, u):
+    def g_reference(self, x, z, u):
         m = self.parameters.machine
         s = self.unpack(x, z, u)
         terminal = s["V"][self.machine_bus] * np.conj(s["rotation"])
@@ -323,7 +352,7 @@ class KundurTwoArea(Plant):
         out[cols + 1] = injection[self.free_buses].imag
         return out
 
-    def h(self, x, z, u):
+    def h_reference(self, x, z, u):
         s = self.unpack(x, z, u)
         p_tie = self.tie_line_power(s["V"], s["X_eff"])
         values = {"Ptie": p_tie}

@@ -61,6 +61,7 @@ class NewtonStatistics:
 
     solves: int = 0
     iterations: int = 0
+    residuals: int = 0
     jacobians: int = 0
     state_jacobians: int = 0
     unchecked: int = 0
@@ -114,6 +115,7 @@ class ClosedLoopDae:
         self.y0m = self.measure @ np.asarray(equilibrium.y, dtype=float)
         self.w = np.concatenate([np.asarray(equilibrium.z, float), self.y0m if self.loop else []])
         self._inverse = self._predictor = None
+        self._recent = {}
         self._contraction, self._solves_since_check = 1.0, 0
         self._w_state = np.concatenate([np.asarray(equilibrium.x, float), np.zeros(self.nc)])
         self._analytic = self._has_analytic_jacobians()
@@ -160,6 +162,7 @@ class ClosedLoopDae:
         """Switch to another plant with the same signals (an event); forget cached factors."""
         self.plant = plant
         self._inverse = self._predictor = None
+        self._recent = {}
         self._analytic = self._has_analytic_jacobians()
 
     def _has_analytic_jacobians(self):
@@ -232,8 +235,8 @@ class ClosedLoopDae:
             return np.ones(self.m)
         return ((u > self.low) & (u < self.high)).astype(float)
 
-    def solve_algebraic(self, x, xc):
-        """Solve the algebraic equations for ``w = [z; v]`` from the last solution, moved by
+    def solve_algebraic(self, x, xc, t=None):
+        """Solve the algebraic equations for ``w = [z; v]`` from a recent solution, moved by
         the first-order predictor ``dw = -Jw^-1 JX dX``.
 
         The iteration matrix is an approximate inverse ``H`` of ``Jw`` kept between calls and
@@ -241,18 +244,40 @@ class ClosedLoopDae:
         1996, ch. 8), which follows the slow drift of the Jacobian along a trajectory at no
         cost in residual evaluations; it is rebuilt from the partial derivatives only when a
         step contracts the residual by less than ``REFRESH_RATIO``.
+
+        ``t`` (optional, s) chooses the warm start: an implicit integrator's Newton iteration
+        evaluates the derivatives again and again at the same stage times, with states that
+        differ by its shrinking corrections, so the solution last found at the same time (or
+        failing that, the nearest time) is a better start than the latest one, which belongs
+        to another stage. This halved the residual evaluations of the Kundur simulations.
         """
+        return self._solve(np.concatenate([x, xc]) if self.nc else np.asarray(x, float),
+                           x, xc, t)
+
+    def _solve(self, X, x, xc, t):
         self.stats.solves += 1
         if self.w.size == 0:
             return self.w.copy()
-        X = np.concatenate([x, xc])
-        w = self.w.copy()
-        moved = X - self._w_state
-        if self._predictor is not None:
-            w += self._predictor @ moved
+        base_X, base_w = self._warm_start(t)
+        moved = X - base_X
+        w = base_w + self._predictor @ moved if self._predictor is not None else base_w.copy()
         solution = self._chord_newton(w, x, xc)
-        self._learn_sensitivity(moved, solution - self.w)
+        self._learn_sensitivity(moved, solution - base_w)
+        if t is not None:
+            recent = self._recent
+            recent[t] = (X.copy(), solution)
+            if len(recent) > self.RECENT:
+                del recent[next(iter(recent))]
         return solution
+
+    def _warm_start(self, t):
+        recent = self._recent
+        if t is None or not recent:
+            return self._w_state, self.w
+        found = recent.get(t)
+        if found is None:
+            found = recent[min(recent, key=lambda known: abs(known - t))]
+        return found
 
     def _learn_sensitivity(self, moved, change):
         """Rank-one (Broyden) update of the predictor ``dw/dX`` along the direction the state
@@ -266,28 +291,41 @@ class ClosedLoopDae:
             self._predictor += (change - self._predictor @ moved)[:, None] * (
                 moved / squared)[None, :]
 
+    def _residual_function(self, x, xc):
+        """``w -> residual`` at fixed states. Without an algebraic loop the inputs do not
+        depend on ``w`` and are computed once for the whole Newton iteration."""
+        if self.loop:
+            return lambda w: self.algebraic_residual(w, x, xc)
+        u, g = self.inputs(xc, None), self.plant.g
+        return lambda w: np.asarray(g(x, w, u), dtype=float)
+
     def _chord_newton(self, w, x, xc):
-        residual = self.algebraic_residual(w, x, xc)
+        residual_at = self._residual_function(x, xc)
+        stats = self.stats
+        residual = residual_at(w)
+        stats.residuals += 1
         norm = float(np.abs(residual).max())
         self._solves_since_check += 1
+        tolerance = self.algebraic_tolerance
         for _ in range(self.max_newton_iterations):
             if not np.isfinite(norm):
                 break
-            if norm <= self.algebraic_tolerance:
+            if norm <= tolerance:
                 return w
             if self._inverse is None:
                 self._factor(w, x, xc)
             step = self._inverse @ residual
             trial = w - step
-            self.stats.iterations += 1
-            if (self._contraction * norm <= self.SAFETY * self.algebraic_tolerance
+            stats.iterations += 1
+            if (self._contraction * norm <= self.SAFETY * tolerance
                     and self._solves_since_check < self.CHECK_EVERY):
                 # The observed contraction rate says this step lands well inside the
                 # tolerance: skip the residual evaluation that would only confirm it (the
                 # rate is re-measured every CHECK_EVERY solves and after every refresh).
-                self.stats.unchecked += 1
+                stats.unchecked += 1
                 return trial
-            trial_residual = self.algebraic_residual(trial, x, xc)
+            trial_residual = residual_at(trial)
+            stats.residuals += 1
             trial_norm = float(np.abs(trial_residual).max())
             rate = trial_norm / norm
             self._contraction = max(rate, 0.5 * self._contraction)
@@ -307,6 +345,8 @@ class ClosedLoopDae:
             "trajectory may have left the region where the network equations are solvable "
             "(voltage collapse, loss of synchronism)")
 
+    #: How many recent solutions (by time) are kept as warm starts.
+    RECENT = 8
     #: Smallest state move (2-norm) the predictor learns from.
     LEARN_MIN_MOVE = 1e-4
     #: A step must shrink max|g| at least this much, else the iteration matrix is rebuilt.
@@ -341,16 +381,18 @@ class ClosedLoopDae:
     def restart(self, X):
         """Solve the algebraic equations afresh at ``X`` (after an event) and warm-start from
         there."""
-        x, xc = self.split(np.asarray(X, dtype=float))
-        self.w = self.solve_algebraic(x, xc)
-        self._w_state = np.array(X, dtype=float)
+        X = np.array(X, dtype=float)
+        self.w = self._solve(X, X[:self.n], X[self.n:], None)
+        self._w_state = X
 
     # -- the ODE ----------------------------------------------------------------------------
-    def evaluate(self, X):
-        """``(Xdot, z, u, y)`` at the extended state ``X``; updates the warm start."""
-        x, xc = self.split(X)
-        w = self.solve_algebraic(x, xc)
-        self.w, self._w_state = w, np.array(X, dtype=float)
+    def evaluate(self, X, t=None):
+        """``(Xdot, z, u, y)`` at the extended state ``X`` (at time ``t``, s, which only keys
+        the warm start); updates the warm start."""
+        X = np.asarray(X, dtype=float)
+        x, xc = X[:self.n], X[self.n:]
+        w = self._solve(X, x, xc, t)
+        self.w, self._w_state = w, X.copy()
         z, u = self.point(x, xc, w)
         xdot = np.asarray(self.plant.f(x, z, u), dtype=float)
         y = np.asarray(self.plant.h(x, z, u), dtype=float)
@@ -360,7 +402,13 @@ class ClosedLoopDae:
         return np.concatenate([xdot, xcdot]), z, u, y
 
     def rhs(self, t, X):
-        return self.evaluate(X)[0]
+        """``X'`` for the integrator: :meth:`evaluate` without the outputs of an open loop."""
+        if self.controller is not None:
+            return self.evaluate(X, t)[0]
+        X = np.asarray(X, dtype=float)
+        w = self._solve(X, X, X[:0], t)
+        self.w, self._w_state = w, X.copy()
+        return np.asarray(self.plant.f(X, w, self.u0), dtype=float)
 
     def state_jacobian(self, t, X):
         """dX'/dX of the closed loop: the plant's ``A = fx - fz gz^-1 gx`` (and B, C, D) at the

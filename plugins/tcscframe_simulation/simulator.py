@@ -154,6 +154,7 @@ class ScipyDaeSimulator(Simulator):
             "events_ignored": [{"time": e.time, "label": e.label} for e in ignored],
             "newton_solves": dae.stats.solves, "newton_iterations": dae.stats.iterations,
             "newton_unchecked_steps": dae.stats.unchecked,
+            "algebraic_residuals": dae.stats.residuals,
             "algebraic_jacobians": dae.stats.jacobians,
             "state_jacobians": dae.stats.state_jacobians, **counters,
         }
@@ -192,7 +193,7 @@ class ScipyDaeSimulator(Simulator):
                 counters["steps"] += 1
                 if solver.status == "failed":
                     raise _IntegrationFailure(message or "step size became too small")
-                recorder.sample_interval(solver.dense_output(), t_old, solver.t, t_end, last)
+                recorder.sample_interval(solver, t_old, solver.t, t_end, last)
                 guard.check(dae.split(solver.y)[0])
         finally:
             for key in ("nfev", "njev", "nlu"):
@@ -314,13 +315,14 @@ class _Recorder:
         self.y = np.full((size, dae.p), np.nan)
 
     def _store(self, index, X):
+        t = float(self.grid[index])
         x, xc = self.dae.split(X)
-        w = self.dae.solve_algebraic(x, xc)
+        w = self.dae.solve_algebraic(x, xc, t)
         z, u = self.dae.point(x, xc, w)
         self.X[index] = X
         self.u[index] = u
         self.y[index] = self.dae.plant.h(x, z, u)
-        self.t_reached = float(self.grid[index])
+        self.t_reached = t
 
     def _tolerance(self):
         return 1e-9 * max(1.0, float(self.grid[-1]))
@@ -330,13 +332,18 @@ class _Recorder:
             self._store(self.next, X)
             self.next += 1
 
-    def sample_interval(self, dense, t_old, t_new, t_end, last):
+    def sample_interval(self, solver, t_old, t_new, t_end, last):
+        """Store the grid points the step ``(t_old, t_new]`` covers, from the step's dense
+        output (built only for a step that covers grid points, evaluated once for all)."""
         eps = self._tolerance()
         stop = t_new + eps if (last or t_new < t_end - eps) else t_end - eps
-        while self.next < self.grid.size and self.grid[self.next] <= stop:
-            t = min(max(self.grid[self.next], t_old), t_new)
-            self._store(self.next, dense(t))
-            self.next += 1
+        end = int(np.searchsorted(self.grid, stop, side="right"))
+        if end > self.next:
+            times = np.clip(self.grid[self.next:end], t_old, t_new)
+            states = solver.dense_output()(times)
+            for offset, index in enumerate(range(self.next, end)):
+                self._store(index, states[:, offset])
+            self.next = end
         self.t_reached = max(self.t_reached, float(t_new))
 
     def result(self, plant, schedule, diagnostics):

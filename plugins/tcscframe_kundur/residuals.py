@@ -1,0 +1,235 @@
+"""The Kundur plant's f, g and h evaluated with the fewest numpy operations.
+
+A simulation evaluates g tens of thousands of times (every evaluation of the state derivatives
+solves the network equations by Newton's method) at 29 states and 38 algebraic variables, so
+each call costs what its Python and numpy overhead costs, not what its arithmetic costs: the
+first version, which built a dictionary of named views per call (:meth:`KundurTwoArea.unpack`,
+still used by the Jacobians), spent 50 us per call of g. Here everything that depends only on
+the bound operating point is computed once (:class:`BoundResiduals`), and the per-call work is
+a few vector operations on complex views of ``z``:
+
+- ``z`` holds ``(Id, Iq)`` per machine and ``(Re V, Im V)`` per free bus, consecutively, so
+  ``z[:2n]`` viewed as complex is ``Id + j Iq`` and ``z[2n:]`` is the free buses' voltages;
+  the residual ``g`` is written through the same complex view;
+- the constant-impedance part of the loads is a shunt admittance, folded into the bus
+  admittance matrix once (the constant-current and constant-power parts stay per call);
+- the machine-to-network rotation ``e^{j(delta - pi/2)} = -j e^{j delta}`` is one complex
+  exponential per call, shared by the stator equations and the current injections.
+
+The equations are those of :mod:`tcscframe_kundur.machine` and :mod:`tcscframe_kundur.plant`
+(``docs/kundur.md``); ``tests/plugins/test_kundur_model.py`` checks this module against the
+equations written out term by term (:meth:`KundurTwoArea.unpack`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tcscframe.errors import ModelError
+
+from . import data
+
+OMEGA_S = 2 * np.pi * data.NOMINAL_FREQUENCY_HZ
+
+
+class BoundResiduals:
+    """f, g, h of one bound :class:`~tcscframe_kundur.plant.KundurTwoArea` (its setpoints fixed).
+
+    Parameters
+    ----------
+    plant : KundurTwoArea
+        A plant bound to an operating point (``plant.setpoints`` available).
+    """
+
+    def __init__(self, plant):
+        p, sp, m = plant.parameters, plant.setpoints, plant.parameters.machine
+        net = plant.network
+        self.n = n = len(plant.machines)
+        self.n_states = len(plant.state_names)
+        self.n_algebraic = len(plant.algebraic_names)
+        self.reference = plant.reference_index
+        self.reference_angle = float(sp.reference_angle)
+        # Gathering every machine state with one fancy index; a missing state (the reference
+        # machine's angle, Efd without exciter) reads index 0 and is overwritten or unused.
+        self.gather = plant._state_gather
+        # ... and scattering the rates with one: missing states go to a spare last slot.
+        self.scatter = np.where(plant._state_present, plant._state_table, self.n_states)
+        self.exciter = p.field_voltage == "exciter"
+        self.power_mode = p.mechanical_input == "power"
+        self.mechanical = np.array(sp.mechanical, float)
+        self.damping = m.damping
+        self.two_h = 2 * plant.inertia
+        self.gap = m.xq_subtransient - m.xd_subtransient
+        states, currents, field = plant._flux_matrices
+        # Flux rates = [states | field] @ table[2:7] + currents @ [Id; Iq]; with a constant
+        # field voltage the field term is a constant.
+        if self.exciter:
+            self.flux_table = np.hstack([states, field[:, None]])
+            self.flux_constant = 0.0
+        else:
+            self.flux_table = states
+            self.flux_constant = np.outer(field, sp.field_voltage)
+        self.flux_currents = currents
+        self.exciter_gain = plant.exciter_gain
+        self.exciter_time_constant = plant.exciter_time_constant
+        self.voltage_reference = np.array(sp.voltage_reference, float)
+        # stator: (E''d + j E''q) + Id (-Ra - j X''d) + Iq (X''q - j Ra) - (Vd + j Vq)
+        self.stator_d = -m.ra - 1j * m.xd_subtransient
+        self.stator_q = m.xq_subtransient - 1j * m.ra
+        self.current_scale = plant._current_scale
+        self.machine_bus = plant.machine_bus
+        self.free_buses = plant.free_buses
+        self.all_free = self.free_buses.size == net.n_buses
+        self.fixed_voltage = np.array(sp.fixed_voltage, complex)
+        # Bus order of the free buses in z must be increasing and consecutive after the
+        # currents for the complex view (the layout of KundurTwoArea._build_layout).
+        columns = plant.bus_column[self.free_buses]
+        assert np.array_equal(columns, 2 * n + 2 * np.arange(self.free_buses.size))
+        cz, ci, cp = plant.load_coefficients()
+        admittance = np.array(net.y_fixed_dense, complex)
+        np.add.at(admittance, (plant.load_bus, plant.load_bus), cz)
+        self.admittance = admittance
+        self.load_bus = plant.load_bus
+        self.current_loads = ci if np.any(ci) else None
+        self.power_loads = cp if np.any(cp) else None
+        self.tcsc_from, self.tcsc_to = net.tcsc_from, net.tcsc_to
+        self.tcsc_line_impedance = complex(net.tcsc_line_impedance)
+        self.ix_tcsc = plant.ix_tcsc
+        self.ix_washout = plant.ix_washout
+        self.tcsc_time_constant = p.tcsc_time_constant
+        self.washout_time_constant = p.washout_time_constant
+        self.tcsc_bounds = (None if p.tcsc_limits is None else
+                            tuple(limit * sp.tcsc_reactance for limit in p.tcsc_limits))
+        self.xref_index = p.inputs.index("Xref") if "Xref" in p.inputs else None
+        self.xsup_index = p.inputs.index("Xsup") if "Xsup" in p.inputs else None
+        self.xref_default = float(sp.tcsc_reactance)
+        self.outputs = tuple(p.output_names)
+
+    # -- shared pieces ----------------------------------------------------------------------
+    def _delta(self, table):
+        """Rotor angles from the gathered machine states (the reference machine's is fixed)."""
+        delta = table[0]
+        if self.reference is not None:
+            delta[self.reference] = self.reference_angle
+        return delta
+
+    def _voltage(self, z):
+        """Complex voltage of every bus (the free ones viewed from ``z``)."""
+        free = z[2 * self.n:].view(complex)
+        if self.all_free:
+            return free
+        voltage = self.fixed_voltage.copy()
+        voltage[self.free_buses] = free
+        return voltage
+
+    def _tcsc(self, x):
+        """The TCSC reactance as it acts (the state, clamped to its limits)."""
+        value = float(x[self.ix_tcsc])
+        if self.tcsc_bounds is not None:
+            value = min(max(value, self.tcsc_bounds[0]), self.tcsc_bounds[1])
+        return value
+
+    def _branch_admittance(self, x_tcsc):
+        impedance = self.tcsc_line_impedance - 1j * x_tcsc
+        if abs(impedance) < 1e-9:
+            raise ModelError(f"TCSC reactance {x_tcsc} cancels the bus 7-8 line impedance")
+        return 1.0 / impedance
+
+    def _tie_line(self, voltage, x_tcsc):
+        vi, vk = complex(voltage[self.tcsc_from]), complex(voltage[self.tcsc_to])
+        current = self._branch_admittance(x_tcsc) * (vi - vk)
+        return (vi * current.conjugate()).real
+
+    @staticmethod
+    def _contiguous(vector):
+        return np.ascontiguousarray(vector, dtype=float)
+
+    # -- the DAE ----------------------------------------------------------------------------
+    def g(self, x, z):
+        x, z = self._contiguous(x), self._contiguous(z)
+        n = self.n
+        table = x[self.gather]
+        rotation = np.exp(1j * self._delta(table))  # e^{j delta}; e^{j(delta - pi/2)} = -j that
+        current = z[:2 * n].view(complex)
+        voltage = self._voltage(z)
+        out = np.empty(self.n_algebraic)
+        residual = out.view(complex)
+        # (Vd + j Vq) = V e^{-j(delta - pi/2)} = j conj(e^{j delta}) V
+        residual[:n] = (table[5] + 1j * table[4] + current.real * self.stator_d
+                        + current.imag * self.stator_q
+                        - 1j * voltage[self.machine_bus] * rotation.conjugate())
+        injection = self.admittance @ voltage
+        x_tcsc = self._tcsc(x)
+        i, k = self.tcsc_from, self.tcsc_to
+        branch = self._branch_admittance(x_tcsc) * complex(voltage[i] - voltage[k])
+        injection[i] += branch
+        injection[k] -= branch
+        injection *= -1.0
+        injection[self.machine_bus] -= (1j * self.current_scale) * current * rotation
+        if self.current_loads is not None or self.power_loads is not None:
+            injection[self.load_bus] -= self._nonlinear_loads(voltage[self.load_bus])
+        residual[n:] = injection[self.free_buses]
+        return out
+
+    def _nonlinear_loads(self, v):
+        magnitude = np.abs(v)
+        current = 0.0
+        if self.current_loads is not None:
+            current = current + self.current_loads * v / magnitude
+        if self.power_loads is not None:
+            current = current + self.power_loads * v / magnitude ** 2
+        return current
+
+    def f(self, x, z, u):
+        x, z = self._contiguous(x), self._contiguous(z)
+        n = self.n
+        table = x[self.gather]
+        omega = table[1]
+        id_iq = z[:2 * n].reshape(n, 2).T  # a (2, n) view: rows Id, Iq
+        rates = np.empty((7, n))
+        frame = omega[self.reference] if self.reference is not None else 1.0
+        rates[0] = OMEGA_S * (omega - frame)
+        i_d, i_q = id_iq
+        torque_e = table[5] * i_d + table[4] * i_q + self.gap * i_d * i_q
+        torque_m = self.mechanical / omega if self.power_mode else self.mechanical
+        rates[1] = (torque_m - torque_e - self.damping * (omega - 1.0)) / self.two_h
+        if self.exciter:
+            rates[2:6] = self.flux_table @ table[2:7] + self.flux_currents @ id_iq
+            voltage = self._voltage(z)
+            terminal = np.abs(voltage[self.machine_bus])
+            rates[6] = (self.exciter_gain * (self.voltage_reference - terminal)
+                        - table[6]) / self.exciter_time_constant
+        else:
+            rates[2:6] = (self.flux_table @ table[2:6] + self.flux_currents @ id_iq
+                          + self.flux_constant)
+            rates[6] = 0.0
+            voltage = None
+        dx = np.empty(self.n_states + 1)
+        dx[self.scatter] = rates
+        x_state = float(x[self.ix_tcsc])
+        rate = (self._command(u) - x_state) / self.tcsc_time_constant
+        if self.tcsc_bounds is not None:
+            # Anti-windup: a state at its limit does not integrate further outwards.
+            low, high = self.tcsc_bounds
+            if (x_state >= high and rate > 0) or (x_state <= low and rate < 0):
+                rate = 0.0
+        dx[self.ix_tcsc] = rate
+        if self.ix_washout is not None:
+            if voltage is None:
+                voltage = self._voltage(z)
+            p_tie = self._tie_line(voltage, self._tcsc(x))
+            dx[self.ix_washout] = (p_tie - x[self.ix_washout]) / self.washout_time_constant
+        return dx[:self.n_states]
+
+    def _command(self, u):
+        xref = self.xref_default if self.xref_index is None else float(u[self.xref_index])
+        xsup = 0.0 if self.xsup_index is None else float(u[self.xsup_index])
+        return xref + xsup
+
+    def h(self, x, z):
+        x, z = self._contiguous(x), self._contiguous(z)
+        p_tie = self._tie_line(self._voltage(z), self._tcsc(x))
+        values = {"Ptie": p_tie}
+        if self.ix_washout is not None:
+            values["Ptie_washout"] = p_tie - float(x[self.ix_washout])
+        return np.array([values[name] for name in self.outputs])
