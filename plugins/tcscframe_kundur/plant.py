@@ -22,14 +22,13 @@ from tcscframe.interfaces import Plant, PlantVocabulary
 from tcscframe.types import Equilibrium, OperatingPoint
 
 from . import data
-from .machine import MachineCoefficients, electrical_torque, flux_jacobian
+from .machine import MachineCoefficients, flux_jacobian
 from .network import build_network, solve_power_flow
 from .params import KundurParameters, OperatingPointParameters
-from .residuals import BoundResiduals
+from .residuals import OMEGA_S, BoundResiduals
 from .setpoints import (Setpoints, equilibrium_diagnostics, initial_setpoints,
                         initial_vectors, initialise_machines)
 
-OMEGA_S = 2 * np.pi * data.NOMINAL_FREQUENCY_HZ
 MACHINE_STATES = ("delta", "omega", "Eq_t", "Ed_t", "Eq_st", "Ed_st", "Efd")
 
 
@@ -296,69 +295,6 @@ class KundurTwoArea(Plant):
 
     def h(self, x, z, u):
         return self.residuals().h(x, z)
-
-    def f_reference(self, x, z, u):
-        p, sp, m = self.parameters, self.setpoints, self.parameters.machine
-        s = self.unpack(x, z, u)
-        omega = s["omega"]
-        dx = np.zeros(len(self._state_names))
-        ix = self.index
-        frame = omega[self.reference_index] if self.reference_index is not None else 1.0
-        dx[ix["delta"][self.has_delta]] = OMEGA_S * (omega - frame)[self.has_delta]
-        torque_e = electrical_torque(m, s["Ed_st"], s["Eq_st"], s["Id"], s["Iq"])
-        torque_m = sp.mechanical / omega if p.mechanical_input == "power" else sp.mechanical
-        dx[ix["omega"]] = (torque_m - torque_e - m.damping * (omega - 1.0)) / (2 * self.inertia)
-        # The flux equations are linear in (E'q, E'd, E''q, E''d), (Id, Iq) and Efd
-        # (machine.flux_derivatives written as matrices): one product per group.
-        flux_states, flux_currents, flux_field = self._flux_matrices
-        flux_rates = (flux_states @ s["fluxes"]
-                      + flux_currents @ np.vstack([s["Id"], s["Iq"]])
-                      + np.outer(flux_field, s["Efd"]))
-        rows = self._state_table[2:6]
-        dx[rows] = flux_rates
-        if p.field_voltage == "exciter":
-            terminal = np.abs(s["V"][self.machine_bus])
-            dx[ix["Efd"]] = (self.exciter_gain * (sp.voltage_reference - terminal)
-                             - s["Efd"]) / self.exciter_time_constant
-        command = s["inputs"]["Xref"] + s["inputs"]["Xsup"]
-        rate = (command - s["X"]) / p.tcsc_time_constant
-        if p.tcsc_limits is not None:
-            # Anti-windup: a state at its limit does not integrate further outwards.
-            low, high = (lim * sp.tcsc_reactance for lim in p.tcsc_limits)
-            if (s["X"] >= high and rate > 0) or (s["X"] <= low and rate < 0):
-                rate = 0.0
-        dx[self.ix_tcsc] = rate
-        if self.ix_washout is not None:
-            p_tie = self.tie_line_power(s["V"], s["X_eff"])
-            dx[self.ix_washout] = (p_tie - x[self.ix_washout]) / p.washout_time_constant
-        return dx
-
-    def g_reference(self, x, z, u):
-        m = self.parameters.machine
-        s = self.unpack(x, z, u)
-        terminal = s["V"][self.machine_bus] * np.conj(s["rotation"])
-        v_d, v_q = terminal.real, terminal.imag
-        n = len(self.machines)
-        out = np.zeros(len(self._algebraic_names))
-        out[0:2 * n:2] = s["Ed_st"] + m.xq_subtransient * s["Iq"] - m.ra * s["Id"] - v_d
-        out[1:2 * n:2] = s["Eq_st"] - m.xd_subtransient * s["Id"] - m.ra * s["Iq"] - v_q
-        injection = -self.network.network_currents(s["V"], s["X_eff"])
-        # machine buses are distinct, and so are load buses: plain fancy-index updates
-        injection[self.machine_bus] += self._current_scale * (s["Id"] + 1j * s["Iq"]) \
-            * s["rotation"]
-        injection[self.load_bus] -= self.load_currents(s["V"])
-        cols = self.free_columns
-        out[cols] = injection[self.free_buses].real
-        out[cols + 1] = injection[self.free_buses].imag
-        return out
-
-    def h_reference(self, x, z, u):
-        s = self.unpack(x, z, u)
-        p_tie = self.tie_line_power(s["V"], s["X_eff"])
-        values = {"Ptie": p_tie}
-        if self.ix_washout is not None:
-            values["Ptie_washout"] = p_tie - float(np.asarray(x)[self.ix_washout])
-        return np.array([values[name] for name in self.output_names])
 
     def jacobians(self, equilibrium: Equilibrium):
         """Analytic Jacobians at ``equilibrium`` (see :mod:`tcscframe_kundur.jacobian`)."""

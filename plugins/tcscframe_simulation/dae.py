@@ -113,6 +113,7 @@ class ClosedLoopDae:
         self._set_controller(controller)
         self._set_limits(input_limits or {})
         self.y0m = self.measure @ np.asarray(equilibrium.y, dtype=float)
+        self._read_at_rest = self.Bc @ self.y0m if controller is not None else None
         self.w = np.concatenate([np.asarray(equilibrium.z, float), self.y0m if self.loop else []])
         self._inverse = self._predictor = None
         self._recent = {}
@@ -142,6 +143,10 @@ class ClosedLoopDae:
                                               np.asarray(controller.C), np.asarray(controller.D))
         self.loop = bool(np.any(self.Dc))
         self.pc = controller.n_inputs
+        # products formed once: the inputs and the controller's rate run at every evaluation
+        self._drive = self.actuate @ self.Cc
+        self._feed = self.actuate @ self.Dc
+        self._read = self.Bc @ self.measure
 
     def _set_limits(self, limits):
         self.low = np.full(self.m, -np.inf)
@@ -187,10 +192,9 @@ class ClosedLoopDae:
         """Plant inputs as applied, from the controller state and the measured outputs."""
         if self.controller is None:
             return self.u0.copy()
-        command = self.Cc @ xc
+        u = self.u0 + self._drive @ xc
         if self.loop:
-            command = command + self.Dc @ (measured - self.y0m)
-        u = self.u0 + self.actuate @ command
+            u += self._feed @ (measured - self.y0m)
         return np.clip(u, self.low, self.high) if self.limited else u
 
     def point(self, x, xc, w):
@@ -251,21 +255,23 @@ class ClosedLoopDae:
         failing that, the nearest time) is a better start than the latest one, which belongs
         to another stage. This halved the residual evaluations of the Kundur simulations.
         """
-        return self._solve(np.concatenate([x, xc]) if self.nc else np.asarray(x, float),
-                           x, xc, t)
+        X = np.concatenate([x, xc]) if self.nc else np.array(x, dtype=float)
+        return self._solve(X, x, xc, t, None if self.loop else self.inputs(xc, None))
 
-    def _solve(self, X, x, xc, t):
+    def _solve(self, X, x, xc, t, u):
+        """Newton from the warm start; ``X`` is a copy the caller does not modify, ``u`` the
+        inputs when they do not depend on ``w`` (no algebraic loop), else None."""
         self.stats.solves += 1
         if self.w.size == 0:
             return self.w.copy()
         base_X, base_w = self._warm_start(t)
         moved = X - base_X
         w = base_w + self._predictor @ moved if self._predictor is not None else base_w.copy()
-        solution = self._chord_newton(w, x, xc)
+        solution = self._chord_newton(w, x, xc, u)
         self._learn_sensitivity(moved, solution - base_w)
         if t is not None:
             recent = self._recent
-            recent[t] = (X.copy(), solution)
+            recent[t] = (X, solution)
             if len(recent) > self.RECENT:
                 del recent[next(iter(recent))]
         return solution
@@ -291,18 +297,16 @@ class ClosedLoopDae:
             self._predictor += (change - self._predictor @ moved)[:, None] * (
                 moved / squared)[None, :]
 
-    def _residual_function(self, x, xc):
-        """``w -> residual`` at fixed states. Without an algebraic loop the inputs do not
+    def _residual_at(self, w, x, xc, u):
+        """The residual at fixed states; without an algebraic loop the inputs ``u`` do not
         depend on ``w`` and are computed once for the whole Newton iteration."""
-        if self.loop:
-            return lambda w: self.algebraic_residual(w, x, xc)
-        u, g = self.inputs(xc, None), self.plant.g
-        return lambda w: np.asarray(g(x, w, u), dtype=float)
+        if u is None:
+            return self.algebraic_residual(w, x, xc)
+        return np.asarray(self.plant.g(x, w, u), dtype=float)
 
-    def _chord_newton(self, w, x, xc):
-        residual_at = self._residual_function(x, xc)
+    def _chord_newton(self, w, x, xc, u):
         stats = self.stats
-        residual = residual_at(w)
+        residual = self._residual_at(w, x, xc, u)
         stats.residuals += 1
         norm = float(np.abs(residual).max())
         self._solves_since_check += 1
@@ -324,7 +328,7 @@ class ClosedLoopDae:
                 # rate is re-measured every CHECK_EVERY solves and after every refresh).
                 stats.unchecked += 1
                 return trial
-            trial_residual = residual_at(trial)
+            trial_residual = self._residual_at(trial, x, xc, u)
             stats.residuals += 1
             trial_norm = float(np.abs(trial_residual).max())
             rate = trial_norm / norm
@@ -382,33 +386,33 @@ class ClosedLoopDae:
         """Solve the algebraic equations afresh at ``X`` (after an event) and warm-start from
         there."""
         X = np.array(X, dtype=float)
-        self.w = self._solve(X, X[:self.n], X[self.n:], None)
+        x, xc = X[:self.n], X[self.n:]
+        self.w = self._solve(X, x, xc, None, None if self.loop else self.inputs(xc, None))
         self._w_state = X
 
     # -- the ODE ----------------------------------------------------------------------------
     def evaluate(self, X, t=None):
         """``(Xdot, z, u, y)`` at the extended state ``X`` (at time ``t``, s, which only keys
-        the warm start); updates the warm start."""
-        X = np.asarray(X, dtype=float)
+        the warm start); updates the warm start. ``y`` is None in the open loop, where
+        nothing reads it (the recorder evaluates the outputs on its grid)."""
+        X = np.array(X, dtype=float)
         x, xc = X[:self.n], X[self.n:]
-        w = self._solve(X, x, xc, t)
-        self.w, self._w_state = w, X.copy()
-        z, u = self.point(x, xc, w)
+        u = None if self.loop else self.inputs(xc, None)
+        w = self._solve(X, x, xc, t, u)
+        self.w, self._w_state = w, X
+        z = w[:self.k]
+        if u is None:
+            u = self.inputs(xc, w[self.k:])
         xdot = np.asarray(self.plant.f(x, z, u), dtype=float)
-        y = np.asarray(self.plant.h(x, z, u), dtype=float)
         if self.controller is None:
-            return xdot, z, u, y
-        xcdot = self.Ac @ xc + self.Bc @ (self.measure @ y - self.y0m)
+            return xdot, z, u, None
+        y = np.asarray(self.plant.h(x, z, u), dtype=float)
+        xcdot = self.Ac @ xc + self._read @ y - self._read_at_rest
         return np.concatenate([xdot, xcdot]), z, u, y
 
     def rhs(self, t, X):
-        """``X'`` for the integrator: :meth:`evaluate` without the outputs of an open loop."""
-        if self.controller is not None:
-            return self.evaluate(X, t)[0]
-        X = np.asarray(X, dtype=float)
-        w = self._solve(X, X, X[:0], t)
-        self.w, self._w_state = w, X.copy()
-        return np.asarray(self.plant.f(X, w, self.u0), dtype=float)
+        """``X'`` for the integrator (the outputs are evaluated only to drive a controller)."""
+        return self.evaluate(X, t)[0]
 
     def state_jacobian(self, t, X):
         """dX'/dX of the closed loop: the plant's ``A = fx - fz gz^-1 gx`` (and B, C, D) at the

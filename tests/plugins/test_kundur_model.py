@@ -218,3 +218,71 @@ def test_flux_matrices_are_the_written_equations():
     matrix_form = states @ values[:4] + currents @ values[4:6] + np.outer(field, values[6])
     written = np.vstack(flux_derivatives(machine, coefficients, *values))
     assert np.allclose(matrix_form, written, rtol=1e-13, atol=1e-13)
+
+
+def _written_out(bound, x, z, u):
+    """f, g, h of the Kundur plant spelt out term by term from the named views of
+    ``KundurTwoArea.unpack``, ``machine.park``, ``machine.flux_derivatives`` and the network's
+    ``Y V`` (the plant's own f, g, h use precomputed matrices and complex views instead)."""
+    from tcscframe_kundur.machine import electrical_torque, flux_derivatives, park
+
+    p, sp, m = bound.parameters, bound.setpoints, bound.parameters.machine
+    s = bound.unpack(x, z, u)
+    n, ix = len(bound.machines), bound.index
+    v_d, v_q = park(s["delta"], s["V"][bound.machine_bus])
+    g = np.zeros(len(bound.algebraic_names))
+    g[0:2 * n:2] = s["Ed_st"] + m.xq_subtransient * s["Iq"] - m.ra * s["Id"] - v_d
+    g[1:2 * n:2] = s["Eq_st"] - m.xd_subtransient * s["Id"] - m.ra * s["Iq"] - v_q
+    injection = -bound.network.network_currents(s["V"], s["X_eff"])
+    injection[bound.machine_bus] += (m.rating_mva / 100.0) * (s["Id"] + 1j * s["Iq"]) \
+        * np.exp(1j * (s["delta"] - np.pi / 2))
+    injection[bound.load_bus] -= bound.load_currents(s["V"])
+    columns = bound.bus_column[bound.free_buses]
+    g[columns], g[columns + 1] = (injection[bound.free_buses].real,
+                                  injection[bound.free_buses].imag)
+    f = np.zeros(len(bound.state_names))
+    omega = s["omega"]
+    frame = omega[bound.reference_index] if bound.reference_index is not None else 1.0
+    f[ix["delta"][bound.has_delta]] = (2 * np.pi * 60 * (omega - frame))[bound.has_delta]
+    torque_m = sp.mechanical / omega if p.mechanical_input == "power" else sp.mechanical
+    f[ix["omega"]] = (torque_m - electrical_torque(m, s["Ed_st"], s["Eq_st"], s["Id"], s["Iq"])
+                      - m.damping * (omega - 1.0)) / (2 * bound.inertia)
+    rates = flux_derivatives(m, bound.coefficients, s["Eq_t"], s["Ed_t"], s["Eq_st"],
+                             s["Ed_st"], s["Id"], s["Iq"], s["Efd"])
+    for name, rate in zip(("Eq_t", "Ed_t", "Eq_st", "Ed_st"), rates):
+        f[ix[name]] = rate
+    if p.field_voltage == "exciter":
+        f[ix["Efd"]] = (bound.exciter_gain * (sp.voltage_reference
+                                              - np.abs(s["V"][bound.machine_bus]))
+                        - s["Efd"]) / bound.exciter_time_constant
+    f[bound.ix_tcsc] = (s["inputs"]["Xref"] + s["inputs"]["Xsup"] - s["X"]) \
+        / p.tcsc_time_constant
+    p_tie = bound.tie_line_power(s["V"], s["X_eff"])
+    if bound.ix_washout is not None:
+        f[bound.ix_washout] = (p_tie - x[bound.ix_washout]) / p.washout_time_constant
+    h = [p_tie - x[bound.ix_washout] if name == "Ptie_washout" else p_tie
+         for name in bound.output_names]
+    return f, g, np.array(h)
+
+
+@pytest.mark.parametrize("parameters", [
+    {}, {"variant": "full", "inputs": ["Xsup", "Xref"], "outputs": ["Ptie_washout", "Ptie"]},
+    {"variant": "full", "reference_machine": "G2", "field_voltage": "constant",
+     "washout": False, "mechanical_input": "torque", "tcsc_limits": [0.5, 2.0],
+     "machine": {"xd_subtransient": 0.23, "ra": 0.01},
+     "load_model": {"p": {"impedance": 0.3, "current": 0.3, "power": 0.4},
+                    "q": {"impedance": 0.0, "current": 1.0}}}])
+def test_residuals_are_the_written_equations_away_from_equilibrium(parameters):
+    kundur = plant(**parameters)
+    eq = kundur.equilibrium(case("case-4"))
+    bound = kundur.at(eq)
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        # a few per cent off the rest point in every variable: no term vanishes there
+        x = eq.x * (1 + 0.03 * rng.standard_normal(eq.x.size))
+        z = eq.z * (1 + 0.03 * rng.standard_normal(eq.z.size))
+        u = eq.u + 0.02 * rng.standard_normal(eq.u.size)
+        for fast, written in zip((bound.f(x, z, u), bound.g(x, z, u), bound.h(x, z, u)),
+                                 _written_out(bound, x, z, u)):
+            assert fast.shape == written.shape
+            assert np.allclose(fast, written, rtol=1e-12, atol=1e-12)
