@@ -111,7 +111,7 @@ def _network_blocks(plant, s, blocks):
     """-Y V and the loads on the free buses' current balances; the TCSC's effect on them."""
     gx, gz = blocks["gx"], blocks["gz"]
     voltage, x_tcsc, net = s["V"], s["X_eff"], plant.network
-    ybus = net.admittance_matrix(x_tcsc).toarray()
+    ybus = net.dense_admittance_matrix(x_tcsc)
     cols = plant.bus_column[plant.free_buses]
     y_free = ybus[np.ix_(plant.free_buses, plant.free_buses)]
     gz[np.ix_(cols, cols)] -= y_free.real

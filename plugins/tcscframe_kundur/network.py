@@ -78,6 +78,18 @@ class Network:
         current[k] -= branch
         return current
 
+    def dense_admittance_matrix(self, x_tcsc: float) -> np.ndarray:
+        """:meth:`admittance_matrix` as a dense array (for the Jacobians, which the simulator
+        asks for hundreds of times: building the sparse sum cost more than the rest)."""
+        y = self.tcsc_branch_admittance(x_tcsc)
+        i, k = self.tcsc_from, self.tcsc_to
+        matrix = np.array(self.y_fixed_dense, dtype=complex)
+        matrix[i, i] += y
+        matrix[k, k] += y
+        matrix[i, k] -= y
+        matrix[k, i] -= y
+        return matrix
+
     def admittance_matrix(self, x_tcsc: float) -> sp.csr_matrix:
         """Full bus admittance matrix with the TCSC set to ``x_tcsc``."""
         y = self.tcsc_branch_admittance(x_tcsc)

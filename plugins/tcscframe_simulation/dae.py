@@ -30,6 +30,7 @@ P. Kundur, "Power System Stability and Control", McGraw-Hill 1994, ch. 13.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -312,7 +313,7 @@ class ClosedLoopDae:
         self._solves_since_check += 1
         tolerance = self.algebraic_tolerance
         for _ in range(self.max_newton_iterations):
-            if not np.isfinite(norm):
+            if not math.isfinite(norm):
                 break
             if norm <= tolerance:
                 return w

@@ -286,3 +286,10 @@ def test_residuals_are_the_written_equations_away_from_equilibrium(parameters):
                                  _written_out(bound, x, z, u)):
             assert fast.shape == written.shape
             assert np.allclose(fast, written, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("x_tcsc", [0.0, 0.044, -0.02])
+def test_dense_admittance_matrix_is_the_sparse_one(x_tcsc):
+    network = plant().network
+    assert np.array_equal(network.dense_admittance_matrix(x_tcsc),
+                          network.admittance_matrix(x_tcsc).toarray())
