@@ -59,7 +59,6 @@ class BoundResiduals:
         self.mechanical = np.array(sp.mechanical, float)
         self.damping = m.damping
         self.two_h = 2 * plant.inertia
-        self.gap = m.xq_subtransient - m.xd_subtransient
         states, currents, field = plant._flux_matrices
         # Flux rates = [states | field] @ table[2:7] + currents @ [Id; Iq]; with a constant
         # field voltage the field term is a constant.
@@ -74,26 +73,13 @@ class BoundResiduals:
         self.exciter_time_constant = plant.exciter_time_constant
         self.voltage_reference = np.array(sp.voltage_reference, float)
         # stator: (E''d + j E''q) + Id (-Ra - j X''d) + Iq (X''q - j Ra) - (Vd + j Vq)
-        self.stator_d = -m.ra - 1j * m.xd_subtransient
-        self.stator_q = m.xq_subtransient - 1j * m.ra
+        #       = Es + (-Ra - j X''d) I + (X''q - X''d) Iq - (Vd + j Vq),   I = Id + j Iq
+        self.stator_current = -m.ra - 1j * m.xd_subtransient
+        self.gap = m.xq_subtransient - m.xd_subtransient
+        # (E''d, E''q) pairs of every machine gathered side by side: viewed as E''d + j E''q
+        self.stator_source = np.ravel(np.column_stack([plant.index["Ed_st"],
+                                                       plant.index["Eq_st"]]))
         self.current_scale = plant._current_scale
-        self.machine_bus = plant.machine_bus
-        self.free_buses = plant.free_buses
-        self.all_free = self.free_buses.size == net.n_buses
-        self.fixed_voltage = np.array(sp.fixed_voltage, complex)
-        # Bus order of the free buses in z must be increasing and consecutive after the
-        # currents for the complex view (the layout of KundurTwoArea._build_layout).
-        columns = plant.bus_column[self.free_buses]
-        assert np.array_equal(columns, 2 * n + 2 * np.arange(self.free_buses.size))
-        cz, ci, cp = plant.load_coefficients()
-        admittance = np.array(net.y_fixed_dense, complex)
-        np.add.at(admittance, (plant.load_bus, plant.load_bus), cz)
-        self.admittance = admittance
-        self.load_bus = plant.load_bus
-        self.current_loads = ci if np.any(ci) else None
-        self.power_loads = cp if np.any(cp) else None
-        self.tcsc_from, self.tcsc_to = net.tcsc_from, net.tcsc_to
-        self.tcsc_line_impedance = complex(net.tcsc_line_impedance)
         self.ix_tcsc = plant.ix_tcsc
         self.ix_washout = plant.ix_washout
         self.tcsc_time_constant = p.tcsc_time_constant
@@ -104,23 +90,47 @@ class BoundResiduals:
         self.xsup_index = p.inputs.index("Xsup") if "Xsup" in p.inputs else None
         self.xref_default = float(sp.tcsc_reactance)
         self.outputs = tuple(p.output_names)
+        self._network(plant, net, sp)
+
+    def _network(self, plant, net, sp):
+        """Everything on the free buses, whose voltages ``z`` holds: a fixed bus (the
+        infinite bus of the design variant) only adds the constant currents it drives."""
+        n = self.n
+        free = plant.free_buses
+        # The free buses' (Re V, Im V) follow the currents in z, in bus order, so that
+        # z[2n:] viewed as complex is their voltage (the layout of _build_layout).
+        columns = plant.bus_column[free]
+        assert np.array_equal(columns, 2 * n + 2 * np.arange(free.size))
+        position = np.full(net.n_buses, -1)
+        position[free] = np.arange(free.size)
+        for what, buses in (("machine", plant.machine_bus), ("load", plant.load_bus),
+                            ("TCSC", [net.tcsc_from, net.tcsc_to])):
+            # true for every variant: only a replaced generator's terminal bus is fixed
+            assert np.all(position[buses] >= 0), f"a {what} bus is fixed"
+        self.machine_bus = position[plant.machine_bus]
+        self.load_bus = position[plant.load_bus]
+        self.tcsc_from, self.tcsc_to = position[net.tcsc_from], position[net.tcsc_to]
+        cz, ci, cp = plant.load_coefficients()
+        admittance = np.array(net.y_fixed_dense, complex)
+        # the constant-impedance part of the loads is a shunt admittance
+        np.add.at(admittance, (plant.load_bus, plant.load_bus), cz)
+        # residual rows = injections = -(Y V) + machine currents - load currents
+        self.negative_admittance = -admittance[np.ix_(free, free)]
+        fixed = np.setdiff1d(np.arange(net.n_buses), free)
+        self.fixed_injection = (-admittance[np.ix_(free, fixed)]
+                                @ np.asarray(sp.fixed_voltage, complex)[fixed]
+                                if fixed.size else None)
+        self.current_loads = ci if np.any(ci) else None
+        self.power_loads = cp if np.any(cp) else None
+        self.tcsc_line_impedance = complex(net.tcsc_line_impedance)
 
     # -- shared pieces ----------------------------------------------------------------------
-    def _delta(self, table):
-        """Rotor angles from the gathered machine states (the reference machine's is fixed)."""
-        delta = table[0]
+    def _delta(self, x):
+        """Rotor angles (rad); the reference machine's is fixed."""
+        delta = x[self.gather[0]]
         if self.reference is not None:
             delta[self.reference] = self.reference_angle
         return delta
-
-    def _voltage(self, z):
-        """Complex voltage of every bus (the free ones viewed from ``z``)."""
-        free = z[2 * self.n:].view(complex)
-        if self.all_free:
-            return free
-        voltage = self.fixed_voltage.copy()
-        voltage[self.free_buses] = free
-        return voltage
 
     def _tcsc(self, x):
         """The TCSC reactance as it acts (the state, clamped to its limits)."""
@@ -140,35 +150,33 @@ class BoundResiduals:
         current = self._branch_admittance(x_tcsc) * (vi - vk)
         return (vi * current.conjugate()).real
 
-    @staticmethod
-    def _contiguous(vector):
-        return np.ascontiguousarray(vector, dtype=float)
-
     # -- the DAE ----------------------------------------------------------------------------
     def g(self, x, z):
-        x, z = self._contiguous(x), self._contiguous(z)
+        x, z = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(z, dtype=float)
         n = self.n
-        table = x[self.gather]
-        rotation = np.exp(1j * self._delta(table))  # e^{j delta}; e^{j(delta - pi/2)} = -j that
+        # r = e^{j(delta + pi/2)}: the stator reads (Vd + j Vq) = V e^{-j(delta - pi/2)}
+        # = -V conj(r), a machine injects I e^{j(delta - pi/2)} = -I r into its bus
+        rotation = 1j * np.exp(1j * self._delta(x))
         current = z[:2 * n].view(complex)
-        voltage = self._voltage(z)
+        voltage = z[2 * n:].view(complex)
         out = np.empty(self.n_algebraic)
         residual = out.view(complex)
-        # (Vd + j Vq) = V e^{-j(delta - pi/2)} = j conj(e^{j delta}) V
-        residual[:n] = (table[5] + 1j * table[4] + current.real * self.stator_d
-                        + current.imag * self.stator_q
-                        - 1j * voltage[self.machine_bus] * rotation.conjugate())
-        injection = self.admittance @ voltage
-        x_tcsc = self._tcsc(x)
+        stator = (x[self.stator_source].view(complex) + self.stator_current * current
+                  + voltage[self.machine_bus] * rotation.conjugate())
+        if self.gap:
+            stator += self.gap * current.imag
+        residual[:n] = stator
+        injection = residual[n:]
+        np.matmul(self.negative_admittance, voltage, out=injection)
+        if self.fixed_injection is not None:
+            injection += self.fixed_injection
         i, k = self.tcsc_from, self.tcsc_to
-        branch = self._branch_admittance(x_tcsc) * complex(voltage[i] - voltage[k])
-        injection[i] += branch
-        injection[k] -= branch
-        injection *= -1.0
-        injection[self.machine_bus] -= (1j * self.current_scale) * current * rotation
+        branch = self._branch_admittance(self._tcsc(x)) * complex(voltage[i] - voltage[k])
+        injection[i] -= branch
+        injection[k] += branch
+        injection[self.machine_bus] -= (self.current_scale * current) * rotation
         if self.current_loads is not None or self.power_loads is not None:
             injection[self.load_bus] -= self._nonlinear_loads(voltage[self.load_bus])
-        residual[n:] = injection[self.free_buses]
         return out
 
     def _nonlinear_loads(self, v):
@@ -181,7 +189,7 @@ class BoundResiduals:
         return current
 
     def f(self, x, z, u):
-        x, z = self._contiguous(x), self._contiguous(z)
+        x, z = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(z, dtype=float)
         n = self.n
         table = x[self.gather]
         omega = table[1]
@@ -195,7 +203,7 @@ class BoundResiduals:
         rates[1] = (torque_m - torque_e - self.damping * (omega - 1.0)) / self.two_h
         if self.exciter:
             rates[2:6] = self.flux_table @ table[2:7] + self.flux_currents @ id_iq
-            voltage = self._voltage(z)
+            voltage = z[2 * n:].view(complex)
             terminal = np.abs(voltage[self.machine_bus])
             rates[6] = (self.exciter_gain * (self.voltage_reference - terminal)
                         - table[6]) / self.exciter_time_constant
@@ -216,7 +224,7 @@ class BoundResiduals:
         dx[self.ix_tcsc] = rate
         if self.ix_washout is not None:
             if voltage is None:
-                voltage = self._voltage(z)
+                voltage = z[2 * n:].view(complex)
             p_tie = self._tie_line(voltage, self._tcsc(x))
             dx[self.ix_washout] = (p_tie - x[self.ix_washout]) / self.washout_time_constant
         return dx[:self.n_states]
@@ -227,8 +235,8 @@ class BoundResiduals:
         return xref + xsup
 
     def h(self, x, z):
-        x, z = self._contiguous(x), self._contiguous(z)
-        p_tie = self._tie_line(self._voltage(z), self._tcsc(x))
+        x, z = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(z, dtype=float)
+        p_tie = self._tie_line(z[2 * self.n:].view(complex), self._tcsc(x))
         values = {"Ptie": p_tie}
         if self.ix_washout is not None:
             values["Ptie_washout"] = p_tie - float(x[self.ix_washout])
