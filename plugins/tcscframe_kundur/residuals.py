@@ -59,16 +59,20 @@ class BoundResiduals:
         self.mechanical = np.array(sp.mechanical, float)
         self.damping = m.damping
         self.two_h = 2 * plant.inertia
+        # One gather of every machine's states and currents from [x; z]: a missing state
+        # (the reference machine's angle, Efd without exciter) reads index 0, is overwritten
+        # or multiplied by zero.
+        currents_index = self.n_states + np.arange(2 * n).reshape(n, 2).T
+        self.machine_table = np.vstack([self.gather, currents_index])
+        # Flux rates = [states | field | currents] @ (E'q, E'd, E''q, E''d, Efd, Id, Iq);
+        # with a constant field voltage the field term is a constant instead.
         states, currents, field = plant._flux_matrices
-        # Flux rates = [states | field] @ table[2:7] + currents @ [Id; Iq]; with a constant
-        # field voltage the field term is a constant.
         if self.exciter:
-            self.flux_table = np.hstack([states, field[:, None]])
+            self.flux_matrix = np.hstack([states, field[:, None], currents])
             self.flux_constant = 0.0
         else:
-            self.flux_table = states
+            self.flux_matrix = np.hstack([states, np.zeros((4, 1)), currents])
             self.flux_constant = np.outer(field, sp.field_voltage)
-        self.flux_currents = currents
         self.exciter_gain = plant.exciter_gain
         self.exciter_time_constant = plant.exciter_time_constant
         self.voltage_reference = np.array(sp.voltage_reference, float)
@@ -136,7 +140,8 @@ class BoundResiduals:
         """The TCSC reactance as it acts (the state, clamped to its limits)."""
         value = float(x[self.ix_tcsc])
         if self.tcsc_bounds is not None:
-            value = min(max(value, self.tcsc_bounds[0]), self.tcsc_bounds[1])
+            low, high = self.tcsc_bounds
+            value = low if value < low else high if value > high else value
         return value
 
     def _branch_admittance(self, x_tcsc):
@@ -191,27 +196,23 @@ class BoundResiduals:
     def f(self, x, z, u):
         x, z = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(z, dtype=float)
         n = self.n
-        table = x[self.gather]
-        omega = table[1]
-        id_iq = z[:2 * n].reshape(n, 2).T  # a (2, n) view: rows Id, Iq
+        # rows delta, omega, E'q, E'd, E''q, E''d, Efd, Id, Iq of every machine
+        table = np.concatenate([x, z[:2 * n]])[self.machine_table]
+        omega, i_d, i_q = table[1], table[7], table[8]
         rates = np.empty((7, n))
         frame = omega[self.reference] if self.reference is not None else 1.0
         rates[0] = OMEGA_S * (omega - frame)
-        i_d, i_q = id_iq
-        torque_e = table[5] * i_d + table[4] * i_q + self.gap * i_d * i_q
+        torque_e = table[5] * i_d + table[4] * i_q
+        if self.gap:
+            torque_e += self.gap * i_d * i_q
         torque_m = self.mechanical / omega if self.power_mode else self.mechanical
         rates[1] = (torque_m - torque_e - self.damping * (omega - 1.0)) / self.two_h
+        rates[2:6] = self.flux_matrix @ table[2:9] + self.flux_constant
+        voltage = z[2 * n:].view(complex)
         if self.exciter:
-            rates[2:6] = self.flux_table @ table[2:7] + self.flux_currents @ id_iq
-            voltage = z[2 * n:].view(complex)
             terminal = np.abs(voltage[self.machine_bus])
             rates[6] = (self.exciter_gain * (self.voltage_reference - terminal)
                         - table[6]) / self.exciter_time_constant
-        else:
-            rates[2:6] = (self.flux_table @ table[2:6] + self.flux_currents @ id_iq
-                          + self.flux_constant)
-            rates[6] = 0.0
-            voltage = None
         dx = np.empty(self.n_states + 1)
         dx[self.scatter] = rates
         x_state = float(x[self.ix_tcsc])
@@ -223,8 +224,6 @@ class BoundResiduals:
                 rate = 0.0
         dx[self.ix_tcsc] = rate
         if self.ix_washout is not None:
-            if voltage is None:
-                voltage = z[2 * n:].view(complex)
             p_tie = self._tie_line(voltage, self._tcsc(x))
             dx[self.ix_washout] = (p_tie - x[self.ix_washout]) / self.washout_time_constant
         return dx[:self.n_states]

@@ -283,7 +283,11 @@ class ClosedLoopDae:
             return self._w_state, self.w
         found = recent.get(t)
         if found is None:
-            found = recent[min(recent, key=lambda known: abs(known - t))]
+            nearest, gap = t, math.inf
+            for known in recent:
+                if abs(known - t) < gap:
+                    nearest, gap = known, abs(known - t)
+            found = recent[nearest]
         return found
 
     def _learn_sensitivity(self, moved, change):
