@@ -180,3 +180,52 @@ def test_tcsc_limits_hold_without_windup_in_closed_loop(kundur):
     mode = dominant_mode(run.t, run.signal("Ptie"), t_start=4.0, min_frequency_hz=0.1,
                          max_frequency_hz=2.0)
     assert mode.damping_ratio > 0.05
+
+
+def test_integrator_jacobian_is_the_derivative_of_the_kundur_closed_loop(kundur):
+    """dX'/dX that the simulator gives Radau and BDF (analytic partials, z eliminated, closed
+    with the controller) equals central differences of the ODE they integrate, Newton
+    included, away from the equilibrium and with the TCSC limits inside their range."""
+    from tcscframe_simulation.dae import ClosedLoopDae
+
+    plant, eq = kundur("full", tcsc_limits=(0.9, 1.1))
+    bound = plant.at(eq)
+    dae = ClosedLoopDae(bound, eq, tie_line_rate_controller(), algebraic_tolerance=1e-13)
+    rng = np.random.default_rng(4)
+    X = np.r_[eq.x * (1 + 2e-3 * rng.standard_normal(eq.x.size)), 1e-3]
+    jacobian = dae.state_jacobian(0.0, X)
+    numerical = np.zeros_like(jacobian)
+    for i in range(X.size):
+        step = np.zeros(X.size)
+        step[i] = 1e-6 * max(1.0, abs(X[i]))
+        numerical[:, i] = (dae.rhs(None, X + step) - dae.rhs(None, X - step)) / (2 * step[i])
+    assert np.linalg.norm(jacobian - numerical) < 1e-6 * np.linalg.norm(jacobian)
+
+
+@pytest.fixture(scope="module")
+def pulse_reference(kundur):
+    """The paper's pulse, shortened to 3 s, with the tie-line-rate controller: a tight Radau
+    run (rtol 1e-9, algebraic tolerance 1e-13; it agrees with rtol 1e-10 to 3e-9 of the
+    excursions on the 15 s run)."""
+    plant, eq = kundur("full", tcsc_limits=(0.9, 1.1))
+    events = load_pulse(1.1, 0.5, 1.0)
+    return plant, eq, events, simulate(plant, eq, tie_line_rate_controller(), events, 3.0,
+                                       rtol=1e-9, atol=1e-11, algebraic_tolerance=1e-13,
+                                       max_step=0.02)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method, bound", [("Radau", 2e-5), ("BDF", 5e-4)])
+def test_shipped_tolerances_reach_their_accuracy_on_the_paper_pulse(pulse_reference, method,
+                                                                     bound):
+    """Each method at the shipped tolerances against the tight reference: the largest error
+    of every state and output relative to its excursion. Measured on the 15 s run
+    (bench_simulation.py --accuracy): Radau 2.5e-6, BDF 4.3e-4; here, over 3 s, Radau
+    2.4e-6 and BDF 5.5e-5: the bounds leave a factor of about eight."""
+    plant, eq, events, reference = pulse_reference
+    run = simulate(plant, eq, tie_line_rate_controller(), events, 3.0, method=method)
+    excursion = np.ptp(reference.x, axis=0)
+    moving = excursion > 1e-9
+    error = np.max(np.abs(run.x - reference.x), axis=0)[moving] / excursion[moving]
+    assert error.max() < bound
+    assert np.max(np.abs(run.y - reference.y)) < bound * np.ptp(reference.y)
