@@ -1,20 +1,23 @@
 """The Kundur plant's f, g and h evaluated with the fewest numpy operations.
 
 A simulation evaluates g tens of thousands of times (every evaluation of the state derivatives
-solves the network equations by Newton's method) at 29 states and 38 algebraic variables, so
+solves the network equations by Newton's method) at 29 states and 30 algebraic variables, so
 each call costs what its Python and numpy overhead costs, not what its arithmetic costs: the
 first version, which built a dictionary of named views per call (:meth:`KundurTwoArea.unpack`,
-still used by the Jacobians), spent 50 us per call of g. Here everything that depends only on
-the bound operating point is computed once (:class:`BoundResiduals`), and the per-call work is
-a few vector operations on complex views of ``z``:
+still used by the Jacobians), spent 45 us per call of g (10 us now). Here everything that
+depends only on the bound operating point is computed once (:class:`BoundResiduals`), and the
+per-call work is a few vector operations on complex views of ``z``:
 
 - ``z`` holds ``(Id, Iq)`` per machine and ``(Re V, Im V)`` per free bus, consecutively, so
-  ``z[:2n]`` viewed as complex is ``Id + j Iq`` and ``z[2n:]`` is the free buses' voltages;
-  the residual ``g`` is written through the same complex view;
+  ``z[:2n]`` viewed as complex is ``Id + j Iq`` and ``z[2n:]`` the free buses' voltages; the
+  residual ``g`` is written through the same complex view. Everything is in free-bus
+  coordinates: a fixed bus (the infinite bus of the design variant) only adds the constant
+  currents it drives into its neighbours;
 - the constant-impedance part of the loads is a shunt admittance, folded into the bus
   admittance matrix once (the constant-current and constant-power parts stay per call);
-- the machine-to-network rotation ``e^{j(delta - pi/2)} = -j e^{j delta}`` is one complex
-  exponential per call, shared by the stator equations and the current injections.
+- the machine-to-network rotation is one complex exponential per call, shared by the stator
+  equations and the current injections; the flux equations, linear in the machine states, the
+  currents and the field voltage, are one matrix product for all machines.
 
 The equations are those of :mod:`tcscframe_kundur.machine` and :mod:`tcscframe_kundur.plant`
 (``docs/kundur.md``); ``tests/plugins/test_kundur_model.py`` checks this module against the
