@@ -254,7 +254,8 @@ class ClosedLoopDae:
         evaluates the derivatives again and again at the same stage times, with states that
         differ by its shrinking corrections, so the solution last found at the same time (or
         failing that, the nearest time) is a better start than the latest one, which belongs
-        to another stage. This halved the residual evaluations of the Kundur simulations.
+        to another stage. On the paper's simulations this saved a fifth of the Newton
+        iterations and a sixth of the residual evaluations.
         """
         X = np.concatenate([x, xc]) if self.nc else np.array(x, dtype=float)
         return self._solve(X, x, xc, t, None if self.loop else self.inputs(xc, None))
