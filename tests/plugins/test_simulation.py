@@ -18,7 +18,7 @@ from tcscframe.analysis.identification import (dominant_mode, oscillation_envelo
 from tcscframe.interfaces import Plant
 from tcscframe.lti.loops import closed_loop
 from tcscframe.types import Equilibrium, Event, LinearModel, OperatingPoint, damping_ratio
-from tcscframe_simulation.dae import ClosedLoopDae
+from tcscframe_simulation.dae import AlgebraicSolveError, ClosedLoopDae
 from tcscframe_simulation.example_plants import SmibPlant
 from tcscframe_simulation.simulator import ScipyDaeSimulator
 
@@ -164,6 +164,52 @@ def test_state_jacobian_is_the_derivative_of_the_reduced_ode(smib):
         step[i] = 1e-6
         numerical[:, i] = (dae.rhs(0.0, X + step) - dae.rhs(0.0, X - step)) / 2e-6
     assert np.allclose(jacobian, numerical, rtol=1e-4, atol=1e-4 * np.max(np.abs(numerical)))
+
+
+def test_warm_start_extrapolates_quadratically_from_well_spread_times(smib_loaded):
+    """Between and just beyond three recorded solutions the warm start is their quadratic
+    (exact for a quadratic trajectory); too far away, or from bunched times, it is the
+    nearest solution as recorded."""
+    plant, eq = smib_loaded
+    dae = ClosedLoopDae(plant, eq, None)
+    X0, w0 = np.asarray(eq.x, float), np.asarray(eq.z, float)
+    dX, dw = np.linspace(1.0, 2.0, X0.size), np.linspace(-1.0, 3.0, w0.size)
+
+    def path(t):  # a quadratic in time
+        return X0 + (t + 3 * t ** 2) * dX, w0 + (2 * t - t ** 2) * dw
+
+    for t in (0.0, 0.01, 0.03):
+        dae._recent[t] = path(t)
+    for t in (0.02, 0.05, 0.09):  # inside, and up to two spans beyond
+        X, w, extrapolated = dae._warm_start(t)
+        assert extrapolated
+        assert np.allclose(X, path(t)[0], rtol=1e-12) and np.allclose(w, path(t)[1], rtol=1e-12)
+    X, w, extrapolated = dae._warm_start(0.2)  # six spans beyond: the nearest, at 0.03
+    assert not extrapolated and np.array_equal(X, path(0.03)[0])
+    dae._recent = {t: path(t) for t in (0.0, 0.0299, 0.03)}  # bunched: no extrapolation
+    assert not dae._warm_start(0.04)[2]
+
+
+def test_a_failed_extrapolated_start_falls_back_to_the_nearest_solution(smib_loaded):
+    plant, eq = smib_loaded
+    dae = ClosedLoopDae(plant, eq, None, algebraic_tolerance=1e-12)
+    x = np.asarray(eq.x, float) + np.array([0.02, 0.001, 0.0])  # off the rest point
+    exact = dae.solve_algebraic(x, np.zeros(0))
+    for t in (0.0, 0.01, 0.03):
+        dae._recent[t] = (x.copy(), exact.copy())
+    original, starts = dae._chord_newton, []
+
+    def fails_once(w, *arguments):
+        starts.append(w.copy())
+        if len(starts) == 1:
+            raise AlgebraicSolveError("diverged from the extrapolation")
+        return original(w, *arguments)
+
+    dae._chord_newton = fails_once
+    dae._recent[0.01] = (x.copy(), exact + 1.0)  # spoils the quadratic, not the nearest
+    solution = dae.solve_algebraic(x, np.zeros(0), 0.035)
+    assert len(starts) == 2 and np.allclose(starts[1], exact)
+    assert np.max(np.abs(plant.g(x, solution, eq.u))) <= 1e-12
 
 
 # --------------------------------------------------------------------------------------------
