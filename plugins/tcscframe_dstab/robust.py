@@ -33,12 +33,12 @@ import numpy as np
 from pydantic import Field
 
 from tcscframe.interfaces import StrictParameters, Synthesiser
-from tcscframe.analysis.certificates import (AnalysisOptions, closed_loop_matrices,
-                                             quadratic_certificate, vertex_dependent_certificate)
+from tcscframe.analysis.certificates import (closed_loop_matrices, verify_less_conservative,
+                                             verify_quadratic)
 from tcscframe.lti.polytope import check_design_models
 from tcscframe_dstab.stages import (ScaledPolytope, StageOptions,
                                     controller_dynamics_stage, state_feedback_stage)
-from tcscframe.types import (DesignResult, LinearModel, SolveReport, SolverStatus,
+from tcscframe.types import (DesignResult, DesignStatus, LinearModel, SolveReport, SolverStatus,
                              Specification, StageReport, damping_ratio)
 
 from .alternating import AlternationOptions, climb, refine
@@ -93,7 +93,7 @@ class RobustDStab(Synthesiser):
         diagnostics = {"ordering": p.ordering, "refinement": p.refinement,
                        "condition": p.condition, "two_stage_feasible": two_stage_ok}
         if controller is None:
-            return self._result(specification, None, None, stages, "infeasible", note,
+            return self._result(specification, None, None, stages, DesignStatus.INFEASIBLE, note,
                                 diagnostics, start)
         scaled = ScaledPolytope.from_models(models, p.balance)
         certified_controller = controller if two_stage_ok else None
@@ -104,7 +104,7 @@ class RobustDStab(Synthesiser):
             certified_controller = controller if certified_now else certified_controller
             diagnostics["alternation"] = dict(report.diagnostics)
         if certified_controller is None:
-            return self._result(specification, None, None, stages, "infeasible",
+            return self._result(specification, None, None, stages, DesignStatus.INFEASIBLE,
                                 note + "; the refinement did not reach the specification"
                                 if p.refinement != "none" else note, diagnostics, start)
         controller = certified_controller
@@ -120,11 +120,11 @@ class RobustDStab(Synthesiser):
         stages.append(StageReport("certificate", certificate.solve, certificate,
                                   diagnostics={"condition": certificate.condition}))
         if not certificate.feasible:
-            return self._result(specification, None, certificate, stages, "inaccurate",
+            return self._result(specification, None, certificate, stages, DesignStatus.INACCURATE,
                                 "the design's own LMI held but the independent certificate "
                                 f"did not: {certificate.message}", diagnostics, start)
         diagnostics.update(controller_summary(models, controller))
-        return self._result(specification, controller, certificate, stages, "feasible",
+        return self._result(specification, controller, certificate, stages, DesignStatus.FEASIBLE,
                             "certified by " + certificate.condition, diagnostics, start)
 
     # -------------------------------------------------------------------------------------
@@ -211,13 +211,9 @@ class RobustDStab(Synthesiser):
         return scaled.controller(*best, self.name), certified_now, report
 
     def _final_certificate(self, models, controller, specification, backend):
-        matrices = closed_loop_matrices(controller, models)
         if self.parameters.condition == "vertex-dependent":
-            first = quadratic_certificate(matrices, specification, backend, AnalysisOptions())
-            if first.feasible:
-                return first
-            return vertex_dependent_certificate(matrices, specification, backend)
-        return quadratic_certificate(matrices, specification, backend)
+            return verify_less_conservative(controller, models, specification, backend)
+        return verify_quadratic(controller, models, specification, backend)
 
     def _result(self, specification, controller, certificate, stages, status, message,
                 diagnostics, start):

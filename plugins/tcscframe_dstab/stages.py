@@ -27,8 +27,8 @@ from tcscframe.lmi.problem import LmiProblem, bmat, scalar_times, solve_lmi
 from tcscframe.lmi.regions import (CERTIFICATE_TOLERANCE, certified, condition_number,
                                    disk_block, region_blocks, region_certificate_margins)
 from tcscframe.lti.scaling import PolytopeScaling, scale_models
-from tcscframe.types import (CLOSED_LOOP_LYAPUNOV, Certificate, LinearModel, SolveReport,
-                             SolverStatus, Specification, StageReport)
+from tcscframe.types import (CLOSED_LOOP_LYAPUNOV, Certificate, DesignStatus, LinearModel,
+                             SolveReport, SolverStatus, Specification, StageReport)
 
 
 @dataclass(frozen=True)
@@ -42,13 +42,7 @@ class ScaledPolytope:
     @classmethod
     def from_models(cls, models: Sequence[LinearModel], balance: bool = True):
         models = tuple(models)
-        if balance:
-            scaling, matrices = scale_models(models)
-        else:
-            first = models[0]
-            scaling = PolytopeScaling(np.ones(first.n_states), 1.0, np.ones(first.n_inputs),
-                                      np.ones(first.n_outputs))
-            matrices = [scaling.model(m.A, m.B, m.C) for m in models]
+        scaling, matrices = scale_models(models, balance)
         return cls(models, scaling, tuple(matrices))
 
     @property
@@ -146,16 +140,16 @@ class StageOutcome:
     best_effort: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     @property
-    def status(self) -> str:
-        """``"feasible"``, ``"infeasible"``, ``"inaccurate"`` or ``"error"``."""
+    def status(self) -> DesignStatus:
+        """How the stage ended, as the design's status."""
         if self.ok:
-            return "feasible"
+            return DesignStatus.FEASIBLE
         status = self.report.solve.status
         if status in (SolverStatus.INFEASIBLE, SolverStatus.INFEASIBLE_INACCURATE):
-            return "infeasible"
+            return DesignStatus.INFEASIBLE
         if status.solved:
-            return "inaccurate"
-        return "error"
+            return DesignStatus.INACCURATE
+        return DesignStatus.ERROR
 
 
 def _add_objective(problem, lyapunov_terms, gain_terms, options: StageOptions):
@@ -201,7 +195,7 @@ def run_stage(name: str, problem: LmiProblem, backend, check: Callable, options:
     values = solution.values
     if solution.x is not None:
         margins, conditions, lyapunov, original, message = check(values)
-        worst = max(solution.solver_margins.items(), key=lambda kv: kv[1])
+        worst = max(solution.max_eigenvalues.items(), key=lambda kv: kv[1])
         diagnostics["solver_worst_block"] = {"name": worst[0], "max_eigenvalue": worst[1]}
     ok = _certified_solve(solution, margins)
     best_effort = {}

@@ -18,7 +18,7 @@ from tcscframe.interfaces import StrictParameters, Synthesiser
 from tcscframe.lti.polytope import check_design_models
 from tcscframe_dstab.stages import (ScaledPolytope, StageOptions,
                                     controller_dynamics_stage, state_feedback_stage)
-from tcscframe.types import DesignResult, LinearModel, Specification
+from tcscframe.types import DesignResult, DesignStatus, LinearModel, Specification
 
 
 class DStabilityParameters(StrictParameters):
@@ -195,7 +195,7 @@ class DStabilityLmi(Synthesiser):
             message = ("infeasible before any LMI: no controller from this input and output "
                        "can move " + "; ".join(m.describe() for m in preflight.blocking)
                        + ". " + " ".join(preflight.advice))
-            return DesignResult(self.name, specification, None, None, (), "infeasible",
+            return DesignResult(self.name, specification, None, None, (), DesignStatus.INFEASIBLE,
                                 message, diagnostics)
         polytope = ScaledPolytope.from_models(models, balance=self.parameters.balance)
         diagnostics["time_scale_rad_s"] = polytope.scaling.frequency
@@ -231,7 +231,7 @@ class DStabilityLmi(Synthesiser):
         diagnostics.update(self._vertex_check(models, controller, specification))
         diagnostics["wall_time_s"] = time.perf_counter() - start
         return DesignResult(self.name, specification, controller, second.report.certificate,
-                            stages, "feasible", "both stages certified", diagnostics)
+                            stages, DesignStatus.FEASIBLE, "both stages certified", diagnostics)
 
     def _stage1(self, polytope, specification, models, preflight, backend):
         """Stage 1 at ``zeta_0 + boost`` (or the given damping); with the automatic choice,

@@ -1,9 +1,10 @@
 """Analysis of linear models and controllers: certificates, modes, identification.
 
 - :mod:`~tcscframe.analysis.verification`: the D-stability verification of a fixed controller on
-  a polytope (quadratic test, per-point eigenvalues);
-- :mod:`~tcscframe.analysis.certificates`: quadratic and vertex-dependent (extended, Finsler)
-  certificates and the bisection of the certified damping ratio;
+  a polytope (which certificate to run, per-point eigenvalues);
+- :mod:`~tcscframe.analysis.certificates`: the quadratic and the vertex-dependent (extended,
+  Finsler) tests, with their one scaling, best-margin solve and verdict rule, and the bisection
+  of the certified damping ratio;
 - :mod:`~tcscframe.analysis.modal`: eigenvalues, mode shapes, participation factors and the
   electromechanical mode table;
 - :mod:`~tcscframe.analysis.identification`: modes identified from time series (matrix
@@ -16,7 +17,8 @@
 """
 
 from .certificates import (CONDITIONS, VERTEX_DEPENDENT, QUADRATIC, region_characteristics,
-                           extended_region_block, closed_loop_matrices, scale_matrices,
+                           extended_region_block, closed_loop_matrices, named_matrices,
+                           check_matrices, solve_best_margin, margin_met, lmi_certificate,
                            AnalysisOptions, vertex_dependent_certificate, quadratic_certificate,
                            verify_vertex_dependent, verify_quadratic, verify_less_conservative,
                            Bisection, bisect_damping, max_certified_damping, certified_damping)
@@ -24,15 +26,16 @@ from .identification import (ModalFit, DominantMode, EnvelopeDecay, matrix_penci
                              oscillation_envelope_decay, settling_time)
 from .modal import (ModalAnalysis, modal_analysis, ModeRecord, classify_mode,
                     electromechanical_modes, mode_records, oscillatory_modes)
-from .verification import (DENSE_FALLBACK_ORDER, DENSE_FIRST_ORDER, balanced_d_stability,
-                           exact_single_model, quadratic_d_stability, verify)
+from .verification import (DENSE_FALLBACK_ORDER, DENSE_FIRST_ORDER, exact_single_model,
+                           quadratic_d_stability, verify)
 from .diagnosis import (ModeDiagnosis, PreflightReport, ReferenceModeRemoval,
                         STRUCTURAL_TOLERANCE, diagnose, modal_measures, remove_reference_mode)
 from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_modal_basis
 
 __all__ = [
     "CONDITIONS", "VERTEX_DEPENDENT", "QUADRATIC", "region_characteristics",
-    "extended_region_block", "closed_loop_matrices", "scale_matrices", "AnalysisOptions",
+    "extended_region_block", "closed_loop_matrices", "named_matrices", "check_matrices",
+    "solve_best_margin", "margin_met", "lmi_certificate", "AnalysisOptions",
     "vertex_dependent_certificate", "quadratic_certificate", "verify_vertex_dependent",
     "verify_quadratic", "verify_less_conservative", "Bisection", "bisect_damping",
     "max_certified_damping", "certified_damping", "ModalFit", "DominantMode", "EnvelopeDecay",
@@ -40,7 +43,7 @@ __all__ = [
     "ModalAnalysis", "modal_analysis", "ModeRecord", "classify_mode",
     "electromechanical_modes", "mode_records", "oscillatory_modes", "quadratic_d_stability",
     "verify", "DENSE_FALLBACK_ORDER",
-    "DENSE_FIRST_ORDER", "balanced_d_stability", "exact_single_model", "ModeDiagnosis",
+    "DENSE_FIRST_ORDER", "exact_single_model", "ModeDiagnosis",
     "PreflightReport", "ReferenceModeRemoval", "STRUCTURAL_TOLERANCE", "diagnose",
     "modal_measures", "remove_reference_mode", "ModalBasis", "critical_groups",
     "modal_certificate", "real_modal_basis",

@@ -1,11 +1,19 @@
-"""Less conservative D-stability analysis: vertex-dependent Lyapunov matrices with slack variables.
+"""D-stability certificates of a fixed family: the quadratic and the vertex-dependent test.
 
-The quadratic test (one Lyapunov matrix for a whole polytope, Chilali & Gahinet 1996) certifies
-more than the hull needs: it proves D-stability for arbitrarily fast *time variation* inside the
-hull. For a time-invariant uncertain model a Lyapunov matrix that depends on the point of the
-hull suffices. Peaucelle, Arzelier, Bachelier & Bernussou (2000) give an "extended" LMI in which
-the Lyapunov matrix ``P_i`` may differ from vertex to vertex because the dynamics enter only
-through a product with slack matrices shared by all vertices.
+Both tests take a family of state matrices (the closed loops of a fixed controller on the
+vertices of a polytope), balance it once (:func:`tcscframe.lti.scaling.scale_state_matrices`),
+solve their LMI in the best-margin form (:func:`solve_best_margin`), map the solution back to
+the original coordinates and decide by one rule (:func:`lmi_certificate`: ``t* < -margin`` and
+every block negative definite by eigenvalues). The modal test of
+:mod:`tcscframe.analysis.modal_lmi` uses the same rule.
+
+The quadratic test (:func:`quadratic_certificate`: one Lyapunov matrix for a whole polytope,
+Chilali & Gahinet 1996) certifies more than the hull needs: it proves D-stability for
+arbitrarily fast *time variation* inside the hull. For a time-invariant uncertain model a
+Lyapunov matrix that depends on the point of the hull suffices. Peaucelle, Arzelier,
+Bachelier & Bernussou (2000) give an "extended" LMI in which the Lyapunov matrix ``P_i`` may
+differ from vertex to vertex because the dynamics enter only through a product with slack
+matrices shared by all vertices (:func:`vertex_dependent_certificate`).
 
 Derivation (the one implemented, checked numerically in ``tests/core/test_robust_lmi.py``). An LMI
 region of Chilali & Gahinet is ``D = {s : R11 + R12 s + R12^T conj(s) < 0}`` with ``R11``
@@ -67,9 +75,10 @@ import numpy as np
 
 from ..errors import ConfigurationError, ModelError, NumericalError
 from ..lmi.problem import Affine, LmiProblem, bmat, solve_lmi
+from ..lmi.regions import (block_margins, certified, condition_number, region_blocks,
+                           region_certificate_margins)
 from ..lti.loops import closed_loop
-from ..lmi.regions import block_margins, certified, condition_number, region_blocks
-from ..lti.scaling import PolytopeScaling, balance_polytope
+from ..lti.scaling import PolytopeScaling, scale_state_matrices
 from ..types import Certificate, LinearModel, Specification, damping_ratio
 
 VERTEX_DEPENDENT = "vertex-dependent"
@@ -144,73 +153,73 @@ def extended_region_block(lyapunov, slack_f, slack_g, matrix, R11, R12, slack_r=
 
 
 # --------------------------------------------------------------------------------------------
-# Closed-loop families and their scaling
+# Closed-loop families
 # --------------------------------------------------------------------------------------------
 def _models_of(uncertainty) -> tuple[LinearModel, ...]:
     models = uncertainty.vertices() if hasattr(uncertainty, "vertices") else uncertainty
     models = tuple(models)
     if not models:
-        raise ConfigurationError([("verification", None, "", "no models to verify")])
+        raise ModelError("verification: no models to verify")
     return models
 
 
 def closed_loop_matrices(controller: LinearModel | None, uncertainty) -> dict[str, np.ndarray]:
     """``{vertex name: A_cl}`` for every vertex of ``uncertainty`` (an uncertainty set or a
     sequence of models) in closed loop with ``controller`` (``u = K(s) y``, positive feedback,
-    :func:`tcscframe.lti.loops.closed_loop`); the open-loop ``A`` when ``controller`` is None."""
+    :func:`tcscframe.lti.loops.closed_loop`); the open-loop ``A`` when ``controller`` is None.
+    Unnamed models are ``vertex-<k>``; a repeated name gets ``#<k>``."""
+    return named_matrices([m if controller is None else closed_loop(m, controller)
+                           for m in _models_of(uncertainty)])
+
+
+def named_matrices(models) -> dict[str, np.ndarray]:
+    """``{name: A}`` of a sequence of models, named as :func:`closed_loop_matrices` says."""
     out = {}
-    for k, model in enumerate(_models_of(uncertainty)):
+    for k, model in enumerate(models):
         name = model.name or f"vertex-{k + 1}"
         if name in out:
             name = f"{name}#{k + 1}"
-        out[name] = model.A if controller is None else closed_loop(model, controller).A
+        out[name] = np.asarray(model.A, float)
     return out
 
 
-def scale_matrices(matrices: Mapping[str, np.ndarray]):
-    """One common balancing and time scaling of a family of state matrices.
-
-    Returns ``(scaling, {name: A_s})`` with ``A_s = T^-1 A T / w``
-    (:func:`tcscframe.lti.scaling.balance_polytope`: the certificate of the scaled family is a
-    certificate of the original one after a congruence, see :func:`_unscale`).
-    """
-    A_list = [np.asarray(A, float) for A in matrices.values()]
-    n = A_list[0].shape[0]
-    scaling = balance_polytope(A_list, [np.zeros((n, 1))] * len(A_list),
-                               [np.zeros((1, n))] * len(A_list))
-    scaled = {name: scaling.model(A, np.zeros((n, 1)), np.zeros((1, n)))[0]
-              for name, A in matrices.items()}
-    return scaling, scaled
-
-
-def _unscale(scaling: PolytopeScaling, matrix, power: int):
-    """``T^-1 X T^-1 / w**power``: with ``P, F`` at power 1 and ``G`` at power 2 the original
-    extended block is congruent (by ``diag(I (x) T, w I (x) T)``) to the scaled one."""
-    T = scaling.state
-    return np.asarray(matrix) / T[:, None] / T[None, :] / scaling.frequency ** power
-
-
 # --------------------------------------------------------------------------------------------
-# Analysis certificates
+# What every analysis test shares: options, inputs, the best-margin solve, the verdict
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class AnalysisOptions:
-    """Numerical choices of the analysis LMIs.
+    """Numerical choices of the analysis LMIs (quadratic, vertex-dependent and modal tests).
 
     Parameters
     ----------
     lyapunov_bound : float
         Bound on every unknown (Lyapunov matrices ``<= bound I``, slacks of spectral norm
-        ``<= bound``) in the best-margin problem, scaled coordinates, with ``P >= I``.
+        ``<= bound``) in the best-margin problem, scaled coordinates, with the Lyapunov
+        matrices ``>= I``.
     balance : bool
-        Balance the family first (strongly advised for power-system models).
+        Balance the family first (:func:`tcscframe.lti.scaling.scale_state_matrices`;
+        strongly advised for power-system models).
+    margin : float
+        Certified only when the best margin ``t* < -margin`` (scaled coordinates) *and* every
+        block, mapped back to the original coordinates, passes the eigenvalue check
+        (:func:`tcscframe.lmi.regions.certified`).
     """
 
     lyapunov_bound: float = 1e4
     balance: bool = True
+    margin: float = 1e-6
 
 
-def _check_inputs(matrices: Mapping[str, np.ndarray]):
+def check_matrices(matrices: Mapping[str, np.ndarray]):
+    """Raise unless ``matrices`` is a non-empty family of finite square matrices of one size.
+
+    Raises
+    ------
+    ModelError
+        Empty family, non-square or mismatched matrices.
+    NumericalError
+        Non-finite entries.
+    """
     if not matrices:
         raise ModelError("verification: no closed-loop models")
     shapes = {np.shape(A) for A in matrices.values()}
@@ -223,23 +232,18 @@ def _check_inputs(matrices: Mapping[str, np.ndarray]):
             raise NumericalError(f"verification: model {name!r} has non-finite entries")
 
 
-def _scaled(matrices, options: AnalysisOptions):
-    if options.balance:
-        return scale_matrices(matrices)
-    n = next(iter(matrices.values())).shape[0]
-    scaling = PolytopeScaling(np.ones(n), 1.0, np.ones(1), np.ones(1))
-    return scaling, {k: np.asarray(v, float) for k, v in matrices.items()}
-
-
-def _solve_best_margin(problem: LmiProblem, backend, options: "AnalysisOptions"):
-    """Solve the best-margin form of ``problem`` (:meth:`LmiProblem.with_slack`: minimise
-    ``t`` with every region block ``<= t I``, every unknown bounded by
-    ``options.lyapunov_bound``, the normalisations ``P >= I`` kept).
+def solve_best_margin(problem: LmiProblem, backend, options: AnalysisOptions = AnalysisOptions()):
+    """``(solution, t*)``: the best-margin form of ``problem`` (:meth:`LmiProblem.with_slack`:
+    minimise ``t`` with every region block ``<= t I``, every unknown bounded by
+    ``options.lyapunov_bound``, the normalisations ``>= I`` kept); ``t*`` is ``None`` when the
+    solver returned no point.
 
     Why not a feasibility problem with a trace objective: in the extended LMI the slacks are
     free and the trace of ``P`` alone does not keep them bounded, so interior-point solvers
-    ran to their iteration limit. The best-margin form is bounded, always strictly feasible,
-    and its optimum says how far from certified a failure was.
+    ran to their iteration limit; with "minimise trace(X)" CVXOPT diverged on the 46-state
+    closed loop of the 23-state design while the best-margin form gave ``t* = -1.2``. The
+    best-margin form is bounded, always strictly feasible, and its optimum says how far from
+    certified a failure was.
     """
     bound = options.lyapunov_bound
     solution, best = _best_margin_at(problem, backend, bound)
@@ -267,8 +271,106 @@ def _bound_active(problem: LmiProblem, solution, bound) -> bool:
                for name in symmetric if name in solution.values)
 
 
-def _failed(condition, specification, report, message) -> Certificate:
-    return Certificate(False, condition, specification, solve=report, message=message)
+def margin_met(solution, best: float | None, margin: float) -> bool:
+    """The solver returned a point, solved, with ``t* < -margin`` (``best=None``: a
+    feasibility solve with every block ``<= -margin I``, which meets it by construction)."""
+    return solution.x is not None and solution.report.status.solved and \
+        (best is None or best < -margin)
+
+
+def best_margin_note(best: float | None, meaning: str) -> str:
+    """The message suffix that reports ``t*`` (empty when there is none)."""
+    return "" if best is None else \
+        f"; best margin reached {best:.3g} (scaled, > 0 means {meaning})"
+
+
+def lmi_certificate(condition: str, specification: Specification, solution, best, margins,
+                    conditions, lyapunov, *, margin: float, label: str,
+                    meaning: str) -> Certificate:
+    """The certificate of an analysis LMI, with the one verdict rule and message style.
+
+    Certified when :func:`margin_met` and every block checked by eigenvalues in the original
+    coordinates (``margins``, :func:`tcscframe.lmi.regions.block_margins`) is negative
+    definite. A failure is a *numerical failure* unless the solve was accurate and ``t*``
+    proves that no such Lyapunov matrix exists within the bounds (``t* >= -margin``).
+    ``label`` names the LMI, ``meaning`` what ``t* > 0`` proves.
+    """
+    report = solution.report
+    feasible = margin_met(solution, best, margin) and certified(margins)
+    if feasible:
+        message = "certified"
+    else:
+        numerical = not report.status.solved or best is None or best < -margin
+        message = ("numerical failure: " if numerical else "") + \
+            f"{label} not certified: solver {report.backend} status {report.status.value}"
+        if report.message:
+            message += f" ({report.message})"
+        if margins:
+            worst = max(margins.items(), key=lambda kv: kv[1])
+            message += f"; worst block {worst[0]} margin {worst[1]:.3g}"
+    message += best_margin_note(best, meaning)
+    return Certificate(bool(feasible), condition, specification, margins, conditions,
+                       lyapunov, report, message)
+
+
+# --------------------------------------------------------------------------------------------
+# The analysis tests
+# --------------------------------------------------------------------------------------------
+def quadratic_certificate(matrices: Mapping[str, np.ndarray], specification: Specification,
+                          backend, options: AnalysisOptions = AnalysisOptions()) -> Certificate:
+    """The quadratic D-stability test: one Lyapunov matrix ``X`` for the whole hull.
+
+    ``X > 0`` with ``Phi(M_i X) < 0`` for every vertex ``M_i`` proves that every matrix of the
+    convex hull has its eigenvalues in the region (Chilali & Gahinet 1996; the paper's eq.
+    (18) for the closed loops of a fixed controller, Kuiava, Ramos & Bretas 2007). Solved on
+    the commonly balanced, time-scaled family (:func:`tcscframe.lti.scaling.scale_state_matrices`)
+    as the best-margin problem (:func:`solve_best_margin`: ``I <= X <= bound I``, every region
+    block ``<= t I``, minimise ``t``), then unscaled (``X = T X_s T``) and checked by
+    eigenvalues on the original matrices (:func:`tcscframe.lmi.regions.region_certificate_margins`).
+
+    Parameters
+    ----------
+    matrices : mapping name -> ndarray (n, n)
+        The vertices of the hull (closed-loop state matrices, for example).
+    specification : Specification
+    backend : SolverBackend
+    options : AnalysisOptions
+        Bound, balancing and the margin rule (:func:`lmi_certificate`).
+
+    Returns
+    -------
+    Certificate
+        ``condition="quadratic-d-stability"``; ``lyapunov["X"]`` in original coordinates;
+        ``t*`` in the message (> 0: no common Lyapunov matrix within the bounds).
+
+    Raises
+    ------
+    ModelError, NumericalError
+        As :func:`check_matrices`.
+    """
+    check_matrices(matrices)
+    scaling, scaled = scale_state_matrices(matrices, options.balance)
+    n = next(iter(scaled.values())).shape[0]
+    problem = LmiProblem("verification")
+    X = problem.symmetric("X", n)
+    for name, M in scaled.items():
+        for block_name, block in region_blocks(M @ X, X, specification.min_damping_ratio,
+                                               scaling.rate(specification.min_decay_rate),
+                                               scaling.rate(specification.max_pole_magnitude),
+                                               prefix=f"{name}:").items():
+            problem.require_negative(block_name, block, options.margin)
+    problem.require_positive("X>=I", X, 1.0)
+    solution, best = solve_best_margin(problem, backend, options)
+    margins, conditions, lyapunov = {}, {}, {}
+    if solution.x is not None:
+        X_o = scaling.unscale_right(solution.values["X"])
+        margins = region_certificate_margins(matrices, X_o, specification, form="X")
+        conditions = {"X": condition_number(X_o),
+                      "X (scaled)": condition_number(solution.values["X"])}
+        lyapunov = {"X": X_o}
+    return lmi_certificate(QUADRATIC, specification, solution, best, margins, conditions,
+                           lyapunov, margin=options.margin, label="verification LMI",
+                           meaning="no common Lyapunov matrix")
 
 
 def vertex_dependent_certificate(matrices: Mapping[str, np.ndarray],
@@ -276,6 +378,8 @@ def vertex_dependent_certificate(matrices: Mapping[str, np.ndarray],
                                  options: AnalysisOptions = AnalysisOptions()) -> Certificate:
     """Certify that every matrix of the convex hull of ``matrices`` has its eigenvalues in the
     region of ``specification``, with vertex-dependent Lyapunov matrices (extended LMI).
+
+    Same scaling, best-margin solve and verdict as :func:`quadratic_certificate`.
 
     Parameters
     ----------
@@ -295,13 +399,11 @@ def vertex_dependent_certificate(matrices: Mapping[str, np.ndarray],
 
     Raises
     ------
-    ModelError
-        Empty family, non-square or mismatched matrices.
-    NumericalError
-        Non-finite entries.
+    ModelError, NumericalError
+        As :func:`check_matrices`.
     """
-    _check_inputs(matrices)
-    scaling, scaled = _scaled(matrices, options)
+    check_matrices(matrices)
+    scaling, scaled = scale_state_matrices(matrices, options.balance)
     n = next(iter(scaled.values())).shape[0]
     problem = LmiProblem("vertex-dependent analysis")
     for piece, (R11, R12) in region_characteristics(specification, scaling.frequency).items():
@@ -311,80 +413,41 @@ def vertex_dependent_certificate(matrices: Mapping[str, np.ndarray],
         for name, M in scaled.items():
             P = problem.symmetric(f"P[{piece}][{name}]", n)
             problem.require_negative(f"{name}:{piece}",
-                                     extended_region_block(P, F, G, M, R11, R12, F1))
+                                     extended_region_block(P, F, G, M, R11, R12, F1),
+                                     options.margin)
             problem.require_positive(f"P[{piece}][{name}]>=I", P, 1.0)
-    solution, best = _solve_best_margin(problem, backend, options)
-    if solution.x is None:
-        return _failed(VERTEX_DEPENDENT, specification, solution.report,
-                       f"vertex-dependent LMI not solved: {solution.report.status.value} "
-                       f"({solution.report.message})")
-    values = solution.values
+    solution, best = solve_best_margin(problem, backend, options)
+    margins, lyapunov, conditions = {}, {}, {}
+    if solution.x is not None:
+        margins, lyapunov, conditions = _vertex_dependent_check(
+            matrices, specification, scaling, solution.values)
+    return lmi_certificate(VERTEX_DEPENDENT, specification, solution, best, margins,
+                           conditions, lyapunov, margin=options.margin,
+                           label="vertex-dependent LMI",
+                           meaning="no vertex-dependent Lyapunov matrices")
+
+
+def _vertex_dependent_check(matrices, specification, scaling: PolytopeScaling, values):
+    """``(margins, lyapunov, conditions)`` of the extended blocks rebuilt in the original
+    coordinates: ``P, F`` unscale at power 1, ``G`` at power 2, so that the original block
+    is congruent (by ``diag(I (x) T, w I (x) T)``) to the scaled one."""
     negative, positive, lyapunov, conditions = {}, {}, {}, {}
     for piece, (R11, R12) in region_characteristics(specification).items():
-        F_o = _unscale(scaling, values[f"F[{piece}]"], 1)
-        G_o = _unscale(scaling, values[f"G[{piece}]"], 2)
-        F1_o = _unscale(scaling, values[f"F1[{piece}]"], 1) if f"F1[{piece}]" in values \
+        F_o = scaling.unscale_left(values[f"F[{piece}]"], 1)
+        G_o = scaling.unscale_left(values[f"G[{piece}]"], 2)
+        F1_o = scaling.unscale_left(values[f"F1[{piece}]"], 1) if f"F1[{piece}]" in values \
             else None
         if piece == "sector":
             lyapunov.update({"F": F_o, "G": G_o, "F1": F1_o})  # the sector has d = 2
         for name, M in matrices.items():
-            P_o = _unscale(scaling, values[f"P[{piece}][{name}]"], 1)
+            P_o = scaling.unscale_left(values[f"P[{piece}][{name}]"], 1)
             negative[f"{name}:{piece}"] = extended_region_block(
                 P_o, F_o, G_o, np.asarray(M, float), R11, R12, F1_o)
             positive[f"{name}:P[{piece}]>0"] = P_o
             if piece == "sector":
                 lyapunov[f"P[{name}]"] = P_o
                 conditions[f"P[{name}]"] = condition_number(P_o)
-    margins = block_margins(negative, positive)
-    ok = solution.report.status.solved and certified(margins)
-    message = f"certified with vertex-dependent Lyapunov matrices (best margin {best:.3g}, " \
-        "scaled)" if ok else (
-        f"not certified: solver status {solution.report.status.value}; worst block "
-        f"{max(margins, key=margins.get)} has relative margin {max(margins.values()):.3g}; "
-        f"best margin {best:.3g} (scaled, > 0 means infeasible)")
-    return Certificate(ok, VERTEX_DEPENDENT, specification, margins, conditions, lyapunov,
-                       solution.report, message)
-
-
-def quadratic_certificate(matrices: Mapping[str, np.ndarray], specification: Specification,
-                          backend, options: AnalysisOptions = AnalysisOptions()) -> Certificate:
-    """The quadratic D-stability test (one Lyapunov matrix ``P`` for the whole hull, the
-    paper's eq. (18)) on the same scaled family, for comparison with
-    :func:`vertex_dependent_certificate`. Region blocks of ``N = P M`` from
-    :func:`tcscframe.lmi.regions.region_blocks`; ``condition="quadratic-d-stability"``."""
-    _check_inputs(matrices)
-    scaling, scaled = _scaled(matrices, options)
-    n = next(iter(scaled.values())).shape[0]
-    zeta = specification.min_damping_ratio
-    alpha, radius = scaling.rate(specification.min_decay_rate), \
-        scaling.rate(specification.max_pole_magnitude)
-    problem = LmiProblem("quadratic analysis")
-    P = problem.symmetric("P", n)
-    for name, M in scaled.items():
-        for block_name, block in region_blocks(P @ M, P, zeta, alpha, radius,
-                                               prefix=f"{name}:").items():
-            problem.require_negative(block_name, block)
-    problem.require_positive("P>=I", P, 1.0)
-    solution, best = _solve_best_margin(problem, backend, options)
-    if solution.x is None:
-        return _failed(QUADRATIC, specification, solution.report,
-                       f"quadratic LMI not solved: {solution.report.status.value} "
-                       f"({solution.report.message})")
-    P_o = _unscale(scaling, solution.values["P"], 1)
-    negative = {}
-    for name, M in matrices.items():
-        negative.update(region_blocks(P_o @ np.asarray(M, float), P_o, zeta,
-                                      specification.min_decay_rate,
-                                      specification.max_pole_magnitude, prefix=f"{name}:"))
-    margins = block_margins(negative, {"P>0": P_o})
-    ok = solution.report.status.solved and certified(margins)
-    message = f"certified with one common Lyapunov matrix (best margin {best:.3g}, scaled)" \
-        if ok else (
-        f"not certified: solver status {solution.report.status.value}; worst block "
-        f"{max(margins, key=margins.get)} has relative margin {max(margins.values()):.3g}; "
-        f"best margin {best:.3g} (scaled, > 0 means infeasible)")
-    return Certificate(ok, QUADRATIC, specification, margins, {"P": condition_number(P_o)},
-                       {"P": P_o}, solution.report, message)
+    return block_margins(negative, positive), lyapunov, conditions
 
 
 CONDITIONS: dict[str, Callable] = {VERTEX_DEPENDENT: vertex_dependent_certificate,
@@ -523,7 +586,7 @@ def certified_damping(matrices: Mapping[str, np.ndarray], backend,
     if condition not in CONDITIONS:
         raise ConfigurationError([("verification", None, "", f"unknown condition "
                                    f"{condition!r}; known: {sorted(CONDITIONS)}")])
-    _check_inputs(matrices)
+    check_matrices(matrices)
     certify = CONDITIONS[condition]
     vertex_zeta = min(float(np.min(damping_ratio(np.linalg.eigvals(A))))
                       for A in matrices.values())
@@ -536,8 +599,9 @@ def certified_damping(matrices: Mapping[str, np.ndarray], backend,
 
 __all__ = [
     "AnalysisOptions", "Bisection", "CONDITIONS", "QUADRATIC", "VERTEX_DEPENDENT",
-    "bisect_damping", "certified_damping", "closed_loop_matrices", "extended_region_block",
-    "max_certified_damping", "quadratic_certificate", "region_characteristics",
-    "scale_matrices", "verify_less_conservative", "verify_quadratic", "verify_vertex_dependent",
-    "vertex_dependent_certificate",
+    "best_margin_note", "bisect_damping", "certified_damping", "check_matrices",
+    "closed_loop_matrices", "extended_region_block", "lmi_certificate", "margin_met",
+    "max_certified_damping", "named_matrices", "quadratic_certificate",
+    "region_characteristics", "solve_best_margin", "verify_less_conservative",
+    "verify_quadratic", "verify_vertex_dependent", "vertex_dependent_certificate",
 ]

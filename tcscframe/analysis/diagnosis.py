@@ -236,11 +236,8 @@ def diagnose(models: Sequence[LinearModel], specification: Specification, *,
     zeta0 = specification.min_damping_ratio
     default = min(zeta0 + boost, 0.99)
     target = default if stage1_damping_ratio is None else stage1_damping_ratio
-    if balance:
-        scaling, matrices = scale_models(models)
-        frequency = scaling.frequency
-    else:
-        matrices, frequency = [(m.A, m.B, m.C) for m in models], 1.0
+    scaling, matrices = scale_models(models, balance)
+    frequency = scaling.frequency
     found: list[ModeDiagnosis] = []
     caps: list[tuple[float, ModeDiagnosis]] = []
     for model, (A, B, C) in zip(models, matrices):

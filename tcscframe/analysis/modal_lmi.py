@@ -45,9 +45,12 @@ from typing import Mapping
 import numpy as np
 import scipy.linalg as sla
 
-from ..lmi.problem import LmiProblem, bmat, solve_lmi
-from ..lmi.regions import block_margins, certified, condition_number, region_blocks
+from ..lmi.problem import LmiProblem, bmat, solve_lmi, symmetrise
+from ..lmi.regions import (block_margins, certified, condition_number, region_blocks,
+                           region_certificate_margins)
+from ..lti.scaling import time_scale
 from ..types import Certificate, Specification, damping_ratio
+from .certificates import best_margin_note, margin_met
 
 #: Names of the structures offered by :func:`modal_certificate`.
 STRUCTURES = ("blocks", "full")
@@ -142,8 +145,9 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
         the others; ``"full"``: a dense Lyapunov matrix (the generic LMI, conditioned).
     full_block : int
     margin, bound : float
-        As in :func:`tcscframe.analysis.verification.quadratic_d_stability`: certified when the best
-        margin ``t* < -margin`` with ``I <= X_m <= bound I``, and the blocks check out.
+        As in :func:`tcscframe.analysis.certificates.quadratic_certificate`: certified when the
+        best margin ``t* < -margin`` with ``I <= X_m <= bound I`` (``margin_met``; the
+        feasibility solve meets it by construction), and the blocks check out.
 
     Returns
     -------
@@ -157,10 +161,9 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
     names = list(matrices)
     mean = sum(np.asarray(matrices[k], float) for k in names) / len(names)
     basis = real_modal_basis(mean)
-    # time scale: the cone is invariant, strip and disk bounds scale with it
-    w = float(np.sqrt(np.min(np.abs(basis.eigenvalues[np.abs(basis.eigenvalues) > 0]),
-                             initial=1.0) * np.max(np.abs(basis.eigenvalues), initial=1.0)))
-    w = w if np.isfinite(w) and w > 0 else 1.0
+    # time scale (the family scaling's, tcscframe.lti.scaling): the cone is invariant, strip
+    # and disk bounds scale with it
+    w = time_scale(basis.eigenvalues)
     n = mean.shape[0]
     if structure == "full" or full_block >= n:
         order, critical = list(range(n)), [tuple(range(n))]
@@ -207,10 +210,8 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
     conditions["T"] = basis.condition
     if solution.x is not None:
         X_m = X.value(solution.x) if hasattr(X, "value") else solution.values["X0"]
-        X_m = 0.5 * (X_m + X_m.T)
+        X_m = symmetrise(X_m)
         X_o = T @ X_m @ T.T
-        from ..lmi.regions import region_certificate_margins
-
         margins = region_certificate_margins(matrices, X_o, specification, form="X")
         negative = {}
         for name, M_m in modal.items():
@@ -222,7 +223,7 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
         conditions.update({"X": condition_number(X_o), "X (modal)": condition_number(X_m)})
         lyapunov = {"X": X_o, "X (modal)": X_m, "T": T}
     solved = solution.x is not None and solution.report.status.solved
-    met = solved and (best is None or best < -margin)
+    met = margin_met(solution, best, margin)
     in_original = met and certified(margins)
     # rounding in T^-1 M T is about eps cond(T) |M|: a modal margin well beyond it is a proof
     modal_tolerance = -max(1e-9, 1e3 * np.finfo(float).eps * basis.condition)
@@ -247,8 +248,8 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
         message = ("not certified: no Lyapunov matrix of this structure"
                    + (" (a sufficient test: the dense one may still succeed)"
                       if label != "dense" else "") + " within the bounds")
-    if best is not None and not feasible:
-        message += f"; best margin reached {best:.3g} (scaled, > 0 means no such matrix)"
+    if not feasible:
+        message += best_margin_note(best, "no such matrix")
     message += (f"; {problem.n_unknowns} unknowns, {time.perf_counter() - start:.2f} s "
                 f"({built:.2f} s construction)")
     return Certificate(feasible, condition, specification, margins or modal_margins,

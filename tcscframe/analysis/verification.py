@@ -19,12 +19,11 @@ from typing import Sequence
 
 import numpy as np
 
-from ..lmi.problem import LmiProblem, solve_lmi
-from ..lmi.regions import certified, condition_number, region_blocks, region_certificate_margins
-from ..lti.scaling import balance_polytope
+from ..lmi.regions import certified, region_certificate_margins
 from ..lti.loops import closed_loop
-from ..types import (Certificate, LinearModel, PointCheck, SolveReport, Specification,
-                     VerificationResult, damping_ratio)
+from ..types import (Certificate, LinearModel, PointCheck, Specification, VerificationResult,
+                     damping_ratio)
+from .certificates import AnalysisOptions, named_matrices, quadratic_certificate
 
 
 def _point(model: LinearModel, kind: str, specification: Specification) -> PointCheck:
@@ -90,11 +89,12 @@ def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Sp
     """The certificate of a fixed controller: the exact test or the LMI, as ``method`` says.
 
     ``"auto"``: one model -> :func:`exact_single_model`; a closed loop of at most
-    :data:`DENSE_FIRST_ORDER` states -> the dense LMI in balanced coordinates
-    (``"balanced"``, below), then, if that is not certified, the dense LMI in closed-loop modal
-    coordinates (better conditioned); larger -> the modal LMI with a structured Lyapunov
-    matrix (``"modal-blocks"``, :func:`tcscframe.analysis.modal_lmi.modal_certificate`, full block on
-    ``full_block`` critical coordinates), then the dense modal one up to
+    :data:`DENSE_FIRST_ORDER` states -> the dense LMI in balanced coordinates (``"balanced"``:
+    :func:`tcscframe.analysis.certificates.quadratic_certificate`, the one quadratic test, with
+    ``margin`` and ``balance``), then, if that is not certified, the dense LMI in closed-loop
+    modal coordinates (better conditioned); larger -> the modal LMI with a structured Lyapunov
+    matrix (``"modal-blocks"``, :func:`tcscframe.analysis.modal_lmi.modal_certificate`, full
+    block on ``full_block`` critical coordinates), then the dense modal one up to
     :data:`DENSE_FALLBACK_ORDER` states. A failure's message says whether it is numerical
     (solver status, eigenvalue check) or a proof that no such Lyapunov matrix exists.
     """
@@ -107,8 +107,7 @@ def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Sp
             raise ValueError("the eigenvalue test is exact for one model only")
         return exact_single_model(closed_loops[0], specification)
     backend = _backend(backend)
-    matrices = {m.name or f"vertex-{k + 1}": np.asarray(m.A, float)
-                for k, m in enumerate(closed_loops)}
+    matrices = named_matrices(closed_loops)
     if method in ("modal-blocks", "modal-dense"):
         from .modal_lmi import modal_certificate
 
@@ -116,8 +115,8 @@ def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Sp
                                  structure="blocks" if method == "modal-blocks" else "full",
                                  full_block=full_block)
     if method == "balanced" or order <= DENSE_FIRST_ORDER:
-        first = balanced_d_stability(closed_loops, specification, backend, margin=margin,
-                                     balance=balance)
+        first = quadratic_certificate(matrices, specification, backend,
+                                      AnalysisOptions(balance=balance, margin=margin))
         if first.feasible or method == "balanced":
             return first
         from .modal_lmi import modal_certificate
@@ -142,92 +141,6 @@ def _both(first: Certificate, second: Certificate) -> Certificate:
 
     return replace(first, message=f"{first.message}; then {second.condition}: "
                                   f"{second.message}")
-
-
-def balanced_d_stability(closed_loops: Sequence[LinearModel], specification: Specification,
-                         backend=None, *, margin: float = 1e-6, balance: bool = True,
-                         ) -> Certificate:
-    """One Lyapunov matrix ``X`` placing every closed loop's poles in the region.
-
-    Solved in balanced, time-scaled coordinates (common diagonal balancing of the mean
-    ``|A_cl,i|``) with ``I <= X <= 1e4 I`` and every region block ``<= t I``, minimising
-    ``t`` (the best margin; see the comment in the code); checked by eigenvalues after
-    unscaling (:func:`tcscframe.lmi.regions.block_margins`).
-
-    Parameters
-    ----------
-    closed_loops : sequence of LinearModel
-        The vertex closed loops (only ``A`` is used).
-    specification : Specification
-    backend : SolverBackend, str or None
-        ``None`` or ``"auto"``: the preferred installed backend.
-    margin : float
-        Certified only when the best margin ``t* < -margin`` (scaled coordinates) and the
-        eigenvalue check after unscaling passes. ``t*`` is in the message (> 0: no common
-        Lyapunov matrix exists within the bounds).
-
-    Returns
-    -------
-    Certificate
-        ``condition="quadratic-d-stability"``; ``lyapunov["X"]`` in original coordinates.
-    """
-    backend = _backend(backend)
-    A_list = [np.asarray(m.A, float) for m in closed_loops]
-    n = A_list[0].shape[0]
-    if balance:
-        zeros_b, zeros_c = np.zeros((n, 1)), np.zeros((1, n))
-        scaling = balance_polytope(A_list, [zeros_b] * len(A_list), [zeros_c] * len(A_list))
-        T, w = scaling.state, scaling.frequency
-    else:
-        T, w = np.ones(n), 1.0
-    rate = lambda v: None if v is None else v / w  # noqa: E731
-    problem = LmiProblem("verification")
-    X = problem.symmetric("X", n)
-    for model, A in zip(closed_loops, A_list):
-        A_s = (A / T[:, None]) * T[None, :] / w
-        for name, block in region_blocks(A_s @ X, X, specification.min_damping_ratio,
-                                         rate(specification.min_decay_rate),
-                                         rate(specification.max_pole_magnitude),
-                                         prefix=f"{model.name}:").items():
-            problem.require_negative(name, block, margin)
-    problem.require_positive("X>=I", X, 1.0)
-    # Solved as the best-margin problem (minimise t with every region block <= t I and
-    # I <= X <= 1e4 I): compact, so interior-point solvers converge, and t* is the margin to
-    # report either way. With "minimise trace(X)" instead, CVXOPT diverged on the 46-state
-    # closed loop of the 23-state design while this form gave t* = -1.2.
-    relaxed, slack = problem.with_slack(bound=1e4)
-    solution = solve_lmi(relaxed, backend)
-    margins, conditions, lyapunov = {}, {}, {}
-    best = None
-    if solution.x is not None:
-        best = float(slack.value(solution.x)[0, 0])
-        X_o = solution.values["X"] * T[:, None] * T[None, :]
-        margins = region_certificate_margins(
-            {m.name: A for m, A in zip(closed_loops, A_list)}, X_o, specification, form="X")
-        conditions = {"X": condition_number(X_o),
-                      "X (scaled)": condition_number(solution.values["X"])}
-        lyapunov = {"X": X_o}
-    feasible = solution.x is not None and solution.report.status.solved and \
-        best is not None and best < -margin and certified(margins)
-    message = "certified" if feasible else _failure(solution.report, margins, best, margin)
-    if best is not None:
-        message += (f"; best margin reached {best:.3g} (scaled, > 0 means no common Lyapunov "
-                    "matrix)")
-    return Certificate(feasible, "quadratic-d-stability", specification, margins, conditions,
-                       lyapunov, solution.report, message)
-
-
-def _failure(report: SolveReport, margins, best=None, margin=0.0) -> str:
-    # a proof of infeasibility (t* >= -margin with an optimal solve) is not a numerical failure
-    numerical = not report.status.solved or best is None or best < -margin
-    text = ("numerical failure: " if numerical else "") + \
-        f"verification LMI not certified: solver {report.backend} status {report.status.value}"
-    if report.message:
-        text += f" ({report.message})"
-    if margins:
-        worst = max(margins.items(), key=lambda kv: kv[1])
-        text += f"; worst block {worst[0]} margin {worst[1]:.3g}"
-    return text
 
 
 def verify(controller: LinearModel, uncertainty, specification: Specification, backend=None, *,
@@ -290,5 +203,5 @@ def _varies(models, attribute) -> bool:
     return any(not np.array_equal(getattr(m, attribute), first) for m in models[1:])
 
 
-__all__ = ["DENSE_FALLBACK_ORDER", "DENSE_FIRST_ORDER", "balanced_d_stability",
-           "exact_single_model", "quadratic_d_stability", "verify"]
+__all__ = ["DENSE_FALLBACK_ORDER", "DENSE_FIRST_ORDER", "exact_single_model",
+           "quadratic_d_stability", "verify"]

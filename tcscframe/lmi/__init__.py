@@ -7,14 +7,15 @@
 """
 
 from .problem import (Affine, is_affine, bmat, LmiBlock, LmiProblem, scalar_times, LmiSolution,
-                      solve_lmi_via_cvxpy, solve_lmi)
+                      solve_lmi_via_cvxpy, solve_lmi, max_eigenvalue, symmetrise)
 from .regions import (sector_block, strip_block, disk_block, region_blocks, block_margins,
                       CERTIFICATE_TOLERANCE, certified, region_certificate_margins,
                       condition_number)
 
 __all__ = [
     "Affine", "is_affine", "bmat", "LmiBlock", "LmiProblem", "scalar_times", "LmiSolution",
-    "solve_lmi_via_cvxpy", "solve_lmi", "sector_block", "strip_block", "disk_block",
+    "solve_lmi_via_cvxpy", "solve_lmi", "max_eigenvalue", "symmetrise", "sector_block",
+    "strip_block", "disk_block",
     "region_blocks", "block_margins", "CERTIFICATE_TOLERANCE", "certified",
     "region_certificate_margins", "condition_number",
 ]

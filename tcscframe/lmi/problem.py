@@ -397,11 +397,13 @@ class LmiProblem:
                 out[u.name] = piece.reshape(u.shape, order="F")
         return out
 
-    def block_margins(self, x) -> dict[str, float]:
+    def max_eigenvalues(self, x) -> dict[str, float]:
         """Largest eigenvalue of each block (without its margin) at ``x``: the solver's own
-        point checked in the coordinates it was solved in."""
-        return {b.name: float(np.linalg.eigvalsh(_symmetrise(b.expression.value(x)))[-1])
-                for b in self.blocks}
+        point checked in the coordinates it was solved in, unscaled. (The scale-free margins
+        of a certificate in the original coordinates are
+        :func:`tcscframe.lmi.regions.block_margins`, which applies the same
+        :func:`max_eigenvalue` to the Jacobi-scaled blocks.)"""
+        return {b.name: max_eigenvalue(b.expression.value(x)) for b in self.blocks}
 
 
 def scalar_times(scalar: Affine, matrix) -> Affine:
@@ -435,19 +437,28 @@ def _unknown_expression(unknown: _Unknown, width: int, index: int) -> Affine:
                   [(L, index, R, t) for L, _u, R, t in piece.terms])
 
 
-def _symmetrise(matrix):
+def symmetrise(matrix):
+    """The symmetric part ``(M + M^T) / 2`` (removes the round-off asymmetry of a block that
+    is symmetric by construction)."""
     return 0.5 * (matrix + matrix.T)
+
+
+def max_eigenvalue(block) -> float:
+    """The largest eigenvalue of the symmetric part of a numeric block: ``< 0`` means
+    negative definite."""
+    return float(np.linalg.eigvalsh(symmetrise(np.asarray(block, float)))[-1])
 
 
 @dataclass(frozen=True)
 class LmiSolution:
     """What :func:`solve_lmi` returns: the point (``None`` when the solver gave none), the
-    unknowns by name and the backend's report."""
+    unknowns by name, the backend's report and the largest eigenvalue of every block at the
+    point (:meth:`LmiProblem.max_eigenvalues`)."""
 
     x: np.ndarray | None
     values: Mapping[str, np.ndarray]
     report: SolveReport
-    solver_margins: Mapping[str, float] = field(default_factory=dict)
+    max_eigenvalues: Mapping[str, float] = field(default_factory=dict)
 
 
 def solve_lmi_via_cvxpy(problem: LmiProblem, backend, *, verbose: bool = False):
@@ -471,8 +482,9 @@ def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolu
     x, report = backend.solve_lmi(problem, verbose=verbose)
     if x is None or not np.all(np.isfinite(x)):
         return LmiSolution(None, {}, report)
-    return LmiSolution(np.asarray(x, float), problem.values(x), report, problem.block_margins(x))
+    return LmiSolution(np.asarray(x, float), problem.values(x), report,
+                       problem.max_eigenvalues(x))
 
 
 __all__ = ["Affine", "LmiBlock", "LmiProblem", "LmiSolution", "bmat", "is_affine",
-           "scalar_times", "solve_lmi", "solve_lmi_via_cvxpy"]
+           "max_eigenvalue", "scalar_times", "solve_lmi", "solve_lmi_via_cvxpy", "symmetrise"]

@@ -17,7 +17,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .problem import _symmetrise, bmat
+from .problem import bmat, max_eigenvalue, symmetrise
 
 
 def sector_block(N, min_damping_ratio: float):
@@ -64,9 +64,11 @@ def region_blocks(N, lyapunov, min_damping_ratio: float, min_decay_rate: float |
 # --------------------------------------------------------------------------------------------
 def block_margins(negative: Mapping[str, np.ndarray],
                   positive: Mapping[str, np.ndarray] = {}) -> dict[str, float]:
-    """Scale-free margins of numeric blocks: the largest eigenvalue of ``S N S`` for blocks
-    ``N`` that must be negative definite and minus the smallest of ``S P S`` for those that
-    must be positive definite, with ``S = diag(|diag|)^-1/2`` (Jacobi scaling).
+    """Scale-free margins of the numeric blocks of a certificate: the largest eigenvalue of
+    ``S N S`` for blocks ``N`` that must be negative definite and minus the smallest of
+    ``S P S`` for those that must be positive definite, with ``S = diag(|diag|)^-1/2``
+    (Jacobi scaling). The solver's own point, unscaled and in its coordinates, is checked by
+    :meth:`tcscframe.lmi.problem.LmiProblem.max_eigenvalues` instead.
 
     All negative means the certificate holds. The diagonal congruence changes no inertia
     (Sylvester), so the sign is exactly that of the block's own extreme eigenvalue, but it makes
@@ -74,16 +76,14 @@ def block_margins(negative: Mapping[str, np.ndarray],
     original-coordinate unscaling the raw blocks span many decades (condition numbers of 1e6 and
     more on the power-system models), where ``lambda_max/||N||`` sinks below round-off.
     """
-    margins = {}
-    for name, block in negative.items():
-        margins[name] = float(np.linalg.eigvalsh(_jacobi(block))[-1])
-    for name, block in positive.items():
-        margins[name] = float(-np.linalg.eigvalsh(_jacobi(block))[0])
+    margins = {name: max_eigenvalue(_jacobi(block)) for name, block in negative.items()}
+    margins.update({name: float(-np.linalg.eigvalsh(_jacobi(block))[0])
+                    for name, block in positive.items()})
     return margins
 
 
 def _jacobi(block):
-    block = _symmetrise(np.asarray(block, float))
+    block = symmetrise(np.asarray(block, float))
     diagonal = np.abs(np.diag(block))
     floor = np.finfo(float).tiny + 1e-300 * np.max(diagonal, initial=0.0)
     scale = 1.0 / np.sqrt(np.maximum(diagonal, floor))
@@ -109,7 +109,7 @@ def region_certificate_margins(matrices: Mapping[str, np.ndarray], lyapunov: np.
     """
     if form not in ("X", "P"):
         raise ValueError("form must be 'X' or 'P'")
-    lyapunov = _symmetrise(np.asarray(lyapunov, float))
+    lyapunov = symmetrise(np.asarray(lyapunov, float))
     negative = {}
     for name, M in matrices.items():
         N = M @ lyapunov if form == "X" else lyapunov @ M
@@ -120,7 +120,7 @@ def region_certificate_margins(matrices: Mapping[str, np.ndarray], lyapunov: np.
 
 
 def condition_number(matrix) -> float:
-    eig = np.abs(np.linalg.eigvalsh(_symmetrise(np.asarray(matrix, float))))
+    eig = np.abs(np.linalg.eigvalsh(symmetrise(np.asarray(matrix, float))))
     return float(eig[-1] / eig[0]) if eig[0] > 0 else np.inf
 
 

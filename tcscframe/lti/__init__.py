@@ -4,17 +4,20 @@
   ``u = K y``, signals matched by name);
 - :mod:`~tcscframe.lti.polytope`: convex combinations and the vertex polytope uncertainty set;
 - :mod:`~tcscframe.lti.norms`: frequency responses and H-infinity norms;
-- :mod:`~tcscframe.lti.scaling`: one common state balancing of a family of models.
+- :mod:`~tcscframe.lti.scaling`: one common state balancing of a family of models (or of
+  state matrices), used by every LMI design and analysis.
 """
 
 from .loops import closed_loop
 from .norms import frequency_response, transfer_function_at, hinf_norm, difference_norm
 from .polytope import (check_common_signals, check_design_models, convex_combination,
                        VertexPolytope)
-from .scaling import PolytopeScaling, balance_polytope, scale_models
+from .scaling import (PolytopeScaling, balance_polytope, scale_models, scale_state_matrices,
+                      time_scale)
 
 __all__ = [
     "closed_loop", "frequency_response", "transfer_function_at", "hinf_norm",
-    "difference_norm", "check_common_signals", "check_design_models", "convex_combination", "VertexPolytope",
-    "PolytopeScaling", "balance_polytope", "scale_models",
+    "difference_norm", "check_common_signals", "check_design_models", "convex_combination",
+    "VertexPolytope",
+    "PolytopeScaling", "balance_polytope", "scale_models", "scale_state_matrices", "time_scale",
 ]

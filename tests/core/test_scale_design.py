@@ -18,7 +18,8 @@ from tcscframe.reduction.reduced_design import reduce_polytope, reduced_vertices
 from tcscframe.lmi.regions import sector_block
 from tcscframe.testing.synthetic import lqg_controller, synthetic_polytope
 from tcscframe.types import LinearModel, Specification, damping_ratio
-from tcscframe.analysis.verification import balanced_d_stability, quadratic_d_stability, verify
+from tcscframe.analysis.certificates import quadratic_certificate
+from tcscframe.analysis.verification import quadratic_d_stability, verify
 
 
 class Hull(VertexPolytope):
@@ -227,14 +228,14 @@ def test_structured_verification_agrees_with_the_generic_cvxpy_formulation(regis
     generic = registry.create_backend("cvxopt", {"structured": False})  # through cvxpy
     below, above = Specification(0.8 * zeta), Specification(min(1.05 * zeta, 0.99))
     # the best-margin optimum t* is unique: both formulations must find the same value
-    a = balanced_d_stability(loops, below, structured)
-    b = balanced_d_stability(loops, below, generic)
+    matrices = {m.name: m.A for m in loops}
+    a = quadratic_certificate(matrices, below, structured)
+    b = quadratic_certificate(matrices, below, generic)
     best = [float(c.message.split("best margin reached ")[1].split()[0]) for c in (a, b)]
     assert a.feasible and b.feasible
     assert best[0] == pytest.approx(best[1], rel=1e-3, abs=1e-4)
-    assert not balanced_d_stability(loops, above, structured).feasible
-    assert not balanced_d_stability(loops, above, generic).feasible
-    matrices = {m.name: m.A for m in loops}
+    assert not quadratic_certificate(matrices, above, structured).feasible
+    assert not quadratic_certificate(matrices, above, generic).feasible
     for structure in ("blocks", "full"):
         for backend in (structured, generic):
             assert modal_certificate(matrices, below, backend, structure=structure,
