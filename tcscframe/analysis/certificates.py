@@ -38,7 +38,10 @@ Three facts make it the right test, each checked in the tests:
    ``F1 = 0, F = -mu M^T / 2, G = mu I / 2``.
 3. *Never more conservative than the quadratic test.* A common ``P`` for the whole family
    gives ``F1 = P, F = 0, G = eps P``: the block becomes ``[[Q, eps I (x) M^T P], [., -2 eps
-   I (x) P]]``, negative for ``eps`` small enough.
+   I (x) P]]``, negative for ``eps`` small enough. (:func:`quadratic_certificate` puts its
+   Lyapunov matrix on the right, ``N = M X``; with ``P = X^-1`` its blocks are congruent, by
+   ``I (x) P``, to those of ``N = P M``, so it certifies exactly the families with a common
+   ``P`` here.)
 
 The point is the polytope: the block is affine in ``(P, M)`` for fixed slacks, so if every
 vertex ``M_i`` satisfies it with its own ``P_i`` and *common* ``F1, F, G``, every convex
@@ -236,7 +239,9 @@ def solve_best_margin(problem: LmiProblem, backend, options: AnalysisOptions = A
     """``(solution, t*)``: the best-margin form of ``problem`` (:meth:`LmiProblem.with_slack`:
     minimise ``t`` with every region block ``<= t I``, every unknown bounded by
     ``options.lyapunov_bound``, the normalisations ``>= I`` kept); ``t*`` is ``None`` when the
-    solver returned no point.
+    solver returned no point. When ``t*`` misses the margin with a Lyapunov matrix at its
+    bound, the problem is solved once more with a bound 100 times larger, and that solution
+    is returned only if it meets the margin.
 
     Why not a feasibility problem with a trace objective: in the extended LMI the slacks are
     free and the trace of ``P`` alone does not keep them bounded, so interior-point solvers
@@ -250,10 +255,11 @@ def solve_best_margin(problem: LmiProblem, backend, options: AnalysisOptions = A
     # A certificate may need a more ill-conditioned Lyapunov matrix than the bound allows
     # (condition numbers near 1e4 were seen on stage-2 designs). When the bound is active at
     # a failure, retry once with a larger one; the default stays moderate because SDPA failed
-    # outright on these problems with a bound of 1e6.
-    if best is not None and best >= 0 and _bound_active(problem, solution, bound):
+    # outright on these problems with a bound of 1e6. The retry is kept only when it meets
+    # the margin: a failure is reported as solved within the stated bound.
+    if best is not None and best >= -options.margin and _bound_active(problem, solution, bound):
         retry, retry_best = _best_margin_at(problem, backend, 100.0 * bound)
-        if retry_best is not None and retry_best < best:
+        if retry_best is not None and retry_best < -options.margin:
             solution, best = retry, retry_best
     return solution, best
 

@@ -47,6 +47,7 @@ import scipy.linalg as sla
 
 from ..errors import ModelError
 from ..analysis.modal_lmi import real_modal_basis
+from ..lti.scaling import balance_polytope
 from ..types import DesignResult, LinearModel, Specification, damping_ratio
 
 METHODS = ("modal", "balanced")
@@ -129,9 +130,9 @@ def _factor(gramian):
 
 
 def _balanced(models, order):
-    # common diagonal balancing for numerics (exact similarity: Gramians transform with it)
-    mean_abs = sum(np.abs(m.A) for m in models) / len(models)
-    _, (scale, _perm) = sla.matrix_balance(mean_abs, permute=False, separate=True)
+    # the family's common diagonal balancing (tcscframe.lti.scaling), for numerics: an exact
+    # similarity, the Gramians transform with it; no time scaling here
+    scale = balance_polytope([m.A for m in models]).state
     shift = max(max(float(np.max(np.linalg.eigvals(m.A).real)) for m in models), 0.0)
     shift = 1.01 * shift + (1e-6 if shift > 0 else 0.0)
     P = Q = 0.0
