@@ -322,6 +322,13 @@ def lmi_certificate(condition: str, specification: Specification, solution, best
 # --------------------------------------------------------------------------------------------
 # The analysis tests
 # --------------------------------------------------------------------------------------------
+def _checked_and_scaled(matrices, options: AnalysisOptions):
+    """``(scaling, {name: A_s}, n)`` after :func:`check_matrices`."""
+    check_matrices(matrices)
+    scaling, scaled = scale_state_matrices(matrices, options.balance)
+    return scaling, scaled, next(iter(scaled.values())).shape[0]
+
+
 def quadratic_certificate(matrices: Mapping[str, np.ndarray], specification: Specification,
                           backend, options: AnalysisOptions = AnalysisOptions()) -> Certificate:
     """The quadratic D-stability test: one Lyapunov matrix ``X`` for the whole hull.
@@ -354,9 +361,7 @@ def quadratic_certificate(matrices: Mapping[str, np.ndarray], specification: Spe
     ModelError, NumericalError
         As :func:`check_matrices`.
     """
-    check_matrices(matrices)
-    scaling, scaled = scale_state_matrices(matrices, options.balance)
-    n = next(iter(scaled.values())).shape[0]
+    scaling, scaled, n = _checked_and_scaled(matrices, options)
     problem = LmiProblem("verification")
     X = problem.symmetric("X", n)
     for name, M in scaled.items():
@@ -408,9 +413,7 @@ def vertex_dependent_certificate(matrices: Mapping[str, np.ndarray],
     ModelError, NumericalError
         As :func:`check_matrices`.
     """
-    check_matrices(matrices)
-    scaling, scaled = scale_state_matrices(matrices, options.balance)
-    n = next(iter(scaled.values())).shape[0]
+    scaling, scaled, n = _checked_and_scaled(matrices, options)
     problem = LmiProblem("vertex-dependent analysis")
     for piece, (R11, R12) in region_characteristics(specification, scaling.frequency).items():
         F = problem.matrix(f"F[{piece}]", n, n)
