@@ -152,3 +152,12 @@ def test_solver_point_and_certificate_margins_agree_in_sign():
         scaled = block_margins({"lyapunov": value})["lyapunov"]
         assert raw == pytest.approx(np.linalg.eigvalsh(value)[-1])
         assert np.sign(raw) == np.sign(scaled)
+
+
+def test_an_empty_family_is_a_model_error(backend):
+    """No vertices is a problem of the models (ModelError), not of the configuration."""
+    for verify in (verify_quadratic, verify_less_conservative):
+        with pytest.raises(ModelError, match="no models"):
+            verify(None, [], Specification(0.1), backend)
+    with pytest.raises(ModelError, match="no closed-loop models"):
+        quadratic_certificate({}, Specification(0.1), backend)
