@@ -269,7 +269,13 @@ class IpmParameters(StrictParameters):
                                         "the solve as at its iteration limit after that")
     # 2 as on the cvxopt direct path: with 1 the verification LMIs of the paper case stalled
     # one digit short of the gap tolerance (the dual residual lost to the normal equations)
-    refinement: int = Field(2, ge=0, description="iterative refinement steps per KKT solve")
+    refinement: int = Field(2, ge=0, description="iterative refinement steps per KKT solve "
+                            "(at most)")
+    # a pass is skipped once the KKT residual is this small relative to the right-hand side:
+    # in the first half of a solve the first solve is already at 1e-14..1e-11 (verification
+    # LMIs of the paper case), near the optimum at 1e-6..1e-4 where both passes still run
+    refinement_tolerance: float = Field(1e-9, ge=0, description="relative KKT residual "
+                                        "below which refinement stops (0: always refine)")
     progress_interval: float | None = Field(10.0, gt=0, description="seconds between "
                                             "progress lines on stderr (None: never)")
     blas_threads: int | None = Field(1, gt=0, description="OpenBLAS threads while solving "
@@ -292,7 +298,8 @@ class IpmBackend(SolverBackend):
         p = self.parameters
         return IpmOptions(abstol=p.abstol, reltol=p.reltol, feastol=p.feastol,
                           max_iterations=p.max_iterations, max_wall_time=p.max_wall_time,
-                          refinement=p.refinement, verbose=verbose,
+                          refinement=p.refinement,
+                          refinement_tolerance=p.refinement_tolerance, verbose=verbose,
                           progress_interval=p.progress_interval)
 
     def solve_lmi(self, lmi_problem, *, verbose: bool = False):

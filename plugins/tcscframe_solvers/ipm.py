@@ -58,6 +58,8 @@ STALL_STEP = 0.2
 RESCUE_RESIDUAL = 1e-3
 
 
+
+
 @dataclass(frozen=True)
 class IpmOptions:
     """Tolerances and limits (the stopping rules of CVXOPT's ``conelp``).
@@ -66,7 +68,9 @@ class IpmOptions:
     and ``||G^T z + c|| / max(1, ||c||)``; optimal also needs the gap ``s^T z <= abstol`` or
     its ratio to the objective ``<= reltol``. ``max_wall_time`` in seconds (``None``: none).
     Progress goes to stderr every iteration with ``verbose``, else every ``progress_interval``
-    seconds once a solve has run that long (``None``: never).
+    seconds once a solve has run that long (``None``: never). Each KKT solve is refined at
+    most ``refinement`` times, and only while its residual exceeds ``refinement_tolerance``
+    relative to the right-hand side (0: always).
     """
 
     abstol: float = 1e-5
@@ -75,6 +79,7 @@ class IpmOptions:
     max_iterations: int = 100
     max_wall_time: float | None = None
     refinement: int = 2
+    refinement_tolerance: float = 1e-9
     step: float = 0.99
     verbose: bool = False
     progress_interval: float | None = 10.0
@@ -126,22 +131,27 @@ class _Factor:
 
 class _Kkt:
     """Solves ``G^T uz = bx``, ``G ux - W^T W uz = bz`` by the Schur complement, with
-    iterative refinement on the full system (the normal equations square its conditioning)."""
+    iterative refinement on the full system (the normal equations square its conditioning)
+    while its residual is above ``tolerance`` relative to the right-hand side."""
 
-    def __init__(self, G, GT, scaling: NtScaling, H, refinement: int):
-        self.G, self.GT, self.scaling = G, GT, scaling
+    def __init__(self, G, scaling: NtScaling, H, refinement: int, tolerance: float):
+        self.G, self.scaling = G, scaling
         self.factor = _Factor(H)
-        self.refinement = refinement
+        self.refinement, self.tolerance = refinement, tolerance
 
     def _once(self, bx, bz):
-        ux = self.factor.solve(bx + self.GT @ self.scaling.inverse_hessian(bz))
-        return ux, self.scaling.inverse_hessian(self.G @ ux - bz)
+        ux = self.factor.solve(bx + self.G.rmatvec(self.scaling.inverse_hessian(bz)))
+        return ux, self.scaling.inverse_hessian(self.G.matvec(ux) - bz)
 
     def __call__(self, bx, bz):
         ux, uz = self._once(bx, bz)
+        size = np.sqrt(bx @ bx + bz @ bz)
         for _ in range(self.refinement):
             hessian_uz = self.scaling.apply(self.scaling.apply(uz, "W"), "WT")
-            dx, dz = self._once(bx - self.GT @ uz, bz - self.G @ ux + hessian_uz)
+            rx, rz = bx - self.G.rmatvec(uz), bz - self.G.matvec(ux) + hessian_uz
+            if np.sqrt(rx @ rx + rz @ rz) <= self.tolerance * size:
+                break
+            dx, dz = self._once(rx, rz)
             ux, uz = ux + dx, uz + dz
         return ux, uz
 
@@ -176,14 +186,35 @@ class _Progress:
               file=sys.stderr, flush=True)
 
 
+class SparseMap:
+    """``x -> G x`` and ``z -> G^T z`` of a sparse ``G`` (CSR copies of both)."""
+
+    def __init__(self, G):
+        self.G = sp.csr_matrix(G)
+        self.GT = self.G.T.tocsr()
+        self.shape = self.G.shape
+
+    def matvec(self, x):
+        return self.G @ x
+
+    def rmatvec(self, z):
+        return self.GT @ z
+
+
+def linear_map(G):
+    """``G`` itself when it has ``matvec`` and ``rmatvec``, else a :class:`SparseMap`."""
+    return G if hasattr(G, "rmatvec") and hasattr(G, "matvec") else SparseMap(G)
+
+
 def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()) -> IpmResult:
     """Solve ``min c^T x s.t. G x + s = h, s in K`` (see the module docstring).
 
     Parameters
     ----------
     c : (m,) array
-    G : sparse (dims.size, m)
-        Every PSD block's rows the ``vec`` of a symmetric matrix.
+    G : sparse (dims.size, m), or a linear map with ``matvec`` and ``rmatvec``
+        Every PSD block's rows the ``vec`` of a symmetric matrix
+        (:class:`.products.FactoredProducts` for LMI problems).
     h : (dims.size,) array
     dims : ConeDims
     schur : callable
@@ -193,15 +224,15 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
     """
     start = time.perf_counter()
     c, h = np.asarray(c, float), np.asarray(h, float)
-    G = sp.csr_matrix(G)
-    GT = G.T.tocsr()
+    G = linear_map(G)
     e = dims.identity()
     resx0, resz0 = max(1.0, np.linalg.norm(c)), max(1.0, np.linalg.norm(h))
     progress = _Progress(options, start)
 
     unit = NtScaling(dims, e, e)
     try:
-        kkt = _Kkt(G, GT, unit, schur(unit), options.refinement)
+        kkt = _Kkt(G, unit, schur(unit), options.refinement,
+                   options.refinement_tolerance)
     except ArithmeticError as exc:
         return IpmResult(SolverStatus.SOLVER_ERROR, None, None, None, 0,
                          message=f"G has no full column rank ({exc})")
@@ -212,10 +243,10 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
     scaling = NtScaling(dims, s, z)
     best, stalled, alpha = None, 0, 1.0
     for iteration in range(options.max_iterations + 1):
-        rx, rz, rt, metrics = _residuals(G, GT, c, h, x, s, z, tau, kappa, scaling, resx0,
+        rx, rz, rt, metrics = _residuals(G, c, h, x, s, z, tau, kappa, scaling, resx0,
                                          resz0)
         progress(iteration, metrics)
-        verdict = _verdict(G, GT, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0,
+        verdict = _verdict(G, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0,
                            iteration)
         if verdict is not None:
             return verdict
@@ -235,7 +266,8 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
                    else f"wall-time limit {options.max_wall_time} s ({elapsed:.1f} s)")
             return _stopped(SolverStatus.ITERATION_LIMIT, why, best, iteration)
         try:
-            kkt = _Kkt(G, GT, scaling, schur(scaling), options.refinement)
+            kkt = _Kkt(G, scaling, schur(scaling), options.refinement,
+                       options.refinement_tolerance)
             step = _step(kkt, scaling, dims, G, c, h, rx, rz, rt, tau, kappa,
                          options.step)
         except ArithmeticError as exc:
@@ -250,10 +282,10 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _residuals(G, GT, c, h, x, s, z, tau, kappa, scaling, resx0, resz0):
+def _residuals(G, c, h, x, s, z, tau, kappa, scaling, resx0, resz0):
     """The embedding's residuals and CVXOPT's convergence measures of the current point."""
-    rx = GT @ z + tau * c
-    rz = s + G @ x - tau * h
+    rx = G.rmatvec(z) + tau * c
+    rz = s + G.matvec(x) - tau * h
     cx, hz = float(c @ x), float(h @ z)
     gap = scaling.gap() / tau ** 2
     pcost, dcost = cx / tau, -hz / tau
@@ -264,18 +296,18 @@ def _residuals(G, GT, c, h, x, s, z, tau, kappa, scaling, resx0, resz0):
     return rx, rz, kappa + cx + hz, metrics
 
 
-def _verdict(G, GT, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0, iteration):
+def _verdict(G, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0, iteration):
     """An :class:`IpmResult` when the point is optimal or a certificate, else ``None``."""
     cx, hz = metrics["cx"], metrics["hz"]
     if metrics["pres"] <= options.feastol and metrics["dres"] <= options.feastol and \
             (metrics["gap"] <= options.abstol or metrics["relgap"] <= options.reltol):
         return IpmResult(SolverStatus.OPTIMAL, x / tau, s / tau, z / tau, iteration, metrics,
                          _summary("optimal", metrics))
-    if hz < 0 and np.linalg.norm(GT @ z) / resx0 / -hz <= options.feastol:
+    if hz < 0 and np.linalg.norm(G.rmatvec(z)) / resx0 / -hz <= options.feastol:
         metrics = dict(metrics, **check_infeasibility(G, h, dims, z / -hz))
         return IpmResult(SolverStatus.INFEASIBLE, None, None, z / -hz, iteration, metrics,
                          _summary("primal infeasible", metrics))
-    if cx < 0 and np.linalg.norm(G @ x + s) / resz0 / -cx <= options.feastol:
+    if cx < 0 and np.linalg.norm(G.matvec(x) + s) / resz0 / -cx <= options.feastol:
         metrics = dict(metrics, **check_unboundedness(G, c, dims, x / -cx))
         return IpmResult(SolverStatus.UNBOUNDED, x / -cx, s / -cx, None, iteration, metrics,
                          _summary("dual infeasible", metrics))
@@ -314,7 +346,7 @@ def _step(kkt, scaling: NtScaling, dims: ConeDims, G, c, h, rx, rz, rt, tau, kap
         # optimum) into G dx + ds and made the primal residual jump from 1e-10 to 1e-1 at
         # gaps near 1e-6 on the verification LMIs; this way the residual shrinks by exactly
         # (1 - step) and only the centring absorbs the rounding
-        ds = h * dtau - rz - G @ dx
+        ds = h * dtau - rz - G.matvec(dx)
         dz_scaled = scaling.apply(dz, "W")
         ds_scaled = scaling.apply(ds, "W-T")
         alpha = min(scaling.max_step(ds_scaled), scaling.max_step(dz_scaled),
@@ -363,7 +395,7 @@ def check_infeasibility(G, h, dims: ConeDims, z) -> dict:
     """
     projected = project(dims, z)
     hz = float(h @ projected)
-    residual = float(np.linalg.norm(G.T @ projected))
+    residual = float(np.linalg.norm(linear_map(G).rmatvec(projected)))
     if hz >= 0:
         return {"exclusion_radius": 0.0, "certificate_hz": hz}
     radius = np.inf if residual == 0 else -hz / residual
@@ -375,7 +407,7 @@ def check_unboundedness(G, c, dims: ConeDims, x) -> dict:
     """Check a ray ``x`` (``c^T x < 0``, ``-G x in K``): ``ray_violation`` is the largest
     eigenvalue of ``G x`` (``<= 0`` for an exact ray, along which the objective decreases
     without bound from any feasible point)."""
-    return {"ray_violation": -min_eigenvalue(dims, -(G @ x)), "ray_cx": float(c @ x)}
+    return {"ray_violation": -min_eigenvalue(dims, -linear_map(G).matvec(x)), "ray_cx": float(c @ x)}
 
 
 def project(dims: ConeDims, vector):

@@ -2,8 +2,8 @@
 
 :func:`solve_lmi_ipm` is the entry point for LMI code (synthesis, verification): it takes a
 :class:`tcscframe.lmi.problem.LmiProblem` and returns the point, the status and the residuals,
-with the Schur complement formed from the problem's factored terms
-(:class:`.structured.StructuredSchur`).
+with the Schur complement and the products ``G x``, ``G^T z`` formed from the problem's
+factored terms (:class:`.structured.StructuredSchur`, :class:`.products.FactoredProducts`).
 :class:`IpmCvxpySolver` serves ``cvxpy.Problem`` objects (zero, orthant and PSD cones): the
 equality constraints are eliminated on a null-space basis, the Schur complement is formed
 densely (:class:`DenseSchur`), which suits the small problems that take this path.
@@ -19,6 +19,7 @@ from tcscframe.types import SolverStatus
 
 from .cones import ConeDims
 from .ipm import IpmOptions, IpmResult, conic_ipm
+from .products import FactoredProducts
 from .structured import StructuredSchur
 
 
@@ -58,7 +59,8 @@ def solve_lmi_ipm(problem, options: IpmOptions = IpmOptions()) -> IpmResult:
     """
     c, G, h, dims = lmi_cone_form(problem)
     structure = StructuredSchur(problem)
-    return conic_ipm(c, G, h, dims, lambda scaling: structure.schur(scaling.V), options)
+    return conic_ipm(c, FactoredProducts(structure), h, dims,
+                     lambda scaling: structure.schur(scaling.V), options)
 
 
 class DenseSchur:
