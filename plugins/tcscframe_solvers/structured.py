@@ -24,7 +24,6 @@ from collections import defaultdict
 
 import numpy as np
 import scipy.linalg
-import scipy.sparse as sp
 
 
 def _normalised(L, R):
@@ -68,16 +67,27 @@ def merge_terms(terms, symmetric):
 
 
 def _duplication(n):
-    """Sparse ``D`` with ``vec(X) = D svec(X)`` for our symmetric parametrisation (upper
-    triangle, row-major order of ``numpy.triu_indices``)."""
+    """``(first, second, diagonal)`` such that ``D^T M = M[first] + M[second]`` with the rows
+    ``diagonal`` halved, for ``D`` with ``vec(X) = D svec(X)`` (our symmetric
+    parametrisation: upper triangle, row-major order of ``numpy.triu_indices``): the two
+    ``vec`` positions of each ``svec`` entry. Row gathers of a C-ordered ``M`` copy contiguous
+    rows; the sparse product with ``D^T`` (and its transposed copy for the columns) took a
+    third of the pair's time at 46 states."""
     rows, cols = np.triu_indices(n)
-    index = np.arange(rows.size)
-    D = sp.coo_matrix((np.ones(2 * rows.size), (np.concatenate([rows + cols * n,
-                                                              cols + rows * n]),
-                                                np.concatenate([index, index]))),
-                      shape=(n * n, rows.size)).tocsr()
-    D.data[:] = 1.0
-    return D
+    return rows + cols * n, cols + rows * n, np.flatnonzero(rows == cols)
+
+
+def _reduced(M, duplication, axis):
+    """``D^T M`` (``axis=0``) or ``M D`` (``axis=1``), see :func:`_duplication`; ``M``
+    C-ordered (gathers along contiguous rows)."""
+    first, second, diagonal = duplication
+    out = np.take(M, first, axis=axis)
+    out += np.take(M, second, axis=axis)
+    if axis == 0:
+        out[diagonal] *= 0.5
+    else:
+        out[:, diagonal] *= 0.5
+    return out
 
 
 class StructuredSchur:
@@ -91,6 +101,7 @@ class StructuredSchur:
         self.symmetric = [u.kind == "symmetric" for u in unknowns]
         self.duplication = {i: _duplication(u.shape[0]) for i, u in enumerate(unknowns)
                             if u.kind == "symmetric" and u.size > 1}
+        self._buffers = {}
         c, blocks = problem.standard_form()
         self.blocks = []
         for block, (_name, k, F, _F0) in zip(problem.blocks, blocks):
@@ -153,9 +164,9 @@ class StructuredSchur:
         for (u, v), products in pairs.items():
             piece = self._pair(products, unknowns[u].shape, unknowns[v].shape)
             if u in self.duplication:
-                piece = self.duplication[u].T @ piece
+                piece = _reduced(piece, self.duplication[u], axis=0)
             if v in self.duplication:
-                piece = (self.duplication[v].T @ piece.T).T
+                piece = _reduced(piece, self.duplication[v], axis=1)
             ou, ov = unknowns[u].offset, unknowns[v].offset
             H[ou:ou + piece.shape[0], ov:ov + piece.shape[1]] += piece
             if u != v:
@@ -177,19 +188,32 @@ class StructuredSchur:
                 rows.append(A.reshape(Tu * Tv, nb * ng))
                 columns.append(B.reshape(Tu * Tv, nd * na))
 
-    @staticmethod
-    def _pair(products, shape_u, shape_v):
+    def _buffer(self, name, shape):
+        """A scratch array kept between iterations (the ``n^4`` arrays of :meth:`_pair`: fresh
+        ones cost page faults on every Schur complement)."""
+        key = (name, shape)
+        if key not in self._buffers:
+            self._buffers[key] = np.empty(shape)
+        return self._buffers[key]
+
+    def _pair(self, products, shape_u, shape_v):
         """``H_uv[(a,b), (c,d)]`` for column-major parameter indices of ``X_u`` and ``X_v``,
-        returned C-ordered over ``(b, a), (d, c)``."""
+        returned C-ordered over ``(b, a), (d, c)`` (a scratch buffer: use before the next
+        call)."""
         ru, cu = shape_u
         rv, cv = shape_v
-        total = np.zeros((cu, ru, cv, rv))
-        for flag_t, flag_s, A, B, sizes in products:
-            K = (A.T @ B).reshape(sizes)  # [beta, gamma, delta, alpha]
+        total = self._buffer("total", (cu, ru, cv, rv))
+        for index, (flag_t, flag_s, A, B, sizes) in enumerate(products):
+            K = self._buffer("K", (A.shape[1], B.shape[1]))
+            np.matmul(A.T, B, out=K)
+            K = K.reshape(sizes)  # [beta, gamma, delta, alpha]
             # to [b, a, d, c]: (alpha, beta) = (a, b) or (b, a) when transposed
             first = (0, 3) if not flag_t else (3, 0)
             second = (2, 1) if not flag_s else (1, 2)
-            total += K.transpose(first + second)
+            if index == 0:
+                np.copyto(total, K.transpose(first + second))
+            else:
+                total += K.transpose(first + second)
         return total.reshape(ru * cu, rv * cv)
 
     @staticmethod
