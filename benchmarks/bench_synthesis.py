@@ -20,7 +20,8 @@ paper's 4 800 s (MATLAB feasp, Pentium IV), the peak memory and whether the vert
 ``cvxopt-generic`` names CVXOPT with its own KKT solver (``kkt: default``) as a backend.
 ``--quick`` runs the 10-state case with every installed backend but SCS and the
 23-state case with ``auto`` only. ``--repeat N`` runs every (case, backend) N times and prints
-the run of median wall time, with the spread: the machines are shared, single runs are noisy.
+the run of median CPU time (``time.process_time`` of the worker, all threads), with the spread
+of CPU and wall times: the machines are shared, single runs are noisy.
 """
 
 from __future__ import annotations
@@ -66,10 +67,10 @@ def run_case(case: str, backend_name: str) -> dict:
     backend = registry.create("solver backend", name, options) if options else \
         registry.create_backend(name)
     synthesiser = registry.create("synthesiser", "dstab-lmi", {"diagnose": False})
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     result = synthesiser.synthesise(Polytope(models=models), Specification(SPECIFICATION),
                                     backend)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     stages = []
     for stage in result.stages:
         margins = stage.certificate.margins if stage.certificate else {}
@@ -84,7 +85,7 @@ def run_case(case: str, backend_name: str) -> dict:
     damping = result.diagnostics.get("vertex_min_damping_ratio", {})
     return {"case": case, "backend": backend_name if options else backend.name,
             "n": models[0].n_states,
-            "status": result.status, "wall_s": wall, "stages": stages,
+            "status": result.status, "wall_s": wall, "cpu_s": cpu, "stages": stages,
             "vertex_min_damping": min(damping.values()) if damping else float("nan"),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
@@ -106,29 +107,33 @@ def spawn(case: str, backend: str, timeout: float) -> dict:
 
 
 def median_run(case: str, backend: str, timeout: float, repeat: int) -> dict:
-    """The run of median wall time among ``repeat`` (stops at the first failed run)."""
+    """The run of median CPU time among ``repeat`` (stops at the first failed run)."""
     runs = []
     for _ in range(repeat):
         runs.append(spawn(case, backend, timeout))
         if not runs[-1]["stages"]:
             return runs[-1]
-    runs.sort(key=lambda row: row["wall_s"])
+    runs.sort(key=lambda row: row["cpu_s"])
     row = dict(runs[len(runs) // 2])
     if repeat > 1:
-        walls = [r["wall_s"] for r in runs]
-        row["spread"] = f"median of {repeat}: {walls[len(walls) // 2]:.2f} s " \
-                        f"(min {walls[0]:.2f}, max {walls[-1]:.2f})"
+        cpus = [r["cpu_s"] for r in runs]
+        walls = sorted(r["wall_s"] for r in runs)
+        row["spread"] = f"median of {repeat}: CPU {cpus[len(cpus) // 2]:.2f} s " \
+                        f"(min {cpus[0]:.2f}, max {cpus[-1]:.2f}), wall " \
+                        f"{walls[len(walls) // 2]:.2f} s (min {walls[0]:.2f}, max {walls[-1]:.2f})"
     return row
 
 
 def print_table(rows):
     header = (f"{'case':>7} {'backend':>14} {'stage':>8} {'unknowns':>8} {'block':>5} "
               f"{'build s':>8} {'setup s':>8} {'solve s':>8} {'iter':>5} {'status':>19} "
-              f"{'margin':>9} | {'wall s':>8} {'/4800 s':>8} {'peak MB':>8} {'min zeta':>8}")
+              f"{'margin':>9} | {'wall s':>8} {'CPU s':>8} {'/4800 s':>8} {'peak MB':>8} "
+              f"{'min zeta':>8}")
     print(header)
     print("-" * len(header))
     for row in rows:
-        tail = (f"| {row['wall_s']:8.2f} {row['wall_s'] / PAPER_SECONDS:8.2e} "
+        tail = (f"| {row['wall_s']:8.2f} {row.get('cpu_s', float('nan')):8.2f} "
+                f"{row['wall_s'] / PAPER_SECONDS:8.2e} "
                 f"{row.get('peak_rss_mb', float('nan')):8.0f} "
                 f"{row.get('vertex_min_damping', float('nan')):8.4f}")
         if not row["stages"]:
