@@ -58,8 +58,6 @@ STALL_STEP = 0.2
 RESCUE_RESIDUAL = 1e-3
 
 
-
-
 @dataclass(frozen=True)
 class IpmOptions:
     """Tolerances and limits (the stopping rules of CVXOPT's ``conelp``).
