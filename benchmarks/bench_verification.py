@@ -5,10 +5,10 @@ One command::
     python benchmarks/bench_verification.py [--repeat 3] [--backend ipm] [--save loops.pkl]
                                             [--load loops.pkl]
 
-Runs the paper case (``cases/kundur-tcsc-2007.yaml``) once to collect the closed loops its
-verification stage certifies with
-:func:`tcscframe.analysis.verification.balanced_d_stability` (the paper's controllers on the 5
-design vertices: 27 and 46 states), then solves each of those LMIs ``--repeat`` times and prints
+Runs the paper case (``cases/kundur-tcsc-2007.yaml``) once for its controllers (full order
+and the two reductions), forms their closed loops on the 5 design vertices (46 and 27 states),
+then solves the verification LMI of each
+(:func:`tcscframe.analysis.verification.balanced_d_stability`) ``--repeat`` times and prints
 per LMI the median CPU time (``time.process_time``, all threads) and wall time, the solver's
 iterations and status, the best margin ``t*`` and the verdict. ``--save`` keeps the closed
 loops (pickle) so that a later ``--load`` skips the pipeline run. The load average is printed
@@ -22,7 +22,6 @@ import os
 import pickle
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -30,23 +29,19 @@ CASE = Path(__file__).resolve().parents[1] / "cases" / "kundur-tcsc-2007.yaml"
 
 
 def collect_loops(case: Path):
-    """``[(closed_loops, specification)]`` of every ``balanced_d_stability`` call of a run."""
-    import tcscframe.analysis.verification as verification
-    from tcscframe.pipeline import Progress, run_experiment
+    """``[(closed_loops, specification)]``: every controller of a run of ``case`` on the
+    vertices of its uncertainty set, as :func:`tcscframe.analysis.verification.verify` forms
+    them (built here, not recorded from the run: the run may verify in forked workers or reuse
+    the design's certificate instead of solving the LMI)."""
+    from tcscframe.lti.loops import closed_loop
+    from tcscframe.pipeline import Pipeline
+    from tcscframe.schema import load_experiment
 
-    calls, original = [], verification.balanced_d_stability
-
-    def recording(closed_loops, specification, *args, **kwargs):
-        calls.append((list(closed_loops), specification))
-        return original(closed_loops, specification, *args, **kwargs)
-
-    verification.balanced_d_stability = recording
-    try:
-        with tempfile.TemporaryDirectory() as folder:
-            run_experiment(case, Path(folder) / "out", progress=Progress(None))
-    finally:
-        verification.balanced_d_stability = original
-    return calls
+    pipeline = Pipeline(load_experiment(case))
+    state = pipeline.run()
+    vertices = tuple(state.uncertainty.uncertainty.vertices())
+    return [([closed_loop(v, controller) for v in vertices], state.specification)
+            for controller in state.controllers().values()]
 
 
 def time_one(closed_loops, specification, backend, repeat: int) -> dict:
