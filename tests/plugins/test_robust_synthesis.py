@@ -60,8 +60,12 @@ def test_paper_two_stage_design_fails(failing, backend):
     _assert_paper_design_fails(failing, backend)
 
 
+# Not here: {"stage1_min_damping_ratio": 0.1}. Its stage 2 on this polytope was feasible on
+# main (e1a73b8..d0ac620) by a margin of -5.5e-7 only with ipm's exact rounding path of then:
+# the same code with 3 or 4 refinement steps, and ipm with the factored products of #13, end
+# infeasible with a checked Farkas certificate (no point with ||x|| < 2.5e6), and zeta_1 = 0.07,
+# 0.08, 0.09, 0.12, 0.15, 0.2 are infeasible on both. A knife edge, not a remedy.
 @pytest.mark.parametrize("name, parameters", [
-    ("robust-dstab", {"stage1_min_damping_ratio": 0.1}),
     ("robust-dstab", {"stage1_objective": "min-gain"}),
     ("robust-dstab", {"stage1_max_pole_magnitude": 200.0}),
     ("dstab-lmi-dual", {}),
