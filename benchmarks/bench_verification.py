@@ -8,8 +8,9 @@ One command::
 Runs the paper case (``cases/kundur-tcsc-2007.yaml``) once for its controllers (full order
 and the two reductions), forms their closed loops on the 5 design vertices (46 and 27 states),
 then solves the verification LMI of each
-(:func:`tcscframe.analysis.verification.balanced_d_stability`) ``--repeat`` times and prints
-per LMI the median CPU time (``time.process_time``, all threads) and wall time, the solver's
+(:func:`tcscframe.analysis.verification.quadratic_d_stability` with ``method="balanced"``: the
+dense LMI in balanced coordinates, :func:`tcscframe.analysis.certificates.quadratic_certificate`)
+``--repeat`` times and prints per LMI the median CPU time (``time.process_time``, all threads) and wall time, the solver's
 iterations and status, the best margin ``t*`` and the verdict. ``--save`` keeps the closed
 loops (pickle) so that a later ``--load`` skips the pipeline run. The load average is printed
 at the start and at the end: the machine is shared.
@@ -45,12 +46,13 @@ def collect_loops(case: Path):
 
 
 def time_one(closed_loops, specification, backend, repeat: int) -> dict:
-    from tcscframe.analysis.verification import balanced_d_stability
+    from tcscframe.analysis.verification import quadratic_d_stability
 
     cpu, wall, certificate = [], [], None
     for _ in range(repeat):
         c0, w0 = time.process_time(), time.perf_counter()
-        certificate = balanced_d_stability(closed_loops, specification, backend)
+        certificate = quadratic_d_stability(closed_loops, specification, backend,
+                                            method="balanced")
         cpu.append(time.process_time() - c0)
         wall.append(time.perf_counter() - w0)
     report = certificate.solve
