@@ -278,6 +278,12 @@ class SolverBackend(Plugin):
     #: Rank in the ``auto`` choice (lower is preferred); ``None``: never chosen automatically,
     #: only by name.
     auto_priority: ClassVar[int | None] = None
+    #: Relative accuracy of a solve at the default options on small, well-posed SDPs (a
+    #: first-order method reaches ~1e-3); the conformance checks' tolerances scale with it.
+    accuracy: ClassVar[float] = 1e-5
+    #: The ``Parameters`` field that caps the solver's iterations (``None``: none), which the
+    #: conformance checks set to 1 to see that a stopped solve is never reported optimal.
+    iteration_limit_parameter: ClassVar[str | None] = None
 
     @abstractmethod
     def solve(self, problem, *, verbose: bool = False) -> SolveReport:
@@ -324,8 +330,11 @@ class Reducer(Plugin):
     #: Whether :meth:`reduce` alone works; False for a reducer that needs the plants the
     #: controller closes the loop with (it implements :meth:`reduce_in_loop`).
     needs_plants: ClassVar[bool] = False
-    #: Whether ``ReductionResult.error_bound`` is an a priori bound on the H-infinity error.
+    #: Whether ``ReductionResult.error_bound`` is an a priori bound on the H-infinity error
+    #: (the conformance checks hold it to ``2 sum`` of the discarded Hankel singular values).
     has_error_bound: ClassVar[bool] = False
+    #: Whether the reduced controller keeps the DC gain ``K(0)`` exactly (residualisation).
+    preserves_dc_gain: ClassVar[bool] = False
 
     @abstractmethod
     def reduce(self, controller: LinearModel, order: int) -> ReductionResult:

@@ -164,6 +164,7 @@ class Residualisation(_SplitReducer):
     """
 
     name = "residualisation"
+    preserves_dc_gain = True
     summary = "Singular perturbation approximation of the balanced realisation (matches DC gain)"
 
     def _reduce_stable(self, stable, order, plant_models):

@@ -1,10 +1,9 @@
-"""Small DAE plants whose responses are known, for tests, benchmarks and documentation.
+"""A small DAE plant whose response is known, for tests, benchmarks and documentation.
 
-They implement :class:`tcscframe.interfaces.Plant` completely (equilibrium, events) but are not
-registered: they exist to check simulators against analytic answers.
+It implements :class:`tcscframe.interfaces.Plant` completely (equilibrium, events) but is not
+registered: it exists to check the simulator against analytic answers. (The linear DAE the
+simulator conformance checks use is :class:`tcscframe.testing.plants.LinearDaePlant`.)
 
-- :class:`LinearDaePlant`: ``x' = Fx x + Fz z + Fu u + d``, ``0 = Gx x + Gz z + Gu u + e``,
-  ``y = Hx x + Hz z + Hu u``. Its response to a step of ``d`` is a matrix exponential.
 - :class:`SmibPlant`: a classical generator (Kundur 1994, sec. 12.3) behind its transient
   reactance, a terminal bus whose voltage is algebraic, an optional constant-power load there,
   and a line with a first-order series compensator (TCSC, ``X' = (Xref + u - X)/T`` with a
@@ -25,103 +24,6 @@ from scipy.optimize import fsolve
 from tcscframe.errors import ModelError
 from tcscframe.interfaces import Plant, StrictParameters
 from tcscframe.types import Equilibrium, OperatingPoint
-
-
-# --------------------------------------------------------------------------------------------
-# Linear DAE
-# --------------------------------------------------------------------------------------------
-class LinearDaeParameters(StrictParameters):
-    fx: list[list[float]]
-    fz: list[list[float]]
-    fu: list[list[float]]
-    gx: list[list[float]]
-    gz: list[list[float]]
-    gu: list[list[float]]
-    hx: list[list[float]]
-    hz: list[list[float]]
-    hu: list[list[float]]
-    forcing: list[float] | None = Field(None, description="d in f (default zeros)")
-    algebraic_forcing: list[float] | None = Field(None, description="e in g (default zeros)")
-    analytic_jacobians: bool = True
-
-
-class LinearDaePlant(Plant):
-    """A linear index-1 DAE with constant forcing terms (see the module docstring).
-
-    Events: ``{"forcing_offset": [...]}`` adds to ``d`` (relative to this plant's own ``d``).
-    Operating points: ``{"u": [...]}`` sets the constant input (default zeros).
-    """
-
-    name = "linear-dae-example"
-    Parameters = LinearDaeParameters
-
-    def __init__(self, parameters=None):
-        super().__init__(parameters)
-        p = self.parameters
-        self.matrices = {key: np.atleast_2d(np.array(getattr(p, key), float)).reshape(
-            len(getattr(p, key)), -1) for key in ("fx", "fz", "fu", "gx", "gz", "gu", "hx",
-                                                  "hz", "hu")}
-        n, k = self.matrices["fx"].shape[0], self.matrices["gz"].shape[0]
-        self.d = np.zeros(n) if p.forcing is None else np.array(p.forcing, float)
-        self.e = np.zeros(k) if p.algebraic_forcing is None else np.array(p.algebraic_forcing,
-                                                                           float)
-
-    @property
-    def state_names(self):
-        return tuple(f"x{i}" for i in range(self.matrices["fx"].shape[0]))
-
-    @property
-    def algebraic_names(self):
-        return tuple(f"z{i}" for i in range(self.matrices["gz"].shape[0]))
-
-    @property
-    def input_names(self):
-        return tuple(f"u{i}" for i in range(self.matrices["fu"].shape[1]))
-
-    @property
-    def output_names(self):
-        return tuple(f"y{i}" for i in range(self.matrices["hx"].shape[0]))
-
-    def f(self, x, z, u):
-        M = self.matrices
-        return M["fx"] @ x + M["fz"] @ z + M["fu"] @ u + self.d
-
-    def g(self, x, z, u):
-        M = self.matrices
-        return M["gx"] @ x + M["gz"] @ z + M["gu"] @ u + self.e
-
-    def h(self, x, z, u):
-        M = self.matrices
-        return M["hx"] @ x + M["hz"] @ z + M["hu"] @ u
-
-    def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
-        M = self.matrices
-        u = np.array(operating_point.parameters.get("u", np.zeros(len(self.input_names))), float)
-        system = np.block([[M["fx"], M["fz"]], [M["gx"], M["gz"]]])
-        right = -np.concatenate([M["fu"] @ u + self.d, M["gu"] @ u + self.e])
-        try:
-            solution = np.linalg.solve(system, right)
-        except np.linalg.LinAlgError:
-            raise ModelError("the linear DAE has no unique equilibrium") from None
-        n = len(self.state_names)
-        x, z = solution[:n], solution[n:]
-        return Equilibrium(operating_point, x, z, u, self.h(x, z, u))
-
-    def jacobians(self, equilibrium):
-        if not self.parameters.analytic_jacobians:
-            return None
-        return dict(self.matrices)
-
-    def perturbed(self, changes: Mapping[str, Any]) -> "LinearDaePlant":
-        unknown = set(changes) - {"forcing_offset"}
-        if unknown:
-            raise ModelError(f"unknown changes {sorted(unknown)}; this plant accepts "
-                             "'forcing_offset'")
-        offset = np.array(changes.get("forcing_offset", np.zeros(self.d.size)), float)
-        if offset.shape != self.d.shape:
-            raise ModelError(f"forcing_offset needs {self.d.size} entries")
-        return LinearDaePlant(self.parameters.model_copy(
-            update={"forcing": (self.d + offset).tolist()}))
 
 
 # --------------------------------------------------------------------------------------------

@@ -116,6 +116,7 @@ class ClarabelBackend(CvxpyBackend):
     Parameters = ClarabelParameters
     requires = ("clarabel",)
     auto_priority = 30
+    iteration_limit_parameter = "max_iter"
     summary = "Clarabel interior-point conic solver (Apache-2.0) via cvxpy"
 
 
@@ -138,6 +139,8 @@ class ScsBackend(CvxpyBackend):
     Parameters = ScsParameters
     requires = ("scs",)
     auto_priority = None
+    iteration_limit_parameter = "max_iters"
+    accuracy = 1e-3  # first order: ~1e-4 relative on SDPs
     summary = "SCS first-order conic solver (MIT) via cvxpy; low accuracy on these LMIs"
 
 
@@ -178,6 +181,7 @@ class CvxoptBackend(CvxpyBackend):
     requires = ("cvxopt",)
     licence_note = "GPL-3.0 via cvxopt"
     auto_priority = 10
+    iteration_limit_parameter = "max_iters"
     summary = "CVXOPT interior-point SDP solver (GPL-3.0), direct sparse or via cvxpy"
 
     def solve_lmi(self, lmi_problem, *, verbose: bool = False):
@@ -221,6 +225,7 @@ class SdpaBackend(CvxpyBackend):
     requires = ("sdpap",)
     licence_note = "GPL-2.0 via sdpa-python"
     auto_priority = 20
+    iteration_limit_parameter = "maxIteration"
     summary = "SDPA interior-point SDP solver (GPL-2.0), direct sparse or via cvxpy"
 
     def solve_lmi(self, lmi_problem, *, verbose: bool = False):
@@ -292,6 +297,7 @@ class IpmBackend(SolverBackend):
     cones = frozenset({"lp", "psd"})
     requires = ()
     auto_priority = 5
+    iteration_limit_parameter = "max_iterations"
     summary = "tcscframe's own interior-point SDP solver (BSD-3), structured Schur complement"
 
     def options(self, verbose: bool = False) -> IpmOptions:
@@ -322,6 +328,10 @@ class IpmBackend(SolverBackend):
             with blas_threads(self.parameters.blas_threads):
                 problem.solve(solver=solver, verbose=False)
         except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
+            stopped = solver.last_result  # e.g. an iteration limit, which cvxpy calls a failure
+            if isinstance(exc, cp.error.SolverError) and stopped is not None:
+                return SolveReport(self.name, stopped.status, 0.0, time.perf_counter() - start,
+                                   stopped.iterations, None, stopped.message)
             return SolveReport(self.name, SolverStatus.SOLVER_ERROR,
                                solve_time_s=time.perf_counter() - start,
                                message=f"{type(exc).__name__}: {exc}")

@@ -187,6 +187,10 @@ def cvxpy_solver_class():
                                            np.asarray(data[s.B], float), options)
             self.last_result = result
             solution = {"status": self.STATUS[result.status]}
+            if solution["status"] in s.SOLUTION_PRESENT and not result.status.solved:
+                # cvxpy unpacks a point for user_limit, and an unconverged iterate is none:
+                # cvxpy sees a failure, IpmBackend.solve reports this result's own status
+                solution["status"] = s.SOLVER_ERROR
             if result.status.solved:
                 solution.update({"value": float(data[s.C] @ result.x), "primal": result.x,
                                  "eq_dual": y, "ineq_dual": result.z})

@@ -2,13 +2,20 @@
 
 - :mod:`~tcscframe.testing.synthetic`: seeded synthetic polytopes with a known structure and an
   LQG reference controller;
+- :mod:`~tcscframe.testing.systems`: seeded stable and unstable controllers, small-gain plants,
+  and references independent of any reducer (Hankel singular values, DC gain, a dense sweep);
+- :mod:`~tcscframe.testing.plants`: unregistered DAE plants with known responses (a linear DAE,
+  a nonlinear classical machine with its closed-form linearisation);
 - :mod:`~tcscframe.testing.checks`: one check function per property a plugin of a kind must
-  have, run by ``pytest --pyargs tcscframe.testing`` on every installed plugin, or from a
-  plugin's own tests with :func:`parametrize_with_checks` and :func:`run_check`;
-  ``known_failures`` declared by a plugin are reported as expected failures.
+  have (:data:`CHECKS`, by kind: plants, uncertainty sets, synthesisers, reducers, simulators,
+  solver backends), run by ``pytest --pyargs tcscframe.testing`` on every installed plugin, or
+  from a plugin's own tests with :func:`parametrize_with_checks` and :func:`run_check`;
+  ``known_failures`` declared by a plugin are reported as expected failures, plugins whose
+  requirements are missing as skipped.
 """
 
-from .checks import (CHECKS, CheckSkipped, instances, check_plant_names_and_sizes,
+from .backend_checks import BACKEND_CHECKS
+from .checks import (CHECKS, check_plant_names_and_sizes,
                      check_plant_equilibrium_is_a_rest_point, check_plant_linear_models,
                      check_plant_simulation_starts_at_rest,
                      check_uncertainty_vertices_share_signals,
@@ -17,7 +24,12 @@ from .checks import (CHECKS, CheckSkipped, instances, check_plant_names_and_size
                      check_synthesiser_designs, check_synthesiser_impossible,
                      check_synthesiser_inaccurate, check_synthesiser_feedthrough, all_checks,
                      run_check, parametrize_with_checks, check_plugin)
+from .common import CheckSkipped, instances
+from .plants import LinearDaePlant, SwingPlant
+from .reducer_checks import REDUCER_CHECKS
+from .simulator_checks import SIMULATOR_CHECKS
 from .synthetic import lqg_controller, synthetic_polytope
+from .systems import random_stable, small_gain_plants, with_unstable_part
 
 __all__ = [
     "CHECKS", "CheckSkipped", "instances", "check_plant_names_and_sizes",
@@ -27,5 +39,7 @@ __all__ = [
     "second_order", "easy_polytope", "InaccurateBackend", "check_synthesiser_designs",
     "check_synthesiser_impossible", "check_synthesiser_inaccurate",
     "check_synthesiser_feedthrough", "all_checks", "run_check", "parametrize_with_checks",
-    "check_plugin", "synthetic_polytope", "lqg_controller",
+    "check_plugin", "synthetic_polytope", "lqg_controller", "REDUCER_CHECKS",
+    "SIMULATOR_CHECKS", "BACKEND_CHECKS", "LinearDaePlant", "SwingPlant", "random_stable",
+    "small_gain_plants", "with_unstable_part",
 ]

@@ -7,6 +7,11 @@ run every parameter set of the plugin's ``conformance_examples``; a check named 
 plugin's ``known_failures`` is reported as an expected failure with the plugin's reason (the
 scikit-learn ``check_estimator`` / ``parametrize_with_checks`` pattern).
 
+The checks of plants (with every lineariser and simulator), uncertainty sets and synthesisers
+are here; those of reducers, simulators and solver backends in
+:mod:`~tcscframe.testing.reducer_checks`, :mod:`~tcscframe.testing.simulator_checks` and
+:mod:`~tcscframe.testing.backend_checks`; :data:`CHECKS` lists them all by kind.
+
 Run them
 
 - on every installed plugin: ``pytest --pyargs tcscframe.testing``;
@@ -36,21 +41,14 @@ from ..lti.loops import closed_loop
 from ..lti.polytope import VertexPolytope
 from ..registry import get_registry
 from ..types import LinearModel, OperatingPoint, SolverStatus, Specification, damping_ratio
+from .backend_checks import BACKEND_CHECKS
+from .common import CheckSkipped, instances
+from .reducer_checks import REDUCER_CHECKS
+from .simulator_checks import SIMULATOR_CHECKS
 from .synthetic import synthetic_polytope
 
 
-class CheckSkipped(Exception):
-    """A check that does not apply to this plugin (the reason is the message)."""
-
-
 # ----------------------------------------------------------------------------- helpers ----
-def instances(registry, kind: str, name: str, workdir, **arguments) -> list:
-    """One instance of plugin ``name`` per parameter set of its ``conformance_examples``."""
-    cls = registry.get(kind, name)
-    return [registry.create(kind, name, params, **arguments)
-            for params in cls.conformance_examples(workdir)]
-
-
 def _plants_with_equilibria(registry, name, workdir):
     out = []
     for plant in instances(registry, "plant", name, workdir):
@@ -301,30 +299,45 @@ CHECKS: dict[str, dict[str, Callable]] = {
                     "impossible": check_synthesiser_impossible,
                     "inaccurate": check_synthesiser_inaccurate,
                     "feedthrough": check_synthesiser_feedthrough},
+    "reducer": REDUCER_CHECKS,
+    "simulator": SIMULATOR_CHECKS,
+    "solver backend": BACKEND_CHECKS,
 }
 
 
 def all_checks(kinds=None, names=None, registry=None) -> list[tuple[str, str, str]]:
-    """``(kind, plugin name, check name)`` for every available registered plugin of ``kinds``
-    (default: every kind with checks), restricted to ``names`` when given."""
+    """``(kind, plugin name, check name)`` for every registered plugin of ``kinds`` (default:
+    every kind with checks), restricted to ``names`` when given. Plugins whose ``requires``
+    are not installed are listed too: :func:`run_check` skips them, saying what is missing."""
     registry = registry or get_registry()
     out = []
     for kind in kinds or CHECKS:
         for name in registry.names(kind):
             if names is not None and name not in names:
                 continue
-            if not registry.entry(kind, name).available:
-                continue
             out += [(kind, name, check) for check in CHECKS[kind]]
     return out
 
 
+def _unavailable(registry, kind: str, name: str) -> str:
+    """Why plugin ``name`` cannot run here ("" when it can)."""
+    entry = registry.entry(kind, name)
+    if entry.available:
+        return ""
+    note = f" ({entry.cls.licence_note})" if entry.cls.licence_note else ""
+    return f"{kind} {name!r} needs {', '.join(entry.missing_requirements)}{note}"
+
+
 def run_check(kind: str, name: str, check: str, workdir=None, registry=None) -> None:
-    """Run one check under pytest: a known failure becomes ``xfail`` with the plugin's reason,
+    """Run one check under pytest: a plugin whose requirements are missing is skipped with
+    them as the reason, a known failure becomes ``xfail`` with the plugin's reason,
     :class:`CheckSkipped` a skip."""
     import pytest
 
     registry = registry or get_registry()
+    missing = _unavailable(registry, kind, name)
+    if missing:
+        pytest.skip(missing)
     reason = registry.get(kind, name).known_failures.get(check)
     if reason:
         pytest.xfail(reason)
@@ -347,6 +360,9 @@ def check_plugin(kind: str, name: str, registry=None, workdir=None) -> dict[str,
     """Every check of plugin ``name`` without pytest: ``{check: "passed" | "expected failure:
     reason" | "skipped: reason" | "FAILED: message"}``."""
     registry = registry or get_registry()
+    missing = _unavailable(registry, kind, name)
+    if missing:
+        return {check: f"skipped: {missing}" for check in CHECKS[kind]}
     known = registry.get(kind, name).known_failures
     outcomes = {}
     for check, function in CHECKS[kind].items():

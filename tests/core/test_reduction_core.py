@@ -20,7 +20,7 @@ from tcscframe.reduction.core import (ReducedControllerWarning, check_order,
 from tcscframe.registry import get_registry
 from tcscframe.types import (LinearModel, PointCheck, Specification, VerificationResult,
                              damping_ratio)
-from support.reduction import random_stable, small_gain_plants, with_unstable_part
+from tcscframe.testing.systems import random_stable, small_gain_plants, with_unstable_part
 
 
 # ---------------------------------------------------------------------------- hinf_norm ----

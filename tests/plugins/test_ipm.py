@@ -2,7 +2,7 @@
 independent source, certificates of infeasibility and unboundedness checked by eigenvalues,
 limits, progress, and agreement with CVXOPT on the paper case's LMIs.
 
-The backend conformance suite (``test_solver_backends.py``) runs it as ``ipm`` as well."""
+The backend conformance checks (``tcscframe.testing.backend_checks``) run it as ``ipm`` as well."""
 
 from __future__ import annotations
 

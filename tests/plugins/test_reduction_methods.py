@@ -1,6 +1,8 @@
 """Method-specific checks of the reducer plugins, against independent references:
-SLICOT (through slycot and python-control's ``balred``), quadrature of the Gramian integrals,
-and the DC gain that residualisation must keep."""
+SLICOT (through slycot and python-control's ``balred``) and quadrature of the Gramian
+integrals; the ``unstable_part: error`` option of this package's reducers. (The properties
+every reducer must have, residualisation's DC gain included, are the conformance checks,
+:mod:`tcscframe.testing.reducer_checks`.)"""
 
 from __future__ import annotations
 
@@ -10,9 +12,11 @@ from scipy.integrate import quad_vec
 
 from tcscframe.errors import ConfigurationError, ReductionError
 from tcscframe.lti.norms import difference_norm, frequency_response, hinf_norm
+from tcscframe.reduction.core import reduce_controller
 from tcscframe.registry import get_registry
 from tcscframe.types import LinearModel
-from support.reduction import random_stable, small_gain_plants, with_unstable_part
+from tcscframe.testing.systems import (dc_gain, random_stable, small_gain_plants,
+                                       with_unstable_part)
 
 from tcscframe_reduction import balancing
 from tcscframe_reduction.reducers import closed_loop_weights, input_weighted_gramian, \
@@ -21,10 +25,6 @@ from tcscframe_reduction.reducers import closed_loop_weights, input_weighted_gra
 
 def create(name, **parameters):
     return get_registry().create("reducer", name, parameters)
-
-
-def dc_gain(model: LinearModel) -> np.ndarray:
-    return model.D - model.C @ np.linalg.solve(model.A, model.B)
 
 
 SYSTEMS = [(6, 1, 1, 30), (9, 2, 2, 31), (12, 1, 2, 32)]
@@ -95,20 +95,9 @@ def test_slicot_plugin_agrees_with_scipy_plugin(n, m, p, seed):
                            rtol=1e-6, atol=1e-8 * scale)
 
 
-@pytest.mark.parametrize("n,m,p,seed", SYSTEMS)
-def test_residualisation_keeps_the_dc_gain(n, m, p, seed):
-    for controller in (random_stable(n, m, p, seed),
-                       with_unstable_part(random_stable(n, m, p, seed), [0.5 + 1.0j], 3)):
-        for order in range(controller.n_states - n, controller.n_states):
-            if order < 1:
-                continue
-            result = create("residualisation").reduce(controller, order)
-            assert np.allclose(dc_gain(result.controller), dc_gain(controller),
-                               rtol=1e-8, atol=1e-10 * np.abs(dc_gain(controller)).max())
-
-
 def test_truncation_does_not_keep_the_dc_gain():
-    # the contrast that makes the residualisation check meaningful
+    # the contrast that makes the conformance check of residualisation (dc_gain, for reducers
+    # declaring preserves_dc_gain) meaningful
     controller = random_stable(8, 1, 1, 50)
     result = create("balanced-truncation").reduce(controller, 2)
     assert not np.allclose(dc_gain(result.controller), dc_gain(controller), rtol=1e-3)
@@ -230,3 +219,15 @@ def test_stability_preserving_gramian_dominates_the_forcing():
     modified = balancing.stability_preserving_gramian(model.A, P)
     # |X| >= X, so the modified Gramian dominates the band Gramian: P~ - P >= 0
     assert np.linalg.eigvalsh(modified - P).min() >= -1e-10 * np.abs(P).max()
+
+
+@pytest.mark.parametrize("name", [name for name in get_registry().names("reducer")
+                                  if get_registry().entry("reducer", name).available
+                                  and "unstable_part" in
+                                  get_registry().get("reducer", name).Parameters.model_fields])
+def test_unstable_part_refused_when_asked(name):
+    reducer = create(name, unstable_part="error")
+    controller = with_unstable_part(random_stable(6, 1, 1, 3), [0.0], 2)  # an integrator
+    plants = small_gain_plants(controller) if reducer.needs_plants else None
+    with pytest.raises(ReductionError, match="imaginary axis"):
+        reduce_controller(reducer, controller, 3, plants)

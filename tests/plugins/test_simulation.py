@@ -22,7 +22,7 @@ from tcscframe_simulation.dae import AlgebraicSolveError, ClosedLoopDae
 from tcscframe_simulation.example_plants import SmibPlant
 from tcscframe_simulation.simulator import ScipyDaeSimulator
 
-from support.simulation import affine_step, eliminated, linear_dae
+from tcscframe.testing.plants import affine_step, eliminated, linear_dae
 
 TIGHT = {"rtol": 1e-9, "atol": 1e-11, "algebraic_tolerance": 1e-12}
 

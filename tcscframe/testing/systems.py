@@ -1,12 +1,18 @@
-"""Seeded controllers and plants for the reducer tests (shared by the conformance suite and
-the method tests)."""
+"""Seeded controllers and plants for the reducer checks, and references computed
+independently of any reducer: Hankel singular values from SciPy's Lyapunov solver, the DC gain,
+and a dense frequency sweep of an error (a lower bound of its H-infinity norm that does not use
+the Hamiltonian algorithm of :func:`tcscframe.lti.norms.hinf_norm`)."""
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
-from tcscframe.lti.norms import hinf_norm
-from tcscframe.types import LinearModel
+from ..lti.norms import frequency_response, hinf_norm
+from ..types import LinearModel
+
+#: The grid of :func:`sweep_error` (rad/s), refined near every lightly damped pole.
+SWEEP_RAD_S = np.logspace(-4, 5, 6000)
 
 
 def random_stable(n, m, p, seed, with_d=True):
@@ -74,3 +80,31 @@ def small_gain_plants(controller: LinearModel, count=2, seed=0):
                                   input_names=controller.output_names,
                                   output_names=controller.input_names, name=f"plant-{k}"))
     return plants
+
+
+def hankel_singular_values(model: LinearModel) -> np.ndarray:
+    """Hankel singular values of a stable model, decreasing: ``sqrt(eig(P Q))`` with the
+    Gramians ``A P + P A^T + B B^T = 0`` and ``A^T Q + Q A + C^T C = 0`` solved by SciPy's
+    Bartels-Stewart solver (Glover 1984, sec. 4), independently of any reducer's balancing."""
+    A, B, C = model.A, model.B, model.C
+    P = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+    Q = scipy.linalg.solve_continuous_lyapunov(A.T, -C.T @ C)
+    eigenvalues = np.linalg.eigvals(P @ Q).real
+    return np.sort(np.sqrt(np.clip(eigenvalues, 0.0, None)))[::-1]
+
+
+def dc_gain(model: LinearModel) -> np.ndarray:
+    """``G(0) = D - C A^-1 B`` (the model must have no pole at the origin)."""
+    return model.D - model.C @ np.linalg.solve(model.A, model.B)
+
+
+def sweep_error(full: LinearModel, reduced: LinearModel) -> float:
+    """Peak of ``sigma_max(G - Gr)`` on a dense grid: a lower bound of the H-infinity error,
+    computed without the Hamiltonian algorithm."""
+    # dense near every lightly damped pole of either model, where sharp peaks hide
+    near_poles = [abs(pole.imag) * (1 + np.linspace(-0.03, 0.03, 601))
+                  for pole in np.concatenate([full.poles(), reduced.poles()])
+                  if abs(pole.imag) > 0]
+    f = np.concatenate([SWEEP_RAD_S, *near_poles]) / (2 * np.pi)
+    difference = frequency_response(full, f) - frequency_response(reduced, f)
+    return float(np.max(np.linalg.norm(difference, 2, axis=(1, 2))))
