@@ -30,8 +30,41 @@ from .registry import AUTO_BACKEND, Registry
 from .yamlio import line_of
 
 
-def pydantic_issues(exc: ValidationError, file: str, lines, prefix: tuple = ()):
-    """pydantic's errors as ``(file, line, dotted.path, message)`` (lines from the YAML)."""
+def pydantic_issues(exc: ValidationError, file: str, lines, prefix: tuple = ()
+                    ) -> list[tuple[str, int | None, str, str]]:
+    """pydantic's errors as the issues a :class:`~tcscframe.errors.ConfigurationError` reports,
+    each at its YAML line: how the experiment, the study file and every plugin's parameters
+    are reported, and how a plugin or script reports a YAML file of its own.
+
+    Parameters
+    ----------
+    exc : pydantic.ValidationError
+        From validating data read with :func:`tcscframe.yamlio.load_yaml`.
+    file : str
+        The file named in the issues.
+    lines : mapping
+        The line map :func:`~tcscframe.yamlio.load_yaml` returned with the data.
+    prefix : tuple
+        Where the validated data sit in the document (e.g. ``("plant", "parameters")``).
+
+    Returns
+    -------
+    list of (file, line, dotted.path, message)
+        ``line`` is that of the nearest key the YAML has (``None`` if none); an unknown key
+        reads "unknown key (not allowed here)", a missing one "required key missing", others
+        pydantic's message. ``ConfigurationError(issues)`` prints them as
+        ``FILE:LINE: dotted.path: message``.
+
+    Examples
+    --------
+    A section of a plugin's own YAML file, reported at its lines::
+
+        data, lines = load_yaml(path)
+        try:
+            section = MySection.model_validate(data)  # a StrictParameters model
+        except ValidationError as exc:
+            raise ConfigurationError(pydantic_issues(exc, str(path), lines)) from None
+    """
     issues = []
     for error in exc.errors():
         loc = prefix + tuple(error["loc"])

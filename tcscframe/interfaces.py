@@ -42,8 +42,11 @@ STRICT_CONFIG = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class StrictParameters(BaseModel):
-    """Base class for plugin parameter models: unknown keys are errors, values immutable,
-    floats finite (:data:`STRICT_CONFIG`)."""
+    """The one base class of every pydantic model of YAML input — plugin parameters, the
+    experiment's sections (:mod:`tcscframe.schema`), the study file's
+    (:mod:`tcscframe.study.spec`), grids and maps: unknown keys are errors, values immutable,
+    floats finite (:data:`STRICT_CONFIG`). A subclass that needs one more setting adds it
+    (``model_config = ConfigDict(populate_by_name=True)``); pydantic merges it with these."""
 
     model_config = STRICT_CONFIG
 

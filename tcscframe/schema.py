@@ -14,43 +14,39 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from .checks import check_experiment, pydantic_issues
 from .errors import ConfigurationError, PluginError
-from .interfaces import STRICT_CONFIG
+from .interfaces import StrictParameters
 from .registry import AUTO_BACKEND, Registry, get_registry
 from .study.grids import expand_grids
 from .study.maps import MapSpec, map_point_issues
 from .yamlio import load_yaml
 
 
-class _Strict(BaseModel):
-    model_config = STRICT_CONFIG
-
-
-class PluginRef(_Strict):
+class PluginRef(StrictParameters):
     """A plugin by registered name with its parameters (validated in phase two)."""
 
     name: str
     parameters: dict[str, Any] = Field(default_factory=dict)
 
 
-class OperatingPointSpec(_Strict):
+class OperatingPointSpec(StrictParameters):
     """One operating point; ``parameters`` are the plant's ``OperatingPointParameters``."""
 
     name: str
     parameters: dict[str, Any] = Field(default_factory=dict)
 
 
-class SolverSpec(_Strict):
+class SolverSpec(StrictParameters):
     """A solver backend by name (``auto`` picks the preferred installed one) and its options."""
 
     name: str = AUTO_BACKEND
     options: dict[str, Any] = Field(default_factory=dict)
 
 
-class SpecificationSpec(_Strict):
+class SpecificationSpec(StrictParameters):
     """The closed-loop pole region (see :class:`tcscframe.types.Specification`)."""
 
     min_damping_ratio: float = Field(0.05, ge=0.0, lt=1.0)
@@ -63,7 +59,7 @@ class SynthesisSpec(PluginRef):
     solver: SolverSpec = Field(default_factory=SolverSpec)
 
 
-class TransferFactor(_Strict):
+class TransferFactor(StrictParameters):
     """One factor num(s)/den(s) of a transfer function, coefficients in descending powers."""
 
     num: list[float] = Field(min_length=1)
@@ -86,7 +82,7 @@ class TransferFactor(_Strict):
         return self
 
 
-class ControllerSpec(_Strict):
+class ControllerSpec(StrictParameters):
     """A given controller instead of a synthesised one: a ``.npz``/``.mat`` file holding
     ``A, B, C, D``, or a product of transfer-function factors times ``gain``."""
 
@@ -107,7 +103,7 @@ class ControllerSpec(_Strict):
         return self
 
 
-class OrderSelectionSpec(_Strict):
+class OrderSelectionSpec(StrictParameters):
     """Choose the smallest order in ``orders`` that meets ``criterion``."""
 
     orders: list[int] = Field(min_length=1)
@@ -128,7 +124,7 @@ class ReductionSpec(PluginRef):
         return self
 
 
-class ValidationSpec(_Strict):
+class ValidationSpec(StrictParameters):
     """A posteriori checks of every controller."""
 
     specification: SpecificationSpec | None = Field(
@@ -155,7 +151,7 @@ class ValidationSpec(_Strict):
         "reduced:NAME); default every one (a study of reducers verifies only 'reduced')")
 
 
-class EventSpec(_Strict):
+class EventSpec(StrictParameters):
     time: float = Field(ge=0.0, description="s")
     changes: dict[str, Any] = Field(default_factory=dict)
     label: str = ""
@@ -169,14 +165,14 @@ class SimulationSpec(PluginRef):
     signals: list[str] = Field(default_factory=list, description="outputs/states to plot")
 
 
-class OutputsSpec(_Strict):
+class OutputsSpec(StrictParameters):
     figures: bool = True
     report: bool = True
     controller_formats: list[Literal["npz", "mat"]] = Field(default_factory=lambda: ["npz",
                                                                                       "mat"])
 
 
-class Experiment(_Strict):
+class Experiment(StrictParameters):
     """An experiment file. Only ``name`` and ``uncertainty`` are mandatory; stages run when
     their section is present."""
 
@@ -235,10 +231,6 @@ class LoadedExperiment:
         """A path written in the YAML, relative to the YAML file's folder."""
         candidate = Path(relative)
         return candidate if candidate.is_absolute() else (self.path.parent / candidate)
-
-
-#: what :mod:`tcscframe.study.spec` imports (the function moved to :mod:`tcscframe.checks`)
-_pydantic_issues = pydantic_issues
 
 
 def load_experiment(path: str | Path, registry: Registry | None = None) -> LoadedExperiment:

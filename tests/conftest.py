@@ -33,23 +33,3 @@ def write_yaml(tmp_path):
         return path
 
     return write
-
-
-def registered(kind: str) -> list[str]:
-    """Names of every registered plugin of a kind (for parametrising conformance suites)."""
-    return get_registry().names(kind)
-
-
-def conformance_instances(registry, kind: str, name: str, workdir, **create_arguments):
-    """One instance of plugin ``name`` per parameter set of its ``conformance_examples``."""
-    cls = registry.get(kind, name)
-    return [registry.create(kind, name, params, **create_arguments)
-            for params in cls.conformance_examples(workdir)]
-
-
-def xfail_if_known(registry, kind: str, name: str, check: str) -> None:
-    """Mark the running check as an expected failure when the plugin declares it in its
-    ``known_failures`` (with the plugin's reason)."""
-    reason = registry.get(kind, name).known_failures.get(check)
-    if reason:
-        pytest.xfail(reason)

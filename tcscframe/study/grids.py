@@ -27,10 +27,10 @@ import itertools
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import ConfigDict, Field, ValidationError, model_validator
 
 from tcscframe.errors import ConfigurationError
-from tcscframe.interfaces import STRICT_CONFIG
+from tcscframe.interfaces import StrictParameters
 from tcscframe.yamlio import line_of
 
 #: the operating-point lists where grids are allowed
@@ -39,12 +39,12 @@ GRID_LISTS = (("operating_points",), ("validation", "operating_points"))
 MAX_GRID_POINTS = 100_000
 
 
-class GridAxis(BaseModel):
+class GridAxis(StrictParameters):
     """One axis of a grid: a range ``{from, to, num}`` or explicit ``values``; ``set`` are the
     dotted parameter paths the value goes to (default: the axis name); ``unset`` is the value a
     point that does not give the parameter has (used to place design vertices on a map)."""
 
-    model_config = ConfigDict(**STRICT_CONFIG, populate_by_name=True)
+    model_config = ConfigDict(populate_by_name=True)  # merged with the strict base's
 
     set: list[str] = Field(default_factory=list)
     start: float | None = Field(None, alias="from")
@@ -85,10 +85,8 @@ class GridAxis(BaseModel):
         return list(self.set) or [name]
 
 
-class GridSpec(BaseModel):
+class GridSpec(StrictParameters):
     """A grid entry of an operating-point list."""
-
-    model_config = STRICT_CONFIG
 
     grid: dict[str, GridAxis] = Field(min_length=1)
     name: str | None = Field(None, description="str.format pattern over the axis names")

@@ -28,19 +28,17 @@ import time
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, Field, field_validator
+from pydantic import Field, field_validator
 
-from tcscframe.interfaces import STRICT_CONFIG
+from tcscframe.interfaces import StrictParameters
 
 from .grids import GridAxis, get_dotted, grid_points
 
 OPEN_LOOP = "open loop"
 
 
-class MapSpec(BaseModel):
+class MapSpec(StrictParameters):
     """One robustness map of an experiment."""
-
-    model_config = STRICT_CONFIG
 
     name: str
     grid: dict[str, GridAxis]

@@ -42,10 +42,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from tcscframe.errors import ConfigurationError, TcscframeError
-from tcscframe.interfaces import STRICT_CONFIG
+from tcscframe.interfaces import StrictParameters
 from tcscframe.yamlio import line_of, load_yaml
 
 #: sections that hold a plugin reference (``{name, parameters}``), and the plugin kind
@@ -57,18 +57,14 @@ PLUGIN_SECTIONS = {"plant": "plant", "lineariser": "lineariser", "uncertainty": 
 OPTIONS_KEY = {"synthesis.solver": "options", "validation.solver": "options"}
 
 
-class _Strict(BaseModel):
-    model_config = STRICT_CONFIG
-
-
-class Registered(_Strict):
+class Registered(StrictParameters):
     """Every registered plugin of the axis's kind, except ``exclude``."""
 
     registered: bool = True
     exclude: list[str] = Field(default_factory=list)
 
 
-class SweepSpec(_Strict):
+class SweepSpec(StrictParameters):
     label: str = ""
     changes: dict[str, Any] = Field(default_factory=dict, description="path -> value applied "
                                     "to every combination of this sweep (before its axes)")
@@ -90,7 +86,7 @@ class SweepSpec(_Strict):
         return self
 
 
-class StudySpec(_Strict):
+class StudySpec(StrictParameters):
     name: str
     description: str = ""
     base: str | dict[str, Any]
@@ -276,7 +272,8 @@ def load_study(path: str | Path, registry=None) -> LoadedStudy:
         line (a combination's fault at the line of the axis value that caused it).
     """
     from tcscframe.registry import get_registry
-    from tcscframe.schema import _pydantic_issues, validate_experiment
+    from tcscframe.checks import pydantic_issues
+    from tcscframe.schema import validate_experiment
 
     path = Path(path)
     registry = registry or get_registry()
@@ -286,7 +283,7 @@ def load_study(path: str | Path, registry=None) -> LoadedStudy:
     try:
         spec = StudySpec.model_validate(raw)
     except ValidationError as exc:
-        raise ConfigurationError(_pydantic_issues(exc, str(path), lines)) from None
+        raise ConfigurationError(pydantic_issues(exc, str(path), lines)) from None
     base, base_lines, base_path = _load_base(spec, path, lines)
     combinations, issues = [], []
     for k, (sweep, changes, values, where) in enumerate(_expand(spec, path, lines, registry)):

@@ -14,7 +14,8 @@
   requirements are missing as skipped.
 """
 
-from .backend_checks import BACKEND_CHECKS
+from . import backend_checks, common, plants, reducer_checks, simulator_checks, systems
+from .backend_checks import *  # noqa: F401,F403 - each module declares its public names
 from .checks import (CHECKS, check_plant_names_and_sizes,
                      check_plant_equilibrium_is_a_rest_point, check_plant_linear_models,
                      check_plant_simulation_starts_at_rest,
@@ -24,22 +25,22 @@ from .checks import (CHECKS, check_plant_names_and_sizes,
                      check_synthesiser_designs, check_synthesiser_impossible,
                      check_synthesiser_inaccurate, check_synthesiser_feedthrough, all_checks,
                      run_check, parametrize_with_checks, check_plugin)
-from .common import CheckSkipped, instances
-from .plants import LinearDaePlant, SwingPlant
-from .reducer_checks import REDUCER_CHECKS
-from .simulator_checks import SIMULATOR_CHECKS
+from .common import *  # noqa: F401,F403
+from .plants import *  # noqa: F401,F403
+from .reducer_checks import *  # noqa: F401,F403
+from .simulator_checks import *  # noqa: F401,F403
 from .synthetic import lqg_controller, synthetic_polytope
-from .systems import random_stable, small_gain_plants, with_unstable_part
+from .systems import *  # noqa: F401,F403
 
 __all__ = [
-    "CHECKS", "CheckSkipped", "instances", "check_plant_names_and_sizes",
+    "CHECKS", "check_plant_names_and_sizes",
     "check_plant_equilibrium_is_a_rest_point", "check_plant_linear_models",
     "check_plant_simulation_starts_at_rest", "check_uncertainty_vertices_share_signals",
     "check_uncertainty_samples_are_reproducible_members", "check_uncertainty_membership",
     "second_order", "easy_polytope", "InaccurateBackend", "check_synthesiser_designs",
     "check_synthesiser_impossible", "check_synthesiser_inaccurate",
     "check_synthesiser_feedthrough", "all_checks", "run_check", "parametrize_with_checks",
-    "check_plugin", "synthetic_polytope", "lqg_controller", "REDUCER_CHECKS",
-    "SIMULATOR_CHECKS", "BACKEND_CHECKS", "LinearDaePlant", "SwingPlant", "random_stable",
-    "small_gain_plants", "with_unstable_part",
+    "check_plugin", "synthetic_polytope", "lqg_controller",
+    *common.__all__, *systems.__all__, *plants.__all__, *reducer_checks.__all__,
+    *simulator_checks.__all__, *backend_checks.__all__,
 ]

@@ -203,3 +203,10 @@ BACKEND_CHECKS = {
     "wall_time_limit": check_backend_wall_time_limit,
     "iteration_limit": check_backend_iteration_limit,
 }
+
+__all__ = [
+    "check_backend_metadata", "check_backend_lp_optimum", "check_backend_largest_eigenvalue",
+    "check_backend_lyapunov_optimum", "check_backend_feasibility_is_optimal",
+    "check_backend_infeasible", "check_backend_wall_time_limit",
+    "check_backend_iteration_limit", "BACKEND_CHECKS",
+]

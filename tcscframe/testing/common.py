@@ -30,3 +30,7 @@ def check_declared_metadata(registry, kind: str, name: str) -> None:
         assert "GPL" in cls.licence_note, (
             f"{kind} {name!r} requires {gpl} (GPL) but its licence_note does not say so: "
             f"{cls.licence_note!r}")
+
+__all__ = [
+    "CheckSkipped", "instances", "check_declared_metadata", "GPL_MODULES",
+]

@@ -249,3 +249,8 @@ class SwingPlant(Plant):
         return LinearModel(A, [[0.0], [1.0 / two_h]], [[0.0, 1.0], [k, 0.0]], np.zeros((2, 1)),
                            state_names=self.state_names, input_names=self.input_names,
                            output_names=self.output_names, name=equilibrium.operating_point.name)
+
+__all__ = [
+    "LinearDaeParameters", "LinearDaePlant", "linear_dae", "eliminated", "affine_step",
+    "SwingParameters", "SwingPlant",
+]

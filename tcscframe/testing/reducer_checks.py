@@ -234,3 +234,11 @@ REDUCER_CHECKS = {
     "bad_orders": check_reducer_bad_orders,
     "in_loop": check_reducer_in_loop,
 }
+
+__all__ = [
+    "check_reducer_metadata", "check_reducer_order_and_signals",
+    "check_reducer_stable_stays_stable", "check_reducer_reports_its_error",
+    "check_reducer_error_bound", "check_reducer_full_order_is_exact", "check_reducer_dc_gain",
+    "check_reducer_unstable_part_kept", "check_reducer_bad_orders", "check_reducer_in_loop",
+    "REDUCER_CHECKS",
+]

@@ -211,3 +211,11 @@ SIMULATOR_CHECKS = {
     "small_disturbance_is_linear": check_simulator_small_disturbance_is_linear,
     "bad_duration": check_simulator_bad_duration,
 }
+
+__all__ = [
+    "check_simulator_metadata", "check_simulator_rest_and_form",
+    "check_simulator_named_signals", "check_simulator_event_at_its_time",
+    "check_simulator_step_and_return", "check_simulator_reproducible",
+    "check_simulator_controller_in_the_loop", "check_simulator_small_disturbance_is_linear",
+    "check_simulator_bad_duration", "SIMULATOR_CHECKS",
+]

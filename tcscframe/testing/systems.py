@@ -108,3 +108,8 @@ def sweep_error(full: LinearModel, reduced: LinearModel) -> float:
     f = np.concatenate([SWEEP_RAD_S, *near_poles]) / (2 * np.pi)
     difference = frequency_response(full, f) - frequency_response(reduced, f)
     return float(np.max(np.linalg.norm(difference, 2, axis=(1, 2))))
+
+__all__ = [
+    "random_stable", "with_unstable_part", "small_gain_plants", "hankel_singular_values",
+    "dc_gain", "sweep_error",
+]

@@ -185,7 +185,8 @@ validation:
 
 def test_every_model_of_yaml_input_refuses_non_finite_floats(registry):
     """The class, not the instance: every plugin's parameter model (and its nested models) and
-    every section of the schema share the finite-float setting."""
+    every section of the experiment and study schemas share the finite-float setting, through
+    the one strict base."""
     import pydantic
 
     from tcscframe import schema
@@ -200,8 +201,14 @@ def test_every_model_of_yaml_input_refuses_non_finite_floats(registry):
                     if isinstance(inner, type) and issubclass(inner, pydantic.BaseModel):
                         models(inner, seen)
 
+    from tcscframe.interfaces import StrictParameters
+    from tcscframe.study.grids import GridSpec
+    from tcscframe.study.maps import MapSpec
+    from tcscframe.study.spec import StudySpec
+
     seen: set = set()
-    models(schema.Experiment, seen)
+    for top in (schema.Experiment, StudySpec, GridSpec, MapSpec):
+        models(top, seen)
     for kind in registry.entries.values():
         for entry in kind.values():
             models(entry.cls.Parameters, seen)
@@ -209,6 +216,8 @@ def test_every_model_of_yaml_input_refuses_non_finite_floats(registry):
                 models(entry.cls.OperatingPointParameters, seen)
     assert len(seen) > 20
     assert [m for m in seen if m.model_config.get("allow_inf_nan") is not False] == []
+    # one base for all of them: a model that does not derive from it is a second copy
+    assert [m for m in seen if not issubclass(m, StrictParameters)] == []
 
 
 def test_numbers_that_would_crash_or_hang_a_run_are_refused(write_yaml):
