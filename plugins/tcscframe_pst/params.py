@@ -112,10 +112,24 @@ class OperatingPointParameters(StrictParameters):
     ``load_scale`` multiplies every load (P and Q); ``loads`` multiplies single buses' loads
     (``{"20": {"p": 1.1, "q": 1.1}}``); ``generation_scale`` multiplies the scheduled P of
     every PV generator (the swing bus takes the rest); ``lines_out`` takes lines out of service
-    (``"8-9"``, ``"9-30/2"``). Also the shape of ``changes`` for :meth:`perturbed`.
+    (``"8-9"``, ``"9-30/2"``). :class:`EventChanges` is the shape of a simulation event's
+    ``changes``.
     """
 
     load_scale: PositiveFloat = 1.0
     loads: dict[str, dict[Literal["p", "q"], NonNegativeFloat]] = Field(default_factory=dict)
     generation_scale: PositiveFloat = 1.0
     lines_out: list[str] = Field(default_factory=list)
+
+
+class EventChanges(OperatingPointParameters):
+    """The ``changes`` of a simulation event (what ``PstCasePlant.perturbed`` takes): load
+    scalings and lines out as in an operating point; the generation cannot be rescaled by an
+    event (the mechanical powers are the machines' setpoints: use ``G<n>.Pm`` inputs)."""
+
+    @model_validator(mode="after")
+    def _generation_fixed(self):
+        if self.generation_scale != 1.0:
+            raise ValueError("a disturbance cannot rescale the generation (mechanical powers "
+                             "are the machines' setpoints); use G<n>.Pm inputs instead")
+        return self

@@ -14,9 +14,10 @@ from functools import cached_property
 from typing import Any, Mapping
 
 import numpy as np
+from pydantic import model_validator
 
 from tcscframe.errors import ModelError
-from tcscframe.interfaces import Plant
+from tcscframe.interfaces import Plant, PlantVocabulary
 from tcscframe.results import arrays_as_dict, arrays_from_dict
 from tcscframe.types import Equilibrium, OperatingPoint
 
@@ -25,7 +26,7 @@ from .controls import build_controls
 from .layout import build_layout, machine_labels, parse_inputs, parse_outputs
 from .machines import build_machines, initialise, saturation_term
 from .network import admittance_matrix, branch_admittances, solve_load_flow
-from .params import OperatingPointParameters, PstParameters
+from .params import EventChanges, OperatingPointParameters, PstParameters
 
 
 @dataclass(frozen=True)
@@ -151,6 +152,27 @@ class PstCasePlant(Plant):
     def output_names(self):
         return tuple(s.name for s in self._outputs)
 
+    def vocabulary(self) -> PlantVocabulary:
+        """Signals a simulation records (outputs, states, inputs) and the shape of an event's
+        ``changes`` (:class:`~tcscframe_pst.params.EventChanges`), with its load buses and
+        lines checked against this case, so that ``validate`` reports a bus or line the case
+        does not have at its YAML line."""
+        plant = self
+
+        class CaseEventChanges(EventChanges):
+            @model_validator(mode="after")
+            def _in_this_case(self):
+                try:
+                    plant._load_scales(self)
+                    remove_lines(plant.case.line, plant.case.line_labels, self.lines_out,
+                                 plant.case.file)
+                except ModelError as exc:
+                    raise ValueError(str(exc)) from None
+                return self
+
+        signals = dict.fromkeys(self.output_names + self.state_names + self.input_names)
+        return PlantVocabulary(signals=tuple(signals), event_changes=CaseEventChanges)
+
     def linear_metadata(self):
         area_of = {}
         for area, numbers in (self.parameters.areas or {}).items():
@@ -194,12 +216,9 @@ class PstCasePlant(Plant):
         ``{"loads": {"20": {"p": 1.1}}}``) or take lines out (``{"lines_out": ["8-9"]}``);
         states stay."""
         try:
-            change = OperatingPointParameters(**dict(changes))
+            change = EventChanges(**dict(changes))
         except Exception as exc:
             raise ModelError(f"invalid plant change {dict(changes)!r}: {exc}") from None
-        if change.generation_scale != 1.0:
-            raise ModelError("a disturbance cannot rescale the generation (mechanical powers "
-                             "are states' setpoints); use G<n>.Pm inputs instead")
         sp = self.setpoints
         p_scale, q_scale = self._load_scales(change)
         in_service = sp.in_service & remove_lines(self.case.line, self.case.line_labels,

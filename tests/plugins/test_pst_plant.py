@@ -389,3 +389,55 @@ def test_damping_columns_enter_the_swing_equation(tmp_path):
     damped = PstCasePlant({"file": str(path)})
     jd = damped.jacobians(_equilibrium(damped))
     assert jd["fx"][k, k] == pytest.approx(-(1.5 + 0.5) / (2 * 42.0), rel=1e-12)
+
+
+# -- what validate checks of a simulation (Plant.vocabulary) -------------------------------
+PST_SIMULATION = """\
+name: pst-simulation-check
+plant:
+  name: pst-case
+  parameters: {file: datane, inputs: [G1.Vref], outputs: [G1.omega, line1-2.P]}
+operating_points:
+  - name: base
+lineariser: {name: analytic}
+uncertainty: {name: polytope}
+simulation:
+  name: scipy-dae
+  duration: 2.0
+  events:
+    - {time: 0.5, changes: {load_scale: 1.01}}
+    - {time: 1.0, changes: %s}
+  signals: [G1.omega, %s]
+"""
+
+
+@pytest.mark.parametrize("changes, signal, field, line, message", [
+    ("{}", "G1.omgea", "simulation.signals.1", 15, "unknown signal 'G1.omgea'"),
+    ("{lod_scale: 1.1}", "G2.omega", "simulation.events.1.changes.lod_scale", 14,
+     "unknown key"),
+    ("{loads: {'999': {p: 1.1}}}", "G2.omega", "simulation.events.1.changes", 14,
+     "'999' is not a bus of the case"),
+    ("{lines_out: [1-39, 5-7]}", "G2.omega", "simulation.events.1.changes", 14,
+     "no line '5-7'"),
+    ("{generation_scale: 1.1}", "G2.omega", "simulation.events.1.changes", 14,
+     "cannot rescale the generation"),
+])
+def test_simulation_signals_and_events_are_checked_at_validate(write_yaml, changes, signal,
+                                                              field, line, message):
+    """A misspelt signal or an event the case cannot take is reported by ``validate`` at its
+    file and line, not after the run (the plant declares its vocabulary)."""
+    from tcscframe.errors import ConfigurationError
+    from tcscframe.schema import load_experiment
+
+    path = write_yaml(PST_SIMULATION % (changes, signal))
+    with pytest.raises(ConfigurationError) as info:
+        load_experiment(path)
+    [(file, found_line, found, text)] = info.value.issues
+    assert (file, found_line, found) == (str(path), line, field) and message in text, text
+
+
+def test_a_valid_pst_simulation_section_passes_validate(write_yaml):
+    from tcscframe.schema import load_experiment
+
+    load_experiment(write_yaml(PST_SIMULATION % ("{lines_out: [1-39], loads: {'3': {p: 1.1}}}",
+                                                 "line1-2.P")))
