@@ -193,7 +193,7 @@ def check_reducer_in_loop(name, registry, workdir):
     a stable controller of the requested order and signals whose loops with those plants are
     stable (the small-gain theorem, since the error is below ``||K||``); a reducer that
     declares ``needs_plants`` refuses plain ``reduce`` and an empty plant list with a
-    ReductionError, any other reduces alike with or without plants."""
+    ReductionError; any other also reduces without plants (plain ``reduce``)."""
     for reducer in _reducers(name, registry, workdir):
         for n, m, p, seed in CASES[:2]:
             controller = random_stable(n, m, p, seed)
