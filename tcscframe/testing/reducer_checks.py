@@ -121,7 +121,7 @@ def check_reducer_dc_gain(name, registry, workdir):
     if not registry.get("reducer", name).preserves_dc_gain:
         raise CheckSkipped("does not declare preserves_dc_gain")
     for reducer in _reducers(name, registry, workdir):
-        for n, m, p, seed in CASES[:3]:
+        for n, m, p, seed in CASES:
             stable = random_stable(n, m, p, seed)
             for controller in (stable, with_unstable_part(stable, [0.5 + 1.0j], 3)):
                 for order in range(controller.n_states - n, controller.n_states):
