@@ -58,17 +58,23 @@ def _tree(folder: Path) -> list[str]:
     return sorted(entries)
 
 
-def read_manifest(folder: Path) -> dict | None:
-    """The manifest of a tcscframe output folder, or ``None`` when ``folder`` has none (or an
-    unreadable one: then it is not known to be ours)."""
-    path = Path(folder) / MANIFEST
+def read_marker(path: Path, mark: str) -> dict | None:
+    """The JSON object in ``path`` when it is a regular file (not a symbolic link) whose
+    ``written_by`` is ``mark``; ``None`` otherwise (absent, unreadable, someone else's)."""
     try:
         if path.is_symlink() or not path.is_file():
             return None
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if not isinstance(data, dict) or data.get("written_by") != _MARK:
+    return data if isinstance(data, dict) and data.get("written_by") == mark else None
+
+
+def read_manifest(folder: Path) -> dict | None:
+    """The manifest of a tcscframe output folder, or ``None`` when ``folder`` has none (or an
+    unreadable one: then it is not known to be ours)."""
+    data = read_marker(Path(folder) / MANIFEST, _MARK)
+    if data is None:
         return None
     files = data.get("files")
     if not isinstance(files, dict) or not all(

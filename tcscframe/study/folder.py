@@ -22,7 +22,7 @@ import json
 import os
 from pathlib import Path
 
-from ..outdir import OutputFolderError
+from ..outdir import OutputFolderError, read_marker
 
 #: Marks a folder as a study folder (and names the study).
 STUDY_MARKER = ".tcscframe-study.json"
@@ -34,16 +34,8 @@ STUDY_ENTRIES = ("study.md", "study.csv", "study.json", "study-ranking.png", "co
 
 def _marked_study(folder: Path) -> str | None:
     """The study named by ``folder``'s marker, or ``None`` when it has no valid marker."""
-    path = folder / STUDY_MARKER
-    try:
-        if path.is_symlink() or not path.is_file():
-            return None
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(data, dict) or data.get("written_by") != _MARK:
-        return None
-    study = data.get("study")
+    data = read_marker(folder / STUDY_MARKER, _MARK)
+    study = None if data is None else data.get("study")
     return study if isinstance(study, str) else None
 
 
