@@ -96,16 +96,24 @@ def _write_manifest(folder: Path, experiment: str) -> None:
     (folder / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
 
 
+def not_a_folder(target: Path) -> str | None:
+    """Why an existing ``target`` cannot be an output folder at all (a symbolic link, a file),
+    or ``None`` for a real folder."""
+    if target.is_symlink():
+        return "is a symbolic link; tcscframe writes only folders it created"
+    if not target.is_dir():
+        return "exists and is not a folder"
+    return None
+
+
 def refusal(target: str | Path, experiment: str, force: bool = False) -> str | None:
     """Why ``target`` may not receive the results of ``experiment`` (``None``: it may)."""
     target = Path(os.path.abspath(target))
     try:
         if not os.path.lexists(target):
             return None
-        if target.is_symlink():
-            return "is a symbolic link; tcscframe writes only folders it created"
-        if not target.is_dir():
-            return "exists and is not a folder"
+        if (reason := not_a_folder(target)) is not None:
+            return reason
         entries = _tree(target)
         if not entries:
             return None

@@ -22,7 +22,7 @@ import json
 import os
 from pathlib import Path
 
-from ..outdir import OutputFolderError, read_marker
+from ..outdir import OutputFolderError, not_a_folder, read_marker
 
 #: Marks a folder as a study folder (and names the study).
 STUDY_MARKER = ".tcscframe-study.json"
@@ -46,10 +46,8 @@ def study_folder_refusal(target: str | Path, study: str) -> str | None:
     try:
         if not os.path.lexists(target):
             return None
-        if target.is_symlink():
-            return "is a symbolic link; tcscframe writes only folders it created"
-        if not target.is_dir():
-            return "exists and is not a folder"
+        if (reason := not_a_folder(target)) is not None:
+            return reason
         entries = sorted(os.listdir(target))
         if not entries:
             return None
