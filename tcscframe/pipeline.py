@@ -29,7 +29,7 @@ from typing import TextIO
 
 from .errors import InfeasibleError, NumericalError, TcscframeError
 from .registry import Registry, get_registry
-from .run.concurrent import run_tasks
+from .run.concurrent import default_workers, run_tasks
 from .run.design import design
 from .run.linearise import linearise
 from .run.record import build_record
@@ -256,6 +256,7 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
     from .outdir import check_output_folder, output_folder
 
     registry = registry or get_registry()
+    workers = default_workers() if workers is None else workers  # a bad setting: before any work
     loaded = load_experiment(path, registry)
     name = loaded.experiment.name
     check_output_folder(out_dir, name, force)

@@ -35,13 +35,25 @@ MAX_DEFAULT_WORKERS = 4
 
 def default_workers() -> int:
     """``TCSCFRAME_WORKERS`` if set, else the cores this process may use (at most
-    :data:`MAX_DEFAULT_WORKERS`)."""
+    :data:`MAX_DEFAULT_WORKERS`).
+
+    Raises
+    ------
+    ConfigurationError
+        ``TCSCFRAME_WORKERS`` is not a whole number >= 1.
+    """
     value = os.environ.get(WORKERS_ENV, "").strip()
     if value:
         try:
-            return max(1, int(value))
+            workers = int(value)
         except ValueError:
-            raise ValueError(f"{WORKERS_ENV} must be a whole number, got {value!r}") from None
+            workers = 0
+        if workers < 1:
+            from ..errors import ConfigurationError
+
+            raise ConfigurationError([(WORKERS_ENV, None, "", f"must be a whole number >= 1 "
+                                       f"(1: one task after the other), got {value!r}")])
+        return workers
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux

@@ -14,6 +14,7 @@ import time
 import numpy as np
 import pytest
 
+from tcscframe.errors import ConfigurationError
 from tcscframe.run.concurrent import WORKERS_ENV, can_fork, default_workers, run_tasks
 from tcscframe.types import Certificate, LinearModel, SimulationResult, Specification
 
@@ -72,9 +73,10 @@ def test_a_child_that_dies_is_replaced_by_a_run_here():
 def test_workers_from_the_environment(monkeypatch):
     monkeypatch.setenv(WORKERS_ENV, "3")
     assert default_workers() == 3
-    monkeypatch.setenv(WORKERS_ENV, "two")
-    with pytest.raises(ValueError, match=WORKERS_ENV):
-        default_workers()
+    for bad in ("two", "0", "-1", "1.5"):
+        monkeypatch.setenv(WORKERS_ENV, bad)
+        with pytest.raises(ConfigurationError, match=WORKERS_ENV):
+            default_workers()
     monkeypatch.delenv(WORKERS_ENV)
     assert 1 <= default_workers() <= 4
 
@@ -135,3 +137,16 @@ def _alive(pid: int) -> bool:
             return handle.read().split(")")[-1].split()[0] != "Z"
     except OSError:
         return False
+
+
+def test_a_bad_worker_setting_is_one_line_before_any_work(tmp_path, monkeypatch, capsys):
+    from pathlib import Path
+
+    from tcscframe.cli import main
+
+    case = Path(__file__).resolve().parents[2] / "cases" / "kundur-open-loop.yaml"
+    monkeypatch.setenv(WORKERS_ENV, "two")
+    assert main(["run", str(case), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and WORKERS_ENV in err[0] and "'two'" in err[0]
+    assert not (tmp_path / "out").exists()
