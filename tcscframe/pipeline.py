@@ -141,16 +141,14 @@ class Pipeline:
                   ("uncertainty", True, do_uncertainty),
                   ("design", exp.synthesis is not None or exp.controller is not None, do_design),
                   ("reduce", exp.reduction is not None, do_reduce),
-                  ("verify", exp.validation is not None, None),
-                  ("simulate", exp.simulation is not None, None),
+                  # the verify and simulate stages: their independent tasks, side by side
+                  ("verify+simulate (wall)",
+                   exp.validation is not None or exp.simulation is not None,
+                   lambda: self._verify_and_simulate(state)),
                   ("maps", bool(exp.maps), do_maps)]
         started = time.perf_counter()
         for name, wanted, stage in stages:
             if not wanted:
-                continue
-            if stage is None:  # verify and simulate: their independent tasks, side by side
-                if "verify" not in state.timings_s and "simulate" not in state.timings_s:
-                    self._verify_and_simulate(state)
                 continue
             t0 = time.perf_counter()
             numerical_guard(name, stage)
@@ -164,9 +162,9 @@ class Pipeline:
         """The ``verify`` and ``simulate`` stages: one task per controller to verify and per
         simulation, run concurrently (:func:`tcscframe.run.concurrent.run_tasks`, ``workers``
         processes). ``timings_s`` gets each stage's work (the sum of its tasks' times, which
-        may exceed the wall time they took together) and ``verify+simulate (wall)``."""
+        may exceed the wall time they took together); the runner adds their wall time as
+        ``verify+simulate (wall)``."""
         exp, context = self.experiment, self.context
-        started = time.perf_counter()
         tasks, kinds, work = [], [], {}
         if exp.validation is not None:
             certificate = None if state.design.result is None else \
@@ -199,7 +197,6 @@ class Pipeline:
             state.simulation = simulation_outcome(
                 context, {label: done[("simulate", label)] for label in simulations})
         state.timings_s.update(work)
-        state.timings_s["verify+simulate (wall)"] = time.perf_counter() - started
 
     def record(self, state: RunState) -> dict:
         """The record of a finished run (``result.json``), with the names of the files the
