@@ -1,0 +1,201 @@
+"""Invariants of ``ipm``'s cone algebra (``tcscframe_solvers.cones``) and of its Newton step,
+checked against brute force: the Nesterov-Todd scaling against its closed form, the step
+lengths against bisection on eigenvalues, for the PSD cone and the orthant alone and together.
+
+NT scaling (Todd, Toh & Tütüncü, SIAM J. Optim. 8, 1998): the scaling point of a PSD block is
+the unique positive definite ``W`` with ``W Z W = S``, ``W = S^1/2 (S^1/2 Z S^1/2)^-1/2 S^1/2``;
+of the orthant ``w_i = sqrt(s_i / z_i)``; the scaled point ``lambda`` has the eigenvalues
+``sqrt(eig(S Z))``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tcscframe.testing import cone_programs as programs
+from tcscframe_solvers.cones import ConeDims, NtScaling
+from tcscframe_solvers.ipm import _Kkt, _product, _residuals, _step, linear_map
+from tcscframe_solvers.ipm_front import DenseSchur
+
+INVARIANTS = settings(max_examples=60, deadline=None, derandomize=True, database=None)
+
+cones = st.tuples(st.integers(0, 5), st.lists(st.integers(1, 5), max_size=3).map(tuple)) \
+    .filter(lambda cone: cone[0] + sum(cone[1]) > 0)
+seeds = st.integers(0, 2 ** 32 - 1)
+
+
+def interior(rng, dims: ConeDims, spread: float = 1.0):
+    """A random interior point, eigenvalues spread over ``10^[-spread, spread]``."""
+    blocks = []
+    for k in dims.s:
+        Q = np.linalg.qr(rng.standard_normal((k, k)))[0]
+        blocks.append((Q * 10.0 ** rng.uniform(-spread, spread, k)) @ Q.T)
+    return dims.pack(10.0 ** rng.uniform(-spread, spread, dims.l), blocks)
+
+
+def symmetric_vector(rng, dims: ConeDims):
+    blocks = [rng.standard_normal((k, k)) for k in dims.s]
+    return dims.pack(rng.standard_normal(dims.l), [B + B.T for B in blocks])
+
+
+def psd_power(M, power):
+    values, vectors = np.linalg.eigh(M)
+    return (vectors * values ** power) @ vectors.T
+
+
+def nt_point(S, Z):
+    """The closed form ``S^1/2 (S^1/2 Z S^1/2)^-1/2 S^1/2``."""
+    root = psd_power(S, 0.5)
+    return root @ psd_power(root @ Z @ root, -0.5) @ root
+
+
+def assert_scaling_is_nt(scaling: NtScaling, dims: ConeDims, s, z, rtol=1e-7):
+    """``scaling`` is the NT scaling of ``(s, z)``: its scaling point and ``lambda`` from the
+    closed forms, and ``W z = W^-T s = lambda``."""
+    lam = scaling.lam
+    size = np.linalg.norm(lam)
+    np.testing.assert_allclose(scaling.apply(z, "W"), lam, atol=rtol * size)
+    np.testing.assert_allclose(scaling.apply(s, "W-T"), lam, atol=rtol * size)
+    np.testing.assert_allclose(scaling.w ** 2, s[:dims.l] / z[:dims.l], rtol=rtol)
+    for r, values, S, Z in zip(scaling.r, scaling.lam_s, dims.blocks(s), dims.blocks(z)):
+        point = nt_point(S, Z)
+        np.testing.assert_allclose(r @ r.T, point, atol=rtol * np.linalg.norm(point))
+        expected = np.sqrt(np.sort(np.linalg.eigvals(S @ Z).real))
+        np.testing.assert_allclose(np.sort(values), expected, rtol=rtol)
+        assert np.all(values > 0)
+
+
+@INVARIANTS
+@given(cone=cones, seed=seeds)
+def test_nt_scaling_matches_its_closed_form(cone, seed):
+    dims = ConeDims(*cone)
+    rng = np.random.default_rng(seed)
+    s, z = interior(rng, dims), interior(rng, dims)
+    scaling = NtScaling(dims, s, z)
+    assert_scaling_is_nt(scaling, dims, s, z)
+    assert scaling.gap() == pytest.approx(s @ z, rel=1e-10)
+    # W^T is the adjoint of W, W^-1 and W^-T their inverses, (W^T W)^-1 s = z
+    u, v = symmetric_vector(rng, dims), symmetric_vector(rng, dims)
+    assert u @ scaling.apply(v, "W") == pytest.approx(scaling.apply(u, "WT") @ v, rel=1e-9,
+                                                      abs=1e-12)
+    np.testing.assert_allclose(scaling.apply(scaling.apply(u, "W"), "W-1"), u, atol=1e-8 *
+                               np.linalg.norm(u))
+    np.testing.assert_allclose(scaling.apply(scaling.apply(u, "WT"), "W-T"), u, atol=1e-8 *
+                               np.linalg.norm(u))
+    np.testing.assert_allclose(scaling.inverse_hessian(s), z, atol=1e-8 * np.linalg.norm(z))
+    # lambda \ u solves lambda o v = u (symmetrised product)
+    np.testing.assert_allclose(_product(dims, scaling.lam, scaling.lam_solve(u)), u,
+                               atol=1e-9 * np.linalg.norm(u))
+
+
+@INVARIANTS
+@given(cone=cones, seed=seeds, fraction=st.floats(0.05, 0.95))
+def test_updated_scaling_is_the_nt_scaling_of_the_new_point(cone, seed, fraction):
+    """The update from the scaled step (Vandenberghe 2010, sec. 4.3) lands on the NT scaling
+    of ``(s + a ds, z + a dz)``, computed afresh by the closed form."""
+    dims = ConeDims(*cone)
+    rng = np.random.default_rng(seed)
+    s, z = interior(rng, dims), interior(rng, dims)
+    ds, dz = symmetric_vector(rng, dims), symmetric_vector(rng, dims)
+    scaling = NtScaling(dims, s, z)
+    ds_scaled, dz_scaled = scaling.apply(ds, "W-T"), scaling.apply(dz, "W")
+    step = fraction * min(1.0, scaling.max_step(ds_scaled), scaling.max_step(dz_scaled))
+    scaling.update(ds_scaled, dz_scaled, step)
+    assert_scaling_is_nt(scaling, dims, s + step * ds, z + step * dz, rtol=1e-6)
+
+
+def bisected_step(dims: ConeDims, point, direction, upper=1e6):
+    """The largest ``a`` with ``point + a direction`` in the cone, by bisection on its
+    smallest eigenvalue (numpy's ``eigvalsh``, orthant entries as they are)."""
+
+    def inside(a):
+        return programs.cone_min_eigenvalue(dims.l, dims.s, point + a * direction) >= 0
+
+    if inside(upper):
+        return np.inf
+    low, high = 0.0, upper
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if inside(middle) else (low, middle)
+        if high - low <= 1e-12 * high:
+            break
+    return 0.5 * (low + high)
+
+
+@INVARIANTS
+@given(cone=cones, seed=seeds, shift=st.floats(-2.0, 0.5))
+def test_step_lengths_are_the_largest_steps_kept_in_the_cone(cone, seed, shift):
+    """``max_step`` of a scaled direction is the largest step keeping ``lambda + a du`` in
+    the cone, and (scaling being an automorphism of the cone) the largest keeping ``s + a ds``
+    and ``z + a dz`` there; ``shift`` moves the direction towards the cone (``inf`` once it
+    is in it)."""
+    dims = ConeDims(*cone)
+    rng = np.random.default_rng(seed)
+    s, z = interior(rng, dims), interior(rng, dims)
+    scaling = NtScaling(dims, s, z)
+    ds = symmetric_vector(rng, dims) + shift * dims.identity()
+    dz = symmetric_vector(rng, dims) + shift * dims.identity()
+    for point, direction, scaled in ((s, ds, scaling.apply(ds, "W-T")),
+                                     (z, dz, scaling.apply(dz, "W"))):
+        step = scaling.max_step(scaled)
+        for reference in (bisected_step(dims, scaling.lam, scaled),
+                          bisected_step(dims, point, direction)):
+            if np.isinf(reference):
+                assert step > 1e5 or np.isinf(step)
+            else:
+                assert step == pytest.approx(reference, rel=1e-6)
+
+
+def test_orthant_step_length_by_hand():
+    """The orthant's ratio test on a case worked by hand: ``lambda = (2, 4, 8)``, ``du = (-1,
+    -1, 3)``: the entries reach 0 at ``a = 2`` and ``4``, the step is ``2``; a direction
+    with no negative entry is unlimited."""
+    dims = ConeDims(3, ())
+    scaling = NtScaling(dims, np.array([4.0, 16.0, 64.0]), np.array([1.0, 1.0, 1.0]))
+    np.testing.assert_allclose(scaling.lam, [2.0, 4.0, 8.0])
+    assert scaling.max_step(np.array([-1.0, -1.0, 3.0])) == pytest.approx(2.0)
+    assert scaling.max_step(np.array([0.0, 1.0, 3.0])) == np.inf
+    mixed = ConeDims(1, (2,))  # the orthant entry binds before the block
+    scaling = NtScaling(mixed, mixed.identity(), mixed.identity())
+    assert scaling.max_step(mixed.pack([-4.0], [-np.eye(2)])) == pytest.approx(0.25)
+    assert scaling.max_step(mixed.pack([-1.0], [-4.0 * np.eye(2)])) == pytest.approx(0.25)
+
+
+@INVARIANTS
+@given(kind=st.sampled_from(sorted(programs.GENERATORS)), seed=seeds,
+       cone=cones.filter(lambda cone: programs.symmetric_dimension(*cone) >= 2))
+def test_newton_step_solves_the_linearised_embedding(kind, seed, cone):
+    """One predictor-corrector step of the self-dual embedding from a random interior point:
+    the direction satisfies the linearised equations ``G^T dz + c dtau = -rx``, ``G dx + ds -
+    h dtau = -rz``, ``dkappa + c^T dx + h^T dz = -rt``, and the step is 0.99 of the largest
+    keeping ``s, z, tau, kappa`` in their cones (bisection), or 1."""
+    instance = programs.GENERATORS[kind](seed, *cone)
+    dims = ConeDims(instance.orthant, instance.blocks)
+    rng = np.random.default_rng(seed)
+    G = linear_map(sp.csr_matrix(instance.G))
+    c, h = instance.c, instance.h
+    x = rng.standard_normal(len(c))
+    s, z = interior(rng, dims, 0.5), interior(rng, dims, 0.5)
+    tau, kappa = rng.uniform(0.5, 2.0, 2)
+    scaling = NtScaling(dims, s, z)
+    resx0, resz0 = max(1.0, np.linalg.norm(c)), max(1.0, np.linalg.norm(h))
+    rx, rz, rt, _metrics = _residuals(G, c, h, x, s, z, tau, kappa, scaling, resx0, resz0)
+    kkt = _Kkt(G, scaling, DenseSchur(instance.G, dims)(scaling), 2, 1e-9)
+    alpha, dx, ds, dz, ds_scaled, dz_scaled, dtau, dkappa = _step(
+        kkt, scaling, dims, G, c, h, rx, rz, rt, tau, kappa, 0.99)
+    size = max(1.0, np.linalg.norm(rx), np.linalg.norm(rz), abs(rt))
+    np.testing.assert_allclose(instance.G.T @ dz + c * dtau, -rx, atol=1e-8 * size)
+    np.testing.assert_allclose(instance.G @ dx + ds - h * dtau, -rz, atol=1e-8 * size)
+    assert dkappa + c @ dx + h @ dz == pytest.approx(-rt, abs=1e-8 * size)
+    np.testing.assert_allclose(ds_scaled, scaling.apply(ds, "W-T"), atol=1e-9 * max(
+        1.0, np.linalg.norm(ds_scaled)))
+    np.testing.assert_allclose(dz_scaled, scaling.apply(dz, "W"), atol=1e-9 * max(
+        1.0, np.linalg.norm(dz_scaled)))
+    largest = min(bisected_step(dims, s, ds), bisected_step(dims, z, dz),
+                  tau / -dtau if dtau < 0 else np.inf,
+                  kappa / -dkappa if dkappa < 0 else np.inf)
+    assert alpha == pytest.approx(min(1.0, 0.99 * largest), rel=1e-6)
