@@ -305,18 +305,25 @@ def lyapunov_lmi(seed: int, n: int, stable: bool) -> ControlLmi:
 def riccati_lmi(seed: int, n: int, inputs: int) -> ControlLmi:
     """``max trace P  s.t.  [[A^T P + P A + Q, P B], [B^T P, R]] >= 0``: the largest solution of
     the Riccati inequality is the stabilising solution of ``A^T P + P A - P B R^-1 B^T P + Q =
-    0`` (Willems, IEEE TAC 16, 1971), from scipy's Schur method."""
+    0`` (Willems, IEEE TAC 16, 1971), from scipy's Schur method. Pairs whose solution has a
+    trace above ``1000 n`` are drawn again: there the problem is within the solvers'
+    tolerances of an unbounded one (trace 3.5e6 at 8 states, 1 input: ``ipm`` and SCS
+    reported unbounded, Clarabel optimal_inaccurate)."""
     from tcscframe.lmi.problem import LmiProblem, bmat
 
     rng = np.random.default_rng(seed)
-    A = rng.standard_normal((n, n)) / np.sqrt(n)
-    B = rng.standard_normal((n, inputs))
     Q, R = np.eye(n), np.eye(inputs)
+    while True:  # a nearly uncontrollable pair has a huge maximal solution: drawn again
+        A = rng.standard_normal((n, n)) / np.sqrt(n)
+        B = rng.standard_normal((n, inputs))
+        solution = scipy.linalg.solve_continuous_are(A, B, Q, R)
+        if np.trace(solution) <= 1e3 * n:
+            break
     problem = LmiProblem(f"riccati-{seed}")
     P = problem.symmetric("P", n)
     problem.require_positive("riccati", bmat([[A.T @ P + P @ A + Q, P @ B], [B.T @ P, R]]))
     problem.minimise(-1.0 * P.trace())
-    value = -float(np.trace(scipy.linalg.solve_continuous_are(A, B, Q, R)))
+    value = -float(np.trace(solution))
     return ControlLmi(problem.name, problem, "optimal", value, "Riccati equation", (A, B))
 
 
@@ -398,8 +405,8 @@ def d_stability_lmi(seed: int, pairs: int, min_damping_ratio: float,
     for i in range(pairs):
         if inside or i:
             angle = rng.uniform(0.0, theta_max - 0.1)  # from the negative real axis
-        else:
-            angle = rng.uniform(theta_max + 0.1, np.pi / 2 - 0.05)
+        else:  # outside the sector, possibly in the right half-plane
+            angle = rng.uniform(theta_max + 0.1, theta_max + 0.6)
         radius = rng.uniform(0.5, 3.0)
         poles.append(radius * complex(-np.cos(angle), np.sin(angle)))
     poles.append(complex(-rng.uniform(0.5, 3.0), 0.0))

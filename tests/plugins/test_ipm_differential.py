@@ -196,7 +196,7 @@ def control_lmis(draw):
         return programs.bounded_real_lmi(seed, draw(st.integers(2, 5)),
                                          draw(st.integers(1, 2)), draw(st.integers(1, 2)))
     return programs.d_stability_lmi(seed, draw(st.integers(1, 3)),
-                                    draw(st.floats(0.1, 0.6)), family == "d-stable")
+                                    draw(st.floats(0.05, 0.9)), family == "d-stable")
 
 
 def _lmi_builder(case):
