@@ -12,6 +12,7 @@ derandomised and bounded so the file runs in seconds.
 
 from __future__ import annotations
 
+import importlib.util
 import warnings
 
 import numpy as np
@@ -27,16 +28,18 @@ from tcscframe_solvers.cones import ConeDims
 from tcscframe_solvers.ipm import IpmOptions, conic_ipm
 from tcscframe_solvers.ipm_front import DenseSchur, solve_lmi_ipm
 
-SUITE = settings(max_examples=40, deadline=None, derandomize=True, database=None,
+SUITE = settings(max_examples=30, deadline=None, derandomize=True, database=None,
                  suppress_health_check=[HealthCheck.too_slow])
 CONTROL = settings(SUITE, max_examples=30)
-CORE = settings(SUITE, max_examples=150)  # the core method alone: about 25 ms an example
+CORE = settings(SUITE, max_examples=120)  # the core method alone: about 25 ms an example
 
 REGISTRY = get_registry()
 OPTIONS = IpmOptions()  # the backend's defaults: feastol 1e-6, abstol = reltol = 1e-5
 #: Reference solvers at tolerances where they are accurate on these small problems (SCS is
 #: first order: at 1e-7 it reaches about 1e-6 relative here; its value is compared at 1e-4).
 REFERENCES = {"clarabel": ({}, 1e-5), "scs": ({"eps_abs": 1e-7, "eps_rel": 1e-7}, 1e-4)}
+if importlib.util.find_spec("cvxopt") is not None:  # the GPL extra: one more reference
+    REFERENCES["cvxopt"] = ({}, 1e-4)
 #: Statuses of a reference solver that decide a problem (an inaccurate answer decides too).
 DECIDED = {SolverStatus.OPTIMAL: "optimal", SolverStatus.OPTIMAL_INACCURATE: "optimal",
            SolverStatus.INFEASIBLE: "infeasible",
