@@ -234,6 +234,9 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
     except ArithmeticError as exc:
         return IpmResult(SolverStatus.SOLVER_ERROR, None, None, None, 0,
                          message=f"G has no full column rank ({exc})")
+    # ||G||_F from the diagonal of H = G^T G at the unit scaling: the scale of the
+    # certificate tests in _verdict
+    scales = (np.linalg.norm(c), np.linalg.norm(h), float(np.linalg.norm(kkt.factor.diagonal)))
     x, minus_s = kkt(np.zeros_like(c), h)
     s = _interior(dims, -minus_s)
     z = _interior(dims, kkt(-c, np.zeros_like(h))[1])
@@ -245,7 +248,7 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
                                          resz0)
         progress(iteration, metrics)
         verdict = _verdict(G, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0,
-                           iteration)
+                           scales, iteration)
         if verdict is not None:
             return verdict
         score = _score(metrics, options)
@@ -294,22 +297,42 @@ def _residuals(G, c, h, x, s, z, tau, kappa, scaling, resx0, resz0):
     return rx, rz, kappa + cx + hz, metrics
 
 
-def _verdict(G, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0, iteration):
-    """An :class:`IpmResult` when the point is optimal or a certificate, else ``None``."""
+def _verdict(G, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0, scales,
+             iteration):
+    """An :class:`IpmResult` when the point is optimal or a certificate, else ``None``.
+
+    A certificate passes CVXOPT's test (``||G^T z|| / max(1, ||c||) / -h^T z <= feastol``;
+    ``||G x + s|| / max(1, ||h||) / -c^T x`` for a ray) and the same test in the data's own
+    scale: ``||G^T z|| ||h|| <= feastol ||G||_F (-h^T z)`` (no ``x`` with ``||x|| < (||h|| /
+    ||G||_F) / feastol`` is feasible), ``||G x + s|| ||c|| <= feastol ||G||_F (-c^T x)``,
+    invariant to scaling ``c``, ``h``, the unknowns or the constraints. CVXOPT's alone is
+    not: with ``c`` or ``h`` times 1e6 the first iterates of feasible, bounded problems passed
+    it (``G^T z ~ -c``, ``-h^T z`` large) and were reported infeasible or unbounded, as
+    CVXOPT reports them (found by ``tests/plugins/test_ipm_differential.py``)."""
     cx, hz = metrics["cx"], metrics["hz"]
+    norm_c, norm_h, norm_G = scales
     if metrics["pres"] <= options.feastol and metrics["dres"] <= options.feastol and \
             (metrics["gap"] <= options.abstol or metrics["relgap"] <= options.reltol):
         return IpmResult(SolverStatus.OPTIMAL, x / tau, s / tau, z / tau, iteration, metrics,
                          _summary("optimal", metrics))
-    if hz < 0 and np.linalg.norm(G.rmatvec(z)) / resx0 / -hz <= options.feastol:
+    if hz < 0 and _certifies(np.linalg.norm(G.rmatvec(z)), -hz, resx0, norm_h, norm_G,
+                             options.feastol):
         metrics = dict(metrics, **check_infeasibility(G, h, dims, z / -hz))
         return IpmResult(SolverStatus.INFEASIBLE, None, None, z / -hz, iteration, metrics,
                          _summary("primal infeasible", metrics))
-    if cx < 0 and np.linalg.norm(G.matvec(x) + s) / resz0 / -cx <= options.feastol:
+    if cx < 0 and _certifies(np.linalg.norm(G.matvec(x) + s), -cx, resz0, norm_c, norm_G,
+                             options.feastol):
         metrics = dict(metrics, **check_unboundedness(G, c, dims, x / -cx))
         return IpmResult(SolverStatus.UNBOUNDED, x / -cx, s / -cx, None, iteration, metrics,
                          _summary("dual infeasible", metrics))
     return None
+
+
+def _certifies(residual, decrease, cvxopt_scale, data_scale, norm_G, feastol) -> bool:
+    """Both certificate tests of :func:`_verdict` for a residual (``||G^T z||`` or ``||G x +
+    s||``) and a decrease (``-h^T z`` or ``-c^T x``, positive)."""
+    return (residual / cvxopt_scale <= feastol * decrease and
+            residual * data_scale <= feastol * norm_G * decrease)
 
 
 def _score(metrics, options) -> float:

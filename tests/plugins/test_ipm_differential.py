@@ -112,6 +112,29 @@ def test_random_cone_programs_answer_and_certificates_hold(kind, seed, cone):
                                                abs=value_tolerance(instance.optimum, 1e-4))
 
 
+@SUITE
+@given(kind=kinds, seed=seeds, cone=cones, scaled=st.sampled_from(["c", "h"]),
+       exponent=st.sampled_from([-3, 3, 6]))
+def test_badly_scaled_programs_keep_their_status(kind, seed, cone, scaled, exponent):
+    """``c`` or ``h`` times ``10^exponent`` (the same feasible set, or the same optimum up to
+    the factor): the status is unchanged and the answer still holds. With ``c`` or ``h`` times
+    1e6 the starting point of a feasible, bounded problem used to pass the certificate test
+    (relative to ``||c||``, as in CVXOPT) and came back ``infeasible`` or ``unbounded``."""
+    instance = programs.GENERATORS[kind](seed, *cone)
+    factor = 10.0 ** exponent
+    c = instance.c * factor if scaled == "c" else instance.c
+    h = instance.h * factor if scaled == "h" else instance.h
+    scaled_instance = programs.ConicInstance(instance.name, c, instance.G, h,
+                                             instance.orthant, instance.blocks,
+                                             instance.expected)
+    result = solve_direct(scaled_instance)
+    assert result.status.value == instance.expected, result.message
+    check = assert_answer_holds(c, instance.G, h, instance.orthant, instance.blocks, result)
+    if instance.optimum is not None:
+        assert check["value"] == pytest.approx(instance.optimum * factor, abs=value_tolerance(
+            instance.optimum * factor, 1e-4))
+
+
 def _solve_with(name, build, parameters=None):
     backend = REGISTRY.create("solver backend", name, parameters or {})
     problem, *rest = build()
