@@ -5,7 +5,7 @@ Usage: ``python benchmarks/bench_ipm_differential.py [--problems 12] [--repeat 3
 The problems are those of ``tests/plugins/test_ipm_differential.py``, a little larger
 (``tcscframe.testing.cone_programs``: answers known by construction or from a second method):
 random LP (orthant only), random SDP (orthant and PSD blocks up to 8 x 8), infeasible and
-unbounded cone programs, standard-form SDPs with equalities, and the Lyapunov, Riccati,
+unbounded cone programs, the three kinds with ``c`` or ``h`` times 1e6, standard-form SDPs with equalities, and the Lyapunov, Riccati,
 bounded-real and pole-placement LMIs of random systems (2-8 states). Every solver runs at the
 defaults of its tcscframe backend (``ipm`` 1e-6 / 1e-5, Clarabel 1e-8, SCS 1e-8, CVXOPT 1e-6 /
 1e-5). ``ipm`` solves the cone programs with its core method (dense Schur complement), the
@@ -65,6 +65,20 @@ def families(count: int):
     cone_family("random SDP", "optimal")
     cone_family("infeasible", "infeasible")
     cone_family("unbounded", "unbounded")
+    items = []
+    for seed in range(count):  # the same feasible set, c or h times 1e6
+        rng = np.random.default_rng(seed + 1000)
+        base = programs.GENERATORS[("optimal", "infeasible", "unbounded")[seed % 3]](
+            seed, *_cone(rng))
+        factor = 1e6
+        c, h = (base.c * factor, base.h) if seed % 2 else (base.c, base.h * factor)
+        optimum = None if base.optimum is None else base.optimum * factor
+        instance = programs.ConicInstance(base.name + "-scaled", c, base.G, h, base.orthant,
+                                          base.blocks, base.expected, optimum)
+        items.append((instance.name, instance.expected, instance.optimum,
+                      lambda i=instance: _ipm_cone(i),
+                      lambda i=instance: programs.to_cvxpy(i)[0]))
+    out["c or h x 1e6"] = items
     items = []
     for seed in range(count):
         sdp = programs.standard_sdp(seed, 3 + seed % 6, seed % 3 != 0)

@@ -3,8 +3,8 @@ whose answers are known by construction, every answer of ``ipm`` checked from th
 (KKT residuals, eigenvalues of the cone variables, Farkas certificates and rays; numpy only,
 :func:`tcscframe.testing.cone_programs.check_answer`) and compared with Clarabel's and SCS's.
 
-Problems: random cone programs (orthant and PSD blocks) solved by the core method and posed
-through cvxpy; standard-form SDPs with equality constraints (the cvxpy path, which eliminates
+Problems: random cone programs (orthant and PSD blocks) solved by the core method (also with
+``c`` or ``h`` badly scaled) and posed through cvxpy; standard-form SDPs with equality constraints (the cvxpy path, which eliminates
 them); and control LMIs of random systems posed as ``LmiProblem`` (the structured path):
 Lyapunov, Riccati as an LMI, the bounded-real lemma and regional pole placement. Examples are
 derandomised and bounded so the file runs in seconds.
