@@ -6,6 +6,9 @@
   and references independent of any reducer (Hankel singular values, DC gain, a dense sweep);
 - :mod:`~tcscframe.testing.plants`: unregistered DAE plants with known responses (a linear DAE,
   a nonlinear classical machine with its closed-form linearisation);
+- :mod:`~tcscframe.testing.cone_programs`: seeded LP/SDP programs and control LMIs with
+  known answers (optimal, infeasible, unbounded) and a numpy-only check of any solver's
+  answer (KKT residuals, eigenvalues, Farkas certificates), for differential tests of solvers;
 - :mod:`~tcscframe.testing.checks`: one check function per property a plugin of a kind must
   have (:data:`CHECKS`, by kind: plants, uncertainty sets, synthesisers, reducers, simulators,
   solver backends), run by ``pytest --pyargs tcscframe.testing`` on every installed plugin, or
@@ -14,7 +17,8 @@
   requirements are missing as skipped.
 """
 
-from . import backend_checks, common, plants, reducer_checks, simulator_checks, systems
+from . import (backend_checks, common, cone_programs, plants, reducer_checks, simulator_checks,
+               systems)
 from .backend_checks import *  # noqa: F401,F403 - each module declares its public names
 from .checks import (CHECKS, check_plant_names_and_sizes,
                      check_plant_equilibrium_is_a_rest_point, check_plant_linear_models,
@@ -26,6 +30,7 @@ from .checks import (CHECKS, check_plant_names_and_sizes,
                      check_synthesiser_inaccurate, check_synthesiser_feedthrough, all_checks,
                      run_check, parametrize_with_checks, check_plugin)
 from .common import *  # noqa: F401,F403
+from .cone_programs import *  # noqa: F401,F403
 from .plants import *  # noqa: F401,F403
 from .reducer_checks import *  # noqa: F401,F403
 from .simulator_checks import *  # noqa: F401,F403
@@ -42,5 +47,5 @@ __all__ = [
     "check_synthesiser_feedthrough", "all_checks", "run_check", "parametrize_with_checks",
     "check_plugin", "synthetic_polytope", "lqg_controller",
     *common.__all__, *systems.__all__, *plants.__all__, *reducer_checks.__all__,
-    *simulator_checks.__all__, *backend_checks.__all__,
+    *simulator_checks.__all__, *backend_checks.__all__, *cone_programs.__all__,
 ]

@@ -34,6 +34,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+__all__ = ["ConicInstance", "GENERATORS", "optimal_instance", "infeasible_instance",
+           "unbounded_instance", "to_cvxpy", "check_answer", "cone_min_eigenvalue",
+           "symmetric_dimension", "lmi_cone_data", "ControlLmi", "lyapunov_lmi", "riccati_lmi",
+           "bounded_real_lmi", "hinf_norm", "d_stability_lmi", "StandardSdp", "standard_sdp",
+           "standard_sdp_to_cvxpy"]
+
 
 @dataclass(frozen=True)
 class ConicInstance:
@@ -58,7 +64,7 @@ class ConicInstance:
 # --------------------------------------------------------------------------------------------
 # Cone algebra, written here from numpy so that the checks share no code with any solver
 # --------------------------------------------------------------------------------------------
-def split(orthant: int, blocks, vector):
+def _split(orthant: int, blocks, vector):
     """The orthant part and the (symmetrised) PSD blocks of a cone vector."""
     vector = np.asarray(vector, float)
     parts, start = [], orthant
@@ -69,14 +75,14 @@ def split(orthant: int, blocks, vector):
     return vector[:orthant], parts
 
 
-def join(orthant_part, matrices) -> np.ndarray:
+def _join(orthant_part, matrices) -> np.ndarray:
     return np.concatenate([np.asarray(orthant_part, float).ravel()] +
                           [np.asarray(M, float).ravel(order="F") for M in matrices])
 
 
 def cone_min_eigenvalue(orthant: int, blocks, vector) -> float:
     """Smallest eigenvalue of a cone vector (``inf`` for the empty cone)."""
-    orthant_part, matrices = split(orthant, blocks, vector)
+    orthant_part, matrices = _split(orthant, blocks, vector)
     values = list(orthant_part) + [np.linalg.eigvalsh(M)[0] for M in matrices]
     return float(min(values)) if values else np.inf
 
@@ -95,13 +101,13 @@ def _interior_point(rng, orthant, blocks):
     """A random point well inside ``K`` (eigenvalues in [0.5, 2])."""
     matrices = [(Q * rng.uniform(0.5, 2.0, k)) @ Q.T
                 for k, Q in ((k, _orthogonal(rng, k)) for k in blocks)]
-    return join(rng.uniform(0.5, 2.0, orthant), matrices)
+    return _join(rng.uniform(0.5, 2.0, orthant), matrices)
 
 
 def _random_G(rng, orthant, blocks, m):
     """``m`` columns: random orthant rows, each block's rows the vec of a random symmetric
     matrix."""
-    columns = [join(rng.standard_normal(orthant), [_symmetric(rng, k) for k in blocks])
+    columns = [_join(rng.standard_normal(orthant), [_symmetric(rng, k) for k in blocks])
                for _ in range(m)]
     return np.column_stack(columns)
 
@@ -134,7 +140,7 @@ def optimal_instance(seed: int, orthant: int, blocks) -> ConicInstance:
     # high < low only when z* = 0 and s* is interior (c = 0, every x near x* optimal)
     low = max(face_z, 1)
     m = int(rng.integers(low, max(total - face_s, low) + 1))
-    s, z = join(s_l, S), join(z_l, Z)
+    s, z = _join(s_l, S), _join(z_l, Z)
     G = _random_G(rng, orthant, blocks, m)
     x = rng.standard_normal(m)
     h, c = G @ x + s, -G.T @ z
@@ -152,7 +158,7 @@ def infeasible_instance(seed: int, orthant: int, blocks) -> ConicInstance:
     m = int(rng.integers(1, symmetric_dimension(orthant, blocks)))
     G0 = _random_G(rng, orthant, blocks, m)
     G = G0 - np.outer(z0, z0 @ G0) / (z0 @ z0)  # G^T z0 = 0
-    h0 = join(rng.standard_normal(orthant), [_symmetric(rng, k) for k in blocks])
+    h0 = _join(rng.standard_normal(orthant), [_symmetric(rng, k) for k in blocks])
     h = h0 - z0 * (z0 @ h0 + 1.0) / (z0 @ z0)  # h^T z0 = -1
     return ConicInstance(f"infeasible-{seed}", rng.standard_normal(m), G, h, orthant,
                          blocks, "infeasible")
