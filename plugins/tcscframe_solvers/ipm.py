@@ -63,8 +63,9 @@ class IpmOptions:
     """Tolerances and limits (the stopping rules of CVXOPT's ``conelp``).
 
     ``feastol`` bounds the relative primal and dual residuals ``||G x + s - h|| / max(1, ||h||)``
-    and ``||G^T z + c|| / max(1, ||c||)``; optimal also needs the gap ``s^T z <= abstol`` or
-    its ratio to the objective ``<= reltol``. ``max_wall_time`` in seconds (``None``: none).
+    and ``||G^T z + c|| / max(1, ||c||)``, and the certificate tests (:func:`_verdict`);
+    optimal also needs the gap ``s^T z <= abstol`` or its ratio to the objective ``<=
+    reltol``. What each status guarantees: ``docs/ipm-solver.md``. ``max_wall_time`` in seconds (``None``: none).
     Progress goes to stderr every iteration with ``verbose``, else every ``progress_interval``
     seconds once a solve has run that long (``None``: never). Each KKT solve is refined at
     most ``refinement`` times, and only while its residual exceeds ``refinement_tolerance``
