@@ -10,7 +10,8 @@ bounded-real and pole-placement LMIs of random systems (2-8 states). Every solve
 defaults of its tcscframe backend (``ipm`` 1e-6 / 1e-5, Clarabel 1e-8, SCS 1e-8, CVXOPT 1e-6 /
 1e-5). ``ipm`` solves the cone programs with its core method (dense Schur complement), the
 LMIs on its structured path (``solve_lmi``), the standard-form SDPs through cvxpy; the others
-through cvxpy, timed by their own solve time (cvxpy's canonicalisation excluded).
+through cvxpy (the LMIs through each backend's ``solve_lmi``: cvxpy for Clarabel and SCS,
+CVXOPT's structured direct path), timed by their own solve time and by the whole call.
 
 Per family: how many answers have the status the construction implies, the median relative
 error of the optimal value (``|v - v*| / max(1, |v*|)``), the median solve time (the best of
@@ -98,8 +99,7 @@ def families(count: int):
         for seed in range(count):
             case = make(seed)
             items.append((case.name, case.expected, case.optimum,
-                          lambda p=case.problem: _ipm_lmi(p),
-                          lambda p=case.problem: p.to_cvxpy()[0]))
+                          lambda p=case.problem: _ipm_lmi(p), case.problem))
         out[label] = items
     return out
 
@@ -135,11 +135,16 @@ def _ipm_cvxpy(build):
 
 
 def _other(name, build):
+    """``build`` makes a cvxpy problem, or is an ``LmiProblem``: solved by the backend's
+    ``solve_lmi`` (CVXOPT's structured direct path; cvxpy for Clarabel and SCS)."""
     start = time.perf_counter()
-    report = REGISTRY.create_backend(name).solve(build())
+    backend = REGISTRY.create_backend(name)
+    if callable(build):
+        report = backend.solve(build())
+    else:
+        report = backend.solve_lmi(build)[1]
     return (report.status.value, report.objective, report.solve_time_s,
             time.perf_counter() - start)
-
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
