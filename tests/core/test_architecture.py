@@ -1,7 +1,7 @@
 """The dependency direction of the architecture, as import-linter contracts (pyproject
 ``[tool.importlinter]``): the core never imports a plugin, plugins never import each other,
 algorithms never import the runner, the CLI or the report, and the numerical subpackages are
-layered ``lti < lmi < analysis < reduction < report``."""
+layered ``lti, grid < lmi < analysis < reduction < report``."""
 
 import shutil
 import textwrap
@@ -45,7 +45,7 @@ def test_a_plugin_importing_another_plugin_breaks_the_contract(tmp_path, monkeyp
                                          no_logo=True) == 1
 
 
-@pytest.mark.parametrize("package", ["tcscframe.lti", "tcscframe.lmi", "tcscframe.analysis",
+@pytest.mark.parametrize("package", ["tcscframe.grid", "tcscframe.lti", "tcscframe.lmi", "tcscframe.analysis",
                                      "tcscframe.reduction", "tcscframe.report",
                                      "tcscframe.testing"])
 def test_subpackage_declares_its_public_api(package):

@@ -1,0 +1,23 @@
+"""Power-system network models shared by every grid plugin (a domain layer of the core).
+
+- :mod:`~tcscframe.grid.network`: branch pi models with taps and phase shifters, bus shunts,
+  the bus admittance matrix, series devices (a TCSC in series with a branch);
+- :mod:`~tcscframe.grid.islands`: the islands of a network, named in a one-line error;
+- :mod:`~tcscframe.grid.loadflow`: one Newton-Raphson load flow (PQ/PV/slack buses, Q limits
+  with PV-to-PQ switching, distributed slack).
+
+Units: pu on the system base (MVA base of the case), angles in rad, unless a name says
+otherwise. Nothing here imports a plugin.
+"""
+
+from .islands import check_single_island, islands
+from .loadflow import BusType, LoadFlowSolution, newton_raphson, solve_load_flow
+from .network import (BranchAdmittances, BranchTable, Network, SeriesDevice, admittance_matrix,
+                      branch_admittances, branch_table, build_network)
+
+__all__ = [
+    "check_single_island", "islands",
+    "BusType", "LoadFlowSolution", "newton_raphson", "solve_load_flow",
+    "BranchAdmittances", "BranchTable", "Network", "SeriesDevice", "admittance_matrix",
+    "branch_admittances", "branch_table", "build_network",
+]
