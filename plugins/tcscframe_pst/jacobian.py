@@ -311,7 +311,7 @@ def _output_blocks(plant, q, J):
             else:
                 hz[r, zre[k]], hz[r, zim[k]] = -v.imag / mag ** 2, v.real / mag ** 2
         elif sig.kind in ("lineP", "lineQ"):
-            f, t = branches.f[k], branches.t[k]
+            f, t = branches.from_bus[k], branches.to_bus[k]
             vf, vt = q["V"][f], q["V"][t]
             yff, yft = branches.yff[k], branches.yft[k]
             current = yff * vf + yft * vt

@@ -1,22 +1,17 @@
-"""Bus admittance matrix with PST's conventions, and a Newton-Raphson load flow with PST's
-bus-type semantics.
+"""PST's network conventions on the shared network library (:mod:`tcscframe.grid`).
 
 Branch model (PST ``y_sparse.m``): series ``y = 1/(r + jx)``, half of the charging ``jb/2`` at
 each end, an off-nominal tap and phase shift at the from end with the complex factor
 ``a = exp(-j phase)/tap`` (tap 0 means 1; this is PST's sign of the phase shift, the opposite of
-MATPOWER's), so that ``Yff = |a|^2 (y + jb/2)``, ``Yft = -a y``, ``Ytf = -conj(a) y``,
-``Ytt = y + jb/2``. Bus shunts ``G + jB`` (columns 8, 9) are added to the diagonal.
+MATPOWER's, so the phase is negated on the way into :class:`tcscframe.grid.BranchTable`).
+Bus shunts ``G + jB`` (columns 8, 9) are added to the diagonal.
 
-Load flow (PST ``loadflow.m`` semantics): the swing bus (type 1) holds its voltage magnitude
-and angle; PV buses (type 2) hold |V| and inject ``P_gen - P_load``; PQ buses (type 3) inject
-``P_gen - P_load`` and ``Q_gen - Q_load``. Loads are constant power in the load flow. With
-``q_limits`` a PV bus whose generation Q leaves [Q_min, Q_max] (columns 12, 11) becomes a PQ
-bus at the violated limit and the load flow is solved again.
-
-References
-----------
-R. D. Zimmerman, C. E. Murillo-Sanchez, R. J. Thomas, "MATPOWER", IEEE Trans. Power Systems
-26(1), 2011 (the complex form of the power-flow Jacobian, ``dSbus_dV``).
+Load flow (PST ``loadflow.m`` semantics, solved by :func:`tcscframe.grid.solve_load_flow`): the
+swing bus (type 1) holds its voltage magnitude and angle; PV buses (type 2) hold |V| and inject
+``P_gen - P_load``; PQ buses (type 3) inject ``P_gen - P_load`` and ``Q_gen - Q_load``. Loads
+are constant power in the load flow. With ``q_limits`` a PV bus whose generation Q leaves
+[Q_min, Q_max] (columns 12, 11; a bus with Q_max <= Q_min has no limit) becomes a PQ bus at the
+violated limit and the load flow is solved again.
 """
 
 from __future__ import annotations
@@ -25,50 +20,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tcscframe import grid
 from tcscframe.errors import ModelError
 
-
-@dataclass(frozen=True)
-class Branches:
-    """The in-service branches as 2x2 admittances: ``I_from = yff V_f + yft V_t``,
-    ``I_to = ytf V_f + ytt V_t`` (pu on the system base)."""
-
-    f: np.ndarray
-    t: np.ndarray
-    yff: np.ndarray
-    yft: np.ndarray
-    ytf: np.ndarray
-    ytt: np.ndarray
+#: PST's bus types (1 swing, 2 PV, 3 PQ) as the library's.
+_BUS_TYPES = {1: grid.BusType.SLACK, 2: grid.BusType.PV, 3: grid.BusType.PQ}
 
 
-def branch_admittances(case, in_service: np.ndarray) -> Branches:
+def branch_table(case, in_service: np.ndarray) -> grid.BranchTable:
+    """The case's line table as the library's branches (PST's phase sign negated)."""
     line = case.line
-    f = case.bus_index(line["from_bus"])
-    t = case.bus_index(line["to_bus"])
-    z = line["r"] + 1j * line["x"]
-    if np.any(np.abs(z) == 0):
-        bad = int(np.flatnonzero(np.abs(z) == 0)[0])
-        raise ModelError(f"{case.file}: line row {bad + 1} has zero impedance")
-    y = 1.0 / z
-    tap = np.where(np.abs(line["tap"]) > 0, line["tap"], 1.0)
-    a = np.exp(-1j * np.deg2rad(line["phase"])) / tap
-    charging = 0.5j * line["b"]
-    scale = in_service.astype(float)
-    return Branches(f, t, scale * np.abs(a) ** 2 * (y + charging), scale * (-a * y),
-                    scale * (-np.conj(a) * y), scale * (y + charging))
+    n = len(line["r"])
+    return grid.branch_table(
+        case.bus_index(line["from_bus"]), case.bus_index(line["to_bus"]), line["r"], line["x"],
+        line["b"], line["tap"], -np.deg2rad(line["phase"]), np.asarray(in_service, bool),
+        labels=[f"{case.file}: line row {k + 1}" for k in range(n)])
 
 
-def admittance_matrix(case, branches: Branches) -> np.ndarray:
-    """Dense bus admittance matrix (n_buses x n_buses): at a few hundred buses a dense matrix
-    is faster than a sparse one for what the plant does with it."""
-    n = case.n_buses
-    ybus = np.zeros((n, n), complex)
-    np.add.at(ybus, (branches.f, branches.f), branches.yff)
-    np.add.at(ybus, (branches.f, branches.t), branches.yft)
-    np.add.at(ybus, (branches.t, branches.f), branches.ytf)
-    np.add.at(ybus, (branches.t, branches.t), branches.ytt)
-    ybus[np.diag_indices(n)] += case.bus["g_shunt"] + 1j * case.bus["b_shunt"]
-    return ybus
+def branch_admittances(case, in_service: np.ndarray) -> grid.BranchAdmittances:
+    """The 2x2 admittance of every line (zero for one out of service)."""
+    return grid.branch_admittances(branch_table(case, in_service))
+
+
+def admittance_matrix(case, in_service: np.ndarray) -> np.ndarray:
+    """Dense bus admittance matrix (n_buses x n_buses) with the lines of ``in_service``: at a
+    few hundred buses a dense matrix is faster than a sparse one for what the plant does with
+    it."""
+    return grid.admittance_matrix(case.n_buses, branch_table(case, in_service),
+                                  case.bus["g_shunt"] + 1j * case.bus["b_shunt"], dense=True)
 
 
 @dataclass(frozen=True)
@@ -84,83 +63,32 @@ class LoadFlow:
     limited: tuple[int, ...] = ()
 
 
-def _newton(ybus, voltage, s_spec, pv, pq, tolerance, max_iterations):
-    """Polar Newton-Raphson: unknowns angles of PV+PQ buses and magnitudes of PQ buses."""
-    angle_buses = np.concatenate([pv, pq])
-    magnitude = np.abs(voltage)
-    angle = np.angle(voltage)
-    for iteration in range(max_iterations + 1):
-        current = ybus @ voltage
-        mismatch_s = voltage * np.conj(current) - s_spec
-        residual = np.concatenate([mismatch_s.real[angle_buses], mismatch_s.imag[pq]])
-        norm = float(np.max(np.abs(residual))) if residual.size else 0.0
-        if not np.isfinite(norm):
-            break
-        if norm <= tolerance:
-            return voltage, iteration, norm
-        if iteration == max_iterations:
-            break
-        # dS/dVa and dS/dVm (MATPOWER's dSbus_dV), dense
-        # (diagonal matrices as broadcasting: diag(a) @ M = a[:, None] * M)
-        unit = voltage / np.abs(voltage)
-        ds_dva = 1j * voltage[:, None] * np.conj(np.diag(current) - ybus * voltage[None, :])
-        ds_dvm = (voltage[:, None] * np.conj(ybus * unit[None, :])
-                  + np.diag(np.conj(current) * unit))
-        jac = np.block([
-            [ds_dva.real[np.ix_(angle_buses, angle_buses)], ds_dvm.real[np.ix_(angle_buses, pq)]],
-            [ds_dva.imag[np.ix_(pq, angle_buses)], ds_dvm.imag[np.ix_(pq, pq)]]])
-        try:
-            step = np.linalg.solve(jac, -residual)
-        except np.linalg.LinAlgError:
-            break
-        angle[angle_buses] += step[:len(angle_buses)]
-        magnitude[pq] += step[len(angle_buses):]
-        voltage = magnitude * np.exp(1j * angle)
-    raise ModelError(f"load flow diverged: no convergence after {iteration} iterations "
-                     f"(largest mismatch {norm:.3g} pu, tolerance {tolerance:g}); the "
-                     "operating point is probably beyond the network's transfer capability")
+def bus_types(case) -> np.ndarray:
+    """The library's bus type of every bus of the case."""
+    types = case.bus["type"].astype(int)
+    unknown = sorted(set(types.tolist()) - set(_BUS_TYPES))
+    if unknown:
+        raise ModelError(f"{case.file}: bus type {unknown[0]} is not 1 (swing), 2 (PV) or "
+                         "3 (PQ)")
+    return np.array([_BUS_TYPES[t] for t in types], int)
 
 
 def solve_load_flow(case, ybus, p_gen, q_gen, p_load, q_load, q_limits=False,
                     tolerance=1e-10, max_iterations=30) -> LoadFlow:
     """Solve the load flow (see the module docstring); all powers pu on the system base."""
     bus = case.bus
-    types = bus["type"].astype(int)
-    swing = np.flatnonzero(types == 1)
-    pv = np.flatnonzero(types == 2)
-    pq = np.flatnonzero(types == 3)
+    types = bus_types(case)
     voltage = bus["voltage"] * np.exp(1j * np.deg2rad(bus["angle"]))
+    pq = types == grid.BusType.PQ
     voltage[pq] = np.where(np.abs(voltage[pq]) > 0, voltage[pq], 1.0)
-    q_fixed = q_gen.copy()
-    limited: list[int] = []
-    total = 0
-    for _ in range(len(pv) + 1):
-        s_spec = (p_gen - p_load) + 1j * (q_fixed - q_load)
-        voltage, iterations, norm = _newton(ybus, voltage, s_spec, pv, pq, tolerance,
-                                            max_iterations)
-        total += iterations
-        injection = voltage * np.conj(ybus @ voltage)
-        q_solved = injection.imag + q_load
-        if not q_limits:
-            break
-        q_max, q_min = bus["q_max"][pv], bus["q_min"][pv]
-        over = (q_solved[pv] > q_max + 1e-9) & (q_max > q_min)
-        under = (q_solved[pv] < q_min - 1e-9) & (q_max > q_min)
-        if not (np.any(over) or np.any(under)):
-            break
-        hit = pv[over | under]
-        q_fixed[pv[over]] = q_max[over]
-        q_fixed[pv[under]] = q_min[under]
-        limited.extend(int(b) for b in hit)
-        pq = np.sort(np.concatenate([pq, hit]))
-        pv = np.setdiff1d(pv, hit)
-    injection = voltage * np.conj(ybus @ voltage)
-    p_out = injection.real + p_load
-    q_out = injection.imag + q_load
-    # generation is what the solution says only where it is free (swing: P and Q, PV: Q)
-    p_res = p_gen.copy()
-    p_res[swing] = p_out[swing]
-    q_res = q_fixed.copy()
-    free_q = np.concatenate([swing, pv])
-    q_res[free_q] = q_out[free_q]
-    return LoadFlow(voltage, p_res, q_res, total, norm, tuple(limited))
+    limits = {}
+    if q_limits:
+        has_range = bus["q_max"] > bus["q_min"]
+        limits = {"q_min": np.where(has_range, bus["q_min"], -np.inf),
+                  "q_max": np.where(has_range, bus["q_max"], np.inf)}
+    flow = grid.solve_load_flow(
+        ybus, types, p_gen + 1j * q_gen, p_load + 1j * q_load, voltage, tolerance=tolerance,
+        max_iterations=max_iterations, bus_names=[f"bus{int(b)}" for b in bus["number"]],
+        **limits)
+    return LoadFlow(flow.voltage, flow.generation.real, flow.generation.imag, flow.iterations,
+                    flow.mismatch, flow.limited)

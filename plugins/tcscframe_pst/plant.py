@@ -242,7 +242,7 @@ class PstCasePlant(Plant):
         key = np.asarray(in_service, bool).tobytes()
         if key not in cache:
             branches = branch_admittances(self.case, np.asarray(in_service, bool))
-            cache[key] = (branches, admittance_matrix(self.case, branches))
+            cache[key] = (branches, admittance_matrix(self.case, np.asarray(in_service, bool)))
         return cache[key]
 
     def _load_scales(self, op: OperatingPointParameters):
@@ -375,7 +375,7 @@ class PstCasePlant(Plant):
     def line_flow(self, q, line: int) -> complex:
         """Complex power into line ``line`` at its from end (charging included), pu."""
         branches, _ = self.network(self.setpoints.in_service)
-        vf, vt = q["V"][branches.f[line]], q["V"][branches.t[line]]
+        vf, vt = q["V"][branches.from_bus[line]], q["V"][branches.to_bus[line]]
         return complex(vf * np.conj(branches.yff[line] * vf + branches.yft[line] * vt))
 
     def h(self, x, z, u):

@@ -12,7 +12,7 @@ from tcscframe.errors import ModelError
 from tcscframe.types import OperatingPoint
 from tcscframe_linearisers.linearise import central_difference_jacobians, eliminate_algebraic
 from tcscframe_pst.case import load_case
-from tcscframe_pst.network import admittance_matrix, branch_admittances, solve_load_flow
+from tcscframe_pst.network import admittance_matrix, solve_load_flow
 from tcscframe_pst.params import Overrides
 from tcscframe_pst.plant import PstCasePlant, dc1_exciters
 
@@ -34,7 +34,7 @@ def _equilibrium(plant, **op):
 # -- load flow ---------------------------------------------------------------------------
 def _load_flow(name, overrides=None):
     case = load_case(name, Overrides(**(overrides or {})))
-    ybus = admittance_matrix(case, branch_admittances(case, np.ones(len(case.line["r"]), bool)))
+    ybus = admittance_matrix(case, np.ones(len(case.line["r"]), bool))
     b = case.bus
     return case, solve_load_flow(case, ybus, b["p_gen"], b["q_gen"], b["p_load"], b["q_load"])
 
@@ -94,7 +94,7 @@ def test_branch_model_follows_pst_tap_and_phase_convention(tmp_path):
                     "line = [1 2 0.01 0.1 0.04 1.05 10];\n"
                     "mac_con = [1 1 100 0.1 0 1 0.3 0.2 5 0.05 0.9 0.5 0.2 1 0.05 3 0 0 1 0 0];")
     case = load_case(str(path))
-    ybus = admittance_matrix(case, branch_admittances(case, np.array([True])))
+    ybus = admittance_matrix(case, np.array([True]))
     y, t, phi = 1 / (0.01 + 0.1j), 1.05, np.deg2rad(10)
     expected = np.array([[(y + 0.02j) / t ** 2 + 0.01 + 0.02j, -y * np.exp(-1j * phi) / t],
                          [-y * np.exp(1j * phi) / t, y + 0.02j]])
@@ -177,11 +177,11 @@ def test_line_flows_balance_each_bus(bound):
     bus = int(b.case.bus_index([9])[0])
     v = q["V"]
     total = 0
-    for k in range(len(branches.f)):
-        if branches.f[k] == bus:
-            total += v[bus] * np.conj(branches.yff[k] * v[bus] + branches.yft[k] * v[branches.t[k]])
-        elif branches.t[k] == bus:
-            total += v[bus] * np.conj(branches.ytf[k] * v[branches.f[k]] + branches.ytt[k] * v[bus])
+    for k in range(len(branches.from_bus)):
+        if branches.from_bus[k] == bus:
+            total += v[bus] * np.conj(branches.yff[k] * v[bus] + branches.yft[k] * v[branches.to_bus[k]])
+        elif branches.to_bus[k] == bus:
+            total += v[bus] * np.conj(branches.ytf[k] * v[branches.from_bus[k]] + branches.ytt[k] * v[bus])
     injection = v[bus] * np.conj(ybus[bus] @ v)
     assert abs(total - injection) < 1e-10
     names = b.output_names
@@ -345,7 +345,7 @@ def test_q_limits_turn_a_pv_bus_into_pq_at_its_limit():
     gives 4.39 pu; with them the bus becomes PQ at exactly 4 pu, its voltage drops below the
     set point, and the other PV buses keep theirs."""
     case = load_case("datane")
-    ybus = admittance_matrix(case, branch_admittances(case, np.ones(len(case.line["r"]), bool)))
+    ybus = admittance_matrix(case, np.ones(len(case.line["r"]), bool))
     b = case.bus
     row = int(case.bus_index([31])[0])
     b["q_max"][row] = 4.0
