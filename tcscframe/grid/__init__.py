@@ -4,7 +4,8 @@
   the bus admittance matrix, series devices (a TCSC in series with a branch);
 - :mod:`~tcscframe.grid.islands`: the islands of a network, named in a one-line error;
 - :mod:`~tcscframe.grid.loadflow`: one Newton-Raphson load flow (PQ/PV/slack buses, Q limits
-  with PV-to-PQ switching, distributed slack).
+  with PV-to-PQ switching, distributed slack);
+- :mod:`~tcscframe.grid.matpower`: a strict reader of MATPOWER ``.m`` case files.
 
 Units: pu on the system base (MVA base of the case), angles in rad, unless a name says
 otherwise. Nothing here imports a plugin.
@@ -12,6 +13,8 @@ otherwise. Nothing here imports a plugin.
 
 from .islands import check_single_island, islands
 from .loadflow import BusType, LoadFlowSolution, newton_raphson, solve_load_flow
+from .matpower import (MatpowerCase, MatpowerNetwork, matpower_load_flow, matpower_network,
+                       read_matpower, write_matpower)
 from .network import (BranchAdmittances, BranchTable, Network, SeriesDevice, admittance_matrix,
                       branch_admittances, branch_table, build_network)
 
@@ -20,4 +23,6 @@ __all__ = [
     "BusType", "LoadFlowSolution", "newton_raphson", "solve_load_flow",
     "BranchAdmittances", "BranchTable", "Network", "SeriesDevice", "admittance_matrix",
     "branch_admittances", "branch_table", "build_network",
+    "MatpowerCase", "MatpowerNetwork", "matpower_load_flow", "matpower_network",
+    "read_matpower", "write_matpower",
 ]
