@@ -15,7 +15,7 @@ from tcscframe.errors import ModelError
 
 pypower = pytest.importorskip("pypower.api")
 
-SHIPPED = Path(__file__).resolve().parents[2] / "cases" / "matpower"
+SHIPPED = Path(__file__).resolve().parents[2] / "plugins" / "tcscframe_matpower" / "cases"
 OPTIONS = dict(VERBOSE=0, OUT_ALL=0, PF_TOL=1e-12)
 
 

@@ -6,7 +6,7 @@ function mpc = case39
 % Energy Function Analysis for Power System Stability, Kluwer, 1989; as modified and re-solved
 % for MATPOWER and PYPOWER's case39 (see that file's notes).
 % Copyright (c) 1996-2015, Power System Engineering Research Center (PSERC) and individual
-% contributors; BSD 3-clause licence (cases/matpower/LICENSE-PYPOWER).
+% contributors; BSD 3-clause licence (plugins/tcscframe_matpower/cases/LICENSE-PYPOWER).
 % Written by tcscframe.grid.write_matpower from PYPOWER 5.1.21's case39.py (the tables only:
 % bus, gen, branch; costs and area data left out).
 

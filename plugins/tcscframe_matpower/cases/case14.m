@@ -4,7 +4,7 @@ function mpc = case14
 % Systems Test Case Archive (08/19/93 UW ARCHIVE, 100.0 MVA, 1962 W IEEE 14 Bus Test Case),
 % converted by MATPOWER's cdf2matp and distributed with MATPOWER and PYPOWER as case14.
 % Copyright (c) 1996-2015, Power System Engineering Research Center (PSERC) and individual
-% contributors; BSD 3-clause licence (cases/matpower/LICENSE-PYPOWER).
+% contributors; BSD 3-clause licence (plugins/tcscframe_matpower/cases/LICENSE-PYPOWER).
 % Written by tcscframe.grid.write_matpower from PYPOWER 5.1.21's case14.py (the tables only:
 % bus, gen, branch; costs and area data left out).
 

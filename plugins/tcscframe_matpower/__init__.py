@@ -1,0 +1,1 @@
+"""The matpower-case plant: static MATPOWER cases with classical machines (docs/grids.md)."""

@@ -1,0 +1,26 @@
+"""The MATPOWER cases end to end (``tcscframe run``) to their documented outcome."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tcscframe.cli import main
+
+CASES = Path(__file__).resolve().parents[2] / "cases"
+
+
+def test_39_bus_matpower_open_loop_case(tmp_path):
+    out = tmp_path / "out"
+    assert main(["run", str(CASES / "matpower-39bus-open-loop.yaml"), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["design_model"]["n_states"] == 19        # 9 relative angles, 10 speeds
+    for point in ("base", "load-10%"):
+        modes = result["operating_points"][point]["open_loop"]["modes"]
+        assert len(modes) == 9                              # ten machines, nine swing modes
+        assert min(m["frequency_hz"] for m in modes) == pytest.approx(0.53, abs=0.015)
+        assert all(0.01 < m["damping_ratio"] < 0.02 for m in modes)
+        assert all(0.99 <= m["frequency_hz"] <= 1.54 for m in modes
+                   if m["frequency_hz"] > 0.6)

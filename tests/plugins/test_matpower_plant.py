@@ -1,0 +1,94 @@
+"""The matpower-case plant: its linear modes against the classical model's textbook form on
+the Kron-reduced network (an independent second method), and its one-line errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tcscframe.errors import ModelError
+from tcscframe.registry import get_registry
+from tcscframe.types import OperatingPoint
+
+
+def _plant(**parameters):
+    return get_registry().create("plant", "matpower-case", parameters)
+
+
+def _kron_modes(plant, eq):
+    """Eigenvalues of ``2H/omega_b delta'' + D/omega_b delta' + K delta = 0``, ``K = dP/d delta`` (Kundur 1994,
+    sec. 12.3; Anderson & Fouad ch. 2) with the synchronising coefficients
+    ``K_ij = dP_i/d delta_j`` of the network reduced to the machines' internal nodes (loads as
+    admittances, each machine's X'd as a branch), in absolute angles: one zero eigenvalue
+    more than the plant, whose angles are relative to a reference machine."""
+    b = plant.at(eq)
+    n_bus, n_m = b.ybus.shape[0], len(b.labels)
+    y_network = b.ybus + np.diag(b.setpoints.load_admittance)
+    y_machine = 1.0 / (1j * b.reactance)
+    y_network[b.machine_bus, b.machine_bus] += y_machine
+    y_gn = np.zeros((n_m, n_bus), complex)
+    y_gn[np.arange(n_m), b.machine_bus] = -y_machine
+    reduced = np.diag(y_machine) - y_gn @ np.linalg.solve(y_network, y_gn.T)
+    delta, _, _, _, _ = b._unpack(eq.x, eq.z)
+    emf = b.setpoints.emf * np.exp(1j * delta)
+    # P_i = Re(E_i conj(sum_j Y_ij E_j)); dP_i/d delta_j = Re(E_i conj(j Y_ij E_j)) (i != j)
+    coupling = (emf[:, None] * np.conj(1j * reduced * emf[None, :])).real
+    # K_ij = -dP_i/d delta_j, K_ii = sum_j dP_i/d delta_j (j != i): the rows of dP/d delta
+    # sum to zero (turning every angle together changes nothing)
+    stiffness = coupling - np.diag(np.diag(coupling))
+    stiffness = -stiffness + np.diag(stiffness.sum(axis=1))
+    to_machine = (plant.case.base_mva / b.rating)[:, None]
+    a = np.block([[np.zeros((n_m, n_m)), b.omega_b * np.eye(n_m)],
+                  [to_machine * stiffness / (2 * b.inertia[:, None]),
+                   -np.diag(b.damping / (2 * b.inertia))]])
+    return np.linalg.eigvals(a)
+
+
+@pytest.mark.parametrize("parameters", [{"file": "case14"},
+                                        {"file": "case39", "machines": {"G10": {"inertia_h": 50}}}])
+def test_modes_are_those_of_the_kron_reduced_classical_model(parameters):
+    plant = _plant(**parameters)
+    eq = plant.equilibrium(OperatingPoint("base", {"load_scale": 1.05}))
+    model = get_registry().create("lineariser", "central-difference").linearise(plant, eq)
+    ours = np.linalg.eigvals(model.A)
+    reference = _kron_modes(plant, eq)
+    reference = np.delete(reference, np.argmin(np.abs(reference)))
+    assert ours.size == reference.size == 2 * len(plant.labels) - 1
+    # every eigenvalue of each set has its match in the other (equal real parts -D/4H make
+    # a sorted comparison pair them by rounding)
+    distance = np.abs(ours[:, None] - reference[None, :]) / np.abs(reference[None, :])
+    assert np.max(distance.min(axis=0)) < 1e-6 and np.max(distance.min(axis=1)) < 1e-6
+
+
+def test_equilibrium_reproduces_the_load_flow_dispatch():
+    plant = _plant(file="case14")
+    eq = plant.equilibrium(OperatingPoint("base"))
+    assert eq.diagnostics["generators"]["G2"]["p_mw"] == pytest.approx(40.0)
+    assert eq.diagnostics["load_flow"]["mismatch_pu"] < 1e-10
+    bound = plant.at(eq)
+    assert np.max(np.abs(bound.f(eq.x, eq.z, eq.u))) < 1e-12
+    assert np.max(np.abs(bound.g(eq.x, eq.z, eq.u))) < 1e-10
+
+
+@pytest.mark.parametrize("parameters, message", [
+    ({"file": "case14", "machines": {"G9": {}}}, "'G9' is not an in-service generator"),
+    ({"file": "case14", "inputs": ["G1.Vref"]}, "'G1.Vref' is not an input"),
+    ({"file": "case14", "outputs": ["bus99.V"]}, "'bus99.V' is not an output"),
+    ({"file": "case14", "reference_generator": "G7"}, "'G7' is not an in-service"),
+    ({"file": "no-such-case"}, "not found .* shipped: case14, case39"),
+])
+def test_bad_parameters_are_one_line_errors(parameters, message):
+    with pytest.raises(ModelError, match=message):
+        _plant(**parameters)
+
+
+def test_several_generators_at_one_bus_are_refused(tmp_path):
+    from pypower.api import case14
+
+    from tcscframe.grid import write_matpower
+
+    ppc = case14()
+    gen = np.vstack([ppc["gen"], ppc["gen"][1]])
+    path = write_matpower(tmp_path / "two.m", "two", 100, ppc["bus"], gen, ppc["branch"])
+    with pytest.raises(ModelError, match="several generators in service at bus 2"):
+        _plant(file=str(path))
