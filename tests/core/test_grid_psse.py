@@ -1,0 +1,119 @@
+"""The PSS/E RAW reader: PYPOWER's cases written as RAW v33 (by the small writer below, which
+shares no code with the reader) solve as PYPOWER solves them, transformers in every supported
+winding and impedance code; unsupported data is a one-line ``FILE:LINE`` error."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tcscframe import grid
+from tcscframe.errors import ModelError
+
+pypower = pytest.importorskip("pypower.api")
+
+KV = 138.0
+
+
+def _raw(ppc, encoding="pu", shunt_as="bus"):
+    """RAW v33 text of a PYPOWER case: every bus at 138 kV, loads as PL/QL, bus shunts as
+    fixed shunts, branches with a tap or a shift as two-winding transformers written with
+    ``encoding`` ("pu": CW=1, CZ=1, t2=1; "scaled": CW=1 with t2 = 1.05; "kv": CW=2, CZ=2 on a
+    50 MVA winding base)."""
+    base = float(ppc["baseMVA"])
+    out = [f"0, {base}, 33, 0, 1, 60.00 / test case", "title one", "title two"]
+    for b in ppc["bus"].tolist():
+        out.append(f"{int(b[0])}, 'B{int(b[0])}', {KV}, {int(b[1])}, 1, 1, 1, {b[7]!r}, "
+                   f"{b[8]!r}, 1.1, 0.9, 1.1, 0.9")
+    out.append("0 / END OF BUS DATA, BEGIN LOAD DATA")
+    for b in ppc["bus"].tolist():
+        if b[2] or b[3]:
+            out.append(f"{int(b[0])}, '1', 1, 1, 1, {b[2]!r}, {b[3]!r}, 0, 0, 0, 0, 1, 1, 0")
+    out.append("0 / END OF LOAD DATA, BEGIN FIXED SHUNT DATA")
+    for b in ppc["bus"].tolist():
+        if b[4] or b[5]:
+            out.append(f"{int(b[0])}, '1', 1, {b[4]!r}, {b[5]!r}")
+    out.append("0 / END OF FIXED SHUNT DATA, BEGIN GENERATOR DATA")
+    for g in ppc["gen"].tolist():
+        out.append(f"{int(g[0])}, '1', {g[1]!r}, {g[2]!r}, {g[3]!r}, {g[4]!r}, {g[5]!r}, 0, "
+                   f"{g[6]!r}, 0, 1, 0, 0, 1, {int(g[7])}, 100, {g[8]!r}, {g[9]!r}, 1, 1")
+    out.append("0 / END OF GENERATOR DATA, BEGIN BRANCH DATA")
+    transformers = []
+    for r in ppc["branch"].tolist():
+        if r[8] or r[9]:
+            transformers.append(r)
+            continue
+        out.append(f"{int(r[0])}, {int(r[1])}, '1', {r[2]!r}, {r[3]!r}, {r[4]!r}, 0, 0, 0, "
+                   f"0, 0, 0, 0, {int(r[10])}, 1, 0, 1, 1")
+    out.append("0 / END OF BRANCH DATA, BEGIN TRANSFORMER DATA")
+    for r in transformers:
+        tap = r[8] or 1.0
+        if encoding == "kv":
+            out += [f"{int(r[0])}, {int(r[1])}, 0, '1', 2, 2, 1, 0, 0, 2, 'T', {int(r[10])}, 1, 1",
+                    f"{r[2] * 50 / base!r}, {r[3] * 50 / base!r}, 50",
+                    f"{tap * KV!r}, 0, {r[9]!r}, 0, 0, 0, 0, 0, 1.1, 0.9, 1.1, 0.9, 33, 0, 0, 0",
+                    f"{KV!r}, 0"]
+        else:
+            t2 = 1.05 if encoding == "scaled" else 1.0
+            out += [f"{int(r[0])}, {int(r[1])}, 0, '1', 1, 1, 1, 0, 0, 2, 'T', {int(r[10])}, 1, 1",
+                    f"{r[2] / t2 ** 2!r}, {r[3] / t2 ** 2!r}, {base}",
+                    f"{tap * t2!r}, 0, {r[9]!r}, 0, 0, 0, 0, 0, 1.1, 0.9, 1.1, 0.9, 33, 0, 0, 0",
+                    f"{t2!r}, 0"]
+    out += ["0 / END OF TRANSFORMER DATA, BEGIN AREA DATA", "1, 0, 0, 10, 'AREA1'",
+            "0 / END OF AREA DATA", "0", "0", "0", "0", "0", "0", "0", "0", "0", "0", "0", "0",
+            "Q"]
+    return "\n".join(out) + "\n"
+
+
+@pytest.mark.parametrize("name, encoding", [("case9", "pu"), ("case14", "pu"),
+                                            ("case14", "scaled"), ("case14", "kv"),
+                                            ("case30", "pu"), ("case118", "kv")])
+def test_raw_cases_solve_as_pypower(tmp_path, name, encoding):
+    ppc = getattr(pypower, name)()
+    if name == "case14":
+        ppc["branch"][10, 9] = -3.0            # a phase shift too (on the 6-11 line)
+    path = tmp_path / f"{name}.raw"
+    path.write_text(_raw(ppc, encoding))
+    network, flow = grid.matpower_load_flow(grid.read_psse_raw(path), tolerance=1e-12)
+    result, ok = pypower.runpf(ppc, pypower.ppoption(VERBOSE=0, OUT_ALL=0, PF_TOL=1e-12))
+    assert ok
+    assert np.max(np.abs(np.abs(flow.voltage) - result["bus"][network.buses, 7])) < 1e-8
+    assert np.max(np.abs(np.angle(flow.voltage)
+                         - np.deg2rad(result["bus"][network.buses, 8]))) < 1e-8
+
+
+def _bad(tmp_path, old, new):
+    text = _raw(pypower.case9())
+    assert old in text
+    path = tmp_path / "bad.raw"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("0, 100.0, 33,", "0, 100.0, 34,", r"bad.raw:1: RAW version 34 is not supported"),
+    ("0, 100.0, 33,", "1, 100.0, 33,", r"bad.raw:1: IC = 1"),
+    ("5, '1', 1, 1, 1, 90.0, 30.0, 0, 0, 0, 0", "5, '1', 1, 1, 1, 90.0, 30.0, 0, 0, 3.0, 0",
+     r"bad.raw:\d+: constant-current and constant-admittance"),
+    ("1, '1', 0, 0, 300, -300, 1, 0,", "1, '1', 0, 0, 300, -300, 1, 4,",
+     r"bad.raw:\d+: generator at bus 1 regulates bus 4"),
+    ("4, 5, '1', 0.017", "4, 55, '1', 0.017", r"bad.raw:\d+: bus 55 is not in the bus data"),
+    ("4, 5, '1', 0.017", "4, 5, '1', 0.0x17", r"bad.raw:\d+: field 4 '0.0x17' is not a number"),
+    ("0 / END OF AREA DATA\n0\n", "0 / END OF AREA DATA\n1, 2, 1, 100, 1, 1\n",
+     r"bad.raw:\d+: two-terminal DC line data is not supported"),
+])
+def test_unsupported_or_bad_data_is_a_one_line_error(tmp_path, old, new, message):
+    with pytest.raises(ModelError, match=message) as error:
+        grid.read_psse_raw(_bad(tmp_path, old, new))
+    assert "\n" not in str(error.value)
+
+
+def test_three_winding_transformers_are_refused_with_their_line(tmp_path):
+    text = _raw(pypower.case14())
+    first = next(line for line in text.splitlines() if line.endswith("'T', 1, 1, 1"))
+    three = first.replace(", 0, '1', 1, 1, 1,", ", 9, '1', 1, 1, 1,", 1)
+    path = tmp_path / "three.raw"
+    path.write_text(text.replace(first, three, 1))
+    line = text.splitlines().index(first) + 1
+    with pytest.raises(ModelError, match=rf"three.raw:{line}: three-winding"):
+        grid.read_psse_raw(path)
