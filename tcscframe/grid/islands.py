@@ -34,8 +34,9 @@ def _describe(part: np.ndarray, names: Sequence[str], slack: set) -> str:
     more = f" and {len(part) - _LISTED} more" if len(part) > _LISTED else ""
     anchor = [names[k] for k in part if k in slack]
     held = f"slack {', '.join(anchor)}" if anchor else "no slack bus"
-    noun = "bus" if len(part) == 1 else f"{len(part)} buses"
-    return f"{noun} {', '.join(listed)}{more} ({held})"
+    if len(part) == 1:
+        return f"{listed[0]} alone ({held})"
+    return f"{len(part)} buses {', '.join(listed)}{more} ({held})"
 
 
 def check_single_island(ybus, bus_names: Sequence[str] | None = None,

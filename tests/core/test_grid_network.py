@@ -115,7 +115,7 @@ def test_a_split_network_is_named_before_the_load_flow():
                              bus_names=["N1", "N2", "N3", "N4"])
     message = str(error.value)
     assert "splits into 2 islands" in message and "\n" not in message
-    assert "3 buses N1, N2, N3 (slack N1)" in message and "bus N4 (no slack bus)" in message
+    assert "3 buses N1, N2, N3 (slack N1)" in message and "N4 alone (no slack bus)" in message
 
 
 # -- load flow options -------------------------------------------------------------------
