@@ -1,4 +1,5 @@
-"""The matpower-case plant: a static MATPOWER case with a classical machine on every generator.
+"""The matpower-case plant: a static MATPOWER case (or the load-flow data of a PSS/E RAW file)
+with a classical machine on every generator.
 
 Model (the classical model, Kundur 1994 sec. 12.3; Sauer & Pai 1998 sec. 7.9.3): every
 in-service generator is a constant voltage ``E'`` behind its transient reactance ``X'd`` with
@@ -49,8 +50,9 @@ class MachineData(StrictParameters):
 class MatpowerParameters(StrictParameters):
     """Parameters of the matpower-case plant.
 
-    ``file`` is a shipped case (``case14``, ``case39``) or a path to a ``.m`` file (absolute or
-    relative to the current directory); ``machines`` overrides the default machine data per
+    ``file`` is a shipped case (``case14``, ``case39``) or a path to a ``.m`` file, or to a
+    PSS/E ``.raw`` file (its load-flow data, :mod:`tcscframe.grid.psse`), absolute or relative
+    to the current directory; ``machines`` overrides the default machine data per
     generator (``{"G1": {"inertia_h": 500}}``); ``inputs`` are ``G<n>.Pm`` (pu on the machine
     rating, added to the mechanical power), ``outputs`` any of ``G<n>.omega``, ``G<n>.delta``,
     ``G<n>.Pe``, ``bus<k>.V``.
@@ -115,7 +117,9 @@ class MatpowerCasePlant(Plant):
     def __init__(self, parameters=None, setpoints: Setpoints | None = None):
         super().__init__(parameters)
         p = self.parameters
-        self.case = grid.read_matpower(resolve_case_file(p.file))
+        path = resolve_case_file(p.file)
+        reader = grid.read_psse_raw if path.suffix.lower() == ".raw" else grid.read_matpower
+        self.case = reader(path)
         self.network = grid.matpower_network(self.case)
         self.ybus = self.network.admittance_matrix(dense=True)
         gen = self.case.gen

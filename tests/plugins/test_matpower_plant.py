@@ -92,3 +92,27 @@ def test_several_generators_at_one_bus_are_refused(tmp_path):
     path = write_matpower(tmp_path / "two.m", "two", 100, ppc["bus"], gen, ppc["branch"])
     with pytest.raises(ModelError, match="several generators in service at bus 2"):
         _plant(file=str(path))
+
+
+def test_a_raw_file_of_the_same_network_gives_the_same_modes(tmp_path):
+    """case14 read from its .m file and from a PSS/E RAW v33 file of the same data (written
+    by the RAW reader's test writer): the same 9 eigenvalues."""
+    import importlib.util
+    from pathlib import Path
+
+    from pypower.api import case14
+
+    spec = importlib.util.spec_from_file_location(
+        "raw_writer", Path(__file__).resolve().parents[1] / "core" / "test_grid_psse.py")
+    writer = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(writer)
+    path = tmp_path / "case14.raw"
+    path.write_text(writer._raw(case14(), "kv"))
+    lineariser = get_registry().create("lineariser", "central-difference")
+    modes = []
+    for file in ("case14", str(path)):
+        plant = _plant(file=file)
+        model = lineariser.linearise(plant, plant.equilibrium(OperatingPoint("base")))
+        modes.append(np.linalg.eigvals(model.A))
+    distance = np.abs(modes[0][:, None] - modes[1][None, :]) / np.abs(modes[1][None, :])
+    assert modes[0].size == 9 and np.max(distance.min(axis=1)) < 1e-6
