@@ -18,7 +18,7 @@ plant:
     inputs: [G1.Pm]
     outputs: [G1.omega]
 lineariser:
-  name: central-difference
+  name: analytic
 operating_points:
   - name: base
   - name: load-10%

@@ -265,6 +265,62 @@ class MatpowerCasePlant(Plant):
         values = {"omega": omega, "delta": delta, "Pe": electrical, "V": np.abs(voltage)}
         return np.array([values[kind][k] for kind, k in self._outputs])
 
+    def jacobians(self, equilibrium: Equilibrium):
+        """Analytic Jacobians at ``equilibrium``. With ``E = |E| e^{j delta}``, ``V = e + jf``:
+        ``P_e = c |E| (e sin(delta) - f cos(delta)) / X'd`` (``c = S_base/S_n``), the machine
+        current ``(E - V)/(j X'd)`` and the network ``-(Y + Y_load) V`` complex-linear in
+        ``V`` (block ``[[Re A, -Im A], [Im A, Re A]]`` per bus pair)."""
+        b = self.at(equilibrium)
+        delta, _, voltage, _, _ = b._unpack(equilibrium.x, equilibrium.z)
+        n_m, n_mov, n_bus = len(b.labels), len(b.moving), voltage.size
+        n_x, n_u = n_mov + n_m, len(b.input_names)
+        emf, bus, mov = b.setpoints.emf, b.machine_bus, b.moving
+        c = b.case.base_mva / b.rating
+        e, f = voltage.real[bus], voltage.imag[bus]
+        dpe_ddelta = c * emf * (e * np.cos(delta) + f * np.sin(delta)) / b.reactance
+        dpe_de = c * emf * np.sin(delta) / b.reactance
+        dpe_df = -c * emf * np.cos(delta) / b.reactance
+        # the column of each machine's angle in x (-1: the reference, its angle fixed)
+        angle_col = np.full(n_m, -1)
+        angle_col[mov] = np.arange(n_mov)
+        speed = n_mov + np.arange(n_m)              # speed columns, and acceleration rows
+        two_h = 2 * b.inertia
+        fx = np.zeros((n_x, n_x))
+        fx[np.arange(n_mov), speed[mov]] = b.omega_b
+        fx[np.arange(n_mov), speed[b.reference]] = -b.omega_b
+        fx[speed[mov], angle_col[mov]] = -dpe_ddelta[mov] / two_h[mov]
+        fx[speed, speed] = -b.damping / two_h
+        fz = np.zeros((n_x, 2 * n_bus))
+        fz[speed, 2 * bus] = -dpe_de / two_h
+        fz[speed, 2 * bus + 1] = -dpe_df / two_h
+        fu = np.zeros((n_x, n_u))
+        np.add.at(fu, (speed[b._input_machine], np.arange(n_u)),
+                  1.0 / two_h[b._input_machine])
+        # g = machine currents - (Y + Y_load) V, rows (Re, Im) per bus
+        a = -(b.ybus + np.diag(b.setpoints.load_admittance))
+        a[bus, bus] += 1j / b.reactance
+        gz = np.zeros((2 * n_bus, 2 * n_bus))
+        gz[0::2, 0::2], gz[0::2, 1::2] = a.real, -a.imag
+        gz[1::2, 0::2], gz[1::2, 1::2] = a.imag, a.real
+        gx = np.zeros((2 * n_bus, n_x))
+        d_current = emf * np.exp(1j * delta) / b.reactance       # dI/d delta
+        gx[2 * bus[mov], angle_col[mov]] = d_current[mov].real
+        gx[2 * bus[mov] + 1, angle_col[mov]] = d_current[mov].imag
+        hx = np.zeros((len(b._outputs), n_x))
+        hz = np.zeros((len(b._outputs), 2 * n_bus))
+        for row, (kind, k) in enumerate(b._outputs):
+            if kind == "omega":
+                hx[row, speed[k]] = 1.0
+            elif kind in ("delta", "Pe") and angle_col[k] >= 0:
+                hx[row, angle_col[k]] = 1.0 if kind == "delta" else dpe_ddelta[k]
+            if kind == "Pe":
+                hz[row, 2 * bus[k]], hz[row, 2 * bus[k] + 1] = dpe_de[k], dpe_df[k]
+            elif kind == "V":
+                hz[row, 2 * k:2 * k + 2] = np.array([voltage[k].real, voltage[k].imag]) / abs(voltage[k])
+        return {"fx": fx, "fz": fz, "fu": fu, "gx": gx, "gz": gz,
+                "gu": np.zeros((2 * n_bus, n_u)), "hx": hx, "hz": hz,
+                "hu": np.zeros((len(b._outputs), n_u))}
+
     # -- equilibrium ----------------------------------------------------------------------
     def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
         op = OperatingPointParameters(**dict(operating_point.parameters))

@@ -1,5 +1,6 @@
-"""The matpower-case plant: its linear modes against the classical model's textbook form on
-the Kron-reduced network (an independent second method), and its one-line errors."""
+"""The matpower-case plant: its linear modes (analytic Jacobians) against the classical model's
+textbook form on the Kron-reduced network (an independent second method), and its one-line
+errors."""
 
 from __future__ import annotations
 
@@ -49,7 +50,7 @@ def _kron_modes(plant, eq):
 def test_modes_are_those_of_the_kron_reduced_classical_model(parameters):
     plant = _plant(**parameters)
     eq = plant.equilibrium(OperatingPoint("base", {"load_scale": 1.05}))
-    model = get_registry().create("lineariser", "central-difference").linearise(plant, eq)
+    model = get_registry().create("lineariser", "analytic").linearise(plant, eq)
     ours = np.linalg.eigvals(model.A)
     reference = _kron_modes(plant, eq)
     reference = np.delete(reference, np.argmin(np.abs(reference)))
@@ -57,7 +58,7 @@ def test_modes_are_those_of_the_kron_reduced_classical_model(parameters):
     # every eigenvalue of each set has its match in the other (equal real parts -D/4H make
     # a sorted comparison pair them by rounding)
     distance = np.abs(ours[:, None] - reference[None, :]) / np.abs(reference[None, :])
-    assert np.max(distance.min(axis=0)) < 1e-6 and np.max(distance.min(axis=1)) < 1e-6
+    assert np.max(distance.min(axis=0)) < 1e-9 and np.max(distance.min(axis=1)) < 1e-9
 
 
 def test_equilibrium_reproduces_the_load_flow_dispatch():
