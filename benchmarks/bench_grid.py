@@ -1,6 +1,7 @@
 """Load-flow times of the network library (tcscframe.grid) on the 39-bus and 68-bus PST cases
 and MATPOWER's case39, case118 and case300, next to PYPOWER's Newton-Raphson on the same
-MATPOWER cases.
+MATPOWER cases; then the matpower-case plant (classical machines) per stage: load flow and
+equilibrium, analytic linearisation, eigenvalues, with its state count and peak memory.
 
 Usage: ``python benchmarks/bench_grid.py [--repeat 21]``. Prints, per case, the bus count,
 the Newton iterations, the median time (ms) of the library's sparse and dense solves and of
@@ -93,6 +94,40 @@ def run(args):
                 t_pypower = median_ms(lambda: runpf(ppc, options), args.repeat)
             print(f"{label:22s} {sparse.shape[0]:5d} {flow.iterations:4d} {t_sparse:10.2f} "
                   f"{t_dense:9.2f} {t_pypower:11.2f} {t_pypower / t_sparse:15.2f}")
+        plant_stages(args, folder)
+
+
+def plant_stages(args, folder):
+    """The matpower-case plant on case14, case39 and case118 (written as .m): median ms per
+    stage and the peak memory (tracemalloc) of one pass through the three."""
+    import tracemalloc
+
+    from pypower import api
+
+    from tcscframe.registry import get_registry
+    from tcscframe.types import OperatingPoint
+
+    registry = get_registry()
+    lineariser = registry.create("lineariser", "analytic")
+    print(f"\n{'matpower-case plant':22s} {'states':>6s} {'equilibrium ms':>15s} "
+          f"{'linearise ms':>13s} {'eigenvalues ms':>15s} {'total ms':>9s} {'peak MB':>8s}")
+    for name in ("case14", "case39", "case118"):
+        ppc = getattr(api, name)()
+        path = grid.write_matpower(Path(folder) / f"plant_{name}.m", name, ppc["baseMVA"],
+                                   ppc["bus"], ppc["gen"], ppc["branch"])
+        plant = registry.create("plant", "matpower-case", {"file": str(path)})
+        point = OperatingPoint("base")
+        eq = plant.equilibrium(point)
+        model = lineariser.linearise(plant, eq)
+        t_eq = median_ms(lambda: plant.equilibrium(point), args.repeat)
+        t_lin = median_ms(lambda: lineariser.linearise(plant, eq), args.repeat)
+        t_eig = median_ms(lambda: np.linalg.eigvals(model.A), args.repeat)
+        tracemalloc.start()
+        np.linalg.eigvals(lineariser.linearise(plant, plant.equilibrium(point)).A)
+        peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
+        tracemalloc.stop()
+        print(f"{name:22s} {model.A.shape[0]:6d} {t_eq:15.2f} {t_lin:13.2f} {t_eig:15.2f} "
+              f"{t_eq + t_lin + t_eig:9.2f} {peak:8.2f}")
 
 
 if __name__ == "__main__":
