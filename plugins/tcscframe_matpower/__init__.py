@@ -1,1 +1,2 @@
-"""The matpower-case plant: static MATPOWER cases with classical machines (docs/grids.md)."""
+"""The matpower-case and psse-case plants: static MATPOWER and PSS/E RAW cases with classical
+machines (docs/grids.md)."""

@@ -47,18 +47,12 @@ class MachineData(StrictParameters):
     transient_reactance: PositiveFloat = Field(0.3, description="X'd, pu")
 
 
-class MatpowerParameters(StrictParameters):
-    """Parameters of the matpower-case plant.
+class ClassicalParameters(StrictParameters):
+    """What the classical-machine plants share: ``machines`` overrides the default machine
+    data per generator (``{"G1": {"inertia_h": 500}}``); ``inputs`` are ``G<n>.Pm`` (pu on the
+    machine rating, added to the mechanical power), ``outputs`` any of ``G<n>.omega``,
+    ``G<n>.delta``, ``G<n>.Pe``, ``bus<k>.V``."""
 
-    ``file`` is a shipped case (``case14``, ``case39``) or a path to a ``.m`` file, or to a
-    PSS/E ``.raw`` file (its load-flow data, :mod:`tcscframe.grid.psse`), absolute or relative
-    to the current directory; ``machines`` overrides the default machine data per
-    generator (``{"G1": {"inertia_h": 500}}``); ``inputs`` are ``G<n>.Pm`` (pu on the machine
-    rating, added to the mechanical power), ``outputs`` any of ``G<n>.omega``, ``G<n>.delta``,
-    ``G<n>.Pe``, ``bus<k>.V``.
-    """
-
-    file: str = "case39"
     default_machine: MachineData = MachineData()
     machines: dict[str, MachineData] = Field(default_factory=dict)
     reference_generator: str | None = Field(None, description="default: the slack bus's")
@@ -66,6 +60,22 @@ class MatpowerParameters(StrictParameters):
     q_limits: bool = False
     inputs: list[str] = Field(default_factory=lambda: ["G1.Pm"])
     outputs: list[str] = Field(default_factory=lambda: ["G1.omega"])
+
+
+class MatpowerParameters(ClassicalParameters):
+    """``file`` is a shipped case (``case14``, ``case39``) or a path to a ``.m`` file, or to a
+    PSS/E ``.raw`` file (its load-flow data, :mod:`tcscframe.grid.psse`), absolute or relative
+    to the current directory; the rest as :class:`ClassicalParameters`."""
+
+    file: str = "case39"
+
+
+class PsseParameters(ClassicalParameters):
+    """``raw`` is a shipped RAW file (``case14.raw``) or a path to one; ``dyr`` (a dynamics
+    file) is refused until DYR files are read; the rest as :class:`ClassicalParameters`."""
+
+    raw: str = "case14.raw"
+    dyr: str | None = None
 
 
 class OperatingPointParameters(StrictParameters):
@@ -95,7 +105,8 @@ def resolve_case_file(name: str) -> Path:
     for candidate in (CASES_DIR / name, CASES_DIR / f"{name}.m"):
         if candidate.is_file():
             return candidate
-    shipped = ", ".join(sorted(p.stem for p in CASES_DIR.glob("*.m")))
+    shipped = ", ".join(sorted(p.name if p.suffix == ".raw" else p.stem
+                               for p in CASES_DIR.iterdir() if p.suffix in (".m", ".raw")))
     raise ModelError(f"MATPOWER case {name!r} not found (neither a file nor a shipped case; "
                      f"shipped: {shipped})")
 
@@ -117,7 +128,7 @@ class MatpowerCasePlant(Plant):
     def __init__(self, parameters=None, setpoints: Setpoints | None = None):
         super().__init__(parameters)
         p = self.parameters
-        path = resolve_case_file(p.file)
+        path = resolve_case_file(self._case_file())
         reader = grid.read_psse_raw if path.suffix.lower() == ".raw" else grid.read_matpower
         self.case = reader(path)
         self.network = grid.matpower_network(self.case)
@@ -154,6 +165,9 @@ class MatpowerCasePlant(Plant):
         self.omega_b = 2 * np.pi * p.base_frequency_hz
         self._setpoints = setpoints
         self._signals()
+
+    def _case_file(self) -> str:
+        return self.parameters.file
 
     # -- names ----------------------------------------------------------------------------
     def _signals(self):
@@ -360,3 +374,25 @@ class MatpowerCasePlant(Plant):
         bound._setpoints = Setpoints(np.abs(emf), electrical, float(delta[self.reference]),
                                      load_admittance)
         return Equilibrium(operating_point, x, z, u, bound.h(x, z, u), diagnostics=diagnostics)
+
+
+class PsseCasePlant(MatpowerCasePlant):
+    """The load-flow data of a PSS/E RAW file with a classical machine on every generator
+    (the model of :class:`MatpowerCasePlant`); dynamics files are not read yet."""
+
+    name = "psse-case"
+    summary = "PSS/E RAW case (v32/v33) with a classical machine on every generator"
+    Parameters = PsseParameters
+
+    @classmethod
+    def conformance_examples(cls, workdir) -> list[dict]:
+        return [{"raw": "case14.raw", "inputs": ["G3.Pm"], "outputs": ["G3.Pe", "bus4.V"]}]
+
+    def _case_file(self) -> str:
+        if self.parameters.dyr is not None:
+            raise ModelError(f"dyr: {self.parameters.dyr!r}: PSS/E dynamics files are not read "
+                             "yet; leave dyr out for classical machines with the documented "
+                             "default data (machines: for per-generator values)")
+        if not self.parameters.raw.lower().endswith(".raw"):
+            raise ModelError(f"raw: {self.parameters.raw!r} is not a .raw file")
+        return self.parameters.raw

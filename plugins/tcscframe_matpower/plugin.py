@@ -1,10 +1,10 @@
-"""Registers the matpower-case plant."""
+"""Registers the matpower-case and psse-case plants."""
 
 from tcscframe import hookimpl
 
-from .plant import MatpowerCasePlant
+from .plant import MatpowerCasePlant, PsseCasePlant
 
 
 @hookimpl
 def tcsc_register_plants():
-    return [MatpowerCasePlant]
+    return [MatpowerCasePlant, PsseCasePlant]

@@ -76,7 +76,7 @@ def test_equilibrium_reproduces_the_load_flow_dispatch():
     ({"file": "case14", "inputs": ["G1.Vref"]}, "'G1.Vref' is not an input"),
     ({"file": "case14", "outputs": ["bus99.V"]}, "'bus99.V' is not an output"),
     ({"file": "case14", "reference_generator": "G7"}, "'G7' is not an in-service"),
-    ({"file": "no-such-case"}, "not found .* shipped: case14, case39"),
+    ({"file": "no-such-case"}, "not found .* shipped: case14, case14.raw, case39"),
 ])
 def test_bad_parameters_are_one_line_errors(parameters, message):
     with pytest.raises(ModelError, match=message):
@@ -117,3 +117,19 @@ def test_a_raw_file_of_the_same_network_gives_the_same_modes(tmp_path):
         modes.append(np.linalg.eigvals(model.A))
     distance = np.abs(modes[0][:, None] - modes[1][None, :]) / np.abs(modes[1][None, :])
     assert modes[0].size == 9 and np.max(distance.min(axis=1)) < 1e-6
+
+
+def test_psse_case_plant_is_the_classical_model_of_the_raw_file():
+    """The shipped case14.raw in the psse-case plant: the modes of case14.m in the
+    matpower-case plant (the RAW file holds the same tables); a DYR file is refused."""
+    lineariser = get_registry().create("lineariser", "analytic")
+    modes = []
+    for name, parameters in (("psse-case", {"raw": "case14.raw"}),
+                             ("matpower-case", {"file": "case14"})):
+        plant = get_registry().create("plant", name, parameters)
+        modes.append(np.linalg.eigvals(
+            lineariser.linearise(plant, plant.equilibrium(OperatingPoint("base"))).A))
+    distance = np.abs(modes[0][:, None] - modes[1][None, :]) / np.abs(modes[1][None, :])
+    assert np.max(distance.min(axis=1)) < 1e-9
+    with pytest.raises(ModelError, match="dyr: 'x.dyr': PSS/E dynamics files are not read yet"):
+        get_registry().create("plant", "psse-case", {"raw": "case14.raw", "dyr": "x.dyr"})
