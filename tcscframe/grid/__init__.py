@@ -6,12 +6,14 @@
 - :mod:`~tcscframe.grid.loadflow`: one Newton-Raphson load flow (PQ/PV/slack buses, Q limits
   with PV-to-PQ switching, distributed slack);
 - :mod:`~tcscframe.grid.matpower`: a strict reader of MATPOWER ``.m`` case files;
-- :mod:`~tcscframe.grid.psse`: a strict reader of PSS/E RAW files (v32, v33; load-flow data).
+- :mod:`~tcscframe.grid.psse`: a strict reader of PSS/E RAW files (v32, v33; load-flow data);
+- :mod:`~tcscframe.grid.dyr`: the records of a PSS/E DYR file with their lines.
 
 Units: pu on the system base (MVA base of the case), angles in rad, unless a name says
 otherwise. Nothing here imports a plugin.
 """
 
+from .dyr import DyrRecord, read_dyr
 from .islands import check_single_island, islands
 from .loadflow import BusType, LoadFlowSolution, newton_raphson, solve_load_flow
 from .matpower import (MatpowerCase, MatpowerNetwork, matpower_load_flow, matpower_network,
@@ -26,5 +28,5 @@ __all__ = [
     "BranchAdmittances", "BranchTable", "Network", "SeriesDevice", "admittance_matrix",
     "branch_admittances", "branch_table", "build_network",
     "MatpowerCase", "MatpowerNetwork", "matpower_load_flow", "matpower_network",
-    "read_matpower", "write_matpower", "read_psse_raw",
+    "read_matpower", "write_matpower", "read_psse_raw", "DyrRecord", "read_dyr",
 ]

@@ -55,6 +55,11 @@ class MatpowerCase:
         MATPOWER's columns (``caseformat``), units as in the file.
     bus_lines, gen_lines, branch_lines : tuple of int
         The 1-based file line of each row, for messages.
+    gen_ids : tuple of str
+        The machine identifier of each generator row (PSS/E ``ID``; ``()`` for a MATPOWER file).
+    gen_source_impedance : ndarray complex or None
+        PSS/E's ``ZSORCE = ZR + jZX`` per generator row, pu on its ``MBASE`` (``None`` for a
+        MATPOWER file).
     """
 
     file: str
@@ -65,6 +70,8 @@ class MatpowerCase:
     bus_lines: tuple
     gen_lines: tuple
     branch_lines: tuple
+    gen_ids: tuple = ()
+    gen_source_impedance: np.ndarray | None = None
 
     @property
     def bus_numbers(self) -> np.ndarray:

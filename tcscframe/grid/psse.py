@@ -13,8 +13,8 @@ File Contents", rev. 33; column meanings as MATPOWER's ``psse2mpc`` maps them):
   a constant-current or constant-admittance part (IP, IQ, YP, YQ not zero) is an error;
 - fixed shunts ``I, ID, STATUS, GL, BL`` (MW, Mvar at 1 pu, B > 0 capacitive);
 - generators ``I, ID, PG, QG, QT, QB, VS, IREG, MBASE, ZR, ZX, RT, XT, GTAP, STAT, RMPCT, PT,
-  PB, ...`` (a generator regulating another bus, IREG not 0 nor I, is an error; ZR, ZX, RT, XT,
-  GTAP are not used by a load flow);
+  PB, ...`` (a generator regulating another bus, IREG not 0 nor I, is an error; the source
+  impedance ``ZR + jZX`` is kept for the dynamics, RT, XT, GTAP are not used);
 - non-transformer branches ``I, J, CKT, R, X, B, RATEA, RATEB, RATEC, GI, BI, GJ, BJ, ST, ...``
   (the line shunts GI + jBI, GJ + jBJ are added to the end buses' shunts);
 - two-winding transformers (four lines, ``K = 0``): winding codes CW 1 (pu of the bus base kV),
@@ -220,7 +220,7 @@ def read_psse_raw(path) -> MatpowerCase:
         if _number(v, 2, w, 1) > 0:
             bus[k][4] += _number(v, 3, w, 0.0)
             bus[k][5] += _number(v, 4, w, 0.0)
-    gen, gen_lines = [], []
+    gen, gen_lines, gen_ids, source = [], [], [], []
     for line, v in records.section("generator"):
         w = records.where(line)
         number = int(_number(v, 0, w))
@@ -235,6 +235,8 @@ def read_psse_raw(path) -> MatpowerCase:
                     1.0 if _number(v, 14, w, 1) > 0 else 0.0, _number(v, 16, w, 9999.0),
                     _number(v, 17, w, -9999.0)])
         gen_lines.append(line)
+        gen_ids.append(v[1].strip() if len(v) > 1 else "1")
+        source.append(_number(v, 9, w, 0.0) + 1j * _number(v, 10, w, 1.0))
     branch, branch_lines = [], []
     for line, v in records.section("branch"):
         w = records.where(line)
@@ -266,6 +268,6 @@ def read_psse_raw(path) -> MatpowerCase:
         raise ModelError(f"{path}: a load flow needs buses, generators and branches")
     case = MatpowerCase(str(path), base_mva, np.array(bus, float), np.array(gen, float),
                         np.array(branch, float), tuple(bus_lines), tuple(gen_lines),
-                        tuple(branch_lines))
+                        tuple(branch_lines), tuple(gen_ids), np.array(source, complex))
     _validate(case)
     return case

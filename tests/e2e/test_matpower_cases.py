@@ -27,8 +27,8 @@ def test_39_bus_matpower_open_loop_case(tmp_path):
 
 
 def test_14_bus_psse_open_loop_case(tmp_path):
-    """The RAW file without dynamics data: the same four swing modes as the same network read
-    from case14.m by the matpower-case plant (tests/plugins/test_matpower_plant.py)."""
+    """The RAW file without dynamics data: four swing modes of the classical machines with the
+    default data on each unit's MBASE."""
     out = tmp_path / "out"
     assert main(["run", str(CASES / "psse-14bus-open-loop.yaml"), "--out", str(out)]) == 0
     result = json.loads((out / "result.json").read_text())
@@ -36,5 +36,5 @@ def test_14_bus_psse_open_loop_case(tmp_path):
     for point in ("base", "load+10%"):
         modes = result["operating_points"][point]["open_loop"]["modes"]
         assert len(modes) == 4
-        assert all(1.3 < m["frequency_hz"] < 1.82 and 0.008 < m["damping_ratio"] < 0.013
+        assert all(1.33 < m["frequency_hz"] < 1.85 and 0.008 < m["damping_ratio"] < 0.013
                    for m in modes)

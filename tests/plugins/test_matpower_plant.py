@@ -119,17 +119,77 @@ def test_a_raw_file_of_the_same_network_gives_the_same_modes(tmp_path):
     assert modes[0].size == 9 and np.max(distance.min(axis=1)) < 1e-6
 
 
-def test_psse_case_plant_is_the_classical_model_of_the_raw_file():
-    """The shipped case14.raw in the psse-case plant: the modes of case14.m in the
-    matpower-case plant (the RAW file holds the same tables); a DYR file is refused."""
-    lineariser = get_registry().create("lineariser", "analytic")
-    modes = []
-    for name, parameters in (("psse-case", {"raw": "case14.raw"}),
-                             ("matpower-case", {"file": "case14"})):
-        plant = get_registry().create("plant", name, parameters)
-        modes.append(np.linalg.eigvals(
-            lineariser.linearise(plant, plant.equilibrium(OperatingPoint("base"))).A))
-    distance = np.abs(modes[0][:, None] - modes[1][None, :]) / np.abs(modes[1][None, :])
+def _raw_writer():
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "raw_writer", Path(__file__).resolve().parents[1] / "core" / "test_grid_psse.py")
+    writer = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(writer)
+    return writer._raw
+
+
+GENCLS = {1: (6.0, 1.0), 2: (4.5, 2.0), 3: (3.0, 0.5), 6: (2.5, 3.0), 8: (3.5, 1.5)}
+
+
+@pytest.fixture
+def raw_and_dyr(tmp_path):
+    """case14 as RAW with a source reactance ZX = 0.25 on every generator, and a DYR file
+    with a GENCLS record per generator, one split over two lines, plus an exciter."""
+    from pypower.api import case14
+
+    text = _raw_writer()(case14())
+    lines = text.splitlines()
+    start = lines.index("0 / END OF FIXED SHUNT DATA, BEGIN GENERATOR DATA") + 1
+    end = lines.index("0 / END OF GENERATOR DATA, BEGIN BRANCH DATA")
+    for k in range(start, end):
+        fields = lines[k].split(", ")
+        fields[10] = "0.25"                   # ZX
+        lines[k] = ", ".join(fields)
+    raw = tmp_path / "c14.raw"
+    raw.write_text("\n".join(lines) + "\n")
+    records = [f"{bus} 'GENCLS' 1 {h} {d} /" for bus, (h, d) in GENCLS.items()]
+    records[2] = "3 'GENCLS' '1'\n   3.0 0.5 / split record"
+    records.append("1 'SEXS' 1 0.1 10 100 0.1 0 3 /")
+    dyr = tmp_path / "c14.dyr"
+    dyr.write_text("\n".join(records) + "\n")
+    return raw, dyr
+
+
+def test_gencls_records_give_the_machines_h_d_and_source_reactance(raw_and_dyr):
+    raw, dyr = raw_and_dyr
+    plant = get_registry().create("plant", "psse-case", {"raw": str(raw), "dyr": str(dyr),
+                                                         "ignore_models": ["SEXS"]})
+    assert plant.inertia.tolist() == [h for h, _ in GENCLS.values()]
+    assert plant.damping.tolist() == [d for _, d in GENCLS.values()]
+    assert np.allclose(plant.reactance * plant.rating / 100.0, 0.25)   # ZX on MBASE
+    eq = plant.equilibrium(OperatingPoint("base"))
+    ours = np.linalg.eigvals(get_registry().create("lineariser", "analytic")
+                             .linearise(plant, eq).A)
+    reference = _kron_modes(plant, eq)
+    reference = np.delete(reference, np.argmin(np.abs(reference)))
+    distance = np.abs(ours[:, None] - reference[None, :]) / np.abs(reference[None, :])
     assert np.max(distance.min(axis=1)) < 1e-9
-    with pytest.raises(ModelError, match="dyr: 'x.dyr': PSS/E dynamics files are not read yet"):
-        get_registry().create("plant", "psse-case", {"raw": "case14.raw", "dyr": "x.dyr"})
+
+
+@pytest.mark.parametrize("edit, message", [
+    (None, r"c14.dyr:7: DYR model 'SEXS' is not supported .* ignore_models"),
+    (("2 'GENCLS' 1", "2 'GENCLS' 7"), r"c14.dyr:2: GENCLS for bus 2 machine '7': no such"),
+    (("6 'GENCLS' 1 2.5 3.0 /", "6 'GENCLS' 1 2.5 /"), r"c14.dyr:5: GENCLS takes H and D"),
+    (("8 'GENCLS' 1", "1 'GENCLS' 1"), r"c14.dyr:6: a second machine model for bus 1"),
+    (("8 'GENCLS' 1 3.5 1.5 /", "8 'GENCLS' 1 3.5 1.5"), r"c14.dyr:6: record not ended"),
+    (("6 'GENCLS' 1 2.5 3.0 /", "6 'GENCLS' 1 2.5 3.0"),     # runs into the next record
+     r"c14.dyr:5: GENCLS record: could not convert string to float: 'GENCLS'"),
+])
+def test_dyr_errors_name_the_line(raw_and_dyr, edit, message):
+    raw, dyr = raw_and_dyr
+    text = dyr.read_text()
+    if edit is not None:
+        assert edit[0] in text
+        text = text.replace(edit[0], edit[1], 1)
+        if "not ended" in message:
+            text = text.replace("1 'SEXS' 1 0.1 10 100 0.1 0 3 /\n", "")
+    dyr.write_text(text)
+    with pytest.raises(ModelError, match=message):
+        get_registry().create("plant", "psse-case", {"raw": str(raw), "dyr": str(dyr)})
