@@ -529,7 +529,11 @@ class PointCheck:
     eigenvalues : ndarray of complex (1/s)
     min_damping_ratio : float
     in_region : bool
-        Whether every eigenvalue lies in the specification's region.
+        Whether every eigenvalue lies in the specification's region (``rigid_body`` excluded).
+    rigid_body : tuple of complex
+        Rigid-body / reference modes recognised from the model's structure
+        (:func:`tcscframe.analysis.rigid_body.rigid_body_modes`), left out of
+        ``min_damping_ratio`` and ``in_region``.
     """
 
     name: str
@@ -537,6 +541,7 @@ class PointCheck:
     eigenvalues: np.ndarray
     min_damping_ratio: float
     in_region: bool
+    rigid_body: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "eigenvalues", frozen_array(self.eigenvalues, dtype=complex))

@@ -4,6 +4,9 @@ or files exported from other tools (``statespace``)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
+
+import numpy as np
 
 from pydantic import Field
 
@@ -16,17 +19,39 @@ from tcscframe.modelio import read_models
 
 
 class ReferenceModeParameters(StrictParameters):
-    remove_reference_mode: bool = Field(
-        False, description="remove the rigid-body / reference-angle mode (a zero eigenvalue "
-        "of every vertex) by taking angles relative to a reference state "
-        "(tcscframe.analysis.diagnosis.remove_reference_mode; exact when A v0 = 0 and C v0 = 0)")
+    remove_reference_mode: bool | Literal["auto"] = Field(
+        "auto", description="remove the rigid-body / reference modes (equal-angle and "
+        "speed-drift directions, recognised from the model's structure: "
+        "tcscframe.analysis.rigid_body) by taking states relative to reference states "
+        "(tcscframe.analysis.diagnosis.remove_reference_mode); 'auto': when a vertex has one "
+        "that no controller from these signals can move (uncontrollable or unobservable), "
+        "true: always, false: never")
     reference_state: str | None = Field(
-        None, description="the reference state (default: the largest entry of the null "
-        "vector of the mean A)")
+        None, description="the reference state (default: the largest entry of the first "
+        "direction)")
+
+
+def _needs_removal(models) -> bool:
+    """'auto': some vertex has a structural rigid-body mode that is uncontrollable or
+    unobservable from the model's signals (it would block any design; a controllable and
+    observable one is moved by the controller like any other mode)."""
+    from tcscframe.analysis import (STRUCTURAL_TOLERANCE, modal_measures, rigid_body_mask,
+                                    rigid_body_modes)
+
+    for model in models:
+        found = rigid_body_modes(model)
+        if not found:
+            continue
+        eigenvalues, ctrb, obsv, _residue, _p = modal_measures(model.A, model.B, model.C)
+        mask = rigid_body_mask(model, eigenvalues, found)
+        if np.any(np.minimum(ctrb, obsv)[mask] < STRUCTURAL_TOLERANCE):
+            return True
+    return False
 
 
 def _without_reference_mode(models, parameters):
-    if not parameters.remove_reference_mode:
+    wanted = parameters.remove_reference_mode
+    if not wanted or not models or (wanted == "auto" and not _needs_removal(models)):
         return models
     from tcscframe.analysis.diagnosis import remove_reference_mode
 

@@ -31,6 +31,7 @@ from .verification import (DENSE_FALLBACK_ORDER, DENSE_FIRST_ORDER, exact_single
                            quadratic_d_stability, verify)
 from .diagnosis import (ModeDiagnosis, PreflightReport, ReferenceModeRemoval,
                         STRUCTURAL_TOLERANCE, diagnose, modal_measures, remove_reference_mode)
+from .rigid_body import RigidBodyModes, rigid_body_mask, rigid_body_modes
 from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_modal_basis
 
 __all__ = [
@@ -47,5 +48,6 @@ __all__ = [
     "DENSE_FIRST_ORDER", "exact_single_model", "ModeDiagnosis",
     "PreflightReport", "ReferenceModeRemoval", "STRUCTURAL_TOLERANCE", "diagnose",
     "modal_measures", "remove_reference_mode", "ModalBasis", "critical_groups",
-    "modal_certificate", "real_modal_basis",
+    "modal_certificate", "real_modal_basis", "RigidBodyModes", "rigid_body_mask",
+    "rigid_body_modes",
 ]

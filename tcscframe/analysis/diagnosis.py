@@ -56,14 +56,13 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..lti.scaling import scale_models
+from .rigid_body import rigid_body_mask
 from ..types import LinearModel, Specification, damping_ratio
 
 #: Normalised PBH measure below which a mode counts as uncontrollable (unobservable): no gain
 #: the LMIs can find moves it. Well above round-off of ``eig`` on balanced models (1e-13).
 STRUCTURAL_TOLERANCE = 1e-6
 
-#: |lambda| below this fraction of the fastest mode marks a rigid-body / reference-angle mode.
-RIGID_BODY_TOLERANCE = 1e-5
 
 
 @dataclass(frozen=True)
@@ -163,7 +162,7 @@ class PreflightReport:
         """The ``count`` modes outside ``stage``'s region (``"stage-1"`` or
         ``"specification"``) that are hardest to move: smallest controllability for stage 1,
         smallest ``min(controllability, observability)`` for the output-feedback stage."""
-        inside = [m for m in self.modes if stage in m.outside]
+        inside = [m for m in self.modes if stage in m.outside and not m.rigid_body]
         key = (lambda m: m.controllability) if stage == "stage-1" else \
             (lambda m: min(m.controllability, m.observability))
         return tuple(sorted(inside, key=key)[:count])
@@ -244,8 +243,9 @@ def diagnose(models: Sequence[LinearModel], specification: Specification, *,
         eigenvalues, ctrb, obsv, residue, participation = modal_measures(A, B, C)
         eigenvalues = eigenvalues * frequency
         zeta = damping_ratio(eigenvalues)
-        fastest = float(np.max(np.abs(eigenvalues))) or 1.0
-        rigid = (np.abs(eigenvalues) < RIGID_BODY_TOLERANCE * fastest)
+        # recognised from the model's structure (equal-angle / speed-drift directions), not
+        # from the size of the eigenvalue (tcscframe.analysis.rigid_body)
+        rigid = rigid_body_mask(model, eigenvalues)
         # near-zero real eigenvalues have no meaningful damping ratio: outside every sector
         zeta = np.where(rigid, -1.0, zeta)
         needs_moving = (zeta < target) & (eigenvalues.imag >= 0)
@@ -309,61 +309,114 @@ def _advice(found, blocking, capping, chosen, zeta0) -> tuple[str, ...]:
 class ReferenceModeRemoval:
     """The result of :func:`remove_reference_mode`.
 
-    ``z = P x`` are the new states (``n - 1``); ``x = R z + v0 z0``; ``residuals`` are
-    ``|A_i v0| / |A_i|`` and ``|C_i v0| / |C_i|`` per vertex (0: the removal is exact).
+    ``z = P x`` are the new states (``n - r``); ``x = R z + V zeta`` with ``V`` the ``r``
+    removed directions (``directions``, one per column: the equal-angle and/or speed-drift
+    direction of :func:`tcscframe.analysis.rigid_body.rigid_body_modes`); ``residuals`` are
+    ``|A_i V - V H_i| / |A_i|`` (the directions' invariance) and ``|C_i V| / |C_i|`` per vertex
+    (0: the removal is exact).
     """
 
     models: tuple[LinearModel, ...]
-    direction: np.ndarray
-    reference_state: str
+    directions: np.ndarray
+    reference_states: tuple[str, ...]
     P: np.ndarray
     R: np.ndarray
     residuals: dict = field(default_factory=dict)
+    kinds: tuple[str, ...] = ()
+
+    @property
+    def direction(self) -> np.ndarray:
+        """The first removed direction (the equal-angle one when there is one)."""
+        return self.directions[:, 0]
+
+    @property
+    def reference_state(self) -> str:
+        return self.reference_states[0]
+
+
+def _reference_rows(V, names, reference_state):
+    """One reference state per direction, ``V[refs]`` well conditioned: the given one first,
+    then greedily the largest entry of what each direction has left (Gaussian elimination)."""
+    V = V.copy()
+    refs = []
+    for k in range(V.shape[1]):
+        if k == 0 and reference_state is not None:
+            r = names.index(reference_state)
+        else:
+            r = int(np.argmax(np.abs(V[:, k])))
+        refs.append(r)
+        V[:, k] /= V[r, k]
+        for j in range(k + 1, V.shape[1]):
+            V[:, j] -= V[r, j] * V[:, k]
+    return refs
+
+
+def _relative_name(name, coefficients, reference_names):
+    terms = []
+    for c, ref in zip(coefficients, reference_names):
+        if abs(c) < 1e-9:
+            continue
+        terms.append(f"-{ref}" if abs(c - 1.0) < 1e-6 else f"-{c:.4g}*{ref}")
+    return name + "".join(terms)
 
 
 def remove_reference_mode(models: Sequence[LinearModel], reference_state: str | None = None,
                           ) -> ReferenceModeRemoval:
-    """Remove the rigid-body (reference-angle) mode of every vertex with one transformation.
+    """Remove the rigid-body (reference) modes of every vertex with one transformation.
 
     The absolute angle of a multimachine model is not determined by the network (it depends on
-    angle differences only), so ``A v0 = 0`` for the direction ``v0`` that moves every rotor
-    angle alike, at every operating point; the outputs (powers, speeds) do not see it either
-    (``C v0 = 0``). With ``v0`` the null vector of the mean ``A`` and a reference state ``r``
-    (default: the largest entry of ``v0``), ``z_j = x_j - (v0_j / v0_r) x_r`` for ``j != r``
-    (angles relative to the reference machine) gives ``z' = P A R z + P B u``, ``y = C R z``,
-    exactly when ``A v0 = 0`` and ``C v0 = 0``; the residuals say how far that holds.
+    angle differences only), so ``A v_a = 0`` for the direction ``v_a`` that moves every rotor
+    angle alike, at every operating point; with constant mechanical power and no speed damping
+    a common speed offset ``v_s`` only makes the angles drift together (``A v_s = omega_0
+    v_a``, or 0 with relative angles). These directions ``V`` are found from the model's
+    structure on the mean vertex (:func:`tcscframe.analysis.rigid_body.rigid_body_modes`;
+    when it finds none, the null vector of the mean ``A``). With one reference state per
+    direction (``reference_state`` for the first, default its largest entry),
+    ``z = x_keep - V_keep V_ref^{-1} x_ref`` (angles and speeds relative to the reference
+    machine) gives ``z' = P A R z + P B u``, ``y = C R z``, exactly when ``span V`` is
+    invariant under every ``A`` and ``C V = 0``; the residuals say how far that holds (a speed
+    output sees the speed drift: that steady component is what is dropped).
 
     Returns
     -------
     ReferenceModeRemoval
     """
+    from .rigid_body import rigid_body_modes
+
     models = tuple(models)
-    mean = sum(m.A for m in models) / len(models)
-    _u, _s, vh = np.linalg.svd(mean)
-    v0 = vh[-1]
+    mean = LinearModel(sum(m.A for m in models) / len(models), models[0].B, models[0].C,
+                       models[0].D, state_names=models[0].state_names)
+    found = rigid_body_modes(mean)
+    if found:
+        V, kinds = np.array(found.directions), found.kinds
+    else:
+        V, kinds = np.linalg.svd(mean.A)[2][-1][:, None], ("null-space",)
     names = list(models[0].state_names)
-    r = int(np.argmax(np.abs(v0))) if reference_state is None else names.index(reference_state)
-    v0 = v0 / v0[r]
-    keep = [j for j in range(len(names)) if j != r]
-    P = np.eye(len(names))[keep] - np.outer(v0[keep], np.eye(len(names))[r])
-    R = np.eye(len(names))[:, keep]
-    new_names = []
-    for j in keep:
-        if abs(v0[j]) < 1e-9:
-            new_names.append(names[j])
-        elif abs(v0[j] - 1.0) < 1e-6:
-            new_names.append(f"{names[j]}-{names[r]}")
-        else:
-            new_names.append(f"{names[j]}-{v0[j]:.4g}*{names[r]}")
+    if reference_state is not None and abs(V[names.index(reference_state), 0]) < 1e-9:
+        raise ValueError(f"reference state {reference_state!r} does not move in the "
+                         f"{kinds[0]} direction")
+    refs = _reference_rows(V, names, reference_state)
+    n = len(names)
+    keep = [j for j in range(n) if j not in refs]
+    M = V[keep] @ np.linalg.inv(V[refs])           # z = x_keep - M x_refs
+    eye = np.eye(n)
+    P = eye[keep] - M @ eye[refs]
+    R = eye[:, keep]
+    reference_names = [names[r] for r in refs]
+    new_names = [_relative_name(names[j], M[i], reference_names) for i, j in enumerate(keep)]
+    Q = np.linalg.qr(V)[0]
     out, residuals = [], {}
     for m in models:
+        AQ = m.A @ Q
         residuals[m.name] = {
-            "A": float(np.linalg.norm(m.A @ v0) / max(np.linalg.norm(m.A), 1e-300)),
-            "C": float(np.linalg.norm(m.C @ v0) / max(np.linalg.norm(m.C), 1e-300))}
+            "A": float(np.linalg.norm(AQ - Q @ (Q.T @ AQ)) / max(np.linalg.norm(m.A), 1e-300)),
+            "C": float(np.linalg.norm(m.C @ Q) / max(np.linalg.norm(m.C), 1e-300))}
         out.append(LinearModel(P @ m.A @ R, P @ m.B, m.C @ R, m.D, state_names=new_names,
                                input_names=m.input_names, output_names=m.output_names,
-                               name=m.name, metadata=dict(m.metadata)))
-    return ReferenceModeRemoval(tuple(out), v0, names[r], P, R, residuals)
+                               name=m.name, metadata={**dict(m.metadata),
+                                                      "rigid_body_removed": list(kinds)}))
+    return ReferenceModeRemoval(tuple(out), V, tuple(reference_names), P, R, residuals,
+                                tuple(kinds))
 
 
 __all__ = ["ModeDiagnosis", "PreflightReport", "ReferenceModeRemoval", "STRUCTURAL_TOLERANCE",

@@ -24,12 +24,20 @@ from ..lti.loops import closed_loop
 from ..types import (Certificate, LinearModel, PointCheck, Specification, VerificationResult,
                      damping_ratio)
 from .certificates import AnalysisOptions, named_matrices, quadratic_certificate
+from .rigid_body import rigid_body_mask, rigid_body_modes
 
 
 def _point(model: LinearModel, kind: str, specification: Specification) -> PointCheck:
     eigenvalues = np.linalg.eigvals(model.A) if model.n_states else np.zeros(0, complex)
-    zeta = float(np.min(damping_ratio(eigenvalues))) if eigenvalues.size else np.inf
-    return PointCheck(model.name, kind, eigenvalues, zeta, specification.contains(eigenvalues))
+    # rigid-body / reference modes left in the closed loop (recognised from the structure,
+    # tcscframe.analysis.rigid_body) are no oscillation: outside every specification
+    rigid = rigid_body_modes(model) if model.n_states else None
+    mask = rigid_body_mask(model, eigenvalues, rigid) if rigid else \
+        np.zeros(eigenvalues.shape, bool)
+    judged = eigenvalues[~mask]
+    zeta = float(np.min(damping_ratio(judged))) if judged.size else np.inf
+    return PointCheck(model.name, kind, eigenvalues, zeta, specification.contains(judged),
+                      tuple(complex(lam) for lam in eigenvalues[mask]))
 
 
 def _backend(backend):

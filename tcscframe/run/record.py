@@ -127,7 +127,7 @@ def verification_summary(checked) -> dict:
     by_kind = {}
     for point in checked.points:
         by_kind.setdefault(point.kind, []).append(point.min_damping_ratio)
-    return {
+    summary = {
         "certified": None if certificate is None else certificate.feasible,
         "certificate_condition": None if certificate is None else certificate.condition,
         "certificate_margin": None if certificate is None else certificate.worst_margin,
@@ -142,6 +142,12 @@ def verification_summary(checked) -> dict:
         "vertices": {p.name: {"min_damping_ratio": p.min_damping_ratio, "in_region": p.in_region}
                      for p in checked.points if p.kind == "vertex"},
     }
+    rigid = {p.name: [[lam.real, lam.imag] for lam in p.rigid_body]
+             for p in checked.points if p.kind == "vertex" and p.rigid_body}
+    if rigid:
+        # reported once, with the verdict that left them out of the specification
+        summary["rigid_body_modes_excluded"] = rigid
+    return summary
 
 
 def controller_peak_gain(controller) -> dict:

@@ -275,7 +275,11 @@ def test_statespace_set_removes_the_reference_mode_on_request(registry, tmp_path
 
     model = two_machines()
     path = write_model(model, tmp_path / "two.npz")
-    plain = registry.create("uncertainty set", "statespace", {"files": [str(path)]})
+    plain = registry.create("uncertainty set", "statespace",
+                            {"files": [str(path)], "remove_reference_mode": False})
+    # by default the equal-angle mode, unobservable in the speed difference, is removed
+    automatic = registry.create("uncertainty set", "statespace", {"files": [str(path)]})
+    assert automatic.vertices()[0].n_states == 3
     removed = registry.create("uncertainty set", "statespace",
                               {"files": [str(path)], "remove_reference_mode": True,
                                "reference_state": "G2.delta"})
