@@ -5,10 +5,19 @@ A file holds one model (arrays ``A, B, C, D``) or a family of models stacked alo
 ``output_names`` (string arrays, or MATLAB cell arrays of strings) and ``names`` (one label per
 model). This is how linearisations exported from other tools (MATLAB, PSAT, PowerFactory via
 scripts) come in.
+
+A file written by another tool names its arrays its own way (PST's ``svm_mgen``: ``a_mat``,
+``b_vr``, ``c_spd``...). ``variables`` maps each of ``A, B, C, D`` (and the name lists) onto a
+variable of the file with an optional index expression in Python's 0-based notation:
+``a_mat``, ``b_vr[:, 8]`` (column 8, kept as a column), ``c_spd[8, :]`` (row 8, kept as a
+row), ``c_p[[0, 3], :]``, ``b[:, 2:4]``; a scalar index keeps its axis (length 1), as MATLAB's
+``b_vr(:, 9)`` does. The expression is parsed, never evaluated. ``state_names``,
+``input_names``, ``output_names`` may also be given as lists of names.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +27,135 @@ from .errors import ConfigurationError
 from .types import LinearModel
 
 
-def _problem(path: Path, message: str) -> ConfigurationError:
-    return ConfigurationError([(str(path), None, "", message)])
+def _problem(path: Path, message: str, field: str = "") -> ConfigurationError:
+    return ConfigurationError([(str(path), None, field, message)])
+
+
+#: The keys a ``variables`` mapping may set.
+MAPPABLE = ("A", "B", "C", "D", "state_names", "input_names", "output_names", "names")
+
+_EXPRESSION = re.compile(r"^\s*([A-Za-z_]\w*)\s*(?:\[(.*)\])?\s*$", re.DOTALL)
+_INTEGER = re.compile(r"^[+-]?\d+$")
+
+
+def _split_top(text: str) -> list[str]:
+    """``text`` split at the commas outside square brackets."""
+    parts, depth, current = [], 0, []
+    for char in text:
+        if char == "[":
+            depth += 1
+        elif char == "]":
+            depth -= 1
+            if depth < 0:
+                raise ValueError("unbalanced ']'")
+        if char == "," and depth == 0:
+            parts.append("".join(current))
+            current = []
+        else:
+            current.append(char)
+    if depth:
+        raise ValueError("unbalanced '['")
+    parts.append("".join(current))
+    return [p.strip() for p in parts]
+
+
+def _integer(text: str, what: str) -> int:
+    if not _INTEGER.match(text):
+        raise ValueError(f"{what} {text!r} is not an integer")
+    return int(text)
+
+
+def _index_item(text: str):
+    """One axis of an index expression: ``:``, ``a:b[:c]``, ``i`` (kept as length 1) or a
+    list ``[i, j, ...]``."""
+    if not text:
+        raise ValueError("an empty index (write ':' for a whole axis)")
+    if text.startswith("["):
+        if not text.endswith("]"):
+            raise ValueError(f"list index {text!r} must end with ']'")
+        items = [t for t in _split_top(text[1:-1])]
+        if not items or any(not t for t in items):
+            raise ValueError(f"list index {text!r} must hold integers separated by commas")
+        return [_integer(t, "list entry") for t in items]
+    if ":" in text:
+        bounds = text.split(":")
+        if len(bounds) > 3:
+            raise ValueError(f"slice {text!r} has more than two ':'")
+        values = [None if not b.strip() else _integer(b.strip(), "slice bound")
+                  for b in bounds]
+        if len(values) == 3 and values[2] == 0:
+            raise ValueError(f"slice {text!r} has step 0")
+        return slice(*values)
+    i = _integer(text, "index")
+    return slice(i, i + 1 if i != -1 else None)
+
+
+def parse_variable(expression: str) -> tuple[str, tuple]:
+    """``(variable, index)`` of an expression such as ``b_vr[:, 8]`` (module docstring):
+    ``index`` is a tuple of slices and integer lists for :func:`select`. Raises
+    ``ValueError`` with what is wrong; nothing is evaluated."""
+    match = _EXPRESSION.match(expression)
+    if not match:
+        raise ValueError(f"{expression!r} is not a variable name with an optional index "
+                         "such as b_vr[:, 8]")
+    name, index = match.group(1), match.group(2)
+    if index is None:
+        return name, ()
+    return name, tuple(_index_item(item) for item in _split_top(index))
+
+
+def select(array: np.ndarray, index: tuple, expression: str) -> np.ndarray:
+    """``array`` indexed axis by axis (every axis kept), with a ``ValueError`` naming the axis
+    when an index is out of range or the expression has more axes than the array."""
+    array = np.asarray(array)
+    if len(index) > array.ndim:
+        raise ValueError(f"{expression!r} indexes {len(index)} axes of an array of shape "
+                         f"{array.shape}")
+    for axis, item in enumerate(index):
+        size = array.shape[axis]
+        if isinstance(item, list):
+            bad = [i for i in item if not -size <= i < size]
+            if bad:
+                raise ValueError(f"{expression!r}: index {bad[0]} is out of range for axis "
+                                 f"{axis} of shape {array.shape} (0-based)")
+            array = np.take(array, item, axis=axis)
+        else:
+            start = item.start
+            if item.stop is not None and item.stop - (start or 0) == 1 and item.step is None \
+                    and start is not None and not -size <= start < size:
+                raise ValueError(f"{expression!r}: index {start} is out of range for axis "
+                                 f"{axis} of shape {array.shape} (0-based)")
+            key = [slice(None)] * array.ndim
+            key[axis] = item
+            array = array[tuple(key)]
+            if array.shape[axis] == 0:
+                raise ValueError(f"{expression!r} selects nothing on axis {axis} of shape "
+                                 f"{array.shape}")
+    return array
+
+
+def _mapped(arrays: dict, variables: dict, path: Path) -> dict:
+    """The file's arrays under the keys of ``variables`` (expressions or name lists)."""
+    out = {}
+    for key, expression in variables.items():
+        field = f"variables.{key}"
+        if key not in MAPPABLE:
+            raise _problem(path, f"unknown key {key!r}; a mapping sets {list(MAPPABLE)}", field)
+        if isinstance(expression, (list, tuple)):
+            out[key] = np.array([str(e) for e in expression], dtype=object)
+            continue
+        try:
+            name, index = parse_variable(str(expression))
+        except ValueError as exc:
+            raise _problem(path, f"bad index expression: {exc}", field) from None
+        if name not in arrays:
+            raise _problem(path, f"no variable {name!r} in the file (it holds "
+                           f"{sorted(arrays)})", field)
+        try:
+            out[key] = select(arrays[name], index, str(expression))
+        except ValueError as exc:
+            raise _problem(path, str(exc), field) from None
+    return out
 
 
 def _strings(value, path: Path, key: str):
@@ -106,8 +242,12 @@ def _stack(A, B, C, D, path: Path):
     return [(A[k], B[k], C[k], None if D is None else D[k]) for k in range(count)]
 
 
-def read_models(path: str | Path) -> tuple[LinearModel, ...]:
+def read_models(path: str | Path, variables: dict | None = None) -> tuple[LinearModel, ...]:
     """Read every model of a file (see the module docstring for the layout).
+
+    ``variables`` maps ``A, B, C, D`` and the name lists onto the file's own variables with
+    optional index expressions (module docstring); unmapped keys are read under their own
+    names. ``D`` defaults to zero.
 
     Raises
     ------
@@ -118,9 +258,14 @@ def read_models(path: str | Path) -> tuple[LinearModel, ...]:
     """
     path = Path(path)
     arrays = _read_arrays(path)
+    if variables:
+        arrays = {**{k: v for k, v in arrays.items() if k in MAPPABLE and k not in variables},
+                  **_mapped(arrays, dict(variables), path)}
     missing = [key for key in ("A", "B", "C") if key not in arrays]
     if missing:
-        raise _problem(path, f"missing arrays {missing}; found {sorted(arrays)}")
+        raise _problem(path, f"missing arrays {missing}; found {sorted(arrays)}"
+                       + ("; map them with 'variables' (e.g. A: a_mat)" if not variables
+                          else ""))
     A, B, C, D = (_real_array(arrays, key, path) for key in ("A", "B", "C", "D"))
     per_model = _stack(A, B, C, D, path)
     n, m, p = A.shape[-1], B.shape[-1], C.shape[-2]

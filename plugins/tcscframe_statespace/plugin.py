@@ -15,7 +15,7 @@ from tcscframe.errors import ConfigurationError
 from tcscframe.interfaces import StrictParameters
 from tcscframe.lti.polytope import VertexPolytope
 
-from tcscframe.modelio import read_models
+from tcscframe.modelio import parse_variable, read_models
 
 
 class ReferenceModeParameters(StrictParameters):
@@ -79,9 +79,60 @@ class LinearisedPolytope(VertexPolytope):
 
 class StateSpaceFilesParameters(ReferenceModeParameters):
     files: list[str] = Field(min_length=1, description=".npz or .mat files, relative to the "
-                             "experiment file")
+                             "experiment file (one operating point, or a stack, per file)")
+    variables: dict[str, str | list[str]] | None = Field(
+        None, description="the file's own variable names for A, B, C, D (and state_names, "
+        "input_names, output_names, names), each with an optional 0-based index expression "
+        "such as 'b_vr[:, 8]' or 'c_spd[8, :]' (a scalar index keeps its axis); name lists "
+        "may be given as lists (docs/pst-cases.md, 'Linear models from other tools')")
+    angle_states: str | list[int] | None = Field(
+        None, description="rotor-angle states of files without state names, as a 0-based "
+        "index expression over the states ('0:16') or a list: named '<k>.angle' so that the "
+        "rigid-body modes are recognised from the structure")
+    speed_states: str | list[int] | None = Field(
+        None, description="speed states, likewise ('16:32'): named '<k>.speed'")
     include_pipeline_models: bool = Field(False, description="also use the linearised "
                                           "operating points as vertices")
+
+
+def _state_indices(spec, n: int) -> list[int]:
+    if spec is None:
+        return []
+    if isinstance(spec, list):
+        items = spec
+    else:
+        _name, index = parse_variable(f"states[{spec}]")
+        if len(index) != 1:
+            raise ValueError(f"{spec!r} must index the states along one axis")
+        items = np.arange(n)[index[0]].tolist()
+    bad = [i for i in items if not -n <= i < n]
+    if bad:
+        raise ValueError(f"state index {bad[0]} is out of range (the models have {n} states)")
+    return [i % n for i in items]
+
+
+def _named_structure(models, parameters, path):
+    """Models whose angle and speed states carry the names that the structural recognition of
+    rigid-body modes reads (only for states the file left unnamed)."""
+    if parameters.angle_states is None and parameters.speed_states is None:
+        return models
+    n = models[0].n_states
+    try:
+        angles = _state_indices(parameters.angle_states, n)
+        speeds = _state_indices(parameters.speed_states, n)
+    except ValueError as exc:
+        field = "angle_states" if parameters.angle_states is not None else "speed_states"
+        raise ConfigurationError([(str(path), None, field, str(exc))]) from None
+    names = list(models[0].state_names)
+    for i in angles:
+        names[i] = f"{names[i]}.angle"
+    for i in speeds:
+        names[i] = f"{names[i]}.speed"
+    return [m.replace(state_names=tuple(names)) for m in models]
+
+
+def _read(path, parameters):
+    return _named_structure(read_models(path, parameters.variables), parameters, path)
 
 
 class StateSpaceFiles(VertexPolytope):
@@ -110,10 +161,12 @@ class StateSpaceFiles(VertexPolytope):
         for index, name in enumerate(parameters.files):
             path = Path(name) if Path(name).is_absolute() else Path(base_dir) / name
             try:
-                models = read_models(path)
+                models = _read(path, parameters)
             except ConfigurationError as exc:
-                problems.extend((("files", index), f"{file}: {message}" if file else message)
-                                for file, _, _, message in exc.issues)
+                # a problem of the mapping is reported at the mapping's line, naming the file
+                problems.extend(((tuple(field.split(".")) if field else ("files", index)),
+                                 f"{file}: {message}" if file else message)
+                                for file, _, field, message in exc.issues)
                 continue
             sizes[index] = {(m.n_states, m.input_names, m.output_names) for m in models}
         shapes = set().union(*sizes.values()) if sizes else set()
@@ -132,7 +185,7 @@ class StateSpaceFiles(VertexPolytope):
         models = list(self._input_models) if self.parameters.include_pipeline_models else []
         for name in self.parameters.files:
             path = Path(name) if Path(name).is_absolute() else base / name
-            models.extend(read_models(path))
+            models.extend(_read(path, self.parameters))
         return _without_reference_mode(models, self.parameters)
 
 
