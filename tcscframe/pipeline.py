@@ -167,12 +167,14 @@ class Pipeline:
         exp, context = self.experiment, self.context
         tasks, kinds, work = [], [], {}
         if exp.validation is not None:
-            certificate = None if state.design.result is None else \
-                state.design.result.certificate
+            result = state.design.result
+            certificate = None if result is None else result.certificate
+            verdict = result is not None and bool(
+                result.diagnostics.get("certificate_is_verification"))
             t0 = time.perf_counter()
             models, verifications = numerical_guard("verify", lambda: verification_tasks(
                 context, state.controllers(), state.uncertainty, state.specification,
-                state.backend(), certificate))
+                state.backend(), certificate, verdict))
             work["verify"] = time.perf_counter() - t0
             tasks += [partial(numerical_guard, "verify", task) for task in
                       verifications.values()]

@@ -244,9 +244,13 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
     Returns
     -------
     DesignResult
-        ``controller`` only when certified on the full-order vertices (``certificate`` is that
-        certificate); otherwise ``None`` with a message saying what failed and
-        ``diagnostics["uncertified_min_damping_ratio"]`` for the controller that was tried.
+        ``controller`` when certified on the full-order vertices (``certificate`` is that
+        certificate, ``diagnostics["verdict"]`` :data:`VERDICT_CERTIFIED`) and when it meets
+        the specification by exact eigenvalues at every checked model without a certificate
+        (``certificate.feasible`` false, :data:`VERDICT_UNCERTIFIED`, the message says "no LMI
+        certificate"): a controller that works is never discarded. ``None`` when some checked
+        model is outside the region, with a message naming them and
+        ``diagnostics["uncertified_min_damping_ratio"]``.
     """
     from ..analysis.verification import verify
 
@@ -295,13 +299,8 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
                                        "design_order": reduction.order,
                                        "model_reduction": method})
     t0 = time.perf_counter()
-    # the structured modal test first (fast at any size), the size-dependent default after
-    checked = verify(controller, uncertainty, specification, backend,
-                     interior_samples=interior_samples, seed=seed,
-                     method="modal-blocks" if len(models) > 1 else "auto")
-    if not checked.meets_specification and checked.all_points_in_region and len(models) > 1:
-        checked = verify(controller, uncertainty, specification, backend,
-                         interior_samples=interior_samples, seed=seed)
+    checked = certify_on_polytope(controller, uncertainty, specification, backend,
+                                  interior_samples=interior_samples, seed=seed)
     diagnostics["certification_time_s"] = time.perf_counter() - t0
     diagnostics["controller_order"] = controller.order
     by_kind = {}
@@ -309,19 +308,38 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
         by_kind.setdefault(point.kind, []).append(point.min_damping_ratio)
     diagnostics["min_damping_ratio_by_kind"] = {k: min(v) for k, v in by_kind.items()}
     diagnostics["certificate_message"] = checked.certificate.message
+    # the certificate is this controller's verdict on the full polytope: the verification
+    # stage reuses it instead of solving the same LMI again
+    diagnostics["certificate_is_verification"] = True
     diagnostics["wall_time_s"] = time.perf_counter() - start
+    n_points = len(checked.points)
+    if not checked.meets_specification and checked.all_points_in_region:
+        # kept: it meets the specification by exact eigenvalues at every checked model; the
+        # missing certificate is reported, the controller is not thrown away
+        diagnostics["verdict"] = VERDICT_UNCERTIFIED
+        diagnostics["certified"] = False
+        message = (f"the order-{controller.order} controller designed on the reduced polytope "
+                   f"(order {reduction.order}, {method}) meets the specification at "
+                   f"{n_points} models ({_counts(by_kind)}) by exact eigenvalues (minimum "
+                   f"damping {checked.min_damping_ratio:.2%}); no LMI certificate on the "
+                   f"{models[0].n_states}-state polytope: {checked.certificate.message}")
+        return DesignResult(name, specification, controller, checked.certificate,
+                            inner.stages, "feasible", message, diagnostics)
     if not checked.meets_specification:
         diagnostics["uncertified_min_damping_ratio"] = checked.min_damping_ratio
         outside = [p.name for p in checked.points if not p.in_region]
         message = (f"the order-{controller.order} controller designed on the reduced polytope "
-                   f"(order {reduction.order}, {method}) is not certified on the full-order "
-                   f"polytope ({models[0].n_states} states): {checked.certificate.message}"
-                   + (f"; outside the region at {', '.join(outside[:5])}" if outside else
-                      "; every checked point is inside the region")
-                   + f" (minimum damping {checked.min_damping_ratio:.2%}); try a larger "
-                   "design_order or a design_margin")
+                   f"(order {reduction.order}, {method}) misses the specification on the "
+                   f"full-order polytope ({models[0].n_states} states): outside the region at "
+                   f"{', '.join(outside[:5])}" + (f" and {len(outside) - 5} more"
+                                                   if len(outside) > 5 else "")
+                   + f" (minimum damping {checked.min_damping_ratio:.2%}); "
+                   f"{checked.certificate.message}; try a larger design_order or a "
+                   "design_margin")
         return DesignResult(name, specification, None, checked.certificate, inner.stages,
                             "infeasible", message, diagnostics)
+    diagnostics["verdict"] = VERDICT_CERTIFIED
+    diagnostics["certified"] = True
     return DesignResult(name, specification, controller, checked.certificate, inner.stages,
                         "feasible", f"designed at order {reduction.order} ({method}), "
                         f"controller of order {controller.order} certified on the "
@@ -329,5 +347,55 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
                         diagnostics)
 
 
-__all__ = ["METHODS", "PolytopeReduction", "reduce_polytope", "reduce_then_design",
+#: The verdicts of :func:`reduce_then_design` (``diagnostics["verdict"]``).
+VERDICT_CERTIFIED = "certified"
+VERDICT_UNCERTIFIED = "meets the specification; no LMI certificate"
+
+
+def _counts(by_kind) -> str:
+    names = {"vertex": "vertices", "interior": "interior samples",
+             "operating-point": "operating points"}
+    return ", ".join(f"{len(v)} {names.get(k, k)}" for k, v in by_kind.items())
+
+
+def _fallback_methods(order: int) -> tuple[str, ...]:
+    """The certificate tests after the structured modal one, none of them a repeat: the dense
+    balanced and dense modal LMIs for small closed loops, the dense modal one up to
+    :data:`~tcscframe.analysis.verification.DENSE_FALLBACK_ORDER` states, none above."""
+    from ..analysis.verification import DENSE_FALLBACK_ORDER, DENSE_FIRST_ORDER
+
+    if order <= DENSE_FIRST_ORDER:
+        return ("balanced", "modal-dense")
+    return ("modal-dense",) if order <= DENSE_FALLBACK_ORDER else ()
+
+
+def certify_on_polytope(controller, uncertainty, specification: Specification, backend, *,
+                        interior_samples: int = 50, seed: int = 0):
+    """Eigenvalues at the vertices and ``interior_samples`` interior points, once; the
+    structured modal certificate (fast at any size), then, only when every checked point is in
+    the region and it failed, each other test of :func:`_fallback_methods` once (one model:
+    the exact eigenvalue test). Every test runs at most once."""
+    from dataclasses import replace as _replace
+
+    from ..analysis.verification import _both, quadratic_d_stability, verify
+    from ..lti.loops import closed_loop
+
+    models = tuple(uncertainty.vertices())
+    checked = verify(controller, uncertainty, specification, backend,
+                     interior_samples=interior_samples, seed=seed,
+                     method="modal-blocks" if len(models) > 1 else "auto")
+    if checked.meets_specification or not checked.all_points_in_region or len(models) == 1:
+        return checked
+    loops = [closed_loop(v, controller) for v in models]
+    certificate = checked.certificate
+    for method in _fallback_methods(loops[0].n_states):
+        attempt = quadratic_d_stability(loops, specification, backend, method=method)
+        if attempt.feasible:
+            return _replace(checked, certificate=attempt)
+        certificate = _both(certificate, attempt)
+    return _replace(checked, certificate=certificate)
+
+
+__all__ = ["METHODS", "PolytopeReduction", "VERDICT_CERTIFIED", "VERDICT_UNCERTIFIED",
+           "certify_on_polytope", "reduce_polytope", "reduce_then_design",
            "reduced_vertices_keep_modes"]

@@ -72,11 +72,14 @@ def validation_models(context: RunContext) -> tuple[LinearModel, ...]:
 
 def verification_tasks(context: RunContext, controllers, uncertainty: UncertaintyOutcome,
                        specification: Specification, design_backend,
-                       design_certificate: Certificate | None = None):
+                       design_certificate: Certificate | None = None,
+                       design_verdict: bool = False):
     """``(validation models, {role: task})``: one zero-argument task per controller the
     validation section asks for, each returning its :class:`ControllerVerification`. The tasks
     are independent (the runner may run them side by side, :mod:`tcscframe.run.concurrent`);
-    the validation models are linearised here, once, for all of them."""
+    the validation models are linearised here, once, for all of them. ``design_verdict``: the
+    design's certificate is already the verification LMI's verdict on the designed controller
+    (``diagnostics["certificate_is_verification"]``), reused instead of solved again."""
     models = validation_models(context)
     wanted = context.experiment.validation.controllers  # labels; None: every controller
     tasks = {}
@@ -85,13 +88,15 @@ def verification_tasks(context: RunContext, controllers, uncertainty: Uncertaint
             continue
         offered = design_certificate if role.kind is ControllerKind.FULL else None
         tasks[role] = partial(verify_one, context, role, controller, models, uncertainty,
-                              specification, design_backend, offered)
+                              specification, design_backend, offered,
+                              design_verdict and role.kind is ControllerKind.FULL)
     return models, tasks
 
 
 def verify_one(context: RunContext, role, controller: LinearModel, models, uncertainty,
                specification: Specification, design_backend,
-               design_certificate: Certificate | None = None) -> ControllerVerification:
+               design_certificate: Certificate | None = None,
+               design_verdict: bool = False) -> ControllerVerification:
     """One controller on the uncertainty set and on every validation model.
 
     For the designed controller, the design's own closed-loop Lyapunov matrix
@@ -104,7 +109,22 @@ def verify_one(context: RunContext, role, controller: LinearModel, models, uncer
     if design_certificate is not None and context.experiment.validation.lmi:
         reused = design_lyapunov_certificate(controller, uncertainty, specification,
                                              design_certificate)
-    if reused is not None:
+        if reused is None and design_verdict:
+            # the design certified (or failed to certify) this very controller on this
+            # polytope: its verdict stands, the same LMI is not solved twice
+            reused = replace(design_certificate, message=design_certificate.message
+                             + " (the design's certification of this controller; not solved "
+                             "again)")
+    if reused is not None and design_verdict and not reused.feasible and \
+            context.experiment.validation.lmi_condition == "vertex-dependent-if-needed":
+        from ..analysis.certificates import verify_vertex_dependent
+
+        checked = verify_controller(context, controller, uncertainty, specification, None,
+                                    lmi=False)
+        checked = replace(checked, certificate=verify_vertex_dependent(
+            controller, uncertainty.uncertainty, specification,
+            verification_backend(context, design_backend)))
+    elif reused is not None:
         checked = verify_controller(context, controller, uncertainty, specification, None,
                                     lmi=False)
         checked = replace(checked, certificate=reused)

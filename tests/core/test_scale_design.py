@@ -182,7 +182,7 @@ def test_a_controller_blind_to_a_neglected_mode_is_honestly_not_certified(regist
     result = synthesiser.synthesise(Hull(models=models), Specification(0.05),
                                     registry.create_backend("auto"))
     assert result.controller is None and result.status == "infeasible"
-    assert "not certified on the full-order polytope" in result.message
+    assert "misses the specification on the full-order polytope" in result.message
     assert result.diagnostics["uncertified_min_damping_ratio"] == pytest.approx(0.04, abs=2e-3)
 
 
