@@ -8,7 +8,7 @@ oscillations", IEEE PES General Meeting 2007, sec. IV; Chilali & Gahinet, IEEE T
 from __future__ import annotations
 
 import time
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field
@@ -72,10 +72,13 @@ class DStabilityParameters(StrictParameters):
         "unknowns, more conservative)")
     diagnose: bool = Field(True, description="on failure, solve the best-margin problem")
     verbose: bool = False
-    design_order: int | None = Field(
-        None, ge=1, description="reduce-then-design: design on a reduced polytope of this "
+    design_order: Annotated[int, Field(ge=1)] | Literal["auto"] | None = Field(
+        None, description="reduce-then-design: design on a reduced polytope of this "
         "order (one projection for every vertex), then certify the controller on the "
-        "full-order vertices (docs/scaling.md); None designs on the full polytope")
+        "full-order vertices (docs/scaling.md); 'auto': the smallest order that keeps every "
+        "poorly damped and electromechanical mode, then 1.5 and 2 times it until a controller "
+        "is found (the orders tried in diagnostics['design_orders_tried']); None designs on "
+        "the full polytope")
     model_reduction: Literal["modal", "balanced"] = Field(
         "modal", description="reduction of the polytope for design_order: modal truncation "
         "keeping the least damped modes, or balanced truncation with Gramians summed over "
@@ -92,6 +95,49 @@ class DStabilityParameters(StrictParameters):
     certification_samples: int = Field(
         50, ge=0, description="with design_order: interior points of the full polytope "
         "checked by eigenvalues besides the LMI certificate")
+
+
+def automatic_design_orders(models) -> tuple[tuple[int, ...], str]:
+    """The design orders ``design_order: auto`` tries, and why: the smallest that keeps every
+    mode the modal reduction must keep (:func:`required_design_order`), then 1.5 and 2 times
+    it, each below the full order."""
+    from tcscframe.reduction.reduced_design import required_design_order
+
+    required = required_design_order(models)
+    n = models[0].n_states
+    orders = []
+    for factor in (1.0, 1.5, 2.0):
+        order = min(int(np.ceil(factor * required.order)), n - 1)
+        if order >= 1 and order not in orders:
+            orders.append(order)
+    return tuple(orders), required.explain()
+
+
+def _automatic_design_order(attempt, models, name, specification) -> DesignResult:
+    from dataclasses import replace
+
+    orders, why = automatic_design_orders(models)
+    tried, result = [], None
+    for order in orders:
+        result = attempt(order)
+        tried.append({"design_order": order, "status": str(result.status),
+                      "verdict": result.diagnostics.get("verdict"),
+                      "failed_stage": result.diagnostics.get("failed_stage")})
+        # a controller, or a verdict no larger order changes (the pre-flight's)
+        if result.controller is not None or \
+                result.diagnostics.get("failed_stage") == "pre-flight":
+            break
+    if result is None:
+        return DesignResult(name, specification, None, None, (), DesignStatus.INFEASIBLE,
+                            f"design_order auto: no order below the full {models[0].n_states} "
+                            f"states ({why}); design on the full polytope (no design_order)")
+    diagnostics = {**dict(result.diagnostics), "design_orders_tried": tried,
+                   "design_order_rule": why}
+    message = result.message
+    if result.controller is None and len(tried) > 1:
+        message += (f" (design_order auto tried {[t['design_order'] for t in tried]}; "
+                    f"{why})")
+    return replace(result, diagnostics=diagnostics, message=message)
 
 
 def _hardest(preflight, stage: str) -> str:
@@ -173,12 +219,18 @@ class DStabilityLmi(Synthesiser):
             p = self.parameters
             reducer = None if p.controller_order is None else \
                 get_registry().create("reducer", p.controller_reducer)
-            return reduce_then_design(
-                lambda reduced, spec: self.design(reduced, spec, backend), uncertainty,
-                specification, backend, order=p.design_order, method=p.model_reduction,
-                controller_order=p.controller_order, controller_reducer=reducer,
-                design_margin=p.design_margin, interior_samples=p.certification_samples,
-                name=self.name)
+
+            def attempt(order):
+                return reduce_then_design(
+                    lambda reduced, spec: self.design(reduced, spec, backend), uncertainty,
+                    specification, backend, order=order, method=p.model_reduction,
+                    controller_order=p.controller_order, controller_reducer=reducer,
+                    design_margin=p.design_margin, interior_samples=p.certification_samples,
+                    name=self.name)
+
+            if p.design_order != "auto":
+                return attempt(p.design_order)
+            return _automatic_design_order(attempt, models, self.name, specification)
         return self.design(models, specification, backend)
 
     def design(self, models, specification: Specification, backend) -> DesignResult:

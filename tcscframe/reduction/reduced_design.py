@@ -82,12 +82,35 @@ def _project(models, V, W, method) -> tuple[LinearModel, ...]:
                                                     m.n_states}) for m in models)
 
 
-def _modal(models, order, force_damping, band_hz):
-    mean = LinearModel(sum(m.A for m in models) / len(models),
-                       sum(m.B for m in models) / len(models),
-                       sum(m.C for m in models) / len(models))
-    basis = real_modal_basis(mean.A)
-    B_m, C_m = basis.T_inv @ mean.B, mean.C @ basis.T
+@dataclass(frozen=True)
+class RequiredOrder:
+    """What the modal reduction must keep (:func:`required_design_order`).
+
+    Parameters
+    ----------
+    order : int
+        The smallest ``design_order`` that holds every mode it must keep (states).
+    poorly_damped, electromechanical : int
+        Modes (a pair counts once) of the mean vertex below ``force_damping``, and those of
+        the electromechanical band below 30 % damping.
+    force_damping : float
+    band_hz : (float, float)
+    """
+
+    order: int
+    poorly_damped: int
+    electromechanical: int
+    force_damping: float
+    band_hz: tuple[float, float]
+
+    def explain(self) -> str:
+        return (f"needs design_order >= {self.order}: {self.poorly_damped} mode(s) below "
+                f"{self.force_damping:.0%} damping and {self.electromechanical} "
+                f"electromechanical mode(s) ({self.band_hz[0]:g}-{self.band_hz[1]:g} Hz, below "
+                f"30 %) must be kept")
+
+
+def _ranked_modes(basis, B_m, C_m, force_damping, band_hz):
     ranked = []
     for g, idx in enumerate(basis.groups):
         lam = basis.eigenvalues[g]
@@ -104,14 +127,49 @@ def _modal(models, order, force_damping, band_hz):
             reason, priority = "dominant", 2
         ranked.append((priority, -dominance if priority == 2 else zeta, g, reason))
     ranked.sort()
+    return ranked
+
+
+def _mean_basis(models):
+    mean = LinearModel(sum(m.A for m in models) / len(models),
+                       sum(m.B for m in models) / len(models),
+                       sum(m.C for m in models) / len(models))
+    basis = real_modal_basis(mean.A)
+    return basis, basis.T_inv @ mean.B, mean.C @ basis.T
+
+
+def _required(basis, ranked, force_damping, band_hz) -> RequiredOrder:
+    widths = {0: 0, 1: 0}
+    counts = {0: 0, 1: 0}
+    for priority, _key, g, _reason in ranked:
+        if priority < 2:
+            widths[priority] += len(basis.groups[g])
+            counts[priority] += 1
+    return RequiredOrder(widths[0] + widths[1], counts[0], counts[1], force_damping,
+                         tuple(band_hz))
+
+
+def required_design_order(models: Sequence[LinearModel], force_damping: float = 0.1,
+                          band_hz: tuple[float, float] = (0.1, 2.5)) -> RequiredOrder:
+    """The smallest order of the modal reduction of :func:`reduce_polytope`: the states of the
+    mean vertex's modes below ``force_damping`` and of its electromechanical modes
+    (``band_hz``, below 30 % damping), which it always keeps."""
+    basis, B_m, C_m = _mean_basis(tuple(models))
+    return _required(basis, _ranked_modes(basis, B_m, C_m, force_damping, band_hz),
+                     force_damping, band_hz)
+
+
+def _modal(models, order, force_damping, band_hz):
+    basis, B_m, C_m = _mean_basis(models)
+    ranked = _ranked_modes(basis, B_m, C_m, force_damping, band_hz)
+    required = _required(basis, ranked, force_damping, band_hz)
+    if order < required.order:
+        raise ModelError(f"design_order {order} is too small for the modal reduction: "
+                         f"{required.explain()}")
     chosen, size = [], 0
     for priority, _key, g, reason in ranked:
         width = len(basis.groups[g])
         if size + width > order:
-            if priority < 2:
-                raise ModelError(
-                    f"design_order {order} is too small for the modal reduction: the mode "
-                    f"{basis.eigenvalues[g]:.4g} ({reason}) must be kept; give a larger order")
             continue
         chosen.append((g, reason))
         size += width
@@ -396,6 +454,7 @@ def certify_on_polytope(controller, uncertainty, specification: Specification, b
     return _replace(checked, certificate=certificate)
 
 
-__all__ = ["METHODS", "PolytopeReduction", "VERDICT_CERTIFIED", "VERDICT_UNCERTIFIED",
+__all__ = ["METHODS", "PolytopeReduction", "RequiredOrder", "VERDICT_CERTIFIED", "VERDICT_UNCERTIFIED",
            "certify_on_polytope", "reduce_polytope", "reduce_then_design",
+           "required_design_order",
            "reduced_vertices_keep_modes"]

@@ -90,3 +90,47 @@ def test_a_controller_missing_the_specification_is_still_refused(registry):
     assert result.controller is None and result.status == "infeasible"
     assert "misses the specification" in result.message
     assert result.diagnostics["uncertified_min_damping_ratio"] == pytest.approx(0.002, abs=2e-4)
+
+
+# --------------------------------------------------------------------------------------------
+# Parameters chosen by the tool: a refusal says what would work
+# --------------------------------------------------------------------------------------------
+def _must_keep(models, force_damping=0.1, band_hz=(0.1, 2.5)):
+    """Independent count (eigenvalues of the mean vertex, one state per eigenvalue) of the
+    states the modal reduction must keep."""
+    lam = np.linalg.eigvals(sum(m.A for m in models) / len(models))
+    zeta = damping_ratio(lam)
+    hz = np.abs(lam.imag) / (2 * np.pi)
+    return int(np.sum((zeta < force_damping) | ((hz >= band_hz[0]) & (hz <= band_hz[1])
+                                                  & (zeta < 0.3))))
+
+
+def test_a_too_small_design_order_says_which_order_would_do():
+    from tcscframe.errors import ModelError
+    from tcscframe.reduction.reduced_design import reduce_polytope, required_design_order
+    from tcscframe.testing.synthetic import synthetic_polytope
+
+    models = synthetic_polytope(40, 3, 0.02, seed=1, n_poor_modes=3)
+    needed = _must_keep(models)
+    assert required_design_order(models).order == needed
+    with pytest.raises(ModelError, match=f"needs design_order >= {needed}: "):
+        reduce_polytope(models, needed - 1)
+    assert reduce_polytope(models, needed).order == needed
+
+
+def test_automatic_design_order_starts_at_the_required_order_and_records_the_tries(registry):
+    from tcscframe.testing.synthetic import synthetic_polytope
+
+    models = synthetic_polytope(30, 2, 0.02, seed=0, n_poor_modes=2)
+    needed = _must_keep(models)
+    synthesiser = registry.create("synthesiser", "dstab-lmi", {"design_order": "auto"})
+    result = synthesiser.synthesise(Hull(models=models), Specification(0.05),
+                                    registry.create_backend("auto"))
+    tried = result.diagnostics["design_orders_tried"]
+    assert tried[0]["design_order"] == needed
+    assert f"needs design_order >= {needed}" in result.diagnostics["design_order_rule"]
+    assert result.diagnostics["design_order"] == tried[-1]["design_order"]
+    if result.controller is None:
+        assert len(tried) == 3 or tried[-1]["failed_stage"] == "pre-flight"
+    else:
+        assert all(t["status"] != "feasible" for t in tried[:-1])
