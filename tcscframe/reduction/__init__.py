@@ -9,7 +9,8 @@ from .core import (StableUnstableSplit, is_kept_pole, stable_unstable_split, par
                    OrderCandidate, OrderSelection, select_order, compare_reducers,
                    reduction_verdict, ReductionCheck, verify_reduction, verification_criterion)
 from .reduced_design import (PolytopeReduction, reduce_polytope, reduce_then_design,
-                             reduced_vertices_keep_modes)
+                             reduced_vertices_keep_modes, RequiredOrder, required_design_order,
+                             certify_on_polytope, VERDICT_CERTIFIED, VERDICT_UNCERTIFIED)
 
 __all__ = [
     "StableUnstableSplit", "is_kept_pole", "stable_unstable_split", "parallel", "check_order",
@@ -17,4 +18,6 @@ __all__ = [
     "OrderCandidate", "OrderSelection", "select_order", "compare_reducers",
     "reduction_verdict", "ReductionCheck", "verify_reduction", "verification_criterion",
     "PolytopeReduction", "reduce_polytope", "reduce_then_design", "reduced_vertices_keep_modes",
+    "RequiredOrder", "required_design_order", "certify_on_polytope", "VERDICT_CERTIFIED",
+    "VERDICT_UNCERTIFIED",
 ]
