@@ -32,6 +32,8 @@ from .verification import (DENSE_FALLBACK_ORDER, DENSE_FIRST_ORDER, exact_single
 from .diagnosis import (ModeDiagnosis, PreflightReport, ReferenceModeRemoval,
                         STRUCTURAL_TOLERANCE, diagnose, modal_measures, remove_reference_mode)
 from .rigid_body import RigidBodyModes, rigid_body_mask, rigid_body_modes
+from .targets import (EngineerSpecification, ModeInfo, ModeSelector, ModeTarget, ModeVerdict,
+                      SpecificationCheck, check_specification, classify_modes)
 from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_modal_basis
 
 __all__ = [
@@ -49,5 +51,6 @@ __all__ = [
     "PreflightReport", "ReferenceModeRemoval", "STRUCTURAL_TOLERANCE", "diagnose",
     "modal_measures", "remove_reference_mode", "ModalBasis", "critical_groups",
     "modal_certificate", "real_modal_basis", "RigidBodyModes", "rigid_body_mask",
-    "rigid_body_modes",
+    "rigid_body_modes", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
+    "ModeVerdict", "SpecificationCheck", "check_specification", "classify_modes",
 ]
