@@ -54,6 +54,41 @@ class SpecificationSpec(StrictParameters):
     max_pole_magnitude: float | None = Field(None, gt=0.0, description="rad/s")
 
 
+class ModeTargetSpec(StrictParameters):
+    """Target modes of the engineer's specification (:class:`tcscframe.analysis.ModeTarget`):
+    every condition given must hold."""
+
+    band_hz: tuple[float, float] | None = Field(None, description="frequency band, Hz")
+    kind: Literal["inter-area", "local"] | None = Field(
+        None, description="from the participation factors of the machines' angle and speed "
+        "states, per area")
+    machines: list[str] = Field(default_factory=list, description="machines that take part "
+                                "(labels such as G9: at least 10 % of the participation)")
+    min_damping_ratio: float = Field(ge=0.0, lt=1.0)
+    min_decay_rate: float | None = Field(None, ge=0.0, description="1/s")
+
+
+class ModesSpec(StrictParameters):
+    """The engineer's specification, checked by exact eigenvalues on every vertex and
+    validation model (:func:`tcscframe.analysis.check_specification`)."""
+
+    targets: list[ModeTargetSpec] = Field(min_length=1)
+    others_max_loss: float = Field(0.005, ge=0.0, lt=1.0, description="every other "
+                                   "electromechanical mode loses at most this much damping "
+                                   "ratio against open loop (0.005 = 0.5 points)")
+    others_floor: float | None = Field(None, ge=0.0, lt=1.0, description="a floor for the other "
+                                       "modes that reach it in open loop")
+    band_hz: tuple[float, float] = Field((0.1, 2.5), description="the band of the modes judged")
+
+    def build(self):
+        from .analysis.targets import EngineerSpecification, ModeSelector, ModeTarget
+
+        return EngineerSpecification(
+            tuple(ModeTarget(ModeSelector(t.band_hz, t.kind, tuple(t.machines)),
+                             t.min_damping_ratio, t.min_decay_rate) for t in self.targets),
+            self.others_max_loss, self.others_floor, tuple(self.band_hz))
+
+
 class SynthesisSpec(PluginRef):
     specification: SpecificationSpec = Field(default_factory=SpecificationSpec)
     solver: SolverSpec = Field(default_factory=SolverSpec)
@@ -130,6 +165,10 @@ class ValidationSpec(StrictParameters):
     specification: SpecificationSpec | None = Field(
         None, description="the region to verify when there is no synthesis section (a given "
         "controller); with a synthesis, its specification is used")
+    modes: ModesSpec | None = Field(
+        None, description="the engineer's specification: target modes (band, kind, machines) "
+        "at their damping, the others not worse than open loop by more than others_max_loss; "
+        "checked by eigenvalues on every vertex and validation model")
     lmi: bool = True
     lmi_condition: Literal["quadratic", "vertex-dependent-if-needed"] = Field(
         "quadratic", description="the quadratic test (one Lyapunov matrix, the paper's (18)); "

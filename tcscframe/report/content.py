@@ -227,11 +227,35 @@ def _verification(report, result, figures):
                      "validation plant (its parameters: "
                      f"{verification['validation_model']['parameters'] or 'as designed'}) at every "
                      "design and validation operating point.")
+    for label, entry in verification["controllers"].items():
+        if "engineer_specification" in entry:
+            _engineer_specification(report, label, entry["engineer_specification"])
     for key in figures:
         if key.startswith("eigenvalues"):
             report.figure(figures[key], key.replace("_", " "))
     if "bode" in figures:
         report.figure(figures["bode"], "Frequency response, full vs reduced controller")
+
+
+def _engineer_specification(report, label, check):
+    """The engineer's specification (validation.modes) of one controller: per mode class, then
+    per mode and operating point."""
+    verdict = "met" if check["passed"] else "NOT met"
+    report.paragraph(f"Engineer's specification, {label} controller: **{verdict}** "
+                     "(targets at their damping; other electromechanical modes not worse than "
+                     "open loop by more than the tolerance; controller modes; nothing "
+                     "unstable; by exact eigenvalues).")
+    report.table(["mode class", "min closed-loop damping (%)", "passed"],
+                 [[role, fmt(100 * v["min_damping_ratio"], 3), fmt(v["passed"])]
+                  for role, v in check["by_role"].items()])
+    report.table(["operating point", "class", "kind", "f (Hz)", "open loop (%)",
+                  "closed loop (%)", "required (%)", "passed"],
+                 [[m["point"], m["role"], m["kind"], fmt(m["frequency_hz"], 3),
+                   "-" if m["open_loop_damping_ratio"] is None
+                   else fmt(100 * m["open_loop_damping_ratio"], 3),
+                   fmt(100 * m["closed_loop_damping_ratio"], 3),
+                   fmt(100 * m["required_damping_ratio"], 3), fmt(m["passed"])]
+                  for m in check["modes"]])
 
 
 def _mode_tables(report, result):

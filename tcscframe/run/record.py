@@ -91,6 +91,8 @@ def _verification(experiment, outcome) -> dict:
         entry["peak_gain"] = controller_peak_gain(verified.controller)
         entry["validation_min_damping_ratio"] = verified.validation_min_damping_ratio
         entry["meets_specification_everywhere"] = verified.meets_specification_everywhere
+        if verified.modes is not None:
+            entry["engineer_specification"] = verified.modes.as_dict()
         if role != FULL and full is not None:
             entry["message"] = reduction_message(verified, full, entry)
         controllers[role.label] = entry

@@ -131,6 +131,9 @@ class ControllerVerification:
     controller: LinearModel
     checked: VerificationResult
     validation: Mapping[str, ClosedLoopPoint]
+    #: the engineer's specification (``validation.modes``) at every vertex and validation
+    #: model: a :class:`tcscframe.analysis.SpecificationCheck`, or None when not asked for
+    modes: Any = None
 
     @property
     def validation_min_damping_ratio(self) -> float | None:

@@ -136,7 +136,21 @@ def verify_one(context: RunContext, role, controller: LinearModel, models, uncer
         loop = closed_loop(model, controller)
         points[model.name] = ClosedLoopPoint(tuple(mode_records(loop)), min_damping(loop),
                                              specification.contains(loop.poles()))
-    return ControllerVerification(role, controller, checked, points)
+    return ControllerVerification(role, controller, checked, points,
+                                  engineer_check(context, controller, uncertainty, models))
+
+
+def engineer_check(context: RunContext, controller: LinearModel, uncertainty, models):
+    """The engineer's specification (``validation.modes``) by exact eigenvalues at every vertex
+    of the uncertainty set and every validation model, or None when not asked for."""
+    from ..analysis.targets import check_specification
+
+    modes = context.experiment.validation.modes
+    if modes is None:
+        return None
+    plants = list(uncertainty.uncertainty.vertices()) + list(models)
+    return check_specification(plants, [closed_loop(p, controller) for p in plants],
+                               modes.build())
 
 
 def design_lyapunov_certificate(controller: LinearModel, uncertainty: UncertaintyOutcome,

@@ -103,3 +103,44 @@ def test_the_68_bus_inter_area_modes_come_from_participation():
     assert any(m.kind == "local-NETS" and abs(m.frequency_hz - 0.98) < 0.01 for m in modes)
     by_machine = [m for m in modes if ModeSelector(machines=("G9",)).selects(m)]
     assert by_machine and all("G9" in m.machines for m in by_machine)
+
+
+def test_a_run_reports_the_engineer_specification_per_mode_class(tmp_path, write_yaml):
+    """A given controller on the two-mode plant (statespace file, two load levels): one region
+    for every pole is not met (the unreachable mode at 3 %), the engineer's specification is,
+    in result.json and in the report."""
+    import json
+
+    from tcscframe.cli import main
+    from tcscframe.modelio import write_model
+
+    plant = two_modes()
+    stiffer = plant.A.copy()
+    stiffer[1, 0] *= 1.2                              # mode 1 at 0.55 Hz, still a target
+    heavy = plant.replace(A=stiffer, name="heavy")
+    files = [write_model(m, tmp_path / f"{m.name}.npz").name for m in (plant, heavy)]
+    write_model(lag_controller(0.6), tmp_path / "K.npz")
+    path = write_yaml(f"""
+        name: targeted
+        uncertainty: {{name: statespace, parameters: {{files: {files}}}}}
+        controller: {{file: K.npz}}
+        validation:
+          specification: {{min_damping_ratio: 0.05}}
+          lmi: false
+          interior_samples: 5
+          modes:
+            targets: [{{band_hz: [0.4, 0.6], min_damping_ratio: 0.05}}]
+            others_max_loss: 0.005
+        outputs: {{figures: false}}
+        """)
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    entry = json.loads((tmp_path / "out" / "result.json").read_text())[
+        "verification"]["controllers"]["full"]
+    assert entry["meets_specification"] is False
+    check = entry["engineer_specification"]
+    assert check["passed"] is True
+    assert check["by_role"]["target"]["min_damping_ratio"] >= 0.05
+    assert check["by_role"]["other"]["min_damping_ratio"] == pytest.approx(0.03, abs=1e-9)
+    assert {m["point"] for m in check["modes"]} == {"two-modes", "heavy"}
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "Engineer's specification, full controller: **met**" in report
