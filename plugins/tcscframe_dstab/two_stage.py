@@ -8,10 +8,10 @@ oscillations", IEEE PES General Meeting 2007, sec. IV; Chilali & Gahinet, IEEE T
 from __future__ import annotations
 
 import time
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from tcscframe.analysis.diagnosis import diagnose
 from tcscframe.interfaces import StrictParameters, Synthesiser
@@ -72,7 +72,7 @@ class DStabilityParameters(StrictParameters):
         "unknowns, more conservative)")
     diagnose: bool = Field(True, description="on failure, solve the best-margin problem")
     verbose: bool = False
-    design_order: Annotated[int, Field(ge=1)] | Literal["auto"] | None = Field(
+    design_order: int | Literal["auto"] | None = Field(
         None, description="reduce-then-design: design on a reduced polytope of this "
         "order (one projection for every vertex), then certify the controller on the "
         "full-order vertices (docs/scaling.md); 'auto': the smallest order that keeps every "
@@ -95,6 +95,13 @@ class DStabilityParameters(StrictParameters):
     certification_samples: int = Field(
         50, ge=0, description="with design_order: interior points of the full polytope "
         "checked by eigenvalues besides the LMI certificate")
+
+    @field_validator("design_order")
+    @classmethod
+    def _positive_order(cls, value):
+        if isinstance(value, int) and value < 1:
+            raise ValueError("design_order must be at least 1 (or 'auto')")
+        return value
 
 
 def automatic_design_orders(models) -> tuple[tuple[int, ...], str]:
