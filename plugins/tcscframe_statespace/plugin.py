@@ -117,12 +117,13 @@ def _named_structure(models, parameters, path):
     if parameters.angle_states is None and parameters.speed_states is None:
         return models
     n = models[0].n_states
-    try:
-        angles = _state_indices(parameters.angle_states, n)
-        speeds = _state_indices(parameters.speed_states, n)
-    except ValueError as exc:
-        field = "angle_states" if parameters.angle_states is not None else "speed_states"
-        raise ConfigurationError([(str(path), None, field, str(exc))]) from None
+    indices = {}
+    for field in ("angle_states", "speed_states"):
+        try:
+            indices[field] = _state_indices(getattr(parameters, field), n)
+        except ValueError as exc:
+            raise ConfigurationError([(str(path), None, field, str(exc))]) from None
+    angles, speeds = indices["angle_states"], indices["speed_states"]
     names = list(models[0].state_names)
     for i in angles:
         names[i] = f"{names[i]}.angle"

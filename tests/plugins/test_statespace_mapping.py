@@ -133,3 +133,21 @@ def test_reading_without_a_mapping_says_how_to_map(pst_files):
 
     with pytest.raises(ConfigurationError, match="map them with 'variables'"):
         read_models(pst_files[0])
+
+
+@pytest.mark.parametrize("field, value, words", [
+    ("angle_states", "[0, 1, 99]", "state index 99 is out of range (the models have 9 states)"),
+    ("speed_states", '"x:3"', "slice bound 'x' is not an integer"),
+])
+def test_bad_state_indices_are_reported_at_their_own_line(field, value, words, pst_files,
+                                                           write_yaml, capsys):
+    other = "speed_states" if field == "angle_states" else "angle_states"
+    extra = f"    {field}: {value}\n    {other}: \"0:3\"\n"
+    path = write_yaml(experiment(pst_files, {"A": "a_mat", "B": "b_vr[:, 1]",
+                                             "C": "c_p[1, :]"}, extra), "states.yaml")
+    assert main(["validate", str(path)]) == 2
+    line = next(k for k, row in enumerate(path.read_text().splitlines(), 1)
+                if row.strip().startswith(f"{field}:"))
+    first = capsys.readouterr().err.strip().splitlines()[0]
+    assert first.startswith(f"{path}:{line}: uncertainty.parameters.{field}: ")
+    assert words in first
