@@ -30,10 +30,11 @@ was feasible before is unchanged (the suggestion is a calibration, not a proof: 
 
 Modes outside the specification's region that are numerically uncontrollable or unobservable
 (measure below ``STRUCTURAL_TOLERANCE``) block any design: :attr:`PreflightReport.blocking`
-names them, by frequency, damping and dominant states, with what to do. A near-zero real
-eigenvalue (the rigid-body or reference-angle mode of a multimachine model) is reported as such,
-with the transformation that removes it (:func:`remove_reference_mode`); it blocks only when it
-is uncontrollable or unobservable as well.
+names them, by frequency, damping and dominant states, with what to do. A rigid-body or
+reference mode of a multimachine model (recognised from the model's structure by
+:mod:`tcscframe.analysis.rigid_body`, not by its size) is reported as such, with the
+transformation that removes it (:func:`remove_reference_mode`); it blocks only when it is
+uncontrollable or unobservable as well, and it is never named among a stage's hardest modes.
 
 References
 ----------
@@ -87,7 +88,8 @@ class ModeDiagnosis:
     outside : tuple of str
         ``"stage-1"`` and/or ``"specification"``.
     rigid_body : bool
-        A near-zero real eigenvalue (angle reference).
+        A rigid-body / reference mode, recognised from the model's structure
+        (:func:`tcscframe.analysis.rigid_body.rigid_body_modes`), not from its size.
     """
 
     vertex: str
@@ -286,9 +288,11 @@ def diagnose(models: Sequence[LinearModel], specification: Specification, *,
 def _advice(found, blocking, capping, chosen, zeta0) -> tuple[str, ...]:
     advice = []
     if any(m.rigid_body for m in found):
-        advice.append("a near-zero real eigenvalue (rigid-body / reference-angle mode) lies "
-                      "outside every sector: remove it with remove_reference_mode (angles "
-                      "relative to a reference machine), or give the model in relative angles")
+        advice.append("a rigid-body / reference mode (equal-angle or speed-drift direction, "
+                      "recognised from the model's structure) lies outside every sector: the "
+                      "uncertainty sets remove it (remove_reference_mode: auto, the default, "
+                      "when no controller moves it; true always), or give the model in "
+                      "relative angles")
     fixed = [m for m in blocking if not m.rigid_body]
     if fixed:
         advice.append(f"{len(fixed)} mode(s) below zeta_0 = {zeta0:g} cannot be moved from "
