@@ -134,3 +134,41 @@ def test_automatic_design_order_starts_at_the_required_order_and_records_the_tri
         assert len(tried) == 3 or tried[-1]["failed_stage"] == "pre-flight"
     else:
         assert all(t["status"] != "feasible" for t in tried[:-1])
+
+
+def test_the_verification_stage_reuses_the_designs_certificate_of_the_controller(
+        tmp_path, write_yaml, monkeypatch):
+    """reduce-design-certify already solved the certificate of the controller on the full
+    polytope: the verification stage records that verdict and solves no LMI of its own."""
+    import json
+
+    from tcscframe.analysis import verification
+    from tcscframe.cli import main
+    from tcscframe.modelio import write_model
+    from tcscframe.testing.synthetic import synthetic_polytope
+
+    files = [write_model(m, tmp_path / f"v{k}.npz").name
+             for k, m in enumerate(synthetic_polytope(30, 2, 0.02, seed=0, n_poor_modes=2))]
+    path = write_yaml(f"""
+        name: reuse
+        uncertainty: {{name: statespace, parameters: {{files: {files}}}}}
+        synthesis: {{name: dstab-lmi, parameters: {{design_order: 6}}}}
+        validation: {{interior_samples: 5}}
+        outputs: {{figures: false}}
+        """)
+    calls = []
+    original = verification.quadratic_d_stability
+
+    def counted(loops, *args, **kwargs):
+        calls.append(len(loops))
+        return original(loops, *args, **kwargs)
+
+    monkeypatch.setattr(verification, "quadratic_d_stability", counted)
+    monkeypatch.setenv("TCSCFRAME_WORKERS", "1")   # the count is taken in this process
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    entry = result["verification"]["controllers"]["full"]
+    assert entry["certified"] is True
+    assert "not solved again" in entry["certificate_message"]
+    assert result["design"]["diagnostics"]["verdict"] == "certified"
+    assert len(calls) == 1          # the design's certification, and nothing after it
