@@ -30,6 +30,10 @@ def build_record(context: RunContext, state: RunState, outputs) -> dict:
             "name": experiment.uncertainty.name, "vertices": [v.name for v in vertices],
             "n_states": vertices[0].n_states,
             "open_loop_min_damping_ratio": {v.name: min_damping(v) for v in vertices}}
+        removed = vertices[0].metadata.get("rigid_body_removed") if vertices else None
+        if removed:
+            # the rigid-body / reference modes taken out of the design, reported once
+            record["uncertainty"]["rigid_body_removed"] = list(removed)
     if state.design is not None:
         outcome = state.design
         if outcome.result is None:

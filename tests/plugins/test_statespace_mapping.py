@@ -26,7 +26,7 @@ def svm_mgen_matrices(stiffness):
     A[ang, spd] = OMEGA_0
     A[np.ix_(spd, ang)] = -K / (2 * H[:, None])
     A[spd, exc] = -0.2 / (2 * H)              # the exciter-like state changes the power
-    A[exc, exc] = -2.0
+    A[exc, exc] = [-2.0, -2.5, -3.0]     # distinct: no repeated eigenvalue
     A[np.ix_(spd, spd)] = -0.3 * (np.eye(3) - 1 / 3) / (2 * H[:, None])   # relative damping
     b_vr = np.zeros((n, N_MAC))
     b_vr[exc, np.arange(3)] = 2.0
@@ -91,6 +91,7 @@ def test_angle_and_speed_indices_let_the_rigid_body_pair_be_recognised_and_remov
         "files": files, "variables": mapping, "angle_states": "0:3",
         "speed_states": "3:6"}).vertices()
     assert all(v.n_states == 7 for v in removed)
+    assert removed[0].metadata["rigid_body_removed"] == ["equal-angle", "speed-drift"]
     assert np.min(np.abs(np.linalg.eigvals(removed[0].A))) > 1e-3
 
 
@@ -151,3 +152,29 @@ def test_bad_state_indices_are_reported_at_their_own_line(field, value, words, p
     first = capsys.readouterr().err.strip().splitlines()[0]
     assert first.startswith(f"{path}:{line}: uncertainty.parameters.{field}: ")
     assert words in first
+
+
+def test_a_run_on_mapped_files_reports_the_removed_rigid_body_modes_once(pst_files, tmp_path,
+                                                                        write_yaml):
+    import json
+
+    from tcscframe.modelio import write_model
+    from tcscframe.types import LinearModel
+
+    zero = LinearModel(np.array([[-1.0]]), np.zeros((1, 1)), np.zeros((1, 1)),
+                       input_names=("G2.Vref",), output_names=("G2.Pe",)).replace(
+        input_names=("G2.Pe",), output_names=("G2.Vref",))
+    write_model(zero, tmp_path / "K.npz")
+    mapping = {"A": "a_mat", "B": "b_vr[:, 1]", "C": "c_p[1, :]",
+               "input_names": ["G2.Vref"], "output_names": ["G2.Pe"]}
+    extra = '    angle_states: "0:3"\n    speed_states: "3:6"\n' \
+            "controller: {file: K.npz}\n" \
+            "validation: {specification: {min_damping_ratio: 0.0}, interior_samples: 3}\n" \
+            "outputs: {figures: false}\n"
+    path = write_yaml(experiment(pst_files, mapping, extra), "run.yaml")
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert result["uncertainty"]["rigid_body_removed"] == ["equal-angle", "speed-drift"]
+    assert result["uncertainty"]["n_states"] == 7
+    entry = result["verification"]["controllers"]["full"]
+    assert entry["all_points_in_region"] is True
