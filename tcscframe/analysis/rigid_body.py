@@ -20,22 +20,31 @@ not small eigenvalues:
 1. **From state names** (``*.delta`` / ``*.angle`` and ``*.omega`` / ``*.speed``, or the
    indices given): ``v_a`` is tested as a null vector, and the speed-drift direction is the
    least-squares solution of ``A v = 0`` modulo ``v_a`` with every speed component 1 (the
-   other states free). Each direction is accepted when its residual ``|A v| / (|A|_2 |v|)``
-   is below :data:`NAMED_TOLERANCE` (1e-5): a structural direction of a model that has one
-   misses by round-off or by the linearisation's error (1e-16 for the analytic lineariser,
-   about 1e-9 for PST's ``svm_mgen``), one that has none by 1e-3 or more (0.0022 for the equal-
-   angle direction of the 68-bus model with a reference machine).
+   other states free). Each direction is accepted when the columns it combines cancel:
+   ``|A v| / |A diag(v)|_F`` below :data:`NAMED_TOLERANCE` (1e-5; modulo ``v_a`` for the
+   speed drift). A model that has the direction misses by round-off or by its linearisation's
+   error (2e-13 with the analytic lineariser on the 68-bus model, 4.5e-7 with every entry
+   perturbed by 3e-7, below the error of PST's finite differences, whose +-0.0117 pair needs
+   about ten times that); one that has none by far more (the equal angles of the 68-bus model
+   with a reference machine: 0.42). A speed damping ``d`` (1/s on every machine) gives the
+   speed drift a ratio of 1.6e-4 ``d`` on the 68-bus model: below about 0.06 1/s it is counted
+   as the rigid-body mode, as it cannot be told from a perturbed one.
 2. **Without names** (a model from another tool given as bare matrices), a documented relative
-   criterion: (i) an eigenvalue that is numerically zero, ``|A v| <= KERNEL_TOLERANCE |A|_2
-   |v|`` (1e-10); (ii) the two eigenvalues of smallest magnitude (a real pair, or a conjugate
-   pair when the chain is perturbed the other way) when their eigenvectors are parallel to within :data:`JORDAN_ANGLE` (1e-3 rad) -- the signature of a perturbed
-   Jordan block, which distinct physical modes do not have -- and the pair is small against
-   the slowest electromechanical mode (0.1-2.5 Hz), below :data:`BAND_FRACTION` of it.
+   criterion on the two eigenvalues of smallest magnitude (their eigenvectors by inverse
+   iteration): (i) an eigenvalue that is numerically zero, ``|lambda| + |A v - lambda v| <=
+   KERNEL_TOLERANCE |A|_F`` (1e-10, round-off); (ii) the pair (a real pair, or a conjugate
+   pair when the chain is perturbed the other way) when their eigenvectors are parallel to
+   within :data:`JORDAN_ANGLE` (1e-3 rad) -- the signature of a perturbed Jordan block, which
+   distinct physical modes do not have -- and the pair is small against the slowest
+   electromechanical mode (0.1-2.5 Hz), below :data:`BAND_FRACTION` of it.
 
-The modes found are the eigenvalues whose eigenvectors lie closest to the span of the
-directions (one per direction). :func:`remove_rigid_body` takes the directions out of every
-vertex with one transformation (states relative to reference states, exact when the span is
-invariant); verification leaves them out of the specification.
+The modes found are, from names, the eigenvalues of ``A`` nearest to those of its compression
+``Q^T A Q`` on the directions' span (one per direction), and without names the eigenvalues that
+met the criterion. :func:`tcscframe.analysis.diagnosis.remove_reference_mode` takes the
+directions out of every vertex with one transformation (states relative to reference states,
+exact when the span is invariant); verification leaves the modes out of the specification. A
+model without any structural direction costs one matrix-vector product and one least-squares
+solve (no eigen-decomposition).
 
 References
 ----------
@@ -58,10 +67,11 @@ import numpy as np
 
 from ..types import LinearModel
 
-#: Relative residual ``|A v| / (|A|_2 |v|)`` below which a named structural direction is a
+#: Cancellation ratio ``|A v| / |A diag(v)|_F`` below which a named structural direction is a
 #: null vector (module docstring).
 NAMED_TOLERANCE = 1e-5
-#: Without names: an eigenvector with ``|A v| / (|A|_2 |v|)`` below this is a numerical zero.
+#: Without names: an eigenvalue with ``(|lambda| + |A v - lambda v|) / |A|_F`` below this is a
+#: numerical zero.
 KERNEL_TOLERANCE = 1e-10
 #: Without names: two eigenvectors closer than this angle (rad) form a perturbed Jordan block.
 JORDAN_ANGLE = 1e-3
@@ -88,7 +98,8 @@ class RigidBodyModes:
     evidence : str
         ``"state names"`` or ``"null space"`` (the criterion of the module docstring used).
     residuals : tuple of float
-        ``|A v| / (|A|_2 |v|)`` per direction (modulo the earlier directions).
+        Named: ``|A v| / |A diag(v)|_F`` per direction (modulo the earlier directions);
+        without names: the criterion's relative residual.
     """
 
     eigenvalues: tuple[complex, ...] = ()
@@ -119,23 +130,31 @@ def _indices(names, pattern, given):
     return [j for j, name in enumerate(names) if pattern.search(name)]
 
 
-def _named_directions(A, angles, speeds, scale):
+def _cancellation(residual: np.ndarray, A: np.ndarray, v: np.ndarray) -> float:
+    """``|residual| / |A diag(v)|_F``: how completely the columns that ``v`` combines cancel
+    (0 for an exact null vector), independent of the model's fastest states."""
+    size = float(np.linalg.norm(A * v[None, :]))
+    return float(np.linalg.norm(residual)) / max(size, np.finfo(float).tiny)
+
+
+def _named_directions(A, angles, speeds):
     n = A.shape[0]
     directions, kinds, residuals = [], [], []
     if angles:
         v_a = np.zeros(n)
         v_a[angles] = 1.0
-        residual = np.linalg.norm(A @ v_a) / (scale * np.linalg.norm(v_a))
+        residual = _cancellation(A @ v_a, A, v_a)
         if residual <= NAMED_TOLERANCE:
             directions.append(v_a)
             kinds.append("equal-angle")
-            residuals.append(float(residual))
+            residuals.append(residual)
     if speeds:
         # A (v_s + Z w) = 0 modulo the angle direction, every speed component 1, the other
         # states free: the steady response of (say) a washout to a common speed offset
         v_s = np.zeros(n)
         v_s[speeds] = 1.0
-        free = [j for j in range(n) if j not in set(speeds) | set(angles)]
+        taken = set(speeds) | set(angles)
+        free = [j for j in range(n) if j not in taken]
         project = np.eye(n)
         for d in directions:
             project -= np.outer(d, d) / (d @ d)
@@ -143,11 +162,11 @@ def _named_directions(A, angles, speeds, scale):
             if free else np.zeros(0)
         v = v_s.copy()
         v[free] = w
-        residual = np.linalg.norm(project @ A @ v) / (scale * np.linalg.norm(v))
+        residual = _cancellation(project @ A @ v, A, v)
         if residual <= NAMED_TOLERANCE:
             directions.append(v)
             kinds.append("speed-drift")
-            residuals.append(float(residual))
+            residuals.append(residual)
     return directions, kinds, residuals
 
 
@@ -157,29 +176,47 @@ def _slowest_band_mode(eigenvalues):
     return float(np.min(band)) if band.size else float(np.max(np.abs(eigenvalues), initial=0))
 
 
-def _numerical_directions(A, eigenvalues, vectors, scale):
-    order = np.argsort(np.abs(eigenvalues))
-    norms = np.linalg.norm(vectors, axis=0)
-    kernel = [k for k in order[:2]
-              if np.linalg.norm(A @ vectors[:, k]) <= KERNEL_TOLERANCE * scale * norms[k]]
+def _eigenvector(A, lam, scale, rng):
+    """The eigenvector of ``A`` for its eigenvalue ``lam``, by two steps of inverse iteration
+    (O(n^3 / 3) instead of the full eigenvector matrix)."""
+    n = A.shape[0]
+    shifted = A - (lam + 1e-12 * scale) * np.eye(n)
+    x = rng.standard_normal(n) + 0j
+    for _ in range(2):
+        try:
+            x = np.linalg.solve(shifted, x)
+        except np.linalg.LinAlgError:       # lam is exactly an eigenvalue of a tiny model
+            x = np.linalg.svd(shifted)[2][-1].conj()
+            break
+        x /= np.linalg.norm(x)
+    return x / np.linalg.norm(x)
+
+
+def _numerical_directions(A, eigenvalues, scale):
+    order = np.argsort(np.abs(eigenvalues))[:2]
+    rng = np.random.default_rng(0)
+    vectors = {k: _eigenvector(A, eigenvalues[k], scale, rng) for k in order}
+    residual = {k: float(np.linalg.norm(A @ v - eigenvalues[k] * v) / scale + abs(
+        eigenvalues[k]) / scale) for k, v in vectors.items()}
+    kernel = [k for k in order if residual[k] <= KERNEL_TOLERANCE]
     if kernel:
-        return [np.real_if_close(vectors[:, k]).real for k in kernel], ["null-space"] * \
-            len(kernel), [float(np.linalg.norm(A @ vectors[:, k]) / (scale * norms[k]))
-                          for k in kernel]
+        return ([vectors[k].real if np.linalg.norm(vectors[k].real) > 0.5 else vectors[k].imag
+                 for k in kernel], ["null-space"] * len(kernel), [residual[k] for k in kernel],
+                [int(k) for k in kernel])
     if len(order) < 2:
-        return [], [], []
-    i, j = order[:2]
-    ui, uj = vectors[:, i] / norms[i], vectors[:, j] / norms[j]
+        return [], [], [], []
+    i, j = order
+    ui, uj = vectors[i], vectors[j]
     # a real pair, or a conjugate pair (a chain perturbed the other way): parallel eigenvectors
     sine = np.sqrt(max(1.0 - abs(np.vdot(ui, uj)) ** 2, 0.0))
     small = max(abs(eigenvalues[i]), abs(eigenvalues[j])) <= \
         BAND_FRACTION * _slowest_band_mode(eigenvalues)
     if sine > JORDAN_ANGLE or not small:
-        return [], [], []
+        return [], [], [], []
     # the chain's plane: the two leading real directions of the pair's eigenvectors
     q = np.linalg.svd(np.column_stack([ui.real, ui.imag, uj.real, uj.imag]))[0][:, :2]
-    residual = np.linalg.norm(A @ q - q @ (q.T @ A @ q)) / scale
-    return [q[:, 0], q[:, 1]], ["null-space", "null-space"], [float(residual)] * 2
+    invariance = float(np.linalg.norm(A @ q - q @ (q.T @ A @ q)) / scale)
+    return [q[:, 0], q[:, 1]], ["null-space", "null-space"], [invariance] * 2, [int(i), int(j)]
 
 
 def rigid_body_modes(model: LinearModel, *, angle_states: Sequence[int] | None = None,
@@ -201,25 +238,31 @@ def rigid_body_modes(model: LinearModel, *, angle_states: Sequence[int] | None =
     A = np.asarray(model.A, float)
     if A.size == 0:
         return RigidBodyModes()
-    scale = max(float(np.linalg.norm(A, 2)), np.finfo(float).tiny)
+    # the Frobenius norm: as good a scale as the 2-norm for relative tolerances, without an SVD
+    scale = max(float(np.linalg.norm(A)), np.finfo(float).tiny)
     names = model.state_names
     angles = _indices(names, ANGLE_STATE, angle_states)
     speeds = _indices(names, SPEED_STATE, speed_states)
-    eigenvalues, vectors = np.linalg.eig(A)
     if angles or speeds:
-        directions, kinds, residuals = _named_directions(A, angles, speeds, scale)
+        directions, kinds, residuals = _named_directions(A, angles, speeds)
+        if not directions:      # the usual verdict, reached without any eigen-decomposition
+            return RigidBodyModes()
+        eigenvalues = np.linalg.eigvals(A)
+        # the modes: the eigenvalues of A nearest to those of its compression on the span
+        Q = np.linalg.qr(np.column_stack(directions))[0]
+        chosen = []
+        for mu in np.linalg.eigvals(Q.T @ A @ Q):
+            distance = np.abs(eigenvalues - mu)
+            distance[chosen] = np.inf
+            chosen.append(int(np.argmin(distance)))
         evidence = "state names"
     else:
-        directions, kinds, residuals = _numerical_directions(A, eigenvalues, vectors, scale)
+        eigenvalues = np.linalg.eigvals(A)
+        directions, kinds, residuals, chosen = _numerical_directions(A, eigenvalues, scale)
+        if not directions:
+            return RigidBodyModes()
         evidence = "null space"
-    if not directions:
-        return RigidBodyModes()
-    Q = np.linalg.qr(np.column_stack(directions))[0]
-    unit = vectors / np.linalg.norm(vectors, axis=0)
-    # sine of the angle between each eigenvector and the span of the directions
-    sines = np.linalg.norm(unit - Q @ (Q.conj().T @ unit), axis=0)
-    chosen = np.argsort(sines)[:len(directions)]
-    chosen = chosen[np.argsort(np.abs(eigenvalues[chosen]))]
+    chosen = sorted(chosen, key=lambda k: abs(eigenvalues[k]))
     return RigidBodyModes(tuple(complex(eigenvalues[k]) for k in chosen),
                           np.column_stack(directions), tuple(kinds), evidence,
                           tuple(residuals))

@@ -325,5 +325,6 @@ def check_specification(open_loops: Sequence[LinearModel], closed_loops: Sequenc
     return SpecificationCheck(tuple(verdicts))
 
 
-__all__ = ["MECHANICAL_SHARE", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget", "ModeVerdict",
+__all__ = ["MECHANICAL_SHARE", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
+           "ModeVerdict",
            "SpecificationCheck", "check_specification", "classify_modes"]

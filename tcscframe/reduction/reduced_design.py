@@ -454,7 +454,6 @@ def certify_on_polytope(controller, uncertainty, specification: Specification, b
     return _replace(checked, certificate=certificate)
 
 
-__all__ = ["METHODS", "PolytopeReduction", "RequiredOrder", "VERDICT_CERTIFIED", "VERDICT_UNCERTIFIED",
-           "certify_on_polytope", "reduce_polytope", "reduce_then_design",
-           "required_design_order",
-           "reduced_vertices_keep_modes"]
+__all__ = ["METHODS", "PolytopeReduction", "RequiredOrder", "VERDICT_CERTIFIED",
+           "VERDICT_UNCERTIFIED", "certify_on_polytope", "reduce_polytope", "reduce_then_design",
+           "required_design_order", "reduced_vertices_keep_modes"]

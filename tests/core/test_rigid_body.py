@@ -160,3 +160,9 @@ def test_the_68_bus_model_has_its_structural_modes(reference):
         smallest = lam[np.argsort(np.abs(lam))[:len(kinds)]]
         np.testing.assert_allclose(np.sort_complex(np.array(found.eigenvalues)),
                                    np.sort_complex(smallest), atol=1e-9)
+    if reference == "swing":
+        # a real speed damping (0.5 1/s on every machine) makes the drift a damped mode
+        damping = np.diag([0.5 if n.endswith(".omega") else 0.0 for n in model.state_names])
+        damped = LinearModel(model.A - damping, model.B, model.C,
+                             state_names=model.state_names)
+        assert not rigid_body_modes(damped)

@@ -20,9 +20,9 @@ class Hull(VertexPolytope):
 
 def no_common_lyapunov_vertices(a=100.0, eps=0.1):
     """Two lightly damped oscillators whose ellipses are turned 90 degrees apart: every convex
-    combination has eigenvalues ``-eps +- j w`` (``w`` <= 50.5: damping >= 0.198 %), but ``A1 A2`` has negative
-    real eigenvalues, so no common quadratic Lyapunov function exists (Shorten & Narendra
-    2003): no quadratic certificate for any region, whatever the solver."""
+    combination has eigenvalues ``-eps +- j w`` (``w`` <= 50.5: damping >= 0.198 %), but
+    ``A1 A2`` has negative real eigenvalues, so no common quadratic Lyapunov function exists
+    (Shorten & Narendra 2003): no quadratic certificate for any region, whatever the solver."""
     blocks = (np.array([[-eps, 1.0], [-a, -eps]]), np.array([[-eps, a], [-1.0, -eps]]))
     assert np.any(np.linalg.eigvals(blocks[0] @ blocks[1]).real < 0)
     models = []
