@@ -95,6 +95,10 @@ class DStabilityParameters(StrictParameters):
     certification_samples: int = Field(
         50, ge=0, description="with design_order: interior points of the full polytope "
         "checked by eigenvalues besides the LMI certificate")
+    automatic_lyapunov_bound: bool = Field(
+        True, description="when a stage is infeasible under the feasibility objective, whose "
+        "unknowns lyapunov_bound bounds, solve it once more with 100 times the bound (the "
+        "bounds tried in diagnostics['lyapunov_bounds_tried'])")
 
     @field_validator("design_order")
     @classmethod
@@ -259,7 +263,9 @@ class DStabilityLmi(Synthesiser):
         polytope = ScaledPolytope.from_models(models, balance=self.parameters.balance)
         diagnostics["time_scale_rad_s"] = polytope.scaling.frequency
 
-        first, tried = self._stage1(polytope, specification, models, preflight, backend)
+        first, tried, bounds = self._stage1(polytope, specification, models, preflight,
+                                            backend)
+        diagnostics["lyapunov_bounds_tried"] = {"stage-1": bounds}
         diagnostics["stage1_damping_ratios_tried"] = tried
         diagnostics["stage1_damping_ratio"] = tried[-1] if first.ok else None
         if not first.ok:
@@ -268,10 +274,11 @@ class DStabilityLmi(Synthesiser):
         fixed = None
         if self.parameters.stage2_state_lyapunov == "from-stage-1":
             fixed = np.linalg.inv(first.scaled["Y"])
-        second = controller_dynamics_stage(
-            polytope, first.scaled["Cc"], specification, backend, self.options(2),
+        second, bounds = self._bounded(lambda options: controller_dynamics_stage(
+            polytope, first.scaled["Cc"], specification, backend, options,
             controller_max_pole_magnitude=self.controller_pole_bound(models),
-            fixed_state_lyapunov=fixed)
+            fixed_state_lyapunov=fixed), self.options(2))
+        diagnostics["lyapunov_bounds_tried"]["stage-2"] = bounds
         stages = (first.report, second.report)
         if not second.ok:
             return self._failed(specification, second, stages, diagnostics, start,
@@ -309,7 +316,7 @@ class DStabilityLmi(Synthesiser):
             for zeta in (lower, 0.5 * (lower + zeta0)):
                 if zeta - zeta0 > 2e-3 and zeta < candidates[-1] - 2e-3:
                     candidates.append(zeta)
-        tried = []
+        tried, bounds = [], [self.parameters.lyapunov_bound]
         for k, zeta in enumerate(candidates):
             last = k == len(candidates) - 1
             options = self.options(1)
@@ -318,11 +325,37 @@ class DStabilityLmi(Synthesiser):
 
                 options = replace(options, diagnose=False)
             tried.append(zeta)
-            outcome = state_feedback_stage(
-                polytope, self.stage1_region(specification, models, zeta), backend, options)
+            region = self.stage1_region(specification, models, zeta)
+
+            def solve(options, region=region):
+                return state_feedback_stage(polytope, region, backend, options)
+
+            # the larger bound only for the last damping: the retry is the costly part
+            outcome, bounds = self._bounded(solve, options) if last else \
+                (solve(options), bounds)
             if outcome.ok:
                 break
-        return outcome, tried
+        return outcome, tried, bounds
+
+    def _bounded(self, solve, options):
+        """``solve(options)``; when it is infeasible under the feasibility objective (the
+        unknowns bounded by ``lyapunov_bound``) and ``automatic_lyapunov_bound``, once more
+        with 100 times the bound. Returns ``(outcome, bounds tried)``: the last attempt's
+        outcome, whose message names its bound."""
+        from dataclasses import replace
+
+        from tcscframe.types import SolverStatus
+
+        outcome = solve(options)
+        bounds = [options.lyapunov_bound]
+        solve_report = outcome.report.certificate.solve
+        if (outcome.ok or not self.parameters.automatic_lyapunov_bound
+                or options.objective_and_weight()[0] != "feasibility"
+                or solve_report is None or solve_report.status is not SolverStatus.INFEASIBLE):
+            return outcome, bounds
+        larger = replace(options, lyapunov_bound=100 * options.lyapunov_bound)
+        bounds.append(larger.lyapunov_bound)
+        return solve(larger), bounds
 
     def _failed(self, specification, outcome, stages, diagnostics, start, hardest=""):
         diagnostics["wall_time_s"] = time.perf_counter() - start

@@ -189,10 +189,18 @@ def test_feasibility_objective_says_when_its_bound_is_what_fails():
     # Y >= I and Y <= 1.01 I leave almost no Lyapunov matrices: infeasible as posed, and the
     # message says that the bound, not the specification, may be what fails
     uncertainty = analytic_family()
-    tight = synthesiser(lyapunov_bound=1.01, diagnose=False).synthesise(
+    tight = synthesiser(lyapunov_bound=1.01, diagnose=False,
+                        automatic_lyapunov_bound=False).synthesise(
         uncertainty, Specification(0.1), REGISTRY.create_backend("auto"))
     assert tight.controller is None and tight.status == "infeasible"
     assert "lyapunov_bound = 1.01" in tight.message
+    assert tight.diagnostics["lyapunov_bounds_tried"] == {"stage-1": [1.01]}
+    # chosen by the tool: infeasible under the bound, stage 1 is solved again with 100 times
+    # it, and the design goes through; the bounds tried are in the record
+    retried = synthesiser(lyapunov_bound=1.01, diagnose=False).synthesise(
+        uncertainty, Specification(0.1), REGISTRY.create_backend("auto"))
+    assert retried.diagnostics["lyapunov_bounds_tried"]["stage-1"] == [1.01, 101.0]
+    assert_in_sector(retried, uncertainty, Specification(0.1), samples=50)
     relaxed = synthesiser().synthesise(uncertainty, Specification(0.1),
                                        REGISTRY.create_backend("auto"))
     assert_in_sector(relaxed, uncertainty, Specification(0.1), samples=50)
