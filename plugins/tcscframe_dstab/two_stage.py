@@ -11,7 +11,7 @@ import time
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from tcscframe.analysis.diagnosis import diagnose
 from tcscframe.interfaces import StrictParameters, Synthesiser
@@ -72,10 +72,13 @@ class DStabilityParameters(StrictParameters):
         "unknowns, more conservative)")
     diagnose: bool = Field(True, description="on failure, solve the best-margin problem")
     verbose: bool = False
-    design_order: int | None = Field(
-        None, ge=1, description="reduce-then-design: design on a reduced polytope of this "
+    design_order: int | Literal["auto"] | None = Field(
+        None, description="reduce-then-design: design on a reduced polytope of this "
         "order (one projection for every vertex), then certify the controller on the "
-        "full-order vertices (docs/scaling.md); None designs on the full polytope")
+        "full-order vertices (docs/scaling.md); 'auto': the smallest order that keeps every "
+        "poorly damped and electromechanical mode, then 1.5 and 2 times it until a controller "
+        "is found (the orders tried in diagnostics['design_orders_tried']); None designs on "
+        "the full polytope")
     model_reduction: Literal["modal", "balanced"] = Field(
         "modal", description="reduction of the polytope for design_order: modal truncation "
         "keeping the least damped modes, or balanced truncation with Gramians summed over "
@@ -92,6 +95,60 @@ class DStabilityParameters(StrictParameters):
     certification_samples: int = Field(
         50, ge=0, description="with design_order: interior points of the full polytope "
         "checked by eigenvalues besides the LMI certificate")
+    automatic_lyapunov_bound: bool = Field(
+        True, description="when a stage is infeasible under the feasibility objective, whose "
+        "unknowns lyapunov_bound bounds, solve it once more with 100 times the bound (the "
+        "bounds tried in diagnostics['lyapunov_bounds_tried'])")
+
+    @field_validator("design_order")
+    @classmethod
+    def _positive_order(cls, value):
+        if isinstance(value, int) and value < 1:
+            raise ValueError("design_order must be at least 1 (or 'auto')")
+        return value
+
+
+def automatic_design_orders(models) -> tuple[tuple[int, ...], str]:
+    """The design orders ``design_order: auto`` tries, and why: the smallest that keeps every
+    mode the modal reduction must keep (:func:`required_design_order`), then 1.5 and 2 times
+    it, each below the full order."""
+    from tcscframe.reduction.reduced_design import required_design_order
+
+    required = required_design_order(models)
+    n = models[0].n_states
+    orders = []
+    for factor in (1.0, 1.5, 2.0):
+        order = min(int(np.ceil(factor * required.order)), n - 1)
+        if order >= 1 and order not in orders:
+            orders.append(order)
+    return tuple(orders), required.explain()
+
+
+def _automatic_design_order(attempt, models, name, specification) -> DesignResult:
+    from dataclasses import replace
+
+    orders, why = automatic_design_orders(models)
+    tried, result = [], None
+    for order in orders:
+        result = attempt(order)
+        tried.append({"design_order": order, "status": str(result.status),
+                      "verdict": result.diagnostics.get("verdict"),
+                      "failed_stage": result.diagnostics.get("failed_stage")})
+        # a controller, or a verdict no larger order changes (the pre-flight's)
+        if result.controller is not None or \
+                result.diagnostics.get("failed_stage") == "pre-flight":
+            break
+    if result is None:
+        return DesignResult(name, specification, None, None, (), DesignStatus.INFEASIBLE,
+                            f"design_order auto: no order below the full {models[0].n_states} "
+                            f"states ({why}); design on the full polytope (no design_order)")
+    diagnostics = {**dict(result.diagnostics), "design_orders_tried": tried,
+                   "design_order_rule": why}
+    message = result.message
+    if result.controller is None and len(tried) > 1:
+        message += (f" (design_order auto tried {[t['design_order'] for t in tried]}; "
+                    f"{why})")
+    return replace(result, diagnostics=diagnostics, message=message)
 
 
 def _hardest(preflight, stage: str) -> str:
@@ -173,12 +230,18 @@ class DStabilityLmi(Synthesiser):
             p = self.parameters
             reducer = None if p.controller_order is None else \
                 get_registry().create("reducer", p.controller_reducer)
-            return reduce_then_design(
-                lambda reduced, spec: self.design(reduced, spec, backend), uncertainty,
-                specification, backend, order=p.design_order, method=p.model_reduction,
-                controller_order=p.controller_order, controller_reducer=reducer,
-                design_margin=p.design_margin, interior_samples=p.certification_samples,
-                name=self.name)
+
+            def attempt(order):
+                return reduce_then_design(
+                    lambda reduced, spec: self.design(reduced, spec, backend), uncertainty,
+                    specification, backend, order=order, method=p.model_reduction,
+                    controller_order=p.controller_order, controller_reducer=reducer,
+                    design_margin=p.design_margin, interior_samples=p.certification_samples,
+                    name=self.name)
+
+            if p.design_order != "auto":
+                return attempt(p.design_order)
+            return _automatic_design_order(attempt, models, self.name, specification)
         return self.design(models, specification, backend)
 
     def design(self, models, specification: Specification, backend) -> DesignResult:
@@ -200,7 +263,9 @@ class DStabilityLmi(Synthesiser):
         polytope = ScaledPolytope.from_models(models, balance=self.parameters.balance)
         diagnostics["time_scale_rad_s"] = polytope.scaling.frequency
 
-        first, tried = self._stage1(polytope, specification, models, preflight, backend)
+        first, tried, bounds = self._stage1(polytope, specification, models, preflight,
+                                            backend)
+        diagnostics["lyapunov_bounds_tried"] = {"stage-1": bounds}
         diagnostics["stage1_damping_ratios_tried"] = tried
         diagnostics["stage1_damping_ratio"] = tried[-1] if first.ok else None
         if not first.ok:
@@ -209,10 +274,11 @@ class DStabilityLmi(Synthesiser):
         fixed = None
         if self.parameters.stage2_state_lyapunov == "from-stage-1":
             fixed = np.linalg.inv(first.scaled["Y"])
-        second = controller_dynamics_stage(
-            polytope, first.scaled["Cc"], specification, backend, self.options(2),
+        second, bounds = self._bounded(lambda options: controller_dynamics_stage(
+            polytope, first.scaled["Cc"], specification, backend, options,
             controller_max_pole_magnitude=self.controller_pole_bound(models),
-            fixed_state_lyapunov=fixed)
+            fixed_state_lyapunov=fixed), self.options(2))
+        diagnostics["lyapunov_bounds_tried"]["stage-2"] = bounds
         stages = (first.report, second.report)
         if not second.ok:
             return self._failed(specification, second, stages, diagnostics, start,
@@ -250,7 +316,7 @@ class DStabilityLmi(Synthesiser):
             for zeta in (lower, 0.5 * (lower + zeta0)):
                 if zeta - zeta0 > 2e-3 and zeta < candidates[-1] - 2e-3:
                     candidates.append(zeta)
-        tried = []
+        tried, bounds = [], [self.parameters.lyapunov_bound]
         for k, zeta in enumerate(candidates):
             last = k == len(candidates) - 1
             options = self.options(1)
@@ -259,11 +325,37 @@ class DStabilityLmi(Synthesiser):
 
                 options = replace(options, diagnose=False)
             tried.append(zeta)
-            outcome = state_feedback_stage(
-                polytope, self.stage1_region(specification, models, zeta), backend, options)
+            region = self.stage1_region(specification, models, zeta)
+
+            def solve(options, region=region):
+                return state_feedback_stage(polytope, region, backend, options)
+
+            # the larger bound only for the last damping: the retry is the costly part
+            outcome, bounds = self._bounded(solve, options) if last else \
+                (solve(options), bounds)
             if outcome.ok:
                 break
-        return outcome, tried
+        return outcome, tried, bounds
+
+    def _bounded(self, solve, options):
+        """``solve(options)``; when it is infeasible under the feasibility objective (the
+        unknowns bounded by ``lyapunov_bound``) and ``automatic_lyapunov_bound``, once more
+        with 100 times the bound. Returns ``(outcome, bounds tried)``: the last attempt's
+        outcome, whose message names its bound."""
+        from dataclasses import replace
+
+        from tcscframe.types import SolverStatus
+
+        outcome = solve(options)
+        bounds = [options.lyapunov_bound]
+        solve_report = outcome.report.certificate.solve
+        if (outcome.ok or not self.parameters.automatic_lyapunov_bound
+                or options.objective_and_weight()[0] != "feasibility"
+                or solve_report is None or solve_report.status is not SolverStatus.INFEASIBLE):
+            return outcome, bounds
+        larger = replace(options, lyapunov_bound=100 * options.lyapunov_bound)
+        bounds.append(larger.lyapunov_bound)
+        return solve(larger), bounds
 
     def _failed(self, specification, outcome, stages, diagnostics, start, hardest=""):
         diagnostics["wall_time_s"] = time.perf_counter() - start

@@ -82,12 +82,35 @@ def _project(models, V, W, method) -> tuple[LinearModel, ...]:
                                                     m.n_states}) for m in models)
 
 
-def _modal(models, order, force_damping, band_hz):
-    mean = LinearModel(sum(m.A for m in models) / len(models),
-                       sum(m.B for m in models) / len(models),
-                       sum(m.C for m in models) / len(models))
-    basis = real_modal_basis(mean.A)
-    B_m, C_m = basis.T_inv @ mean.B, mean.C @ basis.T
+@dataclass(frozen=True)
+class RequiredOrder:
+    """What the modal reduction must keep (:func:`required_design_order`).
+
+    Parameters
+    ----------
+    order : int
+        The smallest ``design_order`` that holds every mode it must keep (states).
+    poorly_damped, electromechanical : int
+        Modes (a pair counts once) of the mean vertex below ``force_damping``, and those of
+        the electromechanical band below 30 % damping.
+    force_damping : float
+    band_hz : (float, float)
+    """
+
+    order: int
+    poorly_damped: int
+    electromechanical: int
+    force_damping: float
+    band_hz: tuple[float, float]
+
+    def explain(self) -> str:
+        return (f"needs design_order >= {self.order}: {self.poorly_damped} mode(s) below "
+                f"{self.force_damping:.0%} damping and {self.electromechanical} "
+                f"electromechanical mode(s) ({self.band_hz[0]:g}-{self.band_hz[1]:g} Hz, below "
+                f"30 %) must be kept")
+
+
+def _ranked_modes(basis, B_m, C_m, force_damping, band_hz):
     ranked = []
     for g, idx in enumerate(basis.groups):
         lam = basis.eigenvalues[g]
@@ -104,14 +127,49 @@ def _modal(models, order, force_damping, band_hz):
             reason, priority = "dominant", 2
         ranked.append((priority, -dominance if priority == 2 else zeta, g, reason))
     ranked.sort()
+    return ranked
+
+
+def _mean_basis(models):
+    mean = LinearModel(sum(m.A for m in models) / len(models),
+                       sum(m.B for m in models) / len(models),
+                       sum(m.C for m in models) / len(models))
+    basis = real_modal_basis(mean.A)
+    return basis, basis.T_inv @ mean.B, mean.C @ basis.T
+
+
+def _required(basis, ranked, force_damping, band_hz) -> RequiredOrder:
+    widths = {0: 0, 1: 0}
+    counts = {0: 0, 1: 0}
+    for priority, _key, g, _reason in ranked:
+        if priority < 2:
+            widths[priority] += len(basis.groups[g])
+            counts[priority] += 1
+    return RequiredOrder(widths[0] + widths[1], counts[0], counts[1], force_damping,
+                         tuple(band_hz))
+
+
+def required_design_order(models: Sequence[LinearModel], force_damping: float = 0.1,
+                          band_hz: tuple[float, float] = (0.1, 2.5)) -> RequiredOrder:
+    """The smallest order of the modal reduction of :func:`reduce_polytope`: the states of the
+    mean vertex's modes below ``force_damping`` and of its electromechanical modes
+    (``band_hz``, below 30 % damping), which it always keeps."""
+    basis, B_m, C_m = _mean_basis(tuple(models))
+    return _required(basis, _ranked_modes(basis, B_m, C_m, force_damping, band_hz),
+                     force_damping, band_hz)
+
+
+def _modal(models, order, force_damping, band_hz):
+    basis, B_m, C_m = _mean_basis(models)
+    ranked = _ranked_modes(basis, B_m, C_m, force_damping, band_hz)
+    required = _required(basis, ranked, force_damping, band_hz)
+    if order < required.order:
+        raise ModelError(f"design_order {order} is too small for the modal reduction: "
+                         f"{required.explain()}")
     chosen, size = [], 0
     for priority, _key, g, reason in ranked:
         width = len(basis.groups[g])
         if size + width > order:
-            if priority < 2:
-                raise ModelError(
-                    f"design_order {order} is too small for the modal reduction: the mode "
-                    f"{basis.eigenvalues[g]:.4g} ({reason}) must be kept; give a larger order")
             continue
         chosen.append((g, reason))
         size += width
@@ -244,9 +302,13 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
     Returns
     -------
     DesignResult
-        ``controller`` only when certified on the full-order vertices (``certificate`` is that
-        certificate); otherwise ``None`` with a message saying what failed and
-        ``diagnostics["uncertified_min_damping_ratio"]`` for the controller that was tried.
+        ``controller`` when certified on the full-order vertices (``certificate`` is that
+        certificate, ``diagnostics["verdict"]`` :data:`VERDICT_CERTIFIED`) and when it meets
+        the specification by exact eigenvalues at every checked model without a certificate
+        (``certificate.feasible`` false, :data:`VERDICT_UNCERTIFIED`, the message says "no LMI
+        certificate"): a controller that works is never discarded. ``None`` when some checked
+        model is outside the region, with a message naming them and
+        ``diagnostics["uncertified_min_damping_ratio"]``.
     """
     from ..analysis.verification import verify
 
@@ -295,13 +357,8 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
                                        "design_order": reduction.order,
                                        "model_reduction": method})
     t0 = time.perf_counter()
-    # the structured modal test first (fast at any size), the size-dependent default after
-    checked = verify(controller, uncertainty, specification, backend,
-                     interior_samples=interior_samples, seed=seed,
-                     method="modal-blocks" if len(models) > 1 else "auto")
-    if not checked.meets_specification and checked.all_points_in_region and len(models) > 1:
-        checked = verify(controller, uncertainty, specification, backend,
-                         interior_samples=interior_samples, seed=seed)
+    checked = certify_on_polytope(controller, uncertainty, specification, backend,
+                                  interior_samples=interior_samples, seed=seed)
     diagnostics["certification_time_s"] = time.perf_counter() - t0
     diagnostics["controller_order"] = controller.order
     by_kind = {}
@@ -309,19 +366,38 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
         by_kind.setdefault(point.kind, []).append(point.min_damping_ratio)
     diagnostics["min_damping_ratio_by_kind"] = {k: min(v) for k, v in by_kind.items()}
     diagnostics["certificate_message"] = checked.certificate.message
+    # the certificate is this controller's verdict on the full polytope: the verification
+    # stage reuses it instead of solving the same LMI again
+    diagnostics["certificate_is_verification"] = True
     diagnostics["wall_time_s"] = time.perf_counter() - start
+    n_points = len(checked.points)
+    if not checked.meets_specification and checked.all_points_in_region:
+        # kept: it meets the specification by exact eigenvalues at every checked model; the
+        # missing certificate is reported, the controller is not thrown away
+        diagnostics["verdict"] = VERDICT_UNCERTIFIED
+        diagnostics["certified"] = False
+        message = (f"the order-{controller.order} controller designed on the reduced polytope "
+                   f"(order {reduction.order}, {method}) meets the specification at "
+                   f"{n_points} models ({_counts(by_kind)}) by exact eigenvalues (minimum "
+                   f"damping {checked.min_damping_ratio:.2%}); no LMI certificate on the "
+                   f"{models[0].n_states}-state polytope: {checked.certificate.message}")
+        return DesignResult(name, specification, controller, checked.certificate,
+                            inner.stages, "feasible", message, diagnostics)
     if not checked.meets_specification:
         diagnostics["uncertified_min_damping_ratio"] = checked.min_damping_ratio
         outside = [p.name for p in checked.points if not p.in_region]
         message = (f"the order-{controller.order} controller designed on the reduced polytope "
-                   f"(order {reduction.order}, {method}) is not certified on the full-order "
-                   f"polytope ({models[0].n_states} states): {checked.certificate.message}"
-                   + (f"; outside the region at {', '.join(outside[:5])}" if outside else
-                      "; every checked point is inside the region")
-                   + f" (minimum damping {checked.min_damping_ratio:.2%}); try a larger "
-                   "design_order or a design_margin")
+                   f"(order {reduction.order}, {method}) misses the specification on the "
+                   f"full-order polytope ({models[0].n_states} states): outside the region at "
+                   f"{', '.join(outside[:5])}" + (f" and {len(outside) - 5} more"
+                                                   if len(outside) > 5 else "")
+                   + f" (minimum damping {checked.min_damping_ratio:.2%}); "
+                   f"{checked.certificate.message}; try a larger design_order or a "
+                   "design_margin")
         return DesignResult(name, specification, None, checked.certificate, inner.stages,
                             "infeasible", message, diagnostics)
+    diagnostics["verdict"] = VERDICT_CERTIFIED
+    diagnostics["certified"] = True
     return DesignResult(name, specification, controller, checked.certificate, inner.stages,
                         "feasible", f"designed at order {reduction.order} ({method}), "
                         f"controller of order {controller.order} certified on the "
@@ -329,5 +405,55 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
                         diagnostics)
 
 
-__all__ = ["METHODS", "PolytopeReduction", "reduce_polytope", "reduce_then_design",
-           "reduced_vertices_keep_modes"]
+#: The verdicts of :func:`reduce_then_design` (``diagnostics["verdict"]``).
+VERDICT_CERTIFIED = "certified"
+VERDICT_UNCERTIFIED = "meets the specification; no LMI certificate"
+
+
+def _counts(by_kind) -> str:
+    names = {"vertex": "vertices", "interior": "interior samples",
+             "operating-point": "operating points"}
+    return ", ".join(f"{len(v)} {names.get(k, k)}" for k, v in by_kind.items())
+
+
+def _fallback_methods(order: int) -> tuple[str, ...]:
+    """The certificate tests after the structured modal one, none of them a repeat: the dense
+    balanced and dense modal LMIs for small closed loops, the dense modal one up to
+    :data:`~tcscframe.analysis.verification.DENSE_FALLBACK_ORDER` states, none above."""
+    from ..analysis.verification import DENSE_FALLBACK_ORDER, DENSE_FIRST_ORDER
+
+    if order <= DENSE_FIRST_ORDER:
+        return ("balanced", "modal-dense")
+    return ("modal-dense",) if order <= DENSE_FALLBACK_ORDER else ()
+
+
+def certify_on_polytope(controller, uncertainty, specification: Specification, backend, *,
+                        interior_samples: int = 50, seed: int = 0):
+    """Eigenvalues at the vertices and ``interior_samples`` interior points, once; the
+    structured modal certificate (fast at any size), then, only when every checked point is in
+    the region and it failed, each other test of :func:`_fallback_methods` once (one model:
+    the exact eigenvalue test). Every test runs at most once."""
+    from dataclasses import replace as _replace
+
+    from ..analysis.verification import _both, quadratic_d_stability, verify
+    from ..lti.loops import closed_loop
+
+    models = tuple(uncertainty.vertices())
+    checked = verify(controller, uncertainty, specification, backend,
+                     interior_samples=interior_samples, seed=seed,
+                     method="modal-blocks" if len(models) > 1 else "auto")
+    if checked.meets_specification or not checked.all_points_in_region or len(models) == 1:
+        return checked
+    loops = [closed_loop(v, controller) for v in models]
+    certificate = checked.certificate
+    for method in _fallback_methods(loops[0].n_states):
+        attempt = quadratic_d_stability(loops, specification, backend, method=method)
+        if attempt.feasible:
+            return _replace(checked, certificate=attempt)
+        certificate = _both(certificate, attempt)
+    return _replace(checked, certificate=certificate)
+
+
+__all__ = ["METHODS", "PolytopeReduction", "RequiredOrder", "VERDICT_CERTIFIED",
+           "VERDICT_UNCERTIFIED", "certify_on_polytope", "reduce_polytope", "reduce_then_design",
+           "required_design_order", "reduced_vertices_keep_modes"]

@@ -30,6 +30,10 @@ def build_record(context: RunContext, state: RunState, outputs) -> dict:
             "name": experiment.uncertainty.name, "vertices": [v.name for v in vertices],
             "n_states": vertices[0].n_states,
             "open_loop_min_damping_ratio": {v.name: min_damping(v) for v in vertices}}
+        removed = vertices[0].metadata.get("rigid_body_removed") if vertices else None
+        if removed:
+            # the rigid-body / reference modes taken out of the design, reported once
+            record["uncertainty"]["rigid_body_removed"] = list(removed)
     if state.design is not None:
         outcome = state.design
         if outcome.result is None:
@@ -91,6 +95,8 @@ def _verification(experiment, outcome) -> dict:
         entry["peak_gain"] = controller_peak_gain(verified.controller)
         entry["validation_min_damping_ratio"] = verified.validation_min_damping_ratio
         entry["meets_specification_everywhere"] = verified.meets_specification_everywhere
+        if verified.modes is not None:
+            entry["engineer_specification"] = verified.modes.as_dict()
         if role != FULL and full is not None:
             entry["message"] = reduction_message(verified, full, entry)
         controllers[role.label] = entry
@@ -127,7 +133,7 @@ def verification_summary(checked) -> dict:
     by_kind = {}
     for point in checked.points:
         by_kind.setdefault(point.kind, []).append(point.min_damping_ratio)
-    return {
+    summary = {
         "certified": None if certificate is None else certificate.feasible,
         "certificate_condition": None if certificate is None else certificate.condition,
         "certificate_margin": None if certificate is None else certificate.worst_margin,
@@ -142,6 +148,12 @@ def verification_summary(checked) -> dict:
         "vertices": {p.name: {"min_damping_ratio": p.min_damping_ratio, "in_region": p.in_region}
                      for p in checked.points if p.kind == "vertex"},
     }
+    rigid = {p.name: [[lam.real, lam.imag] for lam in p.rigid_body]
+             for p in checked.points if p.kind == "vertex" and p.rigid_body}
+    if rigid:
+        # reported once, with the verdict that left them out of the specification
+        summary["rigid_body_modes_excluded"] = rigid
+    return summary
 
 
 def controller_peak_gain(controller) -> dict:
