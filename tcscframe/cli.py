@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import signal
 import sys
 import threading
@@ -58,7 +59,8 @@ def cmd_plugins(args, stream=None) -> int:
         for broken in registry.broken:
             print(f"  {broken.source} ({broken.distribution or 'unknown distribution'}): "
                   f"{broken.error}", file=stream)
-    return ExitCode.OK
+    # a broken or conflicting plugin is an installation to repair: scripts and CI see it
+    return ExitCode.CONFIGURATION if registry.broken or registry.conflicts else ExitCode.OK
 
 
 def cmd_schema(args, stream=None) -> int:
@@ -139,9 +141,17 @@ def _executor_arguments(parser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     parser = argparse.ArgumentParser(prog="tcscframe", description=(
         "Robust damping-controller design for power systems (polytopic LMI synthesis, order "
         "reduction, verification)."))
+    parser.add_argument("--version", action="version", version=f"tcscframe {__version__}")
+    loudness = parser.add_mutually_exclusive_group()
+    loudness.add_argument("-v", "--verbose", action="store_true",
+                          help="also show debugging records of the 'tcscframe' logger")
+    loudness.add_argument("-q", "--quiet", action="store_true",
+                          help="no progress lines on stderr, only warnings and errors")
     sub = parser.add_subparsers(dest="command", required=True)
     plugins = sub.add_parser("plugins", help="list every plugin by kind, and the broken ones; "
                              "with NAME, that plugin's parameters (types, defaults, meaning)")
@@ -193,10 +203,40 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
+class _StderrHandler(logging.StreamHandler):
+    """Records to whatever ``sys.stderr`` is when they are emitted (test runners swap it)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):  # StreamHandler.__init__ assigns it; the property decides
+        pass
+
+
+@contextlib.contextmanager
+def _log_to_stderr(verbose: bool, quiet: bool):
+    """Show the ``tcscframe`` logger's records on stderr while a command runs: INFO (the
+    progress lines) by default, DEBUG with ``-v``, WARNING with ``-q``; removed afterwards, so
+    that a program calling :func:`main` keeps its own logging set-up."""
+    logger = logging.getLogger("tcscframe")
+    handler = _StderrHandler()
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    previous = logger.level
+    logger.setLevel(logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO)
+    logger.addHandler(handler)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(previous)
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        with _sigterm_as_interrupt():
+        with _sigterm_as_interrupt(), _log_to_stderr(args.verbose, args.quiet):
             return int(args.handler(args))
     except ConfigurationError as exc:
         for line in exc.format_lines():

@@ -89,15 +89,89 @@ def result_schema() -> dict[str, Any]:
     }
 
 
-def experiment_schema() -> dict[str, Any]:
-    """The JSON Schema of an experiment file (structure; each plugin's ``parameters`` block is
-    validated by the plugin's own model, see ``tcscframe plugins NAME``)."""
+#: The experiment sections naming a plugin: section path -> (plugin kind, key of its
+#: parameters). The schema states each registered plugin's parameters under its name.
+PLUGIN_SECTIONS = {
+    ("plant",): ("plant", "parameters"),
+    ("lineariser",): ("lineariser", "parameters"),
+    ("uncertainty",): ("uncertainty set", "parameters"),
+    ("synthesis",): ("synthesiser", "parameters"),
+    ("reduction",): ("reducer", "parameters"),
+    ("simulation",): ("simulator", "parameters"),
+    ("synthesis", "solver"): ("solver backend", "options"),
+    ("validation", "solver"): ("solver backend", "options"),
+}
+
+
+def experiment_schema(registry=None) -> dict[str, Any]:
+    """The JSON Schema of an experiment file: its structure and, for every plugin registered
+    in ``registry`` (default: the installed ones), the plugin's name and parameters under the
+    section that names it, and a plant's operating-point parameters (what editors complete and
+    check; ``tcscframe validate`` checks the same and more, e.g. that files exist)."""
+    from .registry import AUTO_BACKEND, get_registry
     from .schema import Experiment
 
+    registry = registry or get_registry()
     schema = Experiment.model_json_schema()
     schema["$schema"] = JSON_SCHEMA_DIALECT
     schema["$id"] = "https://tcscframe.invalid/schemas/experiment-1.json"
+    defs = schema.setdefault("$defs", {})
+    conditions = []
+    for path, (kind, key) in PLUGIN_SECTIONS.items():
+        names = [{"const": name, "description": entry.cls.summary or kind}
+                 for name, entry in sorted(registry.entries[kind].items())]
+        if kind == "solver backend":
+            names.append({"const": AUTO_BACKEND, "description": "the preferred installed "
+                          "backend"})
+        conditions.append(_nested(path, {"properties": {"name": {"anyOf": names}}}))
+        for name, entry in sorted(registry.entries[kind].items()):
+            chosen = _nested(path, {"properties": {"name": {"const": name}},
+                                    "required": ["name"]})
+            then = {"properties": {key: _hoisted(entry.cls.Parameters, f"{kind}.{name}",
+                                                 defs)}}
+            conditions.append({"if": chosen, "then": _nested(path, then)})
+            if kind == "plant":
+                point = _hoisted(entry.cls.OperatingPointParameters,
+                                 f"{kind}.{name}.operating-point", defs)
+                points = {"type": "array", "items": {"properties": {"parameters": point}}}
+                conditions.append({"if": chosen, "then": {"properties": {
+                    "operating_points": points, "validation": {"properties": {
+                        "operating_points": points}}}}})
+    schema["allOf"] = conditions
     return schema
+
+
+def _nested(path: tuple[str, ...], leaf: dict) -> dict:
+    """``leaf`` as the schema of the object at ``path`` (``properties`` nested per key)."""
+    for key in reversed(path):
+        leaf = {"properties": {key: leaf}}
+    return leaf
+
+
+def _hoisted(model, prefix: str, defs: dict) -> dict:
+    """The JSON Schema of a pydantic ``model`` with its ``$defs`` moved into ``defs`` under
+    ``prefix`` (two plugins may name their sub-models alike); ``{"type": "object"}`` for a
+    model with a field JSON Schema cannot state (a Python object)."""
+    from pydantic.errors import PydanticInvalidForJsonSchema
+
+    try:
+        own = model.model_json_schema()
+    except PydanticInvalidForJsonSchema:
+        return {"type": "object"}
+    local = own.pop("$defs", {})
+    prefix = "".join(c if c.isalnum() or c in "._-" else "-" for c in prefix)
+    rename = {f"#/$defs/{name}": f"#/$defs/{prefix}.{name}" for name in local}
+
+    def rewrite(node):
+        if isinstance(node, dict):
+            return {k: rename.get(v, v) if k == "$ref" else rewrite(v) for k, v in node.items()}
+        if isinstance(node, list):
+            return [rewrite(v) for v in node]
+        return node
+
+    for name, definition in local.items():
+        defs[f"{prefix}.{name}"] = rewrite(definition)
+    return rewrite(own)
 
 
 def plugin_parameters(cls) -> list[dict[str, str]]:

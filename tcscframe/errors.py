@@ -8,6 +8,7 @@ pattern).
 
 from __future__ import annotations
 
+import contextlib
 import enum
 
 
@@ -122,3 +123,36 @@ class Terminated(KeyboardInterrupt):
     def __init__(self, signum: int):
         self.signum = signum
         super().__init__(f"terminated by signal {signum}")
+
+
+@contextlib.contextmanager
+def at_operating_point(name: str):
+    """Errors raised inside the block name the operating point ``name`` (a plant's power flow
+    or equilibrium failing at one point of five): the same exception class, its message
+    prefixed with ``operating point 'name':``; an exception whose class cannot be rebuilt from
+    a message keeps its own and gets the point as a note."""
+    try:
+        yield
+    except Exception as exc:
+        where = f"operating point {name!r}"
+        if where in str(exc):
+            raise
+        renamed = _with_message(exc, f"{where}: {exc}")
+        if renamed is None:
+            exc.add_note(where)
+            raise
+        raise renamed from exc
+
+
+def _with_message(exc: Exception, message: str) -> Exception | None:
+    """A copy of ``exc`` whose ``str()`` is ``message`` (None when that cannot be done)."""
+    import copy
+
+    if isinstance(exc, TcscframeError):
+        renamed = copy.copy(exc)
+        renamed.args = (message,)
+        return renamed
+    try:
+        return type(exc)(message)
+    except Exception:  # noqa: BLE001 - a constructor that wants more than a message
+        return None

@@ -24,10 +24,10 @@ import hashlib
 import json
 import os
 import shutil
-import tempfile
 from pathlib import Path
 
 from .errors import TcscframeError
+from .results import make_folder, unique_name
 
 #: Name of the manifest that marks a folder as written by tcscframe.
 MANIFEST = ".tcscframe-manifest.json"
@@ -199,7 +199,7 @@ def output_folder(target: str | Path, experiment: str, force: bool = False, warn
     check_output_folder(given, experiment, force)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.partial-"))
+        staging = make_folder(target.parent, f".{target.name}.partial-")
     except OSError as exc:
         raise OutputFolderError(f"--out {given}: cannot create the folder: "
                                 f"{exc.strerror or exc}") from None
@@ -217,8 +217,7 @@ def _commit(staging: Path, target: Path, given, experiment: str, force: bool, wa
     try:
         if os.path.lexists(target) and _tree(target):
             manifest = read_manifest(target) or {"files": {}}
-            old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old-"))
-            os.rmdir(old)
+            old = unique_name(target.parent, f".{target.name}.old-")
             os.rename(target, old)
             os.rename(staging, target)
             message = _remove_old(old, manifest)

@@ -20,8 +20,8 @@ series into one folder, atomically.
 
 from __future__ import annotations
 
+import logging
 import os
-import sys
 import time
 from functools import partial
 from pathlib import Path
@@ -42,11 +42,17 @@ from .schema import LoadedExperiment, load_experiment
 from .types import LinearModel, Specification
 
 
-class Progress:
-    """Stage messages with elapsed time on stderr (long stages announce themselves)."""
+#: The logger of tcscframe's progress lines (one record per stage message, level INFO): the
+#: command line shows them on stderr (``-q`` hides them, ``-v`` adds DEBUG records); in a
+#: script or notebook, configure it like any other logger.
+logger = logging.getLogger("tcscframe")
 
-    #: the default stream: whatever ``sys.stderr`` is when a message is printed (test
-    #: runners swap it)
+
+class Progress:
+    """Stage messages with the elapsed time, as records of :data:`logger` (``stream=None``:
+    none at all; a stream object: printed to it instead)."""
+
+    #: the default: records of the ``tcscframe`` logger
     STDERR = "stderr"
 
     def __init__(self, stream: TextIO | str | None = STDERR):
@@ -54,10 +60,13 @@ class Progress:
         self.start = time.perf_counter()
 
     def __call__(self, message: str) -> None:
-        stream = sys.stderr if self.stream == self.STDERR else self.stream
-        if stream is not None:
-            print(f"[{time.perf_counter() - self.start:7.2f} s] {message}", file=stream,
-                  flush=True)
+        if self.stream is None:
+            return
+        line = f"[{time.perf_counter() - self.start:7.2f} s] {message}"
+        if self.stream == self.STDERR:
+            logger.info(line)
+        else:
+            print(line, file=self.stream, flush=True)
 
 
 def resolved_specification(experiment) -> Specification | None:

@@ -8,7 +8,7 @@ import dataclasses
 import enum
 import json
 import os
-import tempfile
+import secrets
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -71,10 +71,44 @@ def arrays_from_dict(raw: Mapping[str, Any], boolean: tuple[str, ...] = ()) -> d
     return values
 
 
+def unique_name(parent: Path, prefix: str, suffix: str = "") -> Path:
+    return Path(parent, f"{prefix}{secrets.token_hex(6)}{suffix}")
+
+
+def make_folder(parent: str | Path, prefix: str) -> Path:
+    """A new, empty folder in ``parent`` with a unique name starting with ``prefix``, created
+    with the user's umask (0755 under umask 0022).
+
+    Written by hand because :func:`tempfile.mkdtemp` creates mode 0700 whatever the umask: the
+    staging folder becomes the result folder by a rename, and a colleague on the same server
+    could then not read it."""
+    for _ in range(100):
+        candidate = unique_name(Path(parent), prefix)
+        try:
+            os.mkdir(candidate, 0o777)
+        except FileExistsError:
+            continue
+        return candidate
+    raise FileExistsError(f"no free name for a folder {prefix}* in {parent}")
+
+
+def create_file_exclusively(parent: str | Path, prefix: str, suffix: str) -> tuple[int, Path]:
+    """A new file in ``parent`` opened for writing (its descriptor and path), created with the
+    user's umask (0644 under umask 0022); :func:`tempfile.mkstemp` would make it 0600."""
+    for _ in range(100):
+        candidate = unique_name(Path(parent), prefix, suffix)
+        try:
+            return os.open(candidate, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), candidate
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free name for a file {prefix}*{suffix} in {parent}")
+
+
 def write_json(path: Path, data: Any) -> None:
-    """Write ``data`` as indented JSON through a temporary file and an atomic rename."""
+    """Write ``data`` as indented JSON through a temporary file and an atomic rename (the file
+    gets the user's umask, as any file the user writes)."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = create_file_exclusively(path.parent, f".{path.name}.", ".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             json.dump(to_jsonable(data), handle, indent=2, allow_nan=False)
@@ -100,7 +134,7 @@ def atomic_directory(target: str | Path):
 
     target = Path(target).resolve()
     target.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.partial-"))
+    staging = make_folder(target.parent, f".{target.name}.partial-")
     try:
         yield staging
     except BaseException:
@@ -108,8 +142,7 @@ def atomic_directory(target: str | Path):
         raise
     old = None
     if target.exists():
-        old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old-"))
-        os.rmdir(old)
+        old = unique_name(target.parent, f".{target.name}.old-")
         os.replace(target, old)
     os.replace(staging, target)
     if old is not None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
+from ..errors import at_operating_point
 from ..types import OperatingPoint
 from .state import Linearisation, RunContext
 
@@ -15,9 +16,10 @@ def linearise_points(context: RunContext, plant, points: Sequence, label: str):
     lineariser = context.registry.create("lineariser", spec.name, spec.parameters)
     models, equilibria = [], []
     for point in points:
-        equilibrium = plant.equilibrium(OperatingPoint(point.name, point.parameters))
-        equilibria.append(equilibrium)
-        models.append(lineariser.linearise(plant, equilibrium))
+        with at_operating_point(point.name):
+            equilibrium = plant.equilibrium(OperatingPoint(point.name, point.parameters))
+            equilibria.append(equilibrium)
+            models.append(lineariser.linearise(plant, equilibrium))
     context.progress(f"linearised {len(models)} operating points ({label}, "
                      f"{models[0].n_states} states)")
     return tuple(models), tuple(equilibria)

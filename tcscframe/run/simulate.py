@@ -6,6 +6,7 @@ from functools import partial
 
 import numpy as np
 
+from ..errors import at_operating_point
 from ..types import Event, OperatingPoint
 from .state import ControllerKind, RunContext, SimulationOutcome
 
@@ -21,7 +22,8 @@ def simulation_tasks(context: RunContext, controllers) -> dict:
     names = [op.name for op in experiment.operating_points]
     point = experiment.operating_points[names.index(spec.operating_point)
                                         if spec.operating_point else 0]
-    equilibrium = plant.equilibrium(OperatingPoint(point.name, point.parameters))
+    with at_operating_point(point.name):
+        equilibrium = plant.equilibrium(OperatingPoint(point.name, point.parameters))
     simulator = context.registry.create("simulator", spec.name, spec.parameters)
     events = [Event(e.time, e.changes, e.label) for e in spec.events]
     runs = {"open loop": None}

@@ -76,3 +76,34 @@ def test_plugins_name_lists_parameters_with_types_defaults_and_descriptions(regi
         if field.description:
             assert field.description in line
     assert main(["plugins", "no-such-plugin"]) == 2
+
+
+def test_the_experiment_schema_states_every_plugins_parameters():
+    """Editors complete and check plugin parameters: a misspelt one is rejected by the schema,
+    a plant's operating-point parameters too, and every registered name is offered."""
+    from tcscframe.registry import get_registry
+
+    schema = experiment_schema()
+    validator = _validator(schema)
+    good = {"name": "x", "plant": {"name": "kundur-two-area", "parameters": {"variant": "full"}},
+            "lineariser": {"name": "analytic"},
+            "operating_points": [{"name": "base", "parameters": {}}],
+            "uncertainty": {"name": "polytope"},
+            "reduction": {"name": "balanced-truncation", "order": 4},
+            "synthesis": {"name": "dstab-lmi", "solver": {"name": "ipm"}}}
+    validator.validate(good)
+    misspelt = json.loads(json.dumps(good))
+    misspelt["plant"]["parameters"] = {"varient": "full"}
+    errors = list(validator.iter_errors(misspelt))
+    assert errors and any("varient" in e.message for e in errors), [e.message for e in errors]
+    wrong_point = json.loads(json.dumps(good))
+    wrong_point["operating_points"][0]["parameters"] = {"lodas": {}}
+    assert not validator.is_valid(wrong_point)
+    unknown = json.loads(json.dumps(good))
+    unknown["synthesis"]["name"] = "dstab-lmii"
+    assert not validator.is_valid(unknown)
+    offered = json.dumps(schema)
+    registry = get_registry()
+    for kind in ("plant", "synthesiser", "reducer", "simulator", "solver backend"):
+        for name in registry.names(kind):
+            assert f'"const": "{name}"' in offered, (kind, name)

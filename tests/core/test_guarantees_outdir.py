@@ -167,7 +167,7 @@ def test_impossible_out_is_one_line_and_exit_2(quick_case, tmp_path, capsys, mon
         if os.geteuid() == 0:  # root ignores the mode: simulate what the kernel says to others
             def refuse(*args, **kwargs):
                 raise PermissionError(13, "Permission denied")
-            monkeypatch.setattr("tempfile.mkdtemp", refuse)
+            monkeypatch.setattr("tcscframe.outdir.make_folder", refuse)
     try:
         assert main(["run", str(quick_case()), "--out", str(out)]) == 2
     finally:
@@ -207,3 +207,24 @@ def test_signals_clean_up_and_exit_128_plus_signal(quick_case, tmp_path, signum,
     assert process.returncode == code, err
     assert "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case"]
+
+
+def test_outputs_follow_the_users_umask(quick_case, tmp_path):
+    """A colleague on the same server can read a run: under umask 0022 the run folder is 0755
+    and every file 0644 (tempfile's 0700 folders and 0600 files would lock them out)."""
+    out = tmp_path / "shared-run"
+    previous = os.umask(0o022)
+    try:
+        assert main(["run", str(quick_case()), "--out", str(out)]) == 0
+    finally:
+        os.umask(previous)
+    assert out.stat().st_mode & 0o777 == 0o755
+    files = [p for p in out.rglob("*") if p.is_file()]
+    assert {p.name for p in files} >= {"result.json", MANIFEST}
+    assert {p.name: p.stat().st_mode & 0o777 for p in files} == {p.name: 0o644 for p in files}
+    previous = os.umask(0o077)
+    try:
+        write_json(tmp_path / "private.json", {"a": 1})
+    finally:
+        os.umask(previous)
+    assert (tmp_path / "private.json").stat().st_mode & 0o777 == 0o600

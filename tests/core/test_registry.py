@@ -129,7 +129,7 @@ def test_plugin_exiting_at_import_is_broken_not_fatal(tmp_path, statement):
     (info / "entry_points.txt").write_text("[tcscframe]\nexits = tcsc_exits\n")
     env = _with_path(site)
     listing = _cli(["plugins"], env, tmp_path)
-    assert listing.returncode == 0, listing.stderr
+    assert listing.returncode == 2, listing.stderr  # listed, and the command says it is broken
     assert "exits (tcsc-exits)" in listing.stdout and "statespace" in listing.stdout
     assert ("SystemExit" if "Exit" in statement or "exit" in statement
             else "KeyboardInterrupt") in listing.stdout
@@ -155,7 +155,7 @@ def test_cli_with_a_name_conflict_refuses_only_experiments_using_it(tmp_path):
     (info / "entry_points.txt").write_text("[tcscframe]\nclash = tcsc_clash\n")
     env = _with_path(site)
     listing = _cli(["plugins"], env, tmp_path)
-    assert listing.returncode == 0, listing.stderr
+    assert listing.returncode == 2, listing.stderr  # a conflict is an installation to repair
     assert "duplicate uncertainty set name 'polytope'" in listing.stdout
     uses = tmp_path / "uses.yaml"
     uses.write_text("name: uses\nuncertainty: {name: polytope}\n")
@@ -233,7 +233,7 @@ def _cli(args, env, cwd):
 
 def test_external_plugin_through_real_entry_point(external_distribution, tmp_path):
     listing = _cli(["plugins"], external_distribution, tmp_path)
-    assert listing.returncode == 0, listing.stderr
+    assert listing.returncode == 2, listing.stderr  # the broken distribution fails the listing
     row = [line for line in listing.stdout.splitlines() if "third-party-pair" in line]
     assert row and "tcsc-thirdparty" in row[0] and "1.2.3" in row[0]
     # the broken distribution is reported by name, and the built-ins still load
