@@ -2,8 +2,10 @@
 
 Every function resolves plugin names through the registry (the installed entry points) exactly
 as an experiment file does, and returns the framework's own types (:mod:`tcscframe.types`);
-``LinearModel.to_statespace()`` gives the python-control object. ``run_experiment`` runs a
-whole YAML experiment. See ``docs/api.md``.
+``LinearModel.to_control()`` gives the python-control object and :func:`closed_loop` closes a
+loop with the framework's sign convention (positive feedback ``u = +K y``); the ``plot_*``
+functions return matplotlib figures of results. ``run_experiment`` runs a whole YAML
+experiment. See ``docs/api.md``.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from .errors import at_operating_point
 from .registry import get_registry
 from .types import (DesignResult, Equilibrium, Event, LinearModel, OperatingPoint,
                     ReductionResult, SimulationResult, Specification, VerificationResult)
@@ -33,8 +36,9 @@ def linearise(plant, operating_point: OperatingPoint | str = "base",
     """The equilibrium of ``plant`` at ``operating_point`` and its linear model."""
     if isinstance(operating_point, str):
         operating_point = OperatingPoint(operating_point)
-    equilibrium = plant.equilibrium(operating_point)
-    model = create("lineariser", lineariser, parameters).linearise(plant, equilibrium)
+    with at_operating_point(operating_point.name):
+        equilibrium = plant.equilibrium(operating_point)
+        model = create("lineariser", lineariser, parameters).linearise(plant, equilibrium)
     return equilibrium, model
 
 
@@ -84,14 +88,44 @@ def simulate(plant, equilibrium: Equilibrium, controller: LinearModel | None,
                                                                events, duration)
 
 
+def closed_loop(plant_model, controller):
+    """The closed loop of a plant model and a tcscframe controller with the framework's sign
+    convention, positive feedback ``u = +K y`` (the controller's output is *added* to the
+    plant input; python-control's ``feedback(G, K)`` would subtract it).
+
+    Signals are matched by name: the controller's inputs are plant outputs and its outputs
+    plant inputs (:func:`tcscframe.lti.loops.closed_loop`). Either argument may be a
+    :class:`~tcscframe.types.LinearModel` or a python-control ``StateSpace`` with those signal
+    names; the result is a python-control ``StateSpace`` when one of them was, else a
+    ``LinearModel`` (states: the plant's, then the controller's; inputs and outputs: the
+    plant's).
+    """
+    from .lti.loops import closed_loop as close
+
+    given_control = not isinstance(plant_model, LinearModel) or not isinstance(
+        controller, LinearModel)
+
+    def model(system):
+        return system if isinstance(system, LinearModel) else LinearModel.from_statespace(system)
+
+    loop = close(model(plant_model), model(controller))
+    return loop.to_control() if given_control else loop
+
+
 def run_experiment(path: str | Path, out_dir: str | Path) -> dict:
     """Run a YAML experiment and write its results into ``out_dir`` (atomically); returns the
-    record (the content of ``result.json``)."""
+    record (the content of ``result.json``: a ``dict`` that prints as a summary). The progress lines are INFO records of the
+    ``tcscframe`` logger (``logging.basicConfig(level=logging.INFO)`` shows them)."""
     from .pipeline import Progress
     from .pipeline import run_experiment as run
 
-    return run(path, out_dir, progress=Progress(None))
+    from .display import RunRecord
+
+    return RunRecord(run(path, out_dir, progress=Progress()))
 
 
-__all__ = ["backend", "create", "linearise", "plant", "reduce", "run_experiment", "simulate",
-           "synthesise", "uncertainty_set", "verify"]
+from .report.plots import plot_bode, plot_damping_map, plot_eigenvalues, plot_simulation  # noqa: E402
+
+__all__ = ["backend", "closed_loop", "create", "linearise", "plant", "plot_bode",
+           "plot_damping_map", "plot_eigenvalues", "plot_simulation", "reduce", "run_experiment",
+           "simulate", "synthesise", "uncertainty_set", "verify"]

@@ -184,6 +184,16 @@ class LinearModel:
         object.__setattr__(self, "output_names", _names(self.output_names, p, "y"))
         object.__setattr__(self, "metadata", frozen_mapping(self.metadata))
 
+    def __repr__(self) -> str:  # one line, not the arrays (tcscframe.display)
+        from .display import model_repr
+
+        return model_repr(self)
+
+    def _repr_html_(self) -> str:
+        from .display import model_rows, html_table
+
+        return html_table(f"LinearModel {self.name!r}", model_rows(self))
+
     # -- sizes ------------------------------------------------------------------------------
     @property
     def n_states(self) -> int:
@@ -214,6 +224,13 @@ class LinearModel:
         return control.ss(self.A, self.B, self.C, self.D, name=self.name or None,
                           states=list(self.state_names), inputs=list(self.input_names),
                           outputs=list(self.output_names))
+
+    def to_control(self):
+        """The python-control :class:`control.StateSpace` of this model (the same as
+        :meth:`to_statespace`). A controller of tcscframe is *positive* feedback ``u = +K y``:
+        close the loop with ``control.feedback(G, K, sign=+1)`` or
+        :func:`tcscframe.api.closed_loop`, never with ``feedback``'s default ``sign=-1``."""
+        return self.to_statespace()
 
     @classmethod
     def from_statespace(cls, system, name: str | None = None, metadata=None) -> "LinearModel":
@@ -393,6 +410,11 @@ class Certificate:
         object.__setattr__(self, "lyapunov", frozen_mapping(
             {k: frozen_array(v) for k, v in (self.lyapunov or {}).items()}))
 
+    def __repr__(self) -> str:  # the matrices stay out of it
+        from .display import certificate_repr
+
+        return certificate_repr(self)
+
     @property
     def worst_margin(self) -> float:
         """Largest (least negative) of the margins; negative when certified."""
@@ -477,6 +499,16 @@ class DesignResult:
     def feasible(self) -> bool:
         return self.status is DesignStatus.FEASIBLE and self.controller is not None
 
+    def __repr__(self) -> str:  # one line, not the arrays (tcscframe.display)
+        from .display import design_repr
+
+        return design_repr(self)
+
+    def _repr_html_(self) -> str:
+        from .display import design_rows, html_table
+
+        return html_table("Design", design_rows(self))
+
 
 @dataclass(frozen=True)
 class ReductionResult:
@@ -516,6 +548,16 @@ class ReductionResult:
         object.__setattr__(self, "hankel_singular_values",
                            frozen_array(self.hankel_singular_values, ndim=1))
 
+    def __repr__(self) -> str:  # one line, not the arrays (tcscframe.display)
+        from .display import reduction_repr
+
+        return reduction_repr(self)
+
+    def _repr_html_(self) -> str:
+        from .display import reduction_rows, html_table
+
+        return html_table("Reduction", reduction_rows(self))
+
 
 @dataclass(frozen=True)
 class PointCheck:
@@ -541,6 +583,11 @@ class PointCheck:
     def __post_init__(self):
         object.__setattr__(self, "eigenvalues", frozen_array(self.eigenvalues, dtype=complex))
 
+    def __repr__(self) -> str:  # one line, not the eigenvalues
+        from .display import point_repr
+
+        return point_repr(self)
+
 
 @dataclass(frozen=True)
 class VerificationResult:
@@ -561,6 +608,16 @@ class VerificationResult:
 
     def __post_init__(self):
         object.__setattr__(self, "points", tuple(self.points))
+
+    def __repr__(self) -> str:  # one line, not the arrays (tcscframe.display)
+        from .display import verification_repr
+
+        return verification_repr(self)
+
+    def _repr_html_(self) -> str:
+        from .display import verification_rows, html_table
+
+        return html_table("Verification", verification_rows(self))
 
     @property
     def min_damping_ratio(self) -> float:
@@ -641,6 +698,16 @@ class SimulationResult:
             object.__setattr__(self, name, frozen_array(getattr(self, name)))
         object.__setattr__(self, "events", tuple(self.events))
         object.__setattr__(self, "diagnostics", frozen_mapping(self.diagnostics))
+
+    def __repr__(self) -> str:  # one line, not the arrays (tcscframe.display)
+        from .display import simulation_repr
+
+        return simulation_repr(self)
+
+    def _repr_html_(self) -> str:
+        from .display import simulation_rows, html_table
+
+        return html_table("Simulation", simulation_rows(self))
 
     def signal(self, name: str) -> np.ndarray:
         """Time series of a named state, output or input."""

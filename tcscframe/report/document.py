@@ -361,21 +361,10 @@ def _figure_tasks(state, figures: Mapping[str, Path]) -> list:
 
 
 def _time_response_figure(state, signal: str, figures: Mapping[str, Path]) -> None:
-    import matplotlib.pyplot as plt
+    from .figures import save
+    from .plots import plot_simulation
 
-    simulations = state.simulation.runs
     models = state.linearisation.models if state.linearisation is not None else ()
     units = dict(models[0].metadata.get("units", {})) if models else {}
-    fig, ax = plt.subplots(figsize=(7, 3.2))
-    for label, sim in simulations.items():
-        try:
-            ax.plot(sim.t, sim.signal(signal), label=label)
-        except KeyError:
-            continue
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(f"{signal} ({units.get(signal, 'in the plant units')})")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(figures[f"time_{_safe(signal)}"], dpi=110)
-    plt.close(fig)
+    save(plot_simulation(state.simulation.runs, [signal], units),
+         figures[f"time_{_safe(signal)}"], dpi=110)

@@ -185,40 +185,12 @@ def _worst(zeta: np.ndarray, freq: np.ndarray, axes) -> dict | None:
 
 
 def map_figure(record: dict, path) -> None:
-    """Heat maps of the minimum damping ratio (%), one panel per loop, with the design
-    vertices marked and the specification's contour drawn."""
-    import matplotlib
+    """:func:`tcscframe.report.plots.plot_damping_map` of one map's record, saved at
+    ``path``."""
+    from ..report.figures import save
+    from ..report.plots import plot_damping_map
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    labels = list(record["min_damping_ratio"])
-    x, y = (np.asarray(a["values"]) for a in record["axes"])
-    data = {k: 100 * np.asarray(record["min_damping_ratio"][k], float) for k in labels}
-    finite = np.concatenate([d[np.isfinite(d)] for d in data.values()] + [np.zeros(1)])
-    vmin, vmax = float(np.min(finite)), float(np.max(finite))
-    zeta0 = 100 * record["specification_min_damping_ratio"]
-    fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * len(labels), 3.8), squeeze=False,
-                             layout="constrained")
-    for ax, label in zip(axes[0], labels):
-        # the colour changes from red to green at the specification: green meets it
-        norm = (matplotlib.colors.TwoSlopeNorm(zeta0, vmin, vmax) if vmin < zeta0 < vmax
-                else matplotlib.colors.Normalize(vmin, vmax))
-        mesh = ax.pcolormesh(x, y, data[label].T, shading="nearest", cmap="RdYlGn", norm=norm)
-        if len(x) > 1 and len(y) > 1 and np.nanmin(data[label]) < zeta0 < np.nanmax(data[label]):
-            contour = ax.contour(x, y, data[label].T, levels=[zeta0], colors="k",
-                                 linewidths=1.2)
-            ax.clabel(contour, fmt=lambda level: f"{level:g} %", fontsize=8)
-        for vertex in record["vertices"]:
-            ax.plot(*vertex["coordinates"], marker="x", color="k", markersize=7)
-        ax.set_title(label, fontsize=10)
-        ax.set_xlabel(record["axes"][0]["name"])
-        ax.set_ylabel(record["axes"][1]["name"])
-    fig.colorbar(mesh, ax=axes[0].tolist(), label="minimum damping ratio (%)")
-    fig.suptitle(f"Robustness map {record['name']!r} ({record['n_points']} operating points; "
-                 "x: design vertices, line: specification)", fontsize=10)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(plot_damping_map(record), path, dpi=110)
 
 
 def map_point_issues(experiment, op_model, file, lines) -> list[tuple]:
