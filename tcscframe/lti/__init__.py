@@ -4,6 +4,8 @@
   ``u = K y``, signals matched by name);
 - :mod:`~tcscframe.lti.polytope`: convex combinations and the vertex polytope uncertainty set;
 - :mod:`~tcscframe.lti.norms`: frequency responses and H-infinity norms;
+- :mod:`~tcscframe.lti.transfer`: zeros, poles and gain of a SISO model and its factored
+  transfer function;
 - :mod:`~tcscframe.lti.scaling`: one common state balancing of a family of models (or of
   state matrices), used by every LMI design and analysis.
 """
@@ -12,6 +14,7 @@ from .loops import closed_loop
 from .norms import frequency_response, transfer_function_at, hinf_norm, difference_norm
 from .polytope import (check_common_signals, check_design_models, convex_combination,
                        VertexPolytope)
+from .transfer import factored_transfer_function, siso_zpk, time_constant_factors
 from .scaling import (PolytopeScaling, balance_polytope, scale_models, scale_state_matrices,
                       time_scale)
 
@@ -20,4 +23,5 @@ __all__ = [
     "difference_norm", "check_common_signals", "check_design_models", "convex_combination",
     "VertexPolytope",
     "PolytopeScaling", "balance_polytope", "scale_models", "scale_state_matrices", "time_scale",
+    "factored_transfer_function", "siso_zpk", "time_constant_factors",
 ]

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .document import Report, factored_transfer_function, fmt
+from ..lti.transfer import factored_transfer_function
+from .document import Report, fmt
 
 
 def _modes_rows(points: dict, label: str):

@@ -132,15 +132,21 @@ def test_json_encoding():
                                           "max_pole_magnitude": None}}
 
 
-def test_factored_transfer_function_reads_like_the_paper():
-    from tcscframe.report.document import factored_transfer_function
+def test_factored_transfer_function_has_one_form_and_the_dc_gain():
+    from tcscframe.lti.transfer import factored_transfer_function
 
-    # 3 (2 s + 1) / ((s^2 + s + 4)(0.1 s + 1)) written out as polynomials
+    # 3 (2 s + 1) / ((s^2 + s + 4)(0.1 s + 1)) = 0.75 (2 s + 1) / ((0.25 s^2 + 0.25 s + 1)
+    # (0.1 s + 1)), written out as polynomials: every factor with unit constant term, so the
+    # gain in front is the DC gain 3/4
     system = control.ss(control.tf([6, 3], np.polymul([1, 1, 4], [0.1, 1])))
     model = LinearModel(system.A, system.B, system.C, system.D)
     text = factored_transfer_function(model)
     gain, rest = text.split(" * ", 1)
     numerator, denominator = rest.split(" / ")
-    assert abs(float(gain) - 3.0) < 1e-6    # monic quadratics, first-order factors (tau s + 1)
-    assert numerator == "(2 s + 1)"
-    assert "(s^2 +1 s +4)" in denominator and "(0.1 s + 1)" in denominator
+    assert gain == "0.75" and numerator == "(2 s + 1)"
+    assert "(0.25 s^2 + 0.25 s + 1)" in denominator and "(0.1 s + 1)" in denominator
+    assert abs(float(gain) - control.dcgain(system)) < 1e-9
+    # a right-half-plane zero and a pole at the origin: signs written once, s as a factor
+    system = control.ss(control.tf([-0.5, 1], [1, 0.2, 0]))
+    text = factored_transfer_function(LinearModel(system.A, system.B, system.C, system.D))
+    assert text == "5 * (-0.5 s + 1) / s (5 s + 1)"
