@@ -1,6 +1,7 @@
 """The comparison table of a study: one row per combination, read from its ``result.json``.
 
-Columns (damping ratios are fractions, times in seconds, gains in the controller's output unit
+Columns (damping ratios are fractions in ``study.json`` and ``study.csv``, percentages in
+``study.md``, the table a person reads; times in seconds, gains in the controller's output unit
 per input unit, e.g. pu of TCSC reactance per pu of tie-line power on 100 MVA):
 
 - the axis values; ``status`` (``ok``, ``infeasible``, ``error``, ``time limit``, ``memory
@@ -108,6 +109,22 @@ def _cell(value) -> str:
     return str(value)
 
 
+def _percent_column(column: str) -> bool:
+    return column.startswith("zeta_")
+
+
+def _md_header(column: str) -> str:
+    return f"{column} (%)" if _percent_column(column) else column
+
+
+def _md_cell(column: str, value) -> str:
+    """A cell of ``study.md``: damping ratios in % (two decimals, never ``-0.00``)."""
+    if _percent_column(column) and isinstance(value, (int, float)) and not isinstance(
+            value, bool) and np.isfinite(value):
+        return f"{round(100.0 * value, 2) + 0.0:.2f}"
+    return _cell(value)
+
+
 #: the table's sort key: rows that meet more and damp more come first
 def rank_key(row: dict):
     worst = [row.get(k) for k in ("zeta_vertices", "zeta_interior", "zeta_validation")]
@@ -137,8 +154,9 @@ def write_tables(folder: Path, study, rows: list[dict], meta: dict) -> list[Path
         lines += [study.spec.description.strip(), ""]
     lines += [f"{len(rows)} combinations; executor {meta.get('executor')} "
               f"({meta.get('workers')} workers); wall time {meta.get('wall_time_s', 0):.1f} s.",
-              "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(_cell(row[c]).replace("|", "/") for c in cols) + " |"
+              "", "| " + " | ".join(_md_header(c) for c in cols) + " |",
+              "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_md_cell(c, row[c]).replace("|", "/") for c in cols) + " |"
               for row in flat]
     lines += ["", f"![ranking]({figure.name})", ""]
     (folder / "study.md").write_text("\n".join(lines), encoding="utf-8")

@@ -111,6 +111,13 @@ def test_failing_combination_is_an_error_row_and_resume_skips_finished(workdir):
     table = json.loads((out / "study.json").read_text())
     assert [r["id"] for r in table["rows"]] == ["c000", "c001", "c002"]
     assert (out / "study.csv").read_text().count("\n") == 4
+    # study.md, the table a person reads, gives damping in % like the reports
+    md = (out / "study.md").read_text().splitlines()
+    header = next(line for line in md if line.startswith("| id"))
+    columns = [c.strip() for c in header.strip("|").split("|")]
+    first = next(line for line in md if line.startswith("| c000"))
+    cells = dict(zip(columns, (c.strip() for c in first.strip("|").split("|"))))
+    assert float(cells["zeta_vertices (%)"]) == pytest.approx(100 * ok["zeta_vertices"], abs=0.006)
     # resume: nothing re-runs (the finished rows come back as they were)
     marker = out / "combinations" / ok["folder"].split("/")[-1] / "result.json"
     before = marker.stat().st_mtime_ns
