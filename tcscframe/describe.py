@@ -70,7 +70,11 @@ def result_schema() -> dict[str, Any]:
                 "properties": {"parameters": {"type": "object"},
                                "equilibrium": {"type": "object"},
                                "summary": _NUMBER_MAP, "open_loop": _LOOP}}},
-            "uncertainty": {"type": "object", "required": ["name", "vertices", "n_states"]},
+            "uncertainty": {"type": "object", "required": ["name", "vertices", "n_states"],
+                            "properties": {"open_loop": {
+                                "type": "object", "additionalProperties": _LOOP,
+                                "description": "modes of each vertex (runs without a plant: "
+                                               "models from files or generated)"}}},
             "design": {"type": "object", "properties": {
                 "status": {"enum": ["feasible", "infeasible", "inaccurate", "error"]},
                 "order": {"type": ["integer", "null"]}}},

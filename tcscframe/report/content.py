@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..lti.transfer import factored_transfer_function
+from ..display import percent
 from .document import Report, fmt
 
 
@@ -28,18 +29,22 @@ def build_report(state, result: dict, figures: dict) -> Report:
     report = Report(f"tcscframe report: {exp.name}")
     if exp.description:
         report.paragraph(exp.description)
-    _summary(report, result)
+    _summary(report, result, _validation_plant(state))
     _damping_overview(report, result)
     if "operating_points" in result:
         _operating_points(report, result)
+    elif "open_loop" in result.get("uncertainty", {}):
+        _vertices_open_loop(report, result)
+    if "eigenvalues_open_loop" in figures:
+        of = ("validation model" if result.get("verification", {}).get("open_loop") else
+              "design model" if "operating_points" in result else "vertices")
+        report.figure(figures["eigenvalues_open_loop"], f"Open-loop eigenvalues ({of})")
     if "design" in result:
         _design(report, result, state)
     if "reduction" in result:
         _reduction(report, result, state)
     if "verification" in result:
-        _verification(report, result, figures)
-    elif "eigenvalues_open_loop" in figures:
-        report.figure(figures["eigenvalues_open_loop"], "Open-loop eigenvalues")
+        _verification(report, result, figures, _validation_plant(state))
     if "simulation" in result:
         _simulation(report, result, figures)
     if "maps" in result:
@@ -74,9 +79,18 @@ def _damping_overview(report, result):
         points = {name: entry["open_loop"]["min_damping_ratio"]
                   for name, entry in result["operating_points"].items()}
         loops, zeta0, source = {}, None, "design model"
+    elif "open_loop" in result.get("uncertainty", {}):
+        points = {name: entry["min_damping_ratio"]
+                  for name, entry in result["uncertainty"]["open_loop"].items()}
+        controllers = (verification or {}).get("controllers", {})
+        loops = {label: {name: p["min_damping_ratio"] for name, p in entry["vertices"].items()}
+                 for label, entry in controllers.items() if ":" not in label}
+        zeta0 = verification["specification"].min_damping_ratio if verification else None
+        source = "vertices of the uncertainty set"
     else:
         return
-    report.heading(f"Minimum damping per operating point ({source}, %)", 3)
+    first = "vertex" if source.startswith("vertices") else "operating point"
+    report.heading(f"Minimum damping per {first} ({source}, %)", 3)
 
     def cell(value):
         if value is None:
@@ -84,12 +98,58 @@ def _damping_overview(report, result):
         text = fmt(100 * value, 3)
         return text + (" (below target)" if zeta0 is not None and value < zeta0 else "")
 
-    report.table(["operating point", "open loop", *(f"{label} controller" for label in loops)],
+    report.table([first, "open loop", *(f"{label} controller" for label in loops)],
                  [[name, cell(value), *(cell(loop.get(name)) for loop in loops.values())]
                   for name, value in points.items()])
 
 
-def _summary(report, result):
+def _validation_plant(state) -> str | None:
+    """What the validation model is, for a person: the plant and its parameters."""
+    exp = state.experiment
+    if exp.plant is None or exp.validation is None:
+        return None
+    overrides = dict(exp.validation.plant_parameters)
+    return f"the plant `{exp.plant.name}`" + (f" with {overrides}" if overrides else
+                                                " as designed")
+
+
+def _worst_validation_point(entry) -> tuple[str, dict] | None:
+    """The validation operating point where a controller damps least, and its worst mode."""
+    points = entry.get("validation_model") or {}
+    if not points:
+        return None
+    name = min(points, key=lambda k: points[k]["min_damping_ratio"])
+    modes = points[name]["modes"]
+    return name, (min(modes, key=lambda m: m["damping_ratio"]) if modes else {})
+
+
+def _verdict(label, entry, zeta0, validation_plant) -> str:
+    """Why a controller does not meet the specification everywhere, in words: where it fails
+    (design uncertainty set or validation model), by how much, and what that means."""
+    on_set, on_plant = entry.get("min_damping_ratio"), entry.get("validation_min_damping_ratio")
+    worst = min(v for v in (on_set, on_plant) if v is not None)
+    head = (f"**WARNING: the {label} controller does NOT meet the specification "
+            f"zeta >= {percent(zeta0, 1)} everywhere** (minimum {percent(worst)}).")
+    if on_set is not None and on_set >= zeta0 and on_plant is not None and on_plant < zeta0:
+        where = _worst_validation_point(entry)
+        mode = where[1] if where else {}
+        at = (f" at operating point {where[0]}" if where else "") + (
+            f" (its {mode.get('kind', 'least damped')} mode at "
+            f"{fmt(mode.get('frequency_hz'), 3)} Hz)" if mode else "")
+        certified = ("LMI-certified and " if entry.get("certified") else "")
+        model = validation_plant or "the validation plant"
+        return (head + f" On the design model it does: it is {certified}damped at "
+                f"least {percent(on_set)} over the uncertainty set's vertices and interior "
+                f"samples. On the validation model ({model}), a more detailed model of the "
+                f"same system, it damps only {percent(on_plant)}{at}. A certificate covers the models the design saw and "
+                "nothing else: what the design model leaves out moved this mode by more than "
+                "the design's margin. The table below shows which controllers meet the target "
+                "on the validation model; a higher design target or a design on the validation "
+                "model are the usual remedies.")
+    return head + " See the verification section for the points that fail."
+
+
+def _summary(report, result, validation_plant=None):
     report.heading("Summary")
     rows = []
     if "design" in result:
@@ -99,14 +159,13 @@ def _summary(report, result):
             rows.append(["design wall time (s)",
                          fmt(sum(s["wall_time_s"] for s in design["stages"]), 3)])
     verification = result.get("verification", {})
-    zeta0 = None
     if verification:
         zeta0 = verification["specification"].min_damping_ratio
         for label, entry in verification["controllers"].items():
             worst = min(v for v in (entry.get("min_damping_ratio"),
                                     entry.get("validation_min_damping_ratio")) if v is not None)
             rows.append([f"{label} controller: minimum damping over every verified point",
-                         f"{100 * worst:.2f} %"])
+                         percent(worst)])
             rows.append([f"{label} controller: LMI certificate",
                          fmt(entry.get("certified")) if entry.get("certified") is not None
                          else "not run"])
@@ -114,13 +173,11 @@ def _summary(report, result):
                 report.paragraph(entry["message"])
             violated = worst < zeta0 or not entry.get("all_points_in_region", True)
             if not entry["meets_specification_everywhere"] and violated:
-                report.paragraph(f"**WARNING: the {label} controller does NOT meet the "
-                                 f"specification zeta >= {100 * zeta0:.1f} % everywhere** "
-                                 f"(minimum {100 * worst:.2f} %; see the verification section).")
+                report.paragraph(_verdict(label, entry, zeta0, validation_plant))
             elif not entry["meets_specification_everywhere"]:
                 report.paragraph(f"**WARNING: the {label} controller is NOT CERTIFIED**: every "
-                                 f"checked point meets zeta >= {100 * zeta0:.1f} % (minimum "
-                                 f"{100 * worst:.2f} %) but the LMI test failed: "
+                                 f"checked point meets zeta >= {percent(zeta0, 1)} (minimum "
+                                 f"{percent(worst)}) but the LMI test failed: "
                                  f"{entry.get('certificate_message')}")
     if result.get("status") == "infeasible":
         report.paragraph(f"**WARNING: the design is infeasible: {result['design']['message']}**")
@@ -134,23 +191,45 @@ def _operating_points(report, result):
     quantities = list(dict.fromkeys(q for entry in points.values() for q in entry["summary"]))
     rows = []
     for name, entry in points.items():
-        rows.append([name, str(entry["parameters"]) or "base",
+        rows.append([name, str(entry["parameters"]) if entry["parameters"] else "as given",
                      *(fmt(entry["summary"].get(q)) for q in quantities),
                      fmt(100 * entry["open_loop"]["min_damping_ratio"], 3)])
     report.table(["operating point", "parameters", *quantities,
                   "min damping, all modes (%)"], rows)
-    least = sorted(((mode["damping_ratio"], name, mode) for name, entry in points.items()
-                    for mode in entry["open_loop"]["modes"]), key=lambda item: item[0])[:3]
-    if least:
-        report.paragraph("The least-damped open-loop modes and the states that participate "
-                         "most in them (participation factors, Perez-Arriaga, Verghese & "
-                         "Schweppe 1982):")
-        report.table(["operating point", "mode", "frequency (Hz)", "damping (%)",
-                      "participation (largest first)"],
-                     [[name, mode.get("kind", ""), fmt(mode["frequency_hz"]),
-                       fmt(100 * zeta, 3), ", ".join(f"{state} {fmt(value, 2)}" for state, value
-                                                     in mode.get("dominant", [])[:4])]
-                      for zeta, name, mode in least])
+    _least_damped(report, {name: entry["open_loop"] for name, entry in points.items()},
+                  "operating points", "operating point")
+
+
+def _least_damped(report, entries: dict, what: str, column: str) -> None:
+    """The three least-damped modes over ``entries`` (name -> loop record) with the states
+    that participate most in them."""
+    least = sorted(((mode["damping_ratio"], name, mode) for name, entry in entries.items()
+                    for mode in entry["modes"]), key=lambda item: item[0])[:3]
+    if not least:
+        return
+    report.paragraph(f"The least-damped open-loop modes of the {what} and the states that "
+                     "participate most in them (participation factors, Perez-Arriaga, Verghese "
+                     "& Schweppe 1982):")
+    report.table([column, "mode",
+                  "frequency (Hz)", "damping (%)", "participation (largest first)"],
+                 [[name, mode.get("kind", ""), fmt(mode["frequency_hz"]),
+                   fmt(100 * zeta, 3), ", ".join(f"{state} {fmt(value, 2)}" for state, value
+                                                 in mode.get("dominant", [])[:4])]
+                  for zeta, name, mode in least])
+
+
+def _vertices_open_loop(report, result):
+    """The open-loop analysis of models given as such (files, generated): no plant, no
+    operating points, but the same modes and damping per vertex."""
+    uncertainty = result["uncertainty"]
+    report.heading("Open-loop modes of the uncertainty set's vertices")
+    report.paragraph(f"Uncertainty set `{uncertainty['name']}`: {len(uncertainty['vertices'])} "
+                     f"vertices of {uncertainty['n_states']} states (given models, no plant).")
+    entries = uncertainty["open_loop"]
+    report.table(["vertex", "oscillatory modes", "min damping, all modes (%)"],
+                 [[name, len(entry["modes"]), fmt(100 * entry["min_damping_ratio"], 3)]
+                  for name, entry in entries.items()])
+    _least_damped(report, entries, "vertices", "vertex")
 
 
 def _design(report, result, state):
@@ -208,44 +287,61 @@ def _reduction(report, result, state):
                       for name, r in comparison.items()])
 
 
-def _verification(report, result, figures):
+def _verification(report, result, figures, validation_plant=None):
     verification = result["verification"]
     zeta0 = verification["specification"].min_damping_ratio
+    with_model = bool(verification["open_loop"])
     report.heading("Verification")
     rows = []
     for label, entry in verification["controllers"].items():
-        rows.append([label, fmt(entry.get("certified")), fmt(entry.get("certificate_margin")),
-                     fmt(100 * entry["min_damping_ratio"], 3) if entry.get("min_damping_ratio")
-                     is not None else "-",
-                     fmt(100 * entry["validation_min_damping_ratio"], 3)
-                     if entry.get("validation_min_damping_ratio") is not None else "-",
-                     fmt(entry["meets_specification_everywhere"])])
-    report.table(["controller", "LMI certified", "LMI margin",
-                  "min damping on uncertainty set (%)", "min damping, validation model (%)",
-                  f"meets zeta >= {100 * zeta0:g} %"], rows)
-    report.paragraph("The uncertainty-set column covers the vertices and the sampled interior "
-                     "points of the design polytope; the validation-model column the "
-                     "validation plant (its parameters: "
-                     f"{verification['validation_model']['parameters'] or 'as designed'}) at every "
-                     "design and validation operating point.")
+        row = [label, fmt(entry.get("certified")), fmt(entry.get("certificate_margin")),
+               _percent_cell(entry.get("min_damping_ratio"))]
+        if with_model:
+            row.append(_percent_cell(entry.get("validation_min_damping_ratio")))
+        rows.append(row + [fmt(entry["meets_specification_everywhere"])])
+    header = ["controller", "LMI certified", "LMI margin", "min damping on uncertainty set (%)"]
+    if with_model:
+        header.append("min damping, validation model (%)")
+    report.table(header + [f"meets zeta >= {100 * zeta0:g} %"], rows)
+    text = ("The uncertainty-set column covers the vertices and the sampled interior points of "
+            "the design's uncertainty set.")
+    if with_model:
+        model = validation_plant or "the validation model"
+        text += (f" The validation-model column covers {model} linearised at every design "
+                 "and validation operating point.")
+    else:
+        text += (" There is no validation model: without a plant the given models are all "
+                 "there is to check against.")
+    report.paragraph(text)
     for key in figures:
-        if key.startswith("eigenvalues"):
+        if key.startswith("eigenvalues_closed_loop"):
             report.figure(figures[key], key.replace("_", " "))
     if "bode" in figures:
         report.figure(figures["bode"], "Frequency response, full vs reduced controller")
 
 
+def _percent_cell(ratio) -> str:
+    return "-" if ratio is None else fmt(100 * ratio, 3)
+
+
 def _mode_tables(report, result):
     """The appendix: every mode table of the run."""
-    if "operating_points" not in result and "verification" not in result:
+    vertices = result.get("uncertainty", {}).get("open_loop")
+    verification = result.get("verification")
+    if "operating_points" not in result and not vertices and not (
+            verification and verification["open_loop"]):
         return
     report.heading("Appendix: mode tables")
     if "operating_points" in result:
         report.heading("Design model, open loop", 3)
         report.table(MODE_HEADER, _modes_rows({k: v["open_loop"] for k, v in
-                                               result["operating_points"].items()}, "open"))
-    verification = result.get("verification")
-    if verification:
+                                               result["operating_points"].items()}, "open"),
+                     empty="No oscillatory mode.")
+    elif vertices:
+        report.heading("Vertices of the uncertainty set, open loop", 3)
+        report.table(["vertex", *MODE_HEADER[1:]], _modes_rows(vertices, "open"),
+                     empty="No oscillatory mode.")
+    if verification and verification["open_loop"]:
         report.heading("Validation model", 3)
         rows = _modes_rows(verification["open_loop"], "open")
         for label, entry in verification["controllers"].items():

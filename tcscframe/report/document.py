@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import html
+import re
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -34,8 +35,14 @@ class Report:
     def paragraph(self, text):
         self.blocks.append(("paragraph", text))
 
-    def table(self, header, rows):
-        self.blocks.append(("table", list(header), [list(r) for r in rows]))
+    def table(self, header, rows, empty: str | None = None):
+        """A table; without rows none at all (a header alone tells nothing), or the
+        paragraph ``empty`` when the absence is worth saying."""
+        rows = [list(r) for r in rows]
+        if rows:
+            self.blocks.append(("table", list(header), rows))
+        elif empty:
+            self.paragraph(empty)
 
     def figure(self, path: Path, caption: str):
         if path is not None and Path(path).exists():
@@ -64,36 +71,59 @@ class Report:
         return "\n".join(out)
 
     def html(self) -> str:
-        esc = html.escape
         out = ["<!DOCTYPE html><html><head><meta charset='utf-8'>",
-               f"<title>{esc(self.title)}</title><style>body{{font-family:sans-serif;"
-               "max-width:1100px;margin:auto}table{border-collapse:collapse}td,th{border:1px "
-               "solid #bbb;padding:2px 6px;font-size:90%}img{max-width:100%}"
-               ".warn{color:#b00;font-weight:bold}</style></head><body>",
-               f"<h1>{esc(self.title)}</h1>"]
+               "<meta name='viewport' content='width=device-width, initial-scale=1'>",
+               f"<title>{html.escape(self.title)}</title><style>{STYLE}</style></head><body>",
+               f"<h1>{inline_html(self.title)}</h1>"]
         for block in self.blocks:
             kind = block[0]
             if kind == "heading":
-                out.append(f"<h{block[1]}>{esc(block[2])}</h{block[1]}>")
+                out.append(f"<h{block[1]}>{inline_html(block[2])}</h{block[1]}>")
             elif kind == "paragraph":
-                text = esc(block[1]).replace("**", "")
                 css = " class='warn'" if block[1].startswith("**WARNING") else ""
-                out.append(f"<p{css}>{text}</p>")
+                out.append(f"<p{css}>{inline_html(block[1])}</p>")
             elif kind == "table":
-                out.append("<table><tr>" + "".join(f"<th>{esc(h)}</th>" for h in block[1])
-                           + "</tr>")
-                out += ["<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in row) + "</tr>"
-                        for row in block[2]]
-                out.append("</table>")
+                out.append("<div class='table'><table><tr>"
+                           + "".join(f"<th>{inline_html(h)}</th>" for h in block[1]) + "</tr>")
+                out += ["<tr>" + "".join(f"<td>{inline_html(str(c))}</td>" for c in row)
+                        + "</tr>" for row in block[2]]
+                out.append("</table></div>")
             elif kind == "figure":
                 data = base64.b64encode(block[1].read_bytes()).decode("ascii")
                 out.append(f"<figure><img src='data:image/png;base64,{data}' "
-                           f"alt='{esc(block[2])}'><figcaption>{esc(block[2])}</figcaption>"
-                           "</figure>")
+                           f"alt='{html.escape(block[2])}'><figcaption>"
+                           f"{inline_html(block[2])}</figcaption></figure>")
             elif kind == "code":
-                out.append(f"<pre>{esc(block[1])}</pre>")
+                out.append(f"<pre>{html.escape(block[1])}</pre>")
         out.append("</body></html>")
         return "\n".join(out)
+
+
+#: The report's page style: long formulas wrap, wide tables scroll inside their own box, so
+#: that nothing runs off the page.
+STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}"
+         "div.table{overflow-x:auto;margin:0.6em 0}table{border-collapse:collapse}"
+         "td,th{border:1px solid #bbb;padding:2px 6px;font-size:90%;vertical-align:top}"
+         "img{max-width:100%;height:auto}figure{margin:1em 0}"
+         "pre{white-space:pre-wrap;overflow-wrap:anywhere;background:#f6f6f6;padding:6px}"
+         "p,td{overflow-wrap:anywhere}code{background:#f2f2f2;padding:0 2px}"
+         ".warn{color:#b00}")
+
+_CODE = re.compile(r"`([^`]+)`")
+_STRONG = re.compile(r"\*\*(.+?)\*\*")
+
+
+def inline_html(text: str) -> str:
+    """The inline Markdown the report writes (`` `code` `` and ``**strong**``) as HTML, the
+    rest escaped."""
+    parts = _CODE.split(str(text))
+    out = []
+    for k, part in enumerate(parts):
+        if k % 2:
+            out.append(f"<code>{html.escape(part)}</code>")
+        else:
+            out.append(_STRONG.sub(r"<strong>\1</strong>", html.escape(part)))
+    return "".join(out)
 
 
 def _cell(value) -> str:
@@ -115,7 +145,8 @@ def fmt(value, digits=4):
         return str(value)
     if not np.isfinite(value):
         return "-"
-    return f"{value:.{digits}g}"
+    text = f"{value:.{digits}g}"
+    return "0" if text == "-0" else text  # a value that rounds to zero has no sign
 
 
 # ------------------------------------------------------------------------------ writer ----
@@ -224,9 +255,13 @@ REFERENCE_DAMPING_RATIO = 0.05
 
 
 def _map_models(state):
+    """The open-loop models of the eigenvalue maps: the validation model's, else the design
+    plant's, else (models given as such) the uncertainty set's vertices."""
     if state.verification is not None and state.verification.validation_models:
         return state.verification.validation_models
-    return state.linearisation.models if state.linearisation is not None else ()
+    if state.linearisation is not None:
+        return state.linearisation.models
+    return tuple(state.uncertainty.vertices) if state.uncertainty is not None else ()
 
 
 def _signals(state):

@@ -30,6 +30,12 @@ def build_record(context: RunContext, state: RunState, outputs) -> dict:
             "name": experiment.uncertainty.name, "vertices": [v.name for v in vertices],
             "n_states": vertices[0].n_states,
             "open_loop_min_damping_ratio": {v.name: min_damping(v) for v in vertices}}
+        if state.linearisation is None:  # models of the user's own: their open-loop analysis
+            from ..analysis.modal import mode_records
+
+            record["uncertainty"]["open_loop"] = {
+                v.name: {"modes": mode_records(v), "min_damping_ratio": min_damping(v)}
+                for v in vertices}
     if state.design is not None:
         outcome = state.design
         if outcome.result is None:
@@ -168,10 +174,11 @@ def reduction_message(verified, full, entry) -> str:
                 if v is not None)
     checked = verified.checked
     target = checked.specification.min_damping_ratio
+    certified = {None: "not run", True: "yes", False: "no"}[entry["certified"]]
     detail = (f"{verified.role.label} controller of order {verified.controller.order}: minimum "
               f"damping {worst:.2%} (target {target:.2%}; full controller "
               f"{full.checked.min_damping_ratio:.2%} on the uncertainty set), LMI certificate "
-              f"{'not run' if entry['certified'] is None else entry['certified']}")
+              f"{certified}")
     points_in_region = bool(checked.all_points_in_region
                             and all(p.in_region for p in verified.validation.values()))
     return reduction_verdict(verified.meets_specification_everywhere, detail, points_in_region,

@@ -4,6 +4,7 @@ Markdown tables that render, the overview first and the mode tables in the appen
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tcscframe.modelio import write_model
 from tcscframe.report.document import Report
@@ -69,3 +70,65 @@ def test_files_keep_signal_names_and_the_feedback_sign(tmp_path, write_yaml):
     assert "positive feedback u = K(s) y" in str(saved["feedback"])
     [controller] = read_models(tmp_path / "out" / "controller-full.npz")
     assert controller.order == 4
+
+
+def test_a_users_own_models_get_the_open_loop_analysis(tmp_path, write_yaml):
+    """Models from files (no plant): the report has the vertices' open-loop modes, their
+    eigenvalue map and mode table, and no validation column or text about a validation
+    plant that does not exist; no table is a header alone."""
+    import json
+
+    from tcscframe.analysis import mode_records
+    from tcscframe.cli import main
+
+    models = synthetic_polytope(n_states=4, n_vertices=2, seed=2)
+    files = [write_model(m, tmp_path / f"{m.name}.npz").name for m in models]
+    path = write_yaml(f"""
+        name: own-models
+        uncertainty: {{name: statespace, parameters: {{files: {files}}}}}
+        synthesis: {{name: dstab-lmi}}
+        validation: {{interior_samples: 5}}
+        """)
+    assert main(["-q", "run", str(path), "--out", str(tmp_path / "out")]) == 0
+    out = tmp_path / "out"
+    record = json.loads((out / "result.json").read_text())
+    open_loop = record["uncertainty"]["open_loop"]
+    assert [m["frequency_hz"] for m in open_loop["vertex-1"]["modes"]] == pytest.approx(
+        [m["frequency_hz"] for m in mode_records(models[0])])
+    text = (out / "report.md").read_text()
+    assert "## Open-loop modes of the uncertainty set's vertices" in text
+    assert "### Vertices of the uncertainty set, open loop" in text
+    assert "eigenvalues-open-loop.png" in text and (out / "eigenvalues-open-loop.png").exists()
+    assert "validation plant" not in text and "validation model (%)" not in text
+    lines = text.splitlines()
+    for k, line in enumerate(lines):
+        if line.startswith("|---"):  # a separator must be followed by at least one row
+            assert k + 1 < len(lines) and lines[k + 1].startswith("| "), lines[k - 1]
+    html = (out / "report.html").read_text()
+    assert "<code>statespace</code>" in html and "`" not in html.split("<body>")[1]
+
+
+def test_the_verdict_says_where_and_why_a_controller_fails():
+    """A controller certified on the design set that fails on the validation model: the
+    warning gives both numbers, the operating point and its mode, and the reason."""
+    from tcscframe.report.content import _verdict
+
+    entry = {"min_damping_ratio": 0.0985, "validation_min_damping_ratio": 0.0418,
+             "certified": True,
+             "validation_model": {
+                 "base": {"min_damping_ratio": 0.0628, "modes": []},
+                 "case-2": {"min_damping_ratio": 0.0418, "modes": [
+                     {"kind": "local-area-1", "frequency_hz": 1.1, "damping_ratio": 0.09},
+                     {"kind": "inter-area", "frequency_hz": 0.785, "damping_ratio": 0.0418}]}}}
+    text = _verdict("full", entry, 0.05, "the plant `kundur-two-area` with {'variant': 'full'}")
+    assert text.startswith("**WARNING: the full controller does NOT meet the specification")
+    for part in ("9.85 %", "4.18 %", "case-2", "inter-area mode at 0.785 Hz",
+                 "LMI-certified", "kundur-two-area", "covers the models the design saw"):
+        assert part in text, part
+
+
+def test_numbers_never_read_minus_zero():
+    from tcscframe.report.document import fmt
+
+    assert fmt(-0.0) == "0" and fmt(-1e-9, 3) == "-1e-09" and fmt(-0.00004, 1) == "-4e-05"
+    assert fmt(-0.0004) == "-0.0004"
