@@ -174,11 +174,10 @@ def reduction_message(verified, full, entry) -> str:
                 if v is not None)
     checked = verified.checked
     target = checked.specification.min_damping_ratio
-    certified = {None: "not run", True: "yes", False: "no"}[entry["certified"]]
     detail = (f"{verified.role.label} controller of order {verified.controller.order}: minimum "
               f"damping {worst:.2%} (target {target:.2%}; full controller "
               f"{full.checked.min_damping_ratio:.2%} on the uncertainty set), LMI certificate "
-              f"{certified}")
+              f"{'not run' if entry['certified'] is None else entry['certified']}")
     points_in_region = bool(checked.all_points_in_region
                             and all(p.in_region for p in verified.validation.values()))
     return reduction_verdict(verified.meets_specification_everywhere, detail, points_in_region,
