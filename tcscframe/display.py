@@ -42,17 +42,19 @@ def html_table(title: str, rows: Iterable[tuple[str, Any]]) -> str:
     return f"<table><caption><b>{html.escape(title)}</b></caption>{body}</table>"
 
 
-# -- one summary per type: (title, rows) ------------------------------------------------------
+# -- one summary per type: rows (item, value) and a one-line repr -----------------------------
 def model_rows(model) -> list[tuple[str, Any]]:
-    poles = model.poles()
     from .types import damping_ratio
 
-    zeta = damping_ratio(poles) if poles.size else np.zeros(0)
+    poles = model.poles()
+    if poles.size:
+        stable = "yes" if np.all(poles.real < 0) else "NO"
+        least = percent(float(np.min(damping_ratio(poles))))
+    else:
+        stable, least = "static gain", "-"
     return [("states", model.n_states), ("inputs", names(model.input_names)),
-            ("outputs", names(model.output_names)),
-            ("stable", "yes" if np.all(poles.real < 0) else "NO") if poles.size else
-            ("stable", "static gain"),
-            ("minimum damping of its poles", percent(float(np.min(zeta))) if zeta.size else "-")]
+            ("outputs", names(model.output_names)), ("stable", stable),
+            ("minimum damping of its poles", least)]
 
 
 def model_repr(model) -> str:
