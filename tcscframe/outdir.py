@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import logging
 import os
 import shutil
 from pathlib import Path
@@ -203,6 +204,7 @@ def output_folder(target: str | Path, experiment: str, force: bool = False, warn
     except OSError as exc:
         raise OutputFolderError(f"--out {given}: cannot create the folder: "
                                 f"{exc.strerror or exc}") from None
+    logging.getLogger("tcscframe").debug("writing into the staging folder %s", staging)
     try:
         yield staging
         _write_manifest(staging, experiment)

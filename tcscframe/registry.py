@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import importlib.metadata
+import logging
 import os
 import traceback
 from dataclasses import dataclass, field
@@ -140,6 +141,10 @@ class Registry:
                 registry.add_module(module, entry_point.name, dist_name, dist_version)
         for module in extra_modules:
             registry.add_module(module, getattr(module, "__name__", repr(module)))
+        logging.getLogger("tcscframe").debug(
+            "plugins: %d registered, %d broken, %d name conflicts",
+            sum(len(kind) for kind in registry.entries.values()), len(registry.broken),
+            len(registry.conflicts))
         return registry
 
     def add_module(self, module, source: str, distribution: str = "", version: str = ""):

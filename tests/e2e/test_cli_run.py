@@ -84,6 +84,10 @@ def test_version_and_loudness_options(write_yaml, tmp_path, capsys):
     assert records and all(r.name == "tcscframe" and r.levelno == logging.INFO for r in records)
     assert [r.getMessage() for r in records] == err.splitlines()
     assert logging.getLogger("tcscframe").handlers == []  # main() leaves logging as it was
+    assert main(["-v", "run", str(path), "--out", str(tmp_path / "q")]) == 0
+    verbose = capsys.readouterr().err
+    assert "writing into the staging folder" in verbose  # a DEBUG record
+    assert len(verbose.splitlines()) > len(err.splitlines())
 
 
 def test_plugins_exits_non_zero_with_a_broken_plugin(monkeypatch, capsys):
