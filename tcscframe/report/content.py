@@ -258,7 +258,7 @@ def _design(report, result, state):
             continue
         label = role.label
         report.heading(f"Controller ({label}, order {controller.order})", 3)
-        report.code("F(s) = " + factored_transfer_function(controller))
+        report.code("F(s) = " + factored_transfer_function(controller), wrap=True)
         if controller.order <= 8:
             with np.printoptions(precision=5, linewidth=120, suppress=False):
                 report.code(f"Ac =\n{controller.A}\nBc =\n{controller.B}\nCc =\n"

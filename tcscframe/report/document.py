@@ -48,8 +48,10 @@ class Report:
         if path is not None and Path(path).exists():
             self.blocks.append(("figure", Path(path), caption))
 
-    def code(self, text):
-        self.blocks.append(("code", text))
+    def code(self, text, wrap: bool = False):
+        """A preformatted block: ``wrap`` for a long formula (it wraps in HTML), else a
+        matrix whose columns must stay aligned (it scrolls in its own box)."""
+        self.blocks.append(("code", text, wrap))
 
     def markdown(self) -> str:
         out = [f"# {self.title}", ""]
@@ -94,7 +96,8 @@ class Report:
                            f"alt='{html.escape(block[2])}'><figcaption>"
                            f"{inline_html(block[2])}</figcaption></figure>")
             elif kind == "code":
-                out.append(f"<pre>{html.escape(block[1])}</pre>")
+                css = " class='wrap'" if block[2] else ""
+                out.append(f"<pre{css}>{html.escape(block[1])}</pre>")
         out.append("</body></html>")
         return "\n".join(out)
 
@@ -105,7 +108,8 @@ STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em
          "div.table{overflow-x:auto;margin:0.6em 0}table{border-collapse:collapse}"
          "td,th{border:1px solid #bbb;padding:2px 6px;font-size:90%;vertical-align:top}"
          "img{max-width:100%;height:auto}figure{margin:1em 0}"
-         "pre{white-space:pre-wrap;overflow-wrap:anywhere;background:#f6f6f6;padding:6px}"
+         "pre{overflow-x:auto;background:#f6f6f6;padding:6px}"
+         "pre.wrap{white-space:pre-wrap;overflow-wrap:anywhere}"
          "p,td{overflow-wrap:anywhere}code{background:#f2f2f2;padding:0 2px}"
          ".warn{color:#b00}")
 
