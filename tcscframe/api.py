@@ -114,17 +114,19 @@ def closed_loop(plant_model, controller):
 
 def run_experiment(path: str | Path, out_dir: str | Path) -> dict:
     """Run a YAML experiment and write its results into ``out_dir`` (atomically); returns the
-    record (the content of ``result.json``: a ``dict`` that prints as a summary). The progress lines are INFO records of the
-    ``tcscframe`` logger (``logging.basicConfig(level=logging.INFO)`` shows them)."""
+    record (the content of ``result.json``: a ``dict`` that prints as a summary). The
+    progress lines are INFO records of the ``tcscframe`` logger
+    (``logging.basicConfig(level=logging.INFO)`` shows them)."""
+    from .display import RunRecord
     from .pipeline import Progress
     from .pipeline import run_experiment as run
-
-    from .display import RunRecord
 
     return RunRecord(run(path, out_dir, progress=Progress()))
 
 
-from .report.plots import plot_bode, plot_damping_map, plot_eigenvalues, plot_simulation  # noqa: E402
+# the figures of results (matplotlib Figures), public here with the steps that make them
+from .report.plots import (plot_bode, plot_damping_map, plot_eigenvalues,  # noqa: E402
+                           plot_simulation)
 
 __all__ = ["backend", "closed_loop", "create", "linearise", "plant", "plot_bode",
            "plot_damping_map", "plot_eigenvalues", "plot_simulation", "reduce", "run_experiment",

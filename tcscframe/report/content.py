@@ -141,8 +141,9 @@ def _verdict(label, entry, zeta0, validation_plant) -> str:
         return (head + f" On the design model it does: it is {certified}damped at "
                 f"least {percent(on_set)} over the uncertainty set's vertices and interior "
                 f"samples. On the validation model ({model}), a more detailed model of the "
-                f"same system, it damps only {percent(on_plant)}{at}. A certificate covers the models the design saw and "
-                "nothing else: what the design model leaves out moved this mode by more than "
+                f"same system, it damps only {percent(on_plant)}{at}. A certificate covers "
+                "the models the design saw and nothing else: what the design model leaves out "
+                "moved this mode by more than "
                 "the design's margin. The table below shows which controllers meet the target "
                 "on the validation model; a higher design target or a design on the validation "
                 "model are the usual remedies.")
