@@ -86,3 +86,18 @@ def test_a_run_record_is_a_dict_that_prints_a_summary():
     assert "full controller: min damping 4.31 %" in repr(record)
     assert "<td style='text-align:left'>4.31 %" in record._repr_html_().replace(
         "min damping ", "")
+
+
+def test_plot_damping_map_draws_one_panel_per_loop_in_percent():
+    """From a map's record (as in result.json): one heat map per loop, values in %."""
+    record = {"name": "loads", "n_points": 6, "specification_min_damping_ratio": 0.05,
+              "axes": [{"name": "L7", "values": [0.9, 1.0, 1.1]},
+                       {"name": "L9", "values": [0.9, 1.1]}],
+              "vertices": [{"coordinates": [1.0, 1.1]}],
+              "min_damping_ratio": {"open loop": [[0.01, 0.02], [0.03, 0.04], [0.05, 0.06]],
+                                    "reduced": [[0.06, 0.07], [0.08, 0.09], [0.1, 0.11]]}}
+    figure = api.plot_damping_map({"maps": {"loads": record}})
+    panels = [ax for ax in figure.axes if ax.get_title()]
+    assert [ax.get_title() for ax in panels] == ["open loop", "reduced"]
+    mesh = panels[1].collections[0]
+    assert np.allclose(np.sort(mesh.get_array().ravel()), [6, 7, 8, 9, 10, 11])
