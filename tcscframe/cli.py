@@ -223,14 +223,18 @@ def _log_to_stderr(verbose: bool, quiet: bool):
     logger = logging.getLogger("tcscframe")
     handler = _StderrHandler()
     handler.setFormatter(logging.Formatter("%(message)s"))
-    previous = logger.level
+    previous = logger.level, logger.disabled
     logger.setLevel(logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO)
+    # logging.config's disable_existing_loggers (import-linter uses it) disables loggers created
+    # before it: the command's own lines are shown all the same
+    logger.disabled = False
     logger.addHandler(handler)
     try:
         yield
     finally:
         logger.removeHandler(handler)
-        logger.setLevel(previous)
+        logger.setLevel(previous[0])
+        logger.disabled = previous[1]
 
 
 def main(argv=None) -> int:
