@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import html
+import re
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -34,15 +35,23 @@ class Report:
     def paragraph(self, text):
         self.blocks.append(("paragraph", text))
 
-    def table(self, header, rows):
-        self.blocks.append(("table", list(header), [list(r) for r in rows]))
+    def table(self, header, rows, empty: str | None = None):
+        """A table; without rows none at all (a header alone tells nothing), or the
+        paragraph ``empty`` when the absence is worth saying."""
+        rows = [list(r) for r in rows]
+        if rows:
+            self.blocks.append(("table", list(header), rows))
+        elif empty:
+            self.paragraph(empty)
 
     def figure(self, path: Path, caption: str):
         if path is not None and Path(path).exists():
             self.blocks.append(("figure", Path(path), caption))
 
-    def code(self, text):
-        self.blocks.append(("code", text))
+    def code(self, text, wrap: bool = False):
+        """A preformatted block: ``wrap`` for a long formula (it wraps in HTML), else a
+        matrix whose columns must stay aligned (it scrolls in its own box)."""
+        self.blocks.append(("code", text, wrap))
 
     def markdown(self) -> str:
         out = [f"# {self.title}", ""]
@@ -64,36 +73,61 @@ class Report:
         return "\n".join(out)
 
     def html(self) -> str:
-        esc = html.escape
         out = ["<!DOCTYPE html><html><head><meta charset='utf-8'>",
-               f"<title>{esc(self.title)}</title><style>body{{font-family:sans-serif;"
-               "max-width:1100px;margin:auto}table{border-collapse:collapse}td,th{border:1px "
-               "solid #bbb;padding:2px 6px;font-size:90%}img{max-width:100%}"
-               ".warn{color:#b00;font-weight:bold}</style></head><body>",
-               f"<h1>{esc(self.title)}</h1>"]
+               "<meta name='viewport' content='width=device-width, initial-scale=1'>",
+               f"<title>{html.escape(self.title)}</title><style>{STYLE}</style></head><body>",
+               f"<h1>{inline_html(self.title)}</h1>"]
         for block in self.blocks:
             kind = block[0]
             if kind == "heading":
-                out.append(f"<h{block[1]}>{esc(block[2])}</h{block[1]}>")
+                out.append(f"<h{block[1]}>{inline_html(block[2])}</h{block[1]}>")
             elif kind == "paragraph":
-                text = esc(block[1]).replace("**", "")
                 css = " class='warn'" if block[1].startswith("**WARNING") else ""
-                out.append(f"<p{css}>{text}</p>")
+                out.append(f"<p{css}>{inline_html(block[1])}</p>")
             elif kind == "table":
-                out.append("<table><tr>" + "".join(f"<th>{esc(h)}</th>" for h in block[1])
-                           + "</tr>")
-                out += ["<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in row) + "</tr>"
-                        for row in block[2]]
-                out.append("</table>")
+                out.append("<div class='table'><table><tr>"
+                           + "".join(f"<th>{inline_html(h)}</th>" for h in block[1]) + "</tr>")
+                out += ["<tr>" + "".join(f"<td>{inline_html(str(c))}</td>" for c in row)
+                        + "</tr>" for row in block[2]]
+                out.append("</table></div>")
             elif kind == "figure":
                 data = base64.b64encode(block[1].read_bytes()).decode("ascii")
                 out.append(f"<figure><img src='data:image/png;base64,{data}' "
-                           f"alt='{esc(block[2])}'><figcaption>{esc(block[2])}</figcaption>"
-                           "</figure>")
+                           f"alt='{html.escape(block[2])}'><figcaption>"
+                           f"{inline_html(block[2])}</figcaption></figure>")
             elif kind == "code":
-                out.append(f"<pre>{esc(block[1])}</pre>")
+                css = " class='wrap'" if block[2] else ""
+                out.append(f"<pre{css}>{html.escape(block[1])}</pre>")
         out.append("</body></html>")
         return "\n".join(out)
+
+
+#: The report's page style: long formulas wrap, wide tables scroll inside their own box, so
+#: that nothing runs off the page.
+STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}"
+         "div.table{overflow-x:auto;margin:0.6em 0}table{border-collapse:collapse}"
+         "td,th{border:1px solid #bbb;padding:2px 6px;font-size:90%;vertical-align:top}"
+         "img{max-width:100%;height:auto}figure{margin:1em 0}"
+         "pre{overflow-x:auto;background:#f6f6f6;padding:6px}"
+         "pre.wrap{white-space:pre-wrap;overflow-wrap:anywhere}"
+         "p,td{overflow-wrap:anywhere}code{background:#f2f2f2;padding:0 2px}"
+         ".warn{color:#b00}")
+
+_CODE = re.compile(r"`([^`]+)`")
+_STRONG = re.compile(r"\*\*(.+?)\*\*")
+
+
+def inline_html(text: str) -> str:
+    """The inline Markdown the report writes (`` `code` `` and ``**strong**``) as HTML, the
+    rest escaped."""
+    parts = _CODE.split(str(text))
+    out = []
+    for k, part in enumerate(parts):
+        if k % 2:
+            out.append(f"<code>{html.escape(part)}</code>")
+        else:
+            out.append(_STRONG.sub(r"<strong>\1</strong>", html.escape(part)))
+    return "".join(out)
 
 
 def _cell(value) -> str:
@@ -115,71 +149,8 @@ def fmt(value, digits=4):
         return str(value)
     if not np.isfinite(value):
         return "-"
-    return f"{value:.{digits}g}"
-
-
-def _poly(coefficients) -> str:
-    return " ".join(f"{c:+.5g}" for c in coefficients)
-
-
-def siso_zpk(model: LinearModel):
-    """Zeros, poles and gain of a SISO model (``(None, None, None)`` otherwise).
-
-    Zeros are the finite generalised eigenvalues of the Rosenbrock pencil; the gain is matched
-    at a test point. We avoid ``scipy.signal.ss2zpk``: it goes through polynomial coefficients,
-    which for a 23rd-order controller with poles from 0.1 to 1000 1/s are badly conditioned.
-    """
-    import scipy.linalg
-
-    if model.n_inputs != 1 or model.n_outputs != 1:
-        return None, None, None
-    n = model.n_states
-    poles = np.linalg.eigvals(model.A) if n else np.zeros(0, complex)
-    pencil = np.block([[model.A, model.B], [model.C, model.D]])
-    mass = np.zeros_like(pencil)
-    mass[:n, :n] = np.eye(n)
-    with np.errstate(all="ignore"):
-        generalised = scipy.linalg.eigvals(pencil, mass)
-    zeros = generalised[np.isfinite(generalised) & (np.abs(generalised) < 1e12)]
-    s0 = 1j * (1.0 + np.max(np.abs(np.concatenate([poles, zeros, [1.0]]))))
-    value = (model.C @ np.linalg.solve(s0 * np.eye(n) - model.A, model.B) + model.D)[0, 0] \
-        if n else model.D[0, 0]
-    gain = value * np.prod(s0 - poles) / np.prod(s0 - zeros)
-    return zeros, poles, complex(gain).real
-
-
-def factored_transfer_function(model: LinearModel) -> str:
-    """A SISO model as ``k * prod(tau s + 1 or s^2 + a s + b) / prod(...)``, the paper's (A.1)
-    form: real roots as first-order factors ``(s/|r| ... )`` normalised to unit constant term,
-    complex pairs as monic quadratics, roots at the origin as ``s``."""
-    zeros, poles, gain = siso_zpk(model)
-    if zeros is None:
-        return "(not SISO)"
-
-    def factors(roots):
-        parts, constant = [], 1.0
-        used = np.zeros(len(roots), bool)
-        for k, r in enumerate(roots):
-            if used[k]:
-                continue
-            used[k] = True
-            if abs(r.imag) > 1e-9 * max(1.0, abs(r)):
-                partner = np.argmin(np.where(used, np.inf, np.abs(roots - np.conj(r))))
-                used[partner] = True
-                a, b = -2 * r.real, abs(r) ** 2
-                parts.append(f"(s^2 {a:+.5g} s {b:+.5g})")
-            elif abs(r) < 1e-12:
-                parts.append("s")
-            else:
-                tau = -1.0 / r.real
-                constant *= -r.real
-                parts.append(f"({tau:.5g} s + 1)")
-        return parts, constant
-
-    num, cz = factors(np.asarray(zeros))
-    den, cp = factors(np.asarray(poles))
-    k = float(np.real(gain)) * cz / cp
-    return f"{k:.6g} * " + (" ".join(num) or "1") + " / " + (" ".join(den) or "1")
+    text = f"{value:.{digits}g}"
+    return "0" if text == "-0" else text  # a value that rounds to zero has no sign
 
 
 # ------------------------------------------------------------------------------ writer ----
@@ -288,9 +259,13 @@ REFERENCE_DAMPING_RATIO = 0.05
 
 
 def _map_models(state):
+    """The open-loop models of the eigenvalue maps: the validation model's, else the design
+    plant's, else (models given as such) the uncertainty set's vertices."""
     if state.verification is not None and state.verification.validation_models:
         return state.verification.validation_models
-    return state.linearisation.models if state.linearisation is not None else ()
+    if state.linearisation is not None:
+        return state.linearisation.models
+    return tuple(state.uncertainty.vertices) if state.uncertainty is not None else ()
 
 
 def _signals(state):
@@ -361,21 +336,10 @@ def _figure_tasks(state, figures: Mapping[str, Path]) -> list:
 
 
 def _time_response_figure(state, signal: str, figures: Mapping[str, Path]) -> None:
-    import matplotlib.pyplot as plt
+    from .figures import save
+    from .plots import plot_simulation
 
-    simulations = state.simulation.runs
     models = state.linearisation.models if state.linearisation is not None else ()
     units = dict(models[0].metadata.get("units", {})) if models else {}
-    fig, ax = plt.subplots(figsize=(7, 3.2))
-    for label, sim in simulations.items():
-        try:
-            ax.plot(sim.t, sim.signal(signal), label=label)
-        except KeyError:
-            continue
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(f"{signal} ({units.get(signal, 'in the plant units')})")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(figures[f"time_{_safe(signal)}"], dpi=110)
-    plt.close(fig)
+    save(plot_simulation(state.simulation.runs, [signal], units),
+         figures[f"time_{_safe(signal)}"], dpi=110)

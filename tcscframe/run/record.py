@@ -34,6 +34,12 @@ def build_record(context: RunContext, state: RunState, outputs) -> dict:
         if removed:
             # the rigid-body / reference modes taken out of the design, reported once
             record["uncertainty"]["rigid_body_removed"] = list(removed)
+        if state.linearisation is None:  # models of the user's own: their open-loop analysis
+            from ..analysis.modal import mode_records
+
+            record["uncertainty"]["open_loop"] = {
+                v.name: {"modes": mode_records(v), "min_damping_ratio": min_damping(v)}
+                for v in vertices}
     if state.design is not None:
         outcome = state.design
         if outcome.result is None:
