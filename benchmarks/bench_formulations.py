@@ -70,7 +70,7 @@ def solve_with(solver: str, problem) -> dict:
     """One solve; returns status, iterations, seconds."""
     from tcscframe.registry import get_registry
     from tcscframe_solvers.ipm_front import lmi_cone_form
-    from tcscframe_solvers.threads import blas_threads
+    from tcscframe_solvers.limits import blas_limit
 
     start = time.perf_counter()
     if solver in ("ipm", "cvxopt"):
@@ -80,7 +80,7 @@ def solve_with(solver: str, problem) -> dict:
         return {"status": solution.report.status.value, "iterations": solution.report.iterations,
                 "seconds": time.perf_counter() - start}
     c, G, h, dims = lmi_cone_form(problem)
-    with blas_threads(1):
+    with blas_limit(1):  # numpy and scipy BLAS, loaded already, are what qics uses
         if solver == "qics":
             import qics
 

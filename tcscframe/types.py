@@ -305,6 +305,10 @@ class SolverStatus(str, enum.Enum):
     """The one status vocabulary: every backend maps its native statuses onto these."""
 
     OPTIMAL = "optimal"
+    #: stopped before optimality because the current point passed the caller's acceptance
+    #: test (:meth:`tcscframe.lmi.problem.LmiProblem.accept_when`): a checked feasible point of
+    #: a problem with an objective, not its optimum (without an objective it is ``optimal``)
+    ACCEPTED = "accepted"
     OPTIMAL_INACCURATE = "optimal_inaccurate"
     INFEASIBLE = "infeasible"
     INFEASIBLE_INACCURATE = "infeasible_inaccurate"
@@ -316,7 +320,15 @@ class SolverStatus(str, enum.Enum):
     @property
     def solved(self) -> bool:
         """True when the solver returned a point (maybe inaccurate) to be checked."""
-        return self in (SolverStatus.OPTIMAL, SolverStatus.OPTIMAL_INACCURATE)
+        return self in (SolverStatus.OPTIMAL, SolverStatus.ACCEPTED,
+                        SolverStatus.OPTIMAL_INACCURATE)
+
+    @property
+    def proves_emptiness(self) -> bool:
+        """True for the infeasible and unbounded statuses: the solver returned a certificate
+        of that (a Farkas vector, a ray), not a point."""
+        return self in (SolverStatus.INFEASIBLE, SolverStatus.INFEASIBLE_INACCURATE,
+                        SolverStatus.UNBOUNDED, SolverStatus.UNBOUNDED_INACCURATE)
 
 
 @dataclass(frozen=True)
@@ -357,7 +369,8 @@ class Certificate:
     ----------
     feasible : bool
         True only when the solver returned a point *and* every LMI block was checked by
-        eigenvalues after unscaling to hold with a negative largest eigenvalue.
+        eigenvalues after unscaling to hold with a negative largest eigenvalue
+        (:func:`tcscframe.lmi.regions.certificate_check`), whatever the solver's status.
     condition : str
         Which test (``"quadratic-d-stability"``, ``"vertex-dependent"``...).
     specification : Specification
@@ -376,6 +389,10 @@ class Certificate:
         controller). The verification then checks it before solving an LMI of its own.
     solve : SolveReport or None
     message : str
+    checked_by : str
+        How the verdict was reached, for the record (the eigenvalue check of
+        :func:`tcscframe.lmi.regions.certificate_check`, which ignores the solver's status, or
+        the exact eigenvalue test of one model).
     """
 
     feasible: bool
@@ -386,6 +403,7 @@ class Certificate:
     lyapunov: Mapping[str, np.ndarray] = field(default_factory=dict)
     solve: SolveReport | None = None
     message: str = ""
+    checked_by: str = ""
 
     def __post_init__(self):
         object.__setattr__(self, "margins", frozen_mapping(self.margins))

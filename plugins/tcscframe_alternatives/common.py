@@ -11,9 +11,11 @@ and then hands it to :meth:`AlternativeSynthesiser.synthesise`, which
    quadratic D-stability (one Lyapunov matrix, Chilali & Gahinet 1996; Kuiava, Ramos & Bretas
    2007 eq. (18)), then, when that fails, vertex-dependent Lyapunov matrices (the extended LMI
    of :mod:`tcscframe.analysis.certificates`);
-3. reports the result. A certificate counts only when the solver said ``optimal`` *and* the
-   LMI blocks were checked by eigenvalues after unscaling: an inaccurate solve certifies
-   nothing. A controller that is not certified is, by default, not returned
+3. reports the result. A certificate counts when its LMI blocks, rebuilt from the returned
+   matrices after unscaling, pass the eigenvalue check
+   (:func:`tcscframe.lmi.regions.certificate_check`), whatever the solver's status: a
+   feasible point from an inaccurate solve certifies, a point that misses the check does not.
+   A controller that is not certified is, by default, not returned
    (``require_certificate: true``); with ``require_certificate: false`` it is returned as
    "optimised, not certified", its certificate says ``feasible=False`` and the diagnostics
    ``certified: false`` — it is never reported as certified.
@@ -21,7 +23,6 @@ and then hands it to :meth:`AlternativeSynthesiser.synthesise`, which
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from abc import abstractmethod
 from dataclasses import dataclass, field
@@ -120,18 +121,6 @@ def siso_channel(models: Sequence[LinearModel], input_name: str | None,
         pick(plant.output_names, output_name, "output")
 
 
-def _trusted(certificate: Certificate) -> Certificate:
-    """The certificate, unless its solve was not ``optimal``: an inaccurate solve certifies
-    nothing, even when the returned point passes the eigenvalue checks."""
-    if not certificate.feasible:
-        return certificate
-    if certificate.solve is None or certificate.solve.status is SolverStatus.OPTIMAL:
-        return certificate
-    return dataclasses.replace(certificate, feasible=False, message=(
-        f"not a certificate: solver status {certificate.solve.status.value} (only an optimal "
-        f"solve certifies); {certificate.message}"))
-
-
 def certify(controller: LinearModel, uncertainty, specification: Specification, backend,
             condition: str, vertex_dependent_max_states: int | None = None
             ) -> tuple[Certificate, list[Certificate], str]:
@@ -143,13 +132,13 @@ def certify(controller: LinearModel, uncertainty, specification: Specification, 
     from tcscframe.analysis.verification import quadratic_d_stability
 
     loops = [closed_loop(v, controller) for v in uncertainty.vertices()]
-    tried = [_trusted(quadratic_d_stability(loops, specification, backend))]
+    tried = [quadratic_d_stability(loops, specification, backend)]
     note = ""
     if not tried[0].feasible and condition == "quadratic-then-vertex-dependent":
         size = loops[0].n_states
         if vertex_dependent_max_states is None or size <= vertex_dependent_max_states:
-            tried.append(_trusted(verify_vertex_dependent(controller, uncertainty,
-                                                          specification, backend)))
+            tried.append(verify_vertex_dependent(controller, uncertainty, specification,
+                                                 backend))
         else:
             note = (f"vertex-dependent test skipped: {size} closed-loop states > "
                     f"vertex_dependent_max_states = {vertex_dependent_max_states}")
@@ -211,6 +200,8 @@ class AlternativeSynthesiser(Synthesiser):
         diagnostics["certification"] = NOT_CERTIFIED
         why = "; ".join([f"{c.condition}: {c.message}" for c in tried] + ([note] if note else []))
         if self.parameters.require_certificate:
+            # "inaccurate" when a solve ended short of optimal with a point that failed the
+            # check: another backend or other options may do better
             inaccurate = any(c.solve is not None and c.solve.status is not SolverStatus.OPTIMAL
                              and c.solve.status.solved for c in tried)
             return result(None, certificate, "inaccurate" if inaccurate else "infeasible",

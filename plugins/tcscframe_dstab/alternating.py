@@ -34,7 +34,7 @@ from tcscframe.lmi.problem import LmiProblem, bmat, scalar_times, solve_lmi
 from tcscframe.lmi.regions import block_margins, certified, region_blocks
 from tcscframe.analysis.certificates import extended_region_block, region_characteristics
 from tcscframe_dstab.stages import ScaledPolytope
-from tcscframe.types import SolverStatus, Specification
+from tcscframe.types import Specification
 
 
 CONDITIONS = ("quadratic", "vertex-dependent")
@@ -167,8 +167,10 @@ def controller_step(scaled: ScaledPolytope, lyapunov: dict, region: Specificatio
                      scaled, options.condition, fixed, options.bound)
     solution = solve_lmi(problem, backend)
     seconds = solution.report.setup_time_s + solution.report.solve_time_s
-    if solution.x is None or solution.report.status is not SolverStatus.OPTIMAL:
-        return None, None, None, seconds  # only an optimal solve yields a controller
+    if solution.x is None:
+        return None, None, None, seconds
+    # any returned point is a candidate, whatever the solver's status: refine() keeps it only
+    # when its t improves or its certificate passes the eigenvalue check
     values = solution.values
     controller = (values["Ac"], values["Bc"], values["Cc"])
     if options.condition == "quadratic":

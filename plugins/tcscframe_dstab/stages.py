@@ -5,7 +5,7 @@ stage 2 (:func:`controller_dynamics_stage`) finds ``Ac, Bc`` with ``Cc`` fixed, 
 closed-loop Lyapunov matrix block diagonal in the coordinates ``(x, e = xc - x)``. Both work on a
 :class:`ScaledPolytope` (one common balancing of every vertex), return a :class:`StageOutcome`
 whose certificate was checked by eigenvalues in the original coordinates, and never return a
-gain that is not certified or that comes from a solve short of optimal. Synthesisers recombine
+gain whose certificate fails that check (whatever the solver's status). Synthesisers recombine
 them (``dstab-lmi`` runs them in order; ``robust-dstab`` reorders, alternates, or starts a
 refinement from a failed stage's best-margin point): they live in the core so that every
 synthesiser plugin shares one implementation.
@@ -24,7 +24,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from tcscframe.lmi.problem import LmiProblem, bmat, scalar_times, solve_lmi
-from tcscframe.lmi.regions import (CERTIFICATE_TOLERANCE, certified, condition_number,
+from tcscframe.lmi.regions import (CERTIFICATE_TOLERANCE, certificate_check, condition_number,
                                    disk_block, region_blocks, region_certificate_margins)
 from tcscframe.lti.scaling import PolytopeScaling, scale_models
 from tcscframe.types import (CLOSED_LOOP_LYAPUNOV, Certificate, DesignStatus, LinearModel,
@@ -107,8 +107,8 @@ class StageOptions:
         On failure, solve the best-margin problem to say how far from feasible the stage was.
     best_effort : bool
         On failure, solve the best-margin problem and keep its point in
-        :attr:`StageOutcome.best_effort` (a starting point for a refinement); if that solve is
-        optimal and its point certified, the stage succeeds with it.
+        :attr:`StageOutcome.best_effort` (a starting point for a refinement); if its point
+        passes the eigenvalue check, the stage succeeds with it.
     verbose : bool
     """
 
@@ -189,6 +189,10 @@ def run_stage(name: str, problem: LmiProblem, backend, check: Callable, options:
     ``values``). Failure is reported with the solver's status and message, the worst margin
     and (``options.diagnose`` or ``options.best_effort``) the best margin reached."""
     start = time.perf_counter()
+    if options.objective_and_weight()[0] == "feasibility":
+        # a feasibility stage needs a point that passes the check, not an optimum: a backend
+        # that can (ipm) stops at the first iterate that does (early termination)
+        problem.accept_when(lambda values: certificate_check(check(values)[0]).holds)
     solution = solve_lmi(problem, backend, verbose=options.verbose)
     diagnostics = {"construction_time_s": construction_time, **problem.size_summary()}
     margins, conditions, lyapunov, original, message = {}, {}, {}, {}, ""
@@ -197,7 +201,7 @@ def run_stage(name: str, problem: LmiProblem, backend, check: Callable, options:
         margins, conditions, lyapunov, original, message = check(values)
         worst = max(solution.max_eigenvalues.items(), key=lambda kv: kv[1])
         diagnostics["solver_worst_block"] = {"name": worst[0], "max_eigenvalue": worst[1]}
-    ok = _certified_solve(solution, margins)
+    ok = _certified_point(solution, margins)
     best_effort = {}
     if not ok:
         message = _failure_message(name, solution.report, margins, message)
@@ -217,25 +221,26 @@ def run_stage(name: str, problem: LmiProblem, backend, check: Callable, options:
             if options.best_effort and relaxed_solution.x is not None:
                 best_effort = dict(relaxed_solution.values)
                 relaxed_check = check(best_effort)
-                if _certified_solve(relaxed_solution, relaxed_check[0]):
+                if _certified_point(relaxed_solution, relaxed_check[0]):
                     # the bounded best-margin form is certified although the primary solve
                     # was not: a design like any other, checked like any other
                     solution, values, ok, message = relaxed_solution, best_effort, True, ""
                     margins, conditions, lyapunov, original, _ = relaxed_check
+    check = certificate_check(margins if solution.x is not None else {})
     certificate = Certificate(ok, f"{name}: quadratic-d-stability",
                               region, margins, conditions, lyapunov,
-                              solution.report, message or "certified")
+                              solution.report, message or "certified", check.describe())
     wall = time.perf_counter() - start + construction_time
     report = StageReport(name, solution.report, certificate, wall, diagnostics)
     return StageOutcome(report, ok, dict(values) if ok else {}, original if ok else {},
                         best_effort)
 
 
-def _certified_solve(solution, margins) -> bool:
-    """Only an optimal solve yields gains: an inaccurate one is reported as such even when its
-    point passes the eigenvalue check (the message says so, for diagnosis)."""
-    return solution.x is not None and solution.report.status is SolverStatus.OPTIMAL and \
-        certified(margins)
+def _certified_point(solution, margins) -> bool:
+    """The stage's point yields gains when it passes the eigenvalue check in the original
+    coordinates (:func:`tcscframe.lmi.regions.certificate_check`), whatever the solver's
+    status: the check, not the solver's word, is the proof."""
+    return solution.x is not None and certificate_check(margins).holds
 
 
 def _failure_message(name, report: SolveReport, margins, extra):
@@ -246,11 +251,10 @@ def _failure_message(name, report: SolveReport, margins, extra):
         worst = max(margins.items(), key=lambda kv: kv[1])
         parts.append(f"; worst certificate block {worst[0]} has relative margin "
                      f"{worst[1]:.3g} (needs < {CERTIFICATE_TOLERANCE:g})")
-    if report.status is SolverStatus.OPTIMAL_INACCURATE:
-        parts.append("; the solve stopped short of the solver's tolerances, so no gain is "
-                     "taken from it" + (" although its point passes the eigenvalue check"
-                                        if margins and certified(margins) else "")
-                     + " (another backend or tighter solver options may finish it)")
+    if report.status is not SolverStatus.OPTIMAL and margins:
+        parts.append("; the solve stopped short of the solver's tolerances at a point that "
+                     "fails the eigenvalue check (another backend or other solver options "
+                     "may find one that passes)")
     if extra:
         parts.append(f"; {extra}")
     return " ".join(parts)

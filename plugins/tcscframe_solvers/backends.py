@@ -6,7 +6,9 @@ sparse standard form directly (``structured: true``, the default), which skips c
 canonicalisation and hands them one sparse matrix per unknown, the data their Schur-complement
 algorithms exploit (Fujisawa, Kojima & Nakata 1997 for SDPA; Vandenberghe 2010 for CVXOPT).
 
-Statuses are mapped onto :class:`tcscframe.types.SolverStatus` here and nowhere else.
+Statuses are mapped onto :class:`tcscframe.types.SolverStatus` by :mod:`.statuses` and
+nowhere else. Every solve limits the BLAS threads (:func:`.limits.blas_limit`, threadpoolctl)
+after importing its solver.
 
 ``auto_priority`` (lower is preferred) follows ``benchmarks/bench_synthesis.py`` on the 23-state,
 5-vertex stand-in: CVXOPT with the structured (Kronecker Schur complement) KKT solver was
@@ -32,19 +34,8 @@ from tcscframe.types import SolveReport, SolverStatus
 from .direct import solve_cvxopt_direct, solve_sdpa_direct
 from .ipm import IpmOptions
 from .ipm_front import cvxpy_solver_class, solve_lmi_ipm
-from .threads import blas_threads
-
-#: cvxpy's status strings onto ours (cvxpy's own vocabulary is stable across its solvers).
-CVXPY_STATUS = {
-    "optimal": SolverStatus.OPTIMAL,
-    "optimal_inaccurate": SolverStatus.OPTIMAL_INACCURATE,
-    "infeasible": SolverStatus.INFEASIBLE,
-    "infeasible_inaccurate": SolverStatus.INFEASIBLE_INACCURATE,
-    "unbounded": SolverStatus.UNBOUNDED,
-    "unbounded_inaccurate": SolverStatus.UNBOUNDED_INACCURATE,
-    "user_limit": SolverStatus.ITERATION_LIMIT,
-    "solver_error": SolverStatus.SOLVER_ERROR,
-}
+from .limits import blas_limit
+from .statuses import CVXPY_STATUS
 
 
 class CvxpyBackend(SolverBackend):
@@ -60,7 +51,7 @@ class CvxpyBackend(SolverBackend):
         """Solver keyword arguments for cvxpy, from the validated parameters."""
         options = self.parameters.model_dump(
             exclude={"structured", "kkt", "refinement", "retry_refinement", "blas_threads",
-                     "max_wall_time", "progress_interval"})
+                     "max_wall_time", "progress_interval", "early_termination"})
         limit = getattr(self.parameters, "max_wall_time", None)
         if limit is not None and self.wall_time_option:
             options[self.wall_time_option] = limit
@@ -71,11 +62,15 @@ class CvxpyBackend(SolverBackend):
         return getattr(self.parameters, "blas_threads", 1)
 
     def solve(self, problem, *, verbose: bool = False) -> SolveReport:
+        import importlib
+
         import cvxpy as cp
 
+        for module in self.requires:  # the solver's BLAS loaded before the limit is entered
+            importlib.import_module(module)
         start = time.perf_counter()
         try:
-            with blas_threads(self.blas_thread_count):
+            with blas_limit(self.blas_thread_count):
                 problem.solve(solver=self.cvxpy_name, verbose=verbose, **self.cvxpy_options())
         except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
             return SolveReport(self.name, SolverStatus.SOLVER_ERROR,
@@ -164,8 +159,8 @@ class CvxoptParameters(StrictParameters):
     retry_refinement: int | None = Field(
         4, ge=0, description="refinement steps of a second solve when the first ends in a "
         "solver error or short of its tolerances (None: no second solve)")
-    blas_threads: int | None = Field(1, gt=0, description="OpenBLAS threads while solving "
-                                     "(None: leave as is)")
+    blas_threads: int | None = Field(1, gt=0, description="BLAS threads while solving "
+                                     "(threadpoolctl; None: leave as is)")
     max_wall_time: float | None = Field(None, gt=0, description="seconds; the solve is "
                                         "stopped and reported as at its iteration limit")
     progress_interval: float | None = Field(10.0, gt=0, description="seconds between "
@@ -206,8 +201,8 @@ class SdpaParameters(StrictParameters):
     # One thread by default: the machines this runs on are shared and SDPA's own threading
     # did not pay on the problem sizes of the benchmark.
     numThreads: int = Field(1, gt=0)
-    blas_threads: int | None = Field(1, gt=0, description="OpenBLAS threads while solving "
-                                     "(None: leave as is)")
+    blas_threads: int | None = Field(1, gt=0, description="BLAS threads while solving "
+                                     "(threadpoolctl; None: leave as is)")
     structured: bool = Field(True, description="pass LMI problems to sdpap.solve directly "
                              "instead of through cvxpy")
     max_wall_time: float | None = Field(None, gt=0, description="seconds; the solve is "
@@ -283,8 +278,11 @@ class IpmParameters(StrictParameters):
                                         "below which refinement stops (0: always refine)")
     progress_interval: float | None = Field(10.0, gt=0, description="seconds between "
                                             "progress lines on stderr (None: never)")
-    blas_threads: int | None = Field(1, gt=0, description="OpenBLAS threads while solving "
-                                     "(None: leave as is)")
+    blas_threads: int | None = Field(1, gt=0, description="BLAS threads while solving "
+                                     "(threadpoolctl; None: leave as is)")
+    early_termination: bool = Field(True, description="stop a problem that declares an "
+                                    "acceptance test (certificates, feasibility stages) at the "
+                                    "first strictly feasible iterate that passes it")
 
 
 class IpmBackend(SolverBackend):
@@ -306,16 +304,19 @@ class IpmBackend(SolverBackend):
                           max_iterations=p.max_iterations, max_wall_time=p.max_wall_time,
                           refinement=p.refinement,
                           refinement_tolerance=p.refinement_tolerance, verbose=verbose,
-                          progress_interval=p.progress_interval)
+                          progress_interval=p.progress_interval,
+                          early_termination=p.early_termination)
 
     def solve_lmi(self, lmi_problem, *, verbose: bool = False):
-        """``(x, SolveReport)``: the direct path with the structured Schur complement."""
+        """``(x, SolveReport)``: the direct path with the structured Schur complement; ``x``
+        is the returned point whatever the status, unless it proves the problem empty."""
         start = time.perf_counter()
-        with blas_threads(self.parameters.blas_threads):
+        with blas_limit(self.parameters.blas_threads):
             result = solve_lmi_ipm(lmi_problem, self.options(verbose))
         elapsed = time.perf_counter() - start
         objective = result.residuals.get("pcost") if result.status.solved else None
-        return result.x if result.status.solved else None, SolveReport(
+        point = None if result.status.proves_emptiness else result.x
+        return point, SolveReport(
             self.name, result.status, 0.0, elapsed, result.iterations, objective,
             result.message)
 
@@ -325,7 +326,7 @@ class IpmBackend(SolverBackend):
         solver = cvxpy_solver_class()(self.options(verbose))
         start = time.perf_counter()
         try:
-            with blas_threads(self.parameters.blas_threads):
+            with blas_limit(self.parameters.blas_threads):
                 problem.solve(solver=solver, verbose=False)
         except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
             stopped = solver.last_result  # e.g. an iteration limit, which cvxpy calls a failure

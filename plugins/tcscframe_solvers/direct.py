@@ -19,39 +19,8 @@ import scipy.sparse as sp
 
 from tcscframe.types import SolveReport, SolverStatus
 
-from .limits import WallTimeExceeded, call_with_wall_time
-from .threads import blas_threads
-
-#: sdpap phase values onto ours (the same reading as cvxpy's ``SDPA.STATUS_MAP``: sdpap's
-#: primal is our problem).
-SDPA_STATUS = {
-    "pdOPT": SolverStatus.OPTIMAL,
-    "pFEAS": SolverStatus.OPTIMAL_INACCURATE,
-    "dFEAS": SolverStatus.OPTIMAL_INACCURATE,
-    "pdFEAS": SolverStatus.OPTIMAL_INACCURATE,
-    "pdINF": SolverStatus.INFEASIBLE,
-    "pFEAS_dINF": SolverStatus.UNBOUNDED,
-    "pINF_dFEAS": SolverStatus.INFEASIBLE,
-    "pUNBD": SolverStatus.UNBOUNDED,
-    "dUNBD": SolverStatus.INFEASIBLE,
-    "noINFO": SolverStatus.SOLVER_ERROR,
-}
-
-#: CVXOPT's relative primal residual below which an 'unknown' exit ("singular KKT matrix" or
-#: a stall near the optimum) still returns the last point, as inaccurate, for the caller to
-#: check. Only the primal residual matters: the caller needs a feasible point (it checks the
-#: LMIs itself by eigenvalues), not optimality, so the dual residual is reported, not used.
-CVXOPT_RESCUE_RESIDUAL = 1e-3
-
-
-def sdpa_status(phase: str, has_objective: bool) -> SolverStatus:
-    """Our status for an sdpap phase. Without an objective SDPA's relative gap is 0/0 and it
-    ends ``pdFEAS`` (or ``pFEAS``) where it would end ``pdOPT``: a primal point feasible to its
-    tolerance is then optimal by definition (measured: stage 1 of the 23-state stand-in, dual
-    and primal errors below 1e-9, was reported inaccurate and gave no controller)."""
-    if not has_objective and phase in ("pdFEAS", "pFEAS"):
-        return SolverStatus.OPTIMAL
-    return SDPA_STATUS.get(phase, SolverStatus.SOLVER_ERROR)
+from .limits import WallTimeExceeded, blas_limit, call_with_wall_time
+from .statuses import cvxopt_status, sdpa_status
 
 
 def solve_sdpa_direct(problem, backend_name: str, options: dict, verbose: bool):
@@ -72,7 +41,7 @@ def solve_sdpa_direct(problem, backend_name: str, options: dict, verbose: bool):
     try:
         # sdpap's residual check calls ARPACK on tiny blocks and warns; that is its business
         with redirect_stdout(io.StringIO()) as captured, warnings.catch_warnings(), \
-                blas_threads(options.get("blas_threads")):
+                blas_limit(options.get("blas_threads")):
             warnings.simplefilter("ignore", RuntimeWarning)
             x, _y, info, _timeinfo, sdpainfo = call_with_wall_time(
                 sdpap.solve, options.get("max_wall_time"), A, b,
@@ -94,7 +63,7 @@ def solve_sdpa_direct(problem, backend_name: str, options: dict, verbose: bool):
     if status is SolverStatus.OPTIMAL and phase != "pdOPT":
         message += " (no objective: a feasible point is optimal)"
     objective = float(info.get("primalObj", np.nan)) if status.solved else None
-    point = np.asarray(x.toarray()).ravel() if status.solved else None
+    point = None if status.proves_emptiness or x is None else np.asarray(x.toarray()).ravel()
     return point, SolveReport(backend_name, status, built, elapsed,
                               iterations=sdpainfo.get("iteration"), objective=objective,
                               message=message)
@@ -136,26 +105,6 @@ def _operator(F_stack, sizes):
         y[:] = cvxopt.matrix(alpha * value + beta * np.array(y, dtype=float).ravel())
 
     return G
-
-
-def _cvxopt_status(result, max_iters):
-    """Our status and a message with CVXOPT's residuals."""
-    native = result["status"]
-    residuals = [result.get(key) for key in ("primal infeasibility", "dual infeasibility")]
-    message = (f"cvxopt status {native}; primal infeasibility {residuals[0]}, dual "
-               f"infeasibility {residuals[1]}, relative gap {result.get('relative gap')}")
-    if native == "optimal":
-        return SolverStatus.OPTIMAL, message
-    if native == "primal infeasible":
-        return SolverStatus.INFEASIBLE, message
-    if native == "dual infeasible":
-        return SolverStatus.UNBOUNDED, message
-    if result.get("x") is not None and residuals[0] is not None and \
-            residuals[0] < CVXOPT_RESCUE_RESIDUAL:
-        return SolverStatus.OPTIMAL_INACCURATE, message
-    if result.get("iterations", 0) >= max_iters:
-        return SolverStatus.ITERATION_LIMIT, message
-    return SolverStatus.SOLVER_ERROR, message
 
 
 def _limited(factor_maker, max_wall_time, progress_interval, label, start=None):
@@ -224,10 +173,10 @@ def solve_cvxopt_direct(problem, backend_name: str, options: dict, verbose: bool
         kktsolver = _limited(factor_maker, max_wall_time, options.get("progress_interval"),
                              backend_name, start)
         try:
-            with blas_threads(options.get("blas_threads")):
+            with blas_limit(options.get("blas_threads")):
                 result = solvers.conelp(cvxopt.matrix(c), G, h, dims, kktsolver=kktsolver,
                                         options=dict(solver_options, refinement=refinement))
-            status, message = _cvxopt_status(result, options["max_iters"])
+            status, message = cvxopt_status(result, options["max_iters"])
         except WallTimeExceeded as exc:
             result, status, message = None, SolverStatus.ITERATION_LIMIT, f"cvxopt: {exc}"
             break
@@ -243,7 +192,8 @@ def solve_cvxopt_direct(problem, backend_name: str, options: dict, verbose: bool
         message += f" (after a solve {'; '.join(notes)})"
     if result is None:
         return None, SolveReport(backend_name, status, built, elapsed, message=message)
-    point = np.asarray(result["x"]).ravel() if status.solved else None
+    point = None if status.proves_emptiness or result.get("x") is None else \
+        np.asarray(result["x"]).ravel()
     objective = float(result["primal objective"]) if status.solved else None
     return point, SolveReport(backend_name, status, built, elapsed,
                               iterations=result.get("iterations"), objective=objective,

@@ -32,17 +32,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
-import scipy.linalg.lapack
 import scipy.sparse as sp
 
 from tcscframe.types import SolverStatus
 
 from .cones import ConeDims, NtScaling, min_eigenvalue, symmetrised
-
-#: Relative diagonal shifts tried when the equilibrated Schur complement is not numerically
-#: positive definite (as in :mod:`.structured`: it perturbs the direction only; the residuals
-#: that decide the stop are computed from the data).
-CHOLESKY_SHIFTS = (0.0, 1e-12, 1e-10, 1e-8)
+from .statuses import regularised_cholesky, stopped_status
 
 #: Short steps (below ``STALL_STEP``) without a better iterate (:func:`_score`) after which a
 #: solve stops: near a degenerate optimum the normal equations lose the digits the dual
@@ -52,11 +47,6 @@ CHOLESKY_SHIFTS = (0.0, 1e-12, 1e-10, 1e-8)
 #: 10-state stand-in, steps 0.1-0.6 for ten iterations, then optimal in 18).
 STALL_ITERATIONS = 5
 STALL_STEP = 0.2
-
-#: Primal and dual residual below which a solve stopped short (numerical trouble, limits)
-#: still returns its point, as ``optimal_inaccurate``, for the caller to check (same rule as the CVXOPT path).
-RESCUE_RESIDUAL = 1e-3
-
 
 @dataclass(frozen=True)
 class IpmOptions:
@@ -68,7 +58,8 @@ class IpmOptions:
     Progress goes to stderr every iteration with ``verbose``, else every ``progress_interval``
     seconds once a solve has run that long (``None``: never). Each KKT solve is refined at
     most ``refinement`` times, and only while its residual exceeds ``refinement_tolerance``
-    relative to the right-hand side (0: always).
+    relative to the right-hand side (0: always). ``early_termination`` lets a caller's
+    acceptance test (``accept`` of :func:`conic_ipm`) stop the solve.
     """
 
     abstol: float = 1e-5
@@ -81,14 +72,17 @@ class IpmOptions:
     step: float = 0.99
     verbose: bool = False
     progress_interval: float | None = 10.0
+    early_termination: bool = True
 
 
 @dataclass(frozen=True)
 class IpmResult:
     """Outcome of :func:`conic_ipm`.
 
-    ``x, s, z`` are the primal point, slack and dual point for ``optimal`` (and a rescued
-    ``optimal_inaccurate``); for ``infeasible``, ``z`` is the normalised Farkas certificate
+    ``x, s, z`` are the primal point, slack and dual point for ``optimal`` and ``accepted``;
+    for a solve stopped short (``optimal_inaccurate``, ``iteration_limit``, ``solver_error``)
+    they are its best iterate, for the caller to check (``None`` only when it stopped before
+    the first); for ``infeasible``, ``z`` is the normalised Farkas certificate
     (``h^T z = -1``) and ``x, s`` are ``None``; for ``unbounded``, ``x`` is the normalised ray
     (``c^T x = -1``). ``residuals`` holds the last ``pres, dres, gap, relgap, pcost, dcost``
     and, for certificates, what :func:`check_infeasibility` or :func:`check_unboundedness`
@@ -112,15 +106,7 @@ class _Factor:
         H /= diagonal[:, None]
         H /= diagonal[None, :]
         self.diagonal = diagonal
-        for shift in CHOLESKY_SHIFTS:
-            matrix = H if not shift else H + shift * np.eye(H.shape[0])
-            factor, info = scipy.linalg.lapack.dpotrf(matrix, lower=1, clean=0,
-                                                      overwrite_a=0)
-            if info == 0:
-                self.cholesky = (factor, True)
-                return
-        raise ArithmeticError(f"Schur complement not positive definite (dpotrf info {info} "
-                              f"with a relative shift {CHOLESKY_SHIFTS[-1]})")
+        self.cholesky = (regularised_cholesky(H)[0], True)
 
     def solve(self, rhs):
         return scipy.linalg.cho_solve(self.cholesky, rhs / self.diagonal,
@@ -204,7 +190,8 @@ def linear_map(G):
     return G if hasattr(G, "rmatvec") and hasattr(G, "matvec") else SparseMap(G)
 
 
-def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()) -> IpmResult:
+def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions(),
+              accept=None) -> IpmResult:
     """Solve ``min c^T x s.t. G x + s = h, s in K`` (see the module docstring).
 
     Parameters
@@ -219,8 +206,15 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
         ``schur(scaling) -> H``, the dense ``G^T (W^T W)^-1 G`` at an :class:`NtScaling`
         (``scaling.V[k]`` is the block map ``U -> V U V``, ``scaling.w`` the orthant's).
     options : IpmOptions
+    accept : callable, optional
+        ``accept(x) -> bool``, the caller's test of a primal point (an eigenvalue check of a
+        certificate). With ``options.early_termination`` the solve stops at the first iterate
+        ``x`` that is strictly feasible (``h - G x`` inside ``K``) and passes it: ``optimal``
+        when ``c = 0`` (every feasible point is optimal), else ``accepted``.
     """
     start = time.perf_counter()
+    accept = accept if options.early_termination else None
+    feasibility = not np.any(c)
     c, h = np.asarray(c, float), np.asarray(h, float)
     G = linear_map(G)
     e = dims.identity()
@@ -248,6 +242,11 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
                            iteration)
         if verdict is not None:
             return verdict
+        if accept is not None:
+            accepted = _accepted(G, h, dims, x, z, tau, accept, feasibility, iteration,
+                                 metrics)
+            if accepted is not None:
+                return accepted
         score = _score(metrics, options)
         if best is None or score < best[0]:
             best, stalled = (score, iteration, x, s, z, tau, metrics), 0
@@ -312,6 +311,19 @@ def _verdict(G, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0, iterat
     return None
 
 
+def _accepted(G, h, dims, x, z, tau, accept, feasibility, iteration, metrics):
+    """An :class:`IpmResult` when ``x / tau`` is strictly feasible and passes ``accept``."""
+    point = x / tau
+    slack = h - G.matvec(point)
+    if min_eigenvalue(dims, slack) <= 0 or not accept(point):
+        return None
+    status = SolverStatus.OPTIMAL if feasibility else SolverStatus.ACCEPTED
+    why = "every feasible point is optimal" if feasibility else "not an optimum"
+    return IpmResult(status, point, slack, z / tau, iteration, metrics, _summary(
+        f"stopped early at a strictly feasible point that passes the caller's acceptance test "
+        f"({why})", metrics))
+
+
 def _score(metrics, options) -> float:
     """How far from the stopping rule (<= 1: stop): the iterate to fall back on is the best."""
     return max(metrics["pres"] / options.feastol, metrics["dres"] / options.feastol,
@@ -370,17 +382,16 @@ def _summary(native: str, residuals: dict) -> str:
 
 
 def _stopped(status, why, best, iteration):
-    """A solve stopped short: its best iterate as ``optimal_inaccurate`` when nearly
-    feasible (primal and dual residuals below :data:`RESCUE_RESIDUAL`), else no point."""
+    """A solve stopped short: its best iterate, as ``optimal_inaccurate`` when nearly optimal
+    (:func:`.statuses.stopped_status`), else with ``status``; no point only when there was no
+    iterate yet."""
     if best is None:
         return IpmResult(status, None, None, None, iteration,
                          message=f"tcscframe-ipm stopped ({why})")
     _score_value, _at, x, s, z, tau, metrics = best
     message = _summary(f"stopped ({why})", metrics)
-    if metrics["pres"] < RESCUE_RESIDUAL and metrics["dres"] < RESCUE_RESIDUAL:
-        return IpmResult(SolverStatus.OPTIMAL_INACCURATE, x / tau, s / tau, z / tau,
-                         iteration, metrics, message)
-    return IpmResult(status, None, None, None, iteration, metrics, message)
+    return IpmResult(stopped_status(metrics["pres"], metrics["dres"], status), x / tau,
+                     s / tau, z / tau, iteration, metrics, message)
 
 
 def check_infeasibility(G, h, dims: ConeDims, z) -> dict:

@@ -20,6 +20,7 @@ from tcscframe.types import SolverStatus
 from .cones import ConeDims
 from .ipm import IpmOptions, IpmResult, conic_ipm
 from .products import FactoredProducts
+from .statuses import TO_CVXPY_STATUS
 from .structured import StructuredSchur
 
 
@@ -59,8 +60,9 @@ def solve_lmi_ipm(problem, options: IpmOptions = IpmOptions()) -> IpmResult:
     """
     c, G, h, dims = lmi_cone_form(problem)
     structure = StructuredSchur(problem)
+    accept = problem.accepts if problem.acceptance is not None else None
     return conic_ipm(c, FactoredProducts(structure), h, dims,
-                     lambda scaling: structure.schur(scaling.V), options)
+                     lambda scaling: structure.schur(scaling.V), options, accept)
 
 
 class DenseSchur:
@@ -138,13 +140,6 @@ def cvxpy_solver_class():
 
         MIP_CAPABLE = False
         SUPPORTED_CONSTRAINTS = ConicSolver.SUPPORTED_CONSTRAINTS + [PSD]
-        STATUS = {SolverStatus.OPTIMAL: s.OPTIMAL,
-                  SolverStatus.OPTIMAL_INACCURATE: s.OPTIMAL_INACCURATE,
-                  SolverStatus.INFEASIBLE: s.INFEASIBLE,
-                  SolverStatus.INFEASIBLE_INACCURATE: s.INFEASIBLE_INACCURATE,
-                  SolverStatus.UNBOUNDED: s.UNBOUNDED,
-                  SolverStatus.ITERATION_LIMIT: s.USER_LIMIT,
-                  SolverStatus.SOLVER_ERROR: s.SOLVER_ERROR}
 
         def __init__(self, options: IpmOptions = IpmOptions()):
             super().__init__()
@@ -186,12 +181,13 @@ def cvxpy_solver_class():
             result, y = solve_cone_program(data[s.C], G, h, dims, data[s.A],
                                            np.asarray(data[s.B], float), options)
             self.last_result = result
-            solution = {"status": self.STATUS[result.status]}
-            if solution["status"] in s.SOLUTION_PRESENT and not result.status.solved:
-                # cvxpy unpacks a point for user_limit, and an unconverged iterate is none:
-                # cvxpy sees a failure, IpmBackend.solve reports this result's own status
+            solution = {"status": TO_CVXPY_STATUS[result.status]}
+            present = solution["status"] in s.SOLUTION_PRESENT and result.x is not None
+            if solution["status"] in s.SOLUTION_PRESENT and not present:
+                # cvxpy unpacks a point for user_limit: without one it must see a failure
+                # (IpmBackend.solve then reports this result's own status)
                 solution["status"] = s.SOLVER_ERROR
-            if result.status.solved:
+            if present:
                 solution.update({"value": float(data[s.C] @ result.x), "primal": result.x,
                                  "eq_dual": y, "ineq_dual": result.z})
             return solution

@@ -1,4 +1,12 @@
-"""A wall-time limit for solvers that have none and cannot be interrupted from Python.
+"""Limits on a solve: BLAS threads (threadpoolctl) and a wall-time limit for solvers that have
+none and cannot be interrupted from Python.
+
+BLAS threads: numpy, scipy, CVXOPT, SCS and SDPA may each load their own BLAS (OpenBLAS, MKL,
+BLIS). On a machine whose cores are busy with other jobs, BLAS threads fight them: the 221 x 221
+Cholesky of a 10-state stage 2 took 0.23 s with default threading and well under a millisecond
+single-threaded, and small GEMMs were 10-14 times slower. :func:`blas_limit` limits every BLAS
+loaded in the process through threadpoolctl, so each solve enters it *after* importing its
+solver (a library loaded later is not limited).
 
 SDPA runs its whole interior-point loop in C++ (``sdpap.solve``): no option bounds its time and
 no Python signal handler runs until it returns. :func:`call_with_wall_time` therefore runs the
@@ -8,8 +16,19 @@ the problem), sends the result back through a pipe, and is killed at the limit.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import time
+
+
+def blas_limit(threads: int | None):
+    """Context manager: every BLAS loaded so far uses ``threads`` threads while it is
+    entered (``None``: unchanged). Enter it after the solver's (lazy) import."""
+    if threads is None:
+        return contextlib.nullcontext()
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=int(threads), user_api="blas")
 
 
 class WallTimeExceeded(Exception):

@@ -25,6 +25,8 @@ from collections import defaultdict
 import numpy as np
 import scipy.linalg
 
+from .statuses import CHOLESKY_SHIFTS, regularised_cholesky
+
 
 def _normalised(L, R):
     """Move the scale of ``L`` into ``R`` so that equal selector patterns compare equal."""
@@ -228,16 +230,6 @@ class StructuredSchur:
             H[j, structured] += values[structured]
 
 
-#: Diagonal shifts tried, in turn, when the equilibrated Schur complement is not numerically
-#: positive definite (its diagonal is 1, so they are relative). Near a degenerate optimum (a
-#: face of optimal points) the normal equations lose definiteness in the last digits; on the
-#: paper's stage 2 with a trace objective CVXOPT then stopped one iteration short of its
-#: tolerances ("singular KKT matrix") and, shifted, ended "optimal" one iteration later. The
-#: shift perturbs only the search direction, which iterative refinement corrects, never the
-#: point or the residuals CVXOPT tests (the static regularisation of interior-point solvers
-#: such as Clarabel: Goulart & Chen, arXiv:2405.12762, 2024).
-CHOLESKY_SHIFTS = (0.0, 1e-13, 1e-11, 1e-9)
-
 #: Shifted factorisations allowed per solve. On the 23-state stand-in a shifted CVXOPT did not
 #: recover but wandered (primal residual growing) to its iteration limit, 4x the time of
 #: stopping: past this budget the solve stops as singular, with its last point.
@@ -245,19 +237,18 @@ SHIFTED_FACTORISATIONS = 3
 
 
 def _regularised_cholesky(matrix, budget):
-    """Cholesky factor of ``matrix``, shifted if need be while ``budget[0] > 0``."""
-    last = None
-    for shift in CHOLESKY_SHIFTS if budget[0] > 0 else CHOLESKY_SHIFTS[:1]:
-        try:
-            shifted = matrix + shift * np.eye(matrix.shape[0]) if shift else matrix
-            factor = scipy.linalg.cho_factor(shifted, lower=True, check_finite=False)
-        except np.linalg.LinAlgError as exc:
-            last = exc
-            continue
-        budget[0] -= 1 if shift else 0
-        return factor
-    raise ArithmeticError(f"singular KKT matrix (structured, after {SHIFTED_FACTORISATIONS} "
-                          f"shifted factorisations): {last}")
+    """``(factor, lower)`` of ``matrix`` for ``scipy.linalg.cho_solve``, shifted by the one
+    table (:data:`.statuses.CHOLESKY_SHIFTS`: on the paper's stage 2 with a trace objective
+    CVXOPT stopped one iteration short of its tolerances, "singular KKT matrix", and, shifted,
+    ended "optimal" one iteration later) while ``budget[0] > 0``."""
+    shifts = CHOLESKY_SHIFTS if budget[0] > 0 else CHOLESKY_SHIFTS[:1]
+    try:
+        factor, shift = regularised_cholesky(matrix, shifts)
+    except ArithmeticError as exc:
+        raise ArithmeticError(f"singular KKT matrix (structured, after "
+                              f"{SHIFTED_FACTORISATIONS} shifted factorisations): {exc}") from exc
+    budget[0] -= 1 if shift else 0
+    return factor, True
 
 
 def structured_kktsolver(schur: StructuredSchur, F_stack, sizes):

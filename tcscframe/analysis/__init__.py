@@ -18,7 +18,7 @@
 
 from .certificates import (CONDITIONS, VERTEX_DEPENDENT, QUADRATIC, region_characteristics,
                            extended_region_block, closed_loop_matrices, named_matrices,
-                           check_matrices, solve_best_margin, margin_met, lmi_certificate,
+                           check_matrices, solve_best_margin, solve_note, lmi_certificate,
                            best_margin_note,
                            AnalysisOptions, vertex_dependent_certificate, quadratic_certificate,
                            verify_vertex_dependent, verify_quadratic, verify_less_conservative,
@@ -36,7 +36,7 @@ from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_moda
 __all__ = [
     "CONDITIONS", "VERTEX_DEPENDENT", "QUADRATIC", "region_characteristics",
     "extended_region_block", "closed_loop_matrices", "named_matrices", "check_matrices",
-    "solve_best_margin", "margin_met", "lmi_certificate", "best_margin_note", "AnalysisOptions",
+    "solve_best_margin", "solve_note", "lmi_certificate", "best_margin_note", "AnalysisOptions",
     "vertex_dependent_certificate", "quadratic_certificate", "verify_vertex_dependent",
     "verify_quadratic", "verify_less_conservative", "Bisection", "bisect_damping",
     "max_certified_damping", "certified_damping", "ModalFit", "DominantMode", "EnvelopeDecay",

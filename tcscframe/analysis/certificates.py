@@ -3,8 +3,9 @@
 Both tests take a family of state matrices (the closed loops of a fixed controller on the
 vertices of a polytope), balance it once (:func:`tcscframe.lti.scaling.scale_state_matrices`),
 solve their LMI in the best-margin form (:func:`solve_best_margin`), map the solution back to
-the original coordinates and decide by one rule (:func:`lmi_certificate`: ``t* < -margin`` and
-every block negative definite by eigenvalues). The modal test of
+the original coordinates and decide by one rule (:func:`lmi_certificate`: every block negative
+definite by eigenvalues, :func:`tcscframe.lmi.regions.certificate_check`, whatever the solver's
+status). The modal test of
 :mod:`tcscframe.analysis.modal_lmi` uses the same rule.
 
 The quadratic test (:func:`quadratic_certificate`: one Lyapunov matrix for a whole polytope,
@@ -78,11 +79,11 @@ import numpy as np
 
 from ..errors import ConfigurationError, ModelError, NumericalError
 from ..lmi.problem import Affine, LmiProblem, bmat, solve_lmi
-from ..lmi.regions import (block_margins, certified, condition_number, region_blocks,
+from ..lmi.regions import (block_margins, certificate_check, condition_number, region_blocks,
                            region_certificate_margins)
 from ..lti.loops import closed_loop
 from ..lti.scaling import PolytopeScaling, scale_state_matrices
-from ..types import Certificate, LinearModel, Specification, damping_ratio
+from ..types import Certificate, LinearModel, SolverStatus, Specification, damping_ratio
 
 VERTEX_DEPENDENT = "vertex-dependent"
 QUADRATIC = "quadratic-d-stability"
@@ -203,9 +204,10 @@ class AnalysisOptions:
         Balance the family first (:func:`tcscframe.lti.scaling.scale_state_matrices`;
         strongly advised for power-system models).
     margin : float
-        Certified only when the best margin ``t* < -margin`` (scaled coordinates) *and* every
-        block, mapped back to the original coordinates, passes the eigenvalue check
-        (:func:`tcscframe.lmi.regions.certified`).
+        Every region block is required ``<= -margin I`` (scaled coordinates); a failure with
+        ``t* >= -margin`` from an accurate solve is a proof that no Lyapunov matrix exists
+        within the bounds. Certified only when every block, mapped back to the original
+        coordinates, passes the eigenvalue check (:func:`tcscframe.lmi.regions.certificate_check`).
     """
 
     lyapunov_bound: float = 1e4
@@ -248,7 +250,10 @@ def solve_best_margin(problem: LmiProblem, backend, options: AnalysisOptions = A
     ran to their iteration limit; with "minimise trace(X)" CVXOPT diverged on the 46-state
     closed loop of the 23-state design while the best-margin form gave ``t* = -1.2``. The
     best-margin form is bounded, always strictly feasible, and its optimum says how far from
-    certified a failure was.
+    certified a failure was. A ``problem`` that declares an acceptance test
+    (:meth:`LmiProblem.accept_when`, the eigenvalue check of the certificate) may stop at
+    the first point that passes it (status ``accepted``): ``t`` is then the margin there, not
+    the optimum, and no retry is made.
     """
     bound = options.lyapunov_bound
     solution, best = _best_margin_at(problem, backend, bound)
@@ -257,7 +262,9 @@ def solve_best_margin(problem: LmiProblem, backend, options: AnalysisOptions = A
     # a failure, retry once with a larger one; the default stays moderate because SDPA failed
     # outright on these problems with a bound of 1e6. The retry is kept only when it meets
     # the margin: a failure is reported as solved within the stated bound.
-    if best is not None and best >= -options.margin and _bound_active(problem, solution, bound):
+    if best is not None and best >= -options.margin and \
+            solution.report.status is not SolverStatus.ACCEPTED and \
+            _bound_active(problem, solution, bound):
         retry, retry_best = _best_margin_at(problem, backend, 100.0 * bound)
         if retry_best is not None and retry_best < -options.margin:
             solution, best = retry, retry_best
@@ -277,17 +284,18 @@ def _bound_active(problem: LmiProblem, solution, bound) -> bool:
                for name in symmetric if name in solution.values)
 
 
-def margin_met(solution, best: float | None, margin: float) -> bool:
-    """The solver returned a point, solved, with ``t* < -margin`` (``best=None``: a
-    feasibility solve with every block ``<= -margin I``, which meets it by construction)."""
-    return solution.x is not None and solution.report.status.solved and \
-        (best is None or best < -margin)
-
-
 def best_margin_note(best: float | None, meaning: str) -> str:
     """The message suffix that reports ``t*`` (empty when there is none)."""
     return "" if best is None else \
         f"; best margin reached {best:.3g} (scaled, > 0 means {meaning})"
+
+
+def solve_note(report) -> str:
+    """`` (solve <status>)`` when the point came from a solve that did not end ``optimal``:
+    the certificate does not depend on it, the record says it anyway."""
+    if report is None or report.status in (SolverStatus.OPTIMAL, SolverStatus.ACCEPTED):
+        return ""
+    return f" (from a solve that ended {report.status.value}; checked by eigenvalues)"
 
 
 def lmi_certificate(condition: str, specification: Specification, solution, best, margins,
@@ -295,28 +303,33 @@ def lmi_certificate(condition: str, specification: Specification, solution, best
                     meaning: str) -> Certificate:
     """The certificate of an analysis LMI, with the one verdict rule and message style.
 
-    Certified when :func:`margin_met` and every block checked by eigenvalues in the original
-    coordinates (``margins``, :func:`tcscframe.lmi.regions.block_margins`) is negative
-    definite. A failure is a *numerical failure* unless the solve was accurate and ``t*``
+    Certified when the solver returned a point and every block checked by eigenvalues in the
+    original coordinates (``margins``, :func:`tcscframe.lmi.regions.block_margins`) is
+    negative definite (:func:`tcscframe.lmi.regions.certificate_check`), whatever the solver's
+    status. A failure is a *numerical failure* unless the solve was accurate and ``t*``
     proves that no such Lyapunov matrix exists within the bounds (``t* >= -margin``).
     ``label`` names the LMI, ``meaning`` what ``t* > 0`` proves.
     """
     report = solution.report
-    feasible = margin_met(solution, best, margin) and certified(margins)
-    if feasible:
-        message = "certified"
+    check = certificate_check(margins if solution.x is not None else {})
+    if check.holds:
+        message = "certified" + solve_note(report)
     else:
-        numerical = not report.status.solved or best is None or best < -margin
+        numerical = report.status is not SolverStatus.OPTIMAL or best is None or \
+            best < -margin
         message = ("numerical failure: " if numerical else "") + \
             f"{label} not certified: solver {report.backend} status {report.status.value}"
         if report.message:
             message += f" ({report.message})"
         if margins:
-            worst = max(margins.items(), key=lambda kv: kv[1])
-            message += f"; worst block {worst[0]} margin {worst[1]:.3g}"
-    message += best_margin_note(best, meaning)
-    return Certificate(bool(feasible), condition, specification, margins, conditions,
-                       lyapunov, report, message)
+            message += f"; worst block {check.worst_block} margin {check.worst_margin:.3g}"
+    if report.status is SolverStatus.ACCEPTED and best is not None:
+        message += (f"; stopped early at the first point that passes the eigenvalue check "
+                    f"(margin there {best:.3g}, scaled)")
+    else:
+        message += best_margin_note(best, meaning)
+    return Certificate(check.holds, condition, specification, margins, conditions,
+                       lyapunov, report, message, checked_by=check.describe())
 
 
 # --------------------------------------------------------------------------------------------
@@ -371,11 +384,17 @@ def quadratic_certificate(matrices: Mapping[str, np.ndarray], specification: Spe
                                                prefix=f"{name}:").items():
             problem.require_negative(block_name, block, options.margin)
     problem.require_positive("X>=I", X, 1.0)
+
+    def margins_at(values):
+        return region_certificate_margins(matrices, scaling.unscale_right(values["X"]),
+                                          specification, form="X")
+
+    problem.accept_when(lambda values: certificate_check(margins_at(values)).holds)
     solution, best = solve_best_margin(problem, backend, options)
     margins, conditions, lyapunov = {}, {}, {}
     if solution.x is not None:
         X_o = scaling.unscale_right(solution.values["X"])
-        margins = region_certificate_margins(matrices, X_o, specification, form="X")
+        margins = margins_at(solution.values)
         conditions = {"X": condition_number(X_o),
                       "X (scaled)": condition_number(solution.values["X"])}
         lyapunov = {"X": X_o}
@@ -425,6 +444,8 @@ def vertex_dependent_certificate(matrices: Mapping[str, np.ndarray],
                                      extended_region_block(P, F, G, M, R11, R12, F1),
                                      options.margin)
             problem.require_positive(f"P[{piece}][{name}]>=I", P, 1.0)
+    problem.accept_when(lambda values: certificate_check(_vertex_dependent_check(
+        matrices, specification, scaling, values)[0]).holds)
     solution, best = solve_best_margin(problem, backend, options)
     margins, lyapunov, conditions = {}, {}, {}
     if solution.x is not None:
@@ -609,7 +630,7 @@ def certified_damping(matrices: Mapping[str, np.ndarray], backend,
 __all__ = [
     "AnalysisOptions", "Bisection", "CONDITIONS", "QUADRATIC", "VERTEX_DEPENDENT",
     "best_margin_note", "bisect_damping", "certified_damping", "check_matrices",
-    "closed_loop_matrices", "extended_region_block", "lmi_certificate", "margin_met",
+    "closed_loop_matrices", "extended_region_block", "lmi_certificate", "solve_note",
     "max_certified_damping", "named_matrices", "quadratic_certificate",
     "region_characteristics", "solve_best_margin", "verify_less_conservative",
     "verify_quadratic", "verify_vertex_dependent", "vertex_dependent_certificate",

@@ -46,11 +46,11 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..lmi.problem import LmiProblem, bmat, solve_lmi, symmetrise
-from ..lmi.regions import (block_margins, certified, condition_number, region_blocks,
+from ..lmi.regions import (block_margins, certificate_check, condition_number, region_blocks,
                            region_certificate_margins)
 from ..lti.scaling import time_scale
 from ..types import Certificate, Specification, damping_ratio
-from .certificates import best_margin_note, margin_met
+from .certificates import best_margin_note, solve_note
 
 #: Names of the structures offered by :func:`modal_certificate`.
 STRUCTURES = ("blocks", "full")
@@ -145,9 +145,10 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
         the others; ``"full"``: a dense Lyapunov matrix (the generic LMI, conditioned).
     full_block : int
     margin, bound : float
-        As in :func:`tcscframe.analysis.certificates.quadratic_certificate`: certified when the
-        best margin ``t* < -margin`` with ``I <= X_m <= bound I`` (``margin_met``; the
-        feasibility solve meets it by construction), and the blocks check out.
+        As in :func:`tcscframe.analysis.certificates.quadratic_certificate`: every region
+        block ``<= -margin I`` with ``I <= X_m <= bound I``; certified when the blocks check
+        out by eigenvalues (:func:`tcscframe.lmi.regions.certificate_check`) in the original
+        or, within the rounding of ``T``, the modal coordinates, whatever the solver's status.
 
     Returns
     -------
@@ -200,6 +201,29 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
     for k, piece in enumerate(pieces):
         problem.require_negative(f"X{k}<=bound", piece - bound * np.eye(piece.shape[0]),
                                  kind="bound")
+    # rounding in T^-1 M T is about eps cond(T) |M|: a modal margin well beyond it is a proof
+    modal_tolerance = -max(1e-9, 1e3 * np.finfo(float).eps * basis.condition)
+
+    def margins_at(values):
+        """``(X_m, X_o, margins, modal margins)`` of the block-diagonal ``X_m`` in
+        ``values``: the blocks rebuilt in the original and in the modal coordinates."""
+        X_m = symmetrise(sla.block_diag(*[values[f"X{k}"] for k in range(len(pieces))]))
+        X_o = T @ X_m @ T.T
+        original = region_certificate_margins(matrices, X_o, specification, form="X")
+        negative = {}
+        for name, M_m in modal.items():
+            negative.update(region_blocks(M_m @ X_m, X_m, specification.min_damping_ratio,
+                                          rate(specification.min_decay_rate),
+                                          rate(specification.max_pole_magnitude),
+                                          prefix=f"{name}:"))
+        return X_m, X_o, original, block_margins(negative, {"lyapunov>0": X_m})
+
+    def accepted(values):
+        _X_m, _X_o, original, in_modal = margins_at(values)
+        return certificate_check(original).holds or \
+            certificate_check(in_modal, modal_tolerance).holds
+
+    problem.accept_when(accepted)
     solution = solve_lmi(problem, backend)
     best = None  # the feasibility solve meets -margin by construction
     if solution.x is None or not solution.report.status.solved:
@@ -209,38 +233,27 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
     margins, modal_margins, conditions, lyapunov = {}, {}, {}, {}
     conditions["T"] = basis.condition
     if solution.x is not None:
-        X_m = X.value(solution.x) if hasattr(X, "value") else solution.values["X0"]
-        X_m = symmetrise(X_m)
-        X_o = T @ X_m @ T.T
-        margins = region_certificate_margins(matrices, X_o, specification, form="X")
-        negative = {}
-        for name, M_m in modal.items():
-            negative.update(region_blocks(M_m @ X_m, X_m, specification.min_damping_ratio,
-                                          rate(specification.min_decay_rate),
-                                          rate(specification.max_pole_magnitude),
-                                          prefix=f"{name}:"))
-        modal_margins = block_margins(negative, {"lyapunov>0": X_m})
+        X_m, X_o, margins, modal_margins = margins_at(solution.values)
         conditions.update({"X": condition_number(X_o), "X (modal)": condition_number(X_m)})
         lyapunov = {"X": X_o, "X (modal)": X_m, "T": T}
     solved = solution.x is not None and solution.report.status.solved
-    met = margin_met(solution, best, margin)
-    in_original = met and certified(margins)
-    # rounding in T^-1 M T is about eps cond(T) |M|: a modal margin well beyond it is a proof
-    modal_tolerance = -max(1e-9, 1e3 * np.finfo(float).eps * basis.condition)
-    in_modal = met and certified(modal_margins, modal_tolerance)
+    original_check = certificate_check(margins if solution.x is not None else {})
+    modal_check = certificate_check(modal_margins if solution.x is not None else {},
+                                    modal_tolerance)
+    in_original, in_modal = original_check.holds, modal_check.holds
     feasible = bool(in_original or in_modal)
     label = "dense" if structure == "full" or full_block >= n else \
         f"blocks, full block of {len(critical[0])}"
     condition = f"quadratic-d-stability (modal, {label})"
     if feasible:
-        message = "certified" if in_original else (
+        message = "certified" + solve_note(solution.report) if in_original else (
             "certified in the closed-loop modal coordinates (worst margin "
             f"{max(modal_margins.values()):.3g}); the check in the original coordinates is "
             f"inconclusive (cond T = {basis.condition:.3g})")
     elif not solved:
         message = (f"numerical failure: solver {solution.report.backend} status "
                    f"{solution.report.status.value} ({solution.report.message})")
-    elif met:
+    elif best is None or best < -margin:
         message = ("numerical failure: the solver's point meets the LMIs to its tolerance "
                    f"but fails the eigenvalue check (worst block "
                    f"{max(margins.values()):.3g}, modal {max(modal_margins.values()):.3g})")
@@ -252,8 +265,10 @@ def modal_certificate(matrices: Mapping[str, np.ndarray], specification: Specifi
         message += best_margin_note(best, "no such matrix")
     message += (f"; {problem.n_unknowns} unknowns, {time.perf_counter() - start:.2f} s "
                 f"({built:.2f} s construction)")
+    checked_by = original_check.describe() if in_original or not in_modal else \
+        f"in the closed-loop modal coordinates: {modal_check.describe()}"
     return Certificate(feasible, condition, specification, margins or modal_margins,
-                       conditions, lyapunov, solution.report, message)
+                       conditions, lyapunov, solution.report, message, checked_by=checked_by)
 
 
 __all__ = ["ModalBasis", "critical_groups", "modal_certificate", "real_modal_basis"]

@@ -80,7 +80,9 @@ def exact_single_model(closed_loop_model: LinearModel, specification: Specificat
                f"not in the region: the exact test for one model (eigenvalues; minimum "
                f"damping {zeta:.4g}) fails: the specification is violated")
     return Certificate(bool(inside), "exact-eigenvalue-test (one model)", specification,
-                       margins, {}, lyapunov, None, message)
+                       margins, {}, lyapunov, None, message,
+                       checked_by=f"the eigenvalues of the one model against the region "
+                       f"(exact for one model; minimum damping {zeta:.4g}); no solver")
 
 
 def quadratic_d_stability(closed_loops: Sequence[LinearModel], specification: Specification,

@@ -3,19 +3,21 @@
 - :mod:`~tcscframe.lmi.problem`: affine expressions in matrix unknowns (:class:`Affine`),
   :class:`LmiProblem` and :func:`solve_lmi` (through a registered solver backend);
 - :mod:`~tcscframe.lmi.regions`: the D-stability blocks of Chilali & Gahinet (IEEE TAC 1996):
-  damping sector, decay strip, disk; certificate margins checked by eigenvalues.
+  damping sector, decay strip, disk; certificate margins checked by eigenvalues, and the one
+  certificate rule (:func:`certificate_check`), which ignores the solver's status.
 """
 
 from .problem import (Affine, is_affine, bmat, LmiBlock, LmiProblem, scalar_times, LmiSolution,
                       solve_lmi_via_cvxpy, solve_lmi, max_eigenvalue, symmetrise)
 from .regions import (sector_block, strip_block, disk_block, region_blocks, block_margins,
-                      CERTIFICATE_TOLERANCE, certified, region_certificate_margins,
-                      condition_number)
+                      CERTIFICATE_TOLERANCE, CertificateCheck, certificate_check, certified,
+                      region_certificate_margins, condition_number)
 
 __all__ = [
     "Affine", "is_affine", "bmat", "LmiBlock", "LmiProblem", "scalar_times", "LmiSolution",
     "solve_lmi_via_cvxpy", "solve_lmi", "max_eigenvalue", "symmetrise", "sector_block",
     "strip_block", "disk_block",
-    "region_blocks", "block_margins", "CERTIFICATE_TOLERANCE", "certified",
+    "region_blocks", "block_margins", "CERTIFICATE_TOLERANCE", "CertificateCheck",
+    "certificate_check", "certified",
     "region_certificate_margins", "condition_number",
 ]

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 import scipy.sparse as sp
@@ -261,6 +261,30 @@ class LmiProblem:
         self.blocks: list[LmiBlock] = []
         self.objective: Affine | None = None
         self.n_unknowns = 0
+        self.acceptance: Callable[[Mapping[str, np.ndarray]], bool] | None = None
+
+    # -- early termination --------------------------------------------------------------------
+    def accept_when(self, test: Callable[[Mapping[str, np.ndarray]], bool]):
+        """Declare that any point whose unknowns pass ``test(values)`` will do.
+
+        For a feasibility problem (or the best-margin form of one) the caller needs a point
+        that passes its own eigenvalue check, not an optimum: a backend that can evaluate the
+        test while it iterates (``ipm``) stops at the first iterate that is strictly feasible
+        for the blocks and passes it, and reports ``optimal`` without an objective, else
+        ``accepted`` (:class:`tcscframe.types.SolverStatus`). Backends that cannot ignore it.
+        ``test`` receives a fresh dictionary (it may add entries) and should be cheap next to
+        an iteration (eigenvalues of the blocks, not another solve)."""
+        self.acceptance = test
+
+    def accepts(self, x) -> bool:
+        """``acceptance(values(x))``; False without a test or when the test raises a
+        numerical error (a singular matrix in a recovery: the point is not good enough)."""
+        if self.acceptance is None:
+            return False
+        try:
+            return bool(self.acceptance(self.values(x)))
+        except (np.linalg.LinAlgError, ValueError, ArithmeticError, FloatingPointError):
+            return False
 
     # -- unknowns -----------------------------------------------------------------------------
     def _add(self, name, kind, shape, size, coef):
@@ -338,6 +362,7 @@ class LmiProblem:
                     kind="bound")
         relaxed.require_positive("bound:best-margin", slack + bound, kind="bound")
         relaxed.minimise(slack)
+        relaxed.acceptance = self.acceptance  # a point of the original unknowns, as before
         return relaxed, slack
 
     def minimise(self, expression: Affine):
@@ -463,8 +488,8 @@ class LmiSolution:
 
 def solve_lmi_via_cvxpy(problem: LmiProblem, backend, *, verbose: bool = False):
     """``(x, SolveReport)``: ``problem`` posed in cvxpy and solved by ``backend.solve``; the
-    cvxpy construction time is added to the report's setup time. ``x`` is ``None`` unless the
-    solve returned a point."""
+    cvxpy construction time is added to the report's setup time. ``x`` is the point cvxpy
+    unpacked (any status but infeasible or unbounded), ``None`` when there is none."""
     start = time.perf_counter()
     cvx_problem, variable = problem.to_cvxpy()
     built = time.perf_counter() - start
@@ -472,15 +497,20 @@ def solve_lmi_via_cvxpy(problem: LmiProblem, backend, *, verbose: bool = False):
     report = SolveReport(report.backend, report.status, report.setup_time_s + built,
                          report.solve_time_s, report.iterations, report.objective,
                          report.message)
-    return (variable.value if report.status.solved else None), report
+    return (None if report.status.proves_emptiness else variable.value), report
 
 
 def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolution:
     """Solve ``problem`` with ``backend`` (:meth:`SolverBackend.solve_lmi
     <tcscframe.interfaces.SolverBackend.solve_lmi>`: the cvxpy form by default, a direct or
-    structured path where the backend has one)."""
+    structured path where the backend has one).
+
+    The solution carries the returned point whatever the status (an iteration limit, an
+    inaccurate stop) unless the status proves the problem empty: whether the point is a
+    certificate is for the eigenvalue check to say, not the solver
+    (:func:`tcscframe.lmi.regions.certificate_check`)."""
     x, report = backend.solve_lmi(problem, verbose=verbose)
-    if x is None or not np.all(np.isfinite(x)):
+    if x is None or report.status.proves_emptiness or not np.all(np.isfinite(x)):
         return LmiSolution(None, {}, report)
     return LmiSolution(np.asarray(x, float), problem.values(x), report,
                        problem.max_eigenvalues(x))

@@ -13,6 +13,7 @@ IEEE Trans. Automatic Control 41(3), 1996.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
@@ -95,8 +96,64 @@ def _jacobi(block):
 CERTIFICATE_TOLERANCE = -1e-9
 
 
+@dataclass(frozen=True)
+class CertificateCheck:
+    """The verdict of :func:`certificate_check` and how it was reached.
+
+    Parameters
+    ----------
+    holds : bool
+        Every block's margin is finite and below ``tolerance``.
+    blocks : int
+        How many blocks were checked.
+    worst_block : str or None
+        The block with the largest margin (``None`` when there were none).
+    worst_margin : float
+        Its margin (dimensionless: an eigenvalue of the Jacobi-scaled block); ``nan`` when
+        there were no blocks.
+    tolerance : float
+        The stated margin every block must beat.
+    """
+
+    holds: bool
+    blocks: int
+    worst_block: str | None
+    worst_margin: float
+    tolerance: float
+
+    def describe(self) -> str:
+        """One line for the record: what was checked, by what, against which margin."""
+        if not self.blocks:
+            return "not checked: no blocks to check (the solver returned no point)"
+        return (f"eigenvalues of {self.blocks} Jacobi-scaled blocks at the returned matrices "
+                f"(original coordinates): largest {self.worst_margin:.3g} at "
+                f"{self.worst_block!r}, needs < {self.tolerance:g}; the solver's status "
+                "plays no part")
+
+
+def certificate_check(margins: Mapping[str, float],
+                      tolerance: float = CERTIFICATE_TOLERANCE) -> CertificateCheck:
+    """The one certificate rule: matrices are a certificate when every one of their defining
+    inequalities holds by eigenvalues with the stated margin.
+
+    ``margins`` are the block margins of :func:`block_margins` (or
+    :func:`region_certificate_margins`) computed from the numeric matrices themselves, so the
+    verdict is a fact about those matrices: whatever solver produced them and whatever its
+    status said (``optimal``, ``optimal_inaccurate``, an iteration limit), they certify when
+    and only when every margin is finite and below ``tolerance``. An empty mapping (no point
+    returned) certifies nothing.
+    """
+    if not margins:
+        return CertificateCheck(False, 0, None, float("nan"), tolerance)
+    worst_block, worst = max(margins.items(),
+                             key=lambda kv: np.inf if not np.isfinite(kv[1]) else kv[1])
+    holds = all(np.isfinite(v) and v < tolerance for v in margins.values())
+    return CertificateCheck(bool(holds), len(margins), worst_block, float(worst), tolerance)
+
+
 def certified(margins: Mapping[str, float], tolerance: float = CERTIFICATE_TOLERANCE) -> bool:
-    return bool(margins) and all(np.isfinite(v) and v < tolerance for v in margins.values())
+    """``certificate_check(margins, tolerance).holds`` (:func:`certificate_check`)."""
+    return certificate_check(margins, tolerance).holds
 
 
 def region_certificate_margins(matrices: Mapping[str, np.ndarray], lyapunov: np.ndarray,
@@ -124,6 +181,7 @@ def condition_number(matrix) -> float:
     return float(eig[-1] / eig[0]) if eig[0] > 0 else np.inf
 
 
-__all__ = ["CERTIFICATE_TOLERANCE", "block_margins", "certified", "condition_number",
+__all__ = ["CERTIFICATE_TOLERANCE", "CertificateCheck", "block_margins", "certificate_check",
+           "certified", "condition_number",
            "disk_block", "region_blocks", "region_certificate_margins", "sector_block",
            "strip_block"]

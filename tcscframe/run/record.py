@@ -104,7 +104,8 @@ def design_summary(design: DesignResult, backend: str) -> dict:
             return None
         return {"feasible": cert.feasible, "condition": cert.condition,
                 "margins": dict(cert.margins), "worst_margin": cert.worst_margin,
-                "condition_numbers": dict(cert.condition_numbers), "message": cert.message}
+                "condition_numbers": dict(cert.condition_numbers), "message": cert.message,
+                "checked_by": cert.checked_by}
 
     return {
         "synthesiser": design.synthesiser, "backend": backend, "status": design.status,
@@ -132,6 +133,7 @@ def verification_summary(checked) -> dict:
         "certificate_condition": None if certificate is None else certificate.condition,
         "certificate_margin": None if certificate is None else certificate.worst_margin,
         "certificate_message": None if certificate is None else certificate.message,
+        "certificate_checked_by": None if certificate is None else certificate.checked_by,
         "certificate_backend": (None if certificate is None or certificate.solve is None
                                 else certificate.solve.backend),
         "min_damping_ratio": checked.min_damping_ratio,

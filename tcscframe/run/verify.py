@@ -9,7 +9,7 @@ from functools import partial
 import numpy as np
 
 from ..analysis.modal import mode_records
-from ..lmi.regions import certified, condition_number, region_certificate_margins
+from ..lmi.regions import certificate_check, condition_number, region_certificate_margins
 from ..lti.loops import closed_loop
 from ..types import (CLOSED_LOOP_LYAPUNOV, Certificate, LinearModel, Specification,
                      damping_ratio)
@@ -125,7 +125,7 @@ def design_lyapunov_certificate(controller: LinearModel, uncertainty: Uncertaint
     """The design's closed-loop Lyapunov matrix (``lyapunov[CLOSED_LOOP_LYAPUNOV]`` of its
     certificate, dual form ``P A_cl``) checked on this controller's closed loops with every
     vertex of the uncertainty set: a :class:`Certificate` when every region block is negative
-    definite by eigenvalues (:func:`tcscframe.lmi.regions.certified`), else ``None`` (the
+    definite by eigenvalues (:func:`tcscframe.lmi.regions.certificate_check`), else ``None`` (the
     verification LMI then decides)."""
     P = design_certificate.lyapunov.get(CLOSED_LOOP_LYAPUNOV)
     if P is None or not design_certificate.feasible:
@@ -135,13 +135,16 @@ def design_lyapunov_certificate(controller: LinearModel, uncertainty: Uncertaint
     if any(A.shape != P.shape for A in loops.values()):
         return None
     margins = region_certificate_margins(loops, P, specification, form="P")
-    if not certified(margins):
+    check = certificate_check(margins)
+    if not check.holds:
         return None
     return Certificate(True, "quadratic-d-stability", specification, margins,
                        {"P": condition_number(P)}, {"P": np.asarray(P)}, None,
                        "certified by the design's closed-loop Lyapunov matrix, re-checked by "
                        "eigenvalues on every vertex's closed loop (worst block margin "
-                       f"{max(margins.values()):.3g}); no LMI solved")
+                       f"{max(margins.values()):.3g}); no LMI solved",
+                       checked_by=f"the design's P_cl on this controller's closed loops: "
+                       f"{check.describe()}")
 
 
 def verification_outcome(specification: Specification, models, verified

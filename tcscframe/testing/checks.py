@@ -200,10 +200,10 @@ def _uncontrollable() -> VertexPolytope:
 
 
 class InaccurateBackend(SolverBackend):
-    """A backend that solves with ``inner`` but reports every optimal solve as
-    ``optimal_inaccurate``: the points are unchanged (they pass any eigenvalue check), only the
-    solver's word is, which is what the rule "an inaccurate solve never yields a controller" is
-    about."""
+    """A backend that solves with ``inner`` but reports every optimal (or accepted) solve as
+    ``optimal_inaccurate``: the points are unchanged, only the solver's word is. The one
+    certificate rule (:func:`tcscframe.lmi.regions.certificate_check`) ignores that word, so
+    every verdict must come out as with ``inner``."""
 
     name = "inaccurate"
 
@@ -213,7 +213,7 @@ class InaccurateBackend(SolverBackend):
 
     @staticmethod
     def _relabel(report):
-        if report.status is SolverStatus.OPTIMAL:
+        if report.status in (SolverStatus.OPTIMAL, SolverStatus.ACCEPTED):
             return dataclasses.replace(report, status=SolverStatus.OPTIMAL_INACCURATE)
         return report
 
@@ -262,12 +262,25 @@ def check_synthesiser_impossible(name, registry, workdir):
 
 
 def check_synthesiser_inaccurate(name, registry, workdir):
-    """No controller when every solve is reported short of optimal."""
-    backend = InaccurateBackend(registry.create_backend("auto"))
+    """The solver's status does not decide: with every optimal solve relabelled
+    ``optimal_inaccurate`` (the same points), the verdict, the controller and its certificate
+    are those of the accurate backend, since a certificate is checked by eigenvalues."""
+    accurate = registry.create_backend("auto")
+    relabelled = InaccurateBackend(accurate)
     for synthesiser in instances(registry, "synthesiser", name, workdir):
-        result = synthesiser.synthesise(easy_polytope(), SYNTHESIS_SPECIFICATION, backend)
-        assert result.controller is None and not result.feasible, result.message
-        assert result.message
+        reference = synthesiser.synthesise(easy_polytope(), SYNTHESIS_SPECIFICATION, accurate)
+        result = synthesiser.synthesise(easy_polytope(), SYNTHESIS_SPECIFICATION, relabelled)
+        assert result.feasible == reference.feasible, result.message
+        assert (result.controller is None) == (reference.controller is None), result.message
+        if reference.controller is not None:
+            for part in ("A", "B", "C", "D"):
+                np.testing.assert_allclose(getattr(result.controller, part),
+                                           getattr(reference.controller, part),
+                                           rtol=1e-9, atol=1e-12, err_msg=part)
+        assert (result.certificate is None) == (reference.certificate is None)
+        if reference.certificate is not None:
+            assert result.certificate.feasible == reference.certificate.feasible, \
+                result.certificate.message
 
 
 def check_synthesiser_feedthrough(name, registry, workdir):

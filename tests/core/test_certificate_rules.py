@@ -8,16 +8,19 @@ or a congruence identity of the scaling.
 import numpy as np
 import pytest
 
-from tcscframe.analysis.certificates import (AnalysisOptions, quadratic_certificate,
+from tcscframe.analysis.certificates import (lmi_certificate,
+                                             quadratic_certificate,
                                              verify_less_conservative, verify_quadratic,
                                              vertex_dependent_certificate)
 from tcscframe.analysis.verification import quadratic_d_stability
 from tcscframe.errors import ModelError
-from tcscframe.lmi.problem import LmiProblem
-from tcscframe.lmi.regions import block_margins, region_blocks
+from tcscframe.lmi.problem import LmiProblem, LmiSolution
+from tcscframe.lmi.regions import (block_margins, certificate_check, region_blocks,
+                                   region_certificate_margins)
 from tcscframe.lti.scaling import scale_models, scale_state_matrices
 from tcscframe.registry import get_registry
-from tcscframe.types import LinearModel, Specification, damping_ratio
+from tcscframe.types import (LinearModel, SolveReport, SolverStatus, Specification,
+                             damping_ratio)
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +55,11 @@ def test_quadratic_test_certifies_below_and_refuses_above_the_vertex_damping(bac
         assert np.linalg.eigvalsh(0.5 * (block + block.T))[-1] < 0
     below = quadratic_certificate(family, Specification(0.95 * zeta), backend)
     assert below.feasible, below.message
-    assert below.message.startswith("certified; best margin reached -")
+    # ipm stops at the first point that passes the check (early termination); the others
+    # run to the best margin
+    assert below.message.startswith(("certified; best margin reached -",
+                                     "certified; stopped early at the first point")), \
+        below.message
     # the returned X (original coordinates) satisfies every block by eigenvalues
     X = below.lyapunov["X"]
     for A in family.values():
@@ -82,18 +89,61 @@ def test_every_caller_gets_the_same_quadratic_test(backend):
         assert other.margins == pytest.approx(direct.margins)
 
 
-def test_both_tests_share_the_margin_rule(backend):
-    """A margin larger than any reachable ``t*`` refuses what the eigenvalues would accept:
-    the rule ``t* < -margin`` applies to the quadratic and the vertex-dependent test alike."""
+def _holds_by_numpy(family, X, zeta):
+    """Independent of the code under test: X > 0 and every vertex's sector block negative
+    definite, by numpy's eigenvalues of the raw blocks."""
+    sector = lambda N: region_blocks(N, X, zeta)["sector"]  # noqa: E731
+    return np.linalg.eigvalsh(X)[0] > 0 and all(
+        np.linalg.eigvalsh(0.5 * (B + B.T))[-1] < 0 for B in
+        (sector(A @ X) for A in family.values()))
+
+
+@pytest.mark.parametrize("iterations", [1, 3, 7])
+def test_a_certificate_is_decided_by_eigenvalues_whatever_the_solver_status(iterations):
+    """ipm stopped at 1, 3 and 7 iterations (no early termination): the returned point
+    certifies exactly when its blocks are negative definite by numpy's eigenvalues, whether
+    the solve ended at its iteration limit, inaccurate or optimal. At 1 iteration the point
+    misses (a near-miss the status would not reveal), from 3 on it holds."""
     family, zeta, _ = _analytic_family(seed=2)
     spec = Specification(0.5 * zeta)
-    # t* >= -bound (1e4, and 1e6 on the retry with a larger bound) always
-    strict = AnalysisOptions(margin=1e9)
-    for test in (quadratic_certificate, vertex_dependent_certificate):
-        assert test(family, spec, backend).feasible
-        refused = test(family, spec, backend, strict)
-        assert not refused.feasible and "best margin reached -" in refused.message, \
-            refused.message
+    stopped = get_registry().create("solver backend", "ipm",
+                                    {"max_iterations": iterations, "early_termination": False})
+    certificate = quadratic_certificate(family, spec, stopped)
+    assert certificate.solve.status is not SolverStatus.OPTIMAL
+    X = certificate.lyapunov["X"]
+    assert certificate.feasible == _holds_by_numpy(family, X, spec.min_damping_ratio)
+    assert certificate.feasible == (iterations >= 3), certificate.message
+    assert "the solver's status plays no part" in certificate.checked_by
+    if certificate.feasible:
+        assert f"ended {certificate.solve.status.value}" in certificate.message
+
+
+def test_a_near_miss_reported_optimal_does_not_certify():
+    """The rule itself (certificate_check): margins just inside the tolerance certify, a
+    block at -1e-10 (inside round-off of the stated margin -1e-9) or non-finite does not, and
+    lmi_certificate refuses such matrices even from an ``optimal`` solve claiming ``t* < 0``,
+    while it accepts good matrices from an iteration-limited one."""
+    assert certificate_check({"a": -1e-3, "b": -2e-9}).holds
+    assert not certificate_check({"a": -1e-3, "b": -1e-10}).holds
+    assert not certificate_check({"a": -1e-3, "b": np.nan}).holds
+    assert not certificate_check({}).holds
+    near = certificate_check({"a": -1e-3, "b": -1e-10})
+    assert near.worst_block == "b" and near.blocks == 2 and near.tolerance == -1e-9
+    family, zeta, S = _analytic_family()
+    X = S @ S.T  # the analytic common Lyapunov matrix: certifies below zeta, not at it
+    at_boundary = region_certificate_margins(family, X, Specification(zeta), form="X")
+    below = region_certificate_margins(family, X, Specification(0.95 * zeta), form="X")
+    assert max(at_boundary.values()) > -1e-9 > max(below.values())
+
+    def verdict(margins, status):
+        report = SolveReport("test", status)
+        solution = LmiSolution(np.zeros(1), {}, report)
+        return lmi_certificate("quadratic-d-stability", Specification(zeta), solution, -1.0,
+                               margins, {}, {"X": X}, margin=1e-6, label="test LMI",
+                               meaning="none")
+
+    assert not verdict(at_boundary, SolverStatus.OPTIMAL).feasible
+    assert verdict(below, SolverStatus.ITERATION_LIMIT).feasible
 
 
 # ------------------------------------------------------------------------------ scaling ----

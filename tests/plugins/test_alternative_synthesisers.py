@@ -182,15 +182,21 @@ def test_uncertified_controller_is_never_reported_certified(registry, require):
             result.message
 
 
-def test_an_inaccurate_certificate_does_not_certify(registry):
+def test_an_inaccurate_certificate_is_judged_by_its_eigenvalues(registry):
+    """The same certificate matrices, reported optimal_inaccurate, certify exactly when they
+    do reported optimal: the verdict is the eigenvalue check's."""
     plants = [oscillator(2.0, 0.02, b, 0.0, f"b{b}") for b in (1.0, 1.05)]
-    backend = InaccurateBackend(registry.create_backend("auto"))
     synthesiser = registry.create("synthesiser", "residue-lead-lag",
                                   {"require_certificate": False})
-    result = synthesiser.synthesise(Hull(models=plants), Specification(0.05), backend)
+    accurate = synthesiser.synthesise(Hull(models=plants), Specification(0.05),
+                                      registry.create_backend("auto"))
+    result = synthesiser.synthesise(Hull(models=plants), Specification(0.05),
+                                    InaccurateBackend(registry.create_backend("auto")))
     assert result.controller is not None
-    assert not result.certificate.feasible
-    assert "only an optimal solve certifies" in result.certificate.message
+    assert result.certificate.feasible == accurate.certificate.feasible
+    assert result.certificate.checked_by.startswith("eigenvalues of ")
+    if result.certificate.feasible:
+        assert "ended optimal_inaccurate; checked by eigenvalues" in result.certificate.message
 
 
 # --------------------------------------------------------------------------------------------

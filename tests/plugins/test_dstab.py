@@ -171,18 +171,23 @@ def test_synthetic_23_states_5_vertices():
     assert_in_sector(result, uncertainty, specification, samples=200)
 
 
-def test_an_inaccurate_solve_never_yields_a_controller():
+def test_an_inaccurate_solve_with_a_checked_point_yields_the_same_controller():
+    """The solver's status does not decide: the same points, reported optimal_inaccurate,
+    pass the same eigenvalue checks and give the same controller."""
     uncertainty = analytic_family()
     accurate = synthesiser().synthesise(uncertainty, Specification(0.1),
                                         REGISTRY.create_backend("auto"))
-    assert accurate.feasible  # the same points, reported optimal, give a controller
+    assert accurate.feasible
     result = synthesiser().synthesise(uncertainty, Specification(0.1),
                                       InaccurateBackend(REGISTRY.create_backend("auto")))
-    assert result.controller is None and not result.feasible
-    assert result.status == "inaccurate"
-    assert result.diagnostics["failed_stage"] == "stage-1"
-    assert "status optimal_inaccurate" in result.message
-    assert "passes the eigenvalue check" in result.message  # said, for diagnosis
+    assert result.feasible and result.status == "feasible", result.message
+    np.testing.assert_allclose(result.controller.A, accurate.controller.A, rtol=1e-12)
+    for stage in result.stages:
+        assert stage.solve.status.value == "optimal_inaccurate"
+        assert stage.certificate.feasible
+        assert "eigenvalues" in stage.certificate.checked_by
+        assert "status plays no part" in stage.certificate.checked_by
+    assert_in_sector(result, uncertainty, Specification(0.1), samples=50)
 
 
 def test_feasibility_objective_says_when_its_bound_is_what_fails():

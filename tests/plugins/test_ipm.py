@@ -121,11 +121,13 @@ def test_iteration_and_wall_time_limits_stop_and_say_so(capsys):
     X = problem.symmetric("X", 3)
     problem.require_negative("lyapunov", A.T @ X + X @ A + np.eye(3))
     problem.minimise(X.trace())
-    # one iteration leaves the primal residual at 1e-2: no point; after two it is 1e-4, below
-    # the rescue threshold 1e-3, and the point comes back as optimal_inaccurate
+    # one iteration leaves the primal residual at 1e-2: the iteration limit, with its point for
+    # the caller to check; after two it is 1e-4, below the rescue threshold 1e-3, and the point
+    # comes back as optimal_inaccurate
     limited = solve_lmi_ipm(problem, IpmOptions(max_iterations=1))
     assert limited.status is SolverStatus.ITERATION_LIMIT and limited.iterations == 1
-    assert limited.x is None and "iteration limit 1" in limited.message
+    assert limited.x is not None and "iteration limit 1" in limited.message
+    assert limited.residuals["pres"] > 1e-3
     rescued = solve_lmi_ipm(problem, IpmOptions(max_iterations=2))
     assert rescued.status is SolverStatus.OPTIMAL_INACCURATE and rescued.x is not None
     timed = solve_lmi_ipm(problem, IpmOptions(max_wall_time=1e-9))
@@ -143,8 +145,10 @@ def test_backend_limits_reach_the_report():
     problem.require_negative("S<=lambda I", S - scalar_times(lam, np.eye(3)))
     problem.minimise(lam)
     x, report = backend.solve_lmi(problem)
-    assert x is None and report.status is SolverStatus.ITERATION_LIMIT
-    assert report.iterations == 1
+    assert report.status is SolverStatus.ITERATION_LIMIT and report.iterations == 1
+    # the stopped iterate comes back for the caller's check, which must refuse it here:
+    # lambda_max(S) = 3, so any lambda < 3 violates S <= lambda I
+    assert x is not None and x[0] < 3.0
 
 
 def test_cone_dims_layout():

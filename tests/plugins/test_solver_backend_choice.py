@@ -31,7 +31,7 @@ def test_sdpa_feasible_phase_without_objective_is_optimal():
     # 23-state stand-in, primal and dual errors below 1e-9); with an objective pdFEAS stays
     # short of optimal
     pytest.importorskip("sdpap")
-    from tcscframe_solvers.direct import sdpa_status
+    from tcscframe_solvers.statuses import sdpa_status
 
     assert sdpa_status("pdFEAS", has_objective=False) is SolverStatus.OPTIMAL
     assert sdpa_status("pFEAS", has_objective=False) is SolverStatus.OPTIMAL
