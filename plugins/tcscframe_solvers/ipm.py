@@ -17,7 +17,10 @@ the way to the boundary as in CVXOPT and SDPT3: Toh, Todd & Tütüncü, Optim. M
 (1999)), and solves its Newton systems through the Schur complement ``H = G^T (W^T W)^-1 G``:
 one dense Cholesky per iteration, three solves. ``H`` comes from the caller (``schur``), which
 is where problem structure goes: :class:`.structured.StructuredSchur` forms it from the
-Kronecker-factored LMI terms.
+Kronecker-factored LMI terms. A caller that needs a feasible point rather than an optimum
+passes ``accept`` (early termination): the solve stops at the first iterate that is strictly
+feasible and passes it. Statuses, the rule for a solve stopped short and the Cholesky shifts
+are those of :mod:`.statuses`, shared by every path.
 
 Why our own: CVXOPT (GPL-3.0) was the only backend fast on these problems, and only with this
 project's structured Schur complement; this method is the same algorithm around the same

@@ -55,3 +55,26 @@ def test_fixed_order_case_is_certified_and_keeps_5_percent_on_the_full_model(tmp
     assert full["certified"] is True
     assert full["validation_min_damping_ratio"] >= 0.05
     assert len(full["validation_model"]) == 17
+
+
+@pytest.mark.slow
+def test_fixed_order_full_model_case_is_certified_as_documented(tmp_path):
+    """The case as shipped (docs/synthesisers.md, row 7): order 4, 7 starts, deterministic
+    for its seed; 7.75 % over the 17 full-model points, which are the polytope's vertices, and
+    certified there by the quadratic test. Its certification LMI is strongly feasible: the
+    certificate is decided by eigenvalues, not by how the solve ended (it once ended
+    optimal_inaccurate and was refused)."""
+    status, result = _run(CASES / "kundur-tcsc-2007-fixed-order-full-model.yaml",
+                          tmp_path / "out")
+    assert status == 0
+    design = result["design"]
+    assert design["order"] == 4 and design["status"] == "feasible", design["message"]
+    assert design["diagnostics"]["certified"] is True
+    assert design["diagnostics"]["deterministic"] is True  # no start cut by the wall time
+    assert round(design["diagnostics"]["objective_min_damping"], 4) == 0.0775
+    full = result["verification"]["controllers"]["full"]
+    assert full["certified"] is True and full["certificate_condition"] == "quadratic-d-stability"
+    assert "eigenvalues of" in full["certificate_checked_by"]
+    assert len(full["vertices"]) == 17
+    assert all(v["min_damping_ratio"] >= 0.077 for v in full["vertices"].values())
+    assert full["meets_specification"] is True

@@ -202,3 +202,43 @@ def test_agrees_with_cvxopt_on_the_paper_case():
                                             registry.create_backend(name))
         values[name] = certificate.solve.objective
     assert values["ipm"] == pytest.approx(values["cvxopt"], rel=1e-4)
+
+
+def _lyapunov_feasibility(objective: bool):
+    """``A^T X + X A <= -1e-3 I``, ``I <= X <= 1e3 I`` (A stable: strictly feasible)."""
+    A = np.array([[-1.0, 4.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
+    problem = LmiProblem("lyapunov")
+    X = problem.symmetric("X", 3)
+    problem.require_negative("lyapunov", A.T @ X + X @ A, margin=1e-3)
+    problem.require_positive("X>=I", X, 1.0)
+    problem.require_negative("X<=bound", X - 1e3 * np.eye(3))
+    if objective:
+        problem.minimise(X.trace())
+
+    def lyapunov_holds(values):  # numpy's eigenvalues, independent of the solver
+        X = values["X"]
+        return np.linalg.eigvalsh(A.T @ X + X @ A)[-1] < 0 and np.linalg.eigvalsh(X)[0] > 0
+
+    return problem, lyapunov_holds
+
+
+@pytest.mark.parametrize("objective", [False, True])
+def test_early_termination_stops_at_a_point_that_passes_the_check(objective):
+    """With an acceptance test the solve stops at the first strictly feasible iterate that
+    passes it: ``optimal`` without an objective, ``accepted`` with one (then its objective is
+    above the optimum). A test that never passes leaves the solve exactly as without one."""
+    problem, holds = _lyapunov_feasibility(objective)
+    full = solve_lmi_ipm(problem, IpmOptions(early_termination=False))
+    assert full.status is SolverStatus.OPTIMAL
+    problem.accept_when(holds)
+    early = solve_lmi_ipm(problem)
+    assert early.status is (SolverStatus.ACCEPTED if objective else SolverStatus.OPTIMAL)
+    assert early.iterations < full.iterations and holds(problem.values(early.x))
+    assert "acceptance test" in early.message
+    if objective:
+        assert problem.values(early.x)["X"].trace() > problem.values(full.x)["X"].trace()
+    never, _ = _lyapunov_feasibility(objective)
+    never.accept_when(lambda values: False)
+    unchanged = solve_lmi_ipm(never)
+    assert unchanged.status is full.status and unchanged.iterations == full.iterations
+    np.testing.assert_allclose(unchanged.x, full.x, rtol=1e-12)

@@ -1,0 +1,181 @@
+"""Early termination of the feasibility LMIs measured: ``ipm`` with and without it, one run.
+
+One command::
+
+    python benchmarks/bench_early_termination.py [--repeat 3] [--load loops.pkl]
+                                                [--save loops.pkl] [--no-extended]
+
+Every LMI kind of the paper case (``cases/kundur-tcsc-2007.yaml``) is solved with
+``ipm`` at ``early_termination: true`` (the default: stop at the first strictly feasible
+iterate that passes the problem's eigenvalue check, :meth:`LmiProblem.accept_when`) and at
+``false`` (run to the solver's tolerances), alternately, ``--repeat`` times each:
+
+- the design's stage 1 and stage 2 (``dstab-lmi`` on the five 23-state vertices, both
+  feasibility problems; stage 2 is posed on each setting's own stage-1 gain);
+- the verification LMIs of the run's three controllers on the five vertices (quadratic
+  D-stability, dense balanced form: 46 and 27 closed-loop states, best-margin problems);
+- for the order-4 controller, the vertex-dependent test (extended LMI) and the dense modal
+  test (``--no-extended`` skips them).
+
+Printed per LMI and setting: median CPU (``time.process_time``), median wall, iterations,
+status, verdict; then the CPU and iteration ratios (early / full). The closed loops come from a
+pipeline run (``--save``/``--load`` as in ``bench_verification.py``). The load average is
+printed at the start and the end: the machine is shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "plugins"))
+
+SETTINGS = (("early", True), ("full", False))
+
+
+class Timed:
+    """A backend wrapper that records CPU, wall, iterations and status of every LMI solve."""
+
+    name = "timed"
+
+    def __init__(self, inner):
+        self.inner, self.calls = inner, []
+
+    def solve_lmi(self, problem, *, verbose=False):
+        c0, w0 = time.process_time(), time.perf_counter()
+        x, report = self.inner.solve_lmi(problem, verbose=verbose)
+        self.calls.append({"problem": problem.name, "cpu": time.process_time() - c0,
+                           "wall": time.perf_counter() - w0, "iterations": report.iterations,
+                           "status": report.status.value})
+        return x, report
+
+
+def ipm(early: bool):
+    from tcscframe.registry import get_registry
+
+    return get_registry().create("solver backend", "ipm", {"early_termination": early})
+
+
+def design_rows(repeat: int) -> dict:
+    """``{(stage, setting): [calls]}`` of ``repeat`` designs per setting."""
+    from paper_polytope import paper_models
+
+    from tcscframe.lti.polytope import VertexPolytope
+    from tcscframe.registry import get_registry
+    from tcscframe.types import Specification
+
+    class Polytope(VertexPolytope):
+        name = "paper"
+
+    models = paper_models()
+    rows = {}
+    for _ in range(repeat):
+        for label, early in SETTINGS:
+            backend = Timed(ipm(early))
+            synthesiser = get_registry().create("synthesiser", "dstab-lmi", {"diagnose": False})
+            result = synthesiser.synthesise(Polytope(models=models), Specification(0.05),
+                                            backend)
+            for call, stage in zip(backend.calls, result.stages):
+                rows.setdefault((f"design {stage.name}", label), []).append(
+                    dict(call, verdict=stage.certificate.feasible))
+    return rows
+
+
+def verification_rows(calls, repeat: int, extended: bool) -> dict:
+    from tcscframe.analysis.certificates import vertex_dependent_certificate
+    from tcscframe.analysis.certificates import named_matrices
+    from tcscframe.analysis.modal_lmi import modal_certificate
+    from tcscframe.analysis.verification import quadratic_d_stability
+
+    kinds = []
+    for loops, specification in calls:
+        order = loops[0].n_states
+        kinds.append((f"quadratic, {order} states",
+                      lambda b, l=loops, s=specification: quadratic_d_stability(
+                          l, s, b, method="balanced")))
+    if extended:
+        loops, specification = min(calls, key=lambda c: c[0][0].n_states)
+        order = loops[0].n_states
+        kinds.append((f"vertex-dependent, {order} states",
+                      lambda b: vertex_dependent_certificate(named_matrices(loops),
+                                                             specification, b)))
+        kinds.append((f"modal dense, {order} states",
+                      lambda b: modal_certificate(named_matrices(loops), specification, b,
+                                                  structure="full")))
+    rows = {}
+    for _ in range(repeat):
+        for name, run in kinds:
+            for label, early in SETTINGS:
+                backend = Timed(ipm(early))
+                certificate = run(backend)
+                total = {"cpu": sum(c["cpu"] for c in backend.calls),
+                         "wall": sum(c["wall"] for c in backend.calls),
+                         "iterations": sum(c["iterations"] or 0 for c in backend.calls),
+                         "status": "+".join(c["status"] for c in backend.calls),
+                         "verdict": certificate.feasible}
+                rows.setdefault((name, label), []).append(total)
+    return rows
+
+
+def load_calls(args):
+    import pickle
+
+    from bench_verification import CASE, collect_loops
+
+    from tcscframe.types import LinearModel
+
+    if args.load:
+        with open(args.load, "rb") as handle:
+            return [([LinearModel(*matrices, name=name) for name, *matrices in loops],
+                     specification) for loops, specification in pickle.load(handle)]
+    calls = collect_loops(CASE)
+    if args.save:
+        with open(args.save, "wb") as handle:
+            pickle.dump([([(m.name, m.A, m.B, m.C, m.D) for m in loops], specification)
+                         for loops, specification in calls], handle)
+    return calls
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--save")
+    parser.add_argument("--load")
+    parser.add_argument("--no-extended", action="store_true")
+    args = parser.parse_args(argv)
+    print(f"load average at the start {os.getloadavg()[0]:.2f} (2 cores); repeats "
+          f"{args.repeat}", flush=True)
+    calls = load_calls(args)
+    rows = design_rows(args.repeat)
+    rows.update(verification_rows(calls, args.repeat, not args.no_extended))
+    print(f"{'LMI':<30} {'setting':>7} {'CPU s':>7} {'wall s':>7} {'iter':>5} "
+          f"{'status':>20} {'verdict':>7}")
+    names = list(dict.fromkeys(name for name, _label in rows))
+    ratios = []
+    for name in names:
+        medians = {}
+        for label, _early in SETTINGS:
+            entries = rows[(name, label)]
+            cpu = statistics.median(e["cpu"] for e in entries)
+            wall = statistics.median(e["wall"] for e in entries)
+            iterations = statistics.median(e["iterations"] for e in entries)
+            medians[label] = (cpu, iterations)
+            verdicts = {e["verdict"] for e in entries}
+            print(f"{name:<30} {label:>7} {cpu:7.2f} {wall:7.2f} {iterations:5.0f} "
+                  f"{entries[-1]['status']:>20} {str(sorted(verdicts)):>7}")
+        (cpu_e, it_e), (cpu_f, it_f) = medians["early"], medians["full"]
+        ratios.append((name, cpu_e / cpu_f, it_e / it_f))
+    print("\nratios early / full (medians): LMI, CPU, iterations")
+    for name, cpu, iterations in ratios:
+        print(f"  {name:<30} {cpu:5.2f} {iterations:5.2f}")
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
