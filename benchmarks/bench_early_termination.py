@@ -3,7 +3,8 @@
 One command::
 
     python benchmarks/bench_early_termination.py [--repeat 3] [--load loops.pkl]
-                                                [--save loops.pkl] [--no-extended]
+                                                [--save loops.pkl] [--vertex-dependent]
+                                                [--full-model-controller FILE]
 
 Every LMI kind of the paper case (``cases/kundur-tcsc-2007.yaml``) is solved with
 ``ipm`` at ``early_termination: true`` (the default: stop at the first strictly feasible
@@ -14,8 +15,12 @@ iterate that passes the problem's eigenvalue check, :meth:`LmiProblem.accept_whe
   feasibility problems; stage 2 is posed on each setting's own stage-1 gain);
 - the verification LMIs of the run's three controllers on the five vertices (quadratic
   D-stability, dense balanced form: 46 and 27 closed-loop states, best-margin problems);
-- for the order-4 controller, the vertex-dependent test (extended LMI) and the dense modal
-  test (``--no-extended`` skips them).
+- for the order-4 controller, the dense modal test, and with ``--vertex-dependent`` the
+  vertex-dependent test (extended LMI: about 4 000 unknowns, 20 s per iteration on a loaded
+  machine, so minutes per solve);
+- with ``--full-model-controller FILE`` (``controller-full.npz`` of a run of
+  ``cases/kundur-tcsc-2007-fixed-order-full-model.yaml``), that case's certification LMI:
+  quadratic D-stability of the order-4 controller on the 17 full-model vertices.
 
 Printed per LMI and setting: median CPU (``time.process_time``), median wall, iterations,
 status, verdict; then the CPU and iteration ratios (early / full). The closed loops come from a
@@ -86,7 +91,7 @@ def design_rows(repeat: int) -> dict:
     return rows
 
 
-def verification_rows(calls, repeat: int, extended: bool) -> dict:
+def verification_rows(calls, repeat: int, vertex_dependent: bool) -> dict:
     from tcscframe.analysis.certificates import vertex_dependent_certificate
     from tcscframe.analysis.certificates import named_matrices
     from tcscframe.analysis.modal_lmi import modal_certificate
@@ -98,15 +103,15 @@ def verification_rows(calls, repeat: int, extended: bool) -> dict:
         kinds.append((f"quadratic, {order} states",
                       lambda b, l=loops, s=specification: quadratic_d_stability(
                           l, s, b, method="balanced")))
-    if extended:
-        loops, specification = min(calls, key=lambda c: c[0][0].n_states)
-        order = loops[0].n_states
+    loops, specification = min(calls, key=lambda c: c[0][0].n_states)
+    order = loops[0].n_states
+    kinds.append((f"modal dense, {order} states",
+                  lambda b: modal_certificate(named_matrices(loops), specification, b,
+                                              structure="full")))
+    if vertex_dependent:
         kinds.append((f"vertex-dependent, {order} states",
                       lambda b: vertex_dependent_certificate(named_matrices(loops),
                                                              specification, b)))
-        kinds.append((f"modal dense, {order} states",
-                      lambda b: modal_certificate(named_matrices(loops), specification, b,
-                                                  structure="full")))
     rows = {}
     for _ in range(repeat):
         for name, run in kinds:
@@ -120,6 +125,23 @@ def verification_rows(calls, repeat: int, extended: bool) -> dict:
                          "verdict": certificate.feasible}
                 rows.setdefault((name, label), []).append(total)
     return rows
+
+
+def full_model_loops(path):
+    """``(closed loops, specification)`` of a controller file on the 17 vertices of the
+    fixed-order full-model case."""
+    from tcscframe.lti.loops import closed_loop
+    from tcscframe.modelio import read_controller_file
+    from tcscframe.pipeline import Pipeline
+    from tcscframe.schema import load_experiment
+    from tcscframe.types import Specification
+
+    case = Path(__file__).resolve().parents[1] / "cases" / \
+        "kundur-tcsc-2007-fixed-order-full-model.yaml"
+    models = Pipeline(load_experiment(case)).design_models()
+    controller = read_controller_file(path, models[0].output_names[0],
+                                      models[0].input_names[0])
+    return [closed_loop(m, controller) for m in models], Specification(0.05)
 
 
 def load_calls(args):
@@ -146,13 +168,19 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--save")
     parser.add_argument("--load")
-    parser.add_argument("--no-extended", action="store_true")
+    parser.add_argument("--vertex-dependent", action="store_true")
+    parser.add_argument("--full-model-controller")
     args = parser.parse_args(argv)
     print(f"load average at the start {os.getloadavg()[0]:.2f} (2 cores); repeats "
           f"{args.repeat}", flush=True)
     calls = load_calls(args)
     rows = design_rows(args.repeat)
-    rows.update(verification_rows(calls, args.repeat, not args.no_extended))
+    rows.update(verification_rows(calls, args.repeat, args.vertex_dependent))
+    if args.full_model_controller:
+        loops, specification = full_model_loops(args.full_model_controller)
+        extra = verification_rows([(loops, specification)], args.repeat, False)
+        rows.update({(f"{name}, 17 vertices", label): value
+                     for (name, label), value in extra.items() if name.startswith("quadratic")})
     print(f"{'LMI':<30} {'setting':>7} {'CPU s':>7} {'wall s':>7} {'iter':>5} "
           f"{'status':>20} {'verdict':>7}")
     names = list(dict.fromkeys(name for name, _label in rows))

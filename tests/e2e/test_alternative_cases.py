@@ -7,7 +7,6 @@ import json
 from pathlib import Path
 
 import pytest
-import yaml
 
 from tcscframe.cli import main
 
@@ -37,23 +36,21 @@ def test_lead_lag_case_reports_residues_and_an_uncertified_controller(tmp_path):
 
 
 @pytest.mark.slow
-def test_fixed_order_case_is_certified_and_keeps_5_percent_on_the_full_model(tmp_path):
-    """The fixed-order case with a smaller budget (one random start, 40 iterations): still
-    certified on the design polytope, and at least 5 % on the full model at the 17 points."""
-    case = yaml.safe_load((CASES / "kundur-tcsc-2007-fixed-order.yaml").read_text())
-    case["synthesis"]["parameters"].update(random_starts=1, max_iterations=40)
-    case["simulation"] = None
-    case.pop("simulation")
-    path = tmp_path / "case.yaml"
-    path.write_text(yaml.safe_dump(case))
-    status, result = _run(path, tmp_path / "out")
+def test_fixed_order_case_is_certified_and_keeps_6_percent_on_the_full_model(tmp_path):
+    """The case as shipped (docs/synthesisers.md, row 5): order 4, 7 starts, deterministic for
+    its seed; 10.86 % on the design polytope (5 vertices + 200 samples), certified there by
+    the quadratic test, 6.30 % on the full model at the 17 points."""
+    status, result = _run(CASES / "kundur-tcsc-2007-fixed-order.yaml", tmp_path / "out")
     assert status == 0
     design = result["design"]
-    assert design["order"] == 4 and design["status"] == "feasible"
+    assert design["order"] == 4 and design["status"] == "feasible", design["message"]
     assert design["diagnostics"]["certified"] is True
+    assert design["diagnostics"]["deterministic"] is True  # no start cut by the wall time
     full = result["verification"]["controllers"]["full"]
     assert full["certified"] is True
-    assert full["validation_min_damping_ratio"] >= 0.05
+    assert "eigenvalues of" in full["certificate_checked_by"]
+    assert round(full["min_damping_ratio"], 4) == 0.1086
+    assert round(full["validation_min_damping_ratio"], 4) == 0.0630
     assert len(full["validation_model"]) == 17
 
 
