@@ -30,7 +30,6 @@ def test_sdpa_feasible_phase_without_objective_is_optimal():
     # SDPA's relative gap is 0/0 without an objective: it ends pdFEAS (seen on stage 1 of the
     # 23-state stand-in, primal and dual errors below 1e-9); with an objective pdFEAS stays
     # short of optimal
-    pytest.importorskip("sdpap")
     from tcscframe_solvers.statuses import sdpa_status
 
     assert sdpa_status("pdFEAS", has_objective=False) is SolverStatus.OPTIMAL
@@ -38,6 +37,42 @@ def test_sdpa_feasible_phase_without_objective_is_optimal():
     assert sdpa_status("pdFEAS", has_objective=True) is SolverStatus.OPTIMAL_INACCURATE
     assert sdpa_status("pdINF", has_objective=False) is SolverStatus.INFEASIBLE
     assert sdpa_status("pdOPT", has_objective=True) is SolverStatus.OPTIMAL
+
+
+def test_one_rule_for_a_solve_stopped_short():
+    """Both relative residuals below 1e-3: optimal_inaccurate; otherwise the stop's own status,
+    on every path (CVXOPT's result dictionary read without CVXOPT installed)."""
+    from tcscframe_solvers.statuses import cvxopt_status, stopped_status
+
+    limit, error = SolverStatus.ITERATION_LIMIT, SolverStatus.SOLVER_ERROR
+    assert stopped_status(1e-6, 1e-6, limit) is SolverStatus.OPTIMAL_INACCURATE
+    assert stopped_status(1e-6, 1e-2, limit) is limit  # primal alone is not enough
+    assert stopped_status(1e-2, 1e-6, error) is error
+    assert stopped_status(1e-6, None, error) is error
+    unknown = {"status": "unknown", "x": [0.0], "iterations": 100,
+               "primal infeasibility": 1e-7, "dual infeasibility": 5e-3}
+    assert cvxopt_status(unknown, 100)[0] is limit
+    assert cvxopt_status(dict(unknown, iterations=12), 100)[0] is error
+    assert cvxopt_status(dict(unknown, **{"dual infeasibility": 1e-5}), 100)[0] is \
+        SolverStatus.OPTIMAL_INACCURATE
+    assert cvxopt_status(dict(unknown, status="optimal"), 100)[0] is SolverStatus.OPTIMAL
+
+
+def test_one_cholesky_shift_table():
+    """A matrix indefinite by round-off (smallest eigenvalue -1e-14) factors after the first
+    non-zero shift of the table (1e-12); one indefinite by 1e-3 does not, whatever the shift."""
+    import numpy as np
+
+    from tcscframe_solvers.statuses import CHOLESKY_SHIFTS, regularised_cholesky
+
+    v = np.array([1.0, -1.0, 2.0]) / np.sqrt(6.0)
+    singular = np.eye(3) - (1.0 + 1e-14) * np.outer(v, v)
+    factor, shift = regularised_cholesky(singular)
+    assert shift == CHOLESKY_SHIFTS[1] == 1e-12
+    L = np.tril(factor)
+    np.testing.assert_allclose(L @ L.T, singular + shift * np.eye(3), atol=1e-12)
+    with pytest.raises(ArithmeticError):
+        regularised_cholesky(np.diag([1.0, 1.0, -1e-3]))
 
 
 def test_unknown_backend_lists_installed():
