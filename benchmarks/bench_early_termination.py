@@ -2,14 +2,17 @@
 
 One command::
 
-    python benchmarks/bench_early_termination.py [--repeat 3] [--load loops.pkl]
+    python benchmarks/bench_early_termination.py [--repeat 3] [--verification-repeat 1]
+                                                [--load loops.pkl]
                                                 [--save loops.pkl] [--vertex-dependent]
                                                 [--full-model-controller FILE]
 
 Every LMI kind of the paper case (``cases/kundur-tcsc-2007.yaml``) is solved with
 ``ipm`` at ``early_termination: true`` (the default: stop at the first strictly feasible
 iterate that passes the problem's eigenvalue check, :meth:`LmiProblem.accept_when`) and at
-``false`` (run to the solver's tolerances), alternately, ``--repeat`` times each:
+``false`` (run to the solver's tolerances), alternately, ``--repeat`` times each (the
+verification LMIs ``--verification-repeat`` times: the 46-state one runs for minutes without
+early termination on a loaded machine):
 
 - the design's stage 1 and stage 2 (``dstab-lmi`` on the five 23-state vertices, both
   feasibility problems; stage 2 is posed on each setting's own stage-1 gain);
@@ -91,30 +94,32 @@ def design_rows(repeat: int) -> dict:
     return rows
 
 
-def verification_rows(calls, repeat: int, vertex_dependent: bool) -> dict:
+def verification_rows(calls, repeat: int, vertex_dependent: bool, modal: bool = True,
+                      printer=None) -> dict:
     from tcscframe.analysis.certificates import vertex_dependent_certificate
     from tcscframe.analysis.certificates import named_matrices
     from tcscframe.analysis.modal_lmi import modal_certificate
     from tcscframe.analysis.verification import quadratic_d_stability
 
     kinds = []
-    for loops, specification in calls:
+    for loops, specification in sorted(calls, key=lambda c: c[0][0].n_states):
         order = loops[0].n_states
         kinds.append((f"quadratic, {order} states",
                       lambda b, l=loops, s=specification: quadratic_d_stability(
                           l, s, b, method="balanced")))
     loops, specification = min(calls, key=lambda c: c[0][0].n_states)
     order = loops[0].n_states
-    kinds.append((f"modal dense, {order} states",
-                  lambda b: modal_certificate(named_matrices(loops), specification, b,
-                                              structure="full")))
+    if modal:
+        kinds.append((f"modal dense, {order} states",
+                      lambda b: modal_certificate(named_matrices(loops), specification, b,
+                                                  structure="full")))
     if vertex_dependent:
         kinds.append((f"vertex-dependent, {order} states",
                       lambda b: vertex_dependent_certificate(named_matrices(loops),
                                                              specification, b)))
     rows = {}
-    for _ in range(repeat):
-        for name, run in kinds:
+    for name, run in kinds:
+        for _ in range(repeat):
             for label, early in SETTINGS:
                 backend = Timed(ipm(early))
                 certificate = run(backend)
@@ -124,6 +129,8 @@ def verification_rows(calls, repeat: int, vertex_dependent: bool) -> dict:
                          "status": "+".join(c["status"] for c in backend.calls),
                          "verdict": certificate.feasible}
                 rows.setdefault((name, label), []).append(total)
+        if printer is not None:
+            printer(name, rows)
     return rows
 
 
@@ -163,6 +170,22 @@ def load_calls(args):
     return calls
 
 
+def print_rows(name, rows, suffix=""):
+    """Print the two settings' medians of one LMI; ``(name, CPU ratio, iteration ratio)``."""
+    medians = {}
+    for label, _early in SETTINGS:
+        entries = rows[(name, label)]
+        cpu = statistics.median(e["cpu"] for e in entries)
+        wall = statistics.median(e["wall"] for e in entries)
+        iterations = statistics.median(e["iterations"] for e in entries)
+        medians[label] = (cpu, iterations)
+        verdicts = sorted({e["verdict"] for e in entries})
+        print(f"{name + suffix:<34} {label:>7} {cpu:7.2f} {wall:7.2f} {iterations:5.0f} "
+              f"{entries[-1]['status']:>20} {str(verdicts):>7}", flush=True)
+    (cpu_e, it_e), (cpu_f, it_f) = medians["early"], medians["full"]
+    return name + suffix, cpu_e / cpu_f, it_e / it_f
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
@@ -170,37 +193,28 @@ def main(argv=None):
     parser.add_argument("--load")
     parser.add_argument("--vertex-dependent", action="store_true")
     parser.add_argument("--full-model-controller")
+    parser.add_argument("--verification-repeat", type=int, default=1)
     args = parser.parse_args(argv)
     print(f"load average at the start {os.getloadavg()[0]:.2f} (2 cores); repeats "
           f"{args.repeat}", flush=True)
     calls = load_calls(args)
+    print(f"{'LMI':<34} {'setting':>7} {'CPU s':>7} {'wall s':>7} {'iter':>5} "
+          f"{'status':>20} {'verdict':>7}", flush=True)
+    ratios = []
     rows = design_rows(args.repeat)
-    rows.update(verification_rows(calls, args.repeat, args.vertex_dependent))
+    for name in dict.fromkeys(name for name, _label in rows):
+        ratios.append(print_rows(name, rows))
     if args.full_model_controller:
         loops, specification = full_model_loops(args.full_model_controller)
-        extra = verification_rows([(loops, specification)], args.repeat, False)
-        rows.update({(f"{name}, 17 vertices", label): value
-                     for (name, label), value in extra.items() if name.startswith("quadratic")})
-    print(f"{'LMI':<30} {'setting':>7} {'CPU s':>7} {'wall s':>7} {'iter':>5} "
-          f"{'status':>20} {'verdict':>7}")
-    names = list(dict.fromkeys(name for name, _label in rows))
-    ratios = []
-    for name in names:
-        medians = {}
-        for label, _early in SETTINGS:
-            entries = rows[(name, label)]
-            cpu = statistics.median(e["cpu"] for e in entries)
-            wall = statistics.median(e["wall"] for e in entries)
-            iterations = statistics.median(e["iterations"] for e in entries)
-            medians[label] = (cpu, iterations)
-            verdicts = {e["verdict"] for e in entries}
-            print(f"{name:<30} {label:>7} {cpu:7.2f} {wall:7.2f} {iterations:5.0f} "
-                  f"{entries[-1]['status']:>20} {str(sorted(verdicts)):>7}")
-        (cpu_e, it_e), (cpu_f, it_f) = medians["early"], medians["full"]
-        ratios.append((name, cpu_e / cpu_f, it_e / it_f))
+        verification_rows([(loops, specification)], args.verification_repeat, False,
+                          modal=False, printer=lambda name, found: ratios.append(
+                              print_rows(name, found, ", 17 vertices")))
+    printer = lambda name, found: ratios.append(print_rows(name, found))  # noqa: E731
+    verification_rows(calls, args.verification_repeat, args.vertex_dependent,
+                      printer=printer)
     print("\nratios early / full (medians): LMI, CPU, iterations")
     for name, cpu, iterations in ratios:
-        print(f"  {name:<30} {cpu:5.2f} {iterations:5.2f}")
+        print(f"  {name:<34} {cpu:5.2f} {iterations:5.2f}")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
     return 0
 
