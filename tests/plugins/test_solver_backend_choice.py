@@ -107,3 +107,26 @@ def test_bad_options_are_configuration_errors():
         REGISTRY.create("solver backend", "clarabel", {"max_iter": -1})
     with pytest.raises(ConfigurationError):
         REGISTRY.create("solver backend", "clarabel", {"no_such_option": 1})
+
+
+def test_blas_limit_reaches_every_loaded_blas():
+    """Inside a solve's limit every BLAS threadpoolctl sees runs one thread, and the outer
+    setting (two threads here) comes back after it; None leaves the counts as they are."""
+    import numpy  # noqa: F401 - its BLAS loaded
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from tcscframe_solvers.limits import blas_limit
+
+    def counts():
+        return [pool["num_threads"] for pool in threadpool_info()
+                if pool["user_api"] == "blas"]
+
+    assert counts(), "no BLAS found by threadpoolctl"
+    with threadpool_limits(limits=2, user_api="blas"):
+        outer = counts()
+        assert all(n <= 2 for n in outer)
+        with blas_limit(1):
+            assert set(counts()) == {1}
+        assert counts() == outer
+        with blas_limit(None):
+            assert counts() == outer
