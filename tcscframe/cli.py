@@ -123,7 +123,8 @@ def cmd_study(args, stream=None) -> int:
         return ExitCode.OK
     out = Path(args.out) if args.out else Path("runs") / Path(args.file).stem
     executor = args.executor or ("process" if args.jobs > 1 else "inprocess")
-    rows = run_study(args.file, out, executor, args.jobs, args.scheduler, args.resume)
+    rows = run_study(args.file, out, executor, args.jobs, args.scheduler, args.resume,
+                     force=args.force)
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"{args.file}: {len(rows)} combinations, {failed} not ok; table in {out}/study.md",
           file=stream)
@@ -165,7 +166,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(handler=cmd_run)
     study = sub.add_parser("study", help="run a study: many experiments and one comparison table")
     study.add_argument("file")
-    study.add_argument("--out", help="output folder (default runs/<file stem>)")
+    study.add_argument("--out", help="output folder (default runs/<file stem>); an existing "
+                       "folder is used only when it holds nothing but what this study wrote")
+    study.add_argument("--force", action="store_true", help="also replace combination folders "
+                       "whose files were edited (never a file the study did not write)")
     _executor_arguments(study)
     study.add_argument("--resume", action="store_true",
                        help="skip combinations whose folder holds a finished row")

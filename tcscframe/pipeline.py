@@ -228,6 +228,29 @@ def numerical_guard(name: str, stage):
             f"traceback") from exc
 
 
+def execute(loaded: LoadedExperiment, folder, workers: int | None = None,
+            registry: Registry | None = None, progress: Progress | None = None
+            ) -> tuple[RunState, dict]:
+    """Run ``loaded`` and write its record, report and files into ``folder`` (an existing,
+    empty staging folder): the one run sequence of ``tcscframe run``, the API and every study
+    combination. Returns the finished state and the record (the content of ``result.json``).
+
+    Our matrices are small (tens to a few hundred rows): BLAS worker threads buy nothing and, on
+    shared machines, spin against other jobs (measured 10-130x slower SVDs and LMI solves).
+    They are limited to one for the run only, not for the caller's process.
+    """
+    from threadpoolctl import threadpool_limits
+
+    from .report.document import write_outputs
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        pipeline = Pipeline(loaded, registry, progress, workers)
+        state = pipeline.run()
+        record = pipeline.record(state)
+        write_outputs(state, record, Path(folder), workers)
+    return state, record
+
+
 def run_experiment(path, out_dir, registry: Registry | None = None,
                    progress: Progress | None = None, force: bool = False,
                    workers: int | None = None):
@@ -247,9 +270,6 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
     InfeasibleError
         The design was infeasible; ``out_dir`` then holds the complete record of the attempt.
     """
-    from threadpoolctl import threadpool_limits
-
-    from .report.document import write_outputs
     from .outdir import check_output_folder, output_folder
 
     registry = registry or get_registry()
@@ -258,15 +278,8 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
     name = loaded.experiment.name
     check_output_folder(out_dir, name, force)
     progress = progress or Progress()
-    # Our matrices are small (tens to a few hundred rows): BLAS worker threads buy nothing and,
-    # on shared machines, spin against other jobs (measured 10-130x slower SVDs and LMI
-    # solves). Limited for the run only, not for the caller's process.
-    with threadpool_limits(limits=1, user_api="blas"), \
-            output_folder(out_dir, name, force, warn=progress) as staging:
-        pipeline = Pipeline(loaded, registry, progress, workers)
-        state = pipeline.run()
-        record = pipeline.record(state)
-        write_outputs(state, record, Path(staging), workers)
+    with output_folder(out_dir, name, force, warn=progress) as staging:
+        state, record = execute(loaded, staging, workers, registry, progress)
     progress(f"wrote {Path(out_dir) / 'result.json'}")
     if state.status is RunStatus.INFEASIBLE:
         design_record = record.get("design", {})

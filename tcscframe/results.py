@@ -1,5 +1,5 @@
-"""Writing results: JSON encoding of numpy data, atomic JSON files, and the staging folder of
-a study's combinations (a user's ``--out`` is :mod:`tcscframe.outdir`'s)."""
+"""Writing results: JSON encoding of numpy data and atomic JSON files (output folders, of runs
+and of study combinations alike, are :mod:`tcscframe.outdir`'s)."""
 
 from __future__ import annotations
 
@@ -84,33 +84,3 @@ def write_json(path: Path, data: Any) -> None:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
-
-
-@contextlib.contextmanager
-def atomic_directory(target: str | Path):
-    """Yield a fresh temporary folder beside ``target`` that replaces ``target`` only when the
-    block succeeds; on any exception the temporary folder is removed and ``target`` is left as
-    it was.
-
-    Unlike :func:`tcscframe.outdir.output_folder` (what ``run --out`` uses), this replaces
-    ``target`` *whatever it holds*: it is only for folders inside a tree tcscframe owns (a
-    study's combination folders, :mod:`tcscframe.study.runner`), never for a folder the user
-    named."""
-    import shutil
-
-    target = Path(target).resolve()
-    target.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.partial-"))
-    try:
-        yield staging
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    old = None
-    if target.exists():
-        old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old-"))
-        os.rmdir(old)
-        os.replace(target, old)
-    os.replace(staging, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)

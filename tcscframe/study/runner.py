@@ -1,17 +1,24 @@
 """One combination of a study: a normal experiment run into its own folder, and its table row.
 
-:func:`run_task` is what every executor runs. Without limits it runs the experiment where it is
-(this process, a pool worker, a Dask worker). With a wall-time or memory limit it starts a child
-interpreter (``python -m tcscframe.study.runner TASK.json``) in its own process group, with its
-address space capped, and kills the group when the time is up: a solver stuck in compiled code cannot be interrupted from
-inside, and a subprocess (unlike a :mod:`multiprocessing` child) may be started from a daemonic
-Dask worker too. Either way the folder holds ``experiment.yaml`` (the combination's document),
-the run's ``result.json`` and report, or ``error.txt``; and ``study-row.json``, written last,
-which is what ``--resume`` looks for.
+:func:`run_task` is what every executor runs. The combination never runs in the executor's own
+process, so that a crash (a segfault in compiled code, ``os._exit``, the out-of-memory killer)
+is a row ``crashed (signal 11)``, never the end of the study:
+
+- without limits, in a forked copy of the process (:func:`run_forked`: no start-up cost);
+- with a wall-time or memory limit, or where forking is not possible (a daemonic Dask worker),
+  in a child interpreter (``python -m tcscframe.study.runner TASK.json``) in its own process
+  group, with its address space capped, killed with its group when the time is up: a solver
+  stuck in compiled code cannot be interrupted from inside.
+
+Either way the folder is written like a run folder (:func:`tcscframe.outdir.output_folder`,
+with its manifest) and holds ``experiment.yaml`` (the combination's document), the run's
+``result.json`` and report, or ``error.txt``; and ``study-row.json``, which is what
+``--resume`` looks for.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -54,47 +61,152 @@ def _error_row(task: dict, status: str, exit_class: str, message: str, wall: flo
             "wall_time_s": wall}
 
 
-def run_in_process(task: dict) -> dict:
-    """Run the combination here; return its row (never raises for a failing combination)."""
-    from tcscframe.pipeline import Pipeline, Progress
-    from tcscframe.report.document import write_outputs
-    from tcscframe.results import atomic_directory
-    from tcscframe.schema import validate_experiment
+def _interrupted(signum: int):
+    """The exception a run stopped by ``signum`` unwinds with (SIGINT: Ctrl-C)."""
+    from tcscframe.errors import Terminated
 
-    folder = Path(task["folder"])
-    started = time.perf_counter()
-    result = None
+    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+
+
+def write_combination_folder(task: dict, row: dict, files: dict[str, str]) -> dict:
+    """The folder of a combination that did not finish: ``files`` (name: text) and its row,
+    through :func:`tcscframe.outdir.output_folder` like every folder of a study. Returns the
+    row (saying so when the folder itself could not be written)."""
+    from tcscframe.outdir import OutputFolderError, output_folder
+
     try:
-        text = yaml.safe_dump(task["data"], sort_keys=False)
-        # validated with file:line by the study before anything ran; here only re-checked
-        loaded = validate_experiment(task["data"], {}, task["base_path"])
-        with atomic_directory(folder) as staging:
-            (Path(staging) / "experiment.yaml").write_text(text, encoding="utf-8")
-            pipeline = Pipeline(loaded, progress=Progress(None), workers=task.get("workers"))
-            state = pipeline.run()
-            result = pipeline.record(state)
-            write_outputs(state, result, Path(staging), task.get("workers"))
-    except Exception as exc:  # noqa: BLE001 - a failing combination is a row, never a crash
-        wall = time.perf_counter() - started
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "error.txt").write_text("".join(traceback.format_exception(exc)),
-                                          encoding="utf-8")
-        status = MEMORY_LIMIT if isinstance(exc, MemoryError) else "error"
-        row = _error_row(task, status, MEMORY_LIMIT if status == MEMORY_LIMIT
-                         else _exit_class(exc), f"{type(exc).__name__}: {exc}", wall)
-    else:
-        row = {**_base_row(task), **row_from_result(result, task.get("settling_output")),
-               "wall_time_s": time.perf_counter() - started}
-        row["exit_class"] = "infeasible" if result["status"] == "infeasible" else "ok"
-    write_json(folder / ROW_FILE, row)
+        with output_folder(task["folder"], task["label"], task.get("force", False)) as staging:
+            for name, text in files.items():
+                (Path(staging) / name).write_text(text, encoding="utf-8")
+            write_json(Path(staging) / ROW_FILE, row)
+    except OutputFolderError as exc:
+        row = {**row, "error": f"{row.get('error')}; {exc}"}
     return row
 
 
-def _clean_partial(folder: Path) -> None:
-    """Remove what a killed run leaves beside its folder (atomic_directory's staging)."""
-    for leftover in folder.parent.glob(f".{folder.name}.*"):
-        shutil.rmtree(leftover, ignore_errors=True) if leftover.is_dir() \
-            else leftover.unlink(missing_ok=True)
+def run_in_process(task: dict) -> dict:
+    """Run the combination here; return its row (never raises for a failing combination).
+    The folder is written like a run's (:func:`tcscframe.pipeline.execute` into a staging
+    folder of :func:`tcscframe.outdir.output_folder`), with ``experiment.yaml`` and the row."""
+    from tcscframe.outdir import output_folder
+    from tcscframe.pipeline import Progress, execute
+    from tcscframe.schema import validate_experiment
+
+    started = time.perf_counter()
+    text = yaml.safe_dump(task["data"], sort_keys=False)
+    try:
+        # validated with file:line by the study before anything ran; here only re-checked
+        loaded = validate_experiment(task["data"], {}, task["base_path"])
+        with output_folder(task["folder"], task["label"], task.get("force", False)) as staging:
+            (Path(staging) / "experiment.yaml").write_text(text, encoding="utf-8")
+            _state, result = execute(loaded, staging, task.get("workers"), progress=Progress(None))
+            row = {**_base_row(task), **row_from_result(result, task.get("settling_output")),
+                   "wall_time_s": time.perf_counter() - started}
+            row["exit_class"] = "infeasible" if result["status"] == "infeasible" else "ok"
+            write_json(Path(staging) / ROW_FILE, row)
+        return row
+    except Exception as exc:  # noqa: BLE001 - a failing combination is a row, never a crash
+        status = MEMORY_LIMIT if isinstance(exc, MemoryError) else "error"
+        row = _error_row(task, status, MEMORY_LIMIT if status == MEMORY_LIMIT
+                         else _exit_class(exc), f"{type(exc).__name__}: {exc}",
+                         time.perf_counter() - started)
+        return write_combination_folder(task, row, {
+            "experiment.yaml": text, "error.txt": "".join(traceback.format_exception(exc))})
+
+
+def _stagings(folder: Path) -> set[Path]:
+    """The staging folders of ``folder``'s run that exist now (``output_folder``'s)."""
+    return set(folder.parent.glob(f".{folder.name}.partial-*"))
+
+
+def _clean_stagings(folder: Path, before: set[Path]) -> None:
+    """Remove the staging folders a killed child left (those that appeared since ``before``);
+    anything else beside the folder is never touched."""
+    for leftover in _stagings(folder) - before:
+        shutil.rmtree(leftover, ignore_errors=True)
+
+
+def crash_status(returncode: int) -> str:
+    """The status of a combination whose process ended without a row: ``crashed (signal
+    11)`` for a signal (a segfault, the kernel's out-of-memory killer), ``crashed (exit 3)``
+    for ``os._exit(3)``."""
+    if returncode < 0:
+        return f"crashed (signal {-returncode})"
+    return f"crashed (exit {returncode})"
+
+
+def _crash_row(task: dict, returncode: int, wall: float, detail: str = "") -> dict:
+    status = crash_status(returncode)
+    message = f"the combination's process {status.removeprefix('crashed ').strip('()')}" + \
+        (f": {detail}" if detail else "")
+    return write_combination_folder(task, _error_row(task, status, "crashed", message, wall),
+                                    {"error.txt": message + "\n"})
+
+
+def _forked_child(task: dict, connection, parent: int) -> None:
+    from tcscframe.errors import Terminated
+    from tcscframe.run.concurrent import _die_with_parent
+
+    _die_with_parent()
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    code = 0
+    try:
+        if os.getppid() != parent:  # the parent died before the request took effect
+            code = 1
+        else:
+            connection.send(run_in_process(task))
+    except Terminated as exc:  # the staging folder is gone: it unwound
+        code = 128 + exc.signum
+    except KeyboardInterrupt:
+        code = 128 + signal.SIGINT
+    except BaseException:  # noqa: BLE001 - the parent reports the exit code as a crash row
+        code = 1
+    finally:
+        connection.close()
+    os._exit(code)  # no atexit handlers, no traceback of multiprocessing's bootstrap
+
+
+def run_forked(task: dict) -> dict:
+    """Run the combination in a forked copy of this process (no interpreter start-up): a
+    crash (a segfault in a compiled solver, ``os._exit``, the out-of-memory killer) is then a
+    row ``crashed (signal 11)`` instead of the end of the study. A child stopped by SIGINT or
+    SIGTERM stops the study the same way."""
+    import multiprocessing
+
+    folder = Path(task["folder"])
+    context = multiprocessing.get_context("fork")
+    before = _stagings(folder)
+    started = time.perf_counter()
+    receiver, sender = context.Pipe(duplex=False)
+    process = context.Process(target=_forked_child, args=(task, sender, os.getpid()))
+    # a signal arriving during the fork is delivered here once the child exists, never lost
+    # in the fork's handlers (logging's _releaseLock)
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        process.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+    sender.close()
+    row = None
+    try:
+        try:
+            row = receiver.recv()
+        except (EOFError, OSError):
+            pass
+        process.join()
+    except BaseException:
+        process.terminate()
+        process.join()
+        _clean_stagings(folder, before)
+        raise
+    finally:
+        receiver.close()
+    if row is not None:
+        return row
+    _clean_stagings(folder, before)
+    if process.exitcode in (128 + signal.SIGINT, 128 + signal.SIGTERM):
+        raise _interrupted(process.exitcode - 128)
+    return _crash_row(task, process.exitcode, time.perf_counter() - started)
 
 
 def _memory_limit(megabytes: float | None):
@@ -114,64 +226,71 @@ def _memory_limit(megabytes: float | None):
 
 
 def run_limited(task: dict) -> dict:
-    """Run the combination in a child interpreter stopped after ``task["max_wall_time"]`` s."""
+    """Run the combination in a child interpreter, stopped after ``task["max_wall_time"]`` s
+    (none: no limit) and capped at ``task["max_memory_mb"]``."""
     folder = Path(task["folder"])
     folder.parent.mkdir(parents=True, exist_ok=True)
     task_file = folder.parent / f".{folder.name}.task.json"
-    task_file.write_text(json.dumps(task), encoding="utf-8")
+    row_file = folder.parent / f".{folder.name}.row.json"
+    task_file.write_text(json.dumps({**task, "row_file": str(row_file)}), encoding="utf-8")
+    row_file.unlink(missing_ok=True)
+    before = _stagings(folder)
     started = time.perf_counter()
-    process = subprocess.Popen([sys.executable, "-m", "tcscframe.study.runner", str(task_file)],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                               start_new_session=True,
-                               preexec_fn=_memory_limit(task.get("max_memory_mb")))
     try:
-        _, stderr = process.communicate(timeout=task.get("max_wall_time"))
-    except subprocess.TimeoutExpired:
-        os.killpg(process.pid, signal.SIGKILL)
-        process.communicate()
-        wall = time.perf_counter() - started
-        _clean_partial(folder)
-        shutil.rmtree(folder, ignore_errors=True)
-        folder.mkdir(parents=True)
-        row = _error_row(task, TIME_LIMIT, TIME_LIMIT, f"stopped after {task['max_wall_time']:g} "
-                         "s (max_wall_time)", wall)
-        write_json(folder / ROW_FILE, row)
-        return row
+        process = subprocess.Popen(
+            [sys.executable, "-m", "tcscframe.study.runner", str(task_file)],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+            preexec_fn=_memory_limit(task.get("max_memory_mb")))
+        try:
+            _, stderr = process.communicate(timeout=task.get("max_wall_time"))
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.communicate()
+            _clean_stagings(folder, before)
+            row = _error_row(task, TIME_LIMIT, TIME_LIMIT, f"stopped after "
+                             f"{task['max_wall_time']:g} s (max_wall_time)",
+                             time.perf_counter() - started)
+            return write_combination_folder(task, row, {"error.txt": row["error"] + "\n"})
+        except BaseException:  # interrupted: the child (in its own session) goes too
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGKILL)
+            process.communicate()
+            _clean_stagings(folder, before)
+            raise
+        if process.returncode == 0 and row_file.exists():
+            return json.loads(row_file.read_text(encoding="utf-8"))
     finally:
         task_file.unlink(missing_ok=True)
-    row_file = folder / ROW_FILE
-    if process.returncode == 0 and row_file.exists():
-        return json.loads(row_file.read_text(encoding="utf-8"))
+        row_file.unlink(missing_ok=True)
     wall = time.perf_counter() - started
-    _clean_partial(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    message = stderr.decode(errors="replace").strip().splitlines()[-1:] or ["(no message)"]
+    _clean_stagings(folder, before)
+    message = stderr.decode(errors="replace").strip().splitlines()[-1:] or [""]
     # an allocation refused under max_memory_mb aborts a compiled solver (Rust, C): say so
-    out_of_memory = task.get("max_memory_mb") and "memory allocation" in message[0]
-    status = MEMORY_LIMIT if out_of_memory else "error"
-    row = _error_row(task, status, MEMORY_LIMIT if out_of_memory else "bug",
-                     f"child exited with {process.returncode}: {message[0]}", wall)
-    write_json(row_file, row)
-    return row
+    if task.get("max_memory_mb") and "memory allocation" in message[0]:
+        row = _error_row(task, MEMORY_LIMIT, MEMORY_LIMIT,
+                         f"child exited with {process.returncode}: {message[0]}", wall)
+        return write_combination_folder(task, row, {"error.txt": row["error"] + "\n"})
+    return _crash_row(task, process.returncode, wall, message[0])
 
 
 def run_task(task: dict) -> dict:
     """What executors run for one combination."""
     if task.get("invalid"):
         row = _error_row(task, "error", "configuration", task["invalid"], 0.0)
-        Path(task["folder"]).mkdir(parents=True, exist_ok=True)
-        write_json(Path(task["folder"]) / ROW_FILE, row)
-        return row
+        return write_combination_folder(task, row, {"error.txt": task["invalid"] + "\n"})
     if task.get("max_wall_time") or task.get("max_memory_mb"):
         return run_limited(task)
-    return run_in_process(task)
+    from tcscframe.run.concurrent import can_fork
+
+    # never in this process: a crash of the combination must not end the study
+    return run_forked(task) if can_fork() else run_limited(task)
 
 
 def main(argv=None) -> int:
     """The child's entry point: ``python -m tcscframe.study.runner TASK.json``."""
     argv = sys.argv[1:] if argv is None else argv
     task = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
-    run_in_process(task)
+    write_json(Path(task["row_file"]), run_in_process(task))
     return 0
 
 

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from .executors import make_executor
-from .folder import claim_study_folder
+from .folder import claim_study_folder, combination_label, write_study_files
 from .progress import StudyProgress
 from .runner import ROW_FILE, run_task
 from .spec import LoadedStudy, load_study
@@ -48,7 +48,8 @@ def _finished(folder: Path, task: dict) -> dict | None:
     return row
 
 
-def tasks_of(study: LoadedStudy, out: Path, jobs: int = 1) -> list[dict]:
+def tasks_of(study: LoadedStudy, out: Path, jobs: int = 1, force: bool = False
+             ) -> list[dict]:
     """One task per combination. With ``jobs > 1`` combinations already run side by side,
     so each runs its own stages one after the other (``workers: 1``): no processes of
     processes competing for the same cores."""
@@ -58,14 +59,17 @@ def tasks_of(study: LoadedStudy, out: Path, jobs: int = 1) -> list[dict]:
              "folder": str(combination_folder(out, c).resolve()),
              "max_wall_time": spec.max_wall_time, "max_memory_mb": spec.max_memory_mb,
              "settling_output": spec.settling_output,
-             "invalid": c.invalid}
+             "invalid": c.invalid, "label": combination_label(spec.name, c.id),
+             "force": force}
             for c in study.combinations]
 
 
 def run_study(path, out, executor: str = "inprocess", jobs: int = 1,
               scheduler: str | None = None, resume: bool = False, stream=None,
-              registry=None) -> list[dict]:
+              registry=None, force: bool = False) -> list[dict]:
     """Run the study file ``path`` into ``out``; return its rows (in combination order).
+    ``force`` lets a re-run replace combination folders whose files were edited (never one
+    holding a file the study did not write).
 
     Raises
     ------
@@ -75,8 +79,10 @@ def run_study(path, out, executor: str = "inprocess", jobs: int = 1,
         When ``out`` may not be claimed (:func:`.folder.claim_study_folder`; nothing runs).
     """
     study = load_study(path, registry)
-    out = claim_study_folder(out, study.spec.name)
-    tasks = tasks_of(study, out, jobs)
+    labels = {combination_folder(Path(out), c).name: combination_label(study.spec.name, c.id)
+              for c in study.combinations}
+    out = claim_study_folder(out, study.spec.name, labels, force)
+    tasks = tasks_of(study, out, jobs, force)
     rows: dict[str, dict] = {}
     if resume:
         for task in tasks:
@@ -110,5 +116,6 @@ def run_study(path, out, executor: str = "inprocess", jobs: int = 1,
     meta = {"executor": engine.name, "workers": engine.workers,
             "wall_time_s": time.perf_counter() - started, "resumed": len(tasks) - len(pending),
             "source": str(Path(path))}
-    write_tables(out, study, ordered, meta)
+    write_study_files(out, study.spec.name,
+                      lambda staging: write_tables(staging, study, ordered, meta))
     return ordered

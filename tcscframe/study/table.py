@@ -4,8 +4,9 @@ Columns (damping ratios are fractions, times in seconds, gains in the controller
 per input unit, e.g. pu of TCSC reactance per pu of tie-line power on 100 MVA):
 
 - the axis values; ``status`` (``ok``, ``infeasible``, ``error``, ``time limit``, ``memory
-  limit``) and ``exit_class`` (``ok``, ``infeasible``, ``configuration``, ``error``, ``bug``,
-  ``time limit``, ``memory limit``);
+  limit``, ``crashed (signal N)``, ``crashed (exit N)``) and ``exit_class`` (``ok``,
+  ``infeasible``, ``configuration``, ``error``, ``bug``, ``time limit``, ``memory limit``,
+  ``crashed``);
 - ``design_status`` and ``solver_status`` (the last design stage's shared solver status);
 - ``controller`` (``reduced`` when the combination reduces, else ``full``) and its ``order``;
 - ``certified`` and ``certificate`` (the LMI test that decided: quadratic or vertex-dependent);

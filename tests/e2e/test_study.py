@@ -256,3 +256,133 @@ def test_a_study_folder_is_marked_and_reruns_into_itself(workdir):
     assert json.loads((out / STUDY_MARKER).read_text())["study"] == "tiny"
     again = run_study(path, out, stream=None)
     assert comparable(again) == comparable(first)
+
+
+def _one_combination_study(workdir):
+    return write_study(workdir, axes={"synthesis.specification.min_damping_ratio": [0.15]})
+
+
+@pytest.mark.parametrize("where", ["file-in-combination", "folder-in-combination",
+                                   "file-in-combinations", "edited-table"])
+def test_a_file_added_anywhere_in_a_study_folder_blocks_the_rerun(workdir, capsys, where):
+    """A study folder is the user's too: a file the study did not write, at any depth, blocks
+    the re-run (exit 2, one line naming it) and nothing in the folder changes."""
+    from tcscframe.cli import main
+
+    path = _one_combination_study(workdir)
+    out = workdir / "r"
+    assert main(["study", str(path), "--out", str(out)]) == 0
+    combination = out / "combinations" / "c000-0.15"
+    assert (combination / ".tcscframe-manifest.json").is_file()
+    if where == "file-in-combination":
+        added = combination / "notes.txt"
+        added.write_text("notes")
+    elif where == "folder-in-combination":
+        added = combination / "drafts" / "notes.txt"
+        added.parent.mkdir()
+        added.write_text("notes")
+    elif where == "file-in-combinations":
+        added = out / "combinations" / "notes.txt"
+        added.write_text("notes")
+    else:
+        added = out / "study.md"
+        added.write_text("my edits")
+    before = _snapshot(out)
+    capsys.readouterr()
+    assert main(["study", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0]
+    assert added.name in err[0] or added.parent.name in err[0]
+    assert _snapshot(out) == before
+    added.unlink()
+    if where == "folder-in-combination":
+        added.parent.rmdir()
+    assert main(["study", str(path), "--out", str(out)]) == 0
+
+
+def test_an_edited_combination_file_needs_force(workdir, capsys):
+    from tcscframe.cli import main
+
+    path = _one_combination_study(workdir)
+    out = workdir / "r"
+    assert main(["study", str(path), "--out", str(out)]) == 0
+    record = out / "combinations" / "c000-0.15" / "result.json"
+    record.write_text(record.read_text() + " ")
+    assert main(["study", str(path), "--out", str(out)]) == 2
+    assert "result.json" in capsys.readouterr().err
+    assert main(["study", str(path), "--out", str(out), "--force"]) == 0
+    assert json.loads(record.read_text())["status"] == "ok"
+
+
+def test_atomic_directory_is_gone_from_every_path():
+    import tcscframe.results
+
+    assert not hasattr(tcscframe.results, "atomic_directory")
+
+
+CRASHING_PLUGIN = '''
+import os
+import signal
+
+from tcscframe import hookimpl
+from tcscframe.interfaces import Synthesiser
+
+
+class Crashing(Synthesiser):
+    """Ends its process the way compiled code does: a segfault or os._exit."""
+    name = "crashing"
+    summary = "crashes (tests)"
+
+    def synthesise(self, uncertainty, specification, backend):
+        if os.environ.get("CRASH_HOW") == "exit":
+            os._exit(3)
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+
+@hookimpl
+def tcsc_register_synthesisers():
+    return [Crashing]
+'''
+
+
+@pytest.fixture()
+def crashing_plugin(tmp_path):
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "tcsc_crashing.py").write_text(CRASHING_PLUGIN)
+    info = site / "tcsc_crashing-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tcsc-crashing\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[tcscframe]\ncrashing = tcsc_crashing\n")
+    import os
+
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(site),
+                                                         os.environ.get("PYTHONPATH", "")])}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("jobs, limit, how", [(1, None, "segv"), (2, None, "segv"),
+                                              (1, 60.0, "segv"), (1, None, "exit")])
+def test_a_crashing_combination_is_a_row(workdir, crashing_plugin, jobs, limit, how):
+    """A synthesiser that segfaults (or calls os._exit) is a row ``crashed (signal 11)``, with
+    or without max_wall_time, with --jobs 1 and 2: the study finishes, the other combination
+    is ok, no staging folder is left."""
+    import subprocess
+    import sys
+
+    fields = {"max_wall_time": limit} if limit else {}
+    path = write_study(workdir, axes={"synthesis.name": ["dstab-lmi", "crashing"]}, **fields)
+    out = workdir / "r"
+    done = subprocess.run([sys.executable, "-m", "tcscframe", "study", str(path), "--out",
+                           str(out), "--jobs", str(jobs)], env={**crashing_plugin,
+                                                              "CRASH_HOW": how},
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr and "BrokenProcessPool" not in done.stderr
+    rows = json.loads((out / "study.json").read_text())["rows"]
+    expected = "crashed (signal 11)" if how == "segv" else "crashed (exit 3)"
+    assert [r["status"] for r in rows] == ["ok", expected]
+    assert rows[1]["exit_class"] == "crashed"
+    assert [p.name for p in (out / "combinations").iterdir() if p.name.startswith(".")] == []
+    crashed = out / "combinations" / rows[1]["folder"].split("/")[-1]
+    assert (crashed / "error.txt").is_file() and (crashed / "study-row.json").is_file()
