@@ -13,20 +13,28 @@ available on POSIX only; elsewhere, in a daemonic process (a worker of a process
 may not have children), for a single task or with ``workers <= 1`` the tasks run one after the
 other in this process. A task whose child fails in any way (an exception, a result that does
 not pickle, a crash) is run again here, so that its error is raised exactly as in a serial
-run, with its traceback.
+run, with its traceback — except SIGINT and SIGTERM: a worker they reach stops the run as they
+would stop this process, and a signal arriving during a fork is held until the fork is done
+(:func:`signals_deferred`), never lost.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import multiprocessing.connection
 import os
+import signal
 import sys
+import threading
 import time
 from typing import Callable, Sequence
 
 #: Environment variable that sets the number of worker processes (``1``: serial).
 WORKERS_ENV = "TCSCFRAME_WORKERS"
+
+#: Seconds a stopped worker gets to unwind before it is killed.
+_GRACE_S = 2.0
 
 #: Default cap on worker processes: the tasks of a run are few, and each holds a copy of the
 #: run's memory.
@@ -84,14 +92,49 @@ def _die_with_parent():
         pass
 
 
-def _child(task, connection, parent: int):
-    _die_with_parent()
-    if os.getppid() != parent:  # the parent died before the request took effect
-        os._exit(1)
+#: Signals that interrupt a run (Ctrl-C; SIGTERM, raised as :class:`~tcscframe.errors.Terminated`).
+INTERRUPTS = frozenset({signal.SIGINT, signal.SIGTERM})
+_INTERRUPTED = "interrupted"
+
+
+@contextlib.contextmanager
+def signals_deferred():
+    """Hold SIGINT and SIGTERM for the block (a fork): a signal arriving meanwhile is delivered
+    when the block ends, in the parent, at a point where it unwinds the run. Delivered inside
+    the fork it would be raised in an at-fork handler (logging's ``_releaseLock``), where
+    Python only prints "Exception ignored" and the run goes on."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, INTERRUPTS)
     try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def interruption(signum: int) -> KeyboardInterrupt:
+    """The exception that unwinds a run stopped by ``signum`` (SIGINT: Ctrl-C)."""
+    from ..errors import Terminated
+
+    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+
+
+def _child(task, connection, parent: int):
+    try:
+        # held during the fork (signals_deferred): from here on they interrupt the task
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, INTERRUPTS)
+        _die_with_parent()
+        if os.getppid() != parent:  # the parent died before the request took effect
+            os._exit(1)
         started = time.perf_counter()
         value = task()
         connection.send((True, value, time.perf_counter() - started))
+    except KeyboardInterrupt as exc:  # the run is being stopped: say so, no traceback
+        try:
+            connection.send((_INTERRUPTED, getattr(exc, "signum", signal.SIGINT), 0.0))
+        except Exception:  # noqa: BLE001 - a broken pipe: the parent is stopping already
+            pass
     except BaseException:  # noqa: BLE001 - the parent re-runs the task to raise it properly
         try:
             connection.send((False, None, 0.0))
@@ -147,7 +190,8 @@ def _run_forked(tasks, workers, results, seconds):
                 receiver, sender = context.Pipe(duplex=False)
                 process = context.Process(target=_child, args=(task, sender, os.getpid()),
                                           daemon=True)
-                process.start()
+                with signals_deferred():
+                    process.start()
                 sender.close()
                 running[receiver] = (index, process)
             for receiver in multiprocessing.connection.wait(list(running)):
@@ -158,13 +202,21 @@ def _run_forked(tasks, workers, results, seconds):
                     ok, value, elapsed = False, None, 0.0
                 receiver.close()
                 process.join()
+                if ok == _INTERRUPTED:  # SIGINT/SIGTERM reached a worker: the run stops
+                    raise interruption(value)
+                if process.exitcode in (-signal.SIGINT, -signal.SIGTERM):
+                    raise interruption(-process.exitcode)
                 if ok:
                     results[index], seconds[index] = value, elapsed
     finally:
         for receiver, (_index, process) in running.items():  # interrupted: stop the rest
             process.terminate()
-            process.join()
+            process.join(timeout=_GRACE_S)
+            if process.exitcode is None:  # inside compiled code: SIGTERM waits for Python
+                process.kill()
+                process.join()
             receiver.close()
 
 
-__all__ = ["MAX_DEFAULT_WORKERS", "WORKERS_ENV", "can_fork", "default_workers", "run_tasks"]
+__all__ = ["MAX_DEFAULT_WORKERS", "WORKERS_ENV", "can_fork", "default_workers", "interruption",
+           "run_tasks", "signals_deferred"]

@@ -61,13 +61,6 @@ def _error_row(task: dict, status: str, exit_class: str, message: str, wall: flo
             "wall_time_s": wall}
 
 
-def _interrupted(signum: int):
-    """The exception a run stopped by ``signum`` unwinds with (SIGINT: Ctrl-C)."""
-    from tcscframe.errors import Terminated
-
-    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
-
-
 def write_combination_folder(task: dict, row: dict, files: dict[str, str]) -> dict:
     """The folder of a combination that did not finish: ``files`` (name: text) and its row,
     through :func:`tcscframe.outdir.output_folder` like every folder of a study. Returns the
@@ -148,9 +141,9 @@ def _forked_child(task: dict, connection, parent: int) -> None:
     from tcscframe.run.concurrent import _die_with_parent
 
     _die_with_parent()
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     code = 0
     try:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
         if os.getppid() != parent:  # the parent died before the request took effect
             code = 1
         else:
@@ -173,19 +166,16 @@ def run_forked(task: dict) -> dict:
     SIGTERM stops the study the same way."""
     import multiprocessing
 
+    from tcscframe.run.concurrent import interruption, signals_deferred
+
     folder = Path(task["folder"])
     context = multiprocessing.get_context("fork")
     before = _stagings(folder)
     started = time.perf_counter()
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(target=_forked_child, args=(task, sender, os.getpid()))
-    # a signal arriving during the fork is delivered here once the child exists, never lost
-    # in the fork's handlers (logging's _releaseLock)
-    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-    try:
+    with signals_deferred():  # a signal during the fork: delivered here afterwards
         process.start()
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
     sender.close()
     row = None
     try:
@@ -205,7 +195,7 @@ def run_forked(task: dict) -> dict:
         return row
     _clean_stagings(folder, before)
     if process.exitcode in (128 + signal.SIGINT, 128 + signal.SIGTERM):
-        raise _interrupted(process.exitcode - 128)
+        raise interruption(process.exitcode - 128)
     return _crash_row(task, process.exitcode, time.perf_counter() - started)
 
 

@@ -1,0 +1,192 @@
+"""SIGINT and SIGTERM at every moment of a run: during the fork of the verify stage's workers,
+inside a worker, and at every phase boundary. Each time: exit 130 or 143 (or 0 when the run
+finished first), no worker left, no staging folder left, the previous result untouched."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+
+from tcscframe.modelio import write_model
+from tcscframe.testing.synthetic import synthetic_polytope
+
+needs_fork = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="the workers are forked on Linux")
+
+CASE = """\
+name: signals
+uncertainty:
+  name: statespace
+  parameters: {files: [vertex-1.npz, vertex-2.npz]}
+synthesis:
+  name: dstab-lmi
+  specification: {min_damping_ratio: 0.05}
+  solver: {name: clarabel}
+reduction: {name: balanced-truncation, order: 2}
+validation: {interior_samples: 5, seed: 1}
+outputs: {figures: false, report: false, controller_formats: [npz]}
+"""
+
+#: Runs the CLI and sends ``SIGNAL_NUM`` to itself from an at-fork hook at the
+#: ``SIGNAL_AT_FORK``-th fork (before it, or in the parent right after it): the signal arrives
+#: exactly while the verify stage forks its workers.
+_AT_FORK = """
+import os, signal, sys
+count, at = [0], int(os.environ["SIGNAL_AT_FORK"])
+def hook():
+    count[0] += 1
+    if count[0] == at:
+        os.kill(os.getpid(), int(os.environ["SIGNAL_NUM"]))
+os.register_at_fork(**{os.environ["SIGNAL_WHEN"]: hook})
+from tcscframe.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.fixture()
+def case(tmp_path):
+    folder = tmp_path / "case"
+    folder.mkdir()
+    for model in synthetic_polytope(n_states=3, n_vertices=2, seed=1):
+        write_model(model, folder / f"{model.name}.npz")
+    path = folder / "signals.yaml"
+    path.write_text(CASE, encoding="utf-8")
+    return path
+
+
+def _snapshot(folder: Path) -> dict:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file()}
+
+
+def _processes_with(token: str) -> list[int]:
+    """Live processes whose environment holds ``token`` (the run and its workers)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if token.encode() in (entry / "environ").read_bytes():
+                    state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+                    if state != "Z":
+                        found.append(int(entry.name))
+            except OSError:
+                continue
+    return found
+
+
+def _environment(token: str, **extra) -> dict:
+    return {**os.environ, "TCSCFRAME_WORKERS": "2", "SIGNALS_TEST_TOKEN": token, **extra}
+
+
+def _previous_result(case, tmp_path):
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "tcscframe", "run", str(case), "--out",
+                           str(out)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    return out, _snapshot(out)
+
+
+def _assert_clean(process_result, out, before, tmp_path, token, allowed=(130, 143)):
+    code, err = process_result
+    assert code in allowed, err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    assert _snapshot(out) == before  # the previous result, untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case", "out"]  # no staging
+    deadline = time.monotonic() + 10
+    while _processes_with(token) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _processes_with(token) == []  # every worker gone
+
+
+@needs_fork
+@pytest.mark.slow
+@pytest.mark.parametrize("signum, when, at", [(signal.SIGINT, "before", 1),
+                                              (signal.SIGINT, "after_in_parent", 1),
+                                              (signal.SIGTERM, "before", 2),
+                                              (signal.SIGINT, "after_in_parent", 2)])
+def test_a_signal_during_the_fork_of_the_workers_stops_the_run(case, tmp_path, signum, when,
+                                                               at):
+    """What was seen: a Ctrl-C while "verifying the full controller" forked its workers was
+    printed as ``Exception ignored in: _releaseLock``, and the run went on and replaced the
+    previous result."""
+    out, before = _previous_result(case, tmp_path)
+    token = uuid.uuid4().hex
+    done = subprocess.run([sys.executable, "-c", _AT_FORK, "run", str(case), "--out", str(out)],
+                          capture_output=True, text=True, timeout=300, env=_environment(
+                              token, SIGNAL_AT_FORK=str(at), SIGNAL_NUM=str(int(signum)),
+                              SIGNAL_WHEN=when))
+    _assert_clean((done.returncode, done.stderr), out, before, tmp_path, token,
+                  allowed=(128 + signum,))
+
+
+_IN_WORKER = """
+import os, signal, sys
+import tcscframe.run.concurrent as concurrent
+child = concurrent._child
+def signalled(task, connection, parent):
+    def task_then_signal():
+        os.kill(os.getpid(), int(os.environ["SIGNAL_NUM"]))
+        return task()
+    child(task_then_signal, connection, parent)
+concurrent._child = signalled
+from tcscframe.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@needs_fork
+@pytest.mark.slow
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_in_a_worker_stops_the_run(case, tmp_path, signum):
+    """A worker that receives SIGINT/SIGTERM stops the run (it used to be re-run here)."""
+    out, before = _previous_result(case, tmp_path)
+    token = uuid.uuid4().hex
+    done = subprocess.run([sys.executable, "-c", _IN_WORKER, "run", str(case), "--out",
+                           str(out)], capture_output=True, text=True, timeout=300,
+                          env=_environment(token, SIGNAL_NUM=str(int(signum))))
+    _assert_clean((done.returncode, done.stderr), out, before, tmp_path, token,
+                  allowed=(128 + signum,))
+
+
+@needs_fork
+@pytest.mark.slow
+def test_signals_at_every_phase_boundary(case, tmp_path):
+    """The signal is sent as each progress line (each phase's start) appears, SIGINT and
+    SIGTERM in turn; bounded: one run per boundary, until the run writes its result."""
+    out, before = _previous_result(case, tmp_path)
+    boundary, signums = 0, [signal.SIGINT, signal.SIGTERM]
+    while True:
+        token = uuid.uuid4().hex
+        process = subprocess.Popen([sys.executable, "-m", "tcscframe", "run", str(case),
+                                    "--out", str(out)], stdout=subprocess.PIPE,
+                                   stderr=subprocess.PIPE, text=True, env=_environment(token))
+        lines, sent = [], False
+        try:
+            for line in process.stderr:
+                lines.append(line)
+                if line.startswith("[") and " wrote " in line:
+                    break  # the result is in place: the run is over
+                if line.startswith("[") and len(lines) > boundary:
+                    process.send_signal(signums[boundary % 2])
+                    sent = True
+                    break
+            _, rest = process.communicate(timeout=120)
+        finally:
+            process.kill()
+        err = "".join(lines) + rest
+        if not sent or process.returncode == 0:  # the run finished before this boundary
+            assert process.returncode == 0, err
+            break
+        _assert_clean((process.returncode, err), out, before, tmp_path, token,
+                      allowed=(128 + signums[boundary % 2],))
+        boundary += 1
+        assert boundary < 20
+    assert boundary >= 3
