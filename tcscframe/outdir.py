@@ -40,6 +40,25 @@ class OutputFolderError(TcscframeError):
     exit_code = 2
 
 
+class OutputWriteError(OutputFolderError):
+    """Writing a result failed (a full disk, a read-only file system, a permission)."""
+
+
+@contextlib.contextmanager
+def writing_results(folder: str | Path):
+    """Turn an :class:`OSError` raised while writing into ``folder`` (ENOSPC, EACCES, EROFS,
+    EDQUOT...) into one line naming the file and the cause, instead of a traceback."""
+    try:
+        yield
+    except OSError as exc:
+        name = exc.filename
+        if name is not None:
+            with contextlib.suppress(ValueError, TypeError):
+                name = Path(os.fsdecode(name)).relative_to(folder).as_posix()
+        where = f" {name}" if name else ""
+        raise OutputWriteError(f"cannot write{where}: {exc.strerror or exc}") from None
+
+
 def _digest(path: Path) -> str:
     sha = hashlib.sha256()
     with open(path, "rb") as handle:
@@ -192,7 +211,8 @@ def output_folder(target: str | Path, experiment: str, force: bool = False, warn
     ------
     OutputFolderError
         ``target`` is refused (see the module docstring) or cannot be created (permissions, a
-        regular file on the path, a read-only or pseudo file system).
+        regular file on the path, a read-only or pseudo file system), or the block raised an
+        :class:`OutputWriteError` (see :func:`writing_results`).
     """
     given = target
     target = Path(os.path.abspath(target))
@@ -204,8 +224,12 @@ def output_folder(target: str | Path, experiment: str, force: bool = False, warn
         raise OutputFolderError(f"--out {given}: cannot create the folder: "
                                 f"{exc.strerror or exc}") from None
     try:
-        yield staging
-        _write_manifest(staging, experiment)
+        try:
+            yield staging
+            with writing_results(staging):
+                _write_manifest(staging, experiment)
+        except OutputWriteError as exc:
+            raise OutputFolderError(f"--out {given}: {exc}; nothing was changed") from None
         _commit(staging, target, given, experiment, force, warn)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)

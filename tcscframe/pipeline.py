@@ -234,6 +234,8 @@ def execute(loaded: LoadedExperiment, folder, workers: int | None = None,
     """Run ``loaded`` and write its record, report and files into ``folder`` (an existing,
     empty staging folder): the one run sequence of ``tcscframe run``, the API and every study
     combination. Returns the finished state and the record (the content of ``result.json``).
+    An :class:`OSError` while writing (a full disk) is an
+    :class:`~tcscframe.outdir.OutputWriteError` naming the file.
 
     Our matrices are small (tens to a few hundred rows): BLAS worker threads buy nothing and, on
     shared machines, spin against other jobs (measured 10-130x slower SVDs and LMI solves).
@@ -241,13 +243,15 @@ def execute(loaded: LoadedExperiment, folder, workers: int | None = None,
     """
     from threadpoolctl import threadpool_limits
 
+    from .outdir import writing_results
     from .report.document import write_outputs
 
     with threadpool_limits(limits=1, user_api="blas"):
         pipeline = Pipeline(loaded, registry, progress, workers)
         state = pipeline.run()
         record = pipeline.record(state)
-        write_outputs(state, record, Path(folder), workers)
+        with writing_results(folder):  # a full disk is one line, not a traceback
+            write_outputs(state, record, Path(folder), workers)
     return state, record
 
 

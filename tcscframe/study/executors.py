@@ -94,7 +94,7 @@ class DaskExecutor:
                                          processes=True, dashboard_address=None)
             self._client = Client(self._cluster)
         else:
-            self._client = Client(address)
+            self._client = _connect(Client, address)
         self.workers = max(1, sum(w.get("nthreads", 1) for w in
                                   self._client.scheduler_info()["workers"].values()))
 
@@ -109,6 +109,36 @@ class DaskExecutor:
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+#: Seconds to wait for a scheduler given with ``--scheduler`` before giving up.
+CONNECT_TIMEOUT_S = 5
+
+
+def _connect(client_class, address: str):
+    """A client of the scheduler at ``address``, or one line saying why there is none: an
+    address that does not parse, a refused or unreachable host (after
+    :data:`CONNECT_TIMEOUT_S`), a service that does not speak Dask's protocol."""
+
+    def refuse(why: str):
+        return ConfigurationError([("--scheduler", None, address, why)])
+
+    from distributed.comm import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address, strict=True)
+        if scheme in ("tcp", "tls"):
+            parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        raise refuse(f"not a scheduler address ({exc}); e.g. tcp://host:8786") from None
+    try:
+        return client_class(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+    except MemoryError:  # a service of another protocol: Dask read a garbage length
+        raise refuse("the service at this address does not speak Dask's protocol") from None
+    except Exception as exc:  # noqa: BLE001 - any failure to connect is the address's
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise refuse(f"cannot connect to the scheduler within {CONNECT_TIMEOUT_S} s: "
+                     f"{detail[:200]}") from None
 
 
 def make_executor(name: str = "inprocess", workers: int = 1, address: str | None = None):

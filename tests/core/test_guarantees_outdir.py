@@ -3,6 +3,7 @@ exit 2; SIGTERM and SIGINT leave nothing half-written (docs/guarantees.md)."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import signal
@@ -207,3 +208,27 @@ def test_signals_clean_up_and_exit_128_plus_signal(quick_case, tmp_path, signum,
     assert process.returncode == code, err
     assert "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case"]
+
+
+@pytest.mark.parametrize("error", [errno.ENOSPC, errno.EACCES, errno.EROFS])
+def test_a_failed_write_is_one_line_and_keeps_the_old_result(quick_case, tmp_path, capsys,
+                                                             monkeypatch, error):
+    """What was seen: a full disk was an ``OSError: [Errno 28]`` traceback (the clean-up
+    itself was correct). Any OSError while the results are written is one line naming the
+    file and the cause, exit 2; the previous result stays as it was, no staging folder."""
+    case = quick_case()
+    out = tmp_path / "out"
+    assert main(["run", str(case), "--out", str(out)]) == 0
+    before = _snapshot(out)
+
+    def fail(path, data):
+        raise OSError(error, os.strerror(error), str(path))
+    monkeypatch.setattr("tcscframe.report.document.write_json", fail)
+    capsys.readouterr()
+    assert main(["run", str(case), "--out", str(out)]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("[")]
+    assert len(err) == 1 and "Traceback" not in err[0], err  # besides the progress lines
+    line = err[0]
+    assert "result.json" in line and os.strerror(error) in line and str(out) in line
+    assert _snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case", "out"]

@@ -386,3 +386,48 @@ def test_a_crashing_combination_is_a_row(workdir, crashing_plugin, jobs, limit, 
     assert [p.name for p in (out / "combinations").iterdir() if p.name.startswith(".")] == []
     crashed = out / "combinations" / rows[1]["folder"].split("/")[-1]
     assert (crashed / "error.txt").is_file() and (crashed / "study-row.json").is_file()
+
+
+@pytest.fixture()
+def not_dask_service():
+    """A TCP service that answers with bytes that are not Dask's protocol (what an SSH or web
+    server does), on a free local port."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+
+    def answer():
+        while True:
+            try:
+                connection, _ = server.accept()
+            except OSError:
+                return
+            with connection:
+                connection.sendall(b"\xff" * 64)
+                connection.recv(1024)
+    threading.Thread(target=answer, daemon=True).start()
+    yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    server.close()
+
+
+@pytest.mark.parametrize("address", ["tcp://127.0.0.1:1", "not-an-address",
+                                     "tcp://host:not-a-port", "service"])
+def test_a_bad_scheduler_is_one_line_within_seconds(workdir, capsys, address,
+                                                    not_dask_service):
+    """What was seen: a refused address took 32 s and ended in ``OSError: Timed out``;
+    ``not-an-address`` was a ``ValueError``; an address of another service ``Unable to
+    allocate 3.07 EiB``. Each is one line, exit 2, within 10 s."""
+    pytest.importorskip("distributed")
+    from tcscframe.cli import main
+
+    address = not_dask_service if address == "service" else address
+    path = _one_combination_study(workdir)
+    started = time.perf_counter()
+    assert main(["study", str(path), "--out", str(workdir / "r"), "--executor", "dask",
+                 "--scheduler", address]) == 2
+    assert time.perf_counter() - started < 10
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--scheduler" in err[0] and address in err[0], err
