@@ -196,7 +196,20 @@ def load_case(file: str, overrides=None) -> PstCase:
                    svc=data["svc_con"],
                    line_labels=_line_labels(data["line"]), ignored=tuple(ignored))
     _validate(case)
+    _validate_topology(case)
     return case
+
+
+def _validate_topology(case: PstCase) -> None:
+    """Isolated buses and islands, named at the bus row of the first one (see
+    :func:`tcscframe_pst.network.disconnected_buses`)."""
+    from .network import describe_disconnected, disconnected_buses
+
+    groups = disconnected_buses(case, np.ones(len(case.line_labels), bool))
+    if groups:
+        row = int(case.bus_index([groups[0][0]])[0])
+        raise _row_error(case, "bus", case.bus, row, f"{describe_disconnected(groups)}; a "
+                         "load flow needs every bus connected to the swing bus")
 
 
 def _row_error(case: PstCase, table: str, block, row: int, message: str):

@@ -58,6 +58,54 @@ def branch_admittances(case, in_service: np.ndarray) -> Branches:
                     scale * (-np.conj(a) * y), scale * (y + charging))
 
 
+def disconnected_buses(case, in_service: np.ndarray) -> list[list[int]]:
+    """The groups of buses (bus numbers) that no line in service connects to the swing bus:
+    isolated buses and islands. A load flow on such a network has a singular Jacobian, so it
+    is refused before it starts, naming the buses. (Connected components of the branch graph,
+    :func:`scipy.sparse.csgraph.connected_components`.)"""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = case.n_buses
+    keep = np.asarray(in_service, bool)
+    f = case.bus_index(case.line["from_bus"][keep])
+    t = case.bus_index(case.line["to_bus"][keep])
+    graph = coo_matrix((np.ones(len(f)), (f, t)), shape=(n, n))
+    count, label = connected_components(graph, directed=False)
+    if count == 1:
+        return []
+    swing = np.flatnonzero(case.bus["type"].astype(int) == 1)
+    main = label[swing[0]] if len(swing) else np.bincount(label).argmax()
+    numbers = case.bus["number"].astype(int)
+    groups = [sorted(int(b) for b in numbers[label == k]) for k in range(count) if k != main]
+    return sorted(groups, key=lambda g: g[0])
+
+
+def describe_disconnected(groups: list[list[int]]) -> str:
+    """One phrase naming isolated buses and islands, e.g. ``bus 7 is isolated (no line in
+    service reaches it)``."""
+    def shown(numbers):
+        return ", ".join(str(b) for b in numbers[:8]) + (", ..." if len(numbers) > 8 else "")
+
+    isolated = [g[0] for g in groups if len(g) == 1]
+    islands = [g for g in groups if len(g) > 1]
+    parts = []
+    if isolated:
+        parts.append(f"bus{'es' if len(isolated) > 1 else ''} {shown(isolated)} "
+                     f"{'are' if len(isolated) > 1 else 'is'} isolated (no line in service "
+                     "reaches it)")
+    parts += [f"buses {shown(g)} form an island without the swing bus" for g in islands]
+    return "; ".join(parts)
+
+
+def check_connected(case, in_service: np.ndarray, context: str = "") -> None:
+    """Raise a :class:`ModelError` naming the isolated buses and islands, if any."""
+    groups = disconnected_buses(case, in_service)
+    if groups:
+        raise ModelError(f"{case.file}: {context}{describe_disconnected(groups)}; a load flow "
+                         "needs every bus connected to the swing bus")
+
+
 def admittance_matrix(case, branches: Branches) -> np.ndarray:
     """Dense bus admittance matrix (n_buses x n_buses): at a few hundred buses a dense matrix
     is faster than a sparse one for what the plant does with it."""

@@ -25,7 +25,7 @@ from .case import PstCase, load_case, remove_lines
 from .controls import build_controls
 from .layout import build_layout, machine_labels, parse_inputs, parse_outputs
 from .machines import build_machines, initialise, saturation_term
-from .network import admittance_matrix, branch_admittances, solve_load_flow
+from .network import admittance_matrix, branch_admittances, check_connected, solve_load_flow
 from .params import EventChanges, OperatingPointParameters, PstParameters
 
 
@@ -164,8 +164,10 @@ class PstCasePlant(Plant):
             def _in_this_case(self):
                 try:
                     plant._load_scales(self)
-                    remove_lines(plant.case.line, plant.case.line_labels, self.lines_out,
-                                 plant.case.file)
+                    keep = remove_lines(plant.case.line, plant.case.line_labels,
+                                        self.lines_out, plant.case.file)
+                    if self.lines_out:
+                        check_connected(plant.case, keep, f"with lines_out {self.lines_out}: ")
                 except ModelError as exc:
                     raise ValueError(str(exc)) from None
                 return self
@@ -241,6 +243,8 @@ class PstCasePlant(Plant):
         cache = self.__dict__.setdefault("_network_cache", {})
         key = np.asarray(in_service, bool).tobytes()
         if key not in cache:
+            check_connected(self.case, np.asarray(in_service, bool),
+                            "" if np.all(in_service) else "with the lines out: ")
             branches = branch_admittances(self.case, np.asarray(in_service, bool))
             cache[key] = (branches, admittance_matrix(self.case, branches))
         return cache[key]

@@ -14,6 +14,7 @@ from tcscframe_linearisers.linearise import central_difference_jacobians, elimin
 from tcscframe_pst.case import load_case
 from tcscframe_pst.network import admittance_matrix, branch_admittances, solve_load_flow
 from tcscframe_pst.params import Overrides
+from tcscframe_pst.reader import CaseFileError
 from tcscframe_pst.plant import PstCasePlant, dc1_exciters
 
 IGNORE = {"ignore_tables": ["tg_con", "lmod_con", "rlmod_con"]}
@@ -441,3 +442,49 @@ def test_a_valid_pst_simulation_section_passes_validate(write_yaml):
 
     load_experiment(write_yaml(PST_SIMULATION % ("{lines_out: [1-39], loads: {'3': {p: 1.1}}}",
                                                  "line1-2.P")))
+
+
+_THREE_BUSES = ("bus = [1 1 0 0 0 0 0 0 0 1 0 0;\n"
+                "       2 1 0 0 0 0.5 0.1 0 0 3 0 0;\n"
+                "       3 1 0 0 0 0.2 0.05 0 0 3 0 0;\n"
+                "       4 1 0 0 0 0.2 0.05 0 0 3 0 0];\n"
+                "line = [%s];\n"
+                "mac_con = [1 1 100 0.1 0 1 0.3 0.2 5 0.05 0.9 0.5 0.2 1 0.05 3 0 0 1 0 0];\n")
+
+
+@pytest.mark.parametrize("lines, line, message", [
+    ("1 2 0.01 0.1 0 1 0; 2 3 0.01 0.1 0 1 0", 4, "bus 4 is isolated"),
+    ("1 2 0.01 0.1 0 1 0; 3 4 0.01 0.1 0 1 0", 3, "buses 3, 4 form an island without the "
+     "swing bus")])
+def test_isolated_buses_and_islands_are_named_before_the_load_flow(tmp_path, write_yaml, lines,
+                                                                   line, message):
+    """What was seen: an isolated bus passed ``validate`` and the run said "load flow
+    diverged: no convergence after 0 iterations ... beyond the network's transfer
+    capability" (no bus named, cause wrong). Now: refused at the bus's row of the case file,
+    at ``validate``, one line."""
+    from tcscframe.cli import main
+
+    case_file = tmp_path / "grid.m"
+    case_file.write_text(_THREE_BUSES % lines)
+    with pytest.raises(CaseFileError) as info:
+        load_case(str(case_file))
+    assert f"{case_file}:{line}:" in str(info.value) and message in str(info.value)
+    path = write_yaml(f"""
+        name: islanded
+        plant: {{name: pst-case, parameters: {{file: {case_file}}}}}
+        operating_points: [{{name: base}}]
+        uncertainty: {{name: polytope}}
+        """)
+    assert main(["validate", str(path)]) == 2
+
+
+def test_lines_out_that_isolate_a_bus_are_named(tmp_path):
+    from tcscframe_pst.network import check_connected
+
+    case_file = tmp_path / "grid.m"
+    case_file.write_text(_THREE_BUSES % "1 2 0.01 0.1 0 1 0; 2 3 0.01 0.1 0 1 0; "
+                                        "3 4 0.01 0.1 0 1 0")
+    case = load_case(str(case_file))
+    check_connected(case, np.array([True, True, True]))
+    with pytest.raises(ModelError, match="buses 3, 4 form an island"):
+        check_connected(case, np.array([True, False, True]))
