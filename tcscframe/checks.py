@@ -127,7 +127,7 @@ class _Checker:
         if entry.missing_requirements:
             note = f" ({entry.cls.licence_note})" if entry.cls.licence_note else ""
             self.add(where, f"{kind} {name!r} needs {', '.join(entry.missing_requirements)}, "
-                     f"which is not installed{note}")
+                     f"which is not installed{note}; {self.registry.listing(kind)}")
             return None
         return entry.cls
 

@@ -204,6 +204,14 @@ class Registry:
     def names(self, kind: str) -> list[str]:
         return sorted(self.entries[kind])
 
+    def listing(self, kind: str) -> str:
+        """The plugins of ``kind`` for an error message, installed ones apart from those
+        whose requirements are missing: ``installed: clarabel, scs; not installed: cvxopt``."""
+        installed = [n for n in self.names(kind) if self.entries[kind][n].available]
+        missing = [n for n in self.names(kind) if not self.entries[kind][n].available]
+        text = f"installed: {', '.join(installed) or '(none)'}"
+        return text + (f"; not installed: {', '.join(missing)}" if missing else "")
+
     def entry(self, kind: str, name: str) -> PluginEntry:
         """The entry of a plugin, or a :class:`PluginError` that lists what exists."""
         if kind not in self.entries:
@@ -213,11 +221,10 @@ class Registry:
         try:
             return self.entries[kind][name]
         except KeyError:
-            available = ", ".join(self.names(kind)) or "(none)"
             broken = ""
             if self.broken:
                 broken = "; broken plugins: " + ", ".join(b.source for b in self.broken)
-            raise PluginError(f"unknown {kind} {name!r}; available: {available}{broken}"
+            raise PluginError(f"unknown {kind} {name!r}; {self.listing(kind)}{broken}"
                               ) from None
 
     def get(self, kind: str, name: str) -> type[Plugin]:
@@ -237,7 +244,8 @@ class Registry:
         entry = self.entry(kind, name)
         if entry.missing_requirements:
             raise PluginError(f"{kind} {name!r} needs {', '.join(entry.missing_requirements)},"
-                              f" which is not installed{_licence_hint(entry.cls)}")
+                              f" which is not installed{_licence_hint(entry.cls)}; "
+                              f"{self.listing(kind)}")
         params = validate_parameters(entry.cls, parameters or {})
         return entry.cls(params, **kwargs)
 
@@ -260,11 +268,10 @@ class Registry:
             name = ranked[0].name
         entry = self.entry("solver backend", name)
         if not entry.available:
-            installed = [e.name for e in self.entries["solver backend"].values() if e.available]
             raise SolverUnavailableError(
                 f"solver backend {name!r} is not installed (needs "
                 f"{', '.join(entry.missing_requirements)}){_licence_hint(entry.cls)}; "
-                f"installed backends: {', '.join(sorted(installed)) or '(none)'}")
+                f"{self.listing('solver backend')}")
         return self.create("solver backend", name, options)
 
     # -- reporting --------------------------------------------------------------------------

@@ -75,6 +75,23 @@ def _count_nodes(text: str, file: str) -> None:
         loader.dispose()
 
 
+def _tab_hint(text: str, mark) -> str:
+    """Name a tab when the line of a YAML error is indented with one (or the error is at
+    one): PyYAML only says "found character that cannot start any token"."""
+    if mark is None:
+        return ""
+    lines = text.splitlines()
+    if not 0 <= mark.line < len(lines):
+        return ""
+    line = lines[mark.line]
+    indent = line[:len(line) - len(line.lstrip(" \t"))]
+    if "\t" in indent or line[mark.column:mark.column + 1] == "\t":
+        column = (indent.index("\t") if "\t" in indent else mark.column) + 1
+        return (f" (a tab character at column {column}: YAML indents with spaces only, "
+                "never tabs)")
+    return ""
+
+
 def _error(file, line, message, path=""):
     return ConfigurationError([(file, line, path, message)])
 
@@ -222,7 +239,7 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[tuple, int]]:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         problem = " ".join(p for p in (exc.context, exc.problem) if p)
-        raise _error(file, line, f"invalid YAML: {problem}") from None
+        raise _error(file, line, f"invalid YAML: {problem}{_tab_hint(text, mark)}") from None
     except yaml.reader.ReaderError as exc:
         raise _error(file, text.count("\n", 0, exc.position) + 1,
                      f"the file contains the control character U+{exc.character:04X}, which "

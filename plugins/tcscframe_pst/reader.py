@@ -27,6 +27,7 @@ in MATLAB).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -118,7 +119,11 @@ def _tokenise_matrix(lines, first, column, file):
                                     "expression, not a number (arithmetic is not evaluated)")
             if not current:
                 current_line = index + 1
-            current.append(float(match.group()))
+            value = float(match.group())
+            if not math.isfinite(value):  # 1e400: beyond a double, it would read as inf
+                raise CaseFileError(file, index + 1, f"{match.group()!r} is not a finite "
+                                    "number (beyond the largest double, about 1.8e308)")
+            current.append(value)
             pos = end
         else:
             # End of a physical line without '...': inside brackets this ends the row.

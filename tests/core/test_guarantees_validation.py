@@ -338,6 +338,20 @@ def test_uninstalled_backend_is_found_by_validate(write_yaml, registry, section)
     assert f"solver backend {name!r} needs" in message and "not installed" in message
 
 
+@pytest.mark.parametrize("which", ["uninstalled", "unknown"])
+def test_backend_lists_say_installed_and_not_installed(write_yaml, registry, which):
+    """What was seen: ``solver: gurobi`` listed as "available" backends three of which were
+    not installed; ``solver: cvxopt`` without CVXOPT did not list the installed ones."""
+    name = _uninstalled_backend(registry) if which == "uninstalled" else "gurobi"
+    path = write_yaml(KUNDUR + f"synthesis:\n  name: dstab-lmi\n  solver: {{name: {name}}}\n")
+    _, _, _, message = _only(path)
+    entries = registry.entries["solver backend"].values()
+    installed = sorted(e.name for e in entries if e.available)
+    missing = sorted(e.name for e in entries if not e.available)
+    assert f"installed: {', '.join(installed)}" in message
+    assert not missing or f"not installed: {', '.join(missing)}" in message
+
+
 def test_auto_backend_needs_an_installed_backend(write_yaml, registry, monkeypatch):
     monkeypatch.setattr(type(registry), "backend_preference", lambda self: [])
     path = write_yaml(KUNDUR + "validation: {interior_samples: 0, specification: {min_damping_ratio: 0.05}}\n")

@@ -103,6 +103,16 @@ def test_bad_encodings_are_one_line(tmp_path, capsys, content, expected):
     assert expected in line
 
 
+@pytest.mark.parametrize("content, expected", [
+    ("name: t\nuncertainty:\n\tname: polytope\n", ":3:"),
+    ("name: t\nuncertainty:\n  name: polytope\n  parameters:\n  \tfiles: [a.npz]\n", ":5:"),
+])
+def test_tab_indentation_is_named_as_a_tab(tmp_path, capsys, content, expected):
+    """What was seen: tab indentation gave the line but never said "tab"."""
+    line, _ = _refusal(tmp_path, content.encode(), capsys)
+    assert expected in line and "tab character" in line
+
+
 def test_utf8_byte_order_mark_is_accepted(tmp_path):
     path = tmp_path / "bom.yaml"
     path.write_bytes("name: bom\nuncertainty: {name: polytope}\n".encode("utf-8-sig"))

@@ -173,7 +173,7 @@ def test_cli_with_a_name_conflict_refuses_only_experiments_using_it(tmp_path):
 
 
 def test_unknown_name_lists_available(registry):
-    with pytest.raises(PluginError, match="available: polytope, statespace"):
+    with pytest.raises(PluginError, match="installed: polytope, statespace"):
         registry.get("uncertainty set", "nope")
 
 

@@ -488,3 +488,15 @@ def test_lines_out_that_isolate_a_bus_are_named(tmp_path):
     check_connected(case, np.array([True, True, True]))
     with pytest.raises(ModelError, match="buses 3, 4 form an island"):
         check_connected(case, np.array([True, False, True]))
+
+
+@pytest.mark.parametrize("number", ["1e400", "-1e400", "1.0e+309"])
+def test_numbers_beyond_a_double_in_a_case_file_are_refused_at_their_line(tmp_path, number):
+    """What was seen: ``1e400`` in a PST row passed ``validate`` (it reads as inf)."""
+    case_file = tmp_path / "grid.m"
+    text = _THREE_BUSES % "1 2 0.01 0.1 0 1 0; 2 3 0.01 0.1 0 1 0; 3 4 0.01 0.1 0 1 0"
+    case_file.write_text(text.replace("2 1 0 0 0 0.5", f"2 1 0 0 0 {number}"))
+    with pytest.raises(CaseFileError) as info:
+        load_case(str(case_file))
+    assert f"{case_file}:2:" in str(info.value) and number in str(info.value)
+    assert "not a finite number" in str(info.value)
