@@ -92,19 +92,33 @@ def cmd_run(args, stream=None) -> int:
     from .pipeline import run_experiment
 
     out = Path(args.out) if args.out else Path("runs") / Path(args.file).stem
+    limits = _limit_overrides(args.limit)
     if args.executor in (None, "inprocess") and args.jobs <= 1:
-        result = run_experiment(args.file, out, force=args.force)
+        result = run_experiment(args.file, out, force=args.force, limits=limits)
     else:  # the executor runs the experiment's maps (tcscframe.study.maps)
         from .study.executors import make_executor, use_executor
 
         executor = make_executor(args.executor or "process", args.jobs, args.scheduler)
         try:
             with use_executor(executor):
-                result = run_experiment(args.file, out, force=args.force)
+                result = run_experiment(args.file, out, force=args.force, limits=limits)
         finally:
             executor.close()
     print(f"{args.file}: {result['status']}; results in {out}/", file=stream)
     return ExitCode.OK
+
+
+def _limit_overrides(items) -> dict:
+    """``--limit NAME=VALUE`` options as a mapping (validated with the ``limits:`` section)."""
+    overrides = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ConfigurationError([("--limit", None, item, "expected NAME=VALUE, e.g. "
+                                       "--limit lmi_unknowns=50000")])
+        overrides[name.strip()] = None if value.strip().lower() in ("none", "null") \
+            else value.strip()
+    return overrides
 
 
 def cmd_study(args, stream=None) -> int:
@@ -162,6 +176,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="also replace a folder tcscframe "
                      "wrote for another experiment, or whose files were edited (never a "
                      "folder holding files tcscframe did not write)")
+    run.add_argument("--limit", action="append", metavar="NAME=VALUE",
+                     help="raise (or lower) one of the experiment's limits for this run, e.g. "
+                     "--limit lmi_unknowns=50000 or --limit max_wall_time=600 (see the "
+                     "'limits:' section, docs/guarantees.md)")
     _executor_arguments(run)
     run.set_defaults(handler=cmd_run)
     study = sub.add_parser("study", help="run a study: many experiments and one comparison table")

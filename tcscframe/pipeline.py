@@ -90,6 +90,8 @@ class Pipeline:
         self._linearisation: Linearisation | None = None
         #: the state of the run in progress (what the maps stage reads)
         self.state: RunState | None = None
+        #: the stage in progress (for the message of a time limit)
+        self.stage = "start"
 
     def specification(self) -> Specification | None:
         return resolved_specification(self.experiment)
@@ -150,6 +152,7 @@ class Pipeline:
         for name, wanted, stage in stages:
             if not wanted:
                 continue
+            self.stage = name
             t0 = time.perf_counter()
             numerical_guard(name, stage)
             state.timings_s[name] = time.perf_counter() - t0
@@ -229,13 +232,16 @@ def numerical_guard(name: str, stage):
 
 
 def execute(loaded: LoadedExperiment, folder, workers: int | None = None,
-            registry: Registry | None = None, progress: Progress | None = None
-            ) -> tuple[RunState, dict]:
+            registry: Registry | None = None, progress: Progress | None = None,
+            limits=None) -> tuple[RunState, dict]:
     """Run ``loaded`` and write its record, report and files into ``folder`` (an existing,
     empty staging folder): the one run sequence of ``tcscframe run``, the API and every study
     combination. Returns the finished state and the record (the content of ``result.json``).
-    An :class:`OSError` while writing (a full disk) is an
-    :class:`~tcscframe.outdir.OutputWriteError` naming the file.
+
+    ``limits`` (default: the experiment's ``limits:`` section, :mod:`tcscframe.limits`) are
+    checked before any work and hold for every stage; ``max_wall_time`` stops the run
+    wherever it is (:mod:`tcscframe.deadline`). An :class:`OSError` while writing (a full
+    disk) is an :class:`~tcscframe.outdir.OutputWriteError` naming the file.
 
     Our matrices are small (tens to a few hundred rows): BLAS worker threads buy nothing and, on
     shared machines, spin against other jobs (measured 10-130x slower SVDs and LMI solves).
@@ -243,12 +249,18 @@ def execute(loaded: LoadedExperiment, folder, workers: int | None = None,
     """
     from threadpoolctl import threadpool_limits
 
+    from .deadline import deadline
+    from .limits import applied, check_experiment
     from .outdir import writing_results
     from .report.document import write_outputs
 
-    with threadpool_limits(limits=1, user_api="blas"):
-        pipeline = Pipeline(loaded, registry, progress, workers)
+    limits = loaded.experiment.limits if limits is None else limits
+    check_experiment(loaded.experiment, limits)
+    pipeline = Pipeline(loaded, registry, progress, workers)
+    with applied(limits), threadpool_limits(limits=1, user_api="blas"), \
+            deadline(limits.max_wall_time, lambda: pipeline.stage, folder):
         state = pipeline.run()
+        pipeline.stage = "write"
         record = pipeline.record(state)
         with writing_results(folder):  # a full disk is one line, not a traceback
             write_outputs(state, record, Path(folder), workers)
@@ -257,13 +269,14 @@ def execute(loaded: LoadedExperiment, folder, workers: int | None = None,
 
 def run_experiment(path, out_dir, registry: Registry | None = None,
                    progress: Progress | None = None, force: bool = False,
-                   workers: int | None = None):
+                   workers: int | None = None, limits: dict | None = None):
     """Load, validate and run an experiment; write ``result.json`` and the report into
     ``out_dir`` atomically (see :mod:`tcscframe.outdir` for when an existing ``out_dir`` is
     replaced; ``force`` replaces a tcscframe folder of another experiment). ``workers``: processes
     for the independent tasks of the verify and simulate stages (default
     :func:`tcscframe.run.concurrent.default_workers`, ``TCSCFRAME_WORKERS``; 1: serial).
-    Returns the record (the content of ``result.json``).
+    ``limits``: values that replace those of the experiment's ``limits:`` section
+    (``--limit NAME=VALUE``). Returns the record (the content of ``result.json``).
 
     Raises
     ------
@@ -271,6 +284,10 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
         Invalid experiment (nothing is written).
     OutputFolderError
         ``out_dir`` is refused or cannot be written (checked before any work).
+    WorkLimitError
+        A step would exceed the limits (checked before any work, or as its size is known).
+    TimeLimitError
+        The run took longer than ``limits.max_wall_time``.
     InfeasibleError
         The design was infeasible; ``out_dir`` then holds the complete record of the attempt.
     """
@@ -278,12 +295,16 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
 
     registry = registry or get_registry()
     workers = default_workers() if workers is None else workers  # a bad setting: before any work
+    from .limits import check_experiment, raised
+
     loaded = load_experiment(path, registry)
     name = loaded.experiment.name
+    run_limits = raised(loaded.experiment.limits, limits)
+    check_experiment(loaded.experiment, run_limits)
     check_output_folder(out_dir, name, force)
     progress = progress or Progress()
     with output_folder(out_dir, name, force, warn=progress) as staging:
-        state, record = execute(loaded, staging, workers, registry, progress)
+        state, record = execute(loaded, staging, workers, registry, progress, run_limits)
     progress(f"wrote {Path(out_dir) / 'result.json'}")
     if state.status is RunStatus.INFEASIBLE:
         design_record = record.get("design", {})

@@ -21,6 +21,7 @@ from .errors import ConfigurationError, PluginError
 from .interfaces import StrictParameters
 from .registry import AUTO_BACKEND, Registry, get_registry
 from .study.grids import expand_grids
+from .limits import Limits
 from .study.maps import MapSpec, map_point_issues
 from .yamlio import load_yaml
 
@@ -190,6 +191,8 @@ class Experiment(StrictParameters):
     maps: list[MapSpec] = Field(default_factory=list, description="robustness maps "
                                 "(tcscframe.study.maps)")
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
+    limits: Limits = Field(default_factory=Limits, description="bounds on the work of a run "
+                           "(tcscframe.limits)")
 
     @model_validator(mode="after")
     def _consistent(self):

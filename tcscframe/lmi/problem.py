@@ -263,6 +263,13 @@ class LmiProblem:
         self.n_unknowns = 0
 
     # -- unknowns -----------------------------------------------------------------------------
+    def _declare(self, size: int) -> None:
+        """Refuse a problem whose unknowns would exceed ``limits.lmi_unknowns``
+        (:mod:`tcscframe.limits`) before the unknown, or any block, is built."""
+        from ..limits import check_lmi_unknowns
+
+        check_lmi_unknowns(self.name, self.n_unknowns + size)
+
     def _add(self, name, kind, shape, size, coef):
         if any(u.name == name for u in self.unknowns):
             raise ValueError(f"unknown {name!r} declared twice")
@@ -279,6 +286,7 @@ class LmiProblem:
 
     def symmetric(self, name: str, n: int) -> Affine:
         """A symmetric n x n unknown, ``n(n+1)/2`` scalars (its upper triangle)."""
+        self._declare(n * (n + 1) // 2)
         rows, cols = np.triu_indices(n)
         index = np.arange(rows.size)
         coef = sp.coo_matrix((np.ones(2 * rows.size),
@@ -290,6 +298,7 @@ class LmiProblem:
 
     def matrix(self, name: str, rows: int, cols: int) -> Affine:
         """A general rows x cols unknown."""
+        self._declare(rows * cols)
         return self._add(name, "matrix", (rows, cols), rows * cols, sp.identity(rows * cols))
 
     def scalar(self, name: str) -> Affine:
@@ -479,6 +488,9 @@ def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolu
     """Solve ``problem`` with ``backend`` (:meth:`SolverBackend.solve_lmi
     <tcscframe.interfaces.SolverBackend.solve_lmi>`: the cvxpy form by default, a direct or
     structured path where the backend has one)."""
+    from ..limits import check_lmi_blocks
+
+    check_lmi_blocks(problem.name, problem.n_unknowns, (b.size for b in problem.blocks))
     x, report = backend.solve_lmi(problem, verbose=verbose)
     if x is None or not np.all(np.isfinite(x)):
         return LmiSolution(None, {}, report)

@@ -59,6 +59,14 @@ class MapSpec(StrictParameters):
     def points(self) -> list[dict]:
         return grid_points(self.grid, None, self.parameters)
 
+    def first_point(self) -> dict:
+        """The grid's first point, without expanding the grid (a map of 10^6 points would
+        take seconds and a gigabyte to expand only for its first point to be checked)."""
+        first = {name: axis.model_copy(update={"values": [axis.points()[0]], "start": None,
+                                               "stop": None, "num": None})
+                 for name, axis in self.grid.items()}
+        return grid_points(first, None, self.parameters)[0]
+
     @property
     def shape(self) -> tuple[int, int]:
         a, b = self.grid.values()
@@ -232,7 +240,7 @@ def map_point_issues(experiment, op_model, file, lines) -> list[tuple]:
     for index, spec in enumerate(experiment.maps):
         where = ("maps", index, "grid")
         try:
-            op_model.model_validate(spec.points()[0]["parameters"])
+            op_model.model_validate(spec.first_point()["parameters"])
         except ValidationError as exc:
             for error in exc.errors():
                 issues.append((file, line_of(lines, where), ".".join(map(str, where)),

@@ -203,3 +203,32 @@ def test_map_figure_draws_the_specification_contour(tmp_path):
               "vertices": [{"name": "v", "coordinates": [1.0, 1.0]}]}
     map_figure(record, tmp_path / "m.png")
     assert (tmp_path / "m.png").stat().st_size > 5_000
+
+
+def test_a_huge_map_is_validated_quickly_and_refused_before_any_work(tmp_path, capsys):
+    """What was seen: a 1000 x 1000 map took 18 s and 1.37 GB in ``validate`` (every point was
+    expanded to check the first), and ``run`` printed its size and then nothing for 240 s.
+    Now ``validate`` checks one point, and ``run`` refuses the map before any work (limits:
+    map_points), saying how many points it has; ``--limit`` lets it through."""
+    import tracemalloc
+
+    from tcscframe.cli import main
+    from tcscframe.limits import Limits, WorkLimitError, check_experiment
+
+    text = MAP_CASE.replace("from: 0.9, to: 1.1, num: 3", "from: 0.9, to: 1.1, num: 1000")
+    text = text.replace("values: [0.9, 1.0, 1.1]", "from: 0.9, to: 1.1, num: 1000")
+    path = tmp_path / "huge.yaml"
+    path.write_text(text, encoding="utf-8")
+    tracemalloc.start()
+    loaded = load_experiment(path)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 50e6  # bytes: the grid is never expanded at validate
+    assert loaded.experiment.maps[0].shape == (1000, 1000)
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    line = [e for e in capsys.readouterr().err.splitlines() if not e.startswith("[")]
+    assert len(line) == 1 and "1000000 operating points" in line[0]
+    assert "--limit map_points=" in line[0] and not (tmp_path / "out").exists()
+    check_experiment(loaded.experiment, Limits(map_points=1_000_000))  # raised: allowed
+    with pytest.raises(WorkLimitError):
+        check_experiment(loaded.experiment, Limits(map_points=999_999))
