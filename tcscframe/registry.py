@@ -12,13 +12,24 @@ entry-point name and the error; every other plugin still loads. A plugin that ca
 Two plugins of one kind with one name are a *conflict*: both are listed by ``tcscframe
 plugins``, and looking the name up raises a :class:`PluginError` naming both sources, so only
 experiments that use that name are refused.
+
+Bounded import: a plugin whose import takes longer than :data:`SLOW_IMPORT_NOTICE_S` is named
+on stderr while it is awaited, and one that takes longer than the import bound (default
+:data:`DEFAULT_IMPORT_TIMEOUT_S`, ``TCSCFRAME_PLUGIN_IMPORT_TIMEOUT``) is interrupted and listed
+as broken, so that ``tcscframe validate`` and ``tcscframe plugins`` never wait longer for it.
+(The bound is an alarm in the main thread: it interrupts Python code and sleeps, which is what
+a slow import runs.)
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.metadata
 import os
+import signal
+import sys
+import threading
 import traceback
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
@@ -34,6 +45,55 @@ ENTRY_POINT_GROUP = "tcscframe"
 DISABLE_AUTOLOAD_ENV = "TCSCFRAME_DISABLE_PLUGIN_AUTOLOAD"
 #: The solver-backend name that picks the preferred installed backend.
 AUTO_BACKEND = "auto"
+#: Seconds one plugin may take to import before it is listed as broken (the environment
+#: variable sets another bound; 0: none).
+IMPORT_TIMEOUT_ENV = "TCSCFRAME_PLUGIN_IMPORT_TIMEOUT"
+DEFAULT_IMPORT_TIMEOUT_S = 30.0
+#: Seconds after which a plugin still importing is named on stderr.
+SLOW_IMPORT_NOTICE_S = 10.0
+
+
+class PluginImportTimeout(Exception):
+    """A plugin's import took longer than the bound."""
+
+
+def _import_timeout() -> float:
+    try:
+        return max(0.0, float(os.environ.get(IMPORT_TIMEOUT_ENV, DEFAULT_IMPORT_TIMEOUT_S)))
+    except ValueError:
+        return DEFAULT_IMPORT_TIMEOUT_S
+
+
+@contextlib.contextmanager
+def _bounded_import(name: str):
+    """Name a slow plugin on stderr, and interrupt its import after the bound."""
+    seconds = _import_timeout()
+    done = threading.Event()
+
+    def notice():
+        if not done.wait(SLOW_IMPORT_NOTICE_S):
+            print(f"tcscframe: waiting for plugin {name!r} to import (more than "
+                  f"{SLOW_IMPORT_NOTICE_S:g} s; at most {seconds:g} s, {IMPORT_TIMEOUT_ENV})",
+                  file=sys.stderr, flush=True)
+    threading.Thread(target=notice, daemon=True, name="tcscframe-slow-import").start()
+    armed = (seconds > 0 and threading.current_thread() is threading.main_thread()
+             and signal.getitimer(signal.ITIMER_REAL)[0] == 0)  # never over a run's deadline
+    if armed:
+        def on_alarm(signum, frame):
+            print(f"tcscframe: plugin {name!r} did not import within {seconds:g} s; it is "
+                  "skipped (tcscframe plugins lists it as broken)", file=sys.stderr,
+                  flush=True)
+            raise PluginImportTimeout(f"its import did not finish within {seconds:g} s "
+                                      f"({IMPORT_TIMEOUT_ENV} sets the bound)")
+        previous = signal.signal(signal.SIGALRM, on_alarm)
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        done.set()
+        if armed:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
 
 
 @dataclass(frozen=True)
@@ -131,7 +191,8 @@ class Registry:
                 dist_name = distribution.name if distribution else ""
                 dist_version = distribution.version if distribution else ""
                 try:
-                    module = entry_point.load()
+                    with _bounded_import(entry_point.name):
+                        module = entry_point.load()
                 except _PLUGIN_FAILURES as exc:  # a broken plugin must not take others down
                     _reraise_termination(exc)
                     registry.broken.append(BrokenPlugin(entry_point.name, dist_name,

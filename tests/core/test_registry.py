@@ -135,6 +135,35 @@ def test_plugin_exiting_at_import_is_broken_not_fatal(tmp_path, statement):
             else "KeyboardInterrupt") in listing.stdout
 
 
+@pytest.mark.slow
+def test_a_slow_plugin_import_is_bounded_and_named(tmp_path):
+    """What was seen: a plugin whose import sleeps 60 s made ``tcscframe plugins`` and the
+    ``validate`` of a case that does not use it take 63 s, silently. Now the wait is bounded
+    (here 4 s), the slow plugin is named while it is awaited, and it is listed as broken."""
+    import time
+
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "tcsc_sleepy.py").write_text("import time\ntime.sleep(60)\n")
+    info = site / "tcsc_sleepy-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tcsc-sleepy\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[tcscframe]\nsleepy = tcsc_sleepy\n")
+    env = {**_with_path(site), "TCSCFRAME_PLUGIN_IMPORT_TIMEOUT": "4"}
+    case = tmp_path / "case.yaml"
+    case.write_text("name: c\nuncertainty: {name: polytope}\n")
+    started = time.perf_counter()
+    listing = _cli(["plugins"], env, tmp_path)
+    assert time.perf_counter() - started < 40  # start-up and the built-ins under load, + 4 s
+    assert "sleepy (tcsc-sleepy)" in listing.stdout and "within 4 s" in listing.stdout
+    assert "statespace" in listing.stdout
+    started = time.perf_counter()
+    validated = _cli(["validate", str(case)], env, tmp_path)
+    assert time.perf_counter() - started < 40
+    assert validated.returncode == 0 and "case.yaml: ok" in validated.stdout
+    assert "plugin 'sleepy' did not import within 4 s" in validated.stderr
+
+
 def test_cli_with_a_name_conflict_refuses_only_experiments_using_it(tmp_path):
     site = tmp_path / "site"
     site.mkdir()
