@@ -29,3 +29,13 @@ def test_every_test_named_by_the_guarantees_exists():
 
     missing = [(file, name) for file, name in named if name not in tests_named(file)]
     assert not missing
+
+
+def test_every_guarantee_is_tied_to_a_test():
+    """Each row of a promise table in docs/guarantees.md names at least one test."""
+    text = (REPO / "docs" / "guarantees.md").read_text(encoding="utf-8")
+    rows = [line for line in text.splitlines() if line.startswith("| ")
+            and not line.startswith(("| promise", "| code", "| moment"))]
+    assert len(rows) > 30
+    untied = [row[:70] for row in rows if not re.search(r"`(?:test_\w+\.py)?::test_\w+`", row)]
+    assert not untied
