@@ -377,6 +377,13 @@ class Simulator(Plugin):
         :meth:`Plant.perturbed` at their times.
         """
 
+    @classmethod
+    def estimated_steps(cls, parameters: StrictParameters, duration: float) -> int | None:
+        """The time steps a simulation of ``duration`` s takes at least (integrator steps or
+        output samples, whichever is larger), so that a run can be refused before any work
+        (``limits.simulation_steps``, :mod:`tcscframe.limits`); ``None``: not known."""
+        return None
+
 
 #: Every plugin kind, keyed by the name used in YAML sections and in ``tcscframe plugins``.
 PLUGIN_KINDS: dict[str, type[Plugin]] = {

@@ -7,6 +7,7 @@ expensive steps; ``tcscframe run --limit NAME=VALUE`` raises one for a single ru
       lmi_unknowns: 20000     # scalar unknowns of one LMI problem
     lmi_block_size: 500     # rows of the largest matrix inequality of one LMI problem
       map_points: 10000       # operating points of all robustness maps together
+      simulation_steps: 1000000   # time steps of one nonlinear simulation
       max_wall_time: null     # s for the whole run, every stage (null: none)
 
 Why these measures: an interior-point SDP solver forms and factors the Schur complement
@@ -17,7 +18,8 @@ k^3`` flops for blocks of ``k`` rows, so the block size bounds the work as much:
 certificate of a given controller of order 300 on a 4-state plant has only 738 unknowns but
 blocks of 606 rows (5e11 flops, 75 s per iteration here), the 68-bus PST closed loop of 130
 states blocks of 260. A robustness map costs one equilibrium, one linearisation and one
-eigenvalue problem per point.
+eigenvalue problem per point; a simulation at least one step per output sample (the simulator
+says how many, :meth:`tcscframe.interfaces.Simulator.estimated_steps`).
 
 A limit that would be exceeded is a :class:`WorkLimitError` (exit 2, one line) saying what the
 step would cost, raised when the size is known and before the work is done: the map points at
@@ -47,6 +49,8 @@ class Limits(StrictParameters):
                                 "inequality of one LMI problem")
     map_points: int = Field(10_000, ge=1, description="operating points of all robustness "
                             "maps together")
+    simulation_steps: int = Field(1_000_000, ge=1, description="time steps of one nonlinear "
+                                  "simulation (integrator steps or output samples)")
     max_wall_time: float | None = Field(None, gt=0, description="s for the whole run, every "
                                         "stage; null: no limit")
 
@@ -133,6 +137,26 @@ def check_experiment(experiment, limits: Limits) -> None:
             f"the robustness maps ({shapes}) have {points} operating points, each an "
             f"equilibrium, a linearisation and an eigenvalue problem per loop; refused before "
             f"any work {_hint('map_points', limits.map_points)}")
+    simulation = experiment.simulation
+    if simulation is not None:
+        steps = _simulation_steps(simulation)
+        if steps is not None and steps > limits.simulation_steps:
+            raise WorkLimitError(
+                f"a simulation of {simulation.duration:g} s with {simulation.name!r} takes at "
+                f"least {steps} time steps (each a Newton solve of the network; its time "
+                f"series {steps * 8 / 1e6:.0f} MB per recorded signal); refused before any "
+                f"work {_hint('simulation_steps', limits.simulation_steps)}")
+
+
+def _simulation_steps(simulation) -> int | None:
+    from .registry import get_registry, validate_parameters
+
+    try:
+        cls = get_registry().get("simulator", simulation.name)
+        return cls.estimated_steps(validate_parameters(cls, simulation.parameters),
+                                   simulation.duration)
+    except TcscframeError:  # reported where the section is validated
+        return None
 
 
 __all__ = ["Limits", "WorkLimitError", "applied", "check_experiment", "check_lmi_blocks",

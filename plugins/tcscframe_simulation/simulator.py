@@ -88,6 +88,13 @@ class ScipyDaeSimulator(Simulator):
     summary = ("stiff scipy integrator (Radau/BDF/LSODA) on the DAE with z eliminated by "
                "Newton; controller in the loop; parameter-change events")
 
+    @classmethod
+    def estimated_steps(cls, parameters, duration: float) -> int:
+        """At least one sample per ``output_step`` and one integrator step per ``max_step``."""
+        per_second = max(1.0 / parameters.output_step,
+                         1.0 / parameters.max_step if parameters.max_step else 0.0)
+        return int(duration * per_second) + 1
+
     def simulate(self, plant, equilibrium: Equilibrium, controller: LinearModel | None,
                  events: Sequence[Event], duration: float) -> SimulationResult:
         """Integrate from ``equilibrium`` for ``duration`` seconds.

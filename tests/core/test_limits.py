@@ -105,3 +105,20 @@ def test_max_wall_time_stops_a_plain_experiment(given, tmp_path, capsys, monkeyp
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
     assert not (tmp_path / "out").exists()
     del uncertainty
+
+
+def test_a_simulation_beyond_the_limit_is_refused_before_any_work(tmp_path, capsys):
+    """A nonlinear simulation of 10^5 s at the default 0.01 s output step is 10^7 steps: it
+    is refused before the plant is even linearised, with the count the simulator gives."""
+    from conftest import REPO
+
+    document = yaml.safe_load((REPO / "cases" / "kundur-tcsc-2007-published.yaml").read_text())
+    document["simulation"]["duration"] = 1e5
+    path = tmp_path / "long.yaml"
+    path.write_text(yaml.safe_dump(document, sort_keys=False), encoding="utf-8")
+    started = time.perf_counter()
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert time.perf_counter() - started < 30
+    [line] = _error_lines(capsys)
+    assert "10000001 time steps" in line and "--limit simulation_steps=" in line
+    assert not (tmp_path / "out").exists()
