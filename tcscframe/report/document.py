@@ -144,7 +144,11 @@ def siso_zpk(model: LinearModel):
     s0 = 1j * (1.0 + np.max(np.abs(np.concatenate([poles, zeros, [1.0]]))))
     value = (model.C @ np.linalg.solve(s0 * np.eye(n) - model.A, model.B) + model.D)[0, 0] \
         if n else model.D[0, 0]
-    gain = value * np.prod(s0 - poles) / np.prod(s0 - zeros)
+    # in logarithms: the products over a few hundred poles overflow a double
+    with np.errstate(all="ignore"):
+        log_gain = np.log(complex(value)) + np.sum(np.log(s0 - poles)) - \
+            np.sum(np.log(s0 - zeros))
+        gain = np.exp(log_gain)
     return zeros, poles, complex(gain).real
 
 
@@ -157,7 +161,7 @@ def factored_transfer_function(model: LinearModel) -> str:
         return "(not SISO)"
 
     def factors(roots):
-        parts, constant = [], 1.0
+        parts, constant = [], 0.0  # the log of the product of the constant terms
         used = np.zeros(len(roots), bool)
         for k, r in enumerate(roots):
             if used[k]:
@@ -172,13 +176,17 @@ def factored_transfer_function(model: LinearModel) -> str:
                 parts.append("s")
             else:
                 tau = -1.0 / r.real
-                constant *= -r.real
+                constant += np.log(-r.real) if r.real < 0 else np.log(complex(-r.real))
                 parts.append(f"({tau:.5g} s + 1)")
         return parts, constant
 
     num, cz = factors(np.asarray(zeros))
     den, cp = factors(np.asarray(poles))
-    k = float(np.real(gain)) * cz / cp
+    with np.errstate(all="ignore"):
+        k = float(np.real(gain * np.exp(cz - cp)))
+    if not np.isfinite(k):  # beyond a double even in this form: say so, never "nan *"
+        return (f"(order {len(poles)}: its factored gain is beyond a double; the controller "
+                "file holds its state-space matrices)")
     return f"{k:.6g} * " + (" ".join(num) or "1") + " / " + (" ".join(den) or "1")
 
 

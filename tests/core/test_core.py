@@ -144,3 +144,46 @@ def test_factored_transfer_function_reads_like_the_paper():
     assert abs(float(gain) - 3.0) < 1e-6    # monic quadratics, first-order factors (tau s + 1)
     assert numerator == "(2 s + 1)"
     assert "(s^2 +1 s +4)" in denominator and "(0.1 s + 1)" in denominator
+
+
+def _log_of_factored(text: str, s: complex) -> complex:
+    """log F(s) of a factored form ``k * (..)(..) / (..)``, evaluated factor by factor in
+    logarithms (the factors of an order-300 controller overflow as a product)."""
+    import re
+
+    gain, rest = text.split(" * ", 1)
+    numerator, denominator = rest.split(" / ")
+
+    def log_side(side):
+        total = 0j
+        for factor in re.findall(r"\(([^)]*)\)|(?<![\w^])s(?![\w^])", side) or []:
+            if not factor:
+                total += np.log(s)
+                continue
+            quadratic = re.fullmatch(r"s\^2 (\S+) s (\S+)", factor)
+            if quadratic:
+                a, b = map(float, quadratic.groups())
+                total += np.log(s * s + a * s + b)
+            else:
+                tau = float(re.fullmatch(r"(\S+) s \+ 1", factor).group(1))
+                total += np.log(tau * s + 1)
+        return total
+    return np.log(complex(float(gain))) + log_side(numerator) - log_side(denominator)
+
+
+def test_factored_transfer_function_of_a_high_order_controller_is_finite():
+    """What was seen: a given controller of order 300 was reported as ``F(s) = nan * (...)``
+    (the products over 300 poles overflowed). The factored form, evaluated factor by factor,
+    equals ``C (sI - A)^-1 B`` (computed directly) at a test frequency."""
+    from tcscframe.report.document import factored_transfer_function
+
+    rng = np.random.default_rng(4)
+    order = 300
+    d = 1.0 + 1e3 * rng.random(order)  # poles from -1 to -1001 1/s
+    b, c = rng.standard_normal((order, 1)), rng.standard_normal((1, order))
+    model = LinearModel(-np.diag(d), b, c, np.zeros((1, 1)))
+    text = factored_transfer_function(model)
+    assert "nan" not in text and "inf" not in text
+    s0 = 3.0j
+    direct = complex((c @ (b[:, 0] / (s0 + d)))[0])
+    assert np.exp(_log_of_factored(text, s0)) == pytest.approx(direct, rel=1e-2)
