@@ -190,3 +190,42 @@ def test_signals_at_every_phase_boundary(case, tmp_path):
         boundary += 1
         assert boundary < 20
     assert boundary >= 3
+
+
+@needs_fork
+@pytest.mark.slow
+@pytest.mark.parametrize("signum, at", [(signal.SIGINT, 1), (signal.SIGTERM, 2)])
+def test_a_signal_during_a_study_stops_it_and_keeps_the_previous_folder(tmp_path, signum, at):
+    """The same for a study: at the fork of a combination's process (1) or of its verify
+    workers (2), the study stops with 130/143, its previous folder as it was."""
+    import yaml
+
+    folder = tmp_path / "case"
+    folder.mkdir()
+    for model in synthetic_polytope(n_states=3, n_vertices=2, seed=1):
+        write_model(model, folder / f"{model.name}.npz")
+    base = yaml.safe_load(CASE)
+    study = folder / "study.yaml"
+    study.write_text(yaml.safe_dump({"name": "signals-study", "base": base, "axes": {
+        "synthesis.specification.min_damping_ratio": [0.05]}}), encoding="utf-8")
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "tcscframe", "study", str(study), "--out",
+                           str(out)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    before = _snapshot(out)
+    token = uuid.uuid4().hex
+    done = subprocess.run([sys.executable, "-c", _AT_FORK, "study", str(study), "--out",
+                           str(out)], capture_output=True, text=True, timeout=300,
+                          env=_environment(token, SIGNAL_AT_FORK=str(at),
+                                           SIGNAL_NUM=str(int(signum)),
+                                           SIGNAL_WHEN="after_in_parent"))
+    assert done.returncode == 128 + signum, done.stderr
+    assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr
+    assert _snapshot(out) == before
+    hidden = [p for p in out.rglob(".*") if p.name != ".tcscframe-study.json"
+              and p.name != ".tcscframe-manifest.json"]
+    assert hidden == [] and sorted(p.name for p in tmp_path.iterdir()) == ["case", "out"]
+    deadline = time.monotonic() + 10
+    while _processes_with(token) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _processes_with(token) == []
