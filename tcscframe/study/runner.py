@@ -196,6 +196,8 @@ def run_forked(task: dict) -> dict:
     _clean_stagings(folder, before)
     if process.exitcode in (128 + signal.SIGINT, 128 + signal.SIGTERM):
         raise interruption(process.exitcode - 128)
+    if process.exitcode in (-signal.SIGINT, -signal.SIGTERM):  # no handler (the API)
+        raise interruption(-process.exitcode)
     return _crash_row(task, process.exitcode, time.perf_counter() - started)
 
 
