@@ -122,6 +122,13 @@ def interruption(signum: int) -> KeyboardInterrupt:
 
 def _child(task, connection, parent: int):
     try:
+        _child_work(task, connection, parent)
+    except BaseException:  # noqa: BLE001 - a second signal while reporting the first: quiet
+        os._exit(1)
+
+
+def _child_work(task, connection, parent: int):
+    try:
         # held during the fork (signals_deferred): from here on they interrupt the task
         signal.pthread_sigmask(signal.SIG_UNBLOCK, INTERRUPTS)
         _die_with_parent()
@@ -131,6 +138,7 @@ def _child(task, connection, parent: int):
         value = task()
         connection.send((True, value, time.perf_counter() - started))
     except KeyboardInterrupt as exc:  # the run is being stopped: say so, no traceback
+        signal.pthread_sigmask(signal.SIG_BLOCK, INTERRUPTS)  # the parent's SIGTERM may follow
         try:
             connection.send((_INTERRUPTED, getattr(exc, "signum", signal.SIGINT), 0.0))
         except Exception:  # noqa: BLE001 - a broken pipe: the parent is stopping already

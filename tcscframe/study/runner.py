@@ -137,6 +137,13 @@ def _crash_row(task: dict, returncode: int, wall: float, detail: str = "") -> di
 
 
 def _forked_child(task: dict, connection, parent: int) -> None:
+    try:
+        _forked_child_work(task, connection, parent)
+    except BaseException:  # noqa: BLE001 - a second signal while unwinding: quiet
+        os._exit(1)
+
+
+def _forked_child_work(task: dict, connection, parent: int) -> None:
     from tcscframe.errors import Terminated
     from tcscframe.run.concurrent import _die_with_parent
 
@@ -149,8 +156,10 @@ def _forked_child(task: dict, connection, parent: int) -> None:
         else:
             connection.send(run_in_process(task))
     except Terminated as exc:  # the staging folder is gone: it unwound
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         code = 128 + exc.signum
     except KeyboardInterrupt:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         code = 128 + signal.SIGINT
     except BaseException:  # noqa: BLE001 - the parent reports the exit code as a crash row
         code = 1
