@@ -287,6 +287,13 @@ class LmiProblem:
             return False
 
     # -- unknowns -----------------------------------------------------------------------------
+    def _declare(self, size: int) -> None:
+        """Refuse a problem whose unknowns would exceed ``limits.lmi_unknowns``
+        (:mod:`tcscframe.limits`) before the unknown, or any block, is built."""
+        from ..limits import check_lmi_unknowns
+
+        check_lmi_unknowns(self.name, self.n_unknowns + size)
+
     def _add(self, name, kind, shape, size, coef):
         if any(u.name == name for u in self.unknowns):
             raise ValueError(f"unknown {name!r} declared twice")
@@ -303,6 +310,7 @@ class LmiProblem:
 
     def symmetric(self, name: str, n: int) -> Affine:
         """A symmetric n x n unknown, ``n(n+1)/2`` scalars (its upper triangle)."""
+        self._declare(n * (n + 1) // 2)
         rows, cols = np.triu_indices(n)
         index = np.arange(rows.size)
         coef = sp.coo_matrix((np.ones(2 * rows.size),
@@ -314,6 +322,7 @@ class LmiProblem:
 
     def matrix(self, name: str, rows: int, cols: int) -> Affine:
         """A general rows x cols unknown."""
+        self._declare(rows * cols)
         return self._add(name, "matrix", (rows, cols), rows * cols, sp.identity(rows * cols))
 
     def scalar(self, name: str) -> Affine:
@@ -509,6 +518,9 @@ def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolu
     inaccurate stop) unless the status proves the problem empty: whether the point is a
     certificate is for the eigenvalue check to say, not the solver
     (:func:`tcscframe.lmi.regions.certificate_check`)."""
+    from ..limits import check_lmi_blocks
+
+    check_lmi_blocks(problem.name, problem.n_unknowns, (b.size for b in problem.blocks))
     x, report = backend.solve_lmi(problem, verbose=verbose)
     if x is None or report.status.proves_emptiness or not np.all(np.isfinite(x)):
         return LmiSolution(None, {}, report)

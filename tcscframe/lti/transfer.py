@@ -38,7 +38,10 @@ def siso_zpk(model: LinearModel):
     s0 = 1j * (1.0 + np.max(np.abs(np.concatenate([poles, zeros, [1.0]]))))
     value = (model.C @ np.linalg.solve(s0 * np.eye(n) - model.A, model.B) + model.D)[0, 0] \
         if n else model.D[0, 0]
-    gain = value * np.prod(s0 - poles) / np.prod(s0 - zeros)
+    # in logarithms: the products over a few hundred poles overflow a double
+    with np.errstate(all="ignore"):
+        gain = np.exp(np.log(complex(value)) + np.sum(np.log(s0 - poles))
+                      - np.sum(np.log(s0 - zeros)))
     return zeros, poles, complex(gain).real
 
 
@@ -66,9 +69,17 @@ def time_constant_factors(roots) -> tuple[list[str], float]:
     ``(tau s + 1)`` for a real root, ``(s^2/wn^2 + 2 zeta s/wn + 1)`` written as
     ``(a s^2 + b s + 1)`` for a complex pair, ``s`` for a root at the origin — and the
     constant ``c`` with ``prod(s - r) = c * prod(factors)``. Slow factors first."""
+    parts, log_constant, sign = _factors_and_log_constant(roots)
+    with np.errstate(over="ignore"):
+        return parts, sign * float(np.exp(log_constant))
+
+
+def _factors_and_log_constant(roots) -> tuple[list[str], float, float]:
+    """:func:`time_constant_factors` with the constant as ``sign * exp(log_constant)``: the
+    constant of a controller of a few hundred states overflows a double."""
     roots = np.asarray(roots, complex)
     roots = roots[np.lexsort((roots.imag, np.abs(roots)))]
-    parts, constant = [], 1.0
+    parts, log_constant, sign = [], 0.0, 1.0
     used = np.zeros(len(roots), bool)
     for k, r in enumerate(roots):
         if used[k]:
@@ -80,12 +91,13 @@ def time_constant_factors(roots) -> tuple[list[str], float]:
             partner = np.argmin(np.where(used, np.inf, np.abs(roots - np.conj(r))))
             used[partner] = True
             w2 = abs(r) ** 2  # s^2 - 2 Re(r) s + |r|^2 = |r|^2 (s^2/|r|^2 - 2 Re(r)/|r|^2 s + 1)
-            constant *= w2
+            log_constant += np.log(w2)
             parts.append(f"({_polynomial([(1 / w2, 's^2'), (-2 * r.real / w2, 's'), (1, '')])})")
         else:
-            constant *= -r.real
+            log_constant += np.log(abs(r.real))
+            sign *= -np.sign(r.real)
             parts.append(f"({_polynomial([(-1 / r.real, 's'), (1, '')])})")
-    return parts, constant
+    return parts, log_constant, sign
 
 
 def factored_transfer_function(model: LinearModel) -> str:
@@ -96,10 +108,14 @@ def factored_transfer_function(model: LinearModel) -> str:
     zeros, poles, gain = siso_zpk(model)
     if zeros is None:
         return "(not SISO)"
-    numerator, cz = time_constant_factors(zeros)
-    denominator, cp = time_constant_factors(poles)
+    numerator, log_cz, sign_z = _factors_and_log_constant(zeros)
+    denominator, log_cp, sign_p = _factors_and_log_constant(poles)
     # prod(s - z) = cz * N(s) and likewise for the poles; the sign of (-r) per root is in c
-    k = float(gain) * cz / cp
+    with np.errstate(all="ignore"):
+        k = float(gain) * sign_z * sign_p * float(np.exp(log_cz - log_cp))
+    if not np.isfinite(k):  # beyond a double even in this form: say so, never "nan *"
+        return (f"(order {len(poles)}: its factored gain is beyond a double; the controller "
+                "file holds its state-space matrices)")
     return (f"{_number(k)} * " + (" ".join(numerator) or "1") + " / "
             + (" ".join(denominator) or "1"))
 

@@ -150,3 +150,50 @@ def test_factored_transfer_function_has_one_form_and_the_dc_gain():
     system = control.ss(control.tf([-0.5, 1], [1, 0.2, 0]))
     text = factored_transfer_function(LinearModel(system.A, system.B, system.C, system.D))
     assert text == "5 * (-0.5 s + 1) / s (5 s + 1)"
+
+
+def _log_of_factored(text: str, s: complex) -> complex:
+    """log F(s) of a factored form ``K * (..)(..) / (..)`` (factors ``(a s^2 + b s + 1)``,
+    ``(tau s + 1)`` or ``s``), evaluated factor by factor in logarithms (the factors of an
+    order-300 controller overflow as a product). Written here from the format alone."""
+    import re
+
+    gain, rest = text.split(" * ", 1)
+    numerator, denominator = rest.split(" / ")
+
+    def polynomial(factor):
+        total = 0j
+        for term in factor.replace(" - ", " + -").split(" + "):
+            term = term.strip()
+            power = 2 if term.endswith("s^2") else 1 if term.endswith("s") else 0
+            coefficient = term[:-3] if power == 2 else term[:-1] if power == 1 else term
+            coefficient = coefficient.strip()
+            value = 1.0 if coefficient in ("", "+") else -1.0 if coefficient == "-" \
+                else float(coefficient)
+            total += value * s ** power
+        return total
+
+    def log_side(side):
+        total = 0j
+        for factor in re.findall(r"\(([^)]*)\)|(?<![\w^])s(?![\w^])", side):
+            total += np.log(polynomial(factor)) if factor else np.log(s)
+        return total
+    return np.log(complex(float(gain))) + log_side(numerator) - log_side(denominator)
+
+
+def test_factored_transfer_function_of_a_high_order_controller_is_finite():
+    """What was seen: a given controller of order 300 was reported as ``F(s) = nan * (...)``
+    (the products over 300 poles overflowed). The factored form, evaluated factor by factor,
+    equals ``C (sI - A)^-1 B`` (computed directly) at a test frequency."""
+    from tcscframe.lti.transfer import factored_transfer_function
+
+    rng = np.random.default_rng(4)
+    order = 300
+    d = 1.0 + 1e3 * rng.random(order)  # poles from -1 to -1001 1/s
+    b, c = rng.standard_normal((order, 1)), rng.standard_normal((1, order))
+    model = LinearModel(-np.diag(d), b, c, np.zeros((1, 1)))
+    text = factored_transfer_function(model)
+    assert "nan" not in text and "inf" not in text
+    s0 = 3.0j
+    direct = complex((c @ (b[:, 0] / (s0 + d)))[0])
+    assert np.exp(_log_of_factored(text, s0)) == pytest.approx(direct, rel=1e-2)
