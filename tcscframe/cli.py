@@ -1,5 +1,5 @@
 """The ``tcscframe`` command line: ``plugins [NAME]``, ``schema result|experiment``,
-``validate FILE...``, ``run FILE [--out DIR]``,
+``validate FILE...``, ``run FILE [--out DIR]``, ``sites FILE [--out FILE]``,
 ``study FILE [--out DIR] [--jobs N] [--executor ...] [--resume]``.
 
 User errors (:class:`tcscframe.errors.TcscframeError`) are printed as one line each (for
@@ -132,6 +132,57 @@ def cmd_study(args, stream=None) -> int:
     return ExitCode.OK
 
 
+def cmd_sites(args, stream=None) -> int:
+    """Rank candidate actuators and signals for the target modes (``tcscframe sites``)."""
+    stream = stream or sys.stdout
+    from .analysis.targets import ModeSelector
+    from .pipeline import Pipeline, Progress
+    from .run.siting import site
+    from .schema import load_experiment
+
+    loaded = load_experiment(args.file)
+    selectors = None
+    if args.band or args.kind:
+        selectors = (ModeSelector(tuple(args.band) if args.band else None, args.kind),)
+    context = Pipeline(loaded, progress=Progress()).context
+    result = site(context, args.inputs, args.outputs, selectors=selectors,
+                  max_damping=args.max_damping, pairing=args.pairing,
+                  reach_fraction=args.reach)
+    print(result.table(args.top), file=stream)
+    if args.out:
+        _write_sites(Path(args.out), result)
+        print(f"table in {args.out}", file=stream)
+    return ExitCode.OK
+
+
+def _write_sites(path: Path, result) -> None:
+    """``result`` as JSON, or as CSV (one row per mode and site) for a ``.csv`` name;
+    atomically (a temporary file renamed)."""
+    import csv
+    import io
+    import os
+
+    from .results import create_file_exclusively, write_json
+
+    if path.suffix.lower() != ".csv":
+        write_json(path, result.as_dict())
+        return
+    buffer = io.StringIO()
+    rows = [m.as_dict() for mode in result.modes for m in result.ranking(mode.label)]
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]) if rows else ["mode"])
+    writer.writeheader()
+    writer.writerows(rows)
+    fd, tmp = create_file_exclusively(path.parent, f".{path.name}.", ".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
+            handle.write(buffer.getvalue())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
 def _executor_arguments(parser):
     parser.add_argument("--jobs", type=int, default=1, help="parallel workers (default 1; for "
                         "'run', the workers of its robustness maps)")
@@ -182,6 +233,28 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--dry-run", action="store_true",
                        help="validate the study and list its combinations; run nothing")
     study.set_defaults(handler=cmd_study)
+    sites = sub.add_parser("sites", help="rank candidate actuators and signals by modal "
+                           "controllability, observability and residue of the target modes, "
+                           "worst case over the operating points, and propose a set of sites")
+    sites.add_argument("file")
+    sites.add_argument("--inputs", nargs="+", help="candidate inputs (default: the plant's)")
+    sites.add_argument("--outputs", nargs="+", help="candidate outputs (default: the plant's)")
+    sites.add_argument("--pairing", choices=["local", "all"], default="local",
+                       help="local: each input with its own device's output (G9.Vref with "
+                       "G9.omega); all: every input with every output")
+    sites.add_argument("--band", nargs=2, type=float, metavar=("LOW", "HIGH"),
+                       help="target modes in this band, Hz (instead of the experiment's "
+                       "validation.modes or the damping threshold)")
+    sites.add_argument("--kind", choices=["inter-area", "local"],
+                       help="target modes of this kind (participation factors)")
+    sites.add_argument("--max-damping", type=float, default=0.05,
+                       help="without other selection: modes below this damping ratio at some "
+                       "operating point (default 0.05)")
+    sites.add_argument("--reach", type=float, default=0.5, help="a site reaches a mode at this "
+                       "fraction of the best site's joint measure (default 0.5)")
+    sites.add_argument("--top", type=int, default=5, help="sites shown per mode (default 5)")
+    sites.add_argument("--out", help="write the ranking: .json (everything) or .csv")
+    sites.set_defaults(handler=cmd_sites)
     return parser
 
 

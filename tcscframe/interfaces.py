@@ -197,6 +197,26 @@ class Plant(Plugin):
         belong in ``Parameters``' validators."""
         return PlantVocabulary()
 
+    def candidate_signals(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """The inputs a damping controller could drive and the outputs it could measure on
+        this plant, ``(inputs, outputs)``, for siting (:mod:`tcscframe.analysis.siting`,
+        ``tcscframe sites``). Default: the plant's own inputs and outputs."""
+        return tuple(self.input_names), tuple(self.output_names)
+
+    def with_signals(self, inputs: Sequence[str], outputs: Sequence[str]) -> "Plant":
+        """This plant (same states, same setpoints) with other named inputs and outputs, so
+        that one linearisation per operating point gives every candidate site at once. The
+        default refuses: a plant that names its signals opts in.
+
+        Raises
+        ------
+        NotImplementedError
+            When the plant cannot change its signals.
+        tcscframe.errors.ModelError
+            When a name is not a signal of the plant.
+        """
+        raise NotImplementedError(f"plant {self.name!r} cannot change its inputs and outputs")
+
     def linear_metadata(self) -> Mapping[str, Any]:
         """Metadata copied onto every linear model of this plant (e.g. which states are rotor
         speeds and which area they belong to, for the classification of modes)."""

@@ -173,6 +173,21 @@ class PstCasePlant(Plant):
         signals = dict.fromkeys(self.output_names + self.state_names + self.input_names)
         return PlantVocabulary(signals=tuple(signals), event_changes=CaseEventChanges)
 
+    def candidate_signals(self):
+        """Every exciter's ``Vref``, TCSC's ``B`` and SVC's ``Vref`` as inputs; every machine's
+        speed as outputs (line flows and bus angles can be named: :meth:`with_signals`)."""
+        case = self.case
+        inputs = [f"{self.labels[m]}.Vref" for m in self.controls.machines]
+        inputs += [f"TCSC{int(n)}.B" for n in case.tcsc["number"]]
+        inputs += [f"SVC{int(n)}.Vref" for n in case.svc["number"]]
+        return tuple(inputs), tuple(f"{g}.omega" for g in self.labels)
+
+    def with_signals(self, inputs, outputs) -> "PstCasePlant":
+        """This plant with ``inputs`` and ``outputs`` (names as in the parameters)."""
+        parameters = self.parameters.model_copy(update={"inputs": list(inputs),
+                                                        "outputs": list(outputs)})
+        return type(self)(parameters, self._setpoints)
+
     def linear_metadata(self):
         area_of = {}
         for area, numbers in (self.parameters.areas or {}).items():

@@ -13,7 +13,10 @@
   the modes outside each stage's region, the stage-1 damping they allow, blocking modes, the
   removal of the reference-angle mode);
 - :mod:`~tcscframe.analysis.modal_lmi`: the verification LMI in closed-loop modal coordinates
-  with a structured Lyapunov matrix (the certificate at the scale of real grids).
+  with a structured Lyapunov matrix (the certificate at the scale of real grids);
+- :mod:`~tcscframe.analysis.siting`: candidate actuators and signals ranked by geometric modal
+  controllability, observability and residue of the target modes, worst case over the
+  operating points, and a small set of sites reaching every target mode.
 """
 
 from .certificates import (CONDITIONS, VERTEX_DEPENDENT, QUADRATIC, region_characteristics,
@@ -35,6 +38,8 @@ from .rigid_body import RigidBodyModes, rigid_body_mask, rigid_body_modes
 from .targets import (EngineerSpecification, ModeInfo, ModeSelector, ModeTarget, ModeVerdict,
                       SpecificationCheck, check_specification, classify_modes)
 from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_modal_basis
+from .siting import (SiteMeasure, SitingResult, TargetMode, modal_site_measures, propose_sites,
+                     rank_sites, target_modes)
 
 __all__ = [
     "CONDITIONS", "VERTEX_DEPENDENT", "QUADRATIC", "region_characteristics",
@@ -53,4 +58,6 @@ __all__ = [
     "modal_certificate", "real_modal_basis", "RigidBodyModes", "rigid_body_mask",
     "rigid_body_modes", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
     "ModeVerdict", "SpecificationCheck", "check_specification", "classify_modes",
+    "SiteMeasure", "SitingResult", "TargetMode", "modal_site_measures", "propose_sites",
+    "rank_sites", "target_modes",
 ]

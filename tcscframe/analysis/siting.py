@@ -16,6 +16,13 @@ flows, bus angles...), :func:`rank_sites` measures, for every target mode and ev
   per second) says how far a unit gain moves it and ``arg R`` what phase the controller must
   supply to move it to the left.
 
+The geometric measures depend on the state coordinates (a flux state in pu and an exciter
+state in hundreds of pu see the same eigenvector very differently), so they are taken in one
+common diagonal balancing of the models' state matrices (Parlett & Reinsch 1969:
+:func:`tcscframe.lti.scaling.balance_polytope`, the coordinates of the pre-flight diagnosis
+and of the LMIs); residues do not depend on the state coordinates at all. On the 68-bus model
+the speeds' observabilities of the 0.39 Hz mode are 2e-3 unbalanced and 0.04-0.2 balanced.
+
 A site must reach the mode at *every* condition, so each measure is its **worst case** (the
 minimum) over the operating points. The sites are ranked per mode by the worst-case joint
 measure (invariant to the scaling of each signal, which the residue is not: a TCSC
@@ -33,7 +40,8 @@ without one, when its damping is below ``max_damping`` at some operating point.
 :func:`propose_sites` then picks a small set of sites that reaches every target mode, greedily
 (the classic approximation of set cover, Chvatal 1979): a site *reaches* a mode when its
 worst-case joint measure is at least ``reach_fraction`` of the best candidate's for that mode
-(and above :data:`tcscframe.analysis.diagnosis.STRUCTURAL_TOLERANCE`); each step takes the
+(and its controllability and observability are both above
+:data:`tcscframe.analysis.diagnosis.STRUCTURAL_TOLERANCE`, the PBH rank test of the diagnosis); each step takes the
 site reaching the most modes not yet reached (ties: the larger sum of relative measures). A
 mode that no candidate reaches is reported as such, with every candidate's measures in the
 ranking.
@@ -47,6 +55,8 @@ participations: applications to oscillatory stability analysis and control", IEE
 Systems 4 (1989) 278-285.
 V. Chvatal, "A greedy heuristic for the set-covering problem", Mathematics of Operations
 Research 4 (1979) 233-235.
+B. N. Parlett, C. Reinsch, "Balancing a matrix for calculation of eigenvalues and
+eigenvectors", Numerische Mathematik 13 (1969) 293-304.
 """
 
 from __future__ import annotations
@@ -57,6 +67,7 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg as sla
 
+from ..lti.scaling import balance_polytope
 from ..types import LinearModel, damping_ratio
 from .diagnosis import STRUCTURAL_TOLERANCE
 from .targets import ModeSelector, _match, classify_modes
@@ -232,6 +243,16 @@ def target_modes(models: Sequence[LinearModel], selectors: Sequence[ModeSelector
     return chosen
 
 
+def _balanced(models):
+    """The models in one common diagonal balancing of their state matrices (``x = T x_b``:
+    ``T^-1 A T``, ``T^-1 B``, ``C T``; inputs and outputs as they are, so that scaling a signal
+    scales its column or row only)."""
+    T = balance_polytope([np.asarray(m.A, float) for m in models]).state
+    return [m.replace(A=(np.asarray(m.A, float) / T[:, None]) * T[None, :],
+                      B=np.asarray(m.B, float) / T[:, None], C=np.asarray(m.C, float) * T[None, :])
+            for m in models]
+
+
 def _pairs(inputs, outputs, pairing):
     if pairing == "all":
         return [(i, o) for i in range(len(inputs)) for o in range(len(outputs))]
@@ -246,7 +267,8 @@ def _pairs(inputs, outputs, pairing):
 
 def rank_sites(models: Sequence[LinearModel], selectors: Sequence[ModeSelector] = (), *,
                max_damping: float = 0.05, pairing: str = "local",
-               reach_fraction: float = 0.5, band_hz=(0.1, 2.5)) -> SitingResult:
+               reach_fraction: float = 0.5, band_hz=(0.1, 2.5),
+               balance: bool = True) -> SitingResult:
     """Rank every candidate site for every target mode, worst case over ``models``, and
     propose a set that reaches them all (module docstring).
 
@@ -263,6 +285,9 @@ def rank_sites(models: Sequence[LinearModel], selectors: Sequence[ModeSelector] 
         input with every output.
     reach_fraction : float
         A site reaches a mode at this fraction of the best candidate's joint measure.
+    balance : bool
+        Geometric measures in the models' common balanced coordinates (module docstring);
+        ``False``: in the models' own.
 
     Returns
     -------
@@ -279,8 +304,9 @@ def rank_sites(models: Sequence[LinearModel], selectors: Sequence[ModeSelector] 
     chosen = target_modes(models, selectors, max_damping=max_damping, band_hz=band_hz)
     pairs = _pairs(first.input_names, first.output_names, pairing)
     targets, measures = [], []
+    balanced = _balanced(models) if balance else list(models)
     per_point = [modal_site_measures(model, [values[p] for _m, values in chosen])
-                 if chosen else None for p, model in enumerate(models)]
+                 if chosen else None for p, model in enumerate(balanced)]
     for k, (mode, _values) in enumerate(chosen):
         label = f"{mode.frequency_hz:.3f} Hz {mode.kind}"
         targets.append(TargetMode(label, mode.kind,
@@ -305,11 +331,13 @@ def propose_sites(measures: Sequence[SiteMeasure], modes: Sequence[str],
     """Greedy set cover of ``modes`` by sites (module docstring): ``(sites, unreachable)``."""
     best = {mode: max((m.joint for m in measures if m.mode == mode), default=0.0)
             for mode in modes}
-    reach = {}
+    reach, reached = {}, set()
     for m in measures:
-        if m.joint >= max(reach_fraction * best[m.mode], STRUCTURAL_TOLERANCE):
+        if m.joint >= reach_fraction * best[m.mode] and \
+                min(m.controllability, m.observability) >= STRUCTURAL_TOLERANCE:
             reach.setdefault(m.site, {})[m.mode] = m.joint / best[m.mode]
-    unreachable = tuple(mode for mode in modes if best[mode] < STRUCTURAL_TOLERANCE)
+            reached.add(m.mode)
+    unreachable = tuple(mode for mode in modes if mode not in reached)
     left = set(modes) - set(unreachable)
     proposed = []
     while left:

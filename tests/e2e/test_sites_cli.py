@@ -1,0 +1,85 @@
+"""``tcscframe sites`` and the siting stage on the 68-bus PST case
+(cases/pst-68bus-open-loop.yaml): every generator's exciter reference with its own speed."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from tcscframe import api
+from tcscframe.analysis.siting import rank_sites
+from tcscframe.cli import main
+
+CASE = "cases/pst-68bus-open-loop.yaml"
+
+
+def _case_plant():
+    case = yaml.safe_load(open(CASE))
+    return api.plant(case["plant"]["name"], **case["plant"]["parameters"])
+
+
+@pytest.mark.slow
+def test_the_68_bus_residues_equal_the_transfer_function_limit():
+    """The residue of every exciter site, from one linearisation with all nine exciters and
+    sixteen speeds, equals ``lim (s - lambda) G(s)`` of a separate linearisation with that
+    site's signals only, ``G(s) = C (sI - A)^-1 B`` evaluated at ``lambda + eps`` (a second
+    method: no eigenvector)."""
+    plant = _case_plant()
+    inputs, outputs = plant.candidate_signals()
+    assert inputs == tuple(f"G{k}.Vref" for k in range(1, 10))
+    assert outputs == tuple(f"G{k}.omega" for k in range(1, 17))
+    _eq, model = api.linearise(plant.with_signals(inputs, outputs), "base")
+    result = rank_sites([model], max_damping=0.05)
+    assert len(result.modes) >= 4
+    for site in ("G9", "G4", "G1"):
+        _eq, own = api.linearise(plant.with_signals([f"{site}.Vref"], [f"{site}.omega"]),
+                                 "base")
+        A, b, c = own.A, own.B[:, 0], own.C[0]
+        for mode in result.modes:
+            lam = mode.eigenvalues[0]
+            limit = []
+            for eps in (1e-6, 5e-7):
+                s = lam + eps * abs(lam)
+                limit.append(eps * abs(lam) * c @ np.linalg.solve(s * np.eye(len(A)) - A, b))
+            extrapolated = 2 * limit[1] - limit[0]          # Richardson: O(eps^2)
+            measure = next(m for m in result.ranking(mode.label) if m.input == f"{site}.Vref")
+            assert measure.residue == pytest.approx(abs(extrapolated), rel=1e-5), \
+                (site, mode.label)
+
+
+@pytest.mark.slow
+def test_sites_command_ranks_every_exciter_for_the_four_inter_area_modes(tmp_path, capsys):
+    out = tmp_path / "sites.json"
+    assert main(["sites", CASE, "--kind", "inter-area", "--band", "0.3", "0.9",
+                 "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "proposed sites" in printed
+    result = json.loads(out.read_text())
+    assert result["points"] == ["all-lines", "line-8-9-out"]
+    hz = [m["frequency_hz"] for m in result["modes"]]
+    assert len(hz) == 4 and all(0.35 < f < 0.8 for f in hz)
+    assert len(result["measures"]) == 4 * 9             # every mode, every exciter site
+    assert all(m["output"] == m["input"].replace("Vref", "omega")
+               for m in result["measures"])
+    # every mode is either reached by a proposed site or listed as reached by none
+    proposed = {(p["input"], p["output"]) for p in result["proposed"]}
+    for mode in result["modes"]:
+        best = max(m["joint"] for m in result["measures"] if m["mode"] == mode["label"])
+        reached = [m for m in result["measures"] if m["mode"] == mode["label"]
+                   and (m["input"], m["output"]) in proposed and m["joint"] >= 0.5 * best]
+        assert reached or mode["label"] in result["unreachable"]
+    table = tmp_path / "sites.csv"
+    assert main(["sites", CASE, "--kind", "inter-area", "--band", "0.3", "0.9",
+                 "--out", str(table)]) == 0
+    rows = list(csv.DictReader(table.open()))
+    assert len(rows) == 36 and rows[0]["mode"] == result["modes"][0]["label"]
+
+
+def test_sites_refuses_an_unknown_signal_in_one_line(capsys):
+    assert main(["sites", CASE, "--inputs", "G12.Vref"]) != 0
+    err = capsys.readouterr().err
+    assert "G12.Vref" in err and "no exciter" in err and "Traceback" not in err
