@@ -22,7 +22,7 @@ from . import (backend_checks, common, cone_programs, plants, reducer_checks, si
 from .backend_checks import *  # noqa: F401,F403 - each module declares its public names
 from .checks import (CHECKS, check_plant_names_and_sizes,
                      check_plant_equilibrium_is_a_rest_point, check_plant_linear_models,
-                     check_plant_simulation_starts_at_rest,
+                     check_plant_candidate_signals, check_plant_simulation_starts_at_rest,
                      check_uncertainty_vertices_share_signals,
                      check_uncertainty_samples_are_reproducible_members,
                      check_uncertainty_membership, second_order, easy_polytope, InaccurateBackend,
@@ -40,7 +40,8 @@ from .systems import *  # noqa: F401,F403
 __all__ = [
     "CHECKS", "check_plant_names_and_sizes",
     "check_plant_equilibrium_is_a_rest_point", "check_plant_linear_models",
-    "check_plant_simulation_starts_at_rest", "check_uncertainty_vertices_share_signals",
+    "check_plant_candidate_signals", "check_plant_simulation_starts_at_rest",
+    "check_uncertainty_vertices_share_signals",
     "check_uncertainty_samples_are_reproducible_members", "check_uncertainty_membership",
     "second_order", "easy_polytope", "InaccurateBackend", "check_synthesiser_designs",
     "check_synthesiser_impossible", "check_synthesiser_inaccurate",

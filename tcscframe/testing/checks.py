@@ -114,6 +114,41 @@ def check_plant_linear_models(name, registry, workdir):
         raise CheckSkipped("no registered lineariser applies to this plant")
 
 
+def check_plant_candidate_signals(name, registry, workdir):
+    """``candidate_signals()`` names distinct inputs and outputs; a plant that implements
+    ``with_signals`` gives, with them, the same states and state matrix, and the same
+    ``B`` columns and ``C`` rows for the signals it shares with the plant's own (siting ranks
+    one linearisation with every candidate)."""
+    for plant, eq in _plants_with_equilibria(registry, name, workdir):
+        inputs, outputs = plant.candidate_signals()
+        for names in (inputs, outputs):
+            assert names and len(set(names)) == len(names), names
+        try:
+            sited = plant.with_signals(inputs, outputs)
+        except NotImplementedError:
+            continue
+        assert tuple(sited.input_names) == tuple(inputs)
+        assert tuple(sited.output_names) == tuple(outputs)
+        assert tuple(sited.state_names) == tuple(plant.state_names)
+        for lineariser in registry.names("lineariser"):
+            own = _linearised(registry, lineariser, plant, eq)
+            if isinstance(own, NotImplementedError):
+                continue
+            many = _linearised(registry, lineariser, sited, sited.equilibrium(
+                eq.operating_point))
+            scale = max(1.0, float(np.max(np.abs(own.A), initial=0.0)))
+            assert np.max(np.abs(own.A - many.A), initial=0.0) < 1e-8 * scale, lineariser
+            for k, signal in enumerate(own.input_names):
+                if signal in many.input_names:
+                    j = many.input_names.index(signal)
+                    assert np.allclose(own.B[:, k], many.B[:, j], rtol=1e-8, atol=1e-10)
+            for k, signal in enumerate(own.output_names):
+                if signal in many.output_names:
+                    j = many.output_names.index(signal)
+                    assert np.allclose(own.C[k], many.C[j], rtol=1e-8, atol=1e-10)
+            break
+
+
 def check_plant_simulation_starts_at_rest(name, registry, workdir):
     """Every simulator, started at the equilibrium without a controller or events, stays
     there for 1 s."""
@@ -290,6 +325,7 @@ CHECKS: dict[str, dict[str, Callable]] = {
     "plant": {"names_and_sizes": check_plant_names_and_sizes,
               "equilibrium": check_plant_equilibrium_is_a_rest_point,
               "linear_models": check_plant_linear_models,
+              "candidate_signals": check_plant_candidate_signals,
               "simulation_at_rest": check_plant_simulation_starts_at_rest},
     "uncertainty set": {"vertices_share_signals": check_uncertainty_vertices_share_signals,
                         "samples_are_reproducible_members":
