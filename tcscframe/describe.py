@@ -86,6 +86,10 @@ def result_schema() -> dict[str, Any]:
                                  "type": "object", "additionalProperties": _CONTROLLER_CHECK,
                                  "description": "keyed full, reduced, reduced:<reducer>"}}},
             "simulation": {"type": "object", "required": ["duration_s", "runs", "arrays"]},
+            "siting": {"type": "object", "required": ["points", "modes", "proposed",
+                                                      "unreachable", "measures"],
+                       "description": "candidate sites per target mode, worst case over the "
+                                      "operating points (docs/siting.md)"},
             "software": {"type": "object", "required": ["python", "tcscframe", "plugins"]},
             "figures": {"type": "object", "additionalProperties": {"type": "string"}},
             "files": {"type": "array", "items": {"type": "string"}},

@@ -129,6 +129,18 @@ class Pipeline:
         def do_linearise():
             state.linearisation = self.linearisation()
 
+        def do_siting():
+            from .analysis.targets import ModeSelector
+            from .run.siting import site
+
+            spec = exp.siting
+            selectors = None
+            if spec.band_hz is not None or spec.kind is not None:
+                selectors = (ModeSelector(spec.band_hz, spec.kind),)
+            state.siting = site(context, spec.inputs, spec.outputs, selectors=selectors,
+                                max_damping=spec.max_damping, pairing=spec.pairing,
+                                reach_fraction=spec.reach_fraction)
+
         def do_uncertainty():
             state.uncertainty = build_uncertainty(context, state.linearisation)
 
@@ -147,6 +159,7 @@ class Pipeline:
             state.maps = run_maps(self)
 
         stages = [("linearise", exp.plant is not None, do_linearise),
+                  ("siting", exp.siting is not None, do_siting),
                   ("uncertainty", True, do_uncertainty),
                   ("design", exp.synthesis is not None or exp.controller is not None, do_design),
                   ("reduce", exp.reduction is not None, do_reduce),

@@ -204,6 +204,29 @@ class SimulationSpec(PluginRef):
     signals: list[str] = Field(default_factory=list, description="outputs/states to plot")
 
 
+class SitingSpec(StrictParameters):
+    """Rank candidate actuators and signals for the target modes (``tcscframe sites``,
+    :mod:`tcscframe.run.siting`); the table goes into result.json and the report."""
+
+    inputs: list[str] | None = Field(None, description="candidate inputs; default: every one "
+                                     "the plant offers (candidate_signals)")
+    outputs: list[str] | None = Field(None, description="candidate outputs; default: the "
+                                      "plant's candidates")
+    pairing: Literal["local", "all"] = Field(
+        "local", description="local: each input with its own device's output (G9.Vref with "
+        "G9.omega); all: every input with every output")
+    band_hz: tuple[float, float] | None = Field(None, description="target modes in this band, "
+                                                "Hz (with kind: both must hold)")
+    kind: Literal["inter-area", "local"] | None = Field(
+        None, description="target modes of this kind (participation factors)")
+    max_damping: float = Field(0.05, ge=0.0, lt=1.0, description="without band, kind or "
+                               "validation.modes: the modes below this damping ratio at some "
+                               "operating point")
+    reach_fraction: float = Field(0.5, gt=0.0, le=1.0, description="a site reaches a mode at "
+                                  "this fraction of the best site's joint measure")
+    top: int = Field(5, ge=1, description="sites per mode in the report")
+
+
 class OutputsSpec(StrictParameters):
     figures: bool = True
     report: bool = True
@@ -228,6 +251,8 @@ class Experiment(StrictParameters):
     simulation: SimulationSpec | None = None
     maps: list[MapSpec] = Field(default_factory=list, description="robustness maps "
                                 "(tcscframe.study.maps)")
+    siting: SitingSpec | None = Field(None, description="rank candidate actuators and signals "
+                                      "for the target modes (docs/siting.md)")
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
 
     @model_validator(mode="after")
@@ -244,6 +269,8 @@ class Experiment(StrictParameters):
             raise ValueError("'simulation' needs a 'plant'")
         if self.maps and self.plant is None:
             raise ValueError("'maps' needs a 'plant'")
+        if self.siting is not None and self.plant is None:
+            raise ValueError("'siting' needs a 'plant'")
         selection = self.reduction.selection if self.reduction is not None else None
         if (selection is not None and selection.criterion == "verification"
                 and self.validation is None):

@@ -39,6 +39,8 @@ def build_report(state, result: dict, figures: dict) -> Report:
         of = ("validation model" if result.get("verification", {}).get("open_loop") else
               "design model" if "operating_points" in result else "vertices")
         report.figure(figures["eigenvalues_open_loop"], f"Open-loop eigenvalues ({of})")
+    if "siting" in result:
+        _siting(report, result["siting"], state.experiment.siting.top)
     if "design" in result:
         _design(report, result, state)
     if "reduction" in result:
@@ -61,6 +63,31 @@ def build_report(state, result: dict, figures: dict) -> Report:
                   for p in software.get("plugins", [])])
     _mode_tables(report, result)
     return report
+
+
+def _siting(report, siting: dict, top: int) -> None:
+    """The best ``top`` sites of every target mode and the proposed set (docs/siting.md)."""
+    report.heading("Siting: candidate actuators and signals")
+    report.paragraph(f"Worst case over {len(siting['points'])} operating point(s); joint = "
+                     "geometric controllability x observability (balanced coordinates), "
+                     "residue of the site's transfer function at the mode.")
+    rows = []
+    for mode in siting["modes"]:
+        ranked = sorted((m for m in siting["measures"] if m["mode"] == mode["label"]),
+                        key=lambda m: (-m["joint"], -m["residue"]))
+        for k, m in enumerate(ranked[:top], 1):
+            rows.append([mode["label"], fmt(100 * mode["worst_damping_ratio"], 3), str(k),
+                         f"{m['input']} <- {m['output']}", f"{m['controllability']:.3g}",
+                         f"{m['observability']:.3g}", f"{m['joint']:.3g}",
+                         f"{m['residue']:.3g}", f"{m['residue_angle_deg']:.0f}",
+                         m["worst_point"]])
+    report.table(["mode", "worst damping (%)", "rank", "site", "ctrb", "obsv", "joint",
+                  "|residue|", "angle (deg)", "worst at"], rows)
+    proposed = ", ".join(f"{p['input']} <- {p['output']}" for p in siting["proposed"])
+    report.paragraph(f"Proposed sites (reach {siting['reach_fraction']:g} of the best): "
+                     f"{proposed or 'none'}."
+                     + (f" Reached by no candidate: {', '.join(siting['unreachable'])}."
+                        if siting["unreachable"] else ""))
 
 
 def _damping_overview(report, result):

@@ -57,6 +57,8 @@ def build_record(context: RunContext, state: RunState, outputs) -> dict:
         record["verification"] = _verification(experiment, state.verification)
     if state.maps is not None:
         record["maps"] = state.maps
+    if state.siting is not None:
+        record["siting"] = state.siting.as_dict()
     if state.simulation is not None:
         record["simulation"] = {**state.simulation.summary,
                                 "arrays": {f"run{k}": label for k, label

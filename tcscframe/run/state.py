@@ -203,6 +203,8 @@ class RunState:
     simulation: SimulationOutcome | None = None
     #: robustness maps by name (:func:`tcscframe.study.maps.run_maps`), JSON-able records
     maps: Mapping[str, Any] | None = None
+    #: the siting stage's ranking (:class:`tcscframe.analysis.siting.SitingResult`)
+    siting: Any = None
     timings_s: dict[str, float] = field(default_factory=dict)
     status: RunStatus = RunStatus.OK
 

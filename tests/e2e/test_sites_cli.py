@@ -83,3 +83,43 @@ def test_sites_refuses_an_unknown_signal_in_one_line(capsys):
     assert main(["sites", CASE, "--inputs", "G12.Vref"]) != 0
     err = capsys.readouterr().err
     assert "G12.Vref" in err and "no exciter" in err and "Traceback" not in err
+
+
+def test_an_experiment_with_a_siting_section_reports_its_table(write_yaml, tmp_path):
+    """The Kundur plant (its own TCSC input and output: no ``with_signals``) at two load
+    levels: the siting table in result.json and in the report, the inter-area mode reached."""
+    path = write_yaml("""
+        name: kundur-siting
+        plant: {name: kundur-two-area, parameters: {variant: full}}
+        lineariser: {name: analytic}
+        operating_points:
+          - name: base
+          - name: case-2
+            parameters: {loads: {L7: {p: 1.1, q: 1.1}, L9: {p: 1.1, q: 1.1}}}
+        uncertainty: {name: polytope}
+        siting: {pairing: all, kind: inter-area, top: 3}
+        """)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    siting = result["siting"]
+    assert siting["points"] == ["base", "case-2"]
+    assert [m["kind"] for m in siting["modes"]] == ["inter-area"]
+    assert siting["proposed"] and not siting["unreachable"]
+    assert "siting" in result["timings_s"]
+    report = (out / "report.md").read_text()
+    assert "Siting: candidate actuators and signals" in report
+    assert siting["modes"][0]["label"] in report
+
+
+def test_siting_needs_a_plant(write_yaml):
+    from tcscframe.errors import ConfigurationError
+    from tcscframe.schema import load_experiment
+
+    path = write_yaml("""
+        name: no-plant
+        uncertainty: {name: polytope}
+        siting: {}
+        """)
+    with pytest.raises(ConfigurationError, match="'siting' needs a 'plant'"):
+        load_experiment(path)
