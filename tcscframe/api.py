@@ -126,8 +126,9 @@ def run_experiment(path: str | Path, out_dir: str | Path) -> dict:
 
 # the figures of results (matplotlib Figures), public here with the steps that make them
 from .report.plots import (plot_bode, plot_damping_map, plot_eigenvalues,  # noqa: E402
-                           plot_simulation)
+                           plot_simulation, plot_siting)
 
 __all__ = ["backend", "closed_loop", "create", "linearise", "plant", "plot_bode",
-           "plot_damping_map", "plot_eigenvalues", "plot_simulation", "reduce", "run_experiment",
+           "plot_damping_map", "plot_eigenvalues", "plot_simulation", "plot_siting", "reduce",
+           "run_experiment",
            "simulate", "synthesise", "uncertainty_set", "verify"]

@@ -7,7 +7,8 @@ from .document import (MAP_RANGES, REFERENCE_DAMPING_RATIO, OutputPlan, Report,
                        fmt, inline_html, plan_outputs, write_outputs)
 from .figures import (DEFAULT_FREQUENCIES_HZ, ELECTROMECHANICAL_BAND_HZ, eigenvalue_map,
                       frequency_response_comparison, bode_comparison_figure, map_window, save)
-from .plots import new_figure, plot_bode, plot_damping_map, plot_eigenvalues, plot_simulation
+from .plots import new_figure, plot_bode, plot_damping_map, plot_eigenvalues, plot_simulation, \
+    plot_siting
 
 __all__ = [
     "MODE_HEADER", "build_report", "Report", "fmt", "inline_html",
@@ -15,4 +16,5 @@ __all__ = [
     "DEFAULT_FREQUENCIES_HZ", "ELECTROMECHANICAL_BAND_HZ", "eigenvalue_map",
     "frequency_response_comparison", "bode_comparison_figure", "map_window", "save",
     "new_figure", "plot_bode", "plot_damping_map", "plot_eigenvalues", "plot_simulation",
+    "plot_siting",
 ]

@@ -41,6 +41,9 @@ def build_report(state, result: dict, figures: dict) -> Report:
         report.figure(figures["eigenvalues_open_loop"], f"Open-loop eigenvalues ({of})")
     if "siting" in result:
         _siting(report, result["siting"], state.experiment.siting.top)
+        if "siting" in figures:
+            report.figure(figures["siting"], "Worst-case joint measure of every candidate "
+                          "site for every target mode (* proposed)")
     if "design" in result:
         _design(report, result, state)
     if "reduction" in result:

@@ -190,6 +190,8 @@ def plan_outputs(state) -> OutputPlan:
                 figures[f"time_{_safe(signal)}"] = f"time-{_safe(signal)}.png"
         for name in state.maps or {}:
             figures[f"map_{name}"] = f"map-{_safe(name)}.png"
+        if state.siting is not None and state.siting.modes:
+            figures["siting"] = "siting.png"
     files = [name for _, name, _ in controller_files] + list(figures.values())
     if state.simulation is not None:
         files.append("simulations.npz")
@@ -332,7 +334,16 @@ def _figure_tasks(state, figures: Mapping[str, Path]) -> list:
         from ..study.maps import map_figure
 
         tasks.append(partial(map_figure, record, figures[f"map_{name}"]))
+    if "siting" in figures:
+        tasks.append(partial(_siting_figure, state.siting.as_dict(), figures["siting"]))
     return tasks
+
+
+def _siting_figure(record: dict, path: Path) -> None:
+    from .figures import save
+    from .plots import plot_siting
+
+    save(plot_siting(record), path, dpi=110)
 
 
 def _time_response_figure(state, signal: str, figures: Mapping[str, Path]) -> None:

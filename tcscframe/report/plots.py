@@ -277,4 +277,40 @@ def plot_damping_map(record: Mapping, name: str | None = None):
     return figure
 
 
-__all__ = ["plot_bode", "plot_damping_map", "plot_eigenvalues", "plot_simulation"]
+def plot_siting(record: Mapping):
+    """Heat map of the worst-case joint measure (geometric controllability x observability,
+    log scale) of every candidate site (rows) for every target mode (columns), the proposed
+    sites marked (docs/siting.md).
+
+    Parameters
+    ----------
+    record : mapping
+        ``result.json`` -> ``siting`` (:meth:`tcscframe.analysis.siting.SitingResult.as_dict`),
+        or the whole record of a run.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    record = record.get("siting", record)
+    modes = [m["label"] for m in record["modes"]]
+    sites = list(dict.fromkeys((m["input"], m["output"]) for m in record["measures"]))
+    joint = np.full((len(sites), len(modes)), np.nan)
+    for m in record["measures"]:
+        joint[sites.index((m["input"], m["output"])), modes.index(m["mode"])] = m["joint"]
+    logged = np.log10(np.maximum(joint, 1e-16))
+    proposed = {(p["input"], p["output"]) for p in record["proposed"]}
+    figure = new_figure(max(5.0, 2.6 + 1.3 * len(modes)), max(2.8, 1.6 + 0.28 * len(sites)),
+                        layout="constrained")
+    ax = figure.subplots()
+    mesh = ax.imshow(logged, aspect="auto", cmap="viridis")
+    ax.set_xticks(range(len(modes)), modes, rotation=30, ha="right", fontsize=8)
+    ax.set_yticks(range(len(sites)), [f"{'* ' if s in proposed else ''}{s[0]} <- {s[1]}"
+                                      for s in sites], fontsize=8)
+    figure.colorbar(mesh, ax=ax, label="log10 joint measure (worst case)")
+    ax.set_title("Siting: worst-case joint measure (* proposed)", fontsize=10)
+    return figure
+
+
+__all__ = ["plot_bode", "plot_damping_map", "plot_eigenvalues", "plot_simulation",
+           "plot_siting"]

@@ -110,6 +110,8 @@ def test_an_experiment_with_a_siting_section_reports_its_table(write_yaml, tmp_p
     report = (out / "report.md").read_text()
     assert "Siting: candidate actuators and signals" in report
     assert siting["modes"][0]["label"] in report
+    assert result["figures"]["siting"] == "siting.png" and (out / "siting.png").stat().st_size
+    assert "siting.png" in report
 
 
 def test_siting_needs_a_plant(write_yaml):
