@@ -140,19 +140,29 @@ def cmd_sites(args, stream=None) -> int:
     from .run.siting import site
     from .schema import load_experiment
 
+    from .schema import SitingSpec
+
     loaded = load_experiment(args.file)
-    selectors = None
-    if args.band or args.kind:
-        selectors = (ModeSelector(tuple(args.band) if args.band else None, args.kind),)
+    # the command line, else the experiment's siting section, else that section's defaults
+    spec = loaded.experiment.siting or SitingSpec()
+    band = tuple(args.band) if args.band else spec.band_hz
+    kind = args.kind or spec.kind
+    selectors = (ModeSelector(band, kind),) if band is not None or kind is not None else None
     context = Pipeline(loaded, progress=Progress()).context
-    result = site(context, args.inputs, args.outputs, selectors=selectors,
-                  max_damping=args.max_damping, pairing=args.pairing,
-                  reach_fraction=args.reach)
-    print(result.table(args.top), file=stream)
+    result = site(context, args.inputs or spec.inputs, args.outputs or spec.outputs,
+                  selectors=selectors,
+                  max_damping=_given(args.max_damping, spec.max_damping),
+                  pairing=args.pairing or spec.pairing,
+                  reach_fraction=_given(args.reach, spec.reach_fraction))
+    print(result.table(_given(args.top, spec.top)), file=stream)
     if args.out:
         _write_sites(Path(args.out), result)
         print(f"table in {args.out}", file=stream)
     return ExitCode.OK
+
+
+def _given(value, default):
+    return default if value is None else value
 
 
 def _write_sites(path: Path, result) -> None:
@@ -235,24 +245,25 @@ def build_parser() -> argparse.ArgumentParser:
     study.set_defaults(handler=cmd_study)
     sites = sub.add_parser("sites", help="rank candidate actuators and signals by modal "
                            "controllability, observability and residue of the target modes, "
-                           "worst case over the operating points, and propose a set of sites")
+                           "worst case over the operating points, and propose a set of sites "
+                           "(options not given: the experiment's 'siting' section, if any)")
     sites.add_argument("file")
     sites.add_argument("--inputs", nargs="+", help="candidate inputs (default: the plant's)")
     sites.add_argument("--outputs", nargs="+", help="candidate outputs (default: the plant's)")
-    sites.add_argument("--pairing", choices=["local", "all"], default="local",
-                       help="local: each input with its own device's output (G9.Vref with "
-                       "G9.omega); all: every input with every output")
+    sites.add_argument("--pairing", choices=["local", "all"],
+                       help="local (default): each input with its own device's output "
+                       "(G9.Vref with G9.omega); all: every input with every output")
     sites.add_argument("--band", nargs=2, type=float, metavar=("LOW", "HIGH"),
                        help="target modes in this band, Hz (instead of the experiment's "
                        "validation.modes or the damping threshold)")
     sites.add_argument("--kind", choices=["inter-area", "local"],
                        help="target modes of this kind (participation factors)")
-    sites.add_argument("--max-damping", type=float, default=0.05,
+    sites.add_argument("--max-damping", type=float,
                        help="without other selection: modes below this damping ratio at some "
                        "operating point (default 0.05)")
-    sites.add_argument("--reach", type=float, default=0.5, help="a site reaches a mode at this "
+    sites.add_argument("--reach", type=float, help="a site reaches a mode at this "
                        "fraction of the best site's joint measure (default 0.5)")
-    sites.add_argument("--top", type=int, default=5, help="sites shown per mode (default 5)")
+    sites.add_argument("--top", type=int, help="sites shown per mode (default 5)")
     sites.add_argument("--out", help="write the ranking: .json (everything) or .csv")
     sites.set_defaults(handler=cmd_sites)
     return parser

@@ -125,3 +125,24 @@ def test_siting_needs_a_plant(write_yaml):
         """)
     with pytest.raises(ConfigurationError, match="'siting' needs a 'plant'"):
         load_experiment(path)
+
+
+def test_sites_takes_what_it_is_not_given_from_the_siting_section(write_yaml, capsys):
+    """The Kundur plant's TCSC input and tie-line output share no device name: local pairing
+    is refused in one line; the experiment's ``siting: {pairing: all}`` makes it work."""
+    body = """
+        name: kundur-siting
+        plant: {name: kundur-two-area, parameters: {variant: full}}
+        lineariser: {name: analytic}
+        operating_points: [{name: base}]
+        uncertainty: {name: polytope}
+        """
+    bare = write_yaml(body, "bare.yaml")
+    assert main(["sites", str(bare), "--kind", "inter-area"]) != 0
+    assert "pairing 'local'" in capsys.readouterr().err
+    section = "        siting: {pairing: all, kind: inter-area, top: 1}\n"
+    sited = write_yaml(body.rstrip(" ") + section, "sited.yaml")
+    assert main(["sites", str(sited)]) == 0
+    out = capsys.readouterr().out
+    assert "inter-area" in out and "proposed sites" in out
+    assert main(["sites", str(bare), "--kind", "inter-area", "--pairing", "all"]) == 0
