@@ -174,6 +174,7 @@ def _write_sites(path: Path, result) -> None:
 
     from .results import create_file_exclusively, write_json
 
+    path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() != ".csv":
         write_json(path, result.as_dict())
         return

@@ -53,7 +53,7 @@ def test_the_68_bus_residues_equal_the_transfer_function_limit():
 
 @pytest.mark.slow
 def test_sites_command_ranks_every_exciter_for_the_four_inter_area_modes(tmp_path, capsys):
-    out = tmp_path / "sites.json"
+    out = tmp_path / "new-folder" / "sites.json"
     assert main(["sites", CASE, "--kind", "inter-area", "--band", "0.3", "0.9",
                  "--out", str(out)]) == 0
     printed = capsys.readouterr().out
