@@ -22,7 +22,6 @@ def _case_plant():
     return api.plant(case["plant"]["name"], **case["plant"]["parameters"])
 
 
-@pytest.mark.slow
 def test_the_68_bus_residues_equal_the_transfer_function_limit():
     """The residue of every exciter site, from one linearisation with all nine exciters and
     sixteen speeds, equals ``lim (s - lambda) G(s)`` of a separate linearisation with that
@@ -51,7 +50,6 @@ def test_the_68_bus_residues_equal_the_transfer_function_limit():
                 (site, mode.label)
 
 
-@pytest.mark.slow
 def test_sites_command_ranks_every_exciter_for_the_four_inter_area_modes(tmp_path, capsys):
     out = tmp_path / "new-folder" / "sites.json"
     assert main(["sites", CASE, "--kind", "inter-area", "--band", "0.3", "0.9",
