@@ -41,10 +41,11 @@ without one, when its damping is below ``max_damping`` at some operating point.
 (the classic approximation of set cover, Chvatal 1979): a site *reaches* a mode when its
 worst-case joint measure is at least ``reach_fraction`` of the best candidate's for that mode
 (and its controllability and observability are both above
-:data:`tcscframe.analysis.diagnosis.STRUCTURAL_TOLERANCE`, the PBH rank test of the diagnosis); each step takes the
-site reaching the most modes not yet reached (ties: the larger sum of relative measures). A
-mode that no candidate reaches is reported as such, with every candidate's measures in the
-ranking.
+:data:`tcscframe.analysis.diagnosis.STRUCTURAL_TOLERANCE`, the PBH rank test of the
+diagnosis); each step takes the site reaching the most modes not yet reached (ties: the larger
+sum of relative measures). A mode that no candidate reaches is reported as such, with every
+candidate's measures in the ranking. The reach is relative: the best site available may still
+be a poor one (the 68-bus 0.79 Hz mode, docs/pst-cases.md), which the residues tell.
 
 References
 ----------
