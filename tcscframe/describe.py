@@ -45,6 +45,18 @@ _CONTROLLER_CHECK = {
         "validation_min_damping_ratio": {"type": ["number", "null"]},
         "message": {"type": "string", "description": "the reduction verdict (reduced "
                     "controllers only)"}}}
+_DEPLOYMENT = {
+    "type": "object", "required": ["checks", "leadlag", "discrete"],
+    "properties": {
+        "checks": {"type": "object", "required": ["dc_gain", "has_washout", "stable",
+                                                  "peak_gain_in_band"],
+                   "description": "deployability: DC gain (output per input unit), washout, "
+                                  "stability of the controller, peak gain over band_hz"},
+        "leadlag": {"type": "object", "description": "exact lead-lag chain (or why none), "
+                    "PST pss_con and PSS/E IEEEST parameters, exact or fitted over 0.1-3 Hz "
+                    "with max_relative_error"},
+        "discrete": {"type": "object", "required": ["sample_rate_hz", "prewarp_hz",
+                                                    "max_relative_error"]}}}
 
 
 def result_schema() -> dict[str, Any]:
@@ -86,6 +98,9 @@ def result_schema() -> dict[str, Any]:
                                  "type": "object", "additionalProperties": _CONTROLLER_CHECK,
                                  "description": "keyed full, reduced, reduced:<reducer>"}}},
             "simulation": {"type": "object", "required": ["duration_s", "runs", "arrays"]},
+            "deployment": {"type": "object", "additionalProperties": _DEPLOYMENT,
+                           "description": "keyed like verification.controllers: every "
+                                          "controller the run writes"},
             "software": {"type": "object", "required": ["python", "tcscframe", "plugins"]},
             "figures": {"type": "object", "additionalProperties": {"type": "string"}},
             "files": {"type": "array", "items": {"type": "string"}},

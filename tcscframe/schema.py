@@ -209,6 +209,12 @@ class OutputsSpec(StrictParameters):
     report: bool = True
     controller_formats: list[Literal["npz", "mat"]] = Field(default_factory=lambda: ["npz",
                                                                                       "mat"])
+    discrete_sample_rate_hz: float = Field(
+        100.0, gt=0.0, description="Hz: sample rate of the discrete-time controller files "
+        "(controller-<label>-discrete.npz, Tustin prewarped)")
+    discrete_prewarp_hz: float | None = Field(
+        None, gt=0.0, description="Hz: prewarping frequency of the discrete-time controller; "
+        "default the least-damped open-loop mode within 0.1-3 Hz")
 
 
 class Experiment(StrictParameters):

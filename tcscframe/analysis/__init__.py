@@ -13,7 +13,9 @@
   the modes outside each stage's region, the stage-1 damping they allow, blocking modes, the
   removal of the reference-angle mode);
 - :mod:`~tcscframe.analysis.modal_lmi`: the verification LMI in closed-loop modal coordinates
-  with a structured Lyapunov matrix (the certificate at the scale of real grids).
+  with a structured Lyapunov matrix (the certificate at the scale of real grids);
+- :mod:`~tcscframe.analysis.deployability`: whether a controller could be installed as it is
+  (washout / DC gain, stability of the controller, peak gain over the electromechanical band).
 """
 
 from .certificates import (CONDITIONS, VERTEX_DEPENDENT, QUADRATIC, region_characteristics,
@@ -34,9 +36,11 @@ from .diagnosis import (ModeDiagnosis, PreflightReport, ReferenceModeRemoval,
 from .rigid_body import RigidBodyModes, rigid_body_mask, rigid_body_modes
 from .targets import (EngineerSpecification, ModeInfo, ModeSelector, ModeTarget, ModeVerdict,
                       SpecificationCheck, check_specification, classify_modes)
+from .deployability import DeployabilityCheck, WASHOUT_TOLERANCE, check_deployability
 from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_modal_basis
 
 __all__ = [
+    "DeployabilityCheck", "WASHOUT_TOLERANCE", "check_deployability",
     "CONDITIONS", "VERTEX_DEPENDENT", "QUADRATIC", "region_characteristics",
     "extended_region_block", "closed_loop_matrices", "named_matrices", "check_matrices",
     "solve_best_margin", "margin_met", "lmi_certificate", "best_margin_note", "AnalysisOptions",

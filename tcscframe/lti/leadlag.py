@@ -248,10 +248,10 @@ def fit_pst_structure(model: LinearModel, washout_s: float | None = None,
 
     The washout time constant is the controller's own (its slowest real pole, when it has a
     zero at the origin), else ``washout_s`` (default :data:`DEFAULT_WASHOUT_S`); the four
-    stage time constants are fitted in logarithmic coordinates (positive: stable, minimum-phase
-    stages) by :func:`scipy.optimize.least_squares` from a grid of starts, and the gain, which
-    enters linearly, by least squares at every step (variable projection; Golub & Pereyra
-    1973). The result's ``max_relative_error`` is the measure of :func:`relative_error`.
+    stage time constants are fitted with the gain (the lags in logarithmic coordinates,
+    positive: stable stages; the leads free in sign, as a designed controller may have a zero
+    in the right half-plane) by :func:`scipy.optimize.least_squares` with the analytic
+    Jacobian, from a grid of starts whose gain is the least-squares one. The result's ``max_relative_error`` is the measure of :func:`relative_error`.
 
     Raises
     ------
@@ -267,35 +267,50 @@ def fit_pst_structure(model: LinearModel, washout_s: float | None = None,
             washout_s = exact.washouts[0] if exact.washouts else DEFAULT_WASHOUT_S
         except NotLeadLag:
             washout_s = DEFAULT_WASHOUT_S
-    f = band_frequencies(band_hz)
+    # a coarser grid for the fit than for its error (smooth responses; 4x faster)
+    f = np.logspace(np.log10(band_hz[0]), np.log10(band_hz[1]), N_FREQUENCIES // 4)
     s = 2j * np.pi * f
     target = siso_response(model, f)
     scale = max(float(np.max(np.abs(target))), np.finfo(float).tiny)
     washout = s * washout_s / (1 + s * washout_s)
 
-    def shape(log_t):
-        t1, t2, t3, t4 = np.exp(log_t)
+    def shape(t1, t2, t3, t4):
         return washout * (1 + s * t1) / (1 + s * t2) * (1 + s * t3) / (1 + s * t4)
 
     def best_gain(g):
         return float(np.real(np.vdot(g, target)) / max(np.vdot(g, g).real, 1e-300))
 
-    def residual(log_t):
-        g = shape(log_t)
-        e = (best_gain(g) * g - target) / scale
+    # x = [K, T1, log T2, T3, log T4]: the lags positive (stable stages), the leads free in
+    # sign (a designed controller may have a zero in the right half-plane)
+    def times(x):
+        return x[1], np.exp(x[2]), x[3], np.exp(x[4])
+
+    def residual(x):
+        e = (x[0] * shape(*times(x)) - target) / scale
         return np.concatenate([e.real, e.imag])
 
+    def jacobian(x):
+        t1, t2, t3, t4 = times(x)
+        g = shape(t1, t2, t3, t4)
+        columns = [g, x[0] * g * s / (1 + s * t1), -x[0] * g * s * t2 / (1 + s * t2),
+                   x[0] * g * s / (1 + s * t3), -x[0] * g * s * t4 / (1 + s * t4)]
+        J = np.stack(columns, axis=1) / scale
+        return np.concatenate([J.real, J.imag])
+
+    bounds = ([-np.inf, -100.0, np.log(1e-4), -100.0, np.log(1e-4)],
+              [np.inf, 100.0, np.log(100.0), 100.0, np.log(100.0)])
     best = None
-    # starts from lag to strong lead, the two stages unequal (equal starts stay equal)
+    # starts from lag to strong lead and a right-half-plane zero, the two stages unequal
+    # (equal starts stay equal)
     for lag in (0.02, 0.1, 0.5):
-        for ratio in (0.3, 3.0, 10.0):
-            x0 = np.log([lag * ratio, lag, 2 * lag * ratio, 0.5 * lag])
-            result = least_squares(residual, x0, bounds=(np.log(1e-4), np.log(1e3)),
-                                   x_scale=1.0)
+        for ratio in (-1.0, 0.3, 3.0, 10.0):
+            t = (lag * ratio, lag, 2 * lag * abs(ratio), 0.5 * lag)
+            x0 = [best_gain(shape(*t)), t[0], np.log(t[1]), t[2], np.log(t[3])]
+            result = least_squares(residual, x0, jac=jacobian, bounds=bounds, max_nfev=400)
             if best is None or result.cost < best.cost:
                 best = result
-    t1, t2, t3, t4 = (float(v) for v in np.exp(best.x))
-    chain = LeadLagChain(best_gain(shape(best.x)), (float(washout_s),), ((t1, t2), (t3, t4)),
+    t1, t2, t3, t4 = (float(v) for v in times(best.x))
+    chain = LeadLagChain(float(best.x[0]), (float(washout_s),), ((t1, t2), (t3, t4)),
                          exact=False, band_hz=tuple(band_hz))
     return LeadLagChain(chain.gain, chain.washouts, chain.stages, exact=False,
                         max_relative_error=relative_error(chain, model, band_hz),

@@ -3,6 +3,7 @@ section by section, and the figures (eigenvalue maps, Bode comparisons, time ser
 """
 
 from .content import MODE_HEADER, build_report
+from .deployment import deployment_section
 from .document import (MAP_RANGES, REFERENCE_DAMPING_RATIO, OutputPlan, Report,
                        fmt, inline_html, plan_outputs, write_outputs)
 from .figures import (DEFAULT_FREQUENCIES_HZ, ELECTROMECHANICAL_BAND_HZ, eigenvalue_map,
@@ -10,7 +11,7 @@ from .figures import (DEFAULT_FREQUENCIES_HZ, ELECTROMECHANICAL_BAND_HZ, eigenva
 from .plots import new_figure, plot_bode, plot_damping_map, plot_eigenvalues, plot_simulation
 
 __all__ = [
-    "MODE_HEADER", "build_report", "Report", "fmt", "inline_html",
+    "MODE_HEADER", "build_report", "deployment_section", "Report", "fmt", "inline_html",
     "OutputPlan", "plan_outputs", "write_outputs", "MAP_RANGES", "REFERENCE_DAMPING_RATIO",
     "DEFAULT_FREQUENCIES_HZ", "ELECTROMECHANICAL_BAND_HZ", "eigenvalue_map",
     "frequency_response_comparison", "bode_comparison_figure", "map_window", "save",

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..lti.transfer import factored_transfer_function
 from ..display import percent
+from .deployment import deployment_section
 from .document import Report, fmt
 
 
@@ -45,6 +46,7 @@ def build_report(state, result: dict, figures: dict) -> Report:
         _reduction(report, result, state)
     if "verification" in result:
         _verification(report, result, figures, _validation_plant(state))
+    deployment_section(report, result)
     if "simulation" in result:
         _simulation(report, result, figures)
     if "maps" in result:

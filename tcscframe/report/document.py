@@ -19,6 +19,7 @@ import numpy as np
 
 from ..modelio import write_model
 from ..results import write_json
+from ..run.deploy import deployment_files, write_deployment
 from ..run.state import FULL
 from ..types import LinearModel
 
@@ -168,12 +169,17 @@ def _safe(text: str) -> str:
     return "".join(c if c.isalnum() else "-" for c in text)
 
 
+def _stem(role) -> str:
+    """``controller-<label>``: the start of every file name of one controller."""
+    return f"controller-{role.label.replace(':', '-')}"
+
+
 def plan_outputs(state) -> OutputPlan:
     """The output files of a finished run (see :func:`write_outputs`)."""
     outputs = state.experiment.outputs
     controllers = state.controllers()
     controller_files = tuple(
-        (role, f"controller-{role.label.replace(':', '-')}.{fmt_name}", fmt_name)
+        (role, f"{_stem(role)}.{fmt_name}", fmt_name)
         for role in controllers for fmt_name in outputs.controller_formats)
     figures: dict[str, str] = {}
     if outputs.figures:
@@ -191,6 +197,7 @@ def plan_outputs(state) -> OutputPlan:
         for name in state.maps or {}:
             figures[f"map_{name}"] = f"map-{_safe(name)}.png"
     files = [name for _, name, _ in controller_files] + list(figures.values())
+    files += [name for role in controllers for name in deployment_files(_stem(role))]
     if state.simulation is not None:
         files.append("simulations.npz")
     files += ["result.json"] + (["report.md", "report.html"] if outputs.report else [])
@@ -208,6 +215,9 @@ def write_outputs(state, record: dict, folder: Path, workers: int | None = None)
     notes = _controller_notes(state)
     for role, name, _ in plan.controller_files:
         write_model(controllers[role], folder / name, notes)
+    for role, controller in controllers.items():
+        write_deployment(controller, record["deployment"][role.label], role.label, _stem(role),
+                         folder)
     figures = {key: folder / name for key, name in plan.figures.items()}
     _draw_figures(state, figures, workers)
     if state.simulation is not None:

@@ -61,10 +61,28 @@ def build_record(context: RunContext, state: RunState, outputs) -> dict:
         record["simulation"] = {**state.simulation.summary,
                                 "arrays": {f"run{k}": label for k, label
                                            in enumerate(state.simulation.runs)}}
+    deployment = deployment_summary(experiment.outputs, state)
+    if deployment:
+        record["deployment"] = deployment
     record["software"] = software_versions(context.registry, plugins_used(experiment, state))
     record["figures"] = dict(outputs.figures)
     record["files"] = list(outputs.files)
     return record
+
+
+def deployment_summary(outputs, state) -> dict:
+    """The deployability checks, lead-lag forms and discrete-time version of every controller
+    the run writes (:mod:`tcscframe.run.deploy`), by label."""
+    from .deploy import deployment_record, prewarp_frequency
+
+    controllers = state.controllers()
+    if not controllers:
+        return {}
+    models = (state.linearisation.models if state.linearisation is not None
+              else tuple(state.uncertainty.vertices) if state.uncertainty is not None else ())
+    prewarp = outputs.discrete_prewarp_hz or prewarp_frequency(models)
+    return {role.label: deployment_record(controller, outputs.discrete_sample_rate_hz, prewarp)
+            for role, controller in controllers.items()}
 
 
 def _linearisation(linearisation) -> dict:

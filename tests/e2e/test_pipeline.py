@@ -76,6 +76,59 @@ def test_design_reduce_verify_report(design_case, tmp_path):
     report = (out / "report.md").read_text()
     assert "Verification" in report and "F(s) =" in report
     assert controller.order == 8
+    _check_deployment_files(out, result, controller)
+
+
+def _check_deployment_files(out, result, controller):
+    """The deployment files reproduce the state-space controller: the exact chain to 1e-9,
+    the PST / IEEEST parameter sets to their reported error, the discrete version to its
+    reported error below 0.2 x Nyquist."""
+    from tcscframe.lti.discrete import comparison_frequencies
+    from tcscframe.lti.leadlag import band_frequencies, siso_response
+    from tcscframe.lti.pss_formats import ieeest_response, pst_response
+
+    assert {"controller-full-leadlag.json", "controller-full-pss_con.txt",
+            "controller-full-discrete.npz"} <= set(result["files"])
+    entry = result["deployment"]["full"]
+    assert entry["checks"]["order"] == controller.order
+    export = json.loads((out / "controller-full-leadlag.json").read_text())
+    f = band_frequencies()
+    reference = siso_response(controller, f)
+    scale = np.max(np.abs(reference))
+    chain = export["chain"]
+    s = 2j * np.pi * f
+    value = chain["gain"] * np.ones_like(s)
+    for tw in chain["washouts_s"]:
+        value *= s * tw / (1 + s * tw)
+    for stage in chain["stages_s"]:
+        value *= (1 + s * stage["T_lead"]) / (1 + s * stage["T_lag"])
+    for section in chain["sections"]:
+        (b1, b2), (a1, a2) = section["numerator_b1_b2"], section["denominator_a1_a2"]
+        value *= (1 + b1 * s + b2 * s ** 2) / (1 + a1 * s + a2 * s ** 2)
+    assert np.max(np.abs(value - reference)) <= 1e-9 * scale
+    for key, response in (("pst", pst_response), ("ieeest", ieeest_response)):
+        form = export[key]
+        error = np.max(np.abs(response(form["parameters"], f) - reference)) / scale
+        assert error <= form["max_relative_error"] * (1 + 1e-9) + 1e-12, key
+    row = [line for line in (out / "controller-full-pss_con.txt").read_text().splitlines()
+           if not line.startswith("%")]
+    assert len(row) == 1 and float(row[0].split()[2]) == export["pst"]["parameters"]["K"]
+    discrete = np.load(out / "controller-full-discrete.npz")
+    fd = comparison_frequencies(1 / float(discrete["dt"]))
+    z = np.exp(2j * np.pi * fd * float(discrete["dt"]))
+    from tcscframe.lti.norms import transfer_function_at
+
+    sampled = transfer_function_at((discrete["A"], discrete["B"], discrete["C"], discrete["D"]),
+                                   z)[:, 0, 0]
+    continuous = siso_response(controller, fd)
+    error = np.max(np.abs(sampled - continuous)) / np.max(np.abs(continuous))
+    assert error == pytest.approx(float(discrete["max_relative_error"]), rel=1e-9)
+    # Tustin prewarped at fp: the discrete response at f is the continuous one at
+    # tan(pi f dt) / tan(pi fp dt) fp, exactly
+    dt, fp = float(discrete["dt"]), float(discrete["prewarp_hz"])
+    warped = np.tan(np.pi * fd * dt) / np.tan(np.pi * fp * dt) * fp
+    np.testing.assert_allclose(sampled, siso_response(controller, warped), rtol=1e-7,
+                               atol=1e-9 * np.max(np.abs(continuous)))
 
 
 def test_infeasible_design_exits_3_and_records_why(tmp_path, write_yaml, registry):

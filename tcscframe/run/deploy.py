@@ -1,0 +1,135 @@
+"""The deployable forms of every controller a run writes: its deployability checks, its
+lead-lag blocks (exact or fitted; PST ``pss_con`` and PSS/E IEEEST parameters) and its
+discrete-time version, summarised for ``result.json`` and written beside the state-space
+files as ``controller-<label>-leadlag.json``, ``controller-<label>-pss_con.txt`` and
+``controller-<label>-discrete.npz`` (``docs/api.md``, "Output folder")."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from ..analysis.deployability import check_deployability
+from ..lti.discrete import discretise
+from ..lti.leadlag import NotLeadLag, fit_pst_structure, leadlag_chain
+from ..lti.pss_formats import ieeest_parameters, pss_con_row, pst_parameters
+
+#: Suffixes of the deployment files of one controller (after ``controller-<label>``).
+SUFFIXES = ("-leadlag.json", "-pss_con.txt", "-discrete.npz")
+
+#: Prewarping frequency (Hz) when the run has no oscillatory open-loop mode in the band.
+DEFAULT_PREWARP_HZ = 1.0
+
+
+def deployment_files(stem: str) -> tuple[str, ...]:
+    return tuple(stem + suffix for suffix in SUFFIXES)
+
+
+def prewarp_frequency(models, band_hz=(0.1, 3.0)) -> float:
+    """The mode of interest of a run: the least-damped open-loop oscillatory mode within the
+    electromechanical band of its first model, Hz (:data:`DEFAULT_PREWARP_HZ` without one)."""
+    if not models:
+        return DEFAULT_PREWARP_HZ
+    poles = np.linalg.eigvals(models[0].A)
+    f = np.abs(poles.imag) / (2 * np.pi)
+    inside = (poles.imag > 0) & (f >= band_hz[0]) & (f <= band_hz[1])
+    if not inside.any():
+        return DEFAULT_PREWARP_HZ
+    zeta = -poles.real / np.abs(poles)
+    return float(f[inside][np.argmin(zeta[inside])])
+
+
+def _format(name: str, chain, to_parameters) -> dict:
+    try:
+        return {"exact": chain.exact, "parameters": to_parameters(chain),
+                "max_relative_error": chain.max_relative_error}
+    except NotLeadLag as error:
+        return {"exact": None, "parameters": None, "reason": f"{name}: {error}"}
+
+
+def leadlag_export(controller) -> dict:
+    """The lead-lag forms of ``controller``: the exact chain (or why there is none) and the PST
+    and IEEEST parameter sets, exact when the chain fits them, else fitted over 0.1-3 Hz (with
+    the fit error), or refused with the reason."""
+    out = {"input": list(controller.input_names), "output": list(controller.output_names)}
+    try:
+        exact = leadlag_chain(controller)
+        out["chain"] = exact.as_dict()
+    except NotLeadLag as error:
+        out["chain"], out["refused"] = None, str(error)
+        out["pst"] = out["ieeest"] = {"exact": None, "parameters": None, "reason": str(error)}
+        return out
+    fitted = None
+    for key, to_parameters in (("pst", pst_parameters), ("ieeest", ieeest_parameters)):
+        entry = _format(key, exact, to_parameters)
+        if entry["parameters"] is None:
+            fitted = fitted or fit_pst_structure(controller)
+            entry = {**_format(key, fitted, to_parameters), "reason_not_exact": entry["reason"],
+                     "fitted_chain": fitted.as_dict()}
+        out[key] = entry
+    return out
+
+
+def _signal_type(name: str) -> tuple[int, str]:
+    """PST's input code from a signal name (1 speed, 2 electrical power), with a note when the
+    name says neither."""
+    if re.search(r"spe?e?d|omega|\bw\b|freq", name, re.IGNORECASE):
+        return 1, ""
+    if re.search(r"pe\b|pelec|power|\bp\b", name, re.IGNORECASE):
+        return 2, ""
+    return 1, (f"% input '{name}' is neither a machine speed nor an electrical power, the two "
+               "signals PST's pss reads: type 1 written; the block is still the controller's")
+
+
+def pss_con_text(export: dict, label: str) -> str:
+    """The ``pss_con`` file of one controller: comments, then the row (or why there is none)."""
+    pst = export["pst"]
+    lines = [f"% controller {label}: PST pss_con row (Power System Toolbox pss.m), columns",
+             "% type machine K T_w T1 T2 T3 T4 max min; block K sT_w/(1+sT_w) (1+sT1)/(1+sT2) "
+             "(1+sT3)/(1+sT4)",
+             f"% input {', '.join(export['input'])} -> output {', '.join(export['output'])} "
+             "(positive feedback, deviations; units as the controller file)"]
+    if pst["parameters"] is None:
+        return "\n".join(lines + [f"% no row: {pst['reason']}", ""])
+    signal_type, note = _signal_type(export["input"][0])
+    if note:
+        lines.append(note)
+    if pst["exact"]:
+        lines.append(f"% exact: reproduces the controller to {pst['max_relative_error']:.2g} "
+                     "(relative, 0.1-3 Hz)")
+    else:
+        lines.append(f"% FITTED over 0.1-3 Hz: max relative error "
+                     f"{pst['max_relative_error']:.3g} ({pst['reason_not_exact']})")
+    lines.append("% machine 0 and limits Inf/-Inf: set the unit's machine number and output "
+                 "limits before use")
+    lines.append(pss_con_row(pst["parameters"], signal_type))
+    return "\n".join(lines + [""])
+
+
+def deployment_record(controller, sample_rate_hz: float, prewarp_hz: float) -> dict:
+    """What ``result.json`` says of one controller's deployable forms."""
+    return {"checks": check_deployability(controller).as_dict(),
+            "leadlag": leadlag_export(controller),
+            "discrete": discretise(controller, sample_rate_hz, prewarp_hz).summary()}
+
+
+def write_deployment(controller, entry: dict, label: str, stem, folder) -> None:
+    """Write the three deployment files of one controller from its record ``entry``."""
+    from ..results import write_json
+
+    leadlag, pst_text, discrete_name = (folder / name for name in deployment_files(stem))
+    write_json(leadlag, entry["leadlag"])
+    pst_text.write_text(pss_con_text(entry["leadlag"], label), encoding="utf-8")
+    d = entry["discrete"]
+    sampled = discretise(controller, d["sample_rate_hz"], d["prewarp_hz"])
+    np.savez(discrete_name, A=sampled.A, B=sampled.B, C=sampled.C, D=sampled.D,
+             dt=sampled.dt, prewarp_hz=sampled.prewarp_hz, method=np.array(sampled.method),
+             max_relative_error=sampled.max_relative_error,
+             band_hz=np.array(sampled.band_hz),
+             input_names=np.array(controller.input_names, dtype=str),
+             output_names=np.array(controller.output_names, dtype=str))
+
+
+__all__ = ["DEFAULT_PREWARP_HZ", "SUFFIXES", "deployment_files", "deployment_record",
+           "leadlag_export", "prewarp_frequency", "pss_con_text", "write_deployment"]
