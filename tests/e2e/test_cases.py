@@ -121,6 +121,17 @@ def test_paper_case_end_to_end(tmp_path):
     controller = np.load(out / "controller-full.npz")
     assert "positive feedback" in str(controller["feedback"]) and "Ptie" in str(
         controller["units"])
+    # deployable forms: the paper's controllers read a washed-out tie-line power and have no
+    # washout of their own (a DC gain, computed here from the saved matrices)
+    for label in ("full", "reduced"):
+        for suffix in ("-leadlag.json", "-pss_con.txt", "-discrete.npz"):
+            assert (out / f"controller-{label}{suffix}").exists(), (label, suffix)
+    checks = result["deployment"]["full"]["checks"]
+    A, B, C, D = (controller[k] for k in "ABCD")
+    assert checks["dc_gain"] == pytest.approx(abs((D - C @ np.linalg.solve(A, B))[0, 0]),
+                                              rel=1e-9)
+    assert not checks["has_washout"] and checks["stable"]
+    assert "Deployable controllers" in report
 
 
 @pytest.mark.slow
