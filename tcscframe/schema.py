@@ -216,6 +216,15 @@ class OutputsSpec(StrictParameters):
         None, gt=0.0, description="Hz: prewarping frequency of the discrete-time controller; "
         "default the least-damped open-loop mode within 0.1-3 Hz")
 
+    @model_validator(mode="after")
+    def _prewarp_below_nyquist(self):
+        if (self.discrete_prewarp_hz is not None
+                and self.discrete_prewarp_hz >= self.discrete_sample_rate_hz / 2):
+            raise ValueError(f"discrete_prewarp_hz {self.discrete_prewarp_hz:g} must be below "
+                             f"the Nyquist frequency {self.discrete_sample_rate_hz / 2:g} Hz "
+                             "of discrete_sample_rate_hz")
+        return self
+
 
 class Experiment(StrictParameters):
     """An experiment file. Only ``name`` and ``uncertainty`` are mandatory; stages run when

@@ -109,6 +109,23 @@ def test_out_of_range_specification(write_yaml, vertex_files, registry):
     assert "less than 1" in message
 
 
+def test_prewarp_above_nyquist_names_the_outputs_section(write_yaml, vertex_files):
+    path = write_yaml(f"""
+        name: prewarp
+        uncertainty:
+          name: statespace
+          parameters: {{files: {vertex_files}}}
+        outputs:
+          discrete_sample_rate_hz: 10
+          discrete_prewarp_hz: 6
+        """)
+    with pytest.raises(ConfigurationError) as exc_info:
+        load_experiment(path)
+    _, line, field, message = _only_issue(exc_info)
+    assert (line, field) == (5, "outputs")
+    assert "Nyquist frequency 5 Hz" in message
+
+
 def test_unknown_plugin_lists_available(write_yaml):
     path = write_yaml("""
         name: unknown
