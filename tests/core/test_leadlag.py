@@ -148,3 +148,15 @@ def test_deployability_checks_on_analytic_controllers():
     assert pss.peak_frequency_hz == pytest.approx(BAND_HZ[1])
     unstable = check_deployability(_model([0, 1.0], [-0.5, 1.0]))
     assert not unstable.stable and unstable.max_pole_real_part == pytest.approx(0.5)
+
+
+def test_two_washouts_are_found_and_pst_says_it_has_one():
+    # a PSS2A-like input path: two washouts in series, one lead-lag stage
+    num = 8.0 * P.polymul(P.polymul([0, 10.0], [0, 2.0]), [1, 0.4])
+    den = P.polymul(P.polymul([1, 10.0], [1, 2.0]), [1, 0.05])
+    chain = leadlag_chain(_model(num, den, seed=2))
+    assert sorted(chain.washouts) == pytest.approx([2.0, 10.0], rel=1e-9)
+    assert chain.stages == (pytest.approx((0.4, 0.05), rel=1e-9),)
+    assert chain.gain == pytest.approx(8.0, rel=1e-9) and chain.max_relative_error < 1e-9
+    with pytest.raises(NotLeadLag, match="one washout; the controller has 2"):
+        pst_parameters(chain)
