@@ -8,7 +8,8 @@ Usage::
 ``<case>/result.json`` under ``OLD`` is compared with the same case under ``NEW``. A difference
 is a value that changed (numbers beyond ``atol + rtol * |old|``), a key or list entry that
 disappeared, or a type that changed. Keys present only in ``NEW`` are new fields: counted and
-listed, not differences. Wall-clock timings and the software versions are ignored
+listed, not differences; so are new names in the list of files a run writes (``files``,
+compared as a set). Wall-clock timings and the software versions are ignored
 (``IGNORED``), and so is a simulation run that hit its wall-clock limit in both files (where it
 stopped depends on the machine's load). Exit status 0 when every pair agrees, 1 otherwise.
 """
@@ -24,6 +25,10 @@ from pathlib import Path
 # Keys whose values differ from run to run by nature: wall-clock times, versions, the host.
 IGNORED = {"timings_s", "wall_time_s", "solve_time_s", "setup_time_s", "construction_time_s",
            "time_s", "software", "platform"}
+#: Lists compared as sets: the files a run writes (a file written only by NEW is a new field,
+#: one NEW no longer writes a difference).
+SET_VALUED = {".files"}
+
 #: A simulation stopped by its wall-clock limit ends wherever the machine's load let it get to:
 #: such a run is compared only for having hit the limit in both files.
 WALL_TIME_LIMIT = "wall time exceeded"
@@ -51,6 +56,14 @@ def compare(old, new, path="", *, rtol=1e-9, atol=1e-12, ignored=IGNORED):
         for key in new:
             if key not in old and key not in ignored:
                 yield "new", f"{path}.{key}", repr(new[key])[:80]
+        return
+    if path in SET_VALUED and isinstance(old, list) and isinstance(new, list):
+        for name in old:
+            if name not in new:
+                yield "missing", f"{path}[{name!r}]", "no longer written"
+        for name in new:
+            if name not in old:
+                yield "new", f"{path}[{name!r}]", "newly written"
         return
     if isinstance(old, list) and isinstance(new, list):
         if len(old) != len(new):
