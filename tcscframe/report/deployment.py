@@ -13,6 +13,9 @@ def _form(entry: dict) -> str:
         return f"none: {entry.get('reason', '')}"
     if entry.get("exact"):
         return f"exact (error {fmt(entry['max_relative_error'], 2)})"
+    if not entry.get("accepted", True):
+        return (f"**refused**: the best fit is {fmt(100 * entry['max_relative_error'], 3)} % "
+                f"off ({entry.get('reason_not_exact', '')})")
     return (f"**fitted**, error {fmt(100 * entry['max_relative_error'], 3)} % "
             f"({entry.get('reason_not_exact', '')})")
 

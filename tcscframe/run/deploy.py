@@ -18,6 +18,11 @@ from ..lti.pss_formats import ieeest_parameters, pss_con_row, pst_parameters
 #: Suffixes of the deployment files of one controller (after ``controller-<label>``).
 SUFFIXES = ("-leadlag.json", "-pss_con.txt", "-discrete.npz")
 
+#: Largest relative error (over 0.1-3 Hz) of a fitted PST / IEEEST block that is offered as
+#: the controller: beyond it the parameters stay in the JSON file for inspection, the
+#: ``pss_con`` row is commented out and the report says "refused".
+MAX_FIT_ERROR = 0.1
+
 #: Prewarping frequency (Hz) when the run has no oscillatory open-loop mode in the band.
 DEFAULT_PREWARP_HZ = 1.0
 
@@ -66,7 +71,8 @@ def leadlag_export(controller) -> dict:
         if entry["parameters"] is None:
             fitted = fitted or fit_pst_structure(controller)
             entry = {**_format(key, fitted, to_parameters), "reason_not_exact": entry["reason"],
-                     "fitted_chain": fitted.as_dict()}
+                     "fitted_chain": fitted.as_dict(),
+                     "accepted": bool(fitted.max_relative_error <= MAX_FIT_ERROR)}
         out[key] = entry
     return out
 
@@ -103,7 +109,14 @@ def pss_con_text(export: dict, label: str) -> str:
                      f"{pst['max_relative_error']:.3g} ({pst['reason_not_exact']})")
     lines.append("% machine 0 and limits Inf/-Inf: set the unit's machine number and output "
                  "limits before use")
-    lines.append(pss_con_row(pst["parameters"], signal_type))
+    row = pss_con_row(pst["parameters"], signal_type)
+    if pst.get("accepted", True):
+        lines.append(row)
+    else:
+        lines.append(f"% no row: the best PST block is {pst['max_relative_error']:.1%} off (more "
+                     f"than {MAX_FIT_ERROR:.0%}): this controller is not a PST pss; use the "
+                     "state-space or discrete file. The fit, for inspection only:")
+        lines.append("% " + row)
     return "\n".join(lines + [""])
 
 
@@ -131,5 +144,5 @@ def write_deployment(controller, entry: dict, label: str, stem, folder) -> None:
              output_names=np.array(controller.output_names, dtype=str))
 
 
-__all__ = ["DEFAULT_PREWARP_HZ", "SUFFIXES", "deployment_files", "deployment_record",
+__all__ = ["DEFAULT_PREWARP_HZ", "MAX_FIT_ERROR", "SUFFIXES", "deployment_files", "deployment_record",
            "leadlag_export", "prewarp_frequency", "pss_con_text", "write_deployment"]

@@ -160,3 +160,23 @@ def test_two_washouts_are_found_and_pst_says_it_has_one():
     assert chain.gain == pytest.approx(8.0, rel=1e-9) and chain.max_relative_error < 1e-9
     with pytest.raises(NotLeadLag, match="one washout; the controller has 2"):
         pst_parameters(chain)
+
+
+def test_a_poor_fit_is_offered_as_no_pst_row():
+    from tcscframe.run.deploy import MAX_FIT_ERROR, leadlag_export, pss_con_text
+
+    # a resonant pair at 2.5 Hz (zeta 0.16) that two lead-lag stages cannot follow
+    wn = 2 * np.pi * 2.5
+    num = P.polymul([0, 10.0], P.polymul([1, 0.3], [1, 0.2, 0.01]))
+    den = P.polymul(P.polymul([1, 10.0], [1, 0.05]),
+                    P.polymul([1, 0.32 / wn, 1 / wn ** 2], [1, 0.01]))
+    export = leadlag_export(_model(num, den, seed=7))
+    pst = export["pst"]
+    assert not pst["exact"] and pst["max_relative_error"] > MAX_FIT_ERROR
+    assert pst["accepted"] is False and export["ieeest"]["exact"] is True
+    rows = [line for line in pss_con_text(export, "full").splitlines()
+            if not line.startswith("%")]
+    assert rows == []
+    good = leadlag_export(_pst_controller(*PST.values()))
+    rows = [line for line in pss_con_text(good, "full").splitlines() if not line.startswith("%")]
+    assert len(rows) == 1 and rows[0].startswith("1 0 20")

@@ -112,7 +112,10 @@ def _check_deployment_files(out, result, controller):
         assert error <= form["max_relative_error"] * (1 + 1e-9) + 1e-12, key
     row = [line for line in (out / "controller-full-pss_con.txt").read_text().splitlines()
            if not line.startswith("%")]
-    assert len(row) == 1 and float(row[0].split()[2]) == export["pst"]["parameters"]["K"]
+    if export["pst"].get("accepted", True):
+        assert len(row) == 1 and float(row[0].split()[2]) == export["pst"]["parameters"]["K"]
+    else:
+        assert row == [] and export["pst"]["max_relative_error"] > 0.1
     discrete = np.load(out / "controller-full-discrete.npz")
     fd = comparison_frequencies(1 / float(discrete["dt"]))
     z = np.exp(2j * np.pi * fd * float(discrete["dt"]))
