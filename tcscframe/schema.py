@@ -233,6 +233,21 @@ class OutputsSpec(StrictParameters):
     report: bool = True
     controller_formats: list[Literal["npz", "mat"]] = Field(default_factory=lambda: ["npz",
                                                                                       "mat"])
+    discrete_sample_rate_hz: float = Field(
+        100.0, gt=0.0, description="Hz: sample rate of the discrete-time controller files "
+        "(controller-<label>-discrete.npz, Tustin prewarped)")
+    discrete_prewarp_hz: float | None = Field(
+        None, gt=0.0, description="Hz: prewarping frequency of the discrete-time controller; "
+        "default the least-damped open-loop mode within 0.1-3 Hz")
+
+    @model_validator(mode="after")
+    def _prewarp_below_nyquist(self):
+        if (self.discrete_prewarp_hz is not None
+                and self.discrete_prewarp_hz >= self.discrete_sample_rate_hz / 2):
+            raise ValueError(f"discrete_prewarp_hz {self.discrete_prewarp_hz:g} must be below "
+                             f"the Nyquist frequency {self.discrete_sample_rate_hz / 2:g} Hz "
+                             "of discrete_sample_rate_hz")
+        return self
 
 
 class Experiment(StrictParameters):

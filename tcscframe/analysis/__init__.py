@@ -17,6 +17,8 @@
 - :mod:`~tcscframe.analysis.siting`: candidate actuators and signals ranked by geometric modal
   controllability, observability and residue of the target modes, worst case over the
   operating points, and a small set of sites reaching every target mode.
+- :mod:`~tcscframe.analysis.deployability`: whether a controller could be installed as it is
+  (washout / DC gain, stability of the controller, peak gain over the electromechanical band).
 """
 
 from .certificates import (CONDITIONS, VERTEX_DEPENDENT, QUADRATIC, region_characteristics,
@@ -37,11 +39,13 @@ from .diagnosis import (ModeDiagnosis, PreflightReport, ReferenceModeRemoval,
 from .rigid_body import RigidBodyModes, rigid_body_mask, rigid_body_modes
 from .targets import (EngineerSpecification, ModeInfo, ModeSelector, ModeTarget, ModeVerdict,
                       SpecificationCheck, check_specification, classify_modes)
+from .deployability import DeployabilityCheck, WASHOUT_TOLERANCE, check_deployability
 from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_modal_basis
 from .siting import (SiteMeasure, SitingResult, TargetMode, modal_site_measures, propose_sites,
                      rank_sites, target_modes)
 
 __all__ = [
+    "DeployabilityCheck", "WASHOUT_TOLERANCE", "check_deployability",
     "CONDITIONS", "VERTEX_DEPENDENT", "QUADRATIC", "region_characteristics",
     "extended_region_block", "closed_loop_matrices", "named_matrices", "check_matrices",
     "solve_best_margin", "solve_note", "lmi_certificate", "best_margin_note", "AnalysisOptions",
