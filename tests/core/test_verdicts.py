@@ -152,10 +152,12 @@ def test_the_verification_stage_reuses_the_designs_certificate_of_the_controller
     path = write_yaml(f"""
         name: reuse
         uncertainty: {{name: statespace, parameters: {{files: {files}}}}}
-        synthesis: {{name: dstab-lmi, parameters: {{design_order: 6}}}}
+        synthesis: {{name: dstab-lmi, parameters: {{design_order: 8}}}}
         validation: {{interior_samples: 5}}
         outputs: {{figures: false}}
         """)
+    # order 8: with ipm's early termination the order-6 design stops at a point whose
+    # controller misses 5 % on the full polytope (4.82 %), and the run ends infeasible
     calls = []
     original = verification.quadratic_d_stability
 

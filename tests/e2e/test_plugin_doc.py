@@ -113,9 +113,9 @@ def test_shipped_conformance_suite_runs_on_the_worked_plugin(example_distributio
                 "tcscframe.testing", "-k", "example"], example_distribution, tmp_path)
     assert ran.returncode == 0, ran.stdout + ran.stderr
     summary = ran.stdout.strip().splitlines()[-1]
-    # 4 plant checks + 4 synthesiser checks; the declared known failure is an expected
-    # failure with the plugin's reason
-    assert re.search(r"\b7 passed\b", summary) and re.search(r"\b1 xfailed\b", summary), summary
+    # 5 plant checks (candidate_signals included) + 4 synthesiser checks; the declared known
+    # failure is an expected failure with the plugin's reason
+    assert re.search(r"\b8 passed\b", summary) and re.search(r"\b1 xfailed\b", summary), summary
     verbose = _run(["-m", "pytest", "-q", "-rx", "-p", "no:cacheprovider", "--pyargs",
                     "tcscframe.testing", "-k", "example-washout-gain-designs"],
                    example_distribution, tmp_path)

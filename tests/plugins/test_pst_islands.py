@@ -1,5 +1,6 @@
-"""A PST operating point whose lines out split the network: the load flow of the network
-library names the islands before solving (one line), instead of a singular Jacobian."""
+"""A PST operating point whose lines out split the network: the buses cut off are named before
+any load flow (one line), instead of a singular Jacobian; the network library's own island
+check (tests/core/test_grid_*.py) backs it up for networks built without the plant."""
 
 from __future__ import annotations
 
@@ -16,5 +17,5 @@ def test_a_line_out_that_isolates_a_generator_bus_names_the_island():
         plant.equilibrium(OperatingPoint("g1-cut", {"lines_out": ["2-53"]}))
     message = str(error.value)
     assert "\n" not in message
-    assert "splits into 2 islands" in message and "bus53 alone (no slack bus)" in message
-    assert "67 buses" in message and "slack bus65" in message
+    assert "operating point 'g1-cut'" in message
+    assert "bus 53 is isolated" in message and "swing bus" in message
