@@ -12,6 +12,9 @@ from tcscframe.modelio import read_models, write_model
 from tcscframe.testing.synthetic import synthetic_polytope
 from tcscframe.types import damping_ratio
 
+from support.independent import (closed_loop_matrix, frequency_response,
+                                 hankel_singular_values, loop_min_damping)
+
 
 @pytest.fixture
 def design_case(tmp_path, write_yaml, registry):
@@ -57,16 +60,28 @@ def test_design_reduce_verify_report(design_case, tmp_path):
     for vertex in vertices:
         assert damping_ratio(closed_loop(vertex, controller).poles()).min() >= 0.05
     reduced = result["verification"]["controllers"]["reduced"]
-    # the verdict agrees with the numbers beside it (it blames the reduction only when the
-    # full controller meets the specification)
-    from tcscframe.reduction.core import reduction_verdict
-
-    full_meets = result["verification"]["controllers"]["full"]["meets_specification_everywhere"]
-    in_region = bool(reduced["all_points_in_region"] and all(
-        p["in_region"] for p in reduced["validation_model"].values()))
-    verdict = reduction_verdict(reduced["meets_specification_everywhere"], "", in_region,
-                                full_meets_specification=full_meets)
-    assert reduced["message"].startswith(verdict.removesuffix(": "))
+    # the saved reduced controller is the full one within the balanced-truncation bound
+    # 2 * (sum of the discarded Hankel singular values, computed here from scipy's gramians),
+    # with the same sign: its frequency response, not only its poles, is checked
+    [saved_reduced] = read_models(out / "controller-reduced.npz")
+    assert saved_reduced.order == 4
+    hsv_here = hankel_singular_values(controller)
+    bound = 2 * hsv_here[4:].sum()
+    omega = np.logspace(-2, 3, 400)
+    error = np.abs(frequency_response(controller, omega)
+                   - frequency_response(saved_reduced, omega)).max()
+    assert error <= bound * (1 + 1e-6)
+    assert np.allclose(result["reduction"]["hankel_singular_values"], hsv_here, rtol=1e-6)
+    # its damping on the vertices, from closed loops built here by the textbook formula, is
+    # the reported one; this polytope keeps both controllers far above 5 % (14.5 % and 13.6 %)
+    here = loop_min_damping(vertices, saved_reduced)
+    assert reduced["min_damping_ratio_by_kind"]["vertex"] == pytest.approx(here, rel=1e-9)
+    assert here > 0.10 and loop_min_damping(vertices, controller) > 0.10
+    assert full["min_damping_ratio_by_kind"]["vertex"] == pytest.approx(
+        loop_min_damping(vertices, controller), rel=1e-9)
+    assert reduced["certified"] is True and reduced["meets_specification_everywhere"] is True
+    assert reduced["message"].startswith("reduced controller meets the specification")
+    assert f"minimum damping {100 * here:.2f}%" in reduced["message"]
     assert result["reduction"]["order"] == 4
     hsv = result["reduction"]["hankel_singular_values"]
     assert np.all(np.diff(hsv) <= 1e-12)
@@ -193,17 +208,12 @@ def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, t
     outcome = UncertaintyOutcome(polytope, tuple(vertices))
     offered = independent.certificate.__class__(
         True, "test", spec, {}, {}, {CLOSED_LOOP_LYAPUNOV: np.eye(2 * controller.order)})
-    reused = design_lyapunov_certificate(controller, outcome, spec, offered)
-    from tcscframe.lmi.regions import region_certificate_margins
-
-    loops = {v.name: closed_loop_matrix(v, controller) for v in vertices}
-    identity_certifies = max(region_certificate_margins(
-        loops, np.eye(2 * controller.order), spec, form="P").values()) < -1e-9
-    assert (reused is not None) == identity_certifies
+    # P = I is no Lyapunov matrix of these loops: A + A^T has a positive eigenvalue on some
+    # vertex (numpy), and the sector block's diagonal is sin(theta) (A P + P A^T), so it is
+    # refused; the design's own P was accepted above (the certificate message)
+    loops = [closed_loop_matrix(v, controller) for v in vertices]
+    assert max(np.linalg.eigvalsh(A + A.T).max() for A in loops) > 0
+    assert design_lyapunov_certificate(controller, outcome, spec, offered) is None
     assert design_lyapunov_certificate(controller, outcome, Specification(0.99), offered) is None
 
 
-def closed_loop_matrix(plant, controller):
-    from tcscframe.lti.loops import closed_loop
-
-    return np.asarray(closed_loop(plant, controller).A, float)
