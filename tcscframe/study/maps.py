@@ -184,9 +184,10 @@ def _worst(zeta: np.ndarray, freq: np.ndarray, axes) -> dict | None:
             axes[0]["name"]: axes[0]["values"][i], axes[1]["name"]: axes[1]["values"][j]}
 
 
-def map_figure(record: dict, path) -> None:
+def map_figure(record: dict, path):
     """Heat maps of the minimum damping ratio (%), one panel per loop, with the design
-    vertices marked and the specification's contour drawn."""
+    vertices marked and the specification's contour drawn; saved to ``path``, and the
+    (closed) matplotlib ``Figure`` returned so that its artists can be inspected."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -219,6 +220,7 @@ def map_figure(record: dict, path) -> None:
                  "x: design vertices, line: specification)", fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return fig
 
 
 def map_point_issues(experiment, op_model, file, lines) -> list[tuple]:

@@ -183,23 +183,67 @@ def test_map_is_the_same_on_every_executor(mapped):
         assert record["least_damped_frequency_hz"] == reference["least_damped_frequency_hz"]
 
 
+def _panels(figure):
+    """The heat-map panels of a map figure (the colour bar's axes have no title)."""
+    return [ax for ax in figure.axes if ax.get_title()]
+
+
+def _contours(ax):
+    from matplotlib.contour import ContourSet
+
+    return [c for c in ax.collections if isinstance(c, ContourSet)]
+
+
 def test_map_figure_and_report(mapped, tmp_path):
+    """The figure shows the recorded grid itself (each panel's colours are the minimum
+    damping in per cent of its loop, checked above against the pipeline's own
+    linearisation), and the report's table quotes the worst point of each loop and the share
+    of the grid meeting 5 %, recounted here from the grid."""
     from tcscframe.report.document import write_outputs
+    from tcscframe.study.maps import map_figure
 
     pipeline, result = mapped
+    record = result["maps"]["loads"]
+    figure = map_figure(record, tmp_path / "map.png")
+    panels = _panels(figure)
+    assert [ax.get_title() for ax in panels] == ["open loop", "full"]
+    for ax in panels:
+        [mesh] = [c for c in ax.collections if c.__class__.__name__ == "QuadMesh"]
+        zeta = np.asarray(record["min_damping_ratio"][ax.get_title()])
+        assert np.allclose(np.asarray(mesh.get_array()).reshape(3, 3), 100 * zeta.T)
+        marks = [line.get_xydata()[0].tolist() for line in ax.get_lines()]
+        assert marks == [[1.0, 1.0], [1.1, 1.1], [1.1, 0.9]]
     write_outputs(pipeline.state, result, tmp_path)
-    assert (tmp_path / "map-loads.png").stat().st_size > 10_000
-    assert "Robustness maps" in (tmp_path / "report.md").read_text()
+    report = (tmp_path / "report.md").read_text()
+    assert "Robustness maps" in report and "map-loads.png" in report
+    for label in ("open loop", "full"):
+        zeta = np.asarray(record["min_damping_ratio"][label])
+        share = 100 * np.mean(zeta >= 0.05)
+        assert f"| {label} | {100 * zeta.min():.2f} |" in report
+        assert f"| {share:.1f} |" in report
 
 
 def test_map_figure_draws_the_specification_contour(tmp_path):
+    """Damping linear in x crossing 5 % at x = 1: the 5 % contour is the straight line x = 1
+    across the whole y range, labelled '5 %'; a panel entirely above the specification has no
+    contour (there is nothing to separate)."""
     from tcscframe.study.maps import map_figure
 
     x = np.linspace(0.9, 1.1, 5)
     zeta = 0.05 + 0.2 * (1.0 - x)[:, None] + 0.0 * x[None, :]   # crosses 5 % at x = 1
     record = {"name": "synthetic", "n_points": 25, "specification_min_damping_ratio": 0.05,
               "axes": [{"name": "a", "values": x.tolist()}, {"name": "b", "values": x.tolist()}],
-              "min_damping_ratio": {"open loop": zeta.tolist()},
+              "min_damping_ratio": {"open loop": zeta.tolist(),
+                                    "above": (zeta + 0.1).tolist()},
               "vertices": [{"name": "v", "coordinates": [1.0, 1.0]}]}
-    map_figure(record, tmp_path / "m.png")
-    assert (tmp_path / "m.png").stat().st_size > 5_000
+    figure = map_figure(record, tmp_path / "m.png")
+    crossing, above = _panels(figure)
+    [contour] = _contours(crossing)
+    assert list(contour.levels) == [5.0]
+    vertices = np.vstack([path.vertices for path in contour.get_paths() if len(path.vertices)])
+    assert np.allclose(vertices[:, 0], 1.0, atol=1e-9)
+    assert vertices[:, 1].min() == pytest.approx(0.9)
+    assert vertices[:, 1].max() == pytest.approx(1.1)
+    assert crossing.texts and all(label.get_text() == "5 %" for label in crossing.texts)
+    assert _contours(above) == []
+
