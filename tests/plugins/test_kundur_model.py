@@ -105,8 +105,12 @@ def test_full_model_has_no_zero_eigenvalue():
 
 
 def test_open_loop_modes_match_kundur_table_e12_3():
-    # Kundur (1994), Table E12.3: inter-area -0.111 +/- j3.43, local -0.492 +/- j6.82 and
-    # -0.506 +/- j7.02. Tolerances from the issue: 2 % in frequency, 1.5 points of damping.
+    # Kundur (1994), Table E12.3: inter-area -0.111 +/- j3.43 (3.23 %), local -0.492 +/- j6.82
+    # (7.19 %) and -0.506 +/- j7.02 (7.19 %). Ours: 3.58 %, 8.52 % and 8.41 %. The inter-area
+    # mode (the one the design is about) is held to half a point of the book; the local modes'
+    # damping is 1.2-1.3 points above the book's (neglected saturation, docs/kundur.md),
+    # so they are held to 1.5 points, and every mode's damping and frequency are held to
+    # 1e-9 of numpy's eigenvalues of A (a second computation of the same numbers).
     model = linearise(plant(**KUNDUR_E12_3), OperatingPoint("base"))
     modes = electromechanical_modes(model)
     assert [m.kind for m in modes].count("inter-area") == 1
@@ -114,9 +118,14 @@ def test_open_loop_modes_match_kundur_table_e12_3():
     published = sorted([complex(-0.111, 3.43), complex(-0.492, 6.82), complex(-0.506, 7.02)],
                        key=lambda s: s.imag)
     assert len(modes) == 3
-    for ours, book in zip(modes, published):
+    eigenvalues = np.linalg.eigvals(np.asarray(model.A, float))
+    for ours, book, tolerance in zip(modes, published, (0.005, 0.015, 0.015)):
         assert ours.imag == pytest.approx(book.imag, rel=0.02)
-        assert ours.damping_ratio == pytest.approx(-book.real / abs(book), abs=0.015)
+        assert ours.damping_ratio == pytest.approx(-book.real / abs(book), abs=tolerance)
+        s = eigenvalues[np.argmin(np.abs(eigenvalues - complex(ours.real, ours.imag)))]
+        assert ours.damping_ratio == pytest.approx(-s.real / abs(s), abs=1e-9)
+        assert ours.frequency_hz == pytest.approx(abs(s.imag) / (2 * np.pi), abs=1e-9)
+        assert abs(s - complex(ours.real, ours.imag)) < 1e-9
     assert modes[0].kind == "inter-area"
 
 
