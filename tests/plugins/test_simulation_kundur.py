@@ -128,9 +128,6 @@ def test_hand_tuned_controller_matches_its_linear_closed_loop_and_damps_the_pape
 @pytest.mark.slow
 def test_paper_load_pulse_closed_loop_damps_faster_than_open_loop(kundur):
     registry = get_registry()
-    if "dstab-lmi" not in registry.names("synthesiser"):
-        pytest.skip("synthesiser 'dstab-lmi' is not registered yet: no robust controller to "
-                    "put in the loop (the lead runs this once it is)")
     design_plant, _ = kundur("design")
     lineariser = registry.create("lineariser", "analytic")
     scalings = {"base": (1.0, 1.0), "case-2": (1.1, 1.1), "case-3": (0.9, 0.9),
@@ -143,10 +140,8 @@ def test_paper_load_pulse_closed_loop_damps_faster_than_open_loop(kundur):
     polytope = registry.create("uncertainty set", "polytope", {}, models=models)
     design = registry.create("synthesiser", "dstab-lmi").synthesise(
         polytope, Specification(min_damping_ratio=0.05), registry.create_backend("auto"))
-    if not design.feasible:
-        pytest.skip(f"dstab-lmi found no controller for the paper's polytope ({design.status}: "
-                    f"{design.message}); the simulation claims are covered by the hand-tuned "
-                    "controller above")
+    # the paper's design is feasible (docs/paper-replica.md): an infeasible one is a failure
+    assert design.feasible, f"{design.status}: {design.message}"
     plant, eq = kundur("full", tcsc_limits=(0.9, 1.1))
     events = load_pulse(1.1, 2.0, 2.5)
     open_loop = simulate(plant, eq, None, events, 15.0)
