@@ -14,6 +14,8 @@ import pytest
 
 from tcscframe.cli import main
 
+from support.docs import markdown_table, percent
+
 CASES = Path(__file__).resolve().parents[2] / "cases"
 MODE_KEYS = {"real", "imag", "frequency_hz", "damping_ratio", "kind"}
 
@@ -81,16 +83,24 @@ def test_paper_case_end_to_end(tmp_path):
     assert full["points_checked"]["interior"] == 200
     reduced = result["verification"]["controllers"]["reduced"]
     assert result["reduction"]["order"] == 4
-    # the verdict agrees with the numbers beside it (it blames the reduction only when the
-    # full controller meets the specification)
-    from tcscframe.reduction.core import reduction_verdict
-
-    full_meets = result["verification"]["controllers"]["full"]["meets_specification_everywhere"]
-    in_region = bool(reduced["all_points_in_region"] and all(
-        p["in_region"] for p in reduced["validation_model"].values()))
-    verdict = reduction_verdict(reduced["meets_specification_everywhere"], "", in_region,
-                                full_meets_specification=full_meets)
-    assert reduced["message"].startswith(verdict.removesuffix(": "))
+    # docs/paper-replica.md: the order-4 controllers are certified and keep 5.87 % (balanced
+    # truncation) and 5.94 % (residualisation) on the full model, limited by case 2's local
+    # mode of area 2 (the table is CVXOPT's; with ipm "the same numbers to 0.05 points"); the
+    # full-order controller keeps 4.18 % with ipm (docs/paper-replica.md, in bold)
+    table = {row[0]: row for row in markdown_table("paper-replica.md", "controller | design")}
+    for label, row in (("reduced", "balanced truncation, order 4"),
+                       ("reduced:residualisation", "residualisation, order 4")):
+        entry = result["verification"]["controllers"][label]
+        assert entry["certified"] is True, label
+        assert entry["validation_min_damping_ratio"] == pytest.approx(
+            percent(table[row][4]), abs=5e-4), label
+        assert entry["meets_specification_everywhere"] is True, label
+        case_2 = entry["validation_model"]["case-2"]
+        worst = min(case_2["modes"], key=lambda m: m["damping_ratio"])
+        assert worst["kind"] == "local-area-2" and "local area 2" in table[row][4], label
+    assert full["validation_min_damping_ratio"] == pytest.approx(0.0418, abs=5e-5)
+    assert full["meets_specification_everywhere"] is False
+    assert reduced["message"].startswith("reduced controller meets the specification")
     report = (out / "report.md").read_text()
     for label, entry in result["verification"]["controllers"].items():
         if not entry["meets_specification_everywhere"]:
