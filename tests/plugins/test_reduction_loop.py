@@ -24,6 +24,8 @@ from tcscframe.types import Specification
 
 from tcscframe_reduction.reducers import closed_loop_weights
 
+from support.independent import loop_min_damping
+
 ORDERS = range(2, 9)
 
 
@@ -176,23 +178,22 @@ def test_lmi_controller_reduced_to_order_4_is_verified(lmi_design):
                                  interior_samples=10, full_verification=full)
     points = check.verification.points
     assert len(points) == len(uncertainty.vertices()) + 10
-    # the reported damping is the closed-loop eigenvalues', recomputed here independently
-    vertex_damping = closed_loop_min_damping(reduction.controller, uncertainty.vertices())
+    # the reported damping is the closed-loop eigenvalues', recomputed here from closed loops
+    # built by the textbook formula (numpy): 8.65 % at the vertices, far above 5 %, with a
+    # certificate, so the verdict is "meets" and nothing warns
+    vertex_damping = loop_min_damping(uncertainty.vertices(), reduction.controller)
     assert min(p.min_damping_ratio for p in points if p.kind == "vertex") == pytest.approx(
-        vertex_damping)
-    if check.meets_specification:
-        assert check.message.startswith("reduced controller meets")
-    elif check.verification.all_points_in_region:  # only the LMI failed: not certified
-        assert check.message.startswith("reduced controller NOT CERTIFIED")
-    else:
-        assert check.message.startswith("REDUCTION BREAKS THE SPECIFICATION")
-        assert any("BREAKS" in str(w.message) for w in record)
-    print(check.message)
-    # the order chosen by verification (eigenvalues on vertices and samples) meets it
+        vertex_damping, rel=1e-9)
+    assert vertex_damping > 0.08
+    assert check.meets_specification and check.verification.certificate.feasible
+    assert check.message.startswith("reduced controller meets")
+    assert f"min damping {100 * check.verification.min_damping_ratio:.2f}%" in check.message
+    assert not any("BREAKS" in str(w.message) for w in record)
+    # the order chosen by verification (eigenvalues on vertices and samples) is the smallest
+    # tried, 2: its reduction keeps 5 % on the vertices by numpy's eigenvalues
     selection = select_order(get_registry().create("reducer", "balanced-truncation"),
                              controller, range(2, 11),
                              verification_criterion(uncertainty, specification, None,
                                                     interior_samples=10))
-    if selection.order is not None:
-        assert selection.selected.check.min_damping_ratio >= specification.min_damping_ratio
-    print(selection.message)
+    assert selection.order == 2
+    assert loop_min_damping(uncertainty.vertices(), selection.result.controller) >= 0.05
