@@ -244,6 +244,35 @@ def test_structured_verification_agrees_with_the_generic_cvxpy_formulation(regis
                                          full_block=4).feasible, (structure, backend.name)
 
 
+@pytest.mark.parametrize("reference", ["clarabel"])
+def test_ipm_verdicts_agree_with_an_independent_solver(registry, reference):
+    """The default backend (ipm) against Clarabel (permissive, installed in CI) on the
+    verification LMI and on the modal LMI (the path for closed loops above 60 states), below
+    and above zeta (the smallest vertex damping): certified below by both, refused above by
+    both (above zeta a vertex has an eigenvalue outside the sector, so no Lyapunov matrix
+    exists). Each certificate found is re-checked here by the sector LMI built with numpy.
+    SCS reaches the same verdicts but takes minutes here (407 s measured), so it is left to
+    ``benchmarks/bench_verification.py``."""
+    from support.independent import sector_lmi_margin
+
+    loops, zeta = small_closed_loops()
+    matrices = {m.name: np.asarray(m.A, float) for m in loops}
+    below, above = Specification(0.8 * zeta), Specification(min(1.05 * zeta, 0.99))
+    for backend in (registry.create_backend("ipm"), registry.create_backend(reference)):
+        certified = quadratic_certificate(matrices, below, backend)
+        assert certified.feasible, (backend.name, certified.message)
+        X = certified.lyapunov["X"]
+        assert np.linalg.eigvalsh(X).min() > 0
+        assert max(sector_lmi_margin(M, X, below.min_damping_ratio)
+                   for M in matrices.values()) < 0, backend.name
+        assert not quadratic_certificate(matrices, above, backend).feasible, backend.name
+        for structure in ("blocks", "full"):
+            assert modal_certificate(matrices, below, backend, structure=structure,
+                                     full_block=4).feasible, (structure, backend.name)
+            assert not modal_certificate(matrices, above, backend, structure=structure,
+                                         full_block=4).feasible, (structure, backend.name)
+
+
 def test_modal_basis_block_diagonalises():
     M = synthetic_polytope(9, 1, seed=6)[0].A
     basis = real_modal_basis(M)

@@ -48,3 +48,15 @@ def hankel_singular_values(model) -> np.ndarray:
     P = la.solve_continuous_lyapunov(A, -B @ B.T)
     Q = la.solve_continuous_lyapunov(A.T, -C.T @ C)
     return np.sort(np.sqrt(np.abs(np.linalg.eigvals(P @ Q))))[::-1]
+
+
+def sector_lmi_margin(M, X, min_damping_ratio: float) -> float:
+    """Largest eigenvalue of the conic-sector LMI block of ``N = M X`` (Chilali & Gahinet
+    1996): ``[[s (N + N^T), c (N - N^T)], [c (N^T - N), s (N + N^T)]]`` with ``theta =
+    arccos(zeta_0)``, ``s = sin(theta)``, ``c = cos(theta)``; negative (with ``X > 0``) proves
+    every eigenvalue of ``M`` has damping ratio above ``zeta_0``. Built here, not by tcscframe."""
+    theta = np.arccos(min_damping_ratio)
+    N = np.asarray(M, float) @ np.asarray(X, float)
+    symmetric, skew = np.sin(theta) * (N + N.T), np.cos(theta) * (N - N.T)
+    block = np.block([[symmetric, skew], [-skew, symmetric]])
+    return float(np.linalg.eigvalsh(0.5 * (block + block.T)).max())
