@@ -154,6 +154,51 @@ def test_cone_dims_layout():
 
 
 @pytest.mark.slow
+def test_agrees_with_clarabel_on_the_papers_verification_lmis():
+    """No GPL needed (CI runs it): the paper case designed with ipm, then the verification
+    LMI (18) of its full-order and order-4 controllers solved by ipm and by Clarabel. Both
+    certify at 5 % (each Lyapunov matrix re-checked here by the sector LMI built with numpy),
+    and both refuse just above the smallest vertex damping, where an eigenvalue is outside the
+    sector and no certificate can exist."""
+    registry = get_registry()
+    from pathlib import Path
+
+    from tcscframe.analysis.verification import quadratic_d_stability
+    from tcscframe.lti.loops import closed_loop
+    from tcscframe.lti.polytope import VertexPolytope
+    from tcscframe.pipeline import Pipeline
+    from tcscframe.schema import load_experiment
+    from tcscframe.types import Specification
+
+    from support.independent import min_damping, sector_lmi_margin
+
+    class Polytope(VertexPolytope):
+        name = "paper"
+
+    case = Path(__file__).resolve().parents[2] / "cases" / "kundur-tcsc-2007.yaml"
+    models = Pipeline(load_experiment(case)).design_models()
+    specification = Specification(0.05)
+    ipm = registry.create_backend("ipm")
+    design = registry.create("synthesiser", "dstab-lmi", {"diagnose": False}).synthesise(
+        Polytope(models=models), specification, ipm)
+    assert design.feasible, design.message
+    reduced = registry.create("reducer", "balanced-truncation").reduce(design.controller, 4)
+    for controller in (design.controller, reduced.controller):
+        loops = [closed_loop(m, controller) for m in models]
+        zeta = min(min_damping(loop.A) for loop in loops)
+        assert zeta > 0.05
+        for backend in (ipm, registry.create_backend("clarabel")):
+            certificate = quadratic_d_stability(loops, specification, backend)
+            assert certificate.feasible, (backend.name, certificate.message)
+            X = certificate.lyapunov["X"]
+            assert np.linalg.eigvalsh(X).min() > 0
+            assert max(sector_lmi_margin(loop.A, X, 0.05) for loop in loops) < 0, backend.name
+            above = quadratic_d_stability(loops, Specification(min(1.02 * zeta, 0.99)),
+                                          backend)
+            assert not above.feasible, (backend.name, controller.order)
+
+
+@pytest.mark.slow
 def test_agrees_with_cvxopt_on_the_paper_case():
     """Both backends design the paper case with certified stages, the same minimum vertex
     damping to 1e-3 (0.1 points), and the same optimal best margin ``t*`` of the verification
