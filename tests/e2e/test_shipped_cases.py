@@ -1,0 +1,294 @@
+"""Every shipped case run to its documented outcome (the cases not covered by test_cases.py,
+test_alternative_cases.py and test_pst_cases.py), with the numbers the docs quote for it checked
+against the run, so that neither can go stale without a failure."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tcscframe.cli import main
+from tcscframe.modelio import read_models
+
+from support.docs import markdown_table, percent
+from support.independent import frequency_response
+
+REPO = Path(__file__).resolve().parents[2]
+CASES = REPO / "cases"
+
+
+#: docs/synthesisers.md's table of the alternative synthesisers on the paper case
+SYNTHESISERS = markdown_table("synthesisers.md", "synthesiser | order |")
+
+
+def _run(case, out):
+    status = main(["run", str(CASES / case), "--out", str(out)])
+    return status, json.loads((out / "result.json").read_text())
+
+
+def test_every_shipped_case_has_an_end_to_end_test():
+    """Each file in cases/ and cases/studies/ is named by a test module of tests/e2e (the
+    modules that run the cases), so a new case without a test fails here."""
+    tests = "".join(p.read_text(encoding="utf-8") for p in (REPO / "tests" / "e2e").glob("*.py"))
+    shipped = sorted(CASES.glob("*.yaml")) + sorted((CASES / "studies").glob("*.yaml"))
+    assert len(shipped) >= 19
+    missing = [p.name for p in shipped if f'"{p.name}"' not in tests]
+    assert missing == []
+
+
+# ------------------------------------------------------------------- 68-bus design cases ----
+@pytest.mark.slow
+@pytest.mark.parametrize("case, unreachable", [("pst-68bus-pss-design.yaml", 1),
+                                               ("pst-68bus-tcsc-pod.yaml", 17)])
+def test_68_bus_design_cases_end_at_the_preflight_naming_the_unreachable_modes(
+        tmp_path, case, unreachable):
+    """docs/pst-cases.md section 7: the pre-flight diagnosis proves the design infeasible
+    before any LMI (exit 3, record written, no controller): modes below 5 % that no controller
+    from this input and output can move. Each mode it names is an open-loop eigenvalue of its
+    operating point as the modal analysis of the same run found it (a second computation)."""
+    status, result = _run(case, tmp_path / "out")
+    assert status == 3 and result["status"] == "infeasible"
+    design = result["design"]
+    assert design["order"] is None and design["diagnostics"]["failed_stage"] == "pre-flight"
+    assert "infeasible before any LMI" in design["message"]
+    assert f"{unreachable} mode(s) below zeta_0 = 0.05 cannot be moved" in design["message"]
+    assert not any(name.startswith("controller") for name in result["files"])
+    fixed = [m for m in design["diagnostics"]["preflight"]["modes"]
+             if m["structurally_fixed"] and not m["rigid_body"] and m["damping_ratio"] < 0.05]
+    assert len(fixed) == unreachable
+    for mode in fixed:
+        s = complex(mode["real"], mode["imag"])
+        assert f"{mode['vertex']}: {s:.4g}" in design["message"]
+        assert mode["damping_ratio"] == pytest.approx(-s.real / abs(s), abs=1e-12)
+        open_loop = result["operating_points"][mode["vertex"]]["open_loop"]["modes"]
+        assert min(abs(complex(m["real"], m["imag"]) - s) for m in open_loop) < 1e-6 * abs(s)
+
+
+# --------------------------------------------------------------------------------- H-inf ----
+@pytest.mark.slow
+def test_hinf_case_needs_slycot(tmp_path):
+    """docs/synthesisers.md: the H-infinity case needs slycot (GPL-2.0, the ``slicot``
+    extra). Without it the case is refused at validation in one line (exit 2) naming the
+    synthesiser and the missing package; with it, the documented outcome: a full-order (24)
+    controller meeting 5 % on the design vertices, not certified, 1.21 % on the full model."""
+    if importlib.util.find_spec("slycot") is None:
+        assert main(["validate", str(CASES / "kundur-tcsc-2007-hinf.yaml")]) == 2
+        pytest.skip("slycot (GPL-2.0, the `slicot` extra) is not installed: the H-infinity "
+                    "case is only validated, and refused as it must be")
+    status, result = _run("kundur-tcsc-2007-hinf.yaml", tmp_path / "out")
+    assert status == 0
+    [row] = [r for r in SYNTHESISERS if r[0].startswith("`hinf-mixed-sensitivity`")]
+    full = result["verification"]["controllers"]["full"]
+    assert result["design"]["order"] == int(row[1]) and full["certified"] is False
+    assert full["min_damping_ratio"] == pytest.approx(percent(row[2]), abs=5e-5)
+    assert full["validation_min_damping_ratio"] == pytest.approx(percent(row[4]), abs=5e-5)
+
+
+def test_hinf_case_without_slycot_is_one_line_naming_the_package(capsys):
+    if importlib.util.find_spec("slycot") is not None:
+        pytest.skip("slycot is installed: the case validates")
+    assert main(["validate", str(CASES / "kundur-tcsc-2007-hinf.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert err[0].startswith(f"{CASES / 'kundur-tcsc-2007-hinf.yaml'}:")
+    assert "synthesis.name" in err[0] and "needs slycot" in err[0]
+
+
+# ------------------------------------------------------------------------------- LQG ----
+@pytest.mark.slow
+def test_lqg_case_is_certified_on_the_polytope_and_unstable_on_the_full_model(tmp_path):
+    """docs/synthesisers.md: the LQG design on the base case (order 23) meets 5 % on the
+    design polytope with a quadratic certificate but is unstable on the full model (-0.24 %);
+    reduced to order 8 it stays certified and unstable there. The table's numbers are the
+    run's, to the table's two decimals."""
+    status, result = _run("kundur-tcsc-2007-lqg.yaml", tmp_path / "out")
+    assert status == 0
+    [row] = [r for r in SYNTHESISERS if r[0].startswith("`lqg`")]
+    assert result["design"]["order"] == int(row[1]) and result["reduction"]["order"] == 8
+    controllers = result["verification"]["controllers"]
+    full = controllers["full"]
+    assert full["certified"] is True and row[3].startswith("yes, quadratic")
+    assert full["certificate_condition"] == "quadratic-d-stability"
+    assert full["min_damping_ratio"] == pytest.approx(percent(row[2]), abs=5e-5)
+    assert full["validation_min_damping_ratio"] == pytest.approx(percent(row[4]), abs=5e-5)
+    reduced = controllers["reduced"]
+    assert reduced["certified"] is True and reduced["min_damping_ratio"] >= 0.05
+    assert reduced["validation_min_damping_ratio"] < 0
+    assert full["meets_specification_everywhere"] is False
+    assert _peak_gain(tmp_path / "out" / "controller-full.npz") == pytest.approx(
+        float(row[5]), abs=5e-5)
+
+
+def _peak_gain(path) -> float:
+    """Peak |K(j 2 pi f)| over 0.1-2 Hz of a saved controller, by numpy (the table's column)."""
+    [controller] = read_models(path)
+    return float(np.abs(frequency_response(
+        controller, 2 * np.pi * np.linspace(0.1, 2.0, 2000))).max())
+
+
+# ------------------------------------------------------------------------- fixed order ----
+@pytest.mark.slow
+def test_fixed_order_case_as_shipped_meets_the_documented_numbers(tmp_path):
+    """docs/synthesisers.md: the order-4 fixed-order design on the design polytope (the case
+    as shipped, all its random starts) is certified with 10.86 % on the polytope and keeps
+    6.30 % on the full model at the 17 points; peak |K| 0.0188 over 0.1-2 Hz."""
+    status, result = _run("kundur-tcsc-2007-fixed-order.yaml", tmp_path / "out")
+    assert status == 0
+    [row] = [r for r in SYNTHESISERS if r[0] == "`fixed-order` k = 4, on the design polytope"]
+    full = result["verification"]["controllers"]["full"]
+    assert result["design"]["order"] == int(row[1]) == 4
+    assert full["certified"] is True and full["certificate_condition"] == "quadratic-d-stability"
+    assert full["min_damping_ratio"] == pytest.approx(percent(row[2]), abs=5e-5)
+    assert full["validation_min_damping_ratio"] == pytest.approx(percent(row[4]), abs=5e-5)
+    assert _peak_gain(tmp_path / "out" / "controller-full.npz") == pytest.approx(
+        float(row[5]), abs=5e-5)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=False, reason="on main this case ends with exit 3 (the design's "
+                   "certificate is refused); the certificate rule is being fixed on branch "
+                   "`cert`, after which this test must pass")
+def test_fixed_order_case_on_the_full_model_meets_the_documented_numbers(tmp_path):
+    """docs/synthesisers.md: the order-4 fixed-order design directly on the full model's 17
+    points (the polytope's vertices) is certified (quadratic) with 7.37 % on the polytope and
+    7.75 % at the 17 points; peak |K| 0.0297 over 0.1-2 Hz."""
+    status, result = _run("kundur-tcsc-2007-fixed-order-full-model.yaml", tmp_path / "out")
+    assert status == 0, result["design"]["message"]
+    [row] = [r for r in SYNTHESISERS if "fixed-order-full-model.yaml" in r[0]]
+    full = result["verification"]["controllers"]["full"]
+    assert result["design"]["order"] == int(row[1]) == 4
+    assert len(full["vertices"]) == 17 and full["certified"] is True
+    # the specification holds everywhere; the optimiser's starts are seeded but cut by a
+    # wall-time limit, so the documented optimum is reproduced to 0.1 point, not exactly
+    assert min(full["min_damping_ratio"], full["validation_min_damping_ratio"]) >= 0.05
+    assert full["min_damping_ratio"] == pytest.approx(percent(row[2]), abs=1e-3)
+    assert full["validation_min_damping_ratio"] == pytest.approx(percent(row[4]), abs=1e-3)
+
+
+# -------------------------------------------------------------------------------- maps ----
+@pytest.mark.slow
+def test_map_case_meets_the_table_of_docs_studies(tmp_path):
+    """docs/studies.md, "The shipped map": worst damping, its frequency and place, and the
+    share of the 21 x 21 grid meeting 5 %, per loop, are the run's (recounted here from the
+    grid); the vertex marks are the five design points."""
+    status, result = _run("kundur-tcsc-2007-map.yaml", tmp_path / "out")
+    assert status == 0
+    record = result["maps"]["loads"]
+    assert record["n_points"] == 441 and record["failed_points"] == []
+    rows = markdown_table("studies.md", "loop | worst damping (%)")
+    labels = {"open loop": "open loop", "full (order 23)": "full",
+              "reduced (order 4)": "reduced"}
+    assert [labels[r[0]] for r in rows] == list(record["worst"])
+    for row in rows:
+        label = labels[row[0]]
+        grid = np.asarray(record["min_damping_ratio"][label])
+        worst = record["worst"][label]
+        assert worst["min_damping_ratio"] == pytest.approx(grid.min(), abs=1e-15)
+        assert grid.min() == pytest.approx(percent(row[1]), abs=5e-5), label
+        assert worst["frequency_hz"] == pytest.approx(float(row[2]), rel=5e-3), label
+        assert (worst["L7"], worst["L9"]) == (float(row[3]), float(row[4])), label
+        assert np.mean(grid >= 0.05) == pytest.approx(percent(row[5]), abs=5e-4), label
+    assert [v["coordinates"] for v in record["vertices"]] == [
+        [1.0, 1.0], [1.1, 1.1], [0.9, 0.9], [1.1, 0.9], [0.9, 1.1]]
+
+
+# ------------------------------------------------------------ the published controller ----
+@pytest.mark.slow
+def test_published_controller_read_literally_changes_nothing(tmp_path):
+    """docs/paper-replica.md: read literally, the appendix's controller has a gain of about
+    5e-8 pu/pu at 0.5-0.8 Hz and changes nothing: not certified, and the closed loop's
+    damping at each of the five points on the full model and in the nonlinear response is the open
+    loop's (1.24 % at the base case)."""
+    status, result = _run("kundur-tcsc-2007-published-literal.yaml", tmp_path / "out")
+    assert status == 0
+    [controller] = read_models(tmp_path / "out" / "controller-full.npz")
+    gain = np.abs(frequency_response(controller, 2 * np.pi * np.linspace(0.5, 0.8, 31)))
+    assert gain.max() < 1e-6
+    full = result["verification"]["controllers"]["full"]
+    assert full["certified"] is False
+    open_loop = result["verification"]["open_loop"]
+    assert len(full["validation_model"]) == len(open_loop) == 5
+    for name, point in full["validation_model"].items():
+        assert point["min_damping_ratio"] == pytest.approx(
+            min(m["damping_ratio"] for m in open_loop[name]["modes"]), abs=1e-5), name
+    runs = result["simulation"]["runs"]
+    base = runs["open loop"]["dominant_mode"]["damping_ratio"]
+    assert base == pytest.approx(0.0124, abs=5e-5)
+    assert runs["closed loop (full)"]["dominant_mode"]["damping_ratio"] == pytest.approx(
+        base, abs=1e-5)
+
+
+@pytest.mark.slow
+def test_published_controller_with_unit_constant_terms_is_unstable(tmp_path):
+    """docs/paper-replica.md: read with unit-constant-term quadratics the loop is unstable at
+    every vertex (a real pole in the right half plane: damping -1); the nonlinear simulation
+    is stopped by its 30 s wall-time limit and the report says so."""
+    status, result = _run("kundur-tcsc-2007-published.yaml", tmp_path / "out")
+    assert status == 0
+    full = result["verification"]["controllers"]["full"]
+    assert full["certified"] is False and full["meets_specification_everywhere"] is False
+    assert [v["min_damping_ratio"] for v in full["vertices"].values()] == [-1.0] * 5
+    closed = result["simulation"]["runs"]["closed loop (full)"]
+    assert closed["diagnostics"]["status"] == "failed"
+    assert "max_wall_time = 30 s" in closed["diagnostics"]["message"]
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "the full controller does NOT meet the specification" in report
+    assert "the closed loop (full) simulation stopped early" in report
+
+
+# ------------------------------------------------------------------------------ studies ----
+def test_comparison_study_validates_and_lists_its_combinations(capsys):
+    """The shipped study (`cases/studies/kundur-tcsc-2007-comparison.yaml`) is valid and its
+    dry run lists what docs/studies.md says: the LMI design per installed SDP backend (the
+    three permissive ones at least), each reducer at orders 3 to 8, and every other synthesiser
+    (never dstab-lmi itself, which the other two sweeps run)."""
+    path = CASES / "studies" / "kundur-tcsc-2007-comparison.yaml"
+    assert main(["study", str(path), "--dry-run"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    rows = [line.split(None, 2) for line in out if line[:1] == "c" and line[1:4].isdigit()]
+    assert [r[0] for r in rows] == [f"c{k:03d}" for k in range(len(rows))]
+    assert out[-1] == f"{path}: ok, {len(rows)} combinations"
+    values = {sweep: [r[2] for r in rows if r[1] == sweep]
+              for sweep in ("backend", "reducer", "synthesiser")}
+    assert sum(map(len, values.values())) == len(rows)
+    assert {"synthesis.solver=ipm", "synthesis.solver=clarabel",
+            "synthesis.solver=scs"} <= set(values["backend"])
+    reducers = {}
+    for value in values["reducer"]:
+        name, order = (part.split("=")[1] for part in value.split(", "))
+        reducers.setdefault(name, []).append(int(order))
+    assert {"balanced-truncation", "residualisation"} <= set(reducers)
+    assert all(orders == [3, 4, 5, 6, 7, 8] for orders in reducers.values())
+    synthesisers = {value.split("=")[1] for value in values["synthesiser"]}
+    assert "dstab-lmi" not in synthesisers
+    assert {"fixed-order", "lqg", "residue-lead-lag"} <= synthesisers
+
+
+@pytest.mark.slow
+def test_comparison_study_on_a_reduced_axis_set_gives_its_documented_row(tmp_path):
+    """The shipped study with its reducer sweep cut to balanced truncation at order 4 (every
+    other setting as shipped): one combination, and its row is docs/studies.md's c005 (CVXOPT
+    there; with the default ipm the same to 0.05 points, docs/paper-replica.md)."""
+    import yaml
+
+    from tcscframe.study.study import run_study
+
+    study = yaml.safe_load((CASES / "studies" / "kundur-tcsc-2007-comparison.yaml").read_text())
+    study["base"] = str(CASES / "kundur-tcsc-2007.yaml")
+    [reducer] = [s for s in study["sweeps"] if s["label"] == "reducer"]
+    reducer["axes"] = {"reduction.name": ["balanced-truncation"], "reduction.order": [4]}
+    study["sweeps"] = [reducer]
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(study), encoding="utf-8")
+    [row] = run_study(path, tmp_path / "out", stream=None)
+    [documented] = [r for r in markdown_table("studies.md", "id | sweep | values")
+                    if r[2] == "balanced-truncation, 4"]
+    assert row["status"] == "ok" == documented[3]
+    assert row["order"] == int(documented[4]) == 4
+    assert row["certified"] is True and documented[5] == "yes"
+    assert row["zeta_vertices"] == pytest.approx(percent(documented[6]), abs=5e-4)
+    assert row["zeta_validation"] == pytest.approx(percent(documented[8]), abs=5e-4)

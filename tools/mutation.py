@@ -1,0 +1,155 @@
+"""Mutation testing of the verdict path with mutmut: ``python tools/mutation.py [MODULE ...]``.
+
+Each MODULE (a key of :data:`MODULES`, e.g. ``loops`` or ``certificates``; all of them when none
+is given) is mutated on its own, in a scratch copy of the tracked files (the working tree is
+never touched), and only the fast tests that exercise it are run against each mutant (mutmut
+then narrows them further to the tests that reach the mutated function). The script prints,
+per module, the mutants killed, survived, timed out and not covered, the score
+``killed / (killed + survived)`` and the survivors' names (``mutmut show NAME`` in the printed
+scratch folder shows a diff). Needs the ``mutation`` extra (``pip install -e ".[mutation]"``).
+
+mutmut (BSD-3-Clause) does what a hand-written mutator would not: it mutates every function once
+into a trampoline, so all mutants of a module share one import of the package and one test
+collection, and it runs each mutant only against the tests whose calls reached it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+#: module key -> (file to mutate, tests selected for it). The tests are the fast ones that
+#: decide the module's verdicts; slow (end-to-end) ones are deselected with ``-m "not slow"``.
+MODULES = {
+    "loops": ("tcscframe/lti/loops.py", [
+        "tests/core/test_core.py", "tests/core/test_loops.py"]),
+    "certificates": ("tcscframe/analysis/certificates.py", [
+        "tests/core/test_certificate_rules.py", "tests/core/test_robust_lmi.py",
+        "tests/core/test_verification.py"]),
+    "verification": ("tcscframe/analysis/verification.py", [
+        "tests/core/test_verification.py", "tests/core/test_certificate_rules.py"]),
+    "modal": ("tcscframe/analysis/modal.py", ["tests/core/test_modal.py"]),
+    "modal_lmi": ("tcscframe/analysis/modal_lmi.py", [
+        "tests/core/test_scale_design.py", "tests/core/test_modal.py"]),
+    "diagnosis": ("tcscframe/analysis/diagnosis.py", ["tests/core/test_scale_design.py"]),
+    "regions": ("tcscframe/lmi/regions.py", [
+        "tests/core/test_dstab_lmi.py", "tests/core/test_certificate_rules.py",
+        "tests/core/test_verification.py"]),
+    "reduction": ("tcscframe/reduction/core.py", [
+        "tests/core/test_reduction_core.py", "tests/plugins/test_reduction_loop.py"]),
+    "reduced_design": ("tcscframe/reduction/reduced_design.py", [
+        "tests/core/test_scale_design.py"]),
+    "run_verify": ("tcscframe/run/verify.py", [
+        "tests/e2e/test_pipeline.py", "tests/core/test_verification.py"]),
+    "run_reduce": ("tcscframe/run/reduce.py", ["tests/e2e/test_pipeline.py"]),
+    "ipm": ("plugins/tcscframe_solvers/ipm.py", [
+        "tests/plugins/test_ipm.py", "tests/plugins/test_ipm_products.py"]),
+}
+
+_COUNTS = re.compile(r"^\s*(\S+): (killed|survived|timeout|no tests|suspicious|segfault|"
+                     r"skipped|check was interrupted by user|not checked|caught by type check)",
+                     re.M)
+
+
+def scratch_copy(destination: Path) -> None:
+    """The tracked files (and the uncommitted changes to them) copied to ``destination``."""
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, check=True,
+                           capture_output=True).stdout.decode().split("\0")
+    for name in filter(None, files):
+        source = REPO / name
+        if source.is_file():
+            target = destination / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(source, target)
+
+
+def configure(folder: Path, module_file: str, tests: list[str]) -> None:
+    """Append mutmut's settings for one module to the copy's pyproject.toml."""
+    lines = [
+        "", "[tool.mutmut]",
+        'source_paths = ["tcscframe", "plugins"]',
+        f"only_mutate = [{json.dumps(module_file)}]",
+        f"pytest_add_cli_args_test_selection = {json.dumps(tests)}",
+        'pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-q"]',
+        "use_git_change_detection = false",
+    ]
+    with open(folder / "pyproject.toml", "a", encoding="utf-8") as handle:
+        handle.write("\n".join(lines) + "\n")
+
+
+def mutant_patterns(module_file: str, functions) -> list[str]:
+    """mutmut's names for the mutants of ``functions`` of ``module_file`` (all when None)."""
+    dotted = module_file.removesuffix(".py").replace("/", ".").removeprefix("plugins.")
+    if not functions:
+        return []
+    return [f"{dotted}.x_{name}__mutmut_*" for name in functions]
+
+
+def run_module(key: str, jobs: int, keep: bool, functions=None) -> dict:
+    module_file, tests = MODULES[key]
+    folder = Path(tempfile.mkdtemp(prefix=f"tcscframe-mutation-{key}-"))
+    scratch_copy(folder)
+    configure(folder, module_file, tests)
+    # mutmut puts its mutated copy first on the path itself; one BLAS thread per child
+    environment = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    mutmut = [sys.executable, "-m", "mutmut"]
+    started = time.perf_counter()
+    subprocess.run(mutmut + ["run", "--max-children", str(jobs),
+                             *mutant_patterns(module_file, functions)],
+                   cwd=folder, env=environment, stdout=subprocess.DEVNULL, check=False)
+    listing = subprocess.run(mutmut + ["results", "--all", "true"], cwd=folder,
+                             env=environment, capture_output=True, text=True).stdout
+    elapsed = time.perf_counter() - started
+    outcome: dict[str, list[str]] = {}
+    for name, status in _COUNTS.findall(listing):
+        outcome.setdefault(status, []).append(name)
+    killed, survived = len(outcome.get("killed", [])), len(outcome.get("survived", []))
+    record = {"module": module_file, "functions": functions or "all", "counts": {k: len(v) for k, v in outcome.items()},
+              "score": killed / (killed + survived) if killed + survived else None,
+              "survived": outcome.get("survived", []), "no tests": outcome.get("no tests", []),
+              "time_s": round(elapsed, 1), "folder": str(folder)}
+    if not keep:
+        shutil.rmtree(folder, ignore_errors=True)
+        record["folder"] = None
+    return record
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("modules", nargs="*", metavar="MODULE",
+                        help=f"one or more of {', '.join(MODULES)} (default: all)")
+    parser.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 2) - 1))
+    parser.add_argument("--functions", default=None,
+                        help="comma-separated function names: mutate only these (one module)")
+    parser.add_argument("--keep", action="store_true",
+                        help="keep the scratch folder (to run `mutmut show NAME` there)")
+    arguments = parser.parse_args(argv)
+    unknown = sorted(set(arguments.modules) - set(MODULES))
+    if unknown:
+        parser.error(f"unknown module(s) {', '.join(unknown)}; choose from {', '.join(MODULES)}")
+    functions = arguments.functions.split(",") if arguments.functions else None
+    for key in arguments.modules or list(MODULES):
+        record = run_module(key, arguments.jobs, arguments.keep, functions)
+        score = "n/a" if record["score"] is None else f"{100 * record['score']:.1f} %"
+        print(f"{key} ({record['module']}, functions: {record['functions']}): "
+              f"{record['counts']} killed {score} "
+              f"in {record['time_s']} s")
+        for name in record["survived"]:
+            print(f"  survived: {name}")
+        if record["folder"]:
+            print(f"  scratch folder: {record['folder']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
