@@ -62,8 +62,8 @@ _COUNTS = re.compile(r"^\s*(\S+): (killed|survived|timeout|no tests|suspicious|s
 
 
 def scratch_copy(destination: Path) -> None:
-    """The tracked files (and the uncommitted changes to them) copied to ``destination``."""
-    files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, check=True,
+    """The working tree's files that git does not ignore, copied to ``destination``."""
+    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=REPO, check=True,
                            capture_output=True).stdout.decode().split("\0")
     for name in filter(None, files):
         source = REPO / name
