@@ -63,7 +63,8 @@ _COUNTS = re.compile(r"^\s*(\S+): (killed|survived|timeout|no tests|suspicious|s
 
 def scratch_copy(destination: Path) -> None:
     """The working tree's files that git does not ignore, copied to ``destination``."""
-    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=REPO, check=True,
+    listing = ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"]
+    files = subprocess.run(listing, cwd=REPO, check=True,
                            capture_output=True).stdout.decode().split("\0")
     for name in filter(None, files):
         source = REPO / name
