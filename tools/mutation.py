@@ -105,9 +105,10 @@ def run_module(key: str, jobs: int, keep: bool, functions=None) -> dict:
     environment = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     mutmut = [sys.executable, "-m", "mutmut"]
     started = time.perf_counter()
-    subprocess.run(mutmut + ["run", "--max-children", str(jobs),
-                             *mutant_patterns(module_file, functions)],
-                   cwd=folder, env=environment, stdout=subprocess.DEVNULL, check=False)
+    run = subprocess.run(mutmut + ["run", "--max-children", str(jobs),
+                                   *mutant_patterns(module_file, functions)],
+                         cwd=folder, env=environment, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True, check=False)
     listing = subprocess.run(mutmut + ["results", "--all", "true"], cwd=folder,
                              env=environment, capture_output=True, text=True).stdout
     elapsed = time.perf_counter() - started
@@ -115,7 +116,8 @@ def run_module(key: str, jobs: int, keep: bool, functions=None) -> dict:
     for name, status in _COUNTS.findall(listing):
         outcome.setdefault(status, []).append(name)
     killed, survived = len(outcome.get("killed", [])), len(outcome.get("survived", []))
-    record = {"module": module_file, "functions": functions or "all", "counts": {k: len(v) for k, v in outcome.items()},
+    error = run.stderr.strip().splitlines()[-1] if run.returncode and run.stderr.strip() else ""
+    record = {"error": error, "module": module_file, "functions": functions or "all", "counts": {k: len(v) for k, v in outcome.items()},
               "score": killed / (killed + survived) if killed + survived else None,
               "survived": outcome.get("survived", []), "no tests": outcome.get("no tests", []),
               "time_s": round(elapsed, 1), "folder": str(folder)}
@@ -145,6 +147,8 @@ def main(argv=None) -> int:
         print(f"{key} ({record['module']}, functions: {record['functions']}): "
               f"{record['counts']} killed {score} "
               f"in {record['time_s']} s")
+        if record["error"]:
+            print(f"  mutmut failed: {record['error']}")
         for name in record["survived"]:
             print(f"  survived: {name}")
         if record["folder"]:
