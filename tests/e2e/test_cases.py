@@ -67,6 +67,23 @@ def test_open_loop_pattern_matches_the_paper(open_loop):
     assert inter_area("case-5") < inter_area("base") < inter_area("case-4") < inter_area("case-3")
 
 
+def test_open_loop_modes_are_the_ones_docs_paper_replica_quotes(open_loop):
+    """docs/paper-replica.md's table of the five vertices quotes the open loop's inter-area
+    mode (frequency Hz / damping %) on the full model; the case reproduces it to the table's
+    digits, and each mode's damping is -Re/|s| of its own eigenvalue."""
+    rows = markdown_table("paper-replica.md", "point | open loop: inter-area")
+    names = {"base": "base", "case 2": "case-2", "case 3": "case-3", "case 4": "case-4",
+             "case 5": "case-5"}
+    assert [names[r[0]] for r in rows] == list(open_loop["operating_points"])
+    for row in rows:
+        modes = open_loop["operating_points"][names[row[0]]]["open_loop"]["modes"]
+        inter = min((m for m in modes if m["kind"] == "inter-area"),
+                    key=lambda m: m["damping_ratio"])
+        frequency, damping = row[1].split(" / ")
+        assert inter["frequency_hz"] == pytest.approx(float(frequency), abs=5e-4), row[0]
+        assert inter["damping_ratio"] == pytest.approx(percent(damping), abs=5e-5), row[0]
+
+
 @pytest.mark.slow
 def test_paper_case_end_to_end(tmp_path):
     out = tmp_path / "out"
