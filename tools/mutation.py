@@ -50,8 +50,14 @@ MODULES = {
     "reduced_design": ("tcscframe/reduction/reduced_design.py", [
         "tests/core/test_scale_design.py"]),
     "run_verify": ("tcscframe/run/verify.py", [
-        "tests/e2e/test_pipeline.py", "tests/core/test_verification.py"]),
-    "run_reduce": ("tcscframe/run/reduce.py", ["tests/e2e/test_pipeline.py"]),
+        "tests/e2e/test_pipeline.py::test_design_reduce_verify_report",
+        "tests/e2e/test_pipeline.py::"
+        "test_the_design_certificate_is_reused_and_agrees_with_the_lmi"]),
+    "run_reduce": ("tcscframe/run/reduce.py", [
+        "tests/e2e/test_pipeline.py::test_design_reduce_verify_report",
+        "tests/e2e/test_pipeline.py::"
+        "test_error_bound_selection_picks_the_smallest_order_within_the_tolerance",
+        "tests/e2e/test_pipeline.py::test_closed_loop_weighted_reduction_gets_the_vertices"]),
     "ipm": ("plugins/tcscframe_solvers/ipm.py", [
         "tests/plugins/test_ipm.py", "tests/plugins/test_ipm_products.py"]),
 }

@@ -217,3 +217,64 @@ def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, t
     assert design_lyapunov_certificate(controller, outcome, Specification(0.99), offered) is None
 
 
+
+
+def _polytope_files(tmp_path):
+    files = []
+    for model in synthetic_polytope(n_states=8, n_vertices=3, spread=0.02, seed=2):
+        files.append(write_model(model, tmp_path / f"{model.name}.mat").name)
+    return files
+
+
+def test_error_bound_selection_picks_the_smallest_order_within_the_tolerance(tmp_path,
+                                                                             write_yaml):
+    """``selection: {criterion: error-bound}``: the order is the smallest whose a-priori bound
+    2 * (sum of the discarded Hankel singular values, from scipy's gramians here) is within
+    the tolerance; the reducer's parameters reach it (the record names the square-root
+    variant); the reduced controller is within that bound of the full one."""
+    path = write_yaml(f"""
+        name: selection
+        uncertainty: {{name: statespace, parameters: {{files: {_polytope_files(tmp_path)}}}}}
+        synthesis: {{name: dstab-lmi, specification: {{min_damping_ratio: 0.05}}}}
+        reduction:
+          name: balanced-truncation
+          parameters: {{variant: square-root}}
+          selection: {{orders: [2, 3, 4, 5, 6, 7], criterion: error-bound, tolerance: 1.0}}
+        validation: {{interior_samples: 0, lmi: false}}
+        """)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    [full] = read_models(out / "controller-full.npz")
+    hsv = hankel_singular_values(full)
+    expected = min(k for k in range(2, 8) if 2 * hsv[k:].sum() <= 1.0)
+    assert 2 * hsv[expected - 1:].sum() > 1.0       # the order below it is not enough
+    assert result["reduction"]["order"] == expected
+    assert "square-root" in result["reduction"]["notes"]
+    [reduced] = read_models(out / "controller-reduced.npz")
+    omega = np.logspace(-2, 3, 400)
+    assert np.abs(frequency_response(full, omega) - frequency_response(reduced, omega)).max() \
+        <= 2 * hsv[expected:].sum() * (1 + 1e-6)
+
+
+def test_closed_loop_weighted_reduction_gets_the_vertices(tmp_path, write_yaml):
+    """The closed-loop-weighted reducer needs the plant models (it raises without them): the
+    reduce stage hands it the uncertainty set's vertices, and its order-4 controller keeps
+    the vertices' closed loops stable (numpy's eigenvalues of the textbook loops)."""
+    path = write_yaml(f"""
+        name: weighted
+        uncertainty: {{name: statespace, parameters: {{files: {_polytope_files(tmp_path)}}}}}
+        synthesis: {{name: dstab-lmi, specification: {{min_damping_ratio: 0.05}}}}
+        reduction: {{name: closed-loop-weighted, order: 4}}
+        validation: {{interior_samples: 0, lmi: false}}
+        """)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["reduction"]["method"] == "closed-loop-weighted"
+    assert result["reduction"]["order"] == 4
+    [reduced] = read_models(out / "controller-reduced.npz")
+    vertices = [read_models(p)[0] for p in sorted(tmp_path.glob("vertex-*.mat"))]
+    assert loop_min_damping(vertices, reduced) == pytest.approx(
+        result["verification"]["controllers"]["reduced"]["min_damping_ratio"], rel=1e-9)
+    assert loop_min_damping(vertices, reduced) > 0
