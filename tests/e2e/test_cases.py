@@ -174,16 +174,25 @@ def test_designing_on_the_full_model_meets_5_percent_everywhere(tmp_path):
     assert result["design_model"]["n_states"] == 29
     assert result["design"]["status"] == "feasible"
     assert all(stage["status"] == "optimal" for stage in result["design"]["stages"])
+    # docs/paper-replica.md and README: stage 1 is capped by case 2's local mode of area 2
+    # (5.78 % open loop, 1.19 Hz), which the pre-flight finds; the retry uses the 7.81 % it
+    # allows; that mode is an open-loop eigenvalue of case 2 (the run's modal analysis)
     preflight = result["design"]["diagnostics"]["preflight"]
-    assert 0.05 < preflight["stage1_damping_ratio"] < 0.10 and preflight["capping"]
-    assert preflight["capping"][0]["vertex"] == "case-2"
+    assert preflight["stage1_damping_ratio"] == pytest.approx(0.0781, abs=5e-5)
+    capping = preflight["capping"][0]
+    assert capping["vertex"] == "case-2" and capping["damping_ratio"] == pytest.approx(
+        0.0578, abs=5e-5) and capping["frequency_hz"] == pytest.approx(1.19, abs=5e-3)
+    s = complex(capping["real"], capping["imag"])
+    modes = result["operating_points"]["case-2"]["open_loop"]["modes"]
+    assert min(abs(complex(m["real"], m["imag"]) - s) for m in modes) < 1e-6 * abs(s)
     tried = result["design"]["diagnostics"]["stage1_damping_ratios_tried"]
     assert tried == [pytest.approx(0.10), pytest.approx(preflight["stage1_damping_ratio"])]
-    for label in ("full", "reduced"):
+    documented = {"full": 0.0562, "reduced": 0.0568, "reduced:residualisation": 0.0565}
+    for label, zeta in documented.items():
         entry = result["verification"]["controllers"][label]
         assert entry["certified"] is True, label
-        assert entry["min_damping_ratio"] >= 0.05, label
-        assert entry["validation_min_damping_ratio"] >= 0.05, label
+        assert entry["min_damping_ratio"] == pytest.approx(zeta, abs=5e-5), label
+        assert entry["validation_min_damping_ratio"] == pytest.approx(zeta, abs=5e-5), label
         assert len(entry["validation_model"]) == 17
     runs = result["simulation"]["runs"]
     open_zeta = runs["open loop"]["dominant_mode"]["damping_ratio"]
