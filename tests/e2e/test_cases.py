@@ -156,13 +156,13 @@ def test_designing_for_8_percent_keeps_5_percent_on_the_full_model(tmp_path):
     design polytope, the full four-machine model keeps zeta >= 5 % at all 17 points."""
     status, result = _run("kundur-tcsc-2007-zeta8.yaml", tmp_path / "out")
     assert status == 0
-    # docs/paper-replica.md: 9.6 % on the design polytope, 5.43 % (full) and 5.78 % (order 4)
-    # on the full model
-    for label, on_polytope, on_full_model in (("full", 0.096, 0.0543),
-                                              ("reduced", 0.096, 0.0578)):
+    # docs/paper-replica.md: 9.66 % and 9.62 % on the design polytope, 5.43 % and 5.78 % on the
+    # full model (full and order-4 controllers)
+    for label, on_polytope, on_full_model in (("full", 0.0966, 0.0543),
+                                              ("reduced", 0.0962, 0.0578)):
         entry = result["verification"]["controllers"][label]
         assert entry["certified"] is True, label
-        assert entry["min_damping_ratio"] == pytest.approx(on_polytope, abs=5e-4), label
+        assert entry["min_damping_ratio"] == pytest.approx(on_polytope, abs=5e-5), label
         assert entry["validation_min_damping_ratio"] == pytest.approx(on_full_model,
                                                                       abs=5e-5), label
         assert len(entry["validation_model"]) == 17
