@@ -34,7 +34,8 @@ MODULES = {
     "loops": ("tcscframe/lti/loops.py", [
         "tests/core/test_core.py", "tests/core/test_loops.py"]),
     "certificates": ("tcscframe/analysis/certificates.py", [
-        "tests/core/test_certificate_rules.py", "tests/core/test_robust_lmi.py",
+        "tests/core/test_certificate_margins.py", "tests/core/test_certificate_rules.py",
+        "tests/core/test_robust_lmi.py",
         "tests/core/test_verification.py"]),
     "verification": ("tcscframe/analysis/verification.py", [
         "tests/core/test_verification.py", "tests/core/test_certificate_rules.py"]),
