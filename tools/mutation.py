@@ -103,8 +103,9 @@ def mutant_patterns(module_file: str, functions) -> list[str]:
     return [f"{dotted}.x_{name}__mutmut_*" for name in functions]
 
 
-def run_module(key: str, jobs: int, keep: bool, functions=None) -> dict:
-    module_file, tests = MODULES[key]
+def run_module(key: str, jobs: int, keep: bool, functions=None, tests=None) -> dict:
+    module_file, default_tests = MODULES[key]
+    tests = tests or default_tests
     folder = Path(tempfile.mkdtemp(prefix=f"tcscframe-mutation-{key}-"))
     scratch_copy(folder)
     configure(folder, module_file, tests)
@@ -141,6 +142,8 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 2) - 1))
     parser.add_argument("--functions", default=None,
                         help="comma-separated function names: mutate only these (one module)")
+    parser.add_argument("--tests", default=None,
+                        help="comma-separated test files or node ids instead of the module's")
     parser.add_argument("--keep", action="store_true",
                         help="keep the scratch folder (to run `mutmut show NAME` there)")
     arguments = parser.parse_args(argv)
@@ -149,7 +152,8 @@ def main(argv=None) -> int:
         parser.error(f"unknown module(s) {', '.join(unknown)}; choose from {', '.join(MODULES)}")
     functions = arguments.functions.split(",") if arguments.functions else None
     for key in arguments.modules or list(MODULES):
-        record = run_module(key, arguments.jobs, arguments.keep, functions)
+        tests = arguments.tests.split(",") if arguments.tests else None
+        record = run_module(key, arguments.jobs, arguments.keep, functions, tests)
         score = "n/a" if record["score"] is None else f"{100 * record['score']:.1f} %"
         print(f"{key} ({record['module']}, functions: {record['functions']}): "
               f"{record['counts']} killed {score} "
