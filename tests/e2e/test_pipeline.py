@@ -83,6 +83,7 @@ def test_design_reduce_verify_report(design_case, tmp_path):
     assert reduced["message"].startswith("reduced controller meets the specification")
     assert f"minimum damping {100 * here:.2f}%" in reduced["message"]
     assert result["reduction"]["order"] == 4
+    assert "order_selection" not in result        # the order was given, not selected
     hsv = result["reduction"]["hankel_singular_values"]
     assert np.all(np.diff(hsv) <= 1e-12)
     assert result["reduction"]["hinf_error"] <= result["reduction"]["error_bound"] * (1 + 1e-6)
@@ -250,6 +251,7 @@ def test_error_bound_selection_picks_the_smallest_order_within_the_tolerance(tmp
     expected = min(k for k in range(2, 8) if 2 * hsv[k:].sum() <= 1.0)
     assert 2 * hsv[expected - 1:].sum() > 1.0       # the order below it is not enough
     assert result["reduction"]["order"] == expected
+    assert result["order_selection"]               # the trace of the orders tried
     assert "square-root" in result["reduction"]["notes"]
     [reduced] = read_models(out / "controller-reduced.npz")
     omega = np.logspace(-2, 3, 400)
