@@ -280,3 +280,28 @@ def test_closed_loop_weighted_reduction_gets_the_vertices(tmp_path, write_yaml):
     assert loop_min_damping(vertices, reduced) == pytest.approx(
         result["verification"]["controllers"]["reduced"]["min_damping_ratio"], rel=1e-9)
     assert loop_min_damping(vertices, reduced) > 0
+
+
+def test_verification_selection_picks_an_order_that_meets_the_specification(tmp_path,
+                                                                          write_yaml):
+    """``selection: {criterion: verification}``: each candidate is verified (vertices, LMI);
+    the chosen order's controller keeps 5 % on every vertex by numpy's eigenvalues of the
+    textbook loops, and is certified."""
+    path = write_yaml(f"""
+        name: selection-by-verification
+        uncertainty: {{name: statespace, parameters: {{files: {_polytope_files(tmp_path)}}}}}
+        synthesis: {{name: dstab-lmi, specification: {{min_damping_ratio: 0.05}}}}
+        reduction:
+          name: balanced-truncation
+          selection: {{orders: [2, 3, 4], criterion: verification}}
+        validation: {{interior_samples: 0}}
+        """)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["reduction"]["order"] in (2, 3, 4) and result["order_selection"]
+    [reduced] = read_models(out / "controller-reduced.npz")
+    vertices = [read_models(p)[0] for p in sorted(tmp_path.glob("vertex-*.mat"))]
+    assert reduced.order == result["reduction"]["order"]
+    assert loop_min_damping(vertices, reduced) >= 0.05
+    assert result["verification"]["controllers"]["reduced"]["certified"] is True
