@@ -58,7 +58,9 @@ MODULES = {
         "tests/e2e/test_pipeline.py::test_design_reduce_verify_report",
         "tests/e2e/test_pipeline.py::"
         "test_error_bound_selection_picks_the_smallest_order_within_the_tolerance",
-        "tests/e2e/test_pipeline.py::test_closed_loop_weighted_reduction_gets_the_vertices"]),
+        "tests/e2e/test_pipeline.py::test_closed_loop_weighted_reduction_gets_the_vertices",
+        "tests/e2e/test_pipeline.py::"
+        "test_verification_selection_picks_an_order_that_meets_the_specification"]),
     "ipm": ("plugins/tcscframe_solvers/ipm.py", [
         "tests/plugins/test_ipm.py", "tests/plugins/test_ipm_products.py"]),
 }
