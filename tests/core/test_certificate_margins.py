@@ -55,3 +55,53 @@ def test_best_margin_note():
     assert best_margin_note(None, "anything") == ""
     assert best_margin_note(-0.04213, "no common Lyapunov matrix") == \
         "; best margin reached -0.0421 (scaled, > 0 means no common Lyapunov matrix)"
+
+
+def _certificate(status, best, margins, message="it said so"):
+    from tcscframe.analysis.certificates import lmi_certificate
+    from tcscframe.types import Specification
+
+    report = SimpleNamespace(status=status, backend="hand", message=message)
+    solution = SimpleNamespace(x=np.zeros(1), report=report)
+    spec = Specification(0.05)
+    lyapunov = {"X": np.eye(2)}
+    return lmi_certificate("quadratic-d-stability", spec, solution, best, margins,
+                           {"X": 1.0}, lyapunov, margin=0.05, label="verification LMI",
+                           meaning="no common Lyapunov matrix"), spec, report, lyapunov
+
+
+FAILING = {"v1:sector": 0.25, "v2:sector": -0.1}
+
+
+@pytest.mark.parametrize("status, best, numerical", [
+    (SolverStatus.OPTIMAL, 0.3, False),     # accurate, t* > 0: a proof of no certificate
+    (SolverStatus.OPTIMAL, 0.0, False),     # t* between -margin and 0: still a proof
+    (SolverStatus.OPTIMAL, -0.05, False),   # t* = -margin exactly: not below it
+    (SolverStatus.OPTIMAL, -0.2, True),     # t* says certified but the eigenvalues disagree
+    (SolverStatus.OPTIMAL, None, True),     # no t*: nothing proven
+    (SolverStatus.ITERATION_LIMIT, 0.3, True)])
+def test_a_refusal_says_whether_it_is_a_proof_or_a_numerical_failure(status, best, numerical):
+    certificate, spec, report, lyapunov = _certificate(status, best, FAILING)
+    assert certificate.feasible is False
+    expected = ("numerical failure: " if numerical else "") + \
+        f"verification LMI not certified: solver hand status {status.value} (it said so); " \
+        "worst block v1:sector margin 0.25"
+    if best is not None:
+        expected += f"; best margin reached {best:.3g} (scaled, > 0 means no common " \
+            "Lyapunov matrix)"
+    assert certificate.message == expected
+    assert certificate.specification is spec and certificate.solve is report
+    assert dict(certificate.margins) == FAILING
+    assert dict(certificate.condition_numbers) == {"X": 1.0}
+    assert list(certificate.lyapunov) == ["X"] and np.array_equal(certificate.lyapunov["X"],
+                                                                  lyapunov["X"])
+    assert certificate.condition == "quadratic-d-stability"
+
+
+def test_a_certificate_needs_the_margin_and_every_block_negative():
+    certified, *_ = _certificate(SolverStatus.OPTIMAL, -0.2, {"v1:sector": -0.1})
+    assert certified.feasible is True
+    assert certified.message == "certified; best margin reached -0.2 (scaled, > 0 means no " \
+        "common Lyapunov matrix)"
+    blocked, *_ = _certificate(SolverStatus.OPTIMAL, -0.2, {"v1:sector": -0.1, "v2": 1e-3})
+    assert blocked.feasible is False
