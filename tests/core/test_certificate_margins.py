@@ -105,3 +105,5 @@ def test_a_certificate_needs_the_margin_and_every_block_negative():
         "common Lyapunov matrix)"
     blocked, *_ = _certificate(SolverStatus.OPTIMAL, -0.2, {"v1:sector": -0.1, "v2": 1e-3})
     assert blocked.feasible is False
+    short, *_ = _certificate(SolverStatus.OPTIMAL, 0.3, {"v1:sector": -0.1})   # t* misses it
+    assert short.feasible is False

@@ -200,6 +200,7 @@ def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, t
     full = result["verification"]["controllers"]["full"]
     assert full["certified"] and "design's closed-loop Lyapunov matrix" in \
         full["certificate_message"] and full["certificate_margin"] < 0
+    assert full["certificate_condition"] == "quadratic-d-stability"
     [controller] = read_models(tmp_path / "out" / "controller-full.npz")
     vertices = [read_models(path)[0] for path in sorted(tmp_path.glob("vertex-*.mat"))]
     polytope = uncertainty_set(vertices)
@@ -215,6 +216,24 @@ def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, t
     loops = [closed_loop_matrix(v, controller) for v in vertices]
     assert max(np.linalg.eigvalsh(A + A.T).max() for A in loops) > 0
     assert design_lyapunov_certificate(controller, outcome, spec, offered) is None
+    # the verification's X (form M X) gives P = X^-1 (form P M, the design's) by congruence:
+    # offered as the design's, it is accepted, re-checked here by numpy's sector block
+    P = np.linalg.inv(independent.certificate.lyapunov["X"])
+    theta = np.arccos(0.05)
+    for A in loops:
+        N = P @ A
+        block = np.block([[np.sin(theta) * (N + N.T), np.cos(theta) * (N - N.T)],
+                          [-np.cos(theta) * (N - N.T), np.sin(theta) * (N + N.T)]])
+        assert np.linalg.eigvalsh(0.5 * (block + block.T)).max() < 0
+    design_P = offered.__class__(True, "test", spec, {}, {}, {CLOSED_LOOP_LYAPUNOV: P})
+    reused = design_lyapunov_certificate(controller, outcome, spec, design_P)
+    assert reused is not None and reused.feasible
+    assert reused.condition == "quadratic-d-stability" and reused.specification is spec
+    assert np.array_equal(reused.lyapunov["P"], P)
+    assert reused.condition_numbers["P"] == pytest.approx(np.linalg.cond(P), rel=1e-6)
+    assert set(reused.margins) and max(reused.margins.values()) < 0
+    refused = offered.__class__(False, "test", spec, {}, {}, {CLOSED_LOOP_LYAPUNOV: P})
+    assert design_lyapunov_certificate(controller, outcome, spec, refused) is None
     assert design_lyapunov_certificate(controller, outcome, Specification(0.99), offered) is None
 
 
