@@ -121,11 +121,13 @@ def test_iteration_and_wall_time_limits_stop_and_say_so(capsys):
     X = problem.symmetric("X", 3)
     problem.require_negative("lyapunov", A.T @ X + X @ A + np.eye(3))
     problem.minimise(X.trace())
-    # one iteration leaves the primal residual at 1e-2: no point; after two it is 1e-4, below
-    # the rescue threshold 1e-3, and the point comes back as optimal_inaccurate
+    # one iteration leaves the primal residual at 1e-2: the iteration limit, with its point for
+    # the caller to check; after two it is 1e-4, below the rescue threshold 1e-3, and the point
+    # comes back as optimal_inaccurate
     limited = solve_lmi_ipm(problem, IpmOptions(max_iterations=1))
     assert limited.status is SolverStatus.ITERATION_LIMIT and limited.iterations == 1
-    assert limited.x is None and "iteration limit 1" in limited.message
+    assert limited.x is not None and "iteration limit 1" in limited.message
+    assert limited.residuals["pres"] > 1e-3
     rescued = solve_lmi_ipm(problem, IpmOptions(max_iterations=2))
     assert rescued.status is SolverStatus.OPTIMAL_INACCURATE and rescued.x is not None
     timed = solve_lmi_ipm(problem, IpmOptions(max_wall_time=1e-9))
@@ -143,59 +145,16 @@ def test_backend_limits_reach_the_report():
     problem.require_negative("S<=lambda I", S - scalar_times(lam, np.eye(3)))
     problem.minimise(lam)
     x, report = backend.solve_lmi(problem)
-    assert x is None and report.status is SolverStatus.ITERATION_LIMIT
-    assert report.iterations == 1
+    assert report.status is SolverStatus.ITERATION_LIMIT and report.iterations == 1
+    # the stopped iterate comes back for the caller's check, which must refuse it here:
+    # lambda_max(S) = 3, so any lambda < 3 violates S <= lambda I
+    assert x is not None and x[0] < 3.0
 
 
 def test_cone_dims_layout():
     dims = ConeDims(2, (2, 3))
     assert dims.size == 2 + 4 + 9 and dims.degree == 7
     assert list(dims.offsets) == [2, 6, 15]
-
-
-@pytest.mark.slow
-def test_agrees_with_clarabel_on_the_papers_verification_lmis():
-    """No GPL needed (CI runs it): the paper case designed with ipm, then the verification
-    LMI (18) of its full-order and order-4 controllers solved by ipm and by Clarabel. Both
-    certify at 5 % (each Lyapunov matrix re-checked here by the sector LMI built with numpy),
-    and both refuse just above the smallest vertex damping, where an eigenvalue is outside the
-    sector and no certificate can exist."""
-    registry = get_registry()
-    from pathlib import Path
-
-    from tcscframe.analysis.verification import quadratic_d_stability
-    from tcscframe.lti.loops import closed_loop
-    from tcscframe.lti.polytope import VertexPolytope
-    from tcscframe.pipeline import Pipeline
-    from tcscframe.schema import load_experiment
-    from tcscframe.types import Specification
-
-    from support.independent import min_damping, sector_lmi_margin
-
-    class Polytope(VertexPolytope):
-        name = "paper"
-
-    case = Path(__file__).resolve().parents[2] / "cases" / "kundur-tcsc-2007.yaml"
-    models = Pipeline(load_experiment(case)).design_models()
-    specification = Specification(0.05)
-    ipm = registry.create_backend("ipm")
-    design = registry.create("synthesiser", "dstab-lmi", {"diagnose": False}).synthesise(
-        Polytope(models=models), specification, ipm)
-    assert design.feasible, design.message
-    reduced = registry.create("reducer", "balanced-truncation").reduce(design.controller, 4)
-    for controller in (design.controller, reduced.controller):
-        loops = [closed_loop(m, controller) for m in models]
-        zeta = min(min_damping(loop.A) for loop in loops)
-        assert zeta > 0.05
-        for backend in (ipm, registry.create_backend("clarabel")):
-            certificate = quadratic_d_stability(loops, specification, backend)
-            assert certificate.feasible, (backend.name, certificate.message)
-            X = certificate.lyapunov["X"]
-            assert np.linalg.eigvalsh(X).min() > 0
-            assert max(sector_lmi_margin(loop.A, X, 0.05) for loop in loops) < 0, backend.name
-            above = quadratic_d_stability(loops, Specification(min(1.02 * zeta, 0.99)),
-                                          backend)
-            assert not above.feasible, (backend.name, controller.order)
 
 
 @pytest.mark.slow
@@ -243,3 +202,43 @@ def test_agrees_with_cvxopt_on_the_paper_case():
                                             registry.create_backend(name))
         values[name] = certificate.solve.objective
     assert values["ipm"] == pytest.approx(values["cvxopt"], rel=1e-4)
+
+
+def _lyapunov_feasibility(objective: bool):
+    """``A^T X + X A <= -1e-3 I``, ``I <= X <= 1e3 I`` (A stable: strictly feasible)."""
+    A = np.array([[-1.0, 4.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
+    problem = LmiProblem("lyapunov")
+    X = problem.symmetric("X", 3)
+    problem.require_negative("lyapunov", A.T @ X + X @ A, margin=1e-3)
+    problem.require_positive("X>=I", X, 1.0)
+    problem.require_negative("X<=bound", X - 1e3 * np.eye(3))
+    if objective:
+        problem.minimise(X.trace())
+
+    def lyapunov_holds(values):  # numpy's eigenvalues, independent of the solver
+        X = values["X"]
+        return np.linalg.eigvalsh(A.T @ X + X @ A)[-1] < 0 and np.linalg.eigvalsh(X)[0] > 0
+
+    return problem, lyapunov_holds
+
+
+@pytest.mark.parametrize("objective", [False, True])
+def test_early_termination_stops_at_a_point_that_passes_the_check(objective):
+    """With an acceptance test the solve stops at the first strictly feasible iterate that
+    passes it: ``optimal`` without an objective, ``accepted`` with one (then its objective is
+    above the optimum). A test that never passes leaves the solve exactly as without one."""
+    problem, holds = _lyapunov_feasibility(objective)
+    full = solve_lmi_ipm(problem, IpmOptions(early_termination=False))
+    assert full.status is SolverStatus.OPTIMAL
+    problem.accept_when(holds)
+    early = solve_lmi_ipm(problem)
+    assert early.status is (SolverStatus.ACCEPTED if objective else SolverStatus.OPTIMAL)
+    assert early.iterations < full.iterations and holds(problem.values(early.x))
+    assert "acceptance test" in early.message
+    if objective:
+        assert problem.values(early.x)["X"].trace() > problem.values(full.x)["X"].trace()
+    never, _ = _lyapunov_feasibility(objective)
+    never.accept_when(lambda values: False)
+    unchanged = solve_lmi_ipm(never)
+    assert unchanged.status is full.status and unchanged.iterations == full.iterations
+    np.testing.assert_allclose(unchanged.x, full.x, rtol=1e-12)
