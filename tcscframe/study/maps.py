@@ -192,13 +192,16 @@ def _worst(zeta: np.ndarray, freq: np.ndarray, axes) -> dict | None:
             axes[0]["name"]: axes[0]["values"][i], axes[1]["name"]: axes[1]["values"][j]}
 
 
-def map_figure(record: dict, path) -> None:
+def map_figure(record: dict, path):
     """:func:`tcscframe.report.plots.plot_damping_map` of one map's record, saved at
-    ``path``."""
+    ``path``; the (closed) matplotlib ``Figure`` is returned so that its artists can be
+    inspected."""
     from ..report.figures import save
     from ..report.plots import plot_damping_map
 
-    save(plot_damping_map(record), path, dpi=110)
+    figure = plot_damping_map(record)
+    save(figure, path, dpi=110)
+    return figure
 
 
 def map_point_issues(experiment, op_model, file, lines) -> list[tuple]:

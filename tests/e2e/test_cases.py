@@ -14,6 +14,8 @@ import pytest
 
 from tcscframe.cli import main
 
+from support.docs import markdown_table, percent
+
 CASES = Path(__file__).resolve().parents[2] / "cases"
 MODE_KEYS = {"real", "imag", "frequency_hz", "damping_ratio", "kind"}
 
@@ -65,6 +67,23 @@ def test_open_loop_pattern_matches_the_paper(open_loop):
     assert inter_area("case-5") < inter_area("base") < inter_area("case-4") < inter_area("case-3")
 
 
+def test_open_loop_modes_are_the_ones_docs_paper_replica_quotes(open_loop):
+    """docs/paper-replica.md's table of the five vertices quotes the open loop's inter-area
+    mode (frequency Hz / damping %) on the full model; the case reproduces it to the table's
+    digits, and each mode's damping is -Re/|s| of its own eigenvalue."""
+    rows = markdown_table("paper-replica.md", "point | open loop: inter-area")
+    names = {"base": "base", "case 2": "case-2", "case 3": "case-3", "case 4": "case-4",
+             "case 5": "case-5"}
+    assert [names[r[0]] for r in rows] == list(open_loop["operating_points"])
+    for row in rows:
+        modes = open_loop["operating_points"][names[row[0]]]["open_loop"]["modes"]
+        inter = min((m for m in modes if m["kind"] == "inter-area"),
+                    key=lambda m: m["damping_ratio"])
+        frequency, damping = row[1].split(" / ")
+        assert inter["frequency_hz"] == pytest.approx(float(frequency), abs=5e-4), row[0]
+        assert inter["damping_ratio"] == pytest.approx(percent(damping), abs=5e-5), row[0]
+
+
 @pytest.mark.slow
 def test_paper_case_end_to_end(tmp_path):
     out = tmp_path / "out"
@@ -81,16 +100,24 @@ def test_paper_case_end_to_end(tmp_path):
     assert full["points_checked"]["interior"] == 200
     reduced = result["verification"]["controllers"]["reduced"]
     assert result["reduction"]["order"] == 4
-    # the verdict agrees with the numbers beside it (it blames the reduction only when the
-    # full controller meets the specification)
-    from tcscframe.reduction.core import reduction_verdict
-
-    full_meets = result["verification"]["controllers"]["full"]["meets_specification_everywhere"]
-    in_region = bool(reduced["all_points_in_region"] and all(
-        p["in_region"] for p in reduced["validation_model"].values()))
-    verdict = reduction_verdict(reduced["meets_specification_everywhere"], "", in_region,
-                                full_meets_specification=full_meets)
-    assert reduced["message"].startswith(verdict.removesuffix(": "))
+    # docs/paper-replica.md: the order-4 controllers are certified and keep 5.87 % (balanced
+    # truncation) and 5.94 % (residualisation) on the full model, limited by case 2's local
+    # mode of area 2 (the table is CVXOPT's; with ipm "the same numbers to 0.05 points"); the
+    # full-order controller keeps 4.18 % with ipm (docs/paper-replica.md, in bold)
+    table = {row[0]: row for row in markdown_table("paper-replica.md", "controller | design")}
+    for label, row in (("reduced", "balanced truncation, order 4"),
+                       ("reduced:residualisation", "residualisation, order 4")):
+        entry = result["verification"]["controllers"][label]
+        assert entry["certified"] is True, label
+        assert entry["validation_min_damping_ratio"] == pytest.approx(
+            percent(table[row][4]), abs=5e-4), label
+        assert entry["meets_specification_everywhere"] is True, label
+        case_2 = entry["validation_model"]["case-2"]
+        worst = min(case_2["modes"], key=lambda m: m["damping_ratio"])
+        assert worst["kind"] == "local-area-2" and "local area 2" in table[row][4], label
+    assert full["validation_min_damping_ratio"] == pytest.approx(0.0418, abs=5e-5)
+    assert full["meets_specification_everywhere"] is False
+    assert reduced["message"].startswith("reduced controller meets the specification")
     report = (out / "report.md").read_text()
     for label, entry in result["verification"]["controllers"].items():
         if not entry["meets_specification_everywhere"]:
@@ -140,10 +167,15 @@ def test_designing_for_8_percent_keeps_5_percent_on_the_full_model(tmp_path):
     design polytope, the full four-machine model keeps zeta >= 5 % at all 17 points."""
     status, result = _run("kundur-tcsc-2007-zeta8.yaml", tmp_path / "out")
     assert status == 0
-    for label in ("full", "reduced"):
+    # docs/paper-replica.md: 9.66 % and 9.62 % on the design polytope, 5.43 % and 5.78 % on the
+    # full model (full and order-4 controllers)
+    for label, on_polytope, on_full_model in (("full", 0.0966, 0.0543),
+                                              ("reduced", 0.0962, 0.0578)):
         entry = result["verification"]["controllers"][label]
         assert entry["certified"] is True, label
-        assert entry["validation_min_damping_ratio"] >= 0.05, label
+        assert entry["min_damping_ratio"] == pytest.approx(on_polytope, abs=5e-5), label
+        assert entry["validation_min_damping_ratio"] == pytest.approx(on_full_model,
+                                                                      abs=5e-5), label
         assert len(entry["validation_model"]) == 17
 
 
@@ -158,16 +190,25 @@ def test_designing_on_the_full_model_meets_5_percent_everywhere(tmp_path):
     assert result["design_model"]["n_states"] == 29
     assert result["design"]["status"] == "feasible"
     assert all(stage["status"] == "optimal" for stage in result["design"]["stages"])
+    # docs/paper-replica.md and README: stage 1 is capped by case 2's local mode of area 2
+    # (5.78 % open loop, 1.19 Hz), which the pre-flight finds; the retry uses the 7.81 % it
+    # allows; that mode is an open-loop eigenvalue of case 2 (the run's modal analysis)
     preflight = result["design"]["diagnostics"]["preflight"]
-    assert 0.05 < preflight["stage1_damping_ratio"] < 0.10 and preflight["capping"]
-    assert preflight["capping"][0]["vertex"] == "case-2"
+    assert preflight["stage1_damping_ratio"] == pytest.approx(0.0781, abs=5e-5)
+    capping = preflight["capping"][0]
+    assert capping["vertex"] == "case-2" and capping["damping_ratio"] == pytest.approx(
+        0.0578, abs=5e-5) and capping["frequency_hz"] == pytest.approx(1.19, abs=5e-3)
+    s = complex(capping["real"], capping["imag"])
+    modes = result["operating_points"]["case-2"]["open_loop"]["modes"]
+    assert min(abs(complex(m["real"], m["imag"]) - s) for m in modes) < 1e-6 * abs(s)
     tried = result["design"]["diagnostics"]["stage1_damping_ratios_tried"]
     assert tried == [pytest.approx(0.10), pytest.approx(preflight["stage1_damping_ratio"])]
-    for label in ("full", "reduced"):
+    documented = {"full": 0.0562, "reduced": 0.0568, "reduced:residualisation": 0.0565}
+    for label, zeta in documented.items():
         entry = result["verification"]["controllers"][label]
         assert entry["certified"] is True, label
-        assert entry["min_damping_ratio"] >= 0.05, label
-        assert entry["validation_min_damping_ratio"] >= 0.05, label
+        assert entry["min_damping_ratio"] == pytest.approx(zeta, abs=5e-5), label
+        assert entry["validation_min_damping_ratio"] == pytest.approx(zeta, abs=5e-5), label
         assert len(entry["validation_model"]) == 17
     runs = result["simulation"]["runs"]
     open_zeta = runs["open loop"]["dominant_mode"]["damping_ratio"]

@@ -12,6 +12,9 @@ from tcscframe.modelio import read_models, write_model
 from tcscframe.testing.synthetic import synthetic_polytope
 from tcscframe.types import damping_ratio
 
+from support.independent import (closed_loop_matrix, frequency_response,
+                                 hankel_singular_values, loop_min_damping)
+
 
 @pytest.fixture
 def design_case(tmp_path, write_yaml, registry):
@@ -57,17 +60,30 @@ def test_design_reduce_verify_report(design_case, tmp_path):
     for vertex in vertices:
         assert damping_ratio(closed_loop(vertex, controller).poles()).min() >= 0.05
     reduced = result["verification"]["controllers"]["reduced"]
-    # the verdict agrees with the numbers beside it (it blames the reduction only when the
-    # full controller meets the specification)
-    from tcscframe.reduction.core import reduction_verdict
-
-    full_meets = result["verification"]["controllers"]["full"]["meets_specification_everywhere"]
-    in_region = bool(reduced["all_points_in_region"] and all(
-        p["in_region"] for p in reduced["validation_model"].values()))
-    verdict = reduction_verdict(reduced["meets_specification_everywhere"], "", in_region,
-                                full_meets_specification=full_meets)
-    assert reduced["message"].startswith(verdict.removesuffix(": "))
+    # the saved reduced controller is the full one within the balanced-truncation bound
+    # 2 * (sum of the discarded Hankel singular values, computed here from scipy's gramians),
+    # with the same sign: its frequency response, not only its poles, is checked
+    [saved_reduced] = read_models(out / "controller-reduced.npz")
+    assert saved_reduced.order == 4
+    hsv_here = hankel_singular_values(controller)
+    bound = 2 * hsv_here[4:].sum()
+    omega = np.logspace(-2, 3, 400)
+    error = np.abs(frequency_response(controller, omega)
+                   - frequency_response(saved_reduced, omega)).max()
+    assert error <= bound * (1 + 1e-6)
+    assert np.allclose(result["reduction"]["hankel_singular_values"], hsv_here, rtol=1e-6)
+    # its damping on the vertices, from closed loops built here by the textbook formula, is
+    # the reported one; this polytope keeps both controllers far above 5 % (14.5 % and 13.6 %)
+    here = loop_min_damping(vertices, saved_reduced)
+    assert reduced["min_damping_ratio_by_kind"]["vertex"] == pytest.approx(here, rel=1e-9)
+    assert here > 0.10 and loop_min_damping(vertices, controller) > 0.10
+    assert full["min_damping_ratio_by_kind"]["vertex"] == pytest.approx(
+        loop_min_damping(vertices, controller), rel=1e-9)
+    assert reduced["certified"] is True and reduced["meets_specification_everywhere"] is True
+    assert reduced["message"].startswith("reduced controller meets the specification")
+    assert f"minimum damping {100 * here:.2f}%" in reduced["message"]
     assert result["reduction"]["order"] == 4
+    assert "order_selection" not in result        # the order was given, not selected
     hsv = result["reduction"]["hankel_singular_values"]
     assert np.all(np.diff(hsv) <= 1e-12)
     assert result["reduction"]["hinf_error"] <= result["reduction"]["error_bound"] * (1 + 1e-6)
@@ -240,6 +256,7 @@ def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, t
     full = result["verification"]["controllers"]["full"]
     assert full["certified"] and "design's closed-loop Lyapunov matrix" in \
         full["certificate_message"] and full["certificate_margin"] < 0
+    assert full["certificate_condition"] == "quadratic-d-stability"
     [controller] = read_models(tmp_path / "out" / "controller-full.npz")
     vertices = [read_models(path)[0] for path in sorted(tmp_path.glob("vertex-*.mat"))]
     polytope = uncertainty_set(vertices)
@@ -249,17 +266,117 @@ def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, t
     outcome = UncertaintyOutcome(polytope, tuple(vertices))
     offered = independent.certificate.__class__(
         True, "test", spec, {}, {}, {CLOSED_LOOP_LYAPUNOV: np.eye(2 * controller.order)})
-    reused = design_lyapunov_certificate(controller, outcome, spec, offered)
-    from tcscframe.lmi.regions import region_certificate_margins
-
-    loops = {v.name: closed_loop_matrix(v, controller) for v in vertices}
-    identity_certifies = max(region_certificate_margins(
-        loops, np.eye(2 * controller.order), spec, form="P").values()) < -1e-9
-    assert (reused is not None) == identity_certifies
+    # P = I is no Lyapunov matrix of these loops: A + A^T has a positive eigenvalue on some
+    # vertex (numpy), and the sector block's diagonal is sin(theta) (A P + P A^T), so it is
+    # refused; the design's own P was accepted above (the certificate message)
+    loops = [closed_loop_matrix(v, controller) for v in vertices]
+    assert max(np.linalg.eigvalsh(A + A.T).max() for A in loops) > 0
+    assert design_lyapunov_certificate(controller, outcome, spec, offered) is None
+    # the verification's X (form M X) gives P = X^-1 (form P M, the design's) by congruence:
+    # offered as the design's, it is accepted, re-checked here by numpy's sector block
+    P = np.linalg.inv(independent.certificate.lyapunov["X"])
+    theta = np.arccos(0.05)
+    for A in loops:
+        N = P @ A
+        block = np.block([[np.sin(theta) * (N + N.T), np.cos(theta) * (N - N.T)],
+                          [-np.cos(theta) * (N - N.T), np.sin(theta) * (N + N.T)]])
+        assert np.linalg.eigvalsh(0.5 * (block + block.T)).max() < 0
+    design_P = offered.__class__(True, "test", spec, {}, {}, {CLOSED_LOOP_LYAPUNOV: P})
+    reused = design_lyapunov_certificate(controller, outcome, spec, design_P)
+    assert reused is not None and reused.feasible
+    assert reused.condition == "quadratic-d-stability" and reused.specification is spec
+    assert np.array_equal(reused.lyapunov["P"], P)
+    assert reused.condition_numbers["P"] == pytest.approx(np.linalg.cond(P), rel=1e-6)
+    assert set(reused.margins) and max(reused.margins.values()) < 0
+    refused = offered.__class__(False, "test", spec, {}, {}, {CLOSED_LOOP_LYAPUNOV: P})
+    assert design_lyapunov_certificate(controller, outcome, spec, refused) is None
     assert design_lyapunov_certificate(controller, outcome, Specification(0.99), offered) is None
 
 
-def closed_loop_matrix(plant, controller):
-    from tcscframe.lti.loops import closed_loop
 
-    return np.asarray(closed_loop(plant, controller).A, float)
+
+def _polytope_files(tmp_path):
+    files = []
+    for model in synthetic_polytope(n_states=8, n_vertices=3, spread=0.02, seed=2):
+        files.append(write_model(model, tmp_path / f"{model.name}.mat").name)
+    return files
+
+
+def test_error_bound_selection_picks_the_smallest_order_within_the_tolerance(tmp_path,
+                                                                             write_yaml):
+    """``selection: {criterion: error-bound}``: the order is the smallest whose a-priori bound
+    2 * (sum of the discarded Hankel singular values, from scipy's gramians here) is within
+    the tolerance; the reducer's parameters reach it (the record names the square-root
+    variant); the reduced controller is within that bound of the full one."""
+    path = write_yaml(f"""
+        name: selection
+        uncertainty: {{name: statespace, parameters: {{files: {_polytope_files(tmp_path)}}}}}
+        synthesis: {{name: dstab-lmi, specification: {{min_damping_ratio: 0.05}}}}
+        reduction:
+          name: balanced-truncation
+          parameters: {{variant: square-root}}
+          selection: {{orders: [2, 3, 4, 5, 6, 7], criterion: error-bound, tolerance: 1.0}}
+        validation: {{interior_samples: 0, lmi: false}}
+        """)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    [full] = read_models(out / "controller-full.npz")
+    hsv = hankel_singular_values(full)
+    expected = min(k for k in range(2, 8) if 2 * hsv[k:].sum() <= 1.0)
+    assert 2 * hsv[expected - 1:].sum() > 1.0       # the order below it is not enough
+    assert result["reduction"]["order"] == expected
+    assert result["order_selection"]               # the trace of the orders tried
+    assert "square-root" in result["reduction"]["notes"]
+    [reduced] = read_models(out / "controller-reduced.npz")
+    omega = np.logspace(-2, 3, 400)
+    assert np.abs(frequency_response(full, omega) - frequency_response(reduced, omega)).max() \
+        <= 2 * hsv[expected:].sum() * (1 + 1e-6)
+
+
+def test_closed_loop_weighted_reduction_gets_the_vertices(tmp_path, write_yaml):
+    """The closed-loop-weighted reducer needs the plant models (it raises without them): the
+    reduce stage hands it the uncertainty set's vertices, and its order-4 controller keeps
+    the vertices' closed loops stable (numpy's eigenvalues of the textbook loops)."""
+    path = write_yaml(f"""
+        name: weighted
+        uncertainty: {{name: statespace, parameters: {{files: {_polytope_files(tmp_path)}}}}}
+        synthesis: {{name: dstab-lmi, specification: {{min_damping_ratio: 0.05}}}}
+        reduction: {{name: closed-loop-weighted, order: 4}}
+        validation: {{interior_samples: 0, lmi: false}}
+        """)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["reduction"]["method"] == "closed-loop-weighted"
+    assert result["reduction"]["order"] == 4
+    [reduced] = read_models(out / "controller-reduced.npz")
+    vertices = [read_models(p)[0] for p in sorted(tmp_path.glob("vertex-*.mat"))]
+    assert loop_min_damping(vertices, reduced) == pytest.approx(
+        result["verification"]["controllers"]["reduced"]["min_damping_ratio"], rel=1e-9)
+    assert loop_min_damping(vertices, reduced) > 0
+
+
+def test_verification_selection_picks_an_order_that_meets_the_specification(tmp_path,
+                                                                          write_yaml):
+    """``selection: {criterion: verification}``: each candidate is verified (vertices, LMI);
+    the chosen order's controller keeps 5 % on every vertex by numpy's eigenvalues of the
+    textbook loops, and is certified."""
+    path = write_yaml(f"""
+        name: selection-by-verification
+        uncertainty: {{name: statespace, parameters: {{files: {_polytope_files(tmp_path)}}}}}
+        synthesis: {{name: dstab-lmi, specification: {{min_damping_ratio: 0.05}}}}
+        reduction:
+          name: balanced-truncation
+          selection: {{orders: [2, 3, 4], criterion: verification}}
+        validation: {{interior_samples: 0}}
+        """)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["reduction"]["order"] in (2, 3, 4) and result["order_selection"]
+    [reduced] = read_models(out / "controller-reduced.npz")
+    vertices = [read_models(p)[0] for p in sorted(tmp_path.glob("vertex-*.mat"))]
+    assert reduced.order == result["reduction"]["order"]
+    assert loop_min_damping(vertices, reduced) >= 0.05
+    assert result["verification"]["controllers"]["reduced"]["certified"] is True

@@ -1,0 +1,109 @@
+"""The small rules of the best-margin analysis LMI, each against values built by hand: when
+the Lyapunov bound counts as active (which triggers the retry with a larger bound), when a
+margin is met, and the message suffix that reports t*."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tcscframe.analysis.certificates import _bound_active, best_margin_note, margin_met
+from tcscframe.lmi.problem import LmiProblem
+from tcscframe.types import SolverStatus
+
+BOUND = 1e4
+
+
+def _problem():
+    problem = LmiProblem("p")
+    problem.symmetric("X", 3)
+    problem.matrix("F", 3, 3)       # a free slack: never a Lyapunov matrix
+    return problem
+
+
+@pytest.mark.parametrize("largest, active", [(0.6 * BOUND, True), (0.4 * BOUND, False),
+                                             (0.5 * BOUND, False)])
+def test_bound_is_active_when_the_largest_eigenvalue_passes_half_the_bound(largest, active):
+    # the largest eigenvalue is the last of eigvalsh's ascending list; the others are small
+    values = {"X": np.diag([largest, 1.0, 2.0]), "F": np.zeros((3, 3))}
+    assert _bound_active(_problem(), SimpleNamespace(values=values), BOUND) is active
+
+
+def test_only_symmetric_unknowns_count_for_the_bound():
+    values = {"X": np.eye(3), "F": np.diag([0.0, 0.0, 10 * BOUND])}
+    assert _bound_active(_problem(), SimpleNamespace(values=values), BOUND) is False
+
+
+def _solution(status, x=np.zeros(1)):
+    return SimpleNamespace(x=x, report=SimpleNamespace(status=status))
+
+
+@pytest.mark.parametrize("solution, best, met", [
+    (_solution(SolverStatus.OPTIMAL), -0.2, True),
+    (_solution(SolverStatus.OPTIMAL), -0.05, False),       # t* = -margin is not below it
+    (_solution(SolverStatus.OPTIMAL), 0.3, False),
+    (_solution(SolverStatus.OPTIMAL), None, True),         # feasibility form: met by construction
+    (_solution(SolverStatus.ITERATION_LIMIT), -0.2, False),
+    (_solution(SolverStatus.OPTIMAL, x=None), -0.2, False)])
+def test_margin_is_met_only_by_a_solved_point_below_minus_the_margin(solution, best, met):
+    assert margin_met(solution, best, 0.05) is met
+
+
+def test_best_margin_note():
+    assert best_margin_note(None, "anything") == ""
+    assert best_margin_note(-0.04213, "no common Lyapunov matrix") == \
+        "; best margin reached -0.0421 (scaled, > 0 means no common Lyapunov matrix)"
+
+
+def _certificate(status, best, margins, message="it said so"):
+    from tcscframe.analysis.certificates import lmi_certificate
+    from tcscframe.types import Specification
+
+    report = SimpleNamespace(status=status, backend="hand", message=message)
+    solution = SimpleNamespace(x=np.zeros(1), report=report)
+    spec = Specification(0.05)
+    lyapunov = {"X": np.eye(2)}
+    return lmi_certificate("quadratic-d-stability", spec, solution, best, margins,
+                           {"X": 1.0}, lyapunov, margin=0.05, label="verification LMI",
+                           meaning="no common Lyapunov matrix"), spec, report, lyapunov
+
+
+FAILING = {"v1:sector": 0.25, "v2:sector": -0.1}
+
+
+@pytest.mark.parametrize("status, best, numerical", [
+    (SolverStatus.OPTIMAL, 0.3, False),     # accurate, t* > 0: a proof of no certificate
+    (SolverStatus.OPTIMAL, 0.0, False),     # t* between -margin and 0: still a proof
+    (SolverStatus.OPTIMAL, -0.05, False),   # t* = -margin exactly: not below it
+    (SolverStatus.OPTIMAL, -0.2, True),     # t* says certified but the eigenvalues disagree
+    (SolverStatus.OPTIMAL, None, True),     # no t*: nothing proven
+    (SolverStatus.ITERATION_LIMIT, 0.3, True)])
+def test_a_refusal_says_whether_it_is_a_proof_or_a_numerical_failure(status, best, numerical):
+    certificate, spec, report, lyapunov = _certificate(status, best, FAILING)
+    assert certificate.feasible is False
+    expected = ("numerical failure: " if numerical else "") + \
+        f"verification LMI not certified: solver hand status {status.value} (it said so); " \
+        "worst block v1:sector margin 0.25"
+    if best is not None:
+        expected += f"; best margin reached {best:.3g} (scaled, > 0 means no common " \
+            "Lyapunov matrix)"
+    assert certificate.message == expected
+    assert certificate.specification is spec and certificate.solve is report
+    assert dict(certificate.margins) == FAILING
+    assert dict(certificate.condition_numbers) == {"X": 1.0}
+    assert list(certificate.lyapunov) == ["X"] and np.array_equal(certificate.lyapunov["X"],
+                                                                  lyapunov["X"])
+    assert certificate.condition == "quadratic-d-stability"
+
+
+def test_a_certificate_needs_the_margin_and_every_block_negative():
+    certified, *_ = _certificate(SolverStatus.OPTIMAL, -0.2, {"v1:sector": -0.1})
+    assert certified.feasible is True
+    assert certified.message == "certified; best margin reached -0.2 (scaled, > 0 means no " \
+        "common Lyapunov matrix)"
+    blocked, *_ = _certificate(SolverStatus.OPTIMAL, -0.2, {"v1:sector": -0.1, "v2": 1e-3})
+    assert blocked.feasible is False
+    short, *_ = _certificate(SolverStatus.OPTIMAL, 0.3, {"v1:sector": -0.1})   # t* misses it
+    assert short.feasible is False
