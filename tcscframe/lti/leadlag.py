@@ -162,11 +162,14 @@ def _refined_zeros(model: LinearModel, zeros) -> np.ndarray:
     out = []
     for z in np.asarray(zeros, complex):
         for _ in range(8):
-            f, slope = value_and_slope(z)
-            if f == 0 or slope == 0:
-                break
-            candidate = z - f / slope
-            if not np.isfinite(candidate) or abs(value_and_slope(candidate)[0]) >= abs(f):
+            try:
+                f, slope = value_and_slope(z)
+                if f == 0 or slope == 0:
+                    break
+                candidate = z - f / slope
+                if not np.isfinite(candidate) or abs(value_and_slope(candidate)[0]) >= abs(f):
+                    break
+            except np.linalg.LinAlgError:  # a zero on a pole (a cancelled pair): keep it
                 break
             z = candidate
         out.append(z)

@@ -69,7 +69,15 @@ def leadlag_export(controller) -> dict:
     for key, to_parameters in (("pst", pst_parameters), ("ieeest", ieeest_parameters)):
         entry = _format(key, exact, to_parameters)
         if entry["parameters"] is None:
-            fitted = fitted or fit_pst_structure(controller)
+            try:
+                fitted = fitted or fit_pst_structure(controller)
+            except (ValueError, ArithmeticError, np.linalg.LinAlgError) as error:
+                # a degenerate controller (e.g. no gain in the band): no fit, said so; the
+                # state-space and discrete files still hold it
+                out[key] = {"exact": None, "parameters": None,
+                            "reason": f"{entry['reason']}; no fit over 0.1-3 Hz either "
+                                      f"({type(error).__name__}: {error})"}
+                continue
             entry = {**_format(key, fitted, to_parameters), "reason_not_exact": entry["reason"],
                      "fitted_chain": fitted.as_dict(),
                      "accepted": bool(fitted.max_relative_error <= MAX_FIT_ERROR)}

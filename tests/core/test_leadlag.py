@@ -180,3 +180,15 @@ def test_a_poor_fit_is_offered_as_no_pst_row():
     good = leadlag_export(_pst_controller(*PST.values()))
     rows = [line for line in pss_con_text(good, "full").splitlines() if not line.startswith("%")]
     assert len(rows) == 1 and rows[0].startswith("1 0 20")
+
+
+def test_a_degenerate_controller_is_refused_with_the_reason_not_a_crash():
+    """A controller with no gain at all (B = 0, seen as the order-1 controller of a mapped
+    statespace run) has no lead-lag form and no fit: the export says why, the run goes on."""
+    from tcscframe.run.deploy import leadlag_export
+
+    controller = LinearModel(np.array([[-1.0]]), np.zeros((1, 1)), np.ones((1, 1)),
+                             np.zeros((1, 1)), input_names=("y",), output_names=("u",))
+    export = leadlag_export(controller)
+    for key in ("pst", "ieeest"):
+        assert export[key]["parameters"] is None and export[key]["reason"]
