@@ -1,7 +1,8 @@
 """Bounded work: what a run may cost, announced and refused before the work starts.
 
 An experiment's ``limits:`` section (every field optional; the defaults below) bounds the
-expensive steps; ``tcscframe run --limit NAME=VALUE`` raises one for a single run::
+expensive steps; ``tcscframe run`` or ``study --limit NAME=VALUE`` raises one for a single
+run (every combination of a study)::
 
     limits:
       lmi_unknowns: 20000     # scalar unknowns of one LMI problem
@@ -22,8 +23,9 @@ eigenvalue problem per point; a simulation at least one step per output sample (
 says how many, :meth:`tcscframe.interfaces.Simulator.estimated_steps`).
 
 A limit that would be exceeded is a :class:`WorkLimitError` (exit 2, one line) saying what the
-step would cost, raised when the size is known and before the work is done: the map points at
-the start of the run, the LMI unknowns as the problem declares them (before its constraints
+step would cost, raised when the size is known and before the work is done: the map points and
+simulation steps, known from the experiment file alone, already by ``validate`` (the same
+message, at the line of ``maps`` or ``simulation.duration``: :func:`experiment_issues`), the LMI unknowns as the problem declares them (before its constraints
 are even assembled). ``max_wall_time`` stops the run wherever it is (:mod:`tcscframe.deadline`).
 """
 
@@ -127,25 +129,36 @@ def check_lmi_blocks(problem: str, unknowns: int, block_sizes) -> None:
             f"iteration; refused before solving {_hint('lmi_block_size', limit)}")
 
 
-def check_experiment(experiment, limits: Limits) -> None:
-    """Refuse, before any work, an experiment whose known sizes exceed ``limits``."""
+def experiment_issues(experiment, limits: Limits) -> list[tuple[tuple, str]]:
+    """The known sizes of ``experiment`` that exceed ``limits``, as ``(YAML path of the
+    field, message)``: computed from the specification alone (a map's points from its axes,
+    never expanding its grid; a simulation's steps from its duration and step settings), so
+    that ``validate`` refuses them at their line and ``run`` before any work."""
+    issues = []
     points = sum(a * b for a, b in (spec.shape for spec in experiment.maps))
     if points > limits.map_points:
         shapes = ", ".join(f"{spec.name!r} {spec.shape[0]} x {spec.shape[1]}"
                            for spec in experiment.maps)
-        raise WorkLimitError(
+        issues.append((("maps",), (
             f"the robustness maps ({shapes}) have {points} operating points, each an "
             f"equilibrium, a linearisation and an eigenvalue problem per loop; refused before "
-            f"any work {_hint('map_points', limits.map_points)}")
+            f"any work {_hint('map_points', limits.map_points)}")))
     simulation = experiment.simulation
     if simulation is not None:
         steps = _simulation_steps(simulation)
         if steps is not None and steps > limits.simulation_steps:
-            raise WorkLimitError(
+            issues.append((("simulation", "duration"), (
                 f"a simulation of {simulation.duration:g} s with {simulation.name!r} takes at "
                 f"least {steps} time steps (each a Newton solve of the network; its time "
                 f"series {steps * 8 / 1e6:.0f} MB per recorded signal); refused before any "
-                f"work {_hint('simulation_steps', limits.simulation_steps)}")
+                f"work {_hint('simulation_steps', limits.simulation_steps)}")))
+    return issues
+
+
+def check_experiment(experiment, limits: Limits) -> None:
+    """Refuse, before any work, an experiment whose known sizes exceed ``limits``."""
+    for _, message in experiment_issues(experiment, limits):
+        raise WorkLimitError(message)
 
 
 def _simulation_steps(simulation) -> int | None:
@@ -157,8 +170,11 @@ def _simulation_steps(simulation) -> int | None:
                                    simulation.duration)
     except TcscframeError:  # reported where the section is validated
         return None
+    except OverflowError:  # more steps than a float counts (1e308 s)
+        return 2 ** 63
 
 
 __all__ = ["Limits", "WorkLimitError", "applied", "check_experiment", "check_lmi_blocks",
+           "experiment_issues",
            "check_lmi_unknowns",
            "current", "raised"]

@@ -321,7 +321,7 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
     workers = default_workers() if workers is None else workers  # a bad setting: before any work
     from .limits import check_experiment, raised
 
-    loaded = load_experiment(path, registry)
+    loaded = load_experiment(path, registry, limits)  # the sizes the file gives: at their line
     name = loaded.experiment.name
     run_limits = raised(loaded.experiment.limits, limits)
     check_experiment(loaded.experiment, run_limits)

@@ -12,7 +12,7 @@ Every problem is reported as ``FILE:LINE: dotted.field.path: message``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Mapping
 
 from pydantic import Field, ValidationError, model_validator
 
@@ -23,7 +23,7 @@ from .registry import AUTO_BACKEND, Registry, get_registry
 from .study.grids import expand_grids
 from .limits import Limits
 from .study.maps import MapSpec, map_point_issues
-from .yamlio import load_yaml
+from .yamlio import line_of, load_yaml
 
 
 class PluginRef(StrictParameters):
@@ -317,7 +317,8 @@ class LoadedExperiment:
         return candidate if candidate.is_absolute() else (self.path.parent / candidate)
 
 
-def load_experiment(path: str | Path, registry: Registry | None = None) -> LoadedExperiment:
+def load_experiment(path: str | Path, registry: Registry | None = None,
+                    limits: Mapping[str, str] | None = None) -> LoadedExperiment:
     """Load and fully validate an experiment file.
 
     Phase one checks the document's structure; phase two (:mod:`tcscframe.checks`) the
@@ -331,11 +332,12 @@ def load_experiment(path: str | Path, registry: Registry | None = None) -> Loade
     """
     path = Path(path)
     data, lines = load_yaml(path)
-    return validate_experiment(data, lines, path, registry)
+    return validate_experiment(data, lines, path, registry, limits)
 
 
 def validate_experiment(data, lines: dict[tuple, int], path: str | Path,
-                        registry: Registry | None = None) -> LoadedExperiment:
+                        registry: Registry | None = None,
+                        limits: Mapping[str, str] | None = None) -> LoadedExperiment:
     """Validate an experiment document already loaded (``lines`` as from
     :func:`tcscframe.yamlio.load_yaml`); ``path`` names it in errors and anchors its relative
     paths. Studies use this for their combinations."""
@@ -353,11 +355,21 @@ def validate_experiment(data, lines: dict[tuple, int], path: str | Path,
     registry = registry or get_registry()
     issues.extend(check_experiment(data, registry, file, lines, path.parent))
     issues.extend(_map_issues(experiment, registry, file, lines))
+    if experiment is not None:
+        issues.extend(_limit_issues(experiment, limits, file, lines))
     if issues:
         unique = list(dict.fromkeys(issues))
         unique.sort(key=lambda issue: issue[1] if issue[1] is not None else 0)
         raise ConfigurationError(unique)
     return LoadedExperiment(experiment, path, lines)
+
+
+def _limit_issues(experiment: Experiment, overrides, file, lines):
+    """Sizes known from the file beyond the limits, at the line of the field that sets them."""
+    from .limits import experiment_issues, raised
+
+    return [(file, line_of(lines, where), ".".join(where), message) for where, message in
+            experiment_issues(experiment, raised(experiment.limits, overrides))]
 
 
 def _map_issues(experiment: Experiment, registry: Registry, file, lines):

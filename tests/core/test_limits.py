@@ -122,3 +122,42 @@ def test_a_simulation_beyond_the_limit_is_refused_before_any_work(tmp_path, caps
     [line] = _error_lines(capsys)
     assert "10000001 time steps" in line and "--limit simulation_steps=" in line
     assert not (tmp_path / "out").exists()
+
+
+def test_validate_refuses_known_sizes_at_the_line_of_their_field(tmp_path, capsys):
+    """The sizes the file alone gives (a map's points from its axes, a simulation's steps from
+    its duration and step) are refused by ``validate`` with the message ``run`` gives, at the
+    YAML line of ``maps`` / ``simulation.duration``, exit 2; the experiment's own ``limits:``
+    section lets them through."""
+    from conftest import REPO
+
+    document = yaml.safe_load((REPO / "cases" / "kundur-tcsc-2007-published.yaml").read_text())
+    document["simulation"]["duration"] = 1e5
+    document["maps"] = [{"name": "loads", "grid": {
+        "L7": {"set": ["loads.L7.p", "loads.L7.q"], "from": 0.9, "to": 1.1, "num": 200,
+               "unset": 1.0},
+        "L9": {"set": ["loads.L9.p", "loads.L9.q"], "from": 0.9, "to": 1.1, "num": 51,
+               "unset": 1.0}}}]
+    path = tmp_path / "big.yaml"
+    text = yaml.safe_dump(document, sort_keys=False)
+    path.write_text(text, encoding="utf-8")
+    rows = text.splitlines()
+    maps_line = rows.index("maps:") + 1
+    duration_line = rows.index("  duration: 100000.0") + 1
+    started = time.perf_counter()
+    assert main(["validate", str(path)]) == 2
+    assert time.perf_counter() - started < 10
+    lines = _error_lines(capsys)
+    assert len(lines) == 2
+    assert lines[0].startswith(f"{path}:{duration_line}: simulation.duration: a simulation of")
+    assert "10000001 time steps" in lines[0] and "--limit simulation_steps=" in lines[0]
+    assert lines[1].startswith(f"{path}:{maps_line}: maps: the robustness maps")
+    assert "10200 operating points" in lines[1] and "--limit map_points=" in lines[1]
+    document["limits"] = {"map_points": 10200, "simulation_steps": 10000001}
+    path.write_text(yaml.safe_dump(document, sort_keys=False), encoding="utf-8")
+    assert main(["validate", str(path)]) == 0
+    document["limits"] = {"map_points": 10199, "simulation_steps": 10000001}
+    path.write_text(yaml.safe_dump(document, sort_keys=False), encoding="utf-8")
+    assert main(["validate", str(path)]) == 2
+    [line] = _error_lines(capsys)
+    assert "10200 operating points" in line

@@ -208,22 +208,29 @@ def test_map_figure_draws_the_specification_contour(tmp_path):
 def test_a_huge_map_is_validated_quickly_and_refused_before_any_work(tmp_path, capsys):
     """What was seen: a 1000 x 1000 map took 18 s and 1.37 GB in ``validate`` (every point was
     expanded to check the first), and ``run`` printed its size and then nothing for 240 s.
-    Now ``validate`` checks one point, and ``run`` refuses the map before any work (limits:
-    map_points), saying how many points it has; ``--limit`` lets it through."""
+    Now ``validate`` checks one point and counts the points from the axes (refused at the
+    line of ``maps`` beyond limits.map_points), and ``run`` refuses the map before any work,
+    saying how many points it has; ``--limit`` lets it through."""
     import tracemalloc
 
     from tcscframe.cli import main
+    from tcscframe.errors import ConfigurationError
     from tcscframe.limits import Limits, WorkLimitError, check_experiment
 
     text = MAP_CASE.replace("from: 0.9, to: 1.1, num: 3", "from: 0.9, to: 1.1, num: 1000")
     text = text.replace("values: [0.9, 1.0, 1.1]", "from: 0.9, to: 1.1, num: 1000")
     path = tmp_path / "huge.yaml"
     path.write_text(text, encoding="utf-8")
+    maps_line = text.splitlines().index("maps:") + 1
     tracemalloc.start()
-    loaded = load_experiment(path)
+    with pytest.raises(ConfigurationError) as refused:
+        load_experiment(path)
+    loaded = load_experiment(path, limits={"map_points": "1000000"})
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < 50e6  # bytes: the grid is never expanded at validate
+    [line] = refused.value.format_lines()
+    assert line.startswith(f"{path}:{maps_line}: maps: ") and "1000000 operating points" in line
     assert loaded.experiment.maps[0].shape == (1000, 1000)
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
     line = [e for e in capsys.readouterr().err.splitlines() if not e.startswith("[")]
