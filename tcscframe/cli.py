@@ -127,10 +127,11 @@ def cmd_study(args, stream=None) -> int:
     stream = stream or sys.stdout
     from .study.study import run_study
 
+    limits = _limit_overrides(args.limit)
     if args.dry_run:
         from .study.spec import load_study
 
-        study = load_study(args.file)
+        study = load_study(args.file, limits=limits)
         for c in study.combinations:
             values = ", ".join(f"{k}={v}" for k, v in c.values.items())
             print(f"{c.id}  {c.sweep}  {values}" + (f"  (invalid: {c.invalid})" if c.invalid
@@ -140,7 +141,7 @@ def cmd_study(args, stream=None) -> int:
     out = Path(args.out) if args.out else Path("runs") / Path(args.file).stem
     executor = args.executor or ("process" if args.jobs > 1 else "inprocess")
     rows = run_study(args.file, out, executor, args.jobs, args.scheduler, args.resume,
-                     force=args.force)
+                     force=args.force, limits=limits)
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"{args.file}: {len(rows)} combinations, {failed} not ok; table in {out}/study.md",
           file=stream)
@@ -217,6 +218,13 @@ def _executor_arguments(parser):
     parser.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
 
 
+def _limit_argument(parser, scope: str):
+    parser.add_argument("--limit", action="append", metavar="NAME=VALUE",
+                        help=f"raise (or lower) one of the experiment's limits for {scope}, "
+                        "e.g. --limit lmi_unknowns=50000 or --limit max_wall_time=600 (see "
+                        "the 'limits:' section, docs/guarantees.md)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -248,10 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="also replace a folder tcscframe "
                      "wrote for another experiment, or whose files were edited (never a "
                      "folder holding files tcscframe did not write)")
-    run.add_argument("--limit", action="append", metavar="NAME=VALUE",
-                     help="raise (or lower) one of the experiment's limits for this run, e.g. "
-                     "--limit lmi_unknowns=50000 or --limit max_wall_time=600 (see the "
-                     "'limits:' section, docs/guarantees.md)")
+    _limit_argument(run, "this run")
     _executor_arguments(run)
     run.set_defaults(handler=cmd_run)
     study = sub.add_parser("study", help="run a study: many experiments and one comparison table")
@@ -260,6 +265,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "folder is used only when it holds nothing but what this study wrote")
     study.add_argument("--force", action="store_true", help="also replace combination folders "
                        "whose files were edited (never a file the study did not write)")
+    _limit_argument(study, "every combination of this study")
     _executor_arguments(study)
     study.add_argument("--resume", action="store_true",
                        help="skip combinations whose folder holds a finished row")

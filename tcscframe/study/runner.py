@@ -81,6 +81,7 @@ def run_in_process(task: dict) -> dict:
     """Run the combination here; return its row (never raises for a failing combination).
     The folder is written like a run's (:func:`tcscframe.pipeline.execute` into a staging
     folder of :func:`tcscframe.outdir.output_folder`), with ``experiment.yaml`` and the row."""
+    from tcscframe.limits import raised
     from tcscframe.outdir import output_folder
     from tcscframe.pipeline import Progress, execute
     from tcscframe.schema import validate_experiment
@@ -89,10 +90,13 @@ def run_in_process(task: dict) -> dict:
     text = yaml.safe_dump(task["data"], sort_keys=False)
     try:
         # validated with file:line by the study before anything ran; here only re-checked
-        loaded = validate_experiment(task["data"], {}, task["base_path"])
+        overrides = task.get("limits")
+        loaded = validate_experiment(task["data"], {}, task["base_path"], limits=overrides)
+        limits = raised(loaded.experiment.limits, overrides)
         with output_folder(task["folder"], task["label"], task.get("force", False)) as staging:
             (Path(staging) / "experiment.yaml").write_text(text, encoding="utf-8")
-            _state, result = execute(loaded, staging, task.get("workers"), progress=Progress(None))
+            _state, result = execute(loaded, staging, task.get("workers"),
+                                     progress=Progress(None), limits=limits)
             row = {**_base_row(task), **row_from_result(result, task.get("settling_output")),
                    "wall_time_s": time.perf_counter() - started}
             row["exit_class"] = "infeasible" if result["status"] == "infeasible" else "ok"

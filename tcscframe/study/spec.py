@@ -261,9 +261,10 @@ def _relocate(exc: ConfigurationError, combination_id, where, base_file) -> list
     return issues
 
 
-def load_study(path: str | Path, registry=None) -> LoadedStudy:
+def load_study(path: str | Path, registry=None, limits=None) -> LoadedStudy:
     """Load a study file and validate every combination as an experiment before anything
-    runs.
+    runs; ``limits`` (``--limit NAME=VALUE``) replace those of every combination's
+    ``limits:`` section.
 
     Raises
     ------
@@ -275,8 +276,11 @@ def load_study(path: str | Path, registry=None) -> LoadedStudy:
     from tcscframe.checks import pydantic_issues
     from tcscframe.schema import validate_experiment
 
+    from tcscframe.limits import Limits, raised
+
     path = Path(path)
     registry = registry or get_registry()
+    raised(Limits(), limits)  # a misspelt --limit: one line, not one per combination
     raw, lines = load_yaml(path)
     if not isinstance(raw, dict):
         raise ConfigurationError([(str(path), 1, "", "a study must be a YAML mapping")])
@@ -303,7 +307,7 @@ def load_study(path: str | Path, registry=None) -> LoadedStudy:
             for axis, value in values.items():
                 if axis != "base":
                     set_path(data, axis, value)
-            validate_experiment(data, anchor_lines, anchor, registry)
+            validate_experiment(data, anchor_lines, anchor, registry, limits)
         except ConfigurationError as exc:
             found = _relocate(exc, cid, every, str(anchor))
             if not any(len(w) > 2 for w in where.values()):

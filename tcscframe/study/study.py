@@ -48,11 +48,12 @@ def _finished(folder: Path, task: dict) -> dict | None:
     return row
 
 
-def tasks_of(study: LoadedStudy, out: Path, jobs: int = 1, force: bool = False
-             ) -> list[dict]:
+def tasks_of(study: LoadedStudy, out: Path, jobs: int = 1, force: bool = False,
+             limits: dict | None = None) -> list[dict]:
     """One task per combination. With ``jobs > 1`` combinations already run side by side,
     so each runs its own stages one after the other (``workers: 1``): no processes of
-    processes competing for the same cores."""
+    processes competing for the same cores. ``limits``: the ``--limit`` overrides, applied to
+    every combination."""
     spec = study.spec
     return [{"workers": 1 if jobs > 1 else None, "id": c.id, "sweep": c.sweep, "values": c.values, "data": c.data,
              "base_path": c.base_path, "digest": c.digest,
@@ -60,16 +61,18 @@ def tasks_of(study: LoadedStudy, out: Path, jobs: int = 1, force: bool = False
              "max_wall_time": spec.max_wall_time, "max_memory_mb": spec.max_memory_mb,
              "settling_output": spec.settling_output,
              "invalid": c.invalid, "label": combination_label(spec.name, c.id),
-             "force": force}
+             "force": force, "limits": dict(limits or {})}
             for c in study.combinations]
 
 
 def run_study(path, out, executor: str = "inprocess", jobs: int = 1,
               scheduler: str | None = None, resume: bool = False, stream=None,
-              registry=None, force: bool = False) -> list[dict]:
+              registry=None, force: bool = False, limits: dict | None = None) -> list[dict]:
     """Run the study file ``path`` into ``out``; return its rows (in combination order).
     ``force`` lets a re-run replace combination folders whose files were edited (never one
-    holding a file the study did not write).
+    holding a file the study did not write). ``limits``: values that replace those of every
+    combination's ``limits:`` section (``--limit NAME=VALUE``), checked with each
+    combination before anything runs.
 
     Raises
     ------
@@ -78,11 +81,11 @@ def run_study(path, out, executor: str = "inprocess", jobs: int = 1,
     OutputFolderError
         When ``out`` may not be claimed (:func:`.folder.claim_study_folder`; nothing runs).
     """
-    study = load_study(path, registry)
+    study = load_study(path, registry, limits)
     labels = {combination_folder(Path(out), c).name: combination_label(study.spec.name, c.id)
               for c in study.combinations}
     out = claim_study_folder(out, study.spec.name, labels, force)
-    tasks = tasks_of(study, out, jobs, force)
+    tasks = tasks_of(study, out, jobs, force, limits)
     rows: dict[str, dict] = {}
     if resume:
         for task in tasks:

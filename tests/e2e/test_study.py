@@ -207,6 +207,33 @@ def test_cli_dry_run_lists_and_runs_nothing(workdir, capsys):
     assert f"{bad}:" in capsys.readouterr().err
 
 
+def test_study_limit_applies_to_every_combination(workdir, capsys):
+    """``study --limit NAME=VALUE`` replaces a limit of every combination's ``limits:``: the
+    base's 5 LMI unknowns refuse every design (an error row naming the count); raised by the
+    flag, every combination is designed. A misspelt limit is named, also by ``--dry-run``."""
+    from tcscframe.cli import main
+
+    base = {**BASE, "limits": {"lmi_unknowns": 5}}
+    path = write_study(workdir, base=base,
+                       axes={"synthesis.specification.min_damping_ratio": [0.05, 0.15]})
+    assert main(["study", str(path), "--out", str(workdir / "low")]) == 0
+    rows = json.loads((workdir / "low" / "study.json").read_text())["rows"]
+    assert [r["status"] for r in rows] == ["error", "error"]
+    assert all("scalar unknowns" in r["error"] and "--limit lmi_unknowns=" in r["error"]
+               for r in rows)
+    assert main(["study", str(path), "--out", str(workdir / "raised"), "--limit",
+                 "lmi_unknowns=100000"]) == 0
+    assert "2 combinations, 0 not ok" in capsys.readouterr().out
+    rows = json.loads((workdir / "raised" / "study.json").read_text())["rows"]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for args in ([], ["--dry-run"]):
+        assert main(["study", str(path), "--out", str(workdir / "typo"), "--limit",
+                     "lmi_unknown=100000", *args]) == 2
+        [line] = [e for e in capsys.readouterr().err.splitlines() if not e.startswith("[")]
+        assert "lmi_unknown" in line
+    assert not (workdir / "typo").exists()
+
+
 def _snapshot(folder):
     return {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*")
             if p.is_file()}
