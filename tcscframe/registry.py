@@ -9,6 +9,10 @@ Failure isolation: a plugin module that fails to import, implements an unknown h
 something that is not a plugin class of the right kind is recorded as *broken* with its
 entry-point name and the error; every other plugin still loads. A plugin that calls
 ``sys.exit()`` or raises ``KeyboardInterrupt`` while it is imported is broken like any other.
+A real Ctrl-C during discovery is the user's, not the plugin's: a SIGINT handler records it
+while the plugins load (:func:`_recording_sigint`), and a recorded SIGINT propagates as
+``KeyboardInterrupt`` (exit 130) even when the plugin's code caught it or turned it into
+another exception.
 Two plugins of one kind with one name are a *conflict*: both are listed by ``tcscframe
 plugins``, and looking the name up raises a :class:`PluginError` naming both sources, so only
 experiments that use that name are refused.
@@ -143,8 +147,41 @@ def _describe(exc: BaseException) -> str:
 
 #: What a plugin may raise while it is imported or its hooks run without taking the process
 #: down: any error, and ``sys.exit()`` / ``KeyboardInterrupt`` raised by the plugin's own code
-#: (a real Ctrl-C during discovery is reported as that plugin being broken; the command goes on).
+#: (a real Ctrl-C during discovery is told apart by :func:`_recording_sigint` and propagates).
 _PLUGIN_FAILURES = (Exception, SystemExit, KeyboardInterrupt)
+
+
+@contextlib.contextmanager
+def _recording_sigint():
+    """Record a real SIGINT while the block runs; yields a function that raises
+    ``KeyboardInterrupt`` if one arrived.
+
+    Why: a plugin raising ``KeyboardInterrupt`` at import is broken, but a ``KeyboardInterrupt``
+    from the user's Ctrl-C looks the same to an ``except``; only the signal handler knows
+    which it was. The handler still raises at once (the import is interrupted as before), and
+    chains to a handler the program installed. Main thread only (where Python runs signal
+    handlers); elsewhere, or when SIGINT is ignored, nothing is recorded."""
+    received = threading.Event()
+
+    def check():
+        if received.is_set():
+            raise KeyboardInterrupt("interrupted while the plugins were loading")
+
+    previous = signal.getsignal(signal.SIGINT) \
+        if threading.current_thread() is threading.main_thread() else None
+    if not callable(previous):
+        yield check
+        return
+
+    def on_sigint(signum, frame):
+        received.set()
+        previous(signum, frame)
+    signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield check
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        check()  # one that arrived at the very end is not lost either
 
 
 def _reraise_termination(exc: BaseException) -> None:
@@ -187,19 +224,9 @@ class Registry:
             autoload = os.environ.get(DISABLE_AUTOLOAD_ENV, "") not in ("1", "true", "yes")
         registry = cls()
         if autoload:
-            for entry_point in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-                distribution = getattr(entry_point, "dist", None)
-                dist_name = distribution.name if distribution else ""
-                dist_version = distribution.version if distribution else ""
-                try:
-                    with _bounded_import(entry_point.name):
-                        module = entry_point.load()
-                except _PLUGIN_FAILURES as exc:  # a broken plugin must not take others down
-                    _reraise_termination(exc)
-                    registry.broken.append(BrokenPlugin(entry_point.name, dist_name,
-                                                        _describe(exc)))
-                    continue
-                registry.add_module(module, entry_point.name, dist_name, dist_version)
+            with _recording_sigint() as interrupted:
+                for entry_point in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+                    registry._load_entry_point(entry_point, interrupted)
         for module in extra_modules:
             registry.add_module(module, getattr(module, "__name__", repr(module)))
         logging.getLogger("tcscframe").debug(
@@ -207,6 +234,25 @@ class Registry:
             sum(len(kind) for kind in registry.entries.values()), len(registry.broken),
             len(registry.conflicts))
         return registry
+
+    def _load_entry_point(self, entry_point, interrupted) -> None:
+        """Import one entry point's module and register it; ``interrupted()`` raises
+        ``KeyboardInterrupt`` when the user pressed Ctrl-C meanwhile (whatever the plugin did
+        with it)."""
+        distribution = getattr(entry_point, "dist", None)
+        dist_name = distribution.name if distribution else ""
+        dist_version = distribution.version if distribution else ""
+        try:
+            with _bounded_import(entry_point.name):
+                module = entry_point.load()
+        except _PLUGIN_FAILURES as exc:  # a broken plugin must not take others down
+            _reraise_termination(exc)
+            interrupted()
+            self.broken.append(BrokenPlugin(entry_point.name, dist_name, _describe(exc)))
+            return
+        interrupted()
+        self.add_module(module, entry_point.name, dist_name, dist_version)
+        interrupted()
 
     def add_module(self, module, source: str, distribution: str = "", version: str = ""):
         """Register one plugin module (an object with ``tcsc_register_*`` hookimpls).

@@ -135,6 +135,50 @@ def test_plugin_exiting_at_import_is_broken_not_fatal(tmp_path, statement):
             else "KeyboardInterrupt") in listing.stdout
 
 
+@pytest.mark.parametrize("body", ["time.sleep(60)",
+                                  # a plugin that swallows the KeyboardInterrupt, or
+                                  # turns it into another error
+                                  "try:\n    time.sleep(60)\nexcept KeyboardInterrupt:\n"
+                                  "    pass",
+                                  "try:\n    time.sleep(60)\nexcept BaseException:\n"
+                                  "    raise ImportError('no')"])
+def test_a_real_ctrl_c_while_the_plugins_load_is_not_lost(tmp_path, body):
+    """A real SIGINT while a plugin imports ends the command (exit 130, one line), even when
+    the plugin's code catches the KeyboardInterrupt; a plugin that raises KeyboardInterrupt
+    itself is broken (``test_plugin_exiting_at_import_is_broken_not_fatal``)."""
+    import signal
+    import time
+
+    site = tmp_path / "site"
+    site.mkdir()
+    mark = tmp_path / "importing"
+    (site / "tcsc_slow.py").write_text(
+        f"import pathlib, time\npathlib.Path({str(mark)!r}).write_text('x')\n{body}\n")
+    info = site / "tcsc_slow-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tcsc-slow\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[tcscframe]\nslow = tcsc_slow\n")
+    env = {**_with_path(site), "TCSCFRAME_PLUGIN_IMPORT_TIMEOUT": "0"}
+    process = subprocess.Popen([sys.executable, "-m", "tcscframe", "plugins"], env=env,
+                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not mark.exists() and time.monotonic() < deadline and process.poll() is None:
+            time.sleep(0.05)
+        assert mark.exists(), process.communicate(timeout=30)
+        time.sleep(0.2)  # inside the plugin's sleep
+        process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "tcscframe: interrupted" and "Traceback" not in err
+    assert "slow (tcsc-slow)" not in out  # not listed as a broken plugin: the command stopped
+
+
 @pytest.mark.slow
 def test_a_slow_plugin_import_is_bounded_and_named(tmp_path):
     """What was seen: a plugin whose import sleeps 60 s made ``tcscframe plugins`` and the
