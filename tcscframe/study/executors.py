@@ -91,7 +91,8 @@ class DaskExecutor:
             # one thread per worker: the work is numpy/LAPACK-bound and holds the GIL in
             # between, so processes, not threads, give parallelism
             self._cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1,
-                                         processes=True, dashboard_address=None)
+                                         processes=True, dashboard_address=None,
+                                         preload=[__name__])  # dask_setup: no SIGINT
             self._client = Client(self._cluster)
         else:
             self._client = _connect(Client, address)
@@ -105,10 +106,45 @@ class DaskExecutor:
         futures = [self._client.submit(fn, *args, pure=False) for args in items]
         return self._client.gather(futures)
 
+    def stop(self, run: str, signum: int) -> None:
+        """The study run ``run`` was interrupted: every worker stops the combinations of it
+        that run in child interpreters (:func:`tcscframe.study.runner.stop_children`), which
+        remove their staging folders, before the cluster closes. Dask's own warnings about
+        the tasks it then cancels are not the user's business: they are silenced."""
+        import logging
+
+        for name in ("distributed", "tornado"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+        with contextlib.suppress(Exception):  # a worker already gone has nothing to stop
+            self._client.run(_quiet_stop_children, run, int(signum))
+
     def close(self) -> None:
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+def _quiet_stop_children(run: str, signum: int) -> int:
+    """On a worker: stop the run's child interpreters, and silence the worker's warnings
+    about the tasks that the closing client cancels."""
+    import logging
+
+    from .runner import stop_children
+
+    for name in ("distributed", "tornado"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    return stop_children(run, signum)
+
+
+def dask_setup(worker) -> None:
+    """Dask's preload hook, run in each worker process of a LocalCluster as it starts: ignore
+    SIGINT there. A Ctrl-C at the terminal reaches the whole process group; the study alone
+    must handle it (it stops the workers' combinations and closes the cluster), instead of
+    each worker printing its own ``KeyboardInterrupt`` traceback and dying under a running
+    combination."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 #: Seconds to wait for a scheduler given with ``--scheduler`` before giving up.

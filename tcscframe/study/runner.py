@@ -10,6 +10,12 @@ is a row ``crashed (signal 11)``, never the end of the study:
   group, with its address space capped, killed with its group when the time is up: a solver
   stuck in compiled code cannot be interrupted from inside.
 
+A child interpreter is in a session of its own, so a Ctrl-C at the terminal does not reach it:
+an interrupted study stops it (:func:`stop_children`, which the Dask executor runs on every
+worker before the cluster closes), and it dies with the thread that started it (Linux
+``PR_SET_PDEATHSIG``: a worker killed outright). Stopped, it removes its staging folder and
+writes nothing; its combination's previous folder stays as it was.
+
 Either way the folder is written like a run folder (:func:`tcscframe.outdir.output_folder`,
 with its manifest) and holds ``experiment.yaml`` (the combination's document), the run's
 ``result.json`` and report, or ``error.txt``; and ``study-row.json``, which is what
@@ -25,6 +31,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 import traceback
 from pathlib import Path
@@ -37,6 +44,18 @@ from .table import row_from_result
 ROW_FILE = "study-row.json"
 TIME_LIMIT = "time limit"
 MEMORY_LIMIT = "memory limit"
+#: Seconds a stopped child interpreter has to remove its staging folder before it is killed.
+STOP_GRACE_S = 5.0
+
+#: The child interpreters running in this process: (study run, process, folder, stagings
+#: before it); and the study runs stopped (a worker of a remote cluster outlives them).
+_CHILDREN: dict[int, tuple[str | None, subprocess.Popen, Path, set]] = {}
+_CHILDREN_LOCK = threading.Lock()
+_STOPPED: set[str] = set()
+
+
+class StudyInterrupted(RuntimeError):
+    """The study was interrupted while this combination ran (nothing of it was written)."""
 
 
 def _exit_class(exc: BaseException) -> str:
@@ -214,20 +233,46 @@ def run_forked(task: dict) -> dict:
     return _crash_row(task, process.exitcode, time.perf_counter() - started)
 
 
-def _memory_limit(megabytes: float | None):
-    """A ``preexec_fn`` capping the child's address space (``RLIMIT_AS``): an allocation
-    beyond it fails (``MemoryError`` in numpy, an abort in a compiled solver) instead of one
-    combination taking the memory of a shared machine (Clarabel passes 9 GB on the paper's
-    polytope)."""
-    if not megabytes:
-        return None
-    limit = int(megabytes * 2 ** 20)
+def _child_setup(megabytes: float | None):
+    """A ``preexec_fn``: the child dies with the thread that starts it (``PR_SET_PDEATHSIG``,
+    kept across ``exec``: a Dask worker killed outright leaves no combination computing for
+    nobody), and its address space is capped (``RLIMIT_AS``): an allocation beyond it fails
+    (``MemoryError`` in numpy, an abort in a compiled solver) instead of one combination
+    taking the memory of a shared machine (Clarabel passes 9 GB on the paper's polytope)."""
+    from tcscframe.run.concurrent import _die_with_parent
+
+    limit = int(megabytes * 2 ** 20) if megabytes else None
 
     def apply():
-        import resource
+        _die_with_parent()
+        if limit is not None:
+            import resource
 
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     return apply
+
+
+def stop_children(run: str, signum: int = signal.SIGTERM) -> int:
+    """Stop the child interpreters of the study run ``run`` (``task["run"]``) in this process:
+    ``signum`` to each one's process group, :data:`STOP_GRACE_S` to unwind (it removes its
+    staging folder), then SIGKILL; the staging folders left are removed. Returns how many were
+    running. No combination of that run started afterwards in this process runs."""
+    with _CHILDREN_LOCK:
+        _STOPPED.add(run)
+        children = [child[1:] for child in _CHILDREN.values() if child[0] == run]
+    for process, _, _ in children:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signum)
+    deadline = time.monotonic() + STOP_GRACE_S
+    for process, folder, before in children:
+        try:
+            process.wait(max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+        _clean_stagings(folder, before)
+    return len(children)
 
 
 def run_limited(task: dict) -> dict:
@@ -242,10 +287,14 @@ def run_limited(task: dict) -> dict:
     before = _stagings(folder)
     started = time.perf_counter()
     try:
-        process = subprocess.Popen(
-            [sys.executable, "-m", "tcscframe.study.runner", str(task_file)],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
-            preexec_fn=_memory_limit(task.get("max_memory_mb")))
+        with _CHILDREN_LOCK:
+            if task.get("run") in _STOPPED:
+                raise StudyInterrupted("the study was interrupted")
+            process = subprocess.Popen(
+                [sys.executable, "-m", "tcscframe.study.runner", str(task_file)],
+                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+                preexec_fn=_child_setup(task.get("max_memory_mb")))
+            _CHILDREN[process.pid] = (task.get("run"), process, folder, before)
         try:
             _, stderr = process.communicate(timeout=task.get("max_wall_time"))
         except subprocess.TimeoutExpired:
@@ -262,6 +311,9 @@ def run_limited(task: dict) -> dict:
             process.communicate()
             _clean_stagings(folder, before)
             raise
+        finally:
+            with _CHILDREN_LOCK:
+                _CHILDREN.pop(process.pid, None)
         if process.returncode == 0 and row_file.exists():
             return json.loads(row_file.read_text(encoding="utf-8"))
     finally:
@@ -269,6 +321,7 @@ def run_limited(task: dict) -> dict:
         row_file.unlink(missing_ok=True)
     wall = time.perf_counter() - started
     _clean_stagings(folder, before)
+    _raise_if_stopped(process.returncode, task.get("run") in _STOPPED)
     message = stderr.decode(errors="replace").strip().splitlines()[-1:] or [""]
     # an allocation refused under max_memory_mb aborts a compiled solver (Rust, C): say so
     if task.get("max_memory_mb") and "memory allocation" in message[0]:
@@ -276,6 +329,23 @@ def run_limited(task: dict) -> dict:
                          f"child exited with {process.returncode}: {message[0]}", wall)
         return write_combination_folder(task, row, {"error.txt": row["error"] + "\n"})
     return _crash_row(task, process.returncode, wall, message[0])
+
+
+def _raise_if_stopped(returncode: int, stopped: bool) -> None:
+    """A child stopped by :func:`stop_children` or by a signal is no row (its folder stays as
+    it was): in the main thread the study unwinds as interrupted; elsewhere (a Dask worker's
+    thread) the task fails, for a study that is being stopped anyway."""
+    from tcscframe.run.concurrent import interruption
+
+    signum = {128 + signal.SIGINT: signal.SIGINT, -signal.SIGINT: signal.SIGINT,
+              128 + signal.SIGTERM: signal.SIGTERM, -signal.SIGTERM: signal.SIGTERM
+              }.get(returncode)
+    if signum is None and not stopped:
+        return
+    if threading.current_thread() is threading.main_thread():
+        raise interruption(signum or signal.SIGTERM)
+    raise StudyInterrupted(f"the study was interrupted (the combination's process ended "
+                           f"with {returncode})")
 
 
 def run_task(task: dict) -> dict:
@@ -293,9 +363,23 @@ def run_task(task: dict) -> dict:
 
 def main(argv=None) -> int:
     """The child's entry point: ``python -m tcscframe.study.runner TASK.json``."""
+    from tcscframe.errors import Terminated
+
+    def terminated(signum, frame):  # unwinds: the staging folder is removed
+        raise Terminated(signum)
+
     argv = sys.argv[1:] if argv is None else argv
+    signal.signal(signal.SIGTERM, terminated)
+    # started from a LocalCluster's worker, which ignores SIGINT (executors.dask_setup): the
+    # child is stopped by its study (stop_children), but Ctrl-C works here as anywhere
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     task = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
-    write_json(Path(task["row_file"]), run_in_process(task))
+    try:
+        write_json(Path(task["row_file"]), run_in_process(task))
+    except Terminated as exc:
+        return 128 + exc.signum
+    except KeyboardInterrupt:
+        return 128 + signal.SIGINT
     return 0
 
 

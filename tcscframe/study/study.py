@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import json
 import sys
+import signal
 import time
+import uuid
 from pathlib import Path
 
 from .executors import make_executor
@@ -55,7 +57,8 @@ def tasks_of(study: LoadedStudy, out: Path, jobs: int = 1, force: bool = False,
     processes competing for the same cores. ``limits``: the ``--limit`` overrides, applied to
     every combination."""
     spec = study.spec
-    return [{"workers": 1 if jobs > 1 else None, "id": c.id, "sweep": c.sweep, "values": c.values, "data": c.data,
+    run = uuid.uuid4().hex  # names this run's combinations, to stop them if it is interrupted
+    return [{"run": run, "workers": 1 if jobs > 1 else None, "id": c.id, "sweep": c.sweep, "values": c.values, "data": c.data,
              "base_path": c.base_path, "digest": c.digest,
              "folder": str(combination_folder(out, c).resolve()),
              "max_wall_time": spec.max_wall_time, "max_memory_mb": spec.max_memory_mb,
@@ -112,6 +115,11 @@ def run_study(path, out, executor: str = "inprocess", jobs: int = 1,
             for cid in done:
                 rows[cid] = in_flight.pop(cid).result()
                 progress.finished(cid, rows[cid])
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM: the combinations running stop too
+        stop = getattr(engine, "stop", None)
+        if stop is not None and tasks:
+            stop(tasks[0]["run"], getattr(exc, "signum", signal.SIGINT))
+        raise
     finally:
         engine.close()
         progress.close()

@@ -229,3 +229,100 @@ def test_a_signal_during_a_study_stops_it_and_keeps_the_previous_folder(tmp_path
     while _processes_with(token) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert _processes_with(token) == []
+
+
+SLEEPY_PLUGIN = """
+import os
+import pathlib
+import time
+
+from tcscframe import hookimpl
+from tcscframe_dstab.two_stage import DStabilityLmi
+
+
+class Sleepy(DStabilityLmi):
+    \"\"\"The dstab-lmi design; with SLEEPY_MARK set, it says so in that file and sleeps.\"\"\"
+    name = "sleepy"
+    summary = "dstab-lmi that sleeps on request (tests)"
+
+    def synthesise(self, uncertainty, specification, backend):
+        if os.environ.get("SLEEPY_MARK"):
+            pathlib.Path(os.environ["SLEEPY_MARK"]).write_text(str(os.getpid()))
+            time.sleep(120)
+        return super().synthesise(uncertainty, specification, backend)
+
+
+@hookimpl
+def tcsc_register_synthesisers():
+    return [Sleepy]
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signum, to_group", [(signal.SIGINT, True), (signal.SIGTERM, False)])
+def test_a_signal_during_a_dask_task_stops_the_study(tmp_path, signum, to_group):
+    """A study on Dask (a LocalCluster) is stopped while a combination runs in a worker: by
+    Ctrl-C (SIGINT to the terminal's process group: the study, the cluster's processes) or by
+    SIGTERM to the study alone. Exit 130/143, one line, every process gone (the workers and
+    the combination's child interpreter), no staging folder, the previous folder as it was."""
+    pytest.importorskip("distributed")
+    import yaml
+
+    folder = tmp_path / "case"
+    site = folder / "site"
+    site.mkdir(parents=True)
+    (site / "tcsc_sleepy.py").write_text(SLEEPY_PLUGIN)
+    info = site / "tcsc_sleepy-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tcsc-sleepy\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[tcscframe]\nsleepy = tcsc_sleepy\n")
+    for model in synthetic_polytope(n_states=3, n_vertices=2, seed=1):
+        write_model(model, folder / f"{model.name}.npz")
+    base = yaml.safe_load(CASE)
+    base["synthesis"]["name"] = "sleepy"
+    study = folder / "study.yaml"
+    study.write_text(yaml.safe_dump({"name": "dask-signals", "base": base, "axes": {
+        "synthesis.specification.min_damping_ratio": [0.05]}}), encoding="utf-8")
+    out = tmp_path / "out"
+    token = uuid.uuid4().hex
+    env = {**_environment(token), "PYTHONPATH": os.pathsep.join(
+        [str(site), os.environ.get("PYTHONPATH", "")])}
+    done = subprocess.run([sys.executable, "-m", "tcscframe", "study", str(study), "--out",
+                           str(out)], capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr
+    before = _snapshot(out)
+    mark = tmp_path / "running"
+    process = subprocess.Popen([sys.executable, "-m", "tcscframe", "study", str(study),
+                                "--out", str(out), "--executor", "dask", "--jobs", "1"],
+                               env={**env, "SLEEPY_MARK": str(mark)}, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not mark.exists() and process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert mark.exists(), process.communicate(timeout=60)
+        if to_group:
+            os.killpg(process.pid, signum)
+        else:
+            process.send_signal(signum)
+        started = time.monotonic()
+        _, err = process.communicate(timeout=60)
+        stopped_in = time.monotonic() - started
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    assert process.returncode == 128 + signum, err
+    said = "interrupted" if signum == signal.SIGINT else "terminated"
+    assert [line for line in err.splitlines() if line.strip() and not line.startswith("[")
+            ] == [f"tcscframe: {said}"], err  # one line: no traceback, no Dask warnings
+    assert stopped_in < 30, stopped_in
+    deadline = time.monotonic() + 10
+    while _processes_with(token) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _processes_with(token) == [], err  # the workers and the child interpreter
+    assert _snapshot(out) == before
+    hidden = [p for p in out.rglob(".*") if p.name not in (".tcscframe-study.json",
+                                                            ".tcscframe-manifest.json")]
+    assert hidden == [] and sorted(p.name for p in tmp_path.iterdir()) == [
+        "case", "out", "running"]
