@@ -129,7 +129,7 @@ def _quiet_stop_children(run: str, signum: int) -> int:
     about the tasks that the closing client cancels."""
     import logging
 
-    from .runner import stop_children
+    from .children import stop_children
 
     for name in ("distributed", "tornado"):
         logging.getLogger(name).setLevel(logging.CRITICAL)

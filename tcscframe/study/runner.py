@@ -27,7 +27,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -39,25 +38,13 @@ from pathlib import Path
 import yaml
 
 from tcscframe.results import write_json
+from .children import (CHILDREN, CHILDREN_LOCK, STOPPED_RUNS, StudyInterrupted, clean_stagings,
+                       stagings)
 from .table import row_from_result
 
 ROW_FILE = "study-row.json"
 TIME_LIMIT = "time limit"
 MEMORY_LIMIT = "memory limit"
-#: Seconds a stopped child interpreter has to remove its staging folder before it is killed.
-STOP_GRACE_S = 5.0
-
-#: The child interpreters running in this process: (study run, process, folder, stagings
-#: before it); and the study runs stopped (a worker of a remote cluster outlives them).
-_CHILDREN: dict[int, tuple[str | None, subprocess.Popen, Path, set]] = {}
-_CHILDREN_LOCK = threading.Lock()
-_STOPPED: set[str] = set()
-
-
-class StudyInterrupted(RuntimeError):
-    """The study was interrupted while this combination ran (nothing of it was written)."""
-
-
 def _exit_class(exc: BaseException) -> str:
     from tcscframe.errors import ConfigurationError, InfeasibleError, TcscframeError
 
@@ -130,18 +117,6 @@ def run_in_process(task: dict) -> dict:
             "experiment.yaml": text, "error.txt": "".join(traceback.format_exception(exc))})
 
 
-def _stagings(folder: Path) -> set[Path]:
-    """The staging folders of ``folder``'s run that exist now (``output_folder``'s)."""
-    return set(folder.parent.glob(f".{folder.name}.partial-*"))
-
-
-def _clean_stagings(folder: Path, before: set[Path]) -> None:
-    """Remove the staging folders a killed child left (those that appeared since ``before``);
-    anything else beside the folder is never touched."""
-    for leftover in _stagings(folder) - before:
-        shutil.rmtree(leftover, ignore_errors=True)
-
-
 def crash_status(returncode: int) -> str:
     """The status of a combination whose process ended without a row: ``crashed (signal
     11)`` for a signal (a segfault, the kernel's out-of-memory killer), ``crashed (exit 3)``
@@ -202,7 +177,7 @@ def run_forked(task: dict) -> dict:
 
     folder = Path(task["folder"])
     context = multiprocessing.get_context("fork")
-    before = _stagings(folder)
+    before = stagings(folder)
     started = time.perf_counter()
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(target=_forked_child, args=(task, sender, os.getpid()))
@@ -219,13 +194,13 @@ def run_forked(task: dict) -> dict:
     except BaseException:
         process.terminate()
         process.join()
-        _clean_stagings(folder, before)
+        clean_stagings(folder, before)
         raise
     finally:
         receiver.close()
     if row is not None:
         return row
-    _clean_stagings(folder, before)
+    clean_stagings(folder, before)
     if process.exitcode in (128 + signal.SIGINT, 128 + signal.SIGTERM):
         raise interruption(process.exitcode - 128)
     if process.exitcode in (-signal.SIGINT, -signal.SIGTERM):  # no handler (the API)
@@ -252,29 +227,6 @@ def _child_setup(megabytes: float | None):
     return apply
 
 
-def stop_children(run: str, signum: int = signal.SIGTERM) -> int:
-    """Stop the child interpreters of the study run ``run`` (``task["run"]``) in this process:
-    ``signum`` to each one's process group, :data:`STOP_GRACE_S` to unwind (it removes its
-    staging folder), then SIGKILL; the staging folders left are removed. Returns how many were
-    running. No combination of that run started afterwards in this process runs."""
-    with _CHILDREN_LOCK:
-        _STOPPED.add(run)
-        children = [child[1:] for child in _CHILDREN.values() if child[0] == run]
-    for process, _, _ in children:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signum)
-    deadline = time.monotonic() + STOP_GRACE_S
-    for process, folder, before in children:
-        try:
-            process.wait(max(0.0, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
-        _clean_stagings(folder, before)
-    return len(children)
-
-
 def run_limited(task: dict) -> dict:
     """Run the combination in a child interpreter, stopped after ``task["max_wall_time"]`` s
     (none: no limit) and capped at ``task["max_memory_mb"]``."""
@@ -284,23 +236,23 @@ def run_limited(task: dict) -> dict:
     row_file = folder.parent / f".{folder.name}.row.json"
     task_file.write_text(json.dumps({**task, "row_file": str(row_file)}), encoding="utf-8")
     row_file.unlink(missing_ok=True)
-    before = _stagings(folder)
+    before = stagings(folder)
     started = time.perf_counter()
     try:
-        with _CHILDREN_LOCK:
-            if task.get("run") in _STOPPED:
+        with CHILDREN_LOCK:
+            if task.get("run") in STOPPED_RUNS:
                 raise StudyInterrupted("the study was interrupted")
             process = subprocess.Popen(
                 [sys.executable, "-m", "tcscframe.study.runner", str(task_file)],
                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
                 preexec_fn=_child_setup(task.get("max_memory_mb")))
-            _CHILDREN[process.pid] = (task.get("run"), process, folder, before)
+            CHILDREN[process.pid] = (task.get("run"), process, folder, before)
         try:
             _, stderr = process.communicate(timeout=task.get("max_wall_time"))
         except subprocess.TimeoutExpired:
             os.killpg(process.pid, signal.SIGKILL)
             process.communicate()
-            _clean_stagings(folder, before)
+            clean_stagings(folder, before)
             row = _error_row(task, TIME_LIMIT, TIME_LIMIT, f"stopped after "
                              f"{task['max_wall_time']:g} s (max_wall_time)",
                              time.perf_counter() - started)
@@ -309,19 +261,19 @@ def run_limited(task: dict) -> dict:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(process.pid, signal.SIGKILL)
             process.communicate()
-            _clean_stagings(folder, before)
+            clean_stagings(folder, before)
             raise
         finally:
-            with _CHILDREN_LOCK:
-                _CHILDREN.pop(process.pid, None)
+            with CHILDREN_LOCK:
+                CHILDREN.pop(process.pid, None)
         if process.returncode == 0 and row_file.exists():
             return json.loads(row_file.read_text(encoding="utf-8"))
     finally:
         task_file.unlink(missing_ok=True)
         row_file.unlink(missing_ok=True)
     wall = time.perf_counter() - started
-    _clean_stagings(folder, before)
-    _raise_if_stopped(process.returncode, task.get("run") in _STOPPED)
+    clean_stagings(folder, before)
+    _raise_if_stopped(process.returncode, task.get("run") in STOPPED_RUNS)
     message = stderr.decode(errors="replace").strip().splitlines()[-1:] or [""]
     # an allocation refused under max_memory_mb aborts a compiled solver (Rust, C): say so
     if task.get("max_memory_mb") and "memory allocation" in message[0]:
