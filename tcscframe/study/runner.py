@@ -214,6 +214,9 @@ def _child_setup(megabytes: float | None):
     nobody), and its address space is capped (``RLIMIT_AS``): an allocation beyond it fails
     (``MemoryError`` in numpy, an abort in a compiled solver) instead of one combination
     taking the memory of a shared machine (Clarabel passes 9 GB on the paper's polytope)."""
+    import ctypes  # noqa: F401 - imported here: an import in the forked child may deadlock
+    import resource  # noqa: F401
+
     from tcscframe.run.concurrent import _die_with_parent
 
     limit = int(megabytes * 2 ** 20) if megabytes else None
