@@ -10,6 +10,12 @@ is a row ``crashed (signal 11)``, never the end of the study:
   group, with its address space capped, killed with its group when the time is up: a solver
   stuck in compiled code cannot be interrupted from inside.
 
+A child interpreter is in a session of its own, so a Ctrl-C at the terminal does not reach it:
+an interrupted study stops it (:func:`stop_children`, which the Dask executor runs on every
+worker before the cluster closes), and it dies with the thread that started it (Linux
+``PR_SET_PDEATHSIG``: a worker killed outright). Stopped, it removes its staging folder and
+writes nothing; its combination's previous folder stays as it was.
+
 Either way the folder is written like a run folder (:func:`tcscframe.outdir.output_folder`,
 with its manifest) and holds ``experiment.yaml`` (the combination's document), the run's
 ``result.json`` and report, or ``error.txt``; and ``study-row.json``, which is what
@@ -21,10 +27,10 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 import traceback
 from pathlib import Path
@@ -32,13 +38,13 @@ from pathlib import Path
 import yaml
 
 from tcscframe.results import write_json
+from .children import (CHILDREN, CHILDREN_LOCK, STOPPED_RUNS, StudyInterrupted, clean_stagings,
+                       stagings)
 from .table import row_from_result
 
 ROW_FILE = "study-row.json"
 TIME_LIMIT = "time limit"
 MEMORY_LIMIT = "memory limit"
-
-
 def _exit_class(exc: BaseException) -> str:
     from tcscframe.errors import ConfigurationError, InfeasibleError, TcscframeError
 
@@ -81,6 +87,7 @@ def run_in_process(task: dict) -> dict:
     """Run the combination here; return its row (never raises for a failing combination).
     The folder is written like a run's (:func:`tcscframe.pipeline.execute` into a staging
     folder of :func:`tcscframe.outdir.output_folder`), with ``experiment.yaml`` and the row."""
+    from tcscframe.limits import raised
     from tcscframe.outdir import output_folder
     from tcscframe.pipeline import Progress, execute
     from tcscframe.schema import validate_experiment
@@ -89,10 +96,13 @@ def run_in_process(task: dict) -> dict:
     text = yaml.safe_dump(task["data"], sort_keys=False)
     try:
         # validated with file:line by the study before anything ran; here only re-checked
-        loaded = validate_experiment(task["data"], {}, task["base_path"])
+        overrides = task.get("limits")
+        loaded = validate_experiment(task["data"], {}, task["base_path"], limits=overrides)
+        limits = raised(loaded.experiment.limits, overrides)
         with output_folder(task["folder"], task["label"], task.get("force", False)) as staging:
             (Path(staging) / "experiment.yaml").write_text(text, encoding="utf-8")
-            _state, result = execute(loaded, staging, task.get("workers"), progress=Progress(None))
+            _state, result = execute(loaded, staging, task.get("workers"),
+                                     progress=Progress(None), limits=limits)
             row = {**_base_row(task), **row_from_result(result, task.get("settling_output")),
                    "wall_time_s": time.perf_counter() - started}
             row["exit_class"] = "infeasible" if result["status"] == "infeasible" else "ok"
@@ -105,18 +115,6 @@ def run_in_process(task: dict) -> dict:
                          time.perf_counter() - started)
         return write_combination_folder(task, row, {
             "experiment.yaml": text, "error.txt": "".join(traceback.format_exception(exc))})
-
-
-def _stagings(folder: Path) -> set[Path]:
-    """The staging folders of ``folder``'s run that exist now (``output_folder``'s)."""
-    return set(folder.parent.glob(f".{folder.name}.partial-*"))
-
-
-def _clean_stagings(folder: Path, before: set[Path]) -> None:
-    """Remove the staging folders a killed child left (those that appeared since ``before``);
-    anything else beside the folder is never touched."""
-    for leftover in _stagings(folder) - before:
-        shutil.rmtree(leftover, ignore_errors=True)
 
 
 def crash_status(returncode: int) -> str:
@@ -179,7 +177,7 @@ def run_forked(task: dict) -> dict:
 
     folder = Path(task["folder"])
     context = multiprocessing.get_context("fork")
-    before = _stagings(folder)
+    before = stagings(folder)
     started = time.perf_counter()
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(target=_forked_child, args=(task, sender, os.getpid()))
@@ -196,13 +194,13 @@ def run_forked(task: dict) -> dict:
     except BaseException:
         process.terminate()
         process.join()
-        _clean_stagings(folder, before)
+        clean_stagings(folder, before)
         raise
     finally:
         receiver.close()
     if row is not None:
         return row
-    _clean_stagings(folder, before)
+    clean_stagings(folder, before)
     if process.exitcode in (128 + signal.SIGINT, 128 + signal.SIGTERM):
         raise interruption(process.exitcode - 128)
     if process.exitcode in (-signal.SIGINT, -signal.SIGTERM):  # no handler (the API)
@@ -210,19 +208,25 @@ def run_forked(task: dict) -> dict:
     return _crash_row(task, process.exitcode, time.perf_counter() - started)
 
 
-def _memory_limit(megabytes: float | None):
-    """A ``preexec_fn`` capping the child's address space (``RLIMIT_AS``): an allocation
-    beyond it fails (``MemoryError`` in numpy, an abort in a compiled solver) instead of one
-    combination taking the memory of a shared machine (Clarabel passes 9 GB on the paper's
-    polytope)."""
-    if not megabytes:
-        return None
-    limit = int(megabytes * 2 ** 20)
+def _child_setup(megabytes: float | None):
+    """A ``preexec_fn``: the child dies with the thread that starts it (``PR_SET_PDEATHSIG``,
+    kept across ``exec``: a Dask worker killed outright leaves no combination computing for
+    nobody), and its address space is capped (``RLIMIT_AS``): an allocation beyond it fails
+    (``MemoryError`` in numpy, an abort in a compiled solver) instead of one combination
+    taking the memory of a shared machine (Clarabel passes 9 GB on the paper's polytope)."""
+    import ctypes  # noqa: F401 - imported here: an import in the forked child may deadlock
+    import resource  # noqa: F401
+
+    from tcscframe.run.concurrent import _die_with_parent
+
+    limit = int(megabytes * 2 ** 20) if megabytes else None
 
     def apply():
-        import resource
+        _die_with_parent()
+        if limit is not None:
+            import resource
 
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     return apply
 
 
@@ -235,19 +239,23 @@ def run_limited(task: dict) -> dict:
     row_file = folder.parent / f".{folder.name}.row.json"
     task_file.write_text(json.dumps({**task, "row_file": str(row_file)}), encoding="utf-8")
     row_file.unlink(missing_ok=True)
-    before = _stagings(folder)
+    before = stagings(folder)
     started = time.perf_counter()
     try:
-        process = subprocess.Popen(
-            [sys.executable, "-m", "tcscframe.study.runner", str(task_file)],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
-            preexec_fn=_memory_limit(task.get("max_memory_mb")))
+        with CHILDREN_LOCK:
+            if task.get("run") in STOPPED_RUNS:
+                raise StudyInterrupted("the study was interrupted")
+            process = subprocess.Popen(
+                [sys.executable, "-m", "tcscframe.study.runner", str(task_file)],
+                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+                preexec_fn=_child_setup(task.get("max_memory_mb")))
+            CHILDREN[process.pid] = (task.get("run"), process, folder, before)
         try:
             _, stderr = process.communicate(timeout=task.get("max_wall_time"))
         except subprocess.TimeoutExpired:
             os.killpg(process.pid, signal.SIGKILL)
             process.communicate()
-            _clean_stagings(folder, before)
+            clean_stagings(folder, before)
             row = _error_row(task, TIME_LIMIT, TIME_LIMIT, f"stopped after "
                              f"{task['max_wall_time']:g} s (max_wall_time)",
                              time.perf_counter() - started)
@@ -256,15 +264,19 @@ def run_limited(task: dict) -> dict:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(process.pid, signal.SIGKILL)
             process.communicate()
-            _clean_stagings(folder, before)
+            clean_stagings(folder, before)
             raise
+        finally:
+            with CHILDREN_LOCK:
+                CHILDREN.pop(process.pid, None)
         if process.returncode == 0 and row_file.exists():
             return json.loads(row_file.read_text(encoding="utf-8"))
     finally:
         task_file.unlink(missing_ok=True)
         row_file.unlink(missing_ok=True)
     wall = time.perf_counter() - started
-    _clean_stagings(folder, before)
+    clean_stagings(folder, before)
+    _raise_if_stopped(process.returncode, task.get("run") in STOPPED_RUNS)
     message = stderr.decode(errors="replace").strip().splitlines()[-1:] or [""]
     # an allocation refused under max_memory_mb aborts a compiled solver (Rust, C): say so
     if task.get("max_memory_mb") and "memory allocation" in message[0]:
@@ -272,6 +284,23 @@ def run_limited(task: dict) -> dict:
                          f"child exited with {process.returncode}: {message[0]}", wall)
         return write_combination_folder(task, row, {"error.txt": row["error"] + "\n"})
     return _crash_row(task, process.returncode, wall, message[0])
+
+
+def _raise_if_stopped(returncode: int, stopped: bool) -> None:
+    """A child stopped by :func:`stop_children` or by a signal is no row (its folder stays as
+    it was): in the main thread the study unwinds as interrupted; elsewhere (a Dask worker's
+    thread) the task fails, for a study that is being stopped anyway."""
+    from tcscframe.run.concurrent import interruption
+
+    signum = {128 + signal.SIGINT: signal.SIGINT, -signal.SIGINT: signal.SIGINT,
+              128 + signal.SIGTERM: signal.SIGTERM, -signal.SIGTERM: signal.SIGTERM
+              }.get(returncode)
+    if signum is None and not stopped:
+        return
+    if threading.current_thread() is threading.main_thread():
+        raise interruption(signum or signal.SIGTERM)
+    raise StudyInterrupted(f"the study was interrupted (the combination's process ended "
+                           f"with {returncode})")
 
 
 def run_task(task: dict) -> dict:
@@ -289,9 +318,23 @@ def run_task(task: dict) -> dict:
 
 def main(argv=None) -> int:
     """The child's entry point: ``python -m tcscframe.study.runner TASK.json``."""
+    from tcscframe.errors import Terminated
+
+    def terminated(signum, frame):  # unwinds: the staging folder is removed
+        raise Terminated(signum)
+
     argv = sys.argv[1:] if argv is None else argv
+    signal.signal(signal.SIGTERM, terminated)
+    # started from a LocalCluster's worker, which ignores SIGINT (executors.dask_setup): the
+    # child is stopped by its study (stop_children), but Ctrl-C works here as anywhere
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     task = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
-    write_json(Path(task["row_file"]), run_in_process(task))
+    try:
+        write_json(Path(task["row_file"]), run_in_process(task))
+    except Terminated as exc:
+        return 128 + exc.signum
+    except KeyboardInterrupt:
+        return 128 + signal.SIGINT
     return 0
 
 
