@@ -39,6 +39,13 @@ N_FREQUENCIES = 200
 #: largest pole or zero; real when its imaginary part is below this fraction of its magnitude.
 ROOT_TOLERANCE = 1e-7
 
+#: Function evaluations of one start of :func:`fit_pst_structure`: the short budget every
+#: start gets, and the full one of the starts that are still promising after it (cost within
+#: ``PROMISING_FACTOR`` of the best).
+SHORT_EVALUATIONS = 100
+MAX_EVALUATIONS = 400
+PROMISING_FACTOR = 2.0
+
 #: Default washout time constant (s) of a fitted chain when the controller has none: 10 s, the
 #: usual PSS washout (Kundur 1994, example 12.4; PST's data16m.m).
 DEFAULT_WASHOUT_S = 10.0
@@ -251,7 +258,10 @@ def fit_pst_structure(model: LinearModel, washout_s: float | None = None,
     stage time constants are fitted with the gain (the lags in logarithmic coordinates,
     positive: stable stages; the leads free in sign, as a designed controller may have a zero
     in the right half-plane) by :func:`scipy.optimize.least_squares` with the analytic
-    Jacobian, from a grid of starts whose gain is the least-squares one. The result's ``max_relative_error`` is the measure of :func:`relative_error`.
+    Jacobian, from a grid of starts whose gain is the least-squares one (each start
+    :data:`SHORT_EVALUATIONS` evaluations first, the full :data:`MAX_EVALUATIONS` only while it
+    is within :data:`PROMISING_FACTOR` of the best). The result's ``max_relative_error`` is
+    the measure of :func:`relative_error`.
 
     Raises
     ------
@@ -299,16 +309,30 @@ def fit_pst_structure(model: LinearModel, washout_s: float | None = None,
 
     bounds = ([-np.inf, -100.0, np.log(1e-4), -100.0, np.log(1e-4)],
               [np.inf, 100.0, np.log(100.0), 100.0, np.log(100.0)])
-    best = None
     # starts from lag to strong lead and a right-half-plane zero, the two stages unequal
     # (equal starts stay equal)
+    starts = []
     for lag in (0.02, 0.1, 0.5):
         for ratio in (-1.0, 0.3, 3.0, 10.0):
             t = (lag * ratio, lag, 2 * lag * abs(ratio), 0.5 * lag)
-            x0 = [best_gain(shape(*t)), t[0], np.log(t[1]), t[2], np.log(t[3])]
-            result = least_squares(residual, x0, jac=jacobian, bounds=bounds, max_nfev=400)
-            if best is None or result.cost < best.cost:
-                best = result
+            starts.append([best_gain(shape(*t)), t[0], np.log(t[1]), t[2], np.log(t[3])])
+
+    def fit(x0, budget):
+        return least_squares(residual, x0, jac=jacobian, bounds=bounds, max_nfev=budget)
+
+    # Most of the time went into starts that crawl along a valley for the whole budget, far
+    # from the best fit (their cost moves < 1 % between 100 and 400 evaluations). So every
+    # start gets a short budget first; one that has not converged is run again from its
+    # start with the full budget (the same run as with the full budget at once) only when
+    # its cost is within PROMISING_FACTOR of the best after the short budget.
+    first = [fit(x0, SHORT_EVALUATIONS) for x0 in starts]
+    threshold = PROMISING_FACTOR * min(r.cost for r in first)
+    best = None
+    for x0, result in zip(starts, first):
+        if result.status == 0 and result.cost <= threshold:
+            result = fit(x0, MAX_EVALUATIONS)
+        if best is None or result.cost < best.cost:
+            best = result
     t1, t2, t3, t4 = (float(v) for v in times(best.x))
     chain = LeadLagChain(float(best.x[0]), (float(washout_s),), ((t1, t2), (t3, t4)),
                          exact=False, band_hz=tuple(band_hz))
