@@ -54,29 +54,47 @@ def comparison_frequencies(sample_rate_hz: float) -> np.ndarray:
     return np.logspace(np.log10(LOWEST_FREQUENCY_HZ), np.log10(top), 400)
 
 
+def tustin_prewarped(model: LinearModel, dt: float, prewarp_rad_s: float):
+    """``(A, B, C, D)`` of Tustin's transformation of ``model`` with sample time ``dt`` (s)
+    prewarped at ``prewarp_rad_s`` (rad/s): the bilinear map with the warped sample time
+    ``2 tan(w dt / 2) / w`` (Franklin, Powell & Workman, section 6.3.2).
+
+    The same operations as python-control's ``sample_system(..., method="bilinear",
+    prewarp_frequency=w)`` and the ``gbt`` branch (``alpha = 1/2``) of
+    ``scipy.signal.cont2discrete`` it calls, written out because importing those two packages
+    took longer (about 1 s) than every other part of a run's deployment files together."""
+    from scipy import linalg
+
+    a, b, c, d = (np.asarray(m, float) for m in (model.A, model.B, model.C, model.D))
+    warped = 2 * np.tan(prewarp_rad_s * dt / 2) / prewarp_rad_s
+    alpha = 0.5
+    eye = np.eye(a.shape[0])
+    ima = eye - alpha * warped * a
+    ad = linalg.solve(ima, eye + (1.0 - alpha) * warped * a)
+    bd = linalg.solve(ima, warped * b)
+    cd = linalg.solve(ima.transpose(), c.transpose()).transpose()
+    dd = d + alpha * np.dot(c, bd)
+    return ad, bd, cd, dd
+
+
 def discretise(model: LinearModel, sample_rate_hz: float, prewarp_hz: float) -> \
         DiscreteController:
     """Tustin's transformation of ``model`` at ``sample_rate_hz`` prewarped at ``prewarp_hz``
-    (python-control's ``sample_system``), with its measured error against the continuous
-    model below :data:`NYQUIST_FRACTION` of the Nyquist frequency.
+    (:func:`tustin_prewarped`), with its measured error against the continuous model below
+    :data:`NYQUIST_FRACTION` of the Nyquist frequency.
 
     Raises
     ------
     ValueError
         The prewarping frequency not below the Nyquist frequency.
     """
-    import control
-
     nyquist = sample_rate_hz / 2
     if not 0 < prewarp_hz < nyquist:
         raise ValueError(f"prewarping frequency {prewarp_hz:g} Hz must be between 0 and the "
                          f"Nyquist frequency {nyquist:g} Hz of the sample rate "
                          f"{sample_rate_hz:g} Hz")
     dt = 1.0 / sample_rate_hz
-    continuous = control.ss(model.A, model.B, model.C, model.D)
-    sampled = control.sample_system(continuous, dt, method="bilinear",
-                                    prewarp_frequency=2 * np.pi * prewarp_hz)
-    A, B, C, D = (np.asarray(m, float) for m in (sampled.A, sampled.B, sampled.C, sampled.D))
+    A, B, C, D = tustin_prewarped(model, dt, 2 * np.pi * prewarp_hz)
     f = comparison_frequencies(sample_rate_hz)
     reference = transfer_function_at(model, 2j * np.pi * f)
     z = np.exp(2j * np.pi * f * dt)
@@ -88,4 +106,4 @@ def discretise(model: LinearModel, sample_rate_hz: float, prewarp_hz: float) -> 
 
 
 __all__ = ["DiscreteController", "LOWEST_FREQUENCY_HZ", "NYQUIST_FRACTION",
-           "comparison_frequencies", "discretise"]
+           "comparison_frequencies", "discretise", "tustin_prewarped"]

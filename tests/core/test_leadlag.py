@@ -11,7 +11,7 @@ import pytest
 import scipy.signal
 
 from tcscframe.analysis.deployability import check_deployability
-from tcscframe.lti.discrete import comparison_frequencies, discretise
+from tcscframe.lti.discrete import comparison_frequencies, discretise, tustin_prewarped
 from tcscframe.lti.leadlag import (BAND_HZ, NotLeadLag, band_frequencies, fit_pst_structure,
                                    leadlag_chain, relative_error, siso_response)
 from tcscframe.lti.pss_formats import (ieeest_parameters, ieeest_response, pss_con_row,
@@ -107,6 +107,21 @@ def test_unstable_or_mimo_controller_is_refused_with_the_reason():
     mimo = LinearModel(-np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2)))
     with pytest.raises(NotLeadLag, match="not SISO"):
         fit_pst_structure(mimo)
+
+
+def test_tustin_prewarped_equals_python_controls_sample_system():
+    """The hand-written transformation against python-control's (a MIMO model, 2 x 3)."""
+    control = pytest.importorskip("control")
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(6, 6)) - 4 * np.eye(6)
+    model = LinearModel(A, rng.normal(size=(6, 3)), rng.normal(size=(2, 6)),
+                        rng.normal(size=(2, 3)))
+    dt, w = 0.02, 2 * np.pi * 0.7
+    reference = control.sample_system(control.ss(model.A, model.B, model.C, model.D), dt,
+                                      method="bilinear", prewarp_frequency=w)
+    for mine, theirs in zip(tustin_prewarped(model, dt, w),
+                            (reference.A, reference.B, reference.C, reference.D)):
+        np.testing.assert_allclose(mine, np.asarray(theirs), rtol=1e-12, atol=1e-14)
 
 
 def test_tustin_prewarped_is_exact_at_the_mode_and_close_below_a_fifth_of_nyquist():
