@@ -295,13 +295,20 @@ def fit_pst_structure(model: LinearModel, washout_s: float | None = None,
     def times(x):
         return x[1], np.exp(x[2]), x[3], np.exp(x[4])
 
+    last = {}  # the solver asks for the Jacobian at the point of the last residual
+
+    def shape_at(x):
+        if last.get("x") is None or not np.array_equal(last["x"], x):
+            last["x"], last["shape"] = np.array(x, float), shape(*times(x))
+        return last["shape"]
+
     def residual(x):
-        e = (x[0] * shape(*times(x)) - target) / scale
+        e = (x[0] * shape_at(x) - target) / scale
         return np.concatenate([e.real, e.imag])
 
     def jacobian(x):
         t1, t2, t3, t4 = times(x)
-        g = shape(t1, t2, t3, t4)
+        g = shape_at(x)
         columns = [g, x[0] * g * s / (1 + s * t1), -x[0] * g * s * t2 / (1 + s * t2),
                    x[0] * g * s / (1 + s * t3), -x[0] * g * s * t4 / (1 + s * t4)]
         J = np.stack(columns, axis=1) / scale
