@@ -22,7 +22,7 @@ from .leadlag import (LeadLagChain, NotLeadLag, band_frequencies, fit_pst_struct
                       leadlag_chain, relative_error, siso_response)
 from .pss_formats import (ieeest_parameters, ieeest_response, pss_con_row, pst_parameters,
                           pst_response)
-from .discrete import DiscreteController, comparison_frequencies, discretise
+from .discrete import DiscreteController, comparison_frequencies, discretise, tustin_prewarped
 from .scaling import (PolytopeScaling, balance_polytope, scale_models, scale_state_matrices,
                       time_scale)
 
@@ -35,5 +35,5 @@ __all__ = [
     "LeadLagChain", "NotLeadLag", "band_frequencies", "fit_pst_structure", "leadlag_chain",
     "relative_error", "siso_response", "ieeest_parameters", "ieeest_response", "pss_con_row",
     "pst_parameters", "pst_response", "DiscreteController", "comparison_frequencies",
-    "discretise",
+    "discretise", "tustin_prewarped",
 ]

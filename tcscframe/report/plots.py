@@ -31,7 +31,7 @@ def new_figure(width: float, height: float, **options):
     return figure
 
 
-def fixed_margins(figure, left: float = 0.95, right: float = 0.2, bottom: float = 0.55,
+def _fixed_margins(figure, left: float = 0.95, right: float = 0.2, bottom: float = 0.55,
                   top: float = 0.4, hspace: float = 0.45) -> None:
     """Place the axes of ``figure`` with margins given in inches (room for the tick labels, one
     axis label and a title): the layout :meth:`~matplotlib.figure.Figure.tight_layout` finds
@@ -199,7 +199,7 @@ def plot_bode(full: LinearModel, others: Mapping[str, LinearModel] | None = None
         axis.grid(True, which="both", alpha=0.3)
     if title:
         ax_mag.set_title(title)
-    fixed_margins(figure, top=0.4 if title else 0.2, hspace=0.25)
+    _fixed_margins(figure, top=0.4 if title else 0.2, hspace=0.25)
     return figure
 
 
@@ -239,7 +239,7 @@ def plot_simulation(runs: SimulationResult | Mapping[str, SimulationResult],
         axis.grid(True, alpha=0.3)
         axis.legend(fontsize=8)
     axes[-1].set_xlabel("time (s)")
-    fixed_margins(figure, top=0.2, hspace=0.25)
+    _fixed_margins(figure, top=0.2, hspace=0.25)
     return figure
 
 
