@@ -1,6 +1,7 @@
 """The small rules of the best-margin analysis LMI, each against values built by hand: when
-the Lyapunov bound counts as active (which triggers the retry with a larger bound), when a
-margin is met, and the message suffix that reports t*."""
+the Lyapunov bound counts as active (which triggers the retry with a larger bound), the
+message suffix that reports t*, and the verdict of a certificate (tests/core/
+test_certificate_rules.py holds the one certificate rule itself)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from tcscframe.analysis.certificates import _bound_active, best_margin_note, margin_met
+from tcscframe.analysis.certificates import _bound_active, best_margin_note
 from tcscframe.lmi.problem import LmiProblem
 from tcscframe.types import SolverStatus
 
@@ -34,21 +35,6 @@ def test_bound_is_active_when_the_largest_eigenvalue_passes_half_the_bound(large
 def test_only_symmetric_unknowns_count_for_the_bound():
     values = {"X": np.eye(3), "F": np.diag([0.0, 0.0, 10 * BOUND])}
     assert _bound_active(_problem(), SimpleNamespace(values=values), BOUND) is False
-
-
-def _solution(status, x=np.zeros(1)):
-    return SimpleNamespace(x=x, report=SimpleNamespace(status=status))
-
-
-@pytest.mark.parametrize("solution, best, met", [
-    (_solution(SolverStatus.OPTIMAL), -0.2, True),
-    (_solution(SolverStatus.OPTIMAL), -0.05, False),       # t* = -margin is not below it
-    (_solution(SolverStatus.OPTIMAL), 0.3, False),
-    (_solution(SolverStatus.OPTIMAL), None, True),         # feasibility form: met by construction
-    (_solution(SolverStatus.ITERATION_LIMIT), -0.2, False),
-    (_solution(SolverStatus.OPTIMAL, x=None), -0.2, False)])
-def test_margin_is_met_only_by_a_solved_point_below_minus_the_margin(solution, best, met):
-    assert margin_met(solution, best, 0.05) is met
 
 
 def test_best_margin_note():
@@ -105,5 +91,11 @@ def test_a_certificate_needs_the_margin_and_every_block_negative():
         "common Lyapunov matrix)"
     blocked, *_ = _certificate(SolverStatus.OPTIMAL, -0.2, {"v1:sector": -0.1, "v2": 1e-3})
     assert blocked.feasible is False
-    short, *_ = _certificate(SolverStatus.OPTIMAL, 0.3, {"v1:sector": -0.1})   # t* misses it
-    assert short.feasible is False
+    # the eigenvalues of the returned matrices decide, not t* nor the solver's status: blocks
+    # that all hold certify even when the reported t* misses the margin or the solve stopped
+    short, *_ = _certificate(SolverStatus.OPTIMAL, 0.3, {"v1:sector": -0.1})
+    assert short.feasible is True
+    stopped, *_ = _certificate(SolverStatus.ITERATION_LIMIT, None, {"v1:sector": -0.1})
+    assert stopped.feasible is True
+    near, *_ = _certificate(SolverStatus.OPTIMAL, -0.2, {"v1:sector": -1e-12})  # within 1e-9
+    assert near.feasible is False

@@ -141,14 +141,16 @@ def test_time_limit_stops_a_runaway_combination(workdir):
     # for hours; the limit stops it while the fast combination finishes in its child process
     runaway = {"name": "scs", "options": {"eps_abs": 1e-15, "eps_rel": 1e-15,
                                           "max_iters": 10 ** 9}}
-    path = write_study(workdir, max_wall_time=8.0,
+    # 20 s: the fast combination's child interpreter starts in 3-8 s on a loaded 2-core
+    # machine and designs in 3-4 s; with 8 s it was sometimes stopped too
+    path = write_study(workdir, max_wall_time=20.0,
                        axes={"synthesis.solver": [{"name": "clarabel"}, runaway]})
     started = time.perf_counter()
     rows = run_study(path, workdir / "out", stream=None)
-    assert time.perf_counter() - started < 60
+    assert time.perf_counter() - started < 90
     assert rows[0]["status"] == "ok" and rows[0]["certified"] is True
     assert rows[1]["status"] == "time limit" and rows[1]["exit_class"] == "time limit"
-    assert 8.0 <= rows[1]["wall_time_s"] < 20.0
+    assert 20.0 <= rows[1]["wall_time_s"] < 35.0
     leftovers = [p.name for p in (workdir / "out" / "combinations").iterdir()
                  if p.name.startswith(".")]
     assert leftovers == []
