@@ -67,6 +67,11 @@ class Plugin(ABC):
     #: Conformance checks this plugin is known to fail: check name -> reason (reported as
     #: expected failures, like scikit-learn's ``_xfail_checks``).
     known_failures: ClassVar[Mapping[str, str]] = {}
+    #: The :class:`~tcscframe.registry.Registry` that created this plugin (set by
+    #: ``Registry.create``; None for a plugin instantiated directly): where a plugin that
+    #: builds other plugins (a synthesiser's reducer) finds them, so that a run's own registry
+    #: is used rather than the process-wide one.
+    registry: Any = None
 
     def __init__(self, parameters: BaseModel | Mapping[str, Any] | None = None):
         if parameters is None:

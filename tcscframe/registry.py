@@ -313,7 +313,9 @@ class Registry:
                               f" which is not installed{_licence_hint(entry.cls)}; "
                               f"{self.listing(kind)}")
         params = validate_parameters(entry.cls, parameters or {})
-        return entry.cls(params, **kwargs)
+        plugin = entry.cls(params, **kwargs)
+        plugin.registry = self  # the plugins it builds come from here too (Plugin.registry)
+        return plugin
 
     # -- solver backends --------------------------------------------------------------------
     def backend_preference(self) -> list[PluginEntry]:

@@ -228,8 +228,11 @@ class DStabilityLmi(Synthesiser):
             from tcscframe.registry import get_registry
 
             p = self.parameters
+            # the registry that created this synthesiser (the run's), the process-wide one
+            # only for a synthesiser instantiated directly
+            registry = self.registry or get_registry()
             reducer = None if p.controller_order is None else \
-                get_registry().create("reducer", p.controller_reducer)
+                registry.create("reducer", p.controller_reducer)
 
             def attempt(order):
                 return reduce_then_design(

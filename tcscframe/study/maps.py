@@ -94,20 +94,20 @@ def pack_model(model) -> dict:
             "name": model.name}
 
 
-def evaluate_chunk(plant: tuple[str, dict], lineariser: tuple[str, dict], points: list[dict],
-                   controllers: dict[str, dict]) -> list[dict]:
+def evaluate_chunk(registry, plant: tuple[str, dict], lineariser: tuple[str, dict],
+                   points: list[dict], controllers: dict[str, dict]) -> list[dict]:
     """Linearise ``plant`` at each point and return, per point, ``{label: [zeta_min, f_Hz]}``
     for the open loop and each controller (or ``{"error": message}`` where the equilibrium or
     the linearisation fails). A module-level function so that process pools and Dask can ship
-    it by reference; ``controllers`` are :func:`pack_model` dicts."""
+    it by reference; ``registry`` is the run's :class:`~tcscframe.registry.Registry` (it
+    pickles: its plugin classes travel by reference), ``controllers`` are :func:`pack_model`
+    dicts."""
     from tcscframe.errors import TcscframeError
     from tcscframe.lti.loops import closed_loop
-    from tcscframe.registry import get_registry
     from tcscframe.types import LinearModel, OperatingPoint
 
     controllers = {label: LinearModel(**packed) for label, packed in controllers.items()}
 
-    registry = get_registry()
     model_plant = registry.create("plant", plant[0], plant[1])
     linear = registry.create("lineariser", lineariser[0], lineariser[1])
     out = []
@@ -132,7 +132,8 @@ def _chunks(items: list, count: int) -> list[list]:
 
 
 def run_map(pipeline, spec: MapSpec, executor=None) -> dict:
-    """Evaluate one map of ``pipeline``'s experiment; return its JSON-able record."""
+    """Evaluate one map of ``pipeline``'s experiment with the plugins of its registry; return
+    its JSON-able record."""
     from .executors import current_executor
 
     executor = executor or current_executor()
@@ -146,7 +147,8 @@ def run_map(pipeline, spec: MapSpec, executor=None) -> dict:
     started = time.perf_counter()
     chunks = _chunks(points, 4 * executor.workers)
     packed = {label: pack_model(model) for label, model in controllers.items()}
-    results = executor.map(evaluate_chunk, [(plant, lineariser, c, packed) for c in chunks])
+    results = executor.map(evaluate_chunk, [(pipeline.registry, plant, lineariser, c, packed)
+                                            for c in chunks])
     entries = [entry for chunk in results for entry in chunk]
     wall = time.perf_counter() - started
     shape = spec.shape
