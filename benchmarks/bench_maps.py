@@ -23,8 +23,9 @@ from pathlib import Path
 
 from tcscframe.pipeline import Pipeline
 from tcscframe.schema import validate_experiment
-from tcscframe.study.executors import make_executor
-from tcscframe.study.maps import run_map
+from tcscframe.run.executors import make_executor
+from tcscframe.run.maps import run_map
+from tcscframe.types import Specification
 
 
 def experiment(side: int) -> dict:
@@ -45,7 +46,10 @@ def measure(executor, side: int) -> dict:
     """The map record of a ``side x side`` map on ``executor``."""
     pipeline = Pipeline(validate_experiment(experiment(side), {}, Path("bench_maps.yaml")))
     pipeline.design_models()  # the base point, as the pipeline's linearise stage does
-    return run_map(pipeline, pipeline.experiment.maps[0], executor)
+    # the experiment has no specification: the usual 5 % for the map's share meeting it
+    record = run_map(pipeline.context, pipeline.experiment.maps[0], {}, Specification(0.05),
+                     executor)
+    return record.as_dict()
 
 
 def main(argv=None) -> None:

@@ -97,8 +97,8 @@ def cmd_run(args, stream=None) -> int:
     limits = _limit_overrides(args.limit)
     if args.executor in (None, "inprocess") and args.jobs <= 1:
         result = run_experiment(args.file, out, force=args.force, limits=limits)
-    else:  # the executor runs the experiment's maps (tcscframe.study.maps)
-        from .study.executors import make_executor, use_executor
+    else:  # the executor runs the experiment's maps (tcscframe.run.maps)
+        from .run.executors import make_executor, use_executor
 
         executor = make_executor(args.executor or "process", args.jobs, args.scheduler)
         try:

@@ -14,7 +14,7 @@ Stages (each runs when its section is in the experiment; one module each in
 Data flows one way: each stage reads the outputs of earlier ones and returns its own
 (:class:`~tcscframe.run.state.RunState`); the record (``result.json``) is built once from the
 finished state (:func:`~tcscframe.run.record.build_record`), and
-:func:`~tcscframe.report.write_outputs` writes it with the figures, controller files and time
+:func:`~tcscframe.run.outputs.write_outputs` writes it with the figures, controller files and time
 series into one folder, atomically.
 """
 
@@ -156,9 +156,9 @@ class Pipeline:
                                      state.specification, state.backend())
 
         def do_maps():
-            from .study.maps import run_maps
+            from .run.maps import run_maps
 
-            state.maps = run_maps(self)
+            state.maps = run_maps(context, self.controllers(), state.specification)
 
         stages = [("linearise", exp.plant is not None, do_linearise),
                   ("siting", exp.siting is not None, do_siting),
@@ -228,7 +228,7 @@ class Pipeline:
     def record(self, state: RunState) -> dict:
         """The record of a finished run (``result.json``), with the names of the files the
         writer produces."""
-        from .report.document import plan_outputs
+        from .run.outputs import plan_outputs
 
         return build_record(self.context, state, plan_outputs(state))
 
@@ -276,7 +276,7 @@ def execute(loaded: LoadedExperiment, folder, workers: int | None = None,
     from .deadline import deadline
     from .limits import applied, check_experiment
     from .outdir import writing_results
-    from .report.document import write_outputs
+    from .run.outputs import write_outputs
 
     limits = loaded.experiment.limits if limits is None else limits
     check_experiment(loaded.experiment, limits)

@@ -20,9 +20,9 @@ from .checks import check_experiment, pydantic_issues
 from .errors import ConfigurationError, PluginError
 from .interfaces import StrictParameters
 from .registry import AUTO_BACKEND, Registry, get_registry
-from .study.grids import expand_grids
+from .config.grids import expand_grids
+from .config.maps import MapSpec, map_point_issues
 from .limits import Limits
-from .study.maps import MapSpec, map_point_issues
 from .yamlio import load_yaml
 
 
@@ -266,7 +266,7 @@ class Experiment(StrictParameters):
     validation: ValidationSpec | None = None
     simulation: SimulationSpec | None = None
     maps: list[MapSpec] = Field(default_factory=list, description="robustness maps "
-                                "(tcscframe.study.maps)")
+                                "(tcscframe.config.maps)")
     siting: SitingSpec | None = Field(None, description="rank candidate actuators and signals "
                                       "for the target modes (docs/siting.md)")
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
@@ -343,7 +343,7 @@ def validate_experiment(data, lines: dict[tuple, int], path: str | Path,
     file = str(path)
     if not isinstance(data, dict):
         raise ConfigurationError([(file, 1, "", "an experiment must be a YAML mapping")])
-    data, lines = expand_grids(data, lines, file)  # operating-point grids, tcscframe.study.grids
+    data, lines = expand_grids(data, lines, file)  # operating-point grids, tcscframe.config.grids
     issues = []
     experiment = None
     try:

@@ -55,9 +55,7 @@ def build_report(state, result: dict, figures: dict) -> Report:
     if "simulation" in result:
         _simulation(report, result, figures)
     if "maps" in result:
-        from ..study.maps import map_report
-
-        map_report(report, result, figures)
+        map_section(report, result, figures)
     report.heading("Wall time per stage")
     report.table(["stage", "time (s)"], [[k, fmt(v, 3)] for k, v in result["timings_s"].items()])
     report.heading("Software")
@@ -429,3 +427,29 @@ def _simulation(report, result, figures):
     for key in figures:
         if key.startswith("time_"):
             report.figure(figures[key], key[5:])
+
+
+def map_section(report, result: dict, figures: dict) -> None:
+    """The robustness maps' section of an experiment's report (``result["maps"]``)."""
+    report.heading("Robustness maps")
+    for name, record in result["maps"].items():
+        axes = record["axes"]
+        report.paragraph(
+            f"Map {name!r}: {record['n_points']} operating points, {axes[0]['name']} "
+            f"({', '.join(axes[0]['set'])}) from {fmt(axes[0]['values'][0])} to "
+            f"{fmt(axes[0]['values'][-1])} by {axes[1]['name']} ({', '.join(axes[1]['set'])}) "
+            f"from {fmt(axes[1]['values'][0])} to {fmt(axes[1]['values'][-1])}; "
+            f"{record['wall_time_s']:.1f} s on {record['executor']} ({record['workers']} "
+            f"workers); {len(record['failed_points'])} points without an equilibrium.")
+        rows = []
+        for label, worst in record["worst"].items():
+            if worst is None:
+                continue
+            rows.append([label, f"{100 * worst['min_damping_ratio']:.2f}",
+                         fmt(worst["frequency_hz"], 3), fmt(worst[axes[0]["name"]], 3),
+                         fmt(worst[axes[1]["name"]], 3),
+                         f"{100 * record['share_meeting_specification'][label]:.1f}"])
+        report.table(["loop", "worst damping (%)", "its frequency (Hz)", f"at {axes[0]['name']}",
+                      f"at {axes[1]['name']}", "share of the map meeting the spec (%)"], rows)
+        if f"map_{name}" in figures:
+            report.figure(figures[f"map_{name}"], f"Minimum damping ratio over map {name!r}")

@@ -43,6 +43,14 @@ def save(figure, path, dpi: int = 120) -> Path:
     return path
 
 
+def map_figure(record: Mapping, path) -> Path:
+    """:func:`tcscframe.report.plots.plot_damping_map` of one robustness map's record (an
+    entry of ``result.json``'s ``maps``), saved at ``path``."""
+    from .plots import plot_damping_map
+
+    return save(plot_damping_map(record), path, dpi=110)
+
+
 def eigenvalue_map(models_or_eigs_by_name: Mapping[str, object], min_damping_ratio: float,
                    path, title: str = "", real_range: tuple[float, float] | None = None,
                    imag_range: tuple[float, float] | None = None,

@@ -13,7 +13,7 @@ from .verify import min_damping
 
 def build_record(context: RunContext, state: RunState, outputs) -> dict:
     """Every JSON-able number of the run. ``outputs`` is the plan of the files the writer
-    will produce (:func:`tcscframe.report.plan_outputs`), recorded as ``figures`` and
+    will produce (:func:`tcscframe.run.outputs.plan_outputs`), recorded as ``figures`` and
     ``files``."""
     experiment = context.experiment
     from ..describe import RESULT_SCHEMA_VERSION
@@ -56,7 +56,7 @@ def build_record(context: RunContext, state: RunState, outputs) -> dict:
     if state.verification is not None:
         record["verification"] = _verification(experiment, state.verification)
     if state.maps is not None:
-        record["maps"] = state.maps
+        record["maps"] = {name: outcome.as_dict() for name, outcome in state.maps.items()}
     if state.siting is not None:
         record["siting"] = state.siting.as_dict()
     if state.simulation is not None:

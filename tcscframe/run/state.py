@@ -5,7 +5,7 @@ experiment, the registry, the plants it has built) and the outputs of earlier st
 returns its own frozen output; the runner (:class:`tcscframe.pipeline.Pipeline`) stores it in
 :class:`RunState`. Nothing flows backwards: the record (``result.json``) is built once from the
 finished state (:func:`tcscframe.run.record.build_record`) and the writer
-(:func:`tcscframe.report.write_outputs`) reads the state and the record and changes neither.
+(:func:`tcscframe.run.outputs.write_outputs`) reads the state and the record and changes neither.
 
 Controllers are identified by a :class:`ControllerRole`, never by parsing a label.
 """
@@ -15,11 +15,14 @@ from __future__ import annotations
 import enum
 import json
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from ..schema import LoadedExperiment
 from ..types import (DesignResult, Equilibrium, LinearModel, ReductionResult, SimulationResult,
                      Specification, VerificationResult)
+
+if TYPE_CHECKING:  # the maps stage imports this module
+    from .maps import MapOutcome
 
 
 class RunStatus(str, enum.Enum):
@@ -201,8 +204,8 @@ class RunState:
     reduction: ReductionOutcome | None = None
     verification: VerificationOutcome | None = None
     simulation: SimulationOutcome | None = None
-    #: robustness maps by name (:func:`tcscframe.study.maps.run_maps`), JSON-able records
-    maps: Mapping[str, Any] | None = None
+    #: robustness maps by name (:func:`tcscframe.run.maps.run_maps`)
+    maps: Mapping[str, "MapOutcome"] | None = None
     #: the siting stage's ranking (:class:`tcscframe.analysis.siting.SitingResult`)
     siting: Any = None
     timings_s: dict[str, float] = field(default_factory=dict)

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from .executors import make_executor
+from ..run.executors import make_executor
 from .folder import claim_study_folder, combination_label, write_study_files
 from .progress import StudyProgress
 from .runner import ROW_FILE, run_task

@@ -244,7 +244,7 @@ def test_a_failed_write_is_one_line_and_keeps_the_old_result(quick_case, tmp_pat
 
     def fail(path, data):
         raise OSError(error, os.strerror(error), str(path))
-    monkeypatch.setattr("tcscframe.report.document.write_json", fail)
+    monkeypatch.setattr("tcscframe.run.outputs.write_json", fail)
     capsys.readouterr()
     assert main(["run", str(case), "--out", str(out)]) == 2
     err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("[")]

@@ -202,8 +202,8 @@ def test_every_model_of_yaml_input_refuses_non_finite_floats(registry):
                         models(inner, seen)
 
     from tcscframe.interfaces import StrictParameters
-    from tcscframe.study.grids import GridSpec
-    from tcscframe.study.maps import MapSpec
+    from tcscframe.config.grids import GridSpec
+    from tcscframe.config.maps import MapSpec
     from tcscframe.study.spec import StudySpec
 
     seen: set = set()

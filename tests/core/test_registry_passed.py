@@ -84,7 +84,7 @@ def test_a_map_uses_the_pipelines_registry(private_registry, tmp_path):
         load_experiment(path)  # the process-wide registry does not know the plant
     pipeline = Pipeline(load_experiment(path, private_registry), private_registry)
     state = pipeline.run()
-    record = state.maps["loads"]
+    record = pipeline.record(state)["maps"]["loads"]
     assert record["n_points"] == 2 and not record["failed_points"]
     for loop in ("open loop", "full"):  # every point evaluated (no NaN)
         assert all(z == z for row in record["min_damping_ratio"][loop] for z in row)

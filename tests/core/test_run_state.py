@@ -53,7 +53,7 @@ def test_controllers_are_told_apart_by_role(design_yaml, registry):
 
 
 def test_record_is_built_once_and_the_writer_changes_nothing(design_yaml, registry, tmp_path):
-    from tcscframe.report import write_outputs
+    from tcscframe.run.outputs import write_outputs
 
     pipeline = Pipeline(load_experiment(design_yaml, registry), registry)
     state = pipeline.run()

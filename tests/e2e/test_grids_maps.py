@@ -12,8 +12,8 @@ import pytest
 from tcscframe.errors import ConfigurationError
 from tcscframe.pipeline import Pipeline
 from tcscframe.schema import load_experiment
-from tcscframe.study.executors import make_executor
-from tcscframe.study.maps import run_map
+from tcscframe.run.executors import make_executor
+from tcscframe.run.maps import run_map
 
 HEAD = """\
 name: grid-test
@@ -175,7 +175,8 @@ def test_map_is_the_same_on_every_executor(mapped):
     for name in ("process", "dask"):
         executor = make_executor(name, 2)
         try:
-            record = run_map(pipeline, spec, executor)
+            record = run_map(pipeline.context, spec, pipeline.controllers(),
+                             pipeline.specification(), executor).as_dict()
         finally:
             executor.close()
         assert record["executor"] == name and record["workers"] == 2
@@ -184,7 +185,7 @@ def test_map_is_the_same_on_every_executor(mapped):
 
 
 def test_map_figure_and_report(mapped, tmp_path):
-    from tcscframe.report.document import write_outputs
+    from tcscframe.run.outputs import write_outputs
 
     pipeline, result = mapped
     write_outputs(pipeline.state, result, tmp_path)
@@ -193,7 +194,7 @@ def test_map_figure_and_report(mapped, tmp_path):
 
 
 def test_map_figure_draws_the_specification_contour(tmp_path):
-    from tcscframe.study.maps import map_figure
+    from tcscframe.report.figures import map_figure
 
     x = np.linspace(0.9, 1.1, 5)
     zeta = 0.05 + 0.2 * (1.0 - x)[:, None] + 0.0 * x[None, :]   # crosses 5 % at x = 1

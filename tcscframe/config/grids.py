@@ -17,7 +17,7 @@ The grid is the Cartesian product of its axes (first axis slowest). Each axis is
 value (default: the axis name itself, e.g. ``loads.L7.p``). Explicit points and grids mix freely.
 Expansion happens before the experiment is validated, so a generated point is checked like a
 written one, and its errors point at the grid's line. Robustness maps
-(:mod:`tcscframe.study.maps`) reuse :class:`GridAxis`.
+(:mod:`tcscframe.config.maps`) reuse :class:`GridAxis`.
 """
 
 from __future__ import annotations
