@@ -4,7 +4,8 @@
 
 User errors (:class:`tcscframe.errors.TcscframeError`) are printed as one line each (for
 configuration errors ``FILE:LINE: dotted.path: message``) and exit with the error's code; any
-other exception is a bug and keeps its traceback. SIGINT exits with 130 and SIGTERM with 143,
+other exception is a bug: its traceback is printed, then ``tcscframe: internal error``, and the
+exit status is 1. SIGINT exits with 130 and SIGTERM with 143,
 both after removing the run's staging folder (``docs/guarantees.md``).
 """
 
@@ -362,6 +363,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("tcscframe: interrupted", file=sys.stderr)
         return 130
+    except Exception:  # a bug (of tcscframe or of a plugin), never a user error: its traceback
+        import traceback
+
+        traceback.print_exc()
+        print("tcscframe: internal error: the traceback above is a bug in tcscframe or in a "
+              "plugin, not a problem with the input; please report it", file=sys.stderr)
+        return ExitCode.INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

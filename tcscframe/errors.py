@@ -19,6 +19,9 @@ class ExitCode(enum.IntEnum):
     OK = 0
     #: a user error without a more specific code
     ERROR = 1
+    #: an internal error (a bug: any exception that is not a tcscframe error), printed with its
+    #: traceback; 1 as for any uncaught Python exception
+    INTERNAL = 1
     #: an invalid experiment file, plugin name or parameter block (nothing was run)
     CONFIGURATION = 2
     #: the design is infeasible (the record of the attempt is written)

@@ -236,18 +236,44 @@ class Pipeline:
 #: Set to 1 to let a stage's numerical exception through with its traceback.
 DEBUG_ENV = "TCSCFRAME_DEBUG"
 
+#: The numerical libraries whose ``ValueError`` is about the numbers they were given (scipy's
+#: "array must not contain infs or NaNs"), not about how they were called by us.
+NUMERICAL_LIBRARIES = ("numpy", "scipy")
+
+
+def is_numerical_failure(exc: BaseException) -> bool:
+    """Whether ``exc`` is a numerical failure on the data rather than a bug: an
+    :class:`ArithmeticError` (overflow, :class:`FloatingPointError`, tcscframe's
+    :class:`NumericalError`), a :class:`numpy.linalg.LinAlgError` (scipy.linalg's is the same
+    class), or a ``ValueError`` raised inside numpy or scipy themselves (the innermost frame of
+    its traceback is theirs). A ``ValueError`` raised by tcscframe's or a plugin's own code (a
+    wrong call, mismatched names) is a bug and is not one."""
+    import numpy as np
+
+    if isinstance(exc, (ArithmeticError, np.linalg.LinAlgError)):
+        return True
+    if not isinstance(exc, ValueError) or exc.__traceback__ is None:
+        return False
+    tb = exc.__traceback__
+    while tb.tb_next is not None:
+        tb = tb.tb_next
+    module = str(tb.tb_frame.f_globals.get("__name__", ""))
+    return module.split(".")[0] in NUMERICAL_LIBRARIES
+
 
 def numerical_guard(name: str, stage):
-    """Run ``stage()``; a numerical failure (overflow to inf/NaN, a singular matrix) on numbers
-    that validated — finite but absurd, such as 1e308 coefficients — becomes a
-    :class:`NumericalError` naming the stage instead of a traceback. Errors of tcscframe pass
-    unchanged; ``TCSCFRAME_DEBUG=1`` passes everything (a bug is then visible as such)."""
+    """Run ``stage()``; a numerical failure (:func:`is_numerical_failure`: overflow to
+    inf/NaN, a singular matrix) on numbers that validated — finite but absurd, such as 1e308
+    coefficients — becomes a :class:`NumericalError` naming the stage instead of a traceback.
+    Errors of tcscframe pass unchanged, and so does every other exception (a bug keeps its
+    traceback and is reported as an internal error by the CLI); ``TCSCFRAME_DEBUG=1`` passes
+    numerical failures unchanged too."""
     try:
         return stage()
     except TcscframeError:
         raise
     except (ArithmeticError, ValueError) as exc:  # np.linalg.LinAlgError is a ValueError
-        if os.environ.get(DEBUG_ENV, "") not in ("", "0"):
+        if not is_numerical_failure(exc) or os.environ.get(DEBUG_ENV, "") not in ("", "0"):
             raise
         raise NumericalError(
             f"stage {name!r} failed numerically: {type(exc).__name__}: {exc}. Check the "

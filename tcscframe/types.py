@@ -73,6 +73,13 @@ def damping_ratio(eigenvalues) -> np.ndarray:
     return zeta
 
 
+class NonFiniteError(ValueError, ArithmeticError):
+    """Numbers that are not finite (inf, NaN) where a type needs finite ones: a ``ValueError``
+    for callers checking their arguments, and an ``ArithmeticError`` because inside a run it
+    is a numerical failure on the data (an overflow upstream), which
+    :func:`tcscframe.pipeline.numerical_guard` reports as such (exit 4)."""
+
+
 # --------------------------------------------------------------------------------------------
 # Operating points and equilibria
 # --------------------------------------------------------------------------------------------
@@ -174,7 +181,8 @@ class LinearModel:
         D = frozen_array(np.zeros((p, m)) if self.D is None else np.reshape(self.D, (p, m)))
         for label, array in (("A", A), ("B", B), ("C", C), ("D", D)):
             if not np.all(np.isfinite(array)):
-                raise ValueError(f"{label} of linear model {self.name!r} has non-finite entries")
+                raise NonFiniteError(f"{label} of linear model {self.name!r} has non-finite "
+                                     "entries")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "C", C)
@@ -745,5 +753,5 @@ __all__ = [
     "Certificate", "DesignResult", "Equilibrium", "Event", "LinearModel", "OperatingPoint",
     "PointCheck", "ReductionResult", "SimulationResult", "SolveReport", "SolverStatus",
     "Specification", "StageReport", "VerificationResult", "damping_ratio", "frozen_array",
-    "CLOSED_LOOP_LYAPUNOV", "FrozenMapping", "frozen_mapping",
+    "CLOSED_LOOP_LYAPUNOV", "FrozenMapping", "frozen_mapping", "NonFiniteError",
 ]
