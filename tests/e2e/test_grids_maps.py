@@ -12,8 +12,8 @@ import pytest
 from tcscframe.errors import ConfigurationError
 from tcscframe.pipeline import Pipeline
 from tcscframe.schema import load_experiment
-from tcscframe.study.executors import make_executor
-from tcscframe.study.maps import run_map
+from tcscframe.run.executors import make_executor
+from tcscframe.run.maps import run_map
 
 HEAD = """\
 name: grid-test
@@ -175,7 +175,8 @@ def test_map_is_the_same_on_every_executor(mapped):
     for name in ("process", "dask"):
         executor = make_executor(name, 2)
         try:
-            record = run_map(pipeline, spec, executor)
+            record = run_map(pipeline.context, spec, pipeline.controllers(),
+                             pipeline.specification(), executor).as_dict()
         finally:
             executor.close()
         assert record["executor"] == name and record["workers"] == 2
@@ -199,12 +200,12 @@ def test_map_figure_and_report(mapped, tmp_path):
     damping in per cent of its loop, checked above against the pipeline's own
     linearisation), and the report's table quotes the worst point of each loop and the share
     of the grid meeting 5 %, recounted here from the grid."""
-    from tcscframe.report.document import write_outputs
-    from tcscframe.study.maps import map_figure
+    from tcscframe.report.plots import plot_damping_map
+    from tcscframe.run.outputs import write_outputs
 
     pipeline, result = mapped
     record = result["maps"]["loads"]
-    figure = map_figure(record, tmp_path / "map.png")
+    figure = plot_damping_map(record)  # what map_figure saves as map-loads.png
     panels = _panels(figure)
     assert [ax.get_title() for ax in panels] == ["open loop", "full"]
     for ax in panels:
@@ -227,7 +228,7 @@ def test_map_figure_draws_the_specification_contour(tmp_path):
     """Damping linear in x crossing 5 % at x = 1: the 5 % contour is the straight line x = 1
     across the whole y range, labelled '5 %'; a panel entirely above the specification has no
     contour (there is nothing to separate)."""
-    from tcscframe.study.maps import map_figure
+    from tcscframe.report.plots import plot_damping_map
 
     x = np.linspace(0.9, 1.1, 5)
     zeta = 0.05 + 0.2 * (1.0 - x)[:, None] + 0.0 * x[None, :]   # crosses 5 % at x = 1
@@ -236,7 +237,7 @@ def test_map_figure_draws_the_specification_contour(tmp_path):
               "min_damping_ratio": {"open loop": zeta.tolist(),
                                     "above": (zeta + 0.1).tolist()},
               "vertices": [{"name": "v", "coordinates": [1.0, 1.0]}]}
-    figure = map_figure(record, tmp_path / "m.png")
+    figure = plot_damping_map(record)
     crossing, above = _panels(figure)
     [contour] = _contours(crossing)
     assert list(contour.levels) == [5.0]
