@@ -100,6 +100,15 @@ class ClarabelParameters(StrictParameters):
     tol_feas: float = Field(1e-8, gt=0)
     max_wall_time: float | None = Field(None, gt=0, description="seconds; the solve is "
                                         "stopped and reported as at its iteration limit")
+    # Clarabel's faer LDL runs on a rayon thread pool when it may use several threads: a
+    # process forked after the pool exists (a study's combinations and the verify stage's
+    # workers are forked) waits for ever on pool threads that fork did not copy. One thread
+    # is as fast here (2 cores, BLAS limited to one thread per solve) and never needs the pool.
+    max_threads: int = Field(1, ge=1, description="threads of the KKT factorisation; above 1 a "
+                             "thread pool that a forked worker (studies, verification) cannot "
+                             "use: it hangs")
+    direct_solve_method: Literal["qdldl", "faer", "auto"] = Field(
+        "auto", description="KKT factorisation (Clarabel's choice by default)")
 
 
 class ClarabelBackend(CvxpyBackend):

@@ -197,9 +197,11 @@ def test_agrees_with_cvxopt_on_the_paper_case():
     # the verification LMI of the *same* controller: both backends on the ipm design
     controller_loops = loops
     values = {}
-    for name in ("ipm", "cvxopt"):
+    for name, options in (("ipm", {"early_termination": False}), ("cvxopt", None)):
+        # t* is the optimum only when the solve runs to it: by default ipm stops at the
+        # first iterate that certifies, whose objective is the margin there, not t*
         certificate = quadratic_d_stability(controller_loops, specification,
-                                            registry.create_backend(name))
+                                            registry.create_backend(name, options))
         values[name] = certificate.solve.objective
     assert values["ipm"] == pytest.approx(values["cvxopt"], rel=1e-4)
 
