@@ -38,7 +38,7 @@ from pathlib import Path
 import yaml
 
 from tcscframe.results import write_json
-from .children import (CHILDREN, CHILDREN_LOCK, STOPPED_RUNS, StudyInterrupted, clean_stagings,
+from ..run.children import (CHILDREN, CHILDREN_LOCK, STOPPED_RUNS, StudyInterrupted, clean_stagings,
                        stagings)
 from .table import row_from_result
 

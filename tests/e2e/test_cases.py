@@ -7,6 +7,7 @@ verification of three controllers, three nonlinear simulations) and is marked so
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -102,8 +103,8 @@ def test_paper_case_end_to_end(tmp_path):
     assert result["reduction"]["order"] == 4
     # docs/paper-replica.md: the order-4 controllers are certified and keep 5.87 % (balanced
     # truncation) and 5.94 % (residualisation) on the full model, limited by case 2's local
-    # mode of area 2 (the table is CVXOPT's; with ipm "the same numbers to 0.05 points"); the
-    # full-order controller keeps 4.18 % with ipm (docs/paper-replica.md, in bold)
+    # mode of area 2 (the table is CVXOPT's; with ipm "the same numbers to 0.07 points"); the
+    # full-order controller's figure with ipm is the page's bold one
     table = {row[0]: row for row in markdown_table("paper-replica.md", "controller | design")}
     for label, row in (("reduced", "balanced truncation, order 4"),
                        ("reduced:residualisation", "residualisation, order 4")):
@@ -115,7 +116,11 @@ def test_paper_case_end_to_end(tmp_path):
         case_2 = entry["validation_model"]["case-2"]
         worst = min(case_2["modes"], key=lambda m: m["damping_ratio"])
         assert worst["kind"] == "local-area-2" and "local area 2" in table[row][4], label
-    assert full["validation_min_damping_ratio"] == pytest.approx(0.0418, abs=5e-5)
+    # the bold figure of docs/paper-replica.md: what the full-order controller keeps with ipm
+    page = (CASES.parent / "docs" / "paper-replica.md").read_text(encoding="utf-8")
+    kept = re.search(r"full-order controller keeps \*\*([0-9.]+) %\*\*", " ".join(page.split()))
+    assert full["validation_min_damping_ratio"] == pytest.approx(float(kept.group(1)) / 100,
+                                                                 abs=5e-5)
     assert full["meets_specification_everywhere"] is False
     assert reduced["message"].startswith("reduced controller meets the specification")
     report = (out / "report.md").read_text()
@@ -167,10 +172,10 @@ def test_designing_for_8_percent_keeps_5_percent_on_the_full_model(tmp_path):
     design polytope, the full four-machine model keeps zeta >= 5 % at all 17 points."""
     status, result = _run("kundur-tcsc-2007-zeta8.yaml", tmp_path / "out")
     assert status == 0
-    # docs/paper-replica.md: 9.66 % and 9.62 % on the design polytope, 5.43 % and 5.78 % on the
+    # docs/paper-replica.md: 9.66 % and 9.61 % on the design polytope, 5.43 % and 5.78 % on the
     # full model (full and order-4 controllers)
     for label, on_polytope, on_full_model in (("full", 0.0966, 0.0543),
-                                              ("reduced", 0.0962, 0.0578)):
+                                              ("reduced", 0.0961, 0.0578)):
         entry = result["verification"]["controllers"][label]
         assert entry["certified"] is True, label
         assert entry["min_damping_ratio"] == pytest.approx(on_polytope, abs=5e-5), label

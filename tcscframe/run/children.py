@@ -1,7 +1,8 @@
 """The child interpreters of a study's combinations in this process, and how an interrupted
 study stops them (:func:`stop_children`; the Dask executor runs it on every worker).
 
-Kept apart from :mod:`.runner` so that the executors can stop children without importing the
+Kept apart from :mod:`tcscframe.study.runner`, in the runner's layer, so that the executors
+(:mod:`.executors`) can stop children without importing the study or the
 pipeline (the import contracts in ``pyproject.toml``).
 """
 
