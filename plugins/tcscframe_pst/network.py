@@ -53,23 +53,21 @@ def admittance_matrix(case, in_service: np.ndarray) -> np.ndarray:
 def disconnected_buses(case, in_service: np.ndarray) -> list[list[int]]:
     """The groups of buses (bus numbers) that no line in service connects to the swing bus:
     isolated buses and islands. A load flow on such a network has a singular Jacobian, so it
-    is refused before it starts, naming the buses. (Connected components of the branch graph,
-    :func:`scipy.sparse.csgraph.connected_components`.)"""
+    is refused before it starts, naming the buses (the library's :func:`tcscframe.grid.islands`
+    on the graph of the lines in service, so that the case file's bus numbers are named)."""
     from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
 
     n = case.n_buses
     keep = np.asarray(in_service, bool)
     f = case.bus_index(case.line["from_bus"][keep])
     t = case.bus_index(case.line["to_bus"][keep])
-    graph = coo_matrix((np.ones(len(f)), (f, t)), shape=(n, n))
-    count, label = connected_components(graph, directed=False)
-    if count == 1:
+    parts = grid.islands(coo_matrix((np.ones(len(f)), (f, t)), shape=(n, n)))
+    if len(parts) == 1:
         return []
     swing = np.flatnonzero(case.bus["type"].astype(int) == 1)
-    main = label[swing[0]] if len(swing) else np.bincount(label).argmax()
+    main = next((k for k, part in enumerate(parts) if len(swing) and swing[0] in part), 0)
     numbers = case.bus["number"].astype(int)
-    groups = [sorted(int(b) for b in numbers[label == k]) for k in range(count) if k != main]
+    groups = [sorted(int(b) for b in numbers[part]) for k, part in enumerate(parts) if k != main]
     return sorted(groups, key=lambda g: g[0])
 
 
