@@ -9,6 +9,8 @@
 - :mod:`~tcscframe.testing.cone_programs`: seeded LP/SDP programs and control LMIs with
   known answers (optimal, infeasible, unbounded) and a numpy-only check of any solver's
   answer (KKT residuals, eigenvalues, Farkas certificates), for differential tests of solvers;
+- :mod:`~tcscframe.testing.components`: a central-difference check of a grid component's
+  analytic Jacobians (:func:`check_block_jacobians`);
 - :mod:`~tcscframe.testing.checks`: one check function per property a plugin of a kind must
   have (:data:`CHECKS`, by kind: plants, uncertainty sets, synthesisers, reducers, simulators,
   solver backends), run by ``pytest --pyargs tcscframe.testing`` on every installed plugin, or
@@ -17,7 +19,7 @@
   requirements are missing as skipped.
 """
 
-from . import (backend_checks, common, cone_programs, plants, reducer_checks, simulator_checks,
+from . import (backend_checks, common, components, cone_programs, plants, reducer_checks, simulator_checks,
                systems)
 from .backend_checks import *  # noqa: F401,F403 - each module declares its public names
 from .checks import (CHECKS, check_plant_names_and_sizes,
@@ -30,6 +32,7 @@ from .checks import (CHECKS, check_plant_names_and_sizes,
                      check_synthesiser_inaccurate, check_synthesiser_feedthrough, all_checks,
                      run_check, parametrize_with_checks, check_plugin)
 from .common import *  # noqa: F401,F403
+from .components import *  # noqa: F401,F403
 from .cone_programs import *  # noqa: F401,F403
 from .plants import *  # noqa: F401,F403
 from .reducer_checks import *  # noqa: F401,F403
@@ -49,4 +52,5 @@ __all__ = [
     "check_plugin", "synthetic_polytope", "lqg_controller",
     *common.__all__, *systems.__all__, *plants.__all__, *reducer_checks.__all__,
     *simulator_checks.__all__, *backend_checks.__all__, *cone_programs.__all__,
+    *components.__all__,
 ]

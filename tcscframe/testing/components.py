@@ -8,6 +8,8 @@ import numpy as np
 
 from tcscframe.grid.components import Block
 
+__all__ = ["check_block_jacobians"]
+
 
 def _central_difference(function, point: np.ndarray, step: float) -> np.ndarray:
     columns = []
