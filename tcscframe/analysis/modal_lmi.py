@@ -74,14 +74,64 @@ class ModalBasis:
         return float(np.linalg.cond(self.T))
 
 
+#: Eigenvalues closer than this (relative to the largest) whose eigenvectors are parallel to
+#: within :data:`PARALLEL` are one defective eigenvalue split by rounding: a Jordan block of
+#: size k (e.g. two identical lead-lag stages in series) becomes k eigenvalues about
+#: ``eps^(1/k) |M|`` apart with almost the same eigenvector, and no eigenvector basis exists.
+CLUSTER_TOLERANCE = 1e-3
+PARALLEL = 1 - 1e-6
+
+
 def real_modal_basis(M: np.ndarray) -> ModalBasis:
     """Real block-diagonalising coordinates of ``M`` (eigenvectors of unit norm; the phase of
     each complex one makes its real and imaginary parts orthogonal, which minimises the
-    condition of its 2 x 2 block of ``T``)."""
+    condition of its 2 x 2 block of ``T``).
+
+    A defective ``M`` (or one within rounding of it) has no eigenvector basis; then each
+    cluster of nearly equal eigenvalues gets one block spanned by an orthonormal basis of its
+    invariant subspace (a sorted real Schur form, Golub & Van Loan 2013, sec. 7.6), and its
+    group's eigenvalue is the cluster's least damped one. A diagonalisable ``M`` keeps its
+    eigenvector basis, however ill-conditioned.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        When not even clustered blocks give an invertible ``T``.
+    """
+    M = np.asarray(M, float)
     eigenvalues, vectors = np.linalg.eig(M)
+    scale = max(float(np.max(np.abs(eigenvalues))), 1e-300) if eigenvalues.size else 1.0
+    tolerance = CLUSTER_TOLERANCE * scale
+    basis = None
+    if not _defective(eigenvalues, vectors, tolerance):
+        basis = _eigenvector_basis(eigenvalues, vectors, scale)
+    if basis is None:
+        basis = _clustered_basis(M, eigenvalues, tolerance)
+    if basis is None:
+        raise np.linalg.LinAlgError(
+            "no real modal basis: repeated eigenvalues whose invariant subspaces cannot be "
+            "separated in working precision")
+    return basis
+
+
+def _defective(eigenvalues, vectors, tolerance) -> bool:
+    """Whether two eigenvalues (a complex one and its own conjugate included) are within
+    ``tolerance`` with parallel eigenvectors."""
+    unit = vectors / np.linalg.norm(vectors, axis=0)
+    for i in range(len(eigenvalues)):
+        near = np.abs(eigenvalues - eigenvalues[i]) <= tolerance
+        near[: i + 1] = False
+        if np.any(np.abs(unit[:, near].conj().T @ unit[:, i]) >= PARALLEL):
+            return True
+        if 0 < abs(eigenvalues[i].imag) <= tolerance and \
+                abs(unit[:, i] @ unit[:, i]) >= PARALLEL:  # v and conj(v) parallel
+            return True
+    return False
+
+
+def _eigenvector_basis(eigenvalues, vectors, scale) -> ModalBasis | None:
     columns, groups, values = [], [], []
     used = np.zeros(len(eigenvalues), bool)
-    scale = max(float(np.max(np.abs(eigenvalues))), 1e-300)
     for k in range(len(eigenvalues)):
         if used[k]:
             continue
@@ -105,6 +155,41 @@ def real_modal_basis(M: np.ndarray) -> ModalBasis:
         columns += [np.real(v), np.imag(v)]
         values.append(lam)
     T = np.column_stack(columns)
+    if np.linalg.cond(T) > 1 / np.finfo(float).eps:
+        return None
+    return ModalBasis(T, np.linalg.inv(T), tuple(groups), np.array(values))
+
+
+def _clusters(eigenvalues: np.ndarray, tolerance: float) -> list[np.ndarray]:
+    """Eigenvalues joined (transitively) when closer than ``tolerance``, each cluster closed
+    under conjugation; the clusters as arrays of eigenvalues."""
+    n = len(eigenvalues)
+    label = np.arange(n)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if abs(eigenvalues[i] - eigenvalues[j]) <= tolerance or \
+                    abs(eigenvalues[i] - np.conj(eigenvalues[j])) <= tolerance:
+                label[label == label[j]] = label[i]
+    return [eigenvalues[label == k] for k in np.unique(label)]
+
+
+def _clustered_basis(M, eigenvalues, tolerance) -> ModalBasis | None:
+    columns, groups, values = [], [], []
+    for cluster in _clusters(eigenvalues, tolerance):
+        def member(re, im, cluster=cluster):
+            return bool(np.min(np.abs(cluster - complex(re, im))) <= tolerance)
+
+        _schur, Z, size = sla.schur(M, output="real", sort=member)
+        if size != cluster.size:  # the Schur form's eigenvalues fell outside the tolerance
+            return None
+        groups.append(tuple(range(len(columns), len(columns) + size)))
+        columns += list(Z[:, :size].T)
+        upper = cluster[cluster.imag >= 0]
+        value = complex(upper[np.argmin(damping_ratio(upper))])
+        values.append(complex(value.real, 0.0) if abs(value.imag) <= tolerance else value)
+    T = np.column_stack(columns)
+    if np.linalg.cond(T) > 1 / np.finfo(float).eps:
+        return None
     return ModalBasis(T, np.linalg.inv(T), tuple(groups), np.array(values))
 
 
