@@ -295,6 +295,10 @@ class Experiment(StrictParameters):
             raise ValueError("'reduction.selection.criterion: verification' verifies each "
                              "candidate order with the 'validation' section's settings: add "
                              "a 'validation' section, or use criterion 'error-bound'")
+        if self.validation is not None and self.synthesis is None and self.controller is None:
+            raise ValueError("'validation' verifies a controller: add a 'synthesis' or a "
+                             "'controller' section (the report of a run without one has the "
+                             "open-loop modes of every operating point)")
         if (self.validation is not None and self.synthesis is None
                 and self.validation.specification is None):
             raise ValueError("'validation' without 'synthesis' needs its own 'specification' "

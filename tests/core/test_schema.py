@@ -213,3 +213,21 @@ def test_cli_validate_ok(write_yaml, vertex_files, capsys):
 def test_missing_file_is_a_clear_error(tmp_path, capsys):
     assert main(["validate", str(tmp_path / "nope.yaml")]) == 2
     assert "cannot read file" in capsys.readouterr().err
+
+
+def test_validation_without_a_controller_is_a_configuration_error(write_yaml, vertex_files):
+    """A validation section with nothing to verify used to reach the verify stage and fail
+    there as an internal error."""
+    path = write_yaml(f"""
+        name: nothing-to-verify
+        uncertainty:
+          name: statespace
+          parameters:
+            files: {vertex_files}
+        validation:
+          specification: {{min_damping_ratio: 0.05}}
+        """)
+    with pytest.raises(ConfigurationError) as exc_info:
+        load_experiment(path)
+    file, line, _, message = _only_issue(exc_info)
+    assert file == str(path) and "'validation' verifies a controller" in message
