@@ -28,6 +28,8 @@ operating_points:
     parameters: {loads: {L7: {p: 1.1, q: 1.1}, L9: {p: 1.1, q: 1.1}}}
 uncertainty: {name: polytope}
 """
+# what a 'validation' section verifies (appended last: the asserted line numbers stay)
+GIVEN_CONTROLLER = "controller: {factors: [{num: [1.0], den: [1.0]}], gain: 0.1}\n"
 
 
 def _issues(path):
@@ -52,7 +54,7 @@ validation:
     - {name: both+2%, parameters: {loads: {L7: {p: 1.02}}}}
     - {name: case-2, parameters: {loads: {L7: {p: 0.9}}}}
   specification: {min_damping_ratio: 0.05}
-""")
+""" + GIVEN_CONTROLLER)
     file, line, field, message = _only(path)
     assert (file, line, field) == (str(path), 15, "validation.operating_points.1.name")
     assert "'case-2' is already used at line 8 (operating_points.1.name)" in message
@@ -332,7 +334,7 @@ def test_uninstalled_backend_is_found_by_validate(write_yaml, registry, section)
     name = _uninstalled_backend(registry)
     extra = (f"validation:\n  solver: {{name: {name}}}\n  specification: {{min_damping_ratio: 0.05}}\n" if section == "validation" else
              f"synthesis:\n  name: dstab-lmi\n  solver: {{name: {name}}}\n")
-    path = write_yaml(KUNDUR + extra)
+    path = write_yaml(KUNDUR + extra + (GIVEN_CONTROLLER if section == "validation" else ""))
     _, line, field, message = _only(path)
     assert field == f"{section}.solver.name" and line == (12 if section == "validation" else 13)
     assert f"solver backend {name!r} needs" in message and "not installed" in message
@@ -354,10 +356,10 @@ def test_backend_lists_say_installed_and_not_installed(write_yaml, registry, whi
 
 def test_auto_backend_needs_an_installed_backend(write_yaml, registry, monkeypatch):
     monkeypatch.setattr(type(registry), "backend_preference", lambda self: [])
-    path = write_yaml(KUNDUR + "validation: {interior_samples: 0, specification: {min_damping_ratio: 0.05}}\n")
+    path = write_yaml(KUNDUR + "validation: {interior_samples: 0, specification: {min_damping_ratio: 0.05}}\n" + GIVEN_CONTROLLER)
     _, _, field, message = _only(path)
     assert field == "validation" and "no solver backend is installed for 'auto'" in message
-    load_experiment(write_yaml(KUNDUR + "validation: {lmi: false, specification: {min_damping_ratio: 0.05}}\n"))
+    load_experiment(write_yaml(KUNDUR + "validation: {lmi: false, specification: {min_damping_ratio: 0.05}}\n" + GIVEN_CONTROLLER))
 
 
 def test_uninstalled_reducer_is_found_by_validate(write_yaml, registry):
@@ -383,7 +385,7 @@ simulation:
   name: scipy-dae
   duration: 1.0
   plant_parameters: {variant: full, tcsc_time_constant: 0}
-""")
+""" + GIVEN_CONTROLLER)
     issues = _issues(path)
     assert [(line, field) for _, line, field, _ in issues] == [
         (4, "plant.parameters.washout_time_constant"),
