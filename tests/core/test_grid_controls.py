@@ -4,6 +4,7 @@ frequency responses against the transfer functions written by hand, zero time co
 limits, DYR records."""
 
 import cmath
+import dataclasses
 import math
 
 import numpy as np
@@ -14,7 +15,8 @@ from tcscframe.grid.components import Block
 from tcscframe.grid.components import exciters as ex
 from tcscframe.grid.components import governors as gov
 from tcscframe.grid.components import stabilisers as pss
-from tcscframe.grid.components.exciters_pst import PSTDCExciter, PSTSimpleExciter
+from tcscframe.grid.components.pst_controls import (PSTDCExciter, PSTSimpleExciter,
+                                                    PSTST3Exciter, PSTStabiliser)
 from tcscframe.grid.dyr import read_dyr
 from tcscframe.testing.components import check_block_jacobians
 
@@ -38,6 +40,8 @@ EXCITERS = {
     "smpexc": PSTSimpleExciter("G1.smpexc", 0.01, 200, 0.02, 10, 1, 6, -6),
     "DC1": PSTDCExciter("G1.DC1", 1, 0.0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07,
                         5.2356, 0.91, 0.03, 1.0),
+    "ST3": PSTST3Exciter("G1.ST3", 0.0, 7.04, 0.4, 6.67, 1.0, 200, 4.37, 20, 4.83, 0.09, 1.1,
+                         1.0, current_scale=2.0),
 }
 STABILISERS = {
     "IEEEST": pss.IEEEST("G1.IEEEST", 1, 0, 0.1, 0.01, 0.2, 0.02, 0.05, 0.001, 0.3, 0.075,
@@ -49,7 +53,10 @@ STABILISERS = {
                          0.04, 0.1, 0.03, 0.1, -0.1, 0, 0),
     "PSS2A": pss.PSS2A("G1.PSS2A", 1, 0, 3, 0, 5, 1, 10, 10, 0, 10, 0, 10, 1.13, 1, 0.3,
                        0.15, 20, 0.16, 0.02, 0.16, 0.02, 0.1, -0.1),
-    "pss": pss.PSTStabiliser("G1.pss", 1, 200.0, 10.0, 0.05, 0.01, 0.08, 0.02, 0.2, -0.2),
+    "PSS2B": pss.PSS2B("G1.PSS2B", 1, 0, 3, 0, 5, 1, 10, 10, 0, 10, 0, 10, 1.13, 1, 0.3,
+                       0.15, 20, 0.16, 0.02, 0.16, 0.02, 0.3, 0.1, 0.2, -0.2, 1.25, -0.2,
+                       0.1, -0.1),
+    "pss": PSTStabiliser("G1.pss", 1, 200.0, 10.0, 0.05, 0.01, 0.08, 0.02, 0.2, -0.2),
 }
 GOVERNORS = {
     "TGOV1": gov.TGOV1("G1.TGOV1", 0.05, 0.5, 1.2, 0.0, 2.1, 7.0, 0.02),
@@ -109,14 +116,17 @@ def quadratic_slope(block, efd):
     return 2 * b * (efd - a) if efd > a else 0.0
 
 
-def rectifier_voltage(block):
-    """V_B of ESST3A from complex phasors (IEEE 421.5 Fig. 7-4, Annex D)."""
-    kp = block.kp * cmath.exp(1j * math.radians(block.thetap))
+def rectifier_voltage(block, slope=0.577):
+    """V_B of ESST3A (PST's ST3: ``slope`` 0.5771) from complex phasors (IEEE 421.5 Fig.
+    7-4, Annex D)."""
+    theta = block.thetap if hasattr(block, "thetap") else block.theta_p
+    kp = block.kp * cmath.exp(1j * math.radians(theta))
     v = MACHINE["V_re"] + 1j * MACHINE["V_im"]
     i = (MACHINE["I_re"] + 1j * MACHINE["I_im"]) * block.current_scale
     ve = abs(kp * v + 1j * (block.ki + kp * block.xl) * i)
     current = block.kc * MACHINE["Ifd"] / ve
-    fex = 1 - 0.577 * current if current <= 0.433 else math.sqrt(0.75 - current ** 2)
+    assert 0 < current <= 0.75
+    fex = 1 - slope * current if current <= 0.433 else math.sqrt(0.75 - current ** 2)
     return ve * fex
 
 
@@ -132,6 +142,9 @@ def exciter_gain(key):
     if key == "ESST3A":
         vb = rectifier_voltage(b)
         return vb * b.km * b.ka / (1 + vb * b.km * b.kg)
+    if key == "ST3":
+        vb = rectifier_voltage(b, 0.5771)
+        return vb * b.ka * b.kj / (1 + vb * b.ka * b.kg)
     if key == "DC1":
         a, bb = b.saturation_constants
         return b.ka / (b.ke + a * math.exp(bb * efd) * (1 + bb * efd))
@@ -145,7 +158,7 @@ def test_exciter_steady_state_gain(key):
     gain = response(block, x0, u0, 0.0, "Efd", "Vref")
     assert gain.real == pytest.approx(exciter_gain(key), rel=1e-9)
     # the terminal voltage enters with the opposite sign (and through V_B for ESST3A)
-    if key != "ESST3A" and not getattr(block, "bus_fed", False):
+    if key not in ("ESST3A", "ST3") and not getattr(block, "bus_fed", False):
         assert response(block, x0, u0, 0.0, "Efd", "Vt").real == pytest.approx(-gain.real)
 
 
@@ -189,11 +202,12 @@ def stabiliser_transfer(key, s):
     if key == "ST2CUT":
         return (b.k1 / (1 + s * b.t1) * s * b.t3 / (1 + s * b.t4) * lead_lag(s, b.t5, b.t6)
                 * lead_lag(s, b.t7, b.t8) * lead_lag(s, b.t9, b.t10))
-    if key == "PSS2A":
+    if key in ("PSS2A", "PSS2B"):
         washouts = s * b.tw1 / (1 + s * b.tw1) * s * b.tw2 / (1 + s * b.tw2)
         ramp = ((1 + s * b.t8) / (1 + s * b.t9) ** b.m) ** b.n
+        third = lead_lag(s, b.t10, b.t11) if key == "PSS2B" else 1.0
         return (washouts / (1 + s * b.t6) * ramp * b.ks1 * lead_lag(s, b.t1, b.t2)
-                * lead_lag(s, b.t3, b.t4))
+                * lead_lag(s, b.t3, b.t4) * third)
     if key == "pss":
         return (b.gain_tw * s * b.tw / (1 + s * b.tw) * lead_lag(s, b.t1, b.t2)
                 * lead_lag(s, b.t3, b.t4))
@@ -275,6 +289,8 @@ DYR_TEXT = """\
  1 'IEEEST' 1 1 0 0.1 0.01 0.2 0.02 0.05 0.001 0.3 0.075 0.3 0.075 3 3 10 0.1 -0.1 0 0 /
  2 'PSS2A' 1 1 0 3 0 5 1 10 10 0 10 0 10 1.13 1 0.3 0.15 20 0.16 0.02 0.16 0.02 0.1 -0.1 /
  3 'STAB1' 1 5.0 10.0 3.0 0.05 2.0 0.1 0.1 /
+ 3 'PSS2B' 1 1 0 3 0 5 1 10 10 0 10 0 10 1.13 1 0.3 0.15 20 0.16 0.02 0.16 0.02 0.3 0.1
+   0.2 -0.2 1.25 -0.2 0.1 -0.1 /
  3 'ST2CUT' 1 1 0 3 0 10 -0.5 0.01 0.02 3 3 0.3 0.05 0.2 0.04 0.1 0.03 0.1 -0.1 0 0 /
  1 'TGOV1' 1 0.05 0.5 1.2 0.0 2.1 7.0 0.02 /
  2 'IEEEG1' 1 0 0 20 0.1 0.05 0.2 0.5 -0.5 1.2 0 0.3 0.3 0 7 0.4 0 0.5 0.3 0 0.05 0 0 /
@@ -293,8 +309,9 @@ def test_dyr_records_build_blocks(tmp_path):
     blocks = [models[r.model](r, f"G{r.bus}.{r.model}", 200.0) for r in read_dyr(path)]
     assert [type(b).__name__ for b in blocks] == [
         "SEXS", "DCExciter", "ESST3A", "ESST1A", "EXST1", "DCExciter", "IEEEST", "PSS2A",
-        "STAB1", "ST2CUT", "TGOV1", "IEEEG1", "HYGOV"]
-    assert blocks[1] == EXCITERS["IEEEX1"]
+        "STAB1", "PSS2B", "ST2CUT", "TGOV1", "IEEEG1", "HYGOV"]
+    assert blocks[9] == dataclasses.replace(STABILISERS["PSS2B"], name="G3.PSS2B")
+    assert blocks[1] == EXCITERS["IEEEX1"]              # same name (G1.IEEEX1) and values
     assert blocks[5].bus_fed and not blocks[1].bus_fed
     assert blocks[2].current_scale == pytest.approx(100.0 / 200.0)
     assert blocks[7].inputs == ("omega", "Pe")

@@ -7,8 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from tcscframe.grid.components.exciters_pst import PSTDCExciter, PSTSimpleExciter
-from tcscframe.grid.components.stabilisers import PSTStabiliser
+from tcscframe.grid.components.pst_controls import (PSTDCExciter, PSTSimpleExciter, PSTST3Exciter,
+                                                    PSTStabiliser)
 from tcscframe_pst.controls import build_controls
 
 FIELDS = ("type", "machine", "tr", "ka", "ta", "tb", "tc", "vr_max", "vr_min", "ke", "te",

@@ -1,5 +1,5 @@
-"""Power system stabilisers as blocks: PSS/E IEEEST, STAB1, ST2CUT, PSS2A (IEEE PSS1A/PSS2A)
-and PST's ``pss``.
+"""Power system stabilisers as blocks: PSS/E IEEEST, STAB1, ST2CUT, PSS2A, PSS2B (IEEE PSS1A,
+PSS2A, PSS2B) (PST's ``pss`` is in :mod:`.pst_controls`).
 
 A stabiliser reads the rotor speed ``omega`` (pu; the block takes the deviation
 ``omega - 1`` itself), the electrical power ``Pe`` (machine base) or the terminal voltage
@@ -13,8 +13,8 @@ output off outside a voltage band; a steady state sits inside it).
 References
 ----------
 IEEE Std 421.5-2016, §9.2 (PSS1A, Fig. 9-1), §9.3 (PSS2A/PSS2B, Fig. 9-2). Siemens PTI,
-*PSS/E Model Library* (Stabilizer models): IEEEST, STAB1, ST2CUT, PSS2A, with the parameter
-order of their DYR records. J. H. Chow, *Power System Toolbox* 3.0, ``pss.m``.
+*PSS/E Model Library* (Stabilizer models): IEEEST, STAB1, ST2CUT, PSS2A, PSS2B, with the parameter
+order of their DYR records.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numpy as np
 
 from .control import Chain, ControlBlock, from_record
 
-__all__ = ["IEEEST", "STAB1", "ST2CUT", "PSS2A", "PSTStabiliser", "DYR_MODELS"]
+__all__ = ["IEEEST", "STAB1", "ST2CUT", "PSS2A", "PSS2B", "DYR_MODELS"]
 
 #: PSS/E input-signal codes supported, and the port each reads.
 SIGNALS = {1: "omega", 3: "Pe", 5: "Vt"}
@@ -210,8 +210,64 @@ class ST2CUT(_Stabiliser):
         c.output("Vs", c.clip("Vs", v, self.lsmin, self.lsmax))
 
 
+class _DualInput(_Stabiliser):
+    """The chain of PSS2A and PSS2B (IEEE Std 421.5-2016 Fig. 9-2); PSS2A has no third
+    lead-lag (``T_10 = T_11 = 0``) and no input limits."""
+
+    @property
+    def inputs(self):
+        return _ports(int(self.j1), int(self.j2))
+
+    def _check(self):
+        self._code("J1", self.j1)
+        self._code("J2", self.j2)
+        self._local("K1", self.k1)
+        self._local("K2", self.k2)
+        self._require(self.m in range(0, 6) and self.n in range(0, 5), "M",
+                      "M must be 0..5 and N 0..4")
+        self._require(self.tw1 > 0, "TW1", "must be > 0 (the washout)")
+        self._require(self.tw3 > 0, "TW3", "must be > 0 (the washout)")
+        self._nonnegative("TW2", "T6", "TW4", "T7", "T8", "T9", "T1", "T2", "T3", "T4")
+        self._require(not (self.m * self.n) or self.t9 > 0 or self.t8 == 0, "T8",
+                      "the ramp-tracking filter is not proper with T9 = 0")
+        self._require(self.m > 0 or self.t8 == 0 or self.n == 0, "T8",
+                      "the ramp-tracking filter is not proper with M = 0")
+        self._proper("T1", "T2")
+        self._proper("T3", "T4")
+        self._require(self.vstmax > self.vstmin, "VSTMAX", "must exceed VSTMIN")
+
+    def ramp_polynomials(self):
+        """Numerator and denominator of the ramp-tracking filter, ascending powers."""
+        p = np.polynomial.polynomial
+        n, m = int(self.n), int(self.m)
+        return p.polypow([1.0, self.t8], n), p.polypow([1.0, self.t9], m * n)
+
+    def _input_limits(self, index: int):
+        return None, None
+
+    def _chain(self, c: Chain):
+        low, high = self._input_limits(1)
+        v1 = c.washout("W1", c.clip("VSI1", _signal(c, int(self.j1)), low, high), 1.0,
+                       self.tw1)
+        if self.tw2 > 0:
+            v1 = c.washout("W2", v1, 1.0, self.tw2)
+        v1 = c.lag("L6", v1, 1.0, self.t6)
+        low, high = self._input_limits(2)
+        v2 = c.washout("W3", c.clip("VSI2", _signal(c, int(self.j2)), low, high), 1.0,
+                       self.tw3)
+        if self.tw4 > 0:
+            v2 = c.washout("W4", v2, 1.0, self.tw4)
+        v2 = c.lag("L7", v2, self.ks2, self.t7)
+        numerator, denominator = self.ramp_polynomials()
+        ramp = c.rational("R", v1 + v2 * self.ks3, numerator, denominator)
+        v = c.lead_lag("LL1", (ramp - v2) * self.ks1, self.t1, self.t2)
+        v = c.lead_lag("LL2", v, self.t3, self.t4)
+        v = c.lead_lag("LL3", v, getattr(self, "t10", 0.0), getattr(self, "t11", 0.0))
+        c.output("Vs", c.clip("Vs", v, self.vstmin, self.vstmax))
+
+
 @dataclass(frozen=True)
-class PSS2A(_Stabiliser):
+class PSS2A(_DualInput):
     """IEEE PSS2A dual-input stabiliser (PSS/E PSS2A; IEEE Std 421.5-2016 Fig. 9-2 without
     the PSS2B third lead-lag and input limits).
 
@@ -249,95 +305,53 @@ class PSS2A(_Stabiliser):
     vstmax: float
     vstmin: float
 
-    @property
-    def inputs(self):
-        return _ports(int(self.j1), int(self.j2))
-
-    def _check(self):
-        self._code("J1", self.j1)
-        self._code("J2", self.j2)
-        self._local("K1", self.k1)
-        self._local("K2", self.k2)
-        self._require(self.m in range(0, 6) and self.n in range(0, 5), "M",
-                      "M must be 0..5 and N 0..4")
-        self._require(self.tw1 > 0, "TW1", "must be > 0 (the washout)")
-        self._require(self.tw3 > 0, "TW3", "must be > 0 (the washout)")
-        self._nonnegative("TW2", "T6", "TW4", "T7", "T8", "T9", "T1", "T2", "T3", "T4")
-        self._require(not (self.m * self.n) or self.t9 > 0 or self.t8 == 0, "T8",
-                      "the ramp-tracking filter is not proper with T9 = 0")
-        self._require(self.m > 0 or self.t8 == 0 or self.n == 0, "T8",
-                      "the ramp-tracking filter is not proper with M = 0")
-        self._proper("T1", "T2")
-        self._proper("T3", "T4")
-        self._require(self.vstmax > self.vstmin, "VSTMAX", "must exceed VSTMIN")
-
-    def ramp_polynomials(self):
-        """Numerator and denominator of the ramp-tracking filter, ascending powers."""
-        p = np.polynomial.polynomial
-        n, m = int(self.n), int(self.m)
-        return p.polypow([1.0, self.t8], n), p.polypow([1.0, self.t9], m * n)
-
-    def _chain(self, c: Chain):
-        v1 = c.washout("W1", _signal(c, int(self.j1)), 1.0, self.tw1)
-        if self.tw2 > 0:
-            v1 = c.washout("W2", v1, 1.0, self.tw2)
-        v1 = c.lag("L6", v1, 1.0, self.t6)
-        v2 = c.washout("W3", _signal(c, int(self.j2)), 1.0, self.tw3)
-        if self.tw4 > 0:
-            v2 = c.washout("W4", v2, 1.0, self.tw4)
-        v2 = c.lag("L7", v2, self.ks2, self.t7)
-        numerator, denominator = self.ramp_polynomials()
-        ramp = c.rational("R", v1 + v2 * self.ks3, numerator, denominator)
-        v = c.lead_lag("LL1", (ramp - v2) * self.ks1, self.t1, self.t2)
-        v = c.lead_lag("LL2", v, self.t3, self.t4)
-        c.output("Vs", c.clip("Vs", v, self.vstmin, self.vstmax))
-
 
 @dataclass(frozen=True)
-class PSTStabiliser(_Stabiliser):
-    """PST's ``pss`` (``pss_con`` row): washout ``T_w`` with gain ``K T_w`` on the speed
-    deviation (``kind`` 1) or the electrical power (``kind`` 2), lead-lags ``T_1/T_2`` and
-    ``T_3/T_4`` in PST's form (the state is the lag part ``(1 - T_lead/T_lag)``; no stage
-    when ``T_4 = 0``), output limited (windup) to ``[min, max]`` (no limit when both are 0).
-    """
+class PSS2B(_DualInput):
+    """IEEE PSS2B (PSS/E PSS2B): PSS2A with a third lead-lag ``T_10/T_11`` and the input
+    signals limited (windup) to ``[V_S1MIN, V_S1MAX]``, ``[V_S2MIN, V_S2MAX]``. ICONs as
+    PSS2A, CONs ``... T4, T10, T11, VS1MAX, VS1MIN, VS2MAX, VS2MIN, VSTMAX, VSTMIN``."""
 
     name: str
-    kind: float
-    gain_tw: float
-    tw: float
+    j1: float
+    k1: float
+    j2: float
+    k2: float
+    m: float
+    n: float
+    tw1: float
+    tw2: float
+    t6: float
+    tw3: float
+    tw4: float
+    t7: float
+    ks2: float
+    ks3: float
+    t8: float
+    t9: float
+    ks1: float
     t1: float
     t2: float
-    t3: float = 0.0
-    t4: float = 0.0
-    vmax: float = 0.0
-    vmin: float = 0.0
-
-    @property
-    def inputs(self):
-        return ("omega",) if self.kind == 1 else ("Pe",)
+    t3: float
+    t4: float
+    t10: float
+    t11: float
+    vs1max: float
+    vs1min: float
+    vs2max: float
+    vs2min: float
+    vstmax: float
+    vstmin: float
 
     def _check(self):
-        self._require(self.kind in (1, 2), "type", "must be 1 (speed) or 2 (power)")
-        self._require(self.tw > 0, "T_w", "must be > 0")
-        self._require(self.t2 > 0, "T_2", "must be > 0")
-        self._require(self.vmax > self.vmin or self.vmax == self.vmin == 0, "max",
-                      "must exceed min")
+        super()._check()
+        self._nonnegative("T10", "T11")
+        self._proper("T10", "T11")
+        self._require(self.vs1max > self.vs1min, "VS1MAX", "must exceed VS1MIN")
+        self._require(self.vs2max > self.vs2min, "VS2MAX", "must exceed VS2MIN")
 
-    def _pst_lead_lag(self, c: Chain, name, v, lead, lag):
-        if lag <= 0:
-            return v
-        x = c.state(name)
-        ratio = lead / lag
-        c.rate(name, (v * (1.0 - ratio) - x) / lag)
-        return v * ratio + x
-
-    def _chain(self, c: Chain):
-        source = c.u["omega"] - 1.0 if self.kind == 1 else c.u["Pe"]
-        v = c.washout("washout", source, self.gain_tw, self.tw)
-        v = self._pst_lead_lag(c, "lead1", v, self.t1, self.t2)
-        v = self._pst_lead_lag(c, "lead2", v, self.t3, self.t4)
-        limited = self.vmax > self.vmin
-        c.output("Vs", c.clip("Vs", v, self.vmin, self.vmax) if limited else v)
+    def _input_limits(self, index: int):
+        return ((self.vs1min, self.vs1max) if index == 1 else (self.vs2min, self.vs2max))
 
 
 _NAMES = {
@@ -348,8 +362,12 @@ _NAMES = {
                "T6", "T7", "T8", "T9", "T10", "LSMAX", "LSMIN", "VCU", "VCL"),
     "PSS2A": ("J1", "K1", "J2", "K2", "M", "N", "TW1", "TW2", "T6", "TW3", "TW4", "T7", "KS2",
               "KS3", "T8", "T9", "KS1", "T1", "T2", "T3", "T4", "VSTMAX", "VSTMIN"),
+    "PSS2B": ("J1", "K1", "J2", "K2", "M", "N", "TW1", "TW2", "T6", "TW3", "TW4", "T7", "KS2",
+              "KS3", "T8", "T9", "KS1", "T1", "T2", "T3", "T4", "T10", "T11", "VS1MAX",
+              "VS1MIN", "VS2MAX", "VS2MIN", "VSTMAX", "VSTMIN"),
 }
-_CLASSES = {"IEEEST": IEEEST, "STAB1": STAB1, "ST2CUT": ST2CUT, "PSS2A": PSS2A}
+_CLASSES = {"IEEEST": IEEEST, "STAB1": STAB1, "ST2CUT": ST2CUT, "PSS2A": PSS2A,
+            "PSS2B": PSS2B}
 
 
 def _factory(model):
