@@ -323,14 +323,16 @@ def test_dyr_records_build_blocks(tmp_path):
 @pytest.mark.parametrize("text, message", [
     (" 1 'SEXS' 1  0.1 10.0 100.0 0.05 -5.0 /\n",
      r"case.dyr:1: SEXS has 5 parameters, expected 6 \(TA/TB TB K TE EMIN EMAX\)"),
-    ("\n 1 'SEXS' 1  0.1 10.0 100.0 -0.05 -5.0 5.0 /\n", r"case.dyr:2: SEXS TE = -0.05: must be >= 0"),
+    ("\n 1 'SEXS' 1  0.1 10.0 100.0 -0.05 -5.0 5.0 /\n",
+     r"case.dyr:2: SEXS TE = -0.05: must be >= 0"),
     (" 1 'IEEEX1' 1 0.02 40 0.04 1.0 0.5 7.3 -7.3 0 0.8 0.03 1.0 0 2.4 0.03 5.0 0.5 /\n",
      r"case.dyr:1: IEEEX1 KE = 0: .*give KE"),
     (" 1 'IEEEST' 1 2 0 0 0 0 0 0 0 0 0 0 0 3 3 10 0.1 -0.1 0 0 /\n",
      r"case.dyr:1: IEEEST MODE = 2: input signal code 2 is not supported"),
     (" 1 'IEEEG1' 1 5 1 20 0.1 0.05 0.2 0.5 -0.5 1.2 0 0.3 0.3 0 7 0.4 0 0.5 0.3 0 0.05 0 0 /\n",
      r"case.dyr:1: IEEEG1 IBUS2 = 5: a cross-compound"),
-    (" 1 'TGOV1' 1 0.05 0.5 1.2 1.3 2.1 7.0 0.02 /\n", r"case.dyr:1: TGOV1 VMAX = 1.2: must exceed"),
+    (" 1 'TGOV1' 1 0.05 0.5 1.2 1.3 2.1 7.0 0.02 /\n",
+     r"case.dyr:1: TGOV1 VMAX = 1.2: must exceed"),
 ])
 def test_malformed_dyr_record_is_refused_with_its_line(tmp_path, text, message):
     path = tmp_path / "case.dyr"

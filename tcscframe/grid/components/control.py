@@ -144,8 +144,10 @@ class Chain:
         """``N(s)/D(s)``, coefficients in ascending powers of ``s``, ``deg N <= deg D`` and
         ``D(0) != 0``, in controllable canonical form (states ``name1, name2...``; Kailath,
         *Linear Systems*, 1980, §2.1); with ``deg D = 0`` the gain ``N(0)/D(0)``."""
-        den = _trim(denominator)
-        num = list(_trim(numerator)) + [0.0] * (len(den) - len(_trim(numerator)))
+        den, num = _trim(denominator), _trim(numerator)
+        if len(num) > len(den) or den[0] == 0:
+            raise ValueError(f"{name}: N(s)/D(s) must be proper with D(0) != 0")
+        num = num + [0.0] * (len(den) - len(num))
         order = len(den) - 1
         if order == 0:
             return signal * (num[0] / den[0])

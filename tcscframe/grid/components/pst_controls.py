@@ -1,10 +1,10 @@
 """PST's exciters and stabiliser as blocks: ``smpexc`` (simple exciter), ``exc_dc12`` (IEEE
 DC1, DC2), ``exc_st3`` (IEEE ST3) and ``pss``.
 
-They follow PST 3.0's source (``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``): a stage with a zero time
-constant has no state and its output is computed algebraically; lead-lags keep PST's state
-(the lag part ``(1 - T_C/T_B)``, :func:`pst_lead_lag`); the DC exciter's
-saturation is PST's exponential ``S_E(E) E = A e^{B |E|} |E|`` with
+They follow PST 3.0's source (``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``): a
+stage with a zero time constant has no state and its output is computed algebraically;
+lead-lags keep PST's state (the lag part ``(1 - T_C/T_B)``, :func:`pst_lead_lag`); the DC
+exciter's saturation is PST's exponential ``S_E(E) E = A e^{B |E|} |E|`` with
 ``B = ln(S_E2 E_2 / (S_E1 E_1)) / (E_2 - E_1)``, ``A = S_E1 / e^{B E_1}`` (or ``A = S_E1``,
 ``B = S_E2`` given directly when ``E_2 = 0``). Limits: ``smpexc``'s output and the DC
 regulator's ``V_R`` are non-windup (DC2's scale with ``Vt``); both zero means no limit.
@@ -14,8 +14,8 @@ References
 ----------
 J. H. Chow, K. W. Cheung, *A toolbox for power system dynamics and control engineering
 education and research*, IEEE Trans. Power Syst. 7(4), 1992; *Power System Toolbox* 3.0
-(MIT licence), ``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``. IEEE Std 421.5-2016 §5 (DC1A,
-DC2A), §7.4 (ST3A).
+(MIT licence), ``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``. IEEE Std 421.5-2016
+§5 (DC1A, DC2A), §7.4 (ST3A).
 """
 
 from __future__ import annotations
