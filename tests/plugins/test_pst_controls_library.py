@@ -1,14 +1,16 @@
 """The library's PST exciters and stabiliser (tcscframe.grid.components) linearise as the PST
 plugin's block system (plugins/tcscframe_pst/controls.py) does, at the same steady state: two
-implementations of PST's smpexc, exc_dc12 and pss, written separately."""
+implementations of PST's smpexc, exc_dc12, exc_st3 and pss, written separately."""
 
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from tcscframe.grid.components.pst_controls import (PSTDCExciter, PSTSimpleExciter, PSTST3Exciter,
-                                                    PSTStabiliser)
+from tcscframe.grid.components.pst_controls import (PSTDCExciter, PSTSimpleExciter,
+                                                    PSTST3Exciter, PSTStabiliser,
+                                                    pst_regulation)
+from tcscframe_pst import st3
 from tcscframe_pst.controls import build_controls
 
 FIELDS = ("type", "machine", "tr", "ka", "ta", "tb", "tc", "vr_max", "vr_min", "ke", "te",
@@ -115,3 +117,43 @@ def test_same_linearisation_as_the_pst_plugin(key, pss_key):
         rate[controls.sat_state] += controls.saturation(x)[0]
     np.testing.assert_allclose(rate, 0.0, atol=1e-10)
     np.testing.assert_allclose(controls.C @ x + controls.D @ w, known["Efd"], atol=1e-10)
+
+
+def test_st3_against_the_pst_plugin():
+    """exc_st3: the plugin's block system gives V_R with Efd fed back as an input and
+    multiplies by V_B in the plant (st3.py); the library's block closes Efd = V_R V_B
+    itself. Same F_EX, and the library's Jacobian is the plugin's with the feedback closed."""
+    currents = np.array([0.1, 0.3, 0.5, 0.7, 0.8])
+    f_plugin, _ = st3._regulation(currents)
+    np.testing.assert_allclose([pst_regulation(i) for i in currents], f_plugin, rtol=1e-15)
+
+    tr, ka, ta, tb, tc, kj, kp, theta, ki, xl, kc, kg = (0.0, 7.04, 0.4, 6.67, 1.0, 200, 4.37,
+                                                        20, 4.83, 0.09, 1.1, 1.0)
+    row = (3, 1, tr, ka, ta, tb, tc, 10, -10) + (0,) * 8
+    case = _case(row)
+    case.exciter.update(kj=np.array([kj]), kp=np.array([kp]), theta_p=np.array([theta]),
+                        ki=np.array([ki]), xl_st3=np.array([xl]), kc=np.array([kc]),
+                        kg=np.array([kg]))
+    controls = build_controls(case, ["G1"])
+    block = PSTST3Exciter("G1.exc", tr, ka, ta, tb, tc, kj, kp, theta, ki, xl, kc, kg)
+    known = {"Efd": 2.1, "Vt": 1.03, "Ifd": 2.3, "V_re": 0.9, "V_im": 0.5014, "I_re": 0.7,
+             "I_im": -0.2}
+    x, ports = block.initialise(known)
+    u = np.array([known.get(p, ports.get(p)) for p in block.inputs])
+    j = block.jacobians(x, u)
+    v = known["V_re"] + 1j * known["V_im"]
+    i = known["I_re"] + 1j * known["I_im"]
+    a = kp * np.exp(1j * np.deg2rad(theta))
+    v_e = abs(a * v + 1j * (ki + a * xl) * i)
+    v_b = v_e * st3._regulation(np.array([kc * known["Ifd"] / v_e]))[0][0]
+    assert known["Efd"] == pytest.approx(x[block.states.index("VR")] * v_b, rel=1e-12)
+    names = [f"G1.exc.{s}" for s in block.states]
+    order = [names.index(n) for n in controls.names]
+    efd_column = controls.B[:, controls.w_index("Efd", 0)]
+    closed = controls.A + np.outer(efd_column, v_b * controls.C[0])
+    np.testing.assert_allclose(j.fx[np.ix_(order, order)], closed, rtol=1e-12, atol=1e-12)
+    for port, signal in (("Vref", "Vref"), ("Vs", "sig")):
+        np.testing.assert_allclose(j.fu[order, block.inputs.index(port)],
+                                   controls.B[:, controls.w_index(signal, 0)], rtol=1e-12)
+    np.testing.assert_allclose(j.fu[order, block.inputs.index("Vt")],
+                               controls.B[:, controls.w_index("Vt", 0)], rtol=1e-12, atol=1e-14)
