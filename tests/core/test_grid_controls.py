@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from tcscframe.errors import ModelError
 from tcscframe.grid.components import Block
@@ -340,3 +342,41 @@ def test_malformed_dyr_record_is_refused_with_its_line(tmp_path, text, message):
     (record,) = read_dyr(path)
     with pytest.raises(ModelError, match=message):
         _models()[record.model](record, "G1", 100.0)
+
+
+def test_windup_limiter_clips_the_signal_not_the_state():
+    """EXST1's error limiter V_I is windup: beyond V_IMAX the lead-lag sees V_IMAX, so its
+    rate no longer depends on Vref; inside, it does."""
+    block = EXCITERS["EXST1"]
+    x0, u0, _ = steady(block)
+    k_ref, k_ll = block.inputs.index("Vref"), block.states.index("LL")
+    assert block.jacobians(x0, u0).fu[k_ll, k_ref] != 0.0
+    beyond = u0.copy()
+    beyond[k_ref] += 1.0                                     # error far above V_IMAX = 0.2
+    assert block.jacobians(x0, beyond).fu[k_ll, k_ref] == 0.0
+    expected = (block.vimax - x0[k_ll]) / block.tb
+    assert block.f(x0, beyond)[k_ll] == pytest.approx(expected)
+
+
+time_constant = st.one_of(st.just(0.0), st.floats(0.01, 10.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(tr=time_constant, ta=time_constant, tb=time_constant, tc=st.floats(0.0, 5.0),
+       ka=st.floats(1.0, 400.0), ke=st.floats(-0.2, 1.5).filter(lambda k: abs(k) > 0.01),
+       te=st.floats(0.05, 2.0), kf=st.one_of(st.just(0.0), st.floats(0.01, 0.2)),
+       tf=st.floats(0.1, 3.0), efd=st.floats(0.5, 3.0), bus_fed=st.booleans())
+def test_dc_exciter_for_any_time_constants(tr, ta, tb, tc, ka, ke, te, kf, tf, efd, bus_fed):
+    """Any DC1A/DC2A parameter set (zero time constants included): f = 0 after initialise,
+    the Jacobians of the chain, and the gain K_A / (K_E + d(S_E E)/dE)."""
+    block = ex.DCExciter("G1.DC", tr, ka, ta, tb, tc if tb > 0 else 0.0, 99.0, -99.0, ke,
+                         te, kf, tf, 0, 2.4, 0.03, 5.0, 0.5, bus_fed=bus_fed)
+    slope = ke + quadratic_slope(block, efd)
+    assume(slope > 0.05)                     # a stable exciter field with a steady state
+    known = dict(MACHINE, Efd=efd)
+    x0, ports = block.initialise(known)
+    u0 = np.array([known["Vt"], ports["Vref"], 0.0])
+    np.testing.assert_allclose(block.f(x0, u0), 0.0, atol=1e-9)
+    check_block_jacobians(block, x0, u0)
+    assert response(block, x0, u0, 0.0, "Efd", "Vref").real == pytest.approx(ka / slope,
+                                                                              rel=1e-8)

@@ -302,6 +302,11 @@ class ControlBlock:
             if k_set is not None:
                 u = u.copy()
                 u[k_set] += step[nx]
+            # converged when the step is at rounding level (the residual of a fast stage,
+            # K/T of order 1e4, cannot fall below 1e-13 in absolute terms)
+            size = max(1.0, float(np.max(np.abs(x), initial=0.0)), float(np.max(np.abs(u))))
+            if np.max(np.abs(step)) <= 1e-12 * size:
+                return x, u
         raise ModelError(f"{self.name}: no steady state found for "
                          f"{ {p: known[p] for p in known} }")
 
