@@ -144,6 +144,8 @@ class Chain:
         """``N(s)/D(s)``, coefficients in ascending powers of ``s``, ``deg N <= deg D`` and
         ``D(0) != 0``, in controllable canonical form (states ``name1, name2...``; Kailath,
         *Linear Systems*, 1980, §2.1); with ``deg D = 0`` the gain ``N(0)/D(0)``."""
+        # Written here rather than with scipy.signal.tf2ss: the stage is evaluated on dual
+        # numbers inside the chain (its input may be any signal), not as constant matrices.
         den, num = _trim(denominator), _trim(numerator)
         if len(num) > len(den) or den[0] == 0:
             raise ValueError(f"{name}: N(s)/D(s) must be proper with D(0) != 0")
