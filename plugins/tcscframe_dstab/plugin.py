@@ -3,9 +3,10 @@
 from tcscframe import hookimpl
 
 from .robust import SYNTHESISERS
+from .targeted import TargetedDStabilityLmi
 from .two_stage import DStabilityLmi
 
 
 @hookimpl
 def tcsc_register_synthesisers():
-    return [DStabilityLmi, *SYNTHESISERS]
+    return [DStabilityLmi, TargetedDStabilityLmi, *SYNTHESISERS]

@@ -38,7 +38,8 @@ from .diagnosis import (ModeDiagnosis, PreflightReport, ReferenceModeRemoval,
                         STRUCTURAL_TOLERANCE, diagnose, modal_measures, remove_reference_mode)
 from .rigid_body import RigidBodyModes, rigid_body_mask, rigid_body_modes
 from .targets import (EngineerSpecification, ModeInfo, ModeSelector, ModeTarget, ModeVerdict,
-                      SpecificationCheck, check_specification, classify_modes)
+                      SpecificationCheck, check_specification, classify_modes,
+                      mode_requirement)
 from .deployability import DeployabilityCheck, WASHOUT_TOLERANCE, check_deployability
 from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_modal_basis
 from .siting import (SiteMeasure, SitingResult, TargetMode, modal_site_measures, propose_sites,
@@ -62,6 +63,7 @@ __all__ = [
     "modal_certificate", "real_modal_basis", "RigidBodyModes", "rigid_body_mask",
     "rigid_body_modes", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
     "ModeVerdict", "SpecificationCheck", "check_specification", "classify_modes",
+    "mode_requirement",
     "SiteMeasure", "SitingResult", "TargetMode", "modal_site_measures", "propose_sites",
     "rank_sites", "target_modes",
 ]

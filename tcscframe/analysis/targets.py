@@ -264,6 +264,23 @@ def _match(open_loop: LinearModel, modes: Sequence[ModeInfo], closed: LinearMode
     return {modes[r].index: int(candidates[c]) for r, c in zip(rows, cols)}, lam_cl
 
 
+def mode_requirement(mode: ModeInfo, specification: EngineerSpecification
+                     ) -> tuple[str, float, float]:
+    """``(role, minimum damping ratio, minimum decay rate in 1/s)`` of one open-loop mode:
+    a target's (the strictest of those that select it) or another mode's
+    (``open loop - delta``, raised to the floor when it reaches the floor in open loop)."""
+    s = specification
+    targets = [t for t in s.targets if t.selector.selects(mode)]
+    if targets:
+        need = max(t.min_damping_ratio for t in targets)
+        decay = max((t.min_decay_rate for t in targets if t.min_decay_rate), default=0.0)
+        return "target", float(need), float(decay)
+    need = mode.damping_ratio - s.others_max_loss
+    if s.others_floor is not None and mode.damping_ratio >= s.others_floor:
+        need = max(need, s.others_floor)
+    return "other", float(need), 0.0
+
+
 def check_specification(open_loops: Sequence[LinearModel], closed_loops: Sequence[LinearModel],
                         specification: EngineerSpecification) -> SpecificationCheck:
     """Judge every closed loop against ``specification`` (module docstring).
@@ -294,18 +311,8 @@ def check_specification(open_loops: Sequence[LinearModel], closed_loops: Sequenc
                 continue
             lam = complex(lam_cl[j])
             zeta = float(damping_ratio([lam])[0])
-            targets = [t for t in s.targets if t.selector.selects(mode)]
-            if targets:
-                need = max(t.min_damping_ratio for t in targets)
-                decay = max((t.min_decay_rate for t in targets if t.min_decay_rate), default=0)
-                ok = zeta >= need and -lam.real >= decay
-                role = "target"
-            else:
-                need = mode.damping_ratio - s.others_max_loss
-                if s.others_floor is not None:
-                    need = max(need, s.others_floor) if mode.damping_ratio >= s.others_floor \
-                        else need
-                ok, role = zeta >= need, "other"
+            role, need, decay = mode_requirement(mode, s)
+            ok = zeta >= need and -lam.real >= decay
             verdicts.append(ModeVerdict(plant.name, role, mode.kind, mode.frequency_hz,
                                         mode.damping_ratio, lam, zeta, float(need), bool(ok)))
         taken = set(matched.values())
@@ -327,4 +334,4 @@ def check_specification(open_loops: Sequence[LinearModel], closed_loops: Sequenc
 
 __all__ = ["MECHANICAL_SHARE", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
            "ModeVerdict",
-           "SpecificationCheck", "check_specification", "classify_modes"]
+           "SpecificationCheck", "check_specification", "classify_modes", "mode_requirement"]

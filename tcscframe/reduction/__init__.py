@@ -1,7 +1,9 @@
 """Controller order reduction around the reducer plugins: stable/unstable split, order
 selection, comparison of reducers and the verification of the reduced controller in the loop;
 and (:mod:`~tcscframe.reduction.reduced_design`) the reduction of a whole polytope with one
-projection, for the reduce-then-design-then-certify route at scale.
+projection, for the reduce-then-design-then-certify route at scale; and
+(:mod:`~tcscframe.reduction.targeted`) the projection onto the target modes and the floor
+certificate of the engineer's specification through the LMI route.
 """
 
 from .core import (StableUnstableSplit, is_kept_pole, stable_unstable_split, parallel, check_order,
@@ -11,6 +13,7 @@ from .core import (StableUnstableSplit, is_kept_pole, stable_unstable_split, par
 from .reduced_design import (PolytopeReduction, reduce_polytope, reduce_then_design,
                              reduced_vertices_keep_modes, RequiredOrder, required_design_order,
                              certify_on_polytope, VERDICT_CERTIFIED, VERDICT_UNCERTIFIED)
+from .targeted import TargetedRegions, certify_floor, target_projection, targeted_regions
 
 __all__ = [
     "StableUnstableSplit", "is_kept_pole", "stable_unstable_split", "parallel", "check_order",
@@ -19,5 +22,6 @@ __all__ = [
     "reduction_verdict", "ReductionCheck", "verify_reduction", "verification_criterion",
     "PolytopeReduction", "reduce_polytope", "reduce_then_design", "reduced_vertices_keep_modes",
     "RequiredOrder", "required_design_order", "certify_on_polytope", "VERDICT_CERTIFIED",
-    "VERDICT_UNCERTIFIED",
+    "VERDICT_UNCERTIFIED", "TargetedRegions", "certify_floor", "target_projection",
+    "targeted_regions",
 ]

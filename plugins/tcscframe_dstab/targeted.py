@@ -1,0 +1,128 @@
+"""``dstab-lmi-targeted``: the engineer's specification (target modes at their damping, the other
+modes no worse than open loop) through the two LMI stages.
+
+The two stages design on the modal subspace of the target modes
+(:func:`tcscframe.reduction.targeted.target_projection`), for the targets' damping; the
+controller is then certified on the full-order closed loop of every vertex in the floor cone
+(:func:`~tcscframe.reduction.targeted.certify_floor`) and judged mode by mode by exact
+eigenvalues (:func:`tcscframe.analysis.targets.check_specification`). Why this is sound:
+``docs/lmi-synthesis.md`` §9 and :mod:`tcscframe.reduction.targeted`.
+"""
+
+from __future__ import annotations
+
+import time
+
+from pydantic import Field, model_validator
+
+from tcscframe.analysis.targets import check_specification
+from tcscframe.errors import ModelError
+from tcscframe.lti.loops import closed_loop
+from tcscframe.lti.polytope import check_design_models
+from tcscframe.reduction.reduced_design import VERDICT_CERTIFIED, VERDICT_UNCERTIFIED
+from tcscframe.reduction.targeted import certify_floor, target_projection, targeted_regions
+from tcscframe.schema import ModesSpec
+from tcscframe.types import DesignResult, DesignStatus, LinearModel, Specification
+
+from .two_stage import DStabilityLmi, DStabilityParameters
+
+
+class TargetedParameters(DStabilityParameters):
+    """``dstab-lmi``'s options plus the engineer's specification the design is for."""
+
+    modes: ModesSpec = Field(description="the engineer's specification (the same fields as "
+                             "validation.modes): target modes, delta, floor, band")
+    keep_dominant: int = Field(
+        0, ge=0, description="also design on this many dominant other modes already damped at "
+        "the design damping (actuator, washout poles)")
+
+    @model_validator(mode="after")
+    def _no_design_order(self):
+        if self.design_order is not None:
+            raise ValueError("design_order does not apply: dstab-lmi-targeted designs on the "
+                             "target modes' subspace")
+        return self
+
+
+class TargetedDStabilityLmi(DStabilityLmi):
+    """Two-stage D-stability design for the target modes; the full closed loop certified in
+    the floor cone and judged mode by mode (module docstring)."""
+
+    name = "dstab-lmi-targeted"
+    Parameters = TargetedParameters
+    summary = ("the engineer's specification through the LMI stages: design on the target "
+               "modes, the full closed loop certified in the floor cone")
+
+    @classmethod
+    def conformance_examples(cls, workdir) -> list[dict]:
+        # the conformance polytope's 0.32 Hz mode as the target, at the conformance damping
+        return [{"modes": {"targets": [{"band_hz": [0.1, 1.0], "min_damping_ratio": 0.1}]}}]
+
+    def synthesise(self, uncertainty, specification: Specification, backend) -> DesignResult:
+        start = time.perf_counter()
+        p = self.parameters
+        models = tuple(uncertainty.vertices())
+        check_design_models(models, self.name)
+        spec = p.modes.build()
+        regions = targeted_regions(models, spec)
+        design_region = Specification(min(regions.target.min_damping_ratio + p.design_margin,
+                                          0.99), regions.target.min_decay_rate,
+                                      specification.max_pole_magnitude)
+        try:
+            projection = target_projection(models, spec, keep_dominant=p.keep_dominant,
+                                           design_damping=design_region.min_damping_ratio)
+        except ModelError as exc:
+            return DesignResult(self.name, specification, None, None, (),
+                                DesignStatus.INFEASIBLE, str(exc), {"route": "targeted"})
+        diagnostics = {"route": "targeted", "n_states": models[0].n_states,
+                       "n_vertices": len(models), "design_order": projection.order,
+                       "kept_modes": [[lam.real, lam.imag, why] for lam, why in
+                                      projection.kept],
+                       "design_min_damping_ratio": design_region.min_damping_ratio,
+                       "floor_damping_ratio": regions.floor.min_damping_ratio,
+                       "floor_set_by": regions.floor_reason}
+        inner = self.design(projection.models, design_region, backend)
+        diagnostics["reduced_design"] = dict(inner.diagnostics)
+        if inner.controller is None:
+            diagnostics["wall_time_s"] = time.perf_counter() - start
+            return DesignResult(self.name, specification, None, inner.certificate,
+                                inner.stages, inner.status,
+                                f"design on the {projection.order} target-mode states failed: "
+                                f"{inner.message}", diagnostics)
+        controller = LinearModel(
+            inner.controller.A, inner.controller.B, inner.controller.C, inner.controller.D,
+            state_names=inner.controller.state_names, input_names=inner.controller.input_names,
+            output_names=inner.controller.output_names, name=self.name,
+            metadata={**dict(inner.controller.metadata), "synthesiser": self.name,
+                      "design_order": projection.order})
+        check = check_specification(models, [closed_loop(m, controller) for m in models], spec)
+        certificate = certify_floor(controller, models, regions.floor, backend)
+        diagnostics["engineer_specification"] = check.as_dict()
+        diagnostics["certified"] = bool(certificate.feasible)
+        diagnostics["wall_time_s"] = time.perf_counter() - start
+        floor = regions.floor.min_damping_ratio
+        if not check.passed:
+            failing = [v for v in check.verdicts if not v.passed]
+            detail = "; ".join(f"{v.point}: {v.role} {v.frequency_hz:.3f} Hz at "
+                               f"{v.closed_loop_damping:.2%} (required {v.required:.2%})"
+                               for v in failing[:5])
+            return DesignResult(self.name, specification, None, certificate, inner.stages,
+                                DesignStatus.INFEASIBLE,
+                                f"the controller designed on the target modes misses the "
+                                f"engineer's specification at the vertices: {detail}"
+                                + (f" and {len(failing) - 5} more" if len(failing) > 5 else "")
+                                + "; try design_margin or keep_dominant", diagnostics)
+        n = len(models)
+        if certificate.feasible:
+            diagnostics["verdict"] = VERDICT_CERTIFIED
+            message = (f"the engineer's specification met at {n} vertices by exact "
+                       f"eigenvalues; every closed-loop pole of the polytope certified at "
+                       f"damping >= {floor:.2%} (floor set by {regions.floor_reason})")
+        else:
+            # kept: it meets the specification by exact eigenvalues at every vertex
+            diagnostics["verdict"] = VERDICT_UNCERTIFIED
+            message = (f"the engineer's specification met at {n} vertices by exact "
+                       f"eigenvalues; no LMI certificate of the floor {floor:.2%}: "
+                       f"{certificate.message}")
+        return DesignResult(self.name, specification, controller, certificate, inner.stages,
+                            DesignStatus.FEASIBLE, message, diagnostics)

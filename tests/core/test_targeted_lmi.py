@@ -1,0 +1,169 @@
+"""The engineer's specification through the LMI route (``dstab-lmi-targeted``,
+tcscframe.reduction.targeted) on an analytic two-mode system whose 0.8 Hz mode the input does
+not reach: the one-region design is impossible, the targeted one succeeds, the unreachable mode
+is reported unchanged, and the floor certificate is re-checked here by eigenvalues of its own
+LMI blocks; broken versions of the formulation fail."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tcscframe.lmi.regions import certificate_check, region_certificate_margins
+from tcscframe.lti.loops import closed_loop
+from tcscframe.lti.polytope import VertexPolytope
+from tcscframe.reduction.targeted import certify_floor, target_projection, targeted_regions
+from tcscframe.schema import ModesSpec
+from tcscframe.types import Specification, damping_ratio
+
+from test_targets import mode_near, two_modes
+
+MODES = {"targets": [{"band_hz": [0.4, 0.6], "min_damping_ratio": 0.05}],
+         "others_max_loss": 0.005}
+
+
+class Hull(VertexPolytope):
+    name = "two-mode-hull"
+
+
+def two_mode_polytope():
+    """The two-mode plant and a stiffer one (mode 1 at 0.55 Hz): a two-vertex polytope."""
+    plant = two_modes()
+    stiffer = plant.A.copy()
+    stiffer[1, 0] *= 1.2
+    return Hull(models=[plant, plant.replace(A=stiffer, name="heavy")])
+
+
+def design(registry, modes=MODES, **parameters):
+    synthesiser = registry.create("synthesiser", "dstab-lmi-targeted",
+                                  {"modes": modes, **parameters})
+    return synthesiser.synthesise(two_mode_polytope(), Specification(0.0),
+                                  registry.create_backend("auto"))
+
+
+def test_one_region_for_every_pole_is_impossible_the_targeted_design_succeeds(registry):
+    polytope = two_mode_polytope()
+    backend = registry.create_backend("auto")
+    plain = registry.create("synthesiser", "dstab-lmi").synthesise(
+        polytope, Specification(0.05), backend)
+    assert plain.controller is None          # the unreachable 3 % mode is outside 5 %
+
+    result = design(registry)
+    assert result.feasible, result.message
+    controller = result.controller
+    assert controller.order == 2             # designed on the target mode's two states
+    floor = result.diagnostics["floor_damping_ratio"]
+    # the floor: the unreachable mode's 3 % less delta (the lowest any pole may have)
+    assert floor == pytest.approx(0.03 - 0.005, abs=1e-12)
+    for plant in polytope.vertices():
+        loop = closed_loop(plant, controller)
+        poles = np.linalg.eigvals(loop.A)
+        assert np.all(poles.real < 0)
+        # the unreachable mode exactly unchanged (block-triangular closed loop) ...
+        unreachable = mode_near(plant, 0.8)
+        near = np.abs(np.abs(poles - unreachable) * np.abs(poles - np.conj(unreachable)))
+        assert np.sum(near < 1e-12) == 2
+        # ... and every other pole (the target's and the controller's) at 5 % or more
+        assert float(damping_ratio(poles[near >= 1e-12]).min()) >= 0.05
+    check = result.diagnostics["engineer_specification"]
+    assert check["passed"] is True
+    others = [m for m in check["modes"] if m["role"] == "other"]
+    assert len(others) == 2 and all(m["closed_loop_damping_ratio"] == pytest.approx(
+        0.03, abs=1e-9) for m in others)
+
+    # the certificate, checked here: its Lyapunov matrix places every vertex's closed loop
+    # (hence the hull's) in the floor cone, by eigenvalues of the LMI blocks
+    assert result.diagnostics["verdict"] == "certified"
+    certificate = result.certificate
+    assert certificate.feasible and certificate.specification.min_damping_ratio == floor
+    loops = {p.name: closed_loop(p, controller).A for p in polytope.vertices()}
+    margins = region_certificate_margins(loops, certificate.lyapunov["X"], Specification(floor))
+    assert certificate_check(margins).holds
+    # the same matrix is no certificate of a cone above the unreachable mode's damping
+    above = region_certificate_margins(loops, certificate.lyapunov["X"], Specification(0.031))
+    assert not certificate_check(above).holds
+
+
+def test_broken_formulations_fail(registry):
+    """What the route must not do: certify the target cone for every pole (the unreachable
+    mode is outside it: no Lyapunov matrix exists), or skip the full-order check (a controller
+    of the wrong sign moves the target the wrong way and is refused by eigenvalues)."""
+    polytope = two_mode_polytope()
+    models = polytope.vertices()
+    backend = registry.create_backend("auto")
+    spec = ModesSpec(**MODES).build()
+    result = design(registry)
+    regions = targeted_regions(models, spec)
+    assert regions.target.min_damping_ratio == 0.05
+    target_cone = certify_floor(result.controller, models, regions.target, backend)
+    assert not target_cone.feasible
+    flipped = result.controller.replace(C=-result.controller.C)
+    certificate = certify_floor(flipped, models, regions.floor, backend)
+    loops = [closed_loop(m, flipped) for m in models]
+    worst = min(float(damping_ratio(np.linalg.eigvals(l.A)).min()) for l in loops)
+    assert worst < regions.floor.min_damping_ratio
+    assert not certificate.feasible
+
+
+def test_the_design_model_holds_the_target_modes_only():
+    models = two_mode_polytope().vertices()
+    projection = target_projection(models, ModesSpec(**MODES).build())
+    assert projection.order == 2 and [why for _lam, why in projection.kept] == ["target"]
+    # the mean vertex's target mode is an eigenvalue of the reduced mean vertex exactly
+    mean_A = sum(m.A for m in projection.models) / 2
+    full_mean = sum(m.A for m in models) / 2
+    lam = mode_near(two_modes().replace(A=full_mean), 0.5)
+    assert np.min(np.abs(np.linalg.eigvals(mean_A) - lam)) < 1e-9
+
+
+def test_an_unreachable_target_is_refused_with_the_reason(registry):
+    result = design(registry, {"targets": [{"band_hz": [0.7, 0.9], "min_damping_ratio": 0.05}]})
+    assert result.controller is None and not result.feasible
+    assert "pre-flight" in result.diagnostics["reduced_design"].get("failed_stage", "") or \
+        "move" in result.message
+
+
+def test_a_design_order_is_refused_with_the_reason(registry):
+    from tcscframe.errors import ConfigurationError, PluginError
+
+    with pytest.raises((ConfigurationError, PluginError, ValueError), match="design_order"):
+        registry.create("synthesiser", "dstab-lmi-targeted",
+                        {"modes": MODES, "design_order": 2})
+
+
+def test_a_run_designs_for_the_engineer_specification(tmp_path, write_yaml):
+    """Through the whole run: the targeted synthesiser's controller, the floor certificate in
+    the record, the engineer's specification met per mode class, the unreachable mode at 3 %."""
+    import json
+
+    from tcscframe.cli import main
+    from tcscframe.modelio import write_model
+
+    files = [write_model(m, tmp_path / f"{m.name}.npz").name
+             for m in two_mode_polytope().vertices()]
+    path = write_yaml(f"""
+        name: targeted-design
+        uncertainty: {{name: statespace, parameters: {{files: {files}}}}}
+        synthesis:
+          name: dstab-lmi-targeted
+          parameters:
+            modes:
+              targets: [{{band_hz: [0.4, 0.6], min_damping_ratio: 0.05}}]
+              others_max_loss: 0.005
+          specification: {{min_damping_ratio: 0.025}}
+        validation:
+          specification: {{min_damping_ratio: 0.025}}
+          interior_samples: 5
+          modes:
+            targets: [{{band_hz: [0.4, 0.6], min_damping_ratio: 0.05}}]
+            others_max_loss: 0.005
+        outputs: {{figures: false}}
+        """)
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    record = json.loads((tmp_path / "out" / "result.json").read_text())
+    entry = record["verification"]["controllers"]["full"]
+    assert entry["meets_specification"] is True
+    check = entry["engineer_specification"]
+    assert check["passed"] is True
+    assert check["by_role"]["target"]["min_damping_ratio"] >= 0.05
+    assert check["by_role"]["other"]["min_damping_ratio"] == pytest.approx(0.03, abs=1e-9)
