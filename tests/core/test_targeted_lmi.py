@@ -167,3 +167,54 @@ def test_a_run_designs_for_the_engineer_specification(tmp_path, write_yaml):
     assert check["passed"] is True
     assert check["by_role"]["target"]["min_damping_ratio"] >= 0.05
     assert check["by_role"]["other"]["min_damping_ratio"] == pytest.approx(0.03, abs=1e-9)
+
+
+def crossed_two_modes(scale=1.0):
+    """Mode 1 (0.5 Hz, 2 %) driven by u1 and seen in y2; mode 2 (0.8 Hz, 3 %) driven by u2
+    and seen in y1: each mode needs a cross channel, no decentralised (y1 -> u1, y2 -> u2)
+    controller moves either."""
+    from test_targets import oscillator_block
+
+    from tcscframe.types import LinearModel
+
+    A = np.zeros((4, 4))
+    A[:2, :2], A[2:, 2:] = oscillator_block(0.5, 0.02), oscillator_block(0.8, 0.03)
+    A[1, 0] *= scale
+    B = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    C = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 0.0]])
+    return LinearModel(A, B, C, input_names=("u1", "u2"), output_names=("y1", "y2"),
+                       name=f"crossed-{scale:g}")
+
+
+def test_dstab_lmi_designs_a_wide_area_mimo_controller(registry):
+    """Two inputs, two outputs, a two-vertex polytope: a 2 x 2 controller, certified, every
+    closed-loop pole at 5 % by numpy; no single channel of it would do."""
+    polytope = Hull(models=[crossed_two_modes(1.0), crossed_two_modes(1.2)])
+    backend = registry.create_backend("auto")
+    result = registry.create("synthesiser", "dstab-lmi").synthesise(
+        polytope, Specification(0.05), backend)
+    assert result.feasible, result.message
+    K = result.controller
+    assert K.input_names == ("y1", "y2") and K.output_names == ("u1", "u2")
+    assert result.certificate.feasible
+    for plant in polytope.vertices():
+        poles = np.linalg.eigvals(closed_loop(plant, K).A)
+        assert float(damping_ratio(poles).min()) >= 0.05
+    # no one channel of it (y_j -> u_i alone) meets the specification: the two modes need
+    # both cross channels, each moves one mode and leaves the other where it was
+    from tcscframe.types import LinearModel
+
+    plant = polytope.vertices()[0]
+    for i in range(2):
+        for j in range(2):
+            C = np.zeros_like(K.C)
+            C[i] = K.C[i]
+            B = np.zeros_like(K.B)
+            B[:, j] = K.B[:, j]
+            channel = LinearModel(K.A, B, C, input_names=K.input_names,
+                                  output_names=K.output_names, name=f"K{i}{j}")
+            poles = np.linalg.eigvals(closed_loop(plant, channel).A)
+            assert float(damping_ratio(poles).min()) < 0.05
+            unchanged = [f for f in (0.5, 0.8)
+                         if np.min(np.abs(poles - mode_near(plant, f))) < 1e-9]
+            assert unchanged, (i, j)
