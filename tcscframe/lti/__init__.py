@@ -20,8 +20,8 @@ from .polytope import (check_common_signals, check_design_models, convex_combina
 from .transfer import factored_transfer_function, siso_zpk, time_constant_factors
 from .leadlag import (LeadLagChain, NotLeadLag, band_frequencies, fit_pst_structure,
                       leadlag_chain, relative_error, siso_response)
-from .pss_formats import (ieeest_parameters, ieeest_response, pss_con_row, pst_parameters,
-                          pst_response)
+from .pss_formats import (ieeest_parameters, ieeest_response, pss2_parameters, pss2_response,
+                          pss_con_row, pst_parameters, pst_response)
 from .discrete import DiscreteController, comparison_frequencies, discretise, tustin_prewarped
 from .scaling import (PolytopeScaling, balance_polytope, scale_models, scale_state_matrices,
                       time_scale)
@@ -34,6 +34,7 @@ __all__ = [
     "factored_transfer_function", "siso_zpk", "time_constant_factors",
     "LeadLagChain", "NotLeadLag", "band_frequencies", "fit_pst_structure", "leadlag_chain",
     "relative_error", "siso_response", "ieeest_parameters", "ieeest_response", "pss_con_row",
+    "pss2_parameters", "pss2_response",
     "pst_parameters", "pst_response", "DiscreteController", "comparison_frequencies",
     "discretise", "tustin_prewarped",
 ]

@@ -31,7 +31,8 @@ def deployment_section(report, result: dict) -> None:
         f"Checks of each controller as a device to install: washout (zero DC gain), stability "
         f"of the controller itself, peak gain over {band[0]:g}-{band[1]:g} Hz. Files per "
         "controller: `controller-<label>-leadlag.json` (the exact chain of washouts, lead-lag "
-        "stages and second-order sections, and the PST and IEEEST parameter sets), "
+        "stages and second-order sections, and the PST, IEEEST and PSS2A/PSS2B parameter "
+        "sets), "
         "`controller-<label>-pss_con.txt` (a PST `pss_con` row), "
         "`controller-<label>-discrete.npz` (Tustin, prewarped). Errors are relative to the "
         f"controller's peak gain: lead-lag over {band[0]:g}-{band[1]:g} Hz, discrete up to "
@@ -55,5 +56,8 @@ def deployment_section(report, result: dict) -> None:
         exact = (f"{len(chain['washouts_s'])} washouts, {len(chain['stages_s'])} stages, "
                  f"{len(chain['sections'])} second-order sections" if chain
                  else f"none: {leadlag.get('refused', '')}")
-        rows.append([label, exact, _form(leadlag["pst"]), _form(leadlag["ieeest"])])
-    report.table(["controller", "exact lead-lag chain", "PST pss_con", "PSS/E IEEEST"], rows)
+        rows.append([label, exact, _form(leadlag["pst"]), _form(leadlag["ieeest"]),
+                     *(_form(leadlag[key]) if key in leadlag else "-"
+                       for key in ("pss2a", "pss2b"))])
+    report.table(["controller", "exact lead-lag chain", "PST pss_con", "PSS/E IEEEST",
+                  "IEEE PSS2A", "IEEE PSS2B"], rows)

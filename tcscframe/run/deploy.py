@@ -1,5 +1,6 @@
 """The deployable forms of every controller a run writes: its deployability checks, its
-lead-lag blocks (exact or fitted; PST ``pss_con`` and PSS/E IEEEST parameters) and its
+lead-lag blocks (exact or fitted; PST ``pss_con``, PSS/E IEEEST and IEEE 421.5 PSS2A/PSS2B
+parameters) and its
 discrete-time version, summarised for ``result.json`` and written beside the state-space
 files as ``controller-<label>-leadlag.json``, ``controller-<label>-pss_con.txt`` and
 ``controller-<label>-discrete.npz`` (``docs/api.md``, "Output folder")."""
@@ -13,7 +14,7 @@ import numpy as np
 from ..analysis.deployability import check_deployability
 from ..lti.discrete import discretise
 from ..lti.leadlag import NotLeadLag, fit_pst_structure, leadlag_chain
-from ..lti.pss_formats import ieeest_parameters, pss_con_row, pst_parameters
+from ..lti.pss_formats import ieeest_parameters, pss2_parameters, pss_con_row, pst_parameters
 
 #: Suffixes of the deployment files of one controller (after ``controller-<label>``).
 SUFFIXES = ("-leadlag.json", "-pss_con.txt", "-discrete.npz")
@@ -53,9 +54,18 @@ def _format(name: str, chain, to_parameters) -> dict:
         return {"exact": None, "parameters": None, "reason": f"{name}: {error}"}
 
 
+def _pss2b(chain):
+    return pss2_parameters(chain, "PSS2B")
+
+
+#: The parameter sets of :func:`leadlag_export`, by record key.
+FORMATS = {"pst": pst_parameters, "ieeest": ieeest_parameters, "pss2a": pss2_parameters,
+           "pss2b": _pss2b}
+
+
 def leadlag_export(controller) -> dict:
-    """The lead-lag forms of ``controller``: the exact chain (or why there is none) and the PST
-    and IEEEST parameter sets, exact when the chain fits them, else fitted over 0.1-3 Hz (with
+    """The lead-lag forms of ``controller``: the exact chain (or why there is none) and the PST,
+    IEEEST and PSS2A/PSS2B parameter sets, exact when the chain fits them, else fitted over 0.1-3 Hz (with
     the fit error), or refused with the reason."""
     out = {"input": list(controller.input_names), "output": list(controller.output_names)}
     try:
@@ -63,10 +73,11 @@ def leadlag_export(controller) -> dict:
         out["chain"] = exact.as_dict()
     except NotLeadLag as error:
         out["chain"], out["refused"] = None, str(error)
-        out["pst"] = out["ieeest"] = {"exact": None, "parameters": None, "reason": str(error)}
+        for key in FORMATS:
+            out[key] = {"exact": None, "parameters": None, "reason": str(error)}
         return out
     fitted = None
-    for key, to_parameters in (("pst", pst_parameters), ("ieeest", ieeest_parameters)):
+    for key, to_parameters in FORMATS.items():
         entry = _format(key, exact, to_parameters)
         if entry["parameters"] is None:
             try:
@@ -152,5 +163,5 @@ def write_deployment(controller, entry: dict, label: str, stem, folder) -> None:
              output_names=np.array(controller.output_names, dtype=str))
 
 
-__all__ = ["DEFAULT_PREWARP_HZ", "MAX_FIT_ERROR", "SUFFIXES", "deployment_files", "deployment_record",
+__all__ = ["DEFAULT_PREWARP_HZ", "FORMATS", "MAX_FIT_ERROR", "SUFFIXES", "deployment_files", "deployment_record",
            "leadlag_export", "prewarp_frequency", "pss_con_text", "write_deployment"]

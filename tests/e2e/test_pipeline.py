@@ -97,11 +97,11 @@ def test_design_reduce_verify_report(design_case, tmp_path):
 
 def _check_deployment_files(out, result, controller):
     """The deployment files reproduce the state-space controller: the exact chain to 1e-9,
-    the PST / IEEEST parameter sets to their reported error, the discrete version to its
+    the PST / IEEEST / PSS2A / PSS2B parameter sets to their reported error, the discrete version to its
     reported error below 0.2 x Nyquist."""
     from tcscframe.lti.discrete import comparison_frequencies
     from tcscframe.lti.leadlag import band_frequencies, siso_response
-    from tcscframe.lti.pss_formats import ieeest_response, pst_response
+    from tcscframe.lti.pss_formats import ieeest_response, pss2_response, pst_response
 
     assert {"controller-full-leadlag.json", "controller-full-pss_con.txt",
             "controller-full-discrete.npz"} <= set(result["files"])
@@ -122,7 +122,8 @@ def _check_deployment_files(out, result, controller):
         (b1, b2), (a1, a2) = section["numerator_b1_b2"], section["denominator_a1_a2"]
         value *= (1 + b1 * s + b2 * s ** 2) / (1 + a1 * s + a2 * s ** 2)
     assert np.max(np.abs(value - reference)) <= 1e-9 * scale
-    for key, response in (("pst", pst_response), ("ieeest", ieeest_response)):
+    for key, response in (("pst", pst_response), ("ieeest", ieeest_response),
+                          ("pss2a", pss2_response), ("pss2b", pss2_response)):
         form = export[key]
         error = np.max(np.abs(response(form["parameters"], f) - reference)) / scale
         assert error <= form["max_relative_error"] * (1 + 1e-9) + 1e-12, key
