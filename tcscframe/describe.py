@@ -53,7 +53,8 @@ _DEPLOYMENT = {
                    "description": "deployability: DC gain (output per input unit), washout, "
                                   "stability of the controller, peak gain over band_hz"},
         "leadlag": {"type": "object", "description": "exact lead-lag chain (or why none), "
-                    "PST pss_con and PSS/E IEEEST parameters, exact or fitted over 0.1-3 Hz "
+                    "PST pss_con, PSS/E IEEEST and IEEE PSS2A/PSS2B parameters, exact or fitted "
+                    "over 0.1-3 Hz "
                     "with max_relative_error"},
         "discrete": {"type": "object", "required": ["sample_rate_hz", "prewarp_hz",
                                                     "max_relative_error"]}}}
