@@ -143,7 +143,10 @@ class OrderSelectionSpec(StrictParameters):
     """Choose the smallest order in ``orders`` that meets ``criterion``."""
 
     orders: list[int] = Field(min_length=1)
-    criterion: Literal["error-bound", "verification"] = "verification"
+    criterion: Literal["error-bound", "verification", "engineer-specification"] = Field(
+        "verification", description="error-bound: the a priori bound within tolerance; "
+        "verification: the validation section's region; engineer-specification: "
+        "validation.modes by exact eigenvalues at every vertex and validation model")
     tolerance: float | None = Field(None, gt=0.0, description="for error-bound: bound on "
                                     "||K - Kr||_inf")
 
@@ -295,6 +298,10 @@ class Experiment(StrictParameters):
             raise ValueError("'reduction.selection.criterion: verification' verifies each "
                              "candidate order with the 'validation' section's settings: add "
                              "a 'validation' section, or use criterion 'error-bound'")
+        if (selection is not None and selection.criterion == "engineer-specification"
+                and (self.validation is None or self.validation.modes is None)):
+            raise ValueError("'reduction.selection.criterion: engineer-specification' checks "
+                             "each candidate order against 'validation.modes': add it")
         if (self.validation is not None and self.synthesis is None
                 and self.validation.specification is None):
             raise ValueError("'validation' without 'synthesis' needs its own 'specification' "

@@ -9,7 +9,8 @@ certificate of the engineer's specification through the LMI route.
 from .core import (StableUnstableSplit, is_kept_pole, stable_unstable_split, parallel, check_order,
                    reduce_controller, closed_loop_min_damping, ReducedControllerWarning,
                    OrderCandidate, OrderSelection, select_order, compare_reducers,
-                   reduction_verdict, ReductionCheck, verify_reduction, verification_criterion)
+                   reduction_verdict, ReductionCheck, verify_reduction, verification_criterion,
+                   SpecificationKept, specification_criterion)
 from .reduced_design import (PolytopeReduction, reduce_polytope, reduce_then_design,
                              reduced_vertices_keep_modes, RequiredOrder, required_design_order,
                              certify_on_polytope, VERDICT_CERTIFIED, VERDICT_UNCERTIFIED)
@@ -20,6 +21,7 @@ __all__ = [
     "reduce_controller", "closed_loop_min_damping", "ReducedControllerWarning",
     "OrderCandidate", "OrderSelection", "select_order", "compare_reducers",
     "reduction_verdict", "ReductionCheck", "verify_reduction", "verification_criterion",
+    "SpecificationKept", "specification_criterion",
     "PolytopeReduction", "reduce_polytope", "reduce_then_design", "reduced_vertices_keep_modes",
     "RequiredOrder", "required_design_order", "certify_on_polytope", "VERDICT_CERTIFIED",
     "VERDICT_UNCERTIFIED", "TargetedRegions", "certify_floor", "target_projection",

@@ -239,6 +239,8 @@ class OrderSelection:
             zeta = getattr(candidate.check, "min_damping_ratio", None)
             if zeta is not None:
                 row["min_damping_ratio"] = float(zeta)
+            if isinstance(candidate.check, SpecificationKept):
+                row["lost"] = candidate.check.lost()
             rows.append(row)
         return {"criterion": self.criterion, "selected_order": self.order,
                 "message": self.message, "candidates": rows}
@@ -248,6 +250,57 @@ class OrderSelection:
         no order passed, the :attr:`fallback` -- the trace and a warning say so) and
         :meth:`trace`."""
         return iter((self.result if self.result is not None else self.fallback, self.trace()))
+
+
+@dataclass(frozen=True)
+class SpecificationKept:
+    """The engineer's specification checked on the closed loops of one candidate controller
+    (:func:`specification_criterion`): ``check`` is the
+    :class:`~tcscframe.analysis.targets.SpecificationCheck`."""
+
+    check: Any
+
+    @property
+    def meets_specification(self) -> bool:
+        return bool(self.check.passed)
+
+    @property
+    def min_damping_ratio(self) -> float:
+        return float(min((v.closed_loop_damping for v in self.check.verdicts),
+                         default=np.nan))
+
+    def lost(self) -> list[dict]:
+        """Every mode that misses its bound: where, which, how much it has and needs, and by
+        how many damping points (percent) it falls short."""
+        return [{"point": v.point, "role": v.role, "kind": v.kind,
+                 "frequency_hz": v.frequency_hz, "damping_ratio": v.closed_loop_damping,
+                 "required_damping_ratio": v.required,
+                 "short_by_points": 100.0 * (v.required - v.closed_loop_damping)}
+                for v in self.check.verdicts if not v.passed]
+
+    def describe_lost(self, limit: int = 5) -> str:
+        rows = self.lost()
+        text = "; ".join(f"{r['point']}: {r['role']} {r['frequency_hz']:.3f} Hz at "
+                         f"{r['damping_ratio']:.2%} (required {r['required_damping_ratio']:.2%},"
+                         f" {r['short_by_points']:.2f} points short)" for r in rows[:limit])
+        return text + (f" and {len(rows) - limit} more" if len(rows) > limit else "")
+
+
+def specification_criterion(plant_models: Sequence[LinearModel], specification
+                            ) -> Callable[[LinearModel], SpecificationKept]:
+    """An order-selection criterion (:func:`select_order`): the reduced controller keeps the
+    engineer's specification (:class:`~tcscframe.analysis.targets.EngineerSpecification`) by
+    exact eigenvalues at every one of ``plant_models``."""
+    from ..analysis.targets import check_specification
+    from ..lti.loops import closed_loop
+
+    plants = tuple(plant_models)
+
+    def keeps_engineer_specification(controller: LinearModel) -> SpecificationKept:
+        return SpecificationKept(check_specification(
+            plants, [closed_loop(p, controller) for p in plants], specification))
+
+    return keeps_engineer_specification
 
 
 def _passed(check) -> bool:
@@ -321,6 +374,9 @@ def select_order(reducer, controller: LinearModel, orders: Sequence[int],
         message = (f"NO ORDER in {orders} met the criterion ({describe}) with reducer "
                    f"{getattr(reducer, 'name', reducer)!r}; the largest order tried is "
                    "returned as the fallback and does not meet it")
+        last = next((c for c in reversed(candidates) if c.result is not None), None)
+        if last is not None and isinstance(last.check, SpecificationKept):
+            message += f"; at order {last.order} it loses {last.check.describe_lost()}"
         import warnings
 
         warnings.warn(message, ReducedControllerWarning, stacklevel=2)

@@ -299,6 +299,16 @@ def _design(report, result, state):
                              f"{label}.npz / .mat (order {controller.order}).")
 
 
+def _lost(candidate: dict) -> str:
+    """The modes a candidate order loses, in words (an order the reducer refused: why)."""
+    if "lost" not in candidate:
+        return candidate.get("message", "")
+    return "; ".join(f"{r['point']}: {r['role']} {fmt(r['frequency_hz'], 3)} Hz at "
+                     f"{fmt(100 * r['damping_ratio'], 3)} % (required "
+                     f"{fmt(100 * r['required_damping_ratio'], 3)} %)"
+                     for r in candidate["lost"]) or "nothing"
+
+
 def _reduction(report, result, state):
     red = result["reduction"]
     report.heading("Order reduction")
@@ -310,7 +320,15 @@ def _reduction(report, result, state):
     report.table(["k", "Hankel singular value"], [[k + 1, fmt(v)] for k, v in
                                                     enumerate(np.asarray(hsv).tolist())])
     if "order_selection" in result:
-        report.paragraph(f"Order selection: {result['order_selection']}")
+        selection = result["order_selection"]
+        candidates = selection.get("candidates", [])
+        if any("lost" in c for c in candidates):
+            report.paragraph(f"Order selection ({selection['criterion']}): "
+                             f"{selection['message']}")
+            report.table(["order", "keeps the engineer's specification", "what it loses"],
+                         [[c["order"], fmt(c["passed"]), _lost(c)] for c in candidates])
+        else:
+            report.paragraph(f"Order selection: {selection}")
     comparison = state.reduction.comparison
     if comparison:
         report.table(["reducer", "order", "error bound", "H-inf error"],

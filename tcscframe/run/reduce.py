@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ..reduction.core import reduce_controller, select_order
+from ..reduction.core import reduce_controller, select_order, specification_criterion
 from .state import ReductionOutcome, RunContext, UncertaintyOutcome
-from .verify import verify_controller
+from .verify import validation_models, verify_controller
 
 
 def reduce(context: RunContext, controller, uncertainty: UncertaintyOutcome, specification,
@@ -16,6 +16,11 @@ def reduce(context: RunContext, controller, uncertainty: UncertaintyOutcome, spe
     if spec.selection is not None:
         if spec.selection.criterion == "error-bound":
             criterion = spec.selection.tolerance
+        elif spec.selection.criterion == "engineer-specification":
+            # the schema guarantees validation.modes; judged where the full one is judged
+            criterion = specification_criterion(
+                tuple(plants) + tuple(validation_models(context)),
+                context.experiment.validation.modes.build())
         else:  # "verification": the schema guarantees a validation section
             def criterion(candidate) -> bool:
                 return verify_controller(context, candidate, uncertainty, specification,
