@@ -60,41 +60,61 @@ class TargetedDStabilityLmi(DStabilityLmi):
 
     def synthesise(self, uncertainty, specification: Specification, backend) -> DesignResult:
         start = time.perf_counter()
-        p = self.parameters
         models = tuple(uncertainty.vertices())
         check_design_models(models, self.name)
-        spec = p.modes.build()
+        spec = self.parameters.modes.build()
+        controller, failure, stages, diagnostics = self.design_on_targets(
+            models, spec, specification, backend)
+        if controller is None:
+            diagnostics["wall_time_s"] = time.perf_counter() - start
+            return failure
+        return self.judge(models, controller, spec, specification, backend, stages,
+                          diagnostics, start)
+
+    def design_on_targets(self, models, spec, specification: Specification, backend):
+        """Steps 1 of the route: the two stages on the target modes' subspace of ``models``.
+        Returns ``(controller, None, stages, diagnostics)`` or ``(None, failed DesignResult,
+        stages, diagnostics)``."""
+        p = self.parameters
         regions = targeted_regions(models, spec)
         design_region = Specification(min(regions.target.min_damping_ratio + p.design_margin,
                                           0.99), regions.target.min_decay_rate,
                                       specification.max_pole_magnitude)
+        diagnostics = {"route": "targeted", "n_states": models[0].n_states,
+                       "n_vertices": len(models)}
         try:
             projection = target_projection(models, spec, keep_dominant=p.keep_dominant,
                                            design_damping=design_region.min_damping_ratio)
         except ModelError as exc:
-            return DesignResult(self.name, specification, None, None, (),
-                                DesignStatus.INFEASIBLE, str(exc), {"route": "targeted"})
-        diagnostics = {"route": "targeted", "n_states": models[0].n_states,
-                       "n_vertices": len(models), "design_order": projection.order,
-                       "kept_modes": [[lam.real, lam.imag, why] for lam, why in
-                                      projection.kept],
-                       "design_min_damping_ratio": design_region.min_damping_ratio,
-                       "floor_damping_ratio": regions.floor.min_damping_ratio,
-                       "floor_set_by": regions.floor_reason}
+            return None, DesignResult(self.name, specification, None, None, (),
+                                      DesignStatus.INFEASIBLE, str(exc), diagnostics), (), \
+                diagnostics
+        diagnostics.update({"design_order": projection.order,
+                            "kept_modes": [[lam.real, lam.imag, why] for lam, why in
+                                           projection.kept],
+                            "design_min_damping_ratio": design_region.min_damping_ratio})
         inner = self.design(projection.models, design_region, backend)
         diagnostics["reduced_design"] = dict(inner.diagnostics)
         if inner.controller is None:
-            diagnostics["wall_time_s"] = time.perf_counter() - start
-            return DesignResult(self.name, specification, None, inner.certificate,
-                                inner.stages, inner.status,
-                                f"design on the {projection.order} target-mode states failed: "
-                                f"{inner.message}", diagnostics)
+            return None, DesignResult(
+                self.name, specification, None, inner.certificate, inner.stages, inner.status,
+                f"design on the {projection.order} target-mode states failed: "
+                f"{inner.message}", diagnostics), inner.stages, diagnostics
         controller = LinearModel(
             inner.controller.A, inner.controller.B, inner.controller.C, inner.controller.D,
             state_names=inner.controller.state_names, input_names=inner.controller.input_names,
             output_names=inner.controller.output_names, name=self.name,
             metadata={**dict(inner.controller.metadata), "synthesiser": self.name,
                       "design_order": projection.order})
+        return controller, None, inner.stages, diagnostics
+
+    def judge(self, models, controller, spec, specification: Specification, backend, stages,
+              diagnostics, start) -> DesignResult:
+        """Steps 2 and 3: the floor certificate on the full closed loops and each mode by
+        exact eigenvalues; the verdict."""
+        regions = targeted_regions(models, spec)
+        diagnostics.update({"floor_damping_ratio": regions.floor.min_damping_ratio,
+                            "floor_set_by": regions.floor_reason})
         check = check_specification(models, [closed_loop(m, controller) for m in models], spec)
         certificate = certify_floor(controller, models, regions.floor, backend)
         diagnostics["engineer_specification"] = check.as_dict()
@@ -106,7 +126,7 @@ class TargetedDStabilityLmi(DStabilityLmi):
             detail = "; ".join(f"{v.point}: {v.role} {v.frequency_hz:.3f} Hz at "
                                f"{v.closed_loop_damping:.2%} (required {v.required:.2%})"
                                for v in failing[:5])
-            return DesignResult(self.name, specification, None, certificate, inner.stages,
+            return DesignResult(self.name, specification, None, certificate, stages,
                                 DesignStatus.INFEASIBLE,
                                 f"the controller designed on the target modes misses the "
                                 f"engineer's specification at the vertices: {detail}"
@@ -124,5 +144,5 @@ class TargetedDStabilityLmi(DStabilityLmi):
             message = (f"the engineer's specification met at {n} vertices by exact "
                        f"eigenvalues; no LMI certificate of the floor {floor:.2%}: "
                        f"{certificate.message}")
-        return DesignResult(self.name, specification, controller, certificate, inner.stages,
+        return DesignResult(self.name, specification, controller, certificate, stages,
                             DesignStatus.FEASIBLE, message, diagnostics)
