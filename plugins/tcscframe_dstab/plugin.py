@@ -3,10 +3,11 @@
 from tcscframe import hookimpl
 
 from .robust import SYNTHESISERS
+from .sequential import SequentialDStabilityLmi
 from .targeted import TargetedDStabilityLmi
 from .two_stage import DStabilityLmi
 
 
 @hookimpl
 def tcsc_register_synthesisers():
-    return [DStabilityLmi, TargetedDStabilityLmi, *SYNTHESISERS]
+    return [DStabilityLmi, TargetedDStabilityLmi, SequentialDStabilityLmi, *SYNTHESISERS]

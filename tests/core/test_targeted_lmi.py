@@ -218,3 +218,83 @@ def test_dstab_lmi_designs_a_wide_area_mimo_controller(registry):
             unchanged = [f for f in (0.5, 0.8)
                          if np.min(np.abs(poles - mode_near(plant, f))) < 1e-9]
             assert unchanged, (i, j)
+
+
+def coupled_two_devices(scale=1.0):
+    """Mode 1 (0.5 Hz, 2 %) driven by u1 and seen in y1, mode 2 (0.8 Hz, 2 %) by u2 and y2,
+    the two coupled (mode 2's velocity drives mode 1, and the other way round, weakly)."""
+    from test_targets import oscillator_block
+
+    from tcscframe.types import LinearModel
+
+    A = np.zeros((4, 4))
+    A[:2, :2], A[2:, 2:] = oscillator_block(0.5, 0.02), oscillator_block(0.8, 0.02)
+    A[1, 0] *= scale
+    A[1, 3], A[3, 1] = 0.3, 0.2
+    B = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    C = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    return LinearModel(A, B, C, input_names=("u1", "u2"), output_names=("y1", "y2"),
+                       name=f"coupled-{scale:g}")
+
+
+def test_a_decentralised_design_keeps_its_block_structure_and_meets_the_specification(
+        registry):
+    """dstab-lmi-sequential: device 1 (y1 -> u1) for the 0.5 Hz mode, then device 2 (y2 -> u2)
+    for the 0.8 Hz mode on the loop closed with device 1; the block-diagonal controller's
+    cross blocks are exactly zero, both modes at 5 % by numpy at both vertices, the floor
+    certificate re-checked here."""
+    polytope = Hull(models=[coupled_two_devices(1.0), coupled_two_devices(1.1)])
+    band = lambda lo, hi: {"targets": [{"band_hz": [lo, hi], "min_damping_ratio": 0.05}]}
+    result = registry.create("synthesiser", "dstab-lmi-sequential", {
+        "modes": band(0.4, 0.9),
+        "devices": [{"inputs": ["u1"], "outputs": ["y1"], "modes": band(0.4, 0.6)},
+                    {"inputs": ["u2"], "outputs": ["y2"], "modes": band(0.7, 0.9)}],
+    }).synthesise(polytope, Specification(0.0), registry.create_backend("auto"))
+    assert result.feasible, result.message
+    K = result.controller
+    assert K.input_names == ("y1", "y2") and K.output_names == ("u1", "u2")
+    n1 = result.diagnostics["devices"][0]["design_order"]
+    assert n1 == 2 and K.order == 4
+    # the block structure: device 1's states read only y1 and drive only u1, device 2's y2/u2
+    assert np.all(K.A[:n1, n1:] == 0) and np.all(K.A[n1:, :n1] == 0)
+    assert np.all(K.B[:n1, 1] == 0) and np.all(K.B[n1:, 0] == 0)
+    assert np.all(K.C[0, n1:] == 0) and np.all(K.C[1, :n1] == 0)
+    loops = {}
+    for plant in polytope.vertices():
+        loop = closed_loop(plant, K)
+        loops[plant.name] = loop.A
+        poles = np.linalg.eigvals(loop.A)
+        assert float(damping_ratio(poles).min()) >= 0.05, plant.name
+    certificate = result.certificate
+    floor = result.diagnostics["floor_damping_ratio"]
+    assert result.diagnostics["verdict"] == "certified" and floor == pytest.approx(0.05)
+    margins = region_certificate_margins(loops, certificate.lyapunov["X"], Specification(floor))
+    assert certificate_check(margins).holds
+    assert result.diagnostics["engineer_specification"]["passed"] is True
+
+
+def test_devices_sharing_a_signal_are_refused(registry):
+    from tcscframe.errors import ConfigurationError, PluginError
+
+    modes = {"targets": [{"band_hz": [0.4, 0.6], "min_damping_ratio": 0.05}]}
+    with pytest.raises((ConfigurationError, PluginError, ValueError), match="share outputs"):
+        registry.create("synthesiser", "dstab-lmi-sequential", {
+            "modes": modes, "devices": [{"inputs": ["u1"], "outputs": ["y1"], "modes": modes},
+                                        {"inputs": ["u2"], "outputs": ["y1"], "modes": modes}]})
+
+
+def test_a_device_that_cannot_reach_its_target_gives_no_controller(registry):
+    """A device (y2 -> u2) asked for the 0.5 Hz mode, which it does not reach once the
+    coupling is gone: no controller, and the message names the device."""
+    models = []
+    for scale in (1.0, 1.1):
+        m = coupled_two_devices(scale)
+        A = m.A.copy()
+        A[1, 3] = A[3, 1] = 0.0                       # no coupling: u2 cannot reach mode 1
+        models.append(m.replace(A=A))
+    band = {"targets": [{"band_hz": [0.4, 0.6], "min_damping_ratio": 0.05}]}
+    result = registry.create("synthesiser", "dstab-lmi-sequential", {
+        "modes": band, "devices": [{"inputs": ["u2"], "outputs": ["y2"], "modes": band}],
+    }).synthesise(Hull(models=models), Specification(0.0), registry.create_backend("auto"))
+    assert result.controller is None and not result.feasible
+    assert result.message.startswith("device 1 (y2 -> u2)")
