@@ -44,7 +44,6 @@ from typing import Sequence
 
 import numpy as np
 
-from ..analysis.certificates import quadratic_certificate
 from ..analysis.modal_lmi import real_modal_basis
 from ..analysis.rigid_body import rigid_body_mask
 from ..analysis.targets import (EngineerSpecification, ModeInfo, classify_modes,
@@ -194,10 +193,15 @@ def target_projection(models: Sequence[LinearModel], spec: EngineerSpecification
 def certify_floor(controller: LinearModel, models: Sequence[LinearModel], floor: Specification,
                   backend) -> Certificate:
     """One Lyapunov matrix placing every pole of the closed loops of ``controller`` with every
-    vertex (hence with every model of their convex hull) in ``floor``
-    (:func:`tcscframe.analysis.certificates.quadratic_certificate`, checked by eigenvalues)."""
-    loops = {m.name: np.asarray(closed_loop(m, controller).A, float) for m in models}
-    return quadratic_certificate(loops, floor, backend)
+    vertex (hence with every model of their convex hull) in ``floor``, checked by eigenvalues
+    of its blocks: :func:`tcscframe.analysis.verification.quadratic_d_stability` (the dense
+    quadratic test for small loops; above
+    :data:`~tcscframe.analysis.verification.DENSE_FIRST_ORDER` states the modal LMI with a
+    structured Lyapunov matrix, which a 124-state loop needs: the dense one did not finish in
+    minutes and took more than 5 GB on the 68-bus polytope; one model: the exact test)."""
+    from ..analysis.verification import quadratic_d_stability
+
+    return quadratic_d_stability([closed_loop(m, controller) for m in models], floor, backend)
 
 
 __all__ = ["TargetedRegions", "certify_floor", "target_projection", "targeted_regions"]
