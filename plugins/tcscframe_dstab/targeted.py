@@ -116,22 +116,24 @@ class TargetedDStabilityLmi(DStabilityLmi):
         diagnostics.update({"floor_damping_ratio": regions.floor.min_damping_ratio,
                             "floor_set_by": regions.floor_reason})
         check = check_specification(models, [closed_loop(m, controller) for m in models], spec)
-        certificate = certify_floor(controller, models, regions.floor, backend)
         diagnostics["engineer_specification"] = check.as_dict()
-        diagnostics["certified"] = bool(certificate.feasible)
-        diagnostics["wall_time_s"] = time.perf_counter() - start
         floor = regions.floor.min_damping_ratio
         if not check.passed:
+            # no controller whatever a certificate would say: the LMI is not solved
+            diagnostics["wall_time_s"] = time.perf_counter() - start
             failing = [v for v in check.verdicts if not v.passed]
             detail = "; ".join(f"{v.point}: {v.role} {v.frequency_hz:.3f} Hz at "
                                f"{v.closed_loop_damping:.2%} (required {v.required:.2%})"
                                for v in failing[:5])
-            return DesignResult(self.name, specification, None, certificate, stages,
+            return DesignResult(self.name, specification, None, None, stages,
                                 DesignStatus.INFEASIBLE,
                                 f"the controller designed on the target modes misses the "
                                 f"engineer's specification at the vertices: {detail}"
                                 + (f" and {len(failing) - 5} more" if len(failing) > 5 else "")
                                 + "; try design_margin or keep_dominant", diagnostics)
+        certificate = certify_floor(controller, models, regions.floor, backend)
+        diagnostics["certified"] = bool(certificate.feasible)
+        diagnostics["wall_time_s"] = time.perf_counter() - start
         n = len(models)
         if certificate.feasible:
             diagnostics["verdict"] = VERDICT_CERTIFIED

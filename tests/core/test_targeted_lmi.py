@@ -103,6 +103,11 @@ def test_broken_formulations_fail(registry):
     worst = min(float(damping_ratio(np.linalg.eigvals(l.A)).min()) for l in loops)
     assert worst < regions.floor.min_damping_ratio
     assert not certificate.feasible
+    # and the synthesiser's verdict on it: no controller, the modes that miss named
+    synthesiser = registry.create("synthesiser", "dstab-lmi-targeted", {"modes": MODES})
+    verdict = synthesiser.judge(models, flipped, spec, Specification(0.0), backend, (), {}, 0.0)
+    assert verdict.controller is None and "misses the engineer's specification" in \
+        verdict.message
 
 
 def test_the_design_model_holds_the_target_modes_only():
