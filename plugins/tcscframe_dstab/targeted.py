@@ -33,8 +33,8 @@ class TargetedParameters(DStabilityParameters):
     modes: ModesSpec = Field(description="the engineer's specification (the same fields as "
                              "validation.modes): target modes, delta, floor, band")
     keep_dominant: int = Field(
-        0, ge=0, description="also design on this many dominant other modes already damped at "
-        "the design damping (actuator, washout poles)")
+        0, ge=0, description="also design on this many dominant other modes already inside "
+        "stage 1's cone (actuator, washout poles)")
 
     @model_validator(mode="after")
     def _no_design_order(self):
@@ -82,9 +82,13 @@ class TargetedDStabilityLmi(DStabilityLmi):
                                       specification.max_pole_magnitude)
         diagnostics = {"route": "targeted", "n_states": models[0].n_states,
                        "n_vertices": len(models)}
+        # a dominant mode joins the design model only when already inside stage 1's cone
+        # (above the design damping by the stage-1 boost): stage 1 would have to move it
+        stage1 = self.stage1_region(design_region, models).min_damping_ratio
         try:
-            projection = target_projection(models, spec, keep_dominant=p.keep_dominant,
-                                           design_damping=design_region.min_damping_ratio)
+            projection = target_projection(
+                models, spec, keep_dominant=p.keep_dominant,
+                design_damping=max(design_region.min_damping_ratio, stage1))
         except ModelError as exc:
             return None, DesignResult(self.name, specification, None, None, (),
                                       DesignStatus.INFEASIBLE, str(exc), diagnostics), (), \

@@ -303,3 +303,25 @@ def test_a_device_that_cannot_reach_its_target_gives_no_controller(registry):
     }).synthesise(Hull(models=models), Specification(0.0), registry.create_backend("auto"))
     assert result.controller is None and not result.feasible
     assert result.message.startswith("device 1 (y2 -> u2)")
+
+
+def test_keep_dominant_adds_the_actuator_pole_never_a_mode_below_the_design_damping():
+    """The two-mode plant behind a 0.1 s actuator lag: with keep_dominant 2 the design model
+    holds the target mode and the lag's pole (damping 1); the unreachable 0.8 Hz mode at 3 %
+    is below the design damping and never joins, however many are asked for."""
+    from tcscframe.types import LinearModel
+
+    base = two_modes()
+    A = np.zeros((5, 5))
+    A[:4, :4] = base.A
+    A[:4, 4:] = base.B                                # the lag's output drives the plant
+    A[4, 4] = -10.0
+    B = np.zeros((5, 1))
+    B[4, 0] = 10.0
+    C = np.hstack([base.C, [[0.0]]])
+    plant = LinearModel(A, B, C, input_names=("u",), output_names=("y",), name="with-lag")
+    projection = target_projection([plant], ModesSpec(**MODES).build(), keep_dominant=2,
+                                   design_damping=0.1)
+    assert [why for _lam, why in projection.kept] == ["target", "dominant"]
+    assert projection.kept[1][0] == pytest.approx(-10.0)
+    assert projection.order == 3
