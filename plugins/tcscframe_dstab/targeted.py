@@ -27,6 +27,11 @@ from tcscframe.types import DesignResult, DesignStatus, LinearModel, Specificati
 from .two_stage import DStabilityLmi, DStabilityParameters
 
 
+#: ``dstab-lmi``'s reduce-then-design options, which the targeted route replaces.
+REDUCE_THEN_DESIGN = frozenset({"design_order", "model_reduction", "controller_order",
+                                "controller_reducer", "certification_samples"})
+
+
 class TargetedParameters(DStabilityParameters):
     """``dstab-lmi``'s options plus the engineer's specification the design is for."""
 
@@ -36,11 +41,16 @@ class TargetedParameters(DStabilityParameters):
         0, ge=0, description="also design on this many dominant other modes already inside "
         "stage 1's cone (actuator, washout poles)")
 
+    design_margin: float = Field(
+        0.0, ge=0, lt=0.5, description="design the target modes for their damping plus this, "
+        "leaving room for the modes the design model neglects")
+
     @model_validator(mode="after")
-    def _no_design_order(self):
-        if self.design_order is not None:
-            raise ValueError("design_order does not apply: dstab-lmi-targeted designs on the "
-                             "target modes' subspace")
+    def _no_reduce_then_design(self):
+        given = sorted(REDUCE_THEN_DESIGN & self.model_fields_set)
+        if given:
+            raise ValueError(f"{', '.join(given)} do(es) not apply: dstab-lmi-targeted designs "
+                             "on the target modes' subspace (keep_dominant adds modes to it)")
         return self
 
 
