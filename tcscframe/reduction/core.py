@@ -265,9 +265,10 @@ class SpecificationKept:
         return bool(self.check.passed)
 
     @property
-    def min_damping_ratio(self) -> float:
-        return float(min((v.closed_loop_damping for v in self.check.verdicts),
-                         default=np.nan))
+    def min_damping_ratio(self) -> float | None:
+        """The lowest closed-loop damping ratio of the judged modes (None: none judged)."""
+        values = [v.closed_loop_damping for v in self.check.verdicts]
+        return float(min(values)) if values else None
 
     def lost(self) -> list[dict]:
         """Every mode that misses its bound: where, which, how much it has and needs, and by
