@@ -325,3 +325,23 @@ def test_keep_dominant_adds_the_actuator_pole_never_a_mode_below_the_design_damp
     assert [why for _lam, why in projection.kept] == ["target", "dominant"]
     assert projection.kept[1][0] == pytest.approx(-10.0)
     assert projection.order == 3
+
+
+def test_the_targeted_route_designs_a_mimo_controller(registry):
+    """dstab-lmi-targeted on the crossed 2 x 2 plant, one mode targeted (0.5 Hz at 5 %), the
+    other (0.8 Hz at 3 %) to be kept within half a point: a 2 x 2 controller on the target's
+    two states, the specification met by numpy at both vertices."""
+    polytope = Hull(models=[crossed_two_modes(1.0), crossed_two_modes(1.2)])
+    result = registry.create("synthesiser", "dstab-lmi-targeted", {"modes": MODES}).synthesise(
+        polytope, Specification(0.0), registry.create_backend("auto"))
+    assert result.feasible, result.message
+    K = result.controller
+    assert K.order == 2 and K.input_names == ("y1", "y2") and K.output_names == ("u1", "u2")
+    for plant in polytope.vertices():
+        loop = closed_loop(plant, K)
+        poles = np.linalg.eigvals(loop.A)
+        assert np.all(poles.real < 0)
+        other = mode_near(loop, 0.8)
+        assert float(damping_ratio([other])[0]) >= 0.03 - 0.005
+        target = [p for p in poles if abs(p - other) > 1e-9 and abs(p - np.conj(other)) > 1e-9]
+        assert float(damping_ratio(np.array(target)).min()) >= 0.05
