@@ -1,0 +1,205 @@
+"""Machine blocks of tcscframe.grid.components.machines: analytic Jacobians against central
+differences at loaded steady states, rest states, and each model against an independent
+source (the Kundur plugin's Sauer-Pai equations, PST's mac_sub, GENROU's special cases, the
+definition of S(1.0), S(1.2))."""
+
+import numpy as np
+import pytest
+
+from tcscframe.errors import ModelError
+from tcscframe.grid import DyrRecord
+from tcscframe.grid.components import machines as mc
+from tcscframe.grid.components.base import Block
+from tcscframe.testing.components import check_block_jacobians
+
+# Kundur 1994 Example 12.6 machine data (900 MVA), on a 100 MVA system.
+KUNDUR = dict(h=6.5, d=0.5, xd=1.8, xq=1.7, xd_t=0.3, xq_t=0.55, xd_s=0.25, xl=0.2,
+              td0_t=8.0, tq0_t=0.4, td0_s=0.03, tq0_s=0.05)
+BASES = dict(machine_base_mva=900.0, system_base_mva=100.0)
+# a loaded machine: 7 pu (system base) at 0.9 power factor lagging at 1.03 pu, 20 deg
+VOLTAGE = 1.03 * np.exp(1j * np.radians(20.0))
+CURRENT = np.conj((7.0 + 3.4j) / VOLTAGE)
+
+
+def models():
+    k = KUNDUR
+    return {
+        "GENCLS": mc.classical("G", k["h"], k["d"], 0.3, 0.002, **BASES),
+        "two_axis": mc.two_axis("G", k["h"], k["d"], k["xd"], k["xq"], k["xd_t"], k["xq_t"],
+                                k["td0_t"], k["tq0_t"], 0.0025, **BASES),
+        "sauer_pai": mc.sauer_pai("G", k["h"], k["d"], k["xd"], k["xq"], k["xd_t"],
+                                  k["xq_t"], k["xd_s"], 0.24, k["xl"], k["td0_t"],
+                                  k["tq0_t"], k["td0_s"], k["tq0_s"], 0.0025, **BASES),
+        "GENROU": mc.genrou("G", k["h"], k["d"], k["xd"], k["xq"], k["xd_t"], k["xq_t"],
+                            k["xd_s"], k["xl"], k["td0_t"], k["tq0_t"], k["td0_s"],
+                            k["tq0_s"], 0.1, 0.4, 0.0025, **BASES),
+        "GENSAL": mc.gensal("G", k["h"], k["d"], k["xd"], 1.0, k["xd_t"], k["xd_s"], k["xl"],
+                            k["td0_t"], k["td0_s"], k["tq0_s"], 0.1, 0.4, 0.0025, **BASES),
+        "mac_sub": mc.mac_sub("G", k["h"], k["d"], k["xd"], k["xq"], k["xd_t"], k["xq_t"],
+                              k["xd_s"], k["xl"], k["td0_t"], k["tq0_t"], k["td0_s"],
+                              k["tq0_s"], 0.1, 0.4, 0.0025, **BASES),
+    }
+
+
+def rest(block):
+    x, ports = block.initialise({"V_re": VOLTAGE.real, "V_im": VOLTAGE.imag,
+                                 "I_re": CURRENT.real, "I_im": CURRENT.imag})
+    u = np.array([VOLTAGE.real, VOLTAGE.imag, ports["Efd"], ports["Pm"]])
+    return x, u, ports
+
+
+@pytest.mark.parametrize("model", list(models()))
+def test_rest_state_and_jacobians(model):
+    block = models()[model]
+    assert isinstance(block, Block)
+    x, u, ports = rest(block)
+    assert np.max(np.abs(block.f(x, u))) < 1e-10
+    y = block.h(x, u)
+    assert y[0] + 1j * y[1] == pytest.approx(CURRENT, abs=1e-10)
+    # air-gap power = terminal power + R_a |I|^2 (machine base)
+    terminal = (VOLTAGE * np.conj(CURRENT)).real * 100 / 900
+    loss = block.ra * abs(CURRENT * 100 / 900) ** 2
+    assert ports["Pe"] == pytest.approx(terminal + loss, rel=1e-10)
+    assert ports["Qe"] == pytest.approx((VOLTAGE * np.conj(CURRENT)).imag / 9, rel=1e-10)
+    assert ports["Efd"] > abs(VOLTAGE)           # a loaded, over-excited machine
+    check_block_jacobians(block, x, u)
+    # and off the rest state (saturation active, speed off 1)
+    rng = np.random.default_rng(3)
+    off_speed = np.zeros(x.size)
+    off_speed[1] = 0.01
+    check_block_jacobians(block, x * (1 + 0.05 * rng.standard_normal(x.size)) + off_speed,
+                          u + 0.02 * rng.standard_normal(4))
+
+
+def test_sauer_pai_reproduces_the_kundur_plugin_machine():
+    from tcscframe_kundur.data import MachineData
+    from tcscframe_kundur.machine import (MachineCoefficients, electrical_torque,
+                                          flux_derivatives)
+    k = KUNDUR
+    data = MachineData(xd=k["xd"], xq=k["xq"], xl=k["xl"], xd_transient=k["xd_t"],
+                       xq_transient=k["xq_t"], xd_subtransient=k["xd_s"],
+                       xq_subtransient=0.24, ra=0.0025, td0_transient=k["td0_t"],
+                       tq0_transient=k["tq0_t"], td0_subtransient=k["td0_s"],
+                       tq0_subtransient=k["tq0_s"])
+    block = models()["sauer_pai"]
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        x = np.concatenate([[rng.uniform(-1, 1), 1.0], rng.uniform(-1, 1.2, 4)])
+        u = np.array([*rng.uniform(-1, 1, 2), rng.uniform(1, 3), 0.7])
+        f = block.f(x, u)
+        # the currents the block's stator gives, in the Kundur plugin's frame
+        current = complex(*block.h(x, u)[:2]) * 100 / 900
+        i = current * 1j * np.exp(-1j * x[0])
+        eds, eqs = block.ad @ x[2:], block.aq @ x[2:]
+        rates = flux_derivatives(data, MachineCoefficients.from_data(data), x[2], x[4], eqs,
+                                 eds, i.real, i.imag, u[2])
+        # E'q, E'd directly; E''q, E''d through their definitions in the block's states
+        assert f[2] == pytest.approx(rates[0], rel=1e-12, abs=1e-12)
+        assert f[4] == pytest.approx(rates[1], rel=1e-12, abs=1e-12)
+        assert block.aq @ f[2:] == pytest.approx(rates[2], rel=1e-12, abs=1e-12)
+        assert block.ad @ f[2:] == pytest.approx(rates[3], rel=1e-12, abs=1e-12)
+        te = electrical_torque(data, eds, eqs, i.real, i.imag)
+        assert block.h(x, u)[4] == pytest.approx(te, rel=1e-12)
+
+
+def test_mac_sub_reproduces_the_pst_plugin_machine():
+    from tcscframe_pst.machines import build_machines, saturation_term
+    k = KUNDUR
+    pst = build_machines({"xd": [k["xd"]], "xq": [k["xq"]], "xd_t": [k["xd_t"]],
+                          "xq_t": [k["xq_t"]], "xd_st": [k["xd_s"]], "xq_st": [0.0],
+                          "xl": [k["xl"]], "ra": [0.0025], "td0_t": [k["td0_t"]],
+                          "tq0_t": [k["tq0_t"]], "td0_st": [k["td0_s"]],
+                          "tq0_st": [k["tq0_s"]], "s10": [0.1], "s12": [0.4], "h": [6.5],
+                          "d0": [0.5], "d1": [0.0], "base_mva": [900.0]}, 100.0)
+    block = models()["mac_sub"]
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        s = rng.uniform(0.5, 1.3, 4)
+        x = np.concatenate([[rng.uniform(-1, 1), 1.0], s])
+        u = np.array([*rng.uniform(-1, 1, 2), rng.uniform(1, 3), 0.7])
+        current = complex(*block.h(x, u)[:2]) * 100 / 900
+        i = current * 1j * np.exp(-1j * x[0])
+        sat, _ = saturation_term(pst, s[:1])
+        rates = pst.M[0] @ s + pst.N[0] @ [i.real, i.imag] + pst.F[0] * u[2]
+        rates[0] += sat[0]
+        assert block.f(x, u)[2:] == pytest.approx(rates, rel=1e-12, abs=1e-12)
+        # PST's subtransient fluxes: psi''d = cd . s = E''q, psi''q = cq . s = -E''d
+        assert block.aq @ s == pytest.approx(pst.cd[0] @ s, rel=1e-12)
+        assert -block.ad @ s == pytest.approx(pst.cq[0] @ s, rel=1e-12)
+
+
+def test_genrou_saturation_through_its_two_points_at_open_circuit():
+    """At open circuit psi'' = E'q = V and X_ad I_fd = E'q (1 + S_e(E'q)): the field voltage
+    at rest is 1 + S(1.0) at 1 pu and 1.2 (1 + S(1.2)) at 1.2 pu (the definition)."""
+    for name in ("GENROU", "GENSAL"):
+        block = models()[name]
+        for v, expected in ((1.0, 1.1), (1.2, 1.2 * 1.4)):
+            _, ports = block.initialise({"V_re": v, "V_im": 0.0, "I_re": 0.0, "I_im": 0.0})
+            assert ports["Efd"] == pytest.approx(expected, rel=1e-10)
+            assert ports["Ifd"] == pytest.approx(expected, rel=1e-10)
+
+
+def test_gensal_is_genrou_without_transient_q_axis():
+    """GENROU with X'q = Xq has a q-axis transient EMF that decays alone (E'd' = -E'd/T'qo)
+    and a subtransient EMF E''d = -k psi_2q obeying GENSAL's q-axis equation: at any point
+    with E'd = 0 both give the same rates and currents."""
+    k = KUNDUR
+    sal = mc.gensal("G", 6.5, 0.5, k["xd"], 1.0, k["xd_t"], k["xd_s"], k["xl"], k["td0_t"],
+                    k["td0_s"], k["tq0_s"], 0.0, 0.0, 0.0025, **BASES)
+    rou = mc.genrou("G", 6.5, 0.5, k["xd"], 1.0, k["xd_t"], 1.0, k["xd_s"], k["xl"],
+                    k["td0_t"], 0.7, k["td0_s"], k["tq0_s"], 0.0, 0.0, 0.0025, **BASES)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        eq, psi, eds = rng.uniform(0.3, 1.2, 3)
+        psi_2q = -eds / -rou.ad[3]
+        u = np.array([*rng.uniform(-1, 1, 2), 2.0, 0.7])
+        x_sal = np.array([0.3, 1.0, eq, psi, eds])
+        x_rou = np.array([0.3, 1.0, eq, psi, 0.0, psi_2q])
+        assert rou.ad @ x_rou[2:] == pytest.approx(eds)
+        assert sal.h(x_sal, u) == pytest.approx(rou.h(x_rou, u), rel=1e-12, abs=1e-12)
+        f_sal, f_rou = sal.f(x_sal, u), rou.f(x_rou, u)
+        assert f_sal[:4] == pytest.approx(f_rou[:4], rel=1e-12, abs=1e-12)
+        assert f_sal[4] == pytest.approx(rou.ad @ f_rou[2:], rel=1e-12, abs=1e-12)
+
+
+def test_classical_machine_is_a_constant_emf_behind_its_reactance():
+    block = models()["GENCLS"]
+    x, u, ports = rest(block)
+    emf = VOLTAGE + (0.002 + 0.3j) * CURRENT * 100 / 900
+    assert ports["Efd"] == pytest.approx(abs(emf), rel=1e-12)
+    assert x[0] == pytest.approx(np.angle(emf), rel=1e-12)
+
+
+def record(model, values, line=7):
+    return DyrRecord("case.dyr", line, 1, model, "1", np.array(values, float))
+
+
+GENROU_VALUES = [8.0, 0.03, 0.4, 0.05, 6.5, 0.0, 1.8, 1.7, 0.3, 0.55, 0.25, 0.2, 0.1, 0.4]
+
+
+def test_dyr_records_build_the_models():
+    block = mc.DYR_MODELS["GENROU"](record("GENROU", GENROU_VALUES), "G1", 900.0,
+                                    source_impedance=0.0025 + 0.25j)
+    reference = models()["GENROU"]
+    x, u, _ = rest(reference)
+    assert block.f(x, u) == pytest.approx(reference.f(x, u), rel=1e-14)
+    sal = mc.DYR_MODELS["GENSAL"](record("GENSAL", [8.0, 0.03, 0.05, 6.5, 0.5, 1.8, 1.0, 0.3,
+                                                    0.25, 0.2, 0.1, 0.4]), "G1", 900.0,
+                                  source_impedance=0.0025 + 0.25j)
+    assert sal.f(x[:5], u) == pytest.approx(models()["GENSAL"].f(x[:5], u), rel=1e-14)
+    cls = mc.DYR_MODELS["GENCLS"](record("GENCLS", [6.5, 0.5]), "G1", 900.0,
+                                  source_impedance=0.002 + 0.3j)
+    assert cls.f(x[:2], u) == pytest.approx(models()["GENCLS"].f(x[:2], u), rel=1e-14)
+
+
+@pytest.mark.parametrize("model, values, message", [
+    ("GENROU", GENROU_VALUES[:-1], "takes 14 parameters"),
+    ("GENROU", GENROU_VALUES[:4] + [0.0] + GENROU_VALUES[5:], "H = 0 must be > 0"),
+    ("GENROU", GENROU_VALUES[:8] + [0.2] + GENROU_VALUES[9:], "X'd = 0.2 must exceed X''d"),
+    ("GENROU", GENROU_VALUES[:12] + [0.3, 0.2], r"S\(1.2\) > 1.2 S\(1.0\)"),
+    ("GENCLS", [5.0, -1.0], "D = -1 must be >= 0"),
+])
+def test_dyr_record_errors_name_file_line_and_parameter(model, values, message):
+    with pytest.raises(ModelError, match=rf"^case\.dyr:7: {model} for G1.*{message}") as info:
+        mc.DYR_MODELS[model](record(model, values), "G1", 900.0, source_impedance=0.3j)
+    assert "\n" not in str(info.value)
