@@ -1,5 +1,6 @@
 """The matpower-case plant: a static MATPOWER case (or the load-flow data of a PSS/E RAW file)
-with a classical machine on every generator.
+with a classical machine on every generator (the psse-case plant, with DYR dynamics, is in
+:mod:`tcscframe_matpower.psse`).
 
 Model (the classical model, Kundur 1994 sec. 12.3; Sauer & Pai 1998 sec. 7.9.3): every
 in-service generator is a constant voltage ``E'`` behind its transient reactance ``X'd`` with
@@ -68,17 +69,6 @@ class MatpowerParameters(ClassicalParameters):
     to the current directory; the rest as :class:`ClassicalParameters`."""
 
     file: str = "case39"
-
-
-class PsseParameters(ClassicalParameters):
-    """``raw`` is a shipped RAW file (``case14.raw``) or a path to one; ``dyr`` an optional
-    dynamics file whose ``GENCLS`` records give H and D (with ``ZX`` of the RAW generator
-    record as X'd, on ``MBASE``); ``ignore_models`` lists DYR models to drop (any other model
-    is an error naming its line); the rest as :class:`ClassicalParameters`."""
-
-    raw: str = "case14.raw"
-    dyr: str | None = None
-    ignore_models: list[str] = Field(default_factory=list)
 
 
 class OperatingPointParameters(StrictParameters):
@@ -382,68 +372,3 @@ class MatpowerCasePlant(Plant):
         bound._setpoints = Setpoints(np.abs(emf), electrical, float(delta[self.reference]),
                                      load_admittance)
         return Equilibrium(operating_point, x, z, u, bound.h(x, z, u), diagnostics=diagnostics)
-
-
-class PsseCasePlant(MatpowerCasePlant):
-    """The load-flow data of a PSS/E RAW file with a classical machine on every generator
-    (the model of :class:`MatpowerCasePlant`). With a DYR file, a generator's ``GENCLS``
-    record (PSS/E model library: ``H``, ``D``; the source impedance ``ZSORCE`` of the RAW
-    generator record as X'd, on ``MBASE``) replaces the default data; a generator without one
-    keeps ``machines`` / ``default_machine`` on ``MBASE``. Other models are refused with their
-    line unless listed in ``ignore_models``."""
-
-    name = "psse-case"
-    summary = "PSS/E RAW case (v32/v33), classical machines (DYR: GENCLS)"
-    Parameters = PsseParameters
-    #: DYR models this plant reads, with the number of parameters each takes.
-    SUPPORTED_MODELS = {"GENCLS": 2}
-
-    @classmethod
-    def conformance_examples(cls, workdir) -> list[dict]:
-        return [{"raw": "case14.raw", "inputs": ["G3.Pm"], "outputs": ["G3.Pe", "bus4.V"]}]
-
-    def _case_file(self) -> str:
-        if not self.parameters.raw.lower().endswith(".raw"):
-            raise ModelError(f"raw: {self.parameters.raw!r} is not a .raw file")
-        return self.parameters.raw
-
-    def _machine_data(self, on, data):
-        p = self.parameters
-        gen = self.case.gen
-        inertia = np.array([m.inertia_h for m in data])
-        damping = np.array([m.damping for m in data])
-        reactance = np.array([m.transient_reactance for m in data])
-        rating = np.where(gen[on, 6] > 0, gen[on, 6], self.case.base_mva)
-        if p.dyr is None:
-            return inertia, damping, reactance, rating
-        index = {(int(gen[g, 0]), self.case.gen_ids[g]): k for k, g in enumerate(on)}
-        seen = {}
-        for record in grid.read_dyr(resolve_case_file(p.dyr)):
-            if record.model in p.ignore_models:
-                continue
-            if record.model not in self.SUPPORTED_MODELS:
-                raise ModelError(f"{record.where}: DYR model {record.model!r} is not supported "
-                                 f"(supported: {', '.join(self.SUPPORTED_MODELS)}); list it in "
-                                 "ignore_models to drop it")
-            key = (record.bus, record.identifier)
-            if key not in index:
-                raise ModelError(f"{record.where}: {record.model} for bus {record.bus} machine "
-                                 f"{record.identifier!r}: no such generator in service in the "
-                                 "RAW file")
-            if key in seen:
-                raise ModelError(f"{record.where}: a second machine model for bus "
-                                 f"{record.bus} machine {record.identifier!r} (first on line "
-                                 f"{seen[key]})")
-            seen[key] = record.line
-            if record.values.size < self.SUPPORTED_MODELS[record.model]:
-                raise ModelError(f"{record.where}: GENCLS takes H and D, got "
-                                 f"{record.values.size} values")
-            k, row = index[key], on[index[key]]
-            h, d = record.values[:2]
-            source = self.case.gen_source_impedance[row]
-            if h <= 0 or d < 0 or source.imag <= 0 or source.real != 0:
-                raise ModelError(f"{record.where}: GENCLS needs H > 0, D >= 0 and a source "
-                                 f"impedance ZR = 0, ZX > 0 (got H={h:g}, D={d:g}, "
-                                 f"ZSORCE={source.real:g}+j{source.imag:g})")
-            inertia[k], damping[k], reactance[k] = h, d, source.imag
-        return inertia, damping, reactance, rating

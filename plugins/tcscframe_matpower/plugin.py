@@ -2,7 +2,8 @@
 
 from tcscframe import hookimpl
 
-from .plant import MatpowerCasePlant, PsseCasePlant
+from .plant import MatpowerCasePlant
+from .psse import PsseCasePlant
 
 
 @hookimpl

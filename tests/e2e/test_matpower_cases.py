@@ -38,3 +38,22 @@ def test_14_bus_psse_open_loop_case(tmp_path):
         assert len(modes) == 4
         assert all(1.33 < m["frequency_hz"] < 1.85 and 0.008 < m["damping_ratio"] < 0.013
                    for m in modes)
+
+
+def test_kundur_psse_open_loop_case(tmp_path):
+    """Kundur's system from the shipped RAW + DYR pair (GENROU, constant field): the modes the
+    case file documents, equal to the kundur-two-area plant's (tests/plugins/test_psse_plant.py)."""
+    out = tmp_path / "out"
+    assert main(["run", str(CASES / "psse-kundur-open-loop.yaml"), "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["design_model"]["n_states"] == 23          # 4 x 6 less G3's angle
+    expected = {"base": [(0.543, 0.036), (1.083, 0.089), (1.119, 0.087)],
+                "line-8-9-out": [(0.418, 0.050), (1.079, 0.091), (1.113, 0.089)]}
+    for point, modes in expected.items():
+        found = sorted((m["frequency_hz"], m["damping_ratio"])
+                       for m in result["operating_points"][point]["open_loop"]["modes"])
+        assert len(found) == 3
+        for (f, zeta), (f0, zeta0) in zip(found, modes):
+            assert f == pytest.approx(f0, abs=0.001) and zeta == pytest.approx(zeta0, abs=0.001)
+        # the slow real mode of constant field voltage: unstable open loop
+        assert result["operating_points"][point]["open_loop"]["min_damping_ratio"] == -1.0

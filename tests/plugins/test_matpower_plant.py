@@ -136,7 +136,8 @@ GENCLS = {1: (6.0, 1.0), 2: (4.5, 2.0), 3: (3.0, 0.5), 6: (2.5, 3.0), 8: (3.5, 1
 @pytest.fixture
 def raw_and_dyr(tmp_path):
     """case14 as RAW with a source reactance ZX = 0.25 on every generator, and a DYR file
-    with a GENCLS record per generator, one split over two lines, plus an exciter."""
+    with a GENCLS record per generator, one split over two lines, plus an induction motor
+    (a model the library does not have)."""
     from pypower.api import case14
 
     text = _raw_writer()(case14())
@@ -151,33 +152,51 @@ def raw_and_dyr(tmp_path):
     raw.write_text("\n".join(lines) + "\n")
     records = [f"{bus} 'GENCLS' 1 {h} {d} /" for bus, (h, d) in GENCLS.items()]
     records[2] = "3 'GENCLS' '1'\n   3.0 0.5 / split record"
-    records.append("1 'SEXS' 1 0.1 10 100 0.1 0 3 /")
+    records.append("1 'CIMTR3' 1 0.1 10 100 0.1 0 3 /")
     dyr = tmp_path / "c14.dyr"
     dyr.write_text("\n".join(records) + "\n")
     return raw, dyr
 
 
-def test_gencls_records_give_the_machines_h_d_and_source_reactance(raw_and_dyr):
+def test_gencls_records_give_the_modes_of_the_classical_plant(raw_and_dyr):
+    """psse-case (GENCLS blocks on the assembler) against the matpower-case plant (its own
+    classical model, checked against the Kron-reduced textbook form above) given the same
+    machines: H, D and X'd = ZX converted from MBASE to the matpower plant's rating."""
     raw, dyr = raw_and_dyr
-    plant = get_registry().create("plant", "psse-case", {"raw": str(raw), "dyr": str(dyr),
-                                                         "ignore_models": ["SEXS"]})
-    assert plant.inertia.tolist() == [h for h, _ in GENCLS.values()]
-    assert plant.damping.tolist() == [d for _, d in GENCLS.values()]
-    assert np.allclose(plant.reactance * plant.rating / 100.0, 0.25)   # ZX on MBASE
-    eq = plant.equilibrium(OperatingPoint("base"))
-    ours = np.linalg.eigvals(get_registry().create("lineariser", "analytic")
-                             .linearise(plant, eq).A)
-    reference = _kron_modes(plant, eq)
-    reference = np.delete(reference, np.argmin(np.abs(reference)))
-    distance = np.abs(ours[:, None] - reference[None, :]) / np.abs(reference[None, :])
-    assert np.max(distance.min(axis=1)) < 1e-9
+    registry = get_registry()
+    plant = registry.create("plant", "psse-case", {"raw": str(raw), "dyr": str(dyr),
+                                                   "ignore_models": ["CIMTR3"],
+                                                   "outputs": ["G2.omega", "G3.Pe"]})
+    reference = _plant(file=str(raw))
+    mbase = plant.case.gen[:, 6]
+    machines = {label: {"inertia_h": h * mb / rating, "damping": d * mb / rating,
+                        "transient_reactance": 0.25 * rating / mb}
+                for label, (h, d), mb, rating in zip(reference.labels, GENCLS.values(), mbase,
+                                                     reference.rating)}
+    reference = _plant(file=str(raw), machines=machines)
+    lineariser = registry.create("lineariser", "analytic")
+    op = OperatingPoint("base", {"load_scale": 1.05, "generation_scale": 1.05})
+    eq = plant.equilibrium(op)
+    ours = np.linalg.eigvals(lineariser.linearise(plant, eq).A)
+    theirs = np.linalg.eigvals(lineariser.linearise(reference, reference.equilibrium(op)).A)
+    assert sorted(plant.state_names) == sorted(reference.state_names)
+    distance = np.abs(ours[:, None] - theirs[None, :]) / np.abs(theirs[None, :])
+    assert np.max(distance.min(axis=1)) < 1e-9 and np.max(distance.min(axis=0)) < 1e-9
+    bound = plant.at(eq)
+    assert np.max(np.abs(bound.f(eq.x, eq.z, eq.u))) < 1e-10
+    assert np.max(np.abs(bound.g(eq.x, eq.z, eq.u))) < 1e-10
+    # G3 (bus 3) produces no P in case14: its air-gap power is its source resistance's loss, 0
+    assert eq.y[1] == pytest.approx(0.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("edit, message", [
-    (None, r"c14.dyr:7: DYR model 'SEXS' is not supported .* ignore_models"),
+    (None, r"c14.dyr:7: DYR model 'CIMTR3' is not supported .* ignore_models"),
     (("2 'GENCLS' 1", "2 'GENCLS' 7"), r"c14.dyr:2: GENCLS for bus 2 machine '7': no such"),
-    (("6 'GENCLS' 1 2.5 3.0 /", "6 'GENCLS' 1 2.5 /"), r"c14.dyr:5: GENCLS takes H and D"),
+    (("6 'GENCLS' 1 2.5 3.0 /", "6 'GENCLS' 1 2.5 /"),
+     r"c14.dyr:5: GENCLS for G4 takes 2 parameters \(H, D\), got 1"),
     (("8 'GENCLS' 1", "1 'GENCLS' 1"), r"c14.dyr:6: a second machine model for bus 1"),
+    (("8 'GENCLS' 1 3.5 1.5 /", "8 'GENROU' 1 8 0.03 0.4 0.05 3.5 0 1.8 1.7 0.3 0.55 0.25 "
+      "0.3 0 0 /"), r"c14.dyr:6: GENROU for G5: X''d = 0.25 must exceed Xl = 0.3"),
     (("8 'GENCLS' 1 3.5 1.5 /", "8 'GENCLS' 1 3.5 1.5"), r"c14.dyr:6: record not ended"),
     (("6 'GENCLS' 1 2.5 3.0 /", "6 'GENCLS' 1 2.5 3.0"),     # runs into the next record
      r"c14.dyr:5: GENCLS record: could not convert string to float: 'GENCLS'"),
@@ -189,7 +208,7 @@ def test_dyr_errors_name_the_line(raw_and_dyr, edit, message):
         assert edit[0] in text
         text = text.replace(edit[0], edit[1], 1)
         if "not ended" in message:
-            text = text.replace("1 'SEXS' 1 0.1 10 100 0.1 0 3 /\n", "")
+            text = text.replace("1 'CIMTR3' 1 0.1 10 100 0.1 0 3 /\n", "")
     dyr.write_text(text)
     with pytest.raises(ModelError, match=message):
         get_registry().create("plant", "psse-case", {"raw": str(raw), "dyr": str(dyr)})

@@ -1,0 +1,377 @@
+"""The psse-case plant: a PSS/E RAW case with the dynamic models of its DYR file, assembled by
+:mod:`tcscframe.grid.components.assembly`.
+
+Every in-service generator of the RAW file (one per bus) gets the blocks its DYR records name
+(``IBUS 'MODEL' ID``): one machine (``GENCLS``, ``GENROU``, ``GENSAL`` and any other machine in
+``tcscframe.grid.components.machines.DYR_MODELS``) and, where the library has them, an
+exciter, a stabiliser and a governor (the ``DYR_MODELS`` of the exciter, stabiliser and
+governor modules). A generator without a machine record is a classical machine with
+``machines`` / ``default_machine`` data (``H``, ``D``, ``X'd`` on ``MBASE``). A record of a
+model the library does not have is an error naming ``FILE:LINE`` unless its model is listed
+in ``ignore_models``. Machine data are on ``MBASE``; ``ZSORCE = ZR + jZX`` of the RAW generator
+record gives the armature resistance (and GENCLS's ``X'd``).
+
+Without an exciter a machine's field voltage is a set point (``G<n>.Efd``), without a governor
+its mechanical power (``G<n>.Pm``); an exciter's ``Vref`` (``G<n>.Vref``) and a governor's
+``Pref`` (``G<n>.Pref``) are set points solved at each operating point. The plant's inputs are
+set points (their values add to the solved ones), its outputs any signal of the assembled
+system (``G<n>.<port>``, ``bus<k>.V``, ``line<f>-<t>.P``). Loads are ZIP loads at their
+load-flow voltage (``load_model``, constant admittance by default, PSS/E's conversion for
+dynamic simulation). Angles are relative to ``reference_generator`` (default: the swing bus's).
+
+Units: as :mod:`tcscframe.grid.components.base` (machine quantities pu on ``MBASE``, network
+pu on the system base ``SBASE``, angles rad, speeds pu).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections import defaultdict
+
+import numpy as np
+from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
+
+from tcscframe import grid
+from tcscframe.errors import ModelError
+from tcscframe.grid.components import assembly
+from tcscframe.grid.components.machines import classical
+from tcscframe.interfaces import Plant, PlantVocabulary, StrictParameters
+from tcscframe.types import Equilibrium, OperatingPoint
+
+from .plant import MachineData, resolve_case_file
+
+#: The order blocks of one generator are initialised in (a stabiliser's rest output before
+#: the exciter that adds it; the governor from the machine's mechanical power).
+KIND_ORDER = ("machine", "stabiliser", "exciter", "governor")
+
+
+class ZipShares(StrictParameters):
+    """Shares of a load's P (or Q) held as constant impedance, current and power."""
+
+    impedance: NonNegativeFloat = 1.0
+    current: NonNegativeFloat = 0.0
+    power: NonNegativeFloat = 0.0
+
+    @model_validator(mode="after")
+    def _sums_to_one(self):
+        if abs(self.impedance + self.current + self.power - 1.0) > 1e-9:
+            raise ValueError("ZIP shares must sum to 1")
+        return self
+
+
+class LoadModel(StrictParameters):
+    p: ZipShares = ZipShares()
+    q: ZipShares = ZipShares()
+
+
+class PsseParameters(StrictParameters):
+    """``raw``: a shipped RAW file (``case14.raw``, ``kundur-two-area.raw``) or a path; ``dyr``:
+    an optional DYR file (shipped name or path); ``ignore_models``: DYR models to drop;
+    ``default_machine`` / ``machines``: classical data of generators without a machine
+    record; ``inputs``: set points (``G<n>.Pm``, ``G<n>.Efd``, ``G<n>.Vref``...); ``outputs``:
+    signals."""
+
+    raw: str = "case14.raw"
+    dyr: str | None = None
+    ignore_models: list[str] = Field(default_factory=list)
+    default_machine: MachineData = MachineData()
+    machines: dict[str, MachineData] = Field(default_factory=dict)
+    reference_generator: str | None = Field(None, description="default: the swing bus's")
+    base_frequency_hz: PositiveFloat = 60.0
+    q_limits: bool = False
+    load_model: LoadModel = LoadModel()
+    inputs: list[str] = Field(default_factory=lambda: ["G1.Pm"])
+    outputs: list[str] = Field(default_factory=lambda: ["G1.omega"])
+
+
+class PsseOperatingPoint(StrictParameters):
+    """``load_scale`` multiplies every load (P and Q); ``loads`` single buses' loads
+    (``{"7": {"p": 1.1, "q": 1.1}}``, RAW bus numbers); ``generation_scale`` the scheduled P of
+    every generator but the swing bus's; ``lines_out`` takes branches out of service (``"7-8"``:
+    every circuit between buses 7 and 8; ``"7-8/2"``: the second one listed)."""
+
+    load_scale: PositiveFloat = 1.0
+    loads: dict[str, dict[str, NonNegativeFloat]] = Field(default_factory=dict)
+    generation_scale: PositiveFloat = 1.0
+    lines_out: list[str] = Field(default_factory=list)
+
+
+def _dyr_blocks(plant, labels, on, rating):
+    """``{generator index: {kind: block}}`` from the DYR file (module docstring)."""
+    p, case = plant.parameters, plant.case
+    found = {}
+    if p.dyr is None:
+        return found
+    models = assembly.dyr_models()
+    index = {(int(case.gen[g, 0]), case.gen_ids[g]): k for k, g in enumerate(on)}
+    seen = defaultdict(dict)
+    ignored = {m.upper() for m in p.ignore_models}
+    for record in grid.read_dyr(resolve_case_file(p.dyr)):
+        if record.model in ignored:
+            continue
+        if record.model not in models:
+            raise ModelError(f"{record.where}: DYR model {record.model!r} is not supported "
+                             f"(supported: {', '.join(sorted(models))}); list it in "
+                             "ignore_models to drop it")
+        kind, factory = models[record.model]
+        key = (record.bus, record.identifier)
+        if key not in index:
+            raise ModelError(f"{record.where}: {record.model} for bus {record.bus} machine "
+                             f"{record.identifier!r}: no such generator in service in the "
+                             "RAW file")
+        k = index[key]
+        if kind in seen[k]:
+            raise ModelError(f"{record.where}: a second {kind} model for bus {record.bus} "
+                             f"machine {record.identifier!r} (first on line {seen[k][kind]})")
+        seen[k][kind] = record.line
+        label = labels[k]
+        if kind == "machine":
+            block = factory(record, label, rating[k],
+                            source_impedance=complex(case.gen_source_impedance[on[k]]),
+                            system_base_mva=case.base_mva,
+                            base_frequency_hz=p.base_frequency_hz)
+        else:
+            block = factory(record, f"{label}.{record.model}", rating[k])
+        found.setdefault(k, {})[kind] = block
+    for k, blocks in found.items():
+        if "machine" not in blocks:
+            line = min(seen[k].values())
+            raise ModelError(f"{p.dyr}:{line}: {labels[k]} has control models but no machine "
+                             "model in the DYR file")
+    return found
+
+
+class PsseCasePlant(Plant):
+    """A PSS/E RAW + DYR case on the component library (module docstring)."""
+
+    name = "psse-case"
+    summary = "PSS/E RAW case (v32/v33) with its DYR dynamics (GENCLS, GENROU, GENSAL, ...)"
+    Parameters = PsseParameters
+    OperatingPointParameters = PsseOperatingPoint
+
+    @classmethod
+    def conformance_examples(cls, workdir) -> list[dict]:
+        return [{"raw": "case14.raw", "inputs": ["G3.Pm"], "outputs": ["G3.Pe", "bus4.V"]},
+                {"raw": "kundur-two-area.raw", "dyr": "kundur-two-area.dyr",
+                 "inputs": ["G1.Efd"], "outputs": ["line7-8.P", "G1.omega"]}]
+
+    def __init__(self, parameters=None):
+        super().__init__(parameters)
+        p = self.parameters
+        path = resolve_case_file(p.raw)
+        if path.suffix.lower() != ".raw":
+            raise ModelError(f"raw: {p.raw!r} is not a .raw file")
+        self.case = grid.read_psse_raw(path)
+        self.network = grid.matpower_network(self.case)
+        gen = self.case.gen
+        row_of = {int(b): k for k, b in enumerate(self.case.bus[self.network.buses, 0])}
+        on = np.flatnonzero((gen[:, 7] > 0) & np.isin(gen[:, 0], list(row_of)))
+        self.labels = tuple(f"G{g + 1}" for g in on)
+        self.machine_bus = np.array([row_of[int(gen[g, 0])] for g in on], int)
+        if len(set(self.machine_bus)) != len(on):
+            bus = next(int(gen[g, 0]) for g in on
+                       if np.sum(self.machine_bus == row_of[int(gen[g, 0])]) > 1)
+            raise ModelError(f"{self.case.file}: several generators in service at bus {bus}: "
+                             "the psse-case plant takes one machine per bus")
+        unknown = sorted(set(p.machines) - set(self.labels))
+        if unknown:
+            raise ModelError(f"machines: {unknown[0]!r} is not an in-service generator "
+                             f"(generators: {', '.join(self.labels)})")
+        rating = np.where(gen[on, 6] > 0, gen[on, 6], self.case.base_mva)
+        dyr = _dyr_blocks(self, self.labels, on, rating)
+        self.generators = []
+        for k, label in enumerate(self.labels):
+            blocks = dyr.get(k, {})
+            if "machine" not in blocks:
+                data = p.machines.get(label, p.default_machine)
+                source = complex(self.case.gen_source_impedance[on[k]]) \
+                    if self.case.gen_source_impedance is not None else 0j
+                blocks["machine"] = classical(
+                    label, data.inertia_h, data.damping, data.transient_reactance,
+                    max(source.real, 0.0), machine_base_mva=rating[k],
+                    system_base_mva=self.case.base_mva, base_frequency_hz=p.base_frequency_hz)
+            ordered = tuple(blocks[kind] for kind in KIND_ORDER if kind in blocks)
+            self.generators.append(assembly.Generator(label, int(self.machine_bus[k]), ordered))
+        slack_bus = int(np.flatnonzero(self.network.bus_type == grid.BusType.SLACK)[0])
+        self.reference = p.reference_generator or self.labels[
+            int(np.flatnonzero(self.machine_bus == slack_bus)[0])]
+        if self.reference not in self.labels:
+            raise ModelError(f"reference_generator {self.reference!r} is not an in-service "
+                             "generator")
+        self._bound = None
+        self._template = self._system(self.network.admittance_matrix(dense=True),
+                                      assembly.Loads(*np.zeros((3, len(self.network.buses)))))
+        self._signals()
+
+    # -- the assembled system ---------------------------------------------------------------
+    def _system(self, ybus, loads, branches=None):
+        branches = self.network.branches if branches is None else branches
+        return assembly.DynamicSystem(self.generators, ybus, self.network.names, loads,
+                                      reference=self.reference,
+                                      branches=grid.branch_admittances(branches))
+
+    def _signals(self):
+        p, system = self.parameters, self._template
+        bad = [name for name in p.inputs if name not in system.setpoint_names]
+        if bad:
+            raise ModelError(f"inputs: {bad[0]!r} is not an input of this case (inputs are set "
+                             f"points: {', '.join(system.setpoint_names[:8])}...)")
+        self._input_columns = [system.setpoint_names.index(name) for name in p.inputs]
+        try:
+            self._outputs = system.signal_index(p.outputs)
+        except ModelError as exc:
+            raise ModelError(f"outputs: {exc}") from None
+
+    def _network_at(self, op: PsseOperatingPoint):
+        """Branches, admittance matrix, loads and generation of an operating point."""
+        net = self.network
+        load = net.load * op.load_scale
+        numbers = {name[3:]: k for k, name in enumerate(net.names)}
+        for bus, scale in op.loads.items():
+            if bus not in numbers or set(scale) - {"p", "q"}:
+                raise ModelError(f"loads: {bus!r} is not a bus of {self.case.file} (or not "
+                                 "{p, q} scalings)")
+            k = numbers[bus]
+            load[k] = load[k].real * scale.get("p", 1.0) + 1j * load[k].imag * scale.get("q", 1.0)
+        generation = net.generation.copy()
+        scaled = net.bus_type != grid.BusType.SLACK
+        generation[scaled] = generation[scaled].real * op.generation_scale \
+            + 1j * generation[scaled].imag
+        service = net.branches.in_service.copy()
+        for line in op.lines_out:
+            service[self._branch_rows(line)] = False
+        branches = net.branches.with_service(service)
+        ybus = grid.admittance_matrix(len(net.buses), branches, net.shunt, dense=True)
+        return branches, ybus, load, generation
+
+    def _branch_rows(self, line: str):
+        ends, _, circuit = line.partition("/")
+        numbers = {name[3:]: k for k, name in enumerate(self.network.names)}
+        parts = ends.split("-")
+        br = self.network.branches
+        if len(parts) == 2 and all(b in numbers for b in parts):
+            f, t = (numbers[b] for b in parts)
+            rows = np.flatnonzero(((br.from_bus == f) & (br.to_bus == t))
+                                  | ((br.from_bus == t) & (br.to_bus == f)))
+            if circuit:
+                rows = rows[int(circuit) - 1:int(circuit)] if circuit.isdigit() else []
+            if len(rows):
+                return rows
+        raise ModelError(f"lines_out: {line!r} is not a branch of {self.case.file} "
+                         "('<from>-<to>' or '<from>-<to>/<circuit>')")
+
+    # -- names --------------------------------------------------------------------------
+    @property
+    def state_names(self):
+        return self._template.state_names
+
+    @property
+    def algebraic_names(self):
+        return self._template.algebraic_names
+
+    @property
+    def input_names(self):
+        return tuple(self.parameters.inputs)
+
+    @property
+    def output_names(self):
+        return tuple(self.parameters.outputs)
+
+    def vocabulary(self) -> PlantVocabulary:
+        return PlantVocabulary(signals=tuple(dict.fromkeys(
+            self.output_names + self.state_names + self.input_names)))
+
+    def with_signals(self, inputs, outputs) -> "PsseCasePlant":
+        other = copy.copy(self)
+        other.parameters = self.parameters.model_copy(
+            update={"inputs": list(inputs), "outputs": list(outputs)})
+        other._signals()
+        return other
+
+    def linear_metadata(self):
+        return {"speed_states": {f"{label}.omega": "system" for label in self.labels},
+                "plant": self.name, "case_file": self.case.file,
+                "reference_machine": self.reference, "system_base_mva": self.case.base_mva,
+                "units": {"omega": "pu speed", "delta": "rad", "Pe": "pu on MBASE",
+                          "Pm": "pu on MBASE", "V": "pu", "P": "pu on SBASE", "time": "s"}}
+
+    # -- binding and equations -------------------------------------------------------------
+    def _bind(self, op_parameters, voltage, setpoints, reference_angle):
+        op = PsseOperatingPoint(**dict(op_parameters))
+        branches, ybus, load, _ = self._network_at(op)
+        p = self.parameters
+        loads = assembly.Loads.zip(load, voltage,
+                                   (p.load_model.p.impedance, p.load_model.p.current,
+                                    p.load_model.p.power),
+                                   (p.load_model.q.impedance, p.load_model.q.current,
+                                    p.load_model.q.power))
+        system = self._system(ybus, loads, branches)
+        system.reference_angle = reference_angle
+        bound = copy.copy(self)
+        bound._bound = (system, np.asarray(setpoints, float))
+        return bound
+
+    def _require_bound(self):
+        if self._bound is None:
+            raise ModelError("this psse-case plant is not bound to an operating point: use "
+                             "plant.at(plant.equilibrium(operating_point))")
+        return self._bound
+
+    def at(self, equilibrium: Equilibrium) -> "PsseCasePlant":
+        d = equilibrium.diagnostics
+        voltage = np.asarray(equilibrium.z, float).view(complex)
+        return self._bind(equilibrium.operating_point.parameters, voltage, d["setpoints"],
+                          d["reference_angle"])
+
+    def _setpoints(self, u):
+        system, setpoints = self._require_bound()
+        s = setpoints.copy()
+        np.add.at(s, self._input_columns, np.asarray(u, float))
+        return system, s
+
+    def f(self, x, z, u):
+        system, s = self._setpoints(u)
+        return system.f(x, z, s)
+
+    def g(self, x, z, u):
+        system, s = self._setpoints(u)
+        return system.g(x, z, s)
+
+    def h(self, x, z, u):
+        system, s = self._setpoints(u)
+        return system.h(x, z, s, self._outputs)
+
+    def jacobians(self, equilibrium: Equilibrium):
+        bound = self.at(equilibrium)
+        system, s = bound._setpoints(equilibrium.u)
+        j = system.jacobians(equilibrium.x, equilibrium.z, s, bound._outputs)
+        cols = bound._input_columns
+        return {"fx": j["fx"], "fz": j["fz"], "fu": j["fs"][:, cols], "gx": j["gx"],
+                "gz": j["gz"], "gu": j["gs"][:, cols], "hx": j["hx"], "hz": j["hz"],
+                "hu": j["hs"][:, cols]}
+
+    def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
+        op = PsseOperatingPoint(**dict(operating_point.parameters))
+        net = self.network
+        _, ybus, load, generation = self._network_at(op)
+        limits = {"q_min": net.q_min, "q_max": net.q_max} if self.parameters.q_limits else {}
+        flow = grid.solve_load_flow(ybus, net.bus_type, generation, load,
+                                    (net.magnitude, net.angle), bus_names=net.names, **limits)
+        voltage = flow.voltage
+        currents = np.conj(flow.generation[self.machine_bus] / voltage[self.machine_bus])
+        bound = self._bind(operating_point.parameters, voltage,
+                           np.zeros(len(self._template.setpoint_names)), 0.0)
+        system = bound._bound[0]
+        x, z, setpoints = system.initialise(voltage, currents)
+        bound._bound = (system, setpoints)
+        u = np.zeros(len(self.input_names))
+        diagnostics = {
+            "setpoints": setpoints.tolist(), "reference_angle": system.reference_angle,
+            "setpoint_names": list(system.setpoint_names),
+            "load_flow": {"iterations": flow.iterations, "mismatch_pu": flow.mismatch,
+                          "limited_buses": [net.names[k] for k in flow.limited]},
+            "generators": {label: {"p_mw": float(flow.generation[b].real * self.case.base_mva),
+                                   "q_mvar": float(flow.generation[b].imag
+                                                   * self.case.base_mva)}
+                           for label, b in zip(self.labels, self.machine_bus)}}
+        return Equilibrium(operating_point, x, z, u, bound.h(x, z, u), diagnostics=diagnostics)

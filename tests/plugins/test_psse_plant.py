@@ -1,0 +1,103 @@
+"""The psse-case plant on the component library: the Kundur system written as RAW + DYR gives
+the kundur-two-area plant's eigenvalues, its analytic Jacobians agree with central
+differences, and its parameters fail with one-line errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tcscframe.errors import ModelError
+from tcscframe.registry import get_registry
+from tcscframe.types import OperatingPoint
+
+KUNDUR = {"raw": "kundur-two-area.raw", "dyr": "kundur-two-area.dyr"}
+
+
+def _psse(**extra):
+    return get_registry().create("plant", "psse-case", {**KUNDUR, **extra})
+
+
+def _eigenvalues(plant, op, lineariser="analytic"):
+    model = get_registry().create("lineariser", lineariser).linearise(
+        plant, plant.equilibrium(op))
+    return np.linalg.eigvals(model.A)
+
+
+@pytest.mark.parametrize("loads", [None, (1.1, 0.9)])
+def test_kundur_raw_and_dyr_give_the_kundur_plugins_modes(loads):
+    """The same equations twice: GENROU without saturation is Sauer & Pai's machine with
+    X''q = X''d (Kundur's data), written by the library in states (E'q, psi_1d, E'd, psi_2q)
+    and by the Kundur plugin in (E'q, E'd, E''q, E''d); the RAW file holds Kundur's network
+    (parallel circuits as two records where the plugin combines them). So every eigenvalue
+    must agree to the load flows' tolerance (1e-10 pu) and rounding: 1e-9 relative (6e-12
+    measured). The plugin's full variant with constant field, no washout and no compensation
+    has one state more, the TCSC's first-order lag (-1/T = -100 1/s), decoupled from the rest."""
+    registry = get_registry()
+    kundur = registry.create("plant", "kundur-two-area", {
+        "variant": "full", "field_voltage": "constant", "washout": False,
+        "tcsc_compensation": 0.0, "reference_machine": "G3"})
+    if loads is None:
+        ours = _eigenvalues(_psse(), OperatingPoint("base"))
+        theirs = _eigenvalues(kundur, OperatingPoint("base"))
+    else:
+        l7, l9 = loads
+        ours = _eigenvalues(_psse(), OperatingPoint("x", {"loads": {
+            "7": {"p": l7, "q": l7}, "9": {"p": l9, "q": l9}}}))
+        theirs = _eigenvalues(kundur, OperatingPoint("x", {"loads": {
+            "L7": {"p": l7, "q": l7}, "L9": {"p": l9, "q": l9}}}))
+    tcsc = np.argmin(np.abs(theirs + 100.0))
+    assert theirs[tcsc] == pytest.approx(-100.0)
+    theirs = np.delete(theirs, tcsc)
+    assert ours.size == theirs.size == 23
+    distance = np.abs(ours[:, None] - theirs[None, :]) / np.abs(theirs[None, :])
+    assert np.max(distance.min(axis=1)) < 1e-9 and np.max(distance.min(axis=0)) < 1e-9
+
+
+def test_analytic_jacobians_match_central_differences():
+    plant = _psse(inputs=["G1.Efd", "G2.Pm"], outputs=["line7-8.P", "G1.omega", "bus9.V",
+                                                       "G4.Qe", "G3.Ifd"])
+    op = OperatingPoint("x", {"load_scale": 1.05, "lines_out": ["7-8/2"]})
+    registry = get_registry()
+    eq = plant.equilibrium(op)
+    analytic = registry.create("lineariser", "analytic").linearise(plant, eq)
+    numeric = registry.create("lineariser", "central-difference").linearise(plant, eq)
+    for name in "ABCD":
+        a, n = getattr(analytic, name), getattr(numeric, name)
+        assert np.max(np.abs(a - n)) < 1e-5 * max(1.0, np.max(np.abs(n))), name
+
+
+def test_equilibrium_and_named_signals():
+    plant = _psse(inputs=["G1.Pm"], outputs=["line7-8.P", "line8-9.P", "G1.Pe", "G3.omega"])
+    eq = plant.equilibrium(OperatingPoint("base"))
+    flow_78, flow_89, pe, omega = eq.y
+    # transfer from area 1 to area 2 (Kundur: about 400 MW over the tie), less the losses
+    assert 3.5 < flow_89 < flow_78 < 4.5
+    assert pe == pytest.approx((7.0 + 0.0025 * abs(7.0 + 1.85j) ** 2 / 1.03 ** 2 * 100 / 900)
+                               * 100 / 900, rel=1e-3)
+    assert omega == 1.0
+    bound = plant.at(eq)
+    assert np.max(np.abs(bound.f(eq.x, eq.z, eq.u))) < 1e-10
+    assert np.max(np.abs(bound.g(eq.x, eq.z, eq.u))) < 1e-10
+    other = plant.with_signals(["G2.Efd"], ["G2.Vt"])
+    assert other.input_names == ("G2.Efd",) and other.at(eq).h(eq.x, eq.z, [0.0]) == \
+        pytest.approx([1.01])
+
+
+@pytest.mark.parametrize("parameters, op, message", [
+    ({"inputs": ["G1.omega"]}, None, r"inputs: 'G1.omega' is not an input of this case"),
+    ({"outputs": ["line5-9.P"]}, None, r"outputs: signal 'line5-9.P' is not one"),
+    ({}, {"lines_out": ["7-8/3"]}, r"lines_out: '7-8/3' is not a branch"),
+    ({}, {"loads": {"77": {"p": 1.1}}}, r"loads: '77' is not a bus"),
+    ({"reference_generator": "G7"}, None, r"reference_generator 'G7' is not"),
+])
+def test_bad_parameters_are_one_line_errors(parameters, op, message):
+    with pytest.raises(ModelError, match=message) as info:
+        plant = _psse(**parameters)
+        plant.equilibrium(OperatingPoint("x", op or {}))
+    assert "\n" not in str(info.value)
+
+
+def test_islanding_lines_out_names_the_islands():
+    with pytest.raises(ModelError, match="island"):
+        _psse().equilibrium(OperatingPoint("x", {"lines_out": ["7-8"]}))
