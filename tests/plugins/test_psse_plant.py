@@ -101,3 +101,54 @@ def test_bad_parameters_are_one_line_errors(parameters, op, message):
 def test_islanding_lines_out_names_the_islands():
     with pytest.raises(ModelError, match="island"):
         _psse().equilibrium(OperatingPoint("x", {"lines_out": ["7-8"]}))
+
+
+def _mac_sub_machines(plant):
+    """The plant with PST's mac_sub (the same equations as GENROU, PST's swing with constant
+    mechanical torque) in place of each generator's GENROU, from PST's own mac_con data."""
+    from tcscframe.grid.components import assembly
+    from tcscframe.grid.components import machines as mc
+    from tcscframe_pst.case import load_case
+
+    mac = load_case("data16m").machine
+    generators = []
+    for k, gen in enumerate(plant.generators):        # RAW generator k is mac_con row k
+        block = mc.mac_sub(gen.name, mac["h"][k], mac["d0"][k] + mac["d1"][k], mac["xd"][k],
+                           mac["xq"][k], mac["xd_t"][k], mac["xq_t"][k], mac["xd_st"][k],
+                           mac["xl"][k], mac["td0_t"][k], mac["tq0_t"][k], mac["td0_st"][k],
+                           mac["tq0_st"][k], mac["s10"][k], mac["s12"][k], mac["ra"][k],
+                           machine_base_mva=mac["base_mva"][k], system_base_mva=100.0)
+        generators.append(assembly.Generator(gen.name, gen.bus, (block,)))
+    plant.generators = generators
+    plant._template = plant._system(plant.network.admittance_matrix(dense=True),
+                                    assembly.Loads(*np.zeros((3, len(plant.network.buses)))))
+    return plant
+
+
+def test_68_bus_raw_and_dyr_give_the_pst_plugins_modes():
+    """pst-68bus.raw/.dyr (tools/pst_to_psse.py from PST's data16m) on the assembler with PST's
+    mac_sub machines against the pst-case plant on data16m itself (exciters, stabilisers and
+    load models removed: constant field, constant-impedance loads): the same 95 eigenvalues
+    to 1e-9 (measured 1e-13; the load flows' tolerance and rounding), a zero among them (the
+    common speed: constant torque and D = 0). With GENROU's swing (P_m / omega, the RAW+DYR as
+    shipped) the 15 oscillatory modes move by the P_m d(omega) term: measured 0.11 % in
+    frequency and 1.2 points of damping at most (bounds 0.5 %, 1.5 points)."""
+    registry = get_registry()
+    lineariser = registry.create("lineariser", "analytic")
+    pst = registry.create("plant", "pst-case", {"file": "data16m", "overrides": {
+        "exc_con": [], "pss_con": [], "load_con": [],
+        "ignore_tables": ["tg_con", "lmod_con", "rlmod_con"]}})
+    theirs = _eigenvalues(pst, OperatingPoint("base"))
+    genrou = registry.create("plant", "psse-case", {"raw": "pst-68bus.raw",
+                                                     "dyr": "pst-68bus.dyr"})
+    as_shipped = _eigenvalues(genrou, OperatingPoint("base"))
+    ours = _eigenvalues(_mac_sub_machines(registry.create(
+        "plant", "psse-case", {"raw": "pst-68bus.raw", "dyr": "pst-68bus.dyr"})),
+        OperatingPoint("base"))
+    assert ours.size == theirs.size == as_shipped.size == 95
+    distance = np.abs(ours[:, None] - theirs[None, :]) / (1.0 + np.abs(theirs[None, :]))
+    assert np.max(distance.min(axis=1)) < 1e-9 and np.max(distance.min(axis=0)) < 1e-9
+    for mode in theirs[theirs.imag > 0.5]:
+        near = as_shipped[np.argmin(np.abs(as_shipped - mode))]
+        assert abs(near.imag - mode.imag) < 0.005 * mode.imag
+        assert abs(-near.real / abs(near) + mode.real / abs(mode)) < 0.015

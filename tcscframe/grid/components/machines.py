@@ -9,8 +9,10 @@ and the field voltage, plus a saturation term,
     v_d = E''_d + X''_q i_q - R_a i_d,    v_q = E''_q - X''_d i_d - R_a i_q,
     T_e = E''_d i_d + E''_q i_q + (X''_q - X''_d) i_d i_q,
     delta' = omega_b (omega - 1),
-    2H omega' = P_m / omega - T_e - D (omega - 1)            (torque form), or
-    2H omega' = (P_m - T_e) / omega - D (omega - 1)          (PSS/E GENCLS),
+    2H omega' = P_m / omega - T_e - D (omega - 1)     (swing "power": PSS/E GENROU, GENSAL,
+                                                       the Kundur plugin),
+    2H omega' = P_m - T_e - D (omega - 1)             (swing "torque": PST's mac_* models),
+    2H omega' = (P_m - T_e) / omega - D (omega - 1)   (swing "classical": PSS/E GENCLS),
 
 stator transients neglected, omega = 1 in the stator (Sauer & Pai 1998 sec. 6.6; Kundur 1994
 sec. 5.1), the d-q frame tied to the network frame by ``(v_d + j v_q) = V e^{-j(delta - pi/2)}``
@@ -36,7 +38,7 @@ Models (:data:`DYR_MODELS` reads the first four from PSS/E DYR records):
   state ``T''_q0 E''_d' = -E''_d + (X_q - X''_q) i_q``, saturation ``S_e(E'_q) E'_q`` on the
   d axis only.
 - ``mac_sub`` (PST's subtransient machine, Chow & Cheung 1992; ``mac_sub.m``): the ``GENROU``
-  equations in PST's states ``(E'_q, psi_kd, E'_d, psi_kq)`` (PST's ``E'_d`` is minus Sauer &
+  equations, with PST's swing (constant mechanical torque ``P_m``), in PST's states ``(E'_q, psi_kd, E'_d, psi_kq)`` (PST's ``E'_d`` is minus Sauer &
   Pai's) with PST's saturation ``E_Isat(E'_q) = a E'_q^2 + b E'_q + c`` through
   ``(0.8, 0.8), (1, 1 + S(1.0)), (1.2, 1.2 (1 + S(1.2)))`` above ``E'_q = 0.8``.
 
@@ -156,8 +158,9 @@ class FluxMachine:
         Base angular frequency, rad/s.
     field_row : int or None
         Row of ``E'_q`` in ``s`` and its ``T'_d0`` (``field_time``), for ``Ifd``.
-    power_swing : bool
-        PSS/E GENCLS's ``(P_m - T_e)/omega`` instead of ``P_m/omega - T_e``.
+    swing : str
+        ``"power"``, ``"torque"`` or ``"classical"``: the swing equation's form (module
+        docstring).
     saturation : _Saturation
     xq_angle : float
         Reactance placing the rotor angle at a steady state, ``V + (R_a + j X) I``.
@@ -180,7 +183,7 @@ class FluxMachine:
     field_gain: float = 0.0
     field_row: int | None = None
     field_time: float = 0.0
-    power_swing: bool = False
+    swing: str = "power"
     saturation: _Saturation = _NO_SATURATION
     xq_angle: float = 0.0
     inputs: tuple = MACHINE_INPUTS
@@ -210,10 +213,11 @@ class FluxMachine:
         sat, dsat = self.saturation(s, self.ad, self.aq)
         sdot = self.M @ s + self.N @ i + self.F * efd + sat
         two_h = 2 * self.inertia
-        if self.power_swing:
+        mechanical = pm / omega if self.swing == "power" else pm
+        if self.swing == "classical":
             wdot = ((pm - te) / omega - self.damping * (omega - 1.0)) / two_h
         else:
-            wdot = (pm / omega - te - self.damping * (omega - 1.0)) / two_h
+            wdot = (mechanical - te - self.damping * (omega - 1.0)) / two_h
         f = np.concatenate([[self.omega_b * (omega - 1.0), wdot], sdot])
         back = np.exp(1j * (delta - np.pi / 2))            # (d + jq) -> network
         current = self.scale * (i_d + 1j * i_q) * back
@@ -240,14 +244,17 @@ class FluxMachine:
         n_x, n_u = n + 2, 4
         fx, fu = np.zeros((n_x, n_x)), np.zeros((n_x, n_u))
         fx[0, 1] = self.omega_b
-        if self.power_swing:
+        k, d_pm = -1.0 / two_h, 1.0 / two_h
+        if self.swing == "classical":
             fx[1, 1] = (-(pm - te) / omega ** 2 - self.damping) / two_h
-            k = -1.0 / (omega * two_h)
-        else:
+            k, d_pm = -1.0 / (omega * two_h), 1.0 / (omega * two_h)
+        elif self.swing == "power":
             fx[1, 1] = (-pm / omega ** 2 - self.damping) / two_h
-            k = -1.0 / two_h
+            d_pm = 1.0 / (omega * two_h)
+        else:
+            fx[1, 1] = -self.damping / two_h
         fx[1, 0], fx[1, 2:] = k * dte_v[0], k * dte_s
-        fu[1, :2], fu[1, 2], fu[1, 3] = k * dte_v[1:], k * dte_f, 1.0 / (omega * two_h)
+        fu[1, :2], fu[1, 2], fu[1, 3] = k * dte_v[1:], k * dte_f, d_pm
         fx[2:, 0] = self.N @ di_v[:, 0]
         fx[2:, 2:] = self.M + dsat + self.N @ di_s
         fu[2:, :2] = self.N @ di_v[:, 1:]
@@ -340,7 +347,7 @@ def classical(name, h, d, xd_t, ra=0.0, *, machine_base_mva=100.0, system_base_m
     empty = np.zeros(0)
     return FluxMachine(flux_states=(), M=np.zeros((0, 0)), N=np.zeros((0, 2)), F=empty,
                        ad=empty, aq=empty, xd2=xd_t, xq2=xd_t, field_gain=1.0,
-                       power_swing=True, xq_angle=xd_t,
+                       swing="classical", xq_angle=xd_t,
                        **_common(name, h, d, ra, machine_base_mva, system_base_mva,
                                  base_frequency_hz))
 
@@ -455,7 +462,7 @@ def mac_sub(name, h, d, xd, xq, xd_t, xq_t, xd_s, xl, td0_t, tq0_t, td0_s, tq0_s
                        ad=machine.ad @ flip, aq=machine.aq @ flip, xd2=xd_s, xq2=xd_s,
                        ra=machine.ra, inertia=machine.inertia, damping=machine.damping,
                        scale=machine.scale, omega_b=machine.omega_b, name=name, field_row=0,
-                       field_time=td0_t, saturation=sat, xq_angle=xq)
+                       field_time=td0_t, saturation=sat, xq_angle=xq, swing="torque")
 
 
 # -- DYR records ----------------------------------------------------------------------------
