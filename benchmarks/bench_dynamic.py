@@ -9,15 +9,16 @@ Cases (RAW v33 + DYR; the last three written to a temporary folder by this scrip
   typical subtransient data (``X''d = Xl + 0.7 (X'd - Xl)``, ``T''do = 0.03 s``,
   ``T''qo = 0.05 s``; PST's case has none), for timing only;
 - ``68-bus``: PST's ``data16m`` (NETS-NYPS) with GENROU from its mac_sub data (the same
-  model, no saturation in the file); its eigenvalues are compared with the pst-case plant's
-  (constant field, exciters and stabilisers ignored) and the largest relative distance
-  printed;
+  model but for PST's constant mechanical torque in the swing); its oscillatory modes are
+  compared with the pst-case plant's (exciters, stabilisers and load models removed);
 - ``Kundur x25``: 25 copies of the shipped Kundur RAW + DYR tied in a ladder by 25 km lines
   between buses 6 and 10 of neighbouring copies (one swing bus): 100 GENROU machines, 275
   buses, 599 states.
 
 Usage: ``python benchmarks/bench_dynamic.py [--repeat 7]``. Prints the load (``uptime``)
-first, then per case the median times (ms) of ``repeat`` runs of each stage and their sum.
+first, then per case the median wall times (ms) of ``repeat`` runs of each stage, of their sum
+and the median CPU time of the three (less sensitive to the shared machine's load), and the
+peak memory of one pass (tracemalloc).
 BLAS runs on one thread (threadpoolctl), as in a run.
 """
 
@@ -105,15 +106,16 @@ def kundur_chain(copies: int, folder: Path):
 
 
 def stages(plant, lineariser):
+    """Wall times of the three stages and the CPU time of all three (s)."""
     op = OperatingPoint("base")
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     eq = plant.equilibrium(op)
     t1 = time.perf_counter()
     model = lineariser.linearise(plant, eq)
     t2 = time.perf_counter()
     eigenvalues = np.linalg.eigvals(model.A)
-    t3 = time.perf_counter()
-    return (t1 - t0, t2 - t1, t3 - t2), eigenvalues
+    t3, c3 = time.perf_counter(), time.process_time()
+    return (t1 - t0, t2 - t1, t3 - t2, c3 - c0), eigenvalues
 
 
 def measure(label, parameters, repeat, lineariser):
@@ -123,9 +125,11 @@ def measure(label, parameters, repeat, lineariser):
     _, eigenvalues = stages(plant, lineariser)
     peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
     tracemalloc.stop()
-    medians = [1e3 * statistics.median(t[k] for t in times) for k in range(3)]
+    medians = [1e3 * statistics.median(t[k] for t in times) for k in range(4)]
+    total = 1e3 * statistics.median(sum(t[:3]) for t in times)
     print(f"{label:12s} {len(plant.network.buses):5d} {len(plant.state_names):6d} "
-          + " ".join(f"{m:9.1f}" for m in medians) + f" {sum(medians):9.1f} {peak:8.1f}")
+          + " ".join(f"{m:9.1f}" for m in medians[:3]) + f" {total:9.1f} {medians[3]:9.1f} "
+          f"{peak:8.1f}")
     return plant, eigenvalues
 
 
@@ -142,7 +146,7 @@ def run(args):
     lineariser = registry.create("lineariser", "analytic")
     print(f"load: {os.getloadavg()[0]:.2f} (1-min average), repeat {args.repeat}")
     print(f"{'case':12s} {'buses':>5s} {'states':>6s} {'eq ms':>9s} {'lin ms':>9s} "
-          f"{'eig ms':>9s} {'total ms':>9s} {'peak MB':>8s}")
+          f"{'eig ms':>9s} {'total ms':>9s} {'CPU ms':>9s} {'peak MB':>8s}")
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         measure("case14", {"raw": "case14.raw", "outputs": ["G1.omega"]}, args.repeat,
@@ -155,13 +159,18 @@ def run(args):
         raw, dyr = kundur_chain(25, folder)
         measure("Kundur x25", {"raw": str(raw), "dyr": str(dyr)}, args.repeat, lineariser)
     pst = registry.create("plant", "pst-case", {
-        "file": "data16m", "overrides": {"exc_con": [], "pss_con": [],
+        "file": "data16m", "overrides": {"exc_con": [], "pss_con": [], "load_con": [],
                                          "ignore_tables": ["tg_con", "lmod_con", "rlmod_con"]}})
     theirs = np.linalg.eigvals(lineariser.linearise(
         pst, pst.equilibrium(OperatingPoint("base"))).A)
-    distance = np.abs(ours[:, None] - theirs[None, :]) / np.maximum(np.abs(theirs), 1e-9)
-    print(f"68-bus: {ours.size} eigenvalues (psse-case) vs {theirs.size} (pst-case); largest "
-          f"relative distance to the nearest: {distance.min(axis=1).max():.2e}")
+    frequency, damping = [], []
+    for mode in theirs[theirs.imag > 0.5]:
+        near = ours[np.argmin(np.abs(ours - mode))]
+        frequency.append(abs(near.imag - mode.imag) / mode.imag)
+        damping.append(abs(near.real / abs(near) - mode.real / abs(mode)))
+    print(f"68-bus GENROU (psse-case) vs mac_sub (pst-case), {len(frequency)} oscillatory "
+          f"modes: frequency within {100 * max(frequency):.2f} %, damping within "
+          f"{100 * max(damping):.2f} points")
 
 
 if __name__ == "__main__":

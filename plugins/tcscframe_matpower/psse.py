@@ -241,7 +241,9 @@ class PsseCasePlant(Plant):
         for line in op.lines_out:
             service[self._branch_rows(line)] = False
         branches = net.branches.with_service(service)
-        ybus = grid.admittance_matrix(len(net.buses), branches, net.shunt, dense=True)
+        # sparse: the load flow's sparse Newton steps are the faster from ~100 buses on
+        # (benchmarks/bench_grid.py); the assembler densifies it for the network Jacobian
+        ybus = grid.admittance_matrix(len(net.buses), branches, net.shunt)
         return branches, ybus, load, generation
 
     def _branch_rows(self, line: str):
@@ -309,6 +311,7 @@ class PsseCasePlant(Plant):
         system.reference_angle = reference_angle
         bound = copy.copy(self)
         bound._bound = (system, np.asarray(setpoints, float))
+        bound._bound_to = None
         return bound
 
     def _require_bound(self):
@@ -318,10 +321,14 @@ class PsseCasePlant(Plant):
         return self._bound
 
     def at(self, equilibrium: Equilibrium) -> "PsseCasePlant":
+        if getattr(self, "_bound_to", None) is equilibrium:
+            return self           # bound to it already (a lineariser binds, then linearises)
         d = equilibrium.diagnostics
         voltage = np.asarray(equilibrium.z, float).view(complex)
-        return self._bind(equilibrium.operating_point.parameters, voltage, d["setpoints"],
-                          d["reference_angle"])
+        bound = self._bind(equilibrium.operating_point.parameters, voltage, d["setpoints"],
+                           d["reference_angle"])
+        bound._bound_to = equilibrium
+        return bound
 
     def _setpoints(self, u):
         system, setpoints = self._require_bound()

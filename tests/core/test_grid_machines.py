@@ -123,6 +123,13 @@ def test_mac_sub_reproduces_the_pst_plugin_machine():
         rates = pst.M[0] @ s + pst.N[0] @ [i.real, i.imag] + pst.F[0] * u[2]
         rates[0] += sat[0]
         assert block.f(x, u)[2:] == pytest.approx(rates, rel=1e-12, abs=1e-12)
+        # PST's swing (plant.py): 2H omega' = P_m - T_e - D (omega - 1), at omega = 1.01
+        x[1] = 1.01
+        psi_d, psi_q = pst.cd[0] @ s, pst.cq[0] @ s
+        current = complex(*block.h(x, u)[:2]) * 100 / 900
+        i = current * 1j * np.exp(-1j * x[0])
+        te = psi_d * i.imag - psi_q * i.real
+        assert block.f(x, u)[1] == pytest.approx((0.7 - te - 0.5 * 0.01) / 13.0, rel=1e-12)
         # PST's subtransient fluxes: psi''d = cd . s = E''q, psi''q = cq . s = -E''d
         assert block.aq @ s == pytest.approx(pst.cd[0] @ s, rel=1e-12)
         assert -block.ad @ s == pytest.approx(pst.cq[0] @ s, rel=1e-12)

@@ -124,6 +124,7 @@ class _Layout:
 
     def __init__(self, generators: Sequence[Generator]):
         self.state_slices, self.names, self.setpoints = [], [], []
+        setpoint_index: dict[str, int] = {}
         self.sources, self.ports = [], []
         offset = 0
         for gen in generators:
@@ -155,10 +156,11 @@ class _Layout:
                         row.append(("v", _NETWORK_PORTS[port]))
                     else:
                         key = f"{gen.name}.{port}"
-                        if key not in self.setpoints:
+                        if key not in setpoint_index:
+                            setpoint_index[key] = len(self.setpoints)
                             self.setpoints.append(key)
-                        row.append(("s", self.setpoints.index(key)))
-                        ports[port] = ("s", self.setpoints.index(key))
+                        row.append(("s", setpoint_index[key]))
+                        ports[port] = ("s", setpoint_index[key])
                 sources.append(row)
             self.state_slices.append(slices)
             self.sources.append(sources)
@@ -166,17 +168,35 @@ class _Layout:
         self.n_states = offset
 
 
-def _connection(gen: Generator, sources, n_setpoints):
-    """The constant matrices of ``u = S y + T v + R s`` for one generator."""
+def _connection(gen: Generator, sources):
+    """The constant matrices of ``u = S y + T v + R s_g`` for one generator, ``s_g`` its own
+    set points (global indices ``own``)."""
     n_u = sum(len(b.inputs) for b in gen.blocks)
     n_y = sum(len(b.outputs) for b in gen.blocks)
-    S, T, R = np.zeros((n_u, n_y)), np.zeros((n_u, 2)), np.zeros((n_u, n_setpoints))
+    own = sorted({index for row in sources for kind, index in row if kind == "s"})
+    S, T, R = np.zeros((n_u, n_y)), np.zeros((n_u, 2)), np.zeros((n_u, len(own)))
     row = 0
     for block_sources in sources:
         for kind, index in block_sources:
-            {"y": S, "v": T, "s": R}[kind][row, index] = 1.0
+            if kind == "s":
+                R[row, own.index(index)] = 1.0
+            else:
+                {"y": S, "v": T}[kind][row, index] = 1.0
             row += 1
-    return S, T, R
+    return S, T, R, np.array(own, int)
+
+
+def _block_diagonal(matrices):
+    """``scipy.linalg.block_diag`` without its per-call overhead (hundreds of small blocks
+    per linearisation)."""
+    rows = sum(m.shape[0] for m in matrices)
+    cols = sum(m.shape[1] for m in matrices)
+    out = np.zeros((rows, cols))
+    r = c = 0
+    for m in matrices:
+        out[r:r + m.shape[0], c:c + m.shape[1]] = m
+        r, c = r + m.shape[0], c + m.shape[1]
+    return out
 
 
 class DynamicSystem:
@@ -205,8 +225,7 @@ class DynamicSystem:
         self.loads = loads
         self.branches = branches
         self.layout = layout = _Layout(self.generators)
-        self.connections = [_connection(g, s, len(layout.setpoints))
-                            for g, s in zip(self.generators, layout.sources)]
+        self.connections = [_connection(g, s) for g, s in zip(self.generators, layout.sources)]
         names = [g.name for g in self.generators]
         if reference is not None and reference not in names:
             raise ModelError(f"reference generator {reference!r} is not one of "
@@ -423,9 +442,9 @@ class DynamicSystem:
             slices = self.layout.state_slices[k]
             jacs = [block.jacobians(full[sl], u) for block, sl, u in
                     zip(gen.blocks, slices, inputs)]
-            Fx, Fu, Hx, Hu = (la.block_diag(*[getattr(j, m) for j in jacs])
+            Fx, Fu, Hx, Hu = (_block_diagonal([getattr(j, m) for j in jacs])
                               for m in ("fx", "fu", "hx", "hu"))
-            S, T, R = self.connections[k]
+            S, T, R, own = self.connections[k]
             rhs = np.hstack([Hx, Hu @ T, Hu @ R])
             dy = np.linalg.solve(np.eye(Hu.shape[0]) - Hu @ S, rhs)
             n_g = Hx.shape[1]
@@ -434,11 +453,11 @@ class DynamicSystem:
             bus = np.array([2 * gen.bus, 2 * gen.bus + 1])
             fx[np.ix_(cols, cols)] = Fx + Fu @ (S @ dy_dx)
             fz[np.ix_(cols, bus)] += Fu @ (S @ dy_dv + T)
-            fs[cols] += Fu @ (S @ dy_ds + R)
+            fs[np.ix_(cols, own)] += Fu @ (S @ dy_ds + R)
             gx[np.ix_(bus, cols)] += dy_dx[:2]
             gz[np.ix_(bus, bus)] += dy_dv[:2]
-            gs[bus] += dy_ds[:2]
-            local.append((cols, bus, dy_dx, dy_dv, dy_ds))
+            gs[np.ix_(bus, own)] += dy_ds[:2]
+            local.append((cols, bus, dy_dx, dy_dv, dy_ds, own))
         if self.reference is not None:
             fx[self.delta_index, self.omega_index[self.reference]] -= self.omega_b
         ybus = self.ybus.toarray() if sp.issparse(self.ybus) else self.ybus
@@ -460,8 +479,8 @@ class DynamicSystem:
                 if kind == "s":
                     hs[row, index] = 1.0
                     continue
-                cols, bus, dy_dx, dy_dv, dy_ds = local[k]
-                hx[row, cols], hz[row, bus], hs[row] = dy_dx[index], dy_dv[index], \
+                cols, bus, dy_dx, dy_dv, dy_ds, own = local[k]
+                hx[row, cols], hz[row, bus], hs[row, own] = dy_dx[index], dy_dv[index], \
                     dy_ds[index]
             elif entry[0] == "V":
                 b = entry[1]

@@ -305,12 +305,16 @@ class FluxMachine:
         v, i = voltage * rotation, current * rotation
         e = np.array([v.real, v.imag]) - np.linalg.solve(self._z_inverse, [i.real, i.imag])
         n = len(self.flux_states)
-        # unsaturated rest: M s + N i + F Efd = 0 and the two subtransient EMFs
+        # unsaturated rest: M s + N i + F Efd = 0 and E''_q (E''_d holds by the choice of
+        # delta), a square system; E''_d too, by least squares, if that one is singular
         lhs = np.zeros((n + 2, n + 1))
         lhs[:n, :n], lhs[:n, n] = self.M, self.F
-        lhs[n, :n], lhs[n + 1, :n], lhs[n + 1, n] = self.ad, self.aq, self.field_gain
-        rhs = np.concatenate([-self.N @ [i.real, i.imag], e])
-        guess = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+        lhs[n, :n], lhs[n, n], lhs[n + 1, :n] = self.aq, self.field_gain, self.ad
+        rhs = np.concatenate([-self.N @ [i.real, i.imag], e[::-1]])
+        try:
+            guess = np.linalg.solve(lhs[:n + 1], rhs[:n + 1])
+        except np.linalg.LinAlgError:
+            guess = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
         unknown = np.concatenate([[delta], guess])         # delta, s, Efd
         for _ in range(30):
             x = np.concatenate([[unknown[0], 1.0], unknown[1:n + 1]])
