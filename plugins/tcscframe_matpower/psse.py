@@ -96,6 +96,18 @@ class PsseOperatingPoint(StrictParameters):
     lines_out: list[str] = Field(default_factory=list)
 
 
+class EventChanges(PsseOperatingPoint):
+    """The ``changes`` of a simulation event: load scalings and lines out relative to the
+    bound operating point; the generation cannot be rescaled by an event (the mechanical
+    powers are set points: use ``G<n>.Pm`` inputs)."""
+
+    @model_validator(mode="after")
+    def _generation_fixed(self):
+        if self.generation_scale != 1.0:
+            raise ValueError("a disturbance cannot rescale the generation; use G<n>.Pm inputs")
+        return self
+
+
 def _dyr_blocks(plant, labels, on, rating):
     """``{generator index: {kind: block}}`` from the DYR file (module docstring)."""
     p, case = plant.parameters, plant.case
@@ -281,7 +293,35 @@ class PsseCasePlant(Plant):
 
     def vocabulary(self) -> PlantVocabulary:
         return PlantVocabulary(signals=tuple(dict.fromkeys(
-            self.output_names + self.state_names + self.input_names)))
+            self.output_names + self.state_names + self.input_names)),
+            event_changes=EventChanges)
+
+    def perturbed(self, changes) -> "PsseCasePlant":
+        """The bound plant with loads scaled further (``{"load_scale": 1.1}``,
+        ``{"loads": {"9": {"p": 1.1}}}``) or lines out (``{"lines_out": ["8-9/1"]}``); the
+        loads keep their model (ZIP coefficients from the load-flow voltages), states and set
+        points stay."""
+        self._require_bound()
+        try:
+            change = EventChanges(**dict(changes))
+        except Exception as exc:
+            raise ModelError(f"invalid plant change {dict(changes)!r}: {exc}") from None
+        op = self._bound_op
+        loads = {bus: dict(scale) for bus, scale in op.loads.items()}
+        for bus, scale in change.loads.items():
+            entry = loads.setdefault(bus, {})
+            for part, value in scale.items():
+                entry[part] = entry.get(part, 1.0) * value
+        new = op.model_copy(update={"load_scale": op.load_scale * change.load_scale,
+                                    "loads": loads,
+                                    "lines_out": op.lines_out + change.lines_out})
+        system, setpoints = self._bound
+        bound = self._bind(new.model_dump(), self._bound_voltage, setpoints,
+                           system.reference_angle)
+        if change.lines_out:
+            swing = np.flatnonzero(self.network.bus_type == grid.BusType.SLACK)
+            grid.check_single_island(bound._bound[0].ybus, self.network.names, swing)
+        return bound
 
     def with_signals(self, inputs, outputs) -> "PsseCasePlant":
         other = copy.copy(self)
@@ -312,6 +352,7 @@ class PsseCasePlant(Plant):
         bound = copy.copy(self)
         bound._bound = (system, np.asarray(setpoints, float))
         bound._bound_to = None
+        bound._bound_op, bound._bound_voltage = op, np.asarray(voltage, complex)
         return bound
 
     def _require_bound(self):

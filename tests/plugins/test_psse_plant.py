@@ -152,3 +152,47 @@ def test_68_bus_raw_and_dyr_give_the_pst_plugins_modes():
         near = as_shipped[np.argmin(np.abs(as_shipped - mode))]
         assert abs(near.imag - mode.imag) < 0.005 * mode.imag
         assert abs(-near.real / abs(near) + mode.real / abs(mode)) < 0.015
+
+
+@pytest.mark.slow
+def test_a_load_step_simulates_as_on_the_kundur_plugin():
+    """The nonlinear model and its events: the shipped Kundur RAW + DYR and the kundur-two-area
+    plant (full, constant field, no compensation) simulated through a 5 % step of bus 9's P at
+    1 s (scipy-dae): the same speed of G1 at every sample (to the integrator's tolerance)."""
+    from tcscframe.types import Event
+
+    registry = get_registry()
+    simulator = registry.create("simulator", "scipy-dae", {})
+    ours = _psse(outputs=["G1.omega"])
+    kundur = registry.create("plant", "kundur-two-area", {
+        "variant": "full", "field_voltage": "constant", "washout": False,
+        "tcsc_compensation": 0.0, "outputs": ["Ptie"]})
+    run = simulator.simulate(ours, ours.equilibrium(OperatingPoint("base")), None,
+                             [Event(1.0, {"loads": {"9": {"p": 1.05}}})], 3.0)
+    ref = simulator.simulate(kundur, kundur.equilibrium(OperatingPoint("base")), None,
+                             [Event(1.0, {"loads": {"L9": {"p": 1.05}}})], 3.0)
+    speed = ref.x[:, list(kundur.state_names).index("G1.omega")]
+    assert run.t == pytest.approx(ref.t)
+    assert np.max(np.abs(run.y[:, 0] - speed)) < 1e-6
+    assert np.max(np.abs(speed - 1.0)) > 1e-4              # the step moved it
+
+
+def test_events_scale_loads_and_take_lines_out():
+    plant = _psse(outputs=["line8-9.P"])
+    eq = plant.equilibrium(OperatingPoint("base", {"loads": {"9": {"p": 1.1}}}))
+    bound = plant.at(eq)
+    same = bound.perturbed({})
+    assert np.max(np.abs(same.g(eq.x, eq.z, eq.u))) < 1e-10
+    # relative to the bound point: 1.1 x (1/1.1) at bus 9 draws the file's load again; the
+    # constant-admittance load's current at the bound voltages is back to 1/1.1 of it
+    back = bound.perturbed({"loads": {"9": {"p": 1 / 1.1}}})
+    nine = list(plant.network.names).index("bus9")
+    y_bound, y_back = (b._bound[0].loads.admittance[nine] for b in (bound, back))
+    assert y_back.real == pytest.approx(y_bound.real / 1.1, rel=1e-12)
+    assert y_back.imag == pytest.approx(y_bound.imag, rel=1e-12)
+    one_out = bound.perturbed({"lines_out": ["8-9/1"]})
+    assert one_out.h(eq.x, eq.z, eq.u)[0] == pytest.approx(eq.y[0] / 2, rel=1e-9)
+    with pytest.raises(ModelError, match="island"):
+        bound.perturbed({"lines_out": ["8-9"]})
+    with pytest.raises(ModelError, match="cannot rescale the generation"):
+        bound.perturbed({"generation_scale": 1.1})
