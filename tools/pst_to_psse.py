@@ -73,8 +73,8 @@ def pst_to_psse(name: str, folder: Path, typical_subtransient: bool = False):
     rows.append("0 / END OF GENERATOR DATA, BEGIN BRANCH DATA")
     for k in np.flatnonzero(~transformer):
         rows.append(f"{int(line['from_bus'][k])}, {int(line['to_bus'][k])}, '{k + 1}', "
-                    f"{line['r'][k]:.12g}, {line['x'][k]:.12g}, {line['b'][k]:.12g}, 0, 0, 0, 0, 0, "
-                    "0, 0, 1, 1, 0, 1, 1")
+                    f"{line['r'][k]:.12g}, {line['x'][k]:.12g}, {line['b'][k]:.12g}, "
+                    "0, 0, 0, 0, 0, 0, 0, 1, 1, 0, 1, 1")
     rows.append("0 / END OF BRANCH DATA, BEGIN TRANSFORMER DATA")
     for k in np.flatnonzero(transformer):
         rows += [f"{int(line['from_bus'][k])}, {int(line['to_bus'][k])}, 0, '{k + 1}', 1, 1, "

@@ -196,3 +196,19 @@ def test_events_scale_loads_and_take_lines_out():
         bound.perturbed({"lines_out": ["8-9"]})
     with pytest.raises(ModelError, match="cannot rescale the generation"):
         bound.perturbed({"generation_scale": 1.1})
+
+
+def test_the_shipped_68_bus_files_are_what_the_tool_writes(tmp_path):
+    """pst-68bus.raw/.dyr are tools/pst_to_psse.py's output on PST's data16m, byte for byte."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("pst_to_psse",
+                                                  root / "tools" / "pst_to_psse.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    raw, dyr = tool.pst_to_psse("data16m", tmp_path)
+    shipped = root / "plugins" / "tcscframe_matpower" / "cases"
+    assert raw.read_text() == (shipped / "pst-68bus.raw").read_text()
+    assert dyr.read_text() == (shipped / "pst-68bus.dyr").read_text()
