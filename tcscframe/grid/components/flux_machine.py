@@ -166,11 +166,13 @@ class FluxMachine:
         sat, dsat = self.saturation(s, self.ad, self.aq)
         sdot = self.M @ s + self.N @ i + self.F * efd + sat
         two_h = 2 * self.inertia
-        mechanical = pm / omega if self.swing == "power" else pm
+        slip = omega - 1.0
         if self.swing == "classical":
-            wdot = ((pm - te) / omega - self.damping * (omega - 1.0)) / two_h
+            wdot = ((pm - te) / omega - self.damping * slip) / two_h
+        elif self.swing == "power":
+            wdot = ((pm - self.damping * slip) / omega - te) / two_h
         else:
-            wdot = (mechanical - te - self.damping * (omega - 1.0)) / two_h
+            wdot = (pm - te - self.damping * slip) / two_h
         f = np.concatenate([[self.omega_b * (omega - 1.0), wdot], sdot])
         back = np.exp(1j * (delta - np.pi / 2))            # (d + jq) -> network
         current = self.scale * (i_d + 1j * i_q) * back
@@ -202,7 +204,8 @@ class FluxMachine:
             fx[1, 1] = (-(pm - te) / omega ** 2 - self.damping) / two_h
             k, d_pm = -1.0 / (omega * two_h), 1.0 / (omega * two_h)
         elif self.swing == "power":
-            fx[1, 1] = (-pm / omega ** 2 - self.damping) / two_h
+            fx[1, 1] = (-(pm - self.damping * (omega - 1.0)) / omega ** 2
+                        - self.damping / omega) / two_h
             d_pm = 1.0 / (omega * two_h)
         else:
             fx[1, 1] = -self.damping / two_h

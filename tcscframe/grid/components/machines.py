@@ -9,8 +9,10 @@ and the field voltage, plus a saturation term,
     v_d = E''_d + X''_q i_q - R_a i_d,    v_q = E''_q - X''_d i_d - R_a i_q,
     T_e = E''_d i_d + E''_q i_q + (X''_q - X''_d) i_d i_q,
     delta' = omega_b (omega - 1),
-    2H omega' = P_m / omega - T_e - D (omega - 1)     (swing "power": PSS/E GENROU, GENSAL,
-                                                       the Kundur plugin),
+    2H omega' = (P_m - D (omega - 1)) / omega - T_e   (swing "power": PSS/E GENROU, GENSAL,
+                                                       as OpenIPSL codes them; the Kundur
+                                                       plugin's P_m / omega - T_e - D (omega
+                                                       - 1) has the same linearisation),
     2H omega' = P_m - T_e - D (omega - 1)             (swing "torque": PST's mac_* models),
     2H omega' = (P_m - T_e) / omega - D (omega - 1)   (swing "classical": PSS/E GENCLS),
 
@@ -53,6 +55,9 @@ P. Kundur, *Power System Stability and Control*, McGraw-Hill 1994.
 Siemens PTI, *PSS/E Model Library* (GENCLS, GENROU, GENSAL; parameter order of the DYR
 records). J. H. Chow, K. W. Cheung, *A toolbox for power system dynamics and control
 engineering education and research*, IEEE Trans. Power Syst. 7(4), 1992 (PST).
+L. Vanfretti et al., *iTesla Power Systems Library (iPSL): a Modelica library for phasor
+time-domain simulations*, SoftwareX 5, 2016 (OpenIPSL's PSS/E machines: the GENROU saturation
+terms and the swing equation read there).
 """
 
 from __future__ import annotations
