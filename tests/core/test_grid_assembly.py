@@ -37,8 +37,8 @@ class FirstOrderExciter:
                               np.array([[1.0]]), np.zeros((1, 3)))
 
     def initialise(self, known):
-        return np.array([known["Efd"]]), {"Vref": known["Efd"] / self.gain + known["Vt"],
-                                          "Vs": 0.0}
+        vs = known["Vs"]              # the assembler's 0 without a stabiliser
+        return np.array([known["Efd"]]), {"Vref": known["Efd"] / self.gain + known["Vt"] - vs}
 
 
 @dataclass

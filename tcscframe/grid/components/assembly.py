@@ -397,6 +397,8 @@ class DynamicSystem:
         for k, gen in enumerate(self.generators):
             v, i = voltage[gen.bus], complex(currents[k])
             known = {"V_re": v.real, "V_im": v.imag, "I_re": i.real, "I_im": i.imag}
+            if self.layout.ports[k].get("Vs", ("y",))[0] == "s":
+                known["Vs"] = 0.0         # no stabiliser: nothing at the exciter's junction
             for b, block in enumerate(gen.blocks):
                 x0, ports = block.initialise(dict(known))
                 full[self.layout.state_slices[k][b]] = x0
