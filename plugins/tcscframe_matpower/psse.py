@@ -323,6 +323,15 @@ class PsseCasePlant(Plant):
             grid.check_single_island(bound._bound[0].ybus, self.network.names, swing)
         return bound
 
+    def candidate_signals(self):
+        """Every exciter's ``Vref`` (the field voltage ``Efd`` of a machine without exciter)
+        as inputs, every machine's speed as outputs (line flows can be named:
+        :meth:`with_signals`)."""
+        names = set(self._template.setpoint_names)
+        inputs = [f"{g}.Vref" if f"{g}.Vref" in names else f"{g}.Efd" for g in self.labels
+                  if f"{g}.Vref" in names or f"{g}.Efd" in names]
+        return tuple(inputs), tuple(f"{g}.omega" for g in self.labels)
+
     def with_signals(self, inputs, outputs) -> "PsseCasePlant":
         other = copy.copy(self)
         other.parameters = self.parameters.model_copy(
@@ -331,7 +340,10 @@ class PsseCasePlant(Plant):
         return other
 
     def linear_metadata(self):
-        return {"speed_states": {f"{label}.omega": "system" for label in self.labels},
+        # the RAW file's bus areas name the machines' areas (inter-area or local modes)
+        area = self.case.bus[self.network.buses, 6][self.machine_bus]
+        return {"speed_states": {f"{label}.omega": f"area{int(a)}"
+                                 for label, a in zip(self.labels, area)},
                 "plant": self.name, "case_file": self.case.file,
                 "reference_machine": self.reference, "system_base_mva": self.case.base_mva,
                 "units": {"omega": "pu speed", "delta": "rad", "Pe": "pu on MBASE",

@@ -79,6 +79,8 @@ def test_equilibrium_and_named_signals():
     bound = plant.at(eq)
     assert np.max(np.abs(bound.f(eq.x, eq.z, eq.u))) < 1e-10
     assert np.max(np.abs(bound.g(eq.x, eq.z, eq.u))) < 1e-10
+    assert plant.candidate_signals() == (("G1.Efd", "G2.Efd", "G3.Efd", "G4.Efd"),
+                                         ("G1.omega", "G2.omega", "G3.omega", "G4.omega"))
     other = plant.with_signals(["G2.Efd"], ["G2.Vt"])
     assert other.input_names == ("G2.Efd",) and other.at(eq).h(eq.x, eq.z, [0.0]) == \
         pytest.approx([1.01])
