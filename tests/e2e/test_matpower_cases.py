@@ -55,9 +55,9 @@ def test_kundur_psse_open_loop_case(tmp_path):
         assert len(found) == 3
         for (f, zeta), (f0, zeta0) in zip(found, modes):
             assert f == pytest.approx(f0, abs=0.001) and zeta == pytest.approx(zeta0, abs=0.001)
-        kinds = {round(m["frequency_hz"], 2): m["kind"]         # areas: the RAW bus areas
-                 for m in result["operating_points"][point]["open_loop"]["modes"]}
-        assert sorted(kinds.values()) == ["inter-area", "local-area1", "local-area2"]
-        assert kinds[round(found[0][0], 2)] == "inter-area"
         # the slow real mode of constant field voltage: unstable open loop
         assert result["operating_points"][point]["open_loop"]["min_damping_ratio"] == -1.0
+    # machines' areas from the RAW bus areas: area 1 against area 2 at 0.54 Hz
+    kinds = sorted((m["frequency_hz"], m["kind"])
+                   for m in result["operating_points"]["base"]["open_loop"]["modes"])
+    assert [k for _, k in kinds] == ["inter-area", "local-area1", "local-area2"]
