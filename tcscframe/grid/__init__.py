@@ -7,7 +7,10 @@
   with PV-to-PQ switching, distributed slack);
 - :mod:`~tcscframe.grid.matpower`: a strict reader of MATPOWER ``.m`` case files;
 - :mod:`~tcscframe.grid.psse`: a strict reader of PSS/E RAW files (v32, v33; load-flow data);
-- :mod:`~tcscframe.grid.dyr`: the records of a PSS/E DYR file with their lines.
+- :mod:`~tcscframe.grid.dyr`: the records of a PSS/E DYR file with their lines;
+- :mod:`~tcscframe.grid.components`: dynamic blocks with named ports (machines in
+  ``components.machines``) and the assembler that connects them to the network
+  (``components.assembly``).
 
 Units: pu on the system base (MVA base of the case), angles in rad, unless a name says
 otherwise. Nothing here imports a plugin.
