@@ -150,6 +150,11 @@ def _dyr_blocks(plant, labels, on, rating):
             line = min(seen[k].values())
             raise ModelError(f"{p.dyr}:{line}: {labels[k]} has control models but no machine "
                              "model in the DYR file")
+        for kind in ("exciter", "stabiliser"):
+            if kind in blocks and blocks["machine"].field_row is None:
+                raise ModelError(f"{p.dyr}:{seen[k][kind]}: {labels[k]} is a classical machine "
+                                 f"(no field winding): its {kind} model has nothing to act on; "
+                                 "list the model in ignore_models")
     return found
 
 

@@ -1,67 +1,16 @@
 """The assembler of tcscframe.grid.components.assembly: layout and names, initialisation from
 a load flow, and its analytic Jacobians against central differences of its own f, g, h on a
 three-bus system with a machine of each kind, an exciter and a droop governor with direct
-feedthrough (test blocks written to the Block contract)."""
-
-from dataclasses import dataclass
+feedthrough (test blocks written to the Block contract, tests/support/blocks.py)."""
 
 import numpy as np
 import pytest
+from support.blocks import Droop, FirstOrderExciter
 
 from tcscframe import grid
 from tcscframe.errors import ModelError
-from tcscframe.grid.components import BlockJacobians
 from tcscframe.grid.components import assembly as asm
 from tcscframe.grid.components import machines as mc
-
-
-@dataclass
-class FirstOrderExciter:
-    """Efd' = (K (Vref - Vt + Vs) - Efd) / T."""
-    name: str
-    gain: float = 50.0
-    time: float = 0.05
-    states = ("Efd",)
-    inputs = ("Vt", "Vref", "Vs")
-    outputs = ("Efd",)
-
-    def f(self, x, u):
-        return np.array([(self.gain * (u[1] - u[0] + u[2]) - x[0]) / self.time])
-
-    def h(self, x, u):
-        return np.array([x[0]])
-
-    def jacobians(self, x, u):
-        k = self.gain / self.time
-        return BlockJacobians(np.array([[-1 / self.time]]), np.array([[-k, k, k]]),
-                              np.array([[1.0]]), np.zeros((1, 3)))
-
-    def initialise(self, known):
-        vs = known["Vs"]              # the assembler's 0 without a stabiliser
-        return np.array([known["Efd"]]), {"Vref": known["Efd"] / self.gain + known["Vt"] - vs}
-
-
-@dataclass
-class Droop:
-    """Pm = Pref - (omega - 1) / R: no state, direct feedthrough."""
-    name: str
-    droop: float = 0.05
-    states = ()
-    inputs = ("omega", "Pref")
-    outputs = ("Pm",)
-
-    def f(self, x, u):
-        return np.zeros(0)
-
-    def h(self, x, u):
-        return np.array([u[1] - (u[0] - 1) / self.droop])
-
-    def jacobians(self, x, u):
-        return BlockJacobians(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)),
-                              np.array([[-1 / self.droop, 1.0]]))
-
-    def initialise(self, known):
-        return np.zeros(0), {"Pref": known["Pm"]}
 
 
 def three_bus(with_controls=True, reference="G1"):

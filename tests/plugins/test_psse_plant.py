@@ -214,3 +214,58 @@ def test_the_shipped_68_bus_files_are_what_the_tool_writes(tmp_path):
     shipped = root / "plugins" / "tcscframe_matpower" / "cases"
     assert raw.read_text() == (shipped / "pst-68bus.raw").read_text()
     assert dyr.read_text() == (shipped / "pst-68bus.dyr").read_text()
+
+
+@pytest.fixture
+def with_test_exciter(monkeypatch):
+    """A DYR model 'TESTEX' (K, T: Efd' = (K (Vref - Vt + Vs) - Efd)/T) registered as an
+    exciter the way the library's exciters module will register its models."""
+    from support.blocks import FirstOrderExciter
+
+    from tcscframe.grid.components import assembly
+
+    found = assembly.dyr_models()
+
+    def factory(record, name, machine_base_mva):
+        return FirstOrderExciter(name, *record.values)
+
+    monkeypatch.setattr(assembly, "dyr_models",
+                        lambda: {**found, "TESTEX": ("exciter", factory)})
+
+
+def _kundur_with_exciters(tmp_path, gain=200.0, time=0.01):
+    from pathlib import Path
+
+    cases = Path(__file__).resolve().parents[2] / "plugins" / "tcscframe_matpower" / "cases"
+    dyr = tmp_path / "kundur-ex.dyr"
+    dyr.write_text((cases / "kundur-two-area.dyr").read_text() + "".join(
+        f"{bus} 'TESTEX' 1 {gain} {time} /\n" for bus in (1, 2, 3, 4)))
+    return {"raw": "kundur-two-area.raw", "dyr": str(dyr)}
+
+
+def test_an_exciter_from_the_dyr_file_plugs_in(with_test_exciter, tmp_path):
+    """An exciter model of the library's DYR_MODELS is connected by port name (its Efd to the
+    machine, the machine's Vt to it, Vref a set point): the Kundur RAW + DYR with a first-order
+    exciter (K = 200, T = 0.01 s) on each machine gives the kundur-two-area plant's 27
+    eigenvalues with its static exciters (full variant, no washout, no compensation; its TCSC
+    lag set aside), to 1e-9 relative."""
+    registry = get_registry()
+    plant = registry.create("plant", "psse-case", {
+        **_kundur_with_exciters(tmp_path), "inputs": ["G1.Vref"], "outputs": ["G1.Efd"]})
+    assert "G1.TESTEX.Efd" in plant.state_names
+    assert plant.candidate_signals()[0] == ("G1.Vref", "G2.Vref", "G3.Vref", "G4.Vref")
+    ours = _eigenvalues(plant, OperatingPoint("base"))
+    kundur = registry.create("plant", "kundur-two-area", {
+        "variant": "full", "washout": False, "tcsc_compensation": 0.0})
+    theirs = _eigenvalues(kundur, OperatingPoint("base"))
+    theirs = np.delete(theirs, np.argmin(np.abs(theirs + 100.0)))
+    assert ours.size == theirs.size == 27
+    distance = np.abs(ours[:, None] - theirs[None, :]) / np.abs(theirs[None, :])
+    assert np.max(distance.min(axis=1)) < 1e-9 and np.max(distance.min(axis=0)) < 1e-9
+
+
+def test_an_exciter_on_a_classical_machine_is_refused(with_test_exciter, tmp_path):
+    dyr = tmp_path / "c.dyr"
+    dyr.write_text("1 'GENCLS' 1 6.0 1.0 /\n1 'TESTEX' 1 50 0.05 /\n")
+    with pytest.raises(ModelError, match=r"c.dyr:2: G1 is a classical machine .* exciter"):
+        get_registry().create("plant", "psse-case", {"raw": "case14.raw", "dyr": str(dyr)})
