@@ -1,7 +1,7 @@
 """The psse-case plant: a PSS/E RAW case with the dynamic models of its DYR file, assembled by
 :mod:`tcscframe.grid.components.assembly`.
 
-Every in-service generator of the RAW file (one per bus) gets the blocks its DYR records name
+Every in-service generator of the RAW file gets the blocks its DYR records name
 (``IBUS 'MODEL' ID``): one machine (``GENCLS``, ``GENROU``, ``GENSAL`` and any other machine in
 ``tcscframe.grid.components.machines.DYR_MODELS``) and, where the library has them, an
 exciter, a stabiliser and a governor (the ``DYR_MODELS`` of the exciter, stabiliser and
@@ -185,11 +185,7 @@ class PsseCasePlant(Plant):
         on = np.flatnonzero((gen[:, 7] > 0) & np.isin(gen[:, 0], list(row_of)))
         self.labels = tuple(f"G{g + 1}" for g in on)
         self.machine_bus = np.array([row_of[int(gen[g, 0])] for g in on], int)
-        if len(set(self.machine_bus)) != len(on):
-            bus = next(int(gen[g, 0]) for g in on
-                       if np.sum(self.machine_bus == row_of[int(gen[g, 0])]) > 1)
-            raise ModelError(f"{self.case.file}: several generators in service at bus {bus}: "
-                             "the psse-case plant takes one machine per bus")
+        self._gen_rows = on
         unknown = sorted(set(p.machines) - set(self.labels))
         if unknown:
             raise ModelError(f"machines: {unknown[0]!r} is not an in-service generator "
@@ -415,6 +411,30 @@ class PsseCasePlant(Plant):
                 "gz": j["gz"], "gu": j["gs"][:, cols], "hx": j["hx"], "hz": j["hz"],
                 "hu": j["hs"][:, cols]}
 
+    def _machine_powers(self, bus_generation, generation_scale):
+        """Each machine's share of its bus's solved generation (pu): several machines at a bus
+        share P as scheduled (at the swing bus, the solved total in proportion to the schedule,
+        equally if all are 0) and Q in proportion to their Q ranges ``QT - QB`` (equally when a
+        range is not finite or all are 0), as MATPOWER's ``pfsoln`` divides Q."""
+        gen, base = self.case.gen[self._gen_rows], self.case.base_mva
+        bus = self.machine_bus
+        powers = bus_generation[bus].copy()
+        for b in np.unique(bus):
+            at = np.flatnonzero(bus == b)
+            if at.size == 1:
+                continue
+            total = bus_generation[b]
+            scheduled = gen[at, 1] / base
+            if self.network.bus_type[b] != grid.BusType.SLACK:
+                scheduled = scheduled * generation_scale
+            share_p = scheduled / scheduled.sum() if scheduled.sum() else np.full(at.size,
+                                                                                  1 / at.size)
+            spread = gen[at, 3] - gen[at, 4]
+            share_q = spread / spread.sum() if np.all(np.isfinite(spread)) and spread.sum() > 0 \
+                else np.full(at.size, 1 / at.size)
+            powers[at] = total.real * share_p + 1j * total.imag * share_q
+        return powers
+
     def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
         op = PsseOperatingPoint(**dict(operating_point.parameters))
         net = self.network
@@ -423,7 +443,8 @@ class PsseCasePlant(Plant):
         flow = grid.solve_load_flow(ybus, net.bus_type, generation, load,
                                     (net.magnitude, net.angle), bus_names=net.names, **limits)
         voltage = flow.voltage
-        currents = np.conj(flow.generation[self.machine_bus] / voltage[self.machine_bus])
+        generation = self._machine_powers(flow.generation, op.generation_scale)
+        currents = np.conj(generation / voltage[self.machine_bus])
         bound = self._bind(operating_point.parameters, voltage,
                            np.zeros(len(self._template.setpoint_names)), 0.0)
         system = bound._bound[0]
@@ -435,8 +456,7 @@ class PsseCasePlant(Plant):
             "setpoint_names": list(system.setpoint_names),
             "load_flow": {"iterations": flow.iterations, "mismatch_pu": flow.mismatch,
                           "limited_buses": [net.names[k] for k in flow.limited]},
-            "generators": {label: {"p_mw": float(flow.generation[b].real * self.case.base_mva),
-                                   "q_mvar": float(flow.generation[b].imag
-                                                   * self.case.base_mva)}
-                           for label, b in zip(self.labels, self.machine_bus)}}
+            "generators": {label: {"p_mw": float(s.real * self.case.base_mva),
+                                   "q_mvar": float(s.imag * self.case.base_mva)}
+                           for label, s in zip(self.labels, generation)}}
         return Equilibrium(operating_point, x, z, u, bound.h(x, z, u), diagnostics=diagnostics)

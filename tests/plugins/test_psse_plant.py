@@ -269,3 +269,33 @@ def test_an_exciter_on_a_classical_machine_is_refused(with_test_exciter, tmp_pat
     dyr.write_text("1 'GENCLS' 1 6.0 1.0 /\n1 'TESTEX' 1 50 0.05 /\n")
     with pytest.raises(ModelError, match=r"c.dyr:2: G1 is a classical machine .* exciter"):
         get_registry().create("plant", "psse-case", {"raw": "case14.raw", "dyr": str(dyr)})
+
+
+def test_two_machines_at_one_bus_share_it(tmp_path):
+    """G1 of the Kundur RAW file as two identical 450 MVA units at bus 1 (each half of its P,
+    Q shared by their equal Q ranges): their common motion is the 900 MVA machine's, so every
+    eigenvalue of the one-machine case is one of the two-machine case (which has one more
+    mode, the two units against each other), to 1e-8 relative."""
+    from pathlib import Path
+
+    cases = Path(__file__).resolve().parents[2] / "plugins" / "tcscframe_matpower" / "cases"
+    raw = (cases / "kundur-two-area.raw").read_text()
+    line = next(t for t in raw.splitlines() if t.startswith("1, '1', 700.0"))
+    half = line.replace("700.0, 185.0", "350.0, 92.5").replace("900.0, 0.0025",
+                                                               "450.0, 0.0025")
+    (tmp_path / "k.raw").write_text(raw.replace(line, half + "\n" + half.replace("1, '1'",
+                                                                                "1, '2'")))
+    dyr = (cases / "kundur-two-area.dyr").read_text()
+    first = next(t for t in dyr.splitlines() if t.startswith("1 'GENROU' 1"))
+    (tmp_path / "k.dyr").write_text(dyr + first.replace("1 'GENROU' 1", "1 'GENROU' 2") + "\n")
+    split = _psse(raw=str(tmp_path / "k.raw"), dyr=str(tmp_path / "k.dyr"))
+    assert len(split.labels) == 5
+    eq = split.equilibrium(OperatingPoint("base"))
+    assert eq.diagnostics["generators"]["G1"] == pytest.approx(
+        eq.diagnostics["generators"]["G2"])
+    assert eq.diagnostics["generators"]["G1"]["p_mw"] == pytest.approx(350.0)
+    ours = _eigenvalues(split, OperatingPoint("base"))
+    theirs = _eigenvalues(_psse(), OperatingPoint("base"))
+    assert ours.size == theirs.size + 6
+    distance = np.abs(theirs[:, None] - ours[None, :]) / np.abs(theirs[:, None])
+    assert np.max(distance.min(axis=1)) < 1e-8
