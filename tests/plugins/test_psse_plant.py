@@ -299,3 +299,38 @@ def test_two_machines_at_one_bus_share_it(tmp_path):
     assert ours.size == theirs.size + 6
     distance = np.abs(theirs[:, None] - ours[None, :]) / np.abs(theirs[:, None])
     assert np.max(distance.min(axis=1)) < 1e-8
+
+
+def test_kundur_with_the_books_saturation(tmp_path):
+    """Kundur's saturation data (A_sat = 0.015, B_sat = 9.6, psi_T1 = 0.9: S(psi) =
+    A_sat e^{B_sat (psi - psi_T1)} / psi, so S(1.0) = 0.03918, S(1.2) = 0.2227) in the GENROU
+    records: the equilibrium needs more field voltage than without, the analytic linear model
+    (saturation Jacobians included) is the central-difference one, and the electromechanical
+    modes move by little (within 2 % in frequency)."""
+    from pathlib import Path
+
+    s10 = 0.015 * np.exp(9.6 * 0.1)
+    s12 = 0.015 * np.exp(9.6 * 0.3) / 1.2
+    cases = Path(__file__).resolve().parents[2] / "plugins" / "tcscframe_matpower" / "cases"
+    dyr = "".join(line.replace("0.0    0.0 /", f"{s10:.6f} {s12:.6f} /") + "\n"
+                  for line in (cases / "kundur-two-area.dyr").read_text().splitlines())
+    assert dyr.count(f"{s10:.6f}") == 4
+    (tmp_path / "sat.dyr").write_text(dyr)
+    registry = get_registry()
+    saturated = _psse(dyr=str(tmp_path / "sat.dyr"), inputs=["G1.Efd"], outputs=["G1.omega"])
+    plain = _psse(inputs=["G1.Efd"], outputs=["G1.omega"])
+    op = OperatingPoint("base")
+    eq_sat, eq_plain = saturated.equilibrium(op), plain.equilibrium(op)
+    names = eq_sat.diagnostics["setpoint_names"]
+    fields = [[value for name, value in zip(names, eq.diagnostics["setpoints"])
+               if name.endswith(".Efd")] for eq in (eq_sat, eq_plain)]
+    assert len(fields[0]) == 4
+    assert np.all(np.array(fields[0]) > 1.03 * np.array(fields[1]))   # saturation costs Efd
+    analytic = registry.create("lineariser", "analytic").linearise(saturated, eq_sat)
+    numeric = registry.create("lineariser", "central-difference").linearise(saturated, eq_sat)
+    assert np.max(np.abs(analytic.A - numeric.A)) < 1e-5 * np.max(np.abs(numeric.A))
+    ours = np.linalg.eigvals(analytic.A)
+    base = _eigenvalues(plain, op)
+    for mode in base[base.imag > 1.0]:
+        near = ours[np.argmin(np.abs(ours - mode))]
+        assert abs(near.imag - mode.imag) < 0.02 * mode.imag
