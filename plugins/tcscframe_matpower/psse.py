@@ -38,7 +38,7 @@ from tcscframe.grid.components.machines import classical
 from tcscframe.interfaces import Plant, PlantVocabulary, StrictParameters
 from tcscframe.types import Equilibrium, OperatingPoint
 
-from .plant import MachineData, resolve_case_file
+from .plant import CASES_DIR, MachineData, resolve_case_file
 
 #: The order blocks of one generator are initialised in (a stabiliser's rest output before
 #: the exciter that adds it; the governor from the machine's mechanical power).
@@ -108,6 +108,21 @@ class EventChanges(PsseOperatingPoint):
         return self
 
 
+def resolve_dyr_file(name: str):
+    """A DYR file: a path (absolute or relative to the current directory) or a shipped name."""
+    from pathlib import Path
+
+    path = Path(name).expanduser()
+    if path.is_file():
+        return path.resolve()
+    for candidate in (CASES_DIR / name, CASES_DIR / f"{name}.dyr"):
+        if candidate.is_file():
+            return candidate
+    shipped = ", ".join(sorted(p.name for p in CASES_DIR.glob("*.dyr")))
+    raise ModelError(f"dyr: {name!r} not found (neither a file nor a shipped DYR file; "
+                     f"shipped: {shipped})")
+
+
 def _dyr_blocks(plant, labels, on, rating):
     """``{generator index: {kind: block}}`` from the DYR file (module docstring)."""
     p, case = plant.parameters, plant.case
@@ -118,7 +133,7 @@ def _dyr_blocks(plant, labels, on, rating):
     index = {(int(case.gen[g, 0]), case.gen_ids[g]): k for k, g in enumerate(on)}
     seen = defaultdict(dict)
     ignored = {m.upper() for m in p.ignore_models}
-    for record in grid.read_dyr(resolve_case_file(p.dyr)):
+    for record in grid.read_dyr(resolve_dyr_file(p.dyr)):
         if record.model in ignored:
             continue
         if record.model not in models:
