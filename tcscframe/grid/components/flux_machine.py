@@ -275,10 +275,11 @@ class FluxMachine:
         for _ in range(30):
             x = np.concatenate([[unknown[0], 1.0], unknown[1:n + 1]])
             u = np.array([voltage.real, voltage.imag, unknown[-1], 0.0])
-            f, h, jac = self._evaluate(x, u, True)
+            f, h = self._evaluate(x, u, False)
             residual = np.concatenate([f[2:], h[:2] - [target.real, target.imag]])
             if np.max(np.abs(residual)) < 1e-12 * (1.0 + abs(target)):
-                break
+                break                 # at once without saturation: the start is exact
+            jac = self._evaluate(x, u, True)[2]
             columns = [0] + list(range(2, n + 2))
             matrix = np.vstack([np.column_stack([jac.fx[2:][:, columns], jac.fu[2:, 2]]),
                                 np.column_stack([jac.hx[:2][:, columns], jac.hu[:2, 2]])])
