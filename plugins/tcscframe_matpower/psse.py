@@ -205,21 +205,7 @@ class PsseCasePlant(Plant):
         if unknown:
             raise ModelError(f"machines: {unknown[0]!r} is not an in-service generator "
                              f"(generators: {', '.join(self.labels)})")
-        rating = np.where(gen[on, 6] > 0, gen[on, 6], self.case.base_mva)
-        dyr = _dyr_blocks(self, self.labels, on, rating)
-        self.generators = []
-        for k, label in enumerate(self.labels):
-            blocks = dyr.get(k, {})
-            if "machine" not in blocks:
-                data = p.machines.get(label, p.default_machine)
-                source = complex(self.case.gen_source_impedance[on[k]]) \
-                    if self.case.gen_source_impedance is not None else 0j
-                blocks["machine"] = classical(
-                    label, data.inertia_h, data.damping, data.transient_reactance,
-                    max(source.real, 0.0), machine_base_mva=rating[k],
-                    system_base_mva=self.case.base_mva, base_frequency_hz=p.base_frequency_hz)
-            ordered = tuple(blocks[kind] for kind in KIND_ORDER if kind in blocks)
-            self.generators.append(assembly.Generator(label, int(self.machine_bus[k]), ordered))
+        self.generators = self._generators(on)
         slack_bus = int(np.flatnonzero(self.network.bus_type == grid.BusType.SLACK)[0])
         self.reference = p.reference_generator or self.labels[
             int(np.flatnonzero(self.machine_bus == slack_bus)[0])]
@@ -230,6 +216,27 @@ class PsseCasePlant(Plant):
         self._template = self._system(self.network.admittance_matrix(dense=True),
                                       assembly.Loads(*np.zeros((3, len(self.network.buses)))))
         self._signals()
+
+    def _generators(self, on):
+        """Each in-service generator's blocks: the DYR file's, a classical machine with the
+        parameters' data where it names no machine (module docstring)."""
+        p, case = self.parameters, self.case
+        rating = np.where(case.gen[on, 6] > 0, case.gen[on, 6], case.base_mva)
+        dyr = _dyr_blocks(self, self.labels, on, rating)
+        generators = []
+        for k, label in enumerate(self.labels):
+            blocks = dyr.get(k, {})
+            if "machine" not in blocks:
+                data = p.machines.get(label, p.default_machine)
+                source = complex(case.gen_source_impedance[on[k]]) \
+                    if case.gen_source_impedance is not None else 0j
+                blocks["machine"] = classical(
+                    label, data.inertia_h, data.damping, data.transient_reactance,
+                    max(source.real, 0.0), machine_base_mva=rating[k],
+                    system_base_mva=case.base_mva, base_frequency_hz=p.base_frequency_hz)
+            ordered = tuple(blocks[kind] for kind in KIND_ORDER if kind in blocks)
+            generators.append(assembly.Generator(label, int(self.machine_bus[k]), ordered))
+        return generators
 
     # -- the assembled system ---------------------------------------------------------------
     def _system(self, ybus, loads, branches=None):
