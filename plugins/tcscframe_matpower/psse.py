@@ -15,7 +15,7 @@ Without an exciter a machine's field voltage is a set point (``G<n>.Efd``), with
 its mechanical power (``G<n>.Pm``); an exciter's ``Vref`` (``G<n>.Vref``) and a governor's
 ``Pref`` (``G<n>.Pref``) are set points solved at each operating point. The plant's inputs are
 set points (their values add to the solved ones), its outputs any signal of the assembled
-system (``G<n>.<port>``, ``bus<k>.V``, ``line<f>-<t>.P``). Loads are ZIP loads at their
+system (``G<n>.<port>``, ``bus<k>.V``, ``bus<k>.angle``, ``line<f>-<t>.P``, ``.Q``). Loads are ZIP loads at their
 load-flow voltage (``load_model``, constant admittance by default, PSS/E's conversion for
 dynamic simulation). Angles are relative to ``reference_generator`` (default: the swing bus's).
 

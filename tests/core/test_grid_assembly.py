@@ -42,8 +42,14 @@ def test_layout_names_and_rest():
     assert np.max(np.abs(system.f(x, z, s))) < 1e-9
     assert np.max(np.abs(system.g(x, z, s))) < 1e-9
     signals = system.signal_index(["G1.Pm", "G1.Pref", "G1.Vt", "bus3.V", "line1-3.P",
-                                   "G2.Pe"])
+                                   "G2.Pe", "bus3.angle", "line1-3.Q"])
     values = system.h(x, z, s, signals)
+    # the branch's own two-port admittances (grid.branch_admittances), an independent formula
+    br = grid.branch_admittances(grid.branch_table([0], [2], [0.01], [0.1], [0.02]))
+    v = flow.voltage
+    s13 = v[0] * np.conj(br.yff[0] * v[0] + br.yft[0] * v[2])
+    assert values[4] + 1j * values[7] == pytest.approx(s13, rel=1e-12)
+    assert values[6] == pytest.approx(np.angle(v[2]), rel=1e-12)
     assert values[0] == pytest.approx(values[1])          # droop at rated speed
     assert values[2] == pytest.approx(1.03, rel=1e-9)     # the load flow's set point
     assert values[3] == pytest.approx(abs(flow.voltage[2]))
@@ -71,7 +77,8 @@ def test_jacobians_match_central_differences(reference):
     x = x + 0.01 * rng.standard_normal(x.size)
     z = z + 0.01 * rng.standard_normal(z.size)
     signals = system.signal_index(["G1.Pm", "G1.omega", "G2.Pe", "G1.Qe", "bus3.V",
-                                   "line1-3.P", "line3-2.P", "G1.Vref"])
+                                   "line1-3.P", "line3-2.P", "G1.Vref", "bus2.angle",
+                                   "line1-2.Q"])
     jac = system.jacobians(x, z, s, signals)
     funcs = {"f": lambda a, b, c: system.f(a, b, c), "g": lambda a, b, c: system.g(a, b, c),
              "h": lambda a, b, c: system.h(a, b, c, signals)}

@@ -17,7 +17,8 @@ the case gives it: stabiliser, exciter, governor), a bus admittance matrix and t
 - initialises from a load flow (:meth:`DynamicSystem.initialise`: machine from its terminal
   voltage and current, then each further block from the ports solved so far);
 - names every signal: block ports ``G<n>.<port>`` (``G3.omega``, ``G3.Vref``, ``G3.Efd``),
-  ``bus<k>.V`` (magnitude, pu) and ``line<f>-<t>.P`` (active power leaving bus ``f`` towards
+  ``bus<k>.V`` (magnitude, pu), ``bus<k>.angle`` (rad, in the reference machine's frame) and
+  ``line<f>-<t>.P``, ``line<f>-<t>.Q`` (active and reactive power leaving bus ``f`` towards
   bus ``t`` over every circuit joining them, pu on the system base);
 - gives the Jacobians of ``f`` (states), ``g`` (network) and ``h`` (signals) analytically
   from the blocks' own (:meth:`DynamicSystem.jacobians`), and the state-space model after
@@ -302,8 +303,9 @@ class DynamicSystem:
         return self._evaluate(x, z, setpoints)[1]
 
     def signal_index(self, names: Sequence[str]):
-        """What each signal name is: ``("port", generator, kind, index)``, ``("V", bus)`` or
-        ``("P", from, to)``; a one-line error lists the kinds of signal for an unknown one."""
+        """What each signal name is: ``("port", generator, kind, index)``, ``("V", bus)``,
+        ``("angle", bus)``, ``("P", from, to)`` or ``("Q", from, to)``; a one-line error lists
+        the kinds of signal for an unknown one."""
         generators = {g.name: k for k, g in enumerate(self.generators)}
         buses = {b: k for k, b in enumerate(self.bus_names)}
         found = []
@@ -312,14 +314,15 @@ class DynamicSystem:
             if head in generators and port in self.layout.ports[generators[head]]:
                 found.append(("port", generators[head])
                              + self.layout.ports[generators[head]][port])
-            elif head in buses and port == "V":
-                found.append(("V", buses[head]))
-            elif head.startswith("line") and port == "P" and self.branches is not None \
+            elif head in buses and port in ("V", "angle"):
+                found.append((port, buses[head]))
+            elif head.startswith("line") and port in ("P", "Q") and self.branches is not None \
                     and self._line(head) is not None:
-                found.append(("P",) + self._line(head))
+                found.append((port,) + self._line(head))
             else:
                 raise ModelError(f"signal {name!r} is not one of this system's (G<n>.<port> "
-                                 "of a generator's blocks, bus<k>.V, line<f>-<t>.P)")
+                                 "of a generator's blocks, bus<k>.V, bus<k>.angle, "
+                                 "line<f>-<t>.P, line<f>-<t>.Q)")
         return found
 
     def _line(self, head):
@@ -332,9 +335,9 @@ class DynamicSystem:
                  ((self.branches.from_bus == t) & (self.branches.to_bus == f))
         return (f, t) if np.any(joined) else None
 
-    def _line_flow(self, f, t, voltage, derivative=False):
-        """P leaving bus f towards t over every circuit joining them, and its gradient over
-        ``(Re V_f, Im V_f, Re V_t, Im V_t)``."""
+    def _line_flow(self, f, t, voltage, derivative=False, part=np.real):
+        """P (``part=np.real``) or Q (``np.imag``) leaving bus f towards t over every circuit
+        joining them, and its gradient over ``(Re V_f, Im V_f, Re V_t, Im V_t)``."""
         br = self.branches
         total, grad = 0.0, np.zeros(4)
         for forward in (True, False):
@@ -344,10 +347,10 @@ class DynamicSystem:
             yother = (br.yft if forward else br.ytf)[at]
             vf, vt = voltage[f], voltage[t]
             current = yself * vf + yother * vt
-            total += float(np.sum((vf * np.conj(current)).real))
+            total += float(np.sum(part(vf * np.conj(current))))
             for col, dvf, dvt in ((0, 1, 0), (1, 1j, 0), (2, 0, 1), (3, 0, 1j)):
                 dcur = yself * dvf + yother * dvt
-                grad[col] += float(np.sum((dvf * np.conj(current) + vf * np.conj(dcur)).real))
+                grad[col] += float(np.sum(part(dvf * np.conj(current) + vf * np.conj(dcur))))
         return (total, grad) if derivative else total
 
     def h(self, x, z, setpoints, signals):
@@ -361,8 +364,11 @@ class DynamicSystem:
                 out.append(per_generator[k][1][index] if kind == "y" else setpoints[index])
             elif entry[0] == "V":
                 out.append(abs(voltage[entry[1]]))
+            elif entry[0] == "angle":
+                out.append(float(np.angle(voltage[entry[1]])))
             else:
-                out.append(self._line_flow(entry[1], entry[2], voltage))
+                part = np.real if entry[0] == "P" else np.imag
+                out.append(self._line_flow(entry[1], entry[2], voltage, part=part))
         return np.array(out, float)
 
     # -- initialisation ----------------------------------------------------------------------
@@ -488,9 +494,14 @@ class DynamicSystem:
                 b = entry[1]
                 hz[row, 2 * b:2 * b + 2] = np.array([voltage[b].real, voltage[b].imag]) \
                     / abs(voltage[b])
+            elif entry[0] == "angle":
+                b = entry[1]
+                hz[row, 2 * b:2 * b + 2] = np.array([-voltage[b].imag, voltage[b].real]) \
+                    / abs(voltage[b]) ** 2
             else:
-                _, f, t = entry
-                _, grad = self._line_flow(f, t, voltage, derivative=True)
+                kind, f, t = entry
+                _, grad = self._line_flow(f, t, voltage, derivative=True,
+                                          part=np.real if kind == "P" else np.imag)
                 hz[row, [2 * f, 2 * f + 1, 2 * t, 2 * t + 1]] += grad
         keep = self.keep
         return {"fx": fx[np.ix_(keep, keep)], "fz": fz[keep], "fs": fs[keep],
