@@ -158,7 +158,9 @@ def _dyr_blocks(plant, labels, on, rating):
                             system_base_mva=case.base_mva,
                             base_frequency_hz=p.base_frequency_hz)
         else:
-            block = factory(record, f"{label}.{record.model}", rating[k])
+            # every control factory takes the system base (ESST3A's current input is on it)
+            block = factory(record, f"{label}.{record.model}", rating[k],
+                            system_base_mva=case.base_mva)
         found.setdefault(k, {})[kind] = block
     for k, blocks in found.items():
         if "machine" not in blocks:

@@ -228,7 +228,7 @@ def with_test_exciter(monkeypatch):
 
     found = assembly.dyr_models()
 
-    def factory(record, name, machine_base_mva):
+    def factory(record, name, machine_base_mva, **bases):
         return FirstOrderExciter(name, *record.values)
 
     monkeypatch.setattr(assembly, "dyr_models",
@@ -336,3 +336,59 @@ def test_kundur_with_the_books_saturation(tmp_path):
     for mode in base[base.imag > 1.0]:
         near = ours[np.argmin(np.abs(ours - mode))]
         assert abs(near.imag - mode.imag) < 0.02 * mode.imag
+
+
+def _kundur_with(tmp_path, records):
+    from pathlib import Path
+
+    cases = Path(__file__).resolve().parents[2] / "plugins" / "tcscframe_matpower" / "cases"
+    dyr = tmp_path / "kundur-controls.dyr"
+    dyr.write_text((cases / "kundur-two-area.dyr").read_text() + "".join(
+        f"{bus} {record} /\n" for bus in (1, 2, 3, 4) for record in records))
+    return {"raw": "kundur-two-area.raw", "dyr": str(dyr)}
+
+
+def test_the_librarys_sexs_gives_the_kundur_plugins_exciter_modes(tmp_path):
+    """The library's SEXS (tcscframe.grid.components.exciters) read from the DYR file with
+    TA/TB = 1 (no lead-lag), K = 200, TE = 0.01 s is the Kundur plugin's static exciter: its 27
+    eigenvalues (full variant, no washout, no compensation, TCSC lag set aside) within 1e-9,
+    plus one -1/TB per machine from the lead-lag's cancelled pole and zero."""
+    pytest.importorskip("tcscframe.grid.components.exciters")
+    registry = get_registry()
+    plant = registry.create("plant", "psse-case", {
+        **_kundur_with(tmp_path, ["'SEXS' 1 1.0 2.0 200 0.01 -10 10"]),
+        "inputs": ["G1.Vref"], "outputs": ["G1.omega"]})
+    ours = _eigenvalues(plant, OperatingPoint("base"))
+    kundur = registry.create("plant", "kundur-two-area", {
+        "variant": "full", "washout": False, "tcsc_compensation": 0.0})
+    theirs = _eigenvalues(kundur, OperatingPoint("base"))
+    theirs = np.delete(theirs, np.argmin(np.abs(theirs + 100.0)))
+    assert ours.size == theirs.size + 4 == 31
+    distance = np.abs(theirs[:, None] - ours[None, :]) / np.abs(theirs[:, None])
+    assert np.max(distance.min(axis=1)) < 1e-9
+    extra = [e for e in ours if np.min(np.abs(e - theirs)) > 1e-6 * abs(e)]
+    assert np.allclose(extra, -0.5)
+
+
+def test_exciter_stabiliser_and_governor_of_the_library_linearise_exactly(tmp_path):
+    """SEXS, STAB1 and TGOV1 on every Kundur machine from the DYR file (51 states): the
+    analytic linear model (every block's Jacobians through the assembler) is the
+    central-difference one, and the speed reaches the stabiliser (its Vs output moves with
+    omega)."""
+    for module in ("exciters", "stabilisers", "governors"):
+        pytest.importorskip(f"tcscframe.grid.components.{module}")
+    registry = get_registry()
+    plant = registry.create("plant", "psse-case", {
+        **_kundur_with(tmp_path, ["'SEXS' 1 0.1 10 200 0.01 -10 10",
+                                  "'STAB1' 1 20 10 0.05 0.02 3 5.4 0.1",
+                                  "'TGOV1' 1 0.05 0.5 1.2 0.0 2.1 7.0 0.0"]),
+        "inputs": ["G1.Pref", "G2.Vref"], "outputs": ["G1.omega", "G1.Vs", "line7-8.P"]})
+    assert len(plant.state_names) == 51
+    eq = plant.equilibrium(OperatingPoint("base"))
+    analytic = registry.create("lineariser", "analytic").linearise(plant, eq)
+    numeric = registry.create("lineariser", "central-difference").linearise(plant, eq)
+    for name in "ABCD":
+        a, n = getattr(analytic, name), getattr(numeric, name)
+        assert np.max(np.abs(a - n)) < 1e-6 * max(1.0, np.max(np.abs(n))), name
+    speed, vs = (list(plant.state_names).index("G1.omega"), 1)
+    assert abs(analytic.C[vs, speed]) > 0

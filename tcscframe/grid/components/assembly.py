@@ -151,7 +151,7 @@ class _Layout:
             for b, block in enumerate(gen.blocks):
                 row = []
                 for port in block.inputs:
-                    if port in outputs and port not in ("I_re", "I_im"):
+                    if port in outputs:       # I_re, I_im: the machine's (the first listed)
                         row.append(("y", outputs[port]))
                     elif port in _NETWORK_PORTS:
                         row.append(("v", _NETWORK_PORTS[port]))
