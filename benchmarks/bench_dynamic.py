@@ -1,6 +1,6 @@
 """The psse-case plant on the component assembler, per stage: load flow + equilibrium, analytic
 linearisation (Jacobians and network elimination), eigenvalues, with the state count and peak
-memory, on a 14-bus, a 39-bus, a 68-bus and a 599-state system.
+memory, on a 14-bus, a 39-bus, a 68-bus and 599-state systems.
 
 Cases (RAW v33 + DYR; the last three written to a temporary folder by this script):
 
@@ -11,6 +11,8 @@ Cases (RAW v33 + DYR; the last three written to a temporary folder by this scrip
 - ``68-bus``: PST's ``data16m`` (NETS-NYPS) with GENROU from its mac_sub data (the same
   model but for PST's constant mechanical torque in the swing); its oscillatory modes are
   compared with the pst-case plant's (exciters, stabilisers and load models removed);
+- ``x15+SEXS+TGOV1`` (when the library's exciters and governors are present): 15 such copies
+  with a SEXS exciter and a TGOV1 governor on each of the 60 machines, 599 states;
 - ``Kundur x25``: 25 copies of the shipped Kundur RAW + DYR tied in a ladder by 25 km lines
   between buses 6 and 10 of neighbouring copies (one swing bus): 100 GENROU machines, 275
   buses, 599 states.
@@ -45,7 +47,7 @@ from pst_to_psse import pst_to_psse  # noqa: E402  (a script beside this one, no
 CASES = Path(__file__).resolve().parents[1] / "plugins" / "tcscframe_matpower" / "cases"
 
 
-def kundur_chain(copies: int, folder: Path):
+def kundur_chain(copies: int, folder: Path, controls: tuple = ()):
     """``copies`` Kundur systems (bus numbers + 100 c), buses 6 and 10 of neighbours tied by
     25 km lines (a ladder); only copy 0 keeps its swing bus."""
     text = (CASES / "kundur-two-area.raw").read_text().splitlines()
@@ -99,10 +101,18 @@ def kundur_chain(copies: int, folder: Path):
     raw.write_text("\n".join(out) + "\n")
     records = [line for line in (CASES / "kundur-two-area.dyr").read_text().splitlines()
                if not line.startswith("/")]
+    records += [f"{bus} {control} /" for bus in (1, 2, 3, 4) for control in controls]
     dyr = folder / "kundur-chain.dyr"
     dyr.write_text("\n".join(f"{int(r.split()[0]) + 100 * c} " + r.split(None, 1)[1]
                              for c in range(copies) for r in records) + "\n")
     return raw, dyr
+
+
+def _controls_present() -> bool:
+    import importlib.util
+
+    return all(importlib.util.find_spec(f"tcscframe.grid.components.{m}") is not None
+               for m in ("exciters", "governors"))
 
 
 def stages(plant, lineariser):
@@ -127,7 +137,7 @@ def measure(label, parameters, repeat, lineariser):
     tracemalloc.stop()
     medians = [1e3 * statistics.median(t[k] for t in times) for k in range(4)]
     total = 1e3 * statistics.median(sum(t[:3]) for t in times)
-    print(f"{label:12s} {len(plant.network.buses):5d} {len(plant.state_names):6d} "
+    print(f"{label:15s} {len(plant.network.buses):5d} {len(plant.state_names):6d} "
           + " ".join(f"{m:9.1f}" for m in medians[:3]) + f" {total:9.1f} {medians[3]:9.1f} "
           f"{peak:8.1f}")
     return plant, eigenvalues
@@ -145,7 +155,7 @@ def run(args):
     registry = get_registry()
     lineariser = registry.create("lineariser", "analytic")
     print(f"load: {os.getloadavg()[0]:.2f} (1-min average), repeat {args.repeat}")
-    print(f"{'case':12s} {'buses':>5s} {'states':>6s} {'eq ms':>9s} {'lin ms':>9s} "
+    print(f"{'case':15s} {'buses':>5s} {'states':>6s} {'eq ms':>9s} {'lin ms':>9s} "
           f"{'eig ms':>9s} {'total ms':>9s} {'CPU ms':>9s} {'peak MB':>8s}")
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
@@ -158,6 +168,13 @@ def run(args):
                           lineariser)
         raw, dyr = kundur_chain(25, folder)
         measure("Kundur x25", {"raw": str(raw), "dyr": str(dyr)}, args.repeat, lineariser)
+        if _controls_present():
+            # 60 machines with GENROU + SEXS + TGOV1: 10 states each
+            raw, dyr = kundur_chain(15, folder, ("'SEXS' 1 0.1 10 200 0.01 -10 10",
+                                                 "'TGOV1' 1 0.05 0.5 1.2 0.0 2.1 7.0 0.0"))
+            measure("x15+SEXS+TGOV1", {"raw": str(raw), "dyr": str(dyr),
+                                       "inputs": ["G1.Pref"]}, args.repeat,
+                    lineariser)
     pst = registry.create("plant", "pst-case", {
         "file": "data16m", "overrides": {"exc_con": [], "pss_con": [], "load_con": [],
                                          "ignore_tables": ["tg_con", "lmod_con", "rlmod_con"]}})
