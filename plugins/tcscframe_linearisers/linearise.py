@@ -11,7 +11,10 @@ reduction" in Kuiava et al. 2007, section IV.A)::
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
+import scipy.linalg as sla
 
 from tcscframe.errors import ModelError
 from tcscframe.types import Equilibrium, LinearModel
@@ -31,12 +34,18 @@ def eliminate_algebraic(jacobians) -> tuple[np.ndarray, ...]:
     fx, fz, fu, gx, gz, gu, hx, hz, hu = (np.asarray(jacobians[k], float) for k in BLOCKS)
     if gz.size == 0:
         return fx, fu, hx, hu
-    condition = np.linalg.cond(gz)
+    # One LU factorisation of gz serves the condition test and all four products; LAPACK's
+    # 1-norm estimate from it (gecon, O(n^2)) replaces the SVD of np.linalg.cond, which was a
+    # quarter of a 600-state linearisation. The two condition numbers differ by at most n.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sla.LinAlgWarning)  # singular: rcond says so below
+        lu, pivots = sla.lu_factor(gz, check_finite=False)
+    rcond, _info = sla.lapack.dgecon(lu, np.linalg.norm(gz, 1), norm="1")
+    condition = np.inf if not rcond > 0 else 1.0 / rcond
     if not np.isfinite(condition) or condition > 1e14:
         raise ModelError(f"algebraic Jacobian gz is singular (condition number {condition:.3g}):"
                          " the network equations have no locally unique solution here")
-    # One LU factorisation of gz serves all four products.
-    solved = np.linalg.solve(gz, np.hstack([gx, gu]))
+    solved = sla.lu_solve((lu, pivots), np.hstack([gx, gu]), check_finite=False)
     n = fx.shape[0]
     return (fx - fz @ solved[:, :n], fu - fz @ solved[:, n:],
             hx - hz @ solved[:, :n], hu - hz @ solved[:, n:])
