@@ -29,36 +29,6 @@ def load_fractions(plant):
     return shares
 
 
-def _controls_at_rest(plant, w_fixed, efd_target):
-    """Solve ``A x + B w + s(x) = 0`` and ``C x + D w = Efd`` for the control states and the
-    exciter references (Newton; linear unless a DC exciter saturates)."""
-    c = plant.controls
-    n_e = len(c.machines)
-    n_c = c.n_states
-    ref_cols = np.array([c.w_index("Vref", e) for e in range(n_e)], int)
-    xc = np.zeros(n_c)
-    vref = np.zeros(n_e)
-    for _ in range(30):
-        w = w_fixed.copy()
-        w[ref_cols] = vref
-        sat, dsat = c.saturation(xc)
-        r1 = c.A @ xc + c.B @ w
-        r1[c.sat_state] += sat
-        r2 = c.C @ xc + c.D @ w - efd_target
-        residual = np.concatenate([r1, r2])
-        if np.max(np.abs(residual), initial=0.0) < 1e-11 * (1.0 + np.max(np.abs(w_fixed))):
-            break
-        top = c.A.copy()
-        top[c.sat_state, c.sat_state] += dsat
-        jac = np.block([[top, c.B[:, ref_cols]], [c.C, c.D[:, ref_cols]]])
-        step = np.linalg.solve(jac, -residual)
-        xc += step[:n_c]
-        vref += step[n_c:]
-    else:
-        raise ModelError("exciter initialisation did not converge")
-    return xc, vref
-
-
 def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
     from .plant import Setpoints
 
@@ -82,33 +52,7 @@ def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
     current = np.conj(s_machine / vb) / ms.scale          # machine base
     delta, i_d, i_q, s, e0, efd, te = initialise(ms, vb, current)
     reference_angle = float(delta[plant.reference]) if plant.reference is not None else 0.0
-    n_e = len(plant.controls.machines)
-    c = plant.controls
-    if n_e:
-        v_d = vb.real * np.sin(delta) - vb.imag * np.cos(delta)
-        v_q = vb.real * np.cos(delta) + vb.imag * np.sin(delta)
-        w_fixed = np.concatenate([np.abs(vb), np.ones(lay.n_m), v_d * i_d + v_q * i_q,
-                                  np.zeros(3 * n_e)])
-        target = efd[c.machines].copy()
-        if np.any(c.st3):
-            # exc_st3: the block's output is V_R = E_fd / V_B, and E_fd is fed back
-            from .st3 import rectifier
-
-            q = dict(delta=delta, s=s, i_d=i_d, i_q=i_q, sin=np.sin(delta),
-                     cos=np.cos(delta), V=np.zeros(case.n_buses, complex))
-            q["V"][m_bus] = vb
-            rect = rectifier(plant, q)
-            if np.any(rect.f_ex <= 0):
-                raise ModelError("exc_st3: rectifier regulation F_EX <= 0 at initialisation "
-                                 "(I_N too large: check K_C and the potential source data)")
-            w_fixed[3 * lay.n_m + 2 * n_e + np.flatnonzero(c.st3)] = target[c.st3]
-            target[c.st3] = target[c.st3] / rect.v_b
-        xc, vref = _controls_at_rest(plant, w_fixed, target)
-        w = w_fixed.copy()
-        w[3 * lay.n_m:3 * lay.n_m + n_e] = vref
-        _check_regulator_limits(plant, xc, w)
-    else:
-        xc, vref = np.zeros(0), np.zeros(0)
+    xc, vref = _controls_at_rest(plant, delta, s, i_d, i_q, vb, efd)
     # Generation at a bus without a machine (datane.m's bus 29) is a negative load of the
     # bus's load model, so that the solved load flow is an equilibrium of the network.
     # An SVC bus's Q is the SVC's (PST svc.m: B_cv = Q_gen / V^2).
@@ -158,19 +102,33 @@ def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
     return Equilibrium(operating_point, x, z, u, bound.h(x, z, u), diagnostics)
 
 
-def _check_regulator_limits(plant, xc, w):
+def _controls_at_rest(plant, delta, s, i_d, i_q, vb, efd):
+    """States of the exciters and stabilisers, and the exciter references, at the machines'
+    steady state (each library block's ``initialise``; errors name the ``exc_con`` row)."""
     c = plant.controls
-    if not len(c.vr_rows):
-        return
-    v_r = c.vr_state @ np.concatenate([xc, w])
-    exc = plant.case.exciter
-    for k, e in enumerate(c.vr_rows):
-        mult = w[c.machines[e]] if int(exc["type"][e]) == 2 else 1.0
-        low, high = c.vr_limits[k] * mult
-        if high > low and not low - 1e-9 <= v_r[k] <= high + 1e-9:
-            raise ModelError(f"exc_con row {e + 1} (machine {int(exc['machine'][e])}): V_R = "
-                             f"{v_r[k]:.4g} starts outside its limits [{low:g}, {high:g}] "
-                             "(PST's exc_dc12 stops here too)")
+    if not c.n_exciters:
+        return np.zeros(0), np.zeros(0)
+    sin, cos = np.sin(delta), np.cos(delta)
+    v_d, v_q = vb.real * sin - vb.imag * cos, vb.real * cos + vb.imag * sin
+    voltage = np.zeros(plant.case.n_buses, complex)
+    voltage[plant.machine_bus] = vb
+    q = dict(s=s, i_d=i_d, i_q=i_q, sin=sin, cos=cos, V=voltage, vt=np.abs(vb),
+             omega=np.ones(len(delta)), pe_gen=v_d * i_d + v_q * i_q,
+             vref=np.zeros(c.n_exciters))
+    signals = plant.control_signals(q)
+    xc, vref = c.initialise(signals, efd[c.machines])
+    for e in np.flatnonzero(c.st3):
+        # dEfd/dV_R is the rectifier voltage V_B = V_E F_EX(I_N)
+        d = c.devices[e]
+        inputs = c._inputs(d.exciter, signals, e)
+        inputs[d.exciter.inputs.index("Vref")] = vref[e]
+        v_b = d.exciter.jacobians(xc[d.exciter_states], inputs).hx[
+            0, d.exciter.states.index("VR")]
+        if v_b <= 0:
+            raise ModelError(f"exc_con row {e + 1}: exc_st3 rectifier voltage V_B = {v_b:.4g} "
+                             "<= 0 at initialisation (I_N too large: check K_C and the "
+                             "potential source data)")
+    return xc, vref
 
 
 def _diagnostics(plant, flow, s_machine, delta, efd, vref, in_service, lines_out) -> dict:

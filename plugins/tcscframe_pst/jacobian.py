@@ -1,7 +1,7 @@
 """Analytic Jacobians of a PST-case plant's f, g, h (derived by hand from the equations in
-:mod:`tcscframe_pst.machines`, :mod:`tcscframe_pst.controls` and
-:mod:`tcscframe_pst.plant`), checked against central differences in
-``tests/plugins/test_pst_*``.
+:mod:`tcscframe_pst.machines` and :mod:`tcscframe_pst.plant`; the exciters' and
+stabilisers' are the library blocks' own, :mod:`tcscframe_pst.controls`), checked against
+central differences in ``tests/plugins/test_pst_*``.
 
 Written out because the project depends on numpy/scipy only (no automatic differentiation);
 every block is filled with fancy indexing over all machines or buses at once. Rectangular
@@ -12,6 +12,9 @@ voltages ``V = e + j f``: for a complex-linear map ``I = Y V`` the real blocks a
 from __future__ import annotations
 
 import numpy as np
+
+from .controls import SIGNALS
+from .machines import field_current_partials
 
 
 def _complex_linear(rows_re, rows_im, cols_re, cols_im, matrix, target, sign=1.0):
@@ -38,7 +41,7 @@ def analytic_jacobians(plant, x, z, u) -> dict:
     has_delta = lay.delta >= 0
     d_rows = lay.delta[has_delta]
     sin, cos, i_d, i_q = q["sin"], q["cos"], q["i_d"], q["i_q"]
-    v_d, v_q, vb = q["v_d"], q["v_q"], q["V"][bus]
+    v_d, v_q = q["v_d"], q["v_q"]
 
     # -- swing equations ----------------------------------------------------------------
     fx[d_rows, lay.omega[has_delta]] = plant.omega_s
@@ -68,33 +71,15 @@ def analytic_jacobians(plant, x, z, u) -> dict:
         fz[rows, zd[rows_present]] += ms.N[rows_present, i, 0]
         fz[rows, zq[rows_present]] += ms.N[rows_present, i, 1]
 
-    # -- field voltage and controls: Efd = C xc + D w, xc' = A xc + B w + s(xc) -----------
-    # dw/d(x, z): w = [Vt, omega, Pe, Vref, sig]
-    n_w = c.B.shape[1]
-    dw_dx = np.zeros((n_w, n))
-    dw_dz = np.zeros((n_w, k))
-    dw_du = np.zeros((n_w, m))
-    mag = np.abs(vb)
-    dw_dz[mach, zre[bus]] = vb.real / mag
-    dw_dz[mach, zim[bus]] = vb.imag / mag
-    dw_dx[n_m + mach, lay.omega] = 1.0
-    pe_rows = 2 * n_m + mach
-    dw_dz[pe_rows, zd] = v_d
-    dw_dz[pe_rows, zq] = v_q
-    dw_dz[pe_rows, zre[bus]] = sin * i_d + cos * i_q
-    dw_dz[pe_rows, zim[bus]] = -cos * i_d + sin * i_q
-    dw_dx[pe_rows[has_delta], d_rows] = (v_q * i_d - v_d * i_q)[has_delta]
-    n_e = len(c.machines)
-    for col, signal in enumerate(plant._inputs):
-        if signal.kind == "Vref":
-            dw_du[3 * n_m + n_e + signal.index, col] = 1.0
-    if n_e:
-        efd_x = c.D @ dw_dx
-        efd_x[:, lay.controls] += c.C
-        efd_z = c.D @ dw_dz
-        efd_u = c.D @ dw_du
-        if np.any(c.st3):
-            _st3_field_voltage(plant, q, efd_x, efd_z, efd_u, dw_dx, dw_dz, dw_du)
+    # -- field voltage and controls: the library blocks' derivatives chained through the
+    # signals they read (controls.SIGNALS), Efd into the flux rows -----------------------
+    if c.n_exciters:
+        a_c, b_c, c_c, d_c = c.linearise(q["xc"], plant.control_signals(q))
+        ds_dx, ds_dz, ds_du = _signal_derivatives(plant, q, n, k, m)
+        efd_x = d_c @ ds_dx
+        efd_x[:, lay.controls] += c_c
+        efd_z = d_c @ ds_dz
+        efd_u = d_c @ ds_du
         field = ms.F[c.machines]                     # (n_e, 4)
         for j in range(4):
             present = lay.flux[c.machines, j] >= 0
@@ -104,12 +89,10 @@ def analytic_jacobians(plant, x, z, u) -> dict:
             fz[rows] += scale * efd_z[present]
             fu[rows] += scale * efd_u[present]
         rows = lay.controls
-        block = c.A.copy()
-        block[c.sat_state, c.sat_state] += c.saturation(q["xc"])[1]
-        fx[np.ix_(rows, rows)] += block
-        fx[rows] += c.B @ dw_dx
-        fz[rows] += c.B @ dw_dz
-        fu[rows] += c.B @ dw_du
+        fx[np.ix_(rows, rows)] += a_c
+        fx[rows] += b_c @ ds_dx
+        fz[rows] += b_c @ ds_dz
+        fu[rows] += b_c @ ds_du
 
     # -- mechanical power and TCSC inputs ------------------------------------------------
     for col, signal in enumerate(plant._inputs):
@@ -175,52 +158,56 @@ def analytic_jacobians(plant, x, z, u) -> dict:
     return J
 
 
-def _st3_field_voltage(plant, q, efd_x, efd_z, efd_u, dw_dx, dw_dz, dw_du):
-    """exc_st3 rows of dEfd: ``E_fd = V_R V_B`` (see :mod:`tcscframe_pst.st3`); the same rows
-    are the fed-back E_fd columns of ``w``."""
-    from .machines import saturation_term
-
+def _signal_derivatives(plant, q, n, k, m):
+    """Derivatives of :meth:`PstCasePlant.control_signals` with respect to x, z and u (rows
+    as the columns of :meth:`tcscframe_pst.controls.Controls.linearise`)."""
     lay, c, ms = plant.layout, plant.controls, plant.machines
-    rect = q["rectifier"]
-    rows = np.flatnonzero(c.st3)
-    machines = c.machines[rows]
-    v_r = (c.C @ q["xc"] + c.D @ q["w"])[rows]
-    k = len(rows)
-    # d V_E = Re(conj(u) du) / V_E
-    d_ve_x = np.zeros((k, efd_x.shape[1]))
-    d_ve_z = np.zeros((k, efd_z.shape[1]))
-    scale = np.conj(rect.u) / rect.v_e
-    bus = plant.machine_bus[machines]
-    sin, cos = q["sin"][machines], q["cos"][machines]
-    current = (q["i_d"] + 1j * q["i_q"])[machines] * (sin - 1j * cos)
-    r = np.arange(k)
-    d_ve_z[r, lay.z_re()[bus]] = (scale * rect.a).real
-    d_ve_z[r, lay.z_im()[bus]] = (scale * 1j * rect.a).real
-    d_ve_z[r, lay.z_id()[machines]] = (scale * rect.b * (sin - 1j * cos)).real
-    d_ve_z[r, lay.z_iq()[machines]] = (scale * rect.b * (cos + 1j * sin)).real
-    has = lay.delta[machines] >= 0
-    d_ve_x[r[has], lay.delta[machines][has]] = (scale * rect.b * 1j * current).real[has]
-    # d I_fd from the E'q row without E_fd
-    d_fld_x = np.zeros_like(d_ve_x)
-    d_fld_z = np.zeros_like(d_ve_z)
-    slope = saturation_term(ms, q["s"][:, 0])[1][machines]
-    td0 = ms.td0[machines]
-    for j in range(4):
-        present = lay.flux[machines, j] >= 0
-        value = ms.M[machines, 0, j] + (slope if j == 0 else 0.0)
-        d_fld_x[r[present], lay.flux[machines, j][present]] += (-td0 * value)[present]
-    d_fld_z[r, lay.z_id()[machines]] = -td0 * ms.N[machines, 0, 0]
-    d_fld_z[r, lay.z_iq()[machines]] = -td0 * ms.N[machines, 0, 1]
-    coefficient = rect.f_ex - rect.df_ex * rect.i_n
-    d_vb_x = coefficient[:, None] * d_ve_x + (rect.df_ex * rect.kc)[:, None] * d_fld_x
-    d_vb_z = coefficient[:, None] * d_ve_z + (rect.df_ex * rect.kc)[:, None] * d_fld_z
-    efd_x[rows] = rect.v_b[:, None] * efd_x[rows] + v_r[:, None] * d_vb_x
-    efd_z[rows] = rect.v_b[:, None] * efd_z[rows] + v_r[:, None] * d_vb_z
-    efd_u[rows] = rect.v_b[:, None] * efd_u[rows]
-    cols = 3 * lay.n_m + 2 * len(c.machines) + rows
-    dw_dx[cols] = efd_x[rows]
-    dw_dz[cols] = efd_z[rows]
-    dw_du[cols] = efd_u[rows]
+    n_e = c.n_exciters
+    ds = [np.zeros((len(SIGNALS) * n_e, size)) for size in (n, k, m)]
+    ds_dx, ds_dz, ds_du = ds
+    e = np.arange(n_e)
+    mach = c.machines
+    zd, zq, zre, zim = lay.z_id()[mach], lay.z_iq()[mach], lay.z_re(), lay.z_im()
+    bus = plant.machine_bus[mach]
+    has_delta = lay.delta[mach] >= 0
+    delta_cols = lay.delta[mach][has_delta]
+    sin, cos, i_d, i_q = q["sin"][mach], q["cos"][mach], q["i_d"][mach], q["i_q"][mach]
+    v_d, v_q, vb = q["v_d"][mach], q["v_q"][mach], q["V"][bus]
+    row = {name: c.column(name, 0) + e for name in SIGNALS}
+    mag = np.abs(vb)
+    ds_dz[row["Vt"], zre[bus]] = vb.real / mag
+    ds_dz[row["Vt"], zim[bus]] = vb.imag / mag
+    ds_dx[row["omega"], lay.omega[mach]] = 1.0
+    pe = row["Pe"]
+    ds_dz[pe, zd] = v_d
+    ds_dz[pe, zq] = v_q
+    ds_dz[pe, zre[bus]] = sin * i_d + cos * i_q
+    ds_dz[pe, zim[bus]] = -cos * i_d + sin * i_q
+    ds_dx[pe[has_delta], delta_cols] = (v_q * i_d - v_d * i_q)[has_delta]
+    for col, signal in enumerate(plant._inputs):
+        if signal.kind == "Vref":
+            ds_du[row["Vref"][signal.index], col] = 1.0
+    st3 = np.flatnonzero(c.st3)
+    if st3.size:
+        d_s, d_i = field_current_partials(ms, q["s"], mach[st3])
+        for j in range(4):
+            present = lay.flux[mach[st3], j] >= 0
+            ds_dx[row["Ifd"][st3[present]], lay.flux[mach[st3[present]], j]] = d_s[present, j]
+        ds_dz[row["Ifd"][st3], zd[st3]] = d_i[:, 0]
+        ds_dz[row["Ifd"][st3], zq[st3]] = d_i[:, 1]
+        ds_dz[row["V_re"][st3], zre[bus[st3]]] = 1.0
+        ds_dz[row["V_im"][st3], zim[bus[st3]]] = 1.0
+        # I = scale (id + j iq)(sin - j cos): d/d id, d/d iq, d/d delta = j I
+        scale = ms.scale[mach[st3]]
+        rotation = sin[st3] - 1j * cos[st3]
+        current = scale * (i_d[st3] + 1j * i_q[st3]) * rotation
+        for name, part in (("I_re", np.real), ("I_im", np.imag)):
+            ds_dz[row[name][st3], zd[st3]] = part(scale * rotation)
+            ds_dz[row[name][st3], zq[st3]] = part(1j * scale * rotation)
+            moving = has_delta[st3]
+            ds_dx[row[name][st3[moving]], lay.delta[mach[st3[moving]]]] = \
+                part(1j * current)[moving]
+    return ds_dx, ds_dz, ds_du
 
 
 def _svc_blocks(plant, q, J):

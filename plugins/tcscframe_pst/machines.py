@@ -141,6 +141,25 @@ def saturation_term(ms: MachineSet, eq_t):
     return -extra / ms.td0, -slope / ms.td0
 
 
+def field_current(ms: MachineSet, s, i_d, i_q, rows):
+    """PST's ``fldcur`` of machines ``rows`` (machine base): ``-T'do`` times the part of
+    ``E'q'`` without ``E_fd``, i.e. ``E_Isat(E'q) + m6 (E'q - psi_kd) + m7 id`` for ``mac_sub``
+    (what ``exc_st3``'s rectifier loading reads)."""
+    rate = (np.einsum("kj,kj->k", ms.M[rows, 0, :], s[rows])
+            + np.einsum("kj,kj->k", ms.N[rows, 0, :], np.column_stack([i_d, i_q])[rows]))
+    rate += saturation_term(ms, s[:, 0])[0][rows]
+    return -rate * ms.td0[rows]
+
+
+def field_current_partials(ms: MachineSet, s, rows):
+    """Derivatives of :func:`field_current` of machines ``rows`` with respect to their flux
+    states ``s`` (shape ``(k, 4)``) and ``(id, iq)`` (``(k, 2)``)."""
+    td0 = ms.td0[rows][:, None]
+    d_s = ms.M[rows, 0, :].copy()
+    d_s[:, 0] += saturation_term(ms, s[:, 0])[1][rows]
+    return -td0 * d_s, -td0 * ms.N[rows, 0, :]
+
+
 def initialise(ms: MachineSet, voltage, current):
     """Rest state of every machine from its terminal voltage and output current (complex,
     network frame, current on the machine base), as PST's ``mac_*`` initialisation:

@@ -22,9 +22,9 @@ from tcscframe.results import arrays_as_dict, arrays_from_dict
 from tcscframe.types import Equilibrium, OperatingPoint
 
 from .case import PstCase, load_case, remove_lines
-from .controls import build_controls
+from .controls import SIGNALS, Controls
 from .layout import build_layout, machine_labels, parse_inputs, parse_outputs
-from .machines import build_machines, initialise, saturation_term
+from .machines import build_machines, field_current, saturation_term
 from .network import admittance_matrix, branch_admittances, check_connected, solve_load_flow
 from .params import EventChanges, OperatingPointParameters, PstParameters
 
@@ -88,15 +88,12 @@ class PstCasePlant(Plant):
         case = self.case
         self.machines = build_machines(case.machine, case.base_mva)
         self.labels = machine_labels(case)
-        try:
-            self.controls = build_controls(case, self.labels)
-        except ValueError as exc:
-            raise ModelError(f"{case.file}: {exc}") from None
+        self.controls = Controls(case, self.labels, 1.0 / self.machines.scale)
         self.reference = self._reference_machine()
         self.layout = build_layout(case, self.machines, self.controls, self.reference)
         self.machine_bus = case.bus_index(case.machine["bus"])
         self.omega_s = 2 * np.pi * p.frequency_hz
-        n_e = len(self.controls.machines)
+        n_e = self.controls.n_exciters
         default_inputs = ([f"{self.labels[m]}.Vref" for m in self.controls.machines] if n_e
                           else [f"{g}.Pm" for g in self.labels])
         self._inputs = parse_inputs(case, p.inputs if p.inputs is not None else default_inputs)
@@ -294,7 +291,7 @@ class PstCasePlant(Plant):
         v_q = vb.real * cos + vb.imag * sin
         psi_d = np.sum(ms.cd * s, axis=1) + sp.e0
         psi_q = np.sum(ms.cq * s, axis=1)
-        n_e = len(self.controls.machines)
+        n_e = self.controls.n_exciters
         vref_sig, pm_sig = np.zeros(n_e), np.zeros(lay.n_m)
         tcsc_sig = np.zeros(len(lay.tcsc))
         svc_sig = np.zeros(len(lay.svc))
@@ -303,28 +300,30 @@ class PstCasePlant(Plant):
              "svc": svc_sig}[signal.kind][signal.index] += value
         vt = np.abs(vb)
         pe_gen = v_d * i_d + v_q * i_q
-        w = np.concatenate([vt, omega, pe_gen, sp.vref, vref_sig, np.zeros(n_e)])
-        xc = x[lay.controls]
-        efd = sp.efd.copy()
-        q = dict(delta=delta, omega=omega, s=s, i_d=i_d, i_q=i_q, V=voltage, sin=sin, cos=cos)
-        rect = None
-        if n_e:
-            c = self.controls
-            block = c.C @ xc + c.D @ w
-            if np.any(c.st3):
-                # exc_st3: E_fd = V_R V_B, fed back into the regulator through w
-                from .st3 import rectifier
-
-                rect = rectifier(self, q)
-                block[c.st3] = block[c.st3] * rect.v_b
-                w[3 * lay.n_m + 2 * n_e + np.flatnonzero(c.st3)] = block[c.st3]
-            efd[c.machines] = block
         return dict(delta=delta, omega=omega, s=s, i_d=i_d, i_q=i_q, V=voltage, sin=sin,
-                    cos=cos, v_d=v_d, v_q=v_q, psi_d=psi_d, psi_q=psi_q, w=w, xc=xc, efd=efd,
-                    rectifier=rect,
+                    cos=cos, v_d=v_d, v_q=v_q, psi_d=psi_d, psi_q=psi_q, xc=x[lay.controls],
+                    vref=sp.vref + vref_sig,
                     pm_sig=pm_sig, tcsc_sig=tcsc_sig, B=x[lay.tcsc], vt=vt, pe_gen=pe_gen,
                     svc_sig=svc_sig, B_svc=x[lay.svc],
                     B_con=np.where(lay.svc_lead >= 0, x[np.maximum(lay.svc_lead, 0)], 0.0))
+
+    def control_signals(self, q) -> np.ndarray:
+        """What the exciters and stabilisers read (:data:`tcscframe_pst.controls.SIGNALS`,
+        one column per exciter) from the named arrays of :meth:`unpack`; the field current
+        and the phasors only for ``exc_st3``."""
+        c, ms = self.controls, self.machines
+        m = c.machines
+        signals = np.zeros((len(SIGNALS), c.n_exciters))
+        signals[0], signals[1], signals[2] = q["vt"][m], q["omega"][m], q["pe_gen"][m]
+        signals[3] = q["vref"]
+        st3 = np.flatnonzero(c.st3)
+        if st3.size:
+            rows = m[st3]
+            signals[4, st3] = field_current(ms, q["s"], q["i_d"], q["i_q"], rows)
+            voltage = q["V"][self.machine_bus[rows]]
+            current = (ms.scale * (q["i_d"] + 1j * q["i_q"]) * (q["sin"] - 1j * q["cos"]))[rows]
+            signals[5:, st3] = voltage.real, voltage.imag, current.real, current.imag
+        return signals
 
     def load_currents(self, voltage):
         """Load current of every bus, ``I = cz V + ci V/|V| + cp V/|V|^2`` (complex, pu), the
@@ -337,6 +336,9 @@ class PstCasePlant(Plant):
         lay, sp, ms, c = self.layout, self.setpoints, self.machines, self.controls
         q = self.unpack(x, z, u)
         dx = np.zeros(len(lay.state_names))
+        efd = sp.efd.copy()
+        if c.n_exciters:
+            dx[lay.controls], efd[c.machines] = c.evaluate(q["xc"], self.control_signals(q))
         frame = q["omega"][self.reference] if self.reference is not None else 1.0
         has = lay.delta >= 0
         dx[lay.delta[has]] = self.omega_s * (q["omega"][has] - frame)
@@ -344,14 +346,10 @@ class PstCasePlant(Plant):
         dx[lay.omega] = (sp.pm + q["pm_sig"] - te - ms.damping * (q["omega"] - 1.0)) / (2 * ms.h)
         rate = (np.einsum("kij,kj->ki", ms.M, q["s"])
                 + np.einsum("kij,kj->ki", ms.N, np.column_stack([q["i_d"], q["i_q"]]))
-                + ms.F * q["efd"][:, None])
+                + ms.F * efd[:, None])
         rate[:, 0] += saturation_term(ms, q["s"][:, 0])[0]
         present = lay.flux >= 0
         dx[lay.flux[present]] = rate[present]
-        if c.n_states:
-            rate_c = c.A @ q["xc"] + c.B @ q["w"]
-            rate_c[c.sat_state] += c.saturation(q["xc"])[0]
-            dx[lay.controls] = rate_c
         if len(lay.tcsc):
             t = self.case.tcsc
             dx[lay.tcsc] = (t["gain"] * q["tcsc_sig"] - q["B"]) / t["t"]

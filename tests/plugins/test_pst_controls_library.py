@@ -1,17 +1,16 @@
-"""The library's PST exciters and stabiliser (tcscframe.grid.components) linearise as the PST
-plugin's block system (plugins/tcscframe_pst/controls.py) does, at the same steady state: two
-implementations of PST's smpexc, exc_dc12, exc_st3 and pss, written separately."""
+"""The PST plugin's exciters and stabilisers are the library's blocks
+(tcscframe.grid.components.pst_controls) read from exc_con / pss_con rows and connected by
+tcscframe_pst.controls: the connected subsystem's transfer functions from the exciter
+reference and from the stabiliser's input to the field voltage against PST's block diagrams
+written out by hand (smpexc.m, exc_dc12.m, pss.m), at its steady state."""
 
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from tcscframe.grid.components.pst_controls import (PSTDCExciter, PSTSimpleExciter,
-                                                    PSTST3Exciter, PSTStabiliser,
-                                                    pst_regulation)
-from tcscframe_pst import st3
-from tcscframe_pst.controls import build_controls
+from tcscframe.errors import ModelError
+from tcscframe_pst.controls import SIGNALS, Controls
 
 FIELDS = ("type", "machine", "tr", "ka", "ta", "tb", "tc", "vr_max", "vr_min", "ke", "te",
           "e1", "se1", "e2", "se2", "kf", "tf")
@@ -25,6 +24,8 @@ ROWS = {
 }
 PSS_ROWS = {"speed": (1, 1, 200.0, 10.0, 0.05, 0.01, 0.08, 0.02, 0.2, -0.2),
             "power": (2, 1, 20.0, 5.0, 0.1, 0.02, 0.0, 0.0, 0.2, -0.2)}
+REST = {"Vt": 1.03, "omega": 1.0, "Pe": 0.8}
+EFD = 2.1
 
 
 def _case(row, pss_row=None):
@@ -33,127 +34,81 @@ def _case(row, pss_row=None):
                                               "kg")})
     pss = ({k: np.array([float(v)]) for k, v in zip(PSS_FIELDS, pss_row)} if pss_row
            else {k: np.zeros(0) for k in PSS_FIELDS})
-    return SimpleNamespace(exciter=exciter, pss=pss, n_machines=1,
+    return SimpleNamespace(exciter=exciter, pss=pss, n_machines=1, file="test.m",
                            machine_index=lambda numbers: np.zeros(np.size(numbers), int))
 
 
-def _library_exciter(row):
-    kind, _, tr, ka, ta, tb, tc, vmax, vmin, ke, te, e1, se1, e2, se2, kf, tf = row
+def _lead_lag(s, lead, lag):
+    return (1 + s * lead) / (1 + s * lag) if lag > 0 else 1.0
+
+
+def _exciter_tf(row, s, saturation_slope):
+    """PST's diagram from the summing junction (Vref + sig + pss) to Efd."""
+    kind, _, tr, ka, ta, tb, tc, _, _, ke, te, _, _, _, _, kf, tf = row
+    forward = ka / (1 + s * ta) * _lead_lag(s, tc, tb)
     if kind == 0:
-        return PSTSimpleExciter("G1.exc", tr, ka, ta, tb, tc, vmax, vmin)
-    return PSTDCExciter("G1.exc", kind, tr, ka, ta, tb, tc, vmax, vmin, ke, te, e1, se1, e2,
-                        se2, kf, tf)
+        return forward
+    # DC: Efd = V_R / (s T_E + K_E + d(S_E Efd)/dEfd), or V_R when T_E = 0; rate feedback
+    # K_F s / (1 + s T_F) from Efd to the junction
+    plant = forward / (s * te + ke + saturation_slope) if te > 0 else forward
+    return plant / (1 + plant * kf * s / (1 + s * tf))
 
 
-def _plugin_linearisation(controls, x):
-    """A, B (columns Vt, omega, Pe, Vref, sig), C, D of the plugin's system at x."""
-    a = controls.A.copy()
-    if controls.sat_state.size:
-        _, slope = controls.saturation(x)
-        a[controls.sat_state, controls.sat_state] += slope
-    columns = [controls.w_index(s, 0) for s in ("Vt", "omega", "Pe", "Vref", "sig")]
-    return a, controls.B[:, columns], controls.C, controls.D[:, columns]
+def _pss_tf(pss_row, s):
+    _, _, gain_tw, tw, t1, t2, t3, t4, _, _ = pss_row
+    return gain_tw * s * tw / (1 + s * tw) * _lead_lag(s, t1, t2) * _lead_lag(s, t3, t4)
+
+
+def _saturation_slope(row):
+    """d(A e^{B E} E)/dE at Efd with PST's A, B through (E_1, S_E1), (E_2, S_E2)."""
+    _, _, _, _, _, _, _, _, _, _, te, e1, se1, e2, se2, _, _ = row
+    if te == 0 or e2 == 0:
+        return 0.0
+    b = np.log(se2 * e2 / (e1 * se1)) / (e2 - e1)
+    a = se1 / np.exp(b * e1)
+    return a * np.exp(b * EFD) * (1 + b * EFD)
 
 
 @pytest.mark.parametrize("pss_key", [None, "speed", "power"])
 @pytest.mark.parametrize("key", sorted(ROWS))
-def test_same_linearisation_as_the_pst_plugin(key, pss_key):
-    row = ROWS[key]
-    pss_row = PSS_ROWS.get(pss_key)
-    controls = build_controls(_case(row, pss_row), ["G1"])
-    exciter = _library_exciter(row)
-    known = {"Efd": 2.1, "Vt": 1.03, "omega": 1.0, "Pe": 0.8}
-    x_e, ports = exciter.initialise(known)
-    u_e = np.array([known["Vt"], ports["Vref"], 0.0])
-    je = exciter.jacobians(x_e, u_e)
-    names = [f"G1.exc.{s}" for s in exciter.states]
-    if pss_row:
-        stabiliser = PSTStabiliser("G1.pss", *(pss_row[k] for k in (0, 2, 3, 4, 5, 6, 7, 8, 9)))
-        x_p, _ = stabiliser.initialise(known)
-        u_p = np.array([known[stabiliser.inputs[0]]])
-        jp = stabiliser.jacobians(x_p, u_p)
-        names += [f"G1.pss.{s}" for s in stabiliser.states]
-    else:
-        x_p, jp = np.zeros(0), None
-    assert sorted(names) == sorted(controls.names)
-    order = [names.index(n) for n in controls.names]
+def test_connected_blocks_are_the_pst_diagrams(key, pss_key):
+    row, pss_row = ROWS[key], PSS_ROWS.get(pss_key)
+    controls = Controls(_case(row, pss_row), ["G1"], np.ones(1))
+    signals = np.zeros((len(SIGNALS), 1))
+    for name, v in REST.items():
+        signals[SIGNALS.index(name), 0] = v
+    xc, vref = controls.initialise(signals, np.array([EFD]))
+    signals[SIGNALS.index("Vref"), 0] = vref[0]
+    rates, efd = controls.evaluate(xc, signals)
+    np.testing.assert_allclose(rates, 0.0, atol=1e-9)
+    np.testing.assert_allclose(efd, EFD, rtol=1e-12)
+    A, B, C, D = controls.linearise(xc, signals)
+    tr = row[2]
+    for hz in (0.05, 0.3, 1.0, 3.0):
+        s = 2j * np.pi * hz
 
-    # the library's two blocks joined (Vs of the stabiliser into the exciter) in the
-    # plugin's state order; inputs Vt, omega, Pe, Vref, sig as the plugin's w columns
-    ne, npss = x_e.size, x_p.size
-    a = np.zeros((ne + npss, ne + npss))
-    b = np.zeros((ne + npss, 5))
-    a[:ne, :ne] = je.fx
-    b[:ne, 0], b[:ne, 3], b[:ne, 4] = je.fu[:, 0], je.fu[:, 1], je.fu[:, 2]
-    c = np.zeros((1, ne + npss))
-    d = np.zeros((1, 5))
-    c[:, :ne] = je.hx
-    d[:, 0], d[:, 3], d[:, 4] = je.hu[:, 0], je.hu[:, 1], je.hu[:, 2]
-    if jp is not None:
-        column = 1 if stabiliser.inputs == ("omega",) else 2
-        vs = je.fu[:, 2:3]
-        a[:ne, ne:] = vs @ jp.hx
-        a[ne:, ne:] = jp.fx
-        b[:ne, column] += (vs @ jp.hu)[:, 0]
-        b[ne:, column] = jp.fu[:, 0]
-        c[:, ne:] = je.hu[:, 2:3] @ jp.hx
-        d[:, column] += (je.hu[:, 2:3] @ jp.hu)[:, 0]
-    a, b, c = a[np.ix_(order, order)], b[order], c[:, order]
-    x = np.concatenate([x_e, x_p])[order]
-    # the plugin's washout state is the speed itself (1 at rest), the library's the deviation
-    if pss_row and stabiliser.inputs == ("omega",):
-        x[controls.names.index("G1.pss.washout")] += 1.0
-    pa, pb, pc, pd = _plugin_linearisation(controls, x)
-    np.testing.assert_allclose(a, pa, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(b, pb, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(c, pc, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(d, pd, rtol=1e-12, atol=1e-12)
-    # and the library's steady state is the plugin's: its f vanishes there
-    w = np.zeros(controls.B.shape[1])
-    w[[controls.w_index(s, 0) for s in ("Vt", "omega", "Pe", "Vref")]] = (
-        known["Vt"], known["omega"], known["Pe"], ports["Vref"])
-    rate = controls.A @ x + controls.B @ w
-    if controls.sat_state.size:
-        rate[controls.sat_state] += controls.saturation(x)[0]
-    np.testing.assert_allclose(rate, 0.0, atol=1e-10)
-    np.testing.assert_allclose(controls.C @ x + controls.D @ w, known["Efd"], atol=1e-10)
+        def tf(signal):
+            col = controls.column(signal, 0)
+            return (C @ np.linalg.solve(s * np.eye(len(xc)) - A, B[:, col]) + D[:, col])[0]
+
+        exciter = _exciter_tf(row, s, _saturation_slope(row))
+        assert tf("Vref") == pytest.approx(exciter, rel=1e-10)
+        assert tf("Vt") == pytest.approx(-exciter / (1 + s * tr), rel=1e-10)
+        if pss_row:
+            source = "omega" if pss_row[0] == 1 else "Pe"
+            assert tf(source) == pytest.approx(exciter * _pss_tf(pss_row, s), rel=1e-10)
 
 
-def test_st3_against_the_pst_plugin():
-    """exc_st3: the plugin's block system gives V_R with Efd fed back as an input and
-    multiplies by V_B in the plant (st3.py); the library's block closes Efd = V_R V_B
-    itself. Same F_EX, and the library's Jacobian is the plugin's with the feedback closed."""
-    currents = np.array([0.1, 0.3, 0.5, 0.7, 0.8])
-    f_plugin, _ = st3._regulation(currents)
-    np.testing.assert_allclose([pst_regulation(i) for i in currents], f_plugin, rtol=1e-15)
+def test_a_block_parameter_out_of_range_names_the_row():
+    row = list(ROWS["DC1"])
+    row[FIELDS.index("ke")] = 0.0
+    with pytest.raises(ModelError, match=r"overrides.exc_con row 1: KE: K_E = 0"):
+        Controls(_case(row), ["G1"], np.ones(1))
 
-    tr, ka, ta, tb, tc, kj, kp, theta, ki, xl, kc, kg = (0.0, 7.04, 0.4, 6.67, 1.0, 200, 4.37,
-                                                        20, 4.83, 0.09, 1.1, 1.0)
-    row = (3, 1, tr, ka, ta, tb, tc, 10, -10) + (0,) * 8
-    case = _case(row)
-    case.exciter.update(kj=np.array([kj]), kp=np.array([kp]), theta_p=np.array([theta]),
-                        ki=np.array([ki]), xl_st3=np.array([xl]), kc=np.array([kc]),
-                        kg=np.array([kg]))
-    controls = build_controls(case, ["G1"])
-    block = PSTST3Exciter("G1.exc", tr, ka, ta, tb, tc, kj, kp, theta, ki, xl, kc, kg)
-    known = {"Efd": 2.1, "Vt": 1.03, "Ifd": 2.3, "V_re": 0.9, "V_im": 0.5014, "I_re": 0.7,
-             "I_im": -0.2}
-    x, ports = block.initialise(known)
-    u = np.array([known.get(p, ports.get(p)) for p in block.inputs])
-    j = block.jacobians(x, u)
-    v = known["V_re"] + 1j * known["V_im"]
-    i = known["I_re"] + 1j * known["I_im"]
-    a = kp * np.exp(1j * np.deg2rad(theta))
-    v_e = abs(a * v + 1j * (ki + a * xl) * i)
-    v_b = v_e * st3._regulation(np.array([kc * known["Ifd"] / v_e]))[0][0]
-    assert known["Efd"] == pytest.approx(x[block.states.index("VR")] * v_b, rel=1e-12)
-    names = [f"G1.exc.{s}" for s in block.states]
-    order = [names.index(n) for n in controls.names]
-    efd_column = controls.B[:, controls.w_index("Efd", 0)]
-    closed = controls.A + np.outer(efd_column, v_b * controls.C[0])
-    np.testing.assert_allclose(j.fx[np.ix_(order, order)], closed, rtol=1e-12, atol=1e-12)
-    for port, signal in (("Vref", "Vref"), ("Vs", "sig")):
-        np.testing.assert_allclose(j.fu[order, block.inputs.index(port)],
-                                   controls.B[:, controls.w_index(signal, 0)], rtol=1e-12)
-    np.testing.assert_allclose(j.fu[order, block.inputs.index("Vt")],
-                               controls.B[:, controls.w_index("Vt", 0)], rtol=1e-12, atol=1e-14)
+
+def test_a_steady_state_beyond_the_regulator_limit_is_refused():
+    controls = Controls(_case(ROWS["DC1"]), ["G1"], np.ones(1))
+    signals = np.zeros((len(SIGNALS), 1))
+    signals[0, 0] = 1.0
+    with pytest.raises(ModelError, match=r"exc_con row 1: G1.exc: .*VR = .* upper limit 10"):
+        controls.initialise(signals, np.array([8.0]))

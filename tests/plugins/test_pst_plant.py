@@ -194,18 +194,22 @@ def test_pss_is_the_transfer_function_of_pst():
     """d2asbegp's PSS from speed to the exciter error: K T_w * sT_w/(1+sT_w) *
     (1+sT_1)/(1+sT_2) * (1+sT_3)/(1+sT_4) (PST pss.m v3.1), checked at 1 Hz."""
     plant = PstCasePlant({"file": "d2asbegp", "overrides": IGNORE})
+    eq = _equilibrium(plant)
+    b = plant.at(eq)
     c = plant.controls
+    xc = eq.x[plant.layout.controls]
+    A, B, _, _ = c.linearise(xc, b.control_signals(b.unpack(eq.x, eq.z, eq.u)))
     rows = [k for k, n in enumerate(c.names) if n.startswith("G1.pss")]
     s = 2j * np.pi
-    a = c.A[np.ix_(rows, rows)]
-    col = c.w_index("omega", 0)
-    b = c.B[rows, col]
+    a = A[np.ix_(rows, rows)]
+    col = c.column("omega", 0)
+    b = B[rows, col]
     # the PSS output enters the exciter state Efd through the error: read it from the
     # exciter row (T_A Efd' = K_A err - Efd)
     efd = c.names.index("G1.exc.Efd")
     ka_over_ta = 200 / 0.05
-    out_row = c.A[efd, rows] / ka_over_ta
-    feedthrough = c.B[efd, col] / ka_over_ta
+    out_row = A[efd, rows] / ka_over_ta
+    feedthrough = B[efd, col] / ka_over_ta
     tf = out_row @ np.linalg.solve(s * np.eye(len(rows)) - a, b) + feedthrough
     kt, tw, t1, t2, t3, t4 = 100, 10, 0.05, 0.01, 0.05, 0.01
     expected = kt * s * tw / (1 + s * tw) * (1 + s * t1) / (1 + s * t2) * (1 + s * t3) / (1 + s * t4)

@@ -208,15 +208,16 @@ class ControlBlock:
     def _run(self, x, u, limits: bool = True, derivatives: bool = True) -> Chain:
         x = np.asarray(x, float)
         u = np.asarray(u, float)
-        n = x.size + u.size
         if derivatives:
+            n = x.size + u.size
             eye = np.eye(n)
             xs = [Dual(v, eye[k]) for k, v in enumerate(x)]
             us = [Dual(v, eye[x.size + k]) for k, v in enumerate(u)]
         else:
-            zero = np.zeros(n)
-            xs = [Dual(v, zero) for v in x]
-            us = [Dual(v, zero) for v in u]
+            # plain floats run the same lines (every operation of dual.py accepts them) about
+            # fifteen times faster than duals with zero gradients: f and h are what a
+            # simulation evaluates at every step
+            xs, us = x.tolist(), u.tolist()
         chain = Chain(xs, us, self.inputs, limits)
         self._chain(chain)
         return chain
@@ -227,6 +228,12 @@ class ControlBlock:
     def h(self, x, u) -> np.ndarray:
         chain = self._run(x, u, derivatives=False)
         return np.array([value(chain.outputs[name]) for name in self.outputs])
+
+    def evaluate(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        """``(f(x, u), h(x, u))`` from one evaluation of the chain."""
+        chain = self._run(x, u, derivatives=False)
+        return (np.array([value(r) for r in chain.rates], float),
+                np.array([value(chain.outputs[name]) for name in self.outputs], float))
 
     def jacobians(self, x, u) -> BlockJacobians:
         chain = self._run(x, u)
