@@ -24,23 +24,6 @@ def _derivative_columns(complex_derivative):
     return np.array([complex_derivative.real, complex_derivative.imag])
 
 
-def _load_current_partials(plant, voltage):
-    """For each load: 2x2 real Jacobian of its current (Re, Im) w.r.t. (Re V, Im V)."""
-    cz, ci, cp = plant.load_coefficients()
-    v = voltage[plant.load_bus]
-    mag = np.abs(v)
-    blocks = []
-    for k in range(len(v)):
-        parts = []
-        for dv, dmag in ((1.0, v[k].real / mag[k]), (1j, v[k].imag / mag[k])):
-            # d(V/|V|) = dV/|V| - V d|V|/|V|^2 ; d(V/|V|^2) = dV/|V|^2 - 2 V d|V|/|V|^3
-            d_current = (cz[k] * dv + ci[k] * (dv / mag[k] - v[k] * dmag / mag[k] ** 2)
-                         + cp[k] * (dv / mag[k] ** 2 - 2 * v[k] * dmag / mag[k] ** 3))
-            parts.append(_derivative_columns(d_current))
-        blocks.append(np.column_stack(parts))
-    return blocks
-
-
 def _tie_line_partials(plant, voltage, x_tcsc):
     """dPtie/d(Re Vi, Im Vi, Re Vk, Im Vk) and dPtie/dX for the branch through the TCSC."""
     net = plant.network
@@ -118,7 +101,8 @@ def _network_blocks(plant, s, blocks):
     gz[np.ix_(cols, cols + 1)] += y_free.imag
     gz[np.ix_(cols + 1, cols)] -= y_free.imag
     gz[np.ix_(cols + 1, cols + 1)] -= y_free.real
-    for bus, block in zip(plant.load_bus, _load_current_partials(plant, voltage)):
+    for bus, block in zip(plant.load_bus,
+                          plant.loads.real_jacobian(voltage[plant.load_bus])):
         c = plant.bus_column[bus]
         gz[c:c + 2, c:c + 2] -= block
     y = net.tcsc_branch_admittance(x_tcsc)

@@ -18,6 +18,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from tcscframe.errors import ModelError
+from tcscframe.grid.loads import ZipLoads, ZipShares
 from tcscframe.interfaces import Plant, PlantVocabulary
 from tcscframe.types import Equilibrium, OperatingPoint
 
@@ -67,7 +68,7 @@ class KundurTwoArea(Plant):
         self.coefficients = MachineCoefficients.from_data(p.machine)
         self._setpoints = setpoints
         self._residuals = None
-        self._load_coefficients = None
+        self._loads = None
         tcsc_x = p.tcsc_compensation * self.network.tie_line_reactance
         if tcsc_x >= self.network.max_tcsc_reactance:  # KundurParameters refuses it first
             raise ModelError(
@@ -177,7 +178,7 @@ class KundurTwoArea(Plant):
         bound = copy.copy(self)
         bound._setpoints = setpoints
         bound._residuals = None
-        bound._load_coefficients = None
+        bound._loads = None
         return bound
 
     def perturbed(self, changes: Mapping[str, Any]) -> "KundurTwoArea":
@@ -262,24 +263,23 @@ class KundurTwoArea(Plant):
         current = net.tcsc_branch_admittance(x_tcsc) * (vi - vk)
         return float((vi * np.conj(current)).real)
 
-    def load_coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(c_z, c_i, c_p) with load current ``I = c_z V + c_i V/|V| + c_p V/|V|^2``, i.e.
-        ``conj(S(V)) / conj(V)`` for ``S = P0 (p_z v^2 + p_i v + p_p) + j Q0 (q_z v^2 + ...)``,
-        ``v = |V| / V0`` (cached: f and g are called many times per simulation)."""
-        if self._load_coefficients is None:
+    @property
+    def loads(self) -> ZipLoads:
+        """L7 and L9 as the library's ZIP loads (:mod:`tcscframe.grid.loads`): ``P0 + j Q0``
+        of the bound operating point at the load-flow voltage ``V0``, split by the
+        ``load_model`` shares (cached: f and g are called many times per simulation)."""
+        if self._loads is None:
             sp, lm = self.setpoints, self.parameters.load_model
-            cz = (sp.load_p * lm.p.impedance - 1j * sp.load_q * lm.q.impedance) / sp.load_v0 ** 2
-            ci = (sp.load_p * lm.p.current - 1j * sp.load_q * lm.q.current) / sp.load_v0
-            cp = sp.load_p * lm.p.power - 1j * sp.load_q * lm.q.power
-            self._load_coefficients = (cz, ci, cp)
-        return self._load_coefficients
+            shares = ZipShares(lm.p.impedance, lm.p.current, lm.p.power, lm.q.impedance,
+                               lm.q.current, lm.q.power)
+            self._loads = ZipLoads.from_powers(self.load_bus, sp.load_p, sp.load_q,
+                                               sp.load_v0, shares)
+        return self._loads
 
     def load_currents(self, voltage) -> np.ndarray:
-        """Current drawn by each load (complex, pu on 100 MVA), ZIP model."""
-        cz, ci, cp = self.load_coefficients()
-        v = voltage[self.load_bus]
-        mag = np.abs(v)
-        return cz * v + ci * v / mag + cp * v / mag ** 2
+        """Current drawn by each load (complex, pu on 100 MVA) at the bus voltages
+        ``voltage`` (every bus)."""
+        return self.loads.currents(voltage[self.load_bus])
 
     def residuals(self) -> "BoundResiduals":
         """The fast evaluation of f, g, h for the bound operating point (built once)."""

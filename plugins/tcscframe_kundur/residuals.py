@@ -117,18 +117,18 @@ class BoundResiduals:
         self.machine_bus = position[plant.machine_bus]
         self.load_bus = position[plant.load_bus]
         self.tcsc_from, self.tcsc_to = position[net.tcsc_from], position[net.tcsc_to]
-        cz, ci, cp = plant.load_coefficients()
+        loads = plant.loads
         admittance = np.array(net.y_fixed_dense, complex)
         # the constant-impedance part of the loads is a shunt admittance
-        np.add.at(admittance, (plant.load_bus, plant.load_bus), cz)
+        np.add.at(admittance, (plant.load_bus, plant.load_bus), loads.impedance)
         # residual rows = injections = -(Y V) + machine currents - load currents
         self.negative_admittance = -admittance[np.ix_(free, free)]
         fixed = np.setdiff1d(np.arange(net.n_buses), free)
         self.fixed_injection = (-admittance[np.ix_(free, fixed)]
                                 @ np.asarray(sp.fixed_voltage, complex)[fixed]
                                 if fixed.size else None)
-        self.current_loads = ci if np.any(ci) else None
-        self.power_loads = cp if np.any(cp) else None
+        # the constant-current and constant-power parts, evaluated per call when present
+        self.nonlinear_loads = loads if np.any(loads.current) or np.any(loads.power) else None
         self.tcsc_line_impedance = complex(net.tcsc_line_impedance)
 
     # -- shared pieces ----------------------------------------------------------------------
@@ -183,18 +183,10 @@ class BoundResiduals:
         injection[i] -= branch
         injection[k] += branch
         injection[self.machine_bus] -= (self.current_scale * current) * rotation
-        if self.current_loads is not None or self.power_loads is not None:
-            injection[self.load_bus] -= self._nonlinear_loads(voltage[self.load_bus])
+        if self.nonlinear_loads is not None:
+            injection[self.load_bus] -= self.nonlinear_loads.currents(voltage[self.load_bus],
+                                                                      impedance=False)
         return out
-
-    def _nonlinear_loads(self, v):
-        magnitude = np.abs(v)
-        current = 0.0
-        if self.current_loads is not None:
-            current = current + self.current_loads * v / magnitude
-        if self.power_loads is not None:
-            current = current + self.power_loads * v / magnitude ** 2
-        return current
 
     def f(self, x, z, u):
         x, z = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(z, dtype=float)

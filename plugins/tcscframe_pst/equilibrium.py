@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from tcscframe.errors import ModelError
+from tcscframe.grid.loads import ZipLoads, ZipShares
 from tcscframe.types import Equilibrium
 
 from .case import remove_lines
@@ -12,21 +13,23 @@ from .machines import initialise
 from .network import solve_load_flow
 
 
-def load_fractions(plant):
-    """Per bus (constant power, constant current) shares of P and of Q (``load_con`` or the
-    ``load_model`` override; buses not listed are constant impedance, as in PST)."""
+def load_fractions(plant) -> ZipShares:
+    """Per bus ZIP shares of P and of Q: the constant-power and constant-current shares of
+    ``load_con`` (or of the ``load_model`` override), the rest constant impedance (buses not
+    listed are constant impedance, as in PST)."""
     case, n = plant.case, plant.case.n_buses
     shares = {key: np.zeros(n) for key in ("pp", "pi", "qp", "qi")}
     model = plant.parameters.overrides.load_model
     if model is not None:
         shares["pp"][:], shares["pi"][:] = model.p.power, model.p.current
         shares["qp"][:], shares["qi"][:] = model.q.power, model.q.current
-        return shares
+        return ZipShares.with_impedance_rest(shares["pp"], shares["pi"], shares["qp"],
+                                             shares["qi"])
     if len(case.load["bus"]):
         rows = case.bus_index(case.load["bus"])
         shares["pp"][rows], shares["pi"][rows] = case.load["p_power"], case.load["p_current"]
         shares["qp"][rows], shares["qi"][rows] = case.load["q_power"], case.load["q_current"]
-    return shares
+    return ZipShares.with_impedance_rest(shares["pp"], shares["pi"], shares["qp"], shares["qi"])
 
 
 def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
@@ -72,15 +75,11 @@ def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
             raise ModelError(f"svc_con row {k + 1}: initial susceptance {b_svc[k]:.4g} pu is "
                              f"outside [{low:g}, {high:g}] (PST's svc.m stops here too)")
     svc_vref = v_svc + b_svc / svc["gain"] if len(b_svc) else np.zeros(0)
-    shares = load_fractions(plant)
-    v0 = np.abs(voltage)
-    pz = p_load * (1 - shares["pp"] - shares["pi"])
-    qz = q_load * (1 - shares["qp"] - shares["qi"])
+    loads = ZipLoads.from_powers(np.arange(case.n_buses), p_load, q_load, np.abs(voltage),
+                                 load_fractions(plant))
     setpoints = Setpoints(
         pm=te, vref=vref, efd=efd, e0=e0,
-        load_z=(pz - 1j * qz) / v0 ** 2,
-        load_i=(p_load * shares["pi"] - 1j * q_load * shares["qi"]) / v0,
-        load_p=p_load * shares["pp"] - 1j * q_load * shares["qp"],
+        load_z=loads.impedance, load_i=loads.current, load_p=loads.power,
         in_service=in_service, reference_angle=reference_angle, svc_vref=svc_vref)
     x = np.zeros(len(lay.state_names))
     has = lay.delta >= 0

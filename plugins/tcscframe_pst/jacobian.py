@@ -132,7 +132,7 @@ def analytic_jacobians(plant, x, z, u) -> dict:
     np.add.at(gz, (nim[bus], zq), scale * sin)
     np.add.at(gx, (nre[bus[has_delta]], d_rows), (scale * (i_d * cos - i_q * sin))[has_delta])
     np.add.at(gx, (nim[bus[has_delta]], d_rows), (scale * (i_q * cos + i_d * sin))[has_delta])
-    d_re, d_im = _load_partials(plant, q["V"])
+    d_re, d_im = plant.loads.partials(q["V"])
     b = np.arange(lay.n_b)
     gz[nre, zre] -= d_re.real
     gz[nim, zre] -= d_re.imag
@@ -248,19 +248,6 @@ def _saturation_slope(plant, eq_t):
     from .machines import saturation_term
 
     return saturation_term(plant.machines, eq_t)
-
-
-def _load_partials(plant, voltage):
-    """dI_load/dRe V and dI_load/dIm V (complex) of every bus."""
-    sp = plant.setpoints
-    mag = np.abs(voltage)
-    d_mag_re, d_mag_im = voltage.real / mag, voltage.imag / mag
-    out = []
-    for dv, dmag in ((1.0, d_mag_re), (1j, d_mag_im)):
-        out.append(sp.load_z * dv
-                   + sp.load_i * (dv / mag - voltage * dmag / mag ** 2)
-                   + sp.load_p * (dv / mag ** 2 - 2 * voltage * dmag / mag ** 3))
-    return out
 
 
 def _output_blocks(plant, q, J):

@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import model_validator
 
 from tcscframe.errors import ModelError
+from tcscframe.grid.loads import ZipLoads
 from tcscframe.interfaces import Plant, PlantVocabulary
 from tcscframe.results import arrays_as_dict, arrays_from_dict
 from tcscframe.types import Equilibrium, OperatingPoint
@@ -37,8 +38,8 @@ class Setpoints:
     vref: np.ndarray          # exciter references
     efd: np.ndarray           # field voltage of machines without exciter
     e0: np.ndarray            # |E'| of classical machines
-    load_z: np.ndarray        # complex load coefficients per bus (see PstCasePlant.loads)
-    load_i: np.ndarray
+    load_z: np.ndarray        # complex ZIP coefficients c_z, c_i, c_p per bus
+    load_i: np.ndarray        # (tcscframe.grid.loads.ZipLoads; PstCasePlant.loads)
     load_p: np.ndarray
     in_service: np.ndarray    # bool per line
     reference_angle: float
@@ -238,12 +239,9 @@ class PstCasePlant(Plant):
         in_service = sp.in_service & remove_lines(self.case.line, self.case.line_labels,
                                                   change.lines_out, self.case.file)
 
-        def scaled(coefficient):
-            # the real part carries P, the imaginary part -Q (I = conj(S) ... / conj(V))
-            return coefficient.real * p_scale + 1j * coefficient.imag * q_scale
-
-        new = Setpoints(sp.pm, sp.vref, sp.efd, sp.e0, scaled(sp.load_z), scaled(sp.load_i),
-                        scaled(sp.load_p), in_service, sp.reference_angle, sp.svc_vref)
+        loads = self.loads.scaled(p_scale, q_scale)
+        new = Setpoints(sp.pm, sp.vref, sp.efd, sp.e0, loads.impedance, loads.current,
+                        loads.power, in_service, sp.reference_angle, sp.svc_vref)
         bound = type(self).__new__(type(self))
         bound.__dict__.update(self.__dict__)
         bound._setpoints = new
@@ -325,12 +323,16 @@ class PstCasePlant(Plant):
             signals[5:, st3] = voltage.real, voltage.imag, current.real, current.imag
         return signals
 
-    def load_currents(self, voltage):
-        """Load current of every bus, ``I = cz V + ci V/|V| + cp V/|V|^2`` (complex, pu), the
-        ZIP load of PST's ``nc_load`` with the impedance share folded in."""
+    @property
+    def loads(self) -> ZipLoads:
+        """The bound operating point's load at every bus: PST's ``nc_load`` as the library's
+        ZIP load (:mod:`tcscframe.grid.loads`), ``I = c_z V + c_i V/|V| + c_p V/|V|^2``."""
         sp = self.setpoints
-        mag = np.abs(voltage)
-        return sp.load_z * voltage + sp.load_i * voltage / mag + sp.load_p * voltage / mag ** 2
+        return ZipLoads(np.arange(self.case.n_buses), sp.load_z, sp.load_i, sp.load_p)
+
+    def load_currents(self, voltage):
+        """Load current of every bus (complex, pu on the system base)."""
+        return self.loads.currents(voltage)
 
     def f(self, x, z, u):
         lay, sp, ms, c = self.layout, self.setpoints, self.machines, self.controls
