@@ -5,6 +5,8 @@
 - :mod:`~tcscframe.grid.islands`: the islands of a network, named in a one-line error;
 - :mod:`~tcscframe.grid.loadflow`: one Newton-Raphson load flow (PQ/PV/slack buses, Q limits
   with PV-to-PQ switching, distributed slack);
+- :mod:`~tcscframe.grid.loads`: ZIP loads as current injections with their partial derivatives
+  (PST's ``load_con`` shares, PSS/E's load parts);
 - :mod:`~tcscframe.grid.matpower`: a strict reader of MATPOWER ``.m`` case files;
 - :mod:`~tcscframe.grid.psse`: a strict reader of PSS/E RAW files (v32, v33; load-flow data);
 - :mod:`~tcscframe.grid.dyr`: the records of a PSS/E DYR file with their lines.
@@ -16,6 +18,7 @@ otherwise. Nothing here imports a plugin.
 from .dyr import DyrRecord, read_dyr
 from .islands import check_single_island, islands
 from .loadflow import BusType, LoadFlowSolution, newton_raphson, solve_load_flow
+from .loads import ZipLoads, ZipShares
 from .matpower import (MatpowerCase, MatpowerNetwork, matpower_load_flow, matpower_network,
                        read_matpower, write_matpower)
 from .psse import read_psse_raw
@@ -25,6 +28,7 @@ from .network import (BranchAdmittances, BranchTable, Network, SeriesDevice, adm
 __all__ = [
     "check_single_island", "islands",
     "BusType", "LoadFlowSolution", "newton_raphson", "solve_load_flow",
+    "ZipLoads", "ZipShares",
     "BranchAdmittances", "BranchTable", "Network", "SeriesDevice", "admittance_matrix",
     "branch_admittances", "branch_table", "build_network",
     "MatpowerCase", "MatpowerNetwork", "matpower_load_flow", "matpower_network",
