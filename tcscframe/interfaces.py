@@ -293,7 +293,9 @@ class UncertaintySet(Plugin):
 # Solver backends
 # --------------------------------------------------------------------------------------------
 class SolverBackend(Plugin):
-    """An SDP/QP solver that a synthesiser calls through cvxpy.
+    """A conic solver: :class:`tcscframe.lmi.cone.ConeProgram` in,
+    :class:`tcscframe.lmi.cone.ConeSolution` out (:meth:`solve`), whatever it is built on
+    (its native interface, or a modelling layer such as cvxpy inside its adapter).
 
     ``Parameters`` holds the backend's options (tolerances, iteration limits) as given in
     YAML under ``solver: {name: ..., options: ...}``.
@@ -314,18 +316,26 @@ class SolverBackend(Plugin):
     iteration_limit_parameter: ClassVar[str | None] = None
 
     @abstractmethod
-    def solve(self, problem, *, verbose: bool = False) -> SolveReport:
-        """Solve a ``cvxpy.Problem`` in place (its variables receive values when solved) and
-        return the report with the status mapped onto :class:`SolverStatus`. Never raises on
-        a solver failure: that is a status."""
+    def solve(self, program, *, verbose: bool = False):
+        """Solve a :class:`tcscframe.lmi.cone.ConeProgram` and return its
+        :class:`tcscframe.lmi.cone.ConeSolution`, the status mapped onto
+        :class:`SolverStatus` (``tcscframe_solvers.statuses`` for the built-in backends), the
+        residuals recomputed from the program, a certificate for ``infeasible`` and
+        ``unbounded``. Never raises on a solver failure: that is a status."""
 
     def solve_lmi(self, problem, *, verbose: bool = False):
         """Solve a :class:`tcscframe.lmi.LmiProblem`: ``(x, SolveReport)`` with ``x`` the
-        stacked unknowns (None when not solved). The default builds the cvxpy form and calls
-        :meth:`solve`; a backend with a direct or structured path overrides it."""
-        from .lmi.problem import solve_lmi_via_cvxpy
+        stacked unknowns (``None`` when the solver gave no point or proved the problem
+        empty), through :meth:`LmiProblem.cone_program <tcscframe.lmi.LmiProblem.cone_program>`
+        and :meth:`solve` (the conversion counted as setup time)."""
+        import time
 
-        return solve_lmi_via_cvxpy(problem, self, verbose=verbose)
+        start = time.perf_counter()
+        program = problem.cone_program()
+        built = time.perf_counter() - start
+        solution = self.solve(program, verbose=verbose)
+        report = solution.report(self.name, built)
+        return (None if report.status.proves_emptiness else solution.x), report
 
 
 # --------------------------------------------------------------------------------------------

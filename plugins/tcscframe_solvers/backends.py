@@ -1,10 +1,15 @@
-"""SDP solver backends: Clarabel, SCS, CVXOPT, SDPA and MOSEK through cvxpy, plus direct paths.
+"""SDP solver backends: ``ipm``, Clarabel, SCS, CVXOPT, SDPA and MOSEK, one adapter each.
 
-Every backend solves a ``cvxpy.Problem`` (:meth:`solve`) and a :class:`tcscframe.lmi.LmiProblem`
-(:meth:`solve_lmi`). For the latter the default goes through cvxpy; CVXOPT and SDPA take the
-sparse standard form directly (``structured: true``, the default), which skips cvxpy's
-canonicalisation and hands them one sparse matrix per unknown, the data their Schur-complement
-algorithms exploit (Fujisawa, Kojima & Nakata 1997 for SDPA; Vandenberghe 2010 for CVXOPT).
+Every backend implements the one contract, :meth:`solve` of a
+:class:`tcscframe.lmi.cone.ConeProgram` into a :class:`tcscframe.lmi.cone.ConeSolution`
+(an :class:`tcscframe.lmi.LmiProblem` reaches it through
+:meth:`~tcscframe.interfaces.SolverBackend.solve_lmi`, which builds the program): ``ipm``
+natively (:mod:`.ipm_front`), Clarabel and SCS through their native Python interfaces
+(:mod:`.native`), CVXOPT and SDPA through theirs (:mod:`.direct`: one sparse matrix per unknown,
+the data their Schur-complement algorithms exploit, Fujisawa, Kojima & Nakata 1997 for SDPA;
+Vandenberghe 2010 for CVXOPT, with this project's structured ``kktsolver`` on LMI programs),
+MOSEK through cvxpy (:mod:`.cvxpy_adapter`). A ``cvxpy.Problem`` is solved by any of them with
+:func:`.cvxpy_adapter.solve_cvxpy`.
 
 Statuses are mapped onto :class:`tcscframe.types.SolverStatus` by :mod:`.statuses` and
 nowhere else. Every solve limits the BLAS threads (:func:`.limits.blas_limit`, threadpoolctl)
@@ -20,35 +25,34 @@ sparse path), then MOSEK when licensed (not measured here), SDPA, then Clarabel 
 
 from __future__ import annotations
 
-import time
-from typing import ClassVar
-
-from typing import Literal
+from typing import ClassVar, Literal
 
 from pydantic import Field
 
 from tcscframe.interfaces import SolverBackend, StrictParameters
-from tcscframe.lmi.problem import solve_lmi_via_cvxpy
-from tcscframe.types import SolveReport, SolverStatus
 
+from .cvxpy_adapter import solve_via_cvxpy
 from .direct import solve_cvxopt_direct, solve_sdpa_direct
 from .ipm import IpmOptions
-from .ipm_front import cvxpy_solver_class, solve_lmi_ipm
+from .ipm_front import solve_cone_program
 from .limits import blas_limit
-from .statuses import CVXPY_STATUS
+from .native import solve_clarabel, solve_scs
 
 
 class CvxpyBackend(SolverBackend):
-    """Base class: a solver reached through ``cvxpy.Problem.solve(solver=...)``."""
+    """Base class of the backends other than ``ipm``: options and BLAS threads; the
+    default :meth:`solve` poses the program in cvxpy and calls the solver by
+    ``cvxpy_name`` (:func:`.cvxpy_adapter.solve_via_cvxpy`); a backend with a native adapter
+    overrides it."""
 
     cvxpy_name: ClassVar[str] = ""
-    #: The solver's own option for ``max_wall_time`` through cvxpy (seconds), if it has one.
+    #: The solver's own option for ``max_wall_time`` (seconds), if it has one.
     wall_time_option: ClassVar[str | None] = None
     cones = frozenset({"lp", "soc", "psd"})
     auto_priority: ClassVar[int | None] = None
 
     def cvxpy_options(self) -> dict:
-        """Solver keyword arguments for cvxpy, from the validated parameters."""
+        """The solver's own options, from the validated parameters."""
         options = self.parameters.model_dump(
             exclude={"structured", "kkt", "refinement", "retry_refinement", "blas_threads",
                      "max_wall_time", "progress_interval", "early_termination"})
@@ -61,35 +65,9 @@ class CvxpyBackend(SolverBackend):
     def blas_thread_count(self):
         return getattr(self.parameters, "blas_threads", 1)
 
-    def solve(self, problem, *, verbose: bool = False) -> SolveReport:
-        import importlib
-
-        import cvxpy as cp
-
-        for module in self.requires:  # the solver's BLAS loaded before the limit is entered
-            importlib.import_module(module)
-        start = time.perf_counter()
-        try:
-            with blas_limit(self.blas_thread_count):
-                problem.solve(solver=self.cvxpy_name, verbose=verbose, **self.cvxpy_options())
-        except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
-            return SolveReport(self.name, SolverStatus.SOLVER_ERROR,
-                               solve_time_s=time.perf_counter() - start,
-                               message=f"{type(exc).__name__}: {exc}")
-        total = time.perf_counter() - start
-        stats = problem.solver_stats
-        solve_time = float(stats.solve_time) if stats and stats.solve_time else total
-        status = CVXPY_STATUS.get(problem.status, SolverStatus.SOLVER_ERROR)
-        objective = float(problem.value) if status.solved and problem.value is not None \
-            else None
-        return SolveReport(self.name, status, setup_time_s=max(total - solve_time, 0.0),
-                           solve_time_s=solve_time,
-                           iterations=getattr(stats, "num_iters", None),
-                           objective=objective, message=f"cvxpy status {problem.status}")
-
-    def solve_lmi(self, lmi_problem, *, verbose: bool = False):
-        """``(x, SolveReport)`` for a :class:`tcscframe.lmi.problem.LmiProblem` (via cvxpy)."""
-        return solve_lmi_via_cvxpy(lmi_problem, self, verbose=verbose)
+    def solve(self, program, *, verbose: bool = False):
+        return solve_via_cvxpy(program, self.cvxpy_name, self.cvxpy_options(),
+                               self.blas_thread_count, verbose, self.requires)
 
 
 # --------------------------------------------------------------------------------------------
@@ -112,7 +90,8 @@ class ClarabelParameters(StrictParameters):
 
 
 class ClarabelBackend(CvxpyBackend):
-    """Clarabel (Apache-2.0), interior point on a KKT system with dense PSD scalings."""
+    """Clarabel (Apache-2.0), interior point on a KKT system with dense PSD scalings; its
+    native interface (:func:`.native.solve_clarabel`)."""
 
     name = "clarabel"
     cvxpy_name = "CLARABEL"
@@ -121,7 +100,10 @@ class ClarabelBackend(CvxpyBackend):
     requires = ("clarabel",)
     auto_priority = 30
     iteration_limit_parameter = "max_iter"
-    summary = "Clarabel interior-point conic solver (Apache-2.0) via cvxpy"
+    summary = "Clarabel interior-point conic solver (Apache-2.0), native interface"
+
+    def solve(self, program, *, verbose: bool = False):
+        return solve_clarabel(program, self.cvxpy_options(), self.blas_thread_count, verbose)
 
 
 class ScsParameters(StrictParameters):
@@ -145,7 +127,10 @@ class ScsBackend(CvxpyBackend):
     auto_priority = None
     iteration_limit_parameter = "max_iters"
     accuracy = 1e-3  # first order: ~1e-4 relative on SDPs
-    summary = "SCS first-order conic solver (MIT) via cvxpy; low accuracy on these LMIs"
+    summary = "SCS first-order conic solver (MIT), native interface; low accuracy on LMIs"
+
+    def solve(self, program, *, verbose: bool = False):
+        return solve_scs(program, self.cvxpy_options(), self.blas_thread_count, verbose)
 
 
 class CvxoptParameters(StrictParameters):
@@ -155,10 +140,8 @@ class CvxoptParameters(StrictParameters):
     reltol: float = Field(1e-5, gt=0)
     feastol: float = Field(1e-6, gt=0)
     max_iters: int = Field(100, gt=0)
-    structured: bool = Field(True, description="pass LMI problems to CVXOPT directly "
-                             "instead of through cvxpy")
     kkt: Literal["structured", "default"] = Field(
-        "structured", description="KKT solver of the direct path: Kronecker Schur complement "
+        "structured", description="KKT solver for LMI programs: Kronecker Schur complement "
         "from the factored LMI terms, or CVXOPT's own")
     # 2 then 4: with feasibility problems (dstab-lmi's default) 2 steps always sufficed and
     # cost 20-25 % less time than 4; with objectives (trace, bounded gains) 2 steps sometimes
@@ -186,18 +169,18 @@ class CvxoptBackend(CvxpyBackend):
     licence_note = "GPL-3.0 via cvxopt"
     auto_priority = 10
     iteration_limit_parameter = "max_iters"
-    summary = "CVXOPT interior-point SDP solver (GPL-3.0), direct sparse or via cvxpy"
+    summary = "CVXOPT interior-point conic solver (GPL-3.0), native conelp"
 
-    def solve_lmi(self, lmi_problem, *, verbose: bool = False):
-        if not self.parameters.structured:
-            return super().solve_lmi(lmi_problem, verbose=verbose)
+    def solve(self, program, *, verbose: bool = False):
+        import cvxopt  # noqa: F401 - its BLAS loaded before the limit is entered
+
         options = dict(self.cvxpy_options(), kkt=self.parameters.kkt,
                        refinement=self.parameters.refinement,
                        retry_refinement=self.parameters.retry_refinement,
                        blas_threads=self.parameters.blas_threads,
                        max_wall_time=self.parameters.max_wall_time,
                        progress_interval=self.parameters.progress_interval)
-        return solve_cvxopt_direct(lmi_problem, self.name, options, verbose)
+        return solve_cvxopt_direct(program, options, verbose)
 
 
 class SdpaParameters(StrictParameters):
@@ -212,8 +195,6 @@ class SdpaParameters(StrictParameters):
     numThreads: int = Field(1, gt=0)
     blas_threads: int | None = Field(1, gt=0, description="BLAS threads while solving "
                                      "(threadpoolctl; None: leave as is)")
-    structured: bool = Field(True, description="pass LMI problems to sdpap.solve directly "
-                             "instead of through cvxpy")
     max_wall_time: float | None = Field(None, gt=0, description="seconds; the solve is "
                                         "stopped and reported as at its iteration limit; direct "
                                         "path, in a forked process")
@@ -230,14 +211,15 @@ class SdpaBackend(CvxpyBackend):
     licence_note = "GPL-2.0 via sdpa-python"
     auto_priority = 20
     iteration_limit_parameter = "maxIteration"
-    summary = "SDPA interior-point SDP solver (GPL-2.0), direct sparse or via cvxpy"
+    summary = "SDPA interior-point SDP solver (GPL-2.0), native sparse interface"
+    cones = frozenset({"lp", "psd"})
 
-    def solve_lmi(self, lmi_problem, *, verbose: bool = False):
-        if not self.parameters.structured:
-            return super().solve_lmi(lmi_problem, verbose=verbose)
+    def solve(self, program, *, verbose: bool = False):
+        import sdpap  # noqa: F401 - its BLAS loaded before the limit is entered
+
         options = dict(self.cvxpy_options(), blas_threads=self.parameters.blas_threads,
                        max_wall_time=self.parameters.max_wall_time)
-        return solve_sdpa_direct(lmi_problem, self.name, options, verbose)
+        return solve_sdpa_direct(program, options, verbose)
 
 
 class MosekParameters(StrictParameters):
@@ -272,7 +254,10 @@ class IpmParameters(StrictParameters):
     abstol: float = Field(1e-5, gt=0, description="absolute duality gap tolerance")
     reltol: float = Field(1e-5, gt=0, description="relative duality gap tolerance")
     feastol: float = Field(1e-6, gt=0, description="relative primal and dual residual "
-                           "tolerance")
+                           "tolerance of an optimal point")
+    infeasibility_tolerance: float = Field(
+        1e-6, gt=0, description="tolerance of the infeasibility and unboundedness "
+        "certificate tests (residual over decrease, docs/ipm-solver.md)")
     max_iterations: int = Field(100, gt=0, description="interior-point iteration limit")
     max_wall_time: float | None = Field(None, gt=0, description="seconds; stop and report "
                                         "the solve as at its iteration limit after that")
@@ -296,8 +281,8 @@ class IpmParameters(StrictParameters):
 
 class IpmBackend(SolverBackend):
     """This project's primal-dual interior-point SDP solver (BSD-3, :mod:`.ipm`): Nesterov-Todd
-    direction, Mehrotra predictor-corrector, self-dual embedding, and for LMI problems the
-    structured Schur complement of :mod:`.structured`."""
+    direction, Mehrotra predictor-corrector, self-dual embedding, equalities in the KKT
+    system, and for LMI programs the structured Schur complement of :mod:`.schur`."""
 
     name = "ipm"
     Parameters = IpmParameters
@@ -310,48 +295,19 @@ class IpmBackend(SolverBackend):
     def options(self, verbose: bool = False) -> IpmOptions:
         p = self.parameters
         return IpmOptions(abstol=p.abstol, reltol=p.reltol, feastol=p.feastol,
+                          infeasibility_tolerance=p.infeasibility_tolerance,
                           max_iterations=p.max_iterations, max_wall_time=p.max_wall_time,
                           refinement=p.refinement,
                           refinement_tolerance=p.refinement_tolerance, verbose=verbose,
                           progress_interval=p.progress_interval,
                           early_termination=p.early_termination)
 
-    def solve_lmi(self, lmi_problem, *, verbose: bool = False):
-        """``(x, SolveReport)``: the direct path with the structured Schur complement; ``x``
-        is the returned point whatever the status, unless it proves the problem empty."""
-        start = time.perf_counter()
+    def solve(self, program, *, verbose: bool = False):
+        """The structured path for an LMI program, the dense one otherwise
+        (:func:`.ipm_front.solve_cone_program`); the point comes back whatever the status,
+        unless the status proves the program empty (then the certificate does)."""
         with blas_limit(self.parameters.blas_threads):
-            result = solve_lmi_ipm(lmi_problem, self.options(verbose))
-        elapsed = time.perf_counter() - start
-        objective = result.residuals.get("pcost") if result.status.solved else None
-        point = None if result.status.proves_emptiness else result.x
-        return point, SolveReport(
-            self.name, result.status, 0.0, elapsed, result.iterations, objective,
-            result.message)
-
-    def solve(self, problem, *, verbose: bool = False) -> SolveReport:
-        import cvxpy as cp
-
-        solver = cvxpy_solver_class()(self.options(verbose))
-        start = time.perf_counter()
-        try:
-            with blas_limit(self.parameters.blas_threads):
-                problem.solve(solver=solver, verbose=False)
-        except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
-            stopped = solver.last_result  # e.g. an iteration limit, which cvxpy calls a failure
-            if isinstance(exc, cp.error.SolverError) and stopped is not None:
-                return SolveReport(self.name, stopped.status, 0.0, time.perf_counter() - start,
-                                   stopped.iterations, None, stopped.message)
-            return SolveReport(self.name, SolverStatus.SOLVER_ERROR,
-                               solve_time_s=time.perf_counter() - start,
-                               message=f"{type(exc).__name__}: {exc}")
-        result = solver.last_result
-        status = result.status if result is not None else SolverStatus.SOLVER_ERROR
-        objective = float(problem.value) if status.solved and problem.value is not None \
-            else None
-        return SolveReport(self.name, status, 0.0, time.perf_counter() - start,
-                           result.iterations if result else None, objective,
-                           result.message if result else f"cvxpy status {problem.status}")
+            return solve_cone_program(program, self.options(verbose))
 
 
 BACKENDS = [IpmBackend, SdpaBackend, CvxoptBackend, MosekBackend, ClarabelBackend,

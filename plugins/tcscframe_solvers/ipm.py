@@ -2,8 +2,9 @@
 
 Solves the cone program and its dual (CVXOPT's ``conelp`` conventions)::
 
-    minimise    c^T x                 maximise   -h^T z
-    subject to  G x + s = h, s in K   subject to G^T z + c = 0, z in K
+    minimise    c^T x                 maximise   -h^T z - b^T y
+    subject to  G x + s = h, s in K   subject to G^T z + A^T y + c = 0, z in K
+                A x = b
 
 with ``K`` an orthant times PSD blocks (:class:`.cones.ConeDims`). An LMI ``F0 + sum x_i F_i
 <= 0`` is the block ``G = F``, ``h = -F0``. The method is the homogeneous self-dual embedding
@@ -15,7 +16,8 @@ iteration takes the Nesterov-Todd scaling (Todd, Toh & Tütüncü 1998), a Mehro
 predictor-corrector pair of directions (centring ``sigma = (1 - alpha_affine)^3``, step 0.99 of
 the way to the boundary as in CVXOPT and SDPT3: Toh, Todd & Tütüncü, Optim. Methods Softw. 11
 (1999)), and solves its Newton systems through the Schur complement ``H = G^T (W^T W)^-1 G``:
-one dense Cholesky per iteration, three solves. ``H`` comes from the caller (``schur``), which
+one dense Cholesky per iteration, three solves; equalities stay in the KKT system
+(:class:`_Kkt`, CVXOPT's ``kkt_chol2`` reduction). ``H`` comes from the caller (``schur``), which
 is where problem structure goes: :class:`.structured.StructuredSchur` forms it from the
 Kronecker-factored LMI terms. A caller that needs a feasible point rather than an optimum
 passes ``accept`` (early termination): the solve stops at the first iterate that is strictly
@@ -55,10 +57,12 @@ STALL_STEP = 0.2
 class IpmOptions:
     """Tolerances and limits (the stopping rules of CVXOPT's ``conelp``).
 
-    ``feastol`` bounds the relative primal and dual residuals ``||G x + s - h|| / max(1, ||h||)``
-    and ``||G^T z + c|| / max(1, ||c||)``, and the certificate tests (:func:`_verdict`);
-    optimal also needs the gap ``s^T z <= abstol`` or its ratio to the objective ``<=
-    reltol``. What each status guarantees: ``docs/ipm-solver.md``. ``max_wall_time`` in seconds (``None``: none).
+    ``feastol`` bounds the relative primal and dual residuals ``max(||G x + s - h|| / max(1,
+    ||h||), ||A x - b|| / max(1, ||b||))`` and ``||G^T z + A^T y + c|| / max(1, ||c||)`` of an
+    optimal point, which also needs the gap ``s^T z <= abstol`` or its ratio to the objective
+    ``<= reltol``. ``infeasibility_tolerance`` is the tolerance of the certificate tests
+    (:func:`_verdict`): a Farkas vector or ray is accepted when its residual is at most that
+    fraction of its decrease, in both scales. What each status guarantees: ``docs/ipm-solver.md``. ``max_wall_time`` in seconds (``None``: none).
     Progress goes to stderr every iteration with ``verbose``, else every ``progress_interval``
     seconds once a solve has run that long (``None``: never). Each KKT solve is refined at
     most ``refinement`` times, and only while its residual exceeds ``refinement_tolerance``
@@ -69,6 +73,7 @@ class IpmOptions:
     abstol: float = 1e-5
     reltol: float = 1e-5
     feastol: float = 1e-6
+    infeasibility_tolerance: float = 1e-6
     max_iterations: int = 100
     max_wall_time: float | None = None
     refinement: int = 2
@@ -87,8 +92,9 @@ class IpmResult:
     for a solve stopped short (``optimal_inaccurate``, ``iteration_limit``, ``solver_error``)
     they are its best iterate, for the caller to check (``None`` only when it stopped before
     the first); for ``infeasible``, ``z`` is the normalised Farkas certificate
-    (``h^T z = -1``) and ``x, s`` are ``None``; for ``unbounded``, ``x`` is the normalised ray
-    (``c^T x = -1``). ``residuals`` holds the last ``pres, dres, gap, relgap, pcost, dcost``
+    (``h^T z + b^T y = -1``, ``y`` its equality part) and ``x, s`` are ``None``; for
+    ``unbounded``, ``x`` is the normalised ray (``c^T x = -1``). ``y`` holds the equality
+    multipliers (empty without equalities). ``residuals`` holds the last ``pres, dres, gap, relgap, pcost, dcost``
     and, for certificates, what :func:`check_infeasibility` or :func:`check_unboundedness`
     found.
     """
@@ -100,6 +106,7 @@ class IpmResult:
     iterations: int
     residuals: dict = field(default_factory=dict)
     message: str = ""
+    y: np.ndarray | None = None
 
 
 class _Factor:
@@ -113,35 +120,92 @@ class _Factor:
         self.cholesky = (regularised_cholesky(H)[0], True)
 
     def solve(self, rhs):
-        return scipy.linalg.cho_solve(self.cholesky, rhs / self.diagonal,
-                                      check_finite=False) / self.diagonal
+        """``H^-1 rhs`` for a vector or the columns of a matrix."""
+        diagonal = self.diagonal if rhs.ndim == 1 else self.diagonal[:, None]
+        return scipy.linalg.cho_solve(self.cholesky, rhs / diagonal,
+                                      check_finite=False) / diagonal
 
 
 class _Kkt:
-    """Solves ``G^T uz = bx``, ``G ux - W^T W uz = bz`` by the Schur complement, with
-    iterative refinement on the full system (the normal equations square its conditioning)
-    while its residual is above ``tolerance`` relative to the right-hand side."""
+    """Solves the KKT system ``A^T uy + G^T uz = bx``, ``A ux = by``, ``G ux - W^T W uz = bz``
+    by the Schur complement, with iterative refinement on the full system (the normal
+    equations square its conditioning) while its residual is above ``tolerance`` relative to
+    the right-hand side.
 
-    def __init__(self, G, scaling: NtScaling, H, refinement: int, tolerance: float):
+    Without equalities: ``H ux = bx + G^T (W^T W)^-1 bz`` with ``H = G^T (W^T W)^-1 G``. With
+    equalities ``A`` (``p`` rows) as in CVXOPT's ``kkt_chol2``: ``H + A^T A`` (positive
+    definite when ``[G; A]`` has full column rank, even where ``H`` alone is singular) is
+    factored, then the ``p x p`` Schur complement ``A (H + A^T A)^-1 A^T`` of the equalities;
+    the equalities stay equalities, no basis of the null space of ``A`` is formed."""
+
+    def __init__(self, G, scaling: NtScaling, H, refinement: int, tolerance: float, A=None):
         self.G, self.scaling = G, scaling
+        self.A = A if A is not None and A.shape[0] else None
+        if self.A is not None:
+            H = H + (self.A.T @ self.A).toarray()
         self.factor = _Factor(H)
+        if self.A is not None:
+            self.AH = self.factor.solve(self.A.T.toarray())  # (H + A^T A)^-1 A^T
+            S = np.asarray(self.A @ self.AH)
+            diagonal = np.sqrt(np.maximum(np.diag(S), np.finfo(float).tiny))
+            self.equality_diagonal = diagonal
+            self.equality_factor = (regularised_cholesky(S / diagonal[:, None] /
+                                                         diagonal[None, :])[0], True)
         self.refinement, self.tolerance = refinement, tolerance
 
-    def _once(self, bx, bz):
-        ux = self.factor.solve(bx + self.G.rmatvec(self.scaling.inverse_hessian(bz)))
-        return ux, self.scaling.inverse_hessian(self.G.matvec(ux) - bz)
+    def _once(self, bx, by, bz):
+        rhs = bx + self.G.rmatvec(self.scaling.inverse_hessian(bz))
+        if self.A is None:
+            ux, uy = self.factor.solve(rhs), np.zeros(0)
+        else:
+            u0 = self.factor.solve(rhs + self.A.T @ by)
+            d = self.equality_diagonal
+            uy = scipy.linalg.cho_solve(self.equality_factor, (self.A @ u0 - by) / d,
+                                        check_finite=False) / d
+            ux = u0 - self.AH @ uy
+        return ux, uy, self.scaling.inverse_hessian(self.G.matvec(ux) - bz)
 
-    def __call__(self, bx, bz):
-        ux, uz = self._once(bx, bz)
-        size = np.sqrt(bx @ bx + bz @ bz)
+    def __call__(self, bx, bz, by=None):
+        """``(ux, uz, uy)``; ``by`` (the equalities' right-hand side) defaults to zeros."""
+        by = np.zeros(0 if self.A is None else self.A.shape[0]) if by is None else by
+        ux, uy, uz = self._once(bx, by, bz)
+        size = np.sqrt(bx @ bx + bz @ bz + by @ by)
         for _ in range(self.refinement):
             hessian_uz = self.scaling.apply(self.scaling.apply(uz, "W"), "WT")
             rx, rz = bx - self.G.rmatvec(uz), bz - self.G.matvec(ux) + hessian_uz
-            if np.sqrt(rx @ rx + rz @ rz) <= self.tolerance * size:
+            if self.A is not None:
+                rx = rx - self.A.T @ uy
+                ry = by - self.A @ ux
+            else:
+                ry = by
+            if np.sqrt(rx @ rx + rz @ rz + ry @ ry) <= self.tolerance * size:
                 break
-            dx, dz = self._once(rx, rz)
-            ux, uz = ux + dx, uz + dz
-        return ux, uz
+            dx, dy, dz = self._once(rx, ry, rz)
+            ux, uy, uz = ux + dx, uy + dy, uz + dz
+        return ux, uz, uy
+
+
+@dataclass(frozen=True)
+class _Data:
+    """The program's data inside the method: ``c``, ``G`` (a linear map), ``h``, the cone,
+    and the equalities ``A`` (sparse CSR, ``p x n``; ``p = 0``: none) and ``b``."""
+
+    c: np.ndarray
+    G: object
+    h: np.ndarray
+    dims: ConeDims
+    A: sp.csr_matrix
+    b: np.ndarray
+
+    @property
+    def equalities(self):
+        return self.A if self.A.shape[0] else None
+
+    def A_matvec(self, x):
+        return self.A @ x
+
+    def A_rmatvec(self, y):
+        return self.A.T @ y
 
 
 def _product(dims: ConeDims, u, v):
@@ -195,13 +259,13 @@ def linear_map(G):
 
 
 def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions(),
-              accept=None) -> IpmResult:
-    """Solve ``min c^T x s.t. G x + s = h, s in K`` (see the module docstring).
+              accept=None, A=None, b=None) -> IpmResult:
+    """Solve ``min c^T x s.t. G x + s = h, s in K, A x = b`` (see the module docstring).
 
     Parameters
     ----------
-    c : (m,) array
-    G : sparse (dims.size, m), or a linear map with ``matvec`` and ``rmatvec``
+    c : (n,) array
+    G : sparse (dims.size, n), or a linear map with ``matvec`` and ``rmatvec``
         Every PSD block's rows the ``vec`` of a symmetric matrix
         (:class:`.products.FactoredProducts` for LMI problems).
     h : (dims.size,) array
@@ -213,50 +277,58 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
     accept : callable, optional
         ``accept(x) -> bool``, the caller's test of a primal point (an eigenvalue check of a
         certificate). With ``options.early_termination`` the solve stops at the first iterate
-        ``x`` that is strictly feasible (``h - G x`` inside ``K``) and passes it: ``optimal``
-        when ``c = 0`` (every feasible point is optimal), else ``accepted``.
+        ``x`` that is strictly feasible (``h - G x`` inside ``K``, ``A x = b`` within
+        ``feastol``) and passes it: ``optimal`` when ``c = 0`` (every feasible point is
+        optimal), else ``accepted``.
+    A : sparse (p, n), optional
+        Equality constraints, kept in the KKT system (:class:`_Kkt`); ``[G; A]`` should have
+        full column rank and ``A`` full row rank.
+    b : (p,) array, optional
     """
     start = time.perf_counter()
     accept = accept if options.early_termination else None
     feasibility = not np.any(c)
     c, h = np.asarray(c, float), np.asarray(h, float)
-    G = linear_map(G)
+    A = sp.csr_matrix((0, c.size)) if A is None else sp.csr_matrix(A, dtype=float)
+    b = np.zeros(A.shape[0]) if b is None else np.asarray(b, float)
+    data = _Data(c, linear_map(G), h, dims, A, b)
+    G = data.G
     e = dims.identity()
-    resx0, resz0 = max(1.0, np.linalg.norm(c)), max(1.0, np.linalg.norm(h))
     progress = _Progress(options, start)
 
     unit = NtScaling(dims, e, e)
     try:
-        kkt = _Kkt(G, unit, schur(unit), options.refinement,
-                   options.refinement_tolerance)
+        kkt = _Kkt(G, unit, schur(unit), options.refinement, options.refinement_tolerance,
+                   data.equalities)
     except ArithmeticError as exc:
         return IpmResult(SolverStatus.SOLVER_ERROR, None, None, None, 0,
-                         message=f"G has no full column rank ({exc})")
-    # ||G||_F from the diagonal of H = G^T G at the unit scaling: the scale of the
+                         message=f"[G; A] has no full column rank or A no full row rank "
+                         f"({exc})")
+    # ||[G; A]||_F from the diagonal of H + A^T A at the unit scaling: the scale of the
     # certificate tests in _verdict
-    scales = (np.linalg.norm(c), np.linalg.norm(h), float(np.linalg.norm(kkt.factor.diagonal)))
-    x, minus_s = kkt(np.zeros_like(c), h)
+    scales = (np.linalg.norm(c), np.hypot(np.linalg.norm(h), np.linalg.norm(b)),
+              float(np.linalg.norm(kkt.factor.diagonal)))
+    x, minus_s, y = kkt(np.zeros_like(c), h, b)
     s = _interior(dims, -minus_s)
-    z = _interior(dims, kkt(-c, np.zeros_like(h))[1])
+    _x, z, y = kkt(-c, np.zeros_like(h), np.zeros_like(b))
+    z = _interior(dims, z)
     tau = kappa = 1.0
     scaling = NtScaling(dims, s, z)
     best, stalled, alpha = None, 0, 1.0
     for iteration in range(options.max_iterations + 1):
-        rx, rz, rt, metrics = _residuals(G, c, h, x, s, z, tau, kappa, scaling, resx0,
-                                         resz0)
+        residuals, metrics = _residuals(data, x, y, s, z, tau, kappa, scaling)
         progress(iteration, metrics)
-        verdict = _verdict(G, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0,
-                           scales, iteration)
+        verdict = _verdict(data, x, y, s, z, tau, metrics, options, scales, iteration)
         if verdict is not None:
             return verdict
         if accept is not None:
-            accepted = _accepted(G, h, dims, x, z, tau, accept, feasibility, iteration,
-                                 metrics)
+            accepted = _accepted(data, x, y, z, tau, accept, feasibility, iteration,
+                                 metrics, options)
             if accepted is not None:
                 return accepted
         score = _score(metrics, options)
         if best is None or score < best[0]:
-            best, stalled = (score, iteration, x, s, z, tau, metrics), 0
+            best, stalled = (score, iteration, x, s, z, tau, metrics, y), 0
         elif alpha < STALL_STEP:
             stalled += 1
         elapsed = time.perf_counter() - start
@@ -271,13 +343,12 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
             return _stopped(SolverStatus.ITERATION_LIMIT, why, best, iteration)
         try:
             kkt = _Kkt(G, scaling, schur(scaling), options.refinement,
-                       options.refinement_tolerance)
-            step = _step(kkt, scaling, dims, G, c, h, rx, rz, rt, tau, kappa,
-                         options.step)
+                       options.refinement_tolerance, data.equalities)
+            step = _step(kkt, scaling, data, residuals, tau, kappa, options.step)
         except ArithmeticError as exc:
             return _stopped(SolverStatus.SOLVER_ERROR, str(exc), best, iteration)
-        alpha, dx, ds, dz, ds_scaled, dz_scaled, dtau, dkappa = step
-        x, s, z = x + alpha * dx, s + alpha * ds, z + alpha * dz
+        alpha, dx, dy, ds, dz, ds_scaled, dz_scaled, dtau, dkappa = step
+        x, y, s, z = x + alpha * dx, y + alpha * dy, s + alpha * ds, z + alpha * dz
         tau, kappa = tau + alpha * dtau, kappa + alpha * dkappa
         try:
             scaling.update(ds_scaled, dz_scaled, alpha)
@@ -286,69 +357,86 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _residuals(G, c, h, x, s, z, tau, kappa, scaling, resx0, resz0):
-    """The embedding's residuals and CVXOPT's convergence measures of the current point."""
-    rx = G.rmatvec(z) + tau * c
-    rz = s + G.matvec(x) - tau * h
-    cx, hz = float(c @ x), float(h @ z)
+def _residuals(data: _Data, x, y, s, z, tau, kappa, scaling):
+    """The embedding's residuals ``(rx, ry, rz, rt)`` and CVXOPT's convergence measures of
+    the current point: ``rx = A^T y + G^T z + tau c``, ``ry = A x - tau b``, ``rz = s + G x
+    - tau h``, ``rt = kappa + c^T x + b^T y + h^T z``."""
+    c, h, b = data.c, data.h, data.b
+    rx = data.G.rmatvec(z) + data.A_rmatvec(y) + tau * c
+    ry = data.A_matvec(x) - tau * b
+    rz = s + data.G.matvec(x) - tau * h
+    cx, hz = float(c @ x), float(h @ z) + float(b @ y)
     gap = scaling.gap() / tau ** 2
     pcost, dcost = cx / tau, -hz / tau
     relgap = gap / -pcost if pcost < 0 else gap / dcost if dcost > 0 else np.inf
-    metrics = {"pres": np.linalg.norm(rz) / tau / resz0,
-               "dres": np.linalg.norm(rx) / tau / resx0, "gap": gap, "relgap": relgap,
-               "pcost": pcost, "dcost": dcost, "cx": cx, "hz": hz}
-    return rx, rz, kappa + cx + hz, metrics
+    pres = np.linalg.norm(rz) / tau / max(1.0, np.linalg.norm(h))
+    if b.size:
+        pres = max(pres, np.linalg.norm(ry) / tau / max(1.0, np.linalg.norm(b)))
+    metrics = {"pres": pres, "dres": np.linalg.norm(rx) / tau / max(1.0, np.linalg.norm(c)),
+               "gap": gap, "relgap": relgap, "pcost": pcost, "dcost": dcost, "cx": cx,
+               "hz": hz}
+    return (rx, ry, rz, kappa + cx + hz), metrics
 
 
-def _verdict(G, c, h, dims, x, s, z, tau, metrics, options, resx0, resz0, scales,
-             iteration):
+def _verdict(data: _Data, x, y, s, z, tau, metrics, options, scales, iteration):
     """An :class:`IpmResult` when the point is optimal or a certificate, else ``None``.
 
-    A certificate passes CVXOPT's test (``||G^T z|| / max(1, ||c||) / -h^T z <= feastol``;
-    ``||G x + s|| / max(1, ||h||) / -c^T x`` for a ray) and the same test in the data's own
-    scale: ``||G^T z|| ||h|| <= feastol ||G||_F (-h^T z)`` (no ``x`` with ``||x|| < (||h|| /
-    ||G||_F) / feastol`` is feasible), ``||G x + s|| ||c|| <= feastol ||G||_F (-c^T x)``,
-    invariant to scaling ``c``, ``h``, the unknowns or the constraints. CVXOPT's alone is
-    not: with ``c`` or ``h`` times 1e6 the first iterates of feasible, bounded problems passed
-    it (``G^T z ~ -c``, ``-h^T z`` large) and were reported infeasible or unbounded, as
-    CVXOPT reports them (found by ``tests/plugins/test_ipm_differential.py``)."""
+    A certificate passes CVXOPT's test (``||G^T z + A^T y|| / max(1, ||c||) / -(h^T z + b^T
+    y) <= tol``; ``||(G x + s, A x)|| / max(1, ||(h, b)||) / -c^T x`` for a ray) and the same
+    test in the data's own scale: ``||G^T z + A^T y|| ||(h, b)|| <= tol ||[G; A]||_F (-(h^T z
+    + b^T y))`` (no ``x`` with ``||x|| < (||(h, b)|| / ||[G; A]||_F) / tol`` is feasible),
+    ``||(G x + s, A x)|| ||c|| <= tol ||[G; A]||_F (-c^T x)``, invariant to scaling ``c``,
+    ``h``, the unknowns or the constraints; ``tol`` is ``options.infeasibility_tolerance``.
+    CVXOPT's alone is not: with ``c`` or ``h`` times 1e6 the first iterates of feasible,
+    bounded problems passed it (``G^T z ~ -c``, ``-h^T z`` large) and were reported
+    infeasible or unbounded, as CVXOPT reports them (found by
+    ``tests/plugins/test_ipm_differential.py``)."""
     cx, hz = metrics["cx"], metrics["hz"]
-    norm_c, norm_h, norm_G = scales
+    norm_c, norm_hb, norm_G = scales
+    G = data.G
+    tol = options.infeasibility_tolerance
     if metrics["pres"] <= options.feastol and metrics["dres"] <= options.feastol and \
             (metrics["gap"] <= options.abstol or metrics["relgap"] <= options.reltol):
         return IpmResult(SolverStatus.OPTIMAL, x / tau, s / tau, z / tau, iteration, metrics,
-                         _summary("optimal", metrics))
-    if hz < 0 and _certifies(np.linalg.norm(G.rmatvec(z)), -hz, resx0, norm_h, norm_G,
-                             options.feastol):
-        metrics = dict(metrics, **check_infeasibility(G, h, dims, z / -hz))
-        return IpmResult(SolverStatus.INFEASIBLE, None, None, z / -hz, iteration, metrics,
-                         _summary("primal infeasible", metrics))
-    if cx < 0 and _certifies(np.linalg.norm(G.matvec(x) + s), -cx, resz0, norm_c, norm_G,
-                             options.feastol):
-        metrics = dict(metrics, **check_unboundedness(G, c, dims, x / -cx))
-        return IpmResult(SolverStatus.UNBOUNDED, x / -cx, s / -cx, None, iteration, metrics,
-                         _summary("dual infeasible", metrics))
+                         _summary("optimal", metrics), y / tau)
+    if hz < 0:
+        residual = np.linalg.norm(G.rmatvec(z) + data.A_rmatvec(y))
+        if _certifies(residual, -hz, max(1.0, norm_c), norm_hb, norm_G, tol):
+            metrics = dict(metrics, **check_infeasibility(G, data.h, data.dims, z / -hz,
+                                                          data.A, data.b, y / -hz))
+            return IpmResult(SolverStatus.INFEASIBLE, None, None, z / -hz, iteration,
+                             metrics, _summary("primal infeasible", metrics), y / -hz)
+    if cx < 0:
+        residual = np.hypot(np.linalg.norm(G.matvec(x) + s),
+                            np.linalg.norm(data.A_matvec(x)))
+        if _certifies(residual, -cx, max(1.0, norm_hb), norm_c, norm_G, tol):
+            metrics = dict(metrics, **check_unboundedness(G, data.c, data.dims, x / -cx))
+            return IpmResult(SolverStatus.UNBOUNDED, x / -cx, s / -cx, None, iteration,
+                             metrics, _summary("dual infeasible", metrics))
     return None
 
 
-def _certifies(residual, decrease, cvxopt_scale, data_scale, norm_G, feastol) -> bool:
-    """Both certificate tests of :func:`_verdict` for a residual (``||G^T z||`` or ``||G x +
-    s||``) and a decrease (``-h^T z`` or ``-c^T x``, positive)."""
-    return (residual / cvxopt_scale <= feastol * decrease and
-            residual * data_scale <= feastol * norm_G * decrease)
+def _certifies(residual, decrease, cvxopt_scale, data_scale, norm_G, tolerance) -> bool:
+    """Both certificate tests of :func:`_verdict` for a residual (``||G^T z + A^T y||`` or
+    ``||(G x + s, A x)||``) and a decrease (``-(h^T z + b^T y)`` or ``-c^T x``, positive)."""
+    return (residual / cvxopt_scale <= tolerance * decrease and
+            residual * data_scale <= tolerance * norm_G * decrease)
 
 
-def _accepted(G, h, dims, x, z, tau, accept, feasibility, iteration, metrics):
+def _accepted(data: _Data, x, y, z, tau, accept, feasibility, iteration, metrics, options):
     """An :class:`IpmResult` when ``x / tau`` is strictly feasible and passes ``accept``."""
     point = x / tau
-    slack = h - G.matvec(point)
-    if min_eigenvalue(dims, slack) <= 0 or not accept(point):
+    slack = data.h - data.G.matvec(point)
+    if data.b.size and np.linalg.norm(data.A_matvec(point) - data.b) > options.feastol * \
+            max(1.0, np.linalg.norm(data.b)):
+        return None
+    if min_eigenvalue(data.dims, slack) <= 0 or not accept(point):
         return None
     status = SolverStatus.OPTIMAL if feasibility else SolverStatus.ACCEPTED
     why = "every feasible point is optimal" if feasibility else "not an optimum"
     return IpmResult(status, point, slack, z / tau, iteration, metrics, _summary(
         f"stopped early at a strictly feasible point that passes the caller's acceptance test "
-        f"({why})", metrics))
+        f"({why})", metrics), y / tau)
 
 
 def _score(metrics, options) -> float:
@@ -357,11 +445,14 @@ def _score(metrics, options) -> float:
                min(metrics["gap"] / options.abstol, metrics["relgap"] / options.reltol))
 
 
-def _step(kkt, scaling: NtScaling, dims: ConeDims, G, c, h, rx, rz, rt, tau, kappa,
-          fraction):
-    """The Mehrotra predictor-corrector direction and its step length."""
-    x1, z1 = kkt(-c, h)
-    denominator = float(c @ x1 + h @ z1) - kappa / tau  # = -||W z1||^2 - kappa/tau < 0
+def _step(kkt, scaling: NtScaling, data: _Data, residuals, tau, kappa, fraction):
+    """The Mehrotra predictor-corrector direction and its step length:
+    ``(alpha, dx, dy, ds, dz, W^-T ds, W dz, dtau, dkappa)``."""
+    c, h, b, dims, G = data.c, data.h, data.b, data.dims, data.G
+    rx, ry, rz, rt = residuals
+    x1, z1, y1 = kkt(-c, h, b)
+    # = -||W z1||^2 - kappa/tau < 0
+    denominator = float(c @ x1 + h @ z1 + b @ y1) - kappa / tau
     mu = (scaling.gap() + tau * kappa) / (dims.degree + 1)
     lam_square = scaling.lam_square()
     e = dims.identity()
@@ -374,9 +465,9 @@ def _step(kkt, scaling: NtScaling, dims: ConeDims, G, c, h, rx, rz, rt, tau, kap
             rs = -lam_square + sigma * mu * e - _product(dims, ds_a, dz_a)
             rk = -tau * kappa + sigma * mu - dtau_a * dkappa_a
         combined = scaling.lam_solve(rs)  # W^-T ds + W dz
-        x2, z2 = kkt(-rx, -rz - scaling.apply(combined, "WT"))
-        dtau = (-rt - rk / tau - float(c @ x2) - float(h @ z2)) / denominator
-        dx, dz = x2 + dtau * x1, z2 + dtau * z1
+        x2, z2, y2 = kkt(-rx, -rz - scaling.apply(combined, "WT"), -ry)
+        dtau = (-rt - rk / tau - float(c @ x2) - float(h @ z2) - float(b @ y2)) / denominator
+        dx, dz, dy = x2 + dtau * x1, z2 + dtau * z1, y2 + dtau * y1
         dkappa = (rk - kappa * dtau) / tau
         # ds from the linearised primal equation, not from the complementarity one
         # (combined - W dz): that form carries the rounding of W^T W (cond(r)^2 near the
@@ -393,7 +484,7 @@ def _step(kkt, scaling: NtScaling, dims: ConeDims, G, c, h, rx, rz, rt, tau, kap
             sigma = (1.0 - min(1.0, alpha)) ** 3
             affine = (ds_scaled, dz_scaled, dtau, dkappa)
     step = min(1.0, fraction * alpha)
-    return step, dx, ds, dz, ds_scaled, dz_scaled, dtau, dkappa
+    return step, dx, dy, ds, dz, ds_scaled, dz_scaled, dtau, dkappa
 
 
 def _summary(native: str, residuals: dict) -> str:
@@ -415,23 +506,29 @@ def _stopped(status, why, best, iteration):
     if best is None:
         return IpmResult(status, None, None, None, iteration,
                          message=f"tcscframe-ipm stopped ({why})")
-    _score_value, _at, x, s, z, tau, metrics = best
+    _score_value, _at, x, s, z, tau, metrics, y = best
     message = _summary(f"stopped ({why})", metrics)
     return IpmResult(stopped_status(metrics["pres"], metrics["dres"], status), x / tau,
-                     s / tau, z / tau, iteration, metrics, message)
+                     s / tau, z / tau, iteration, metrics, message, y / tau)
 
 
-def check_infeasibility(G, h, dims: ConeDims, z) -> dict:
-    """Check a Farkas certificate ``z`` (``z in K``, ``G^T z ~ 0``, ``h^T z < 0``).
+def check_infeasibility(G, h, dims: ConeDims, z, A=None, b=None, y=None) -> dict:
+    """Check a Farkas certificate ``(z, y)`` (``z in K``, ``G^T z + A^T y ~ 0``, ``h^T z +
+    b^T y < 0``).
 
     ``z`` is first projected onto ``K`` (eigenvalues clipped at 0). For any ``x`` with ``h - G
-    x in K``, ``0 <= z^T (h - G x) = h^T z - (G^T z)^T x``, so no such ``x`` has ``||x|| <
-    -h^T z / ||G^T z||``: the returned ``exclusion_radius`` (``inf`` when ``G^T z = 0``
-    exactly; 0 when the projected ``z`` is no certificate at all).
+    x in K`` and ``A x = b``, ``0 <= z^T (h - G x) = h^T z + b^T y - (G^T z + A^T y)^T x``, so
+    no such ``x`` has ``||x|| < -(h^T z + b^T y) / ||G^T z + A^T y||``: the returned
+    ``exclusion_radius`` (``inf`` when the residual is 0 exactly; 0 when the projected ``z``
+    is no certificate at all).
     """
     projected = project(dims, z)
+    dual = linear_map(G).rmatvec(projected)
     hz = float(h @ projected)
-    residual = float(np.linalg.norm(linear_map(G).rmatvec(projected)))
+    if y is not None and len(y):
+        dual = dual + A.T @ y
+        hz += float(b @ y)
+    residual = float(np.linalg.norm(dual))
     if hz >= 0:
         return {"exclusion_radius": 0.0, "certificate_hz": hz}
     radius = np.inf if residual == 0 else -hz / residual
@@ -443,7 +540,8 @@ def check_unboundedness(G, c, dims: ConeDims, x) -> dict:
     """Check a ray ``x`` (``c^T x < 0``, ``-G x in K``): ``ray_violation`` is the largest
     eigenvalue of ``G x`` (``<= 0`` for an exact ray, along which the objective decreases
     without bound from any feasible point)."""
-    return {"ray_violation": -min_eigenvalue(dims, -linear_map(G).matvec(x)), "ray_cx": float(c @ x)}
+    return {"ray_violation": -min_eigenvalue(dims, -linear_map(G).matvec(x)),
+            "ray_cx": float(c @ x)}
 
 
 def project(dims: ConeDims, vector):

@@ -1,39 +1,56 @@
-"""Front ends of the interior-point method of :mod:`.ipm`: LMI problems and cvxpy problems.
+"""``ipm``'s side of the conic contract: a :class:`tcscframe.lmi.cone.ConeProgram` solved by
+the interior-point method of :mod:`.ipm`, answered as a :class:`tcscframe.lmi.cone.ConeSolution`.
 
-:func:`solve_lmi_ipm` is the entry point for LMI code (synthesis, verification): it takes a
-:class:`tcscframe.lmi.problem.LmiProblem` and returns the point, the status and the residuals,
-with the Schur complement and the products ``G x``, ``G^T z`` formed from the problem's
-factored terms (:class:`.structured.StructuredSchur`, :class:`.products.FactoredProducts`).
-:class:`IpmCvxpySolver` serves ``cvxpy.Problem`` objects (zero, orthant and PSD cones): the
-equality constraints are eliminated on a null-space basis, the Schur complement is formed
-densely (:class:`DenseSchur`), which suits the small problems that take this path.
+The method works in CVXOPT's layout (PSD blocks as full column-major ``vec``), the program
+comes in ``svec`` order: :func:`tcscframe.lmi.cone.cone_to_vec` maps one to the other (an
+isometry, so residuals and certificates keep their values). A program with a factored form
+(an LMI problem's, :meth:`LmiProblem.cone_program
+<tcscframe.lmi.problem.LmiProblem.cone_program>`) is solved on the structured path: the
+Schur complement and the products ``G x``, ``G^T z`` from the factored terms
+(:class:`.schur.StructuredSchur`, :class:`.products.FactoredProducts`), ``G`` and ``h`` taken
+exactly from the blocks' ``vec`` form. Any other program (orthant and PSD cones, equalities)
+gets the dense Schur complement of :class:`DenseSchur`, which suits the small problems that
+take that path; its equalities stay in the KKT system (:class:`.ipm._Kkt`).
 """
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
 
+from tcscframe.lmi.cone import (ConeCertificate, ConeProgram, ConeSolution, cone_to_vec,
+                                finished_solution)
 from tcscframe.types import SolverStatus
 
 from .cones import ConeDims
 from .ipm import IpmOptions, IpmResult, conic_ipm
 from .products import FactoredProducts
-from .statuses import TO_CVXPY_STATUS
-from .structured import StructuredSchur
+from .schur import StructuredSchur
 
 
 def lmi_cone_form(problem):
-    """``(c, G, h, dims)`` of an LMI problem: block ``k`` is ``F_k x + s_k = -F0_k``."""
-    c, blocks = problem.standard_form()
-    G = sp.vstack([F for _name, _k, F, _F0 in blocks], format="csr")
-    h = -np.concatenate([F0 for _name, _k, _F, F0 in blocks])
-    return c, G, h, ConeDims(0, tuple(k for _name, k, _F, _F0 in blocks))
+    """``(c, G, h, dims)`` of an LMI problem in the method's layout: block ``k`` is ``F_k x +
+    s_k = -F0_k`` (full ``vec`` rows, sparse ``G``)."""
+    factored = problem.cone_program().factored
+    G = sp.vstack([b.coefficients for b in factored.blocks], format="csr")
+    h = np.concatenate([b.constant for b in factored.blocks])
+    c, _blocks = problem.standard_form()
+    return c, G, h, ConeDims(0, tuple(b.size for b in factored.blocks))
+
+
+def _structured(program: ConeProgram, options: IpmOptions) -> IpmResult:
+    structure = StructuredSchur(program.factored)
+    h = np.concatenate([b.constant for b in program.factored.blocks])
+    dims = ConeDims(0, tuple(b.size for b in program.factored.blocks))
+    return conic_ipm(program.c, FactoredProducts(structure), h, dims,
+                     lambda scaling: structure.schur(scaling.V), options, program.accept)
 
 
 def solve_lmi_ipm(problem, options: IpmOptions = IpmOptions()) -> IpmResult:
-    """Solve ``min c^T x s.t. F0_k + F_k x <= 0`` for every block of ``problem``.
+    """Solve ``min c^T x s.t. F0_k + F_k x <= 0`` for every block of ``problem`` on the
+    structured path, in the method's own layout (full ``vec`` blocks).
 
     Parameters
     ----------
@@ -58,11 +75,7 @@ def solve_lmi_ipm(problem, options: IpmOptions = IpmOptions()) -> IpmResult:
     >>> result.status.value, round(float(result.x[0]), 6)
     ('optimal', 2.0)
     """
-    c, G, h, dims = lmi_cone_form(problem)
-    structure = StructuredSchur(problem)
-    accept = problem.accepts if problem.acceptance is not None else None
-    return conic_ipm(c, FactoredProducts(structure), h, dims,
-                     lambda scaling: structure.schur(scaling.V), options, accept)
+    return _structured(problem.cone_program(), options)
 
 
 class DenseSchur:
@@ -89,107 +102,38 @@ class DenseSchur:
         return H
 
 
-def symmetrise_psd_rows(G, h, dims: ConeDims):
-    """Replace every PSD block's rows by their symmetric part (a cvxpy PSD constraint on an
-    expression that is symmetric only in value has rows ``vec(X)``, not ``vec(X + X^T)/2``)."""
-    perm = np.arange(dims.l)
-    pieces = [perm]
-    for offset, k in zip(dims.offsets[:-1], dims.s):
-        pieces.append(offset + np.arange(k * k).reshape(k, k).ravel(order="F"))
-    perm = np.concatenate(pieces).astype(int)
-    G = sp.csr_matrix(G)
-    return 0.5 * (G + G[perm]), 0.5 * (h + h[perm])
-
-
-def solve_cone_program(c, G, h, dims: ConeDims, A=None, b=None,
-                       options: IpmOptions = IpmOptions()):
-    """``(result, y)`` for ``min c^T x s.t. G x + s = h, s in K, A x = b``: the equalities
-    are eliminated (``x = x0 + N u`` with ``N`` an orthonormal basis of the null space of
-    ``A``) and ``y`` recovered by least squares from ``A^T y = -(c + G^T z)``."""
-    if A is None or A.shape[0] == 0:
-        return conic_ipm(c, G, h, dims, DenseSchur(G, dims), options), np.zeros(0)
-    A = np.asarray(sp.csr_matrix(A).toarray())
-    x0 = np.linalg.lstsq(A, b, rcond=None)[0]
-    if np.linalg.norm(A @ x0 - b) > 1e-9 * max(1.0, np.linalg.norm(b)):
-        return IpmResult(SolverStatus.INFEASIBLE, None, None, None, 0,
-                         message="tcscframe-ipm: the equality constraints are inconsistent "
-                         f"(least-squares residual {np.linalg.norm(A @ x0 - b):.2e})"), None
-    N = scipy.linalg.null_space(A)
-    G_reduced = sp.csr_matrix(G @ N)
-    h_reduced = h - G @ x0
-    result = conic_ipm(N.T @ c, G_reduced, h_reduced, dims, DenseSchur(G_reduced, dims),
-                       options)
-    if result.x is None or result.status is SolverStatus.UNBOUNDED:
-        ray = None if result.x is None else N @ result.x
-        return IpmResult(result.status, ray, result.s, result.z, result.iterations,
-                         result.residuals, result.message), None
-    x = x0 + N @ result.x
-    y = np.linalg.lstsq(A.T, -(c + G.T @ result.z), rcond=None)[0]
-    return IpmResult(result.status, x, result.s, result.z, result.iterations,
-                     result.residuals, result.message), y
-
-
-def cvxpy_solver_class():
-    """The cvxpy interface class (built on first use: cvxpy is imported lazily)."""
-    import cvxpy.settings as s
-    from cvxpy.constraints import PSD, NonNeg, Zero
-    from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
-
-    class IpmCvxpySolver(ConicSolver):
-        """``problem.solve(solver=IpmCvxpySolver(options))`` for zero, orthant, PSD cones."""
-
-        MIP_CAPABLE = False
-        SUPPORTED_CONSTRAINTS = ConicSolver.SUPPORTED_CONSTRAINTS + [PSD]
-
-        def __init__(self, options: IpmOptions = IpmOptions()):
-            super().__init__()
-            self.options = options
-            self.last_result: IpmResult | None = None
-
-        def name(self):
-            return "TCSCFRAME_IPM"
-
-        def import_solver(self):
-            return None
-
-        def cite(self, data):
-            return "tcscframe's interior-point method (plugins/tcscframe_solvers/ipm.py)"
-
-        def apply(self, problem):
-            data, inverse = {}, {self.VAR_ID: problem.x.id}
-            if not problem.formatted:
-                problem = self.format_constraints(problem, None)
-            data[s.PARAM_PROB] = problem
-            data[self.DIMS] = inverse[self.DIMS] = problem.cone_dims
-            constraints = problem.constr_map
-            inverse[self.EQ_CONSTR] = constraints[Zero]
-            inverse[self.NEQ_CONSTR] = constraints[NonNeg] + constraints[PSD]
-            c, offset, A, b = problem.apply_parameters()
-            inverse[s.OFFSET] = offset
-            equalities = problem.cone_dims.zero
-            data[s.C] = np.asarray(c, float)
-            data[s.A], data[s.B] = -A[:equalities], b[:equalities]
-            data[s.G], data[s.H] = -A[equalities:], b[equalities:]
-            return data, inverse
-
-        def solve_via_data(self, data, warm_start, verbose, solver_opts, solver_cache=None):
-            cone = data[self.DIMS]
-            dims = ConeDims(int(cone.nonneg), tuple(int(k) for k in cone.psd))
-            G, h = symmetrise_psd_rows(data[s.G], np.asarray(data[s.H], float), dims)
-            options = self.options if not verbose else \
-                IpmOptions(**{**self.options.__dict__, "verbose": True})
-            result, y = solve_cone_program(data[s.C], G, h, dims, data[s.A],
-                                           np.asarray(data[s.B], float), options)
-            self.last_result = result
-            solution = {"status": TO_CVXPY_STATUS[result.status]}
-            present = solution["status"] in s.SOLUTION_PRESENT and result.x is not None
-            if solution["status"] in s.SOLUTION_PRESENT and not present:
-                # cvxpy unpacks a point for user_limit: without one it must see a failure
-                # (IpmBackend.solve then reports this result's own status)
-                solution["status"] = s.SOLVER_ERROR
-            if present:
-                solution.update({"value": float(data[s.C] @ result.x), "primal": result.x,
-                                 "eq_dual": y, "ineq_dual": result.z})
-            return solution
-
-    return IpmCvxpySolver
+def solve_cone_program(program: ConeProgram, options: IpmOptions = IpmOptions()
+                       ) -> ConeSolution:
+    """The ``ipm`` backend's :meth:`solve <tcscframe.interfaces.SolverBackend.solve>`: the
+    structured path for a program with a factored form and nothing but its PSD blocks, the
+    dense one otherwise; second-order cones are refused (``solver_error``, said so)."""
+    start = time.perf_counter()
+    if program.dims.q:
+        return ConeSolution(SolverStatus.SOLVER_ERROR, message="tcscframe-ipm: second-order "
+                            "cones are not supported (orthant and PSD cones only)")
+    to_vec = cone_to_vec(program.dims)
+    if program.factored is not None and program.dims.l == 0 and not program.b.size:
+        setup = 0.0
+        solve_start = time.perf_counter()
+        result = _structured(program, options)
+    else:
+        G, h = to_vec @ program.G, to_vec @ program.h
+        dims = ConeDims(program.dims.l, program.dims.s)
+        schur = DenseSchur(G, dims)
+        solve_start = time.perf_counter()
+        setup = solve_start - start
+        result = conic_ipm(program.c, G, h, dims, schur, options, program.accept,
+                           program.A, program.b)
+    back = to_vec.T.tocsr()
+    solve_time = time.perf_counter() - solve_start
+    s = None if result.s is None else back @ result.s
+    z = None if result.z is None else back @ result.z
+    certificate = None
+    if result.status is SolverStatus.INFEASIBLE:
+        certificate = ConeCertificate("infeasible", z=z, y=result.y)
+    elif result.status is SolverStatus.UNBOUNDED:
+        certificate = ConeCertificate("unbounded", x=result.x)
+    return finished_solution(program, result.status, result.x, s, z, result.y, certificate,
+                             iterations=result.iterations, setup_time_s=setup,
+                             solve_time_s=solve_time, message=result.message,
+                             extra=dict(result.residuals))

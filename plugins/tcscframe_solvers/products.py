@@ -2,7 +2,7 @@
 
 Every block of a :class:`tcscframe.lmi.problem.LmiProblem` is ``sum_t L_t X_u R_t`` (or
 ``L_t X_u^T R_t``) over its matrix unknowns plus sparse columns for the rest (scalars, terms
-not tracked): the layout of :class:`.structured.StructuredSchur`. So ``G x`` is, per block and
+not tracked): the layout of :class:`.schur.StructuredSchur`. So ``G x`` is, per block and
 unknown, two small dense GEMMs ``L [X R_1 ... X R_T]``, and ``G^T z`` the adjoint ``sum_t L_t^T
 Z R_t^T`` (mapped to the unknown's coordinates: ``svec`` through the duplication matrix for
 symmetric ones). The sparse ``G`` has ``O(n)`` entries per column for an ``n x n`` unknown,
@@ -25,18 +25,18 @@ def _span(indices):
 
 
 class FactoredProducts:
-    """The linear map ``x -> G x`` and its adjoint, ``G`` the stacked blocks of ``problem``
-    (:func:`.ipm_front.lmi_cone_form`), from a :class:`.structured.StructuredSchur`."""
+    """The linear map ``x -> G x`` and its adjoint, ``G`` the stacked blocks of an LMI
+    program in full ``vec`` form (:func:`.ipm_front.lmi_cone_form`), from a
+    :class:`.schur.StructuredSchur`."""
 
     def __init__(self, structure):
-        problem = structure.problem
-        self.unknowns = problem.unknowns
+        self.unknowns = structure.unknowns
         self.symmetric = structure.symmetric
         self.m = structure.m
         self.blocks, offset = [], 0
         for block in structure.blocks:
-            k = block["k"]
-            groups = [self._group(block, key, k) for key in block["layout"]]
+            k = block.k
+            groups = [self._group(block, key, k) for key in block.layout]
             self.blocks.append((offset, k, [g for g in groups if g is not None]))
             offset += k * k
         self.shape = (offset, self.m)
@@ -44,8 +44,8 @@ class FactoredProducts:
         masked = []
         for block in structure.blocks:
             mask = np.zeros(self.m)
-            mask[np.asarray(block["opaque"], int)] = 1.0
-            masked.append(block["F"] @ sp.diags(mask))
+            mask[np.asarray(block.opaque, int)] = 1.0
+            masked.append(block.F @ sp.diags(mask))
         F_opaque = sp.vstack(masked, format="csc")
         self.opaque = np.flatnonzero(np.diff(F_opaque.indptr))
         self.F_opaque = F_opaque[:, self.opaque].tocsr()
@@ -60,9 +60,9 @@ class FactoredProducts:
         restricted to the ``nc`` columns nonzero in some ``R_t``; ``rows, columns`` index the
         block's submatrix they reach."""
         u, flag = key
-        T, l_slice, r_slice, width, height = block["layout"][key]
-        L = block["L"][:, l_slice]
-        R = block["R"][r_slice].reshape(T, height, k)
+        T, l_slice, r_slice, width, height = block.layout[key]
+        L = block.L[:, l_slice]
+        R = block.R[r_slice].reshape(T, height, k)
         rows = np.flatnonzero(np.any(L != 0, axis=1))
         columns = np.flatnonzero(np.any(R != 0, axis=(0, 1)))
         if rows.size == 0 or columns.size == 0:

@@ -1,9 +1,11 @@
 """What every solver path shares: status mapping, the inaccurate-point rule, regularisation.
 
-Every backend (cvxpy's solvers, the direct CVXOPT and SDPA paths, ``ipm``) maps its native
+Every backend adapter (Clarabel, SCS, CVXOPT, SDPA, cvxpy's solvers, ``ipm``) maps its native
 outcome onto :class:`tcscframe.types.SolverStatus` with the tables and functions here and
-nowhere else, stops short by one rule (:func:`stopped_status`) and shifts a Schur complement
-that is not numerically positive definite by one table (:data:`CHOLESKY_SHIFTS`).
+nowhere else, stops short by one rule (:func:`stopped_status`, applied to the residuals that
+:meth:`tcscframe.lmi.cone.ConeProgram.residuals` recomputes for every backend) and shifts a
+Schur complement that is not numerically positive definite by one table
+(:data:`CHOLESKY_SHIFTS`, with a budget per solve: :class:`ShiftBudget`).
 
 The status is the solver's word about its own tolerances; it never decides a certificate
 (:func:`tcscframe.lmi.regions.certificate_check` does, by eigenvalues). That is why a stopped
@@ -57,6 +59,53 @@ SDPA_STATUS = {
     "dUNBD": SolverStatus.INFEASIBLE,
     "noINFO": SolverStatus.SOLVER_ERROR,
 }
+
+
+#: Clarabel's ``SolverStatus`` names onto ours; a stop by a limit or on numerical trouble goes
+#: through :func:`stopped_status` (see :func:`clarabel_status`).
+CLARABEL_STATUS = {
+    "Solved": SolverStatus.OPTIMAL,
+    "AlmostSolved": SolverStatus.OPTIMAL_INACCURATE,
+    "PrimalInfeasible": SolverStatus.INFEASIBLE,
+    "AlmostPrimalInfeasible": SolverStatus.INFEASIBLE_INACCURATE,
+    "DualInfeasible": SolverStatus.UNBOUNDED,
+    "AlmostDualInfeasible": SolverStatus.UNBOUNDED_INACCURATE,
+    "MaxIterations": SolverStatus.ITERATION_LIMIT,
+    "MaxTime": SolverStatus.ITERATION_LIMIT,
+}
+
+#: SCS's ``status_val`` onto ours (SCS 3: ``scs.h``); 2 (solved inaccurate) is also what it
+#: reports at its iteration limit, told apart by :func:`scs_status`.
+SCS_STATUS = {
+    1: SolverStatus.OPTIMAL,
+    2: SolverStatus.OPTIMAL_INACCURATE,
+    -1: SolverStatus.UNBOUNDED,
+    -6: SolverStatus.UNBOUNDED_INACCURATE,
+    -2: SolverStatus.INFEASIBLE,
+    -7: SolverStatus.INFEASIBLE_INACCURATE,
+}
+
+
+def clarabel_status(name: str, primal_residual, dual_residual) -> SolverStatus:
+    """Our status for a Clarabel status name: the table, or for a stop short of it
+    (``MaxIterations``, ``MaxTime``, ``NumericalError``, ``InsufficientProgress``...) the one
+    inaccurate-point rule."""
+    status = CLARABEL_STATUS.get(name, SolverStatus.SOLVER_ERROR)
+    if status in (SolverStatus.ITERATION_LIMIT, SolverStatus.SOLVER_ERROR):
+        return stopped_status(primal_residual, dual_residual, status)
+    return status
+
+
+def scs_status(value: int, iterations: int, max_iterations: int, primal_residual,
+               dual_residual) -> SolverStatus:
+    """Our status for SCS's ``status_val``: at its iteration limit SCS says "solved
+    inaccurate" whatever its residuals, so there the one inaccurate-point rule decides."""
+    status = SCS_STATUS.get(value, SolverStatus.SOLVER_ERROR)
+    if status is SolverStatus.OPTIMAL_INACCURATE and iterations >= max_iterations:
+        status = SolverStatus.ITERATION_LIMIT
+    if status in (SolverStatus.ITERATION_LIMIT, SolverStatus.SOLVER_ERROR):
+        return stopped_status(primal_residual, dual_residual, status)
+    return status
 
 
 def sdpa_status(phase: str, has_objective: bool) -> SolverStatus:
@@ -124,6 +173,36 @@ def regularised_cholesky(matrix, shifts=CHOLESKY_SHIFTS):
                           f"a relative shift {shifts[-1]})")
 
 
-__all__ = ["CHOLESKY_SHIFTS", "CVXPY_STATUS", "RESCUE_RESIDUAL", "SDPA_STATUS",
-           "TO_CVXPY_STATUS", "cvxopt_status", "regularised_cholesky", "sdpa_status",
-           "stopped_status"]
+#: Shifted factorisations allowed per solve where the solver cannot stop itself (CVXOPT's
+#: ``kktsolver``). On the 23-state stand-in a shifted CVXOPT did not recover but wandered
+#: (primal residual growing) to its iteration limit, 4x the time of stopping: past this budget
+#: the solve stops as singular, with its last point.
+SHIFTED_FACTORISATIONS = 3
+
+
+class ShiftBudget:
+    """:func:`regularised_cholesky` with at most ``count`` shifted factorisations in all (on
+    the paper's stage 2 with a trace objective CVXOPT stopped one iteration short of its
+    tolerances, "singular KKT matrix", and, shifted, ended "optimal" one iteration later);
+    past the budget only the unshifted factorisation is tried."""
+
+    def __init__(self, count: int = SHIFTED_FACTORISATIONS):
+        self.count = self.remaining = count
+
+    def cholesky(self, matrix):
+        """``(lower factor, True)`` for ``scipy.linalg.cho_solve``; :class:`ArithmeticError`
+        ("singular KKT matrix") when no allowed shift makes ``matrix`` factor."""
+        shifts = CHOLESKY_SHIFTS if self.remaining > 0 else CHOLESKY_SHIFTS[:1]
+        try:
+            factor, shift = regularised_cholesky(matrix, shifts)
+        except ArithmeticError as exc:
+            raise ArithmeticError(f"singular KKT matrix (after {self.count} shifted "
+                                  f"factorisations): {exc}") from exc
+        self.remaining -= 1 if shift else 0
+        return factor, True
+
+
+__all__ = ["CHOLESKY_SHIFTS", "CLARABEL_STATUS", "CVXPY_STATUS", "RESCUE_RESIDUAL",
+           "SCS_STATUS", "SDPA_STATUS", "SHIFTED_FACTORISATIONS", "ShiftBudget",
+           "TO_CVXPY_STATUS", "clarabel_status", "cvxopt_status", "regularised_cholesky",
+           "scs_status", "sdpa_status", "stopped_status"]

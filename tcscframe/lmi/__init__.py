@@ -2,20 +2,25 @@
 
 - :mod:`~tcscframe.lmi.problem`: affine expressions in matrix unknowns (:class:`Affine`),
   :class:`LmiProblem` and :func:`solve_lmi` (through a registered solver backend);
+- :mod:`~tcscframe.lmi.cone`: the contract of every solver backend, :class:`ConeProgram`
+  (which :meth:`LmiProblem.cone_program` produces) in, :class:`ConeSolution` out;
 - :mod:`~tcscframe.lmi.regions`: the D-stability blocks of Chilali & Gahinet (IEEE TAC 1996):
   damping sector, decay strip, disk; certificate margins checked by eigenvalues, and the one
   certificate rule (:func:`certificate_check`), which ignores the solver's status.
 """
 
+from .cone import (ConeCertificate, ConeDimensions, ConeProgram, ConeSolution, FactoredBlock,
+                   FactoredForm, MatrixUnknown, svec, smat)
 from .problem import (Affine, is_affine, bmat, LmiBlock, LmiProblem, scalar_times, LmiSolution,
-                      solve_lmi_via_cvxpy, solve_lmi, max_eigenvalue, symmetrise)
+                      solve_lmi, max_eigenvalue, symmetrise)
 from .regions import (sector_block, strip_block, disk_block, region_blocks, block_margins,
                       CERTIFICATE_TOLERANCE, CertificateCheck, certificate_check, certified,
                       region_certificate_margins, condition_number)
 
 __all__ = [
     "Affine", "is_affine", "bmat", "LmiBlock", "LmiProblem", "scalar_times", "LmiSolution",
-    "solve_lmi_via_cvxpy", "solve_lmi", "max_eigenvalue", "symmetrise", "sector_block",
+    "ConeCertificate", "ConeDimensions", "ConeProgram", "ConeSolution", "FactoredBlock",
+    "FactoredForm", "MatrixUnknown", "svec", "smat", "solve_lmi", "max_eigenvalue", "symmetrise", "sector_block",
     "strip_block", "disk_block",
     "region_blocks", "block_margins", "CERTIFICATE_TOLERANCE", "CertificateCheck",
     "certificate_check", "certified",

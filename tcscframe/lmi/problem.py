@@ -2,17 +2,17 @@
 
 :class:`Affine` and :class:`LmiProblem`: matrix-valued affine expressions of a vector of scalar
 unknowns, stored as one sparse coefficient matrix per expression, and a problem made of
-negative-semidefinite blocks and a linear objective. Every backend can solve an
-:class:`LmiProblem` through cvxpy (:meth:`LmiProblem.to_cvxpy`); a backend may also take its
-sparse standard form directly (:meth:`LmiProblem.standard_form`), which is what SDPA and CVXOPT
-want (one sparse matrix per unknown, the Schur-complement structure they exploit). The LMI
+negative-semidefinite blocks and a linear objective. Every backend solves an
+:class:`LmiProblem` as its cone program (:meth:`LmiProblem.cone_program`,
+:class:`tcscframe.lmi.cone.ConeProgram`: one sparse column per scalar unknown, and the
+factored terms a structured Schur complement exploits). The LMI
 regions live in :mod:`tcscframe.lmi.regions`, the balancing of a family of models in
 :mod:`tcscframe.lti.scaling`.
 
 Why hand-written affine maps rather than cvxpy expressions: at 23 states the stage-2 blocks are
 92 x 92 with about 1 100 unknowns per vertex, and cvxpy's canonicalisation of matrix products
 with structured variables takes seconds, whereas the sparse Kronecker products below take
-milliseconds; and the direct solver paths need exactly these sparse matrices.
+milliseconds; and the solvers need exactly these sparse matrices.
 
 References
 ----------
@@ -30,6 +30,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..types import SolveReport
+from .cone import (ConeDimensions, ConeProgram, FactoredBlock, FactoredForm, MatrixUnknown,
+                   cone_to_vec)
 
 
 # --------------------------------------------------------------------------------------------
@@ -71,7 +73,9 @@ class Affine:
     def n_unknowns(self):
         return self.coef.shape[1]
 
-    def _padded(self, width):
+    def padded(self, width):
+        """``coef`` with zero columns appended up to ``width`` unknowns (unknowns declared
+        after this expression was built)."""
         if self.coef.shape[1] == width:
             return self.coef
         coef = self.coef.copy()
@@ -81,7 +85,7 @@ class Affine:
     def value(self, x):
         """The numeric matrix at the unknowns ``x``."""
         x = np.asarray(x, dtype=float)
-        flat = self.const + self._padded(x.size) @ x
+        flat = self.const + self.padded(x.size) @ x
         return flat.reshape(self.shape, order="F")
 
     # -- arithmetic -------------------------------------------------------------------------
@@ -91,7 +95,7 @@ class Affine:
             raise ValueError(f"shape mismatch {self.shape} + {other.shape}")
         width = max(self.n_unknowns, other.n_unknowns)
         terms = None if self.terms is None or other.terms is None else self.terms + other.terms
-        return Affine(self._padded(width) + other._padded(width), self.const + other.const,
+        return Affine(self.padded(width) + other.padded(width), self.const + other.const,
                       self.shape, terms, self.opaque | other.opaque)
 
     __radd__ = __add__
@@ -190,7 +194,7 @@ def bmat(blocks):
                 local_rows, local_cols = np.meshgrid(np.arange(r), np.arange(c), indexing="ij")
                 target = (row0 + local_rows) + (col0 + local_cols) * total_rows
                 targets.append(target.ravel(order="F"))
-                coefs.append(block._padded(width))
+                coefs.append(block.padded(width))
                 consts.append(block.const)
                 opaque |= block.opaque
                 if terms is not None and block.terms is not None:
@@ -233,15 +237,6 @@ class LmiBlock:
         return self.expression.shape[0]
 
 
-@dataclass
-class _Unknown:
-    name: str
-    kind: str
-    shape: tuple[int, int]
-    offset: int
-    size: int
-
-
 class LmiProblem:
     """Minimise a linear objective subject to negative-semidefinite affine blocks.
 
@@ -257,7 +252,7 @@ class LmiProblem:
 
     def __init__(self, name: str):
         self.name = name
-        self.unknowns: list[_Unknown] = []
+        self.unknowns: list[MatrixUnknown] = []
         self.blocks: list[LmiBlock] = []
         self.objective: Affine | None = None
         self.n_unknowns = 0
@@ -297,7 +292,7 @@ class LmiProblem:
     def _add(self, name, kind, shape, size, coef):
         if any(u.name == name for u in self.unknowns):
             raise ValueError(f"unknown {name!r} declared twice")
-        unknown = _Unknown(name, kind, shape, self.n_unknowns, size)
+        unknown = MatrixUnknown(name, kind, shape, self.n_unknowns, size)
         self.unknowns.append(unknown)
         coef = sp.csr_matrix(coef)
         coef = sp.hstack([sp.csr_matrix((coef.shape[0], self.n_unknowns)), coef], format="csr")
@@ -395,16 +390,40 @@ class LmiProblem:
         """
         m = self.n_unknowns
         c = np.zeros(m) if self.objective is None else \
-            np.asarray(self.objective._padded(m).toarray()).ravel()
+            np.asarray(self.objective.padded(m).toarray()).ravel()
         out = []
         for block in self.blocks:
             k = block.size
             const = block.expression.const + block.margin * np.eye(k).ravel()
-            out.append((block.name, k, block.expression._padded(m), const))
+            out.append((block.name, k, block.expression.padded(m), const))
         return c, out
 
+    def cone_program(self) -> ConeProgram:
+        """The problem as the conic contract of every backend (:class:`ConeProgram`): one PSD
+        cone per block, ``G`` the blocks' coefficients and ``h = -F0`` (the margin included)
+        in ``svec`` order, no orthant and no equalities, with the blocks' factored terms
+        (:class:`FactoredForm`) and the acceptance test (:meth:`accept_when`) attached."""
+        c, blocks = self.standard_form()
+        dims = ConeDimensions(s=tuple(k for _name, k, _F, _F0 in blocks))
+        to_svec = cone_to_vec(dims).T.tocsr()
+        factored = []
+        for block, (_name, k, F, F0) in zip(self.blocks, blocks):
+            terms = block.expression.terms
+            factored.append(FactoredBlock(k, F, -F0, None if terms is None else tuple(terms),
+                                          block.expression.opaque))
+        if blocks:
+            G = to_svec @ sp.vstack([F for _name, _k, F, _F0 in blocks], format="csr")
+            h = to_svec @ -np.concatenate([F0 for _name, _k, _F, F0 in blocks])
+        else:
+            G, h = sp.csr_matrix((0, self.n_unknowns)), np.zeros(0)
+        return ConeProgram(c, G, h, dims,
+                           factored=FactoredForm(tuple(self.unknowns), tuple(factored)),
+                           accept=self.accepts if self.acceptance is not None else None,
+                           name=self.name)
+
     def to_cvxpy(self):
-        """``(problem, x)``: the same problem as a ``cvxpy.Problem`` in one vector unknown."""
+        """``(problem, x)``: the same problem as a ``cvxpy.Problem`` in one vector unknown
+        (for comparisons with other modelling; the backends take :meth:`cone_program`)."""
         import cvxpy as cp
 
         c, blocks = self.standard_form()
@@ -455,7 +474,7 @@ def _times_identity(scalar: Affine, factor: float, size: int) -> Affine:
     return scalar_times(scalar, factor * np.eye(size))
 
 
-def _unknown_expression(unknown: _Unknown, width: int, index: int) -> Affine:
+def _unknown_expression(unknown: MatrixUnknown, width: int, index: int) -> Affine:
     """The affine expression of one declared unknown (``index`` in its problem's list) in a
     problem of ``width`` scalars."""
     scratch = LmiProblem("scratch")
@@ -495,24 +514,10 @@ class LmiSolution:
     max_eigenvalues: Mapping[str, float] = field(default_factory=dict)
 
 
-def solve_lmi_via_cvxpy(problem: LmiProblem, backend, *, verbose: bool = False):
-    """``(x, SolveReport)``: ``problem`` posed in cvxpy and solved by ``backend.solve``; the
-    cvxpy construction time is added to the report's setup time. ``x`` is the point cvxpy
-    unpacked (any status but infeasible or unbounded), ``None`` when there is none."""
-    start = time.perf_counter()
-    cvx_problem, variable = problem.to_cvxpy()
-    built = time.perf_counter() - start
-    report = backend.solve(cvx_problem, verbose=verbose)
-    report = SolveReport(report.backend, report.status, report.setup_time_s + built,
-                         report.solve_time_s, report.iterations, report.objective,
-                         report.message)
-    return (None if report.status.proves_emptiness else variable.value), report
-
-
 def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolution:
     """Solve ``problem`` with ``backend`` (:meth:`SolverBackend.solve_lmi
-    <tcscframe.interfaces.SolverBackend.solve_lmi>`: the cvxpy form by default, a direct or
-    structured path where the backend has one).
+    <tcscframe.interfaces.SolverBackend.solve_lmi>`: its :meth:`LmiProblem.cone_program`
+    through :meth:`SolverBackend.solve <tcscframe.interfaces.SolverBackend.solve>`).
 
     The solution carries the returned point whatever the status (an iteration limit, an
     inaccurate stop) unless the status proves the problem empty: whether the point is a
@@ -528,5 +533,5 @@ def solve_lmi(problem: LmiProblem, backend, *, verbose: bool = False) -> LmiSolu
                        problem.max_eigenvalues(x))
 
 
-__all__ = ["Affine", "LmiBlock", "LmiProblem", "LmiSolution", "bmat", "is_affine",
-           "max_eigenvalue", "scalar_times", "solve_lmi", "solve_lmi_via_cvxpy", "symmetrise"]
+__all__ = ["Affine", "LmiBlock", "LmiProblem", "LmiSolution", "MatrixUnknown", "bmat",
+           "is_affine", "max_eigenvalue", "scalar_times", "solve_lmi", "symmetrise"]

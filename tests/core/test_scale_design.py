@@ -225,7 +225,7 @@ def test_structured_verification_agrees_with_the_generic_cvxpy_formulation(regis
     pytest.importorskip("cvxopt", reason="compares CVXOPT's two paths (gpl-solvers extra)")
     loops, zeta = small_closed_loops()
     structured = registry.create_backend("cvxopt")  # direct path, Kronecker Schur complement
-    generic = registry.create_backend("cvxopt", {"structured": False})  # through cvxpy
+    generic = registry.create_backend("cvxopt", {"kkt": "default"})  # CVXOPT's own KKT
     below, above = Specification(0.8 * zeta), Specification(min(1.05 * zeta, 0.99))
     # the best-margin optimum t* is unique: both formulations must find the same value
     matrices = {m.name: m.A for m in loops}

@@ -1,10 +1,11 @@
-"""A structured KKT solver for CVXOPT: the Schur complement of LMI problems from Kronecker
-products of the factored terms ``L X R`` instead of sparse algebra over every entry.
+"""The Schur complement of an LMI program from Kronecker products of its factored terms
+``L X R`` instead of sparse algebra over every entry; usable by any interior-point solver
+(``ipm`` calls it every iteration; the CVXOPT adapter wraps it in a ``kktsolver``,
+:mod:`.cvxopt_kkt`).
 
-CVXOPT's ``conelp`` accepts a user ``kktsolver`` (Andersen, Dahl & Vandenberghe, "CVXOPT user's
-guide", sec. "Exploiting structure"). With only PSD blocks ``G x + s = h`` the KKT system reduces
-to ``H ux = bx + G^T (W^T W)^-1 bz`` with ``H = sum_k F_k^T (V_k kron V_k) F_k`` and
-``V_k = rti_k rti_k^T`` (Nesterov-Todd scaling ``W_k(U) = r_k^T U r_k``, ``rti_k = r_k^-T``).
+With only PSD blocks ``G x + s = h`` and the Nesterov-Todd scaling ``W_k(U) = r_k^T U r_k``
+(``rti_k = r_k^-T``) the Schur complement is ``H = sum_k F_k^T (V_k kron V_k) F_k`` with
+``V_k = rti_k rti_k^T``, ``F_k`` the block's rows of ``G`` in full ``vec`` form.
 
 For an unknown matrix ``X`` entering a block as ``sum_t L_t X R_t`` (our LMIs: ``P A``, ``W B
 Cc``, ``G``, ``H C``... placed in the sector's 2 x 2 pattern), the entries of ``H`` are
@@ -15,17 +16,18 @@ so ``H`` for two unknowns is a sum over term pairs of outer products of the smal
 ``R_t V L_s``: one GEMM with ``T^2`` inner dimension and ``n^4`` outputs, ``O(T^2 n^4)`` flops,
 against ``O(m^2 k^2) = O(n^6)`` for the generic formula. This is the structure the LMI Control
 Toolbox exploits (Gahinet & Nemirovski 1997). Scalars (and anything without factored terms)
-are handled column by column: ``H[:, j] = F^T vec(V F_j V)``.
+are handled column by column: ``H[:, j] = F^T vec(V F_j V)``. The input is the program's
+:class:`tcscframe.lmi.cone.FactoredForm` (what :meth:`LmiProblem.cone_program
+<tcscframe.lmi.problem.LmiProblem.cone_program>` attaches), nothing else of the problem.
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
+from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
-
-from .statuses import CHOLESKY_SHIFTS, regularised_cholesky
+import scipy.sparse as sp
 
 
 def _normalised(L, R):
@@ -92,27 +94,47 @@ def _reduced(M, duplication, axis):
     return out
 
 
-class StructuredSchur:
-    """Precomputed block structure of an :class:`tcscframe.lmi.problem.LmiProblem` for the Schur
-    complement ``H(V_1..V_K)``."""
+@dataclass(frozen=True)
+class SchurBlock:
+    """One PSD block's data for :class:`StructuredSchur`: order ``k``, its rows ``F`` of
+    ``G`` in full ``vec`` form (and ``FT``), the factored terms grouped by unknown
+    (``layout``: ``(unknown, transposed) -> (T, L columns, R rows, width, height)`` into the
+    stacked ``L`` and ``R``), the unknowns it involves (``units``), the columns without
+    factored terms (``opaque``) and those with (``structured``)."""
 
-    def __init__(self, problem):
-        self.problem = problem
-        self.m = problem.n_unknowns
-        unknowns = problem.unknowns
+    k: int
+    F: sp.csr_matrix
+    FT: sp.csr_matrix
+    layout: dict
+    L: np.ndarray
+    R: np.ndarray
+    units: tuple[int, ...]
+    opaque: np.ndarray
+    structured: np.ndarray
+    n_terms: int
+
+
+class StructuredSchur:
+    """Precomputed block structure of an LMI program (its
+    :class:`tcscframe.lmi.cone.FactoredForm`) for the Schur complement ``H(V_1..V_K)``."""
+
+    def __init__(self, factored):
+        unknowns = factored.unknowns
+        self.unknowns = unknowns
+        self.m = int(factored.blocks[0].coefficients.shape[1]) if factored.blocks else \
+            sum(u.size for u in unknowns)
         self.symmetric = [u.kind == "symmetric" for u in unknowns]
         self.duplication = {i: _duplication(u.shape[0]) for i, u in enumerate(unknowns)
                             if u.kind == "symmetric" and u.size > 1}
         self._buffers = {}
-        c, blocks = problem.standard_form()
         self.blocks = []
-        for block, (_name, k, F, _F0) in zip(problem.blocks, blocks):
-            expression = block.expression
-            if expression.terms is None:
+        for block in factored.blocks:
+            k, F = block.size, sp.csr_matrix(block.coefficients)
+            if block.terms is None:
                 terms, opaque_units = [], None
             else:
-                terms = merge_terms(expression.terms, self.symmetric)
-                opaque_units = expression.opaque
+                terms = merge_terms(block.terms, self.symmetric)
+                opaque_units = block.opaque
             if opaque_units is None:
                 opaque = np.unique(F.indices)
             else:
@@ -134,16 +156,15 @@ class StructuredSchur:
                 L_parts += Ls
                 R_parts += Rs
             structured = np.setdiff1d(np.unique(F.indices), opaque)
-            self.blocks.append({
-                "k": k, "F": F, "FT": F.T.tocsr(), "layout": layout,
-                "L": np.hstack(L_parts) if L_parts else np.zeros((k, 0)),
-                "R": np.vstack(R_parts) if R_parts else np.zeros((0, k)),
-                "units": sorted({u for u, _f in layout}), "opaque": opaque,
-                "structured": structured, "n_terms": len(terms)})
+            self.blocks.append(SchurBlock(
+                k, F, F.T.tocsr(), layout,
+                np.hstack(L_parts) if L_parts else np.zeros((k, 0)),
+                np.vstack(R_parts) if R_parts else np.zeros((0, k)),
+                tuple(sorted({u for u, _f in layout})), opaque, structured, len(terms)))
 
     @property
     def term_counts(self):
-        return [b["n_terms"] for b in self.blocks]
+        return [b.n_terms for b in self.blocks]
 
     def schur(self, V_list):
         """``H = sum_k F_k^T (V_k kron V_k) F_k`` (dense, symmetric).
@@ -153,12 +174,12 @@ class StructuredSchur:
         ``n^4`` transposed additions dominated (7x slower on the paper's stage 2).
         """
         H = np.zeros((self.m, self.m))
-        unknowns = self.problem.unknowns
+        unknowns = self.unknowns
         factors = {}  # (u, flag_t, v, flag_s) -> (A rows, B rows, (beta, gamma, delta, alpha))
         for block, V in zip(self.blocks, V_list):
-            if block["units"]:
-                Q = block["R"] @ V @ block["L"]  # every R_t V L_s at once
-                self._gather(factors, Q, block["layout"])
+            if block.units:
+                Q = block.R @ V @ block.L  # every R_t V L_s at once
+                self._gather(factors, Q, block.layout)
             self._opaque_columns(H, block, V)
         pairs = defaultdict(list)
         for (u, flag_t, v, flag_s), (A, B, sizes) in factors.items():
@@ -220,75 +241,11 @@ class StructuredSchur:
 
     @staticmethod
     def _opaque_columns(H, block, V):
-        k, F, FT = block["k"], block["F"], block["FT"]
-        structured = block["structured"]
-        for j in block["opaque"]:
+        k, F, FT = block.k, block.F, block.FT
+        structured = block.structured
+        for j in block.opaque:
             column = F[:, j].toarray().reshape(k, k, order="F")
             Y = V @ column @ V
             values = FT @ Y.ravel(order="F")
             H[:, j] += values
             H[j, structured] += values[structured]
-
-
-#: Shifted factorisations allowed per solve. On the 23-state stand-in a shifted CVXOPT did not
-#: recover but wandered (primal residual growing) to its iteration limit, 4x the time of
-#: stopping: past this budget the solve stops as singular, with its last point.
-SHIFTED_FACTORISATIONS = 3
-
-
-def _regularised_cholesky(matrix, budget):
-    """``(factor, lower)`` of ``matrix`` for ``scipy.linalg.cho_solve``, shifted by the one
-    table (:data:`.statuses.CHOLESKY_SHIFTS`: on the paper's stage 2 with a trace objective
-    CVXOPT stopped one iteration short of its tolerances, "singular KKT matrix", and, shifted,
-    ended "optimal" one iteration later) while ``budget[0] > 0``."""
-    shifts = CHOLESKY_SHIFTS if budget[0] > 0 else CHOLESKY_SHIFTS[:1]
-    try:
-        factor, shift = regularised_cholesky(matrix, shifts)
-    except ArithmeticError as exc:
-        raise ArithmeticError(f"singular KKT matrix (structured, after "
-                              f"{SHIFTED_FACTORISATIONS} shifted factorisations): {exc}") from exc
-    budget[0] -= 1 if shift else 0
-    return factor, True
-
-
-def structured_kktsolver(schur: StructuredSchur, F_stack, sizes):
-    """A ``kktsolver`` for ``cvxopt.solvers.conelp`` with ``dims = {'l': 0, 'q': [], 's':
-    sizes}`` and no equality constraints. ``F_stack`` is the sparse ``G``."""
-    import cvxopt
-
-    offsets = np.concatenate([[0], np.cumsum([k * k for k in sizes])])
-    budget = [SHIFTED_FACTORISATIONS]
-
-    def factor(W):
-        rti = [np.array(r) for r in W["rti"]]
-        V_list = [r @ r.T for r in rti]
-        H = schur.schur(V_list)
-        # Jacobi equilibration before Cholesky: the normal equations square the conditioning
-        # and without it CVXOPT stalled near the optimum where its QR-based solver did not
-        diagonal = np.sqrt(np.maximum(np.diag(H), np.finfo(float).tiny))
-        equilibrated = H / diagonal[:, None] / diagonal[None, :]
-        cholesky = _regularised_cholesky(equilibrated, budget)
-
-        def solve(x, y, z):
-            bx = np.array(x).ravel()
-            bz = np.array(z).ravel()
-            blocks = []
-            rhs = bx.copy()
-            for i, k in enumerate(sizes):
-                U = bz[offsets[i]:offsets[i + 1]].reshape(k, k, order="F")
-                U = np.tril(U) + np.tril(U, -1).T
-                blocks.append(U)
-                rhs += schur.blocks[i]["FT"] @ (V_list[i] @ U @ V_list[i]).ravel(order="F")
-            ux = scipy.linalg.cho_solve(cholesky, rhs / diagonal, check_finite=False) / diagonal
-            Gx = F_stack @ ux
-            out = np.empty_like(bz)
-            for i, k in enumerate(sizes):
-                residual = Gx[offsets[i]:offsets[i + 1]].reshape(k, k, order="F") - blocks[i]
-                out[offsets[i]:offsets[i + 1]] = (rti[i].T @ residual @ rti[i]).ravel(order="F")
-            x[:] = cvxopt.matrix(ux)
-            z[:] = cvxopt.matrix(out)
-
-        return solve
-
-    return factor
-
