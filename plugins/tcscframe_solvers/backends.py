@@ -213,6 +213,9 @@ class SdpaBackend(CvxpyBackend):
     iteration_limit_parameter = "maxIteration"
     summary = "SDPA interior-point SDP solver (GPL-2.0), native sparse interface"
     cones = frozenset({"lp", "psd"})
+    known_failures = {"cone_program_certificates": "SDPA 7 answers the unbounded LP min -x1 "
+                      "s.t. x1 = x2, x2 >= 0 with phase pdINF (primal and dual infeasible), "
+                      "which certifies neither: reported solver_error, no ray"}
 
     def solve(self, program, *, verbose: bool = False):
         import sdpap  # noqa: F401 - its BLAS loaded before the limit is entered

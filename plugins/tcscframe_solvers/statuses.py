@@ -45,14 +45,15 @@ TO_CVXPY_STATUS = {
     SolverStatus.SOLVER_ERROR: "solver_error",
 }
 
-#: sdpap phase values onto ours (the same reading as cvxpy's ``SDPA.STATUS_MAP``: sdpap's
-#: primal is our problem).
+#: sdpap phase values onto ours (the reading of cvxpy's ``SDPA.STATUS_MAP``: sdpap's primal is
+#: our problem), except ``pdINF``: "primal and dual infeasible" certifies neither (SDPA said it
+#: of ``min -x1 s.t. x1 = x2, x2 >= 0``, which is unbounded), so it is a failure.
 SDPA_STATUS = {
     "pdOPT": SolverStatus.OPTIMAL,
     "pFEAS": SolverStatus.OPTIMAL_INACCURATE,
     "dFEAS": SolverStatus.OPTIMAL_INACCURATE,
     "pdFEAS": SolverStatus.OPTIMAL_INACCURATE,
-    "pdINF": SolverStatus.INFEASIBLE,
+    "pdINF": SolverStatus.SOLVER_ERROR,
     "pFEAS_dINF": SolverStatus.UNBOUNDED,
     "pINF_dFEAS": SolverStatus.INFEASIBLE,
     "pUNBD": SolverStatus.UNBOUNDED,

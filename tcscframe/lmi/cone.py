@@ -391,9 +391,17 @@ def finished_solution(program: ConeProgram, status: SolverStatus, x=None, s=None
                       ) -> ConeSolution:
     """A :class:`ConeSolution` with its residuals, gap and objective recomputed from
     ``program`` (what every adapter returns): a point is dropped when the status proves the
-    program infeasible or unbounded (the certificate replaces it)."""
+    program infeasible or unbounded (the certificate replaces it), and such a status without
+    a certificate that proves anything (:meth:`ConeProgram.certificate_residuals`: no
+    decrease, or a ray that leaves the cone) becomes ``solver_error``, said so."""
     if status.proves_emptiness:
         x = s = z = y = None
+        proof = None if certificate is None else program.certificate_residuals(certificate)
+        if proof is None or proof.get("exclusion_radius", 1.0) == 0.0 or \
+                not np.isfinite(proof.get("ray_violation", 0.0)):
+            fields["message"] = (f"{fields.get('message', '')}; {status.value} claimed "
+                                 f"without a certificate that holds").lstrip("; ")
+            status, certificate = SolverStatus.SOLVER_ERROR, None
     residuals = program.residuals(x, s, z, y)
     if x is not None and s is None:
         s = program.slack(x)

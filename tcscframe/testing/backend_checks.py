@@ -6,11 +6,17 @@ independently of any solver:
 - ``min trace(X) s.t. A^T X + X A <= -I``: the optimum is the Lyapunov solution of
   ``A^T X + X A = -I`` (scipy), since every feasible ``X`` dominates it;
 - a feasibility problem without objective, where every feasible point is optimal;
-- the infeasible pair ``X >= I, X <= I/2``.
+- the infeasible pair ``X >= I, X <= I/2``;
+- cone programs posed directly (not from an LMI problem): an LP with equalities and an
+  orthant whose optimum and multipliers are known by hand, a second-order cone program for
+  backends that declare ``soc``, an infeasible and an unbounded one.
 
-Each runs through both paths a synthesiser may take, ``solve_lmi`` (a backend's structured
-path where it has one) and ``solve`` on the cvxpy form, so the two agree by construction of
-the checks. Tolerances scale with the backend's declared ``accuracy``.
+Each LMI runs through both ways a caller may take, ``solve_lmi`` and the contract itself,
+``solve`` on :meth:`LmiProblem.cone_program`, whose :class:`tcscframe.lmi.cone.ConeSolution`
+is checked from the data: the residuals, the gap and the cone membership of ``s`` and ``z``
+recomputed here (:meth:`ConeProgram.residuals`), a certificate by
+:meth:`ConeProgram.certificate_residuals`. Tolerances scale with the backend's declared
+``accuracy``.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import time
 import numpy as np
 import scipy.linalg
 
+from ..lmi.cone import ConeDimensions, ConeProgram
 from ..lmi.problem import LmiProblem, scalar_times, solve_lmi
 from ..types import SolverStatus
 from .common import CheckSkipped, check_declared_metadata
@@ -40,13 +47,46 @@ def _backends(name, registry, workdir, **options):
 
 
 def _both_ways(problem, backend):
-    """``[(path, status, objective, x)]`` from ``solve_lmi`` and from the cvxpy path."""
+    """``[(path, status, objective, x)]`` from ``solve_lmi`` and from ``solve`` on the cone
+    program (whose answer is checked from the data, :func:`_contract_holds`)."""
     direct = solve_lmi(problem, backend)
-    cvx_problem, x = problem.to_cvxpy()
-    report = backend.solve(cvx_problem)
+    program = problem.cone_program()
+    solution = backend.solve(program)
+    _contract_holds(program, solution, backend)
     return [("solve_lmi", direct.report.status, direct.report.objective, direct.x),
-            ("cvxpy", report.status, report.objective,
-             None if x.value is None else np.ravel(x.value))]
+            ("solve", solution.status, solution.objective, solution.x)]
+
+
+def _contract_holds(program, solution, backend):
+    """What a :class:`~tcscframe.lmi.cone.ConeSolution` says, recomputed from the program:
+    for ``optimal`` the residuals and gap within the backend's accuracy, ``s`` and ``z`` in
+    the cone, the reported residuals and objective those of the point; for ``infeasible`` /
+    ``unbounded`` a certificate that proves it and no point."""
+    tol = 100 * _tolerance(backend)
+    status = solution.status
+    if status is SolverStatus.OPTIMAL:
+        assert solution.x is not None and solution.z is not None, "optimal without a point"
+        found = program.residuals(solution.x, solution.s, solution.z, solution.y)
+        scale = max(1.0, abs(found["primal_objective"]))
+        assert found["primal"] <= tol, f"primal residual {found['primal']}"
+        assert found["dual"] <= tol, f"dual residual {found['dual']}"
+        assert found["gap"] <= tol * scale, f"gap {found['gap']}"
+        assert found["primal_cone"] >= -tol * scale, f"s leaves K: {found['primal_cone']}"
+        assert found["dual_cone"] >= -tol * scale, f"z leaves K: {found['dual_cone']}"
+        assert abs(found["primal_objective"] - found["dual_objective"]) <= tol * scale, found
+        assert abs(solution.objective - found["primal_objective"]) <= 1e-9 * scale
+        assert abs(solution.primal_residual - found["primal"]) <= 1e-9, "residual misreported"
+    if status.proves_emptiness:
+        assert solution.x is None and solution.z is None, "a point with a certificate"
+        certificate = solution.certificate
+        assert certificate is not None, f"{status.value} without a certificate"
+        proof = program.certificate_residuals(certificate)
+        if status.value.startswith("infeasible"):
+            assert certificate.kind == "infeasible", certificate.kind
+            assert proof["exclusion_radius"] >= 1.0 / tol, proof
+        else:
+            assert certificate.kind == "unbounded", certificate.kind
+            assert proof["ray_violation"] <= tol, proof
 
 
 def _tolerance(backend) -> float:
@@ -152,13 +192,12 @@ def check_backend_infeasible(name, registry, workdir):
             solution.report.status)
         assert solution.x is None, "solve_lmi returned a point for an infeasible problem"
         assert solution.report.message, "no message"
-        cvx_problem, _ = problem.to_cvxpy()
-        report = backend.solve(cvx_problem)
-        assert not report.status.solved, f"cvxpy path: {report.status}"
-        assert report.status in (SolverStatus.INFEASIBLE, SolverStatus.INFEASIBLE_INACCURATE,
-                                 SolverStatus.SOLVER_ERROR, SolverStatus.ITERATION_LIMIT), (
-            f"cvxpy path: {report.status}")
-        assert report.objective is None, f"cvxpy path: objective {report.objective}"
+        program = problem.cone_program()
+        answer = backend.solve(program)
+        assert answer.status in (SolverStatus.INFEASIBLE,
+                                 SolverStatus.INFEASIBLE_INACCURATE), answer.status
+        assert answer.objective is None, f"objective {answer.objective}"
+        _contract_holds(program, answer, backend)
 
 
 def _hard_problem():
@@ -192,6 +231,66 @@ def check_backend_iteration_limit(name, registry, workdir):
             assert status in STOPPED, f"{path}: {status} after one iteration"
 
 
+def _equality_lp():
+    """``min x1 + x2 + 3 x3 s.t. x1 + x2 + x3 = 2, x1 - x2 = 0, x >= 0``: optimum 2 at (1, 1,
+    0), multipliers ``y = (-1, 0)``, ``z = (0, 0, 2)`` (by hand: ``c + A^T y - z = 0``)."""
+    return ConeProgram(np.array([1.0, 1.0, 3.0]), -np.eye(3), np.zeros(3),
+                       ConeDimensions(l=3), np.array([[1.0, 1.0, 1.0], [1.0, -1.0, 0.0]]),
+                       np.array([2.0, 0.0]), name="equality LP")
+
+
+def check_backend_cone_program_with_equalities(name, registry, workdir):
+    """A cone program posed directly, with equalities and an orthant: the optimum, point and
+    multipliers known by hand, every part of the answer checked from the data."""
+    program = _equality_lp()
+    for backend in _backends(name, registry, workdir):
+        tol = 10 * _tolerance(backend)
+        solution = backend.solve(program)
+        assert solution.status.solved, f"{solution.status}: {solution.message}"
+        _contract_holds(program, solution, backend)
+        assert abs(solution.objective - 2.0) <= tol, solution.objective
+        np.testing.assert_allclose(solution.x, [1.0, 1.0, 0.0], atol=tol)
+        np.testing.assert_allclose(solution.y, [-1.0, 0.0], atol=tol)
+        np.testing.assert_allclose(solution.z, [0.0, 0.0, 2.0], atol=tol)
+
+
+def check_backend_cone_program_certificates(name, registry, workdir):
+    """An infeasible program (``x >= 1``, ``x <= -1`` as an orthant) and an unbounded one
+    (``min -x1 s.t. x1 - x2 = 0, x2 >= 0``): each answered with its status and a certificate
+    that proves it (:meth:`ConeProgram.certificate_residuals`), never a point."""
+    infeasible = ConeProgram(np.array([1.0]), np.array([[-1.0], [1.0]]),
+                             np.array([-1.0, -1.0]), ConeDimensions(l=2), name="infeasible")
+    unbounded = ConeProgram(np.array([-1.0, 0.0]), np.array([[0.0, -1.0]]), np.zeros(1),
+                            ConeDimensions(l=1), np.array([[1.0, -1.0]]), np.zeros(1),
+                            name="unbounded")
+    for backend in _backends(name, registry, workdir):
+        for program, kind in ((infeasible, "infeasible"), (unbounded, "unbounded")):
+            solution = backend.solve(program)
+            assert solution.status.value.startswith(kind), (kind, solution.status,
+                                                             solution.message)
+            _contract_holds(program, solution, backend)
+
+
+def check_backend_second_order_cone(name, registry, workdir):
+    """``min x1 + x2 s.t. ||(x1, x2)|| <= sqrt(2)``: optimum ``-2`` at ``(-1, -1)``, for
+    backends that declare ``soc``; the others must refuse the cone with a status, not
+    raise."""
+    program = ConeProgram(np.array([1.0, 1.0]), np.array([[0.0, 0.0], [-1.0, 0.0],
+                                                          [0.0, -1.0]]),
+                          np.array([np.sqrt(2.0), 0.0, 0.0]), ConeDimensions(q=(3,)),
+                          name="second-order cone")
+    for backend in _backends(name, registry, workdir):
+        solution = backend.solve(program)
+        if "soc" not in type(backend).cones:
+            assert not solution.status.solved, "solved a cone it does not declare"
+            assert solution.message, "no message"
+            continue
+        tol = 10 * _tolerance(backend)
+        assert solution.status.solved, f"{solution.status}: {solution.message}"
+        _contract_holds(program, solution, backend)
+        np.testing.assert_allclose(solution.x, [-1.0, -1.0], atol=tol)
+
+
 #: The solver-backend checks under the names ``known_failures`` refers to.
 BACKEND_CHECKS = {
     "metadata": check_backend_metadata,
@@ -202,11 +301,16 @@ BACKEND_CHECKS = {
     "infeasible": check_backend_infeasible,
     "wall_time_limit": check_backend_wall_time_limit,
     "iteration_limit": check_backend_iteration_limit,
+    "cone_program_with_equalities": check_backend_cone_program_with_equalities,
+    "cone_program_certificates": check_backend_cone_program_certificates,
+    "second_order_cone": check_backend_second_order_cone,
 }
 
 __all__ = [
     "check_backend_metadata", "check_backend_lp_optimum", "check_backend_largest_eigenvalue",
     "check_backend_lyapunov_optimum", "check_backend_feasibility_is_optimal",
     "check_backend_infeasible", "check_backend_wall_time_limit",
-    "check_backend_iteration_limit", "BACKEND_CHECKS",
+    "check_backend_iteration_limit", "check_backend_cone_program_with_equalities",
+    "check_backend_cone_program_certificates", "check_backend_second_order_cone",
+    "BACKEND_CHECKS",
 ]
