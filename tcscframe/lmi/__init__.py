@@ -10,7 +10,8 @@
 """
 
 from .cone import (ConeCertificate, ConeDimensions, ConeProgram, ConeSolution, FactoredBlock,
-                   FactoredForm, MatrixUnknown, svec, smat)
+                   FactoredForm, MatrixUnknown, cone_min_eigenvalue, cone_to_vec,
+                   finished_solution, project, smat, svec, svec_to_vec)
 from .problem import (Affine, is_affine, bmat, LmiBlock, LmiProblem, scalar_times, LmiSolution,
                       solve_lmi, max_eigenvalue, symmetrise)
 from .regions import (sector_block, strip_block, disk_block, region_blocks, block_margins,
@@ -20,7 +21,8 @@ from .regions import (sector_block, strip_block, disk_block, region_blocks, bloc
 __all__ = [
     "Affine", "is_affine", "bmat", "LmiBlock", "LmiProblem", "scalar_times", "LmiSolution",
     "ConeCertificate", "ConeDimensions", "ConeProgram", "ConeSolution", "FactoredBlock",
-    "FactoredForm", "MatrixUnknown", "svec", "smat", "solve_lmi", "max_eigenvalue", "symmetrise", "sector_block",
+    "FactoredForm", "MatrixUnknown", "cone_min_eigenvalue", "cone_to_vec", "finished_solution",
+    "project", "svec", "smat", "svec_to_vec", "solve_lmi", "max_eigenvalue", "symmetrise", "sector_block",
     "strip_block", "disk_block",
     "region_blocks", "block_margins", "CERTIFICATE_TOLERANCE", "CertificateCheck",
     "certificate_check", "certified",

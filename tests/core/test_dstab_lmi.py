@@ -63,39 +63,39 @@ def test_factored_terms_reproduce_the_map():
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_structured_schur_complement_equals_dense_formula(seed):
-    from tcscframe_solvers.structured import StructuredSchur
+    from tcscframe_solvers.schur import StructuredSchur
 
     problem, _, rng = random_problem(seed)
     for candidate in (problem, problem.with_slack()[0]):
-        schur = StructuredSchur(candidate)
+        schur = StructuredSchur(candidate.cone_program().factored)
         V_list = []
         for block in schur.blocks:
-            M = rng.standard_normal((block["k"], block["k"]))
-            V_list.append(M @ M.T + np.eye(block["k"]))
-        dense = sum(b["F"].T @ (np.kron(V, V) @ b["F"].toarray())
+            M = rng.standard_normal((block.k, block.k))
+            V_list.append(M @ M.T + np.eye(block.k))
+        dense = sum(b.F.T @ (np.kron(V, V) @ b.F.toarray())
                     for b, V in zip(schur.blocks, V_list))
         np.testing.assert_allclose(schur.schur(V_list), dense,
                                    atol=1e-11 * np.abs(dense).max())
 
 
 def test_cholesky_shifts_a_singular_schur_complement_within_its_budget():
-    from tcscframe_solvers.structured import SHIFTED_FACTORISATIONS, _regularised_cholesky
+    from tcscframe_solvers.statuses import SHIFTED_FACTORISATIONS, ShiftBudget
 
     rng = np.random.default_rng(0)
     factor = rng.standard_normal((6, 3))
     singular = factor @ factor.T  # rank 3: plain Cholesky fails
     with pytest.raises(np.linalg.LinAlgError):
         np.linalg.cholesky(singular)
-    budget = [SHIFTED_FACTORISATIONS]
+    budget = ShiftBudget()
     for _ in range(SHIFTED_FACTORISATIONS):
-        lower, _ = _regularised_cholesky(singular, budget)
+        lower, _ = budget.cholesky(singular)
         shifted = np.tril(lower) @ np.tril(lower).T
         assert np.abs(shifted - singular).max() <= 1e-8 * np.abs(singular).max()
-    assert budget == [0]
+    assert budget.remaining == 0
     with pytest.raises(ArithmeticError, match="singular KKT matrix"):
-        _regularised_cholesky(singular, budget)
+        budget.cholesky(singular)
     spd = singular + np.eye(6)  # positive definite: never shifted, budget untouched
-    lower, _ = _regularised_cholesky(spd, budget)
+    lower, _ = budget.cholesky(spd)
     np.testing.assert_allclose(np.tril(lower) @ np.tril(lower).T, spd, atol=1e-12)
 
 

@@ -15,6 +15,7 @@ from tcscframe.registry import get_registry
 from tcscframe.types import SolverStatus
 from tcscframe_solvers.cones import ConeDims, min_eigenvalue
 from tcscframe_solvers.ipm import IpmOptions
+from tcscframe_solvers.cvxpy_adapter import solve_cvxpy
 from tcscframe_solvers.ipm_front import lmi_cone_form, solve_lmi_ipm
 
 
@@ -52,14 +53,14 @@ def test_norm_minimisation_reaches_the_largest_singular_value():
 
 def test_equality_constrained_cvxpy_problem_maxcut_triangle():
     # min <A, X> s.t. diag(X) = 1, X >= 0 for the triangle graph: >= 1'X1 - 3 >= -3, attained
-    # by X = 1.5 I - 0.5 11' (analytic); goes through the cvxpy path (equalities eliminated)
+    # by X = 1.5 I - 0.5 11' (analytic); posed in cvxpy, its equalities kept in ipm's KKT system
     import cvxpy as cp
 
     X = cp.Variable((3, 3), symmetric=True)
     adjacency = np.ones((3, 3)) - np.eye(3)
     problem = cp.Problem(cp.Minimize(cp.trace(adjacency @ X)), [cp.diag(X) == 1, X >> 0])
     tight = {"abstol": 1e-9, "reltol": 1e-9, "feastol": 1e-9}
-    report = get_registry().create("solver backend", "ipm", tight).solve(problem)
+    report = solve_cvxpy(problem, get_registry().create("solver backend", "ipm", tight))
     assert report.status is SolverStatus.OPTIMAL
     assert report.objective == pytest.approx(-3.0, abs=1e-5)
     np.testing.assert_allclose(X.value, 1.5 * np.eye(3) - 0.5, atol=1e-3)

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from tcscframe.testing import cone_programs as programs
 from tcscframe_solvers.cones import ConeDims, NtScaling
-from tcscframe_solvers.ipm import _Kkt, _product, _residuals, _step, linear_map
+from tcscframe_solvers.ipm import _Data, _Kkt, _product, _residuals, _step, linear_map
 from tcscframe_solvers.ipm_front import DenseSchur
 
 INVARIANTS = settings(max_examples=60, deadline=None, derandomize=True, database=None)
@@ -167,30 +167,37 @@ def test_orthant_step_length_by_hand():
 
 @INVARIANTS
 @given(kind=st.sampled_from(sorted(programs.GENERATORS)), seed=seeds,
-       cone=cones.filter(lambda cone: programs.symmetric_dimension(*cone) >= 2))
-def test_newton_step_solves_the_linearised_embedding(kind, seed, cone):
-    """One predictor-corrector step of the self-dual embedding from a random interior point:
-    the direction satisfies the linearised equations ``G^T dz + c dtau = -rx``, ``G dx + ds -
-    h dtau = -rz``, ``dkappa + c^T dx + h^T dz = -rt``, and the step is 0.99 of the largest
-    keeping ``s, z, tau, kappa`` in their cones (bisection), or 1."""
+       cone=cones.filter(lambda cone: programs.symmetric_dimension(*cone) >= 2),
+       equalities=st.sampled_from([0, 2]))
+def test_newton_step_solves_the_linearised_embedding(kind, seed, cone, equalities):
+    """One predictor-corrector step of the self-dual embedding from a random interior point,
+    with or without equality constraints (kept in the KKT system): the direction satisfies
+    the linearised equations ``A^T dy + G^T dz + c dtau = -rx``, ``A dx - b dtau = -ry``, ``G
+    dx + ds - h dtau = -rz``, ``dkappa + c^T dx + b^T dy + h^T dz = -rt``, and the step is
+    0.99 of the largest keeping ``s, z, tau, kappa`` in their cones (bisection), or 1."""
     instance = programs.GENERATORS[kind](seed, *cone)
     dims = ConeDims(instance.orthant, instance.blocks)
     rng = np.random.default_rng(seed)
     G = linear_map(sp.csr_matrix(instance.G))
     c, h = instance.c, instance.h
-    x = rng.standard_normal(len(c))
+    p = min(equalities, len(c) - 1)
+    A = sp.csr_matrix(rng.standard_normal((p, len(c))))
+    b = rng.standard_normal(p)
+    data = _Data(c, G, h, dims, A, b)
+    x, y = rng.standard_normal(len(c)), rng.standard_normal(p)
     s, z = interior(rng, dims, 0.5), interior(rng, dims, 0.5)
     tau, kappa = rng.uniform(0.5, 2.0, 2)
     scaling = NtScaling(dims, s, z)
-    resx0, resz0 = max(1.0, np.linalg.norm(c)), max(1.0, np.linalg.norm(h))
-    rx, rz, rt, _metrics = _residuals(G, c, h, x, s, z, tau, kappa, scaling, resx0, resz0)
-    kkt = _Kkt(G, scaling, DenseSchur(instance.G, dims)(scaling), 2, 1e-9)
-    alpha, dx, ds, dz, ds_scaled, dz_scaled, dtau, dkappa = _step(
-        kkt, scaling, dims, G, c, h, rx, rz, rt, tau, kappa, 0.99)
-    size = max(1.0, np.linalg.norm(rx), np.linalg.norm(rz), abs(rt))
-    np.testing.assert_allclose(instance.G.T @ dz + c * dtau, -rx, atol=1e-8 * size)
+    residuals, _metrics = _residuals(data, x, y, s, z, tau, kappa, scaling)
+    rx, ry, rz, rt = residuals
+    kkt = _Kkt(G, scaling, DenseSchur(instance.G, dims)(scaling), 2, 1e-9, data.equalities)
+    alpha, dx, dy, ds, dz, ds_scaled, dz_scaled, dtau, dkappa = _step(
+        kkt, scaling, data, residuals, tau, kappa, 0.99)
+    size = max(1.0, np.linalg.norm(rx), np.linalg.norm(rz), abs(rt), np.linalg.norm(ry))
+    np.testing.assert_allclose(instance.G.T @ dz + A.T @ dy + c * dtau, -rx, atol=1e-8 * size)
+    np.testing.assert_allclose(A @ dx - b * dtau, -ry, atol=1e-8 * size)
     np.testing.assert_allclose(instance.G @ dx + ds - h * dtau, -rz, atol=1e-8 * size)
-    assert dkappa + c @ dx + h @ dz == pytest.approx(-rt, abs=1e-8 * size)
+    assert dkappa + c @ dx + b @ dy + h @ dz == pytest.approx(-rt, abs=1e-8 * size)
     np.testing.assert_allclose(ds_scaled, scaling.apply(ds, "W-T"), atol=1e-9 * max(
         1.0, np.linalg.norm(ds_scaled)))
     np.testing.assert_allclose(dz_scaled, scaling.apply(dz, "W"), atol=1e-9 * max(

@@ -19,7 +19,7 @@ from tcscframe.testing.synthetic import synthetic_polytope
 from tcscframe.types import Specification
 from tcscframe_solvers.ipm_front import lmi_cone_form
 from tcscframe_solvers.products import FactoredProducts
-from tcscframe_solvers.structured import StructuredSchur
+from tcscframe_solvers.schur import StructuredSchur
 
 REGISTRY = get_registry()
 
@@ -68,7 +68,7 @@ def test_factored_products_equal_the_sparse_ones(problems):
     rng = np.random.default_rng(3)
     for problem in problems:
         _c, G, _h, _dims = lmi_cone_form(problem)
-        products = FactoredProducts(StructuredSchur(problem))
+        products = FactoredProducts(StructuredSchur(problem.cone_program().factored))
         assert products.shape == G.shape
         # the factored path carries the matrix unknowns (not everything left to F's columns)
         assert any(groups for _o, _k, groups, *_rest in products.blocks), problem.name
@@ -86,12 +86,12 @@ def test_structured_schur_complement_equals_the_sparse_formula(problems):
     """``H = sum_k F_k^T (V_k kron V_k) F_k`` at random positive definite ``V_k``."""
     rng = np.random.default_rng(4)
     for problem in problems:
-        structure = StructuredSchur(problem)
+        structure = StructuredSchur(problem.cone_program().factored)
         V_list = []
         for block in structure.blocks:
-            factor = rng.standard_normal((block["k"], block["k"]))
-            V_list.append(factor @ factor.T + block["k"] * np.eye(block["k"]))
-        dense = sum(block["F"].T @ (np.kron(V, V) @ block["F"].toarray())
+            factor = rng.standard_normal((block.k, block.k))
+            V_list.append(factor @ factor.T + block.k * np.eye(block.k))
+        dense = sum(block.F.T @ (np.kron(V, V) @ block.F.toarray())
                     for block, V in zip(structure.blocks, V_list))
         H = structure.schur(V_list)
         assert np.linalg.norm(H - dense) <= 1e-12 * np.linalg.norm(dense), problem.name
