@@ -4,10 +4,13 @@ whose answers are known by construction, every answer of ``ipm`` checked from th
 :func:`tcscframe.testing.cone_programs.check_answer`) and compared with Clarabel's and SCS's.
 
 Problems: random cone programs (orthant and PSD blocks) solved by the core method (also with
-``c`` or ``h`` badly scaled) and posed through cvxpy; standard-form SDPs with equality constraints (the cvxpy path, which eliminates
-them); and control LMIs of random systems posed as ``LmiProblem`` (the structured path):
-Lyapunov, Riccati as an LMI, the bounded-real lemma and regional pole placement. Examples are
-derandomised and bounded so the file runs in seconds.
+``c`` or ``h`` badly scaled) and posed through cvxpy; standard-form SDPs with equality
+constraints (through cvxpy, the equalities kept in ipm's KKT system); and control LMIs of
+random systems posed as ``LmiProblem`` (the structured path):
+Lyapunov, Riccati as an LMI, the bounded-real lemma and regional pole placement. The
+references are called through cvxpy's own interfaces to them (``problem.solve(solver=
+"CLARABEL")``), so that no code of this project stands between them and the problem. Examples
+are derandomised and bounded so the file runs in seconds.
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ from tcscframe.registry import get_registry
 from tcscframe.testing import cone_programs as programs
 from tcscframe.types import SolverStatus
 from tcscframe_solvers.cones import ConeDims
+from tcscframe_solvers.cvxpy_adapter import solve_cvxpy
+from tcscframe_solvers.statuses import CVXPY_STATUS
 from tcscframe_solvers.ipm import IpmOptions, conic_ipm
 from tcscframe_solvers.ipm_front import DenseSchur, solve_lmi_ipm
 
@@ -37,7 +42,7 @@ REGISTRY = get_registry()
 OPTIONS = IpmOptions()  # the backend's defaults: feastol 1e-6, abstol = reltol = 1e-5
 #: Reference solvers at tolerances where they are accurate on these small problems (SCS is
 #: first order: at 1e-7 it reaches about 1e-6 relative here; its value is compared at 1e-4).
-REFERENCES = {"clarabel": ({}, 1e-5), "scs": ({"eps_abs": 1e-7, "eps_rel": 1e-7}, 1e-4)}
+REFERENCES = {"clarabel": ({"max_threads": 1}, 1e-5), "scs": ({"eps_abs": 1e-7, "eps_rel": 1e-7}, 1e-4)}
 if importlib.util.find_spec("cvxopt") is not None:  # the GPL extra: one more reference
     REFERENCES["cvxopt"] = ({}, 1e-4)
 #: Statuses of a reference solver that decide a problem (an inaccurate answer decides too).
@@ -136,12 +141,28 @@ def test_badly_scaled_programs_keep_their_status(kind, seed, cone, scaled, expon
 
 
 def _solve_with(name, build, parameters=None):
+    """``ipm`` (or another registered backend) on a cvxpy problem, through the contract."""
     backend = REGISTRY.create("solver backend", name, parameters or {})
     problem, *rest = build()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # cvxpy's notes on inaccurate or failed solves
-        report = backend.solve(problem)
+        report = solve_cvxpy(problem, backend)
     return report, rest
+
+
+def _solve_reference(name, build, parameters):
+    """``(status, objective)`` of a reference solver through cvxpy's own interface to it."""
+    import cvxpy as cp
+
+    problem, *_rest = build()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            problem.solve(solver=name.upper(), **parameters)
+        except cp.error.SolverError:
+            return SolverStatus.SOLVER_ERROR, None
+    status = CVXPY_STATUS.get(problem.status, SolverStatus.SOLVER_ERROR)
+    return status, (float(problem.value) if status.solved else None)
 
 
 def _agree_with_references(build, expected, optimum, ipm_report):
@@ -153,16 +174,15 @@ def _agree_with_references(build, expected, optimum, ipm_report):
                                                      abs=value_tolerance(optimum, 1e-4))
     decided = 0
     for name, (parameters, relative) in REFERENCES.items():
-        report, _rest = _solve_with(name, build, parameters)
-        if report.status not in DECIDED:  # Clarabel fails on a few infeasible ones
+        status, objective = _solve_reference(name, build, parameters)
+        if status not in DECIDED:  # Clarabel fails on a few infeasible ones
             continue
         decided += 1
-        assert DECIDED[report.status] == expected, (name, report.message)
-        if optimum is not None and report.status.solved:
-            assert report.objective == pytest.approx(optimum,
-                                                     abs=value_tolerance(optimum, relative))
+        assert DECIDED[status] == expected, (name, status)
+        if optimum is not None and status.solved:
+            assert objective == pytest.approx(optimum, abs=value_tolerance(optimum, relative))
             assert ipm_report.objective == pytest.approx(
-                report.objective, abs=value_tolerance(optimum, relative + 1e-4))
+                objective, abs=value_tolerance(optimum, relative + 1e-4))
     assert decided, "no reference solver decided the problem"
 
 
@@ -183,8 +203,8 @@ def test_random_cone_programs_through_cvxpy_agree_with_clarabel_and_scs(kind, se
 @SUITE
 @given(seed=seeds, n=st.integers(2, 6), feasible=st.booleans())
 def test_standard_form_sdps_with_equalities(seed, n, feasible):
-    """``min tr(C X) s.t. tr(A_i X) = b_i, X >= 0`` through cvxpy (equalities eliminated on a
-    null-space basis): status and value as constructed and as the references find; at an
+    """``min tr(C X) s.t. tr(A_i X) = b_i, X >= 0`` through cvxpy (the equalities kept in
+    ipm's KKT system): status and value as constructed and as the references find; at an
     optimum ``X`` and the dual matrix ``S`` are PSD by eigenvalues, ``tr(X S) ~ 0``, the
     equalities hold and ``C - S`` lies in the span of the ``A_i``."""
     sdp = programs.standard_sdp(seed, n, feasible)

@@ -35,7 +35,10 @@ def test_sdpa_feasible_phase_without_objective_is_optimal():
     assert sdpa_status("pdFEAS", has_objective=False) is SolverStatus.OPTIMAL
     assert sdpa_status("pFEAS", has_objective=False) is SolverStatus.OPTIMAL
     assert sdpa_status("pdFEAS", has_objective=True) is SolverStatus.OPTIMAL_INACCURATE
-    assert sdpa_status("pdINF", has_objective=False) is SolverStatus.INFEASIBLE
+    assert sdpa_status("dUNBD", has_objective=False) is SolverStatus.INFEASIBLE
+    # "primal and dual infeasible" certifies neither: SDPA says it of an unbounded LP
+    # (tcscframe.testing.backend_checks.check_backend_cone_program_certificates)
+    assert sdpa_status("pdINF", has_objective=False) is SolverStatus.SOLVER_ERROR
     assert sdpa_status("pdOPT", has_objective=True) is SolverStatus.OPTIMAL
 
 
