@@ -34,6 +34,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
@@ -138,14 +139,15 @@ class _Kkt:
     factored, then the ``p x p`` Schur complement ``A (H + A^T A)^-1 A^T`` of the equalities;
     the equalities stay equalities, no basis of the null space of ``A`` is formed."""
 
-    def __init__(self, G, scaling: NtScaling, H, refinement: int, tolerance: float, A=None):
+    def __init__(self, G, scaling: NtScaling, H, refinement: int, tolerance: float,
+                 equalities: "Equalities | None" = None):
         self.G, self.scaling = G, scaling
-        self.A = A if A is not None and A.shape[0] else None
+        self.A = None if equalities is None else equalities.A
         if self.A is not None:
-            H = H + (self.A.T @ self.A).toarray()
+            H += equalities.normal
         self.factor = _Factor(H)
         if self.A is not None:
-            self.AH = self.factor.solve(self.A.T.toarray())  # (H + A^T A)^-1 A^T
+            self.AH = self.factor.solve(equalities.AT)  # (H + A^T A)^-1 A^T
             S = np.asarray(self.A @ self.AH)
             diagonal = np.sqrt(np.maximum(np.diag(S), np.finfo(float).tiny))
             self.equality_diagonal = diagonal
@@ -185,6 +187,23 @@ class _Kkt:
         return ux, uz, uy
 
 
+#: Entries of ``A`` up to which it is used dense (:class:`Equalities`).
+DENSE_EQUALITIES = 4_000_000
+
+
+class Equalities:
+    """``A`` (``p x n``, ``p > 0``) with the dense ``A^T`` and ``A^T A`` that every KKT
+    factorisation needs (formed once per solve). ``A`` itself is kept dense when it has at
+    most :data:`DENSE_EQUALITIES` entries: scipy.sparse's per-call overhead (about 0.1 ms)
+    dominated the products of small problems (max-cut of 20 nodes: 30 % of the solve)."""
+
+    def __init__(self, A):
+        A = sp.csr_matrix(A)
+        self.AT = A.T.toarray()
+        self.A = self.AT.T.copy() if A.shape[0] * A.shape[1] <= DENSE_EQUALITIES else A
+        self.normal = self.AT @ self.AT.T
+
+
 @dataclass(frozen=True)
 class _Data:
     """The program's data inside the method: ``c``, ``G`` (a linear map), ``h``, the cone,
@@ -197,15 +216,17 @@ class _Data:
     A: sp.csr_matrix
     b: np.ndarray
 
-    @property
-    def equalities(self):
-        return self.A if self.A.shape[0] else None
+    @cached_property
+    def equalities(self) -> Equalities | None:
+        return Equalities(self.A) if self.A.shape[0] else None
 
     def A_matvec(self, x):
-        return self.A @ x
+        """``A x`` (empty without equalities)."""
+        return self.equalities.A @ x if self.b.size else np.zeros(0)
 
     def A_rmatvec(self, y):
-        return self.A.T @ y
+        """``A^T y`` (zeros without equalities)."""
+        return self.equalities.AT @ y if self.b.size else np.zeros(self.c.size)
 
 
 def _product(dims: ConeDims, u, v):
