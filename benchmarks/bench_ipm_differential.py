@@ -9,9 +9,12 @@ unbounded cone programs, the three kinds with ``c`` or ``h`` times 1e6, standard
 bounded-real and pole-placement LMIs of random systems (2-8 states). Every solver runs at the
 defaults of its tcscframe backend (``ipm`` 1e-6 / 1e-5, Clarabel 1e-8, SCS 1e-8, CVXOPT 1e-6 /
 1e-5). ``ipm`` solves the cone programs with its core method (dense Schur complement), the
-LMIs on its structured path (``solve_lmi``), the standard-form SDPs through cvxpy; the others
-through cvxpy (the LMIs through each backend's ``solve_lmi``: cvxpy for Clarabel and SCS,
-CVXOPT's structured direct path), timed by their own solve time and by the whole call.
+LMIs on its structured path (``solve_lmi``), the standard-form SDPs through cvxpy
+(:func:`tcscframe_solvers.cvxpy_adapter.solve_cvxpy`, equalities in its KKT system); the
+others take the cvxpy problems through the same contract (cvxpy canonicalises, each backend's
+adapter solves: Clarabel's and SCS's native interfaces, CVXOPT's ``conelp``) and the LMIs
+through their ``solve_lmi`` (the LMI's cone program; CVXOPT with the structured
+``kktsolver``), timed by their own solve time and by the whole call.
 
 Per family: how many answers have the status the construction implies, the median relative
 error of the optimal value (``|v - v*| / max(1, |v*|)``), the median solve time (the best of
@@ -32,6 +35,7 @@ import scipy.sparse as sp
 from tcscframe.registry import get_registry
 from tcscframe.testing import cone_programs as programs
 from tcscframe_solvers.cones import ConeDims
+from tcscframe_solvers.cvxpy_adapter import solve_cvxpy
 from tcscframe_solvers.ipm import conic_ipm
 from tcscframe_solvers.ipm_front import DenseSchur, solve_lmi_ipm
 
@@ -127,20 +131,18 @@ def _ipm_lmi(problem):
 def _ipm_cvxpy(build):
     start = time.perf_counter()
     problem = build()
-    report = REGISTRY.create_backend("ipm").solve(problem)
-    # ipm's cvxpy interface reports no solve time of its own: cvxpy's timing of the solver
-    # call (the equality elimination and the interior-point method) stands for it
-    return (report.status.value, report.objective, problem._solve_time,
+    report = solve_cvxpy(problem, REGISTRY.create_backend("ipm"))
+    return (report.status.value, report.objective, report.solve_time_s,
             time.perf_counter() - start)
 
 
 def _other(name, build):
-    """``build`` makes a cvxpy problem, or is an ``LmiProblem``: solved by the backend's
-    ``solve_lmi`` (CVXOPT's structured direct path; cvxpy for Clarabel and SCS)."""
+    """``build`` makes a cvxpy problem (solved through the contract), or is an
+    ``LmiProblem`` (solved by the backend's ``solve_lmi``)."""
     start = time.perf_counter()
     backend = REGISTRY.create_backend(name)
     if callable(build):
-        report = backend.solve(build())
+        report = solve_cvxpy(build(), backend)
     else:
         report = backend.solve_lmi(build)[1]
     return (report.status.value, report.objective, report.solve_time_s,
