@@ -126,6 +126,17 @@ class _Factor:
         return scipy.linalg.cho_solve(self.cholesky, rhs / diagonal,
                                       check_finite=False) / diagonal
 
+    def half_solve(self, rhs):
+        """``L^-1 D^-1 rhs`` for ``H = D L L^T D`` (``D`` the equilibration)."""
+        diagonal = self.diagonal if rhs.ndim == 1 else self.diagonal[:, None]
+        return scipy.linalg.solve_triangular(self.cholesky[0], rhs / diagonal, lower=True,
+                                             check_finite=False)
+
+    def half_solve_transposed(self, rhs):
+        """``D^-1 L^-T rhs``: with :meth:`half_solve`, ``H^-1 = D^-1 L^-T L^-1 D^-1``."""
+        return scipy.linalg.solve_triangular(self.cholesky[0], rhs, lower=True, trans="T",
+                                             check_finite=False) / self.diagonal
+
 
 class _Kkt:
     """Solves the KKT system ``A^T uy + G^T uz = bx``, ``A ux = by``, ``G ux - W^T W uz = bz``
@@ -147,8 +158,11 @@ class _Kkt:
             H += equalities.normal
         self.factor = _Factor(H)
         if self.A is not None:
-            self.AH = self.factor.solve(equalities.AT)  # (H + A^T A)^-1 A^T
-            S = np.asarray(self.A @ self.AH)
+            # S = A (H + A^T A)^-1 A^T = W^T W with W = L^-1 D^-1 A^T: one triangular solve
+            # with p right-hand sides instead of two (the cost that dominates with many
+            # equalities)
+            self.W = self.factor.half_solve(equalities.AT)
+            S = self.W.T @ self.W
             diagonal = np.sqrt(np.maximum(np.diag(S), np.finfo(float).tiny))
             self.equality_diagonal = diagonal
             self.equality_factor = (regularised_cholesky(S / diagonal[:, None] /
@@ -164,7 +178,7 @@ class _Kkt:
             d = self.equality_diagonal
             uy = scipy.linalg.cho_solve(self.equality_factor, (self.A @ u0 - by) / d,
                                         check_finite=False) / d
-            ux = u0 - self.AH @ uy
+            ux = u0 - self.factor.half_solve_transposed(self.W @ uy)
         return ux, uy, self.scaling.inverse_hessian(self.G.matvec(ux) - bz)
 
     def __call__(self, bx, bz, by=None):
