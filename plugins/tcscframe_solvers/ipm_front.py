@@ -33,11 +33,11 @@ from .schur import StructuredSchur
 def lmi_cone_form(problem):
     """``(c, G, h, dims)`` of an LMI problem in the method's layout: block ``k`` is ``F_k x +
     s_k = -F0_k`` (full ``vec`` rows, sparse ``G``)."""
-    factored = problem.cone_program().factored
-    G = sp.vstack([b.coefficients for b in factored.blocks], format="csr")
-    h = np.concatenate([b.constant for b in factored.blocks])
-    c, _blocks = problem.standard_form()
-    return c, G, h, ConeDims(0, tuple(b.size for b in factored.blocks))
+    program = problem.cone_program()
+    blocks = program.factored.blocks
+    G = sp.vstack([b.coefficients for b in blocks], format="csr")
+    h = np.concatenate([b.constant for b in blocks])
+    return program.c, G, h, ConeDims(0, tuple(b.size for b in blocks))
 
 
 def _structured(program: ConeProgram, options: IpmOptions) -> IpmResult:

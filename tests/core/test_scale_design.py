@@ -221,7 +221,7 @@ def small_closed_loops(spread=0.02):
     return loops, zeta
 
 
-def test_structured_verification_agrees_with_the_generic_cvxpy_formulation(registry):
+def test_structured_verification_agrees_with_cvxopts_own_kkt_solver(registry):
     pytest.importorskip("cvxopt", reason="compares CVXOPT's two paths (gpl-solvers extra)")
     loops, zeta = small_closed_loops()
     structured = registry.create_backend("cvxopt")  # direct path, Kronecker Schur complement
