@@ -19,7 +19,8 @@ termination (the default) and without it (``full``: run to the tolerances):
 Printed per LMI and setting: median CPU (``time.process_time``) and wall seconds over
 ``--repeat`` (``--verification-repeat`` for the verification LMIs, minutes each when run to
 the tolerances), iterations, statuses, the verdict, and for the full solves the best margin
-reached (``t*``, the objective of the best-margin problem; ``-`` for a feasibility problem).
+reached (``t*``, the objective of the best-margin problem; at an early stop the objective at
+the accepted point; ``-`` for a feasibility problem).
 The script imports nothing from its folder but ``paper_polytope`` and ``bench_verification``
 and changes no import path beyond its own folder, so that it can run against another
 checkout of the code (``PYTHONPATH=<checkout>:<checkout>/plugins``) for a before/after.
@@ -115,8 +116,9 @@ def load_loops(args):
 def verification_rows(loops_list, repeat: int, rows: dict):
     from tcscframe.analysis.verification import quadratic_d_stability
 
-    for loops, specification in sorted(loops_list, key=lambda c: -c[0][0].n_states):
-        name = f"verification, {loops[0].n_states} states"
+    ordered = sorted(loops_list, key=lambda c: -c[0][0].n_states)
+    for index, (loops, specification) in enumerate(ordered, 1):
+        name = f"verification {index}, {loops[0].n_states} states"
         for _ in range(repeat):
             for label, early in SETTINGS:
                 backend = _backend(early)
@@ -134,7 +136,7 @@ def _print(name, rows):
         print(f"{name:28s} {label:5s} CPU {statistics.median(r['cpu'] for r in runs):7.2f} s  "
               f"wall {statistics.median(r['wall'] for r in runs):7.2f} s  iterations "
               f"{statistics.median(r['iterations'] for r in runs):5.0f}  status "
-              f"{runs[-1]['status']:24s} verdict {runs[-1]['verdict']!s:5s}  t* "
+              f"{runs[-1]['status']:20s} verdict {runs[-1]['verdict']!s:5s}  t* "
               f"{'-' if objective is None else f'{objective:.6g}'}", flush=True)
 
 
@@ -151,9 +153,8 @@ def main(argv=None):
           f"{os.getloadavg()[0]:.1f}", flush=True)
     rows = {}
     design_rows(args.repeat, rows)
-    for name in ("design stage 1", "design stage 2"):
-        if (name, "early") in rows:
-            _print(name, rows)
+    for name in sorted({name for name, _label in rows}):
+        _print(name, rows)
     verification_rows(load_loops(args), args.verification_repeat, rows)
     print(f"load average at end {os.getloadavg()[0]:.1f}")
 
