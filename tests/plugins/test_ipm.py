@@ -15,6 +15,7 @@ from tcscframe.registry import get_registry
 from tcscframe.types import SolverStatus
 from tcscframe_solvers.cones import ConeDims, min_eigenvalue
 from tcscframe_solvers.ipm import IpmOptions
+from tcscframe.lmi.cone import ConeCertificate, cone_to_vec
 from tcscframe_solvers.cvxpy_adapter import solve_cvxpy
 from tcscframe_solvers.ipm_front import lmi_cone_form, solve_lmi_ipm
 
@@ -86,6 +87,40 @@ def test_infeasible_pair_has_a_checked_certificate():
     assert _farkas_holds(problem, result.z) < 1e-6
     assert result.residuals["exclusion_radius"] > 1e5
     assert "Farkas certificate checked" in result.message
+
+
+def test_the_certificate_tolerance_is_separate_from_convergence():
+    """``infeasibility_tolerance`` decides certificates only: tightened to 1e-10, the
+    Lyapunov LMI of an unstable matrix takes more iterations and proves a larger exclusion
+    radius (``>= 1e9``, recomputed from the data), while an optimal problem's answer is the
+    same point in the same iterations; ``feastol`` tightened alone changes the optimal
+    answer, not the certificate."""
+    unstable = np.array([[0.5, 1.0, 0.0], [0.0, -1.0, 2.0], [0.0, 0.0, -2.0]])
+    infeasible = LmiProblem("unstable")
+    X = infeasible.symmetric("X", 3)
+    infeasible.require_positive("X>=I", X, 1.0)
+    infeasible.require_negative("lyapunov", unstable.T @ X + X @ unstable, margin=1e-3)
+    loose, tight = solve_lmi_ipm(infeasible), solve_lmi_ipm(
+        infeasible, IpmOptions(infeasibility_tolerance=1e-10))
+    assert loose.status is tight.status is SolverStatus.INFEASIBLE
+    assert tight.iterations > loose.iterations
+    program = infeasible.cone_program()
+    proof = program.certificate_residuals(ConeCertificate(
+        "infeasible", z=cone_to_vec(program.dims).T @ tight.z))
+    assert proof["exclusion_radius"] >= 1e9 > loose.residuals["exclusion_radius"]
+    feastol_only = solve_lmi_ipm(infeasible, IpmOptions(feastol=1e-10))
+    assert feastol_only.iterations == loose.iterations
+    A = np.array([[-1.0, 4.0, 0.0], [0.0, -2.0, 1.0], [0.5, 0.0, -3.0]])
+    optimal = LmiProblem("lyapunov")
+    P = optimal.symmetric("P", 3)
+    optimal.require_negative("lyapunov", A.T @ P + P @ A + np.eye(3))
+    optimal.minimise(P.trace())
+    first = solve_lmi_ipm(optimal)
+    second = solve_lmi_ipm(optimal, IpmOptions(infeasibility_tolerance=1e-10))
+    assert first.status is second.status is SolverStatus.OPTIMAL
+    assert first.iterations == second.iterations
+    np.testing.assert_array_equal(first.x, second.x)
+    assert solve_lmi_ipm(optimal, IpmOptions(feastol=1e-10)).iterations > first.iterations
 
 
 def test_lyapunov_lmi_of_an_unstable_matrix_is_infeasible():
