@@ -30,7 +30,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from .types import (DesignResult, Equilibrium, Event, LinearModel, OperatingPoint,
-                    ReductionResult, SimulationResult, SolveReport, Specification)
+                    ReductionResult, SimulationResult, Specification)
 
 
 #: The configuration every model of YAML input shares: unknown keys are errors, values are

@@ -22,7 +22,6 @@ Control Theory", SIAM 1994.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
