@@ -242,6 +242,9 @@ class MosekBackend(CvxpyBackend):
     licence_note = "commercial, needs a MOSEK licence"
     auto_priority = 15
     summary = "MOSEK interior-point conic solver (licence required) via cvxpy"
+    known_failures = {"cone_program_certificates": "through cvxpy an unbounded answer "
+                      "carries no ray (cvxpy leaves the variables empty), so it cannot be "
+                      "checked"}
 
     def cvxpy_options(self) -> dict:
         params = dict(self.parameters.mosek_params)

@@ -22,8 +22,8 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
-from tcscframe.lmi.cone import (ConeDimensions, ConeProgram, ConeSolution, cone_to_vec,
-                                finished_solution, svec)
+from tcscframe.lmi.cone import (ConeCertificate, ConeDimensions, ConeProgram, ConeSolution,
+                                cone_to_vec, finished_solution, svec)
 from tcscframe.types import SolveReport, SolverStatus
 
 from .limits import blas_limit
@@ -84,23 +84,52 @@ def solve_via_cvxpy(program: ConeProgram, solver: str, options: dict, threads, v
     fields = dict(iterations=getattr(stats, "num_iters", None), setup_time_s=built,
                   solve_time_s=elapsed, message=f"cvxpy status {problem.status}")
     point = None if x.value is None else np.asarray(x.value, float).ravel()
-    if status.proves_emptiness:  # cvxpy hands back no certificate
-        return finished_solution(program, status, **fields)
-    duals = []
-    if orthant:
-        duals.append(np.asarray(orthant[0].dual_value, float).ravel())
-    for constraint in socs:
-        value = constraint.dual_value
-        duals.append(np.concatenate([np.ravel(v) for v in value]) if value is not None
-                     else np.full(constraint.size, np.nan))
-    for constraint, k in zip(psds, program.dims.s):
-        value = constraint.dual_value
-        duals.append(svec(value) if value is not None else np.full(k * (k + 1) // 2, np.nan))
-    z = np.concatenate(duals) if duals else np.zeros(0)
-    y = np.asarray(equalities[0].dual_value, float).ravel() if equalities else np.zeros(0)
-    if point is None or not np.all(np.isfinite(z)):
+    z, y = _duals(program, orthant, socs, psds, equalities)
+    if status.proves_emptiness:
+        # cvxpy hands a certificate back in the duals (infeasible) or the variables (a ray)
+        return finished_solution(program, status,
+                                 certificate=_certificate(program, status, point, z, y),
+                                 **fields)
+    if point is None or z is None:
         z = y = None
     return finished_solution(program, status, point, None, z, y, **fields)
+
+
+def _duals(program, orthant, socs, psds, equalities):
+    """``(z, y)`` from cvxpy's constraints (``None`` when cvxpy gave none)."""
+    duals = []
+    if orthant:
+        duals.append(orthant[0].dual_value)
+    for constraint in socs:
+        value = constraint.dual_value
+        duals.append(None if value is None else np.concatenate([np.ravel(v) for v in value]))
+    for constraint in psds:
+        value = constraint.dual_value
+        duals.append(None if value is None else svec(value))
+    y = np.zeros(0)
+    if equalities:
+        y = equalities[0].dual_value
+    if any(d is None for d in duals) or y is None:
+        return None, None
+    z = np.concatenate([np.asarray(d, float).ravel() for d in duals]) if duals else np.zeros(0)
+    y = np.asarray(y, float).ravel()
+    if not (np.all(np.isfinite(z)) and np.all(np.isfinite(y))):
+        return None, None
+    return z, y
+
+
+def _certificate(program, status, point, z, y):
+    """The certificate of an infeasible or unbounded answer, normalised (``None`` when cvxpy
+    gave none)."""
+    if status.value.startswith("infeasible") and z is not None:
+        decrease = -(float(program.h @ z) + float(program.b @ y))
+        if decrease > 0:
+            return ConeCertificate("infeasible", z=z / decrease, y=y / decrease)
+    if status.value.startswith("unbounded") and point is not None:
+        slope = -float(program.c @ point)
+        if slope > 0:
+            return ConeCertificate("unbounded", x=point / slope)
+    return None
 
 
 # --------------------------------------------------------------------------------------------

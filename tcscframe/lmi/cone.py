@@ -391,16 +391,21 @@ def finished_solution(program: ConeProgram, status: SolverStatus, x=None, s=None
                       ) -> ConeSolution:
     """A :class:`ConeSolution` with its residuals, gap and objective recomputed from
     ``program`` (what every adapter returns): a point is dropped when the status proves the
-    program infeasible or unbounded (the certificate replaces it), and such a status without
-    a certificate that proves anything (:meth:`ConeProgram.certificate_residuals`: no
-    decrease, or a ray that leaves the cone) becomes ``solver_error``, said so."""
+    program infeasible or unbounded (the certificate replaces it). Such a status with a
+    certificate that proves nothing (:meth:`ConeProgram.certificate_residuals`: no decrease,
+    or a ray that leaves the cone) becomes ``solver_error``, said so; without any certificate
+    (a solver reached through cvxpy gives no ray) it stands, and the message says that it is
+    the solver's word only."""
     if status.proves_emptiness:
         x = s = z = y = None
         proof = None if certificate is None else program.certificate_residuals(certificate)
-        if proof is None or proof.get("exclusion_radius", 1.0) == 0.0 or \
+        message = fields.get("message", "")
+        if proof is None:
+            fields["message"] = f"{message}; no certificate returned".lstrip("; ")
+        elif proof.get("exclusion_radius", 1.0) == 0.0 or \
                 not np.isfinite(proof.get("ray_violation", 0.0)):
-            fields["message"] = (f"{fields.get('message', '')}; {status.value} claimed "
-                                 f"without a certificate that holds").lstrip("; ")
+            fields["message"] = (f"{message}; {status.value} claimed with a certificate "
+                                 f"that does not hold").lstrip("; ")
             status, certificate = SolverStatus.SOLVER_ERROR, None
     residuals = program.residuals(x, s, z, y)
     if x is not None and s is None:

@@ -72,7 +72,8 @@ def test_residuals_of_a_known_primal_dual_pair():
 
 def test_certificates_are_checked_from_the_data():
     """A Farkas pair for ``x >= 1, x <= -1`` proves infeasibility with an infinite exclusion
-    radius; a wrong one (no decrease) proves nothing and its claim becomes a solver error."""
+    radius; a wrong one (no decrease) proves nothing and its claim becomes a solver error; a
+    claim without a certificate stands as the solver's word, said so."""
     program = ConeProgram([1.0], [[-1.0], [1.0]], [-1.0, -1.0], ConeDimensions(l=2))
     farkas = ConeCertificate("infeasible", z=np.array([0.5, 0.5]))
     assert program.certificate_residuals(farkas)["exclusion_radius"] == np.inf
@@ -80,7 +81,9 @@ def test_certificates_are_checked_from_the_data():
     assert program.certificate_residuals(wrong)["exclusion_radius"] == 0.0
     refused = finished_solution(program, SolverStatus.INFEASIBLE, certificate=wrong,
                                 message="claimed")
-    assert refused.status is SolverStatus.SOLVER_ERROR and "certificate" in refused.message
+    assert refused.status is SolverStatus.SOLVER_ERROR and "does not hold" in refused.message
+    unproved = finished_solution(program, SolverStatus.INFEASIBLE, message="claimed")
+    assert unproved.status is SolverStatus.INFEASIBLE and "no certificate" in unproved.message
     kept = finished_solution(program, SolverStatus.INFEASIBLE, certificate=farkas)
     assert kept.status is SolverStatus.INFEASIBLE and kept.x is None
     ray_program = ConeProgram([-1.0], [[-1.0]], [0.0], ConeDimensions(l=1))  # min -x, x >= 0

@@ -89,3 +89,18 @@ def test_every_backend_solves_a_cvxpy_problem_through_the_contract(name):
     # the duals reach cvxpy's constraints: the equality's multiplier as Clarabel's
     assert problem.constraints[1].dual_value == pytest.approx(
         reference.constraints[1].dual_value, abs=100 * tolerance)
+
+
+def test_certificates_come_back_through_cvxpy():
+    """cvxpy hands the certificate of an infeasible program back in the duals: the adapter
+    returns it normalised and it holds (``ConeProgram.certificate_residuals``). For an
+    unbounded one cvxpy gives no ray: the status is the solver's word, said so."""
+    infeasible = ConeProgram([1.0], [[-1.0], [1.0]], [-1.0, -1.0], ConeDimensions(l=2))
+    solution = solve_via_cvxpy(infeasible, "CLARABEL", CLARABEL, 1, False)
+    assert solution.status is SolverStatus.INFEASIBLE, solution.message
+    assert infeasible.certificate_residuals(solution.certificate)["exclusion_radius"] > 1e6
+    unbounded = ConeProgram([-1.0, 0.0], [[0.0, -1.0]], [0.0], ConeDimensions(l=1),
+                            [[1.0, -1.0]], [0.0])
+    solution = solve_via_cvxpy(unbounded, "CLARABEL", CLARABEL, 1, False)
+    assert solution.status is SolverStatus.UNBOUNDED, solution.message
+    assert solution.certificate is None and "no certificate" in solution.message
