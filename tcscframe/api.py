@@ -5,7 +5,7 @@ as an experiment file does, and returns the framework's own types (:mod:`tcscfra
 ``LinearModel.to_control()`` gives the python-control object and :func:`closed_loop` closes a
 loop with the framework's sign convention (positive feedback ``u = +K y``); the ``plot_*``
 functions return matplotlib figures of results. ``run_experiment`` runs a whole YAML
-experiment. See ``docs/api.md``.
+experiment and ``load_result`` reads a run's record back. See ``docs/api.md``.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from .errors import at_operating_point
+from .record import RunRecord
 from .registry import get_registry
 from .types import (DesignResult, Equilibrium, Event, LinearModel, OperatingPoint,
                     ReductionResult, SimulationResult, Specification, VerificationResult)
@@ -112,23 +113,30 @@ def closed_loop(plant_model, controller):
     return loop.to_control() if given_control else loop
 
 
-def run_experiment(path: str | Path, out_dir: str | Path) -> dict:
+def run_experiment(path: str | Path, out_dir: str | Path) -> RunRecord:
     """Run a YAML experiment and write its results into ``out_dir`` (atomically); returns the
-    record (the content of ``result.json``: a ``dict`` that prints as a summary). The
-    progress lines are INFO records of the ``tcscframe`` logger
-    (``logging.basicConfig(level=logging.INFO)`` shows them)."""
-    from .display import RunRecord
+    record of the run (:class:`~tcscframe.record.RunRecord`, the typed content of
+    ``result.json``; it prints as a summary). The progress lines are INFO records of the
+    ``tcscframe`` logger (``logging.basicConfig(level=logging.INFO)`` shows them)."""
     from .pipeline import Progress
     from .pipeline import run_experiment as run
 
-    return RunRecord(run(path, out_dir, progress=Progress()))
+    return run(path, out_dir, progress=Progress())
+
+
+def load_result(path: str | Path) -> RunRecord:
+    """The record of an earlier run read back from its ``result.json`` (or its folder),
+    validated (:func:`tcscframe.results.load`: a malformed file, or one of another schema
+    version, is refused in one line naming the file and the field)."""
+    from .results import load
+
+    return load(path)
 
 
 # the figures of results (matplotlib Figures), public here with the steps that make them
 from .report.plots import (plot_bode, plot_damping_map, plot_eigenvalues,  # noqa: E402
                            plot_simulation, plot_siting)
 
-__all__ = ["backend", "closed_loop", "create", "linearise", "plant", "plot_bode",
-           "plot_damping_map", "plot_eigenvalues", "plot_simulation", "plot_siting", "reduce",
-           "run_experiment",
-           "simulate", "synthesise", "uncertainty_set", "verify"]
+__all__ = ["backend", "closed_loop", "create", "linearise", "load_result", "plant",
+           "plot_bode", "plot_damping_map", "plot_eigenvalues", "plot_simulation", "plot_siting",
+           "reduce", "run_experiment", "simulate", "synthesise", "uncertainty_set", "verify"]

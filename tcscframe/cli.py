@@ -107,7 +107,7 @@ def cmd_run(args, stream=None) -> int:
                 result = run_experiment(args.file, out, force=args.force, limits=limits)
         finally:
             executor.close()
-    print(f"{args.file}: {result['status']}; results in {out}/", file=stream)
+    print(f"{args.file}: {result.status}; results in {out}/", file=stream)
     return ExitCode.OK
 
 

@@ -2,9 +2,10 @@
 ``result.json``, and the parameters of each plugin (``tcscframe schema``, ``tcscframe plugins
 NAME``).
 
-The result schema is versioned by :data:`RESULT_SCHEMA_VERSION` (recorded in every
-``result.json`` as ``schema_version``): a field may be added without a new version, a field
-removed or changed in meaning only with one.
+The result schema is that of the typed record, :class:`tcscframe.record.RunRecord` (its
+models' ``model_json_schema()``), versioned by :data:`RESULT_SCHEMA_VERSION` (recorded in
+every ``result.json`` as ``schema_version``): a field may be added without a new version, a
+field removed or changed in meaning only with one.
 """
 
 from __future__ import annotations
@@ -12,104 +13,9 @@ from __future__ import annotations
 from typing import Any, get_origin
 
 from .interfaces import Plant
+from .record import RESULT_SCHEMA_VERSION, result_schema  # noqa: F401 - the result's, here
 
-RESULT_SCHEMA_VERSION = "1"
 JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
-
-_NUMBER_MAP = {"type": "object", "additionalProperties": {"type": ["number", "null"]}}
-_MODES = {"type": "array", "items": {
-    "type": "object", "required": ["real", "imag", "frequency_hz", "damping_ratio", "kind"],
-    "properties": {"real": {"type": "number", "description": "1/s"},
-                   "imag": {"type": "number", "description": "rad/s"},
-                   "frequency_hz": {"type": "number"}, "damping_ratio": {"type": "number"},
-                   "kind": {"type": "string", "description": "inter-area, local-<area> or "
-                            "oscillatory (a plant without speed states)"},
-                   "speed_participation": {"type": ["number", "null"]},
-                   "dominant": {"type": "array"}, "speed_shape": {"type": "object"}}}}
-_LOOP = {"type": "object", "required": ["modes", "min_damping_ratio"],
-         "properties": {"modes": _MODES, "min_damping_ratio": {"type": ["number", "null"]},
-                        "in_region": {"type": "boolean"}}}
-_CONTROLLER_CHECK = {
-    "type": "object",
-    "required": ["certified", "min_damping_ratio", "meets_specification",
-                 "meets_specification_everywhere", "validation_model"],
-    "properties": {
-        "certified": {"type": ["boolean", "null"], "description": "null: LMI not run"},
-        "certificate_condition": {"type": ["string", "null"]},
-        "certificate_margin": {"type": ["number", "null"]},
-        "min_damping_ratio": {"type": ["number", "null"]},
-        "points_checked": {"type": "object"},
-        "meets_specification": {"type": "boolean"},
-        "meets_specification_everywhere": {"type": "boolean"},
-        "validation_model": {"type": "object", "additionalProperties": _LOOP},
-        "validation_min_damping_ratio": {"type": ["number", "null"]},
-        "message": {"type": "string", "description": "the reduction verdict (reduced "
-                    "controllers only)"}}}
-_DEPLOYMENT = {
-    "type": "object", "required": ["checks", "leadlag", "discrete"],
-    "properties": {
-        "checks": {"type": "object", "required": ["dc_gain", "has_washout", "stable",
-                                                  "peak_gain_in_band"],
-                   "description": "deployability: DC gain (output per input unit), washout, "
-                                  "stability of the controller, peak gain over band_hz"},
-        "leadlag": {"type": "object", "description": "exact lead-lag chain (or why none), "
-                    "PST pss_con and PSS/E IEEEST parameters, exact or fitted over 0.1-3 Hz "
-                    "with max_relative_error"},
-        "discrete": {"type": "object", "required": ["sample_rate_hz", "prewarp_hz",
-                                                    "max_relative_error"]}}}
-
-
-def result_schema() -> dict[str, Any]:
-    """The JSON Schema of ``result.json``."""
-    return {
-        "$schema": JSON_SCHEMA_DIALECT,
-        "$id": f"https://tcscframe.invalid/schemas/result-{RESULT_SCHEMA_VERSION}.json",
-        "title": "tcscframe result",
-        "description": "The record of one run; units in each field's description or name "
-                       "(_s seconds, _hz Hz, _mw MW, damping ratios dimensionless).",
-        "type": "object",
-        "required": ["schema_version", "experiment", "source", "status", "timings_s",
-                     "software", "figures", "files"],
-        "properties": {
-            "schema_version": {"const": RESULT_SCHEMA_VERSION},
-            "experiment": {"type": "string"}, "description": {"type": "string"},
-            "source": {"type": "string", "description": "the experiment file"},
-            "status": {"enum": ["ok", "infeasible"]},
-            "timings_s": _NUMBER_MAP,
-            "design_model": {"type": "object", "required": ["n_states", "state_names"]},
-            "operating_points": {"type": "object", "additionalProperties": {
-                "type": "object", "required": ["parameters", "equilibrium", "open_loop"],
-                "properties": {"parameters": {"type": "object"},
-                               "equilibrium": {"type": "object"},
-                               "summary": _NUMBER_MAP, "open_loop": _LOOP}}},
-            "uncertainty": {"type": "object", "required": ["name", "vertices", "n_states"],
-                            "properties": {"open_loop": {
-                                "type": "object", "additionalProperties": _LOOP,
-                                "description": "modes of each vertex (runs without a plant: "
-                                               "models from files or generated)"}}},
-            "design": {"type": "object", "properties": {
-                "status": {"enum": ["feasible", "infeasible", "inaccurate", "error"]},
-                "order": {"type": ["integer", "null"]}}},
-            "reduction": {"type": "object", "required": ["method", "order", "original_order"]},
-            "reduction_comparison": {"type": "object"},
-            "order_selection": {"type": "object"},
-            "verification": {"type": "object", "required": ["specification", "controllers"],
-                             "properties": {"controllers": {
-                                 "type": "object", "additionalProperties": _CONTROLLER_CHECK,
-                                 "description": "keyed full, reduced, reduced:<reducer>"}}},
-            "simulation": {"type": "object", "required": ["duration_s", "runs", "arrays"]},
-            "siting": {"type": "object", "required": ["points", "modes", "proposed",
-                                                      "unreachable", "measures"],
-                       "description": "candidate sites per target mode, worst case over the "
-                                      "operating points (docs/siting.md)"},
-            "deployment": {"type": "object", "additionalProperties": _DEPLOYMENT,
-                           "description": "keyed like verification.controllers: every "
-                                          "controller the run writes"},
-            "software": {"type": "object", "required": ["python", "tcscframe", "plugins"]},
-            "figures": {"type": "object", "additionalProperties": {"type": "string"}},
-            "files": {"type": "array", "items": {"type": "string"}},
-        },
-    }
 
 
 #: The experiment sections naming a plugin: section path -> (plugin kind, key of its

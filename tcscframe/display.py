@@ -2,8 +2,9 @@
 
 A design of a 10-state case printed with the dataclasses' default ``repr`` is some 30 000
 characters of matrices; the types of :mod:`tcscframe.types` (and the record of a run,
-:class:`RunRecord`) use these instead: ``repr`` is one line, ``_repr_html_`` (what Jupyter
-shows) a small table of the numbers a person reads first. The arrays stay on the objects.
+:class:`tcscframe.record.RunRecord`) use these instead: ``repr`` is one line, ``_repr_html_``
+(what Jupyter shows) a small table of the numbers a person reads first. The arrays stay on the
+objects.
 """
 
 from __future__ import annotations
@@ -158,39 +159,4 @@ def simulation_repr(simulation) -> str:
             f"{'closed' if simulation.xc.size else 'open'} loop)")
 
 
-# -- the record of a run -----------------------------------------------------------------------
-class RunRecord(dict):
-    """The record of a run (the content of ``result.json``, a plain ``dict``) that prints as
-    a summary: status, the verdict per controller, the files written."""
-
-    def summary_rows(self) -> list[tuple[str, Any]]:
-        rows = [("experiment", self.get("experiment", "")), ("status", self.get("status", ""))]
-        design = self.get("design") or {}
-        if design:
-            rows.append(("design", design.get("status", design.get("source", ""))))
-        verification = self.get("verification") or {}
-        for label, entry in (verification.get("controllers") or {}).items():
-            worst = [v for v in (entry.get("min_damping_ratio"),
-                                 entry.get("validation_min_damping_ratio")) if v is not None]
-            rows.append((f"{label} controller", f"min damping {percent(min(worst))}" if worst
-                         else "-"))
-        points = self.get("operating_points") or {}
-        if points and not verification:
-            zeta = [p["open_loop"]["min_damping_ratio"] for p in points.values()
-                    if p["open_loop"].get("min_damping_ratio") is not None]
-            rows.append(("open loop, minimum damping", percent(min(zeta)) if zeta else "-"))
-        total = (self.get("timings_s") or {}).get("total")
-        if total is not None:
-            rows.append(("wall time", f"{total:.2f} s"))
-        rows.append(("files", len(self.get("files", []))))
-        return rows
-
-    def __repr__(self) -> str:
-        return ("RunRecord(" + ", ".join(f"{k}: {v}" for k, v in self.summary_rows())
-                + "; a dict: keys " + ", ".join(self) + ")")
-
-    def _repr_html_(self) -> str:
-        return html_table(f"tcscframe run {self.get('experiment', '')!r}", self.summary_rows())
-
-
-__all__ = ["RunRecord", "html_table", "percent"]
+__all__ = ["html_table", "percent"]

@@ -69,6 +69,13 @@ class ModelError(TcscframeError, ValueError):
     """A plant cannot be built or solved as asked (bad data, power flow divergence...)."""
 
 
+class ResultError(TcscframeError, ValueError):
+    """A ``result.json`` cannot be read back: not JSON, a field missing, misspelt or of the
+    wrong type, or written under another version of the result schema."""
+
+    exit_code = ExitCode.CONFIGURATION
+
+
 class InfeasibleError(TcscframeError):
     """An LMI problem is infeasible or was not solved accurately.
 

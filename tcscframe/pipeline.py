@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import TextIO
 
 from .errors import InfeasibleError, NumericalError, TcscframeError
+from .record import RunRecord
 from .registry import Registry, get_registry
 from .run.concurrent import default_workers, run_tasks
 from .run.design import design
@@ -225,7 +226,7 @@ class Pipeline:
                 context, {label: done[("simulate", label)] for label in simulations})
         state.timings_s.update(work)
 
-    def record(self, state: RunState) -> dict:
+    def record(self, state: RunState) -> RunRecord:
         """The record of a finished run (``result.json``), with the names of the files the
         writer produces."""
         from .run.outputs import plan_outputs
@@ -283,10 +284,11 @@ def numerical_guard(name: str, stage):
 
 def execute(loaded: LoadedExperiment, folder, workers: int | None = None,
             registry: Registry | None = None, progress: Progress | None = None,
-            limits=None) -> tuple[RunState, dict]:
+            limits=None) -> tuple[RunState, RunRecord]:
     """Run ``loaded`` and write its record, report and files into ``folder`` (an existing,
     empty staging folder): the one run sequence of ``tcscframe run``, the API and every study
-    combination. Returns the finished state and the record (the content of ``result.json``).
+    combination. Returns the finished state and the record (:class:`~tcscframe.record.RunRecord`,
+``result.json``'s content).
 
     ``limits`` (default: the experiment's ``limits:`` section, :mod:`tcscframe.limits`) are
     checked before any work and hold for every stage; ``max_wall_time`` stops the run
@@ -326,7 +328,8 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
     for the independent tasks of the verify and simulate stages (default
     :func:`tcscframe.run.concurrent.default_workers`, ``TCSCFRAME_WORKERS``; 1: serial).
     ``limits``: values that replace those of the experiment's ``limits:`` section
-    (``--limit NAME=VALUE``). Returns the record (the content of ``result.json``).
+    (``--limit NAME=VALUE``). Returns the record (:class:`~tcscframe.record.RunRecord`, the
+    content of ``result.json``).
 
     Raises
     ------
@@ -357,7 +360,7 @@ def run_experiment(path, out_dir, registry: Registry | None = None,
         state, record = execute(loaded, staging, workers, registry, progress, run_limits)
     progress(f"wrote {Path(out_dir) / 'result.json'}")
     if state.status is RunStatus.INFEASIBLE:
-        design_record = record.get("design", {})
-        raise InfeasibleError(f"design infeasible: {design_record.get('message', '')} "
+        message = getattr(record.design, "message", "")
+        raise InfeasibleError(f"design infeasible: {message} "
                               f"(record in {out_dir})", stage="design", status="infeasible")
     return record

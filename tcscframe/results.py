@@ -1,5 +1,6 @@
-"""Writing results: JSON encoding of numpy data and atomic JSON files (output folders, of runs
-and of study combinations alike, are :mod:`tcscframe.outdir`'s)."""
+"""Reading and writing results: :func:`load` reads a ``result.json`` back into the typed record
+(:class:`tcscframe.record.RunRecord`); JSON encoding of numpy data and atomic JSON files
+(output folders, of runs and of study combinations alike, are :mod:`tcscframe.outdir`'s)."""
 
 from __future__ import annotations
 
@@ -118,3 +119,55 @@ def write_json(path: Path, data: Any) -> None:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def load(path: str | Path):
+    """The record of a run read back from its ``result.json`` (or the run folder holding it),
+    validated: a :class:`tcscframe.record.RunRecord`.
+
+    Raises
+    ------
+    tcscframe.errors.ResultError
+        One line naming the file and the first field at fault: the file is not JSON, a field
+        is missing, unknown (misspelt) or of the wrong type, or the file was written under
+        another version of the result schema.
+    """
+    from pydantic import ValidationError
+
+    from .errors import ResultError
+    from .record import RESULT_SCHEMA_VERSION, RunRecord
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "result.json"
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ResultError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    try:
+        raw = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ResultError(f"{path}:{exc.lineno}: not JSON: {exc.msg}") from None
+    version = raw.get("schema_version") if isinstance(raw, dict) else None
+    if isinstance(raw, dict) and version != RESULT_SCHEMA_VERSION:
+        raise ResultError(f"{path}: field schema_version: {version!r}, but this tcscframe "
+                          f"reads result schema version {RESULT_SCHEMA_VERSION!r}")
+    try:
+        return RunRecord.model_validate(raw)
+    except ValidationError as exc:
+        raise ResultError(f"{path}: {validation_summary(exc)}") from None
+
+
+def validation_summary(error) -> str:
+    """The first problem of a pydantic ``ValidationError`` in one line: ``field a.b.c:
+    message`` (and how many more there are)."""
+    from . import record
+
+    problems = error.errors(include_url=False)
+    first = problems[0]
+    # pydantic names the member of a union it tried (SynthesisedDesign): not a field
+    where = ".".join(str(part) for part in first["loc"]
+                     if not isinstance(getattr(record, str(part), None), type)
+                     ) or "(the whole file)"
+    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+    return f"field {where}: {first['msg']}{more}"

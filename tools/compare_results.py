@@ -11,16 +11,24 @@ disappeared, or a type that changed. Keys present only in ``NEW`` are new fields
 listed, not differences; so are new names in the list of files a run writes (``files``,
 compared as a set). Wall-clock timings and the software versions are ignored
 (``IGNORED``), and so is a simulation run that hit its wall-clock limit in both files (where it
-stopped depends on the machine's load). Exit status 0 when every pair agrees, 1 otherwise.
+stopped depends on the machine's load). Both files are read through the typed record
+(:func:`tcscframe.results.load`): a malformed file, or one of another schema version, is
+refused in one line naming the file and the field. Exit status 0 when every pair agrees, 1
+when one differs, 2 when a file cannot be read.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
+
+from pydantic import BaseModel
+
+from tcscframe.errors import ResultError
+from tcscframe.record import SimulationRun
+from tcscframe.results import load
 
 # Keys whose values differ from run to run by nature: wall-clock times, versions, the host.
 IGNORED = {"timings_s", "wall_time_s", "solve_time_s", "setup_time_s", "construction_time_s",
@@ -35,16 +43,29 @@ WALL_TIME_LIMIT = "wall time exceeded"
 
 
 def _wall_time_limited(run) -> bool:
-    return (isinstance(run, dict) and WALL_TIME_LIMIT in str(run.get("diagnostics", {})
-                                                             .get("message", "")))
+    return isinstance(run, SimulationRun) and WALL_TIME_LIMIT in run.diagnostic_message
+
+
+def _fields(model: BaseModel) -> dict:
+    """A record model's fields by name, the ones it does not have (None) left out: a section
+    one file has and the other not is then missing or new, as a key would be."""
+    return {name: value for name in type(model).model_fields
+            if (value := getattr(model, name)) is not None}
 
 
 def compare(old, new, path="", *, rtol=1e-9, atol=1e-12, ignored=IGNORED):
-    """Yield ``("changed" | "missing" | "new", path, detail)`` for every difference."""
-    if isinstance(old, dict) and isinstance(new, dict):
-        if _wall_time_limited(old) and _wall_time_limited(new):
-            yield "skipped", path, "both runs stopped by their wall-time limit"
+    """Yield ``("changed" | "missing" | "new", path, detail)`` for every difference between
+    two records (:class:`tcscframe.record.RunRecord`, attribute by attribute) or two JSON
+    values."""
+    if _wall_time_limited(old) and _wall_time_limited(new):
+        yield "skipped", path, "both runs stopped by their wall-time limit"
+        return
+    if isinstance(old, BaseModel) and isinstance(new, BaseModel):
+        if type(old) is not type(new):
+            yield "changed", path, f"{type(old).__name__} -> {type(new).__name__}"
             return
+        old, new = _fields(old), _fields(new)
+    if isinstance(old, dict) and isinstance(new, dict):
         for key in old:
             if key in ignored:
                 continue
@@ -65,7 +86,7 @@ def compare(old, new, path="", *, rtol=1e-9, atol=1e-12, ignored=IGNORED):
             if name not in old:
                 yield "new", f"{path}[{name!r}]", "newly written"
         return
-    if isinstance(old, list) and isinstance(new, list):
+    if isinstance(old, (list, tuple)) and isinstance(new, (list, tuple)):
         if len(old) != len(new):
             yield "changed", path, f"length {len(old)} -> {len(new)}"
         for k, (a, b) in enumerate(zip(old, new)):
@@ -84,8 +105,8 @@ def compare(old, new, path="", *, rtol=1e-9, atol=1e-12, ignored=IGNORED):
 
 
 def compare_files(old: Path, new: Path, **options) -> tuple[list, list]:
-    """The differences and the new fields between two result files."""
-    found = list(compare(json.loads(old.read_text()), json.loads(new.read_text()), **options))
+    """The differences and the new fields between two result files, read as records."""
+    found = list(compare(load(old), load(new), **options))
     return ([f for f in found if f[0] in ("changed", "missing")],
             [f for f in found if f[0] in ("new", "skipped")])
 
@@ -113,14 +134,19 @@ def main(argv=None) -> int:
             print(f"{case}: MISSING {new}")
             status = 1
             continue
-        differences, new_fields = compare_files(old, new, rtol=args.rtol, atol=args.atol,
-                                                ignored=ignored)
+        try:
+            differences, new_fields = compare_files(old, new, rtol=args.rtol, atol=args.atol,
+                                                    ignored=ignored)
+        except ResultError as error:
+            print(f"{case}: {error}")
+            status = 2
+            continue
         verdict = "same" if not differences else f"{len(differences)} differences"
         added = [f for f in new_fields if f[0] == "new"]
         print(f"{case}: {verdict}; {len(added)} new fields")
         for kind, path, detail in differences[:40] + new_fields[:20]:
             print(f"  {kind:8s}{path}: {detail}")
-        status |= bool(differences)
+        status = max(status, int(bool(differences)))
     return status
 
 

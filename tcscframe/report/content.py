@@ -4,19 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..lti.transfer import factored_transfer_function
 from ..display import percent
+from ..lti.transfer import factored_transfer_function
+from ..record import GivenDesign, RunRecord
 from .deployment import deployment_section
 from .document import Report, fmt
 
 
 def _modes_rows(points: dict, label: str):
+    """One row per mode of every loop in ``points`` (name -> :class:`~tcscframe.record.Loop`)."""
     rows = []
     for name, entry in points.items():
-        for mode in entry["modes"]:
-            rows.append([name, label, mode.get("kind", ""), fmt(mode["real"]),
-                         fmt(mode["imag"]), fmt(mode["frequency_hz"]),
-                         fmt(100 * mode["damping_ratio"], 3)])
+        for mode in entry.modes:
+            rows.append([name, label, mode.kind, fmt(mode.real), fmt(mode.imag),
+                         fmt(mode.frequency_hz), fmt(100 * mode.damping_ratio, 3)])
     return rows
 
 
@@ -24,98 +25,100 @@ MODE_HEADER = ["operating point", "loop", "mode", "real (1/s)", "imag (rad/s)",
                "frequency (Hz)", "damping (%)"]
 
 
-def build_report(state, result: dict, figures: dict) -> Report:
-    """The report of a finished run from its state and its record (``result.json``)."""
+def build_report(state, result: RunRecord, figures: dict) -> Report:
+    """The report of a finished run from its state and its record (``result.json``'s
+    :class:`~tcscframe.record.RunRecord`)."""
     exp = state.experiment
     report = Report(f"tcscframe report: {exp.name}")
     if exp.description:
         report.paragraph(exp.description)
     _summary(report, result, _validation_plant(state))
     _damping_overview(report, result)
-    if "operating_points" in result:
+    if result.operating_points is not None:
         _operating_points(report, result)
-    elif "open_loop" in result.get("uncertainty", {}):
+    elif result.uncertainty is not None and result.uncertainty.open_loop is not None:
         _vertices_open_loop(report, result)
     if "eigenvalues_open_loop" in figures:
-        of = ("validation model" if result.get("verification", {}).get("open_loop") else
-              "design model" if "operating_points" in result else "vertices")
+        of = ("validation model" if result.verification and result.verification.open_loop
+              else "design model" if result.operating_points is not None else "vertices")
         report.figure(figures["eigenvalues_open_loop"], f"Open-loop eigenvalues ({of})")
-    if "siting" in result:
-        _siting(report, result["siting"], state.experiment.siting.top)
+    if result.siting is not None:
+        _siting(report, result.siting, state.experiment.siting.top)
         if "siting" in figures:
             report.figure(figures["siting"], "Worst-case joint measure of every candidate "
                           "site for every target mode (* proposed)")
-    if "design" in result:
+    if result.design is not None:
         _design(report, result, state)
-    if "reduction" in result:
+    if result.reduction is not None:
         _reduction(report, result, state)
-    if "verification" in result:
+    if result.verification is not None:
         _verification(report, result, figures, _validation_plant(state))
     deployment_section(report, result)
-    if "simulation" in result:
+    if result.simulation is not None:
         _simulation(report, result, figures)
-    if "maps" in result:
+    if result.maps is not None:
         map_section(report, result, figures)
     report.heading("Wall time per stage")
-    report.table(["stage", "time (s)"], [[k, fmt(v, 3)] for k, v in result["timings_s"].items()])
+    report.table(["stage", "time (s)"], [[k, fmt(v, 3)] for k, v in result.timings_s.items()])
     report.heading("Software")
-    software = result.get("software", {})
-    report.table(["package", "version"], [[k, v] for k, v in software.items() if k != "plugins"])
+    software = result.software
+    report.table(["package", "version"],
+                 [["python", software.python], ["platform", software.platform],
+                  ["tcscframe", software.tcscframe], *software.libraries.items()])
     report.table(["plugin kind", "name", "source", "version"],
-                 [[p["kind"], p["name"], p["source"], p["version"]]
-                  for p in software.get("plugins", [])])
+                 [[p.kind, p.name, p.source, p.version] for p in software.plugins])
     _mode_tables(report, result)
     return report
 
 
-def _siting(report, siting: dict, top: int) -> None:
+def _siting(report, siting, top: int) -> None:
     """The best ``top`` sites of every target mode and the proposed set (docs/siting.md)."""
     report.heading("Siting: candidate actuators and signals")
-    report.paragraph(f"Worst case over {len(siting['points'])} operating point(s); joint = "
+    report.paragraph(f"Worst case over {len(siting.points)} operating point(s); joint = "
                      "geometric controllability x observability (balanced coordinates), "
                      "residue of the site's transfer function at the mode.")
     rows = []
-    for mode in siting["modes"]:
-        ranked = sorted((m for m in siting["measures"] if m["mode"] == mode["label"]),
-                        key=lambda m: (-m["joint"], -m["residue"]))
+    for mode in siting.modes:
+        ranked = sorted((m for m in siting.measures if m.mode == mode.label),
+                        key=lambda m: (-m.joint, -m.residue))
         for k, m in enumerate(ranked[:top], 1):
-            rows.append([mode["label"], fmt(100 * mode["worst_damping_ratio"], 3), str(k),
-                         f"{m['input']} <- {m['output']}", f"{m['controllability']:.3g}",
-                         f"{m['observability']:.3g}", f"{m['joint']:.3g}",
-                         f"{m['residue']:.3g}", f"{m['residue_angle_deg']:.0f}",
-                         m["worst_point"]])
+            rows.append([mode.label, _percent_cell(mode.worst_damping_ratio), str(k),
+                         f"{m.input} <- {m.output}", fmt(m.controllability, 3),
+                         fmt(m.observability, 3), fmt(m.joint, 3), fmt(m.residue, 3),
+                         f"{m.residue_angle_deg:.0f}", m.worst_point])
     report.table(["mode", "worst damping (%)", "rank", "site", "ctrb", "obsv", "joint",
                   "|residue|", "angle (deg)", "worst at"], rows)
-    proposed = ", ".join(f"{p['input']} <- {p['output']}" for p in siting["proposed"])
-    report.paragraph(f"Proposed sites (reach {siting['reach_fraction']:g} of the best): "
+    proposed = ", ".join(f"{p.input} <- {p.output}" for p in siting.proposed)
+    report.paragraph(f"Proposed sites (reach {siting.reach_fraction:g} of the best): "
                      f"{proposed or 'none'}."
-                     + (f" Reached by no candidate: {', '.join(siting['unreachable'])}."
-                        if siting["unreachable"] else ""))
+                     + (f" Reached by no candidate: {', '.join(siting.unreachable)}."
+                        if siting.unreachable else ""))
 
 
 def _damping_overview(report, result):
     """Minimum damping ratio over every mode, per operating point (rows) and loop (columns):
     the validation model when there is one, else the design model."""
-    verification = result.get("verification")
-    if verification and verification["open_loop"]:
-        points = {name: entry["min_damping_ratio"]
-                  for name, entry in verification["open_loop"].items()}
-        loops = {label: {name: p["min_damping_ratio"]
-                         for name, p in entry["validation_model"].items()}
-                 for label, entry in verification["controllers"].items() if ":" not in label}
-        zeta0 = verification["specification"].min_damping_ratio
+    verification = result.verification
+    compared = _compared_labels(result)
+    if verification and verification.open_loop:
+        points = {name: entry.min_damping_ratio
+                  for name, entry in verification.open_loop.items()}
+        loops = {label: {name: p.min_damping_ratio
+                         for name, p in entry.validation_model.items()}
+                 for label, entry in verification.controllers.items() if label not in compared}
+        zeta0 = verification.specification.min_damping_ratio
         source = "validation model"
-    elif "operating_points" in result:
-        points = {name: entry["open_loop"]["min_damping_ratio"]
-                  for name, entry in result["operating_points"].items()}
+    elif result.operating_points is not None:
+        points = {name: entry.open_loop.min_damping_ratio
+                  for name, entry in result.operating_points.items()}
         loops, zeta0, source = {}, None, "design model"
-    elif "open_loop" in result.get("uncertainty", {}):
-        points = {name: entry["min_damping_ratio"]
-                  for name, entry in result["uncertainty"]["open_loop"].items()}
-        controllers = (verification or {}).get("controllers", {})
-        loops = {label: {name: p["min_damping_ratio"] for name, p in entry["vertices"].items()}
-                 for label, entry in controllers.items() if ":" not in label}
-        zeta0 = verification["specification"].min_damping_ratio if verification else None
+    elif result.uncertainty is not None and result.uncertainty.open_loop is not None:
+        points = {name: entry.min_damping_ratio
+                  for name, entry in result.uncertainty.open_loop.items()}
+        controllers = verification.controllers if verification else {}
+        loops = {label: {name: p.min_damping_ratio for name, p in entry.vertices.items()}
+                 for label, entry in controllers.items() if label not in compared}
+        zeta0 = verification.specification.min_damping_ratio if verification else None
         source = "vertices of the uncertainty set"
     else:
         return
@@ -133,6 +136,14 @@ def _damping_overview(report, result):
                   for name, value in points.items()])
 
 
+def _compared_labels(result: RunRecord) -> set[str]:
+    """The labels of the controllers reduced only to compare reducers (``reduced:<reducer>``),
+    from the record's own reduction comparison rather than by parsing labels."""
+    comparison = result.reduction_comparison or {}
+    return {label for label in (result.verification.controllers if result.verification else {})
+            if any(label == f"reduced:{name}" for name in comparison)}
+
+
 def _validation_plant(state) -> str | None:
     """What the validation model is, for a person: the plant and its parameters."""
     exp = state.experiment
@@ -143,30 +154,30 @@ def _validation_plant(state) -> str | None:
                                                 " as designed")
 
 
-def _worst_validation_point(entry) -> tuple[str, dict] | None:
-    """The validation operating point where a controller damps least, and its worst mode."""
-    points = entry.get("validation_model") or {}
+def _worst_validation_point(entry):
+    """The validation operating point where a controller damps least and its worst mode
+    (None without modes), or None without a validation model."""
+    points = entry.validation_model
     if not points:
         return None
-    name = min(points, key=lambda k: points[k]["min_damping_ratio"])
-    modes = points[name]["modes"]
-    return name, (min(modes, key=lambda m: m["damping_ratio"]) if modes else {})
+    name = min(points, key=lambda k: points[k].min_damping_ratio)
+    modes = points[name].modes
+    return name, (min(modes, key=lambda m: m.damping_ratio) if modes else None)
 
 
 def _verdict(label, entry, zeta0, validation_plant) -> str:
     """Why a controller does not meet the specification everywhere, in words: where it fails
     (design uncertainty set or validation model), by how much, and what that means."""
-    on_set, on_plant = entry.get("min_damping_ratio"), entry.get("validation_min_damping_ratio")
+    on_set, on_plant = entry.min_damping_ratio, entry.validation_min_damping_ratio
     worst = min(v for v in (on_set, on_plant) if v is not None)
     head = (f"**WARNING: the {label} controller does NOT meet the specification "
             f"zeta >= {percent(zeta0, 1)} everywhere** (minimum {percent(worst)}).")
     if on_set is not None and on_set >= zeta0 and on_plant is not None and on_plant < zeta0:
         where = _worst_validation_point(entry)
-        mode = where[1] if where else {}
+        mode = where[1] if where else None
         at = (f" at operating point {where[0]}" if where else "") + (
-            f" (its {mode.get('kind', 'least damped')} mode at "
-            f"{fmt(mode.get('frequency_hz'), 3)} Hz)" if mode else "")
-        certified = ("LMI-certified and " if entry.get("certified") else "")
+            f" (its {mode.kind} mode at {fmt(mode.frequency_hz, 3)} Hz)" if mode else "")
+        certified = ("LMI-certified and " if entry.certified else "")
         model = validation_plant or "the validation plant"
         return (head + f" On the design model it does: it is {certified}damped at "
                 f"least {percent(on_set)} over the uncertainty set's vertices and interior "
@@ -183,59 +194,60 @@ def _verdict(label, entry, zeta0, validation_plant) -> str:
 def _summary(report, result, validation_plant=None):
     report.heading("Summary")
     rows = []
-    if "design" in result:
-        design = result["design"]
-        rows.append(["design", design.get("status", design.get("source", ""))])
-        if design.get("stages"):
+    design = result.design
+    if isinstance(design, GivenDesign):
+        rows.append(["design", design.source])
+    elif design is not None:
+        rows.append(["design", design.status])
+        if design.stages:
             rows.append(["design wall time (s)",
-                         fmt(sum(s["wall_time_s"] for s in design["stages"]), 3)])
-    verification = result.get("verification", {})
+                         fmt(sum(s.wall_time_s for s in design.stages), 3)])
+    verification = result.verification
     if verification:
-        zeta0 = verification["specification"].min_damping_ratio
-        for label, entry in verification["controllers"].items():
-            worst = min(v for v in (entry.get("min_damping_ratio"),
-                                    entry.get("validation_min_damping_ratio")) if v is not None)
+        zeta0 = verification.specification.min_damping_ratio
+        for label, entry in verification.controllers.items():
+            worst = min(v for v in (entry.min_damping_ratio,
+                                    entry.validation_min_damping_ratio) if v is not None)
             rows.append([f"{label} controller: minimum damping over every verified point",
                          percent(worst)])
             rows.append([f"{label} controller: LMI certificate",
-                         fmt(entry.get("certified")) if entry.get("certified") is not None
-                         else "not run"])
-            if entry.get("message"):
-                report.paragraph(entry["message"])
-            violated = worst < zeta0 or not entry.get("all_points_in_region", True)
-            if not entry["meets_specification_everywhere"] and violated:
+                         fmt(entry.certified) if entry.certified is not None else "not run"])
+            if entry.message:
+                report.paragraph(entry.message)
+            violated = worst < zeta0 or not entry.all_points_in_region
+            if not entry.meets_specification_everywhere and violated:
                 report.paragraph(_verdict(label, entry, zeta0, validation_plant))
-            elif not entry["meets_specification_everywhere"]:
+            elif not entry.meets_specification_everywhere:
                 report.paragraph(f"**WARNING: the {label} controller is NOT CERTIFIED**: every "
                                  f"checked point meets zeta >= {percent(zeta0, 1)} (minimum "
                                  f"{percent(worst)}) but the LMI test failed: "
-                                 f"{entry.get('certificate_message')}")
-    if result.get("status") == "infeasible":
-        report.paragraph(f"**WARNING: the design is infeasible: {result['design']['message']}**")
-    rows.append(["total wall time (s)", fmt(result["timings_s"].get("total"), 3)])
+                                 f"{entry.certificate_message}")
+    if result.status == "infeasible":
+        report.paragraph(f"**WARNING: the design is infeasible: {design.message}**")
+    rows.append(["total wall time (s)", fmt(result.timings_s.get("total"), 3)])
     report.table(["item", "value"], rows)
 
 
 def _operating_points(report, result):
     report.heading("Operating points and open-loop modes (design model)")
-    points = result["operating_points"]
-    quantities = list(dict.fromkeys(q for entry in points.values() for q in entry["summary"]))
+    points = result.operating_points
+    quantities = list(dict.fromkeys(q for entry in points.values() for q in entry.summary))
     rows = []
     for name, entry in points.items():
-        rows.append([name, str(entry["parameters"]) if entry["parameters"] else "as given",
-                     *(fmt(entry["summary"].get(q)) for q in quantities),
-                     fmt(100 * entry["open_loop"]["min_damping_ratio"], 3)])
+        rows.append([name, str(entry.parameters) if entry.parameters else "as given",
+                     *(fmt(entry.summary.get(q)) for q in quantities),
+                     _percent_cell(entry.open_loop.min_damping_ratio)])
     report.table(["operating point", "parameters", *quantities,
                   "min damping, all modes (%)"], rows)
-    _least_damped(report, {name: entry["open_loop"] for name, entry in points.items()},
+    _least_damped(report, {name: entry.open_loop for name, entry in points.items()},
                   "operating points", "operating point")
 
 
 def _least_damped(report, entries: dict, what: str, column: str) -> None:
-    """The three least-damped modes over ``entries`` (name -> loop record) with the states
-    that participate most in them."""
-    least = sorted(((mode["damping_ratio"], name, mode) for name, entry in entries.items()
-                    for mode in entry["modes"]), key=lambda item: item[0])[:3]
+    """The three least-damped modes over ``entries`` (name -> :class:`~tcscframe.record.Loop`)
+    with the states that participate most in them."""
+    least = sorted(((mode.damping_ratio, name, mode) for name, entry in entries.items()
+                    for mode in entry.modes), key=lambda item: item[0])[:3]
     if not least:
         return
     report.paragraph(f"The least-damped open-loop modes of the {what} and the states that "
@@ -243,47 +255,47 @@ def _least_damped(report, entries: dict, what: str, column: str) -> None:
                      "& Schweppe 1982):")
     report.table([column, "mode",
                   "frequency (Hz)", "damping (%)", "participation (largest first)"],
-                 [[name, mode.get("kind", ""), fmt(mode["frequency_hz"]),
+                 [[name, mode.kind, fmt(mode.frequency_hz),
                    fmt(100 * zeta, 3), ", ".join(f"{state} {fmt(value, 2)}" for state, value
-                                                 in mode.get("dominant", [])[:4])]
+                                                 in mode.dominant[:4])]
                   for zeta, name, mode in least])
 
 
 def _vertices_open_loop(report, result):
     """The open-loop analysis of models given as such (files, generated): no plant, no
     operating points, but the same modes and damping per vertex."""
-    uncertainty = result["uncertainty"]
+    uncertainty = result.uncertainty
     report.heading("Open-loop modes of the uncertainty set's vertices")
-    report.paragraph(f"Uncertainty set `{uncertainty['name']}`: {len(uncertainty['vertices'])} "
-                     f"vertices of {uncertainty['n_states']} states (given models, no plant).")
-    entries = uncertainty["open_loop"]
+    report.paragraph(f"Uncertainty set `{uncertainty.name}`: {len(uncertainty.vertices)} "
+                     f"vertices of {uncertainty.n_states} states (given models, no plant).")
+    entries = uncertainty.open_loop
     report.table(["vertex", "oscillatory modes", "min damping, all modes (%)"],
-                 [[name, len(entry["modes"]), fmt(100 * entry["min_damping_ratio"], 3)]
+                 [[name, len(entry.modes), _percent_cell(entry.min_damping_ratio)]
                   for name, entry in entries.items()])
     _least_damped(report, entries, "vertices", "vertex")
 
 
 def _design(report, result, state):
-    design = result["design"]
+    design = result.design
     report.heading("Design")
-    if design.get("source") == "given":
-        report.paragraph(f"Given controller: {design['label']} (order {design['order']}).")
+    if isinstance(design, GivenDesign):
+        report.paragraph(f"Given controller: {design.label} (order {design.order}).")
     else:
-        report.paragraph(f"Synthesiser `{design['synthesiser']}`, backend `{design['backend']}`, "
-                         f"status **{design['status']}**. {design.get('message', '')}")
+        report.paragraph(f"Synthesiser `{design.synthesiser}`, backend `{design.backend}`, "
+                         f"status **{design.status}**. {design.message}")
         report.table(["stage", "status", "backend", "setup (s)", "solve (s)", "wall (s)",
                       "worst LMI margin"],
-                     [[s["name"], s["status"], s["backend"], fmt(s["setup_time_s"], 3),
-                       fmt(s["solve_time_s"], 3), fmt(s["wall_time_s"], 3),
-                       fmt((s.get("certificate") or {}).get("worst_margin"))]
-                      for s in design["stages"]])
-        cert = design.get("certificate")
+                     [[s.name, s.status, s.backend, fmt(s.setup_time_s, 3),
+                       fmt(s.solve_time_s, 3), fmt(s.wall_time_s, 3),
+                       fmt(s.certificate.worst_margin if s.certificate else None)]
+                      for s in design.stages])
+        cert = design.certificate
         if cert:
             report.paragraph("Certificate margins (largest eigenvalue of each LMI block after "
                              "unscaling; negative = satisfied):")
-            report.table(["block", "margin"], [[k, fmt(v)] for k, v in cert["margins"].items()])
+            report.table(["block", "margin"], [[k, fmt(v)] for k, v in cert.margins.items()])
             report.table(["matrix", "condition number"],
-                         [[k, fmt(v)] for k, v in cert["condition_numbers"].items()])
+                         [[k, fmt(v)] for k, v in cert.condition_numbers.items()])
     for role, controller in state.controllers().items():
         if role.compared:
             continue
@@ -300,18 +312,17 @@ def _design(report, result, state):
 
 
 def _reduction(report, result, state):
-    red = result["reduction"]
+    red = result.reduction
     report.heading("Order reduction")
-    report.paragraph(f"Method `{red['method']}`: order {red['original_order']} -> "
-                     f"{red['order']}; a priori error bound {fmt(red['error_bound'])}, measured "
-                     f"H-infinity error {fmt(red['hinf_error'])}; unstable part kept: "
-                     f"{red['unstable_order']} states. {red.get('notes', '')}")
-    hsv = red["hankel_singular_values"]
-    report.table(["k", "Hankel singular value"], [[k + 1, fmt(v)] for k, v in
-                                                    enumerate(np.asarray(hsv).tolist())])
-    if "order_selection" in result:
-        report.paragraph(f"Order selection: {result['order_selection']}")
-    comparison = state.reduction.comparison
+    report.paragraph(f"Method `{red.method}`: order {red.original_order} -> "
+                     f"{red.order}; a priori error bound {fmt(red.error_bound)}, measured "
+                     f"H-infinity error {fmt(red.hinf_error)}; unstable part kept: "
+                     f"{red.unstable_order} states. {red.notes}")
+    report.table(["k", "Hankel singular value"],
+                 [[k + 1, fmt(v)] for k, v in enumerate(red.hankel_singular_values)])
+    if result.order_selection is not None:
+        report.paragraph(f"Order selection: {result.order_selection}")
+    comparison = result.reduction_comparison
     if comparison:
         report.table(["reducer", "order", "error bound", "H-inf error"],
                      [[name, r.order, fmt(r.error_bound), fmt(r.hinf_error)]
@@ -319,17 +330,17 @@ def _reduction(report, result, state):
 
 
 def _verification(report, result, figures, validation_plant=None):
-    verification = result["verification"]
-    zeta0 = verification["specification"].min_damping_ratio
-    with_model = bool(verification["open_loop"])
+    verification = result.verification
+    zeta0 = verification.specification.min_damping_ratio
+    with_model = bool(verification.open_loop)
     report.heading("Verification")
     rows = []
-    for label, entry in verification["controllers"].items():
-        row = [label, fmt(entry.get("certified")), fmt(entry.get("certificate_margin")),
-               _percent_cell(entry.get("min_damping_ratio"))]
+    for label, entry in verification.controllers.items():
+        row = [label, fmt(entry.certified), fmt(entry.certificate_margin),
+               _percent_cell(entry.min_damping_ratio)]
         if with_model:
-            row.append(_percent_cell(entry.get("validation_min_damping_ratio")))
-        rows.append(row + [fmt(entry["meets_specification_everywhere"])])
+            row.append(_percent_cell(entry.validation_min_damping_ratio))
+        rows.append(row + [fmt(entry.meets_specification_everywhere)])
     header = ["controller", "LMI certified", "LMI margin", "min damping on uncertainty set (%)"]
     if with_model:
         header.append("min damping, validation model (%)")
@@ -344,9 +355,9 @@ def _verification(report, result, figures, validation_plant=None):
         text += (" There is no validation model: without a plant the given models are all "
                  "there is to check against.")
     report.paragraph(text)
-    for label, entry in verification["controllers"].items():
-        if "engineer_specification" in entry:
-            _engineer_specification(report, label, entry["engineer_specification"])
+    for label, entry in verification.controllers.items():
+        if entry.engineer_specification is not None:
+            _engineer_specification(report, label, entry.engineer_specification)
     for key in figures:
         if key.startswith("eigenvalues_closed_loop"):
             report.figure(figures[key], key.replace("_", " "))
@@ -357,22 +368,21 @@ def _verification(report, result, figures, validation_plant=None):
 def _engineer_specification(report, label, check):
     """The engineer's specification (validation.modes) of one controller: per mode class, then
     per mode and operating point."""
-    verdict = "met" if check["passed"] else "NOT met"
+    verdict = "met" if check.passed else "NOT met"
     report.paragraph(f"Engineer's specification, {label} controller: **{verdict}** "
                      "(targets at their damping; other electromechanical modes not worse than "
                      "open loop by more than the tolerance; controller modes; nothing "
                      "unstable; by exact eigenvalues).")
     report.table(["mode class", "min closed-loop damping (%)", "passed"],
-                 [[role, fmt(100 * v["min_damping_ratio"], 3), fmt(v["passed"])]
-                  for role, v in check["by_role"].items()])
+                 [[role, _percent_cell(v.min_damping_ratio), fmt(v.passed)]
+                  for role, v in check.by_role.items()])
     report.table(["operating point", "class", "kind", "f (Hz)", "open loop (%)",
                   "closed loop (%)", "required (%)", "passed"],
-                 [[m["point"], m["role"], m["kind"], fmt(m["frequency_hz"], 3),
-                   "-" if m["open_loop_damping_ratio"] is None
-                   else fmt(100 * m["open_loop_damping_ratio"], 3),
-                   fmt(100 * m["closed_loop_damping_ratio"], 3),
-                   fmt(100 * m["required_damping_ratio"], 3), fmt(m["passed"])]
-                  for m in check["modes"]])
+                 [[m.point, m.role, m.kind, fmt(m.frequency_hz, 3),
+                   _percent_cell(m.open_loop_damping_ratio),
+                   _percent_cell(m.closed_loop_damping_ratio),
+                   _percent_cell(m.required_damping_ratio), fmt(m.passed)]
+                  for m in check.modes])
 
 
 def _percent_cell(ratio) -> str:
@@ -381,75 +391,73 @@ def _percent_cell(ratio) -> str:
 
 def _mode_tables(report, result):
     """The appendix: every mode table of the run."""
-    vertices = result.get("uncertainty", {}).get("open_loop")
-    verification = result.get("verification")
-    if "operating_points" not in result and not vertices and not (
-            verification and verification["open_loop"]):
+    vertices = result.uncertainty.open_loop if result.uncertainty is not None else None
+    verification = result.verification
+    if result.operating_points is None and not vertices and not (
+            verification and verification.open_loop):
         return
     report.heading("Appendix: mode tables")
-    if "operating_points" in result:
+    if result.operating_points is not None:
         report.heading("Design model, open loop", 3)
-        report.table(MODE_HEADER, _modes_rows({k: v["open_loop"] for k, v in
-                                               result["operating_points"].items()}, "open"),
+        report.table(MODE_HEADER, _modes_rows({k: v.open_loop for k, v in
+                                               result.operating_points.items()}, "open"),
                      empty="No oscillatory mode.")
     elif vertices:
         report.heading("Vertices of the uncertainty set, open loop", 3)
         report.table(["vertex", *MODE_HEADER[1:]], _modes_rows(vertices, "open"),
                      empty="No oscillatory mode.")
-    if verification and verification["open_loop"]:
+    if verification and verification.open_loop:
         report.heading("Validation model", 3)
-        rows = _modes_rows(verification["open_loop"], "open")
-        for label, entry in verification["controllers"].items():
-            rows += _modes_rows(entry["validation_model"], f"closed ({label})")
+        rows = _modes_rows(verification.open_loop, "open")
+        for label, entry in verification.controllers.items():
+            rows += _modes_rows(entry.validation_model, f"closed ({label})")
         report.table(MODE_HEADER, rows)
 
 
 def _simulation(report, result, figures):
-    sim = result["simulation"]
+    sim = result.simulation
     report.heading("Nonlinear time simulation")
-    report.paragraph(f"Duration {sim['duration_s']} s; events: " + "; ".join(
-        f"t = {e['time']} s {e['label'] or ''} {e['changes']}" for e in sim["events"]))
+    report.paragraph(f"Duration {sim.duration_s} s; events: " + "; ".join(
+        f"t = {e.time} s {e.label} {e.changes}" for e in sim.events))
     rows = []
-    for label, run in sim["runs"].items():
-        mode = run.get("dominant_mode") or {}
-        for name, values in run["outputs"].items():
-            rows.append([label, name, fmt(values["max_abs_deviation"]),
-                         fmt(values["final_deviation"]), fmt(mode.get("frequency_hz")),
-                         fmt(100 * mode["damping_ratio"], 3) if "damping_ratio" in mode
-                         else "-"])
+    for label, run in sim.runs.items():
+        mode = run.dominant_mode
+        for name, values in run.outputs.items():
+            rows.append([label, name, fmt(values.max_abs_deviation),
+                         fmt(values.final_deviation), fmt(mode and mode.frequency_hz),
+                         _percent_cell(mode and mode.damping_ratio)])
     report.table(["run", "output", "max |deviation|", "final deviation",
                   "dominant mode (Hz)", "dominant damping (%)"], rows)
-    for label, run in sim["runs"].items():
-        diagnostics = run.get("diagnostics", {})
-        if diagnostics.get("status") == "failed":  # a truncated run must not pass unnoticed
+    for label, run in sim.runs.items():
+        if run.stopped_early:  # a truncated run must not pass unnoticed
             report.paragraph(f"**WARNING: the {label} simulation stopped early**: "
-                             f"{diagnostics.get('message', '')}")
+                             f"{run.diagnostic_message}")
     for key in figures:
         if key.startswith("time_"):
             report.figure(figures[key], key[5:])
 
 
-def map_section(report, result: dict, figures: dict) -> None:
-    """The robustness maps' section of an experiment's report (``result["maps"]``)."""
+def map_section(report, result: RunRecord, figures: dict) -> None:
+    """The robustness maps' section of an experiment's report (``result.maps``)."""
     report.heading("Robustness maps")
-    for name, record in result["maps"].items():
-        axes = record["axes"]
+    for name, record in result.maps.items():
+        first, second = record.axes
         report.paragraph(
-            f"Map {name!r}: {record['n_points']} operating points, {axes[0]['name']} "
-            f"({', '.join(axes[0]['set'])}) from {fmt(axes[0]['values'][0])} to "
-            f"{fmt(axes[0]['values'][-1])} by {axes[1]['name']} ({', '.join(axes[1]['set'])}) "
-            f"from {fmt(axes[1]['values'][0])} to {fmt(axes[1]['values'][-1])}; "
-            f"{record['wall_time_s']:.1f} s on {record['executor']} ({record['workers']} "
-            f"workers); {len(record['failed_points'])} points without an equilibrium.")
+            f"Map {name!r}: {record.n_points} operating points, {first.name} "
+            f"({', '.join(first.set)}) from {fmt(first.values[0])} to "
+            f"{fmt(first.values[-1])} by {second.name} ({', '.join(second.set)}) "
+            f"from {fmt(second.values[0])} to {fmt(second.values[-1])}; "
+            f"{record.wall_time_s:.1f} s on {record.executor} ({record.workers} "
+            f"workers); {len(record.failed_points)} points without an equilibrium.")
         rows = []
-        for label, worst in record["worst"].items():
+        for label, worst in record.worst.items():
             if worst is None:
                 continue
-            rows.append([label, f"{100 * worst['min_damping_ratio']:.2f}",
-                         fmt(worst["frequency_hz"], 3), fmt(worst[axes[0]["name"]], 3),
-                         fmt(worst[axes[1]["name"]], 3),
-                         f"{100 * record['share_meeting_specification'][label]:.1f}"])
-        report.table(["loop", "worst damping (%)", "its frequency (Hz)", f"at {axes[0]['name']}",
-                      f"at {axes[1]['name']}", "share of the map meeting the spec (%)"], rows)
+            rows.append([label, f"{100 * worst.min_damping_ratio:.2f}",
+                         fmt(worst.frequency_hz, 3), fmt(worst.coordinates.get(first.name), 3),
+                         fmt(worst.coordinates.get(second.name), 3),
+                         f"{100 * record.share_meeting_specification[label]:.1f}"])
+        report.table(["loop", "worst damping (%)", "its frequency (Hz)", f"at {first.name}",
+                      f"at {second.name}", "share of the map meeting the spec (%)"], rows)
         if f"map_{name}" in figures:
             report.figure(figures[f"map_{name}"], f"Minimum damping ratio over map {name!r}")

@@ -4,29 +4,29 @@ discrete-time version (:mod:`tcscframe.run.deploy`)."""
 
 from __future__ import annotations
 
+from ..record import RunRecord
 from .document import fmt
 
 
-def _form(entry: dict) -> str:
-    """One lead-lag parameter set in words: exact, fitted with its error, or why none."""
-    if entry.get("parameters") is None:
-        return f"none: {entry.get('reason', '')}"
-    if entry.get("exact"):
-        return f"exact (error {fmt(entry['max_relative_error'], 2)})"
-    if not entry.get("accepted", True):
-        return (f"**refused**: the best fit is {fmt(100 * entry['max_relative_error'], 3)} % "
-                f"off ({entry.get('reason_not_exact', '')})")
-    return (f"**fitted**, error {fmt(100 * entry['max_relative_error'], 3)} % "
-            f"({entry.get('reason_not_exact', '')})")
+def _form(entry) -> str:
+    """One lead-lag parameter set (:class:`~tcscframe.record.LeadLagForm`) in words: exact,
+    fitted with its error, or why none."""
+    if entry.parameters is None:
+        return f"none: {entry.reason or ''}"
+    if entry.exact:
+        return f"exact (error {fmt(entry.max_relative_error, 2)})"
+    error = "-" if entry.max_relative_error is None else fmt(100 * entry.max_relative_error, 3)
+    if entry.accepted is False:
+        return f"**refused**: the best fit is {error} % off ({entry.reason_not_exact or ''})"
+    return f"**fitted**, error {error} % ({entry.reason_not_exact or ''})"
 
 
-def deployment_section(report, result: dict) -> None:
-    deployment = result.get("deployment")
+def deployment_section(report, result: RunRecord) -> None:
+    deployment = result.deployment
     if not deployment:
         return
     report.heading("Deployable controllers")
-    first = next(iter(deployment.values()))
-    band = first["checks"]["band_hz"]
+    band = next(iter(deployment.values())).checks.band_hz
     report.paragraph(
         f"Checks of each controller as a device to install: washout (zero DC gain), stability "
         f"of the controller itself, peak gain over {band[0]:g}-{band[1]:g} Hz. Files per "
@@ -38,22 +38,22 @@ def deployment_section(report, result: dict) -> None:
         "0.2 x Nyquist.")
     rows = []
     for label, entry in deployment.items():
-        checks, discrete = entry["checks"], entry["discrete"]
-        rows.append([label, checks["order"], fmt(checks["has_washout"]), fmt(checks["dc_gain"]),
-                     fmt(checks["stable"]), fmt(checks["max_pole_real_part"]),
-                     f"{fmt(checks['peak_gain_in_band'])} at "
-                     f"{fmt(checks['peak_gain_frequency_hz'], 3)} Hz",
-                     f"{fmt(discrete['sample_rate_hz'])} Hz, prewarped at "
-                     f"{fmt(discrete['prewarp_hz'], 3)} Hz: error "
-                     f"{fmt(100 * discrete['max_relative_error'], 3)} %"])
+        checks, discrete = entry.checks, entry.discrete
+        rows.append([label, checks.order, fmt(checks.has_washout), fmt(checks.dc_gain),
+                     fmt(checks.stable), fmt(checks.max_pole_real_part),
+                     f"{fmt(checks.peak_gain_in_band)} at "
+                     f"{fmt(checks.peak_gain_frequency_hz, 3)} Hz",
+                     f"{fmt(discrete.sample_rate_hz)} Hz, prewarped at "
+                     f"{fmt(discrete.prewarp_hz, 3)} Hz: error "
+                     f"{fmt(100 * discrete.max_relative_error, 3)} %"])
     report.table(["controller", "order", "washout", "DC gain", "stable",
                   "max pole real part (1/s)", "peak gain in band", "discrete"], rows)
     rows = []
     for label, entry in deployment.items():
-        leadlag = entry["leadlag"]
-        chain = leadlag.get("chain")
-        exact = (f"{len(chain['washouts_s'])} washouts, {len(chain['stages_s'])} stages, "
-                 f"{len(chain['sections'])} second-order sections" if chain
-                 else f"none: {leadlag.get('refused', '')}")
-        rows.append([label, exact, _form(leadlag["pst"]), _form(leadlag["ieeest"])])
+        leadlag = entry.leadlag
+        chain = leadlag.chain
+        exact = (f"{len(chain.washouts_s)} washouts, {len(chain.stages_s)} stages, "
+                 f"{len(chain.sections)} second-order sections" if chain
+                 else f"none: {leadlag.refused or ''}")
+        rows.append([label, exact, _form(leadlag.pst), _form(leadlag.ieeest)])
     report.table(["controller", "exact lead-lag chain", "PST pss_con", "PSS/E IEEEST"], rows)

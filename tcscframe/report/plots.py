@@ -243,15 +243,16 @@ def plot_simulation(runs: SimulationResult | Mapping[str, SimulationResult],
     return figure
 
 
-def plot_damping_map(record: Mapping, name: str | None = None):
+def plot_damping_map(record, name: str | None = None):
     """Heat maps of the minimum damping ratio (%) over a robustness map's grid, one panel
     per loop, the design vertices marked and the specification's contour drawn.
 
     Parameters
     ----------
-    record : mapping
-        One map's record (``result.json`` -> ``maps`` -> name), or the whole record of a run
-        with ``name`` (default its first map).
+    record : RobustnessMap or RunRecord
+        One map's record (:class:`tcscframe.record.RobustnessMap`, ``result.json`` -> ``maps``
+        -> name), or the whole record of a run with ``name`` (default its first map); either
+        may be given as its JSON object (it is validated).
     name : str, optional
 
     Returns
@@ -260,15 +261,19 @@ def plot_damping_map(record: Mapping, name: str | None = None):
     """
     import matplotlib.colors
 
-    if "maps" in record:
-        maps = record["maps"]
+    from ..record import RobustnessMap, RunRecord
+
+    if isinstance(record, Mapping):
+        record = (RunRecord if "maps" in record else RobustnessMap).model_validate(record)
+    if isinstance(record, RunRecord):
+        maps = record.maps or {}
         record = maps[name if name is not None else next(iter(maps))]
-    labels = list(record["min_damping_ratio"])
-    x, y = (np.asarray(a["values"]) for a in record["axes"])
-    data = {k: 100 * np.asarray(record["min_damping_ratio"][k], float) for k in labels}
+    labels = list(record.min_damping_ratio)
+    x, y = (np.asarray(a.values) for a in record.axes)
+    data = {k: 100 * np.asarray(record.min_damping_ratio[k], float) for k in labels}
     finite = np.concatenate([d[np.isfinite(d)] for d in data.values()] + [np.zeros(1)])
     vmin, vmax = float(np.min(finite)), float(np.max(finite))
-    zeta0 = 100 * record["specification_min_damping_ratio"]
+    zeta0 = 100 * record.specification_min_damping_ratio
     figure = new_figure(4.2 * len(labels), 3.8, layout="constrained")
     axes = figure.subplots(1, len(labels), squeeze=False)
     for ax, label in zip(axes[0], labels):
@@ -280,40 +285,47 @@ def plot_damping_map(record: Mapping, name: str | None = None):
             contour = ax.contour(x, y, data[label].T, levels=[zeta0], colors="k",
                                  linewidths=1.2)
             ax.clabel(contour, fmt=lambda level: f"{level:g} %", fontsize=8)
-        for vertex in record["vertices"]:
-            ax.plot(*vertex["coordinates"], marker="x", color="k", markersize=7)
+        for vertex in record.vertices:
+            ax.plot(*vertex.coordinates, marker="x", color="k", markersize=7)
         ax.set_title(label, fontsize=10)
-        ax.set_xlabel(record["axes"][0]["name"])
-        ax.set_ylabel(record["axes"][1]["name"])
+        ax.set_xlabel(record.axes[0].name)
+        ax.set_ylabel(record.axes[1].name)
     figure.colorbar(mesh, ax=axes[0].tolist(), label="minimum damping ratio (%)")
-    figure.suptitle(f"Robustness map {record['name']!r} ({record['n_points']} operating "
+    figure.suptitle(f"Robustness map {record.name!r} ({record.n_points} operating "
                     "points; x: design vertices, line: specification)", fontsize=10)
     return figure
 
 
-def plot_siting(record: Mapping):
+def plot_siting(record):
     """Heat map of the worst-case joint measure (geometric controllability x observability,
     log scale) of every candidate site (rows) for every target mode (columns), the proposed
     sites marked (docs/siting.md).
 
     Parameters
     ----------
-    record : mapping
-        ``result.json`` -> ``siting`` (:meth:`tcscframe.analysis.siting.SitingResult.as_dict`),
-        or the whole record of a run.
+    record : Siting or RunRecord
+        The siting record (:class:`tcscframe.record.Siting`, ``result.json`` -> ``siting``),
+        or the whole record of a run; either may be given as its JSON object (it is
+        validated).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    record = record.get("siting", record)
-    modes = [m["label"] for m in record["modes"]]
-    sites = list(dict.fromkeys((m["input"], m["output"]) for m in record["measures"]))
+    from ..record import RunRecord, Siting
+
+    if isinstance(record, Mapping):
+        record = (RunRecord if "siting" in record else Siting).model_validate(record)
+    if isinstance(record, RunRecord):
+        record = record.siting
+    modes = [m.label for m in record.modes]
+    sites = list(dict.fromkeys((m.input, m.output) for m in record.measures))
     joint = np.full((len(sites), len(modes)), np.nan)
-    for m in record["measures"]:
-        joint[sites.index((m["input"], m["output"])), modes.index(m["mode"])] = m["joint"]
+    for m in record.measures:
+        joint[sites.index((m.input, m.output)), modes.index(m.mode)] = (
+            np.nan if m.joint is None else m.joint)
     logged = np.log10(np.maximum(joint, 1e-16))
-    proposed = {(p["input"], p["output"]) for p in record["proposed"]}
+    proposed = {(p.input, p.output) for p in record.proposed}
     figure = new_figure(max(5.0, 2.6 + 1.3 * len(modes)), max(2.8, 1.6 + 0.28 * len(sites)),
                         layout="constrained")
     ax = figure.subplots()

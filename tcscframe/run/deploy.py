@@ -135,15 +135,16 @@ def deployment_record(controller, sample_rate_hz: float, prewarp_hz: float) -> d
             "discrete": discretise(controller, sample_rate_hz, prewarp_hz).summary()}
 
 
-def write_deployment(controller, entry: dict, label: str, stem, folder) -> None:
-    """Write the three deployment files of one controller from its record ``entry``."""
+def write_deployment(controller, entry, label: str, stem, folder) -> None:
+    """Write the three deployment files of one controller from its record ``entry`` (a
+    :class:`tcscframe.record.Deployment`)."""
     from ..results import write_json
 
     leadlag, pst_text, discrete_name = (folder / name for name in deployment_files(stem))
-    write_json(leadlag, entry["leadlag"])
-    pst_text.write_text(pss_con_text(entry["leadlag"], label), encoding="utf-8")
-    d = entry["discrete"]
-    sampled = discretise(controller, d["sample_rate_hz"], d["prewarp_hz"])
+    export = entry.leadlag.model_dump(mode="json")
+    write_json(leadlag, export)
+    pst_text.write_text(pss_con_text(export, label), encoding="utf-8")
+    sampled = discretise(controller, entry.discrete.sample_rate_hz, entry.discrete.prewarp_hz)
     np.savez(discrete_name, A=sampled.A, B=sampled.B, C=sampled.C, D=sampled.D,
              dt=sampled.dt, prewarp_hz=sampled.prewarp_hz, method=np.array(sampled.method),
              max_relative_error=sampled.max_relative_error,

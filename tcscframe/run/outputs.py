@@ -13,6 +13,7 @@ from typing import Mapping
 import numpy as np
 
 from ..modelio import write_model
+from ..record import RunRecord
 from ..report.document import MAP_RANGES, REFERENCE_DAMPING_RATIO
 from ..results import write_json
 from .concurrent import run_tasks
@@ -71,7 +72,7 @@ def plan_outputs(state) -> OutputPlan:
     return OutputPlan(controller_files, figures, tuple(sorted(files)))
 
 
-def write_outputs(state, record: dict, folder: Path, workers: int | None = None) -> None:
+def write_outputs(state, record: RunRecord, folder: Path, workers: int | None = None) -> None:
     """Write every artefact of a finished run into ``folder`` (a staging folder made atomic by
     the caller): controller files, figures, time series, ``result.json``, the reports. Reads
     ``state`` and ``record``; changes neither. ``workers``: processes drawing the figures
@@ -83,7 +84,7 @@ def write_outputs(state, record: dict, folder: Path, workers: int | None = None)
     for role, name, _ in plan.controller_files:
         write_model(controllers[role], folder / name, notes)
     for role, controller in controllers.items():
-        write_deployment(controller, record["deployment"][role.label], role.label, _stem(role),
+        write_deployment(controller, record.deployment[role.label], role.label, _stem(role),
                          folder)
     figures = {key: folder / name for key, name in plan.figures.items()}
     _draw_figures(state, figures, workers)
@@ -99,7 +100,7 @@ def write_outputs(state, record: dict, folder: Path, workers: int | None = None)
             arrays[f"run{k}_output_names"] = np.array(sim.output_names, dtype=str)
             arrays[f"run{k}_input_names"] = np.array(sim.input_names, dtype=str)
         np.savez(folder / "simulations.npz", **arrays)
-    write_json(folder / "result.json", record)
+    write_json(folder / "result.json", record.model_dump(mode="json"))
     if state.experiment.outputs.report:
         from ..report.content import build_report
 

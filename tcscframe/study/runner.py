@@ -105,7 +105,7 @@ def run_in_process(task: dict) -> dict:
                                      progress=Progress(None), limits=limits)
             row = {**_base_row(task), **row_from_result(result, task.get("settling_output")),
                    "wall_time_s": time.perf_counter() - started}
-            row["exit_class"] = "infeasible" if result["status"] == "infeasible" else "ok"
+            row["exit_class"] = "infeasible" if result.status == "infeasible" else "ok"
             write_json(Path(staging) / ROW_FILE, row)
         return row
     except Exception as exc:  # noqa: BLE001 - a failing combination is a row, never a crash

@@ -42,11 +42,16 @@ def _finished(folder: Path, task: dict) -> dict | None:
         return None
     record = folder / "result.json"
     if record.exists():
-        # the table's columns from the record again: a newer tcscframe may tabulate more
+        # the table's columns from the record again: a newer tcscframe may tabulate more (a
+        # record this version cannot read keeps the row it was tabulated with)
+        from ..errors import ResultError
+        from ..results import load
         from .table import row_from_result
 
-        result = json.loads(record.read_text(encoding="utf-8"))
-        row.update(row_from_result(result, task["settling_output"]))
+        try:
+            row.update(row_from_result(load(record), task["settling_output"]))
+        except ResultError:
+            pass
     return row
 
 

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tcscframe.record import GivenDesign, RunRecord
 from tcscframe.results import to_jsonable, write_json
 
 METRICS = ["status", "exit_class", "design_status", "solver_status", "controller", "order",
@@ -37,50 +38,52 @@ METRICS = ["status", "exit_class", "design_status", "solver_status", "controller
            "peak_effort", "error"]
 
 
-def _tabulated_controller(result: dict) -> str | None:
-    controllers = result.get("verification", {}).get("controllers", {})
+def _tabulated_controller(result: RunRecord) -> str | None:
+    controllers = result.verification.controllers if result.verification else {}
     for label in ("reduced", "full"):
         if label in controllers:
             return label
-    return "reduced" if "reduction" in result else ("full" if "design" in result else None)
+    return ("reduced" if result.reduction is not None
+            else "full" if result.design is not None else None)
 
 
-def _simulation_metrics(result: dict, label: str | None, output: str | None) -> dict:
-    runs = result.get("simulation", {}).get("runs", {})
+def _simulation_metrics(result: RunRecord, label: str | None, output: str | None) -> dict:
+    runs = result.simulation.runs if result.simulation is not None else {}
     run = runs.get(f"closed loop ({label})") if label else None
     if run is None:
         return {"settling_time_s": None, "peak_effort": None}
-    outputs = run.get("outputs", {})
-    name = output if output in outputs else next(iter(outputs), None)
-    inputs = run.get("inputs", {})
-    return {"settling_time_s": outputs.get(name, {}).get("settling_time_s") if name else None,
+    name = output if output in run.outputs else next(iter(run.outputs), None)
+    return {"settling_time_s": run.outputs[name].settling_time_s if name else None,
             "settling_output": name,
-            "peak_effort": max((v["max_abs_deviation"] for v in inputs.values()), default=None)}
+            "peak_effort": max((v.max_abs_deviation for v in run.inputs.values()),
+                               default=None)}
 
 
-def row_from_result(result: dict, settling_output: str | None = None) -> dict:
-    """The table's columns for one combination, from its result record."""
-    result = to_jsonable(result)  # the record as result.json holds it (dataclasses as dicts)
-    design = result.get("design", {})
-    stages = design.get("stages") or []
+def row_from_result(result: RunRecord, settling_output: str | None = None) -> dict:
+    """The table's columns for one combination, from its record."""
+    design = result.design
+    stages = getattr(design, "stages", [])
     label = _tabulated_controller(result)
-    entry = result.get("verification", {}).get("controllers", {}).get(label, {})
-    by_kind = entry.get("min_damping_ratio_by_kind", {})
-    order = (result.get("reduction", {}).get("order") if label == "reduced"
-             else design.get("order"))
+    verification = result.verification
+    entry = verification.controllers.get(label) if verification else None
+    by_kind = entry.min_damping_ratio_by_kind if entry else {}
+    order = (result.reduction.order if label == "reduced" and result.reduction is not None
+             else design.order if design is not None else None)
     return {
-        "status": result.get("status"),
-        "design_status": design.get("status", design.get("source")),
-        "solver_status": stages[-1]["status"] if stages else None,
+        "status": result.status,
+        "design_status": (None if design is None
+                          else design.source if isinstance(design, GivenDesign)
+                          else design.status),
+        "solver_status": stages[-1].status if stages else None,
         "controller": label, "order": order,
-        "certified": entry.get("certified"), "certificate": entry.get("certificate_condition"),
-        "zeta_target": (result.get("verification", {}).get("specification") or {}
-                        ).get("min_damping_ratio"),
+        "certified": entry.certified if entry else None,
+        "certificate": entry.certificate_condition if entry else None,
+        "zeta_target": verification.specification.min_damping_ratio if verification else None,
         "zeta_vertices": by_kind.get("vertex"), "zeta_interior": by_kind.get("interior"),
-        "zeta_validation": entry.get("validation_min_damping_ratio"),
-        "peak_gain": (entry.get("peak_gain") or {}).get("value"),
-        "design_time_s": result.get("timings_s", {}).get("design"),
-        "total_time_s": result.get("timings_s", {}).get("total"),
+        "zeta_validation": entry.validation_min_damping_ratio if entry else None,
+        "peak_gain": entry.peak_gain.value if entry and entry.peak_gain else None,
+        "design_time_s": result.timings_s.get("design"),
+        "total_time_s": result.timings_s.get("total"),
         "error": None,
         **_simulation_metrics(result, label, settling_output),
     }

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from tcscframe import api
-from tcscframe.display import RunRecord, percent
+from tcscframe.display import percent
+from tcscframe.record import RunRecord
 from tcscframe.testing.synthetic import lqg_controller, synthetic_polytope
 from tcscframe.types import Specification, damping_ratio
 
@@ -77,12 +78,21 @@ def test_plots_return_figures(case):
     assert isinstance(api.plot_bode(controller), Figure)
 
 
-def test_a_run_record_is_a_dict_that_prints_a_summary():
-    record = RunRecord({"experiment": "x", "status": "ok", "timings_s": {"total": 1.5},
-                        "files": ["result.json"], "verification": {"controllers": {
-                            "full": {"min_damping_ratio": 0.0612,
-                                     "validation_min_damping_ratio": 0.0431}}}})
-    assert record["status"] == "ok" and isinstance(record, dict)
+def _record(**sections):
+    """A minimal valid record of a run (``result.json``'s content) with ``sections``."""
+    return RunRecord.model_validate({
+        "schema_version": "1", "experiment": "x", "source": "x.yaml", "status": "ok",
+        "timings_s": {"total": 1.5}, "software": {"python": "3", "tcscframe": "0"},
+        "files": ["result.json"], **sections})
+
+
+def test_a_run_record_prints_a_summary():
+    check = {"certified": None, "min_damping_ratio": 0.0612, "meets_specification": True,
+             "validation_model": {}, "validation_min_damping_ratio": 0.0431,
+             "meets_specification_everywhere": False}
+    record = _record(verification={"specification": {"min_damping_ratio": 0.05},
+                                   "validation_model": {}, "controllers": {"full": check}})
+    assert record.status == "ok" and record.verification.controllers["full"].certified is None
     assert "full controller: min damping 4.31 %" in repr(record)
     assert "<td style='text-align:left'>4.31 %" in record._repr_html_().replace(
         "min damping ", "")
@@ -91,12 +101,17 @@ def test_a_run_record_is_a_dict_that_prints_a_summary():
 def test_plot_damping_map_draws_one_panel_per_loop_in_percent():
     """From a map's record (as in result.json): one heat map per loop, values in %."""
     record = {"name": "loads", "n_points": 6, "specification_min_damping_ratio": 0.05,
-              "axes": [{"name": "L7", "values": [0.9, 1.0, 1.1]},
-                       {"name": "L9", "values": [0.9, 1.1]}],
-              "vertices": [{"coordinates": [1.0, 1.1]}],
+              "executor": "in-process", "workers": 1, "wall_time_s": 0.1,
+              "axes": [{"name": "L7", "set": ["loads.L7.p"], "values": [0.9, 1.0, 1.1]},
+                       {"name": "L9", "set": ["loads.L9.p"], "values": [0.9, 1.1]}],
+              "vertices": [{"name": "base", "coordinates": [1.0, 1.1]}],
               "min_damping_ratio": {"open loop": [[0.01, 0.02], [0.03, 0.04], [0.05, 0.06]],
-                                    "reduced": [[0.06, 0.07], [0.08, 0.09], [0.1, 0.11]]}}
-    figure = api.plot_damping_map({"maps": {"loads": record}})
+                                    "reduced": [[0.06, 0.07], [0.08, 0.09], [0.1, 0.11]]},
+              "least_damped_frequency_hz": {"open loop": [[0.6] * 2] * 3,
+                                            "reduced": [[0.6] * 2] * 3},
+              "worst": {"open loop": None, "reduced": None},
+              "share_meeting_specification": {"open loop": 1 / 6, "reduced": 1.0}}
+    figure = api.plot_damping_map(_record(maps={"loads": record}))  # a whole record: its map
     panels = [ax for ax in figure.axes if ax.get_title()]
     assert [ax.get_title() for ax in panels] == ["open loop", "reduced"]
     mesh = panels[1].collections[0]

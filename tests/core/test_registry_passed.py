@@ -84,10 +84,10 @@ def test_a_map_uses_the_pipelines_registry(private_registry, tmp_path):
         load_experiment(path)  # the process-wide registry does not know the plant
     pipeline = Pipeline(load_experiment(path, private_registry), private_registry)
     state = pipeline.run()
-    record = pipeline.record(state)["maps"]["loads"]
-    assert record["n_points"] == 2 and not record["failed_points"]
-    for loop in ("open loop", "full"):  # every point evaluated (no NaN)
-        assert all(z == z for row in record["min_damping_ratio"][loop] for z in row)
+    record = pipeline.record(state).maps["loads"]
+    assert record.n_points == 2 and not record.failed_points
+    for loop in ("open loop", "full"):  # every point evaluated (no NaN: no null)
+        assert all(z is not None for row in record.min_damping_ratio[loop] for z in row)
 
 
 def test_a_synthesiser_builds_its_reducer_from_its_own_registry(private_registry, monkeypatch):

@@ -111,15 +111,22 @@ def test_a_users_own_models_get_the_open_loop_analysis(tmp_path, write_yaml):
 def test_the_verdict_says_where_and_why_a_controller_fails():
     """A controller certified on the design set that fails on the validation model: the
     warning gives both numbers, the operating point and its mode, and the reason."""
+    from tcscframe.record import ControllerCheck
     from tcscframe.report.content import _verdict
 
-    entry = {"min_damping_ratio": 0.0985, "validation_min_damping_ratio": 0.0418,
-             "certified": True,
-             "validation_model": {
-                 "base": {"min_damping_ratio": 0.0628, "modes": []},
-                 "case-2": {"min_damping_ratio": 0.0418, "modes": [
-                     {"kind": "local-area-1", "frequency_hz": 1.1, "damping_ratio": 0.09},
-                     {"kind": "inter-area", "frequency_hz": 0.785, "damping_ratio": 0.0418}]}}}
+    def mode(kind, frequency_hz, zeta):
+        imag = 2 * np.pi * frequency_hz
+        return {"kind": kind, "frequency_hz": frequency_hz, "damping_ratio": zeta,
+                "real": -zeta * imag / np.sqrt(1 - zeta ** 2), "imag": imag}
+
+    entry = ControllerCheck.model_validate({
+        "min_damping_ratio": 0.0985, "validation_min_damping_ratio": 0.0418,
+        "certified": True, "meets_specification": True,
+        "meets_specification_everywhere": False,
+        "validation_model": {
+            "base": {"min_damping_ratio": 0.0628, "modes": [], "in_region": True},
+            "case-2": {"min_damping_ratio": 0.0418, "in_region": False, "modes": [
+                mode("local-area-1", 1.1, 0.09), mode("inter-area", 0.785, 0.0418)]}}})
     text = _verdict("full", entry, 0.05, "the plant `kundur-two-area` with {'variant': 'full'}")
     assert text.startswith("**WARNING: the full controller does NOT meet the specification")
     for part in ("9.85 %", "4.18 %", "case-2", "inter-area mode at 0.785 Hz",

@@ -15,7 +15,6 @@ from tcscframe.modelio import write_model
 from tcscframe.pipeline import Pipeline
 from tcscframe.reduction.core import REDUCED_MEETS, REDUCTION_BREAKS, FULL_FAILS_TOO
 from tcscframe.reduction.core import reduction_verdict
-from tcscframe.results import to_jsonable
 from tcscframe.run.state import FULL, ControllerKind, ControllerRole, RunStatus
 from tcscframe.schema import load_experiment
 from tcscframe.testing.synthetic import synthetic_polytope
@@ -58,13 +57,13 @@ def test_record_is_built_once_and_the_writer_changes_nothing(design_yaml, regist
     pipeline = Pipeline(load_experiment(design_yaml, registry), registry)
     state = pipeline.run()
     record = pipeline.record(state)
-    before = copy.deepcopy(to_jsonable(record))
+    before = copy.deepcopy(record.model_dump(mode="json"))
     out = tmp_path / "out"
     out.mkdir()
     write_outputs(state, record, out)
-    assert to_jsonable(record) == before
+    assert record.model_dump(mode="json") == before  # frozen models: nothing can change it
     written = json.loads((out / "result.json").read_text())
-    assert written == json.loads(json.dumps(before))
+    assert written == before
     assert sorted(p.name for p in out.iterdir()) == written["files"]
     assert written["verification"]["controllers"].keys() == {"full", "reduced",
                                                              "reduced:residualisation"}

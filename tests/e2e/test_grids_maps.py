@@ -151,27 +151,29 @@ def mapped(tmp_path_factory):
 
 def test_map_agrees_with_the_pipelines_own_linearisation(mapped):
     pipeline, result = mapped
-    record = result["maps"]["loads"]
-    zeta = np.asarray(record["min_damping_ratio"]["open loop"])
-    closed = np.asarray(record["min_damping_ratio"]["full"])
+    record = result.maps["loads"]
+    zeta = np.asarray(record.min_damping_ratio["open loop"])
+    closed = np.asarray(record.min_damping_ratio["full"])
     assert zeta.shape == (3, 3)
     # (L7, L9) = (1, 1) is 'base', (1.1, 1.1) 'case-2', (1.1, 0.9) 'case-4'
     for name, (i, j) in {"base": (1, 1), "case-2": (2, 2), "case-4": (2, 0)}.items():
         assert zeta[i, j] == pytest.approx(
-            result["operating_points"][name]["open_loop"]["min_damping_ratio"], abs=1e-10)
-        vertex = result["verification"]["controllers"]["full"]["vertices"][name]
-        assert closed[i, j] == pytest.approx(vertex["min_damping_ratio"], abs=1e-10)
-    assert [v["coordinates"] for v in record["vertices"]] == [[1.0, 1.0], [1.1, 1.1],
-                                                               [1.1, 0.9]]
-    worst = record["worst"]["open loop"]
-    assert worst["min_damping_ratio"] == pytest.approx(np.min(zeta))
-    json.dumps(record)  # JSON-able as it is
+            result.operating_points[name].open_loop.min_damping_ratio, abs=1e-10)
+        vertex = result.verification.controllers["full"].vertices[name]
+        assert closed[i, j] == pytest.approx(vertex.min_damping_ratio, abs=1e-10)
+    assert [v.coordinates for v in record.vertices] == [[1.0, 1.0], [1.1, 1.1], [1.1, 0.9]]
+    worst = record.worst["open loop"]
+    assert worst.min_damping_ratio == pytest.approx(np.min(zeta))
+    i, j = np.unravel_index(np.argmin(zeta), zeta.shape)  # the worst point's coordinates
+    assert worst.coordinates == {record.axes[0].name: record.axes[0].values[i],
+                                 record.axes[1].name: record.axes[1].values[j]}
+    json.dumps(record.model_dump(mode="json"))  # JSON-able as it is
 
 
 def test_map_is_the_same_on_every_executor(mapped):
     pipeline, result = mapped
     spec = pipeline.experiment.maps[0]
-    reference = result["maps"]["loads"]
+    reference = result.maps["loads"]
     for name in ("process", "dask"):
         executor = make_executor(name, 2)
         try:
@@ -180,8 +182,8 @@ def test_map_is_the_same_on_every_executor(mapped):
         finally:
             executor.close()
         assert record["executor"] == name and record["workers"] == 2
-        assert record["min_damping_ratio"] == reference["min_damping_ratio"]
-        assert record["least_damped_frequency_hz"] == reference["least_damped_frequency_hz"]
+        assert record["min_damping_ratio"] == reference.min_damping_ratio
+        assert record["least_damped_frequency_hz"] == reference.least_damped_frequency_hz
 
 
 def _panels(figure):
@@ -204,13 +206,13 @@ def test_map_figure_and_report(mapped, tmp_path):
     from tcscframe.run.outputs import write_outputs
 
     pipeline, result = mapped
-    record = result["maps"]["loads"]
+    record = result.maps["loads"]
     figure = plot_damping_map(record)  # what map_figure saves as map-loads.png
     panels = _panels(figure)
     assert [ax.get_title() for ax in panels] == ["open loop", "full"]
     for ax in panels:
         [mesh] = [c for c in ax.collections if c.__class__.__name__ == "QuadMesh"]
-        zeta = np.asarray(record["min_damping_ratio"][ax.get_title()])
+        zeta = np.asarray(record.min_damping_ratio[ax.get_title()])
         assert np.allclose(np.asarray(mesh.get_array()).reshape(3, 3), 100 * zeta.T)
         marks = [line.get_xydata()[0].tolist() for line in ax.get_lines()]
         assert marks == [[1.0, 1.0], [1.1, 1.1], [1.1, 0.9]]
@@ -218,7 +220,7 @@ def test_map_figure_and_report(mapped, tmp_path):
     report = (tmp_path / "report.md").read_text()
     assert "Robustness maps" in report and "map-loads.png" in report
     for label in ("open loop", "full"):
-        zeta = np.asarray(record["min_damping_ratio"][label])
+        zeta = np.asarray(record.min_damping_ratio[label])
         share = 100 * np.mean(zeta >= 0.05)
         assert f"| {label} | {100 * zeta.min():.2f} |" in report
         assert f"| {share:.1f} |" in report

@@ -232,12 +232,12 @@ def test_concurrent_and_serial_runs_record_the_same(design_case, tmp_path):
                             workers=1)
     concurrent = run_experiment(design_case, tmp_path / "concurrent", progress=Progress(None),
                                 workers=2)
-    assert set(serial["verification"]["controllers"]) == {"full", "reduced",
-                                                          "reduced:residualisation"}
+    assert set(serial.verification.controllers) == {"full", "reduced",
+                                                    "reduced:residualisation"}
     written = [json.loads((tmp_path / name / "result.json").read_text())
                for name in ("serial", "concurrent")]
     assert _without_timings(written[0]) == _without_timings(written[1])
-    assert concurrent["timings_s"]["verify+simulate (wall)"] > 0
+    assert concurrent.timings_s["verify+simulate (wall)"] > 0
 
 
 def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, tmp_path):
@@ -253,10 +253,10 @@ def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, t
     from tcscframe.api import uncertainty_set
 
     result = run_experiment(design_case, tmp_path / "out", progress=Progress(None))
-    full = result["verification"]["controllers"]["full"]
-    assert full["certified"] and "design's closed-loop Lyapunov matrix" in \
-        full["certificate_message"] and full["certificate_margin"] < 0
-    assert full["certificate_condition"] == "quadratic-d-stability"
+    full = result.verification.controllers["full"]
+    assert full.certified and "design's closed-loop Lyapunov matrix" in \
+        full.certificate_message and full.certificate_margin < 0
+    assert full.certificate_condition == "quadratic-d-stability"
     [controller] = read_models(tmp_path / "out" / "controller-full.npz")
     vertices = [read_models(path)[0] for path in sorted(tmp_path.glob("vertex-*.mat"))]
     polytope = uncertainty_set(vertices)
