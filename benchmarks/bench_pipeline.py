@@ -138,23 +138,23 @@ def _run(case, workers):
 
 
 def _print(args, workers, runs):
-    stages = runs[0][1]["timings_s"].keys()
+    stages = runs[0][1].timings_s.keys()
     print(f"case: {args.case}   repeats: {args.repeat}   workers: "
           f"{'default' if workers is None else workers}   load: {os.getloadavg()[0]:.1f}")
     print(f"{'stage':<28}{'median (s)':>12}")
     for stage in stages:
-        print(f"{stage:<28}{statistics.median(r[1]['timings_s'][stage] for r in runs):>12.2f}")
+        print(f"{stage:<28}{statistics.median(r[1].timings_s[stage] for r in runs):>12.2f}")
     for part in runs[0][4]:
         print(f"{part:<28}{statistics.median(r[4].get(part, 0.0) for r in runs):>12.2f}")
     wall = statistics.median(r[0] for r in runs)
     print(f"{'wall (incl. report)':<28}{wall:>12.2f}")
     print(f"CPU (s): this process {statistics.median(r[2] for r in runs):.2f}, worker "
           f"processes {statistics.median(r[3] for r in runs):.2f}")
-    design = runs[0][1].get("design", {})
-    design_time = sum(s["wall_time_s"] for s in design.get("stages", []))
+    design = runs[0][1].design  # the record of the run (tcscframe.record.RunRecord)
+    design_time = sum(s.wall_time_s for s in getattr(design, "stages", []))
     if design_time:
         print(f"design (synthesis stages): {design_time:.2f} s with backend "
-              f"{design.get('backend')}; ratio to the paper's {PAPER_DESIGN_TIME_S:.0f} s: "
+              f"{design.backend}; ratio to the paper's {PAPER_DESIGN_TIME_S:.0f} s: "
               f"1/{PAPER_DESIGN_TIME_S / design_time:.0f}")
     print(f"whole run vs the paper's design alone: 1/{PAPER_DESIGN_TIME_S / wall:.0f}")
 

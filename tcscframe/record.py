@@ -637,8 +637,7 @@ class RunRecord(RecordModel):
     ``_repr_html_`` a summary table (:mod:`tcscframe.display`).
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid", title="tcscframe result",
-                              json_schema_extra={"description": __doc__.split("\n\n")[0]})
+    model_config = ConfigDict(frozen=True, extra="forbid", title="tcscframe result")
 
     schema_version: Literal["1"] = field("version of this record's schema")
     experiment: str = field("experiment name")

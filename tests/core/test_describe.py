@@ -14,6 +14,7 @@ from tcscframe.cli import main
 from tcscframe.describe import RESULT_SCHEMA_VERSION, experiment_schema, result_schema
 from tcscframe.modelio import write_model
 from tcscframe.testing.synthetic import synthetic_polytope
+from support.results import read_result
 
 jsonschema = pytest.importorskip("jsonschema")
 CASES = sorted((Path(__file__).resolve().parents[2] / "cases").glob("*.yaml"))
@@ -48,7 +49,7 @@ def test_a_result_fits_the_result_schema(tmp_path, write_yaml):
         outputs: {{figures: false}}
         """)
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
-    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    result = read_result(tmp_path / "out")
     assert result["schema_version"] == RESULT_SCHEMA_VERSION
     validator = _validator(result_schema())
     validator.validate(result)

@@ -21,6 +21,7 @@ from tcscframe.results import write_json
 from tcscframe.testing.synthetic import synthetic_polytope
 
 from conftest import REPO
+from support.results import read_result
 
 
 @pytest.fixture
@@ -117,7 +118,7 @@ def test_force_replaces_only_tcscframe_folders(quick_case, tmp_path, capsys):
     assert main(["run", str(quick_case("first")), "--out", str(out)]) == 2
     assert "changed since tcscframe wrote them (result.json)" in _one_line(capsys)
     assert main(["run", str(other), "--out", str(out), "--force"]) == 0
-    assert json.loads((out / "result.json").read_text())["experiment"] == "second"
+    assert read_result(out)["experiment"] == "second"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case", "out"]
 
 

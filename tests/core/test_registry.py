@@ -17,6 +17,7 @@ from tcscframe.interfaces import PLUGIN_KINDS, UncertaintySet
 from tcscframe.lti.polytope import VertexPolytope
 from tcscframe.registry import Registry
 from tcscframe.testing.synthetic import synthetic_polytope
+from support.results import read_result
 
 BUILT_IN_SOURCES = {"statespace", "linearisers", "kundur", "pst", "dstab-lmi", "solvers",
                     "reduction", "simulation", "alternatives"}
@@ -326,7 +327,7 @@ def test_external_plugin_through_real_entry_point(external_distribution, tmp_pat
     assert ran.returncode == 0, ran.stderr
     import json
 
-    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    result = read_result(tmp_path / "out")
     assert result["uncertainty"]["vertices"] == ["a", "b"]
     plugins = {p["name"]: p for p in result["software"]["plugins"]}
     assert plugins["third-party-pair"]["distribution"] == "tcsc-thirdparty"

@@ -10,6 +10,7 @@ from tcscframe.modelio import write_model
 from tcscframe.report.document import Report
 from tcscframe.report.figures import map_window
 from tcscframe.testing.synthetic import synthetic_polytope
+from support.results import read_result
 
 
 def test_map_window_shows_every_mode_and_keeps_the_paper_window():
@@ -91,7 +92,7 @@ def test_a_users_own_models_get_the_open_loop_analysis(tmp_path, write_yaml):
         """)
     assert main(["-q", "run", str(path), "--out", str(tmp_path / "out")]) == 0
     out = tmp_path / "out"
-    record = json.loads((out / "result.json").read_text())
+    record = read_result(out)
     open_loop = record["uncertainty"]["open_loop"]
     assert [m["frequency_hz"] for m in open_loop["vertex-1"]["modes"]] == pytest.approx(
         [m["frequency_hz"] for m in mode_records(models[0])])

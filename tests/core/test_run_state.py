@@ -19,6 +19,7 @@ from tcscframe.run.state import FULL, ControllerKind, ControllerRole, RunStatus
 from tcscframe.schema import load_experiment
 from tcscframe.testing.synthetic import synthetic_polytope
 from tcscframe.types import LinearModel
+from support.results import read_result
 
 
 def _files(tmp_path, n_states=6, n_vertices=3, seed=2):
@@ -62,7 +63,7 @@ def test_record_is_built_once_and_the_writer_changes_nothing(design_yaml, regist
     out.mkdir()
     write_outputs(state, record, out)
     assert record.model_dump(mode="json") == before  # frozen models: nothing can change it
-    written = json.loads((out / "result.json").read_text())
+    written = read_result(out)
     assert written == before
     assert sorted(p.name for p in out.iterdir()) == written["files"]
     assert written["verification"]["controllers"].keys() == {"full", "reduced",

@@ -9,6 +9,7 @@ from tcscframe.analysis import (EngineerSpecification, ModeSelector, ModeTarget,
                                 check_specification, classify_modes)
 from tcscframe.lti.loops import closed_loop
 from tcscframe.types import LinearModel, Specification, damping_ratio
+from support.results import read_result
 
 
 def oscillator_block(f_hz, zeta):
@@ -134,7 +135,7 @@ def test_a_run_reports_the_engineer_specification_per_mode_class(tmp_path, write
         outputs: {{figures: false}}
         """)
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
-    entry = json.loads((tmp_path / "out" / "result.json").read_text())[
+    entry = read_result(tmp_path / "out")[
         "verification"]["controllers"]["full"]
     assert entry["meets_specification"] is False
     check = entry["engineer_specification"]

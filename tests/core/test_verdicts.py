@@ -9,6 +9,7 @@ from tcscframe.lti.polytope import VertexPolytope
 from tcscframe.reduction.reduced_design import (VERDICT_UNCERTIFIED, reduce_then_design)
 from tcscframe.types import DesignResult, LinearModel, Specification, damping_ratio
 from tcscframe.lti.loops import closed_loop
+from support.results import read_result
 
 
 class Hull(VertexPolytope):
@@ -168,7 +169,7 @@ def test_the_verification_stage_reuses_the_designs_certificate_of_the_controller
     monkeypatch.setattr(verification, "quadratic_d_stability", counted)
     monkeypatch.setenv("TCSCFRAME_WORKERS", "1")   # the count is taken in this process
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
-    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    result = read_result(tmp_path / "out")
     entry = result["verification"]["controllers"]["full"]
     assert entry["certified"] is True
     assert "not solved again" in entry["certificate_message"]

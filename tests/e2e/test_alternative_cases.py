@@ -9,13 +9,14 @@ from pathlib import Path
 import pytest
 
 from tcscframe.cli import main
+from support.results import read_result
 
 CASES = Path(__file__).resolve().parents[2] / "cases"
 
 
 def _run(path, out):
     status = main(["run", str(path), "--out", str(out)])
-    return status, json.loads((out / "result.json").read_text())
+    return status, read_result(out)
 
 
 @pytest.mark.slow

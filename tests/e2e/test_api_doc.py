@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from support.results import read_result
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -49,7 +50,7 @@ def test_api_page_examples_run(monkeypatch):
     response = namespace["response"]
     assert response.t[-1] == pytest.approx(3.0)
     record, out = namespace["record"], namespace["out"]
-    assert json.loads((out / "result.json").read_text())["operating_points"].keys() == \
+    assert read_result(out)["operating_points"].keys() == \
         record["operating_points"].keys() == {"base", "case-2", "case-3", "case-4", "case-5"}
 
 

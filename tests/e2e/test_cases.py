@@ -16,6 +16,7 @@ import pytest
 from tcscframe.cli import main
 
 from support.docs import markdown_table, percent
+from support.results import read_result
 
 CASES = Path(__file__).resolve().parents[2] / "cases"
 MODE_KEYS = {"real", "imag", "frequency_hz", "damping_ratio", "kind"}
@@ -23,7 +24,7 @@ MODE_KEYS = {"real", "imag", "frequency_hz", "damping_ratio", "kind"}
 
 def _run(case, out):
     status = main(["run", str(CASES / case), "--out", str(out)])
-    return status, json.loads((out / "result.json").read_text())
+    return status, read_result(out)
 
 
 @pytest.fixture(scope="module")
@@ -164,6 +165,29 @@ def test_paper_case_end_to_end(tmp_path):
                                               rel=1e-9)
     assert not checks["has_washout"] and checks["stable"]
     assert "Deployable controllers" in report
+    _a_second_run_compares_unchanged(out, tmp_path / "again")
+
+
+def _a_second_run_compares_unchanged(first, second):
+    """The paper case run again, through the Python API, records the same numbers:
+    tools/compare_results.py, which reads both files as typed records, reports them unchanged
+    and no field new; the record the API returns is the file it wrote, read back."""
+    import contextlib
+    import importlib.util
+    import io
+
+    from tcscframe import api
+
+    record = api.run_experiment(CASES / "kundur-tcsc-2007.yaml", second)
+    assert api.load_result(second) == record
+    tool = CASES.parent / "tools" / "compare_results.py"
+    spec = importlib.util.spec_from_file_location("compare_results", tool)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        status = module.main([str(first / "result.json"), str(second / "result.json")])
+    assert status == 0 and printed.getvalue().startswith(f"{first.name}: same; 0 new fields")
 
 
 @pytest.mark.slow

@@ -7,6 +7,7 @@ import json
 from tcscframe.cli import main
 from tcscframe.modelio import write_model
 from tcscframe.testing.synthetic import synthetic_polytope
+from support.results import read_result
 
 
 def test_run_writes_result_atomically(write_yaml, tmp_path, capsys):
@@ -20,7 +21,7 @@ def test_run_writes_result_atomically(write_yaml, tmp_path, capsys):
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["status"] == "ok"
     assert result["uncertainty"]["vertices"] == ["vertex-1", "vertex-2"]
     assert (out / "report.md").exists() and (out / "report.html").exists()

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from tcscframe.cli import main
+from support.results import read_result
 
 CASES = Path(__file__).resolve().parents[2] / "cases"
 
@@ -15,7 +16,7 @@ CASES = Path(__file__).resolve().parents[2] / "cases"
 def test_39_bus_matpower_open_loop_case(tmp_path):
     out = tmp_path / "out"
     assert main(["run", str(CASES / "matpower-39bus-open-loop.yaml"), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["design_model"]["n_states"] == 19        # 9 relative angles, 10 speeds
     for point in ("base", "load-10%"):
         modes = result["operating_points"][point]["open_loop"]["modes"]
@@ -31,7 +32,7 @@ def test_14_bus_psse_open_loop_case(tmp_path):
     default data on each unit's MBASE."""
     out = tmp_path / "out"
     assert main(["run", str(CASES / "psse-14bus-open-loop.yaml"), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["design_model"]["n_states"] == 9           # 4 relative angles, 5 speeds
     for point in ("base", "load+10%"):
         modes = result["operating_points"][point]["open_loop"]["modes"]

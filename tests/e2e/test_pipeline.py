@@ -13,6 +13,7 @@ from tcscframe.testing.synthetic import synthetic_polytope
 from tcscframe.types import damping_ratio
 
 from support.independent import (closed_loop_matrix, frequency_response,
+from support.results import read_result
                                  hankel_singular_values, loop_min_damping)
 
 
@@ -44,7 +45,7 @@ def design_case(tmp_path, write_yaml, registry):
 def test_design_reduce_verify_report(design_case, tmp_path):
     out = tmp_path / "out"
     assert main(["run", str(design_case), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     design = result["design"]
     assert design["status"] == "feasible" and design["order"] == 8
     assert design["certificate"]["feasible"] and design["certificate"]["worst_margin"] < 0
@@ -165,7 +166,7 @@ def test_infeasible_design_exits_3_and_records_why(tmp_path, write_yaml, registr
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 3
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["status"] == "infeasible"
     assert result["design"]["order"] is None
     assert "infeasible" in result["design"]["message"].lower()
@@ -204,7 +205,7 @@ def test_vertex_dependent_verification_when_the_quadratic_test_fails(tmp_path, w
             """, name=f"{condition}.yaml")
         out = tmp_path / condition
         assert main(["run", str(path), "--out", str(out)]) == 0
-        return json.loads((out / "result.json").read_text())["verification"]["controllers"]
+        return read_result(out)["verification"]["controllers"]
 
     quadratic_only = run("quadratic")["full"]
     assert quadratic_only["certified"] is False
@@ -234,7 +235,7 @@ def test_concurrent_and_serial_runs_record_the_same(design_case, tmp_path):
                                 workers=2)
     assert set(serial.verification.controllers) == {"full", "reduced",
                                                     "reduced:residualisation"}
-    written = [json.loads((tmp_path / name / "result.json").read_text())
+    written = [read_result(tmp_path / name)
                for name in ("serial", "concurrent")]
     assert _without_timings(written[0]) == _without_timings(written[1])
     assert concurrent.timings_s["verify+simulate (wall)"] > 0
@@ -320,7 +321,7 @@ def test_error_bound_selection_picks_the_smallest_order_within_the_tolerance(tmp
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     [full] = read_models(out / "controller-full.npz")
     hsv = hankel_singular_values(full)
     expected = min(k for k in range(2, 8) if 2 * hsv[k:].sum() <= 1.0)
@@ -347,7 +348,7 @@ def test_closed_loop_weighted_reduction_gets_the_vertices(tmp_path, write_yaml):
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["reduction"]["method"] == "closed-loop-weighted"
     assert result["reduction"]["order"] == 4
     [reduced] = read_models(out / "controller-reduced.npz")
@@ -373,7 +374,7 @@ def test_verification_selection_picks_an_order_that_meets_the_specification(tmp_
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["reduction"]["order"] in (2, 3, 4) and result["order_selection"]
     [reduced] = read_models(out / "controller-reduced.npz")
     vertices = [read_models(p)[0] for p in sorted(tmp_path.glob("vertex-*.mat"))]

@@ -14,6 +14,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from support.results import read_result
 
 REPO = Path(__file__).resolve().parents[2]
 PAGE = REPO / "docs" / "plugins.md"
@@ -75,7 +76,7 @@ def test_worked_plugin_runs_open_loop_and_design(example_distribution, tmp_path)
     ran = _run(["-m", "tcscframe", "run", str(design), "--out", str(tmp_path / "design")],
                env, tmp_path)
     assert ran.returncode == 0, ran.stderr
-    result = json.loads((tmp_path / "design" / "result.json").read_text())
+    result = read_result(tmp_path / "design")
     assert result["design"]["status"] == "feasible"
     full = result["verification"]["controllers"]["full"]
     assert full["certified"] is True and full["meets_specification"] is True
@@ -98,7 +99,7 @@ def test_worked_plugin_runs_open_loop_and_design(example_distribution, tmp_path)
     ran = _run(["-m", "tcscframe", "run", str(open_loop), "--out", str(tmp_path / "open")],
                env, tmp_path)
     assert ran.returncode == 0, ran.stderr
-    result = json.loads((tmp_path / "open" / "result.json").read_text())
+    result = read_result(tmp_path / "open")
     # the analytic swing mode: s^2 + (D / 2H) s + omega_s K / 2H, K = E V cos(delta) / X
     H, D, X, E, pm = 3.5, 2.0, 0.5, 1.1, 0.8
     K = E * (1 - (pm * X / E) ** 2) ** 0.5 / X

@@ -11,13 +11,14 @@ import pytest
 
 from tcscframe.cli import main
 from tcscframe.types import Event, OperatingPoint
+from support.results import read_result
 
 CASES = Path(__file__).resolve().parents[2] / "cases"
 
 
 def _run(case, out):
     status = main(["run", str(CASES / case), "--out", str(out)])
-    return status, json.loads((out / "result.json").read_text())
+    return status, read_result(out)
 
 
 def _modes(result, point):

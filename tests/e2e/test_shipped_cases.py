@@ -16,6 +16,7 @@ from tcscframe.modelio import read_models
 
 from support.docs import markdown_table, percent
 from support.independent import frequency_response
+from support.results import read_result
 
 REPO = Path(__file__).resolve().parents[2]
 CASES = REPO / "cases"
@@ -27,7 +28,7 @@ SYNTHESISERS = markdown_table("synthesisers.md", "synthesiser | order |")
 
 def _run(case, out):
     status = main(["run", str(CASES / case), "--out", str(out)])
-    return status, json.loads((out / "result.json").read_text())
+    return status, read_result(out)
 
 
 def test_every_shipped_case_has_an_end_to_end_test():

@@ -13,6 +13,7 @@ import yaml
 from tcscframe import api
 from tcscframe.analysis.siting import rank_sites
 from tcscframe.cli import main
+from support.results import read_result
 
 CASE = "cases/pst-68bus-open-loop.yaml"
 
@@ -99,7 +100,7 @@ def test_an_experiment_with_a_siting_section_reports_its_table(write_yaml, tmp_p
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     siting = result["siting"]
     assert siting["points"] == ["base", "case-2"]
     assert [m["kind"] for m in siting["modes"]] == ["inter-area"]

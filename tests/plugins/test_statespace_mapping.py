@@ -8,6 +8,7 @@ import scipy.io
 
 from tcscframe.cli import main
 from tcscframe.modelio import parse_variable, read_models, select
+from support.results import read_result
 
 OMEGA_0 = 2 * np.pi * 60
 N_MAC = 3
@@ -173,7 +174,7 @@ def test_a_run_on_mapped_files_reports_the_removed_rigid_body_modes_once(pst_fil
             "outputs: {figures: false}\n"
     path = write_yaml(experiment(pst_files, mapping, extra), "run.yaml")
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
-    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    result = read_result(tmp_path / "out")
     assert result["uncertainty"]["rigid_body_removed"] == ["equal-angle", "speed-drift"]
     assert result["uncertainty"]["n_states"] == 7
     entry = result["verification"]["controllers"]["full"]
