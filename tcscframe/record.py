@@ -18,10 +18,10 @@ version, a field removed or changed in meaning only with one.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, ClassVar, Literal, Optional
+from typing import Annotated, Any, ClassVar, Literal, Optional, Union
 
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, model_serializer,
-                      model_validator)
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag,
+                      model_serializer, model_validator)
 
 from .display import html_table, percent
 from .results import to_jsonable
@@ -222,6 +222,18 @@ class GivenDesign(RecordModel):
     source: Literal["given"] = field("always 'given'")
     label: str = field("where the controller came from")
     order: int = field("controller order")
+
+
+def _design_kind(value) -> str:
+    source = value.get("source") if isinstance(value, dict) else getattr(value, "source", None)
+    return "GivenDesign" if source == "given" else "SynthesisedDesign"
+
+
+#: A synthesised or a given controller, told apart by ``source: given`` (so that a bad field
+#: is reported against the one model it belongs to, not against both).
+Design = Annotated[Union[Annotated[SynthesisedDesign, Tag("SynthesisedDesign")],
+                         Annotated[GivenDesign, Tag("GivenDesign")]],
+                   Discriminator(_design_kind)]
 
 
 class Reduction(RecordModel):
@@ -649,8 +661,7 @@ class RunRecord(RecordModel):
     operating_points: Optional[dict[str, OperatingPointRecord]] = absent(
         "the design operating points, in the experiment's order")
     uncertainty: Optional[UncertaintyRecord] = absent("the uncertainty set")
-    design: Optional[SynthesisedDesign | GivenDesign] = absent("the design or given "
-                                                               "controller")
+    design: Optional[Design] = absent("the design or given controller")
     order_selection: Optional[PluginObject] = absent("the orders tried when the reduction "
                                                      "order was selected")
     reduction: Optional[Reduction] = absent("the chosen reduction")

@@ -159,15 +159,19 @@ def load(path: str | Path):
 
 
 def validation_summary(error) -> str:
-    """The first problem of a pydantic ``ValidationError`` in one line: ``field a.b.c:
-    message`` (and how many more there are)."""
+    """The problems of a pydantic ``ValidationError`` in one line: ``field a.b.c: message``
+    for the first two (an unknown field first: a misspelt name is an unknown field and a
+    missing one, and the unknown one says what was typed) and how many more there are."""
     from . import record
 
-    problems = error.errors(include_url=False)
-    first = problems[0]
-    # pydantic names the member of a union it tried (SynthesisedDesign): not a field
-    where = ".".join(str(part) for part in first["loc"]
-                     if not isinstance(getattr(record, str(part), None), type)
-                     ) or "(the whole file)"
-    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-    return f"field {where}: {first['msg']}{more}"
+    def where(problem) -> str:
+        # pydantic names the member of a union it tried (SynthesisedDesign): not a field
+        return ".".join(str(part) for part in problem["loc"]
+                        if not isinstance(getattr(record, str(part), None), type)
+                        ) or "(the whole file)"
+
+    problems = sorted(error.errors(include_url=False),
+                      key=lambda p: p["type"] != "extra_forbidden")
+    shown = "; ".join(f"field {where(p)}: {p['msg']}" for p in problems[:2])
+    more = f" (and {len(problems) - 2} more)" if len(problems) > 2 else ""
+    return shown + more

@@ -13,8 +13,8 @@ from tcscframe.testing.synthetic import synthetic_polytope
 from tcscframe.types import damping_ratio
 
 from support.independent import (closed_loop_matrix, frequency_response,
-from support.results import read_result
                                  hankel_singular_values, loop_min_damping)
+from support.results import read_result
 
 
 @pytest.fixture
