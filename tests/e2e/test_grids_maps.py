@@ -230,15 +230,21 @@ def test_map_figure_draws_the_specification_contour(tmp_path):
     """Damping linear in x crossing 5 % at x = 1: the 5 % contour is the straight line x = 1
     across the whole y range, labelled '5 %'; a panel entirely above the specification has no
     contour (there is nothing to separate)."""
+    from tcscframe.record import RobustnessMap
     from tcscframe.report.plots import plot_damping_map
 
     x = np.linspace(0.9, 1.1, 5)
     zeta = 0.05 + 0.2 * (1.0 - x)[:, None] + 0.0 * x[None, :]   # crosses 5 % at x = 1
-    record = {"name": "synthetic", "n_points": 25, "specification_min_damping_ratio": 0.05,
-              "axes": [{"name": "a", "values": x.tolist()}, {"name": "b", "values": x.tolist()}],
-              "min_damping_ratio": {"open loop": zeta.tolist(),
-                                    "above": (zeta + 0.1).tolist()},
-              "vertices": [{"name": "v", "coordinates": [1.0, 1.0]}]}
+    grids = {"open loop": zeta, "above": zeta + 0.1}
+    record = RobustnessMap(
+        name="synthetic", n_points=25, specification_min_damping_ratio=0.05,
+        executor="in-process", workers=1, wall_time_s=0.0,
+        axes=[{"name": name, "set": [f"{name}.p"], "values": x.tolist()} for name in "ab"],
+        min_damping_ratio={k: v.tolist() for k, v in grids.items()},
+        least_damped_frequency_hz={k: np.full_like(v, 0.6).tolist() for k, v in grids.items()},
+        worst={k: None for k in grids},
+        share_meeting_specification={k: float(np.mean(v >= 0.05)) for k, v in grids.items()},
+        vertices=[{"name": "v", "coordinates": [1.0, 1.0]}])
     figure = plot_damping_map(record)
     crossing, above = _panels(figure)
     [contour] = _contours(crossing)
