@@ -1,0 +1,74 @@
+"""The nonlinear time simulations."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+from .base import Number, PluginObject, RecordModel, absent, field
+
+
+class SimulationEvent(RecordModel):
+    """A disturbance of a simulation."""
+
+    time: float = field("time of the event, s")
+    changes: PluginObject = field("what changes (the plant's parameters)", {})
+    label: str = field("the event in words", "")
+
+
+class OutputResponse(RecordModel):
+    """One output of a simulation, as a deviation from its initial value (output units)."""
+
+    max_abs_deviation: Number = field("largest |deviation|, output units")
+    final_deviation: Number = field("deviation at the end, output units")
+    settling_time_s: Number = field("time after the last event to stay in the settling band, "
+                                    "s (null: not settled)")
+
+
+class InputEffort(RecordModel):
+    """One plant input (actuator) of a simulation."""
+
+    max_abs_deviation: Number = field("largest |deviation| from its initial value, input "
+                                      "units")
+
+
+class DominantMode(RecordModel):
+    """The oscillation identified from the first output after the last event (0.1-2 Hz)."""
+
+    frequency_hz: Number = absent("frequency, Hz")
+    damping_ratio: Number = absent("damping ratio, a fraction")
+    amplitude: Number = absent("amplitude, output units")
+    fit_residual: Number = absent("relative residual of the fit")
+    error: Optional[str] = absent("why no mode was identified")
+
+
+class SimulationRun(RecordModel):
+    """One nonlinear time response."""
+
+    diagnostics: PluginObject = field("the simulator's diagnostics (status, message, steps)")
+    outputs: dict[str, OutputResponse] = field("per output")
+    inputs: dict[str, InputEffort] = field("per plant input", {})
+    dominant_mode_signal: Optional[str] = absent("the output the dominant mode was "
+                                                 "identified from")
+    dominant_mode: Optional[DominantMode] = absent("the dominant oscillation")
+
+    @property
+    def stopped_early(self) -> bool:
+        """The simulator reports the run as failed: it stopped before its end
+        (``diagnostics["status"]``, the simulator contract's)."""
+        return self.diagnostics.get("status") == "failed"
+
+    @property
+    def diagnostic_message(self) -> str:
+        """The simulator's message (``diagnostics["message"]``), empty without one."""
+        return str(self.diagnostics.get("message") or "")
+
+
+class Simulation(RecordModel):
+    """The nonlinear time simulations of the run (arrays in ``simulations.npz``)."""
+
+    duration_s: float = field("simulated time, s")
+    events: list[SimulationEvent] = field("the disturbances", [])
+    settling_band: float = field("settling band, a fraction of the peak deviation")
+    runs: dict[str, SimulationRun] = field("per run label (open loop, closed loop (<label>))")
+    arrays: dict[str, str] = field("prefix of each run's arrays in simulations.npz -> run "
+                                   "label")
