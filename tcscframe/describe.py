@@ -13,9 +13,26 @@ from __future__ import annotations
 from typing import Any, get_origin
 
 from .interfaces import Plant
-from .record import RESULT_SCHEMA_VERSION, result_schema  # noqa: F401 - the result's, here
 
 JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
+
+
+def result_schema() -> dict[str, Any]:
+    """The JSON Schema of ``result.json``: the typed record's
+    (:func:`tcscframe.record.result_schema`)."""
+    from .record import result_schema as schema
+
+    return schema()
+
+
+def __getattr__(name: str):
+    # the record's models are built on first use (some 0.2 s): ``tcscframe plugins`` and the
+    # experiment schema do not need them
+    if name == "RESULT_SCHEMA_VERSION":
+        from .record import RESULT_SCHEMA_VERSION
+
+        return RESULT_SCHEMA_VERSION
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 #: The experiment sections naming a plugin: section path -> (plugin kind, key of its
