@@ -42,9 +42,12 @@ def field(description: str, default=..., **kwargs):
 
 
 class RecordModel(BaseModel):
-    """Base of every model of the record: frozen, unknown fields refused."""
+    """Base of every model of the record: frozen, unknown fields refused, and no NaN or
+    infinity in a plain ``float`` field (JSON has neither: such a value would be written as
+    ``null`` and the file could not be read back; a quantity that may be undefined is a
+    :data:`Number`)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class _FlattenedExtras(RecordModel):

@@ -50,7 +50,8 @@ class RunRecord(RecordModel):
     ``_repr_html_`` a summary table (:mod:`tcscframe.display`).
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid", title="tcscframe result")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False,
+                              title="tcscframe result")
 
     schema_version: Literal["1"] = field("version of this record's schema")
     experiment: str = field("experiment name")

@@ -160,3 +160,18 @@ def test_compare_results_reads_records_and_finds_a_changed_number(run, tmp_path,
     assert module.main([str(out / "result.json"), str(broken / "result.json")]) == 2
     printed = capsys.readouterr().out.strip()
     assert "\n" not in printed and "min_damping_ratio_: Extra inputs are not permitted" in printed
+
+
+def test_an_undefined_number_is_null_and_nan_elsewhere_is_refused():
+    """JSON has no NaN: a quantity that may be undefined (a Number) is recorded as null, and a
+    NaN in a field that must be a number is refused where the record is built, naming the
+    field (else the file would hold null there and could not be read back)."""
+    from pydantic import ValidationError
+
+    from tcscframe.record import Loop, Mode
+
+    loop = Loop(modes=[], min_damping_ratio=float("nan"))
+    assert loop.min_damping_ratio is None
+    assert json.loads(loop.model_dump_json()) == {"modes": [], "min_damping_ratio": None}
+    with pytest.raises(ValidationError, match="real\n  Input should be a finite number"):
+        Mode(real=float("nan"), imag=1.0, frequency_hz=0.16, damping_ratio=0.1, kind="x")
