@@ -18,8 +18,8 @@ version, a field removed or changed in meaning only with one.
 from .base import RESULT_SCHEMA_VERSION, Number, PluginObject, RecordModel
 from .deployment import (Deployability, Deployment, Discretisation, LeadLag, LeadLagChain,
                          LeadLagForm, LeadLagStage, SecondOrderSection)
-from .design import (Certificate, Design, GivenDesign, Reduction, SpecificationRecord, Stage,
-                     SynthesisedDesign)
+from .design import (Certificate, Design, GivenDesign, LostMode, OrderCandidate, OrderSelection,
+                     Reduction, SpecificationRecord, Stage, SynthesisedDesign)
 from .maps import FailedPoint, MapAxis, MapVertex, MapWorst, RobustnessMap
 from .plant import ClosedLoop, DesignModel, Loop, Mode, OperatingPointRecord, UncertaintyRecord
 from .run import PluginVersion, RunRecord, Software, result_schema
@@ -33,8 +33,8 @@ __all__ = ["RESULT_SCHEMA_VERSION", "Certificate", "ClassVerdict", "ClosedLoop",
            "ControllerCheck", "Deployability", "Deployment", "Design", "DesignModel",
            "Discretisation", "DominantMode", "EngineerSpecification", "FailedPoint",
            "GivenDesign", "InputEffort", "LeadLag", "LeadLagChain", "LeadLagForm", "LeadLagStage",
-           "Loop", "MapAxis", "MapVertex", "MapWorst", "Mode", "ModeVerdict", "Number",
-           "OperatingPointRecord", "OutputResponse", "PeakGain", "PluginObject", "PluginVersion",
+           "Loop", "LostMode", "MapAxis", "MapVertex", "MapWorst", "Mode", "ModeVerdict", "Number",
+           "OperatingPointRecord", "OrderCandidate", "OrderSelection", "OutputResponse", "PeakGain", "PluginObject", "PluginVersion",
            "RecordModel", "Reduction", "RobustnessMap", "RunRecord", "SecondOrderSection",
            "Simulation", "SimulationEvent", "SimulationRun", "Site", "SiteMeasure", "Siting",
            "Software", "SpecificationRecord", "Stage", "SynthesisedDesign", "TargetMode",

@@ -75,6 +75,8 @@ class LeadLag(RecordModel):
     refused: Optional[str] = absent("why the controller has no lead-lag form")
     pst: LeadLagForm = field("PST pss_con parameters")
     ieeest: LeadLagForm = field("PSS/E IEEEST parameters")
+    pss2a: Optional[LeadLagForm] = absent("IEEE 421.5 PSS2A parameters")
+    pss2b: Optional[LeadLagForm] = absent("IEEE 421.5 PSS2B parameters")
 
 
 class Discretisation(RecordModel):

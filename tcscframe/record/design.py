@@ -6,7 +6,7 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import Discriminator, Tag
 
-from .base import Number, PluginObject, RecordModel, field
+from .base import Number, PluginObject, RecordModel, absent, field
 
 
 class SpecificationRecord(RecordModel):
@@ -96,3 +96,39 @@ class Reduction(RecordModel):
                                "unit")
     unstable_order: int = field("states of the unstable part, kept unreduced")
     notes: str = field("what the method did", "")
+
+
+class LostMode(RecordModel):
+    """A mode a candidate order misses the engineer's specification at."""
+
+    point: str = field("operating point")
+    role: str = field("mode class")
+    kind: str = field("mode kind")
+    frequency_hz: Number = field("frequency, Hz")
+    damping_ratio: Number = field("closed-loop damping ratio, a fraction")
+    required_damping_ratio: Number = field("damping ratio required, a fraction")
+    short_by_points: Number = field("how far below the requirement, percentage points")
+
+
+class OrderCandidate(RecordModel):
+    """One order tried by the order selection."""
+
+    order: int = field("controller order tried")
+    passed: bool = field("the reduction at this order meets the criterion")
+    message: str = field("why the reducer refused the order (empty: it did not)", "")
+    hinf_error: Number = absent("measured H-infinity error of the reduction, output units "
+                                "per input unit")
+    error_bound: Number = absent("its a priori error bound, same units")
+    min_damping_ratio: Number = absent("the lowest closed-loop damping ratio the criterion "
+                                       "found, a fraction")
+    lost: Optional[list[LostMode]] = absent("the modes that miss the engineer's "
+                                            "specification at this order")
+
+
+class OrderSelection(RecordModel):
+    """The orders tried when the reduction order is selected (``reduction.selection``)."""
+
+    criterion: str = field("the criterion, in words")
+    selected_order: Optional[int] = field("the smallest order that passed (null: none did)")
+    message: str = field("the outcome in words", "")
+    candidates: list[OrderCandidate] = field("every order tried, in order")

@@ -7,10 +7,9 @@ from typing import Any, ClassVar, Literal, Optional
 from pydantic import ConfigDict
 
 from ..display import html_table, percent
-from .base import (RESULT_SCHEMA_VERSION, Number, PluginObject, RecordModel, _FlattenedExtras,
-                   absent, field)
+from .base import RESULT_SCHEMA_VERSION, Number, RecordModel, _FlattenedExtras, absent, field
 from .deployment import Deployment
-from .design import Design, GivenDesign, Reduction
+from .design import Design, GivenDesign, OrderSelection, Reduction
 from .maps import RobustnessMap
 from .plant import DesignModel, OperatingPointRecord, UncertaintyRecord
 from .simulation import Simulation
@@ -64,8 +63,8 @@ class RunRecord(RecordModel):
         "the design operating points, in the experiment's order")
     uncertainty: Optional[UncertaintyRecord] = absent("the uncertainty set")
     design: Optional[Design] = absent("the design or given controller")
-    order_selection: Optional[PluginObject] = absent("the orders tried when the reduction "
-                                                     "order was selected")
+    order_selection: Optional[OrderSelection] = absent("the orders tried when the reduction "
+                                                       "order was selected")
     reduction: Optional[Reduction] = absent("the chosen reduction")
     reduction_comparison: Optional[dict[str, Reduction]] = absent(
         "the reductions by the compared reducers at the same order")

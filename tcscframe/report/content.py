@@ -321,12 +321,38 @@ def _reduction(report, result, state):
     report.table(["k", "Hankel singular value"],
                  [[k + 1, fmt(v)] for k, v in enumerate(red.hankel_singular_values)])
     if result.order_selection is not None:
-        report.paragraph(f"Order selection: {result.order_selection}")
+        _order_selection(report, result.order_selection)
     comparison = result.reduction_comparison
     if comparison:
         report.table(["reducer", "order", "error bound", "H-inf error"],
                      [[name, r.order, fmt(r.error_bound), fmt(r.hinf_error)]
                       for name, r in comparison.items()])
+
+
+def _order_selection(report, selection) -> None:
+    """The orders tried (:class:`~tcscframe.record.OrderSelection`): per order, whether it met
+    the criterion and what it measured or lost."""
+    report.paragraph(f"Order selection ({selection.criterion}): "
+                     + (f"order {selection.selected_order}. " if selection.selected_order
+                        is not None else "no order met it. ") + selection.message)
+    if any(c.lost is not None for c in selection.candidates):
+        report.table(["order", "keeps the engineer's specification", "what it loses"],
+                     [[c.order, fmt(c.passed), _lost(c)] for c in selection.candidates])
+        return
+    report.table(["order", "meets the criterion", "H-inf error", "min damping (%)", "note"],
+                 [[c.order, fmt(c.passed), fmt(c.hinf_error),
+                   _percent_cell(c.min_damping_ratio), c.message]
+                  for c in selection.candidates])
+
+
+def _lost(candidate) -> str:
+    """The modes a candidate order loses, in words (an order the reducer refused: why)."""
+    if candidate.lost is None:
+        return candidate.message
+    return "; ".join(f"{r.point}: {r.role} {fmt(r.frequency_hz, 3)} Hz at "
+                     f"{_percent_cell(r.damping_ratio)} % (required "
+                     f"{_percent_cell(r.required_damping_ratio)} %)"
+                     for r in candidate.lost) or "nothing"
 
 
 def _verification(report, result, figures, validation_plant=None):

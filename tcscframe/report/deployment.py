@@ -48,6 +48,9 @@ def deployment_section(report, result: RunRecord) -> None:
                      f"{fmt(100 * discrete.max_relative_error, 3)} %"])
     report.table(["controller", "order", "washout", "DC gain", "stable",
                   "max pole real part (1/s)", "peak gain in band", "discrete"], rows)
+    # the IEEE 421.5 PSS2A/PSS2B sets, when the export gave them
+    ieee = [(key, name) for key, name in (("pss2a", "IEEE PSS2A"), ("pss2b", "IEEE PSS2B"))
+            if any(getattr(e.leadlag, key) is not None for e in deployment.values())]
     rows = []
     for label, entry in deployment.items():
         leadlag = entry.leadlag
@@ -55,5 +58,8 @@ def deployment_section(report, result: RunRecord) -> None:
         exact = (f"{len(chain.washouts_s)} washouts, {len(chain.stages_s)} stages, "
                  f"{len(chain.sections)} second-order sections" if chain
                  else f"none: {leadlag.refused or ''}")
-        rows.append([label, exact, _form(leadlag.pst), _form(leadlag.ieeest)])
-    report.table(["controller", "exact lead-lag chain", "PST pss_con", "PSS/E IEEEST"], rows)
+        rows.append([label, exact, _form(leadlag.pst), _form(leadlag.ieeest),
+                     *(_form(getattr(leadlag, key)) if getattr(leadlag, key) is not None
+                       else "-" for key, _ in ieee)])
+    report.table(["controller", "exact lead-lag chain", "PST pss_con", "PSS/E IEEEST",
+                  *(name for _, name in ieee)], rows)

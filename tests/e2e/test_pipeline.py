@@ -327,7 +327,13 @@ def test_error_bound_selection_picks_the_smallest_order_within_the_tolerance(tmp
     expected = min(k for k in range(2, 8) if 2 * hsv[k:].sum() <= 1.0)
     assert 2 * hsv[expected - 1:].sum() > 1.0       # the order below it is not enough
     assert result["reduction"]["order"] == expected
-    assert result["order_selection"]               # the trace of the orders tried
+    selection = result["order_selection"]          # the trace of the orders tried
+    assert selection["selected_order"] == expected
+    assert [c["order"] for c in selection["candidates"]] == list(range(2, expected + 1))
+    assert [c["passed"] for c in selection["candidates"]] == [False] * (expected - 2) + [True]
+    report = (out / "report.md").read_text()  # one row per order tried, in the report too
+    for c in selection["candidates"]:
+        assert f"| {c['order']} | {'yes' if c['passed'] else 'NO'} | " in report
     assert "square-root" in result["reduction"]["notes"]
     [reduced] = read_models(out / "controller-reduced.npz")
     omega = np.logspace(-2, 3, 400)
