@@ -14,6 +14,7 @@ from tcscframe.types import damping_ratio
 
 from support.independent import (closed_loop_matrix, frequency_response,
                                  hankel_singular_values, loop_min_damping)
+from support.results import read_result
 
 
 @pytest.fixture
@@ -44,7 +45,7 @@ def design_case(tmp_path, write_yaml, registry):
 def test_design_reduce_verify_report(design_case, tmp_path):
     out = tmp_path / "out"
     assert main(["run", str(design_case), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     design = result["design"]
     assert design["status"] == "feasible" and design["order"] == 8
     assert design["certificate"]["feasible"] and design["certificate"]["worst_margin"] < 0
@@ -166,7 +167,7 @@ def test_infeasible_design_exits_3_and_records_why(tmp_path, write_yaml, registr
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 3
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["status"] == "infeasible"
     assert result["design"]["order"] is None
     assert "infeasible" in result["design"]["message"].lower()
@@ -205,7 +206,7 @@ def test_vertex_dependent_verification_when_the_quadratic_test_fails(tmp_path, w
             """, name=f"{condition}.yaml")
         out = tmp_path / condition
         assert main(["run", str(path), "--out", str(out)]) == 0
-        return json.loads((out / "result.json").read_text())["verification"]["controllers"]
+        return read_result(out)["verification"]["controllers"]
 
     quadratic_only = run("quadratic")["full"]
     assert quadratic_only["certified"] is False
@@ -233,12 +234,12 @@ def test_concurrent_and_serial_runs_record_the_same(design_case, tmp_path):
                             workers=1)
     concurrent = run_experiment(design_case, tmp_path / "concurrent", progress=Progress(None),
                                 workers=2)
-    assert set(serial["verification"]["controllers"]) == {"full", "reduced",
-                                                          "reduced:residualisation"}
-    written = [json.loads((tmp_path / name / "result.json").read_text())
+    assert set(serial.verification.controllers) == {"full", "reduced",
+                                                    "reduced:residualisation"}
+    written = [read_result(tmp_path / name)
                for name in ("serial", "concurrent")]
     assert _without_timings(written[0]) == _without_timings(written[1])
-    assert concurrent["timings_s"]["verify+simulate (wall)"] > 0
+    assert concurrent.timings_s["verify+simulate (wall)"] > 0
 
 
 def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, tmp_path):
@@ -254,10 +255,10 @@ def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, t
     from tcscframe.api import uncertainty_set
 
     result = run_experiment(design_case, tmp_path / "out", progress=Progress(None))
-    full = result["verification"]["controllers"]["full"]
-    assert full["certified"] and "design's closed-loop Lyapunov matrix" in \
-        full["certificate_message"] and full["certificate_margin"] < 0
-    assert full["certificate_condition"] == "quadratic-d-stability"
+    full = result.verification.controllers["full"]
+    assert full.certified and "design's closed-loop Lyapunov matrix" in \
+        full.certificate_message and full.certificate_margin < 0
+    assert full.certificate_condition == "quadratic-d-stability"
     [controller] = read_models(tmp_path / "out" / "controller-full.npz")
     vertices = [read_models(path)[0] for path in sorted(tmp_path.glob("vertex-*.mat"))]
     polytope = uncertainty_set(vertices)
@@ -321,13 +322,19 @@ def test_error_bound_selection_picks_the_smallest_order_within_the_tolerance(tmp
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     [full] = read_models(out / "controller-full.npz")
     hsv = hankel_singular_values(full)
     expected = min(k for k in range(2, 8) if 2 * hsv[k:].sum() <= 1.0)
     assert 2 * hsv[expected - 1:].sum() > 1.0       # the order below it is not enough
     assert result["reduction"]["order"] == expected
-    assert result["order_selection"]               # the trace of the orders tried
+    selection = result["order_selection"]          # the trace of the orders tried
+    assert selection["selected_order"] == expected
+    assert [c["order"] for c in selection["candidates"]] == list(range(2, expected + 1))
+    assert [c["passed"] for c in selection["candidates"]] == [False] * (expected - 2) + [True]
+    report = (out / "report.md").read_text()  # one row per order tried, in the report too
+    for c in selection["candidates"]:
+        assert f"| {c['order']} | {'yes' if c['passed'] else 'NO'} | " in report
     assert "square-root" in result["reduction"]["notes"]
     [reduced] = read_models(out / "controller-reduced.npz")
     omega = np.logspace(-2, 3, 400)
@@ -348,7 +355,7 @@ def test_closed_loop_weighted_reduction_gets_the_vertices(tmp_path, write_yaml):
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["reduction"]["method"] == "closed-loop-weighted"
     assert result["reduction"]["order"] == 4
     [reduced] = read_models(out / "controller-reduced.npz")
@@ -374,7 +381,7 @@ def test_verification_selection_picks_an_order_that_meets_the_specification(tmp_
         """)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out)]) == 0
-    result = json.loads((out / "result.json").read_text())
+    result = read_result(out)
     assert result["reduction"]["order"] in (2, 3, 4) and result["order_selection"]
     [reduced] = read_models(out / "controller-reduced.npz")
     vertices = [read_models(p)[0] for p in sorted(tmp_path.glob("vertex-*.mat"))]
