@@ -335,6 +335,10 @@ class Synthesiser(Plugin):
     """Uncertainty set + specification -> controller with certificate and diagnostics."""
 
     kind = "synthesiser"
+    #: Whether :meth:`synthesise` takes the engineer's specification of the experiment
+    #: (``validation.modes``, a :class:`tcscframe.analysis.EngineerSpecification`, or None
+    #: without one) as the keyword argument ``modes``.
+    takes_engineer_specification: ClassVar[bool] = False
 
     @abstractmethod
     def synthesise(self, uncertainty: UncertaintySet, specification: Specification,

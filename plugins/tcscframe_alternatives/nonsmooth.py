@@ -189,6 +189,10 @@ class MinDampingProblem:
                                    np.array(con_vals), np.array(con_rows).reshape(-1, N))
         return evaluation
 
+    def step_scales(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
+        """Per-parameter scale of the optimiser's steps (:func:`_scales`)."""
+        return _scales(self.layout, x, reference)
+
     def _controller_pieces(self, x, eigs, left, right, cons, band, values, rows):
         """Constraints on the controller's own poles: they depend on ``Ac`` only."""
         k = self.layout.order
@@ -305,7 +309,7 @@ def maximise_min_damping(problem: MinDampingProblem, x0: np.ndarray, options: Op
             trace.stop = "trust region below min_radius (stationary to that resolution)"
             break
         trace.iterations += 1
-        scales = _scales(problem.layout, x, x0)
+        scales = problem.step_scales(x, x0)
         bundle = _bundle(problem, x, current, options, rng, radius, scales)
         t0 = time.perf_counter()
         d, predicted, status = _subproblem(current, bundle, scales, radius, options)

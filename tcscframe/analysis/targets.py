@@ -20,7 +20,8 @@ that no actuator reaches is then no reason to refuse a design: it is reported un
    its participation is spread over all five areas, 15-25 % each: inter-area.) A machine
    *takes part* in a mode when it holds at least ``machine_share`` of that participation;
 2. each open-loop mode is matched to the closed-loop mode whose eigenvector, restricted to the
-   plant's states, is most nearly parallel (an optimal assignment, Kuhn 1955, by
+   plant's states, lies most along it in the open loop's modal coordinates
+   (:func:`modal_shares`; an optimal assignment, Kuhn 1955, by
    :func:`scipy.optimize.linear_sum_assignment`), so a mode is followed as the controller moves
    it, not confused with a neighbour of similar frequency;
 3. each matched mode is judged: a target against its minimum damping (and decay rate), any
@@ -246,20 +247,31 @@ def classify_modes(model: LinearModel, band_hz=(0.1, 2.5), area_share=0.1,
     return modes
 
 
+def modal_shares(inverse: np.ndarray, rows: Sequence[int], vectors: np.ndarray) -> np.ndarray:
+    """How much of each column ``x`` of ``vectors`` (plant states) lies along the open-loop
+    modes ``rows``: ``|z_r| / ||z||`` with ``z = V^-1 x`` the open-loop modal coordinates of
+    ``x`` (``inverse = V^-1``, ``V`` the open loop's right eigenvectors as unit columns); one
+    row per mode, one column per vector. A closed-loop mode that continues open-loop mode
+    ``r`` has a share near 1 there. The plain angle between eigenvectors does not tell modes
+    apart in a grid model, whose eigenvectors are far from orthogonal and dominated by the
+    largest states (on the 68-bus model with three PSSs the 0.39 Hz mode's eigenvector makes
+    a smaller angle with a 1.28 Hz closed-loop mode than with its own continuation)."""
+    z = inverse @ vectors
+    return np.abs(z[list(rows)]) / np.maximum(np.linalg.norm(z, axis=0), np.finfo(float).tiny)
+
+
 def _match(open_loop: LinearModel, modes: Sequence[ModeInfo], closed: LinearModel):
-    """Closed-loop eigenvalue index of every open-loop mode (eigenvector similarity on the
-    plant's states), and the closed-loop eigenvalues."""
-    lam_ol, vec_ol = np.linalg.eig(open_loop.A)
+    """Closed-loop eigenvalue index of every open-loop mode (the largest modal share on the
+    plant's states, :func:`modal_shares`, by optimal assignment), and the closed-loop
+    eigenvalues."""
     lam_cl, vec_cl = np.linalg.eig(closed.A)
     n = open_loop.n_states
     candidates = np.flatnonzero(lam_cl.imag > 0)
     if not modes or not candidates.size:
         return {}, lam_cl
-    V = vec_ol[:, [m.index for m in modes]]
-    W = vec_cl[:n, candidates]
-    V = V / np.linalg.norm(V, axis=0)
-    W = W / np.maximum(np.linalg.norm(W, axis=0), np.finfo(float).tiny)
-    similarity = np.abs(V.conj().T @ W)
+    _, vec_ol = sla.eig(open_loop.A)  # the eigenvalue order of classify_modes' indices
+    inverse = np.linalg.inv(vec_ol / np.linalg.norm(vec_ol, axis=0))
+    similarity = modal_shares(inverse, [m.index for m in modes], vec_cl[:n, candidates])
     rows, cols = linear_sum_assignment(-similarity)
     return {modes[r].index: int(candidates[c]) for r, c in zip(rows, cols)}, lam_cl
 
@@ -327,4 +339,4 @@ def check_specification(open_loops: Sequence[LinearModel], closed_loops: Sequenc
 
 __all__ = ["MECHANICAL_SHARE", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
            "ModeVerdict",
-           "SpecificationCheck", "check_specification", "classify_modes"]
+           "SpecificationCheck", "check_specification", "classify_modes", "modal_shares"]

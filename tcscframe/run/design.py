@@ -20,7 +20,11 @@ def design(context: RunContext, uncertainty: UncertaintyOutcome,
     backend = context.registry.create_backend(spec.solver.name, spec.solver.options)
     context.progress(f"synthesis {spec.name!r} with backend {backend.name!r} "
                      f"(zeta_0 = {specification.min_damping_ratio:g})")
-    result = synthesiser.synthesise(uncertainty.uncertainty, specification, backend)
+    extra = {}
+    if synthesiser.takes_engineer_specification:
+        modes = experiment.validation.modes if experiment.validation is not None else None
+        extra["modes"] = modes.build() if modes is not None else None
+    result = synthesiser.synthesise(uncertainty.uncertainty, specification, backend, **extra)
     context.progress(f"synthesis: {result.status}"
                      + (f", controller of order {result.controller.order}"
                         if result.controller is not None else f" ({result.message})"))

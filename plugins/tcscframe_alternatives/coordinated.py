@@ -1,0 +1,325 @@
+"""The ``coordinated`` synthesiser: damping controllers of several devices designed together for
+the engineer's specification, by eigenvalue optimisation over a structured controller.
+
+Structures and block forms are those of :mod:`.structure`: **decentralised** (each device from
+its own local signal, a block-diagonal controller) or **wide-area** (one MIMO block from every
+device's signal to every device's input); each block a washout with ``stages`` lead-lag stages
+and a gain (the classic PSS: stable, washed out and gain-bounded by construction), or a washed
+out state-space block of a chosen order. The objective is the smallest margin of the engineer's
+specification (``validation.modes``; :mod:`.targeted`) over every vertex, maximised by the
+bundle SQP of :mod:`.nonsmooth` (Curtis, Mitchell & Overton 2017; the fixed-order idea of
+HIFOO, Burke et al. 2006), from a start per block built from modal residues (Pagola,
+Perez-Arriaga & Verghese 1989; Rogers 2000, ch. 7) and optional seeded random starts.
+
+The result is judged by :func:`tcscframe.analysis.targets.check_specification` at every
+vertex (exact eigenvalues): a controller that meets it is returned and reported as meeting the
+specification at N models, with no LMI certificate (none is attempted: the closed loops of a
+grid have hundreds of states and the specification is not one LMI region); one that does not
+is no design (status ``infeasible``, the modes that fail in the message). Without
+``validation.modes`` every oscillatory mode is a target at ``synthesis.specification``'s
+damping (the one-region specification, by eigenvalues).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+from threadpoolctl import threadpool_limits
+
+from tcscframe.analysis.targets import (EngineerSpecification, ModeSelector, ModeTarget,
+                                        check_specification)
+from tcscframe.errors import ModelError
+from tcscframe.interfaces import StrictParameters, Synthesiser
+from tcscframe.lti.loops import closed_loop
+from tcscframe.lti.polytope import check_design_models
+from tcscframe.types import DesignResult, LinearModel, Specification
+
+from .common import make_controller
+from .eigengrad import LoopPlant
+from .nonsmooth import Options, Region, maximise_min_damping
+from .residues import modal_residues
+from .structure import Block, LeadLagForm, StateSpaceForm, Structure
+from .targeted import SpecificationProblem
+
+
+class BlockParameters(StrictParameters):
+    """One block's form (YAML ``synthesis.parameters.block`` or a device's ``block``)."""
+
+    form: Literal["lead-lag", "state-space"] = Field(
+        "lead-lag", description="washout + gain + lead-lag stages, or a washed-out "
+        "state-space block")
+    stages: int = Field(2, ge=1, le=4, description="lead-lag stages (form lead-lag): order "
+                        "1 + stages")
+    order: int = Field(4, ge=2, le=12, description="states of a state-space block, its "
+                       "washouts (one per input) included")
+    washout_time_constant_s: float = Field(10.0, gt=0, description="Tw, s")
+    max_peak_gain: float = Field(50.0, gt=0, description="bound on the block's gain at every "
+                                 "frequency (lead-lag form, by construction), output units "
+                                 "per input unit")
+    max_stage_ratio: float = Field(20.0, gt=1, description="T1/T2 of each stage lies in "
+                                   "[1/r, r]")
+    time_constant_range_s: tuple[float, float] = Field(
+        (0.02, 2.0), description="range of each stage's pole time constant T2, s")
+
+    @model_validator(mode="after")
+    def _range(self):
+        lo, hi = self.time_constant_range_s
+        if not 0 < lo < hi:
+            raise ValueError("time_constant_range_s must be (low, high) with 0 < low < high")
+        return self
+
+    def form_object(self):
+        if self.form == "lead-lag":
+            return LeadLagForm(self.stages, self.washout_time_constant_s, self.max_peak_gain,
+                               self.max_stage_ratio, tuple(self.time_constant_range_s))
+        return StateSpaceForm(self.order, self.washout_time_constant_s)
+
+
+class DeviceParameters(StrictParameters):
+    """One device: the plant output it measures, the plant input it drives."""
+
+    input: str = Field(description="plant output the device's controller reads (e.g. "
+                       "G9.omega)")
+    output: str = Field(description="plant input it drives (e.g. G9.Vref)")
+    block: BlockParameters | None = Field(None, description="this device's block (default: "
+                                          "the synthesiser's block)")
+
+
+class CoordinatedParameters(StrictParameters):
+    """Options of ``coordinated``."""
+
+    structure: Literal["decentralised", "wide-area"] = Field(
+        "decentralised", description="one block per device from its own signal, or one MIMO "
+        "block from every device's signal to every device's input")
+    devices: list[DeviceParameters] = Field(min_length=1, description="the devices, each "
+                                            "with its signal")
+    block: BlockParameters = Field(default_factory=BlockParameters,
+                                   description="the form of every block (wide-area: of the "
+                                   "one block, which must be state-space)")
+    random_starts: int = Field(0, ge=0, description="seeded random starts besides the "
+                               "residue start")
+    max_iterations: int = Field(80, gt=0, description="per start")
+    wall_time_s: float = Field(60.0, gt=0, description="for all starts together")
+    seed: int = 0
+    gradient_samples: int = Field(1, ge=0, description="sampled points per iteration whose "
+                                  "active gradients join the bundle")
+    active_band: float = Field(0.01, gt=0, description="margins within this of the smallest "
+                               "enter the bundle")
+    penalty: float = Field(10.0, gt=0, description="exact-penalty weight of the pole region")
+    min_decay_rate: float = Field(1e-3, gt=0, description="every closed-loop eigenvalue but "
+                                  "the rigid-body modes at Re(s) <= -alpha, 1/s")
+    start_damping_gain: float = Field(0.03, gt=0, description="the residue start's gain "
+                                      "asks this much damping of each block's mode (first "
+                                      "order)")
+    qp_solver: Literal["piqp", "osqp", "clarabel"] = "piqp"
+
+    @model_validator(mode="after")
+    def _devices(self):
+        outputs = [d.output for d in self.devices]
+        if len(set(outputs)) != len(outputs):
+            raise ValueError(f"two devices drive the same plant input: {outputs}")
+        if self.structure == "wide-area" and self.block.form != "state-space":
+            raise ValueError("a wide-area block reads several signals: its form must be "
+                             "state-space")
+        return self
+
+
+class Coordinated(Synthesiser):
+    """Several devices designed together for the engineer's specification."""
+
+    name = "coordinated"
+    Parameters = CoordinatedParameters
+    summary = ("several devices designed together (decentralised or wide-area; lead-lag or "
+               "state-space blocks) for the engineer's specification, by eigenvalue "
+               "optimisation (bundle SQP)")
+    takes_engineer_specification = True
+
+    @classmethod
+    def conformance_examples(cls, workdir) -> list[dict]:
+        return []  # needs named devices of a plant; tested in tests/plugins/test_coordinated.py
+
+    # -------------------------------------------------------------------------------------
+    def structure(self) -> Structure:
+        p = self.parameters
+        if p.structure == "wide-area":
+            return Structure((Block(tuple(d.input for d in p.devices),
+                                    tuple(d.output for d in p.devices),
+                                    p.block.form_object()),))
+        return Structure(tuple(Block((d.input,), (d.output,),
+                                     (d.block or p.block).form_object())
+                               for d in p.devices))
+
+    @staticmethod
+    def fallback_specification(specification: Specification) -> EngineerSpecification:
+        """Every oscillatory mode a target at the region's damping (module docstring)."""
+        return EngineerSpecification(
+            (ModeTarget(ModeSelector(), specification.min_damping_ratio,
+                        specification.min_decay_rate),), band_hz=(0.0, np.inf))
+
+    def residue_start(self, structure: Structure, models, problem: SpecificationProblem):
+        """A start per block from modal residues at the first vertex.
+
+        A lead-lag block's first-order effect on judged mode ``m`` is ``d lambda_m = R_m K
+        H(lambda_m)`` (positive feedback, :mod:`.residues`), a damping change of about
+        ``-Re(R_m K H(lambda_m)) / omega_m``. Identical stages ``(T1, T2)`` and the sign of ``K``
+        are chosen on a grid to maximise the smallest cosine between ``R_m H`` and the
+        direction that damps (``-1``) over the modes this block reaches (residue at least a
+        tenth of its largest), weighting the targets below their bound first; the gain then
+        asks ``start_damping_gain`` of the targets below their bound, to first order, within
+        the peak-gain bound. State-space blocks start small and stable (their washout, then a
+        free block with real poles around the oscillation scale)."""
+        p = self.parameters
+        model, judged = models[0], problem.judged[0]
+        rng = np.random.default_rng(p.seed)
+        parts = []
+        for block in structure.blocks:
+            form = block.form
+            if isinstance(form, StateSpaceForm):
+                q = form.free_order(len(block.reads))
+                scale = problem.region.rate_scale
+                Af = -scale * np.diag(np.geomspace(0.5, 2.0, q))
+                Bf = 1e-2 * rng.standard_normal((q, len(block.reads)))
+                Cf = 1e-2 * rng.standard_normal((len(block.drives), q))
+                parts.append(np.concatenate([Af.ravel(), Bf.ravel(), Cf.ravel()]))
+                continue
+            parts.append(self._lead_lag_start(form, block, model, judged))
+        return np.concatenate(parts)
+
+    def _lead_lag_start(self, form: LeadLagForm, block: Block, model, judged):
+        """The grid search of :meth:`residue_start` for one lead-lag block."""
+        residues = modal_residues(model, model.input_names.index(block.drives[0]),
+                                  model.output_names.index(block.reads[0]))
+        lam = judged.eigenvalues
+        if not lam.size:
+            return form.parameters_for(0.0, [1.0] * form.stages, [1.0] * form.stages)
+        R = np.array([residues.residues[int(np.argmin(np.abs(residues.eigenvalues - x)))]
+                      for x in lam])
+        zeta = -lam.real / np.abs(lam)
+        short = np.array([role == "target" and z < b for role, z, b in
+                          zip(judged.roles, zeta, judged.bounds)])
+        reached = np.abs(R) >= 0.1 * np.max(np.abs(R))
+        tw = form.washout_time_constant_s
+        best = (-np.inf, None)
+        lo, hi = form.time_constant_range_s
+        for t2 in np.geomspace(lo, hi, 25):
+            for ratio in np.geomspace(1 / form.max_stage_ratio, form.max_stage_ratio, 25):
+                H = tw * lam / (1 + tw * lam) * ((1 + ratio * t2 * lam) / (1 + t2 * lam)) \
+                    ** form.stages
+                for sign in (1.0, -1.0):
+                    shift = sign * R * H
+                    cosine = -shift.real / np.maximum(np.abs(shift), 1e-300)
+                    score = (np.min(cosine[reached & short]) if np.any(reached & short)
+                             else -np.inf, np.min(cosine[reached]))
+                    if best[1] is None or score > best[0]:
+                        best = (score, (t2, ratio, sign, shift))
+        t2, ratio, sign, shift = best[1]
+        damping = -shift.real / np.abs(lam)   # first-order damping change per unit gain
+        asked = np.where(short & (damping > 0), judged.bounds + self.parameters.start_damping_gain
+                         - zeta, 0.0)
+        gain = float(np.max(np.where(damping > 0, asked / np.maximum(damping, 1e-300), 0.0)))
+        return form.parameters_for(sign * max(gain, 1e-6), [ratio * t2] * form.stages,
+                                   [t2] * form.stages)
+
+    # -------------------------------------------------------------------------------------
+    def synthesise(self, uncertainty, specification: Specification, backend,
+                   modes: EngineerSpecification | None = None) -> DesignResult:
+        start = time.perf_counter()
+        p = self.parameters
+        models = tuple(uncertainty.vertices())
+        check_design_models(models, self.name)
+        structure = self.structure()
+        for name in structure.inputs:
+            if name not in models[0].output_names:
+                raise ModelError(f"{self.name}: device signal {name!r} is not a plant output "
+                                 f"(outputs: {list(models[0].output_names)})")
+        for name in structure.outputs:
+            if name not in models[0].input_names:
+                raise ModelError(f"{self.name}: device input {name!r} is not a plant input "
+                                 f"(inputs: {list(models[0].input_names)})")
+        spec = modes if modes is not None else self.fallback_specification(specification)
+        # the closed loops of a grid are eigenproblems of ~100 states: on one thread they are
+        # several times faster than with a BLAS pool competing for the same cores
+        with threadpool_limits(1):
+            return self._design(models, structure, spec, specification, start)
+
+    def _design(self, models, structure, spec, specification, start) -> DesignResult:
+        p = self.parameters
+        fastest = max(float(np.max(np.abs(m.poles()))) for m in models)
+        poles = models[0].poles()
+        oscillatory = poles[poles.imag > 1e-6]
+        rate = float(np.min(oscillatory.imag)) if oscillatory.size else 1.0
+        region = Region(p.min_decay_rate, 10 * fastest, 1e-3, rate)
+        problem = SpecificationProblem(models, structure, spec, region, p.penalty)
+        options = Options(max_iterations=p.max_iterations, wall_time_s=p.wall_time_s,
+                          penalty=p.penalty, active_band=p.active_band,
+                          gradient_samples=p.gradient_samples, qp_solver=p.qp_solver)
+        starts = [("residue", self.residue_start(structure, models, problem))]
+        rng = np.random.default_rng(p.seed)
+        for i in range(p.random_starts):
+            starts.append((f"random-{i}", starts[0][1] + 0.5 * rng.standard_normal(
+                structure.size)))
+        deadline = time.perf_counter() + p.wall_time_s
+        runs, best = [], None
+        for i, (label, theta0) in enumerate(starts):
+            initial = problem.evaluate(theta0)
+            theta, final, trace = maximise_min_damping(problem, theta0, options, p.seed + i,
+                                                       deadline)
+            runs.append({"start": label, "start_margin": initial.objective,
+                         "margin": final.objective, "violation": final.violation,
+                         "iterations": trace.iterations, "accepted_steps": trace.accepted,
+                         "stop": trace.stop, "worst_model": final.worst_model})
+            if best is None or final.merit > best[2].merit:
+                best = (label, theta, final)
+        label, theta, final = best
+        Ac, Bc, Cc, Dc = structure.matrices(theta)
+        controller = make_controller(Ac, Bc, Cc, Dc, models[0], structure.inputs,
+                                     structure.outputs, self.name,
+                                     metadata={"start": label, "structure": p.structure})
+        check = check_specification(models, [closed_loop(m, controller) for m in models], spec)
+        bounds = structure.peak_gain_bounds(theta)
+        diagnostics = {
+            "runs": runs, "chosen_start": label, "structure": p.structure,
+            "blocks": [{"reads": list(b.reads), "drives": list(b.drives), "order": b.order,
+                        "form": type(b.form).__name__} for b in structure.blocks],
+            "parameters": self._physical(structure, theta),
+            "peak_gain_bounds": bounds, "smallest_margin": final.objective,
+            "region_violation": final.violation, "order": controller.order,
+            "engineer_specification": check.as_dict(),
+            "design_wall_time_s": time.perf_counter() - start,
+            "deterministic": all(r["stop"] != "wall-time limit" for r in runs)}
+        summary = (f"{self.name}: {p.structure}, {len(structure.blocks)} block(s), order "
+                   f"{controller.order}, best of {len(starts)} start(s) from {label!r}: "
+                   f"smallest specification margin {final.objective:+.4f} over "
+                   f"{len(models)} vertices")
+        if check.passed and final.violation <= 0:
+            return DesignResult(self.name, specification, controller, None, (), "feasible",
+                                f"{summary}; meets the engineer's specification at "
+                                f"{len(models)} models by exact eigenvalues; no LMI "
+                                "certificate (none attempted)", diagnostics)
+        failing = [v for v in check.verdicts if not v.passed]
+        words = "; ".join(f"{v.point}: {v.role} {v.frequency_hz:.3f} Hz at "
+                          f"{v.closed_loop_damping:.2%} (needs {v.required:.2%})"
+                          for v in failing[:5])
+        more = f" and {len(failing) - 5} more" if len(failing) > 5 else ""
+        return DesignResult(self.name, specification, None, None, (), "infeasible",
+                            f"{summary}; the best controller found misses the engineer's "
+                            f"specification ({words}{more}): no controller", diagnostics)
+
+    @staticmethod
+    def _physical(structure: Structure, theta) -> list[dict]:
+        """Each lead-lag block's gain and time constants (s), for the record."""
+        out = []
+        for block, part in zip(structure.blocks, structure.split(theta)):
+            if isinstance(block.form, LeadLagForm):
+                gain, t1, t2 = block.form.values(part)
+                out.append({"drives": list(block.drives), "reads": list(block.reads),
+                            "gain": float(gain),
+                            "washout_time_constant_s": block.form.washout_time_constant_s,
+                            "T1_s": [float(t) for t in t1], "T2_s": [float(t) for t in t2]})
+        return out
+
+
+__all__ = ["Coordinated", "CoordinatedParameters"]
