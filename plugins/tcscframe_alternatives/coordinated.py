@@ -188,6 +188,25 @@ class Coordinated(Synthesiser):
             parts.append(self._lead_lag_start(form, block, model, judged))
         return np.concatenate(parts)
 
+    @staticmethod
+    def stable_start(structure: Structure, problem: SpecificationProblem, theta):
+        """``theta`` with every lead-lag gain scaled by the power of two in ``1 .. 1/256``
+        of the best merit: the first-order rule sees the oscillatory modes only, and a large
+        gain can push a real mode of the loop across the axis."""
+        best = (-np.inf, theta)
+        for k in range(9):
+            parts = []
+            for block, part in zip(structure.blocks, structure.split(theta)):
+                if isinstance(block.form, LeadLagForm):
+                    gain, t1, t2 = block.form.values(part)
+                    part = block.form.parameters_for(gain / 2 ** k, t1, t2)
+                parts.append(part)
+            scaled = np.concatenate(parts)
+            merit = problem.evaluate(scaled).merit
+            if merit > best[0]:
+                best = (merit, scaled)
+        return best[1]
+
     def _lead_lag_start(self, form: LeadLagForm, block: Block, model, judged):
         """The grid search of :meth:`residue_start` for one lead-lag block."""
         residues = modal_residues(model, model.input_names.index(block.drives[0]),
@@ -256,7 +275,8 @@ class Coordinated(Synthesiser):
         options = Options(max_iterations=p.max_iterations, wall_time_s=p.wall_time_s,
                           penalty=p.penalty, active_band=p.active_band,
                           gradient_samples=p.gradient_samples, qp_solver=p.qp_solver)
-        starts = [("residue", self.residue_start(structure, models, problem))]
+        starts = [("residue", self.stable_start(structure, problem,
+                                                self.residue_start(structure, models, problem)))]
         rng = np.random.default_rng(p.seed)
         for i in range(p.random_starts):
             starts.append((f"random-{i}", starts[0][1] + 0.5 * rng.standard_normal(
@@ -268,6 +288,7 @@ class Coordinated(Synthesiser):
             theta, final, trace = maximise_min_damping(problem, theta0, options, p.seed + i,
                                                        deadline)
             runs.append({"start": label, "start_margin": initial.objective,
+                         "start_violation": initial.violation,
                          "margin": final.objective, "violation": final.violation,
                          "iterations": trace.iterations, "accepted_steps": trace.accepted,
                          "stop": trace.stop, "worst_model": final.worst_model})

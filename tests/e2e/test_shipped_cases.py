@@ -298,3 +298,62 @@ def test_comparison_study_on_a_reduced_axis_set_gives_its_documented_row(tmp_pat
     assert row["certified"] is True and documented[5] == "yes"
     assert row["zeta_vertices"] == pytest.approx(percent(documented[6]), abs=7e-4)
     assert row["zeta_validation"] == pytest.approx(percent(documented[8]), abs=7e-4)
+
+
+# ------------------------------------------------------- 68-bus coordinated PSS design ----
+def _lead_lag_controller(parameters, inputs, outputs):
+    """The decentralised controller from the recorded gains and time constants, each block
+    realised here from its factors K * Tw s/(1 + Tw s) * prod (1 + T1 s)/(1 + T2 s) with
+    python-control (not the synthesiser's cascade)."""
+    import control
+
+    blocks = []
+    for block in parameters:
+        tw = block["washout_time_constant_s"]
+        tf = control.tf([block["gain"] * tw, 0], [tw, 1])
+        for t1, t2 in zip(block["T1_s"], block["T2_s"]):
+            tf = tf * control.tf([t1, 1], [t2, 1])
+        blocks.append((inputs.index(block["reads"][0]), outputs.index(block["drives"][0]),
+                       control.ss(tf)))
+    k = sum(b[2].nstates for b in blocks)
+    A, B = np.zeros((k, k)), np.zeros((k, len(inputs)))
+    C, D = np.zeros((len(outputs), k)), np.zeros((len(outputs), len(inputs)))
+    row = 0
+    for i, o, ss in blocks:
+        n = ss.nstates
+        A[row:row + n, row:row + n] = ss.A
+        B[row:row + n, i] = np.ravel(ss.B)
+        C[o, row:row + n] = np.ravel(ss.C)
+        D[o, i] = ss.D[0, 0]
+        row += n
+    return A, B, C, D
+
+
+@pytest.mark.slow
+def test_68_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
+    """docs/pst-cases.md section 8: three decentralised PSSs (G9, G5, G8: the sites the run's
+    own siting stage proposes) for the engineer's specification. The optimiser ends short of it (exit 3,
+    no controller file), and the record says by how much; the recorded best controller,
+    realised here from its gains and time constants with python-control, is washed out and
+    stable. (Closing it around a separate linearisation of the four conditions does not yet
+    reproduce the recorded closed-loop eigenvalues: docs/pst-cases.md section 8.)"""
+    status, result = _run("pst-68bus-coordinated-damping.yaml", tmp_path / "out")
+    assert status == 3 and result["status"] == "infeasible"
+    proposed = [s["input"] for s in result["siting"]["proposed"]]
+    assert proposed == ["G9.Vref", "G5.Vref", "G8.Vref"]
+    design = result["design"]
+    assert "misses the engineer's specification" in design["message"]
+    assert not any(name.startswith("controller") for name in result["files"])
+    diagnostics = design["diagnostics"]
+    assert diagnostics["order"] == 9 and diagnostics["deterministic"]
+    assert all(b <= 400.0 for b in diagnostics["peak_gain_bounds"].values())
+    inputs = ["G9.omega", "G5.omega", "G8.omega"]
+    outputs = ["G9.Vref", "G5.Vref", "G8.Vref"]
+    Ac, Bc, Cc, Dc = _lead_lag_controller(diagnostics["parameters"], inputs, outputs)
+    assert np.allclose(Dc - Cc @ np.linalg.solve(Ac, Bc), 0, atol=1e-9)  # washout
+    assert np.all(np.linalg.eigvals(Ac).real < 0)                        # stable controller
+    verdicts = diagnostics["engineer_specification"]["modes"]
+    failing = [v for v in verdicts if not v["passed"]]
+    assert failing and all(v["closed_loop_damping_ratio"] < v["required_damping_ratio"]
+                           for v in failing)
+    assert diagnostics["smallest_margin"] == pytest.approx(-0.0102, abs=2e-3)
