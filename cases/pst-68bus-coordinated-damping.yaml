@@ -49,6 +49,10 @@ operating_points:
     parameters: {load_scale: 0.9, generation_scale: 0.9}
 uncertainty:
   name: polytope
+  parameters:
+    # the PSSs read each machine's own speed: taking speeds relative to a reference machine
+    # (the reference-mode removal) would make every signal a wide-area one
+    remove_reference_mode: false
 siting: {pairing: local, kind: inter-area, top: 3}
 synthesis:
   name: coordinated

@@ -42,7 +42,7 @@ from .eigengrad import LoopPlant
 from .nonsmooth import Options, Region, maximise_min_damping
 from .residues import modal_residues
 from .structure import Block, LeadLagForm, StateSpaceForm, Structure
-from .targeted import SpecificationProblem
+from .targeted import SpecificationProblem, smooth_merit
 
 
 class BlockParameters(StrictParameters):
@@ -99,6 +99,11 @@ class CoordinatedParameters(StrictParameters):
     block: BlockParameters = Field(default_factory=BlockParameters,
                                    description="the form of every block (wide-area: of the "
                                    "one block, which must be state-space)")
+    method: Literal["quasi-newton", "bundle"] = Field(
+        "quasi-newton", description="L-BFGS on a soft minimum of the margins (scipy), or the "
+        "bundle SQP on their exact minimum (fixed-order's optimiser)")
+    sharpness: float = Field(400.0, gt=0, description="beta of the soft minimum (per unit "
+                             "of damping ratio)")
     random_starts: int = Field(0, ge=0, description="seeded random starts besides the "
                                "residue start")
     max_iterations: int = Field(80, gt=0, description="per start")
@@ -166,16 +171,21 @@ class Coordinated(Synthesiser):
         H(lambda_m)`` (positive feedback, :mod:`.residues`), a damping change of about
         ``-Re(R_m K H(lambda_m)) / omega_m``. Identical stages ``(T1, T2)`` and the sign of ``K``
         are chosen on a grid to maximise the smallest cosine between ``R_m H`` and the
-        direction that damps (``-1``) over the modes this block reaches (residue at least a
-        tenth of its largest), weighting the targets below their bound first; the gain then
+        direction that damps (``-1``) over the modes this block is for (its residue at least
+        half the largest of any device's and a tenth of its own largest), the targets below
+        their bound first; the gain then
         asks ``start_damping_gain`` of the targets below their bound, to first order, within
         the peak-gain bound. State-space blocks start small and stable (their washout, then a
         free block with real poles around the oscillation scale)."""
         p = self.parameters
         model, judged = models[0], problem.judged[0]
         rng = np.random.default_rng(p.seed)
+        residues = {i: self._residues(block, model, judged)
+                    for i, block in enumerate(structure.blocks)
+                    if isinstance(block.form, LeadLagForm)}
+        best = np.max(np.abs(np.array(list(residues.values()))), axis=0) if residues else None
         parts = []
-        for block in structure.blocks:
+        for i, block in enumerate(structure.blocks):
             form = block.form
             if isinstance(form, StateSpaceForm):
                 q = form.free_order(len(block.reads))
@@ -185,8 +195,18 @@ class Coordinated(Synthesiser):
                 Cf = 1e-2 * rng.standard_normal((len(block.drives), q))
                 parts.append(np.concatenate([Af.ravel(), Bf.ravel(), Cf.ravel()]))
                 continue
-            parts.append(self._lead_lag_start(form, block, model, judged))
+            # the modes this block is (nearly) the best device for
+            ours = np.abs(residues[i]) >= 0.5 * best
+            parts.append(self._lead_lag_start(form, residues[i], ours, judged))
         return np.concatenate(parts)
+
+    @staticmethod
+    def _residues(block: Block, model, judged) -> np.ndarray:
+        """Residues of the block's channel at each judged mode of ``model``."""
+        found = modal_residues(model, model.input_names.index(block.drives[0]),
+                               model.output_names.index(block.reads[0]))
+        return np.array([found.residues[int(np.argmin(np.abs(found.eigenvalues - x)))]
+                         for x in judged.eigenvalues], complex)
 
     @staticmethod
     def stable_start(structure: Structure, problem: SpecificationProblem, theta):
@@ -207,19 +227,16 @@ class Coordinated(Synthesiser):
                 best = (merit, scaled)
         return best[1]
 
-    def _lead_lag_start(self, form: LeadLagForm, block: Block, model, judged):
-        """The grid search of :meth:`residue_start` for one lead-lag block."""
-        residues = modal_residues(model, model.input_names.index(block.drives[0]),
-                                  model.output_names.index(block.reads[0]))
+    def _lead_lag_start(self, form: LeadLagForm, R: np.ndarray, ours: np.ndarray, judged):
+        """The grid search of :meth:`residue_start` for one lead-lag block (residues ``R`` at
+        the judged modes; ``ours``: the modes it is nearly the best device for)."""
         lam = judged.eigenvalues
         if not lam.size:
             return form.parameters_for(0.0, [1.0] * form.stages, [1.0] * form.stages)
-        R = np.array([residues.residues[int(np.argmin(np.abs(residues.eigenvalues - x)))]
-                      for x in lam])
         zeta = -lam.real / np.abs(lam)
         short = np.array([role == "target" and z < b for role, z, b in
                           zip(judged.roles, zeta, judged.bounds)])
-        reached = np.abs(R) >= 0.1 * np.max(np.abs(R))
+        reached = (np.abs(R) >= 0.1 * np.max(np.abs(R))) & ours
         tw = form.washout_time_constant_s
         best = (-np.inf, None)
         lo, hi = form.time_constant_range_s
@@ -285,13 +302,18 @@ class Coordinated(Synthesiser):
         runs, best = [], None
         for i, (label, theta0) in enumerate(starts):
             initial = problem.evaluate(theta0)
-            theta, final, trace = maximise_min_damping(problem, theta0, options, p.seed + i,
-                                                       deadline)
+            if p.method == "quasi-newton":
+                theta, final, stop, iterations = self._quasi_newton(problem, theta0, deadline)
+                accepted = iterations
+            else:
+                theta, final, trace = maximise_min_damping(problem, theta0, options,
+                                                           p.seed + i, deadline)
+                stop, iterations, accepted = trace.stop, trace.iterations, trace.accepted
             runs.append({"start": label, "start_margin": initial.objective,
                          "start_violation": initial.violation,
                          "margin": final.objective, "violation": final.violation,
-                         "iterations": trace.iterations, "accepted_steps": trace.accepted,
-                         "stop": trace.stop, "worst_model": final.worst_model})
+                         "iterations": iterations, "accepted_steps": accepted,
+                         "stop": stop, "worst_model": final.worst_model})
             if best is None or final.merit > best[2].merit:
                 best = (label, theta, final)
         label, theta, final = best
@@ -329,6 +351,38 @@ class Coordinated(Synthesiser):
                             f"{summary}; the best controller found misses the engineer's "
                             f"specification ({words}{more}): no controller", diagnostics)
 
+    def _quasi_newton(self, problem: SpecificationProblem, theta0, deadline):
+        """L-BFGS-B (scipy) on :func:`.targeted.smooth_merit`, with the soft minimum's
+        sharpness ``beta`` then ``5 beta`` from where the first run stopped (the soft minimum
+        lies up to ``log(N)/beta`` below the true one: a continuation keeps the first run's
+        easy landscape and the second's accuracy); each run stops at ``max_iterations`` or
+        the wall time."""
+        from scipy.optimize import minimize
+
+        p = self.parameters
+        theta, stops, iterations = np.array(theta0, float), [], 0
+        for sharpness in (p.sharpness, 5 * p.sharpness):
+            best = {"theta": theta}
+
+            def fun(x, sharpness=sharpness):
+                if time.perf_counter() > deadline:
+                    raise _OutOfTime
+                return smooth_merit(problem, x, sharpness, p.penalty, p.active_band)
+
+            def remember(x, best=best):
+                best["theta"] = np.array(x, float)
+
+            try:
+                result = minimize(fun, theta, jac=True, method="L-BFGS-B", callback=remember,
+                                  options={"maxiter": p.max_iterations})
+                theta, iterations = result.x, iterations + int(result.nit)
+                stops.append(str(result.message))
+            except _OutOfTime:
+                theta = best["theta"]
+                stops.append("wall-time limit")
+                break
+        return theta, problem.evaluate(theta), "; ".join(stops), iterations
+
     @staticmethod
     def _physical(structure: Structure, theta) -> list[dict]:
         """Each lead-lag block's gain and time constants (s), for the record."""
@@ -341,6 +395,10 @@ class Coordinated(Synthesiser):
                             "washout_time_constant_s": block.form.washout_time_constant_s,
                             "T1_s": [float(t) for t in t1], "T2_s": [float(t) for t in t2]})
         return out
+
+
+class _OutOfTime(Exception):
+    """The wall time ran out inside an L-BFGS iteration."""
 
 
 __all__ = ["Coordinated", "CoordinatedParameters"]

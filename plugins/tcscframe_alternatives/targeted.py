@@ -220,3 +220,34 @@ def rigid_body_mask_of(eigenvalues: np.ndarray, rigid: np.ndarray) -> np.ndarray
 
 
 __all__ = ["JudgedModes", "SpecificationProblem", "judged_modes", "rigid_body_mask_of"]
+
+
+def smooth_merit(problem: SpecificationProblem, theta, sharpness: float, penalty: float,
+                 band: float):
+    """``(-merit, -gradient)`` of the smooth merit ``softmin_beta(margins) - rho sum max(0,
+    c)^2`` for :func:`scipy.optimize.minimize` (minimises): the log-sum-exp soft minimum
+    ``-log(sum exp(-beta m_i)) / beta`` of the margins within ``band`` of the smallest (the
+    others weigh less than ``exp(-beta band)``), and a quadratic penalty on the pole-region
+    constraints. A smooth surrogate of the bundle's max-min: quasi-Newton steps see every
+    nearly active margin at once (Kreisselmeier & Steinhauser 1979 for the aggregate)."""
+    evaluation = problem.evaluate(np.asarray(theta, float), True, band, 0.0)
+    if evaluation.pieces is None:  # a non-finite closed loop
+        return 1e3, np.zeros(np.size(theta))
+    pieces = evaluation.pieces
+    m, g = pieces.zeta, pieces.zeta_grad
+    if m.size:
+        low = float(np.min(m))
+        weights = np.exp(-sharpness * (m - low))
+        total = float(weights.sum())
+        value = low - np.log(total) / sharpness
+        gradient = (weights / total) @ g
+    else:  # no oscillatory mode left to judge: every margin is that of a real pole
+        value, gradient = evaluation.objective, np.zeros(np.size(theta))
+    c, cg = pieces.con, pieces.con_grad
+    positive = np.maximum(c, 0.0)
+    value -= penalty * float(np.sum(positive ** 2))
+    gradient = gradient - 2 * penalty * (positive @ cg) if c.size else gradient
+    return -value, -gradient
+
+
+__all__ += ["smooth_merit"]

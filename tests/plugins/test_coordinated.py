@@ -146,3 +146,22 @@ def test_wide_area_needs_a_state_space_block():
         Coordinated.Parameters(devices=DEVICES, structure="wide-area")
     with pytest.raises(ValueError, match="same plant input"):
         Coordinated.Parameters(devices=[DEVICES[0], DEVICES[0]])
+
+
+def test_a_wrong_field_in_the_yaml_names_the_file_line_and_field(tmp_path, capsys):
+    from pathlib import Path
+
+    from tcscframe.cli import main
+
+    case = Path(__file__).resolve().parents[2] / "cases" / "pst-68bus-coordinated-damping.yaml"
+    text = case.read_text(encoding="utf-8")
+    assert "structure: decentralised" in text
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("structure: decentralised", "structure: central"),
+                   encoding="utf-8")
+    assert main(["validate", str(bad)]) == 2
+    line = next(i for i, row in enumerate(text.splitlines(), 1) if "structure: decentralised"
+                in row)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"{bad}:{line}: synthesis.parameters.structure: Input should be "
+                   "'decentralised' or 'wide-area'"]
