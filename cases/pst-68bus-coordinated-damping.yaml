@@ -68,10 +68,11 @@ synthesis:
       washout_time_constant_s: 10.0
       max_peak_gain: 400.0        # pu Vref per pu speed, at every frequency
       max_stage_ratio: 20.0
-      time_constant_range_s: [0.01, 2.0]
-    max_iterations: 100
-    gradient_samples: 0
-    wall_time_s: 300
+      time_constant_range_s: [0.01, 3.0]
+    method: quasi-newton
+    random_starts: 1
+    max_iterations: 150
+    wall_time_s: 600
   specification:
     min_damping_ratio: 0.05
 validation:

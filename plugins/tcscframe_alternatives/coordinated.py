@@ -102,6 +102,8 @@ class CoordinatedParameters(StrictParameters):
     method: Literal["quasi-newton", "bundle"] = Field(
         "quasi-newton", description="L-BFGS on a soft minimum of the margins (scipy), or the "
         "bundle SQP on their exact minimum (fixed-order's optimiser)")
+    polish_iterations: int = Field(40, ge=0, description="bundle SQP iterations on the exact "
+                                   "minimum after the quasi-Newton runs")
     sharpness: float = Field(400.0, gt=0, description="beta of the soft minimum (per unit "
                              "of damping ratio)")
     random_starts: int = Field(0, ge=0, description="seeded random starts besides the "
@@ -237,6 +239,8 @@ class Coordinated(Synthesiser):
         short = np.array([role == "target" and z < b for role, z, b in
                           zip(judged.roles, zeta, judged.bounds)])
         reached = (np.abs(R) >= 0.1 * np.max(np.abs(R))) & ours
+        if not reached.any():  # the best device for no mode: its own best-reached modes
+            reached = np.abs(R) >= 0.1 * np.max(np.abs(R))
         tw = form.washout_time_constant_s
         best = (-np.inf, None)
         lo, hi = form.time_constant_range_s
@@ -305,6 +309,15 @@ class Coordinated(Synthesiser):
             if p.method == "quasi-newton":
                 theta, final, stop, iterations = self._quasi_newton(problem, theta0, deadline)
                 accepted = iterations
+                if p.polish_iterations:
+                    # the soft minimum lies up to log(N)/beta below the true one: the bundle
+                    # SQP then climbs the exact minimum from there (its merit never falls)
+                    polish = Options(**{**options.__dict__,
+                                        "max_iterations": p.polish_iterations})
+                    theta, final, trace = maximise_min_damping(problem, theta, polish,
+                                                               p.seed + i, deadline)
+                    stop += f"; bundle polish: {trace.stop}"
+                    iterations += trace.iterations
             else:
                 theta, final, trace = maximise_min_damping(problem, theta0, options,
                                                            p.seed + i, deadline)
@@ -337,7 +350,13 @@ class Coordinated(Synthesiser):
                    f"{controller.order}, best of {len(starts)} start(s) from {label!r}: "
                    f"smallest specification margin {final.objective:+.4f} over "
                    f"{len(models)} vertices")
-        if check.passed and final.violation <= 0:
+        # the verdict is the specification's own (every non-rigid closed-loop eigenvalue in
+        # the open left half-plane), and a stable controller; the optimiser's decay-rate
+        # margin min_decay_rate is a device of the search, not a requirement
+        controller_stable = controller.order == 0 or \
+            bool(np.all(np.linalg.eigvals(controller.A).real < 0))
+        diagnostics["controller_stable"] = controller_stable
+        if check.passed and controller_stable:
             return DesignResult(self.name, specification, controller, None, (), "feasible",
                                 f"{summary}; meets the engineer's specification at "
                                 f"{len(models)} models by exact eigenvalues; no LMI "

@@ -38,7 +38,7 @@ from .diagnosis import (ModeDiagnosis, PreflightReport, ReferenceModeRemoval,
                         STRUCTURAL_TOLERANCE, diagnose, modal_measures, remove_reference_mode)
 from .rigid_body import RigidBodyModes, rigid_body_mask, rigid_body_modes
 from .targets import (EngineerSpecification, ModeInfo, ModeSelector, ModeTarget, ModeVerdict,
-                      SpecificationCheck, check_specification, classify_modes)
+                      SpecificationCheck, check_specification, classify_modes, modal_shares)
 from .deployability import DeployabilityCheck, WASHOUT_TOLERANCE, check_deployability
 from .modal_lmi import ModalBasis, critical_groups, modal_certificate, real_modal_basis
 from .siting import (SiteMeasure, SitingResult, TargetMode, modal_site_measures, propose_sites,
@@ -61,7 +61,7 @@ __all__ = [
     "modal_measures", "remove_reference_mode", "ModalBasis", "critical_groups",
     "modal_certificate", "real_modal_basis", "RigidBodyModes", "rigid_body_mask",
     "rigid_body_modes", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
-    "ModeVerdict", "SpecificationCheck", "check_specification", "classify_modes",
+    "ModeVerdict", "SpecificationCheck", "check_specification", "classify_modes", "modal_shares",
     "SiteMeasure", "SitingResult", "TargetMode", "modal_site_measures", "propose_sites",
     "rank_sites", "target_modes",
 ]

@@ -332,11 +332,14 @@ def _lead_lag_controller(parameters, inputs, outputs):
 @pytest.mark.slow
 def test_68_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     """docs/pst-cases.md section 8: three decentralised PSSs (G9, G5, G8: the sites the run's
-    own siting stage proposes) for the engineer's specification. The optimiser ends short of it (exit 3,
-    no controller file), and the record says by how much; the recorded best controller,
-    realised here from its gains and time constants with python-control, is washed out and
-    stable. (Closing it around a separate linearisation of the four conditions does not yet
-    reproduce the recorded closed-loop eigenvalues: docs/pst-cases.md section 8.)"""
+    own siting stage proposes) for the engineer's specification. The best controller found
+    misses it by about a tenth of a point (exit 3, no controller file); every closed-loop
+    eigenvalue and damping ratio its record states is recomputed here from the recorded gains
+    and time constants (each block realised from its factors with python-control), closed
+    around a separate linearisation of the four conditions, with numpy eigenvalues."""
+    from tcscframe import api
+    from tcscframe.schema import load_experiment
+
     status, result = _run("pst-68bus-coordinated-damping.yaml", tmp_path / "out")
     assert status == 3 and result["status"] == "infeasible"
     proposed = [s["input"] for s in result["siting"]["proposed"]]
@@ -352,8 +355,24 @@ def test_68_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     Ac, Bc, Cc, Dc = _lead_lag_controller(diagnostics["parameters"], inputs, outputs)
     assert np.allclose(Dc - Cc @ np.linalg.solve(Ac, Bc), 0, atol=1e-9)  # washout
     assert np.all(np.linalg.eigvals(Ac).real < 0)                        # stable controller
+    loaded = load_experiment(CASES / "pst-68bus-coordinated-damping.yaml")
+    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
     verdicts = diagnostics["engineer_specification"]["modes"]
-    failing = [v for v in verdicts if not v["passed"]]
-    assert failing and all(v["closed_loop_damping_ratio"] < v["required_damping_ratio"]
-                           for v in failing)
-    assert diagnostics["smallest_margin"] == pytest.approx(-0.0102, abs=2e-3)
+    for point in loaded.experiment.operating_points:
+        _, model = api.linearise(plant, point)
+        rows = [model.output_names.index(n) for n in inputs]
+        cols = [model.input_names.index(n) for n in outputs]
+        B, C = model.B[:, cols], model.C[rows, :]
+        poles = np.linalg.eigvals(np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]]))
+        assert np.sum(poles.real >= 0) == 0 or np.max(poles.real) < 1e-9  # the drift mode
+        for v in (v for v in verdicts if v["point"] == point.name):
+            s = complex(*v["closed_loop"])
+            p = poles[np.argmin(np.abs(poles - s))]
+            assert abs(p - s) < 1e-8 * abs(s)
+            assert v["closed_loop_damping_ratio"] == pytest.approx(-p.real / abs(p), abs=1e-9)
+            assert v["passed"] == (v["closed_loop_damping_ratio"] >= v["required_damping_ratio"])
+    targets = [v for v in verdicts if v["role"] == "target"]
+    assert min(v["closed_loop_damping_ratio"] for v in targets) == pytest.approx(0.049, abs=2e-3)
+    slow = [v for v in targets if v["frequency_hz"] < 0.45 and v["open_loop_damping_ratio"] < 0.4]
+    assert len(slow) == 4 and min(v["closed_loop_damping_ratio"] for v in slow) > 0.08
+    assert diagnostics["smallest_margin"] == pytest.approx(-0.0010, abs=2e-3)
