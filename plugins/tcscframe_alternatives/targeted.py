@@ -14,9 +14,10 @@ rigid-body modes (:mod:`tcscframe.analysis.rigid_body`), and a controller's own 
 
 A mode that no actuator reaches has a margin that the controller cannot change (``delta`` at the
 start): the optimiser raises every other margin up to it and stops there, so a reachable target
-ends at least ``delta`` above its bound unless something else limits it first. The matching (modal shares, as the check's) is
-recomputed at every evaluation, so the margins are piecewise smooth (the bundle QP is built for
-that); the accepted controller is judged afterwards by
+ends at least ``delta`` above its bound unless something else limits it first. The matching
+(modal shares, as the check's) is recomputed at every evaluation, so the margins are piecewise
+smooth (the bundle QP and the soft minimum of :func:`smooth_merit` are built for that); the
+accepted controller is judged afterwards by
 :func:`tcscframe.analysis.targets.check_specification` itself, not by these margins.
 
 The gradients are the eigenvalue derivatives of :mod:`.eigengrad` in the full controller
@@ -45,8 +46,8 @@ from .structure import Structure
 class JudgedModes:
     """One model's open-loop modes under the specification: their eigenvalues (1/s), the
     inverse of the open loop's unit right eigenvectors and the modes' indices in it (for
-    :func:`tcscframe.analysis.targets.modal_shares`), the damping bound of each, the decay rate asked (1/s; 0 for none), their roles, and the rigid-body eigenvalues
-    (excluded)."""
+    :func:`tcscframe.analysis.targets.modal_shares`), the damping bound of each, the decay
+    rate asked (1/s; 0 for none), their roles, and the rigid-body eigenvalues (excluded)."""
 
     eigenvalues: np.ndarray
     inverse: np.ndarray
@@ -79,7 +80,8 @@ def judged_modes(model: LinearModel, spec: EngineerSpecification) -> JudgedModes
     # classify_modes indexes scipy's eigenvalue order: the same order here
     inverse = np.linalg.inv(vectors / np.linalg.norm(vectors, axis=0))
     return JudgedModes(np.array([m.eigenvalue for m in modes], complex), inverse,
-                       tuple(m.index for m in modes), np.array(bounds), np.array(decay), tuple(roles),
+                       tuple(m.index for m in modes), np.array(bounds), np.array(decay),
+                       tuple(roles),
                        np.array([m.frequency_hz for m in modes]),
                        np.asarray(rigid_body_modes(model).eigenvalues, complex))
 
