@@ -4,9 +4,10 @@
 # G9.Vref (added to the exciter reference, pu), output G9.omega (pu speed); specification
 # zeta >= 5 % on the polytope of the four 122-state models.
 #
-# This is the LMI design at scale: the two-stage D-stability LMI on 122 states and four
-# vertices. What it costs and what it says on this machine is in docs/pst-cases.md; issue #16
-# (design at scale) works on making it practical. Not part of the default test suite.
+# The pre-flight diagnosis of dstab-lmi proves this one-region design infeasible in seconds,
+# before any LMI (exit 3, record written, no controller): one mode no PSS on G9 can move (0.79 Hz, G15/G14)
+# (docs/pst-cases.md section 7). The design that damps the inter-area modes with generator
+# PSSs and the engineer's specification is cases/pst-68bus-coordinated-damping.yaml (section 8).
 #
 #   tcscframe run cases/pst-68bus-pss-design.yaml --out runs/pst-68bus-pss-design
 name: pst-68bus-pss-design

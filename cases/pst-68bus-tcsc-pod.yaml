@@ -5,9 +5,10 @@
 # parallel tie line1-30.P (pu on 100 MVA, from end); four operating conditions (all lines,
 # line 8-9 out, load +-10 %); specification zeta >= 5 % on the polytope of 123-state models.
 #
-# This is the LMI design at scale: the two-stage D-stability LMI on 122 states and four
-# vertices. What it costs and what it says on this machine is in docs/pst-cases.md; issue #16
-# (design at scale) works on making it practical. Not part of the default test suite.
+# The pre-flight diagnosis of dstab-lmi proves this one-region design infeasible in seconds,
+# before any LMI (exit 3, record written, no controller): 17 modes the TCSC on line 1-30 cannot move
+# (docs/pst-cases.md section 7). The design that damps the inter-area modes with generator
+# PSSs and the engineer's specification is cases/pst-68bus-coordinated-damping.yaml (section 8).
 #
 #   tcscframe run cases/pst-68bus-tcsc-pod.yaml --out runs/pst-68bus-tcsc-pod
 name: pst-68bus-tcsc-pod

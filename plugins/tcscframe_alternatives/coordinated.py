@@ -81,9 +81,10 @@ class BlockParameters(StrictParameters):
 class DeviceParameters(StrictParameters):
     """One device: the plant output it measures, the plant input it drives."""
 
-    input: str = Field(description="plant output the device's controller reads (e.g. "
-                       "G9.omega)")
-    output: str = Field(description="plant input it drives (e.g. G9.Vref)")
+    input: str | None = Field(None, description="plant output the device's controller reads "
+                              "(e.g. G9.omega; default: the plant's only output)")
+    output: str | None = Field(None, description="plant input it drives (e.g. G9.Vref; "
+                               "default: the plant's only input)")
     block: BlockParameters | None = Field(None, description="this device's block (default: "
                                           "the synthesiser's block)")
 
@@ -126,6 +127,8 @@ class CoordinatedParameters(StrictParameters):
     @model_validator(mode="after")
     def _devices(self):
         outputs = [d.output for d in self.devices]
+        if len(self.devices) > 1 and None in outputs + [d.input for d in self.devices]:
+            raise ValueError("with several devices each names its input and output")
         if len(set(outputs)) != len(outputs):
             raise ValueError(f"two devices drive the same plant input: {outputs}")
         if self.structure == "wide-area" and self.block.form != "state-space":
@@ -144,20 +147,38 @@ class Coordinated(Synthesiser):
                "optimisation (bundle SQP)")
     takes_engineer_specification = True
 
+    #: the conformance suite's designs must carry an LMI certificate; this synthesiser judges
+    #: its controllers by exact eigenvalues against the engineer's specification instead
+    known_failures = {"designs": "no LMI certificate by design: judged by "
+                      "exact eigenvalues (tests/plugins/test_coordinated.py)"}
+
     @classmethod
     def conformance_examples(cls, workdir) -> list[dict]:
-        return []  # needs named devices of a plant; tested in tests/plugins/test_coordinated.py
+        # one device on the suite's single-input, single-output plants
+        return [{"devices": [{}], "max_iterations": 40, "block": {"stages": 1}}]
 
     # -------------------------------------------------------------------------------------
-    def structure(self) -> Structure:
+    def structure(self, plant: LinearModel | None = None) -> Structure:
+        """The controller's structure; a device without signal names takes ``plant``'s only
+        output and input."""
         p = self.parameters
+
+        def only(names, given, what):
+            if given is not None:
+                return given
+            if plant is None or len(names) != 1:
+                raise ModelError(f"{self.name}: name the device's {what}: the plant has "
+                                 f"{what}s {list(names) if plant is not None else '?'}")
+            return names[0]
+
+        reads = [only(plant.output_names if plant else (), d.input, "output")
+                 for d in p.devices]
+        drives = [only(plant.input_names if plant else (), d.output, "input")
+                  for d in p.devices]
         if p.structure == "wide-area":
-            return Structure((Block(tuple(d.input for d in p.devices),
-                                    tuple(d.output for d in p.devices),
-                                    p.block.form_object()),))
-        return Structure(tuple(Block((d.input,), (d.output,),
-                                     (d.block or p.block).form_object())
-                               for d in p.devices))
+            return Structure((Block(tuple(reads), tuple(drives), p.block.form_object()),))
+        return Structure(tuple(Block((r,), (u,), (d.block or p.block).form_object())
+                               for r, u, d in zip(reads, drives, p.devices)))
 
     @staticmethod
     def fallback_specification(specification: Specification) -> EngineerSpecification:
@@ -270,7 +291,7 @@ class Coordinated(Synthesiser):
         p = self.parameters
         models = tuple(uncertainty.vertices())
         check_design_models(models, self.name)
-        structure = self.structure()
+        structure = self.structure(models[0])
         for name in structure.inputs:
             if name not in models[0].output_names:
                 raise ModelError(f"{self.name}: device signal {name!r} is not a plant output "
