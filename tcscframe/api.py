@@ -53,11 +53,14 @@ def backend(name: str = "auto", **options):
 
 
 def synthesise(uncertainty, specification: Specification, synthesiser: str = "dstab-lmi",
-               solver: str = "auto", **parameters) -> DesignResult:
+               solver: str = "auto", modes=None, **parameters) -> DesignResult:
     """A controller for every model of ``uncertainty`` meeting ``specification``
-    (``DesignResult.controller`` is None when the design failed; ``status`` says why)."""
-    return create("synthesiser", synthesiser, parameters).synthesise(
-        uncertainty, specification, backend(solver))
+    (``DesignResult.controller`` is None when the design failed; ``status`` says why).
+    ``modes``: the engineer's specification (:class:`tcscframe.analysis.EngineerSpecification`)
+    for a synthesiser that takes it (``takes_engineer_specification``)."""
+    plugin = create("synthesiser", synthesiser, parameters)
+    extra = {"modes": modes} if plugin.takes_engineer_specification else {}
+    return plugin.synthesise(uncertainty, specification, backend(solver), **extra)
 
 
 def reduce(controller: LinearModel, order: int, reducer: str = "balanced-truncation",
