@@ -6,10 +6,12 @@ its own local signal, a block-diagonal controller) or **wide-area** (one MIMO bl
 device's signal to every device's input); each block a washout with ``stages`` lead-lag stages
 and a gain (the classic PSS: stable, washed out and gain-bounded by construction), or a washed
 out state-space block of a chosen order. The objective is the smallest margin of the engineer's
-specification (``validation.modes``; :mod:`.targeted`) over every vertex, maximised by the
-bundle SQP of :mod:`.nonsmooth` (Curtis, Mitchell & Overton 2017; the fixed-order idea of
-HIFOO, Burke et al. 2006), from a start per block built from modal residues (Pagola,
-Perez-Arriaga & Verghese 1989; Rogers 2000, ch. 7) and optional seeded random starts.
+specification (``validation.modes``; :mod:`.targeted`) over every vertex (the fixed-order
+idea of HIFOO, Burke et al. 2006), maximised by L-BFGS-B (scipy) on a soft minimum of the
+margins and then the bundle SQP of :mod:`.nonsmooth` on the exact minimum (Curtis, Mitchell &
+Overton 2017), or by the bundle SQP alone, from a start per block built from modal residues
+(Pagola, Perez-Arriaga & Verghese 1989; Rogers 2000, ch. 7) and optional seeded perturbations
+of it.
 
 The result is judged by :func:`tcscframe.analysis.targets.check_specification` at every
 vertex (exact eigenvalues): a controller that meets it is returned and reported as meeting the
@@ -38,7 +40,6 @@ from tcscframe.lti.polytope import check_design_models
 from tcscframe.types import DesignResult, LinearModel, Specification
 
 from .common import make_controller
-from .eigengrad import LoopPlant
 from .nonsmooth import Options, Region, maximise_min_damping
 from .residues import modal_residues
 from .structure import Block, LeadLagForm, StateSpaceForm, Structure
