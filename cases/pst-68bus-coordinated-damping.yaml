@@ -5,12 +5,14 @@
 # a block-diagonal controller), washout + two lead-lag stages + gain per machine.
 #
 # Sites: G9, G5 and G8, the set the siting stage (the `siting:` section, in the report)
-# proposes for the inter-area modes of these four conditions (docs/pst-cases.md section 8). Specification (validation.modes): the inter-area
-# modes an exciter can reach (0.37-0.41 Hz, 0.54-0.66 Hz, 1.27-1.35 Hz) at >= 5 % at every
-# condition; every other electromechanical mode -- among them the 0.5 Hz and 0.79 Hz inter-area
-# modes of G14-G16, which no exciter reaches -- not made worse by more than 0.5 points nor
-# below 4 % when it has 4 % in open loop; nothing unstable. Its documented outcome is in
-# docs/pst-cases.md section 8.
+# proposes for the inter-area modes of these four conditions (docs/pst-cases.md section 8).
+# Specification (validation.modes): the inter-area modes the exciters reach (0.37-0.41 Hz,
+# 0.54-0.66 Hz, 1.27-1.35 Hz) at >= 5 % at every condition; every other electromechanical
+# mode -- among them the 0.5 Hz and 0.79 Hz inter-area modes of G14-G16, which the exciters
+# barely reach (residues 25 and 1000 times smaller than G9's on the 0.39 Hz mode) -- not made
+# worse by more than 0.5 points nor below 4 % when it has 4 % in open loop; nothing unstable.
+# Outcome (section 8): met, the targets at >= 5.07 %; the design takes about a minute per
+# start (four starts).
 #
 #   tcscframe run cases/pst-68bus-coordinated-damping.yaml --out runs/pst-68bus-coordinated-damping
 name: pst-68bus-coordinated-damping
@@ -70,7 +72,7 @@ synthesis:
       max_stage_ratio: 20.0
       time_constant_range_s: [0.01, 3.0]
     method: quasi-newton
-    random_starts: 1
+    random_starts: 3
     max_iterations: 150
     wall_time_s: 600
   specification:

@@ -332,47 +332,71 @@ def _lead_lag_controller(parameters, inputs, outputs):
 @pytest.mark.slow
 def test_68_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     """docs/pst-cases.md section 8: three decentralised PSSs (G9, G5, G8: the sites the run's
-    own siting stage proposes) for the engineer's specification. The best controller found
-    misses it by about a tenth of a point (exit 3, no controller file); every closed-loop
-    eigenvalue and damping ratio its record states is recomputed here from the recorded gains
-    and time constants (each block realised from its factors with python-control), closed
-    around a separate linearisation of the four conditions, with numpy eigenvalues."""
+    own siting stage proposes) meet the engineer's specification at the four conditions. The
+    controller file the run writes is closed here around a separate linearisation of each
+    condition and judged with numpy eigenvalues: the target modes (found here as the
+    closed-loop poles nearest the record's) at >= 5 %, nothing unstable but the speed-drift
+    mode, and every closed-loop eigenvalue the record states is one of these poles; the
+    recorded lead-lag parameters, realised from their factors with python-control, are the
+    same controller."""
     from tcscframe import api
     from tcscframe.schema import load_experiment
 
-    status, result = _run("pst-68bus-coordinated-damping.yaml", tmp_path / "out")
-    assert status == 3 and result["status"] == "infeasible"
+    out = tmp_path / "out"
+    status, result = _run("pst-68bus-coordinated-damping.yaml", out)
+    assert status == 0 and result["status"] == "ok"
     proposed = [s["input"] for s in result["siting"]["proposed"]]
     assert proposed == ["G9.Vref", "G5.Vref", "G8.Vref"]
     design = result["design"]
-    assert "misses the engineer's specification" in design["message"]
-    assert not any(name.startswith("controller") for name in result["files"])
+    assert "meets the engineer's specification at 4 models" in design["message"]
     diagnostics = design["diagnostics"]
     assert diagnostics["order"] == 9 and diagnostics["deterministic"]
-    assert all(b <= 400.0 for b in diagnostics["peak_gain_bounds"].values())
-    inputs = ["G9.omega", "G5.omega", "G8.omega"]
-    outputs = ["G9.Vref", "G5.Vref", "G8.Vref"]
-    Ac, Bc, Cc, Dc = _lead_lag_controller(diagnostics["parameters"], inputs, outputs)
+    bounds = diagnostics["peak_gain_bounds"]
+    assert set(bounds) == {"G9.Vref", "G5.Vref", "G8.Vref"}
+    assert all(b <= 400.0 for b in bounds.values())
+    saved = np.load(out / "controller-full.npz")
+    Ac, Bc, Cc, Dc = (saved[k] for k in "ABCD")
+    inputs, outputs = list(saved["input_names"]), list(saved["output_names"])
+    assert inputs == ["G9.omega", "G5.omega", "G8.omega"]
+    # block diagonal: each PSS reads its own machine's speed only
+    for o in range(3):
+        assert all(np.all(Bc[3 * b:3 * b + 3, o] == 0) for b in range(3) if b != o)
+        assert all(np.all(Cc[o, 3 * b:3 * b + 3] == 0) for b in range(3) if b != o)
     assert np.allclose(Dc - Cc @ np.linalg.solve(Ac, Bc), 0, atol=1e-9)  # washout
     assert np.all(np.linalg.eigvals(Ac).real < 0)                        # stable controller
+    A2, B2, C2, D2 = _lead_lag_controller(diagnostics["parameters"], inputs, outputs)
+    for w in (0.5, 3.0, 8.0):   # the recorded parameters are this controller
+        K1 = Cc @ np.linalg.solve(1j * w * np.eye(9) - Ac, Bc) + Dc
+        K2 = C2 @ np.linalg.solve(1j * w * np.eye(9) - A2, B2) + D2
+        assert np.allclose(K1, K2, rtol=1e-9, atol=1e-9)
+        for o, label in enumerate(outputs):  # the gain bound of each PSS holds
+            assert abs(K1[o, o]) <= bounds[label] * (1 + 1e-12)
     loaded = load_experiment(CASES / "pst-68bus-coordinated-damping.yaml")
     plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
     verdicts = diagnostics["engineer_specification"]["modes"]
+    assert diagnostics["engineer_specification"]["passed"]
     for point in loaded.experiment.operating_points:
         _, model = api.linearise(plant, point)
         rows = [model.output_names.index(n) for n in inputs]
         cols = [model.input_names.index(n) for n in outputs]
         B, C = model.B[:, cols], model.C[rows, :]
         poles = np.linalg.eigvals(np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]]))
-        assert np.sum(poles.real >= 0) == 0 or np.max(poles.real) < 1e-9  # the drift mode
-        for v in (v for v in verdicts if v["point"] == point.name):
+        drift = np.argmin(np.abs(poles))
+        assert abs(poles[drift]) < 1e-9 and np.all(np.delete(poles, drift).real < 0)
+        here = [v for v in verdicts if v["point"] == point.name]
+        for v in here:
             s = complex(*v["closed_loop"])
             p = poles[np.argmin(np.abs(poles - s))]
             assert abs(p - s) < 1e-8 * abs(s)
-            assert v["closed_loop_damping_ratio"] == pytest.approx(-p.real / abs(p), abs=1e-9)
-            assert v["passed"] == (v["closed_loop_damping_ratio"] >= v["required_damping_ratio"])
-    targets = [v for v in verdicts if v["role"] == "target"]
-    assert min(v["closed_loop_damping_ratio"] for v in targets) == pytest.approx(0.049, abs=2e-3)
-    slow = [v for v in targets if v["frequency_hz"] < 0.45 and v["open_loop_damping_ratio"] < 0.4]
-    assert len(slow) == 4 and min(v["closed_loop_damping_ratio"] for v in slow) > 0.08
-    assert diagnostics["smallest_margin"] == pytest.approx(-0.0010, abs=2e-3)
+            if v["role"] == "target":
+                assert -p.real / abs(p) >= 0.05
+            elif v["role"] == "other":
+                assert -p.real / abs(p) >= v["open_loop_damping_ratio"] - 0.005 - 1e-12
+        low = [v for v in here if v["role"] == "target" and v["frequency_hz"] < 0.45
+               and v["open_loop_damping_ratio"] < 0.4]
+        assert len(low) == 1 and low[0]["closed_loop_damping_ratio"] > 0.08
+    assert diagnostics["smallest_margin"] == pytest.approx(0.0007, abs=5e-4)
+    verified = result["verification"]["controllers"]["full"]["engineer_specification"]
+    assert verified["passed"]
+    assert result["deployment"]["full"]["checks"]["has_washout"]
+    assert result["deployment"]["full"]["checks"]["stable"]
