@@ -9,6 +9,11 @@
 - :mod:`~tcscframe.testing.cone_programs`: seeded LP/SDP programs and control LMIs with
   known answers (optimal, infeasible, unbounded) and a numpy-only check of any solver's
   answer (KKT residuals, eigenvalues, Farkas certificates), for differential tests of solvers;
+- :mod:`~tcscframe.testing.sdpa`: a strict reader and a writer of the SDPA sparse format
+  (``.dat-s``, SDPLIB's), its primal and dual as ``cvxpy`` problems, and
+  :func:`solve_with_backend`; :mod:`~tcscframe.testing.sdp_library`: seeded SDPs of SDPLIB's
+  classes (control, H-infinity, truss, Lovasz theta, max-cut) with references from a second
+  method;
 - :mod:`~tcscframe.testing.components`: a central-difference check of a grid component's
   analytic Jacobians (:func:`check_block_jacobians`);
 - :mod:`~tcscframe.testing.checks`: one check function per property a plugin of a kind must
@@ -19,8 +24,8 @@
   requirements are missing as skipped.
 """
 
-from . import (backend_checks, common, components, cone_programs, plants, reducer_checks, simulator_checks,
-               systems)
+from . import (backend_checks, common, components, cone_programs, plants, reducer_checks,
+               sdp_library, sdpa, simulator_checks, systems)
 from .backend_checks import *  # noqa: F401,F403 - each module declares its public names
 from .checks import (CHECKS, check_plant_names_and_sizes,
                      check_plant_equilibrium_is_a_rest_point, check_plant_linear_models,
@@ -36,6 +41,8 @@ from .components import *  # noqa: F401,F403
 from .cone_programs import *  # noqa: F401,F403
 from .plants import *  # noqa: F401,F403
 from .reducer_checks import *  # noqa: F401,F403
+from .sdp_library import *  # noqa: F401,F403
+from .sdpa import *  # noqa: F401,F403
 from .simulator_checks import *  # noqa: F401,F403
 from .synthetic import lqg_controller, synthetic_polytope
 from .systems import *  # noqa: F401,F403
@@ -52,5 +59,5 @@ __all__ = [
     "check_plugin", "synthetic_polytope", "lqg_controller",
     *common.__all__, *systems.__all__, *plants.__all__, *reducer_checks.__all__,
     *simulator_checks.__all__, *backend_checks.__all__, *cone_programs.__all__,
-    *components.__all__,
+    *components.__all__, *sdpa.__all__, *sdp_library.__all__,
 ]

@@ -1,0 +1,213 @@
+"""Seeded SDPs of SDPLIB's classes in SDPA form, with references from a second method.
+
+For benchmarks of SDP solvers where the SDPLIB files (Borchers, Optimization Methods and
+Software 11, 1999) are not at hand: problems of the same kinds, posed as
+:class:`~tcscframe.testing.sdpa.SdpaProblem` (``min c^T x  s.t.  sum_i F_i x_i - F_0 >= 0``),
+each with a reference optimum where one follows from another method:
+
+* ``control`` (:func:`lyapunov_sdpa`): ``min tr P  s.t.  -(A^T P + P A) - Q >= 0, P >= 0`` of
+  a random stable ``A``; optimum ``tr P_L`` of the Lyapunov equation (every feasible ``P``
+  has ``P >= P_L``);
+* ``hinf`` (:func:`bounded_real_sdpa`): ``min g`` subject to the bounded-real LMI; optimum the
+  H-infinity norm by the Hamiltonian test (:func:`~tcscframe.testing.cone_programs.hinf_norm`);
+* ``truss`` (:func:`truss_sdpa`): single-load minimum-compliance truss design ``min tau  s.t.
+  [[tau, f^T], [f, sum_i t_i b_i b_i^T]] >= 0, t >= 0, sum t <= V``; optimum ``(min ||q||_1
+  s.t. sum_i q_i b_i = f)^2 / V`` (Ben-Tal & Nemirovski, "Lectures on Modern Convex
+  Optimization", SIAM 2001, sec. 4.8), the LP solved by scipy's HiGHS;
+* ``theta`` (:func:`theta_sdpa`): the Lovasz theta number of a random graph, posed as in
+  SDPLIB (Borchers' CSDP paper, 1999): ``max tr(J Y)  s.t.  tr Y = 1, Y_ij = 0`` on edges,
+  ``Y >= 0``, as the SDPA dual; no closed form (``None``: cross-checked between solvers),
+  except for an odd cycle ``C_n``: ``n cos(pi/n) / (1 + cos(pi/n))`` (Lovasz, IEEE Trans.
+  Inf. Theory 25, 1979);
+* ``mcp`` (:func:`max_cut_sdpa`): the max-cut relaxation ``max tr(L Y) / 4  s.t.  diag Y = 1``
+  of a random graph (as SDPLIB's mcp problems); no closed form.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from .cone_programs import hinf_norm
+from .sdpa import SdpaProblem
+
+__all__ = ["LibraryProblem", "lyapunov_sdpa", "bounded_real_sdpa", "truss_sdpa", "theta_sdpa",
+           "theta_cycle_sdpa", "max_cut_sdpa", "generated_library"]
+
+
+@dataclass(frozen=True)
+class LibraryProblem:
+    """A generated problem: its ``name``, class ``kind``, the ``problem`` and the ``reference``
+    optimum (``None``: no second method) with the method that gave it (``reference_method``)."""
+
+    name: str
+    kind: str
+    problem: SdpaProblem
+    reference: float | None
+    reference_method: str
+
+
+def _symmetric_basis(n):
+    """The ``n(n+1)/2`` matrices ``E_ii`` and ``E_ij + E_ji``: coordinates of a symmetric
+    ``P``."""
+    basis = []
+    for i in range(n):
+        for j in range(i, n):
+            E = np.zeros((n, n))
+            E[i, j] = E[j, i] = 1.0
+            basis.append(E)
+    return basis
+
+
+def _stable(rng, n):
+    M = rng.standard_normal((n, n)) / np.sqrt(n)
+    return M - (np.max(np.linalg.eigvals(M).real) + rng.uniform(0.2, 1.0)) * np.eye(n)
+
+
+def lyapunov_sdpa(seed: int, n: int) -> LibraryProblem:
+    """``min tr P  s.t.  -(A^T P + P A) - Q >= 0, P >= 0`` (blocks ``n``, ``n``)."""
+    rng = np.random.default_rng(seed)
+    A = _stable(rng, n)
+    L = rng.standard_normal((n, n))
+    Q = L @ L.T + np.eye(n)
+    basis = _symmetric_basis(n)
+    matrices = [[Q, np.zeros((n, n))]] + [[-(A.T @ E + E @ A), E] for E in basis]
+    c = [np.trace(E) for E in basis]
+    reference = float(np.trace(scipy.linalg.solve_continuous_lyapunov(A.T, -Q)))
+    return LibraryProblem(f"lyapunov-{n}-{seed}", "control",
+                          SdpaProblem.from_blocks(c, (n, n), matrices), reference,
+                          "Lyapunov equation")
+
+
+def bounded_real_sdpa(seed: int, n: int, inputs: int, outputs: int) -> LibraryProblem:
+    """``min g  s.t.  P >= 0, -[[A^T P + P A, P B, C^T], [B^T P, -g I, 0], [C, 0, -g I]] >= 0``
+    (blocks ``n + inputs + outputs``, ``n``)."""
+    rng = np.random.default_rng(seed)
+    A = _stable(rng, n)
+    B = rng.standard_normal((n, inputs))
+    C = rng.standard_normal((outputs, n))
+    size = n + inputs + outputs
+    matrices = [[np.zeros((size, size)), np.zeros((n, n))]]
+    F0 = np.zeros((size, size))  # the constant part C, C^T enters F_0 with a minus sign
+    F0[n + inputs:, :n] = C
+    F0[:n, n + inputs:] = C.T
+    matrices[0][0] = F0
+    for E in _symmetric_basis(n):
+        block = np.zeros((size, size))
+        block[:n, :n] = A.T @ E + E @ A
+        block[:n, n:n + inputs] = E @ B
+        block[n:n + inputs, :n] = B.T @ E
+        matrices.append([-block, E])
+    gamma = np.zeros((size, size))
+    gamma[n:, n:] = np.eye(inputs + outputs)
+    matrices.append([gamma, np.zeros((n, n))])
+    c = np.zeros(len(matrices) - 1)
+    c[-1] = 1.0
+    return LibraryProblem(f"bounded-real-{n}-{seed}", "hinf",
+                          SdpaProblem.from_blocks(c, (size, n), matrices),
+                          hinf_norm(A, B, C), "Hamiltonian test")
+
+
+def truss_sdpa(seed: int, dof: int, bars: int, volume: float = 1.0) -> LibraryProblem:
+    """Unknowns ``(tau, t_1..t_bars)``; blocks ``dof + 1`` and the diagonal ``-(bars + 1)``
+    (``t >= 0``, ``V - sum t >= 0``). Bar vectors ``b_i`` and the load ``f`` random in
+    ``R^dof``."""
+    rng = np.random.default_rng(seed)
+    b = rng.standard_normal((bars, dof))
+    f = rng.standard_normal(dof)
+    size, diagonal = dof + 1, bars + 1
+    F0 = np.zeros((size, size))
+    F0[0, 1:] = F0[1:, 0] = -f
+    d0 = np.zeros(diagonal)
+    d0[-1] = -volume
+    matrices = [[F0, d0]]
+    tau = np.zeros((size, size))
+    tau[0, 0] = 1.0
+    matrices.append([tau, np.zeros(diagonal)])
+    for i in range(bars):
+        stiffness = np.zeros((size, size))
+        stiffness[1:, 1:] = np.outer(b[i], b[i])
+        d = np.zeros(diagonal)
+        d[i], d[-1] = 1.0, -1.0
+        matrices.append([stiffness, d])
+    c = np.zeros(bars + 1)
+    c[0] = 1.0
+    import scipy.optimize  # here: an import of tcscframe.testing need not load it
+
+    # min ||q||_1 s.t. b^T q = f as an LP in (q+, q-) >= 0
+    lp = scipy.optimize.linprog(np.ones(2 * bars), A_eq=np.hstack([b.T, -b.T]), b_eq=f,
+                                method="highs")
+    if lp.status != 0:
+        raise ArithmeticError(f"truss-{seed}: the reference LP failed: {lp.message}")
+    return LibraryProblem(f"truss-{dof}x{bars}-{seed}", "truss",
+                          SdpaProblem.from_blocks(c, (size, -diagonal), matrices),
+                          float(lp.fun) ** 2 / volume, "LP of the force distribution")
+
+
+def _theta_problem(n, edges):
+    """SDPA form of theta: ``min x_1  s.t.  x_1 I + sum_e x_e (E_ij + E_ji) - J >= 0``."""
+    matrices = [[np.ones((n, n))], [np.eye(n)]]
+    for i, j in edges:
+        E = np.zeros((n, n))
+        E[i, j] = E[j, i] = 1.0
+        matrices.append([E])
+    c = np.zeros(len(edges) + 1)
+    c[0] = 1.0
+    return SdpaProblem.from_blocks(c, (n,), matrices)
+
+
+def _random_edges(rng, n, density):
+    return [(i, j) for i in range(n) for j in range(i + 1, n) if rng.random() < density]
+
+
+def theta_sdpa(seed: int, n: int, density: float = 0.3) -> LibraryProblem:
+    """The Lovasz theta number of a random graph on ``n`` vertices (no reference)."""
+    rng = np.random.default_rng(seed)
+    return LibraryProblem(f"theta-{n}-{seed}", "theta",
+                          _theta_problem(n, _random_edges(rng, n, density)), None, "")
+
+
+def theta_cycle_sdpa(n: int) -> LibraryProblem:
+    """The Lovasz theta number of the odd cycle ``C_n``: ``n cos(pi/n) / (1 + cos(pi/n))``."""
+    if n % 2 == 0 or n < 3:
+        raise ValueError(f"an odd cycle needs an odd n >= 3, got {n}")
+    edges = [(min(i, (i + 1) % n), max(i, (i + 1) % n)) for i in range(n)]
+    cos = np.cos(np.pi / n)
+    return LibraryProblem(f"theta-cycle-{n}", "theta", _theta_problem(n, edges),
+                          float(n * cos / (1.0 + cos)), "Lovasz's formula for C_n")
+
+
+def max_cut_sdpa(seed: int, n: int, density: float = 0.3) -> LibraryProblem:
+    """``min sum x  s.t.  Diag(x) - L / 4 >= 0`` (``L`` the Laplacian of a random graph with
+    weights 1): SDPLIB's mcp form (no reference)."""
+    rng = np.random.default_rng(seed)
+    W = np.zeros((n, n))
+    for i, j in _random_edges(rng, n, density):
+        W[i, j] = W[j, i] = 1.0
+    laplacian = np.diag(W.sum(axis=1)) - W
+    matrices = [[laplacian / 4.0]]
+    for i in range(n):
+        E = np.zeros((n, n))
+        E[i, i] = 1.0
+        matrices.append([E])
+    return LibraryProblem(f"mcp-{n}-{seed}", "mcp",
+                          SdpaProblem.from_blocks(np.ones(n), (n,), matrices), None, "")
+
+
+def generated_library(scale: int = 1) -> list[LibraryProblem]:
+    """The benchmark's built-in seeded set: a few problems of each class, sizes growing with
+    ``scale`` (1: unknowns 15-120, blocks up to 30)."""
+    out = []
+    for seed, n in enumerate((5 * scale, 8 * scale, 10 * scale)):
+        out.append(lyapunov_sdpa(seed, n))
+    for seed, n in enumerate((4 * scale, 6 * scale, 8 * scale)):
+        out.append(bounded_real_sdpa(seed, n, 2, 2))
+    for seed, (dof, bars) in enumerate(((6 * scale, 20 * scale), (10 * scale, 40 * scale))):
+        out.append(truss_sdpa(seed, dof, bars))
+    out.append(theta_cycle_sdpa(7 + 2 * (scale - 1)))
+    for seed, n in enumerate((20 * scale, 30 * scale)):
+        out.append(theta_sdpa(seed, n))
+    out.append(max_cut_sdpa(0, 30 * scale))
+    return out
