@@ -14,7 +14,8 @@ H-infinity, truss, theta, max-cut), written to SDPA files and read back; its ref
 from a second method or, where none exists, from Clarabel on the dual formulation.
 ``--max-size``: skip problems with more than ``M`` unknowns (SDPLIB's ``m``).
 
-Solvers (those installed): ``ipm``, Clarabel and SCS at their tcscframe backend defaults;
+Solvers (those installed): ``ipm``, Clarabel and SCS at their tcscframe backend defaults
+(``ipm-tight``: ``ipm`` with abstol = reltol 1e-7);
 CVXOPT (GPL extra) at the backend's defaults (``cvxopt``: abstol = reltol 1e-5, feastol 1e-6)
 and at CVXOPT's own (``cvxopt-lib``: 1e-7, 1e-6, 1e-7); SDPA (GPL extra, ``sdpa``). Each is
 called through :func:`tcscframe.testing.sdpa.solve_with_backend` on a fresh cvxpy problem; the
@@ -85,9 +86,11 @@ PUBLISHED = {
 INFEASIBLE = {"infp1": "infeasible", "infp2": "infeasible", "infd1": "unbounded",
               "infd2": "unbounded"}
 
-#: label -> (backend, options); CVXOPT twice: the backend's defaults and CVXOPT's own.
+#: label -> (backend, options); ipm also with a gap tolerance of 1e-7 (its default 1e-5 lets an
+#: answer be up to that far from the optimum); CVXOPT at the backend's defaults and its own.
 SOLVERS = {
-    "ipm": ("ipm", None), "clarabel": ("clarabel", None), "scs": ("scs", None),
+    "ipm": ("ipm", None), "ipm-tight": ("ipm", {"abstol": 1e-7, "reltol": 1e-7}),
+    "clarabel": ("clarabel", None), "scs": ("scs", None),
     "cvxopt": ("cvxopt", None),
     "cvxopt-lib": ("cvxopt", {"abstol": 1e-7, "reltol": 1e-6, "feastol": 1e-7}),
     "sdpa": ("sdpa", None),
@@ -211,14 +214,15 @@ def main(argv=None):
               f"target met {sum(r[5] for r in mine):3d}/{len(mine)} (control "
               f"{sum(r[5] for r in control)}/{len(control)}), "
               f"total {sum(r[4] for r in mine):8.3f} s")
-    for label in labels[1:]:
-        both = [p[0] for p in problems if results[p[0], "ipm"][1] == "optimal"
-                and results[p[0], label][1] == "optimal"]
-        if both and "ipm" in labels[:1]:
-            mine = sum(results[n, "ipm"][4] for n in both)
-            theirs = sum(results[n, label][4] for n in both)
-            print(f"ipm/{label}: {mine / theirs:.2f} ({mine:.3f} s / {theirs:.3f} s on the "
-                  f"{len(both)} problems both answer optimal)")
+    for ours in (label for label in labels if label.startswith("ipm")):
+        for label in (label for label in labels if not label.startswith("ipm")):
+            both = [p[0] for p in problems if results[p[0], ours][1] == "optimal"
+                    and results[p[0], label][1] == "optimal"]
+            if both:
+                mine = sum(results[n, ours][4] for n in both)
+                theirs = sum(results[n, label][4] for n in both)
+                print(f"{ours}/{label}: {mine / theirs:.2f} ({mine:.3f} s / {theirs:.3f} s on "
+                      f"the {len(both)} problems both answer optimal)")
 
 
 if __name__ == "__main__":
