@@ -44,6 +44,7 @@ __all__ = ["SdpaFormatError", "SdpaProblem", "read_sdpa", "parse_sdpa", "write_s
 
 _SEPARATORS = re.compile(r"[,(){}]")
 _INTEGER = re.compile(r"[+-]?\d+\Z")
+_LEADING_INTEGER = re.compile(r"[+-]?\d+(?![\d.eE])")
 
 
 class SdpaFormatError(ValueError):
@@ -174,7 +175,11 @@ def parse_sdpa(text: str, source: str = "<string>") -> SdpaProblem:
             number, tokens = next(lines)
         except StopIteration:
             fail(len(text.splitlines()) + 1, f"file ends before {what}")
-        value = _integer(tokens[0], what, number, fail) if tokens else None
+        # the rest of the line is ignored, also when glued on ("2=mdim")
+        leading = _LEADING_INTEGER.match(" ".join(tokens))
+        if tokens and not leading:
+            fail(number, f"{what} must be an integer, got {tokens[0]!r}")
+        value = int(leading.group()) if leading else None
         if value is None or value <= 0:
             fail(number, f"{what} must be a positive integer, got {' '.join(tokens)!r}")
         return value

@@ -133,6 +133,7 @@ def _replace_line(number, new):
     ("", 1, "file ends before the number of constraint matrices"),
     (_replace_line(3, "two =mdim"), 3, "m must be an integer, got 'two'"),
     (_replace_line(3, "0"), 3, "must be a positive integer"),
+    (_replace_line(3, "2.5 =mdim"), 3, "m must be an integer, got '2.5'"),
     (_replace_line(5, "{2, 0, -2}"), 5, "block size 2 is 0"),
     (_replace_line(5, "{2, 2.5, -2}"), 5, "a block size must be an integer"),
     (_replace_line(5, "{2, 2, -2, 4}"), 5, "4 block sizes where 3 are declared"),
@@ -158,6 +159,11 @@ def test_malformed_files_are_rejected_naming_file_and_line(tmp_path, text, line,
     message = str(caught.value)
     assert message.startswith(f"{path}:{line}: "), message
     assert fragment in message and "\n" not in message
+
+
+def test_header_text_after_the_number_is_ignored():
+    glued = _replace_line(3, "2=mdim").replace("3 =nblocks", "3 blocks follow")
+    assert parse_sdpa(glued).same_data(parse_sdpa(HAND_CHECKED))
 
 
 def test_objective_may_wrap_across_lines():
