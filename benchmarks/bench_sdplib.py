@@ -166,6 +166,53 @@ def _relative(value, reference):
     return abs(value - reference) / abs(reference) if reference else abs(value)
 
 
+def run_table(problems, labels, repeat, time_limit):
+    """Solve every problem with every solver, printing a row per problem; returns
+    ``{(problem, label): (kind, status, value, error, seconds, meets)}``."""
+    results = {}
+    print(f"{'problem':20s} {'m':>5s} {'reference':>13s}  " +
+          "  ".join(f"{label + ': status, value, rel. err, s':>50s}" for label in labels))
+    for name, kind, data, reference, tolerance in problems:
+        row = f"{name:20s} {data.m:5d} {reference!s:>13.13s}  "
+        for label in labels:
+            runs = [solve(label, data, time_limit) for _ in range(repeat)]
+            status, value = runs[-1][:2]
+            seconds = statistics.median(run[2] for run in runs)
+            error = (_relative(value, reference)
+                     if value is not None and isinstance(reference, float) else None)
+            meets = (status == reference if isinstance(reference, str) else
+                     status == "optimal" and error is not None and error <= tolerance)
+            results[name, label] = (kind, status, value, error, seconds, meets)
+            shown = "-" if value is None else f"{value:.9g}"
+            shown_error = "-" if error is None else f"{error:.1e}"
+            row += (f"{status:>18s} {shown:>14s} {shown_error:>7s} {seconds:7.3f}"
+                    f"{'' if meets else '*'}  ")
+        print(row)
+    return results
+
+
+def print_summary(problems, labels, results):
+    """Totals per solver and each ipm variant's time ratio to every other solver."""
+    print("\n* target missed: not optimal within max(1e-6, half a unit of the published "
+          "value's last digit) relative (infeasible problems: not the expected status)\n")
+    for label in labels:
+        mine = [results[p[0], label] for p in problems]
+        control = [r for r in mine if r[0] == "control"]
+        print(f"{label:11s} optimal {sum(r[1] == 'optimal' for r in mine):3d}/{len(mine)}, "
+              f"target met {sum(r[5] for r in mine):3d}/{len(mine)} (control "
+              f"{sum(r[5] for r in control)}/{len(control)}), "
+              f"total {sum(r[4] for r in mine):8.3f} s")
+    for ours in (label for label in labels if label.startswith("ipm")):
+        for label in (label for label in labels if not label.startswith("ipm")):
+            both = [p[0] for p in problems if results[p[0], ours][1] == "optimal"
+                    and results[p[0], label][1] == "optimal"]
+            if both:
+                mine = sum(results[n, ours][4] for n in both)
+                theirs = sum(results[n, label][4] for n in both)
+                print(f"{ours}/{label}: {mine / theirs:.2f} ({mine:.3f} s / {theirs:.3f} s on "
+                      f"the {len(both)} problems both answer optimal)")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dir", type=Path, help="directory of SDPLIB .dat-s files")
@@ -187,42 +234,8 @@ def main(argv=None):
     for label in labels:  # untimed: imports and first-call costs
         solve(label, smallest, args.time_limit)
 
-    results = {}
-    print(f"{'problem':20s} {'m':>5s} {'reference':>13s}  " +
-          "  ".join(f"{label + ': status, value, rel. err, s':>50s}" for label in labels))
-    for name, kind, data, reference, tolerance in problems:
-        row = f"{name:20s} {data.m:5d} {reference!s:>13.13s}  "
-        for label in labels:
-            runs = [solve(label, data, args.time_limit) for _ in range(args.repeat)]
-            status, value = runs[-1][:2]
-            seconds = statistics.median(run[2] for run in runs)
-            error = (_relative(value, reference)
-                     if value is not None and isinstance(reference, float) else None)
-            meets = (status == reference if isinstance(reference, str) else
-                     status == "optimal" and error is not None and error <= tolerance)
-            results[name, label] = (kind, status, value, error, seconds, meets)
-            shown = "-" if value is None else f"{value:.9g}"
-            shown_error = "-" if error is None else f"{error:.1e}"
-            row += f"{status:>18s} {shown:>14s} {shown_error:>7s} {seconds:7.3f}{'' if meets else '*'}  "
-        print(row)
-    print("\n* target missed: not optimal within max(1e-6, half a unit of the published "
-          "value's last digit) relative (infeasible problems: not the expected status)\n")
-    for label in labels:
-        mine = [results[p[0], label] for p in problems]
-        control = [r for r in mine if r[0] == "control"]
-        print(f"{label:11s} optimal {sum(r[1] == 'optimal' for r in mine):3d}/{len(mine)}, "
-              f"target met {sum(r[5] for r in mine):3d}/{len(mine)} (control "
-              f"{sum(r[5] for r in control)}/{len(control)}), "
-              f"total {sum(r[4] for r in mine):8.3f} s")
-    for ours in (label for label in labels if label.startswith("ipm")):
-        for label in (label for label in labels if not label.startswith("ipm")):
-            both = [p[0] for p in problems if results[p[0], ours][1] == "optimal"
-                    and results[p[0], label][1] == "optimal"]
-            if both:
-                mine = sum(results[n, ours][4] for n in both)
-                theirs = sum(results[n, label][4] for n in both)
-                print(f"{ours}/{label}: {mine / theirs:.2f} ({mine:.3f} s / {theirs:.3f} s on "
-                      f"the {len(both)} problems both answer optimal)")
+    results = run_table(problems, labels, args.repeat, args.time_limit)
+    print_summary(problems, labels, results)
 
 
 if __name__ == "__main__":
