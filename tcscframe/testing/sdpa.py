@@ -194,6 +194,15 @@ def parse_sdpa(text: str, source: str = "<string>") -> SdpaProblem:
             fail(number, f"block size {len(sizes)} is 0")
     c = np.array([_real(t, "an entry of c", n, fail)
                   for n, t in _numbers(lines, m, "entries of the objective c", fail, end)])
+    entries = _entries(lines, m, sizes, fail)
+    columns = list(zip(*entries)) if entries else [(), (), (), (), ()]
+    integer = [np.array(column, dtype=np.int64) for column in columns[:4]]
+    return SdpaProblem(c, tuple(sizes), *integer, np.array(columns[4], dtype=float))
+
+
+def _entries(lines, m, sizes, fail):
+    """The nonzero ``(matno, block, i, j, value)`` (0-based block and position, ``i <= j``)
+    of the entry lines, each checked."""
     entries, seen = [], {}
     for number, tokens in lines:
         if len(tokens) != 5:
@@ -203,8 +212,8 @@ def parse_sdpa(text: str, source: str = "<string>") -> SdpaProblem:
         value = _real(tokens[4], "the value", number, fail)
         if not 0 <= matno <= m:
             fail(number, f"matno {matno} outside 0..{m}")
-        if not 1 <= blkno <= nblocks:
-            fail(number, f"blkno {blkno} outside 1..{nblocks}")
+        if not 1 <= blkno <= len(sizes):
+            fail(number, f"blkno {blkno} outside 1..{len(sizes)}")
         k = abs(sizes[blkno - 1])
         if not (1 <= i <= k and 1 <= j <= k):
             fail(number, f"position ({i}, {j}) outside block {blkno} of size {k}")
@@ -218,9 +227,7 @@ def parse_sdpa(text: str, source: str = "<string>") -> SdpaProblem:
         seen[key] = number
         if value != 0.0:
             entries.append((matno, blkno - 1, i - 1, j - 1, value))
-    columns = list(zip(*entries)) if entries else [(), (), (), (), ()]
-    integer = [np.array(column, dtype=np.int64) for column in columns[:4]]
-    return SdpaProblem(c, tuple(sizes), *integer, np.array(columns[4], dtype=float))
+    return entries
 
 
 def _data_lines(text, source):

@@ -178,3 +178,18 @@ def test_writer_is_atomic_and_leaves_no_temporary(tmp_path):
     write_sdpa(data, target)  # replaces
     assert [p.name for p in tmp_path.iterdir()] == ["out.dat-s"]
     assert read_sdpa(target).same_data(data)
+
+
+def test_separators_are_ignored_in_sizes_and_objective():
+    punctuated = _replace_line(5, "(2, 2, -2)").replace("10.0 20.0", "{10.0, 20.0}")
+    assert parse_sdpa(punctuated).same_data(parse_sdpa(HAND_CHECKED))
+
+
+@pytest.mark.parametrize("c, sizes, matrices, fragment", [
+    ([1.0], (2,), [[np.eye(2)], [np.eye(2)], [np.eye(2)]], "3 matrices for m = 1"),
+    ([1.0], (2,), [[np.eye(2)], [np.array([[0.0, 1.0], [0.0, 0.0]])]], "not a symmetric"),
+    ([1.0], (-2,), [[np.eye(2)], [np.ones((2, 2))]], "declared diagonal"),
+])
+def test_from_blocks_refuses_inconsistent_data(c, sizes, matrices, fragment):
+    with pytest.raises(ValueError, match=fragment):
+        SdpaProblem.from_blocks(c, sizes, matrices)
