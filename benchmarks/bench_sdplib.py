@@ -11,7 +11,9 @@ Optimization Methods and Software 11, 1999): every file present whose name is in
 in cvxpy and solved by each solver; its reference is SDPLIB's published optimal value. Without
 ``--dir``: the seeded set :func:`tcscframe.testing.sdp_library.generated_library` (control,
 H-infinity, truss, theta, max-cut), written to SDPA files and read back; its references come
-from a second method or, where none exists, from Clarabel on the dual formulation.
+from a second method or, where none exists, from Clarabel on the dual formulation or, where
+that is not optimal (the SDPLIB-like control problems), the median of the solvers' optimal
+answers (marked ``~``).
 ``--max-size``: skip problems with more than ``M`` unknowns (SDPLIB's ``m``).
 
 Solvers (those installed): ``ipm``, Clarabel and SCS at their tcscframe backend defaults
@@ -143,7 +145,7 @@ def generated_problems(max_size, scale):
             if reference is None:
                 dual, _Y = sdpa_dual_to_cvxpy(data)
                 report = solve_with_backend(dual, "clarabel")
-                reference = dual.value if report.status.value == "optimal" else None
+                reference = float(dual.value) if report.status.value == "optimal" else None
             out.append((item.name, item.kind, data, reference, TARGET))
     return out
 
@@ -173,16 +175,23 @@ def run_table(problems, labels, repeat, time_limit):
     print(f"{'problem':20s} {'m':>5s} {'reference':>13s}  " +
           "  ".join(f"{label + ': status, value, rel. err, s':>50s}" for label in labels))
     for name, kind, data, reference, tolerance in problems:
-        row = f"{name:20s} {data.m:5d} {reference!s:>13.13s}  "
+        answers = {}
         for label in labels:
             runs = [solve(label, data, time_limit) for _ in range(repeat)]
-            status, value = runs[-1][:2]
-            seconds = statistics.median(run[2] for run in runs)
+            answers[label] = (*runs[-1][:2], statistics.median(run[2] for run in runs))
+        if reference is None:  # no second method: the median of the optimal answers
+            values = [v for status, v, _s in answers.values() if status == "optimal"]
+            reference = statistics.median(values) if values else None
+            name = name + " ~"
+        row = f"{name:20s} {data.m:5d} {reference!s:>13.13s}  "
+        for label in labels:
+            status, value, seconds = answers[label]
             error = (_relative(value, reference)
                      if value is not None and isinstance(reference, float) else None)
             meets = (status == reference if isinstance(reference, str) else
                      status == "optimal" and error is not None and error <= tolerance)
-            results[name, label] = (kind, status, value, error, seconds, meets)
+            results[name.removesuffix(" ~"), label] = (kind, status, value, error, seconds,
+                                                       meets)
             shown = "-" if value is None else f"{value:.9g}"
             shown_error = "-" if error is None else f"{error:.1e}"
             row += (f"{status:>18s} {shown:>14s} {shown_error:>7s} {seconds:7.3f}"
@@ -194,7 +203,8 @@ def run_table(problems, labels, repeat, time_limit):
 def print_summary(problems, labels, results):
     """Totals per solver and each ipm variant's time ratio to every other solver."""
     print("\n* target missed: not optimal within max(1e-6, half a unit of the published "
-          "value's last digit) relative (infeasible problems: not the expected status)\n")
+          "value's last digit) relative (infeasible problems: not the expected status); ~ "
+          "reference: the median of the solvers' optimal answers\n")
     for label in labels:
         mine = [results[p[0], label] for p in problems]
         control = [r for r in mine if r[0] == "control"]

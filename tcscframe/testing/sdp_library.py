@@ -8,6 +8,10 @@ each with a reference optimum where one follows from another method:
 * ``control`` (:func:`lyapunov_sdpa`): ``min tr P  s.t.  -(A^T P + P A) - Q >= 0, P >= 0`` of
   a random stable ``A``; optimum ``tr P_L`` of the Lyapunov equation (every feasible ``P``
   has ``P >= P_L``);
+* ``control`` (:func:`stabilisation_sdpa`): SDPLIB's control problems (Fujisawa et al.,
+  "Numerical evaluation of SDPA", 1997; the structure read from ``control1``) for a random
+  ``(A, B, C)`` with entries up to 100 as there: ``max lambda  s.t.  [[-(A^T P + P A) - C^T D
+  C, P B], [B^T P, D]] >= lambda I, P >= I`` (``D`` diagonal); no closed form (``None``);
 * ``hinf`` (:func:`bounded_real_sdpa`): ``min g`` subject to the bounded-real LMI; optimum the
   H-infinity norm by the Hamiltonian test (:func:`~tcscframe.testing.cone_programs.hinf_norm`);
 * ``truss`` (:func:`truss_sdpa`): single-load minimum-compliance truss design ``min tau  s.t.
@@ -33,8 +37,8 @@ import scipy.linalg
 from .cone_programs import hinf_norm
 from .sdpa import SdpaProblem
 
-__all__ = ["LibraryProblem", "lyapunov_sdpa", "bounded_real_sdpa", "truss_sdpa", "theta_sdpa",
-           "theta_cycle_sdpa", "max_cut_sdpa", "generated_library"]
+__all__ = ["LibraryProblem", "lyapunov_sdpa", "stabilisation_sdpa", "bounded_real_sdpa",
+           "truss_sdpa", "theta_sdpa", "theta_cycle_sdpa", "max_cut_sdpa", "generated_library"]
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,28 @@ def lyapunov_sdpa(seed: int, n: int) -> LibraryProblem:
     return LibraryProblem(f"lyapunov-{n}-{seed}", "control",
                           SdpaProblem.from_blocks(c, (n, n), matrices), reference,
                           "Lyapunov equation")
+
+
+def stabilisation_sdpa(seed: int, n: int) -> LibraryProblem:
+    """SDPLIB's control form, ``n`` states and ``n`` inputs: unknowns ``P`` (symmetric), the
+    diagonal of ``D`` and ``lambda`` (``m = n(n+1)/2 + n + 1``, blocks ``2n`` and ``n``, as
+    SDPLIB's ``control<n/5>``); ``min -lambda``."""
+    rng = np.random.default_rng(seed)
+    A, B, C = (rng.uniform(-100.0, 100.0, (n, n)) for _ in range(3))
+    zero = np.zeros((n, n))
+    matrices = [[np.zeros((2 * n, 2 * n)), np.eye(n)]]
+    for E in _symmetric_basis(n):
+        matrices.append([np.block([[-(A.T @ E + E @ A), E @ B], [B.T @ E, zero]]), E])
+    for j in range(n):
+        block = np.zeros((2 * n, 2 * n))
+        block[:n, :n] = -np.outer(C[j], C[j])
+        block[n + j, n + j] = 1.0
+        matrices.append([block, zero])
+    matrices.append([-np.eye(2 * n), zero])
+    c = np.zeros(len(matrices) - 1)
+    c[-1] = -1.0
+    return LibraryProblem(f"stabilisation-{n}-{seed}", "control",
+                          SdpaProblem.from_blocks(c, (2 * n, n), matrices), None, "")
 
 
 def bounded_real_sdpa(seed: int, n: int, inputs: int, outputs: int) -> LibraryProblem:
@@ -198,10 +224,12 @@ def max_cut_sdpa(seed: int, n: int, density: float = 0.3) -> LibraryProblem:
 
 def generated_library(scale: int = 1) -> list[LibraryProblem]:
     """The benchmark's built-in seeded set: a few problems of each class, sizes growing with
-    ``scale`` (1: unknowns 15-120, blocks up to 30)."""
+    ``scale`` (1: unknowns 8-140, blocks up to 30)."""
     out = []
     for seed, n in enumerate((5 * scale, 8 * scale, 10 * scale)):
         out.append(lyapunov_sdpa(seed, n))
+    for seed, n in enumerate((5 * scale, 10 * scale)):
+        out.append(stabilisation_sdpa(seed, n))
     for seed, n in enumerate((4 * scale, 6 * scale, 8 * scale)):
         out.append(bounded_real_sdpa(seed, n, 2, 2))
     for seed, (dof, bars) in enumerate(((6 * scale, 20 * scale), (10 * scale, 40 * scale))):
