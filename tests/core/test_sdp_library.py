@@ -24,6 +24,7 @@ def _min_eigenvalue(data, x):
     return worst
 
 
+@pytest.mark.filterwarnings("ignore:Solution may be inaccurate")  # Clarabel, said above
 @pytest.mark.parametrize("item", LIBRARY, ids=[item.name for item in LIBRARY])
 def test_generated_problem_matches_its_reference(tmp_path, item):
     data = read_sdpa(write_sdpa(item.problem, tmp_path / f"{item.name}.dat-s"))
