@@ -12,8 +12,8 @@ in cvxpy and solved by each solver; its reference is SDPLIB's published optimal 
 ``--dir``: the seeded set :func:`tcscframe.testing.sdp_library.generated_library` (control,
 H-infinity, truss, theta, max-cut), written to SDPA files and read back; its references come
 from a second method or, where none exists, from Clarabel on the dual formulation or, where
-that is not optimal (the SDPLIB-like control problems), the median of the solvers' optimal
-answers (marked ``~``).
+that is not optimal (the SDPLIB-like control problems), the lowest value of a solver's point
+that is feasible by eigenvalues (marked ``~``: an upper bound on the optimum).
 ``--max-size``: skip problems with more than ``M`` unknowns (SDPLIB's ``m``).
 
 Solvers (those installed): ``ipm``, Clarabel and SCS at their tcscframe backend defaults
@@ -41,6 +41,8 @@ import tempfile
 import time
 import warnings
 from decimal import Decimal
+
+import numpy as np
 from pathlib import Path
 
 from tcscframe.testing.sdp_library import generated_library
@@ -151,21 +153,31 @@ def generated_problems(max_size, scale):
 
 
 def solve(label, data, time_limit):
-    """``(status, value, seconds)`` of one solve on a freshly posed problem."""
+    """``(status, value, seconds, x)`` of one solve on a freshly posed problem."""
     backend, options = SOLVERS[label]
     options = dict(options or {})
     if time_limit and backend in ("ipm", "clarabel", "scs"):
         options["max_wall_time"] = time_limit
-    problem, _x = sdpa_to_cvxpy(data)
+    problem, x = sdpa_to_cvxpy(data)
     start = time.perf_counter()
     report = solve_with_backend(problem, backend, options)
     elapsed = time.perf_counter() - start
     value = problem.value if report.status.solved and problem.value is not None else None
-    return report.status.value, value, elapsed
+    return report.status.value, value, elapsed, None if value is None else x.value
 
 
 def _relative(value, reference):
     return abs(value - reference) / abs(reference) if reference else abs(value)
+
+
+def best_feasible_value(data, answers, points):
+    """Where no second method gives the optimum: the lowest value of a solver's point that is
+    feasible by eigenvalues (``>= -1e-9`` relative to the data), an upper bound on the
+    optimum (the errors against it are one-sided: how much worse than the best point found)."""
+    scale = max(1.0, float(np.abs(data.value).max(initial=0.0)))
+    values = [answers[label][1] for label, x in points.items()
+              if x is not None and data.min_eigenvalue(x) >= -1e-9 * scale]
+    return float(min(values)) if values else None
 
 
 def run_table(problems, labels, repeat, time_limit):
@@ -175,13 +187,13 @@ def run_table(problems, labels, repeat, time_limit):
     print(f"{'problem':20s} {'m':>5s} {'reference':>13s}  " +
           "  ".join(f"{label + ': status, value, rel. err, s':>50s}" for label in labels))
     for name, kind, data, reference, tolerance in problems:
-        answers = {}
+        answers, points = {}, {}
         for label in labels:
             runs = [solve(label, data, time_limit) for _ in range(repeat)]
             answers[label] = (*runs[-1][:2], statistics.median(run[2] for run in runs))
-        if reference is None:  # no second method: the median of the optimal answers
-            values = [v for status, v, _s in answers.values() if status == "optimal"]
-            reference = statistics.median(values) if values else None
+            points[label] = runs[-1][3]
+        if reference is None:
+            reference = best_feasible_value(data, answers, points)
             name = name + " ~"
         row = f"{name:20s} {data.m:5d} {reference!s:>13.13s}  "
         for label in labels:
@@ -204,7 +216,7 @@ def print_summary(problems, labels, results):
     """Totals per solver and each ipm variant's time ratio to every other solver."""
     print("\n* target missed: not optimal within max(1e-6, half a unit of the published "
           "value's last digit) relative (infeasible problems: not the expected status); ~ "
-          "reference: the median of the solvers' optimal answers\n")
+          "reference: the best value of a solver's point feasible by eigenvalues\n")
     for label in labels:
         mine = [results[p[0], label] for p in problems]
         control = [r for r in mine if r[0] == "control"]

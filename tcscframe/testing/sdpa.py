@@ -127,6 +127,17 @@ class SdpaProblem:
         full = sp.csc_matrix((v, (positions, mat)), shape=(size, self.m + 1))
         return full[:, 1:], np.asarray(full[:, 0].todense()).ravel()
 
+    def min_eigenvalue(self, x) -> float:
+        """The smallest eigenvalue of ``sum_i F_i x_i - F_0`` over all blocks (``>= 0``: ``x``
+        is feasible), from numpy's ``eigvalsh``."""
+        worst = np.inf
+        for b, size in enumerate(self.block_sizes):
+            A, f0 = self.block_operator(b)
+            X = A @ np.asarray(x, dtype=float) - f0
+            worst = min(worst, X.min() if size < 0 else
+                        np.linalg.eigvalsh(X.reshape(size, size, order="F")).min())
+        return float(worst)
+
     def dense_matrix(self, i: int, b: int) -> np.ndarray:
         """The block ``b`` of ``F_i`` as a dense ``k x k`` array (also for a diagonal block)."""
         k = abs(self.block_sizes[b])

@@ -14,16 +14,6 @@ from tcscframe.testing.sdpa import (read_sdpa, sdpa_dual_to_cvxpy, sdpa_to_cvxpy
 LIBRARY = generated_library()
 
 
-def _min_eigenvalue(data, x):
-    worst = np.inf
-    for b, size in enumerate(data.block_sizes):
-        A, f0 = data.block_operator(b)
-        X = A @ x - f0
-        worst = min(worst, X.min() if size < 0 else
-                    np.linalg.eigvalsh(X.reshape(size, size, order="F")).min())
-    return worst
-
-
 @pytest.mark.filterwarnings("ignore:Solution may be inaccurate")  # Clarabel, said above
 @pytest.mark.parametrize("item", LIBRARY, ids=[item.name for item in LIBRARY])
 def test_generated_problem_matches_its_reference(tmp_path, item):
@@ -42,7 +32,7 @@ def test_generated_problem_matches_its_reference(tmp_path, item):
     if reference is not None:
         assert abs(ours.value - reference) <= 1e-5 * max(1.0, abs(reference))
     else:
-        assert _min_eigenvalue(data, x.value) >= -1e-6 * max(1.0, np.abs(data.value).max())
+        assert data.min_eigenvalue(x.value) >= -1e-6 * max(1.0, np.abs(data.value).max())
         assert ours.value <= primal.value + 1e-5 * max(1.0, abs(primal.value))
 
 

@@ -115,6 +115,8 @@ def test_hand_checked_sdp_has_its_analytic_optimum(backend):
     assert report.status.value == "optimal"
     assert abs(problem.value - 40.0) <= 1e-6 * 40.0
     np.testing.assert_allclose(x.value, [1.0, 1.5], atol=1e-5)
+    assert data.min_eigenvalue([1.0, 1.5]) == 0.0  # x2 >= 1.5 and x1 >= 1 active
+    assert data.min_eigenvalue([1.0, 1.4]) == pytest.approx(-0.1)
     assert parse_sdpa(format_sdpa(data)).same_data(data)
 
 
