@@ -20,7 +20,7 @@ Solvers (those installed): ``ipm``, Clarabel and SCS at their tcscframe backend 
 (``ipm-tight``: ``ipm`` with abstol = reltol 1e-7);
 CVXOPT (GPL extra) at the backend's defaults (``cvxopt``: abstol = reltol 1e-5, feastol 1e-6)
 and at CVXOPT's own (``cvxopt-lib``: 1e-7, 1e-6, 1e-7); SDPA (GPL extra, ``sdpa``). Each is
-called through :func:`tcscframe.testing.sdpa.solve_with_backend` on a fresh cvxpy problem; the
+called through the solver plugin's cvxpy adapter (``solve_cvxpy``) on a fresh cvxpy problem; the
 time is the wall time of that call (cvxpy's canonicalisation included, as a user of cvxpy
 pays it), the median of ``--repeat`` solves after an untimed warm-up.
 
@@ -46,8 +46,15 @@ import numpy as np
 from pathlib import Path
 
 from tcscframe.testing.sdp_library import generated_library
+from tcscframe.registry import get_registry
+from tcscframe_solvers.cvxpy_adapter import solve_cvxpy
 from tcscframe.testing.sdpa import (SdpaFormatError, read_sdpa, sdpa_dual_to_cvxpy,
-                                    sdpa_to_cvxpy, solve_with_backend, write_sdpa)
+                                    sdpa_to_cvxpy, write_sdpa)
+
+
+def solve_with_backend(problem, backend: str, options=None):
+    """Solve the cvxpy ``problem`` in place with the registered backend ``backend``."""
+    return solve_cvxpy(problem, get_registry().create_backend(backend, options))
 
 #: SDPLIB 1.2's optimal objective values in SDPA's convention (the value of ``min c^T x``), as
 #: published in its README (Borchers 1999, table "Optimal Objective Value"; the file is named

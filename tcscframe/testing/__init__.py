@@ -10,8 +10,7 @@
   known answers (optimal, infeasible, unbounded) and a numpy-only check of any solver's
   answer (KKT residuals, eigenvalues, Farkas certificates), for differential tests of solvers;
 - :mod:`~tcscframe.testing.sdpa`: a strict reader and a writer of the SDPA sparse format
-  (``.dat-s``, SDPLIB's), its primal and dual as ``cvxpy`` problems, and
-  :func:`solve_with_backend`; :mod:`~tcscframe.testing.sdp_library`: seeded SDPs of SDPLIB's
+  (``.dat-s``, SDPLIB's), its primal and dual as ``cvxpy`` problems; :mod:`~tcscframe.testing.sdp_library`: seeded SDPs of SDPLIB's
   classes (control, H-infinity, truss, Lovasz theta, max-cut) with references from a second
   method;
 - :mod:`~tcscframe.testing.components`: a central-difference check of a grid component's

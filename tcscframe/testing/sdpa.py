@@ -23,8 +23,10 @@ with ``F_0 .. F_m`` symmetric and block diagonal with the same blocks; a negativ
 :func:`read_sdpa` refuses anything else with a one-line :class:`SdpaFormatError` naming the
 file and line; :func:`write_sdpa` writes a file it reads back exactly (``repr`` of every
 float; written atomically); :func:`sdpa_to_cvxpy` poses the primal as a ``cvxpy.Problem``,
-:func:`sdpa_dual_to_cvxpy` the dual (a second formulation for cross-checks), and
-:func:`solve_with_backend` solves such a problem with a registered solver backend.
+:func:`sdpa_dual_to_cvxpy` the dual (a second formulation for cross-checks); a registered
+solver backend solves such a problem through the solver plugin's cvxpy adapter
+(``tcscframe_solvers.cvxpy_adapter.solve_cvxpy``: the core's solver contract takes a cone
+program, not a modelling layer's problem).
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ import numpy as np
 import scipy.sparse as sp
 
 __all__ = ["SdpaFormatError", "SdpaProblem", "read_sdpa", "parse_sdpa", "write_sdpa",
-           "format_sdpa", "sdpa_to_cvxpy", "sdpa_dual_to_cvxpy", "solve_with_backend"]
+           "format_sdpa", "sdpa_to_cvxpy", "sdpa_dual_to_cvxpy"]
 
 _SEPARATORS = re.compile(r"[,(){}]")
 _INTEGER = re.compile(r"[+-]?\d+\Z")
@@ -366,12 +368,3 @@ def sdpa_dual_to_cvxpy(problem: SdpaProblem):
         objective = objective + f0 @ vector
     constraints = [traces == problem.c, *psd]
     return cp.Problem(cp.Maximize(objective), constraints), Y
-
-
-def solve_with_backend(problem, backend: str, options=None):
-    """Solve the ``cvxpy.Problem`` ``problem`` with the registered solver backend ``backend``
-    (its parameters ``options``); returns its :class:`tcscframe.types.SolveReport`, the values
-    in the problem's variables. The one place the benchmarks and tests call a backend."""
-    from tcscframe.registry import get_registry
-
-    return get_registry().create_backend(backend, options).solve(problem)

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from tcscframe.testing.sdp_library import generated_library, theta_cycle_sdpa
+from support.solve import solve_with_backend
 from tcscframe.testing.sdpa import (read_sdpa, sdpa_dual_to_cvxpy, sdpa_to_cvxpy,
-                                    solve_with_backend, write_sdpa)
+                                    write_sdpa)
 
 LIBRARY = generated_library()
 

@@ -9,9 +9,10 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
+from support.solve import solve_with_backend
 from tcscframe.testing.sdpa import (SdpaFormatError, SdpaProblem, format_sdpa, parse_sdpa,
                                     read_sdpa, sdpa_dual_to_cvxpy, sdpa_to_cvxpy,
-                                    solve_with_backend, write_sdpa)
+                                    write_sdpa)
 
 
 def _random_sdp(seed):
