@@ -21,7 +21,13 @@ from ..schema import LoadedExperiment
 from ..types import (DesignResult, Equilibrium, LinearModel, ReductionResult, SimulationResult,
                      Specification, VerificationResult)
 
-if TYPE_CHECKING:  # the maps stage imports this module
+if TYPE_CHECKING:  # the maps stage imports this module; the others only for annotations
+    from ..analysis.siting import SitingResult
+    from ..analysis.targets import SpecificationCheck
+    from ..interfaces import Plant, SolverBackend, UncertaintySet
+    from ..reduction.core import OrderSelection
+    from ..registry import Registry
+    from ..schema import Experiment
     from .maps import MapOutcome
 
 
@@ -76,7 +82,7 @@ class Linearisation:
     """Output of the ``linearise`` stage: the design plant, its equilibria and linear models
     (one per operating point, in the experiment's order)."""
 
-    plant: Any
+    plant: "Plant"
     models: tuple[LinearModel, ...]
     equilibria: tuple[Equilibrium, ...]
 
@@ -85,7 +91,7 @@ class Linearisation:
 class UncertaintyOutcome:
     """Output of the ``uncertainty`` stage: the uncertainty set and its vertices."""
 
-    uncertainty: Any
+    uncertainty: "UncertaintySet"
     vertices: tuple[LinearModel, ...]
 
 
@@ -96,7 +102,7 @@ class DesignOutcome:
 
     controller: LinearModel | None
     result: DesignResult | None = None
-    backend: Any = None
+    backend: "SolverBackend | None" = None
     given_label: str | None = None
 
     @property
@@ -111,7 +117,7 @@ class ReductionOutcome:
 
     reducer: str
     chosen: ReductionResult
-    order_selection: Any = None
+    order_selection: "OrderSelection | None" = None
     comparison: Mapping[str, ReductionResult] = field(default_factory=dict)
 
 
@@ -136,7 +142,7 @@ class ControllerVerification:
     validation: Mapping[str, ClosedLoopPoint]
     #: the engineer's specification (``validation.modes``) at every vertex and validation
     #: model: a :class:`tcscframe.analysis.SpecificationCheck`, or None when not asked for
-    modes: Any = None
+    modes: "SpecificationCheck | None" = None
 
     @property
     def validation_min_damping_ratio(self) -> float | None:
@@ -173,7 +179,7 @@ class RunContext:
     and the plants built so far (one per distinct parameter set, built once)."""
 
     loaded: LoadedExperiment
-    registry: Any
+    registry: "Registry"
     progress: Callable[[str], None]
     _plants: dict = field(default_factory=dict)
 
@@ -196,7 +202,7 @@ class RunState:
     """Everything a run produced, stage by stage (None: the stage did not run), with the
     experiment that asked for it and the specification every stage used."""
 
-    experiment: Any
+    experiment: "Experiment"
     specification: Specification | None
     linearisation: Linearisation | None = None
     uncertainty: UncertaintyOutcome | None = None
@@ -207,7 +213,7 @@ class RunState:
     #: robustness maps by name (:func:`tcscframe.run.maps.run_maps`)
     maps: Mapping[str, "MapOutcome"] | None = None
     #: the siting stage's ranking (:class:`tcscframe.analysis.siting.SitingResult`)
-    siting: Any = None
+    siting: "SitingResult | None" = None
     timings_s: dict[str, float] = field(default_factory=dict)
     status: RunStatus = RunStatus.OK
 
