@@ -41,17 +41,23 @@ def test_every_shipped_case_has_an_end_to_end_test():
     assert missing == []
 
 
-# ------------------------------------------------------------------- 68-bus design cases ----
+# ------------------------------------------- 68-bus single-device designs (test fixtures) ----
+FIXTURES = Path(__file__).resolve().parent / "data"
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("case, unreachable", [("pst-68bus-pss-design.yaml", 1),
-                                               ("pst-68bus-tcsc-pod.yaml", 17)])
-def test_68_bus_design_cases_end_at_the_preflight_naming_the_unreachable_modes(
+@pytest.mark.parametrize("case, unreachable", [("pst-68bus-single-pss.yaml", 1),
+                                               ("pst-68bus-single-tcsc-pod.yaml", 17)])
+def test_68_bus_single_device_designs_end_at_the_preflight_naming_the_unreachable_modes(
         tmp_path, case, unreachable):
-    """docs/pst-cases.md section 7: the pre-flight diagnosis proves the design infeasible
-    before any LMI (exit 3, record written, no controller): modes below 5 % that no controller
-    from this input and output can move. Each mode it names is an open-loop eigenvalue of its
-    operating point as the modal analysis of the same run found it (a second computation)."""
-    status, result = _run(case, tmp_path / "out")
+    """docs/pst-cases.md section 7: for one PSS on G9, or a TCSC POD on tie 1-30, with one
+    region for every pole, the pre-flight diagnosis proves the design infeasible before any LMI
+    (exit 3, record written, no controller): modes below 5 % that no controller from this input
+    and output can move. Each mode it names is an open-loop eigenvalue of its operating point as
+    the modal analysis of the same run found it (a second computation)."""
+    out = tmp_path / "out"
+    status = main(["run", str(FIXTURES / case), "--out", str(out)])
+    result = read_result(out)
     assert status == 3 and result["status"] == "infeasible"
     design = result["design"]
     assert design["order"] is None and design["diagnostics"]["failed_stage"] == "pre-flight"

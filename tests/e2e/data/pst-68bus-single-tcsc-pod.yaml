@@ -1,19 +1,21 @@
-# Robust PSS design for generator 9 of the 68-bus system (small-signal variant of
-# pst-68bus-open-loop.yaml) over four operating conditions: all lines in service, line 8-9
-# out, and +-10 % load (generation scaled alike, the swing machine takes the losses). Input
-# G9.Vref (added to the exciter reference, pu), output G9.omega (pu speed); specification
-# zeta >= 5 % on the polytope of the four 122-state models.
+# TCSC power-oscillation damping (POD) on the NETS-NYPS tie 1-30 of the 68-bus system
+# (small-signal variant of pst-68bus-open-loop.yaml): a PST tcsc (tcsc.m: T B' = K sig - B,
+# a series susceptance between buses 1 and 30 that modulates the tie, 0 at rest) with
+# K = 1, T = 0.05 s; input TCSC1.B (its modulation signal), output the active power of the
+# parallel tie line1-30.P (pu on 100 MVA, from end); four operating conditions (all lines,
+# line 8-9 out, load +-10 %); specification zeta >= 5 % on the polytope of 123-state models.
 #
 # The pre-flight diagnosis of dstab-lmi proves this one-region design infeasible in seconds,
-# before any LMI (exit 3, record written, no controller): one mode no PSS on G9 can move (0.79 Hz, G15/G14)
+# before any LMI (exit 3, record written, no controller): 17 modes the TCSC on line 1-30 cannot move
 # (docs/pst-cases.md section 7). The design that damps the inter-area modes with generator
 # PSSs and the engineer's specification is cases/pst-68bus-coordinated-damping.yaml (section 8).
 #
-#   tcscframe run cases/pst-68bus-pss-design.yaml --out runs/pst-68bus-pss-design
-name: pst-68bus-pss-design
+# A test fixture, not a shipped case (tests/e2e/test_shipped_cases.py runs it to this outcome):
+#   tcscframe run tests/e2e/data/pst-68bus-single-tcsc-pod.yaml --out runs/pst-68bus-single-tcsc-pod
+name: pst-68bus-single-tcsc-pod
 description: >
-  Robust PSS on generator 9 of the 68-bus system, DC1 exciters K_A = 30, four operating
-  conditions (all lines, line 8-9 out, load +-10 %), minimum damping ratio 5 %.
+  TCSC POD controller on tie line 1-30 of the 68-bus system from the tie's active power,
+  four operating conditions (all lines, line 8-9 out, load +-10 %), minimum damping 5 %.
 plant:
   name: pst-case
   parameters:
@@ -30,10 +32,11 @@ plant:
       - [1, 8, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
       - [1, 9, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
       pss_con: []
+      tcsc_con: [[1, 1, 30, 1.0, 0.05, 0.05, -0.05]]
     areas: {NETS: [1, 2, 3, 4, 5, 6, 7, 8, 9], NYPS: [10, 11, 12, 13], area-3: [14],
             area-4: [15], area-5: [16]}
-    inputs: [G9.Vref]
-    outputs: [G9.omega]
+    inputs: [TCSC1.B]
+    outputs: [line1-30.P]
 lineariser:
   name: analytic
 operating_points:
