@@ -8,6 +8,8 @@
   transfer function;
 - :mod:`~tcscframe.lti.leadlag`, :mod:`~tcscframe.lti.pss_formats`: a SISO controller as
   washout and lead-lag blocks (exact or fitted), as PST ``pss_con`` and IEEEST parameters;
+- :mod:`~tcscframe.lti.channels`: a decentralised controller split into its devices
+  independent SISO channels;
 - :mod:`~tcscframe.lti.discrete`: the discrete-time controller (Tustin, prewarped);
 - :mod:`~tcscframe.lti.scaling`: one common state balancing of a family of models (or of
   state matrices), used by every LMI design and analysis.
@@ -22,6 +24,7 @@ from .leadlag import (LeadLagChain, NotLeadLag, band_frequencies, fit_pst_struct
                       leadlag_chain, relative_error, siso_response)
 from .pss_formats import (ieeest_parameters, ieeest_response, pss2_parameters, pss2_response,
                           pss_con_row, pst_parameters, pst_response)
+from .channels import siso_channels
 from .discrete import DiscreteController, comparison_frequencies, discretise, tustin_prewarped
 from .scaling import (PolytopeScaling, balance_polytope, scale_models, scale_state_matrices,
                       time_scale)
@@ -36,5 +39,5 @@ __all__ = [
     "relative_error", "siso_response", "ieeest_parameters", "ieeest_response", "pss_con_row",
     "pss2_parameters", "pss2_response",
     "pst_parameters", "pst_response", "DiscreteController", "comparison_frequencies",
-    "discretise", "tustin_prewarped",
+    "discretise", "tustin_prewarped", "siso_channels",
 ]

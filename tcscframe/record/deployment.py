@@ -77,6 +77,9 @@ class LeadLag(RecordModel):
     ieeest: LeadLagForm = field("PSS/E IEEEST parameters")
     pss2a: Optional[LeadLagForm] = absent("IEEE 421.5 PSS2A parameters")
     pss2b: Optional[LeadLagForm] = absent("IEEE 421.5 PSS2B parameters")
+    devices: Optional[list["LeadLag"]] = absent("a decentralised controller's devices: the "
+                                                "lead-lag forms of each independent SISO "
+                                                "channel, in input order")
 
 
 class Discretisation(RecordModel):

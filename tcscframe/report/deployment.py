@@ -49,17 +49,21 @@ def deployment_section(report, result: RunRecord) -> None:
     report.table(["controller", "order", "washout", "DC gain", "stable",
                   "max pole real part (1/s)", "peak gain in band", "discrete"], rows)
     # the IEEE 421.5 PSS2A/PSS2B sets, when the export gave them
+    forms = [f for e in deployment.values() for f in [e.leadlag, *(e.leadlag.devices or [])]]
     ieee = [(key, name) for key, name in (("pss2a", "IEEE PSS2A"), ("pss2b", "IEEE PSS2B"))
-            if any(getattr(e.leadlag, key) is not None for e in deployment.values())]
+            if any(getattr(f, key) is not None for f in forms)]
     rows = []
     for label, entry in deployment.items():
-        leadlag = entry.leadlag
-        chain = leadlag.chain
-        exact = (f"{len(chain.washouts_s)} washouts, {len(chain.stages_s)} stages, "
-                 f"{len(chain.sections)} second-order sections" if chain
-                 else f"none: {leadlag.refused or ''}")
-        rows.append([label, exact, _form(leadlag.pst), _form(leadlag.ieeest),
-                     *(_form(getattr(leadlag, key)) if getattr(leadlag, key) is not None
-                       else "-" for key, _ in ieee)])
+        # a decentralised controller: one row per device (its own channel)
+        devices = entry.leadlag.devices or []
+        named = [(f"{label}: {d.input[0]} -> {d.output[0]}", d) for d in devices]
+        for name, leadlag in named or [(label, entry.leadlag)]:
+            chain = leadlag.chain
+            exact = (f"{len(chain.washouts_s)} washouts, {len(chain.stages_s)} stages, "
+                     f"{len(chain.sections)} second-order sections" if chain
+                     else f"none: {leadlag.refused or ''}")
+            rows.append([name, exact, _form(leadlag.pst), _form(leadlag.ieeest),
+                         *(_form(getattr(leadlag, key)) if getattr(leadlag, key) is not None
+                           else "-" for key, _ in ieee)])
     report.table(["controller", "exact lead-lag chain", "PST pss_con", "PSS/E IEEEST",
                   *(name for _, name in ieee)], rows)

@@ -12,6 +12,7 @@ import re
 import numpy as np
 
 from ..analysis.deployability import check_deployability
+from ..lti.channels import siso_channels
 from ..lti.discrete import discretise
 from ..lti.leadlag import NotLeadLag, fit_pst_structure, leadlag_chain
 from ..lti.pss_formats import ieeest_parameters, pss2_parameters, pss_con_row, pst_parameters
@@ -68,6 +69,10 @@ def leadlag_export(controller) -> dict:
     IEEEST and PSS2A/PSS2B parameter sets, exact when the chain fits them, else fitted over 0.1-3 Hz (with
     the fit error), or refused with the reason."""
     out = {"input": list(controller.input_names), "output": list(controller.output_names)}
+    channels = siso_channels(controller)
+    if channels is not None:
+        # a decentralised controller: each device is installed from its own channel
+        out["devices"] = [leadlag_export(channel) for channel in channels]
     try:
         exact = leadlag_chain(controller)
         out["chain"] = exact.as_dict()
@@ -108,7 +113,14 @@ def _signal_type(name: str) -> tuple[int, str]:
 
 
 def pss_con_text(export: dict, label: str) -> str:
-    """The ``pss_con`` file of one controller: comments, then the row (or why there is none)."""
+    """The ``pss_con`` file of one controller: comments, then the row (or why there is none);
+    for a decentralised controller one row per device (its channel)."""
+    devices = export.get("devices")
+    if devices:
+        head = [f"% controller {label}: decentralised, {len(devices)} devices (independent "
+                "channels); one PST pss_con row per device below"]
+        return "\n".join(head + [pss_con_text(device, f"{label}, device {k + 1}")
+                                 for k, device in enumerate(devices)])
     pst = export["pst"]
     lines = [f"% controller {label}: PST pss_con row (Power System Toolbox pss.m), columns",
              "% type machine K T_w T1 T2 T3 T4 max min; block K sT_w/(1+sT_w) (1+sT1)/(1+sT2) "
