@@ -378,6 +378,13 @@ def test_68_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
         assert np.allclose(K1, K2, rtol=1e-9, atol=1e-9)
         for o, label in enumerate(outputs):  # the gain bound of each PSS holds
             assert abs(K1[o, o]) <= bounds[label] * (1 + 1e-12)
+    # the lead-lag export: one device per PSS, each its own channel of this controller
+    export = json.loads((out / "controller-full-leadlag.json").read_text(encoding="utf-8"))
+    assert [d["input"] for d in export["devices"]] == [[name] for name in inputs]
+    assert [d["output"] for d in export["devices"]] == [[name] for name in outputs]
+    rows = [line for line in (out / "controller-full-pss_con.txt").read_text(
+        encoding="utf-8").splitlines() if line and not line.startswith("%")]
+    assert len(rows) == 3
     loaded = load_experiment(CASES / "pst-68bus-coordinated-damping.yaml")
     plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
     verdicts = diagnostics["engineer_specification"]["modes"]
