@@ -29,7 +29,8 @@ from typing import TextIO
 
 from .errors import InfeasibleError, NumericalError, TcscframeError
 from .registry import Registry, get_registry
-from .run.concurrent import default_workers, run_tasks
+from .run.concurrent import TaskPool, default_workers
+from .run.deploy import deployment_tasks
 from .run.design import design
 from .run.linearise import linearise
 from .run.record import build_record
@@ -101,6 +102,10 @@ class Pipeline:
         self.state: RunState | None = None
         #: the stage in progress (for the message of a time limit)
         self.stage = "start"
+        #: the run's worker pool while :meth:`run` runs (:class:`~tcscframe.run.concurrent.TaskPool`)
+        self.pool: TaskPool | None = None
+        #: simulations submitted before the design, by run label: pool handles
+        self._early_simulations: dict = {}
 
     def specification(self) -> Specification | None:
         return resolved_specification(self.experiment)
@@ -171,26 +176,46 @@ class Pipeline:
                    lambda: self._verify_and_simulate(state)),
                   ("maps", bool(exp.maps), do_maps)]
         started = time.perf_counter()
-        for name, wanted, stage in stages:
-            if not wanted:
-                continue
-            self.stage = name
-            t0 = time.perf_counter()
-            numerical_guard(name, stage)
-            state.timings_s[name] = time.perf_counter() - t0
-            if state.status is RunStatus.INFEASIBLE:
-                break
+        with TaskPool(self.workers) as self.pool:
+            self._start_open_loop_simulation()
+            for name, wanted, stage in stages:
+                if not wanted:
+                    continue
+                self.stage = name
+                t0 = time.perf_counter()
+                numerical_guard(name, stage)
+                state.timings_s[name] = time.perf_counter() - t0
+                if state.status is RunStatus.INFEASIBLE:
+                    break
+        self.pool, self._early_simulations = None, {}
         state.timings_s["total"] = time.perf_counter() - started
         return state
 
+    def _start_open_loop_simulation(self) -> None:
+        """Submit the simulations that need no controller (the open loop) to the pool before
+        anything else: a worker integrates them while this process solves the design's LMIs
+        (a second core is otherwise idle until the design is done). Any error in setting
+        them up is left for the ``simulate`` stage to raise where it always did."""
+        if self.experiment.simulation is None or self.experiment.plant is None:
+            return
+        try:
+            tasks = simulation_tasks(self.context, {})
+        except Exception:  # noqa: BLE001 - raised again, in its stage, by simulation_tasks
+            return
+        self._early_simulations = {label: self.pool.submit(partial(
+            numerical_guard, "simulate", task)) for label, task in tasks.items()}
+
     def _verify_and_simulate(self, state: RunState) -> None:
-        """The ``verify`` and ``simulate`` stages: one task per controller to verify and per
-        simulation, run concurrently (:func:`tcscframe.run.concurrent.run_tasks`, ``workers``
-        processes). ``timings_s`` gets each stage's work (the sum of its tasks' times, which
-        may exceed the wall time they took together); the runner adds their wall time as
-        ``verify+simulate (wall)``."""
-        exp, context = self.experiment, self.context
-        tasks, kinds, work = [], [], {}
+        """The ``verify`` and ``simulate`` stages, and the deployable forms of every
+        controller: one task per controller to verify, per simulation and per controller's
+        deployable forms, run concurrently on the run's pool
+        (:class:`tcscframe.run.concurrent.TaskPool`, ``workers`` processes; the open-loop
+        simulation was submitted before the design). ``timings_s`` gets each stage's work (the
+        sum of its tasks' times, which may exceed the wall time they took together); the runner
+        adds their wall time as ``verify+simulate (wall)``."""
+        exp, context, pool = self.experiment, self.context, self.pool
+        handles, work = {}, {}
+        verifications, simulations = {}, {}
         if exp.validation is not None:
             result = state.design.result
             certificate = None if result is None else result.certificate
@@ -201,21 +226,26 @@ class Pipeline:
                 context, state.controllers(), state.uncertainty, state.specification,
                 state.backend(), certificate, verdict))
             work["verify"] = time.perf_counter() - t0
-            tasks += [partial(numerical_guard, "verify", task) for task in
-                      verifications.values()]
-            kinds += [("verify", role) for role in verifications]
         if exp.simulation is not None:
             t0 = time.perf_counter()
             simulations = numerical_guard("simulate", lambda: simulation_tasks(
                 context, state.controllers()))
             work["simulate"] = time.perf_counter() - t0
-            tasks += [partial(numerical_guard, "simulate", task) for task in
-                      simulations.values()]
-            kinds += [("simulate", label) for label in simulations]
-        results, seconds = run_tasks(tasks, self.workers)
-        done = dict(zip(kinds, results))
-        for (stage, _key), elapsed in zip(kinds, seconds):
-            work[stage] += elapsed
+        # the longest first (they start in order): simulations, then verifications
+        for label, task in simulations.items():
+            handles[("simulate", label)] = self._early_simulations.get(label) \
+                if label in self._early_simulations else pool.submit(
+                    partial(numerical_guard, "simulate", task))
+        for role, task in verifications.items():
+            handles[("verify", role)] = pool.submit(partial(numerical_guard, "verify", task))
+        deployments = deployment_tasks(exp.outputs, state)
+        if deployments:
+            work["deploy"] = 0.0
+        for label, task in deployments.items():
+            handles[("deploy", label)] = pool.submit(partial(numerical_guard, "deploy", task))
+        done = {key: pool.result(handle) for key, handle in handles.items()}
+        for (stage, _key), handle in handles.items():
+            work[stage] += pool.seconds(handle)
         if exp.validation is not None:
             state.verification = verification_outcome(
                 state.specification, models,
@@ -223,6 +253,8 @@ class Pipeline:
         if exp.simulation is not None:
             state.simulation = simulation_outcome(
                 context, {label: done[("simulate", label)] for label in simulations})
+        if deployments:
+            state.deployment = {label: done[("deploy", label)] for label in deployments}
         state.timings_s.update(work)
 
     def record(self, state: RunState) -> dict:

@@ -174,50 +174,111 @@ def run_tasks(tasks: Sequence[Callable[[], object]], workers: int | None = None
         ``results[i] = tasks[i]()``; ``seconds[i]`` the wall time task ``i`` took in its worker
         (or here).
     """
-    workers = default_workers() if workers is None else max(1, int(workers))
-    results: list = [_Failed] * len(tasks)
-    seconds = [0.0] * len(tasks)
-    if workers > 1 and len(tasks) > 1 and can_fork():
-        _run_forked(tasks, workers, results, seconds)
-    for index, task in enumerate(tasks):
-        if results[index] is _Failed:
+    with TaskPool(workers if len(tasks) > 1 else 1) as pool:
+        handles = [pool.submit(task) for task in tasks]
+        results = [pool.result(handle) for handle in handles]
+        return results, [pool.seconds(handle) for handle in handles]
+
+
+class TaskPool:
+    """Tasks started the moment they are submitted, each in a forked worker (at most
+    ``workers`` at a time, the others queued in order), while this process goes on with its
+    own work; :meth:`result` waits for one task's value.
+
+    A run submits each task as soon as its inputs exist (the open-loop simulation before the
+    design, the closed-loop ones after it), so the idle core works while this process solves
+    the design's LMIs. The child is a copy of this process at the time of the fork: a task
+    must read only what exists when it is submitted, and must not rely on side effects.
+    Serial (``workers <= 1``, or where :func:`can_fork` is false): a task runs here, when its
+    result is first asked for. A task whose child fails in any way is run again here by
+    :meth:`result`, so that its error is raised exactly as in a serial run; SIGINT/SIGTERM in
+    a worker stop the run (:func:`interruption`). Leaving the ``with`` block stops the tasks
+    still running.
+    """
+
+    def __init__(self, workers: int | None = None):
+        self.workers = default_workers() if workers is None else max(1, int(workers))
+        self.forking = self.workers > 1 and can_fork()
+        self._tasks: list = []
+        self._results: list = []
+        self._seconds: list[float] = []
+        self._queued: list[int] = []
+        self._running: dict = {}  # receiver -> (index, process)
+
+    def __enter__(self) -> "TaskPool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def submit(self, task: Callable[[], object]) -> int:
+        """Start ``task`` now if a worker is free, else queue it; returns its handle."""
+        self._tasks.append(task)
+        self._results.append(_Failed)
+        self._seconds.append(0.0)
+        index = len(self._tasks) - 1
+        if self.forking:
+            self._queued.append(index)
+            self._start_queued()
+        return index
+
+    def result(self, handle: int):
+        """The value of task ``handle`` (waits for its worker; runs it here when serial or
+        when its worker failed)."""
+        while handle in self._queued or any(i == handle for i, _ in self._running.values()):
+            self._collect(block=True)
+        if self._results[handle] is _Failed:
             started = time.perf_counter()
-            results[index] = task()
-            seconds[index] = time.perf_counter() - started
-    return results, seconds
+            self._results[handle] = self._tasks[handle]()
+            self._seconds[handle] = time.perf_counter() - started
+        self._tasks[handle] = None  # what it closed over may be freed
+        return self._results[handle]
 
+    def seconds(self, handle: int) -> float:
+        """Wall seconds task ``handle`` took (in its worker or here)."""
+        return self._seconds[handle]
 
-def _run_forked(tasks, workers, results, seconds):
-    context = multiprocessing.get_context("fork")
-    pending = list(enumerate(tasks))
-    running = {}
-    try:
-        while pending or running:
-            while pending and len(running) < workers:
-                index, task = pending.pop(0)
-                receiver, sender = context.Pipe(duplex=False)
-                process = context.Process(target=_child, args=(task, sender, os.getpid()),
-                                          daemon=True)
-                with signals_deferred():
-                    process.start()
-                sender.close()
-                running[receiver] = (index, process)
-            for receiver in multiprocessing.connection.wait(list(running)):
-                index, process = running.pop(receiver)
-                try:
-                    ok, value, elapsed = receiver.recv()
-                except (EOFError, OSError):  # the child died (killed, out of memory)
-                    ok, value, elapsed = False, None, 0.0
-                receiver.close()
-                process.join()
-                if ok == _INTERRUPTED:  # SIGINT/SIGTERM reached a worker: the run stops
-                    raise interruption(value)
-                if process.exitcode in (-signal.SIGINT, -signal.SIGTERM):
-                    raise interruption(-process.exitcode)
-                if ok:
-                    results[index], seconds[index] = value, elapsed
-    finally:
-        for receiver, (_index, process) in running.items():  # interrupted: stop the rest
+    def poll(self) -> None:
+        """Take the results of finished workers and start queued tasks (without waiting)."""
+        if self._running:
+            self._collect(block=False)
+
+    def _start_queued(self) -> None:
+        context = multiprocessing.get_context("fork")
+        while self._queued and len(self._running) < self.workers:
+            index = self._queued.pop(0)
+            receiver, sender = context.Pipe(duplex=False)
+            process = context.Process(target=_child, args=(self._tasks[index], sender,
+                                                           os.getpid()), daemon=True)
+            with signals_deferred():
+                process.start()
+            sender.close()
+            self._running[receiver] = (index, process)
+
+    def _collect(self, block: bool) -> None:
+        ready = multiprocessing.connection.wait(list(self._running),
+                                                timeout=None if block else 0)
+        for receiver in ready:
+            index, process = self._running.pop(receiver)
+            try:
+                ok, value, elapsed = receiver.recv()
+            except (EOFError, OSError):  # the child died (killed, out of memory)
+                ok, value, elapsed = False, None, 0.0
+            receiver.close()
+            process.join()
+            if ok == _INTERRUPTED:  # SIGINT/SIGTERM reached a worker: the run stops
+                raise interruption(value)
+            if process.exitcode in (-signal.SIGINT, -signal.SIGTERM):
+                raise interruption(-process.exitcode)
+            if ok:
+                self._results[index], self._seconds[index] = value, elapsed
+        self._start_queued()
+
+    def close(self) -> None:
+        """Stop the workers still running (an interrupted or failed run) and drop the queue."""
+        self._queued.clear()
+        running, self._running = self._running, {}
+        for receiver, (_index, process) in running.items():
             process.terminate()
             process.join(timeout=_GRACE_S)
             if process.exitcode is None:  # inside compiled code: SIGTERM waits for Python
@@ -226,5 +287,5 @@ def _run_forked(tasks, workers, results, seconds):
             receiver.close()
 
 
-__all__ = ["MAX_DEFAULT_WORKERS", "WORKERS_ENV", "can_fork", "default_workers", "interruption",
-           "run_tasks", "signals_deferred"]
+__all__ = ["MAX_DEFAULT_WORKERS", "WORKERS_ENV", "TaskPool", "can_fork", "default_workers",
+           "interruption", "run_tasks", "signals_deferred"]

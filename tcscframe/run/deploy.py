@@ -7,6 +7,7 @@ files as ``controller-<label>-leadlag.json``, ``controller-<label>-pss_con.txt``
 from __future__ import annotations
 
 import re
+from functools import partial
 
 import numpy as np
 
@@ -135,6 +136,22 @@ def deployment_record(controller, sample_rate_hz: float, prewarp_hz: float) -> d
             "discrete": discretise(controller, sample_rate_hz, prewarp_hz).summary()}
 
 
+def deployment_tasks(outputs, state) -> dict:
+    """``{label: task}``: one zero-argument task per controller of the run ``state``, returning
+    its :func:`deployment_record` (the sample rate and prewarping of the experiment's
+    ``outputs``; the prewarping frequency by default from the run's open-loop models). The
+    lead-lag fits take most of a second per controller: independent tasks, run beside the
+    verification."""
+    controllers = state.controllers()
+    if not controllers:
+        return {}
+    models = (state.linearisation.models if state.linearisation is not None
+              else tuple(state.uncertainty.vertices) if state.uncertainty is not None else ())
+    prewarp = outputs.discrete_prewarp_hz or prewarp_frequency(models)
+    return {role.label: partial(deployment_record, controller, outputs.discrete_sample_rate_hz,
+                                prewarp) for role, controller in controllers.items()}
+
+
 def write_deployment(controller, entry: dict, label: str, stem, folder) -> None:
     """Write the three deployment files of one controller from its record ``entry``."""
     from ..results import write_json
@@ -153,4 +170,5 @@ def write_deployment(controller, entry: dict, label: str, stem, folder) -> None:
 
 
 __all__ = ["DEFAULT_PREWARP_HZ", "MAX_FIT_ERROR", "SUFFIXES", "deployment_files", "deployment_record",
-           "leadlag_export", "prewarp_frequency", "pss_con_text", "write_deployment"]
+           "deployment_tasks", "leadlag_export", "prewarp_frequency", "pss_con_text",
+           "write_deployment"]

@@ -75,16 +75,11 @@ def build_record(context: RunContext, state: RunState, outputs) -> dict:
 def deployment_summary(outputs, state) -> dict:
     """The deployability checks, lead-lag forms and discrete-time version of every controller
     the run writes (:mod:`tcscframe.run.deploy`), by label."""
-    from .deploy import deployment_record, prewarp_frequency
+    from .deploy import deployment_tasks
 
-    controllers = state.controllers()
-    if not controllers:
-        return {}
-    models = (state.linearisation.models if state.linearisation is not None
-              else tuple(state.uncertainty.vertices) if state.uncertainty is not None else ())
-    prewarp = outputs.discrete_prewarp_hz or prewarp_frequency(models)
-    return {role.label: deployment_record(controller, outputs.discrete_sample_rate_hz, prewarp)
-            for role, controller in controllers.items()}
+    if state.deployment is not None:  # computed beside the verification (the run's pool)
+        return dict(state.deployment)
+    return {label: task() for label, task in deployment_tasks(outputs, state).items()}
 
 
 def _linearisation(linearisation) -> dict:

@@ -208,6 +208,9 @@ class RunState:
     maps: Mapping[str, "MapOutcome"] | None = None
     #: the siting stage's ranking (:class:`tcscframe.analysis.siting.SitingResult`)
     siting: Any = None
+    #: the deployable forms of every controller by label
+    #: (:func:`tcscframe.run.deploy.deployment_record`), when computed during the run
+    deployment: Mapping[str, dict] | None = None
     timings_s: dict[str, float] = field(default_factory=dict)
     status: RunStatus = RunStatus.OK
 
