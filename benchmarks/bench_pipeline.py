@@ -1,162 +1,220 @@
-"""Wall time of a whole experiment, stage by stage (default: the paper case).
+"""Where every second of the README's main command goes (default: the paper case).
 
 Usage::
 
-    python benchmarks/bench_pipeline.py [cases/kundur-tcsc-2007.yaml] [--repeat 1]
-                                        [--workers 1 2] [--command]
+    python benchmarks/bench_pipeline.py [cases/kundur-tcsc-2007.yaml] [--repeat 3]
+                                        [--baseline DIR] [--no-inprocess] [--workers N]
 
-Prints where every second of a run goes (median over repeats): each stage's time from
-``result.json``, the record's deployable forms (lead-lag fits, discretisation), the report
-(controller and deployment files, figures, time series, ``result.json``, report pages), the
-wall of the whole run, the CPU time of this process and of the worker processes of the
-concurrent stages, and the ratio to the paper's 4 800 s MATLAB design (Kuiava, Ramos & Bretas
-2007: "approximately 1 hour and 20 minutes" on a Pentium IV 2.4 GHz). With several
-``--workers`` values the runs alternate (``1`` = every stage serial) and the ratio of the
-median walls is printed: the same load for both.
+Prints, as medians over ``--repeat`` runs, with the load average beside them (the machine may
+be shared: wall times then grow with the load, CPU times far less):
 
-``--command`` also times, in fresh processes, the start-up (``import tcscframe.cli`` and the
-plugin registry) and the README's whole command ``tcscframe run CASE --out DIR`` (warm: the
-file cache and compiled bytecode of a previous run), alternating with the in-process runs.
+1. **The whole command** ``tcscframe run CASE --out DIR`` in fresh processes (warm: the file
+   cache and compiled bytecode of the previous run): wall, CPU (user + sys of the command and
+   of its worker processes), and their split: interpreter start-up (``python -c pass``),
+   imports (``import tcscframe.cli``), plugin discovery (the registry), each stage of the run
+   (``timings_s`` of the command's own ``result.json``: the concurrent stages' work is the
+   sum of their tasks, beside the wall time they took together) and what is left outside the
+   stages (loading the experiment, the record, writing the files); then the ratio to the
+   target of 5 s wall (issue 23). With ``--baseline DIR`` (a checkout of another version,
+   e.g. ``git worktree add DIR main``) the same command of that version runs alternately
+   with this one, and the ratios of the medians are printed: the same load for both.
+2. **Imports** (``python -X importtime``, one run each): the self time of every top-level
+   package imported at start-up and by the whole command.
+3. **In process** (unless ``--no-inprocess``): one run of the pipeline per repeat with its
+   stage times and the CPU of this process and of the workers; then each figure of the
+   report drawn again one at a time (CPU seconds each) and the deployable forms of each
+   controller (CPU seconds each), the pieces the run's pool spreads over the cores.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
+import resource
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from collections import defaultdict
-from contextlib import contextmanager
 from pathlib import Path
 
-import tcscframe.pipeline as pipeline_module
-import tcscframe.report.document as document_module
-import tcscframe.run.record as record_module
-from tcscframe.errors import InfeasibleError
-from tcscframe.pipeline import Progress, run_experiment
-
-PAPER_DESIGN_TIME_S = 4800.0
+ROOT = Path(__file__).resolve().parents[1]
+TARGET_S = 5.0
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("case", nargs="?", default=str(Path(__file__).resolve().parents[1]
-                                                          / "cases" / "kundur-tcsc-2007.yaml"))
-    parser.add_argument("--repeat", type=int, default=1)
-    parser.add_argument("--workers", type=int, nargs="+", default=[None],
-                        help="processes for the concurrent stages (default: the machine's)")
-    parser.add_argument("--command", action="store_true",
-                        help="also time start-up and the whole `tcscframe run` command")
+    parser.add_argument("case", nargs="?", default=str(ROOT / "cases" / "kundur-tcsc-2007.yaml"))
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="a checkout of another version, timed alternately with this one")
+    parser.add_argument("--no-inprocess", action="store_true")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="TCSCFRAME_WORKERS for every run (default: the machine's)")
     args = parser.parse_args(argv)
-    by_workers = {w: [] for w in args.workers}
-    commands = defaultdict(list)
+    if args.workers is not None:
+        os.environ["TCSCFRAME_WORKERS"] = str(args.workers)
+    versions = {"this": None} if args.baseline is None else {"baseline": args.baseline,
+                                                             "this": None}
+    print(f"case {args.case}; repeats {args.repeat}; load at start {_load()}")
+    fresh = {name: defaultdict(list) for name in versions}
     for _ in range(args.repeat):
-        if args.command:
-            for name, seconds in _command_times(args.case).items():
-                commands[name].append(seconds)
-        for workers in args.workers:
-            outcome = _run(args.case, workers)
-            if outcome is None:
-                return 3
-            by_workers[workers].append(outcome)
-    for workers, runs in by_workers.items():
-        _print(args, workers, runs)
-    if commands:
-        print(f"fresh processes (median of {args.repeat}, load {os.getloadavg()[0]:.1f}):")
-        for name, values in commands.items():
-            print(f"  {name:<44}{statistics.median(values):>8.2f} s")
-    if len(by_workers) > 1:
-        walls = {w: statistics.median(r[0] for r in runs) for w, runs in by_workers.items()}
-        first = args.workers[0]
-        print("wall ratios: " + ", ".join(f"workers={w}: {walls[w] / walls[first]:.2f}"
-                                          for w in args.workers))
+        for name, checkout in versions.items():
+            for key, value in _fresh_process_times(args.case, checkout).items():
+                fresh[name][key].append(value)
+    for name in versions:
+        _print_fresh(name, fresh[name])
+    if args.baseline is not None:
+        _print_ratios(fresh["baseline"], fresh["this"])
+    for name, checkout in versions.items():
+        _print_imports(name, args.case, checkout)
+    if not args.no_inprocess:
+        _in_process(args.case, args.repeat)
+    print(f"load at end {_load()}")
     return 0
 
 
-def _command_times(case) -> dict:
-    """Wall seconds of the start-up and of the whole command, each in a fresh process."""
-    out = {}
+def _load() -> str:
+    return "/".join(f"{v:.1f}" for v in os.getloadavg())
+
+
+def _environment(checkout: Path | None) -> dict:
+    env = dict(os.environ)
+    if checkout is not None:  # the other version's packages ahead of the installed ones
+        env["PYTHONPATH"] = os.pathsep.join([str(checkout), str(checkout / "plugins")])
+    return env
+
+
+def _timed(command, checkout) -> tuple[float, float, subprocess.CompletedProcess]:
+    """Wall and CPU seconds (user + sys of the process and its children) of ``command``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import tcscframe.cli; from tcscframe.registry "
-                    "import get_registry; get_registry()"], check=True)
-    out["start-up (import tcscframe.cli, registry)"] = time.perf_counter() - start
+    done = subprocess.run(command, capture_output=True, text=True, env=_environment(checkout),
+                          cwd=ROOT)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+    return wall, cpu, done
+
+
+def _fresh_process_times(case, checkout) -> dict:
+    python = sys.executable
+    out = {}
+    out["interpreter start-up (python -c pass)"], _, _ = _timed([python, "-c", "pass"], checkout)
+    out["+ imports (import tcscframe.cli)"], _, _ = _timed(
+        [python, "-c", "import tcscframe.cli"], checkout)
+    out["+ plugin discovery (registry)"], _, _ = _timed(
+        [python, "-c", "import tcscframe.cli; from tcscframe.registry import get_registry; "
+                       "get_registry()"], checkout)
     with tempfile.TemporaryDirectory() as folder:
-        start = time.perf_counter()
-        done = subprocess.run([sys.executable, "-m", "tcscframe", "run", str(case), "--out",
-                               str(Path(folder) / "x")], capture_output=True, text=True)
-        out["whole command `tcscframe run CASE --out DIR`"] = time.perf_counter() - start
-    if done.returncode != 0:
-        print(f"the command ended with exit {done.returncode}: {done.stderr[-500:]}",
-              file=sys.stderr)
+        result = Path(folder) / "out"
+        wall, cpu, done = _timed([python, "-m", "tcscframe", "-q", "run", str(case), "--out",
+                                  str(result)], checkout)
+        if done.returncode not in (0, 3):
+            raise SystemExit(f"the command ended with exit {done.returncode}: "
+                             f"{done.stderr[-800:]}")
+        import json
+
+        timings = json.loads((result / "result.json").read_text())["timings_s"]
+    out["whole command: wall"], out["whole command: CPU (user+sys, with workers)"] = wall, cpu
+    out["load (1 min)"] = os.getloadavg()[0]
+    for stage, seconds in timings.items():
+        out[f"stage {stage}"] = seconds
+    out["outside the stages (start-up, load, record, write)"] = wall - timings.get("total", 0)
     return out
 
 
-@contextmanager
-def _timed(module, name: str, seconds: dict, key: str):
-    """Time every call of ``module.name`` into ``seconds[key]`` (added up)."""
-    original = getattr(module, name)
-
-    def wrapper(*args, **kwargs):
-        t0 = time.perf_counter()
-        try:
-            return original(*args, **kwargs)
-        finally:
-            seconds[key] = seconds.get(key, 0.0) + time.perf_counter() - t0
-
-    setattr(module, name, wrapper)
-    try:
-        yield
-    finally:
-        setattr(module, name, original)
+def _print_fresh(name: str, values: dict) -> None:
+    print(f"\nwhole command, fresh processes ({name}; median of {len(values['load (1 min)'])}, "
+          f"wall seconds unless said):")
+    for key, series in values.items():
+        print(f"  {key:<56}{statistics.median(series):>8.2f}")
+    wall = statistics.median(values["whole command: wall"])
+    print(f"  ratio to the {TARGET_S:g} s target: {wall / TARGET_S:.2f}")
 
 
-def _run(case, workers):
-    parts = {}
-    with tempfile.TemporaryDirectory() as folder, \
-            _timed(record_module, "deployment_summary", parts, "record: deployable forms"), \
-            _timed(pipeline_module.Pipeline, "record", parts, "record (all)"), \
-            _timed(document_module, "_draw_figures", parts, "report: figures"), \
-            _timed(document_module, "write_outputs", parts, "report (all files)"), \
-            _timed(pipeline_module, "load_experiment", parts, "load experiment"):
-        before = os.times()
-        start = time.perf_counter()
-        try:
-            result = run_experiment(case, Path(folder) / "out", progress=Progress(None),
-                                    workers=workers)
-        except InfeasibleError as exc:
-            print(f"infeasible: {exc}", file=sys.stderr)
-            return None
-        wall = time.perf_counter() - start
-        after = os.times()
-    cpu_self = after.user + after.system - before.user - before.system
-    cpu_workers = (after.children_user + after.children_system - before.children_user
-                   - before.children_system)
-    return wall, result, cpu_self, cpu_workers, parts
+def _print_ratios(baseline: dict, this: dict) -> None:
+    print("\nthis / baseline (medians of the same alternating runs):")
+    for key in ("whole command: wall", "whole command: CPU (user+sys, with workers)",
+                "+ plugin discovery (registry)"):
+        print(f"  {key:<56}{statistics.median(this[key]) / statistics.median(baseline[key]):>8.2f}")
 
 
-def _print(args, workers, runs):
-    stages = runs[0][1]["timings_s"].keys()
-    print(f"case: {args.case}   repeats: {args.repeat}   workers: "
-          f"{'default' if workers is None else workers}   load: {os.getloadavg()[0]:.1f}")
-    print(f"{'stage':<28}{'median (s)':>12}")
-    for stage in stages:
-        print(f"{stage:<28}{statistics.median(r[1]['timings_s'][stage] for r in runs):>12.2f}")
-    for part in runs[0][4]:
-        print(f"{part:<28}{statistics.median(r[4].get(part, 0.0) for r in runs):>12.2f}")
-    wall = statistics.median(r[0] for r in runs)
-    print(f"{'wall (incl. report)':<28}{wall:>12.2f}")
-    print(f"CPU (s): this process {statistics.median(r[2] for r in runs):.2f}, worker "
-          f"processes {statistics.median(r[3] for r in runs):.2f}")
-    design = runs[0][1].get("design", {})
-    design_time = sum(s["wall_time_s"] for s in design.get("stages", []))
-    if design_time:
-        print(f"design (synthesis stages): {design_time:.2f} s with backend "
-              f"{design.get('backend')}; ratio to the paper's {PAPER_DESIGN_TIME_S:.0f} s: "
-              f"1/{PAPER_DESIGN_TIME_S / design_time:.0f}")
-    print(f"whole run vs the paper's design alone: 1/{PAPER_DESIGN_TIME_S / wall:.0f}")
+_IMPORT_LINE = re.compile(r"import time:\s+(\d+) \|\s+(\d+) \|(\s*)(\S+)")
+
+
+def _import_self_times(command, checkout) -> dict[str, float]:
+    done = subprocess.run([sys.executable, "-X", "importtime", *command], capture_output=True,
+                          text=True, env=_environment(checkout), cwd=ROOT)
+    totals: dict[str, float] = defaultdict(float)
+    for line in done.stderr.splitlines():
+        match = _IMPORT_LINE.match(line)
+        if match:
+            totals[match.group(4).split(".")[0]] += int(match.group(1)) / 1e6
+    return totals
+
+
+def _print_imports(name: str, case, checkout) -> None:
+    start = _import_self_times(["-c", "import tcscframe.cli; from tcscframe.registry import "
+                                      "get_registry; get_registry()"], checkout)
+    with tempfile.TemporaryDirectory() as folder:
+        whole = _import_self_times(["-m", "tcscframe", "-q", "run", str(case), "--out",
+                                    str(Path(folder) / "out")], checkout)
+    print(f"\nimports ({name}; python -X importtime, self seconds by top-level package, "
+          f"load {_load()}):")
+    print(f"  {'package':<28}{'start-up':>10}{'command':>10}")
+    for package in sorted(whole, key=whole.get, reverse=True)[:14]:
+        print(f"  {package:<28}{start.get(package, 0.0):>10.3f}{whole[package]:>10.3f}")
+    print(f"  {'all':<28}{sum(start.values()):>10.3f}{sum(whole.values()):>10.3f}")
+
+
+def _in_process(case, repeat: int) -> None:
+    from tcscframe.pipeline import Progress, execute
+    from tcscframe.registry import get_registry
+    from tcscframe.schema import load_experiment
+
+    registry = get_registry()
+    runs = []
+    for _ in range(repeat):
+        loaded = load_experiment(case, registry)
+        with tempfile.TemporaryDirectory() as folder:
+            before, start = os.times(), time.perf_counter()
+            state, record = execute(loaded, folder, None, registry, Progress(None))
+            wall, after = time.perf_counter() - start, os.times()
+        runs.append((wall, after.user + after.system - before.user - before.system,
+                     after.children_user + after.children_system - before.children_user
+                     - before.children_system, record["timings_s"]))
+    print(f"\nin process (median of {repeat}; load {_load()}):")
+    for stage in runs[0][3]:
+        print(f"  stage {stage:<50}{statistics.median(r[3][stage] for r in runs):>8.2f}")
+    print(f"  {'wall (stages, record, files)':<56}{statistics.median(r[0] for r in runs):>8.2f}")
+    print(f"  {'CPU of this process':<56}{statistics.median(r[1] for r in runs):>8.2f}")
+    print(f"  {'CPU of the worker processes':<56}{statistics.median(r[2] for r in runs):>8.2f}")
+    _pieces(state)
+
+
+def _pieces(state) -> None:
+    """Each figure and each controller's deployable forms again, one at a time, CPU s."""
+    from threadpoolctl import threadpool_limits
+
+    from tcscframe.run.deploy import deployment_tasks
+    from tcscframe.run.outputs import figure_tasks, plan_outputs, prepare_figures
+
+    t0 = time.process_time()
+    prepare_figures()
+    print(f"\none at a time, in this process (CPU s; load {_load()}):")
+    print(f"  {'import matplotlib (first time here)':<56}{time.process_time() - t0:>8.3f}")
+    with threadpool_limits(limits=1, user_api="blas"):
+        for key, task in figure_tasks(state, list(plan_outputs(state).figures)).items():
+            t0 = time.process_time()
+            task()
+            print(f"  {'figure ' + key:<56}{time.process_time() - t0:>8.3f}")
+        for label, task in deployment_tasks(state.experiment.outputs, state).items():
+            t0 = time.process_time()
+            task()
+            print(f"  {'deployable forms of ' + label:<56}{time.process_time() - t0:>8.3f}")
 
 
 if __name__ == "__main__":

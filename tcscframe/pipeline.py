@@ -31,6 +31,7 @@ from .errors import InfeasibleError, NumericalError, TcscframeError
 from .registry import Registry, get_registry
 from .run.concurrent import TaskPool, default_workers
 from .run.deploy import deployment_tasks
+from .run.outputs import model_figure_tasks, prepare_figures, simulation_figure_tasks
 from .run.design import design
 from .run.linearise import linearise
 from .run.record import build_record
@@ -38,7 +39,7 @@ from .run.reduce import reduce
 from .run.simulate import simulation_outcome, simulation_tasks
 from .run.state import Linearisation, RunContext, RunState, RunStatus
 from .run.uncertainty import build_uncertainty
-from .run.verify import verification_outcome, verification_tasks
+from .run.verify import validation_models, verification_outcome, verification_tasks
 from .schema import LoadedExperiment, load_experiment
 from .types import LinearModel, Specification
 
@@ -106,6 +107,8 @@ class Pipeline:
         self.pool: TaskPool | None = None
         #: simulations submitted before the design, by run label: pool handles
         self._early_simulations: dict = {}
+        #: figures submitted before the design, by figure key: pool handles
+        self._early_figures: dict = {}
 
     def specification(self) -> Specification | None:
         return resolved_specification(self.experiment)
@@ -177,7 +180,7 @@ class Pipeline:
                   ("maps", bool(exp.maps), do_maps)]
         started = time.perf_counter()
         with TaskPool(self.workers) as self.pool:
-            self._start_open_loop_simulation()
+            self._start_open_loop_tasks(state)
             for name, wanted, stage in stages:
                 if not wanted:
                     continue
@@ -187,23 +190,33 @@ class Pipeline:
                 state.timings_s[name] = time.perf_counter() - t0
                 if state.status is RunStatus.INFEASIBLE:
                     break
-        self.pool, self._early_simulations = None, {}
+        self.pool, self._early_simulations, self._early_figures = None, {}, {}
         state.timings_s["total"] = time.perf_counter() - started
         return state
 
-    def _start_open_loop_simulation(self) -> None:
-        """Submit the simulations that need no controller (the open loop) to the pool before
-        anything else: a worker integrates them while this process solves the design's LMIs
-        (a second core is otherwise idle until the design is done). Any error in setting
-        them up is left for the ``simulate`` stage to raise where it always did."""
-        if self.experiment.simulation is None or self.experiment.plant is None:
+    def _start_open_loop_tasks(self, state: RunState) -> None:
+        """Submit the work that needs no controller to the pool before anything else: the
+        open-loop simulation and the open-loop eigenvalue map of the validation models. A
+        worker does it while this process solves the design's LMIs (a second core is
+        otherwise idle until the design is done). Any error in setting them up is left for
+        their own stage to raise where it always did."""
+        exp = self.experiment
+        if exp.plant is None:
             return
-        try:
-            tasks = simulation_tasks(self.context, {})
-        except Exception:  # noqa: BLE001 - raised again, in its stage, by simulation_tasks
-            return
-        self._early_simulations = {label: self.pool.submit(partial(
-            numerical_guard, "simulate", task)) for label, task in tasks.items()}
+        if exp.simulation is not None:
+            try:
+                tasks = simulation_tasks(self.context, {})
+            except Exception:  # noqa: BLE001 - raised again, in its stage, by simulation_tasks
+                tasks = {}
+            self._early_simulations = {label: self.pool.submit(partial(
+                numerical_guard, "simulate", task)) for label, task in tasks.items()}
+        if exp.validation is not None and exp.outputs.figures:
+            try:
+                figures = model_figure_tasks(state, validation_models(self.context))
+            except Exception:  # noqa: BLE001 - raised again, in the verify stage
+                figures = {}
+            self._early_figures = {key: self.pool.submit(task)
+                                   for key, task in figures.items()}
 
     def _verify_and_simulate(self, state: RunState) -> None:
         """The ``verify`` and ``simulate`` stages, and the deployable forms of every
@@ -243,18 +256,33 @@ class Pipeline:
             work["deploy"] = 0.0
         for label, task in deployments.items():
             handles[("deploy", label)] = pool.submit(partial(numerical_guard, "deploy", task))
-        done = {key: pool.result(handle) for key, handle in handles.items()}
+        figures = dict(self._early_figures)
+        if exp.outputs.figures:
+            # the figure tasks forked from here on find matplotlib imported (while the
+            # workers above run), instead of importing it each
+            prepare_figures()
+            if exp.validation is not None:
+                for key, task in model_figure_tasks(state, models).items():
+                    figures.setdefault(key, pool.submit(task))
+        done = {key: pool.result(handle) for key, handle in handles.items()
+                if key[0] == "simulate"}
+        if exp.simulation is not None:
+            state.simulation = simulation_outcome(
+                context, {label: done[("simulate", label)] for label in simulations})
+            for key, task in simulation_figure_tasks(state).items():
+                figures[key] = pool.submit(task)
+        done.update((key, pool.result(handle)) for key, handle in handles.items())
         for (stage, _key), handle in handles.items():
             work[stage] += pool.seconds(handle)
         if exp.validation is not None:
             state.verification = verification_outcome(
                 state.specification, models,
                 {role: done[("verify", role)] for role in verifications})
-        if exp.simulation is not None:
-            state.simulation = simulation_outcome(
-                context, {label: done[("simulate", label)] for label in simulations})
         if deployments:
             state.deployment = {label: done[("deploy", label)] for label in deployments}
+        state.rendered_figures.update((key, pool.result(handle))
+                                      for key, handle in figures.items())
+        work["figures"] = sum(pool.seconds(handle) for handle in figures.values())
         state.timings_s.update(work)
 
     def record(self, state: RunState) -> dict:

@@ -34,9 +34,13 @@ def map_window(modes: Sequence[complex], base=((-1.5, 0.3), (0.0, 10.0)), margin
     return (re_lo, re_hi), (im_lo, im_hi)
 
 
-def save(figure, path, dpi: int = 120) -> Path:
+def save(figure, path, dpi: int = 120):
     """Write ``figure`` (from :mod:`tcscframe.report.plots`) to ``path`` (format from the
-    suffix; parent folders created) and return the path."""
+    suffix; parent folders created), or as PNG into ``path`` when it is a binary file object
+    (a figure drawn in a worker travels back as bytes); return ``path``."""
+    if hasattr(path, "write"):
+        figure.savefig(path, format="png", dpi=dpi)
+        return path
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=dpi)

@@ -48,17 +48,8 @@ def plan_outputs(state) -> OutputPlan:
         for role in controllers for fmt_name in outputs.controller_formats)
     figures: dict[str, str] = {}
     if outputs.figures:
-        if _map_models(state):
-            figures["eigenvalues_open_loop"] = "eigenvalues-open-loop.png"
-            for role in controllers:
-                if not role.compared:
-                    figures[f"eigenvalues_closed_loop_{role.label}"] = \
-                        f"eigenvalues-closed-loop-{role.label}.png"
-        if FULL in controllers and len(controllers) > 1:
-            figures["bode"] = "bode-full-vs-reduced.png"
-        if state.simulation is not None:
-            for signal in _signals(state):
-                figures[f"time_{_safe(signal)}"] = f"time-{_safe(signal)}.png"
+        figures.update(_model_figures(state, _map_models(state)))
+        figures.update(_simulation_figures(state))
         for name in state.maps or {}:
             figures[f"map_{name}"] = f"map-{_safe(name)}.png"
         if state.siting is not None and state.siting.modes:
@@ -69,6 +60,62 @@ def plan_outputs(state) -> OutputPlan:
         files.append("simulations.npz")
     files += ["result.json"] + (["report.md", "report.html"] if outputs.report else [])
     return OutputPlan(controller_files, figures, tuple(sorted(files)))
+
+
+def _model_figures(state, open_models) -> dict[str, str]:
+    """The figures of the open-loop models and the controllers (file name by key): eigenvalue
+    maps, open loop and with each primary controller, and the full-vs-reduced Bode plot."""
+    controllers = state.controllers()
+    figures = {}
+    if open_models:
+        figures["eigenvalues_open_loop"] = "eigenvalues-open-loop.png"
+        for role in controllers:
+            if not role.compared:
+                figures[f"eigenvalues_closed_loop_{role.label}"] = \
+                    f"eigenvalues-closed-loop-{role.label}.png"
+    if FULL in controllers and len(controllers) > 1:
+        figures["bode"] = "bode-full-vs-reduced.png"
+    return figures
+
+
+def _simulation_figures(state) -> dict[str, str]:
+    if state.simulation is None:
+        return {}
+    return {f"time_{_safe(signal)}": f"time-{_safe(signal)}.png" for signal in _signals(state)}
+
+
+def figure_tasks(state, keys, open_models=None) -> dict:
+    """``{key: task}``: a zero-argument task per figure key of ``keys`` that draws it from
+    ``state`` (the eigenvalue maps from ``open_models``, default those of the finished run)
+    and returns its PNG bytes. The runner submits them to its pool as soon as their inputs
+    exist (the open-loop map during the design, the others beside the verification);
+    :func:`write_outputs` writes the bytes and draws only the figures not drawn yet."""
+    import io
+
+    buffers = {key: io.BytesIO() for key in keys}
+    return {key: partial(_png, task, buffers[key])
+            for key, task in _figure_tasks(state, buffers, open_models)}
+
+
+def model_figure_tasks(state, open_models) -> dict:
+    """:func:`figure_tasks` of the eigenvalue maps and the Bode plot (:func:`_model_figures`)
+    that ``state`` allows so far, with the validation's ``open_models``; none when the
+    experiment asks for no figures."""
+    if not state.experiment.outputs.figures:
+        return {}
+    return figure_tasks(state, list(_model_figures(state, open_models)), open_models)
+
+
+def simulation_figure_tasks(state) -> dict:
+    """:func:`figure_tasks` of the time responses of ``state``'s simulations."""
+    if not state.experiment.outputs.figures:
+        return {}
+    return figure_tasks(state, list(_simulation_figures(state)))
+
+
+def _png(task, buffer) -> bytes:
+    task()
+    return buffer.getvalue()
 
 
 def write_outputs(state, record: dict, folder: Path, workers: int | None = None) -> None:
@@ -142,28 +189,44 @@ def _signals(state):
     return state.experiment.simulation.signals or list(first.output_names)
 
 
-def _draw_figures(state, figures: Mapping[str, Path], workers: int | None = None) -> None:
-    """Draw every figure of ``figures``; each is an independent task (it writes its own file),
-    so they are drawn side by side (:func:`tcscframe.run.concurrent.run_tasks`): on the paper
-    case nine figures, 3.8 s one after the other."""
-    if not figures:
-        return
+def prepare_figures() -> None:
+    """Import matplotlib with its Agg backend (about half a second) once in this process, so
+    that the figure tasks forked from it later do not each import it again."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot  # noqa: F401 - imported once here, not in every worker
+    import matplotlib.figure  # noqa: F401
+    from matplotlib.backends import backend_agg  # noqa: F401
 
-    run_tasks(_figure_tasks(state, figures), workers)
+    from ..report import plots  # noqa: F401
 
 
-def _figure_tasks(state, figures: Mapping[str, Path]) -> list:
+def _draw_figures(state, figures: Mapping[str, Path], workers: int | None = None) -> None:
+    """Write every figure of ``figures``: those the run drew already
+    (``state.rendered_figures``, PNG bytes), and the others drawn here side by side
+    (:func:`tcscframe.run.concurrent.run_tasks`, each an independent task)."""
+    if not figures:
+        return
+    rendered = dict(state.rendered_figures or {})
+    missing = [key for key in figures if key not in rendered]
+    if missing:
+        prepare_figures()
+        tasks = figure_tasks(state, missing)
+        rendered.update(zip(tasks, run_tasks(list(tasks.values()), workers)[0]))
+    for key, path in figures.items():
+        path.write_bytes(rendered[key])
+
+
+def _figure_tasks(state, figures: Mapping, open_models=None) -> list:
+    """``[(key, task)]``: a task drawing each figure of ``figures`` (key -> file or binary
+    file object) that ``state`` has the data for."""
     from ..analysis.modal import mode_records
     from ..lti.loops import closed_loop
     from ..report.figures import bode_comparison_figure, eigenvalue_map, map_figure, map_window
 
     zeta0 = (state.specification.min_damping_ratio if state.specification is not None
              else REFERENCE_DAMPING_RATIO)
-    open_models = _map_models(state)
+    open_models = _map_models(state) if open_models is None else open_models
     controllers = state.controllers()
     tasks = []
 
@@ -179,26 +242,29 @@ def _figure_tasks(state, figures: Mapping[str, Path]) -> list:
                        imag_range=imag_range)
 
     if "eigenvalues_open_loop" in figures:
-        tasks.append(partial(draw_map, "eigenvalues_open_loop",
-                             "Electromechanical modes, open loop", None))
-        for role, controller in controllers.items():
-            key = f"eigenvalues_closed_loop_{role.label}"
-            if key in figures:
-                tasks.append(partial(
-                    draw_map, key,
-                    f"Electromechanical modes, closed loop ({role.label} controller)",
-                    controller))
+        tasks.append(("eigenvalues_open_loop", partial(
+            draw_map, "eigenvalues_open_loop", "Electromechanical modes, open loop", None)))
+    for role, controller in controllers.items():
+        key = f"eigenvalues_closed_loop_{role.label}"
+        if key in figures:
+            tasks.append((key, partial(
+                draw_map, key, f"Electromechanical modes, closed loop ({role.label} controller)",
+                controller)))
     if "bode" in figures:
-        tasks.append(partial(bode_comparison_figure, controllers[FULL],
-                             {role.label: c for role, c in controllers.items()
-                              if role != FULL}, figures["bode"]))
+        tasks.append(("bode", partial(bode_comparison_figure, controllers[FULL],
+                                      {role.label: c for role, c in controllers.items()
+                                       if role != FULL}, figures["bode"])))
     if state.simulation is not None:
-        tasks += [partial(_time_response_figure, state, signal, figures)
-                  for signal in _signals(state)]
+        tasks += [(f"time_{_safe(signal)}", partial(_time_response_figure, state, signal,
+                                                     figures))
+                  for signal in _signals(state) if f"time_{_safe(signal)}" in figures]
     for name, outcome in (state.maps or {}).items():
-        tasks.append(partial(map_figure, outcome.as_dict(), figures[f"map_{name}"]))
+        if f"map_{name}" in figures:
+            tasks.append((f"map_{name}", partial(map_figure, outcome.as_dict(),
+                                                 figures[f"map_{name}"])))
     if "siting" in figures:
-        tasks.append(partial(_siting_figure, state.siting.as_dict(), figures["siting"]))
+        tasks.append(("siting", partial(_siting_figure, state.siting.as_dict(),
+                                        figures["siting"])))
     return tasks
 
 
@@ -219,4 +285,5 @@ def _time_response_figure(state, signal: str, figures: Mapping[str, Path]) -> No
          figures[f"time_{_safe(signal)}"], dpi=110)
 
 
-__all__ = ["OutputPlan", "plan_outputs", "write_outputs"]
+__all__ = ["OutputPlan", "figure_tasks", "model_figure_tasks", "plan_outputs", "prepare_figures",
+           "simulation_figure_tasks", "write_outputs"]

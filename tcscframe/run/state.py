@@ -211,6 +211,9 @@ class RunState:
     #: the deployable forms of every controller by label
     #: (:func:`tcscframe.run.deploy.deployment_record`), when computed during the run
     deployment: Mapping[str, dict] | None = None
+    #: PNG bytes of the report's figures drawn while the run went on, by figure key (the
+    #: writer saves them instead of drawing them again)
+    rendered_figures: dict[str, bytes] = field(default_factory=dict)
     timings_s: dict[str, float] = field(default_factory=dict)
     status: RunStatus = RunStatus.OK
 
