@@ -45,6 +45,36 @@ def _fixed_margins(figure, left: float = 0.95, right: float = 0.2, bottom: float
                            hspace=hspace * rows / max(usable - hspace * (rows - 1), 1e-3))
 
 
+def _decade_grid(axis, frequency) -> None:
+    """Plain decade labels (``0.01``, ``1``, ``100`` Hz) and the minor grid (2-9 times each
+    decade) of a logarithmic frequency axis, shared by the axes stacked above it. Drawn as one
+    collection of lines per axes instead of matplotlib's minor ticks: on a six-decade Bode
+    plot the ~100 minor tick objects and the mathtext of its default ``10^k`` labels took half
+    of the figure's drawing time."""
+    from matplotlib.ticker import FuncFormatter, NullLocator
+
+    frequency = np.asarray(frequency, float)
+    positive = frequency[frequency > 0]
+    if positive.size == 0:
+        return
+    axis.xaxis.set_major_formatter(FuncFormatter(lambda value, _position: f"{value:g}"))
+    axis.xaxis.set_minor_locator(NullLocator())
+    decades = np.arange(np.floor(np.log10(positive.min())), np.ceil(np.log10(positive.max())))
+    minor = (10.0 ** decades[:, None] * np.arange(2, 10)[None, :]).ravel()
+    minor = minor[(minor > positive.min()) & (minor < positive.max())]
+    for shared in axis.get_shared_x_axes().get_siblings(axis):
+        shared.vlines(minor, 0, 1, transform=shared.get_xaxis_transform(), colors="0.5",
+                      linewidth=0.5, alpha=0.3, zorder=0.5)
+
+
+def _legend_margin(labels, fontsize_in: float = 0.08) -> float:
+    """Inches right of the axes for a legend of ``labels`` placed beside them: the marker,
+    padding and the longest label at about 0.55 em a character (``x-small`` text), so that the
+    layout needs no measuring pass (:func:`_fixed_margins`)."""
+    longest = max((len(str(label)) for label in labels), default=0)
+    return 0.55 + 0.55 * fontsize_in * longest
+
+
 def _eigenvalues(item) -> np.ndarray:
     if isinstance(item, LinearModel):
         return item.poles()
@@ -138,9 +168,15 @@ def plot_eigenvalues(items, min_damping_ratio: float | None = None, title: str =
     hertz.set_ylabel("frequency (Hz)")
     axes.set_title(title)
     axes.grid(True, alpha=0.3)
-    # beside the plane, not over the modes
+    # beside the plane, not over the modes; room for it (and the Hz axis) set without
+    # tight_layout's measuring pass over every text
+    legend_width = _legend_margin([*sets, f"damping ratio {zeta0:.0%}"])
     axes.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.14, 1.0))
-    figure.tight_layout()
+    width = figure.get_size_inches()[0]
+    left = 0.65
+    axes_width = (width - left - legend_width - 0.1) / 1.14
+    _fixed_margins(figure, left=left, right=width - left - axes_width,
+                   top=0.4 if title else 0.2)
     return figure
 
 
@@ -196,7 +232,8 @@ def plot_bode(full: LinearModel, others: Mapping[str, LinearModel] | None = None
     ax_phase.set_xlabel("frequency (Hz)")
     ax_mag.legend(fontsize="small")
     for axis in (ax_mag, ax_phase):
-        axis.grid(True, which="both", alpha=0.3)
+        axis.grid(True, which="major", alpha=0.3)
+    _decade_grid(ax_phase, frequency)
     if title:
         ax_mag.set_title(title)
     _fixed_margins(figure, top=0.4 if title else 0.2, hspace=0.25)
