@@ -109,6 +109,8 @@ class Pipeline:
         self._early_simulations: dict = {}
         #: figures submitted before the design, by figure key: pool handles
         self._early_figures: dict = {}
+        #: the validation models, when linearised before the design (for those figures)
+        self._validation_models = None
 
     def specification(self) -> Specification | None:
         return resolved_specification(self.experiment)
@@ -191,6 +193,7 @@ class Pipeline:
                 if state.status is RunStatus.INFEASIBLE:
                     break
         self.pool, self._early_simulations, self._early_figures = None, {}, {}
+        self._validation_models = None
         state.timings_s["total"] = time.perf_counter() - started
         return state
 
@@ -212,7 +215,8 @@ class Pipeline:
                 numerical_guard, "simulate", task)) for label, task in tasks.items()}
         if exp.validation is not None and exp.outputs.figures:
             try:
-                figures = model_figure_tasks(state, validation_models(self.context))
+                self._validation_models = validation_models(self.context)
+                figures = model_figure_tasks(state, self._validation_models)
             except Exception:  # noqa: BLE001 - raised again, in the verify stage
                 figures = {}
             self._early_figures = {key: self.pool.submit(task)
@@ -237,7 +241,7 @@ class Pipeline:
             t0 = time.perf_counter()
             models, verifications = numerical_guard("verify", lambda: verification_tasks(
                 context, state.controllers(), state.uncertainty, state.specification,
-                state.backend(), certificate, verdict))
+                state.backend(), certificate, verdict, self._validation_models))
             work["verify"] = time.perf_counter() - t0
         if exp.simulation is not None:
             t0 = time.perf_counter()
