@@ -1,9 +1,11 @@
 """Independent tasks of a run, side by side on the machine's cores.
 
-After the reduction, the verification of each controller and each nonlinear simulation depend
-on nothing but the earlier stages' outputs: on the paper case they are six tasks of 0.1-3 s.
-:func:`run_tasks` runs such tasks in forked worker processes, at most ``workers`` at a time,
-and returns their results in order.
+The verification of each controller, each nonlinear simulation, each controller's deployable
+forms and each figure of the report depend on nothing but the earlier stages' outputs: on the
+paper case about twenty tasks of 0.1-1 s. :class:`TaskPool` starts each in a forked worker
+process the moment it is submitted (at most ``workers`` at a time), while this process goes
+on (the runner submits the open-loop simulation before it solves the design); :func:`run_tasks`
+runs a list of them and returns their results in order.
 
 Why not :class:`concurrent.futures.ProcessPoolExecutor`: it pickles the callables, and a task
 here closes over the run's context (the experiment, the registry, plants with their cached
