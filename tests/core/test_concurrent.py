@@ -150,3 +150,56 @@ def test_a_bad_worker_setting_is_one_line_before_any_work(tmp_path, monkeypatch,
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and WORKERS_ENV in err[0] and "'two'" in err[0]
     assert not (tmp_path / "out").exists()
+
+
+@needs_fork
+def test_a_submitted_task_starts_at_once_while_this_process_goes_on(tmp_path):
+    """TaskPool: the worker starts at ``submit``, not when its result is asked for (the
+    runner's open-loop simulation runs during the design)."""
+    from tcscframe.run.concurrent import TaskPool
+
+    marker = tmp_path / "started"
+
+    def task():
+        marker.touch()
+        return os.getpid()
+
+    with TaskPool(workers=2) as pool:
+        handle = pool.submit(task)
+        deadline = time.monotonic() + 30
+        while not marker.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)  # this process does its own work meanwhile
+        assert marker.exists()
+        assert pool.result(handle) != os.getpid()
+        assert pool.seconds(handle) >= 0
+
+
+def test_a_serial_pool_runs_each_task_here_when_its_result_is_asked_for():
+    from tcscframe.run.concurrent import TaskPool
+
+    order = []
+    with TaskPool(workers=1) as pool:
+        first = pool.submit(lambda: order.append("first") or os.getpid())
+        second = pool.submit(lambda: order.append("second") or 2)
+        assert order == []  # nothing ran at submit
+        assert pool.result(second) == 2 and order == ["second"]
+        assert pool.result(first) == os.getpid() and order == ["second", "first"]
+
+
+@needs_fork
+def test_leaving_the_pool_stops_its_running_and_queued_tasks(tmp_path):
+    from tcscframe.run.concurrent import TaskPool
+
+    def sleeper():
+        (tmp_path / f"{os.getpid()}.pid").touch()
+        time.sleep(60)
+
+    with TaskPool(workers=1 + 1) as pool:
+        for _ in range(3):  # two start, the third waits in the queue
+            pool.submit(sleeper)
+        deadline = time.monotonic() + 30
+        while len(list(tmp_path.glob("*.pid"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    started = [int(p.stem) for p in tmp_path.glob("*.pid")]
+    assert len(started) == 2  # the queued one never started
+    assert not any(_alive(pid) for pid in started)

@@ -238,6 +238,12 @@ def test_concurrent_and_serial_runs_record_the_same(design_case, tmp_path):
                for name in ("serial", "concurrent")]
     assert _without_timings(written[0]) == _without_timings(written[1])
     assert concurrent["timings_s"]["verify+simulate (wall)"] > 0
+    # the figures drawn in the run's pool (as PNG bytes) are the ones drawn at the end
+    figures = sorted(serial["figures"].values())
+    assert figures and figures == sorted(concurrent["figures"].values())
+    for name in figures:
+        assert (tmp_path / "serial" / name).read_bytes() == \
+            (tmp_path / "concurrent" / name).read_bytes(), name
 
 
 def test_the_design_certificate_is_reused_and_agrees_with_the_lmi(design_case, tmp_path):
