@@ -34,7 +34,7 @@ from .run.deploy import deployment_tasks
 from .run.outputs import model_figure_tasks, prepare_figures, simulation_figure_tasks
 from .run.design import design
 from .run.linearise import linearise
-from .run.record import build_record
+from .run.record import build_record, packages_distributions
 from .run.reduce import reduce
 from .run.simulate import simulation_outcome, simulation_tasks
 from .run.state import Linearisation, RunContext, RunState, RunStatus
@@ -268,6 +268,7 @@ class Pipeline:
             if exp.validation is not None:
                 for key, task in model_figure_tasks(state, models).items():
                     figures.setdefault(key, pool.submit(task))
+        packages_distributions()  # for the record, while the workers run
         done = {key: pool.result(handle) for key, handle in handles.items()
                 if key[0] == "simulate"}
         if exp.simulation is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import platform
 from importlib import metadata
 
@@ -237,6 +238,14 @@ CORE_LIBRARIES = ("numpy", "scipy", "cvxpy", "clarabel", "scs", "control", "pyda
                   "pluggy", "matplotlib")
 
 
+@functools.cache
+def packages_distributions() -> dict:
+    """:func:`importlib.metadata.packages_distributions` (a scan of every installed
+    distribution, 0.1 s), once per process like the plugin registry; the runner calls it while
+    its workers run, so the record does not wait for it."""
+    return metadata.packages_distributions()
+
+
 def software_versions(registry, used) -> dict:
     """Versions of Python, the core libraries, and the plugins that produced a result (with
     each plugin's distribution and its declared requirements that are installed)."""
@@ -247,7 +256,7 @@ def software_versions(registry, used) -> dict:
             versions[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
             pass
-    distributions = metadata.packages_distributions()  # importable module -> distributions
+    distributions = packages_distributions()  # importable module -> distributions
     plugins = []
     for kind, name in used:
         try:
