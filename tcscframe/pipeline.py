@@ -103,7 +103,8 @@ class Pipeline:
         self.state: RunState | None = None
         #: the stage in progress (for the message of a time limit)
         self.stage = "start"
-        #: the run's worker pool while :meth:`run` runs (:class:`~tcscframe.run.concurrent.TaskPool`)
+        #: the run's worker pool while :meth:`run` runs
+        #: (:class:`~tcscframe.run.concurrent.TaskPool`)
         self.pool: TaskPool | None = None
         #: simulations submitted before the design, by run label: pool handles
         self._early_simulations: dict = {}

@@ -169,6 +169,6 @@ def write_deployment(controller, entry: dict, label: str, stem, folder) -> None:
              output_names=np.array(controller.output_names, dtype=str))
 
 
-__all__ = ["DEFAULT_PREWARP_HZ", "MAX_FIT_ERROR", "SUFFIXES", "deployment_files", "deployment_record",
-           "deployment_tasks", "leadlag_export", "prewarp_frequency", "pss_con_text",
-           "write_deployment"]
+__all__ = ["DEFAULT_PREWARP_HZ", "MAX_FIT_ERROR", "SUFFIXES", "deployment_files",
+           "deployment_record", "deployment_tasks", "leadlag_export", "prewarp_frequency",
+           "pss_con_text", "write_deployment"]
