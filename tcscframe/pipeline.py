@@ -39,7 +39,7 @@ from .run.reduce import reduce
 from .run.simulate import simulation_outcome, simulation_tasks
 from .run.state import Linearisation, RunContext, RunState, RunStatus
 from .run.uncertainty import build_uncertainty
-from .run.verify import validation_models, verification_outcome, verification_tasks
+from .run.verify import verification_outcome, verification_tasks
 from .schema import LoadedExperiment, load_experiment
 from .types import LinearModel, Specification
 
@@ -108,10 +108,6 @@ class Pipeline:
         self.pool: TaskPool | None = None
         #: simulations submitted before the design, by run label: pool handles
         self._early_simulations: dict = {}
-        #: figures submitted before the design, by figure key: pool handles
-        self._early_figures: dict = {}
-        #: the validation models, when linearised before the design (for those figures)
-        self._validation_models = None
 
     def specification(self) -> Specification | None:
         return resolved_specification(self.experiment)
@@ -193,35 +189,26 @@ class Pipeline:
                 state.timings_s[name] = time.perf_counter() - t0
                 if state.status is RunStatus.INFEASIBLE:
                     break
-        self.pool, self._early_simulations, self._early_figures = None, {}, {}
-        self._validation_models = None
+        self.pool, self._early_simulations = None, {}
         state.timings_s["total"] = time.perf_counter() - started
         return state
 
     def _start_open_loop_tasks(self, state: RunState) -> None:
-        """Submit the work that needs no controller to the pool before anything else: the
-        open-loop simulation and the open-loop eigenvalue map of the validation models. A
-        worker does it while this process solves the design's LMIs (a second core is
-        otherwise idle until the design is done). Any error in setting them up is left for
-        their own stage to raise where it always did."""
+        """Submit the simulations that need no controller (the open loop) to the pool before
+        anything else: a worker integrates them while this process solves the design's LMIs
+        (a second core is otherwise idle until the design is done). Any error in setting them
+        up is left for the ``simulate`` stage to raise where it always did. (The open-loop
+        eigenvalue map is not drawn there: that worker would import matplotlib for it, half a
+        second of CPU that this process spends again for the other figures.)"""
         exp = self.experiment
-        if exp.plant is None:
+        if exp.plant is None or exp.simulation is None:
             return
-        if exp.simulation is not None:
-            try:
-                tasks = simulation_tasks(self.context, {})
-            except Exception:  # noqa: BLE001 - raised again, in its stage, by simulation_tasks
-                tasks = {}
-            self._early_simulations = {label: self.pool.submit(partial(
-                numerical_guard, "simulate", task)) for label, task in tasks.items()}
-        if exp.validation is not None and exp.outputs.figures:
-            try:
-                self._validation_models = validation_models(self.context)
-                figures = model_figure_tasks(state, self._validation_models)
-            except Exception:  # noqa: BLE001 - raised again, in the verify stage
-                figures = {}
-            self._early_figures = {key: self.pool.submit(task)
-                                   for key, task in figures.items()}
+        try:
+            tasks = simulation_tasks(self.context, {})
+        except Exception:  # noqa: BLE001 - raised again, in its stage, by simulation_tasks
+            return
+        self._early_simulations = {label: self.pool.submit(partial(
+            numerical_guard, "simulate", task)) for label, task in tasks.items()}
 
     def _verify_and_simulate(self, state: RunState) -> None:
         """The ``verify`` and ``simulate`` stages, and the deployable forms of every
@@ -242,7 +229,7 @@ class Pipeline:
             t0 = time.perf_counter()
             models, verifications = numerical_guard("verify", lambda: verification_tasks(
                 context, state.controllers(), state.uncertainty, state.specification,
-                state.backend(), certificate, verdict, self._validation_models))
+                state.backend(), certificate, verdict))
             work["verify"] = time.perf_counter() - t0
         if exp.simulation is not None:
             t0 = time.perf_counter()
@@ -261,14 +248,14 @@ class Pipeline:
             work["deploy"] = 0.0
         for label, task in deployments.items():
             handles[("deploy", label)] = pool.submit(partial(numerical_guard, "deploy", task))
-        figures = dict(self._early_figures)
+        figures = {}
         if exp.outputs.figures:
             # the figure tasks forked from here on find matplotlib imported (while the
             # workers above run), instead of importing it each
             prepare_figures()
             if exp.validation is not None:
-                for key, task in model_figure_tasks(state, models).items():
-                    figures.setdefault(key, pool.submit(task))
+                figures.update((key, pool.submit(task)) for key, task
+                               in model_figure_tasks(state, models).items())
         packages_distributions()  # for the record, while the workers run
         done = {key: pool.result(handle) for key, handle in handles.items()
                 if key[0] == "simulate"}

@@ -88,7 +88,8 @@ def figure_tasks(state, keys, open_models=None) -> dict:
     """``{key: task}``: a zero-argument task per figure key of ``keys`` that draws it from
     ``state`` (the eigenvalue maps from ``open_models``, default those of the finished run)
     and returns its PNG bytes. The runner submits them to its pool as soon as their inputs
-    exist (the open-loop map during the design, the others beside the verification);
+    exist (the eigenvalue maps and the Bode plot beside the verification, the time
+    responses when the simulations are in);
     :func:`write_outputs` writes the bytes and draws only the figures not drawn yet."""
     import io
 
