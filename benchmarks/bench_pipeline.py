@@ -3,7 +3,8 @@
 Usage::
 
     python benchmarks/bench_pipeline.py [cases/kundur-tcsc-2007.yaml] [--repeat 3]
-                                        [--baseline DIR] [--no-inprocess] [--workers N]
+                                        [--baseline DIR] [--no-inprocess] [--no-imports]
+                                        [--workers N]
 
 Prints, as medians over ``--repeat`` runs, with the load average beside them (the machine may
 be shared: wall times then grow with the load, CPU times far less):
@@ -53,7 +54,9 @@ def main(argv=None):
     parser.add_argument("--no-inprocess", action="store_true")
     parser.add_argument("--workers", type=int, default=None,
                         help="TCSCFRAME_WORKERS for every run (default: the machine's)")
+    parser.add_argument("--no-imports", action="store_true", help="skip the import times")
     args = parser.parse_args(argv)
+    args.case = str(Path(args.case).resolve())
     if args.workers is not None:
         os.environ["TCSCFRAME_WORKERS"] = str(args.workers)
     versions = {"this": None} if args.baseline is None else {"baseline": args.baseline,
@@ -69,7 +72,8 @@ def main(argv=None):
     if args.baseline is not None:
         _print_ratios(fresh["baseline"], fresh["this"])
     for name, checkout in versions.items():
-        _print_imports(name, args.case, checkout)
+        if not args.no_imports:
+            _print_imports(name, args.case, checkout)
     if not args.no_inprocess:
         _in_process(args.case, args.repeat)
     print(f"load at end {_load()}")
@@ -87,12 +91,18 @@ def _environment(checkout: Path | None) -> dict:
     return env
 
 
+def _folder(checkout: Path | None) -> Path:
+    """Where a command of ``checkout`` runs: ``python -c`` and ``-m`` put the working folder
+    first on the path, ahead of ``PYTHONPATH``, so a baseline runs in its own checkout."""
+    return ROOT if checkout is None else checkout.resolve()
+
+
 def _timed(command, checkout) -> tuple[float, float, subprocess.CompletedProcess]:
     """Wall and CPU seconds (user + sys of the process and its children) of ``command``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, env=_environment(checkout),
-                          cwd=ROOT)
+                          cwd=_folder(checkout))
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
@@ -147,7 +157,7 @@ _IMPORT_LINE = re.compile(r"import time:\s+(\d+) \|\s+(\d+) \|(\s*)(\S+)")
 
 def _import_self_times(command, checkout) -> dict[str, float]:
     done = subprocess.run([sys.executable, "-X", "importtime", *command], capture_output=True,
-                          text=True, env=_environment(checkout), cwd=ROOT)
+                          text=True, env=_environment(checkout), cwd=_folder(checkout))
     totals: dict[str, float] = defaultdict(float)
     for line in done.stderr.splitlines():
         match = _IMPORT_LINE.match(line)
