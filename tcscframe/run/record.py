@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import platform
 from importlib import metadata
 
@@ -60,17 +61,13 @@ def build_record(context: RunContext, state: RunState, outputs) -> RunRecord:
 def deployment_summary(outputs, state) -> dict[str, rec.Deployment]:
     """The deployability checks, lead-lag forms and discrete-time version of every controller
     the run writes (:mod:`tcscframe.run.deploy`), by label."""
-    from .deploy import deployment_record, prewarp_frequency
+    from .deploy import deployment_tasks
 
-    controllers = state.controllers()
-    if not controllers:
-        return {}
-    models = (state.linearisation.models if state.linearisation is not None
-              else tuple(state.uncertainty.vertices) if state.uncertainty is not None else ())
-    prewarp = outputs.discrete_prewarp_hz or prewarp_frequency(models)
-    return {role.label: rec.Deployment.model_validate(
-                deployment_record(controller, outputs.discrete_sample_rate_hz, prewarp))
-            for role, controller in controllers.items()}
+    if state.deployment is not None:  # computed beside the verification (the run's pool)
+        return {label: rec.Deployment.model_validate(entry)
+                for label, entry in state.deployment.items()}
+    return {label: rec.Deployment.model_validate(task())
+            for label, task in deployment_tasks(outputs, state).items()}
 
 
 def _loop(model) -> rec.Loop:
@@ -255,6 +252,14 @@ CORE_LIBRARIES = ("numpy", "scipy", "cvxpy", "clarabel", "scs", "control", "pyda
                   "pluggy", "matplotlib")
 
 
+@functools.cache
+def packages_distributions() -> dict:
+    """:func:`importlib.metadata.packages_distributions` (a scan of every installed
+    distribution, 0.1 s), once per process like the plugin registry; the runner calls it while
+    its workers run, so the record does not wait for it."""
+    return metadata.packages_distributions()
+
+
 def software_versions(registry, used) -> rec.Software:
     """Versions of Python, the core libraries, and the plugins that produced a result (with
     each plugin's distribution and its declared requirements that are installed)."""
@@ -264,7 +269,7 @@ def software_versions(registry, used) -> rec.Software:
             libraries[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
             pass
-    distributions = metadata.packages_distributions()  # importable module -> distributions
+    distributions = packages_distributions()  # importable module -> distributions
     plugins = []
     for kind, name in used:
         try:
