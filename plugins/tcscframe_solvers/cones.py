@@ -15,6 +15,7 @@ Nesterov-Todd direction in semidefinite programming", SIAM J. Optim. 8 (1998).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
@@ -27,28 +28,38 @@ class ConeDims:
     l: int
     s: tuple[int, ...]
 
-    @property
+    # cached: the method asks for them several times per iteration and block (recomputing
+    # them by cumsum was a sixth of a small solve's time, SDPLIB control1)
+    @cached_property
     def offsets(self) -> np.ndarray:
         """Start of each PSD block in a cone vector (and the total length last)."""
         return self.l + np.concatenate([[0], np.cumsum([k * k for k in self.s])]).astype(int)
 
-    @property
+    @cached_property
+    def _bounds(self) -> tuple[tuple[int, int, int], ...]:
+        """``(start, stop, k)`` of each PSD block, as Python integers (fast slicing)."""
+        offsets = [int(o) for o in self.offsets]
+        return tuple((offsets[i], offsets[i + 1], k) for i, k in enumerate(self.s))
+
+    @cached_property
     def degree(self) -> int:
         """Barrier degree ``l + sum k`` (the number of eigenvalues of ``lambda``)."""
         return self.l + sum(self.s)
 
-    @property
+    @cached_property
     def size(self) -> int:
         return int(self.offsets[-1])
 
     def blocks(self, vector):
         """Views of ``vector``'s PSD blocks as ``k x k`` matrices (column-major)."""
-        offsets = self.offsets
-        return [vector[offsets[i]:offsets[i + 1]].reshape(k, k, order="F")
-                for i, k in enumerate(self.s)]
+        return [vector[start:stop].reshape(k, k, order="F") for start, stop, k in self._bounds]
 
     def identity(self) -> np.ndarray:
-        """The cone's unit ``e`` (ones, identity blocks)."""
+        """The cone's unit ``e`` (ones, identity blocks); a fresh copy."""
+        return self._identity.copy()
+
+    @cached_property
+    def _identity(self) -> np.ndarray:
         return np.concatenate([np.ones(self.l)] + [np.eye(k).ravel() for k in self.s])
 
     def pack(self, orthant, blocks) -> np.ndarray:

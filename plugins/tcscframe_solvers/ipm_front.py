@@ -96,18 +96,29 @@ class DenseSchur:
             columns = np.flatnonzero(np.diff(rows.indptr))
             sparse = rows[:, columns].tocsc()
             kron = k ** 4 + k * k * sparse.nnz < 2 * k ** 3 * columns.size
-            self.blocks.append((k, columns, sparse if kron else sparse.toarray(), kron))
+            if kron:
+                self.blocks.append((k, columns, sparse, True, None))
+            else:
+                # the columns' matrices stacked as (columns, k, k), each transposed (C order of
+                # a column-major vec): the batched matmul V A^T V = (V A V)^T then comes out
+                # in the column-major vec order of V A V; matmul instead of einsum, whose
+                # contraction-path search ran on every call
+                dense = sparse.toarray()
+                self.blocks.append((k, columns, dense, False,
+                                    np.ascontiguousarray(dense.T).reshape(-1, k, k)))
 
     def __call__(self, scaling):
         H = self.orthant.T @ (self.orthant / scaling.w[:, None] ** 2)
-        for (k, columns, F, kron), V in zip(self.blocks, scaling.V):
+        for (k, columns, F, kron, stacked), V in zip(self.blocks, scaling.V):
             if kron:
                 Y = (F.T @ np.kron(V, V)).T  # (V kron V) F, the sparse F on the left
-                H[np.ix_(columns, columns)] += F.T @ Y
-                continue
-            matrices = F.reshape(k, k, -1, order="F")
-            Y = np.einsum("ab,bcj,cd->adj", V, matrices, V, optimize=True)
-            H[np.ix_(columns, columns)] += F.T @ Y.reshape(k * k, -1, order="F")
+                product = F.T @ Y
+            else:
+                product = F.T @ (V @ stacked @ V).reshape(columns.size, k * k).T
+            if columns.size == self.m:
+                H += product
+            else:
+                H[np.ix_(columns, columns)] += product
         return H
 
 
