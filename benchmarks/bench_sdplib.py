@@ -17,7 +17,7 @@ that is feasible by eigenvalues (marked ``~``: an upper bound on the optimum).
 ``--max-size``: skip problems with more than ``M`` unknowns (SDPLIB's ``m``).
 
 Solvers (those installed): ``ipm``, Clarabel and SCS at their tcscframe backend defaults
-(``ipm-tight``: ``ipm`` with abstol = reltol 1e-7);
+(``ipm``: gap target 1e-7 with a fallback at 1e-5; ``ipm-loose``: abstol = reltol 1e-5);
 CVXOPT (GPL extra) at the backend's defaults (``cvxopt``: abstol = reltol 1e-5, feastol 1e-6)
 and at CVXOPT's own (``cvxopt-lib``: 1e-7, 1e-6, 1e-7); SDPA (GPL extra, ``sdpa``). Each is
 called through the solver plugin's cvxpy adapter (``solve_cvxpy``) on a fresh cvxpy problem; the
@@ -97,10 +97,11 @@ PUBLISHED = {
 INFEASIBLE = {"infp1": "infeasible", "infp2": "infeasible", "infd1": "unbounded",
               "infd2": "unbounded"}
 
-#: label -> (backend, options); ipm also with a gap tolerance of 1e-7 (its default 1e-5 lets an
-#: answer be up to that far from the optimum); CVXOPT at the backend's defaults and its own.
+#: label -> (backend, options); ipm also with the gap tolerance of 1e-5 alone (its fallback,
+#: which lets an answer be up to about that far from the optimum); CVXOPT at the backend's
+#: defaults and its own.
 SOLVERS = {
-    "ipm": ("ipm", None), "ipm-tight": ("ipm", {"abstol": 1e-7, "reltol": 1e-7}),
+    "ipm": ("ipm", None), "ipm-loose": ("ipm", {"abstol": 1e-5, "reltol": 1e-5}),
     "clarabel": ("clarabel", None), "scs": ("scs", None),
     "cvxopt": ("cvxopt", None),
     "cvxopt-lib": ("cvxopt", {"abstol": 1e-7, "reltol": 1e-6, "feastol": 1e-7}),

@@ -253,12 +253,26 @@ class MosekBackend(CvxpyBackend):
         return {"mosek_params": params} if params else {}
 
 
+#: ``ipm``'s default gap target (abstol and reltol) for programs without LMI structure, and
+#: for LMI programs (:class:`IpmParameters`).
+GAP_TOLERANCE = 1e-7
+LMI_GAP_TOLERANCE = 1e-5
+
+
 class IpmParameters(StrictParameters):
-    # The cvxopt backend's tolerances, so that the two stop at the same accuracy: at CVXOPT's
-    # own 1e-7 the verification LMIs of the paper case ended one digit short, the dual
-    # residual lost to the conditioning of the normal equations (docs/lmi-synthesis.md)
-    abstol: float = Field(1e-5, gt=0, description="absolute duality gap tolerance")
-    reltol: float = Field(1e-5, gt=0, description="relative duality gap tolerance")
+    # None: a target of 1e-7 (objective within about 1e-7 relative) for programs without LMI
+    # structure (posed in cvxpy or directly), and 1e-5, the cvxopt backend's, for LMI programs
+    # (ConeProgram.factored): the design and verification verdicts were measured with it, and
+    # at 1e-7 a sharper stage-1 optimum (min trace) left the D-stability stage 2 of the
+    # dstab-lmi-alternating conformance case no room (infeasible)
+    abstol: float | None = Field(None, gt=0, description="absolute duality gap tolerance "
+                                 "(target; None: 1e-7, or 1e-5 for an LMI program)")
+    reltol: float | None = Field(None, gt=0, description="relative duality gap tolerance "
+                                 "(target; None: 1e-7, or 1e-5 for an LMI program)")
+    fallback_abstol: float = Field(1e-5, gt=0, description="absolute gap at which a solve "
+                                   "stopped short of the target is still optimal")
+    fallback_reltol: float = Field(1e-5, gt=0, description="relative gap at which a solve "
+                                   "stopped short of the target is still optimal")
     feastol: float = Field(1e-6, gt=0, description="relative primal and dual residual "
                            "tolerance of an optimal point")
     infeasibility_tolerance: float = Field(
@@ -298,9 +312,15 @@ class IpmBackend(SolverBackend):
     iteration_limit_parameter = "max_iterations"
     summary = "tcscframe's own interior-point SDP solver (BSD-3), structured Schur complement"
 
-    def options(self, verbose: bool = False) -> IpmOptions:
+    def options(self, verbose: bool = False, lmi: bool = False) -> IpmOptions:
+        """The method's options; ``lmi``: for an LMI program (the gap default differs)."""
         p = self.parameters
-        return IpmOptions(abstol=p.abstol, reltol=p.reltol, feastol=p.feastol,
+        default = LMI_GAP_TOLERANCE if lmi else GAP_TOLERANCE
+        return IpmOptions(abstol=default if p.abstol is None else p.abstol,
+                          reltol=default if p.reltol is None else p.reltol,
+                          feastol=p.feastol,
+                          fallback_abstol=p.fallback_abstol,
+                          fallback_reltol=p.fallback_reltol,
                           infeasibility_tolerance=p.infeasibility_tolerance,
                           max_iterations=p.max_iterations, max_wall_time=p.max_wall_time,
                           refinement=p.refinement,
@@ -313,7 +333,8 @@ class IpmBackend(SolverBackend):
         (:func:`.ipm_front.solve_cone_program`); the point comes back whatever the status,
         unless the status proves the program empty (then the certificate does)."""
         with blas_limit(self.parameters.blas_threads):
-            return solve_cone_program(program, self.options(verbose))
+            return solve_cone_program(program, self.options(verbose,
+                                                             program.factored is not None))
 
 
 BACKENDS = [IpmBackend, SdpaBackend, CvxoptBackend, MosekBackend, ClarabelBackend,

@@ -45,6 +45,8 @@ from tcscframe.types import SolverStatus
 from .cones import ConeDims, NtScaling, min_eigenvalue, symmetrised
 from .statuses import regularised_cholesky, stopped_status
 
+_POTRS = scipy.linalg.lapack.dpotrs
+
 #: Short steps (below ``STALL_STEP``) without a better iterate (:func:`_score`) after which a
 #: solve stops: near a degenerate optimum the normal equations lose the digits the dual
 #: residual needs and the iterates crawl at a constant gap (seen on the verification LMIs of
@@ -69,10 +71,20 @@ class IpmOptions:
     most ``refinement`` times, and only while its residual exceeds ``refinement_tolerance``
     relative to the right-hand side (0: always). ``early_termination`` lets a caller's
     acceptance test (``accept`` of :func:`conic_ipm`) stop the solve.
+
+    ``abstol`` and ``reltol`` are the target (1e-7: the objective then within about 1e-7
+    relative of the optimum on well-posed problems). A solve that stops short of it (stall
+    rule, Schur complement not positive definite, a limit) is still ``optimal`` when its best
+    iterate has both residuals within ``feastol`` and the gap within ``fallback_abstol`` or
+    the relative gap within ``fallback_reltol`` (CVXOPT's ``conelp`` test at the cvxopt
+    backend's 1e-5): near a degenerate optimum the normal equations lose the last digits the
+    target needs, and such a point is as good as the looser rule ever promised.
     """
 
-    abstol: float = 1e-5
-    reltol: float = 1e-5
+    abstol: float = 1e-7
+    reltol: float = 1e-7
+    fallback_abstol: float = 1e-5
+    fallback_reltol: float = 1e-5
     feastol: float = 1e-6
     infeasibility_tolerance: float = 1e-6
     max_iterations: int = 100
@@ -123,8 +135,12 @@ class _Factor:
     def solve(self, rhs):
         """``H^-1 rhs`` for a vector or the columns of a matrix."""
         diagonal = self.diagonal if rhs.ndim == 1 else self.diagonal[:, None]
-        return scipy.linalg.cho_solve(self.cholesky, rhs / diagonal,
-                                      check_finite=False) / diagonal
+        # LAPACK potrs directly: cho_solve's argument checks cost as much as the solve on
+        # small problems (three solves and their refinement per iteration)
+        solution, info = _POTRS(self.cholesky[0], rhs / diagonal, lower=1)
+        if info:
+            raise ArithmeticError(f"potrs failed (info {info})")
+        return solution / diagonal
 
     def half_solve(self, rhs):
         """``L^-1 D^-1 rhs`` for ``H = D L L^T D`` (``D`` the equilibration)."""
@@ -273,13 +289,24 @@ class _Progress:
               file=sys.stderr, flush=True)
 
 
+#: Entries of ``G`` up to which :class:`SparseMap` keeps it dense (a dense product that small
+#: costs about scipy.sparse's per-call overhead).
+DENSE_MAP = 100_000
+
+
 class SparseMap:
-    """``x -> G x`` and ``z -> G^T z`` of a sparse ``G`` (CSR copies of both)."""
+    """``x -> G x`` and ``z -> G^T z`` of a sparse ``G`` (CSR copies of both), or of dense
+    copies when ``G`` has at most :data:`DENSE_MAP` entries: about 20 products per iteration,
+    where scipy.sparse's per-call overhead was a tenth of a small solve (SDPLIB control1)."""
 
     def __init__(self, G):
         self.G = sp.csr_matrix(G)
-        self.GT = self.G.T.tocsr()
         self.shape = self.G.shape
+        if self.shape[0] * self.shape[1] <= DENSE_MAP:
+            self.G = self.G.toarray()
+            self.GT = np.ascontiguousarray(self.G.T)
+        else:
+            self.GT = self.G.T.tocsr()
 
     def matvec(self, x):
         return self.G @ x
@@ -349,11 +376,19 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
     z = _interior(dims, z)
     tau = kappa = 1.0
     scaling = NtScaling(dims, s, z)
-    best, stalled, alpha = None, 0, 1.0
+    best, fallback, stalled, alpha = None, None, 0, 1.0
     for iteration in range(options.max_iterations + 1):
         residuals, metrics = _residuals(data, x, y, s, z, tau, kappa, scaling)
         progress(iteration, metrics)
         verdict = _verdict(data, x, y, s, z, tau, metrics, options, scales, iteration)
+        if verdict is not None and verdict.status is not SolverStatus.OPTIMAL and \
+                fallback is not None:
+            # iterating on towards the target after a point that passed the looser test, the
+            # embedding drifted to tau -> 0 on a problem within the tolerances of both
+            # verdicts (a D-stability design stage: its Farkas vector excluded only
+            # ||x|| < 1.6e7); the looser rule would have stopped at that point, optimal
+            return _stopped(SolverStatus.SOLVER_ERROR, f"a {verdict.status.value} "
+                            f"certificate test passed after it", best, iteration, fallback)
         if verdict is not None:
             return verdict
         if accept is not None:
@@ -366,22 +401,30 @@ def conic_ipm(c, G, h, dims: ConeDims, schur, options: IpmOptions = IpmOptions()
             best, stalled = (score, iteration, x, s, z, tau, metrics, y), 0
         elif alpha < STALL_STEP:
             stalled += 1
+        if (fallback is None or score < fallback[0]) and _meets(
+                metrics, options.feastol, options.fallback_abstol, options.fallback_reltol):
+            fallback = (score, iteration, x, s, z, tau, metrics, y)
         elapsed = time.perf_counter() - start
+        if fallback is not None and iteration - best[1] >= STALL_ITERATIONS:
+            # past the fallback test, iterations that improve nothing (long steps at a
+            # constant gap) are not waited for up to the iteration limit
+            stalled = iteration - best[1]
         if stalled >= STALL_ITERATIONS:
             return _stopped(SolverStatus.SOLVER_ERROR, f"no progress in {stalled} "
-                            f"iterations, best iterate {best[1]} returned", best, iteration)
+                            f"iterations, best iterate {best[1]} returned", best, iteration,
+                            fallback)
         if iteration == options.max_iterations or (options.max_wall_time is not None and
                                                    elapsed > options.max_wall_time):
             why = (f"iteration limit {options.max_iterations}"
                    if iteration == options.max_iterations
                    else f"wall-time limit {options.max_wall_time} s ({elapsed:.1f} s)")
-            return _stopped(SolverStatus.ITERATION_LIMIT, why, best, iteration)
+            return _stopped(SolverStatus.ITERATION_LIMIT, why, best, iteration, fallback)
         try:
             kkt = _Kkt(G, scaling, schur(scaling), options.refinement,
                        options.refinement_tolerance, data.equalities)
             step = _step(kkt, scaling, data, residuals, tau, kappa, options.step)
         except ArithmeticError as exc:
-            return _stopped(SolverStatus.SOLVER_ERROR, str(exc), best, iteration)
+            return _stopped(SolverStatus.SOLVER_ERROR, str(exc), best, iteration, fallback)
         alpha, dx, dy, ds, dz, ds_scaled, dz_scaled, dtau, dkappa = step
         x, y, s, z = x + alpha * dx, y + alpha * dy, s + alpha * ds, z + alpha * dz
         tau, kappa = tau + alpha * dtau, kappa + alpha * dkappa
@@ -430,8 +473,7 @@ def _verdict(data: _Data, x, y, s, z, tau, metrics, options, scales, iteration):
     norm_c, norm_hb, norm_G = scales
     G = data.G
     tol = options.infeasibility_tolerance
-    if metrics["pres"] <= options.feastol and metrics["dres"] <= options.feastol and \
-            (metrics["gap"] <= options.abstol or metrics["relgap"] <= options.reltol):
+    if _meets(metrics, options.feastol, options.abstol, options.reltol):
         return IpmResult(SolverStatus.OPTIMAL, x / tau, s / tau, z / tau, iteration, metrics,
                          _summary("optimal", metrics), y / tau)
     if hz < 0:
@@ -449,6 +491,13 @@ def _verdict(data: _Data, x, y, s, z, tau, metrics, options, scales, iteration):
             return IpmResult(SolverStatus.UNBOUNDED, x / -cx, s / -cx, None, iteration,
                              metrics, _summary("dual infeasible", metrics))
     return None
+
+
+def _meets(metrics, feastol, abstol, reltol) -> bool:
+    """Both relative residuals within ``feastol`` and the gap within ``abstol`` or the
+    relative gap within ``reltol``: the optimality test (at the target or the fallback)."""
+    return (metrics["pres"] <= feastol and metrics["dres"] <= feastol and
+            (metrics["gap"] <= abstol or metrics["relgap"] <= reltol))
 
 
 def _certifies(residual, decrease, cvxopt_scale, data_scale, norm_G, tolerance) -> bool:
@@ -534,10 +583,18 @@ def _summary(native: str, residuals: dict) -> str:
     return text
 
 
-def _stopped(status, why, best, iteration):
-    """A solve stopped short: its best iterate, as ``optimal_inaccurate`` when nearly optimal
+def _stopped(status, why, best, iteration, fallback=None):
+    """A solve stopped short: ``optimal`` at the best iterate that passed the fallback test
+    (``fallback``: ``fallback_abstol``, ``fallback_reltol`` of :class:`IpmOptions`), else the
+    best iterate as ``optimal_inaccurate`` when nearly optimal
     (:func:`.statuses.stopped_status`), else with ``status``; no point only when there was no
     iterate yet."""
+    if fallback is not None:
+        _score_value, _at, x, s, z, tau, metrics, y = fallback
+        message = _summary(f"optimal at the fallback gap tolerance, iterate {_at} (stopped "
+                           f"short of the target: {why})", metrics)
+        return IpmResult(SolverStatus.OPTIMAL, x / tau, s / tau, z / tau, iteration, metrics,
+                         message, y / tau)
     if best is None:
         return IpmResult(status, None, None, None, iteration,
                          message=f"tcscframe-ipm stopped ({why})")

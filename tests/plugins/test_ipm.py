@@ -280,3 +280,39 @@ def test_early_termination_stops_at_a_point_that_passes_the_check(objective):
     unchanged = solve_lmi_ipm(never)
     assert unchanged.status is full.status and unchanged.iterations == full.iterations
     np.testing.assert_allclose(unchanged.x, full.x, rtol=1e-12)
+
+
+def test_a_solve_stopped_short_of_the_gap_target_is_optimal_at_the_fallback():
+    # min ||M|| as an LMI (t* = sigma_max(M), numpy's SVD): the looser gap 1e-5 is reached in
+    # fewer iterations than the target 1e-7; stopped by the iteration limit in between, the
+    # solve is optimal at the fallback (gap within 1e-5, value within the bound of its gap),
+    # and without a fallback looser than the target the same stop is not optimal
+    M = np.random.default_rng(8).standard_normal((3, 4))
+    problem = LmiProblem("norm")
+    t = problem.scalar("t")
+    problem.require_positive("norm", bmat([[scalar_times(t, np.eye(3)), M],
+                                           [M.T, scalar_times(t, np.eye(4))]]))
+    problem.minimise(t)
+    expected = np.linalg.svd(M, compute_uv=False)[0]
+    loose = solve_lmi_ipm(problem, IpmOptions(abstol=1e-5, reltol=1e-5))
+    tight = solve_lmi_ipm(problem, IpmOptions())
+    assert loose.status is tight.status is SolverStatus.OPTIMAL
+    assert tight.iterations > loose.iterations
+    assert tight.residuals["relgap"] <= 1e-7 or tight.residuals["gap"] <= 1e-7
+    assert abs(tight.x[0] - expected) <= 2e-7 * expected
+    stopped = solve_lmi_ipm(problem, IpmOptions(max_iterations=loose.iterations))
+    assert stopped.status is SolverStatus.OPTIMAL, stopped.message
+    assert "fallback" in stopped.message
+    assert min(stopped.residuals["gap"], stopped.residuals["relgap"]) <= 1e-5
+    assert abs(stopped.x[0] - expected) <= 1e-5 * expected
+    strict = solve_lmi_ipm(problem, IpmOptions(max_iterations=loose.iterations,
+                                               fallback_abstol=1e-7, fallback_reltol=1e-7))
+    assert strict.status is not SolverStatus.OPTIMAL
+
+
+def test_ipm_backend_gap_defaults_differ_for_lmi_programs_and_others():
+    backend = get_registry().create_backend("ipm")
+    assert backend.options(lmi=False).abstol == backend.options(lmi=False).reltol == 1e-7
+    assert backend.options(lmi=True).abstol == backend.options(lmi=True).reltol == 1e-5
+    chosen = get_registry().create_backend("ipm", {"abstol": 1e-6, "reltol": 1e-6})
+    assert chosen.options(lmi=True).abstol == chosen.options(lmi=False).reltol == 1e-6

@@ -39,7 +39,7 @@ CONTROL = settings(SUITE, max_examples=30)
 CORE = settings(SUITE, max_examples=120)  # the core method alone: about 25 ms an example
 
 REGISTRY = get_registry()
-OPTIONS = IpmOptions()  # the backend's defaults: feastol 1e-6, abstol = reltol = 1e-5
+OPTIONS = IpmOptions()  # the backend's defaults: feastol 1e-6, gap 1e-7 (fallback 1e-5)
 #: Reference solvers at tolerances where they are accurate on these small problems (SCS is
 #: first order: at 1e-7 it reaches about 1e-6 relative here; its value is compared at 1e-4).
 REFERENCES = {"clarabel": ({"max_threads": 1}, 1e-5), "scs": ({"eps_abs": 1e-7, "eps_rel": 1e-7}, 1e-4)}
@@ -77,7 +77,9 @@ def assert_answer_holds(c, G, h, orthant, blocks, result, options=OPTIONS):
         x_norm, z_norm = np.linalg.norm(result.x), np.linalg.norm(result.z)
         slack = (options.feastol * (max(1.0, np.linalg.norm(c)) * x_norm +
                                     max(1.0, np.linalg.norm(h)) * z_norm))
-        complementarity = max(options.abstol, options.reltol * value)
+        # an optimal answer meets the gap target or, stopped short of it, the fallback
+        complementarity = max(max(options.abstol, options.fallback_abstol),
+                              max(options.reltol, options.fallback_reltol) * value)
         assert check["complementarity"] * max(1.0, value) <= complementarity + slack, check
         assert check["gap"] * max(1.0, value) <= 2 * (complementarity + slack), check
     elif status == "infeasible":
