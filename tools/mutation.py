@@ -43,9 +43,9 @@ MODULES = {
     "modal_lmi": ("tcscframe/analysis/modal_lmi.py", [
         "tests/core/test_scale_design.py", "tests/core/test_modal.py"]),
     "diagnosis": ("tcscframe/analysis/diagnosis.py", ["tests/core/test_scale_design.py"]),
+    # the analytic region blocks and the certificate rule (no solver: a second per mutant)
     "regions": ("tcscframe/lmi/regions.py", [
-        "tests/core/test_dstab_lmi.py", "tests/core/test_certificate_rules.py",
-        "tests/core/test_verification.py"]),
+        "tests/core/test_regions.py", "tests/core/test_dstab_lmi.py"]),
     "reduction": ("tcscframe/reduction/core.py", [
         "tests/core/test_reduction_core.py", "tests/plugins/test_reduction_loop.py"]),
     "reduced_design": ("tcscframe/reduction/reduced_design.py", [
@@ -61,6 +61,8 @@ MODULES = {
         "tests/e2e/test_pipeline.py::test_closed_loop_weighted_reduction_gets_the_vertices",
         "tests/e2e/test_pipeline.py::"
         "test_verification_selection_picks_an_order_that_meets_the_specification"]),
+    "statuses": ("plugins/tcscframe_solvers/statuses.py", [
+        "tests/plugins/test_solver_backend_choice.py"]),
     "ipm": ("plugins/tcscframe_solvers/ipm.py", [
         "tests/plugins/test_ipm.py", "tests/plugins/test_ipm_products.py"]),
 }
