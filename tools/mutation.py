@@ -38,7 +38,8 @@ MODULES = {
         "tests/core/test_robust_lmi.py",
         "tests/core/test_verification.py"]),
     "verification": ("tcscframe/analysis/verification.py", [
-        "tests/core/test_verification.py", "tests/core/test_certificate_rules.py"]),
+        "tests/core/test_verification.py",
+        "tests/core/test_rigid_body.py::test_diagnosis_and_verification_leave_the_pair_out"]),
     "modal": ("tcscframe/analysis/modal.py", ["tests/core/test_modal.py"]),
     "modal_lmi": ("tcscframe/analysis/modal_lmi.py", [
         "tests/core/test_scale_design.py", "tests/core/test_modal.py"]),

@@ -119,3 +119,155 @@ def test_strip_and_disk_regions():
                  Specification(0.2, min_decay_rate=0.5, max_pole_magnitude=50.0), "auto",
                  interior_samples=0)
     assert not bad.certificate.feasible
+
+
+# --------------------------------------------------------------------------------------------
+# The verdict paths of quadratic_d_stability and exact_single_model, decided independently
+# --------------------------------------------------------------------------------------------
+def _loops(*zetas, omega=2.0):
+    return [plant(oscillator(z, omega + 0.1 * k), f"v{k}") for k, z in enumerate(zetas)]
+
+
+def test_the_exact_test_attaches_a_checked_lyapunov_matrix_only_inside():
+    """One diagonalisable model inside the sector: the real-modal ``X`` is a Lyapunov matrix
+    (checked here by the sector block built in tests/support, and positive definite); outside
+    it no matrix is attached, and the message and check name the damping (0.3 by
+    construction)."""
+    from support.independent import sector_lmi_margin
+    from tcscframe.analysis.verification import exact_single_model
+
+    model = plant(oscillator(0.3), "m")
+    inside = exact_single_model(model, Specification(0.2))
+    assert inside.feasible is True
+    X = inside.lyapunov["X"]
+    assert np.linalg.eigvalsh(X)[0] > 0
+    assert sector_lmi_margin(model.A, X, 0.2) < 0
+    assert inside.margins and all(v < 0 for v in inside.margins.values())
+    assert set(inside.margins) == {"m:sector", "lyapunov>0"}
+    assert inside.message.startswith("certified by the exact test for one model")
+    assert "minimum damping 0.3)" in inside.message
+    assert "minimum damping 0.3)" in inside.checked_by and "no solver" in inside.checked_by
+    assert inside.solve is None and inside.condition_numbers == {}
+    outside = exact_single_model(model, Specification(0.4))
+    assert outside.feasible is False and outside.lyapunov == {}
+    assert "not in the region" in outside.message and "violated" in outside.message
+    assert "minimum damping 0.3)" in outside.message
+    # an unnamed model's margins are keyed "model"
+    anonymous = LinearModel(model.A, model.B, model.C)
+    assert "model:sector" in exact_single_model(anonymous, Specification(0.2)).margins
+
+
+def test_the_exact_test_of_a_defective_model_is_decided_by_its_eigenvalues():
+    """A Jordan block at -1 (damping 1): certified by its eigenvalues (whatever matrix the
+    nearly parallel eigenvectors give); the same block at +1 is refused with no matrix."""
+    from tcscframe.analysis.verification import exact_single_model
+
+    stable = exact_single_model(plant([[-1.0, 1.0], [0.0, -1.0]], "j"), Specification(0.5))
+    assert stable.feasible and "minimum damping 1)" in stable.message
+    unstable = exact_single_model(plant([[1.0, 1.0], [0.0, 1.0]], "j"), Specification(0.0))
+    assert not unstable.feasible and unstable.lyapunov == {}
+    assert "minimum damping -1)" in unstable.message
+
+
+@pytest.mark.parametrize("method", ["bogus", "Auto", ""])
+def test_an_unknown_method_is_refused(method):
+    with pytest.raises(ValueError, match="method must be one of"):
+        quadratic_d_stability(_loops(0.3), Specification(0.1), None, method=method)
+
+
+def test_the_eigenvalue_method_refuses_two_models_and_auto_uses_it_for_one():
+    with pytest.raises(ValueError, match="exact for one model only"):
+        quadratic_d_stability(_loops(0.3, 0.31), Specification(0.1), None,
+                              method="eigenvalues")
+    # no backend is created for one model (None would fail at the registry otherwise)
+    for method in ("auto", "eigenvalues"):
+        one = quadratic_d_stability(_loops(0.3), Specification(0.1), object(), method=method)
+        assert one.condition == "exact-eigenvalue-test (one model)"
+
+
+@pytest.mark.parametrize("method, condition", [
+    ("balanced", "quadratic-d-stability"),
+    ("modal-blocks", "quadratic-d-stability (modal, blocks, full block of 2)"),
+    ("modal-dense", "quadratic-d-stability (modal, dense)")])
+def test_each_method_runs_its_own_test_and_agrees_on_the_verdict(method, condition):
+    """Two vertices of damping 0.3 and 0.32 (four states with the controller pole at -100):
+    every method certifies 0.2 and refuses 0.35 (above a vertex's damping: no certificate of
+    the hull can exist); the condition names the test that ran."""
+    from support.independent import sector_lmi_margin
+
+    controller = fast_dummy_controller()
+    loops = [closed_loop(m, controller) for m in _loops(0.3, 0.32)]
+    below = quadratic_d_stability(loops, Specification(0.2), "auto", method=method,
+                                  full_block=2)
+    assert below.feasible, below.message
+    assert below.condition.startswith(condition), below.condition
+    if method != "balanced":
+        assert below.condition == condition
+    X = below.lyapunov["X"]
+    assert all(sector_lmi_margin(loop.A, X, 0.2) < 0 for loop in loops)
+    above = quadratic_d_stability(loops, Specification(0.35), "auto", method=method,
+                                  full_block=2)
+    assert not above.feasible
+
+
+def test_auto_falls_back_to_the_modal_test_and_reports_both_failures():
+    """Small closed loops: the balanced test first, then the dense modal one; refused by
+    both (a vertex below the specification), the message carries both attempts."""
+    loops = _loops(0.3, 0.32)
+    result = quadratic_d_stability(loops, Specification(0.35), "auto")
+    assert not result.feasible
+    assert result.condition == "quadratic-d-stability"
+    assert "; then quadratic-d-stability (modal, dense): " in result.message
+
+
+def test_a_feedthrough_controller_on_a_polytope_varying_in_b_and_c_is_flagged():
+    """``Dc != 0`` with both B and C varying makes the closed loop bilinear in the polytope:
+    the certificate says so. With only B varying (or Dc = 0) it does not."""
+    A = oscillator(0.3)
+    def vertex(b, c, name):
+        return LinearModel(A, [[0.0], [b]], [[c, 0.0]], name=name, input_names=("u",),
+                           output_names=("y",))
+
+    static = LinearModel(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[-0.1]],
+                         input_names=("y",), output_names=("u",))
+    note = "the closed loop is not affine in the polytope"
+    both = verify(static, Hull(models=[vertex(1.0, 1.0, "a"), vertex(1.2, 0.9, "b")]),
+                  Specification(0.1), "auto", interior_samples=0)
+    assert note in both.certificate.message
+    only_b = verify(static, Hull(models=[vertex(1.0, 1.0, "a"), vertex(1.2, 1.0, "b")]),
+                    Specification(0.1), "auto", interior_samples=0)
+    assert note not in only_b.certificate.message
+    only_c = verify(static, Hull(models=[vertex(1.0, 1.0, "a"), vertex(1.0, 0.9, "b")]),
+                    Specification(0.1), "auto", interior_samples=0)
+    assert note not in only_c.certificate.message
+    dynamic = verify(fast_dummy_controller(),
+                     Hull(models=[vertex(1.0, 1.0, "a"), vertex(1.2, 0.9, "b")]),
+                     Specification(0.1), "auto", interior_samples=0)
+    assert note not in dynamic.certificate.message
+
+
+def test_interior_samples_are_drawn_with_the_seed_and_negative_counts_refused():
+    uncertainty = Hull(models=[plant(oscillator(0.3), "a"), plant(oscillator(0.5), "b")])
+    with pytest.raises(ValueError, match="interior_samples must be >= 0"):
+        verify(fast_dummy_controller(), uncertainty, Specification(0.1), None,
+               interior_samples=-1)
+    controller = fast_dummy_controller()
+    first = verify(controller, uncertainty, Specification(0.1), None, interior_samples=3,
+                   seed=5)
+    again = verify(controller, uncertainty, Specification(0.1), None, interior_samples=3,
+                   seed=5)
+    other = verify(controller, uncertainty, Specification(0.1), None, interior_samples=3,
+                   seed=6)
+    expected = [closed_loop(m, controller) for m in uncertainty.sample(3, 5)]
+    for point, loop in zip(first.points[2:], expected):
+        np.testing.assert_allclose(np.sort_complex(point.eigenvalues),
+                                   np.sort_complex(np.linalg.eigvals(loop.A)))
+    assert [p.min_damping_ratio for p in first.points] == \
+        [p.min_damping_ratio for p in again.points]
+    assert [p.min_damping_ratio for p in first.points] != \
+        [p.min_damping_ratio for p in other.points]
+    # the point verdict is the region test: a 0.3 vertex fails a 0.35 sector
+    strict = verify(controller, uncertainty, Specification(0.35), None, interior_samples=0)
+    assert [p.in_region for p in strict.points] == [False, True]
+    np.testing.assert_allclose([p.min_damping_ratio for p in strict.points], [0.3, 0.5],
+                               atol=1e-12)
