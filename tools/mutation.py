@@ -40,7 +40,9 @@ MODULES = {
     "verification": ("tcscframe/analysis/verification.py", [
         "tests/core/test_verification.py",
         "tests/core/test_rigid_body.py::test_diagnosis_and_verification_leave_the_pair_out"]),
-    "modal": ("tcscframe/analysis/modal.py", ["tests/core/test_modal.py"]),
+    "modal": ("tcscframe/analysis/modal.py", [
+        "tests/core/test_modal_tables.py", "tests/core/test_modal.py",
+        "-k", "not eigenvalue_map"]),
     "modal_lmi": ("tcscframe/analysis/modal_lmi.py", [
         "tests/core/test_scale_design.py", "tests/core/test_modal.py"]),
     "diagnosis": ("tcscframe/analysis/diagnosis.py", ["tests/core/test_scale_design.py"]),

@@ -12,6 +12,8 @@ eigenvalue is written here from the formula, never from the code under test:
   normal matrix's singular values are its eigenvalues' moduli).
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -115,16 +117,17 @@ def test_block_margins_of_a_zero_diagonal_stay_finite():
 
 def test_the_certificate_rule_is_strict_finite_and_empty_certifies_nothing():
     empty = certificate_check({})
-    assert not empty.holds and empty.blocks == 0 and empty.worst_block is None
-    assert np.isnan(empty.worst_margin)
-    assert "no blocks" in empty.describe()
+    assert empty.holds is False and empty.blocks == 0 and empty.worst_block is None
+    assert np.isnan(empty.worst_margin) and empty.tolerance == CERTIFICATE_TOLERANCE
+    assert certificate_check({}, -0.25).tolerance == -0.25
+    assert empty.describe() == "not checked: no blocks to check (the solver returned no point)"
     good = certificate_check({"a": -0.5, "b": -1e-3})
     assert good.holds and good.blocks == 2
     assert good.worst_block == "b" and good.worst_margin == -1e-3
     assert good.tolerance == CERTIFICATE_TOLERANCE == -1e-9
     text = good.describe()
     assert "2 Jacobi-scaled blocks" in text and "'b'" in text and "-0.001" in text
-    assert "-1e-09" in text
+    assert "-1e-09" in text and text.endswith("; the solver's status plays no part")
     # the tolerance is strict and is the stated one
     assert not certified({"a": -0.5, "b": CERTIFICATE_TOLERANCE})
     assert certified({"a": -0.5, "b": 1.01 * CERTIFICATE_TOLERANCE})
@@ -175,7 +178,7 @@ def test_region_certificate_margins_use_the_form_asked_for():
     assert certified(region_certificate_margins({"m": M}, np.linalg.inv(X), spec, form="P"))
     assert not certified(region_certificate_margins({"m": M}, X, spec, form="P"))
     assert not certified(region_certificate_margins({"m": M}, np.linalg.inv(X), spec))
-    with pytest.raises(ValueError, match="form must be"):
+    with pytest.raises(ValueError, match=r"^form must be 'X' or 'P'$"):
         region_certificate_margins({"m": M}, X, spec, form="Q")
     # an indefinite Lyapunov matrix fails its positivity block whatever the region blocks
     margins = region_certificate_margins({"m": _normal(-0.5, 2.0)}, np.diag([1.0, -1.0]), spec)
@@ -185,4 +188,9 @@ def test_region_certificate_margins_use_the_form_asked_for():
 def test_condition_number_is_the_eigenvalue_ratio():
     assert condition_number(np.diag([2.0, 8.0, 4.0])) == pytest.approx(4.0)
     assert condition_number(np.array([[2.0, 1.0], [1.0, 2.0]])) == pytest.approx(3.0)
-    assert condition_number(np.diag([0.0, 1.0])) == np.inf
+    assert condition_number([[5.0]]) == 1.0
+    # a singular matrix is infinitely ill-conditioned, said without dividing by zero
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert condition_number(np.diag([0.0, 1.0])) == np.inf
+        assert condition_number(np.zeros((1, 1))) == np.inf
