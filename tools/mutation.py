@@ -44,7 +44,8 @@ MODULES = {
         "tests/core/test_modal_tables.py", "tests/core/test_modal.py",
         "-k", "not eigenvalue_map"]),
     "modal_lmi": ("tcscframe/analysis/modal_lmi.py", [
-        "tests/core/test_scale_design.py", "tests/core/test_modal.py"]),
+        "tests/core/test_modal_lmi.py",
+        "tests/core/test_scale_design.py::test_modal_basis_block_diagonalises"]),
     "diagnosis": ("tcscframe/analysis/diagnosis.py", ["tests/core/test_scale_design.py"]),
     # the analytic region blocks and the certificate rule (no solver: a second per mutant)
     "regions": ("tcscframe/lmi/regions.py", [
