@@ -46,7 +46,9 @@ MODULES = {
     "modal_lmi": ("tcscframe/analysis/modal_lmi.py", [
         "tests/core/test_modal_lmi.py",
         "tests/core/test_scale_design.py::test_modal_basis_block_diagonalises"]),
-    "diagnosis": ("tcscframe/analysis/diagnosis.py", ["tests/core/test_scale_design.py"]),
+    "diagnosis": ("tcscframe/analysis/diagnosis.py", [
+        "tests/core/test_diagnosis.py", "tests/core/test_rigid_body.py",
+        "-k", "not 68_bus"]),
     # the analytic region blocks and the certificate rule (no solver: a second per mutant)
     "regions": ("tcscframe/lmi/regions.py", [
         "tests/core/test_regions.py", "tests/core/test_dstab_lmi.py"]),

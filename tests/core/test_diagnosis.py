@@ -1,0 +1,196 @@
+"""The pre-flight diagnosis (tcscframe.analysis.diagnosis) on block-diagonal normal models.
+
+For a normal 2 x 2 block ``[[sigma, omega], [-omega, sigma]]`` the right and left eigenvectors
+are ``(1, +-j) / sqrt 2``, so with the input ``b`` and the output ``c`` on the block's first
+state the normalised PBH measures are ``|b| / (sqrt 2 |B|)`` and ``|c| / (sqrt 2 |C|)`` and
+the residue ``|c b| / 2`` (Hautus 1969; Pagola, Perez-Arriaga & Verghese 1989); a diagonal
+model's measures are the entries of ``B`` and ``C`` over their norms. The stage-1 rule is the
+module's documented one: ``zeta_1 = max(zeta_0, min(zeta_0 + boost, zeta_k + boost rho_k /
+(1 - rho_k)))`` over the modes that must move, ``rho_k`` their controllability relative to the
+best-controllable one.
+"""
+
+import numpy as np
+import pytest
+
+from tcscframe.analysis.diagnosis import (STRUCTURAL_TOLERANCE, ModeDiagnosis, diagnose,
+                                          modal_measures)
+from tcscframe.types import LinearModel, Specification
+
+SQRT2 = np.sqrt(2.0)
+
+
+def _block(zeta, omega):
+    sigma, wd = -zeta * omega, omega * np.sqrt(1 - zeta ** 2)
+    return np.array([[sigma, wd], [-wd, sigma]])
+
+
+def _model(b, c, zetas=(0.02, 0.04), omegas=(2.0, 5.0), real_pole=-3.0, name="v"):
+    """Two oscillators and a real pole; input ``b`` and output ``c`` (one entry per mode) on
+    each oscillator's first state and on the real pole."""
+    A = np.zeros((5, 5))
+    A[:2, :2], A[2:4, 2:4] = _block(zetas[0], omegas[0]), _block(zetas[1], omegas[1])
+    A[4, 4] = real_pole
+    B = np.array([[b[0]], [0.0], [b[1]], [0.0], [b[2]]])
+    C = np.array([[c[0], 0.0, c[1], 0.0, c[2]]])
+    names = ("m1.a", "m1.b", "m2.a", "m2.b", "r")
+    return LinearModel(A, B, C, name=name, state_names=names)
+
+
+def test_modal_measures_of_a_diagonal_model_are_the_normalised_entries():
+    A, B, C = np.diag([-1.0, -2.0, -3.0]), np.array([[1.0], [0.0], [2.0]]), \
+        np.array([[0.0, 3.0, 4.0]])
+    eigenvalues, ctrb, obsv, residue, participation = modal_measures(A, B, C)
+    order = np.argsort(-eigenvalues.real)
+    np.testing.assert_allclose(eigenvalues[order].real, [-1.0, -2.0, -3.0])
+    np.testing.assert_allclose(ctrb[order], np.array([1.0, 0.0, 2.0]) / np.sqrt(5.0),
+                               atol=1e-15)
+    np.testing.assert_allclose(obsv[order], np.array([0.0, 3.0, 4.0]) / 5.0, atol=1e-15)
+    np.testing.assert_allclose(residue[order], [0.0, 0.0, 8.0], atol=1e-14)
+    np.testing.assert_allclose(participation[:, order], np.eye(3), atol=1e-15)
+    # the residue is the largest over the input-output pairs, and independent of the scale
+    # of the eigenvectors (divided by |w^H v|)
+    B2 = np.array([[1.0, -5.0], [0.0, 0.0], [2.0, 0.5]])
+    C2 = np.array([[0.0, 3.0, 4.0], [1.0, 0.0, -1.0]])
+    _, ctrb2, obsv2, residue2, _ = modal_measures(A, B2, C2)
+    np.testing.assert_allclose(residue2[order], [5.0, 0.0, 8.0], atol=1e-14)
+    np.testing.assert_allclose(ctrb2[order], np.array([np.sqrt(26.0), 0.0, np.sqrt(4.25)])
+                               / np.linalg.norm(B2), atol=1e-15)
+    np.testing.assert_allclose(obsv2[order], np.array([1.0, 3.0, np.sqrt(17.0)])
+                               / np.linalg.norm(C2), atol=1e-15)
+
+
+def test_modal_measures_of_an_oscillator_block():
+    b, c = 0.6, -1.5
+    A = _block(0.1, 3.0)
+    eigenvalues, ctrb, obsv, residue, participation = modal_measures(
+        A, np.array([[b], [0.0]]), np.array([[c, 0.0]]))
+    np.testing.assert_allclose(ctrb, 1 / SQRT2, rtol=1e-12)
+    np.testing.assert_allclose(obsv, 1 / SQRT2, rtol=1e-12)
+    np.testing.assert_allclose(residue, abs(b * c) / 2, rtol=1e-12)
+    np.testing.assert_allclose(participation, 0.5, rtol=1e-12)
+    # a zero input: no division by zero, every mode uncontrollable
+    _, zero, _, zero_residue, _ = modal_measures(A, np.zeros((2, 1)), np.array([[c, 0.0]]))
+    assert np.all(zero == 0) and np.all(zero_residue == 0)
+
+
+def test_the_measures_and_the_modes_outside_each_stage():
+    b, c = (1.0, 0.2, 1.0), (1.0, 0.5, 1.0)
+    model = _model(b, c)
+    report = diagnose([model], Specification(0.05), balance=False)
+    # the two oscillators lie outside both regions, the real pole (damping 1) in both
+    assert len(report.modes) == 2
+    low, high = sorted(report.modes, key=lambda m: m.frequency_hz)
+    np.testing.assert_allclose([low.damping_ratio, high.damping_ratio], [0.02, 0.04],
+                               rtol=1e-12)
+    assert low.frequency_hz == pytest.approx(2.0 * np.sqrt(1 - 0.02 ** 2) / (2 * np.pi))
+    assert low.eigenvalue.imag > 0 and low.eigenvalue.real == pytest.approx(-0.04)
+    norm_b, norm_c = np.linalg.norm(b), np.linalg.norm(c)
+    assert low.controllability == pytest.approx(1.0 / (SQRT2 * norm_b), rel=1e-12)
+    assert high.controllability == pytest.approx(0.2 / (SQRT2 * norm_b), rel=1e-12)
+    assert high.observability == pytest.approx(0.5 / (SQRT2 * norm_c), rel=1e-12)
+    assert high.residue == pytest.approx(0.2 * 0.5 / 2, rel=1e-12)
+    assert low.relative_controllability == pytest.approx(1.0)
+    assert high.relative_controllability == pytest.approx(0.2, rel=1e-12)
+    assert low.outside == high.outside == ("stage-1", "specification")
+    assert set(low.dominant_states[:2]) == {"m1.a", "m1.b"} and len(low.dominant_states) == 3
+    assert not low.rigid_body and not low.structurally_fixed and report.feasible_in_principle
+    assert report.blocking == ()
+    # between the regions: a mode at 0.07 is outside stage 1 (0.10) only
+    between = diagnose([_model(b, c, zetas=(0.07, 0.2))], Specification(0.05), balance=False)
+    assert [m.outside for m in between.modes] == [("stage-1",)]
+    assert between.hardest_modes("specification") == ()
+    assert len(between.hardest_modes("stage-1")) == 1
+
+
+def test_the_stage1_rule_caps_at_the_weakly_controllable_mode():
+    zeta0, boost = 0.05, 0.05
+    rho = 0.2
+    report = diagnose([_model((1.0, rho, 1.0), (1.0, 1.0, 1.0))], Specification(zeta0),
+                      balance=False)
+    cap = 0.04 + boost * rho / (1 - rho)                     # 0.0525
+    assert report.stage1_cap == pytest.approx(cap, rel=1e-12)
+    assert report.stage1_damping_ratio == pytest.approx(max(zeta0, min(zeta0 + boost, cap)))
+    assert report.automatic is True
+    assert [m.damping_ratio for m in report.capping] == pytest.approx([0.04])
+    assert any("weakly controllable modes allow stage 1 about 0.0525" in a
+               for a in report.advice)
+    assert "(automatic, capped by 1 weakly controllable mode(s))" in report.summary()
+    assert "caps stage 1: v:" in report.summary()
+    # a larger boost moves the cap with it; the default (zeta_0 + boost) caps from above
+    wide = diagnose([_model((1.0, 0.8, 1.0), (1.0, 1.0, 1.0))], Specification(zeta0),
+                    boost=0.02, balance=False)
+    assert wide.stage1_cap is None and wide.capping == ()    # 0.04 + 0.02 * 4 >= 0.07
+    assert wide.stage1_damping_ratio == pytest.approx(zeta0 + 0.02)
+    assert "(automatic)" in wide.summary()
+    # the cap never goes below zeta_0
+    weak = diagnose([_model((1.0, 0.01, 1.0), (1.0, 1.0, 1.0))], Specification(zeta0),
+                    balance=False)
+    assert weak.stage1_cap == pytest.approx(0.04 + boost * 0.01 / 0.99, rel=1e-12)
+    assert weak.stage1_damping_ratio == zeta0
+    # a damping ratio given is used as is, whatever the cap
+    given = diagnose([_model((1.0, rho, 1.0), (1.0, 1.0, 1.0))], Specification(zeta0),
+                     stage1_damping_ratio=0.08, balance=False)
+    assert given.stage1_damping_ratio == 0.08 and given.automatic is False
+    assert "(as given)" in given.summary()
+    # equally controllable modes cap nothing (rho = 1)
+    equal = diagnose([_model((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))], Specification(zeta0),
+                     balance=False)
+    assert equal.stage1_cap is None and equal.stage1_damping_ratio == pytest.approx(0.10)
+
+
+def test_an_uncontrollable_mode_below_the_specification_blocks_the_design():
+    report = diagnose([_model((1.0, 0.0, 1.0), (1.0, 1.0, 1.0))], Specification(0.05),
+                      balance=False)
+    assert not report.feasible_in_principle
+    (blocking,) = report.blocking
+    assert blocking.damping_ratio == pytest.approx(0.04) and blocking.controllability == 0
+    assert blocking.structurally_fixed
+    assert any(a.startswith("1 mode(s) below zeta_0 = 0.05 cannot be moved") for a in
+               report.advice)
+    assert f"PBH measure < {STRUCTURAL_TOLERANCE:g}" in " ".join(report.advice)
+    assert "blocking: v:" in report.summary()
+    # unobservable likewise; below stage 1 but inside the specification it does not block
+    assert diagnose([_model((1.0, 1.0, 1.0), (1.0, 0.0, 1.0))], Specification(0.05),
+                    balance=False).blocking
+    inside = diagnose([_model((1.0, 0.0, 1.0), (1.0, 1.0, 1.0), zetas=(0.02, 0.07))],
+                      Specification(0.05), balance=False)
+    assert inside.blocking == () and inside.feasible_in_principle
+    # hardest modes: smallest controllability (stage 1), smallest min(c, o) (specification)
+    mixed = diagnose([_model((1.0, 0.3, 1.0), (0.1, 1.0, 1.0))], Specification(0.05),
+                     balance=False)
+    assert mixed.hardest_modes("stage-1")[0].damping_ratio == pytest.approx(0.04)
+    assert mixed.hardest_modes("specification")[0].damping_ratio == pytest.approx(0.02)
+    assert len(mixed.hardest_modes("stage-1", count=1)) == 1
+
+
+def test_a_mode_just_above_the_structural_tolerance_is_movable():
+    def mode(c, o):
+        return ModeDiagnosis("v", -0.1 + 1j, 0.16, 0.1, c, o, 0.0, 1.0, (), ("specification",))
+    assert mode(0.5 * STRUCTURAL_TOLERANCE, 1.0).structurally_fixed
+    assert mode(1.0, 0.5 * STRUCTURAL_TOLERANCE).structurally_fixed
+    assert not mode(2 * STRUCTURAL_TOLERANCE, 1.0).structurally_fixed
+    assert not mode(STRUCTURAL_TOLERANCE, STRUCTURAL_TOLERANCE).structurally_fixed
+    record = mode(0.5, 0.25).as_dict()
+    assert record["real"] == -0.1 and record["imag"] == 1.0
+    assert record["controllability"] == 0.5 and record["observability"] == 0.25
+    assert record["structurally_fixed"] is False and record["rigid_body"] is False
+    assert record["outside"] == ["specification"]
+
+
+def test_balanced_coordinates_keep_the_eigenvalues_of_the_model():
+    """The measures are taken in balanced, time-scaled coordinates; the eigenvalues come back
+    in the model's time scale."""
+    rng = np.random.default_rng(2)
+    model = _model((1.0, 0.2, 1.0), (1.0, 0.5, 1.0))
+    S = np.diag([1.0, 10.0, 0.1, 3.0, 1.0]) @ (np.eye(5) + 0.1 * rng.standard_normal((5, 5)))
+    Si = np.linalg.inv(S)
+    skewed = LinearModel(S @ model.A @ Si, S @ model.B, model.C @ Si, name="v",
+                         state_names=model.state_names)
+    report = diagnose([skewed], Specification(0.05))
+    expected = np.linalg.eigvals(model.A)
+    expected = np.sort_complex(expected[(expected.imag > 0)])
+    np.testing.assert_allclose(np.sort_complex([m.eigenvalue for m in report.modes]),
+                               expected, rtol=1e-9)
+    assert report.time_s > 0
+    assert report.as_dict()["modes"][0]["vertex"] == "v"
