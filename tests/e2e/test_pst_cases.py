@@ -45,6 +45,8 @@ def test_39_bus_open_loop_case(tmp_path):
     assert status == 0
     modes = _modes(result, "base")
     assert len(modes) == 9                          # ten machines, nine swing modes
+    # 0.59 Hz: the slowest swing mode, confirmed by a second method (the nonlinear ring-down
+    # of test_the_39_bus_inter_area_mode_is_that_of_a_nonlinear_ring_down)
     assert min(m["frequency_hz"] for m in modes) == pytest.approx(0.59, abs=0.01)
 
 
@@ -90,3 +92,33 @@ def test_kundur_pss_design_on_the_generic_plant(tmp_path):
     full = result["verification"]["controllers"]["full"]
     assert full["all_points_in_region"] and full["min_damping_ratio"] >= 0.05
     assert full["points_checked"] == {"vertex": 3, "interior": 20}
+
+
+@pytest.mark.slow
+def test_the_39_bus_inter_area_mode_is_that_of_a_nonlinear_ring_down():
+    """The 0.59 Hz of ``test_39_bus_open_loop_case`` (docs/pst-cases.md) by a second method:
+    a 100 ms, 10 % load pulse at bus 20 on the nonlinear DAE of PST's datane.m (the case's
+    machine models, exciters and Q limits; scipy-dae), then the matrix-pencil fit of G1's
+    speed in 0.45-0.75 Hz. Its frequency and damping must be the linear model's slowest
+    swing mode."""
+    from tcscframe.analysis.identification import dominant_mode
+    from tcscframe.registry import get_registry
+    from tcscframe_linearisers.linearise import eliminate_algebraic
+    from tcscframe_pst.plant import PstCasePlant
+
+    plant = PstCasePlant({"file": "datane", "q_limits": True, "inputs": ["G1.Vref"],
+                          "outputs": ["G1.omega", "G5.omega"]})
+    eq = plant.equilibrium(OperatingPoint("base"))
+    ev = np.linalg.eigvals(eliminate_algebraic(plant.jacobians(eq))[0])
+    slowest = min((e for e in ev if 2 * np.pi * 0.45 < e.imag < 2 * np.pi * 0.75),
+                  key=lambda e: e.imag)
+    assert slowest.imag / 2 / np.pi == pytest.approx(0.59, abs=0.01)
+    simulator = get_registry().create("simulator", "scipy-dae", {})
+    result = simulator.simulate(plant.at(eq), eq, None,
+                                [Event(0.5, {"loads": {"20": {"p": 1.1}}}), Event(0.6, {})],
+                                20.0)
+    for signal in ("G1.omega", "G5.omega"):
+        fit = dominant_mode(result.t, result.signal(signal), t_start=1.0,
+                            min_frequency_hz=0.45, max_frequency_hz=0.75)
+        assert abs(fit.frequency_hz - slowest.imag / 2 / np.pi) < 5e-3, signal
+        assert abs(fit.damping_ratio - (-slowest.real / abs(slowest))) < 5e-3, signal
