@@ -229,23 +229,102 @@ def test_flux_matrices_are_the_written_equations():
     assert np.allclose(matrix_form, written, rtol=1e-13, atol=1e-13)
 
 
-def _written_out(bound, x, z, u):
-    """f, g, h of the Kundur plant spelt out term by term from the named views of
-    ``KundurTwoArea.unpack``, ``machine.park``, ``machine.flux_derivatives`` and the network's
-    ``Y V`` (the plant's own f, g, h use precomputed matrices and complex views instead)."""
-    from tcscframe_kundur.machine import electrical_torque, flux_derivatives, park
+#: Kundur (1994), Example 12.6, written here from the book (not from the plugin's data): lines
+#: (from, to, km, circuits) with r, x, b per km on 100 MVA; step-up transformers of 0.15 pu on
+#: the 900 MVA machine rating; shunt capacitors at buses 7 and 9 (MVAr at 1 pu).
+BOOK_LINES = ((5, 6, 25.0, 1), (6, 7, 10.0, 1), (7, 8, 110.0, 2), (8, 9, 110.0, 2),
+              (9, 10, 10.0, 1), (10, 11, 25.0, 1))
+BOOK_LINE_PER_KM = (0.0001, 0.001, 0.00175)
+BOOK_TRANSFORMERS = ((1, 5), (2, 6), (3, 11), (4, 10))
+BOOK_SHUNTS_MVAR = {7: 200.0, 9: 350.0}
 
+
+def _book_admittance(x_tcsc):
+    """The 11-bus admittance matrix (pi lines, parallel circuits combined), the TCSC's
+    capacitive reactance ``x_tcsc`` in series with the bus 7-8 double circuit; and the series
+    admittance of that compensated branch."""
+    Y = np.zeros((11, 11), complex)
+
+    def branch(a, b, series, charging=0.0):
+        i, k = a - 1, b - 1
+        Y[i, i] += series + 0.5j * charging
+        Y[k, k] += series + 0.5j * charging
+        Y[i, k] -= series
+        Y[k, i] -= series
+
+    for a, b in BOOK_TRANSFORMERS:
+        branch(a, b, 1 / (1j * 0.15 * 100 / 900))
+    r, x, b_c = BOOK_LINE_PER_KM
+    compensated = None
+    for a, b, km, circuits in BOOK_LINES:
+        z = (r + 1j * x) * km / circuits
+        if (a, b) == (7, 8):
+            compensated = 1 / (z - 1j * x_tcsc)
+            branch(a, b, compensated, b_c * km * circuits)
+        else:
+            branch(a, b, 1 / z, b_c * km * circuits)
+    for bus, mvar in BOOK_SHUNTS_MVAR.items():
+        Y[bus - 1, bus - 1] += 1j * mvar / 100
+    return Y, compensated
+
+
+def _sauer_pai_machine(m, delta, terminal, omega, eq, ed, eqs, eds, i_d, i_q, efd):
+    """The two-axis subtransient machine as Sauer & Pai (1998) write it, section 6.6, with the
+    damper fluxes psi1d, psi2q as states: the stator residuals, the air-gap torque and the
+    derivatives of (E'q, E'd, E''q, E''d), E''q = psi''d and E''d = -psi''q (the plant's
+    states) differentiated through psi''d, psi''q = the book's eqs. (6.114)-(6.115)."""
+    xl = m.xl
+    dd, dq = m.xd_transient - xl, m.xq_transient - xl
+    # psi''d = (X''d - Xl)/(X'd - Xl) E'q + (X'd - X''d)/(X'd - Xl) psi1d, solved for psi1d
+    psi1d = (eqs - (m.xd_subtransient - xl) / dd * eq) * dd / (m.xd_transient - m.xd_subtransient)
+    # psi''q = -(X''q - Xl)/(X'q - Xl) E'd + (X'q - X''q)/(X'q - Xl) psi2q, psi''q = -E''d
+    psi2q = (-eds + (m.xq_subtransient - xl) / dq * ed) * dq / (m.xq_transient - m.xq_subtransient)
+    deq = (-eq - (m.xd - m.xd_transient) * (
+        i_d - (m.xd_transient - m.xd_subtransient) / dd ** 2 * (psi1d + dd * i_d - eq))
+        + efd) / m.td0_transient
+    dpsi1d = (-psi1d + eq - dd * i_d) / m.td0_subtransient
+    ded = (-ed + (m.xq - m.xq_transient) * (
+        i_q - (m.xq_transient - m.xq_subtransient) / dq ** 2 * (psi2q + dq * i_q + ed))
+        ) / m.tq0_transient
+    dpsi2q = (-psi2q - ed - dq * i_q) / m.tq0_subtransient
+    deqs = (m.xd_subtransient - xl) / dd * deq + (m.xd_transient - m.xd_subtransient) / dd * dpsi1d
+    deds = -(-(m.xq_subtransient - xl) / dq * ded
+             + (m.xq_transient - m.xq_subtransient) / dq * dpsi2q)
+    # stator without transients, omega = 1 (6.116 with d/dt psi = 0): psi_d = -X''d Id +
+    # psi''d, psi_q = -X''q Iq + psi''q; 0 = Rs Id + psi_q + Vd, 0 = Rs Iq - psi_d + Vq
+    dq_voltage = terminal * np.exp(-1j * (delta - np.pi / 2))     # eq. (7.30)
+    psi_d, psi_q = -m.xd_subtransient * i_d + eqs, -m.xq_subtransient * i_q - eds
+    stator_d = m.ra * i_d + psi_q + dq_voltage.real
+    stator_q = m.ra * i_q - psi_d + dq_voltage.imag
+    torque = psi_d * i_q - psi_q * i_d
+    return -stator_d, -stator_q, torque, (deq, ded, deqs, deds)
+
+
+def _written_out(bound, x, z, u):
+    """f, g, h of the Kundur plant from an independent formulation: the machines as Sauer &
+    Pai write them (damper fluxes, :func:`_sauer_pai_machine`), the network's admittance
+    matrix from the book's data (:func:`_book_admittance`), the ZIP loads from their
+    definition ``S(V) = P0 (p_z v^2 + p_i v + p_p) + j Q0 (q_z v^2 + q_i v + q_p)``. Only the
+    state layout (``unpack``, indices) and the operating point's setpoints come from the
+    plant."""
     p, sp, m = bound.parameters, bound.setpoints, bound.parameters.machine
     s = bound.unpack(x, z, u)
     n, ix = len(bound.machines), bound.index
-    v_d, v_q = park(s["delta"], s["V"][bound.machine_bus])
+    stator_d, stator_q, torque_e, rates = _sauer_pai_machine(
+        m, s["delta"], s["V"][bound.machine_bus], s["omega"], s["Eq_t"], s["Ed_t"],
+        s["Eq_st"], s["Ed_st"], s["Id"], s["Iq"], s["Efd"])
     g = np.zeros(len(bound.algebraic_names))
-    g[0:2 * n:2] = s["Ed_st"] + m.xq_subtransient * s["Iq"] - m.ra * s["Id"] - v_d
-    g[1:2 * n:2] = s["Eq_st"] - m.xd_subtransient * s["Id"] - m.ra * s["Iq"] - v_q
-    injection = -bound.network.network_currents(s["V"], s["X_eff"])
+    g[0:2 * n:2], g[1:2 * n:2] = stator_d, stator_q
+    Y, compensated = _book_admittance(s["X_eff"])
+    injection = -(Y @ s["V"])
     injection[bound.machine_bus] += (m.rating_mva / 100.0) * (s["Id"] + 1j * s["Iq"]) \
         * np.exp(1j * (s["delta"] - np.pi / 2))
-    injection[bound.load_bus] -= bound.load_currents(s["V"])
+    v = s["V"][bound.load_bus]
+    ratio = np.abs(v) / sp.load_v0
+    lm = p.load_model
+    power = sp.load_p * (lm.p.impedance * ratio ** 2 + lm.p.current * ratio + lm.p.power) \
+        + 1j * sp.load_q * (lm.q.impedance * ratio ** 2 + lm.q.current * ratio + lm.q.power)
+    injection[bound.load_bus] -= np.conj(power / v)
     columns = bound.bus_column[bound.free_buses]
     g[columns], g[columns + 1] = (injection[bound.free_buses].real,
                                   injection[bound.free_buses].imag)
@@ -254,10 +333,7 @@ def _written_out(bound, x, z, u):
     frame = omega[bound.reference_index] if bound.reference_index is not None else 1.0
     f[ix["delta"][bound.has_delta]] = (2 * np.pi * 60 * (omega - frame))[bound.has_delta]
     torque_m = sp.mechanical / omega if p.mechanical_input == "power" else sp.mechanical
-    f[ix["omega"]] = (torque_m - electrical_torque(m, s["Ed_st"], s["Eq_st"], s["Id"], s["Iq"])
-                      - m.damping * (omega - 1.0)) / (2 * bound.inertia)
-    rates = flux_derivatives(m, bound.coefficients, s["Eq_t"], s["Ed_t"], s["Eq_st"],
-                             s["Ed_st"], s["Id"], s["Iq"], s["Efd"])
+    f[ix["omega"]] = (torque_m - torque_e - m.damping * (omega - 1.0)) / (2 * bound.inertia)
     for name, rate in zip(("Eq_t", "Ed_t", "Eq_st", "Ed_st"), rates):
         f[ix[name]] = rate
     if p.field_voltage == "exciter":
@@ -266,7 +342,8 @@ def _written_out(bound, x, z, u):
                         - s["Efd"]) / bound.exciter_time_constant
     f[bound.ix_tcsc] = (s["inputs"]["Xref"] + s["inputs"]["Xsup"] - s["X"]) \
         / p.tcsc_time_constant
-    p_tie = bound.tie_line_power(s["V"], s["X_eff"])
+    v7, v8 = s["V"][6], s["V"][7]
+    p_tie = float((v7 * np.conj(compensated * (v7 - v8))).real)
     if bound.ix_washout is not None:
         f[bound.ix_washout] = (p_tie - x[bound.ix_washout]) / p.washout_time_constant
     h = [p_tie - x[bound.ix_washout] if name == "Ptie_washout" else p_tie
