@@ -1,0 +1,121 @@
+"""The reused design certificate of the verify stage (tcscframe.run.verify) on a closed loop
+whose Lyapunov matrix is known.
+
+A plant that neither reaches nor sees the controller (``B = 0``, ``C = 0``) closes a block-diagonal loop
+``blkdiag(A_plant, A_controller)``; with both blocks normal 2 x 2 oscillators, ``P = I`` is a
+Lyapunov matrix of the dual form ``P A_cl`` for every sector below the smaller of their damping
+ratios and for none above it (Chilali & Gahinet 1996: for a normal matrix the identity
+certifies exactly its eigenvalues' region).
+"""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tcscframe.lti.polytope import VertexPolytope
+from tcscframe.run.verify import design_lyapunov_certificate, min_damping
+from tcscframe.types import CLOSED_LOOP_LYAPUNOV, Certificate, LinearModel, Specification
+
+
+class Hull(VertexPolytope):
+    name = "hull"
+
+
+def _block(zeta, omega):
+    sigma, wd = -zeta * omega, omega * np.sqrt(1 - zeta ** 2)
+    return np.array([[sigma, wd], [-wd, sigma]])
+
+
+def _plant(zeta, name):
+    return LinearModel(_block(zeta, 2.0), np.zeros((2, 1)), np.zeros((1, 2)), name=name,
+                       input_names=("u",), output_names=("y",))
+
+
+CONTROLLER = LinearModel(_block(0.5, 10.0), np.ones((2, 1)), np.ones((1, 2)),
+                         input_names=("y",), output_names=("u",), name="K")
+
+
+def _uncertainty(*zetas):
+    return SimpleNamespace(uncertainty=Hull(models=[_plant(z, f"v{k}")
+                                                    for k, z in enumerate(zetas)]))
+
+
+def _design(P, feasible=True):
+    return Certificate(feasible, "quadratic-d-stability", Specification(0.1), {}, {},
+                       {} if P is None else {CLOSED_LOOP_LYAPUNOV: P}, None, "design")
+
+
+def test_the_design_matrix_certifies_the_closed_loops_it_holds_for():
+    uncertainty = _uncertainty(0.3, 0.35)
+    spec = Specification(0.25)
+    reused = design_lyapunov_certificate(CONTROLLER, uncertainty, spec, _design(np.eye(4)))
+    assert reused is not None and reused.feasible is True
+    assert reused.condition == "quadratic-d-stability"
+    assert reused.specification == spec
+    assert set(reused.margins) == {"v0:sector", "v1:sector", "lyapunov>0"}
+    assert all(v < 0 for v in reused.margins.values())
+    assert reused.condition_numbers == {"P": 1.0}
+    np.testing.assert_array_equal(reused.lyapunov["P"], np.eye(4))
+    assert reused.solve is None
+    worst = max(reused.margins.values())
+    assert reused.message == (
+        "certified by the design's closed-loop Lyapunov matrix, re-checked by eigenvalues on "
+        f"every vertex's closed loop (worst block margin {worst:.3g}); no LMI solved")
+    assert reused.checked_by.startswith("the design's P_cl on this controller's closed "
+                                        "loops: eigenvalues of 3 Jacobi-scaled blocks")
+
+
+def test_no_reuse_when_the_matrix_fails_is_missing_or_does_not_fit():
+    uncertainty = _uncertainty(0.3, 0.35)
+    # above the plant's damping 0.3: no Lyapunov matrix can hold, the LMI must decide
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty, Specification(0.32),
+                                       _design(np.eye(4))) is None
+    # the matrix must be positive definite and of the closed loop's size
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty, Specification(0.25),
+                                       _design(np.diag([1.0, 1.0, 1.0, -1.0]))) is None
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty, Specification(0.25),
+                                       _design(np.eye(3))) is None
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty, Specification(0.25),
+                                       _design(None)) is None
+    # an infeasible design's matrix is no certificate, whatever it is
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty, Specification(0.25),
+                                       _design(np.eye(4), feasible=False)) is None
+    # a strip the closed loop meets, then one it does not (plant decay 0.6 1/s)
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty,
+                                       Specification(0.1, min_decay_rate=0.5),
+                                       _design(np.eye(4))) is not None
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty,
+                                       Specification(0.1, min_decay_rate=0.65),
+                                       _design(np.eye(4))) is None
+
+
+def test_the_dual_form_is_the_one_checked():
+    """``P A_cl`` (the design's dual form), not ``A_cl P``: with a non-normal closed loop
+    ``A = S Lambda S^-1`` the matrix ``P = (S S^T)^-1`` certifies in the dual form only."""
+    S = np.array([[1.0, 25.0], [0.0, 1.0]])
+    A = S @ _block(0.3, 2.0) @ np.linalg.inv(S)
+    plant = LinearModel(A, np.zeros((2, 1)), np.zeros((1, 2)), name="v",
+                        input_names=("u",), output_names=("y",))
+    uncertainty = SimpleNamespace(uncertainty=Hull(models=[plant]))
+    T = np.zeros((4, 4))
+    T[:2, :2], T[2:, 2:] = S, np.eye(2)
+    dual = np.linalg.inv(T @ T.T)
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty, Specification(0.25),
+                                       _design(dual)) is not None
+    assert design_lyapunov_certificate(CONTROLLER, uncertainty, Specification(0.25),
+                                       _design(T @ T.T)) is None
+
+
+def test_min_damping_is_over_every_pole_and_nan_without_states():
+    model = LinearModel(np.diag([-1.0, -2.0]), np.zeros((2, 1)), np.zeros((1, 2)))
+    assert min_damping(model) == 1.0
+    assert min_damping(_plant(0.3, "p")) == pytest.approx(0.3)
+    loop = LinearModel(np.block([[_block(0.3, 2.0), np.zeros((2, 2))],
+                                 [np.zeros((2, 2)), _block(0.1, 5.0)]]),
+                       np.zeros((4, 1)), np.zeros((1, 4)))
+    assert min_damping(loop) == pytest.approx(0.1)
+    unstable = LinearModel([[0.5]], [[0.0]], [[0.0]])
+    assert min_damping(unstable) == -1.0
+    assert np.isnan(min_damping(LinearModel(np.zeros((0, 0)), np.zeros((0, 1)),
+                                            np.zeros((1, 0)))))
