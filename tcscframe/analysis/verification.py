@@ -75,12 +75,13 @@ def exact_single_model(closed_loop_model: LinearModel, specification: Specificat
     zeta = float(np.min(damping_ratio(eigenvalues))) if eigenvalues.size else np.inf
     lyapunov, margins = {}, {}
     try:
-        basis = real_modal_basis(A)
-        X = basis.T @ basis.T.T
-        margins = region_certificate_margins({closed_loop_model.name or "model": A}, X,
-                                             specification, form="X")
-        if certified(margins):
-            lyapunov = {"X": X}
+        if A.size:  # a loop without states has no basis (and nothing to certify)
+            basis = real_modal_basis(A)
+            X = basis.T @ basis.T.T
+            margins = region_certificate_margins({closed_loop_model.name or "model": A}, X,
+                                                 specification, form="X")
+            if certified(margins):
+                lyapunov = {"X": X}
     except np.linalg.LinAlgError:  # defective: no modal basis; the eigenvalues still decide
         pass
     message = ("certified by the exact test for one model (eigenvalues in the region; "
