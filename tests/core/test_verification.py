@@ -271,3 +271,145 @@ def test_interior_samples_are_drawn_with_the_seed_and_negative_counts_refused():
     assert [p.in_region for p in strict.points] == [False, True]
     np.testing.assert_allclose([p.min_damping_ratio for p in strict.points], [0.3, 0.5],
                                atol=1e-12)
+
+
+# --------------------------------------------------------------------------------------------
+# The dispatch by closed-loop order (the thresholds moved down so that small loops take each
+# path), the backend and the options passed on
+# --------------------------------------------------------------------------------------------
+def _three_state_loops():
+    controller = fast_dummy_controller()
+    return [closed_loop(m, controller) for m in _loops(0.3, 0.32)]
+
+
+def test_above_the_dense_order_the_structured_test_comes_first(monkeypatch):
+    from tcscframe.analysis import verification
+
+    loops = _three_state_loops()                      # oscillator and controller pole
+    monkeypatch.setattr(verification, "DENSE_FIRST_ORDER", 2)
+    below = quadratic_d_stability(loops, Specification(0.2), "auto", full_block=2)
+    assert below.feasible
+    assert below.condition == "quadratic-d-stability (modal, blocks, full block of 2)"
+    # "balanced" is the dense balanced test whatever the order
+    assert quadratic_d_stability(loops, Specification(0.2), "auto",
+                                 method="balanced").condition == "quadratic-d-stability"
+    refused = quadratic_d_stability(loops, Specification(0.35), "auto", method="balanced")
+    assert not refused.feasible and "; then" not in refused.message
+    # refused by the blocks: the dense modal test follows up to the fallback order ...
+    monkeypatch.setattr(verification, "DENSE_FALLBACK_ORDER", 3)
+    above = quadratic_d_stability(loops, Specification(0.35), "auto", full_block=2)
+    assert not above.feasible
+    assert above.condition == "quadratic-d-stability (modal, blocks, full block of 2)"
+    assert "; then quadratic-d-stability (modal, dense): not certified" in above.message
+    # ... and not above it
+    monkeypatch.setattr(verification, "DENSE_FALLBACK_ORDER", 2)
+    alone = quadratic_d_stability(loops, Specification(0.35), "auto", full_block=2)
+    assert not alone.feasible and "; then" not in alone.message
+    # at exactly the dense order the dense test is still the first
+    monkeypatch.setattr(verification, "DENSE_FIRST_ORDER", 3)
+    assert quadratic_d_stability(loops, Specification(0.2), "auto").condition == \
+        "quadratic-d-stability"
+
+
+def test_auto_certified_by_the_dense_test_stops_there_and_a_balanced_refusal_is_final():
+    loops = _three_state_loops()
+    certified = quadratic_d_stability(loops, Specification(0.2), "auto")
+    assert certified.feasible and certified.condition == "quadratic-d-stability"
+    refused = quadratic_d_stability(loops, Specification(0.35), "auto", method="balanced")
+    assert not refused.feasible and "; then" not in refused.message
+    assert refused.condition == "quadratic-d-stability"
+
+
+def test_the_backend_given_is_the_one_that_solves():
+    loops = _three_state_loops()
+    clarabel = REGISTRY.create_backend("clarabel")
+    direct = quadratic_d_stability(loops, Specification(0.2), clarabel)
+    assert direct.feasible and direct.solve.backend == "clarabel"
+    result = verify(fast_dummy_controller(), Hull(models=_loops(0.3, 0.32)),
+                    Specification(0.2), clarabel, interior_samples=0)
+    assert result.certificate.solve.backend == "clarabel"
+    # a name is resolved by the registry, None is the preferred backend
+    assert quadratic_d_stability(loops, Specification(0.2), "clarabel").solve.backend == \
+        "clarabel"
+    preferred = REGISTRY.create_backend("auto").name
+    assert quadratic_d_stability(loops, Specification(0.2), None).solve.backend == preferred
+    # the method reaches the certificate through verify
+    dense = verify(fast_dummy_controller(), Hull(models=_loops(0.3, 0.32)),
+                   Specification(0.2), "auto", interior_samples=0, method="modal-dense")
+    assert dense.certificate.condition == "quadratic-d-stability (modal, dense)"
+
+
+def test_the_balancing_option_is_passed_to_the_dense_test():
+    """Unbalanced, the scaled Lyapunov matrix is the original one (identity state scaling);
+    balanced (the default) on loops with states four decades apart, it is not."""
+    S = np.diag([1e-2, 1.0, 1e2])
+    loops = [LinearModel(S @ loop.A @ np.linalg.inv(S), np.zeros((3, 1)), np.zeros((1, 3)),
+                         name=loop.name) for loop in _three_state_loops()]
+    plain = quadratic_d_stability(loops, Specification(0.2), "auto", balance=False,
+                                  method="balanced")
+    assert plain.condition_numbers["X"] == pytest.approx(plain.condition_numbers["X (scaled)"],
+                                                         rel=1e-9)
+    balanced = quadratic_d_stability(loops, Specification(0.2), "auto", method="balanced")
+    assert balanced.feasible
+    assert balanced.condition_numbers["X"] > 100 * balanced.condition_numbers["X (scaled)"]
+
+
+def test_the_default_margin_certifies_close_to_the_vertex_damping():
+    """The default margin (1e-6, scaled) leaves the test exact up to a hair below the vertex
+    damping: 0.99 of it is certified by the default call."""
+    loops = _three_state_loops()
+    zeta = min(min(damping_ratio(np.linalg.eigvals(loop.A))) for loop in loops)
+    assert quadratic_d_stability(loops, Specification(0.99 * zeta), "auto").feasible
+    result = verify(fast_dummy_controller(), Hull(models=_loops(0.3, 0.32)),
+                    Specification(0.99 * zeta), "auto", interior_samples=0)
+    assert result.certificate.feasible
+
+
+def test_verify_defaults_and_the_result_fields():
+    uncertainty = Hull(models=_loops(0.3, 0.32))
+    spec = Specification(0.1)
+    result = verify(fast_dummy_controller(), uncertainty, spec, None)
+    assert result.specification == spec
+    kinds = [p.kind for p in result.points]
+    assert kinds.count("interior") == 200 and kinds.count("vertex") == 2
+    seeded = verify(fast_dummy_controller(), uncertainty, spec, None, seed=0)
+    assert [p.min_damping_ratio for p in seeded.points] == \
+        [p.min_damping_ratio for p in result.points]
+    with pytest.raises(ValueError, match=r"^interior_samples must be >= 0$"):
+        verify(fast_dummy_controller(), uncertainty, spec, None, interior_samples=-2)
+    with pytest.raises(ValueError, match=r"^the eigenvalue test is exact for one model only$"):
+        quadratic_d_stability(_loops(0.3, 0.31), spec, None, method="eigenvalues")
+    one = verify(fast_dummy_controller(), Hull(models=_loops(0.3)), spec, "auto",
+                 interior_samples=0)
+    assert one.certificate.specification == spec
+
+
+def test_static_loops_have_no_eigenvalues_and_meet_every_specification():
+    """A static plant with a static controller closes a loop without states: nothing to
+    judge, damping +inf, in the region; the exact test for one model says the same."""
+    plant_ = LinearModel(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[0.5]],
+                         name="static", input_names=("u",), output_names=("y",))
+    static = LinearModel(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[-0.2]],
+                         input_names=("y",), output_names=("u",))
+    result = verify(static, Hull(models=[plant_]), Specification(0.3), "auto",
+                    interior_samples=0)
+    (point,) = result.points
+    assert point.eigenvalues.size == 0 and point.rigid_body == ()
+    assert point.min_damping_ratio == np.inf and point.in_region
+    assert result.certificate.feasible
+    assert "minimum damping inf" in result.certificate.message
+
+
+def test_the_dc_note_is_the_stated_sentence():
+    A = oscillator(0.3)
+    def vertex(b, c, name):
+        return LinearModel(A, [[0.0], [b]], [[c, 0.0]], name=name, input_names=("u",),
+                           output_names=("y",))
+    static = LinearModel(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[-0.1]],
+                         input_names=("y",), output_names=("u",))
+    both = verify(static, Hull(models=[vertex(1.0, 1.0, "a"), vertex(1.2, 0.9, "b")]),
+                  Specification(0.1), "auto", interior_samples=0)
+    assert both.certificate.message.endswith(
+        "; the controller has Dc != 0 and both B and C vary: the closed loop is not affine in "
+        "the polytope, so the vertex certificate does not cover the hull exactly (see the "
+        "interior samples)")
