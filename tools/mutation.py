@@ -93,10 +93,19 @@ def scratch_copy(destination: Path) -> None:
 
 
 def configure(folder: Path, module_file: str, tests: list[str]) -> None:
-    """Append mutmut's settings for one module to the copy's pyproject.toml."""
+    """Append mutmut's settings for one module to the copy's pyproject.toml.
+
+    mutmut names a mutant by its file's path (``plugins.tcscframe_solvers.x`` for a plugin)
+    but the trampoline records the imported module's name (``tcscframe_solvers.x``), so a
+    plugin's mutants would find no test. Only a ``src.`` prefix is stripped by mutmut: the
+    plugins are therefore copied to ``src/`` in the scratch copy and mutated there."""
+    source = "plugins"
+    if module_file.startswith("plugins/"):
+        shutil.copytree(folder / "plugins", folder / "src")
+        module_file, source = "src/" + module_file.removeprefix("plugins/"), "src"
     lines = [
         "", "[tool.mutmut]",
-        'source_paths = ["tcscframe", "plugins"]',
+        f'source_paths = ["tcscframe", "{source}"]',
         f"only_mutate = [{json.dumps(module_file)}]",
         f"pytest_add_cli_args_test_selection = {json.dumps(tests)}",
         'pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-q"]',
