@@ -210,3 +210,62 @@ def test_a_mode_record_as_a_dictionary():
                                 "damping_ratio": 0.05, "kind": "inter-area",
                                 "speed_participation": 0.4, "dominant": [["G1.omega", 0.3]],
                                 "speed_shape": {"G1.omega": [1.0, 0.0]}}
+
+
+def test_the_edges_that_the_first_run_left_unchecked():
+    """Inclusive band ends and participation threshold (the boundary values taken from the
+    analysis itself), real modes with a band from 0, a slow mode below 1 rad/s, a one-state
+    model, the largest entry of a shape anywhere, the default count."""
+    model, _ = _speed_chain()
+    modal = modal_analysis(model)
+    upper = [i for i in range(6) if modal.eigenvalues[i].imag > 0]
+    frequencies = sorted(modal.frequency_hz[upper])
+    low, mid = frequencies[0], frequencies[1]
+    assert [m.frequency_hz for m in electromechanical_modes(model, frequency_band_hz=(low, mid))
+            ] == pytest.approx([0.3, 1.2])
+    assert [m.frequency_hz for m in oscillatory_modes(model, (low, mid))] == \
+        pytest.approx([0.3, 1.2])
+    g1 = upper[int(np.argmin(modal.frequency_hz[upper]))]
+    share = float(modal.participation[[1, 3, 5], g1].sum())
+    assert 0.3 in [round(m.frequency_hz, 9) for m in
+                   electromechanical_modes(model, min_speed_participation=share)]
+    # a real pole is no oscillation, even with a band that starts at 0
+    A = np.zeros((3, 3))
+    A[:2, :2], A[2, 2] = _oscillator_block(TWO_PI * 0.12 / np.sqrt(1 - 0.1 ** 2), 0.1), -0.5
+    # (the real pole is G2's speed: all its participation is a speed's)
+    slow = LinearModel(A, np.zeros((3, 1)), np.zeros((1, 3)),
+                       state_names=("G1.delta", "G1.omega", "G2.omega"),
+                       metadata={"speed_states": {"G1.omega": "a", "G2.omega": "b"}})
+    assert [m.frequency_hz for m in electromechanical_modes(slow, frequency_band_hz=(0.0, 1.0))] == \
+        pytest.approx([0.12])
+    assert [m.frequency_hz for m in oscillatory_modes(slow, (0.0, 1.0))] == \
+        pytest.approx([0.12])
+    # one state: analysed, not taken for empty
+    single = modal_analysis(LinearModel([[-2.0]], [[0.0]], [[0.0]]))
+    np.testing.assert_allclose(single.eigenvalues, [-2.0])
+    np.testing.assert_allclose(single.participation, [[1.0]])
+    empty = modal_analysis(LinearModel(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))))
+    assert empty.left_eigenvectors.shape == (0, 0)
+    assert empty.right_eigenvectors.dtype == empty.left_eigenvectors.dtype == complex
+    # the largest entry is found wherever it is (here the second)
+    osc = modal_analysis(_chain([(4.0, 0.2)], ["d1", "w1"]))
+    k = int(np.argmax(osc.eigenvalues.imag))
+    lam = osc.eigenvalues[k]
+    np.testing.assert_allclose(osc.mode_shape(k, ["d1", "w1"]), [1.0 / lam, 1.0], atol=1e-12)
+    assert len(modal.dominant_states(g1)) == 5
+
+
+def test_opposition_is_judged_against_the_conjugate_of_the_dominant_sum():
+    """``Re(S_B conj(S_A)) < 0`` with complex coherent sums: A at +90 degrees (2j), B at
+    -90 degrees (-1j) swing in opposition, B at 0 degrees (in quadrature) does not."""
+    areas = {"a": "A", "b": "A", "c": "B"}
+    assert classify_mode({"a": 1j, "b": 1j, "c": -1j}, areas) == "inter-area"
+    assert classify_mode({"a": 1j, "b": 1j, "c": 1.0}, areas) == "local-A"
+
+
+def test_missing_speed_states_say_how_to_give_them():
+    model = _chain([(3.0, 0.1)], ["a", "b"])
+    with pytest.raises(ValueError, match=r"^no speed states: pass speed_states or set "
+                                         r"model\.metadata\['speed_states'\] = "
+                                         r"\{state: area\}$"):
+        electromechanical_modes(model)
