@@ -69,7 +69,7 @@ MODULES = {
         "tests/e2e/test_pipeline.py::"
         "test_verification_selection_picks_an_order_that_meets_the_specification"]),
     "statuses": ("plugins/tcscframe_solvers/statuses.py", [
-        "tests/plugins/test_solver_backend_choice.py"]),
+        "tests/plugins/test_statuses.py", "tests/plugins/test_solver_backend_choice.py"]),
     "ipm": ("plugins/tcscframe_solvers/ipm.py", [
         "tests/plugins/test_ipm.py", "tests/plugins/test_ipm_products.py"]),
 }
