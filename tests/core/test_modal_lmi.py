@@ -161,3 +161,12 @@ def test_the_strip_and_the_disk_are_scaled_with_the_time_scale(backend, bound):
 def test_an_unknown_structure_is_refused(backend):
     with pytest.raises(ValueError, match=r"^structure must be one of \('blocks', 'full'\)$"):
         modal_certificate(_family(), Specification(0.05), backend, structure="dense")
+
+
+def test_the_defaults_are_the_blocks_structure_with_a_full_block_of_thirty(backend):
+    """Five states: within the default full block of 30 the blocks structure is the dense
+    LMI, certified below the vertex damping."""
+    family = _family()
+    zeta = min(min_damping(M) for M in family.values())
+    result = modal_certificate(family, Specification(0.9 * zeta), backend)
+    assert result.feasible and result.condition == "quadratic-d-stability (modal, dense)"
