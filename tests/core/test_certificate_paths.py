@@ -128,3 +128,95 @@ def test_the_certified_damping_of_one_normal_block_is_its_own(condition):
                              condition).zeta is None
     assert certified_damping({"m": np.array([[0.0, 1.0], [-1.0, 0.0]])}, backend,
                              condition).bracket == (0.0, 0.0)
+
+
+def test_the_extended_block_with_unknowns_evaluates_to_the_numeric_one():
+    """Built with the Lyapunov matrix and the slacks as unknowns (as the vertex-dependent LMI
+    poses it), the block evaluated at a point equals the block built from the numbers."""
+    from tcscframe.analysis.certificates import extended_region_block
+    from tcscframe.lmi.problem import LmiProblem
+
+    rng = np.random.default_rng(5)
+    n = 2
+    M = rng.standard_normal((n, n))
+    spec = Specification(0.2, min_decay_rate=0.3, max_pole_magnitude=4.0)
+    for piece, (R11, R12) in region_characteristics(spec).items():
+        problem = LmiProblem("extended")
+        P = problem.symmetric("P", n)
+        F, G = problem.matrix("F", n, n), problem.matrix("G", n, n)
+        F1 = problem.matrix("F1", n, n) if R11.shape[0] > 1 else None
+        block = extended_region_block(P, F, G, M, R11, R12, F1)
+        x = rng.standard_normal(problem.n_unknowns)
+        numeric = extended_region_block(
+            P.value(x), F.value(x), G.value(x), M, R11, R12,
+            None if F1 is None else F1.value(x))
+        np.testing.assert_allclose(block.value(x), numeric, atol=1e-12, err_msg=piece)
+    # a product of two unknowns is refused, with the reason
+    problem = LmiProblem("bilinear")
+    F, M_unknown = problem.matrix("F", 2, 2), problem.matrix("M", 2, 2)
+    R11, R12 = region_characteristics(Specification(0.1))["sector"]
+    with pytest.raises(ValueError, match=r"^extended block: the slack and the dynamics cannot "
+                                         r"both be unknown \(the product would be bilinear\)$"):
+        extended_region_block(np.eye(2), F, F, M_unknown, R11, R12)
+
+
+def test_closed_loop_matrices_of_a_polytope_and_of_a_controller():
+    from support.independent import closed_loop_matrix
+    from tcscframe.lti.polytope import VertexPolytope
+
+    class Hull(VertexPolytope):
+        name = "hull"
+
+    def plant(a, name):
+        return LinearModel([[a, 1.0], [-1.0, a]], [[0.0], [1.0]], [[1.0, 0.0]], name=name,
+                           input_names=("u",), output_names=("y",))
+    plants = [plant(-0.2, "p"), plant(-0.3, "q")]
+    matrices = closed_loop_matrices(None, Hull(models=plants))
+    assert list(matrices) == ["p", "q"]
+    np.testing.assert_array_equal(matrices["q"], plants[1].A)
+    assert matrices["q"].dtype == float
+    controller = LinearModel([[-5.0]], [[1.0]], [[2.0]], input_names=("y",),
+                             output_names=("u",))
+    closed = closed_loop_matrices(controller, plants)
+    for p in plants:
+        np.testing.assert_allclose(closed[p.name], closed_loop_matrix(p, controller),
+                                   atol=1e-14)
+    with pytest.raises(ModelError, match=r"^verification: no models to verify$"):
+        closed_loop_matrices(None, [])
+
+
+def test_bisection_defaults_the_exact_stop_and_the_wall_time():
+    # defaults: 0 .. 0.5 with tol 2e-3: eight halvings (0.5 / 2^8 < 2e-3 <= 0.5 / 2^7)
+    result = bisect_damping(lambda z: z <= 0.3)
+    assert result.evaluations[0][0] == 0.0 and result.evaluations[1][0] == 0.5
+    assert len(result.evaluations) == 10
+    assert 0 <= result.wall_time_s < 60
+    # the stop is at a bracket of exactly tol: 0.5, 0.25, 0.125 -> four evaluations
+    exact = bisect_damping(lambda z: z <= 0.3, 0.0, 0.5, tol=0.125)
+    assert len(exact.evaluations) == 4 and exact.bracket == (0.25, 0.375)
+    # the budget of 30 evaluations by default
+    assert len(bisect_damping(lambda z: z <= 0.3, tol=1e-15).evaluations) == 30
+    # every exit says what it kept and how long it took
+    everywhere = bisect_damping(lambda z: True, 0.1, 0.5)
+    assert everywhere.best is True and 0 <= everywhere.wall_time_s < 60
+    nowhere = bisect_damping(lambda z: 0, 0.1, 0.5)
+    assert nowhere.best == 0 and 0 <= nowhere.wall_time_s < 60
+    with pytest.raises(ConfigurationError, match=r"^bisection: need 0 <= lo < hi < 1, got "
+                                                 r"lo=0.5, hi=0.2$"):
+        bisect_damping(lambda z: True, 0.5, 0.2)
+    with pytest.raises(ConfigurationError, match=r"^bisection: tol must be > 0$"):
+        bisect_damping(lambda z: True, 0.0, 0.5, tol=0)
+
+
+def test_certified_damping_defaults_and_its_upper_end():
+    backend = get_registry().create_backend("auto")
+    zeta = 0.3
+    sigma, omega = -zeta * 2.0, 2.0 * np.sqrt(1 - zeta ** 2)
+    block = {"m": np.array([[sigma, omega], [-omega, sigma]])}
+    default = certified_damping(block, backend, "quadratic")
+    assert zeta - 2e-3 <= default.zeta < zeta
+    # real poles only (damping 1): the bisection's upper end is 0.999, certified there
+    real = certified_damping({"m": np.diag([-1.0, -2.0])}, backend, "quadratic")
+    assert real.zeta == pytest.approx(0.999 * (1 - 1e-6), rel=1e-12)
+    with pytest.raises(ConfigurationError, match=r"^verification: unknown condition 'cubic'"):
+        certified_damping(block, backend, "cubic")
