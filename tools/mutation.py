@@ -71,7 +71,8 @@ MODULES = {
     "statuses": ("plugins/tcscframe_solvers/statuses.py", [
         "tests/plugins/test_statuses.py", "tests/plugins/test_solver_backend_choice.py"]),
     "ipm": ("plugins/tcscframe_solvers/ipm.py", [
-        "tests/plugins/test_ipm.py", "tests/plugins/test_ipm_products.py"]),
+        "tests/plugins/test_ipm_verdicts.py", "tests/plugins/test_ipm.py",
+        "tests/plugins/test_ipm_products.py"]),
 }
 
 _COUNTS = re.compile(r"^\s*(\S+): (killed|survived|timeout|no tests|suspicious|segfault|"
