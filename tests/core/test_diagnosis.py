@@ -194,3 +194,93 @@ def test_balanced_coordinates_keep_the_eigenvalues_of_the_model():
                                expected, rtol=1e-9)
     assert report.time_s > 0
     assert report.as_dict()["modes"][0]["vertex"] == "v"
+
+
+def test_the_records_and_the_advice_in_full():
+    report = diagnose([_model((1.0, 0.0, 1.0), (1.0, 1.0, 1.0)),
+                       _model((1.0, 0.2, 1.0), (1.0, 1.0, 1.0), name="w")],
+                      Specification(0.05), balance=False)
+    record = report.as_dict()
+    assert set(record) == {"stage1_damping_ratio", "stage1_cap", "automatic", "time_s",
+                           "modes", "capping", "blocking", "advice"}
+    assert record["stage1_damping_ratio"] == report.stage1_damping_ratio
+    assert record["stage1_cap"] == report.stage1_cap and record["automatic"] is True
+    assert record["time_s"] == report.time_s and record["advice"] == list(report.advice)
+    assert len(record["blocking"]) == 1 and len(record["capping"]) == len(report.capping)
+    mode = report.blocking[0]
+    assert record["blocking"][0] == {
+        "vertex": "v", "real": mode.eigenvalue.real, "imag": mode.eigenvalue.imag,
+        "frequency_hz": mode.frequency_hz, "damping_ratio": mode.damping_ratio,
+        "controllability": 0.0, "observability": mode.observability,
+        "residue": mode.residue, "relative_controllability": 0.0,
+        "dominant_states": list(mode.dominant_states), "outside": ["stage-1", "specification"],
+        "rigid_body": False, "structurally_fixed": True}
+    assert report.advice == (
+        "1 mode(s) below zeta_0 = 0.05 cannot be moved from this input and output (PBH "
+        "measure < 1e-06): change the input or the output signal, or lower zeta_0 below their "
+        "damping",
+        f"weakly controllable modes allow stage 1 about {report.stage1_damping_ratio:.3g} "
+        "rather than zeta_0 + boost: dstab-lmi retries stage 1 there when zeta_0 + boost "
+        "fails (stage1_min_damping_ratio sets it by hand)")
+    lines = report.summary().split("\n")
+    assert lines[0] == (f"pre-flight ({report.time_s * 1e3:.1f} ms): stage-1 damping allowed "
+                        f"{report.stage1_damping_ratio:.3g} (automatic, capped by "
+                        f"{len(report.capping)} weakly controllable mode(s))")
+    assert lines[1] == f"  blocking: {mode.describe()}"
+    assert mode.describe() == (
+        f"v: {mode.eigenvalue.real:.4g}{mode.eigenvalue.imag:+.4g}j "
+        f"({mode.frequency_hz:.3f} Hz, damping 4.00%; controllability 0, observability "
+        f"{mode.observability:.2g}; states {', '.join(mode.dominant_states)})")
+    given = diagnose([_model((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))], Specification(0.05),
+                     stage1_damping_ratio=0.08, balance=False)
+    assert given.summary().split("\n")[0].endswith(" (as given)")
+    # the hardest modes: three by default
+    many = diagnose([_model((1.0, 0.5, 1.0), (1.0, 1.0, 1.0), name=f"v{k}") for k in range(3)],
+                    Specification(0.05), balance=False)
+    assert len(many.hardest_modes("stage-1")) == 3
+
+
+def _two_machines():
+    """Two machines, one synchronising spring, damping of the speed difference only:
+    ``delta_i' = omega_0 omega_i``. The angles moving together (``[1, 0, 1, 0]``, ``A v = 0``)
+    and a common speed (``[0, 1, 0, 1]``, ``A v = omega_0 [1, 0, 1, 0]``) are the rigid-body
+    directions; the one oscillation left is ``-D/2H +- j sqrt(omega_0 K / H - (D/2H)^2)``."""
+    w0, K, H, D = 2 * np.pi * 60, 1.5, 4.0, 2.0
+    A = np.zeros((4, 4))
+    A[0, 1] = A[2, 3] = w0
+    A[1, 0], A[1, 2], A[3, 0], A[3, 2] = -K / (2 * H), K / (2 * H), K / (2 * H), -K / (2 * H)
+    A[1, 1], A[1, 3], A[3, 1], A[3, 3] = -D / (2 * H), D / (2 * H), D / (2 * H), -D / (2 * H)
+    B = np.array([[0.0], [1.0], [0.0], [0.0]])
+    C = np.array([[0.0, 1.0, 0.0, -1.0]])
+    return LinearModel(A, B, C, np.zeros((1, 1)), name="pair",
+                       state_names=("G1.delta", "G1.omega", "G2.delta", "G2.omega"),
+                       input_names=("u",), output_names=("y",), metadata={"k": 1})
+
+
+def test_the_reference_mode_removal_in_relative_angles():
+    from tcscframe.analysis.diagnosis import remove_reference_mode
+
+    model = _two_machines()
+    removed = remove_reference_mode([model], reference_state="G2.delta")
+    (reduced,) = removed.models
+    assert removed.reference_states == ("G2.delta", "G1.omega")
+    assert removed.reference_state == "G2.delta"
+    assert removed.kinds == ("equal-angle", "speed-drift")
+    assert reduced.state_names == ("G1.delta-G2.delta", "G2.omega-G1.omega")
+    assert reduced.n_states == 2 and reduced.name == "pair"
+    assert reduced.input_names == ("u",) and reduced.output_names == ("y",)
+    np.testing.assert_array_equal(reduced.D, model.D)
+    assert reduced.metadata["k"] == 1
+    assert reduced.metadata["rigid_body_removed"] == ["equal-angle", "speed-drift"]
+    assert removed.directions.shape == (4, 2)
+    np.testing.assert_allclose(removed.direction[[1, 3]], 0.0, atol=1e-12)
+    assert abs(removed.direction[0]) == pytest.approx(abs(removed.direction[2]))
+    assert removed.residuals["pair"]["A"] < 1e-12 and removed.residuals["pair"]["C"] < 1e-12
+    np.testing.assert_allclose(removed.P @ removed.R, np.eye(2), atol=1e-12)
+    w0, K, H, D = 2 * np.pi * 60, 1.5, 4.0, 2.0
+    sigma = -D / (2 * H)
+    expected = sigma + 1j * np.sqrt(w0 * K / H - sigma ** 2) * np.array([-1, 1])
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(reduced.A)), expected,
+                               rtol=1e-9)
+    with pytest.raises(ValueError, match=r"^reference state 'G1\.omega' does not move in the "):
+        remove_reference_mode([model], reference_state="G1.omega")
