@@ -76,6 +76,7 @@ def test_the_verdict_of_a_point():
     optimal = verdict(_metrics(pres=options.feastol, dres=options.feastol,
                                gap=options.abstol))
     assert optimal.status is SolverStatus.OPTIMAL and optimal.iterations == 7
+    assert optimal.residuals["pres"] == options.feastol
     np.testing.assert_array_equal(optimal.x, x / tau)
     np.testing.assert_array_equal(optimal.s, s / tau)
     np.testing.assert_array_equal(optimal.z, z / tau)
@@ -93,20 +94,27 @@ def test_the_verdict_of_a_point():
     assert infeasible.status is SolverStatus.INFEASIBLE and infeasible.x is None
     np.testing.assert_allclose(infeasible.z, [0.5, 0.5])
     assert infeasible.residuals["exclusion_radius"] == np.inf
+    assert infeasible.residuals["certificate_hz"] == pytest.approx(-1.0)
+    assert infeasible.iterations == 7
     assert "Farkas certificate checked: no x with ||x|| < inf" in infeasible.message
     assert "tcscframe-ipm primal infeasible;" in infeasible.message
     assert verdict(_metrics(hz=0.0)) is None
-    # a ray: x = -1 with G x + s = 0 (s = (1, -1) is not in the cone, but the test is on the
-    # residual), c^T x = -1
-    ray_x, ray_s = np.array([-1.0]), np.array([1.0, -1.0])
+    # a ray: x = -2 with G x + s = 0 (s = (2, -2) is not in the cone, but the test is on the
+    # residual), c^T x = -2, scaled to c^T d = -1
+    ray_x, ray_s = np.array([-2.0]), np.array([2.0, -2.0])
     unbounded = _verdict(G, np.array([1.0]), H_PAIR, ORTHANT2, ray_x, ray_s, z, tau,
-                         _metrics(cx=-1.0), options, 1.0, 1.0, scales, 3)
+                         _metrics(cx=-2.0), options, 1.0, 1.0, scales, 3)
     assert unbounded.status is SolverStatus.UNBOUNDED and unbounded.z is None
+    assert unbounded.iterations == 3
     np.testing.assert_allclose(unbounded.x, [-1.0])
-    np.testing.assert_allclose(unbounded.s, ray_s)
+    np.testing.assert_allclose(unbounded.s, [1.0, -1.0])
     assert unbounded.residuals["ray_cx"] == pytest.approx(-1.0)
     assert "ray checked: c^T d = -1" in unbounded.message
     assert "tcscframe-ipm dual infeasible;" in unbounded.message
+    # c^T x = 0 (no decrease) or > 0 is no ray, whatever the residual
+    for cx in (0.0, 0.5):
+        assert _verdict(G, np.array([1.0]), H_PAIR, ORTHANT2, ray_x, ray_s, z, tau,
+                        _metrics(cx=cx), options, 1.0, 1.0, scales, 3) is None
 
 
 def test_a_point_is_accepted_only_strictly_inside_and_when_the_caller_agrees():
