@@ -284,3 +284,19 @@ def test_the_reference_mode_removal_in_relative_angles():
                                rtol=1e-9)
     with pytest.raises(ValueError, match=r"^reference state 'G1\.omega' does not move in the "):
         remove_reference_mode([model], reference_state="G1.omega")
+
+
+def test_modal_measures_of_a_non_normal_model_against_numpy_eigenvectors():
+    """``A = [[-1, 5], [0, -2]]``: the left eigenvectors (numpy's, of ``A^T``) are not
+    orthogonal to each other, so each measure is normalised by its own eigenvector's norm."""
+    A = np.array([[-1.0, 5.0], [0.0, -2.0]])
+    B, C = np.array([[1.0], [1.0]]), np.array([[1.0, 0.0]])
+    eigenvalues, ctrb, obsv, residue, _ = modal_measures(A, B, C)
+    right_values, right = np.linalg.eig(A)
+    left_values, left = np.linalg.eig(A.T)
+    for k, lam in enumerate(eigenvalues):
+        v = right[:, np.argmin(np.abs(right_values - lam))]
+        w = left[:, np.argmin(np.abs(left_values - lam))]
+        assert ctrb[k] == pytest.approx(abs(w @ B[:, 0]) / (np.linalg.norm(w) * np.sqrt(2)))
+        assert obsv[k] == pytest.approx(abs(C[0] @ v) / np.linalg.norm(v))
+        assert residue[k] == pytest.approx(abs(C[0] @ v) * abs(w @ B[:, 0]) / abs(w @ v))
