@@ -300,3 +300,11 @@ def test_modal_measures_of_a_non_normal_model_against_numpy_eigenvectors():
         assert ctrb[k] == pytest.approx(abs(w @ B[:, 0]) / (np.linalg.norm(w) * np.sqrt(2)))
         assert obsv[k] == pytest.approx(abs(C[0] @ v) / np.linalg.norm(v))
         assert residue[k] == pytest.approx(abs(C[0] @ v) * abs(w @ B[:, 0]) / abs(w @ v))
+
+
+def test_a_model_inside_every_region_has_nothing_to_report():
+    report = diagnose([_model((1.0, 1.0, 1.0), (1.0, 1.0, 1.0), zetas=(0.3, 0.4))],
+                      Specification(0.05), balance=False)
+    assert report.modes == () and report.blocking == () and report.capping == ()
+    assert report.stage1_cap is None and report.stage1_damping_ratio == pytest.approx(0.10)
+    assert report.advice == () and report.feasible_in_principle
