@@ -53,7 +53,7 @@ MODULES = {
     "regions": ("tcscframe/lmi/regions.py", [
         "tests/core/test_regions.py", "tests/core/test_dstab_lmi.py"]),
     "reduction": ("tcscframe/reduction/core.py", [
-        "tests/core/test_reduction_core.py", "tests/plugins/test_reduction_loop.py",
+        "tests/core/test_reduction_verdicts.py", "tests/core/test_reduction_core.py", "tests/plugins/test_reduction_loop.py",
         "-k", "not bode_figure"]),
     "reduced_design": ("tcscframe/reduction/reduced_design.py", [
         "tests/core/test_scale_design.py"]),

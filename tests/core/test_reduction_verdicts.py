@@ -1,0 +1,136 @@
+"""The reduction's verdict lines and checks (tcscframe.reduction.core) on controllers whose
+closed loops are known: a plant that neither reaches nor sees the controller closes a
+block-diagonal loop, so its damping is that of the plant's own normal 2 x 2 block (0.3 here)
+and of the controller's poles; the verdict follows from those numbers alone."""
+
+import logging
+
+import numpy as np
+import pytest
+
+from tcscframe.lti.polytope import VertexPolytope
+from tcscframe.reduction.core import (FULL_FAILS_TOO, NOT_CERTIFIED, REDUCED_MEETS,
+                                      REDUCTION_BREAKS, ReducedControllerWarning,
+                                      check_order, is_kept_pole, reduction_verdict,
+                                      stable_unstable_split, verify_reduction)
+from tcscframe.errors import ReductionError
+from tcscframe.types import LinearModel, ReductionResult, Specification
+
+
+class Hull(VertexPolytope):
+    name = "hull"
+
+
+def _block(zeta, omega):
+    sigma, wd = -zeta * omega, omega * np.sqrt(1 - zeta ** 2)
+    return np.array([[sigma, wd], [-wd, sigma]])
+
+
+PLANTS = Hull(models=[LinearModel(_block(0.3, 2.0), np.zeros((2, 1)), np.zeros((1, 2)),
+                                  name=f"v{k}", input_names=("u",), output_names=("y",))
+                      for k in range(2)])
+
+
+def _reduction(controller_zeta):
+    controller = LinearModel(_block(controller_zeta, 5.0), np.ones((2, 1)), np.ones((1, 2)),
+                             input_names=("y",), output_names=("u",), name="K")
+    return ReductionResult("balanced-truncation", controller, 4, 2, np.array([1.0, 0.5]),
+                           0.1, 0.05)
+
+
+def test_the_four_verdict_lines():
+    assert reduction_verdict(True, "d") == f"{REDUCED_MEETS}: d"
+    assert reduction_verdict(False, "d", points_in_region=True) == f"{NOT_CERTIFIED}: d"
+    assert reduction_verdict(False, "d", False, full_meets_specification=False) == \
+        f"reduced controller does not meet the specification; {FULL_FAILS_TOO}: d"
+    assert reduction_verdict(False, "d", False, full_meets_specification=True) == \
+        f"{REDUCTION_BREAKS}: d"
+    assert reduction_verdict(False, "d") == f"{REDUCTION_BREAKS}: d"
+
+
+def test_a_reduced_controller_that_keeps_the_damping_meets_the_specification():
+    spec = Specification(0.2)
+    check = verify_reduction(_reduction(0.5), PLANTS, spec, None, interior_samples=3)
+    assert check.meets_specification and check.reduction.order == 2
+    assert check.full_verification is None
+    assert len(check.verification.points) == 2 + 3
+    assert check.message == (
+        f"{REDUCED_MEETS}: balanced-truncation order 2 (from 4): min damping 30.00% on 5 "
+        "points (target 20.00%), LMI not run")
+    certified = verify_reduction(_reduction(0.5), PLANTS, spec, "auto", interior_samples=0)
+    assert certified.message.endswith("on 2 points (target 20.00%), LMI feasible")
+    assert len(certified.verification.points) == 2
+    # against the full controller's verification, whose damping is quoted
+    full = verify_reduction(_reduction(0.6), PLANTS, spec, None, interior_samples=0)
+    compared = verify_reduction(_reduction(0.5), PLANTS, spec, None, interior_samples=0,
+                                full_verification=full.verification)
+    assert compared.full_verification is full.verification
+    assert compared.message.endswith("LMI not run; full controller: 30.00%")
+    assert len(verify_reduction(_reduction(0.5), PLANTS, spec, None).verification.points) == 22
+
+
+def test_a_reduced_controller_that_loses_the_damping_is_loud(caplog):
+    spec = Specification(0.2)
+    with pytest.warns(ReducedControllerWarning) as warned, \
+            caplog.at_level(logging.ERROR, logger="tcscframe.reduction.core"):
+        check = verify_reduction(_reduction(0.1), PLANTS, spec, "auto", interior_samples=0)
+    assert not check.meets_specification
+    assert check.message == (
+        f"{REDUCTION_BREAKS}: balanced-truncation order 2 (from 4): min damping 10.00% on 2 "
+        "points (target 20.00%), LMI infeasible")
+    assert str(warned[0].message) == check.message
+    assert warned[0].filename == __file__
+    assert [r.getMessage() for r in caplog.records] == [check.message]
+    assert caplog.records[0].name == "tcscframe.reduction.core"
+    # the full controller failing too is said so, and no warning when warn=False
+    full = verify_reduction(_reduction(0.1), PLANTS, spec, None, interior_samples=0,
+                            warn=False)
+    again = verify_reduction(_reduction(0.1), PLANTS, spec, None, interior_samples=0,
+                             warn=False, full_verification=full.verification)
+    assert FULL_FAILS_TOO in again.message
+
+
+def test_orders_and_kept_poles_at_their_boundaries():
+    first_order = LinearModel([[-1.0]], [[1.0]], [[1.0]])
+    assert check_order(first_order, 1) == 1
+    third = LinearModel(-np.eye(3), np.ones((3, 1)), np.ones((1, 3)), name="K3")
+    assert check_order(third, 3) == 3
+    with pytest.raises(ReductionError, match=r"^cannot reduce controller 'K3' of order 3 "):
+        check_order(third, 4)
+    static = LinearModel(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]],
+                         name="S")
+    with pytest.raises(ReductionError, match=r"^controller 'S' has no states: nothing to "
+                                             r"reduce$"):
+        check_order(static, 1)
+    # Re(s) >= -tol |s|: on the boundary kept; |s| <= 1e-12 scale: at the origin kept
+    lam = complex(-1e-3, 1.0)
+    tol = 1e-3 / abs(lam)
+    assert is_kept_pole(lam, tol, 1.0) and not is_kept_pole(lam, 0.999 * tol, 1.0)
+    assert is_kept_pole(complex(-1e-12, 0.0), 0.0, 1.0)
+    assert not is_kept_pole(complex(-2e-12, 0.0), 0.0, 1.0)
+    assert is_kept_pole(complex(-1e-9, 0.0), 0.0, 1e3)
+
+
+def test_the_split_keeps_the_signals_and_names_its_parts():
+    A = np.diag([-1.0, 0.5, -3.0])
+    model = LinearModel(A, np.ones((3, 2)), np.ones((1, 3)), [[0.0, 0.7]], name="K",
+                        input_names=("a", "b"), output_names=("u",))
+    split = stable_unstable_split(model)
+    assert split.kept_order == 1 and split.axis_tolerance == 1e-6
+    for part in (split.stable, split.kept):
+        assert part.input_names == ("a", "b") and part.output_names == ("u",)
+    assert split.stable.name == "K:stable" and split.kept.name == "K:kept"
+    assert split.stable.state_names == ("s0", "s1") and split.kept.state_names == ("u0",)
+    np.testing.assert_array_equal(split.stable.D, model.D)
+    np.testing.assert_array_equal(split.kept.D, np.zeros((1, 2)))
+    # no states: the model itself is the stable part, an empty kept part with its signals
+    static = LinearModel(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[1.0, 2.0]],
+                         input_names=("a", "b"), output_names=("u",))
+    empty = stable_unstable_split(static, axis_tolerance=0.01)
+    assert empty.stable is static and empty.kept_order == 0
+    assert empty.kept.B.shape == (0, 2) and empty.kept.C.shape == (1, 0)
+    np.testing.assert_array_equal(empty.kept.D, np.zeros((1, 2)))
+    assert empty.kept.input_names == ("a", "b") and empty.axis_tolerance == 0.01
+    # one state (stable): no kept part
+    one = stable_unstable_split(LinearModel([[-2.0]], [[1.0]], [[1.0]]))
+    assert one.kept_order == 0 and one.stable.n_states == 1
