@@ -38,16 +38,23 @@ MODULES = {
         "tests/core/test_robust_lmi.py",
         "tests/core/test_verification.py"]),
     "verification": ("tcscframe/analysis/verification.py", [
-        "tests/core/test_verification.py", "tests/core/test_certificate_rules.py"]),
-    "modal": ("tcscframe/analysis/modal.py", ["tests/core/test_modal.py"]),
+        "tests/core/test_verification.py",
+        "tests/core/test_rigid_body.py::test_diagnosis_and_verification_leave_the_pair_out"]),
+    "modal": ("tcscframe/analysis/modal.py", [
+        "tests/core/test_modal_tables.py", "tests/core/test_modal.py",
+        "-k", "not eigenvalue_map"]),
     "modal_lmi": ("tcscframe/analysis/modal_lmi.py", [
-        "tests/core/test_scale_design.py", "tests/core/test_modal.py"]),
-    "diagnosis": ("tcscframe/analysis/diagnosis.py", ["tests/core/test_scale_design.py"]),
+        "tests/core/test_modal_lmi.py",
+        "tests/core/test_scale_design.py::test_modal_basis_block_diagonalises"]),
+    "diagnosis": ("tcscframe/analysis/diagnosis.py", [
+        "tests/core/test_diagnosis.py", "tests/core/test_rigid_body.py",
+        "-k", "not 68_bus"]),
+    # the analytic region blocks and the certificate rule (no solver: a second per mutant)
     "regions": ("tcscframe/lmi/regions.py", [
-        "tests/core/test_dstab_lmi.py", "tests/core/test_certificate_rules.py",
-        "tests/core/test_verification.py"]),
+        "tests/core/test_regions.py", "tests/core/test_dstab_lmi.py"]),
     "reduction": ("tcscframe/reduction/core.py", [
-        "tests/core/test_reduction_core.py", "tests/plugins/test_reduction_loop.py"]),
+        "tests/core/test_reduction_verdicts.py", "tests/core/test_reduction_core.py", "tests/plugins/test_reduction_loop.py",
+        "-k", "not bode_figure"]),
     "reduced_design": ("tcscframe/reduction/reduced_design.py", [
         "tests/core/test_scale_design.py"]),
     "run_verify": ("tcscframe/run/verify.py", [
@@ -61,8 +68,11 @@ MODULES = {
         "tests/e2e/test_pipeline.py::test_closed_loop_weighted_reduction_gets_the_vertices",
         "tests/e2e/test_pipeline.py::"
         "test_verification_selection_picks_an_order_that_meets_the_specification"]),
+    "statuses": ("plugins/tcscframe_solvers/statuses.py", [
+        "tests/plugins/test_statuses.py", "tests/plugins/test_solver_backend_choice.py"]),
     "ipm": ("plugins/tcscframe_solvers/ipm.py", [
-        "tests/plugins/test_ipm.py", "tests/plugins/test_ipm_products.py"]),
+        "tests/plugins/test_ipm_verdicts.py", "tests/plugins/test_ipm.py",
+        "tests/plugins/test_ipm_products.py"]),
 }
 
 _COUNTS = re.compile(r"^\s*(\S+): (killed|survived|timeout|no tests|suspicious|segfault|"
@@ -84,10 +94,19 @@ def scratch_copy(destination: Path) -> None:
 
 
 def configure(folder: Path, module_file: str, tests: list[str]) -> None:
-    """Append mutmut's settings for one module to the copy's pyproject.toml."""
+    """Append mutmut's settings for one module to the copy's pyproject.toml.
+
+    mutmut names a mutant by its file's path (``plugins.tcscframe_solvers.x`` for a plugin)
+    but the trampoline records the imported module's name (``tcscframe_solvers.x``), so a
+    plugin's mutants would find no test. Only a ``src.`` prefix is stripped by mutmut: the
+    plugins are therefore copied to ``src/`` in the scratch copy and mutated there."""
+    source = "plugins"
+    if module_file.startswith("plugins/"):
+        shutil.copytree(folder / "plugins", folder / "src")
+        module_file, source = "src/" + module_file.removeprefix("plugins/"), "src"
     lines = [
         "", "[tool.mutmut]",
-        'source_paths = ["tcscframe", "plugins"]',
+        f'source_paths = ["tcscframe", "{source}"]',
         f"only_mutate = [{json.dumps(module_file)}]",
         f"pytest_add_cli_args_test_selection = {json.dumps(tests)}",
         'pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-q"]',
