@@ -11,9 +11,11 @@ and the single constraint ``x <= 0``, ``d = -1`` is a ray (``G d = -1 <= 0``, ``
 import numpy as np
 import pytest
 
+import scipy.sparse as sp
+
 from tcscframe.types import SolverStatus
 from tcscframe_solvers.cones import ConeDims
-from tcscframe_solvers.ipm import (IpmOptions, _accepted, _certifies, _verdict,
+from tcscframe_solvers.ipm import (IpmOptions, _accepted, _certifies, _Data, _verdict,
                                    check_infeasibility, check_unboundedness, linear_map)
 
 ORTHANT2 = ConeDims(2, ())
@@ -63,15 +65,22 @@ def _metrics(**values):
     return dict(base, **values)
 
 
+def _data(G, c, h, dims):
+    """The program's data as ipm holds it, without equalities."""
+    return _Data(c, linear_map(G), h, dims, sp.csr_matrix((0, c.size)), np.zeros(0))
+
+
+NO_Y = np.zeros(0)
+
+
 def test_the_verdict_of_a_point():
     options = IpmOptions()
-    G = linear_map(G_PAIR)
+    data = _data(G_PAIR, np.array([1.0]), H_PAIR, ORTHANT2)
     x, s, z, tau = np.array([2.0]), np.array([4.0, 6.0]), np.array([1.0, 1.0]), 2.0
     scales = (1.0, float(np.linalg.norm(H_PAIR)), float(np.linalg.norm(G_PAIR)))
 
     def verdict(metrics):
-        return _verdict(G, np.array([1.0]), H_PAIR, ORTHANT2, x, s, z, tau, metrics, options,
-                        1.0, 1.0, scales, 7)
+        return _verdict(data, x, NO_Y, s, z, tau, metrics, options, scales, 7)
 
     optimal = verdict(_metrics(pres=options.feastol, dres=options.feastol,
                                gap=options.abstol))
@@ -102,8 +111,8 @@ def test_the_verdict_of_a_point():
     # a ray: x = -2 with G x + s = 0 (s = (2, -2) is not in the cone, but the test is on the
     # residual), c^T x = -2, scaled to c^T d = -1
     ray_x, ray_s = np.array([-2.0]), np.array([2.0, -2.0])
-    unbounded = _verdict(G, np.array([1.0]), H_PAIR, ORTHANT2, ray_x, ray_s, z, tau,
-                         _metrics(cx=-2.0), options, 1.0, 1.0, scales, 3)
+    unbounded = _verdict(data, ray_x, NO_Y, ray_s, z, tau, _metrics(cx=-2.0), options,
+                         scales, 3)
     assert unbounded.status is SolverStatus.UNBOUNDED and unbounded.z is None
     assert unbounded.iterations == 3
     np.testing.assert_allclose(unbounded.x, [-1.0])
@@ -113,16 +122,21 @@ def test_the_verdict_of_a_point():
     assert "tcscframe-ipm dual infeasible;" in unbounded.message
     # c^T x = 0 (no decrease) or > 0 is no ray, whatever the residual
     for cx in (0.0, 0.5):
-        assert _verdict(G, np.array([1.0]), H_PAIR, ORTHANT2, ray_x, ray_s, z, tau,
-                        _metrics(cx=cx), options, 1.0, 1.0, scales, 3) is None
+        assert _verdict(data, ray_x, NO_Y, ray_s, z, tau, _metrics(cx=cx), options, scales,
+                        3) is None
 
 
 def test_a_point_is_accepted_only_strictly_inside_and_when_the_caller_agrees():
     # one constraint x <= 1 (G = 1, h = 1): x / tau = 0.5 leaves slack 0.5
-    G, h, dims = linear_map(np.array([[1.0]])), np.array([1.0]), ConeDims(1, ())
+    data = _data(np.array([[1.0]]), np.array([1.0]), np.array([1.0]), ConeDims(1, ()))
+    options = IpmOptions()
     x, z, tau = np.array([1.0]), np.array([4.0]), 2.0
     metrics = _metrics(pres=0.1, dres=0.2, gap=0.3)
-    accepted = _accepted(G, h, dims, x, z, tau, lambda p: True, False, 5, metrics)
+
+    def _accept(x, accept, feasibility):
+        return _accepted(data, x, NO_Y, z, tau, accept, feasibility, 5, metrics, options)
+
+    accepted = _accept(x, lambda p: True, False)
     assert accepted.status is SolverStatus.ACCEPTED and accepted.iterations == 5
     np.testing.assert_array_equal(accepted.x, [0.5])
     np.testing.assert_array_equal(accepted.s, [0.5])
@@ -132,15 +146,12 @@ def test_a_point_is_accepted_only_strictly_inside_and_when_the_caller_agrees():
         "tcscframe-ipm stopped early at a strictly feasible point that passes the caller's "
         "acceptance test (not an optimum); primal residual 1.00e-01, dual residual 2.00e-01, "
         "gap 3.00e-01")
-    feasibility = _accepted(G, h, dims, x, z, tau, lambda p: True, True, 5, metrics)
+    feasibility = _accept(x, lambda p: True, True)
     assert feasibility.status is SolverStatus.OPTIMAL
     assert "(every feasible point is optimal)" in feasibility.message
     seen = []
-    assert _accepted(G, h, dims, x, z, tau, lambda p: seen.append(p) or False, False, 5,
-                     metrics) is None
+    assert _accept(x, lambda p: seen.append(p) or False, False) is None
     np.testing.assert_array_equal(seen[0], [0.5])
     # on the boundary (slack 0) or outside: not accepted, whatever the caller says
-    assert _accepted(G, h, dims, np.array([2.0]), z, tau, lambda p: True, False, 5,
-                     metrics) is None
-    assert _accepted(G, h, dims, np.array([3.0]), z, tau, lambda p: True, False, 5,
-                     metrics) is None
+    assert _accept(np.array([2.0]), lambda p: True, False) is None
+    assert _accept(np.array([3.0]), lambda p: True, False) is None
