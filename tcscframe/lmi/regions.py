@@ -177,8 +177,13 @@ def region_certificate_margins(matrices: Mapping[str, np.ndarray], lyapunov: np.
 
 
 def condition_number(matrix) -> float:
+    """The 2-norm condition number of a symmetric matrix: its largest over its smallest
+    eigenvalue magnitude (infinite when singular); indefinite matrices included."""
     eig = np.abs(np.linalg.eigvalsh(symmetrise(np.asarray(matrix, float))))
-    return float(eig[-1] / eig[0]) if eig[0] > 0 else np.inf
+    if eig.size == 0:
+        return 1.0
+    smallest = float(eig.min())
+    return float(eig.max() / smallest) if smallest > 0 else np.inf
 
 
 __all__ = ["CERTIFICATE_TOLERANCE", "CertificateCheck", "block_margins", "certificate_check",

@@ -194,3 +194,14 @@ def test_condition_number_is_the_eigenvalue_ratio():
         warnings.simplefilter("error")
         assert condition_number(np.diag([0.0, 1.0])) == np.inf
         assert condition_number(np.zeros((1, 1))) == np.inf
+
+
+def test_condition_number_of_definite_and_indefinite_matrices():
+    from tcscframe.lmi.regions import condition_number
+
+    assert condition_number(np.diag([2.0, 8.0])) == pytest.approx(4.0)
+    # an indefinite matrix: |eigenvalues| 5, 0.1, 3 -> 50 (the sorted-by-sign ratio was 0.6)
+    Q = np.linalg.qr(np.random.default_rng(0).standard_normal((3, 3)))[0]
+    assert condition_number(Q @ np.diag([-5.0, 0.1, 3.0]) @ Q.T) == pytest.approx(50.0)
+    assert condition_number(np.diag([1.0, 0.0])) == np.inf
+    assert condition_number(np.zeros((0, 0))) == 1.0
