@@ -91,7 +91,9 @@ def test_wrong_type_names_line_and_path(write_yaml, vertex_files):
 def test_out_of_range_specification(write_yaml, vertex_files, registry):
     if "synthesiser" not in registry.entries or not registry.names("synthesiser"):
         pytest.skip("no synthesiser registered")
-    name = registry.names("synthesiser")[0]
+    names = registry.names("synthesiser")
+    # one that needs no parameters of its own (coordinated needs its devices)
+    name = "dstab-lmi" if "dstab-lmi" in names else names[0]
     path = write_yaml(f"""
         name: spec
         uncertainty:

@@ -51,7 +51,7 @@ def test_api_page_examples_run(monkeypatch):
     assert response.t[-1] == pytest.approx(3.0)
     record, out = namespace["record"], namespace["out"]
     assert read_result(out)["operating_points"].keys() == \
-        record["operating_points"].keys() == {"base", "case-2", "case-3", "case-4", "case-5"}
+        record.operating_points.keys() == {"base", "case-2", "case-3", "case-4", "case-5"}
 
 
 def test_import_has_no_side_effect_on_the_environment():
