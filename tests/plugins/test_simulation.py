@@ -485,15 +485,22 @@ def test_registered_with_strict_parameters(registry):
 
 
 def test_the_report_says_when_a_simulation_stopped_early():
+    from types import SimpleNamespace
+
+    from tcscframe import record as rec
     from tcscframe.report.document import Report
     from tcscframe.report.content import _simulation
 
-    outputs = {"Ptie": {"max_abs_deviation": 0.2, "final_deviation": 0.1}}
-    result = {"simulation": {"duration_s": 15.0, "events": [], "runs": {
-        "open loop": {"diagnostics": {"status": "completed"}, "outputs": outputs},
-        "closed loop (full)": {"diagnostics": {"status": "failed", "message": "integration "
-                                               "failed at t = 2.016 s: wall time exceeded"},
-                               "outputs": outputs}}}}
+    outputs = {"Ptie": {"max_abs_deviation": 0.2, "final_deviation": 0.1,
+                        "settling_time_s": None}}
+    simulation = rec.Simulation.model_validate({
+        "duration_s": 15.0, "events": [], "settling_band": 0.05,
+        "arrays": {"run0": "open loop", "run1": "closed loop (full)"}, "runs": {
+            "open loop": {"diagnostics": {"status": "completed"}, "outputs": outputs},
+            "closed loop (full)": {"diagnostics": {"status": "failed", "message": "integration "
+                                                   "failed at t = 2.016 s: wall time exceeded"},
+                                   "outputs": outputs}}})
+    result = SimpleNamespace(simulation=simulation)   # the part of the record it reads
     report = Report("t")
     _simulation(report, result, {})
     text = report.markdown()
