@@ -34,7 +34,7 @@ import numpy as np
 from tcscframe.errors import ModelError
 
 from .base import BlockJacobians
-from .dual import Dual, gradient, sqrt, value
+from .dual import Dual, gradient, magnitude, sqrt, value
 
 #: Relative margin within which a signal counts as on its limit at a steady state.
 _ON_LIMIT = 1e-9
@@ -361,6 +361,21 @@ def rectifier_regulation(current):
     if current <= 1.0:
         return (1.0 - current) * 1.732
     return 0.0 * current
+
+
+def compound_source_voltage(c: "Chain", kp: float, theta_p_deg: float, ki: float, xl: float,
+                            current_scale: float = 1.0):
+    """``V_E = |K_P V + j (K_I + K_P X_L) I|`` of a compound (potential and current) source,
+    ``K_P = kp e^(j theta_p)``, from the chain's inputs ``V_re, V_im`` and ``I_re, I_im``
+    (the current times ``current_scale``: system to machine base) (IEEE Std 421.5-2016 §7.7,
+    ESST3A; PST ``exc_st3.m``)."""
+    angle = math.radians(theta_p_deg)
+    ar, ai = kp * math.cos(angle), kp * math.sin(angle)
+    br, bi = -ai * xl, ki + ar * xl
+    vr, vi = c.u["V_re"], c.u["V_im"]
+    ir, ii = c.u["I_re"] * current_scale, c.u["I_im"] * current_scale
+    return magnitude(vr * ar - vi * ai + ir * br - ii * bi,
+                     vi * ar + vr * ai + ii * br + ir * bi)
 
 
 def from_record(cls, names: Sequence[str], record, name: str, **extra):

@@ -19,11 +19,11 @@ the parameter order of their DYR records.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
-from .control import Chain, ControlBlock, QuadraticSaturation, from_record, rectifier_regulation
-from .dual import magnitude, value
+from .control import (Chain, ControlBlock, QuadraticSaturation, compound_source_voltage,
+                      from_record, rectifier_regulation)
+from .dual import value
 
 __all__ = ["SEXS", "DCExciter", "EXST1", "ESST1A", "ESST3A", "DYR_MODELS"]
 
@@ -314,13 +314,8 @@ class ESST3A(_Exciter):
 
     def rectifier_voltage(self, c: Chain):
         """``V_B`` from the inputs (class docstring)."""
-        angle = math.radians(self.thetap)
-        ar, ai = self.kp * math.cos(angle), self.kp * math.sin(angle)
-        br, bi = -ai * self.xl, self.ki + ar * self.xl
-        vr, vi = c.u["V_re"], c.u["V_im"]
-        ir, ii = c.u["I_re"] * self.current_scale, c.u["I_im"] * self.current_scale
-        ve = magnitude(vr * ar - vi * ai + ir * br - ii * bi,
-                       vi * ar + vr * ai + ii * br + ir * bi)
+        ve = compound_source_voltage(c, self.kp, self.thetap, self.ki, self.xl,
+                                     self.current_scale)
         regulation = rectifier_regulation(c.u["Ifd"] * self.kc / ve)
         return c.clip("VB", ve * regulation, None, self.vbmax)
 

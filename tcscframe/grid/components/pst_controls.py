@@ -23,8 +23,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .control import Chain, ControlBlock
-from .dual import exp, magnitude, sqrt
+from .control import Chain, ControlBlock, compound_source_voltage
+from .dual import exp, sqrt
 
 __all__ = ["PSTSimpleExciter", "PSTDCExciter", "PSTST3Exciter", "PSTStabiliser"]
 
@@ -187,13 +187,8 @@ class PSTST3Exciter(_PSTExciter):
         v_a = pst_lead_lag(c, "VAs", (c.u["Vref"] - v_tr + c.u["Vs"]) * self.kj, self.tc,
                             self.tb)
         v_r = c.state("VR")
-        angle = math.radians(self.theta_p)
-        ar, ai = self.kp * math.cos(angle), self.kp * math.sin(angle)
-        br, bi = -ai * self.xl, self.ki + ar * self.xl
-        vr_, vi_ = c.u["V_re"], c.u["V_im"]
-        ir, ii = c.u["I_re"] * self.current_scale, c.u["I_im"] * self.current_scale
-        v_e = magnitude(vr_ * ar - vi_ * ai + ir * br - ii * bi,
-                        vi_ * ar + vr_ * ai + ii * br + ir * bi)
+        v_e = compound_source_voltage(c, self.kp, self.theta_p, self.ki, self.xl,
+                                      self.current_scale)
         efd = v_r * (v_e * pst_regulation(c.u["Ifd"] * self.kc / v_e))
         c.rate("VR", ((v_a - efd * self.kg) * self.ka - v_r) / self.ta)
         c.output("Efd", efd)
