@@ -29,7 +29,7 @@ import copy
 from collections import defaultdict
 
 import numpy as np
-from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
+from pydantic import Field, NonNegativeFloat, PositiveFloat, field_validator, model_validator
 
 from tcscframe import grid
 from tcscframe.errors import ModelError
@@ -38,6 +38,7 @@ from tcscframe.grid.components.machines import classical
 from tcscframe.interfaces import Plant, PlantVocabulary, StrictParameters
 from tcscframe.types import Equilibrium, OperatingPoint
 
+from .facts import TcscData, check_names, svc_generators, tcsc_branches, tcsc_devices
 from .plant import CASES_DIR, MachineData, resolve_case_file
 
 #: The order blocks of one generator are initialised in (a stabiliser's rest output before
@@ -80,8 +81,16 @@ class PsseParameters(StrictParameters):
     base_frequency_hz: PositiveFloat = 60.0
     q_limits: bool = False
     load_model: LoadModel = LoadModel()
+    facts: dict[str, TcscData] = Field(
+        default_factory=dict, description="TCSCs in series with lines (TCSC<k>: {branch, "
+        "reactance, time_constant, limits}); SVCs come from CSVGN1 records of the DYR file")
     inputs: list[str] = Field(default_factory=lambda: ["G1.Pm"])
     outputs: list[str] = Field(default_factory=lambda: ["G1.omega"])
+
+    @field_validator("facts")
+    @classmethod
+    def _facts_names(cls, devices):
+        return check_names(devices)
 
 
 class PsseOperatingPoint(StrictParameters):
@@ -124,11 +133,12 @@ def resolve_dyr_file(name: str):
 
 
 def _dyr_blocks(plant, labels, on, rating):
-    """``{generator index: {kind: block}}`` from the DYR file (module docstring)."""
+    """``({generator row: {kind: block}}, {generator row: CSVGN1 record})`` from the DYR file
+    (module docstring; ``labels`` and ``rating`` over the in-service generator rows ``on``)."""
     p, case = plant.parameters, plant.case
-    found = {}
+    found, svc = {}, {}
     if p.dyr is None:
-        return found
+        return found, svc
     models = assembly.dyr_models()
     index = {(int(case.gen[g, 0]), case.gen_ids[g]): k for k, g in enumerate(on)}
     seen = defaultdict(dict)
@@ -152,6 +162,12 @@ def _dyr_blocks(plant, labels, on, rating):
                              f"machine {record.identifier!r} (first on line {seen[k][kind]})")
         seen[k][kind] = record.line
         label = labels[k]
+        if kind == "facts":
+            # checked here (the factory's parameter errors name FILE:LINE); built as a
+            # network device once its name is known
+            factory(record, "SVC", rating[k], system_base_mva=case.base_mva)
+            svc[int(on[k])] = (record, rating[k])
+            continue
         if kind == "machine":
             block = factory(record, label, rating[k],
                             source_impedance=complex(case.gen_source_impedance[on[k]]),
@@ -161,8 +177,15 @@ def _dyr_blocks(plant, labels, on, rating):
             # every control factory takes the system base (ESST3A's current input is on it)
             block = factory(record, f"{label}.{record.model}", rating[k],
                             system_base_mva=case.base_mva)
-        found.setdefault(k, {})[kind] = block
-    for k, blocks in found.items():
+        found.setdefault(int(on[k]), {})[kind] = block
+    for k, kinds in seen.items():
+        if "facts" in kinds and len(kinds) > 1:
+            other = min(line for kind, line in kinds.items() if kind != "facts")
+            raise ModelError(f"{p.dyr}:{other}: {labels[k]} holds a CSVGN1 SVC (line "
+                             f"{kinds['facts']}) and cannot also have machine or control "
+                             "models")
+    for g, blocks in found.items():
+        k = int(np.flatnonzero(on == g)[0])
         if "machine" not in blocks:
             line = min(seen[k].values())
             raise ModelError(f"{p.dyr}:{line}: {labels[k]} has control models but no machine "
@@ -172,7 +195,7 @@ def _dyr_blocks(plant, labels, on, rating):
                 raise ModelError(f"{p.dyr}:{seen[k][kind]}: {labels[k]} is a classical machine "
                                  f"(no field winding): its {kind} model has nothing to act on; "
                                  "list the model in ignore_models")
-    return found
+    return found, svc
 
 
 class PsseCasePlant(Plant):
@@ -200,6 +223,14 @@ class PsseCasePlant(Plant):
         gen = self.case.gen
         row_of = {int(b): k for k, b in enumerate(self.case.bus[self.network.buses, 0])}
         on = np.flatnonzero((gen[:, 7] > 0) & np.isin(gen[:, 0], list(row_of)))
+        rating = np.where(gen[on, 6] > 0, gen[on, 6], self.case.base_mva)
+        dyr, svc = _dyr_blocks(self, [f"G{g + 1}" for g in on], on, rating)
+        case_row = {int(b): k for k, b in enumerate(self.case.bus[:, 0])}
+        self.svc = svc_generators(self, {g: r for g, (r, _) in svc.items()}, on,
+                                        case_row)
+        self._svc_rating = {g: rating_k for g, (_, rating_k) in svc.items()}
+        self._svc_bus = {g: row_of[int(gen[g, 0])] for g in self.svc}
+        on = np.array([g for g in on if g not in self.svc], int)
         self.labels = tuple(f"G{g + 1}" for g in on)
         self.machine_bus = np.array([row_of[int(gen[g, 0])] for g in on], int)
         self._gen_rows = on
@@ -207,7 +238,8 @@ class PsseCasePlant(Plant):
         if unknown:
             raise ModelError(f"machines: {unknown[0]!r} is not an in-service generator "
                              f"(generators: {', '.join(self.labels)})")
-        self.generators = self._generators(on)
+        self.generators = self._generators(on, dyr)
+        self.tcsc_branch = tcsc_branches(self)
         slack_bus = int(np.flatnonzero(self.network.bus_type == grid.BusType.SLACK)[0])
         self.reference = p.reference_generator or self.labels[
             int(np.flatnonzero(self.machine_bus == slack_bus)[0])]
@@ -215,19 +247,19 @@ class PsseCasePlant(Plant):
             raise ModelError(f"reference_generator {self.reference!r} is not an in-service "
                              "generator")
         self._bound = None
-        self._template = self._system(self.network.admittance_matrix(dense=True),
+        net = self._network(self.network.branches)
+        self._template = self._system(net.fixed.toarray(),
                                       assembly.Loads(*np.zeros((3, len(self.network.buses)))))
         self._signals()
 
-    def _generators(self, on):
-        """Each in-service generator's blocks: the DYR file's, a classical machine with the
+    def _generators(self, on, dyr):
+        """Each in-service machine's blocks: the DYR file's, a classical machine with the
         parameters' data where it names no machine (module docstring)."""
         p, case = self.parameters, self.case
         rating = np.where(case.gen[on, 6] > 0, case.gen[on, 6], case.base_mva)
-        dyr = _dyr_blocks(self, self.labels, on, rating)
         generators = []
         for k, label in enumerate(self.labels):
-            blocks = dyr.get(k, {})
+            blocks = dyr.get(int(on[k]), {})
             if "machine" not in blocks:
                 data = p.machines.get(label, p.default_machine)
                 source = complex(case.gen_source_impedance[on[k]]) \
@@ -241,11 +273,31 @@ class PsseCasePlant(Plant):
         return generators
 
     # -- the assembled system ---------------------------------------------------------------
-    def _system(self, ybus, loads, branches=None):
+    def _devices(self, susceptance=None):
+        """The FACTS network devices: the SVCs (each initialised at its load-flow
+        susceptance ``susceptance[g]``, pu; 0 when not given) and the TCSCs."""
+        susceptance = susceptance or {}
+        devices = []
+        for g, (name, record) in self.svc.items():
+            block = assembly.dyr_models()["CSVGN1"][1](
+                record, name, self._svc_rating[g], system_base_mva=self.case.base_mva)
+            devices.append(assembly.NetworkDevice(name, (self._svc_bus[g],), block,
+                                                  {"B": susceptance.get(g, 0.0)}))
+        return devices + tcsc_devices(self)
+
+    def _network(self, branches):
+        """The network with the TCSCs' branches as series devices: ``fixed`` is the Y-bus
+        without their series elements (the dynamic system's, the TCSCs carry that current),
+        ``admittance_matrix(X)`` the load flow's with each TCSC at its reactance."""
+        return grid.build_network(len(self.network.buses), branches, self.network.shunt,
+                                  device_branches=list(self.tcsc_branch.items()))
+
+    def _system(self, ybus, loads, branches=None, susceptance=None):
         branches = self.network.branches if branches is None else branches
-        return assembly.DynamicSystem(self.generators, ybus, self.network.names, loads,
-                                      reference=self.reference,
-                                      branches=grid.branch_admittances(branches))
+        return assembly.DynamicSystem(
+            self.generators, ybus, self.network.names, loads, reference=self.reference,
+            branches=grid.branch_admittances(branches, list(self.tcsc_branch.values())),
+            devices=self._devices(susceptance))
 
     def _signals(self):
         p, system = self.parameters, self._template
@@ -276,14 +328,21 @@ class PsseCasePlant(Plant):
             + 1j * generation[scaled].imag
         service = net.branches.in_service.copy()
         for line in op.lines_out:
-            service[self._branch_rows(line)] = False
+            rows = self._branch_rows(line)
+            carrying = [n for n, k in self.tcsc_branch.items() if k in rows]
+            if carrying:
+                raise ModelError(f"lines_out: {line!r} carries {carrying[0]}; a line with a "
+                                 "TCSC cannot be taken out")
+            service[rows] = False
         branches = net.branches.with_service(service)
         # sparse: the load flow's sparse Newton steps are the faster from ~100 buses on
         # (benchmarks/bench_grid.py); the assembler densifies it for the network Jacobian
-        ybus = grid.admittance_matrix(len(net.buses), branches, net.shunt)
-        return branches, ybus, load, generation
+        network = self._network(branches)
+        ybus = network.admittance_matrix([self.parameters.facts[n].reactance
+                                          for n in self.tcsc_branch])
+        return branches, network.fixed, ybus, load, generation
 
-    def _branch_rows(self, line: str):
+    def _branch_rows(self, line: str, field: str = "lines_out"):
         ends, _, circuit = line.partition("/")
         numbers = {name[3:]: k for k, name in enumerate(self.network.names)}
         parts = ends.split("-")
@@ -296,7 +355,7 @@ class PsseCasePlant(Plant):
                 rows = rows[int(circuit) - 1:int(circuit)] if circuit.isdigit() else []
             if len(rows):
                 return rows
-        raise ModelError(f"lines_out: {line!r} is not a branch of {self.case.file} "
+        raise ModelError(f"{field}: {line!r} is not a branch of {self.case.file} "
                          "('<from>-<to>' or '<from>-<to>/<circuit>')")
 
     # -- names --------------------------------------------------------------------------
@@ -345,7 +404,9 @@ class PsseCasePlant(Plant):
                            system.reference_angle)
         if change.lines_out:
             swing = np.flatnonzero(self.network.bus_type == grid.BusType.SLACK)
-            grid.check_single_island(bound._bound[0].ybus, self.network.names, swing)
+            # the full Y-bus: the dynamic system's leaves out the TCSCs' series elements
+            full = self._network_at(new)[2]
+            grid.check_single_island(full, self.network.names, swing)
         return bound
 
     def candidate_signals(self):
@@ -355,6 +416,8 @@ class PsseCasePlant(Plant):
         names = set(self._template.setpoint_names)
         inputs = [f"{g}.Vref" if f"{g}.Vref" in names else f"{g}.Efd" for g in self.labels
                   if f"{g}.Vref" in names or f"{g}.Efd" in names]
+        inputs += [f"{name}.Vref" for name, _ in self.svc.values()]
+        inputs += [f"{name}.Xref" for name in self.tcsc_branch]
         return tuple(inputs), tuple(f"{g}.omega" for g in self.labels)
 
     def with_signals(self, inputs, outputs) -> "PsseCasePlant":
@@ -375,16 +438,16 @@ class PsseCasePlant(Plant):
                           "Pm": "pu on MBASE", "V": "pu", "P": "pu on SBASE", "time": "s"}}
 
     # -- binding and equations -------------------------------------------------------------
-    def _bind(self, op_parameters, voltage, setpoints, reference_angle):
+    def _bind(self, op_parameters, voltage, setpoints, reference_angle, susceptance=None):
         op = PsseOperatingPoint(**dict(op_parameters))
-        branches, ybus, load, _ = self._network_at(op)
+        branches, ybus, _, load, _ = self._network_at(op)
         p = self.parameters
         loads = assembly.Loads.zip(load, voltage,
                                    (p.load_model.p.impedance, p.load_model.p.current,
                                     p.load_model.p.power),
                                    (p.load_model.q.impedance, p.load_model.q.current,
                                     p.load_model.q.power))
-        system = self._system(ybus, loads, branches)
+        system = self._system(ybus, loads, branches, susceptance)
         system.reference_angle = reference_angle
         bound = copy.copy(self)
         bound._bound = (system, np.asarray(setpoints, float))
@@ -462,15 +525,18 @@ class PsseCasePlant(Plant):
     def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
         op = PsseOperatingPoint(**dict(operating_point.parameters))
         net = self.network
-        _, ybus, load, generation = self._network_at(op)
+        _, _, ybus, load, generation = self._network_at(op)
         limits = {"q_min": net.q_min, "q_max": net.q_max} if self.parameters.q_limits else {}
         flow = grid.solve_load_flow(ybus, net.bus_type, generation, load,
                                     (net.magnitude, net.angle), bus_names=net.names, **limits)
         voltage = flow.voltage
         generation = self._machine_powers(flow.generation, op.generation_scale)
         currents = np.conj(generation / voltage[self.machine_bus])
+        # an SVC is its bus's only generator: its susceptance B = Q / |V|^2
+        susceptance = {g: float(flow.generation[b].imag / abs(voltage[b]) ** 2)
+                       for g, b in self._svc_bus.items()}
         bound = self._bind(operating_point.parameters, voltage,
-                           np.zeros(len(self._template.setpoint_names)), 0.0)
+                           np.zeros(len(self._template.setpoint_names)), 0.0, susceptance)
         system = bound._bound[0]
         x, z, setpoints = system.initialise(voltage, currents)
         bound._bound = (system, setpoints)

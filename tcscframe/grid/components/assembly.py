@@ -51,9 +51,12 @@ import scipy.sparse as sp
 
 from tcscframe.errors import ModelError
 
+from .devices import DeviceLayout, NetworkDevice
+
 #: Component modules whose ``DYR_MODELS`` a DYR reader may use, with the kind of device.
 COMPONENT_MODULES = (("machines", "machine"), ("exciters", "exciter"),
-                     ("stabilisers", "stabiliser"), ("governors", "governor"))
+                     ("stabilisers", "stabiliser"), ("governors", "governor"),
+                     ("facts", "facts"))
 _NETWORK_PORTS = {"V_re": 0, "V_im": 1}
 
 
@@ -215,10 +218,15 @@ class DynamicSystem:
         The generator whose rotor angle is the frame's.
     branches : BranchAdmittances, optional
         For the ``line<f>-<t>.P`` signals.
+    devices : sequence of NetworkDevice, optional
+        Blocks at buses (FACTS, :mod:`~tcscframe.grid.components.devices`): states
+        ``<device>.<state>`` after the generators', set points and signals
+        ``<device>.<port>``.
     """
 
     def __init__(self, generators: Sequence[Generator], ybus, bus_names: Sequence[str],
-                 loads: Loads, reference: str | None = None, branches=None):
+                 loads: Loads, reference: str | None = None, branches=None,
+                 devices: Sequence[NetworkDevice] = ()):
         self.generators = tuple(generators)
         self.ybus = sp.csr_matrix(ybus) if sp.issparse(ybus) else np.asarray(ybus, complex)
         self.bus_names = tuple(bus_names)
@@ -226,6 +234,9 @@ class DynamicSystem:
         self.loads = loads
         self.branches = branches
         self.layout = layout = _Layout(self.generators)
+        self.devices = DeviceLayout(devices, layout.n_states, layout.setpoints)
+        layout.names += self.devices.names
+        layout.n_states += self.devices.n_states
         self.connections = [_connection(g, s) for g, s in zip(self.generators, layout.sources)]
         names = [g.name for g in self.generators]
         if reference is not None and reference not in names:
@@ -287,6 +298,8 @@ class DynamicSystem:
                     full[self.layout.state_slices[k][b]], inputs[b])
             injection[gen.bus] += outputs[0] + 1j * outputs[1]
             per_generator.append((inputs, outputs))
+        per_generator += [(None, y) for y in self.devices.evaluate(full, voltage, setpoints,
+                                                                    rates, injection)]
         if self.reference is not None:
             frame = full[self.omega_index[self.reference]] - 1.0
             rates[self.delta_index] -= self.omega_b * frame
@@ -307,13 +320,15 @@ class DynamicSystem:
         ``("angle", bus)``, ``("P", from, to)`` or ``("Q", from, to)``; a one-line error lists
         the kinds of signal for an unknown one."""
         generators = {g.name: k for k, g in enumerate(self.generators)}
+        ports = list(self.layout.ports) + list(self.devices.ports)
+        generators.update({d.name: len(self.generators) + k
+                           for k, d in enumerate(self.devices.devices)})
         buses = {b: k for k, b in enumerate(self.bus_names)}
         found = []
         for name in names:
             head, _, port = name.rpartition(".")
-            if head in generators and port in self.layout.ports[generators[head]]:
-                found.append(("port", generators[head])
-                             + self.layout.ports[generators[head]][port])
+            if head in generators and port in ports[generators[head]]:
+                found.append(("port", generators[head]) + ports[generators[head]][port])
             elif head in buses and port in ("V", "angle"):
                 found.append((port, buses[head]))
             elif head.startswith("line") and port in ("P", "Q") and self.branches is not None \
@@ -321,8 +336,9 @@ class DynamicSystem:
                 found.append((port,) + self._line(head))
             else:
                 raise ModelError(f"signal {name!r} is not one of this system's (G<n>.<port> "
-                                 "of a generator's blocks, bus<k>.V, bus<k>.angle, "
-                                 "line<f>-<t>.P, line<f>-<t>.Q)")
+                                 "of a generator's blocks, <device>.<port> of a FACTS "
+                                 "device, bus<k>.V, bus<k>.angle, line<f>-<t>.P, "
+                                 "line<f>-<t>.Q)")
         return found
 
     def _line(self, head):
@@ -416,6 +432,15 @@ class DynamicSystem:
                         raise ModelError(f"{gen.name}: no block solves the set point "
                                          f"{port!r} at initialisation")
                     setpoints[index] = known[port]
+        states, solved = self.devices.initialise(voltage)
+        for k, device in enumerate(self.devices.devices):
+            full[self.devices.slices[k]] = states[k]
+            for port, (kind, index) in self.devices.ports[k].items():
+                if kind == "s":
+                    if port not in solved[k]:
+                        raise ModelError(f"{device.name}: its initialisation does not solve "
+                                         f"the set point {port!r}")
+                    setpoints[index] = solved[k][port]
         if self.reference is not None:
             self.reference_angle = float(full[self.delta_index[self.reference]])
         x = full[self.keep]
@@ -466,6 +491,19 @@ class DynamicSystem:
             gz[np.ix_(bus, bus)] += dy_dv[:2]
             gs[np.ix_(bus, own)] += dy_ds[:2]
             local.append((cols, bus, dy_dx, dy_dv, dy_ds, own))
+        for k in range(len(self.devices.devices)):
+            Fx, Fz, Fs, Hx, Hz, Hs, own = self.devices.jacobian_blocks(k, full, voltage,
+                                                                        setpoints)
+            sl, zc, rows = self.devices.slices[k], self.devices.zcols[k], \
+                self.devices.current_rows[k]
+            cols = np.arange(sl.start, sl.stop)
+            fx[np.ix_(cols, cols)] = Fx
+            fz[np.ix_(cols, zc)] += Fz
+            fs[np.ix_(cols, own)] += Fs
+            gx[np.ix_(zc, cols)] += Hx[rows]
+            gz[np.ix_(zc, zc)] += Hz[rows]
+            gs[np.ix_(zc, own)] += Hs[rows]
+            local.append((cols, zc, Hx, Hz, Hs, own))
         if self.reference is not None:
             fx[self.delta_index, self.omega_index[self.reference]] -= self.omega_b
         ybus = self.ybus.toarray() if sp.issparse(self.ybus) else self.ybus
