@@ -343,9 +343,16 @@ class MatpowerCasePlant(Plant):
         generation[scaled] = generation[scaled].real * op.generation_scale \
             + 1j * generation[scaled].imag
         limits = {"q_min": net.q_min, "q_max": net.q_max} if self.parameters.q_limits else {}
+        parts = {} if net.load_current is None else {
+            "load_current": net.load_current * op.load_scale,
+            "load_admittance": net.load_admittance * op.load_scale}
         flow = grid.solve_load_flow(self.ybus, net.bus_type, generation, load,
-                                    (net.magnitude, net.angle), bus_names=net.names, **limits)
+                                    (net.magnitude, net.angle), bus_names=net.names, **limits,
+                                    **parts)
         voltage = flow.voltage
+        if parts:           # a RAW file's constant-current and -admittance parts, as drawn
+            m = np.abs(voltage)
+            load = load + parts["load_current"] * m + parts["load_admittance"] * m ** 2
         terminal = voltage[self.machine_bus]
         current = np.conj(flow.generation[self.machine_bus] / terminal)
         emf = terminal + 1j * self.reactance * current

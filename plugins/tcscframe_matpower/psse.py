@@ -312,16 +312,23 @@ class PsseCasePlant(Plant):
             raise ModelError(f"outputs: {exc}") from None
 
     def _network_at(self, op: PsseOperatingPoint):
-        """Branches, admittance matrix, loads and generation of an operating point."""
+        """Branches, the dynamic system's and the load flow's admittance matrices, loads
+        (constant power, and the RAW file's constant-current and constant-admittance parts,
+        all scaled alike) and generation of an operating point."""
         net = self.network
-        load = net.load * op.load_scale
+        zero = np.zeros(len(net.buses), complex)
+        parts = [net.load, zero if net.load_current is None else net.load_current,
+                 zero if net.load_admittance is None else net.load_admittance]
+        scale = np.full(len(net.buses), op.load_scale * (1 + 1j))
         numbers = {name[3:]: k for k, name in enumerate(net.names)}
-        for bus, scale in op.loads.items():
-            if bus not in numbers or set(scale) - {"p", "q"}:
+        for bus, factor in op.loads.items():
+            if bus not in numbers or set(factor) - {"p", "q"}:
                 raise ModelError(f"loads: {bus!r} is not a bus of {self.case.file} (or not "
                                  "{p, q} scalings)")
             k = numbers[bus]
-            load[k] = load[k].real * scale.get("p", 1.0) + 1j * load[k].imag * scale.get("q", 1.0)
+            scale[k] = scale[k].real * factor.get("p", 1.0) \
+                + 1j * scale[k].imag * factor.get("q", 1.0)
+        load = tuple(part.real * scale.real + 1j * part.imag * scale.imag for part in parts)
         generation = net.generation.copy()
         scaled = net.bus_type != grid.BusType.SLACK
         generation[scaled] = generation[scaled].real * op.generation_scale \
@@ -440,13 +447,17 @@ class PsseCasePlant(Plant):
     # -- binding and equations -------------------------------------------------------------
     def _bind(self, op_parameters, voltage, setpoints, reference_angle, susceptance=None):
         op = PsseOperatingPoint(**dict(op_parameters))
-        branches, ybus, _, load, _ = self._network_at(op)
+        branches, ybus, _, (load, current, admittance), _ = self._network_at(op)
         p = self.parameters
         loads = assembly.Loads.zip(load, voltage,
                                    (p.load_model.p.impedance, p.load_model.p.current,
                                     p.load_model.p.power),
                                    (p.load_model.q.impedance, p.load_model.q.current,
                                     p.load_model.q.power))
+        # load_model converts the constant-power part; the RAW file's constant-current and
+        # constant-admittance parts stay what they are (S = conj(c) |V|^k at |V|)
+        loads = assembly.Loads(loads.admittance + np.conj(admittance),
+                               loads.current + np.conj(current), loads.power)
         system = self._system(ybus, loads, branches, susceptance)
         system.reference_angle = reference_angle
         bound = copy.copy(self)
@@ -525,10 +536,11 @@ class PsseCasePlant(Plant):
     def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
         op = PsseOperatingPoint(**dict(operating_point.parameters))
         net = self.network
-        _, _, ybus, load, generation = self._network_at(op)
+        _, _, ybus, (load, current, admittance), generation = self._network_at(op)
         limits = {"q_min": net.q_min, "q_max": net.q_max} if self.parameters.q_limits else {}
         flow = grid.solve_load_flow(ybus, net.bus_type, generation, load,
-                                    (net.magnitude, net.angle), bus_names=net.names, **limits)
+                                    (net.magnitude, net.angle), bus_names=net.names,
+                                    load_current=current, load_admittance=admittance, **limits)
         voltage = flow.voltage
         generation = self._machine_powers(flow.generation, op.generation_scale)
         currents = np.conj(generation / voltage[self.machine_bus])

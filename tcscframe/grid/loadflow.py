@@ -2,7 +2,9 @@
 
 Bus types (MATPOWER's codes): a PQ bus (1) has its net injection ``S_gen - S_load`` given, a
 PV bus (2) its active injection and voltage magnitude, the slack bus (3) its voltage magnitude
-and angle. Loads are constant power. Two options:
+and angle. Loads are constant power, optionally with constant-current and constant-admittance
+parts, ``S_load(|V|) = S_P + S_I |V| + S_Z |V|^2`` (powers at 1 pu voltage; PSS/E's load
+record, MATPOWER 7's ZIP loads), whose ``dS/d|V|`` joins the Jacobian's diagonal. Two options:
 
 - **distributed slack**: the buses with a participation share ``c_k`` (summing to 1) pick up
   the power imbalance, ``P_k = P_k^sched + c_k lambda``, with the pickup ``lambda`` one more
@@ -86,7 +88,7 @@ class LoadFlowSolution:
     bus_type: np.ndarray = None
 
 
-def _jacobian_triplets(coo, voltage, current):
+def _jacobian_triplets(coo, voltage, current, d_load=0.0):
     """dS/d(angle) and dS/d(|V|) as COO triplets over Y's pattern plus the diagonal
     (MATPOWER ``dSbus_dV``, polar form):
 
@@ -101,7 +103,7 @@ def _jacobian_triplets(coo, voltage, current):
     d_angle = np.concatenate([-1j * voltage[rows] * np.conj(values * voltage[cols]),
                               1j * voltage * np.conj(current)])
     d_mag = np.concatenate([voltage[rows] * np.conj(values * unit[cols]),
-                            np.conj(current) * unit])
+                            np.conj(current) * unit + d_load])
     return all_rows, all_cols, d_angle, d_mag
 
 
@@ -127,13 +129,14 @@ def _assemble(triplets, p_row, q_row, angle_col, mag_col, size, width, extra_col
                          shape=(size, width))
 
 
-def _dense_jacobian(ybus, voltage, current, p_buses, angle_buses, pq, extra_column):
+def _dense_jacobian(ybus, voltage, current, p_buses, angle_buses, pq, extra_column,
+                    d_load=0.0):
     """The same Jacobian from a dense Y-bus (MATPOWER ``dSbus_dV`` with diagonal matrices as
     broadcasting: ``diag(a) @ M = a[:, None] * M``)."""
     unit = voltage / np.abs(voltage)
     ds_dva = 1j * voltage[:, None] * np.conj(np.diag(current) - ybus * voltage[None, :])
     ds_dvm = (voltage[:, None] * np.conj(ybus * unit[None, :])
-              + np.diag(np.conj(current) * unit))
+              + np.diag(np.conj(current) * unit + d_load))
     jacobian = np.block([
         [ds_dva.real[np.ix_(p_buses, angle_buses)], ds_dvm.real[np.ix_(p_buses, pq)]],
         [ds_dva.imag[np.ix_(pq, angle_buses)], ds_dvm.imag[np.ix_(pq, pq)]]])
@@ -157,13 +160,15 @@ def _solve(jacobian, rhs):
 
 
 def newton_raphson(ybus, voltage, s_spec, bus_type, share=None, tolerance=1e-10,
-                   max_iterations=30):
+                   max_iterations=30, load_parts=None):
     """Newton-Raphson on fixed bus types; returns ``(voltage, iterations, mismatch, pickup)``.
 
     ``ybus`` sparse gives a sparse Jacobian and LU, an ndarray a dense one (faster below a few
     hundred buses). ``voltage`` is the start, complex or a ``(magnitude, angle)`` pair (pu,
     rad). ``s_spec`` is the net scheduled injection per bus (pu), ``share`` the
     distributed-slack participation per bus (``None``: the slack bus balances alone).
+    ``load_parts`` is ``(S_I, S_Z)``, the constant-current and constant-admittance loads per
+    bus (pu at 1 pu voltage), drawn on top of ``s_spec``'s.
 
     Raises
     ------
@@ -196,9 +201,13 @@ def newton_raphson(ybus, voltage, s_spec, bus_type, share=None, tolerance=1e-10,
         magnitude, angle = np.abs(voltage), np.angle(voltage)
     coo = None if dense else ybus.tocoo()
     pickup, norm, iteration = 0.0, np.inf, 0
+    s_current, s_admittance = (np.zeros(n), np.zeros(n)) if load_parts is None \
+        else (np.asarray(part, complex) for part in load_parts)
     for iteration in range(max_iterations + 1):
         current = ybus @ voltage
-        mismatch = voltage * np.conj(current) - (s_spec + share * pickup)
+        mismatch = voltage * np.conj(current) - (s_spec + share * pickup) \
+            + s_current * magnitude + s_admittance * magnitude ** 2
+        d_load = s_current + 2 * s_admittance * magnitude
         residual = np.concatenate([mismatch.real[p_buses], mismatch.imag[pq]])
         norm = float(np.max(np.abs(residual))) if residual.size else 0.0
         if not np.isfinite(norm):
@@ -208,10 +217,11 @@ def newton_raphson(ybus, voltage, s_spec, bus_type, share=None, tolerance=1e-10,
         if iteration == max_iterations:
             break
         if dense:
-            jacobian = _dense_jacobian(ybus, voltage, current, p_buses, angle_buses, pq, extra)
+            jacobian = _dense_jacobian(ybus, voltage, current, p_buses, angle_buses, pq, extra,
+                                       d_load)
         else:
-            jacobian = _assemble(_jacobian_triplets(coo, voltage, current), p_row, q_row,
-                                 angle_col, mag_col, size, width, extra)
+            jacobian = _assemble(_jacobian_triplets(coo, voltage, current, d_load), p_row,
+                                 q_row, angle_col, mag_col, size, width, extra)
         step = _solve(jacobian, -residual)
         if step is None:
             break
@@ -248,7 +258,8 @@ def _check_bus_types(bus_type, participation, bus_names):
 def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=None,
                     q_min=None, q_max=None, tolerance: float = 1e-10,
                     max_iterations: int = 30,
-                    bus_names: Sequence[str] | None = None) -> LoadFlowSolution:
+                    bus_names: Sequence[str] | None = None,
+                    load_current=None, load_admittance=None) -> LoadFlowSolution:
     """Solve the load flow (module docstring).
 
     Parameters
@@ -274,6 +285,9 @@ def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=
         Newton steps per Q-limit pass.
     bus_names : sequence of str, optional
         Bus names for the messages.
+    load_current, load_admittance : array (n,) complex, optional
+        Constant-current and constant-admittance loads, pu at 1 pu voltage: drawing
+        ``load_current |V|`` and ``load_admittance |V|^2``.
 
     Raises
     ------
@@ -292,12 +306,24 @@ def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=
     q_high = np.full(n, np.inf) if q_max is None else np.asarray(q_max, float)
     limited: list[int] = []
     total = 0
+    parts = None
+    if load_current is not None or load_admittance is not None:
+        parts = tuple(np.zeros(n, complex) if part is None else np.asarray(part, complex)
+                      for part in (load_current, load_admittance))
+
+    def drawn(v):
+        # the load at the voltages v, every part
+        if parts is None:
+            return load
+        m = np.abs(v)
+        return load + parts[0] * m + parts[1] * m ** 2
+
     for _ in range(int(np.sum(bus_type == BusType.PV)) + 1):
         voltage, iterations, norm, pickup = newton_raphson(
             ybus, voltage, generation - load, bus_type, participation, tolerance,
-            max_iterations)
+            max_iterations, parts)
         total += iterations
-        q_solved = (voltage * np.conj(ybus @ voltage)).imag + load.imag
+        q_solved = (voltage * np.conj(ybus @ voltage)).imag + drawn(voltage).imag
         pv = np.flatnonzero(bus_type == BusType.PV)
         if not limits:
             break
@@ -311,7 +337,7 @@ def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=
         limited.extend(int(b) for b in hit)
         bus_type[hit] = BusType.PQ
     injection = voltage * np.conj(ybus @ voltage)
-    solved = injection + load
+    solved = injection + drawn(voltage)
     share = np.zeros(n) if participation is None else np.asarray(participation, float)
     result = generation.real + share * pickup + 1j * generation.imag
     free_p = slack if participation is None else np.zeros(0, int)

@@ -60,6 +60,9 @@ class MatpowerCase:
     gen_source_impedance : ndarray complex or None
         PSS/E's ``ZSORCE = ZR + jZX`` per generator row, pu on its ``MBASE`` (``None`` for a
         MATPOWER file).
+    load_parts : ndarray (buses, 4) or None
+        PSS/E's constant-current and constant-admittance loads per bus row, ``IP, IQ, YP,
+        YQ`` summed over its loads in service (MW, Mvar at 1 pu; ``None`` for a MATPOWER file).
     """
 
     file: str
@@ -72,6 +75,7 @@ class MatpowerCase:
     branch_lines: tuple
     gen_ids: tuple = ()
     gen_source_impedance: np.ndarray | None = None
+    load_parts: np.ndarray | None = None
 
     @property
     def bus_numbers(self) -> np.ndarray:
@@ -257,6 +261,10 @@ class MatpowerNetwork:
         Summed generator Q limits per bus, pu.
     names : tuple of str
         ``bus<number>`` per bus.
+    load_current, load_admittance : ndarray complex or None
+        Constant-current ``(IP + j IQ)/SBASE`` and constant-admittance ``(YP - j YQ)/SBASE``
+        loads per bus: the power they draw at 1 pu voltage, drawn ``|V|`` and ``|V|^2``
+        times that at ``|V|`` (PSS/E's load model; ``None`` for a MATPOWER file).
     """
 
     buses: np.ndarray
@@ -270,6 +278,8 @@ class MatpowerNetwork:
     q_min: np.ndarray
     q_max: np.ndarray
     names: tuple
+    load_current: np.ndarray | None = None
+    load_admittance: np.ndarray | None = None
 
     def admittance_matrix(self, dense: bool = False):
         return admittance_matrix(len(self.buses), self.branches, self.shunt, dense=dense)
@@ -313,11 +323,15 @@ def matpower_network(case: MatpowerCase) -> MatpowerNetwork:
         branch[:, 2], branch[:, 3], branch[:, 4], branch[:, 8], np.deg2rad(branch[:, 9]),
         in_service, labels=[f"{case.where('branch', k)}: branch {int(f)}-{int(t)}"
                             for k, (f, t) in enumerate(branch[:, :2])])
+    parts = (None, None) if case.load_parts is None else (
+        (case.load_parts[kept, 0] + 1j * case.load_parts[kept, 1]) / base,
+        (case.load_parts[kept, 2] - 1j * case.load_parts[kept, 3]) / base)
     return MatpowerNetwork(
         kept, branches, (bus[kept, 4] + 1j * bus[kept, 5]) / base, bus_type, generation,
         (bus[kept, 2] + 1j * bus[kept, 3]) / base, magnitude, np.deg2rad(bus[kept, 8]),
         q_min, q_max,
-        tuple(f"bus{int(b)}" for b in bus[kept, 0]))
+        tuple(f"bus{int(b)}" for b in bus[kept, 0]), *parts)
+
 
 
 def _format_number(value: float) -> str:
@@ -354,5 +368,6 @@ def matpower_load_flow(case: MatpowerCase, q_limits: bool = False, tolerance: fl
     flow = solve_load_flow(network.admittance_matrix(), network.bus_type, network.generation,
                            network.load, (network.magnitude, network.angle),
                            tolerance=tolerance, max_iterations=max_iterations,
-                           bus_names=network.names, **limits)
+                           bus_names=network.names, load_current=network.load_current,
+                           load_admittance=network.load_admittance, **limits)
     return network, flow

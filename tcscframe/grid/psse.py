@@ -9,8 +9,12 @@ File Contents", rev. 33; column meanings as MATPOWER's ``psse2mpc`` maps them):
   lines;
 - buses ``I, 'NAME', BASKV, IDE, AREA, ZONE, OWNER, VM, VA, ...`` (IDE 1 PQ, 2 PV, 3 swing,
   4 isolated, as MATPOWER's types);
-- loads ``I, ID, STATUS, AREA, ZONE, PL, QL, IP, IQ, YP, YQ, ...``: the constant-power part;
-  a constant-current or constant-admittance part (IP, IQ, YP, YQ not zero) is an error;
+- loads ``I, ID, STATUS, AREA, ZONE, PL, QL, IP, IQ, YP, YQ, ...``: the constant-power part
+  ``PL + j QL`` in MATPOWER's bus table, the constant-current part ``IP + j IQ`` and the
+  constant-admittance part ``YP + j YQ`` (MW, Mvar at 1 pu voltage; ``IQ`` positive and
+  ``YQ`` negative for an inductive load) summed per bus in ``load_parts``: the load flow
+  draws ``(IP + j IQ)|V|`` and ``(YP - j YQ)|V|^2``, as PSS/E solves them (PSS/E's
+  reduction of loads at low voltage, below ``PQBRAK``, is not applied);
 - fixed shunts ``I, ID, STATUS, GL, BL`` (MW, Mvar at 1 pu, B > 0 capacitive);
 - generators ``I, ID, PG, QG, QT, QB, VS, IREG, MBASE, ZR, ZX, RT, XT, GTAP, STAT, RMPCT, PT,
   PB, ...`` (a generator regulating another bus, IREG not 0 nor I, is an error; the source
@@ -25,7 +29,8 @@ File Contents", rev. 33; column meanings as MATPOWER's ``psse2mpc`` maps them):
 
 Ignored (no effect on a load flow): area, zone, owner, inter-area transfer, impedance
 correction and multi-section line groupings. Refused with ``FILE:LINE`` (a one-line
-:class:`~tcscframe.errors.ModelError`): three-winding transformers, CZ 3, CM 2, DC lines of any
+:class:`~tcscframe.errors.ModelError`): three-winding transformers (the message says how to
+write one as its star equivalent), CZ 3, CM 2, DC lines of any
 kind, FACTS devices, switched shunts, GNE devices, induction machines, and any record that does
 not parse.
 """
@@ -122,7 +127,9 @@ def _transformer(records, line, first, base_mva, kv_of):
     """The four lines of a two-winding transformer as a MATPOWER branch row."""
     where = records.where(line)
     if _number(first, 2, where, 0) != 0:
-        raise ModelError(f"{where}: three-winding transformers are not supported")
+        raise ModelError(f"{where}: three-winding transformers (K = "
+                         f"{int(_number(first, 2, where, 0))}) are not supported; write it as "
+                         "three two-winding transformers to a star bus of its own")
     cw, cz, cm = (int(_number(first, k, where, 1)) for k in (4, 5, 6))
     if cz not in (1, 2) or cm != 1 or cw not in (1, 2, 3):
         raise ModelError(f"{where}: transformer codes CW={cw}, CZ={cz}, CM={cm} are not "
@@ -192,6 +199,7 @@ def read_psse_raw(path) -> MatpowerCase:
                     _number(v, 5, w, 1), _number(v, 9, w, 1.1), _number(v, 10, w, 0.9)])
         bus_lines.append(line)
     row_of = {int(b[0]): k for k, b in enumerate(bus)}
+    load_parts = np.zeros((len(bus), 4))
 
     def bus_row(number, line):
         if number not in row_of:
@@ -209,9 +217,7 @@ def read_psse_raw(path) -> MatpowerCase:
         k = bus_row(int(_number(v, 0, w)), line)
         if _number(v, 2, w, 1) <= 0:
             continue
-        if any(_number(v, c, w, 0.0) != 0 for c in (7, 8, 9, 10)):
-            raise ModelError(f"{w}: constant-current and constant-admittance load parts (IP, "
-                             "IQ, YP, YQ) are not supported; only PL, QL")
+        load_parts[k] += [_number(v, c, w, 0.0) for c in (7, 8, 9, 10)]
         bus[k][2] += _number(v, 5, w, 0.0)
         bus[k][3] += _number(v, 6, w, 0.0)
     for line, v in records.section("fixed shunt"):
@@ -268,6 +274,7 @@ def read_psse_raw(path) -> MatpowerCase:
         raise ModelError(f"{path}: a load flow needs buses, generators and branches")
     case = MatpowerCase(str(path), base_mva, np.array(bus, float), np.array(gen, float),
                         np.array(branch, float), tuple(bus_lines), tuple(gen_lines),
-                        tuple(branch_lines), tuple(gen_ids), np.array(source, complex))
+                        tuple(branch_lines), tuple(gen_ids), np.array(source, complex),
+                        load_parts if np.any(load_parts) else None)
     _validate(case)
     return case

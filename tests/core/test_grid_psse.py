@@ -93,8 +93,6 @@ def _bad(tmp_path, old, new):
 @pytest.mark.parametrize("old, new, message", [
     ("0, 100.0, 33,", "0, 100.0, 34,", r"bad.raw:1: RAW version 34 is not supported"),
     ("0, 100.0, 33,", "1, 100.0, 33,", r"bad.raw:1: IC = 1"),
-    ("5, '1', 1, 1, 1, 90.0, 30.0, 0, 0, 0, 0", "5, '1', 1, 1, 1, 90.0, 30.0, 0, 0, 3.0, 0",
-     r"bad.raw:\d+: constant-current and constant-admittance"),
     ("1, '1', 0, 0, 300, -300, 1, 0,", "1, '1', 0, 0, 300, -300, 1, 4,",
      r"bad.raw:\d+: generator at bus 1 regulates bus 4"),
     ("4, 5, '1', 0.017", "4, 55, '1', 0.017", r"bad.raw:\d+: bus 55 is not in the bus data"),
@@ -106,6 +104,49 @@ def test_unsupported_or_bad_data_is_a_one_line_error(tmp_path, old, new, message
     with pytest.raises(ModelError, match=message) as error:
         grid.read_psse_raw(_bad(tmp_path, old, new))
     assert "\n" not in str(error.value)
+
+
+#: Bus 5's 90 + j30 load of case9 split into its PSS/E parts (MW, Mvar at 1 pu): PL, QL; IP, IQ
+#: (IQ > 0 inductive); YP, YQ (YQ < 0 inductive).
+PARTS = (40.0, 10.0, 30.0, 15.0, 20.0, -5.0)
+
+
+def _zip_case9(tmp_path):
+    pl, ql, ip, iq, yp, yq = PARTS
+    return _bad(tmp_path, "5, '1', 1, 1, 1, 90.0, 30.0, 0, 0, 0, 0",
+                f"5, '1', 1, 1, 1, {pl}, {ql}, {ip}, {iq}, {yp}, {yq}")
+
+
+def test_constant_current_and_admittance_loads_by_hand(tmp_path):
+    """PSS/E's load record draws PL + jQL + (IP + jIQ)|V| + (YP - jYQ)|V|^2 (MW, Mvar): at
+    the solved voltages bus 5's injection V conj(Y V) must be minus that, computed by hand
+    from the solved |V5|; and the same network with bus 5's load written as constant power
+    at that value (PYPOWER's constant-power load flow) has the same voltages."""
+    network, flow = grid.matpower_load_flow(grid.read_psse_raw(_zip_case9(tmp_path)),
+                                            tolerance=1e-12)
+    pl, ql, ip, iq, yp, yq = PARTS
+    k = list(network.names).index("bus5")
+    v = abs(flow.voltage[k])
+    assert v < 0.99                                  # away from 1 pu: the parts matter
+    drawn = (pl + 1j * ql) + (ip + 1j * iq) * v + (yp - 1j * yq) * v ** 2
+    assert flow.injection[k] * 100.0 == pytest.approx(-drawn, abs=1e-8)
+    ppc = pypower.case9()
+    ppc["bus"][4, 2:4] = drawn.real, drawn.imag
+    result, ok = pypower.runpf(ppc, pypower.ppoption(VERBOSE=0, OUT_ALL=0, PF_TOL=1e-12))
+    assert ok
+    assert np.max(np.abs(np.abs(flow.voltage) - result["bus"][network.buses, 7])) < 1e-8
+    assert np.max(np.abs(np.angle(flow.voltage)
+                         - np.deg2rad(result["bus"][network.buses, 8]))) < 1e-8
+
+
+def test_load_parts_solve_alike_on_sparse_and_dense_networks(tmp_path):
+    network = grid.matpower_network(grid.read_psse_raw(_zip_case9(tmp_path)))
+    solutions = [grid.solve_load_flow(
+        network.admittance_matrix(dense=dense), network.bus_type, network.generation,
+        network.load, (network.magnitude, network.angle), load_current=network.load_current,
+        load_admittance=network.load_admittance, tolerance=1e-12) for dense in (False, True)]
+    assert solutions[0].voltage == pytest.approx(solutions[1].voltage, abs=1e-12)
+    assert solutions[0].iterations <= 6       # Newton's quadratic convergence kept
 
 
 def test_three_winding_transformers_are_refused_with_their_line(tmp_path):

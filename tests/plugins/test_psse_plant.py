@@ -392,3 +392,35 @@ def test_exciter_stabiliser_and_governor_of_the_library_linearise_exactly(tmp_pa
         assert np.max(np.abs(a - n)) < 1e-6 * max(1.0, np.max(np.abs(n))), name
     speed, vs = (list(plant.state_names).index("G1.omega"), 1)
     assert abs(analytic.C[vs, speed]) > 0
+
+
+def test_constant_current_and_admittance_load_parts_hold_in_the_dynamics(tmp_path):
+    """Bus 7's load with PSS/E constant-current and constant-admittance parts: the dynamic
+    loads draw at the load-flow voltages what the load flow drew (the assembled system is at
+    rest and the network balances, checked by initialise to 1e-7; here to 1e-10), and under
+    a load step the parts scale with the rest."""
+    from pathlib import Path
+
+    raw = (Path(__file__).parents[2] / "plugins" / "tcscframe_matpower" / "cases"
+           / "kundur-two-area.raw").read_text()
+    old = "7, '1', 1, 1, 1, 967.0, 100.0, 0, 0, 0, 0,"
+    assert old in raw
+    (tmp_path / "zip.raw").write_text(raw.replace(
+        old, "7, '1', 1, 1, 1, 567.0, 60.0, 200.0, 20.0, 200.0, -20.0,"))
+    plant = _psse(raw=str(tmp_path / "zip.raw"), inputs=["G1.Efd"],
+                  outputs=["bus7.V", "line6-7.P"])
+    for op in (OperatingPoint("base"), OperatingPoint("x", {"loads": {"7": {"p": 1.1}}})):
+        eq = plant.equilibrium(op)
+        bound = plant.at(eq)
+        assert np.max(np.abs(bound.f(eq.x, eq.z, eq.u))) < 1e-10
+        assert np.max(np.abs(bound.g(eq.x, eq.z, eq.u))) < 1e-10
+    analytic = get_registry().create("lineariser", "analytic").linearise(plant, eq)
+    numeric = get_registry().create("lineariser", "central-difference").linearise(plant, eq)
+    for name in "ABCD":
+        a, n = getattr(analytic, name), getattr(numeric, name)
+        assert np.max(np.abs(a - n)) < 1e-5 * max(1.0, np.max(np.abs(n))), name
+    k = list(plant.network.names).index("bus7")
+    _, _, _, parts, _ = plant._network_at(type(plant).OperatingPointParameters(
+        loads={"7": {"p": 1.1}}))
+    assert [part[k] * 100 for part in parts] == pytest.approx(
+        [567.0 * 1.1 + 60.0j, 200.0 * 1.1 + 20.0j, 200.0 * 1.1 + 20.0j])
