@@ -417,15 +417,20 @@ class PsseCasePlant(Plant):
         return bound
 
     def candidate_signals(self):
-        """Every exciter's ``Vref`` (the field voltage ``Efd`` of a machine without exciter)
-        as inputs, every machine's speed as outputs (line flows can be named:
+        """Every exciter's ``Vref`` (the field voltage ``Efd`` of a machine without exciter),
+        every SVC's ``Vref`` and every TCSC's ``Xref`` as inputs; every machine's speed, every
+        SVC's voltage and every TCSC's power as outputs (line flows can be named:
         :meth:`with_signals`)."""
         names = set(self._template.setpoint_names)
         inputs = [f"{g}.Vref" if f"{g}.Vref" in names else f"{g}.Efd" for g in self.labels
                   if f"{g}.Vref" in names or f"{g}.Efd" in names]
+        # a FACTS device's own signal for "local" pairing: its bus voltage, its power flow
         inputs += [f"{name}.Vref" for name, _ in self.svc.values()]
         inputs += [f"{name}.Xref" for name in self.tcsc_branch]
-        return tuple(inputs), tuple(f"{g}.omega" for g in self.labels)
+        outputs = [f"{g}.omega" for g in self.labels]
+        outputs += [f"{name}.V" for name, _ in self.svc.values()]
+        outputs += [f"{name}.P" for name in self.tcsc_branch]
+        return tuple(inputs), tuple(outputs)
 
     def with_signals(self, inputs, outputs) -> "PsseCasePlant":
         other = copy.copy(self)

@@ -38,7 +38,8 @@ def test_svc_steady_state_by_hand():
     assert x == pytest.approx([share] * 3, abs=1e-12)
     assert ports["Vref"] == pytest.approx(abs(V1) - share / 50.0, abs=1e-12)
     assert np.max(np.abs(SVC.f(x, u))) < 1e-12
-    i_re, i_im, out_b, q = SVC.h(x, u)
+    i_re, i_im, out_b, q, v = SVC.h(x, u)
+    assert v == pytest.approx(abs(V1), abs=1e-15)
     assert complex(i_re, i_im) == pytest.approx(-1j * b * V1, abs=1e-12)
     assert out_b == pytest.approx(b) and q == pytest.approx(b * abs(V1) ** 2)
     assert susceptance_range(SVC) == (-1.0, 2.0)

@@ -168,3 +168,36 @@ def test_bad_svc_records_are_one_line_errors(tmp_path):
                                   .replace("4 'GENROU'", "8 'GENROU'") + "\n")
     with pytest.raises(ModelError, match=r"svc.dyr:\d+: G5 holds a CSVGN1 SVC"):
         _plant(**files)
+
+
+def test_siting_ranks_the_facts_devices_with_their_own_signals(tmp_path):
+    """The SVC at bus 8 and the TCSC on the 7-8 corridor are candidate sites (Vref with the
+    SVC's voltage, Xref with the TCSC's power, "local" pairing) beside the machines; the
+    TCSC's residue for the inter-area mode equals lim (s - lambda) G(s) of its own transfer
+    function (a second method: no eigenvector)."""
+    from tcscframe.analysis.siting import rank_sites
+
+    files = _with_svc(tmp_path, 50.0)
+    raw = Path(_single_tie(tmp_path)).read_text()
+    raw = raw.replace("8, 'B8', 230.0, 1,", "8, 'B8', 230.0, 2,").replace(
+        "0 / END OF GENERATOR DATA", SVC_GEN + "0 / END OF GENERATOR DATA")
+    Path(files["raw"]).write_text(raw)
+    plant = _plant(**files, facts={"TCSC1": {"branch": "7-8", "reactance": 0.044,
+                                             "time_constant": 0.01}})
+    inputs, outputs = plant.candidate_signals()
+    assert inputs[-2:] == ("SVC1.Vref", "TCSC1.Xref")
+    assert outputs[-2:] == ("SVC1.V", "TCSC1.P")
+    model = _linear(plant.with_signals(inputs, outputs))
+    result = rank_sites([model], max_damping=0.2)
+    inter_area = min(result.modes, key=lambda m: abs(m.eigenvalues[0].imag))
+    ranking = result.ranking(inter_area.label)
+    assert {m.input for m in ranking} >= {"SVC1.Vref", "TCSC1.Xref", "G1.Efd"}
+    measure = next(m for m in ranking if m.input == "TCSC1.Xref")
+    own = _linear(plant.with_signals(["TCSC1.Xref"], ["TCSC1.P"]))
+    lam = inter_area.eigenvalues[0]
+    limit = []
+    for eps in (1e-6, 5e-7):
+        s = lam + eps * abs(lam)
+        limit.append(eps * abs(lam) * own.C[0] @ np.linalg.solve(s * np.eye(len(own.A))
+                                                                 - own.A, own.B[:, 0]))
+    assert measure.residue == pytest.approx(abs(2 * limit[1] - limit[0]), rel=1e-5)

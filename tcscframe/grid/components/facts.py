@@ -15,8 +15,8 @@ simulation", IEEE Trans. Power Syst. 9(1), 1994): the voltage error
 ``K (1 + s T1)(1 + s T2)/((1 + s T3)(1 + s T4))`` limited to ``[V_MIN, V_MAX]``, then the
 thyristor lag ``1/(1 + s T5)`` with non-windup limits ``[R_MIN/M_BASE, 1]``: the reactor's
 share ``r`` of its rating ``M_BASE``. The susceptance is ``B = (C_BASE - M_BASE r)/S_BASE``
-(pu on the system base, capacitive positive), the injected current ``I = -j B V`` and the
-reactive power generated ``Q = B |V|^2``. A rising voltage raises ``r`` and lowers ``B``
+(pu on the system base, capacitive positive), the injected current ``I = -j B V``, the
+reactive power generated ``Q = B |V|^2`` and the measured voltage ``V = |V|``. A rising voltage raises ``r`` and lowers ``B``
 (``K > 0`` regulates).
 
 **TCSC** (:class:`TCSC`; the first-order firing model of R. Kuiava, R. A. Ramos, N. G.
@@ -86,7 +86,7 @@ class CSVGN1(ControlBlock):
     system_base_mva: float = 100.0
 
     inputs = ("V_re", "V_im", "Vref", "Vs")
-    outputs = ("I_re", "I_im", "B", "Q")
+    outputs = ("I_re", "I_im", "B", "Q", "V")
     setpoint, target = "Vref", "B"
     #: the network terminals: (voltage inputs, current outputs) per bus
     terminals = (("V_re", "V_im", "I_re", "I_im"),)
@@ -115,6 +115,7 @@ class CSVGN1(ControlBlock):
         c.output("I_im", -(vr * b))
         c.output("B", b)
         c.output("Q", (vr * vr + vi * vi) * b)
+        c.output("V", magnitude(vr, vi))
 
     def _guess(self, known):
         share = (self.cbase - known.get("B", 0.0) * self.system_base_mva) / self.mbase
