@@ -210,7 +210,10 @@ class PsseCasePlant(Plant):
     def conformance_examples(cls, workdir) -> list[dict]:
         return [{"raw": "case14.raw", "inputs": ["G3.Pm"], "outputs": ["G3.Pe", "bus4.V"]},
                 {"raw": "kundur-two-area.raw", "dyr": "kundur-two-area.dyr",
-                 "inputs": ["G1.Efd"], "outputs": ["line7-8.P", "G1.omega"]}]
+                 "inputs": ["G1.Efd"], "outputs": ["line7-8.P", "G1.omega"]},
+                {"raw": "kundur-two-area-svc.raw", "dyr": "kundur-two-area-svc.dyr",
+                 "facts": {"TCSC1": {"branch": "7-8/1", "reactance": 0.022}},
+                 "inputs": ["TCSC1.Xref", "SVC1.Vref"], "outputs": ["TCSC1.P", "SVC1.B"]}]
 
     def __init__(self, parameters=None):
         super().__init__(parameters)

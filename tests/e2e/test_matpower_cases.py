@@ -62,3 +62,23 @@ def test_kundur_psse_open_loop_case(tmp_path):
     kinds = sorted((m["frequency_hz"], m["kind"])
                    for m in result["operating_points"]["base"]["open_loop"]["modes"])
     assert [k for _, k in kinds] == ["inter-area", "local-area1", "local-area2"]
+
+
+def test_psse_kundur_facts_open_loop_case(tmp_path):
+    """Kundur's system with an SVC (CSVGN1 at bus 8) and a TCSC (facts: on 7-8/1) from the
+    shipped RAW + DYR pair: the modes and states the case file documents; the devices'
+    own models are checked in tests/plugins/test_psse_facts.py."""
+    out = tmp_path / "out"
+    assert main(["run", str(CASES / "psse-kundur-facts-open-loop.yaml"), "--out",
+                 str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["design_model"]["n_states"] == 26
+    expected = {"base": [(0.581, 0.037), (1.086, 0.086), (1.122, 0.084)],
+                "line-8-9-out": [(0.523, 0.027), (1.085, 0.086), (1.118, 0.086)]}
+    for point, modes in expected.items():
+        found = sorted((m["frequency_hz"], m["damping_ratio"])
+                       for m in result["operating_points"][point]["open_loop"]["modes"])
+        assert len(found) == 3
+        for (f, zeta), (f0, zeta0) in zip(found, modes):
+            assert f == pytest.approx(f0, abs=0.001) and zeta == pytest.approx(zeta0, abs=0.001)
+        assert result["operating_points"][point]["open_loop"]["min_damping_ratio"] == -1.0

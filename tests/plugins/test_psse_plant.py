@@ -93,7 +93,7 @@ def test_equilibrium_and_named_signals():
     ({}, {"loads": {"77": {"p": 1.1}}}, r"loads: '77' is not a bus"),
     ({"reference_generator": "G7"}, None, r"reference_generator 'G7' is not"),
     ({"dyr": "nowhere.dyr"}, None, r"dyr: 'nowhere.dyr' not found .* shipped: "
-                                   r"kundur-two-area.dyr, pst-68bus.dyr"),
+                                   r"kundur-two-area-svc.dyr, kundur-two-area.dyr, pst-68bus.dyr"),
 ])
 def test_bad_parameters_are_one_line_errors(parameters, op, message):
     with pytest.raises(ModelError, match=message) as info:
