@@ -348,7 +348,7 @@ class MatpowerCasePlant(Plant):
             "load_admittance": net.load_admittance * op.load_scale}
         flow = grid.solve_load_flow(self.ybus, net.bus_type, generation, load,
                                     (net.magnitude, net.angle), bus_names=net.names, **limits,
-                                    **parts)
+                                    regulated=net.regulated, **parts)
         voltage = flow.voltage
         if parts:           # a RAW file's constant-current and -admittance parts, as drawn
             m = np.abs(voltage)

@@ -548,7 +548,8 @@ class PsseCasePlant(Plant):
         limits = {"q_min": net.q_min, "q_max": net.q_max} if self.parameters.q_limits else {}
         flow = grid.solve_load_flow(ybus, net.bus_type, generation, load,
                                     (net.magnitude, net.angle), bus_names=net.names,
-                                    load_current=current, load_admittance=admittance, **limits)
+                                    load_current=current, load_admittance=admittance,
+                                    regulated=net.regulated, **limits)
         voltage = flow.voltage
         generation = self._machine_powers(flow.generation, op.generation_scale)
         currents = np.conj(generation / voltage[self.machine_bus])

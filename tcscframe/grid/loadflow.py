@@ -130,16 +130,17 @@ def _assemble(triplets, p_row, q_row, angle_col, mag_col, size, width, extra_col
 
 
 def _dense_jacobian(ybus, voltage, current, p_buses, angle_buses, pq, extra_column,
-                    d_load=0.0):
+                    d_load=0.0, mag_buses=None):
     """The same Jacobian from a dense Y-bus (MATPOWER ``dSbus_dV`` with diagonal matrices as
     broadcasting: ``diag(a) @ M = a[:, None] * M``)."""
+    mag_buses = pq if mag_buses is None else mag_buses
     unit = voltage / np.abs(voltage)
     ds_dva = 1j * voltage[:, None] * np.conj(np.diag(current) - ybus * voltage[None, :])
     ds_dvm = (voltage[:, None] * np.conj(ybus * unit[None, :])
               + np.diag(np.conj(current) * unit + d_load))
     jacobian = np.block([
-        [ds_dva.real[np.ix_(p_buses, angle_buses)], ds_dvm.real[np.ix_(p_buses, pq)]],
-        [ds_dva.imag[np.ix_(pq, angle_buses)], ds_dvm.imag[np.ix_(pq, pq)]]])
+        [ds_dva.real[np.ix_(p_buses, angle_buses)], ds_dvm.real[np.ix_(p_buses, mag_buses)]],
+        [ds_dva.imag[np.ix_(pq, angle_buses)], ds_dvm.imag[np.ix_(pq, mag_buses)]]])
     if extra_column is not None:
         jacobian = np.column_stack([jacobian, extra_column])
     return jacobian
@@ -160,7 +161,7 @@ def _solve(jacobian, rhs):
 
 
 def newton_raphson(ybus, voltage, s_spec, bus_type, share=None, tolerance=1e-10,
-                   max_iterations=30, load_parts=None):
+                   max_iterations=30, load_parts=None, remote=()):
     """Newton-Raphson on fixed bus types; returns ``(voltage, iterations, mismatch, pickup)``.
 
     ``ybus`` sparse gives a sparse Jacobian and LU, an ndarray a dense one (faster below a few
@@ -168,7 +169,9 @@ def newton_raphson(ybus, voltage, s_spec, bus_type, share=None, tolerance=1e-10,
     rad). ``s_spec`` is the net scheduled injection per bus (pu), ``share`` the
     distributed-slack participation per bus (``None``: the slack bus balances alone).
     ``load_parts`` is ``(S_I, S_Z)``, the constant-current and constant-admittance loads per
-    bus (pu at 1 pu voltage), drawn on top of ``s_spec``'s.
+    bus (pu at 1 pu voltage), drawn on top of ``s_spec``'s. ``remote`` lists pairs ``(g, r)``:
+    PV bus ``g`` holds the magnitude of PQ bus ``r`` (given in ``voltage``) instead of its own,
+    so ``|V_g|`` is an unknown and ``|V_r|`` is not (PSS/E's remote regulation, ``IREG``).
 
     Raises
     ------
@@ -188,7 +191,12 @@ def newton_raphson(ybus, voltage, s_spec, bus_type, share=None, tolerance=1e-10,
     q_row[pq] = len(p_buses) + np.arange(len(pq))
     angle_col, mag_col = np.full(n, -1), np.full(n, -1)
     angle_col[angle_buses] = np.arange(len(angle_buses))
-    mag_col[pq] = len(angle_buses) + np.arange(len(pq))
+    # the unknown magnitudes: the PQ buses', a remotely held bus's swapped for its regulator's
+    mag_buses = pq
+    if len(remote):
+        held = {int(r): int(g) for g, r in remote}
+        mag_buses = np.array([held.get(int(b), int(b)) for b in pq], int)
+    mag_col[mag_buses] = len(angle_buses) + np.arange(len(pq))
     size = len(p_buses) + len(pq)
     width = len(angle_buses) + len(pq) + int(distributed)
     share = np.zeros(n) if share is None else np.asarray(share, float)
@@ -218,7 +226,7 @@ def newton_raphson(ybus, voltage, s_spec, bus_type, share=None, tolerance=1e-10,
             break
         if dense:
             jacobian = _dense_jacobian(ybus, voltage, current, p_buses, angle_buses, pq, extra,
-                                       d_load)
+                                       d_load, mag_buses)
         else:
             jacobian = _assemble(_jacobian_triplets(coo, voltage, current, d_load), p_row,
                                  q_row, angle_col, mag_col, size, width, extra)
@@ -226,7 +234,7 @@ def newton_raphson(ybus, voltage, s_spec, bus_type, share=None, tolerance=1e-10,
         if step is None:
             break
         angle[angle_buses] += step[:len(angle_buses)]
-        magnitude[pq] += step[len(angle_buses):len(angle_buses) + len(pq)]
+        magnitude[mag_buses] += step[len(angle_buses):len(angle_buses) + len(pq)]
         if distributed:
             pickup += step[-1]
         voltage = magnitude * np.exp(1j * angle)
@@ -255,11 +263,40 @@ def _check_bus_types(bus_type, participation, bus_names):
     return slack
 
 
+def _remote_pairs(regulated, bus_type, bus_names):
+    """``[(g, r)]``: the PV buses holding another bus's voltage, checked (the held bus a PQ
+    bus, held by one PV bus only)."""
+    if regulated is None:
+        return []
+    regulated = np.asarray(regulated, int)
+
+    def name(k):
+        return bus_names[k] if bus_names is not None else f"bus index {k}"
+
+    pairs = []
+    for g in np.flatnonzero(regulated != np.arange(bus_type.size)):
+        r = int(regulated[g])
+        if bus_type[g] == BusType.SLACK:
+            raise ModelError(f"load flow: the slack bus {name(g)} regulates the voltage of "
+                             f"{name(r)}; a slack bus holds its own")
+        if bus_type[g] != BusType.PV:
+            continue                 # a PQ bus (no generation in service) holds no voltage
+        if bus_type[r] != BusType.PQ:
+            raise ModelError(f"load flow: {name(g)} regulates the voltage of {name(r)}, which "
+                             "is not a PQ bus (a PV or slack bus holds its own)")
+        if any(r == other for _, other in pairs):
+            raise ModelError(f"load flow: {name(r)}'s voltage is regulated by two buses "
+                             "(sharing one remote bus between plants is not supported)")
+        pairs.append((int(g), r))
+    return pairs
+
+
 def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=None,
                     q_min=None, q_max=None, tolerance: float = 1e-10,
                     max_iterations: int = 30,
                     bus_names: Sequence[str] | None = None,
-                    load_current=None, load_admittance=None) -> LoadFlowSolution:
+                    load_current=None, load_admittance=None,
+                    regulated=None) -> LoadFlowSolution:
     """Solve the load flow (module docstring).
 
     Parameters
@@ -288,6 +325,11 @@ def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=
     load_current, load_admittance : array (n,) complex, optional
         Constant-current and constant-admittance loads, pu at 1 pu voltage: drawing
         ``load_current |V|`` and ``load_admittance |V|^2``.
+    regulated : array (n,) of int, optional
+        The bus whose voltage magnitude each bus's generation holds (itself by default): a PV
+        bus ``g`` with ``regulated[g] = r != g`` holds PQ bus ``r`` at the magnitude
+        ``voltage`` gives it (remote regulation, PSS/E's ``IREG``), until a Q limit switches
+        ``g`` to PQ and frees ``r``.
 
     Raises
     ------
@@ -306,6 +348,7 @@ def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=
     q_high = np.full(n, np.inf) if q_max is None else np.asarray(q_max, float)
     limited: list[int] = []
     total = 0
+    remote = _remote_pairs(regulated, bus_type, bus_names)
     parts = None
     if load_current is not None or load_admittance is not None:
         parts = tuple(np.zeros(n, complex) if part is None else np.asarray(part, complex)
@@ -321,7 +364,7 @@ def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=
     for _ in range(int(np.sum(bus_type == BusType.PV)) + 1):
         voltage, iterations, norm, pickup = newton_raphson(
             ybus, voltage, generation - load, bus_type, participation, tolerance,
-            max_iterations, parts)
+            max_iterations, parts, remote)
         total += iterations
         q_solved = (voltage * np.conj(ybus @ voltage)).imag + drawn(voltage).imag
         pv = np.flatnonzero(bus_type == BusType.PV)
@@ -336,6 +379,7 @@ def solve_load_flow(ybus, bus_type, generation, load, voltage, *, participation=
         hit = pv[over | under]
         limited.extend(int(b) for b in hit)
         bus_type[hit] = BusType.PQ
+        remote = [(g, r) for g, r in remote if g not in set(hit.tolist())]
     injection = voltage * np.conj(ybus @ voltage)
     solved = injection + drawn(voltage)
     share = np.zeros(n) if participation is None else np.asarray(participation, float)

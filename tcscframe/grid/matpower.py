@@ -63,6 +63,9 @@ class MatpowerCase:
     load_parts : ndarray (buses, 4) or None
         PSS/E's constant-current and constant-admittance loads per bus row, ``IP, IQ, YP,
         YQ`` summed over its loads in service (MW, Mvar at 1 pu; ``None`` for a MATPOWER file).
+    gen_regulated : tuple of int
+        The bus number whose voltage each generator row holds at its ``Vg`` (PSS/E's
+        ``IREG``; 0 or its own bus: its own; ``()`` for a MATPOWER file).
     """
 
     file: str
@@ -76,6 +79,7 @@ class MatpowerCase:
     gen_ids: tuple = ()
     gen_source_impedance: np.ndarray | None = None
     load_parts: np.ndarray | None = None
+    gen_regulated: tuple = ()
 
     @property
     def bus_numbers(self) -> np.ndarray:
@@ -265,6 +269,9 @@ class MatpowerNetwork:
         Constant-current ``(IP + j IQ)/SBASE`` and constant-admittance ``(YP - j YQ)/SBASE``
         loads per bus: the power they draw at 1 pu voltage, drawn ``|V|`` and ``|V|^2``
         times that at ``|V|`` (PSS/E's load model; ``None`` for a MATPOWER file).
+    regulated : ndarray of int or None
+        The bus (index) whose voltage each bus's generators hold (remote regulation, PSS/E's
+        ``IREG``; ``None``: every bus its own); the held bus's ``magnitude`` is the setpoint.
     """
 
     buses: np.ndarray
@@ -280,6 +287,7 @@ class MatpowerNetwork:
     names: tuple
     load_current: np.ndarray | None = None
     load_admittance: np.ndarray | None = None
+    regulated: np.ndarray | None = None
 
     def admittance_matrix(self, dense: bool = False):
         return admittance_matrix(len(self.buses), self.branches, self.shunt, dense=dense)
@@ -309,11 +317,20 @@ def matpower_network(case: MatpowerCase) -> MatpowerNetwork:
         raise ModelError(f"{case.file}: the reference bus is isolated or has no generator in "
                          "service")
     magnitude = bus[kept, 7].copy()
-    # the generator's voltage setpoint holds at PV and reference buses (the first one listed)
+    # the generator's voltage setpoint holds at PV and reference buses (the first one listed),
+    # or at the bus it regulates
+    regulated = np.arange(n)
     for g in np.flatnonzero(on)[::-1]:
         k = index[int(gen[g, 0])]
         if bus_type[k] != BusType.PQ:
-            magnitude[k] = gen[g, 5]
+            held = int(case.gen_regulated[g]) if case.gen_regulated else 0
+            target = k if held in (0, int(gen[g, 0])) else _held_bus(case, g, held, index,
+                                                                      bus_type, k)
+            if regulated[k] != k and regulated[k] != target:
+                raise ModelError(f"{case.where('gen', g)}: generators at bus {int(gen[g, 0])} "
+                                 "regulate different buses")
+            regulated[k] = target
+            magnitude[target] = gen[g, 5]
     branch = case.branch
     ends_on = np.array([int(f) in index and int(t) in index for f, t in branch[:, :2]], bool)
     in_service = (branch[:, 10] > 0) & ends_on
@@ -330,7 +347,26 @@ def matpower_network(case: MatpowerCase) -> MatpowerNetwork:
         kept, branches, (bus[kept, 4] + 1j * bus[kept, 5]) / base, bus_type, generation,
         (bus[kept, 2] + 1j * bus[kept, 3]) / base, magnitude, np.deg2rad(bus[kept, 8]),
         q_min, q_max,
-        tuple(f"bus{int(b)}" for b in bus[kept, 0]), *parts)
+        tuple(f"bus{int(b)}" for b in bus[kept, 0]), *parts,
+        regulated if np.any(regulated != np.arange(n)) else None)
+
+
+def _held_bus(case, g, held, index, bus_type, k):
+    """The index of the bus generator row ``g`` (at bus index ``k``, not the swing bus)
+    regulates remotely: a PQ bus in service."""
+    where = case.where("gen", g)
+    if bus_type[k] == BusType.SLACK:
+        raise ModelError(f"{where}: the swing bus generator at bus {int(case.gen[g, 0])} "
+                         f"regulates bus {held}; a swing bus holds its own voltage")
+    if held not in index:
+        raise ModelError(f"{where}: generator at bus {int(case.gen[g, 0])} regulates bus "
+                         f"{held}, which is not a bus in service")
+    r = index[held]
+    if bus_type[r] != BusType.PQ:
+        raise ModelError(f"{where}: generator at bus {int(case.gen[g, 0])} regulates bus "
+                         f"{held}, which is not a PQ bus (a PV or swing bus holds its own "
+                         "voltage)")
+    return r
 
 
 
@@ -369,5 +405,6 @@ def matpower_load_flow(case: MatpowerCase, q_limits: bool = False, tolerance: fl
                            network.load, (network.magnitude, network.angle),
                            tolerance=tolerance, max_iterations=max_iterations,
                            bus_names=network.names, load_current=network.load_current,
-                           load_admittance=network.load_admittance, **limits)
+                           load_admittance=network.load_admittance,
+                           regulated=network.regulated, **limits)
     return network, flow

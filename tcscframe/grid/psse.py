@@ -17,8 +17,9 @@ File Contents", rev. 33; column meanings as MATPOWER's ``psse2mpc`` maps them):
   reduction of loads at low voltage, below ``PQBRAK``, is not applied);
 - fixed shunts ``I, ID, STATUS, GL, BL`` (MW, Mvar at 1 pu, B > 0 capacitive);
 - generators ``I, ID, PG, QG, QT, QB, VS, IREG, MBASE, ZR, ZX, RT, XT, GTAP, STAT, RMPCT, PT,
-  PB, ...`` (a generator regulating another bus, IREG not 0 nor I, is an error; the source
-  impedance ``ZR + jZX`` is kept for the dynamics, RT, XT, GTAP are not used);
+  PB, ...`` (``IREG`` not 0 nor I: the generator holds bus IREG at ``VS``, remote regulation,
+  kept in ``gen_regulated`` for the load flow; the source impedance ``ZR + jZX`` is kept for
+  the dynamics, RT, XT, GTAP are not used);
 - non-transformer branches ``I, J, CKT, R, X, B, RATEA, RATEB, RATEC, GI, BI, GJ, BJ, ST, ...``
   (the line shunts GI + jBI, GJ + jBJ are added to the end buses' shunts);
 - two-winding transformers (four lines, ``K = 0``): winding codes CW 1 (pu of the bus base kV),
@@ -226,21 +227,28 @@ def read_psse_raw(path) -> MatpowerCase:
         if _number(v, 2, w, 1) > 0:
             bus[k][4] += _number(v, 3, w, 0.0)
             bus[k][5] += _number(v, 4, w, 0.0)
-    gen, gen_lines, gen_ids, source = [], [], [], []
+    gen, gen_lines, gen_ids, source, gen_regulated = [], [], [], [], []
     for line, v in records.section("generator"):
         w = records.where(line)
         number = int(_number(v, 0, w))
         bus_row(number, line)
         regulated = int(_number(v, 7, w, 0))
         if regulated not in (0, number):
-            raise ModelError(f"{w}: generator at bus {number} regulates bus {regulated}: "
-                             "remote voltage regulation is not supported")
+            held = bus[bus_row(abs(regulated), line)]
+            if bus[bus_row(number, line)][1] == 3:
+                raise ModelError(f"{w}: the swing bus generator at bus {number} regulates bus "
+                                 f"{abs(regulated)}; a swing bus holds its own voltage")
+            if held[1] != 1:
+                raise ModelError(f"{w}: generator at bus {number} regulates bus "
+                                 f"{abs(regulated)}, which is not a PQ bus (a PV or swing bus "
+                                 "holds its own voltage)")
         gen.append([number, _number(v, 2, w, 0.0), _number(v, 3, w, 0.0),
                     _number(v, 4, w, 9999.0), _number(v, 5, w, -9999.0),
                     _number(v, 6, w, 1.0), _number(v, 8, w, base_mva),
                     1.0 if _number(v, 14, w, 1) > 0 else 0.0, _number(v, 16, w, 9999.0),
                     _number(v, 17, w, -9999.0)])
         gen_lines.append(line)
+        gen_regulated.append(abs(regulated))
         gen_ids.append(v[1].strip() if len(v) > 1 else "1")
         source.append(_number(v, 9, w, 0.0) + 1j * _number(v, 10, w, 1.0))
     branch, branch_lines = [], []
@@ -275,6 +283,6 @@ def read_psse_raw(path) -> MatpowerCase:
     case = MatpowerCase(str(path), base_mva, np.array(bus, float), np.array(gen, float),
                         np.array(branch, float), tuple(bus_lines), tuple(gen_lines),
                         tuple(branch_lines), tuple(gen_ids), np.array(source, complex),
-                        load_parts if np.any(load_parts) else None)
+                        load_parts if np.any(load_parts) else None, tuple(gen_regulated))
     _validate(case)
     return case

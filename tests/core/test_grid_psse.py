@@ -94,7 +94,11 @@ def _bad(tmp_path, old, new):
     ("0, 100.0, 33,", "0, 100.0, 34,", r"bad.raw:1: RAW version 34 is not supported"),
     ("0, 100.0, 33,", "1, 100.0, 33,", r"bad.raw:1: IC = 1"),
     ("1, '1', 0, 0, 300, -300, 1, 0,", "1, '1', 0, 0, 300, -300, 1, 4,",
-     r"bad.raw:\d+: generator at bus 1 regulates bus 4"),
+     r"bad.raw:\d+: the swing bus generator at bus 1 regulates bus 4; a swing bus holds"),
+    ("2, '1', 163, 0, 300, -300, 1, 0,", "2, '1', 163, 0, 300, -300, 1, 3,",
+     r"bad.raw:\d+: generator at bus 2 regulates bus 3, which is not a PQ bus"),
+    ("2, '1', 163, 0, 300, -300, 1, 0,", "2, '1', 163, 0, 300, -300, 1, 77,",
+     r"bad.raw:\d+: bus 77 is not in the bus data"),
     ("4, 5, '1', 0.017", "4, 55, '1', 0.017", r"bad.raw:\d+: bus 55 is not in the bus data"),
     ("4, 5, '1', 0.017", "4, 5, '1', 0.0x17", r"bad.raw:\d+: field 4 '0.0x17' is not a number"),
     ("0 / END OF AREA DATA\n0\n", "0 / END OF AREA DATA\n1, 2, 1, 100, 1, 1\n",
@@ -147,6 +151,51 @@ def test_load_parts_solve_alike_on_sparse_and_dense_networks(tmp_path):
         load_admittance=network.load_admittance, tolerance=1e-12) for dense in (False, True)]
     assert solutions[0].voltage == pytest.approx(solutions[1].voltage, abs=1e-12)
     assert solutions[0].iterations <= 6       # Newton's quadratic convergence kept
+
+
+def test_remote_voltage_regulation_holds_the_regulated_bus(tmp_path):
+    """case14's condenser at bus 8 holding bus 7 at 1.065 pu (IREG = 7, VS = 1.065) instead of
+    its own bus: |V7| is the setpoint, and PYPOWER with bus 8 a PQ bus producing the Q solved
+    for it has the same voltages (a second load flow that knows no remote regulation)."""
+    text = _raw(pypower.case14())
+    old = "8, '1', 0.0, 17.4, 24.0, -6.0, 1.09, 0,"
+    assert old in text
+    path = tmp_path / "remote.raw"
+    path.write_text(text.replace(old, "8, '1', 0.0, 17.4, 24.0, -6.0, 1.065, 7,"))
+    network, flow = grid.matpower_load_flow(grid.read_psse_raw(path), tolerance=1e-12)
+    names = list(network.names)
+    v7, v8 = (abs(flow.voltage[names.index(b)]) for b in ("bus7", "bus8"))
+    assert v7 == pytest.approx(1.065, abs=1e-12) and abs(v8 - 1.09) > 1e-3
+    q8 = flow.generation[names.index("bus8")].imag * 100.0
+    ppc = pypower.case14()
+    ppc["bus"][7, 1] = 1                                      # bus 8 PQ
+    ppc["gen"][4, 2] = q8
+    result, ok = pypower.runpf(ppc, pypower.ppoption(VERBOSE=0, OUT_ALL=0, PF_TOL=1e-12,
+                                                     ENFORCE_Q_LIMS=0))
+    assert ok
+    assert np.max(np.abs(np.abs(flow.voltage) - result["bus"][network.buses, 7])) < 1e-8
+    assert np.max(np.abs(np.angle(flow.voltage)
+                         - np.deg2rad(result["bus"][network.buses, 8]))) < 1e-8
+    dense = grid.solve_load_flow(network.admittance_matrix(dense=True), network.bus_type,
+                                 network.generation, network.load,
+                                 (network.magnitude, network.angle),
+                                 regulated=network.regulated, tolerance=1e-12)
+    assert dense.voltage == pytest.approx(flow.voltage, abs=1e-12)
+
+
+def test_remote_regulation_ends_at_a_q_limit(tmp_path):
+    """A regulator that would need more than its Q range stops at the limit (PV to PQ) and the
+    remote bus is free again: bus 8's condenser (Q at most 24 Mvar) cannot hold bus 7 at
+    1.1 pu; at the solution bus 8 produces 24 Mvar and |V7| < 1.1."""
+    text = _raw(pypower.case14())
+    path = tmp_path / "remote.raw"
+    path.write_text(text.replace("8, '1', 0.0, 17.4, 24.0, -6.0, 1.09, 0,",
+                                 "8, '1', 0.0, 17.4, 24.0, -6.0, 1.1, 7,"))
+    network, flow = grid.matpower_load_flow(grid.read_psse_raw(path), q_limits=True,
+                                            tolerance=1e-12)
+    k7, k8 = (list(network.names).index(b) for b in ("bus7", "bus8"))
+    assert flow.generation[k8].imag * 100 == pytest.approx(24.0, abs=1e-8)
+    assert abs(flow.voltage[k7]) < 1.1 - 1e-3 and k8 in flow.limited
 
 
 def test_three_winding_transformers_are_refused_with_their_line(tmp_path):
