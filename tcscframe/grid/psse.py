@@ -26,12 +26,16 @@ File Contents", rev. 33; column meanings as MATPOWER's ``psse2mpc`` maps them):
   2 (kV), 3 (pu of the winding's nominal kV); impedance codes CZ 1 (pu on the system base),
   2 (pu on the winding base SBASE1-2); magnetising code CM 1 (MAG1 + jMAG2 pu at bus I). The
   branch is ``N = (t1/t2) e^{j ANG1}`` at bus I and ``(R + jX) t2^2`` in series (the PSS/E
-  two-winding model, e.g. OpenIPSL's ``TwoWindingTransformer``).
+  two-winding model, e.g. OpenIPSL's ``TwoWindingTransformer``);
+- three-winding transformers (five lines, ``K`` not 0, STAT 0 or 1): the star equivalent, a
+  PQ bus numbered after the file's buses (start voltage VMSTAR, ANSTAR) and three branches from
+  buses I, J, K with their winding's ratio and angle there and ``Z1 = (Z12 + Z31 - Z23)/2``
+  (and cyclically) in series, the same codes as above.
 
 Ignored (no effect on a load flow): area, zone, owner, inter-area transfer, impedance
 correction and multi-section line groupings. Refused with ``FILE:LINE`` (a one-line
-:class:`~tcscframe.errors.ModelError`): three-winding transformers (the message says how to
-write one as its star equivalent), CZ 3, CM 2, DC lines of any
+:class:`~tcscframe.errors.ModelError`): a transformer with one winding out (STAT 2-4), CZ 3,
+CM 2, DC lines of any
 kind, FACTS devices, switched shunts, GNE devices, induction machines, and any record that does
 not parse.
 """
@@ -125,28 +129,34 @@ def _number(values, index, where, default=None):
 
 
 def _transformer(records, line, first, base_mva, kv_of):
-    """The four lines of a two-winding transformer as a MATPOWER branch row."""
+    """A transformer's records as MATPOWER branch rows: one for a two-winding transformer
+    (four lines), three to a star bus for a three-winding one (five lines; the star bus's
+    number is filled in by the caller at row index 1 of each), with the magnetising shunt at
+    bus I and, for a three-winding one, the star bus's start voltage ``(VMSTAR, ANSTAR)``."""
     where = records.where(line)
-    if _number(first, 2, where, 0) != 0:
-        raise ModelError(f"{where}: three-winding transformers (K = "
-                         f"{int(_number(first, 2, where, 0))}) are not supported; write it as "
-                         "three two-winding transformers to a star bus of its own")
+    third = int(_number(first, 2, where, 0))
     cw, cz, cm = (int(_number(first, k, where, 1)) for k in (4, 5, 6))
     if cz not in (1, 2) or cm != 1 or cw not in (1, 2, 3):
         raise ModelError(f"{where}: transformer codes CW={cw}, CZ={cz}, CM={cm} are not "
                          "supported (CW 1-3, CZ 1-2, CM 1)")
+    status = int(_number(first, 11, where, 1))
+    if status not in (0, 1):
+        raise ModelError(f"{where}: transformer status STAT = {status} (one winding out of "
+                         "service) is not supported; only 0 or 1")
+    count = 4 if third == 0 else 5
     rest = []
-    for _ in range(3):
+    for _ in range(count - 1):
         record = records.next()
         if record is None:
-            raise ModelError(f"{where}: the file ends inside this transformer's four lines")
+            raise ModelError(f"{where}: the file ends inside this transformer's {count} lines")
         rest.append(record)
-    (l2, impedance), (l3, winding1), (l4, winding2) = rest
-    r, x = _number(impedance, 0, records.where(l2)), _number(impedance, 1, records.where(l2))
-    if cz == 2:
-        winding_base = _number(impedance, 2, records.where(l2), base_mva)
-        r, x = r * base_mva / winding_base, x * base_mva / winding_base
-    i, j = int(_number(first, 0, where)), int(_number(first, 1, where))
+    (l2, impedance), windings = rest[0], rest[1:]
+    w2 = records.where(l2)
+
+    def series(k):
+        """Impedance ``k`` of the second line (1-2, 2-3, 3-1) on the system base."""
+        z = complex(_number(impedance, 3 * k, w2), _number(impedance, 3 * k + 1, w2))
+        return z * base_mva / _number(impedance, 3 * k + 2, w2, base_mva) if cz == 2 else z
 
     def ratio(values, at, bus):
         t = _number(values, 0, records.where(at), 1.0)
@@ -155,13 +165,24 @@ def _transformer(records, line, first, base_mva, kv_of):
             return t / kv_of(bus, at)
         return t * nominal / kv_of(bus, at) if cw == 3 else t
 
-    t1, t2 = ratio(winding1, l3, i), ratio(winding2, l4, j)
-    angle = _number(winding1, 2, records.where(l3), 0.0)
-    status = _number(first, 11, where, 1)
+    buses = [int(_number(first, k, where)) for k in (0, 1, 2)][:count - 2]
+    ratios = [ratio(values, at, bus) for (at, values), bus in zip(windings, buses)]
+    angles = [_number(values, 2, records.where(at), 0.0) for at, values in windings]
     shunt = (_number(first, 7, where, 0.0), _number(first, 8, where, 0.0))
-    row = [i, j, r * t2 ** 2, x * t2 ** 2, 0.0, 0, 0, 0, t1 / t2, angle,
-           1.0 if status > 0 else 0.0, -360, 360]
-    return row, shunt
+    on = 1.0 if status > 0 else 0.0
+    if third == 0:
+        z, (t1, t2) = series(0), ratios
+        return [[buses[0], buses[1], z.real * t2 ** 2, z.imag * t2 ** 2, 0.0, 0, 0, 0, t1 / t2,
+                 angles[0], on, -360, 360]], shunt, None
+    # the star equivalent of the three measured impedances (PSS/E's three-winding model;
+    # Kundur 1994 sec. 6.2.2): Z1 = (Z12 + Z31 - Z23)/2 and cyclically, each winding a
+    # two-winding transformer from its bus (ratio and angle there) to the star bus
+    z12, z23, z31 = (series(k) for k in range(3))
+    star = ((z12 + z31 - z23) / 2, (z12 + z23 - z31) / 2, (z23 + z31 - z12) / 2)
+    rows = [[bus, 0, z.real, z.imag, 0.0, 0, 0, 0, t, angle, on, -360, 360]
+            for bus, z, t, angle in zip(buses, star, ratios, angles)]
+    start = (_number(impedance, 9, w2, 1.0), _number(impedance, 10, w2, 0.0))
+    return rows, shunt, start
 
 
 def read_psse_raw(path) -> MatpowerCase:
@@ -265,15 +286,28 @@ def read_psse_raw(path) -> MatpowerCase:
             for k, g, b in ((ki, 9, 10), (kj, 11, 12)):
                 bus[k][4] += _number(v, g, w, 0.0) * base_mva
                 bus[k][5] += _number(v, b, w, 0.0) * base_mva
+    next_star = max(row_of) + 1
     for line, v in records.section("transformer"):
-        row, (g, b) = _transformer(records, line, v, base_mva, kv_of)
-        bus_row(int(row[0]), line)
-        bus_row(int(row[1]), line)
-        branch.append(row)
-        branch_lines.append(line)
-        if row[10] > 0:
-            bus[row_of[int(row[0])]][4] += g * base_mva
-            bus[row_of[int(row[0])]][5] += b * base_mva
+        rows, (g, b), star = _transformer(records, line, v, base_mva, kv_of)
+        if star is not None:
+            # the star bus, a PQ bus of its own (numbered after every bus of the file), in
+            # the area and zone of bus I
+            first_bus = bus[bus_row(int(rows[0][0]), line)]
+            row_of[next_star] = len(bus)
+            bus.append([next_star, 1, 0, 0, 0, 0, first_bus[6], star[0], star[1], 0.0,
+                        first_bus[10], 1.1, 0.9])
+            bus_lines.append(line)
+            for row in rows:
+                row[1] = next_star
+            next_star += 1
+        for row in rows:
+            bus_row(int(row[0]), line)
+            bus_row(int(row[1]), line)
+            branch.append(row)
+            branch_lines.append(line)
+        if rows[0][10] > 0:
+            bus[row_of[int(rows[0][0])]][4] += g * base_mva
+            bus[row_of[int(rows[0][0])]][5] += b * base_mva
     for name, refused in _LATER_SECTIONS:
         for line, _ in records.section(name):
             if refused:

@@ -198,12 +198,55 @@ def test_remote_regulation_ends_at_a_q_limit(tmp_path):
     assert abs(flow.voltage[k7]) < 1.1 - 1e-3 and k8 in flow.limited
 
 
-def test_three_winding_transformers_are_refused_with_their_line(tmp_path):
-    text = _raw(pypower.case14())
-    first = next(line for line in text.splitlines() if line.endswith("'T', 1, 1, 1"))
-    three = first.replace(", 0, '1', 1, 1, 1,", ", 9, '1', 1, 1, 1,", 1)
+THREE_WINDING = """4, 8, 9, '1', 1, {cz}, 1, 0, 0, 2, 'T3W', {stat}, 1, 1
+0.0, {z12!r}, {sbase}, 0.0, {z23!r}, {sbase}, 0.0, {z31!r}, {sbase}, 1.0, 0.0
+0.978, 0, 0.0, 0, 0, 0, 0, 0, 1.1, 0.9, 1.1, 0.9, 33, 0, 0, 0, 0
+1.0, 0, 0.0, 0, 0, 0, 0, 0, 1.1, 0.9, 1.1, 0.9, 33, 0, 0, 0, 0
+1.0, 0, 0.0, 0, 0, 0, 0, 0, 1.1, 0.9, 1.1, 0.9, 33, 0, 0, 0, 0
+"""
+
+
+def _case14_three_winding(tmp_path, cz=1, stat=1):
+    """IEEE 14-bus with its star point, bus 7, and the branches 4-7 (tap 0.978 at bus 4),
+    7-8 and 7-9 written as one three-winding transformer 4-8-9: the measured impedances
+    Z12 = Z1 + Z2 and cyclically (CZ 2: on a 50 MVA winding base)."""
+    ppc = pypower.case14()
+    keep = [k for k, r in enumerate(ppc["branch"]) if 7 not in (r[0], r[1])]
+    z1, z2, z3 = 0.20912, 0.17615, 0.11001            # 4-7, 7-8, 7-9 (reactances, pu)
+    ppc["branch"] = ppc["branch"][keep]
+    ppc["bus"] = ppc["bus"][ppc["bus"][:, 0] != 7]
+    scale, sbase = (0.5, 50.0) if cz == 2 else (1.0, 100.0)
+    record = THREE_WINDING.format(cz=cz, stat=stat, sbase=sbase, z12=(z1 + z2) * scale,
+                                  z23=(z2 + z3) * scale, z31=(z3 + z1) * scale)
+    text = _raw(ppc).replace("0 / END OF TRANSFORMER DATA", record + "0 / END OF TRANSFORMER "
+                                                                     "DATA")
     path = tmp_path / "three.raw"
-    path.write_text(text.replace(first, three, 1))
-    line = text.splitlines().index(first) + 1
-    with pytest.raises(ModelError, match=rf"three.raw:{line}: three-winding"):
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("cz", [1, 2])
+def test_a_three_winding_transformer_is_its_star_equivalent(tmp_path, cz):
+    """Read as its star equivalent (a new star bus, bus15, and Z1 = (Z12 + Z31 - Z23)/2 ...),
+    the transformer gives PYPOWER's case14, whose data hold that star explicitly as bus 7:
+    every voltage within 1e-8, the star bus's equal to bus 7's."""
+    network, flow = grid.matpower_load_flow(grid.read_psse_raw(_case14_three_winding(
+        tmp_path, cz)), tolerance=1e-12)
+    result, ok = pypower.runpf(pypower.case14(), pypower.ppoption(VERBOSE=0, OUT_ALL=0,
+                                                                   PF_TOL=1e-12))
+    assert ok
+    names = list(network.names)
+    assert names[-1] == "bus15" and len(network.branches) == 20 - 3 + 3
+    expected = {f"bus{int(b[0])}": b[7] * np.exp(1j * np.deg2rad(b[8]))
+                for b in result["bus"]}
+    expected["bus15"] = expected.pop("bus7")
+    ours = np.array([flow.voltage[names.index(n)] for n in expected])
+    assert np.max(np.abs(ours - np.array(list(expected.values())))) < 1e-8
+
+
+def test_a_transformer_with_one_winding_out_is_refused_with_its_line(tmp_path):
+    path = _case14_three_winding(tmp_path, stat=2)
+    line = path.read_text().splitlines().index(
+        next(t for t in path.read_text().splitlines() if t.startswith("4, 8, 9,"))) + 1
+    with pytest.raises(ModelError, match=rf"three.raw:{line}: transformer status STAT = 2"):
         grid.read_psse_raw(path)
