@@ -11,13 +11,19 @@ model the library does not have is an error naming ``FILE:LINE`` unless its mode
 in ``ignore_models``. Machine data are on ``MBASE``; ``ZSORCE = ZR + jZX`` of the RAW generator
 record gives the armature resistance (and GENCLS's ``X'd``).
 
+FACTS devices (:mod:`.facts`): a ``CSVGN1`` record makes its RAW generator an SVC
+(``SVC<k>``, a network device, not a machine), the ``facts`` parameter puts TCSCs
+(``TCSC<k>``) in series with lines; their set points (``SVC<k>.Vref``, ``SVC<k>.Vs``,
+``TCSC<k>.Xref``) are inputs and their ports (``SVC<k>.B``, ``.Q``, ``.V``; ``TCSC<k>.X``,
+``.P``) signals like a generator's.
+
 Without an exciter a machine's field voltage is a set point (``G<n>.Efd``), without a governor
 its mechanical power (``G<n>.Pm``); an exciter's ``Vref`` (``G<n>.Vref``) and a governor's
 ``Pref`` (``G<n>.Pref``) are set points solved at each operating point. The plant's inputs are
 set points (their values add to the solved ones), its outputs any signal of the assembled
 system (``G<n>.<port>``, ``bus<k>.V``, ``bus<k>.angle``, ``line<f>-<t>.P``, ``.Q``). Loads are ZIP loads at their
 load-flow voltage (``load_model``, constant admittance by default, PSS/E's conversion for
-dynamic simulation). Angles are relative to ``reference_generator`` (default: the swing bus's).
+dynamic simulation); the RAW file's constant-current and constant-admittance parts stay so. Angles are relative to ``reference_generator`` (default: the swing bus's).
 
 Units: as :mod:`tcscframe.grid.components.base` (machine quantities pu on ``MBASE``, network
 pu on the system base ``SBASE``, angles rad, speeds pu).
@@ -26,6 +32,7 @@ pu on the system base ``SBASE``, angles rad, speeds pu).
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections import defaultdict
 
 import numpy as np
@@ -165,8 +172,8 @@ def _dyr_blocks(plant, labels, on, rating):
         if kind == "facts":
             # checked here (the factory's parameter errors name FILE:LINE); built as a
             # network device once its name is known
-            factory(record, "SVC", rating[k], system_base_mva=case.base_mva)
-            svc[int(on[k])] = (record, rating[k])
+            svc[int(on[k])] = (record, factory(record, "SVC", rating[k],
+                                               system_base_mva=case.base_mva))
             continue
         if kind == "machine":
             block = factory(record, label, rating[k],
@@ -230,8 +237,10 @@ class PsseCasePlant(Plant):
         dyr, svc = _dyr_blocks(self, [f"G{g + 1}" for g in on], on, rating)
         case_row = {int(b): k for k, b in enumerate(self.case.bus[:, 0])}
         self.svc = svc_generators(self, {g: r for g, (r, _) in svc.items()}, on,
-                                        case_row)
-        self._svc_rating = {g: rating_k for g, (_, rating_k) in svc.items()}
+                                  case_row)
+        # each SVC's block, named once its number is known
+        self._svc_blocks = {g: dataclasses.replace(svc[g][1], name=name)
+                            for g, (name, _) in self.svc.items()}
         self._svc_bus = {g: row_of[int(gen[g, 0])] for g in self.svc}
         on = np.array([g for g in on if g not in self.svc], int)
         self.labels = tuple(f"G{g + 1}" for g in on)
@@ -281,10 +290,9 @@ class PsseCasePlant(Plant):
         susceptance ``susceptance[g]``, pu; 0 when not given) and the TCSCs."""
         susceptance = susceptance or {}
         devices = []
-        for g, (name, record) in self.svc.items():
-            block = assembly.dyr_models()["CSVGN1"][1](
-                record, name, self._svc_rating[g], system_base_mva=self.case.base_mva)
-            devices.append(assembly.NetworkDevice(name, (self._svc_bus[g],), block,
+        for g, (name, _) in self.svc.items():
+            devices.append(assembly.NetworkDevice(name, (self._svc_bus[g],),
+                                                  self._svc_blocks[g],
                                                   {"B": susceptance.get(g, 0.0)}))
         return devices + tcsc_devices(self)
 
