@@ -212,3 +212,25 @@ def test_dyr_errors_name_the_line(raw_and_dyr, edit, message):
     dyr.write_text(text)
     with pytest.raises(ModelError, match=message):
         get_registry().create("plant", "psse-case", {"raw": str(raw), "dyr": str(dyr)})
+
+
+def test_a_raw_files_load_parts_and_remote_regulation_reach_the_plant(tmp_path):
+    """case14 as RAW with bus 9's load split into constant power, current and admittance
+    parts and the condenser at bus 8 holding bus 7 at 1.065 pu: the matpower-case plant's
+    load flow honours both (|V7| = 1.065) and its constant-admittance loads, taken from the
+    load drawn at the solved voltages, leave the network balanced at the equilibrium."""
+    from pypower.api import case14
+
+    text = _raw_writer()(case14())
+    load = "9, '1', 1, 1, 1, 29.5, 16.6, 0, 0, 0, 0,"
+    condenser = "8, '1', 0.0, 17.4, 24.0, -6.0, 1.09, 0,"
+    assert load in text and condenser in text
+    path = tmp_path / "parts.raw"
+    path.write_text(text.replace(load, "9, '1', 1, 1, 1, 9.5, 6.6, 10.0, 5.0, 10.0, -5.0,")
+                    .replace(condenser, "8, '1', 0.0, 17.4, 24.0, -6.0, 1.065, 7,"))
+    plant = _plant(file=str(path), outputs=["bus7.V", "bus9.V"])
+    eq = plant.equilibrium(OperatingPoint("base"))
+    assert eq.y[0] == pytest.approx(1.065, abs=1e-10) and abs(eq.y[1] - 1.0) > 1e-3
+    bound = plant.at(eq)
+    assert np.max(np.abs(bound.g(eq.x, eq.z, eq.u))) < 1e-9
+    assert np.max(np.abs(bound.f(eq.x, eq.z, eq.u))) < 1e-9
