@@ -26,6 +26,11 @@ def _svc_at(b):
 def test_blocks_fulfil_the_contract():
     assert isinstance(SVC, Block) and isinstance(TCSC1, Block)
     assert SVC.states == ("LL1", "LL2", "R") and TCSC1.states == ("X",)
+    # a lossless 1 pu branch: the names come from placeholder values, not a singular branch
+    assert TCSC("TCSC2", 0.02, 0.0, 1.0).states == ("X",)
+    u = np.array([1.0, 0.0, 0.9, 0.0, 1.0])
+    with pytest.raises(ModelError, match="TCSC2: its reactance 1 cancels the branch"):
+        TCSC("TCSC2", 0.02, 0.0, 1.0).f(np.array([1.0]), u)
 
 
 def test_svc_steady_state_by_hand():

@@ -72,6 +72,11 @@ class Chain:
         self.outputs: dict[str, object] = {}
         self.on_limit: list[str] = []
 
+    @property
+    def placeholder(self) -> bool:
+        """Whether the chain runs on placeholder values (only the state names are wanted)."""
+        return self._x is None
+
     def state(self, name: str):
         """The next state (named ``name``); its derivative is set by :meth:`rate`."""
         k = len(self.names)

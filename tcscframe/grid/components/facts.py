@@ -161,8 +161,10 @@ class TCSC(ControlBlock):
         series = self.reactance - x            # z - jX = r + j (x_line - X)
         denominator = self.resistance * self.resistance + series * series
         if value(denominator) < 1e-18:
-            raise ModelError(f"{self.name}: its reactance {value(x):.6g} cancels the "
-                             "branch impedance")
+            if not c.placeholder:
+                raise ModelError(f"{self.name}: its reactance {value(x):.6g} cancels the "
+                                 "branch impedance")
+            denominator = 1.0          # placeholder values: only the state names are wanted
         g, b = self.resistance / denominator, -(series / denominator)   # y = g + j b
         dr = c.u["V_re"] - c.u["V2_re"]
         di = c.u["V_im"] - c.u["V2_im"]
