@@ -4,15 +4,17 @@
   the bus admittance matrix, series devices (a TCSC in series with a branch);
 - :mod:`~tcscframe.grid.islands`: the islands of a network, named in a one-line error;
 - :mod:`~tcscframe.grid.loadflow`: one Newton-Raphson load flow (PQ/PV/slack buses, Q limits
-  with PV-to-PQ switching, distributed slack);
+  with PV-to-PQ switching, distributed slack, remote voltage regulation, constant-current and
+  constant-admittance load parts);
 - :mod:`~tcscframe.grid.loads`: ZIP loads as current injections with their partial derivatives
   (PST's ``load_con`` shares, PSS/E's load parts);
 - :mod:`~tcscframe.grid.matpower`: a strict reader of MATPOWER ``.m`` case files;
-- :mod:`~tcscframe.grid.psse`: a strict reader of PSS/E RAW files (v32, v33; load-flow data);
+- :mod:`~tcscframe.grid.psse`: a strict reader of PSS/E RAW files (v32, v33; load-flow data,
+  three-winding transformers as their star equivalent);
 - :mod:`~tcscframe.grid.dyr`: the records of a PSS/E DYR file with their lines;
 - :mod:`~tcscframe.grid.components`: dynamic blocks with named ports (machines in
-  ``components.machines``) and the assembler that connects them to the network
-  (``components.assembly``).
+  ``components.machines``, FACTS devices in ``components.facts``) and the assembler that
+  connects them to the network (``components.assembly``, ``components.devices``).
 
 Units: pu on the system base (MVA base of the case), angles in rad, unless a name says
 otherwise. Nothing here imports a plugin.
