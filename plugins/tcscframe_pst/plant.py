@@ -224,6 +224,7 @@ class PstCasePlant(Plant):
                                if k not in ("_network_cache",)})
         bound._setpoints = Setpoints.from_dict(raw)
         bound._network_cache = getattr(self, "_network_cache", {})
+        bound._perturbed = False
         return bound
 
     def perturbed(self, changes: Mapping[str, Any]) -> "PstCasePlant":
@@ -245,6 +246,7 @@ class PstCasePlant(Plant):
         bound = type(self).__new__(type(self))
         bound.__dict__.update(self.__dict__)
         bound._setpoints = new
+        bound._perturbed = True
         return bound
 
     # -- network ----------------------------------------------------------------------------
@@ -426,9 +428,13 @@ class PstCasePlant(Plant):
         return out
 
     def jacobians(self, equilibrium: Equilibrium):
+        """The partial derivatives at ``equilibrium``'s point, with its setpoints; a plant
+        after an event (:meth:`perturbed`) keeps its own (the simulator passes the setpoints
+        the run started from, which after a line trip belong to another network: a chord
+        Newton on that Jacobian stalls)."""
         from .jacobian import analytic_jacobians
 
-        plant = self.at(equilibrium)
+        plant = self if self.__dict__.get("_perturbed") else self.at(equilibrium)
         return analytic_jacobians(plant, equilibrium.x, equilibrium.z, equilibrium.u)
 
     # -- equilibrium ------------------------------------------------------------------------

@@ -322,6 +322,26 @@ def test_perturbed_scales_loads_and_trips_lines(bound):
         b.perturbed({"generation_scale": 1.1})
 
 
+def test_a_plant_after_a_line_trip_has_the_jacobians_of_its_own_network(bound):
+    """The simulator asks a perturbed plant for its partial derivatives with the equilibrium
+    the run started from (docs/simulation.md); after a line trip they must be those of the
+    network without the line (central differences of the tripped plant's own f, g, h), not
+    the pre-trip ones, or the chord Newton for the network stalls (it did on the 68-bus trip
+    of line 8-9: max|g| 8.5e-9 after 25 iterations)."""
+    plant, eq = bound["39-bus, transient machines"]
+    tripped = plant.at(eq).perturbed({"lines_out": ["1-2"]})
+    analytic = tripped.jacobians(eq)
+    numeric = central_difference_jacobians(tripped, eq)
+    before = plant.at(eq).jacobians(eq)
+    assert np.max(np.abs(before["gz"] - numeric["gz"])) > 1e-2    # the line made a difference
+    for key in ("gz", "gx", "fz", "hz"):
+        scale = max(1.0, np.max(np.abs(numeric[key])))
+        assert np.max(np.abs(analytic[key] - numeric[key])) < 2e-6 * scale, key
+    # bound again at an equilibrium, a tripped plant is that equilibrium's plant
+    again = tripped.at(eq).jacobians(eq)
+    np.testing.assert_array_equal(again["gz"], before["gz"])
+
+
 def test_the_documented_example_works(tmp_path, registry):
     """docs/pst-cases.md section 1, with the shipped 68-bus file for ``my_grid.m``."""
     import re
