@@ -312,6 +312,20 @@ def _check_simulation(checker: _Checker, plant: dict) -> None:
     if isinstance(chosen, str) and names and chosen not in names:
         checker.add(("simulation", "operating_point"), f"unknown operating point; defined: "
                     f"{', '.join(map(str, names))}")
+    rings = simulation.get("ring_downs")
+    rings = [r if isinstance(r, dict) else {} for r in rings] if isinstance(rings, list) else []
+    duration = simulation.get("duration")
+    for index, ring in enumerate(rings):
+        window = ring.get("window_s")
+        if (isinstance(duration, (int, float)) and isinstance(window, list) and len(window) == 2
+                and isinstance(window[1], (int, float)) and window[1] > duration):
+            checker.add(("simulation", "ring_downs", index, "window_s"),
+                        f"the window ends at {window[1]} s, after the simulation's duration "
+                        f"({duration} s)")
+        point = ring.get("operating_point")
+        if isinstance(point, str) and names and point not in names:
+            checker.add(("simulation", "ring_downs", index, "operating_point"),
+                        f"unknown operating point; defined: {', '.join(map(str, names))}")
     instance = plant.get("simulation")
     if instance is None:
         return
@@ -321,11 +335,18 @@ def _check_simulation(checker: _Checker, plant: dict) -> None:
             if isinstance(event, dict):
                 checker.parameters(vocabulary.event_changes, event.get("changes"),
                                    ("simulation", "events", index, "changes"))
-    if vocabulary.signals is not None and isinstance(simulation.get("signals"), list):
+    if vocabulary.signals is not None:
         known = set(vocabulary.signals)
-        for index, signal in enumerate(simulation["signals"]):
+        signals = simulation.get("signals")
+        for index, signal in enumerate(signals if isinstance(signals, list) else []):
             if isinstance(signal, str) and signal not in known:
                 checker.add(("simulation", "signals", index),
+                            f"unknown signal {signal!r}; the simulated plant has "
+                            f"{', '.join(vocabulary.signals)}")
+        for index, ring in enumerate(rings):
+            signal = ring.get("signal")
+            if isinstance(signal, str) and signal not in known:
+                checker.add(("simulation", "ring_downs", index, "signal"),
                             f"unknown signal {signal!r}; the simulated plant has "
                             f"{', '.join(vocabulary.signals)}")
 

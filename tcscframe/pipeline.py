@@ -262,7 +262,8 @@ class Pipeline:
                 if key[0] == "simulate"}
         if exp.simulation is not None:
             state.simulation = simulation_outcome(
-                context, {label: done[("simulate", label)] for label in simulations})
+                context, {label: done[("simulate", label)] for label in simulations},
+                state.controllers())
             for key, task in simulation_figure_tasks(state).items():
                 figures[key] = pool.submit(task)
         done.update((key, pool.result(handle)) for key, handle in handles.items())

@@ -200,12 +200,41 @@ class EventSpec(StrictParameters):
     label: str = ""
 
 
+class RingDownSpec(StrictParameters):
+    """A window of the simulated responses whose dominant mode in a band (matrix pencil,
+    :func:`tcscframe.analysis.identification.dominant_mode`) is compared with the linear
+    prediction: the eigenvalues of the simulated plant's linear model at ``operating_point``,
+    with each run's controller in the loop (:mod:`tcscframe.run.ringdown`)."""
+
+    label: str = Field("", description="the disturbance in words")
+    signal: str = Field(description="an output or state of the simulated plant")
+    window_s: tuple[float, float] = Field(description="fitting window [start, end], s")
+    band_hz: tuple[float, float] = Field(description="the modes compared, Hz")
+    operating_point: str = Field(description="the condition the response rings down at "
+                                 "(name of an operating point): its linear model predicts")
+    damping_tolerance: float = Field(0.005, gt=0.0, description="agreement of the damping "
+                                     "ratios, a fraction (0.005: half a point)")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not 0.0 <= self.window_s[0] < self.window_s[1]:
+            raise ValueError(f"window_s {list(self.window_s)}: needs 0 <= start < end")
+        if not 0.0 <= self.band_hz[0] < self.band_hz[1]:
+            raise ValueError(f"band_hz {list(self.band_hz)}: needs 0 <= low < high")
+        return self
+
+
 class SimulationSpec(PluginRef):
     duration: float = Field(gt=0.0, description="s")
     events: list[EventSpec] = Field(default_factory=list)
     operating_point: str | None = Field(None, description="name; default the first")
     plant_parameters: dict[str, Any] = Field(default_factory=dict)
     signals: list[str] = Field(default_factory=list, description="outputs/states to plot")
+    ring_downs: list[RingDownSpec] = Field(
+        default_factory=list, description="windows whose identified damping is compared with "
+        "the linear model's (docs/simulation.md)")
+
+    # a window ending after the duration: tcscframe.checks, at the window's line
 
 
 class SitingSpec(StrictParameters):

@@ -41,6 +41,36 @@ class DominantMode(RecordModel):
     error: Optional[str] = absent("why no mode was identified")
 
 
+class RingDownMode(RecordModel):
+    """An oscillatory mode: eigenvalue ``sigma + j omega`` (1/s), its frequency and damping."""
+
+    eigenvalue: tuple[float, float] = field("[sigma, omega], 1/s")
+    frequency_hz: float = field("omega / 2 pi, Hz")
+    damping_ratio: float = field("-sigma / |s|, a fraction")
+    amplitude: Number = absent("peak amplitude at the window's start, signal units "
+                               "(identified modes)")
+    fit_residual: Number = absent("relative residual of the whole fit (identified modes)")
+
+
+class RingDownComparison(RecordModel):
+    """The dominant mode of a window of one simulated response (matrix pencil) against the
+    nearest eigenvalue in the band of the linear model at the condition it rings down at,
+    with the run's controller in the loop (``simulation.ring_downs``,
+    :mod:`tcscframe.run.ringdown`)."""
+
+    label: str = field("the disturbance in words")
+    signal: str = field("the signal identified")
+    window_s: tuple[float, float] = field("fitting window, s")
+    band_hz: tuple[float, float] = field("the modes compared, Hz")
+    operating_point: str = field("the linear model's operating point")
+    damping_tolerance: float = field("agreement asked for, a fraction")
+    identified: Optional[RingDownMode] = absent("the dominant mode of the response in the band")
+    linear: Optional[RingDownMode] = absent("the linear model's eigenvalue nearest to it")
+    damping_difference: Number = absent("identified minus linear damping ratio, a fraction")
+    agrees: bool = field("|damping_difference| within damping_tolerance")
+    error: Optional[str] = absent("why there is no comparison")
+
+
 class SimulationRun(RecordModel):
     """One nonlinear time response."""
 
@@ -50,6 +80,8 @@ class SimulationRun(RecordModel):
     dominant_mode_signal: Optional[str] = absent("the output the dominant mode was "
                                                  "identified from")
     dominant_mode: Optional[DominantMode] = absent("the dominant oscillation")
+    ring_downs: list[RingDownComparison] = field("identified against linear damping, per "
+                                                 "window of simulation.ring_downs", [])
 
     @property
     def stopped_early(self) -> bool:

@@ -454,6 +454,7 @@ def _simulation(report, result, figures):
                          _percent_cell(mode and mode.damping_ratio)])
     report.table(["run", "output", "max |deviation|", "final deviation",
                   "dominant mode (Hz)", "dominant damping (%)"], rows)
+    _ring_downs(report, sim)
     for label, run in sim.runs.items():
         if run.stopped_early:  # a truncated run must not pass unnoticed
             report.paragraph(f"**WARNING: the {label} simulation stopped early**: "
@@ -461,6 +462,32 @@ def _simulation(report, result, figures):
     for key in figures:
         if key.startswith("time_"):
             report.figure(figures[key], key[5:])
+
+
+def _ring_downs(report, sim) -> None:
+    """The table of ``simulation.ring_downs``: identified against linear damping per run."""
+    rows = []
+    for label, run in sim.runs.items():
+        for c in run.ring_downs:
+            found, linear = c.identified, c.linear
+            rows.append([label, c.label, c.signal, f"{fmt(c.window_s[0])}-{fmt(c.window_s[1])}",
+                         f"{fmt(c.band_hz[0])}-{fmt(c.band_hz[1])}", c.operating_point,
+                         fmt(found and found.frequency_hz, 4),
+                         _percent_cell(found and found.damping_ratio),
+                         fmt(linear and linear.frequency_hz, 4),
+                         _percent_cell(linear and linear.damping_ratio),
+                         fmt(None if c.damping_difference is None
+                             else 100 * c.damping_difference, 3),
+                         "yes" if c.agrees else f"no{': ' + c.error if c.error else ''}"])
+    if not rows:
+        return
+    report.paragraph("Ring-downs: the dominant mode of each window in its band (matrix pencil) "
+                     "against the nearest eigenvalue in the band of the linear model at the "
+                     "condition it rings down at, the run's controller in the loop; agreement "
+                     "within the window's tolerance of damping.")
+    report.table(["run", "disturbance", "signal", "window (s)", "band (Hz)", "linear model at",
+                  "identified (Hz)", "identified damping (%)", "linear (Hz)",
+                  "linear damping (%)", "difference (points)", "agrees"], rows)
 
 
 def map_section(report, result: RunRecord, figures: dict) -> None:

@@ -26,11 +26,7 @@ def simulation_tasks(context: RunContext, controllers) -> dict:
         equilibrium = plant.equilibrium(OperatingPoint(point.name, point.parameters))
     simulator = context.registry.create("simulator", spec.name, spec.parameters)
     events = [Event(e.time, e.changes, e.label) for e in spec.events]
-    runs = {"open loop": None}
-    for kind in (ControllerKind.FULL, ControllerKind.REDUCED):
-        for role, controller in controllers.items():
-            if role.kind is kind and not role.compared:
-                runs[f"closed loop ({role.label})"] = controller
+    runs = simulation_runs(controllers)
 
     def task(label, controller):
         context.progress(f"simulating {label} for {spec.duration:g} s")
@@ -39,10 +35,30 @@ def simulation_tasks(context: RunContext, controllers) -> dict:
     return {label: partial(task, label, controller) for label, controller in runs.items()}
 
 
-def simulation_outcome(context: RunContext, simulations) -> SimulationOutcome:
-    """The ``simulate`` stage's output from the results of :func:`simulation_tasks`."""
-    return SimulationOutcome(simulations,
-                             simulation_summary(simulations, context.experiment.simulation))
+def simulation_runs(controllers) -> dict:
+    """``{run label: controller}`` of the simulations: the open loop (None), then the full and
+    the chosen reduced controller of ``controllers`` (by role; not the comparison
+    reductions)."""
+    runs = {"open loop": None}
+    for kind in (ControllerKind.FULL, ControllerKind.REDUCED):
+        for role, controller in controllers.items():
+            if role.kind is kind and not role.compared:
+                runs[f"closed loop ({role.label})"] = controller
+    return runs
+
+
+def simulation_outcome(context: RunContext, simulations, controllers) -> SimulationOutcome:
+    """The ``simulate`` stage's output from the results of :func:`simulation_tasks` (run with
+    ``controllers``), with the ring-downs compared with the linear model
+    (:func:`tcscframe.run.ringdown.ring_down_comparisons`)."""
+    from .ringdown import ring_down_comparisons
+
+    spec = context.experiment.simulation
+    summary = simulation_summary(simulations, spec)
+    rings = ring_down_comparisons(context, simulations, simulation_runs(controllers))
+    for label, comparisons in rings.items():
+        summary["runs"][label]["ring_downs"] = comparisons
+    return SimulationOutcome(simulations, summary)
 
 
 #: settling band: a fraction of the peak deviation after the last event (5 %, the usual band of
