@@ -123,3 +123,103 @@ def test_the_39_bus_inter_area_mode_is_that_of_a_nonlinear_ring_down():
                             min_frequency_hz=0.45, max_frequency_hz=0.75)
         assert abs(fit.frequency_hz - slowest.imag / 2 / np.pi) < 5e-3, signal
         assert abs(fit.damping_ratio - (-slowest.real / abs(slowest))) < 5e-3, signal
+
+
+def _own_matrix_pencil(t, y, band_hz, tolerance=1e-3, max_order=30):
+    """The dominant oscillatory pole of ``y`` in the band, by a matrix pencil written here
+    with numpy alone (Hua & Sarkar 1990: SVD of the Hankel matrix, pencil parameter N/3,
+    poles of the truncated pencil, residues by least squares, energy over the window)."""
+    dt, y = t[1] - t[0], y - np.mean(y)
+    n = y.size
+    pencil = n // 3
+    hankel = np.array([y[i:i + pencil + 1] for i in range(n - pencil)])
+    _, sv, vh = np.linalg.svd(hankel, full_matrices=False)
+    order = min(max_order, int(np.sum(sv > tolerance * sv[0])))
+    basis = vh[:order].T
+    z = np.linalg.eigvals(np.linalg.lstsq(basis[:-1], basis[1:], rcond=None)[0])
+    s = np.log(z.astype(complex)) / dt
+    b = np.linalg.lstsq(np.exp(np.outer(t - t[0], s)), y.astype(complex), rcond=None)[0]
+    span = t[-1] - t[0]
+    low, high = (2 * np.pi * f for f in band_hz)
+    candidates = [k for k in range(s.size) if low <= s[k].imag <= high]
+    energy = [abs(b[k]) ** 2 * np.expm1(2 * s[k].real * span) / (2 * s[k].real)
+              for k in candidates]
+    return s[candidates[int(np.argmax(energy))]]
+
+
+@pytest.mark.slow
+def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
+    """docs/pst-cases.md section 8.1: the coordinated PSSs in nonlinear simulations of a
+    load pulse (all lines) and of the trip of line 8-9, open and closed loop. Computed here,
+    independently of the run: the linear prediction (a separate linearisation of each
+    condition, the controller file closed around it, numpy eigenvalues) and the identified
+    mode (the matrix pencil above, on every second sample of the recorded responses). The
+    lightly damped modes after the pulse agree within half a point (open loop 0.39 and
+    0.63 Hz, closed loop 0.65 Hz); after the trip the open loop's 0.37 Hz mode is half a
+    point less damped than the line-8-9-out model (the post-trip state is not that operating
+    point: the exciter references and mechanical powers of the all-lines condition); the
+    closed loop's 0.41 Hz mode (12-20 % in the linear model) is not identified to half a
+    point from one speed."""
+    from tcscframe import api
+    from tcscframe.schema import load_experiment
+
+    case = "pst-68bus-coordinated-ringdown.yaml"
+    out = tmp_path / "out"
+    status, result = _run(case, out)
+    assert status == 0
+    runs = result["simulation"]["runs"]
+    assert list(runs) == ["open loop", "closed loop (full)"]
+    loaded = load_experiment(CASES / case)
+    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
+    saved = np.load(CASES / "data" / "pst-68bus-coordinated-pss.npz")
+    Ac, Bc, Cc, Dc = (saved[k] for k in "ABCD")
+    inputs, outputs = list(saved["input_names"]), list(saved["output_names"])
+    poles = {}
+    for point in loaded.experiment.operating_points[:2]:
+        _, model = api.linearise(plant, point)
+        rows = [model.output_names.index(n) for n in inputs]
+        cols = [model.input_names.index(n) for n in outputs]
+        B, C = model.B[:, cols], model.C[rows, :]
+        poles[("open loop", point.name)] = np.linalg.eigvals(model.A)
+        poles[("closed loop (full)", point.name)] = np.linalg.eigvals(
+            np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]]))
+    arrays = np.load(out / "simulations.npz")
+    agreed = {}
+    for k, (label, run) in enumerate(runs.items()):
+        assert str(arrays[f"run{k}_label"]) == label
+        assert run["diagnostics"]["status"] == "completed"
+        t, x = arrays[f"run{k}_t"], arrays[f"run{k}_x"]
+        names = list(arrays[f"run{k}_state_names"])
+        for ring in run["ring_downs"]:
+            ev = poles[(label, ring["operating_point"])]
+            low, high = (2 * np.pi * f for f in ring["band_hz"])
+            band = ev[(ev.imag >= low) & (ev.imag <= high)]
+            found = complex(*ring["identified"]["eigenvalue"])
+            nearest = band[np.argmin(np.abs(band - found))]
+            # the record's linear prediction is this separate model's pole nearest the
+            # identified one
+            assert abs(complex(*ring["linear"]["eigenvalue"]) - nearest) < 1e-7 * abs(nearest)
+            window = (t >= ring["window_s"][0] - 1e-9) & (t <= ring["window_s"][1] + 1e-9)
+            own = _own_matrix_pencil(t[window][::2], x[window, names.index(ring["signal"])][::2],
+                                     ring["band_hz"])
+            own_nearest = band[np.argmin(np.abs(band - own))]
+            difference = -own.real / abs(own) + own_nearest.real / abs(own_nearest)
+            agreed[(label, ring["label"], ring["band_hz"][0])] = (abs(difference) <= 0.005,
+                                                                  difference)
+            assert ring["agrees"] == (abs(ring["damping_difference"]) <= 0.005)
+    # the documented outcome, by the test's own identification and eigenvalues
+    assert agreed[("open loop", "load pulse", 0.3)][0]
+    assert agreed[("open loop", "load pulse", 0.55)][0]
+    assert agreed[("closed loop (full)", "load pulse", 0.55)][0]
+    assert -0.006 < agreed[("open loop", "line 8-9 trip", 0.3)][1] < -0.004
+    assert not agreed[("closed loop (full)", "line 8-9 trip", 0.3)][0]
+    # ... and the same verdicts in the record
+    verdicts = {(label, r["label"], r["band_hz"][0]): r["agrees"]
+                for label, run in runs.items() for r in run["ring_downs"]}
+    for key in [("open loop", "load pulse", 0.3), ("open loop", "load pulse", 0.55),
+                ("closed loop (full)", "load pulse", 0.55)]:
+        assert verdicts[key], key
+    assert not verdicts[("closed loop (full)", "line 8-9 trip", 0.3)]
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "| closed loop (full) | line 8-9 trip | G9.omega | 15.5-35 |" in report
+    assert (out / "time-G9-omega.png").exists()

@@ -1,0 +1,93 @@
+# Nonlinear ring-downs of the coordinated PSS design of pst-68bus-coordinated-damping.yaml
+# (docs/pst-cases.md section 8.1): the same plant and four conditions, the three PSSs that case
+# designs (G9, G5, G8, each from its own speed; data/pst-68bus-coordinated-pss.npz, written by
+# that case's run on main 91e9145: smallest specification margin +0.0007) given as the
+# controller, verified again, then simulated on the nonlinear DAE (scipy-dae), open and closed
+# loop: a 200 ms pulse of the bus-20 load (+10 %) at the all-lines condition, then the trip of
+# line 8-9 at 15 s. Each ring-down's matrix-pencil damping is compared with the linear model of
+# the condition it rings down at (all lines; line 8-9 out). A case of its own because the two
+# 35 s simulations take about a minute of wall time, as long as the design is meant to take.
+# Outcome (section 8.1): the lightly damped modes after the pulse agree within 0.5 points
+# (open loop 0.39 and 0.63 Hz, closed loop 0.65 Hz); after the trip and for the closed loop's
+# 12-20 % damped 0.41 Hz mode they do not (the table says which and by how much).
+#
+#   tcscframe run cases/pst-68bus-coordinated-ringdown.yaml --out runs/pst-68bus-coordinated-ringdown
+name: pst-68bus-coordinated-ringdown
+description: >
+  The coordinated PSSs (G9, G5, G8) of pst-68bus-coordinated-damping.yaml in nonlinear
+  simulations of a load pulse and of the trip of line 8-9, open and closed loop, with the
+  identified damping of each ring-down against the linear prediction.
+plant:
+  name: pst-case
+  parameters:
+    file: data16m
+    overrides:
+      exc_con:
+      - [1, 1, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      - [1, 2, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      - [1, 3, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      - [1, 4, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      - [1, 5, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      - [1, 6, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      - [1, 7, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      - [1, 8, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      - [1, 9, 0, 30, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9267, 0.07, 5.2356, 0.91, 0.03, 1]
+      pss_con: []
+    areas: {NETS: [1, 2, 3, 4, 5, 6, 7, 8, 9], NYPS: [10, 11, 12, 13], area-3: [14],
+            area-4: [15], area-5: [16]}
+    inputs: [G9.Vref, G5.Vref, G8.Vref]
+    outputs: [G9.omega, G5.omega, G8.omega]
+lineariser:
+  name: analytic
+operating_points:
+  - name: all-lines
+  - name: line-8-9-out
+    parameters: {lines_out: ["8-9"]}
+  - name: load+10%
+    parameters: {load_scale: 1.1, generation_scale: 1.1}
+  - name: load-10%
+    parameters: {load_scale: 0.9, generation_scale: 0.9}
+uncertainty:
+  name: polytope
+  parameters:
+    # the PSSs read each machine's own speed: taking speeds relative to a reference machine
+    # (the reference-mode removal) would make every signal a wide-area one
+    remove_reference_mode: false
+controller:
+  file: data/pst-68bus-coordinated-pss.npz
+  label: full
+validation:
+  specification: {min_damping_ratio: 0.05}
+  lmi: false
+  interior_samples: 0
+  modes:
+    targets:
+      - {band_hz: [0.3, 0.45], kind: inter-area, min_damping_ratio: 0.05}
+      - {band_hz: [0.53, 0.7], kind: inter-area, min_damping_ratio: 0.05}
+      - {band_hz: [1.2, 1.4], kind: inter-area, min_damping_ratio: 0.05}
+    others_max_loss: 0.005
+    others_floor: 0.04
+    band_hz: [0.1, 2.5]
+simulation:
+  # docs/pst-cases.md section 8.1: a load pulse at the all-lines condition, then the trip of
+  # line 8-9 (both circuits) from there, 35 s; each ring-down is compared with the linear
+  # model of the condition it rings down at (the run's controller in the loop).
+  name: scipy-dae
+  duration: 35.0
+  operating_point: all-lines
+  events:
+    - {time: 1.0, label: "bus 20 load +10 %", changes: {loads: {"20": {p: 1.1, q: 1.1}}}}
+    - {time: 1.2, label: "bus 20 load restored", changes: {}}
+    - {time: 15.0, label: "line 8-9 tripped", changes: {lines_out: ["8-9"]}}
+  signals: [G9.omega, G14.omega]
+  ring_downs:
+    - {label: "load pulse", signal: G9.omega, window_s: [1.3, 15.0], band_hz: [0.3, 0.45],
+       operating_point: all-lines}
+    - {label: "load pulse", signal: G9.omega, window_s: [1.3, 15.0], band_hz: [0.55, 0.7],
+       operating_point: all-lines}
+    - {label: "line 8-9 trip", signal: G9.omega, window_s: [15.5, 35.0], band_hz: [0.3, 0.45],
+       operating_point: line-8-9-out}
+    - {label: "line 8-9 trip", signal: G14.omega, window_s: [15.5, 35.0],
+       band_hz: [0.45, 0.56], operating_point: line-8-9-out}
+outputs:
+  figures: true
