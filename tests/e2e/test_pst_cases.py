@@ -167,6 +167,8 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     out = tmp_path / "out"
     status, result = _run(case, out)
     assert status == 0
+    # the shipped controller still meets the design case's specification
+    assert result["verification"]["controllers"]["full"]["engineer_specification"]["passed"]
     runs = result["simulation"]["runs"]
     assert list(runs) == ["open loop", "closed loop (full)"]
     loaded = load_experiment(CASES / case)
