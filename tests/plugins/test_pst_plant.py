@@ -340,6 +340,15 @@ def test_a_plant_after_a_line_trip_has_the_jacobians_of_its_own_network(bound):
     # bound again at an equilibrium, a tripped plant is that equilibrium's plant
     again = tripped.at(eq).jacobians(eq)
     np.testing.assert_array_equal(again["gz"], before["gz"])
+    # a line the case does not have, or a trip that islands a bus, is one clear error
+    with pytest.raises(ModelError, match=r"lines_out: no line '1-99' \(lines are named"):
+        plant.at(eq).perturbed({"lines_out": ["1-99"]})
+    from tcscframe.registry import get_registry
+    from tcscframe.types import Event
+
+    simulator = get_registry().create("simulator", "scipy-dae", {})
+    with pytest.raises(ModelError, match="with the lines out: bus 30 is isolated"):
+        simulator.simulate(plant.at(eq), eq, None, [Event(0.5, {"lines_out": ["2-30"]})], 1.0)
 
 
 def test_the_documented_example_works(tmp_path, registry):
