@@ -65,8 +65,8 @@ def compare_ring_down(sim, ring, eigenvalues: np.ndarray) -> dict:
         mode = dominant_mode(sim.t, sim.signal(ring.signal), t_start=ring.window_s[0],
                              t_end=ring.window_s[1], min_frequency_hz=ring.band_hz[0],
                              max_frequency_hz=ring.band_hz[1])
-    except IdentificationError as exc:
-        return {**out, "error": str(exc), "agrees": False}
+    except (IdentificationError, KeyError) as exc:  # KeyError: a signal the run did not record
+        return {**out, "error": str(exc).strip('"'), "agrees": False}
     out["identified"] = {**_mode(mode.eigenvalue), "amplitude": mode.amplitude,
                          "fit_residual": mode.residual}
     if in_band.size == 0:

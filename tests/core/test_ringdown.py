@@ -62,6 +62,8 @@ def test_a_band_without_a_linear_mode_or_an_identified_one_is_said_and_does_not_
     assert none_linear["identified"]["frequency_hz"] == pytest.approx(0.4, abs=1e-8)
     silent = compare_ring_down(sim, _ring(band_hz=(2.0, 3.0)), np.array([SLOW, FAST]))
     assert not silent["agrees"] and "no oscillatory mode" in silent["error"]
+    unrecorded = compare_ring_down(sim, _ring(signal="G1.omega"), np.array([SLOW]))
+    assert not unrecorded["agrees"] and "no signal 'G1.omega'" in unrecorded["error"]
 
 
 def test_windows_and_bands_must_be_ordered():
