@@ -170,7 +170,8 @@ def cmd_sites(args, stream=None) -> int:
                   selectors=selectors,
                   max_damping=_given(args.max_damping, spec.max_damping),
                   pairing=args.pairing or spec.pairing,
-                  reach_fraction=_given(args.reach, spec.reach_fraction))
+                  reach_fraction=_given(args.reach, spec.reach_fraction),
+                  sites_per_mode=_given(args.per_mode, spec.sites_per_mode))
     print(result.table(_given(args.top, spec.top)), file=stream)
     if args.out:
         _write_sites(Path(args.out), result)
@@ -293,6 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "operating point (default 0.05)")
     sites.add_argument("--reach", type=float, help="a site reaches a mode at this "
                        "fraction of the best site's joint measure (default 0.5)")
+    sites.add_argument("--per-mode", type=int, help="each target mode covered by up to this "
+                       "many proposed sites (default 1)")
     sites.add_argument("--top", type=int, help="sites shown per mode (default 5)")
     sites.add_argument("--out", help="write the ranking: .json (everything) or .csv")
     sites.set_defaults(handler=cmd_sites)

@@ -149,7 +149,8 @@ class Pipeline:
                 selectors = (ModeSelector(spec.band_hz, spec.kind),)
             state.siting = site(context, spec.inputs, spec.outputs, selectors=selectors,
                                 max_damping=spec.max_damping, pairing=spec.pairing,
-                                reach_fraction=spec.reach_fraction)
+                                reach_fraction=spec.reach_fraction,
+                                sites_per_mode=spec.sites_per_mode)
 
         def do_uncertainty():
             state.uncertainty = build_uncertainty(context, state.linearisation)

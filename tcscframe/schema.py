@@ -228,6 +228,8 @@ class SitingSpec(StrictParameters):
                                "operating point")
     reach_fraction: float = Field(0.5, gt=0.0, le=1.0, description="a site reaches a mode at "
                                   "this fraction of the best site's joint measure")
+    sites_per_mode: int = Field(1, ge=1, description="each target mode is covered by up to this "
+                                "many proposed sites (greedy set multicover)")
     top: int = Field(5, ge=1, description="sites per mode in the report")
 
 

@@ -43,8 +43,12 @@ worst-case joint measure is at least ``reach_fraction`` of the best candidate's 
 (and its controllability and observability are both above
 :data:`tcscframe.analysis.diagnosis.STRUCTURAL_TOLERANCE`, the PBH rank test of the
 diagnosis); each step takes the site reaching the most modes not yet reached (ties: the larger
-sum of relative measures). A mode that no candidate reaches is reported as such, with every
-candidate's measures in the ranking. The reach is relative: the best site available may still
+sum of relative measures). With ``sites_per_mode`` k > 1 each mode is covered by up to k
+distinct sites (as many of those that reach it as there are, at most k): the greedy rule of
+set multicover, for modes that one device cannot move far enough (on the 39-bus system one
+PSS on G9 reaches both modes below 1 Hz but cannot bring the inter-area mode from -2.8 % to
+5 % with line 1-39 out; docs/pst-cases.md section 9). A mode that no candidate reaches is
+reported as such, with every candidate's measures in the ranking. The reach is relative: the best site available may still
 be a poor one (the 68-bus 0.79 Hz mode, docs/pst-cases.md), which the residues tell.
 
 References
@@ -157,6 +161,7 @@ class SitingResult:
     unreachable: tuple[str, ...]
     reach_fraction: float
     points: tuple[str, ...]
+    sites_per_mode: int = 1
 
     def ranking(self, mode: str) -> list[SiteMeasure]:
         """The sites for ``mode`` (a label), best first."""
@@ -176,13 +181,16 @@ class SitingResult:
                              f"{m.observability:8.3g} {m.joint:9.3g} {m.residue:10.3g} "
                              f"{m.residue_angle_deg:6.0f}°  {m.worst_point}")
         sites = ", ".join(f"{i} <- {o}" for i, o in self.proposed) or "none"
-        lines.append(f"proposed sites (reach >= {self.reach_fraction:g} of the best): {sites}")
+        cover = f", up to {self.sites_per_mode} per mode" if self.sites_per_mode > 1 else ""
+        lines.append(f"proposed sites (reach >= {self.reach_fraction:g} of the best{cover}): "
+                     f"{sites}")
         if self.unreachable:
             lines.append(f"reached by no candidate: {', '.join(self.unreachable)}")
         return "\n".join(lines)
 
     def as_dict(self) -> dict:
         return {"points": list(self.points), "reach_fraction": self.reach_fraction,
+                "sites_per_mode": self.sites_per_mode,
                 "modes": [m.as_dict() for m in self.modes],
                 "proposed": [{"input": i, "output": o} for i, o in self.proposed],
                 "unreachable": list(self.unreachable),
@@ -268,7 +276,7 @@ def _pairs(inputs, outputs, pairing):
 
 def rank_sites(models: Sequence[LinearModel], selectors: Sequence[ModeSelector] = (), *,
                max_damping: float = 0.05, pairing: str = "local",
-               reach_fraction: float = 0.5, band_hz=(0.1, 2.5),
+               reach_fraction: float = 0.5, sites_per_mode: int = 1, band_hz=(0.1, 2.5),
                balance: bool = True) -> SitingResult:
     """Rank every candidate site for every target mode, worst case over ``models``, and
     propose a set that reaches them all (module docstring).
@@ -286,6 +294,8 @@ def rank_sites(models: Sequence[LinearModel], selectors: Sequence[ModeSelector] 
         input with every output.
     reach_fraction : float
         A site reaches a mode at this fraction of the best candidate's joint measure.
+    sites_per_mode : int
+        Each mode is covered by up to this many proposed sites (module docstring).
     balance : bool
         Geometric measures in the models' common balanced coordinates (module docstring);
         ``False``: in the models' own.
@@ -322,32 +332,37 @@ def rank_sites(models: Sequence[LinearModel], selectors: Sequence[ModeSelector] 
                 label, first.input_names[i], first.output_names[o], float(ctrb.min()),
                 float(obsv.min()), float((ctrb * obsv).min()), float(np.abs(residue).min()),
                 float(np.degrees(np.angle(residue[smallest]))), models[worst].name))
-    proposed, unreachable = propose_sites(measures, [t.label for t in targets], reach_fraction)
+    proposed, unreachable = propose_sites(measures, [t.label for t in targets], reach_fraction,
+                                          sites_per_mode)
     return SitingResult(tuple(targets), tuple(measures), proposed, unreachable,
-                        reach_fraction, tuple(m.name for m in models))
+                        reach_fraction, tuple(m.name for m in models), sites_per_mode)
 
 
 def propose_sites(measures: Sequence[SiteMeasure], modes: Sequence[str],
-                  reach_fraction: float = 0.5):
-    """Greedy set cover of ``modes`` by sites (module docstring): ``(sites, unreachable)``."""
+                  reach_fraction: float = 0.5, sites_per_mode: int = 1):
+    """Greedy set (multi)cover of ``modes`` by sites (module docstring): ``(sites,
+    unreachable)``; each mode is covered by ``min(sites_per_mode, sites reaching it)`` sites."""
+    if sites_per_mode < 1:
+        raise ValueError(f"sites_per_mode must be at least 1, got {sites_per_mode}")
     best = {mode: max((m.joint for m in measures if m.mode == mode), default=0.0)
             for mode in modes}
-    reach, reached = {}, set()
+    reach = {}
     for m in measures:
         if m.joint >= reach_fraction * best[m.mode] and \
                 min(m.controllability, m.observability) >= STRUCTURAL_TOLERANCE:
             reach.setdefault(m.site, {})[m.mode] = m.joint / best[m.mode]
-            reached.add(m.mode)
-    unreachable = tuple(mode for mode in modes if mode not in reached)
-    left = set(modes) - set(unreachable)
+    # how many more sites each mode still needs
+    demand = {mode: min(sites_per_mode, sum(mode in r for r in reach.values()))
+              for mode in modes}
+    unreachable = tuple(mode for mode in modes if demand[mode] == 0)
     proposed = []
-    while left:
-        site = max(reach, key=lambda s: (len(left & set(reach[s])),
-                                         sum(r for md, r in reach[s].items() if md in left)))
-        if not left & set(reach[site]):
-            break
+    while any(demand.values()):
+        free = [s for s in reach if s not in proposed]
+        site = max(free, key=lambda s: (sum(demand[md] > 0 for md in reach[s]),
+                                        sum(r for md, r in reach[s].items() if demand[md])))
         proposed.append(site)
-        left -= set(reach[site])
+        for md in reach[site]:
+            demand[md] = max(demand[md] - 1, 0)
     return tuple(proposed), unreachable
 
 

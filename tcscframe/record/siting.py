@@ -43,6 +43,8 @@ class Siting(RecordModel):
     points: list[str] = field("operating points ranked over")
     reach_fraction: float = field("a proposed site reaches this fraction of the best joint "
                                   "measure, 0-1")
+    sites_per_mode: int = field("each target mode is covered by up to this many proposed "
+                                "sites", 1)
     modes: list[TargetMode] = field("target modes")
     proposed: list[Site] = field("proposed sites")
     unreachable: list[str] = field("target modes no candidate reaches")

@@ -89,7 +89,8 @@ def _siting(report, siting, top: int) -> None:
     report.table(["mode", "worst damping (%)", "rank", "site", "ctrb", "obsv", "joint",
                   "|residue|", "angle (deg)", "worst at"], rows)
     proposed = ", ".join(f"{p.input} <- {p.output}" for p in siting.proposed)
-    report.paragraph(f"Proposed sites (reach {siting.reach_fraction:g} of the best): "
+    cover = f", up to {siting.sites_per_mode} per mode" if siting.sites_per_mode > 1 else ""
+    report.paragraph(f"Proposed sites (reach {siting.reach_fraction:g} of the best{cover}): "
                      f"{proposed or 'none'}."
                      + (f" Reached by no candidate: {', '.join(siting.unreachable)}."
                         if siting.unreachable else ""))

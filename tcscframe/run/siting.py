@@ -30,7 +30,7 @@ def experiment_selectors(experiment) -> tuple[ModeSelector, ...]:
 def site(context: RunContext, inputs: Sequence[str] | None = None,
          outputs: Sequence[str] | None = None, *, selectors: Sequence[ModeSelector] | None = None,
          max_damping: float = 0.05, pairing: str = "local",
-         reach_fraction: float = 0.5) -> SitingResult:
+         reach_fraction: float = 0.5, sites_per_mode: int = 1) -> SitingResult:
     """Rank the candidate sites of the experiment's plant (module docstring); ``inputs`` /
     ``outputs`` replace the plant's candidates, ``selectors`` the experiment's targets."""
     experiment = context.experiment
@@ -54,7 +54,7 @@ def site(context: RunContext, inputs: Sequence[str] | None = None,
         selectors = experiment_selectors(experiment)
     try:
         result = rank_sites(models, selectors, max_damping=max_damping, pairing=pairing,
-                            reach_fraction=reach_fraction)
+                            reach_fraction=reach_fraction, sites_per_mode=sites_per_mode)
     except ValueError as exc:
         raise ModelError(str(exc)) from None
     context.progress(f"ranked {len({m.site for m in result.measures})} sites for "

@@ -88,6 +88,27 @@ def test_the_best_actuator_by_construction_ranks_first_and_the_cover_reaches_eve
     assert not result.unreachable
 
 
+def test_several_sites_per_mode_cover_each_mode_by_as_many_sites_as_reach_it():
+    """With a lax reach dev3 alone reaches both modes; asked for two sites per mode the cover
+    adds the two specialists (each mode then has both sites that reach it), and asked for
+    three it cannot do more than the two that reach each mode."""
+    result = rank_sites([modal_plant(B, C)], max_damping=0.05)
+    labels = [m.label for m in result.modes]
+    for k in (2, 3):
+        proposed, unreachable = propose_sites(result.measures, labels, reach_fraction=0.1,
+                                              sites_per_mode=k)
+        assert proposed[0] == ("dev3.u", "dev3.y") and unreachable == ()
+        assert set(proposed) == {("dev1.u", "dev1.y"), ("dev2.u", "dev2.y"),
+                                 ("dev3.u", "dev3.y")} and len(proposed) == 3
+    assert propose_sites(result.measures, labels, reach_fraction=0.1, sites_per_mode=1) == \
+        ((("dev3.u", "dev3.y"),), ())
+    wide = rank_sites([modal_plant(B, C)], reach_fraction=0.1, sites_per_mode=2)
+    assert wide.sites_per_mode == 2 and len(wide.proposed) == 3
+    assert "up to 2 per mode" in wide.table()
+    with pytest.raises(ValueError, match="sites_per_mode"):
+        propose_sites(result.measures, labels, sites_per_mode=0)
+
+
 def test_a_mode_no_candidate_reaches_is_reported_and_the_rest_is_covered():
     blind = B.copy()
     blind[2:4, :] = 0.0                    # nothing acts on mode 2
