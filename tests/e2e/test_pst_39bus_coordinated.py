@@ -1,0 +1,134 @@
+"""The shipped 39-bus coordinated PSS case run to its documented outcome (docs/pst-cases.md
+section 9), and its controller checked outside the run: closed around a separate linearisation
+of each condition and judged with numpy eigenvalues and participation factors computed here."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tcscframe.cli import main
+
+from support.docs import markdown_table, percent
+from support.results import read_result
+
+REPO = Path(__file__).resolve().parents[2]
+CASE = REPO / "cases" / "pst-39bus-coordinated-damping.yaml"
+PSS = ["G9", "G7", "G3"]
+
+#: docs/pst-cases.md section 9's outcome table
+OUTCOME = markdown_table("pst-cases.md", "condition | modes below 1 Hz")
+
+
+def _electromechanical_modes(A, state_names, band_hz):
+    """Oscillatory eigenvalues of ``A`` in ``band_hz`` with at least 10 % of their
+    participation (``|v_ik w_ki|``, ``W = V^-1``; Perez-Arriaga et al. 1982) in the machines'
+    angle and speed states, and every eigenvalue with that share."""
+    lam, V = np.linalg.eig(A)
+    P = np.abs(np.linalg.inv(V).T * V)
+    rows = [i for i, n in enumerate(state_names) if n.endswith((".delta", ".omega"))]
+    share = P[rows].sum(axis=0) / P.sum(axis=0)
+    hz = lam.imag / (2 * np.pi)
+    keep = (lam.imag > 0) & (hz >= band_hz[0]) & (hz <= band_hz[1]) & (share >= 0.1)
+    return lam[keep], lam
+
+
+def _zeta(s):
+    return -np.real(s) / np.abs(s)
+
+
+@pytest.mark.slow
+def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
+    """Three decentralised PSSs (G9, G7, G3: the run's own siting proposal, up to three sites
+    per mode) meet the engineer's specification at the four conditions. The written
+    controller, closed here around a separate linearisation of each condition: nothing
+    unstable but the speed-drift zero (the open loop with line 1-39 out is unstable); as many
+    target verdicts as electromechanical open-loop modes below 1 Hz found here, each recorded
+    open- and closed-loop eigenvalue an eigenvalue of the loops built here, targets >= 5 %, the
+    others within 0.5 points (and 4 % when they had it); every closed-loop pole below 1 Hz
+    at >= 4 %; the controller block diagonal, washed out, stable, within its gain bounds; the
+    docs' outcome table equal to the run's."""
+    from tcscframe import api
+    from tcscframe.schema import load_experiment
+
+    out = tmp_path / "out"
+    status = main(["run", str(CASE), "--out", str(out)])
+    result = read_result(out)
+    assert status == 0 and result["status"] == "ok"
+    siting = result["siting"]
+    assert [s["input"] for s in siting["proposed"]] == [f"{g}.Vref" for g in PSS]
+    assert siting["sites_per_mode"] == 3 and siting["unreachable"] == []
+    design = result["design"]
+    assert "meets the engineer's specification at 4 models" in design["message"]
+    diagnostics = design["diagnostics"]
+    assert diagnostics["order"] == 9 and diagnostics["controller_stable"]
+    assert diagnostics["smallest_margin"] > 0
+    bounds = diagnostics["peak_gain_bounds"]
+    assert set(bounds) == {f"{g}.Vref" for g in PSS} and max(bounds.values()) <= 400.0
+
+    saved = np.load(out / "controller-full.npz")
+    Ac, Bc, Cc, Dc = (saved[k] for k in "ABCD")
+    inputs, outputs = list(saved["input_names"]), list(saved["output_names"])
+    assert inputs == [f"{g}.omega" for g in PSS] and outputs == [f"{g}.Vref" for g in PSS]
+    for o in range(3):   # block diagonal: each PSS reads its own machine's speed only
+        assert all(np.all(Bc[3 * b:3 * b + 3, o] == 0) for b in range(3) if b != o)
+        assert all(np.all(Cc[o, 3 * b:3 * b + 3] == 0) for b in range(3) if b != o)
+    assert np.allclose(Dc - Cc @ np.linalg.solve(Ac, Bc), 0, atol=1e-9)   # washout
+    assert np.all(np.linalg.eigvals(Ac).real < 0)                         # stable
+    for w in np.geomspace(0.01, 1000, 400):    # |K(jw)| of each PSS within its bound
+        K = Cc @ np.linalg.solve(1j * w * np.eye(9) - Ac, Bc) + Dc
+        for o, label in enumerate(outputs):
+            assert abs(K[o, o]) <= bounds[label] * (1 + 1e-12)
+    export = json.loads((out / "controller-full-leadlag.json").read_text(encoding="utf-8"))
+    assert [d["input"] for d in export["devices"]] == [[name] for name in inputs]
+
+    loaded = load_experiment(CASE)
+    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
+    verdicts = diagnostics["engineer_specification"]["modes"]
+    worst = {}
+    for point in loaded.experiment.operating_points:
+        _, model = api.linearise(plant, point)
+        B = model.B[:, [model.input_names.index(n) for n in outputs]]
+        C = model.C[[model.output_names.index(n) for n in inputs], :]
+        closed = np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]])
+        poles = np.linalg.eigvals(closed)
+        drift = np.argmin(np.abs(poles))
+        assert abs(poles[drift]) < 1e-9 and np.all(np.delete(poles, drift).real < 0)
+        below, open_poles = _electromechanical_modes(model.A, model.state_names, (0.1, 1.0))
+        here = [v for v in verdicts if v["point"] == point.name]
+        targets = [v for v in here if v["role"] == "target"]
+        assert len(targets) == len(below) >= 2
+        for v in here:
+            s = complex(*v["closed_loop"])
+            p = poles[np.argmin(np.abs(poles - s))]
+            assert abs(p - s) < 1e-8 * abs(s)
+            if v["role"] == "controller":
+                continue
+            # the recorded open-loop damping is that of an open-loop mode found here
+            assert np.min(np.abs(_zeta(open_poles) - v["open_loop_damping_ratio"])) < 1e-9
+            if v["role"] == "target":
+                assert _zeta(p) >= 0.05
+            else:
+                zeta0 = v["open_loop_damping_ratio"]
+                floor = max(zeta0 - 0.005, 0.04) if zeta0 >= 0.04 else zeta0 - 0.005
+                assert _zeta(p) >= floor - 1e-12
+        for lam in below:   # each open-loop mode below 1 Hz is one of the targets
+            assert min(abs(_zeta(lam) - v["open_loop_damping_ratio"]) for v in targets) < 1e-9
+        oscillatory = poles[(poles.imag > 0) & (poles.imag / (2 * np.pi) <= 1.0)
+                            & (poles.imag / (2 * np.pi) >= 0.1)]
+        assert np.all(_zeta(oscillatory) >= 0.04)
+        worst[point.name] = (min(_zeta(below)), min(_zeta(p) for p in (
+            complex(*v["closed_loop"]) for v in targets)))
+    # the documented outcome: open- and closed-loop worst damping below 1 Hz per condition
+    documented = {row[0]: (percent(row[1]), percent(row[2])) for row in OUTCOME}
+    assert set(documented) == set(worst)
+    for name, (zeta_open, zeta_closed) in worst.items():
+        assert documented[name][0] == pytest.approx(zeta_open, abs=6e-5)
+        assert documented[name][1] == pytest.approx(zeta_closed, abs=2e-3)
+    verified = result["verification"]["controllers"]["full"]["engineer_specification"]
+    assert verified["passed"]
+    checks = result["deployment"]["full"]["checks"]
+    assert checks["has_washout"] and checks["stable"]
