@@ -14,7 +14,8 @@
 # Specification (validation.modes): every electromechanical mode below 1 Hz at >= 5 % at every
 # condition; every other electromechanical mode not made worse by more than 0.5 points nor
 # below 4 % when it has 4 % in open loop; nothing unstable.
-# Outcome (section 9): met; design and verification in well under a minute.
+# Outcome (section 9): met, every mode below 1 Hz at >= 5.19 %; design and verification in
+# under a minute (about 15 s of CPU).
 #
 #   tcscframe run cases/pst-39bus-coordinated-damping.yaml --out runs/pst-39bus-coordinated-damping
 name: pst-39bus-coordinated-damping
@@ -75,7 +76,7 @@ synthesis:
       time_constant_range_s: [0.01, 3.0]
     method: quasi-newton
     random_starts: 1
-    max_iterations: 150
+    max_iterations: 100
     wall_time_s: 600
   specification:
     min_damping_ratio: 0.05
