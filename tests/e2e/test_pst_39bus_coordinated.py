@@ -50,7 +50,8 @@ def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     open- and closed-loop eigenvalue an eigenvalue of the loops built here, targets >= 5 %, the
     others within 0.5 points (and 4 % when they had it); every closed-loop pole below 1 Hz
     at >= 4 %; the controller block diagonal, washed out, stable, within its gain bounds; the
-    docs' outcome table equal to the run's."""
+    docs' outcome table equal to the run's; and a nonlinear ring-down with the controller in
+    the loop agrees with the linear closed loop."""
     from tcscframe import api
     from tcscframe.schema import load_experiment
 
@@ -132,3 +133,36 @@ def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     assert verified["passed"]
     checks = result["deployment"]["full"]["checks"]
     assert checks["has_washout"] and checks["stable"]
+    _nonlinear_ring_down_agrees(loaded, saved)
+
+
+def _nonlinear_ring_down_agrees(loaded, saved):
+    """The written controller in the loop of the nonlinear DAE (scipy-dae) at line 1-39 out:
+    a 100 ms, 10 % load pulse at bus 20, 40 s of ring-down; the matrix-pencil fits of G10's
+    and G1's speeds in 0.3-0.45 Hz and of G1's and G9's in 0.8-1.0 Hz give the least-damped
+    closed-loop poles of the linear loop in those bands within 0.5 points of damping and
+    5 mHz (docs/pst-cases.md section 9)."""
+    from tcscframe import api
+    from tcscframe.analysis.identification import dominant_mode
+    from tcscframe.types import Event, LinearModel, OperatingPoint
+
+    parameters = dict(loaded.experiment.plant.parameters)
+    parameters["outputs"] = [f"{g}.omega" for g in PSS] + ["G10.omega", "G1.omega"]
+    plant = api.plant("pst-case", **parameters)
+    controller = LinearModel(saved["A"], saved["B"], saved["C"], saved["D"], name="pss",
+                             input_names=tuple(saved["input_names"]),
+                             output_names=tuple(saved["output_names"]))
+    line_out = {"lines_out": ["1-39"]}
+    equilibrium, model = api.linearise(plant, OperatingPoint("line-1-39-out", line_out))
+    poles = api.closed_loop(model, controller).poles()
+    pulse = [Event(0.5, {**line_out, "loads": {"20": {"p": 1.1}}}), Event(0.6, line_out)]
+    response = api.simulate(plant, equilibrium, controller, pulse, 40.0)
+    for band, signals in (((0.3, 0.45), ("G10.omega", "G1.omega")),
+                          ((0.8, 1.0), ("G1.omega", "G9.omega"))):
+        inside = poles[(poles.imag > 2 * np.pi * band[0]) & (poles.imag < 2 * np.pi * band[1])]
+        linear = inside[np.argmin(_zeta(inside))]
+        for signal in signals:
+            fit = dominant_mode(response.t, response.signal(signal), t_start=3.0,
+                                min_frequency_hz=band[0], max_frequency_hz=band[1])
+            assert abs(fit.frequency_hz - linear.imag / (2 * np.pi)) < 5e-3, signal
+            assert abs(fit.damping_ratio - _zeta(linear)) < 5e-3, signal
