@@ -166,3 +166,27 @@ def _nonlinear_ring_down_agrees(loaded, saved):
                                 min_frequency_hz=band[0], max_frequency_hz=band[1])
             assert abs(fit.frequency_hz - linear.imag / (2 * np.pi)) < 5e-3, signal
             assert abs(fit.damping_ratio - _zeta(linear)) < 5e-3, signal
+
+
+def test_39_bus_sites_one_per_mode_is_g9_alone_and_three_per_mode_adds_g7_and_g3(tmp_path,
+                                                                                 capsys):
+    """docs/pst-cases.md section 9: G9 is the best exciter for both modes below 1 Hz, so the
+    cover of one site per mode stops there; the case's `siting:` section (up to three per
+    mode) adds the next two for the inter-area mode, G7 and G3. Every site of the ranking
+    is one of the nine exciters with its own speed; the proposal is that of the ranking."""
+    runs = {}
+    for label, extra in (("case", []), ("one", ["--per-mode", "1"])):
+        out = tmp_path / f"{label}.json"
+        assert main(["sites", str(CASE), "--out", str(out)] + extra) == 0
+        runs[label] = json.loads(out.read_text(encoding="utf-8"))
+    case, one = runs["case"], runs["one"]
+    assert [s["input"] for s in case["proposed"]] == [f"{g}.Vref" for g in PSS]
+    assert [s["input"] for s in one["proposed"]] == ["G9.Vref"]
+    assert case["sites_per_mode"] == 3 and one["sites_per_mode"] == 1
+    assert len(case["modes"]) == 2 and case["unreachable"] == []
+    inter_area = sorted((m for m in case["measures"] if "inter-area" in m["mode"]),
+                        key=lambda m: -m["joint"])
+    assert [m["input"] for m in inter_area[:3]] == [f"{g}.Vref" for g in PSS]
+    assert {m["input"].split(".")[0] for m in inter_area} == {f"G{k}" for k in range(1, 10)}
+    assert all(m["output"] == m["input"].replace("Vref", "omega") for m in inter_area)
+    assert "up to 3 per mode" in capsys.readouterr().out
