@@ -48,8 +48,9 @@ distinct sites (as many of those that reach it as there are, at most k): the gre
 set multicover, for modes that one device cannot move far enough (on the 39-bus system one
 PSS on G9 reaches both modes below 1 Hz but cannot bring the inter-area mode from -2.8 % to
 5 % with line 1-39 out; docs/pst-cases.md section 9). A mode that no candidate reaches is
-reported as such, with every candidate's measures in the ranking. The reach is relative: the best site available may still
-be a poor one (the 68-bus 0.79 Hz mode, docs/pst-cases.md), which the residues tell.
+reported as such, with every candidate's measures in the ranking. The reach is relative: the
+best site available may still be a poor one (the 68-bus 0.79 Hz mode, docs/pst-cases.md),
+which the residues tell.
 
 References
 ----------
