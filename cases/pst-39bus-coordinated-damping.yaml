@@ -57,7 +57,11 @@ operating_points:
 uncertainty:
   name: polytope
   parameters:
+    # the PSSs read each machine's own speed: taking speeds relative to a reference machine
+    # (the reference-mode removal) would make every signal a wide-area one
     remove_reference_mode: false
+# G9 alone reaches both modes below 1 Hz but cannot bring the inter-area mode to 5 % at line
+# 1-39 out: each mode is covered by up to three of the sites within a tenth of the best
 siting: {pairing: local, reach_fraction: 0.1, sites_per_mode: 3, top: 5}
 synthesis:
   name: coordinated
@@ -71,15 +75,16 @@ synthesis:
       form: lead-lag
       stages: 2
       washout_time_constant_s: 10.0
-      max_peak_gain: 400.0
+      max_peak_gain: 400.0        # pu Vref per pu speed, at every frequency
       max_stage_ratio: 20.0
       time_constant_range_s: [0.01, 3.0]
     method: quasi-newton
-    random_starts: 1
-    max_iterations: 100
+    random_starts: 1              # the seeded perturbation ends best (+0.0019; residue -0.0071)
+    max_iterations: 100           # per L-BFGS run; 150 gave the same margin to 5e-7
     wall_time_s: 600
   specification:
     min_damping_ratio: 0.05
+# every electromechanical mode below 1 Hz at >= 5 %; the others within 0.5 points of open loop
 validation:
   lmi: false
   interior_samples: 0
