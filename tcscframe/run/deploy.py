@@ -113,6 +113,13 @@ def _signal_type(name: str) -> tuple[int, str]:
                "signals PST's pss reads: type 1 written; the block is still the controller's")
 
 
+def _machine_number(outputs: list[str]) -> int:
+    """PST's machine number from the controller's output signal when it names one
+    (``G<n>.Vref``, the grid library's and PST plugin's naming), else 0 (for the user to set)."""
+    match = re.fullmatch(r"G(\d+)\.\w+", outputs[0]) if len(outputs) == 1 else None
+    return int(match.group(1)) if match else 0
+
+
 def pss_con_text(export: dict, label: str) -> str:
     """The ``pss_con`` file of one controller: comments, then the row (or why there is none);
     for a decentralised controller one row per device (its channel)."""
@@ -139,9 +146,10 @@ def pss_con_text(export: dict, label: str) -> str:
     else:
         lines.append(f"% FITTED over 0.1-3 Hz: max relative error "
                      f"{pst['max_relative_error']:.3g} ({pst['reason_not_exact']})")
-    lines.append("% machine 0 and limits Inf/-Inf: set the unit's machine number and output "
-                 "limits before use")
-    row = pss_con_row(pst["parameters"], signal_type)
+    machine = _machine_number(export["output"])
+    lines.append(f"% machine {machine} (from the output signal's name; 0: not named) and limits "
+                 "Inf/-Inf: check the unit's machine number and set the output limits before use")
+    row = pss_con_row(pst["parameters"], signal_type, machine)
     if pst.get("accepted", True):
         lines.append(row)
     else:

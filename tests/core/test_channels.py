@@ -59,7 +59,8 @@ def test_a_block_diagonal_controller_splits_into_its_devices_and_exports_each():
             device["input"][0]]) < 1e-9
     text = pss_con_text(export, "full")
     assert "decentralised, 2 devices" in text
-    assert sum(1 for line in text.splitlines() if line and not line.startswith("%")) == 2
+    rows = [line.split() for line in text.splitlines() if line and not line.startswith("%")]
+    assert [row[1] for row in rows] == ["9", "5"]   # PST's machine column: G9, then G5
 
 
 def test_a_coupled_controller_is_not_split():
