@@ -1,5 +1,7 @@
-"""Analytic Jacobians of the Kundur plant's f, g, h (derived by hand from the equations in
-:mod:`tcscframe_kundur.machine` and :mod:`tcscframe_kundur.plant`).
+"""Analytic Jacobians of the Kundur plant's f, g, h: the machines' partial derivatives from
+the grid library's machine set (:class:`~tcscframe.grid.components.machine_set.
+FluxMachineSet`), the network's, TCSC's and washout's derived by hand from
+:mod:`tcscframe_kundur.plant`.
 
 Written out rather than obtained by automatic differentiation because the project depends on
 numpy/scipy only; the derivation is checked against central differences of f, g, h in
@@ -14,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import data
-from .machine import flux_jacobian, park
+from tcscframe.grid.components.machine_set import park
+
 from .plant import OMEGA_S
 
 
@@ -38,14 +40,15 @@ def _tie_line_partials(plant, voltage, x_tcsc):
 
 def _machine_blocks(plant, s, blocks):
     """Swing, flux, exciter and stator rows of machine j, and its current injection."""
-    p, sp, m = plant.parameters, plant.setpoints, plant.parameters.machine
+    p, sp, ms = plant.parameters, plant.setpoints, plant.machine_set
     fx, fz, gx, gz = blocks["fx"], blocks["fz"], blocks["gx"], blocks["gz"]
     ix = plant.index
-    flux_states, flux_currents, flux_field = flux_jacobian(m, plant.coefficients)
-    scale = m.rating_mva / data.SYSTEM_BASE_MVA
-    gap = m.xq_subtransient - m.xd_subtransient
+    ed, eq = ms.emf(s["fluxes"].T, s["Efd"])
+    d_ed, d_eq, d_id, d_iq = ms.torque_partials(ed, eq, s["Id"], s["Iq"])
+    te = ms.torque(ed, eq, s["Id"], s["Iq"])
+    d_omega, d_te, _ = ms.swing_partials(s["omega"], sp.mechanical, te)
     for j, bus in enumerate(plant.machine_bus):
-        delta, omega, i_d, i_q = s["delta"][j], s["omega"][j], s["Id"][j], s["Iq"][j]
+        delta = s["delta"][j]
         sin, cos = np.sin(delta), np.cos(delta)
         v_d, v_q = park(delta, s["V"][bus])
         row_w, i_col, col_d = ix["omega"][j], 2 * j, ix["delta"][j]
@@ -54,38 +57,37 @@ def _machine_blocks(plant, s, blocks):
             fx[col_d, row_w] = OMEGA_S
             if plant.reference_index is not None:
                 fx[col_d, ix["omega"][plant.reference_index]] -= OMEGA_S
-        two_h = 2 * plant.inertia[j]
-        d_tm = -sp.mechanical[j] / omega ** 2 if p.mechanical_input == "power" else 0.0
-        fx[row_w, row_w] = (d_tm - m.damping) / two_h
-        fx[row_w, ix["Ed_st"][j]] = -i_d / two_h
-        fx[row_w, ix["Eq_st"][j]] = -i_q / two_h
-        fz[row_w, i_col] = -(s["Ed_st"][j] + gap * i_q) / two_h
-        fz[row_w, i_col + 1] = -(s["Eq_st"][j] + gap * i_d) / two_h
-        rows = [ix[name][j] for name in ("Eq_t", "Ed_t", "Eq_st", "Ed_st")]
-        fx[np.ix_(rows, rows)] = flux_states
-        fz[np.ix_(rows, [i_col, i_col + 1])] = flux_currents
+        rows = [ix[name][j] for name in ms.flux_states]
+        fx[row_w, row_w] = d_omega[j]
+        fx[row_w, rows] = d_te[j] * (d_ed[j] * ms.ad[j] + d_eq[j] * ms.aq[j])
+        fz[row_w, i_col] = d_te[j] * d_id[j]
+        fz[row_w, i_col + 1] = d_te[j] * d_iq[j]
+        fx[np.ix_(rows, rows)] = ms.M[j]
+        fz[np.ix_(rows, [i_col, i_col + 1])] = ms.N[j]
         if p.field_voltage == "exciter":
-            row_e, te = ix["Efd"][j], plant.exciter_time_constant[j]
-            fx[rows, row_e] = flux_field
-            fx[row_e, row_e] = -1.0 / te
+            row_e, te_exc = ix["Efd"][j], plant.exciter_time_constant[j]
+            fx[rows, row_e] = ms.F[j]
+            fx[row_e, row_e] = -1.0 / te_exc
             if v_col >= 0:
-                gain = -plant.exciter_gain[j] / te / abs(s["V"][bus])
+                gain = -plant.exciter_gain[j] / te_exc / abs(s["V"][bus])
                 fz[row_e, v_col] = gain * s["V"][bus].real
                 fz[row_e, v_col + 1] = gain * s["V"][bus].imag
         # stator equations: rows i_col (d axis) and i_col + 1 (q axis) of g
-        gz[i_col, i_col], gz[i_col, i_col + 1] = -m.ra, m.xq_subtransient
-        gz[i_col + 1, i_col], gz[i_col + 1, i_col + 1] = -m.xd_subtransient, -m.ra
-        gx[i_col, ix["Ed_st"][j]] = 1.0
-        gx[i_col + 1, ix["Eq_st"][j]] = 1.0
+        gz[i_col, i_col], gz[i_col, i_col + 1] = -ms.ra[j], ms.xq2[j]
+        gz[i_col + 1, i_col], gz[i_col + 1, i_col + 1] = -ms.xd2[j], -ms.ra[j]
+        gx[i_col, rows] = ms.ad[j]
+        gx[i_col + 1, rows] = ms.aq[j]
         if plant.has_delta[j]:
             gx[i_col, col_d], gx[i_col + 1, col_d] = -v_q, v_d
         if v_col >= 0:
+            scale = ms.scale[j]
             gz[i_col, v_col], gz[i_col, v_col + 1] = -sin, cos
             gz[i_col + 1, v_col], gz[i_col + 1, v_col + 1] = -cos, -sin
             # the machine's current injection into its bus's current balance
             gz[v_col, i_col], gz[v_col, i_col + 1] = scale * sin, scale * cos
             gz[v_col + 1, i_col], gz[v_col + 1, i_col + 1] = -scale * cos, scale * sin
             if plant.has_delta[j]:
+                i_d, i_q = s["Id"][j], s["Iq"][j]
                 gx[v_col, col_d] = scale * (i_d * cos - i_q * sin)
                 gx[v_col + 1, col_d] = scale * (i_d * sin + i_q * cos)
 

@@ -23,14 +23,13 @@ from tcscframe.interfaces import Plant, PlantVocabulary
 from tcscframe.types import Equilibrium, OperatingPoint
 
 from . import data
-from .machine import MachineCoefficients, flux_jacobian
+from .machines import MACHINE_STATES, machine_set
 from .network import build_network, solve_power_flow
 from .params import KundurParameters, OperatingPointParameters
 from .residuals import OMEGA_S, BoundResiduals
 from .setpoints import (Setpoints, equilibrium_diagnostics, initial_setpoints,
                         initial_vectors, initialise_machines)
 
-MACHINE_STATES = ("delta", "omega", "Eq_t", "Ed_t", "Eq_st", "Ed_st", "Efd")
 
 
 class KundurTwoArea(Plant):
@@ -65,7 +64,10 @@ class KundurTwoArea(Plant):
         super().__init__(parameters)
         p = self.parameters
         self.network = build_network(p.network, p.machine.rating_mva)
-        self.coefficients = MachineCoefficients.from_data(p.machine)
+        # all four generators, whose rest states the power flow fixes (the design variant's
+        # infinite bus too: its angle and voltage are part of the setpoints)
+        self.generator_set = machine_set(tuple(data.GENERATORS), p.machine,
+                                         p.mechanical_input)
         self._setpoints = setpoints
         self._residuals = None
         self._loads = None
@@ -89,7 +91,7 @@ class KundurTwoArea(Plant):
             self.machines = tuple(names)
             fixed_buses = set()
         self.machine_bus = np.array([data.GENERATORS[n]["bus"] - 1 for n in self.machines])
-        self.inertia = np.array([data.GENERATORS[n]["inertia_s"] for n in self.machines])
+        self.machine_set = machine_set(self.machines, p.machine, p.mechanical_input)
         self.exciter_gain = np.array(p.per_machine("exciter_gain", self.machines))
         self.exciter_time_constant = np.array(p.per_machine("exciter_time_constant",
                                                             self.machines))
@@ -132,8 +134,6 @@ class KundurTwoArea(Plant):
         self._state_table = np.vstack([index[name] for name in MACHINE_STATES])
         self._state_present = self._state_table >= 0
         self._state_gather = np.maximum(self._state_table, 0)
-        self._flux_matrices = flux_jacobian(p.machine, self.coefficients)
-        self._current_scale = p.machine.rating_mva / data.SYSTEM_BASE_MVA
 
     @property
     def state_names(self):
@@ -348,7 +348,7 @@ class KundurTwoArea(Plant):
             flow = self._power_flow(load_p, load_q)
         except ModelError as exc:
             raise ModelError(f"operating point {operating_point.name!r}: {exc}") from None
-        init = initialise_machines(p.machine, flow)
+        init = initialise_machines(self.generator_set, flow)
         setpoints = initial_setpoints(self, init, flow.voltage, load_p, load_q)
         bound = type(self)(p, setpoints)
         p_tie = bound.tie_line_power(flow.voltage, self.tcsc_reactance)

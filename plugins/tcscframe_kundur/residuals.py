@@ -19,9 +19,11 @@ per-call work is a few vector operations on complex views of ``z``:
   equations and the current injections; the flux equations, linear in the machine states, the
   currents and the field voltage, are one matrix product for all machines.
 
-The equations are those of :mod:`tcscframe_kundur.machine` and :mod:`tcscframe_kundur.plant`
-(``docs/kundur.md``); ``tests/plugins/test_kundur_model.py`` checks this module against the
-equations written out term by term (:meth:`KundurTwoArea.unpack`).
+The machine equations are the grid library's (:class:`~tcscframe.grid.components.
+machine_set.FluxMachineSet`: the set's flux matrices, stator reactances, torque and swing
+form; ``docs/kundur.md``); what is the plugin's here is where the values sit in ``x`` and
+``z`` and the network, TCSC and washout. ``tests/plugins/test_kundur_model.py`` checks this
+module against the equations written out term by term from Sauer & Pai.
 """
 
 from __future__ import annotations
@@ -31,8 +33,11 @@ import numpy as np
 from tcscframe.errors import ModelError
 
 from . import data
+from .machines import MACHINE_STATES
 
 OMEGA_S = 2 * np.pi * data.NOMINAL_FREQUENCY_HZ
+#: Rows of f's per-machine table: the plant's machine states, then the stator currents.
+MACHINE_ROWS = MACHINE_STATES + ("Id", "Iq")
 
 
 class BoundResiduals:
@@ -45,7 +50,7 @@ class BoundResiduals:
     """
 
     def __init__(self, plant):
-        p, sp, m = plant.parameters, plant.setpoints, plant.parameters.machine
+        p, sp = plant.parameters, plant.setpoints
         net = plant.network
         self.n = n = len(plant.machines)
         self.n_states = len(plant.state_names)
@@ -58,10 +63,9 @@ class BoundResiduals:
         # ... and scattering the rates with one: missing states go to a spare last slot.
         self.scatter = np.where(plant._state_present, plant._state_table, self.n_states)
         self.exciter = p.field_voltage == "exciter"
-        self.power_mode = p.mechanical_input == "power"
         self.mechanical = np.array(sp.mechanical, float)
-        self.damping = m.damping
-        self.two_h = 2 * plant.inertia
+        machines = plant.machine_set
+        self.machines = machines
         # One gather of every machine's states and currents from [x; z]: a missing state
         # (the reference machine's angle, Efd without exciter) reads index 0, is overwritten
         # or multiplied by zero.
@@ -69,7 +73,9 @@ class BoundResiduals:
         self.machine_table = np.vstack([self.gather, currents_index])
         # Flux rates = [states | field | currents] @ (E'q, E'd, E''q, E''d, Efd, Id, Iq);
         # with a constant field voltage the field term is a constant instead.
-        states, currents, field = plant._flux_matrices
+        shared = machines.shared_flux_matrices()
+        assert shared is not None, "the four generators share their machine data"
+        states, currents, field = shared
         if self.exciter:
             self.flux_matrix = np.hstack([states, field[:, None], currents])
             self.flux_constant = 0.0
@@ -81,12 +87,19 @@ class BoundResiduals:
         self.voltage_reference = np.array(sp.voltage_reference, float)
         # stator: (E''d + j E''q) + Id (-Ra - j X''d) + Iq (X''q - j Ra) - (Vd + j Vq)
         #       = Es + (-Ra - j X''d) I + (X''q - X''d) Iq - (Vd + j Vq),   I = Id + j Iq
-        self.stator_current = -m.ra - 1j * m.xd_subtransient
-        self.gap = m.xq_subtransient - m.xd_subtransient
+        self.stator_current = -machines.ra - 1j * machines.xd2
+        self.gap = machines.xq2 - machines.xd2
         # (E''d, E''q) pairs of every machine gathered side by side: viewed as E''d + j E''q
-        self.stator_source = np.ravel(np.column_stack([plant.index["Ed_st"],
-                                                       plant.index["Eq_st"]]))
-        self.current_scale = plant._current_scale
+        slot_d, slot_q = machines.emf_slots()
+        # f's table holds the flux states in the set's order after delta and omega
+        assert tuple(MACHINE_ROWS[2:6]) == machines.flux_states
+        self.emf_rows = 2 + int(slot_d[0]), 2 + int(slot_q[0])
+        assert np.all(slot_d == slot_d[0]) and np.all(slot_q == slot_q[0])
+        flux = np.vstack([plant.index[name] for name in machines.flux_states])
+        columns = np.arange(n)
+        self.stator_source = np.ravel(np.column_stack([flux[slot_d, columns],
+                                                       flux[slot_q, columns]]))
+        self.current_scale = machines.scale
         self.ix_tcsc = plant.ix_tcsc
         self.ix_washout = plant.ix_washout
         self.tcsc_time_constant = p.tcsc_time_constant
@@ -171,8 +184,7 @@ class BoundResiduals:
         residual = out.view(complex)
         stator = (x[self.stator_source].view(complex) + self.stator_current * current
                   + voltage[self.machine_bus] * rotation.conjugate())
-        if self.gap:
-            stator += self.gap * current.imag
+        stator += self.gap * current.imag
         residual[:n] = stator
         injection = residual[n:]
         np.matmul(self.negative_admittance, voltage, out=injection)
@@ -197,11 +209,9 @@ class BoundResiduals:
         rates = np.empty((7, n))
         frame = omega[self.reference] if self.reference is not None else 1.0
         rates[0] = OMEGA_S * (omega - frame)
-        torque_e = table[5] * i_d + table[4] * i_q
-        if self.gap:
-            torque_e += self.gap * i_d * i_q
-        torque_m = self.mechanical / omega if self.power_mode else self.mechanical
-        rates[1] = (torque_m - torque_e - self.damping * (omega - 1.0)) / self.two_h
+        row_d, row_q = self.emf_rows
+        torque_e = self.machines.torque(table[row_d], table[row_q], i_d, i_q)
+        rates[1] = self.machines.swing_rate(omega, self.mechanical, torque_e)
         rates[2:6] = self.flux_matrix @ table[2:9] + self.flux_constant
         voltage = z[2 * n:].view(complex)
         if self.exciter:

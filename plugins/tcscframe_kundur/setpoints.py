@@ -1,8 +1,8 @@
 """Setpoints of an operating point and the initialisation of every state from a power flow.
 
-Machine initialisation follows Sauer & Pai (1998), section 7.6 (see
-:func:`tcscframe_kundur.machine.initialise_machine`); the exciter reference, mechanical input,
-TCSC and washout states follow from zero derivatives.
+Machine initialisation is the grid library's (Sauer & Pai 1998, section 7.6:
+:meth:`tcscframe.grid.components.machine_set.FluxMachineSet.initialise`); the exciter
+reference, mechanical input, TCSC and washout states follow from zero derivatives.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ import numpy as np
 from tcscframe.results import arrays_as_dict, arrays_from_dict
 
 from . import data
-from .machine import initialise_machine
 
 
 @dataclass(frozen=True)
@@ -43,14 +42,24 @@ class Setpoints:
 
 
 
-def initialise_machines(machine_data, flow) -> dict:
-    """Steady state of every generator (all four) from the power flow."""
-    scale = data.SYSTEM_BASE_MVA / machine_data.rating_mva
+def initialise_machines(generator_set, flow) -> dict:
+    """Steady state of every generator (all four, the library machine set
+    ``generator_set``) from the power flow: ``{name: {"delta", "Eq_t", "Ed_t", "Eq_st",
+    "Ed_st", "efd", "i_d", "i_q", "torque"}}``, machine base."""
+    names = list(data.GENERATORS)
+    buses = np.array([data.GENERATORS[n]["bus"] - 1 for n in names])
+    voltage = flow.voltage[buses]
+    power = np.array([flow.generator_p[n] + 1j * flow.generator_q[n] for n in names])
+    # the current out of each machine, on its rating
+    current = np.conj(power / voltage) / generator_set.scale
+    rest = generator_set.initialise(voltage, current)
     init = {}
-    for name, g in data.GENERATORS.items():
-        voltage = flow.voltage[g["bus"] - 1]
-        current = np.conj((flow.generator_p[name] + 1j * flow.generator_q[name]) / voltage)
-        init[name] = initialise_machine(machine_data, voltage, current * scale)
+    for j, name in enumerate(names):
+        values = dict(zip(generator_set.flux_states, rest.s[j].tolist()))
+        values.update(delta=float(rest.delta[j]), efd=float(rest.efd[j]),
+                      i_d=float(rest.i_d[j]), i_q=float(rest.i_q[j]),
+                      torque=float(rest.torque[j]))
+        init[name] = values
     return init
 
 
@@ -58,14 +67,14 @@ def initial_setpoints(plant, init, voltage, load_p, load_q) -> Setpoints:
     """Setpoints that make the initial states a rest point of ``plant``."""
     p = plant.parameters
     states = [init[n] for n in plant.machines]
-    efd = np.array([s.efd for s in states])
+    efd = np.array([s["efd"] for s in states])
     terminal = np.abs(voltage[plant.machine_bus])
     return Setpoints(
-        mechanical=np.array([s.torque for s in states]),
+        mechanical=np.array([s["torque"] for s in states]),
         voltage_reference=terminal + efd / plant.exciter_gain, field_voltage=efd,
         load_p=np.asarray(load_p, float), load_q=np.asarray(load_q, float),
         load_v0=np.abs(voltage[plant.load_bus]), fixed_voltage=np.array(voltage, complex),
-        reference_angle=init[p.reference_machine].delta if p.variant == "full" else 0.0,
+        reference_angle=init[p.reference_machine]["delta"] if p.variant == "full" else 0.0,
         tcsc_reactance=plant.tcsc_reactance)
 
 
@@ -73,10 +82,9 @@ def initial_vectors(plant, init, voltage, tie_line_power):
     """(x, z, u) at rest, in the plant's layout."""
     states = [init[n] for n in plant.machines]
     x = np.zeros(len(plant.state_names))
-    values = {"delta": [s.delta for s in states], "omega": np.ones(len(states)),
-              "Eq_t": [s.eq for s in states], "Ed_t": [s.ed for s in states],
-              "Eq_st": [s.eqs for s in states], "Ed_st": [s.eds for s in states],
-              "Efd": [s.efd for s in states]}
+    values = {"delta": [s["delta"] for s in states], "omega": np.ones(len(states)),
+              **{name: [s[name] for s in states] for name in plant.machine_set.flux_states},
+              "Efd": [s["efd"] for s in states]}
     for key, value in values.items():
         mask = plant.index[key] >= 0
         x[plant.index[key][mask]] = np.asarray(value)[mask]
@@ -84,8 +92,8 @@ def initial_vectors(plant, init, voltage, tie_line_power):
     if plant.ix_washout is not None:
         x[plant.ix_washout] = tie_line_power
     z = np.zeros(len(plant.algebraic_names))
-    z[0:2 * len(states):2] = [s.i_d for s in states]
-    z[1:2 * len(states):2] = [s.i_q for s in states]
+    z[0:2 * len(states):2] = [s["i_d"] for s in states]
+    z[1:2 * len(states):2] = [s["i_q"] for s in states]
     cols = plant.bus_column[plant.free_buses]
     z[cols], z[cols + 1] = voltage[plant.free_buses].real, voltage[plant.free_buses].imag
     u = np.array([{"Xsup": 0.0, "Xref": plant.tcsc_reactance}[n] for n in plant.input_names])

@@ -71,35 +71,28 @@ def test_rest_state_and_jacobians(model):
                           u + 0.02 * rng.standard_normal(4))
 
 
-def test_sauer_pai_reproduces_the_kundur_plugin_machine():
-    from tcscframe_kundur.data import MachineData
-    from tcscframe_kundur.machine import (MachineCoefficients, electrical_torque,
-                                          flux_derivatives)
-    k = KUNDUR
-    data = MachineData(xd=k["xd"], xq=k["xq"], xl=k["xl"], xd_transient=k["xd_t"],
-                       xq_transient=k["xq_t"], xd_subtransient=k["xd_s"],
-                       xq_subtransient=0.24, ra=0.0025, td0_transient=k["td0_t"],
-                       tq0_transient=k["tq0_t"], td0_subtransient=k["td0_s"],
-                       tq0_subtransient=k["tq0_s"])
+def test_a_machine_in_other_flux_states_is_the_same_machine():
+    """Sauer & Pai's machine rewritten in Kuiava et al.'s states (E'q, E'd, E''q, E''d), the
+    Kundur plugin's: at random points the new states' rates are T times the old ones, and the
+    currents and torque are unchanged (exact consequences of s_new = T s)."""
     block = models()["sauer_pai"]
+    transform = np.vstack([np.eye(4)[0], np.eye(4)[2], block.aq, block.ad])
+    other = block.in_coordinates(("Eq_t", "Ed_t", "Eq_st", "Ed_st"), transform)
+    assert other.field_row == 0 and other.aq.tolist() == [0, 0, 1, 0]
+    assert other.ad.tolist() == [0, 0, 0, 1]
     rng = np.random.default_rng(7)
     for _ in range(5):
-        x = np.concatenate([[rng.uniform(-1, 1), 1.0], rng.uniform(-1, 1.2, 4)])
+        x = np.concatenate([[rng.uniform(-1, 1), 1.0 + rng.uniform(-0.01, 0.01)],
+                            rng.uniform(-1, 1.2, 4)])
         u = np.array([*rng.uniform(-1, 1, 2), rng.uniform(1, 3), 0.7])
-        f = block.f(x, u)
-        # the currents the block's stator gives, in the Kundur plugin's frame
-        current = complex(*block.h(x, u)[:2]) * 100 / 900
-        i = current * 1j * np.exp(-1j * x[0])
-        eds, eqs = block.ad @ x[2:], block.aq @ x[2:]
-        rates = flux_derivatives(data, MachineCoefficients.from_data(data), x[2], x[4], eqs,
-                                 eds, i.real, i.imag, u[2])
-        # E'q, E'd directly; E''q, E''d through their definitions in the block's states
-        assert f[2] == pytest.approx(rates[0], rel=1e-12, abs=1e-12)
-        assert f[4] == pytest.approx(rates[1], rel=1e-12, abs=1e-12)
-        assert block.aq @ f[2:] == pytest.approx(rates[2], rel=1e-12, abs=1e-12)
-        assert block.ad @ f[2:] == pytest.approx(rates[3], rel=1e-12, abs=1e-12)
-        te = electrical_torque(data, eds, eqs, i.real, i.imag)
-        assert block.h(x, u)[4] == pytest.approx(te, rel=1e-12)
+        x_other = np.concatenate([x[:2], transform @ x[2:]])
+        f, f_other = block.f(x, u), other.f(x_other, u)
+        assert f_other[:2] == pytest.approx(f[:2], rel=1e-12, abs=1e-12)
+        assert f_other[2:] == pytest.approx(transform @ f[2:], rel=1e-12, abs=1e-12)
+        assert other.h(x_other, u) == pytest.approx(block.h(x, u), rel=1e-12, abs=1e-12)
+    check_block_jacobians(other, x_other, u)
+    with pytest.raises(ModelError, match="keep"):
+        block.in_coordinates(("a", "b", "c", "d"), transform[[1, 0, 2, 3]] + 0.5)
 
 
 def test_mac_sub_reproduces_the_pst_plugin_machine():

@@ -10,6 +10,7 @@ from tcscframe import OperatingPoint
 from tcscframe.errors import ModelError
 from tcscframe.analysis.modal import electromechanical_modes
 from tcscframe.registry import get_registry
+from tcscframe_kundur import data
 
 PAPER_CASES = {
     "base": (1.0, 1.0), "case-2": (1.1, 1.1), "case-3": (0.9, 0.9),
@@ -213,20 +214,39 @@ def test_paper_operating_points_are_the_five_cases():
         assert (loads["L7"]["p"], loads["L9"]["q"]) == (l7, l9)
 
 
+def _kuiava_flux_rates(m, eq, ed, eqs, eds, i_d, i_q, efd):
+    """(E'q', E'd', E''q', E''d') as Kuiava et al. 2007 eqs. (2)-(9) write Sauer & Pai's
+    sixth-order machine (docs/kundur.md section 3), term by term."""
+    dl, ql = m.xd_transient - m.xl, m.xq_transient - m.xl
+    deq = (-(m.xd - m.xl) / dl * eq + (m.xd - m.xd_transient) / dl * eqs
+           - (m.xd - m.xd_transient) * (m.xd_subtransient - m.xl) / dl * i_d
+           + efd) / m.td0_transient
+    ded = (-(m.xq - m.xl) / ql * ed + (m.xq - m.xq_transient) / ql * eds
+           + (m.xq - m.xq_transient) * (m.xq_subtransient - m.xl) / ql * i_q) / m.tq0_transient
+    deqs = ((-eqs + eq - (m.xd_transient - m.xd_subtransient) * i_d) / m.td0_subtransient
+            + (m.xd_subtransient - m.xl) / dl * deq)
+    deds = ((-eds + ed + (m.xq_transient - m.xq_subtransient) * i_q) / m.tq0_subtransient
+            + (m.xq_subtransient - m.xl) / ql * ded)
+    return deq, ded, deqs, deds
+
+
 def test_flux_matrices_are_the_written_equations():
-    # f uses the flux equations in matrix form; machine.flux_derivatives spells them out as in
-    # Sauer & Pai. Both must agree for any values (here: random, seeded, non-default data).
+    # The plant's machines are the library's Sauer & Pai machine in the paper's states; their
+    # flux matrices must give Kuiava's equations written out, for any values (random, seeded,
+    # non-default data with X''q != X''d).
     from tcscframe_kundur.data import MachineData
-    from tcscframe_kundur.machine import (MachineCoefficients, flux_derivatives,
-                                          flux_jacobian)
+    from tcscframe_kundur.machines import machine_set
 
     machine = MachineData(xd_subtransient=0.23, xq_transient=0.6, td0_subtransient=0.04)
-    coefficients = MachineCoefficients.from_data(machine)
+    ms = machine_set(["G1"], machine)
     values = np.random.default_rng(3).normal(size=(7, 5))
-    states, currents, field = flux_jacobian(machine, coefficients)
-    matrix_form = states @ values[:4] + currents @ values[4:6] + np.outer(field, values[6])
-    written = np.vstack(flux_derivatives(machine, coefficients, *values))
+    matrix_form = (ms.M[0] @ values[:4] + ms.N[0] @ values[4:6]
+                   + np.outer(ms.F[0], values[6]))
+    written = np.vstack(_kuiava_flux_rates(machine, *values))
     assert np.allclose(matrix_form, written, rtol=1e-13, atol=1e-13)
+    # E''d and E''q are states of their own, the stator reactances the data's
+    assert ms.emf_slots() == (np.array([3]), np.array([2]))
+    assert (ms.xd2[0], ms.xq2[0], ms.ra[0]) == (0.23, machine.xq_subtransient, machine.ra)
 
 
 #: Kundur (1994), Example 12.6, written here from the book (not from the plugin's data): lines
@@ -333,7 +353,8 @@ def _written_out(bound, x, z, u):
     frame = omega[bound.reference_index] if bound.reference_index is not None else 1.0
     f[ix["delta"][bound.has_delta]] = (2 * np.pi * 60 * (omega - frame))[bound.has_delta]
     torque_m = sp.mechanical / omega if p.mechanical_input == "power" else sp.mechanical
-    f[ix["omega"]] = (torque_m - torque_e - m.damping * (omega - 1.0)) / (2 * bound.inertia)
+    inertia = np.array([data.GENERATORS[n]["inertia_s"] for n in bound.machines])
+    f[ix["omega"]] = (torque_m - torque_e - m.damping * (omega - 1.0)) / (2 * inertia)
     for name, rate in zip(("Eq_t", "Ed_t", "Eq_st", "Ed_st"), rates):
         f[ix[name]] = rate
     if p.field_voltage == "exciter":

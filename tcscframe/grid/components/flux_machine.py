@@ -9,8 +9,8 @@ coefficients.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -19,10 +19,69 @@ from tcscframe.errors import ModelError
 from .base import BlockJacobians
 
 __all__ = ["FluxMachine", "Saturation", "NO_SATURATION", "quadratic_saturation",
-           "MACHINE_INPUTS", "MACHINE_OUTPUTS"]
+           "MACHINE_INPUTS", "MACHINE_OUTPUTS", "SwingForm", "SWING_FORMS"]
 
 MACHINE_INPUTS = ("V_re", "V_im", "Efd", "Pm")
 MACHINE_OUTPUTS = ("I_re", "I_im", "omega", "delta", "Pe", "Qe", "Vt", "Ifd")
+
+
+# -- swing equation ------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SwingForm:
+    """One form of the swing equation, ``2H omega' = rate(omega, P_m, T_e, D)``.
+
+    ``rate(omega, pm, te, damping)`` and ``partials(omega, pm, te, damping)`` (``d rate /
+    d(omega, T_e, P_m)``) take arrays or floats; ``P_m`` is a power (divided by the speed) or
+    a torque, as the form says.
+    """
+
+    name: str
+    rate: Callable
+    partials: Callable
+
+
+def _power_rate(w, pm, te, d):
+    return (pm - d * (w - 1.0)) / w - te
+
+
+def _power_partials(w, pm, te, d):
+    return -(pm - d * (w - 1.0)) / w ** 2 - d / w, -1.0, 1.0 / w
+
+
+def _torque_rate(w, pm, te, d):
+    return pm - te - d * (w - 1.0)
+
+
+def _torque_partials(w, pm, te, d):
+    return -d + 0.0 * w, -1.0, 1.0 + 0.0 * w
+
+
+def _classical_rate(w, pm, te, d):
+    return (pm - te) / w - d * (w - 1.0)
+
+
+def _classical_partials(w, pm, te, d):
+    return -(pm - te) / w ** 2 - d, -1.0 / w, 1.0 / w
+
+
+def _mechanical_power_rate(w, pm, te, d):
+    return pm / w - te - d * (w - 1.0)
+
+
+def _mechanical_power_partials(w, pm, te, d):
+    return -pm / w ** 2 - d, -1.0 + 0.0 * w, 1.0 / w
+
+
+#: The swing forms (machines.py module docstring): ``power`` (PSS/E GENROU, GENSAL as
+#: OpenIPSL codes them), ``torque`` (PST's ``mac_*``), ``classical`` (PSS/E GENCLS) and
+#: ``mechanical_power``, ``P_m/omega - T_e - D (omega - 1)`` (Kundur 1994 sec. 3.9: the
+#: mechanical torque ``P_m/omega`` of a constant mechanical power, the damping a torque; the
+#: Kundur plugin's).
+SWING_FORMS = {form.name: form for form in (
+    SwingForm("power", _power_rate, _power_partials),
+    SwingForm("torque", _torque_rate, _torque_partials),
+    SwingForm("classical", _classical_rate, _classical_partials),
+    SwingForm("mechanical_power", _mechanical_power_rate, _mechanical_power_partials))}
 
 
 # -- saturation --------------------------------------------------------------------------
@@ -85,6 +144,15 @@ class Saturation:
 NO_SATURATION = Saturation("none", ())
 
 
+def _row_in(row, transform, inverse):
+    """``row T^-1``; exactly a unit vector when ``row`` is a row of ``T`` (an EMF that is
+    one of the new states), where the product would leave rounding in the other entries."""
+    for r, candidate in enumerate(transform):
+        if np.array_equal(candidate, row):
+            return np.eye(len(transform))[r]
+    return row @ inverse
+
+
 # -- the block ---------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class FluxMachine:
@@ -112,8 +180,7 @@ class FluxMachine:
     field_row : int or None
         Row of ``E'_q`` in ``s`` and its ``T'_d0`` (``field_time``), for ``Ifd``.
     swing : str
-        ``"power"``, ``"torque"`` or ``"classical"``: the swing equation's form (module
-        docstring).
+        A key of :data:`SWING_FORMS`: the swing equation's form.
     saturation : Saturation
     xq_angle : float
         Reactance placing the rotor angle at a steady state, ``V + (R_a + j X) I``.
@@ -144,6 +211,9 @@ class FluxMachine:
     states: tuple = field(init=False)
 
     def __post_init__(self):
+        if self.swing not in SWING_FORMS:
+            raise ModelError(f"{self.name}: unknown swing form {self.swing!r} (one of "
+                             f"{', '.join(SWING_FORMS)})")
         object.__setattr__(self, "states", ("delta", "omega") + tuple(self.flux_states))
         impedance = np.array([[-self.ra, self.xq2], [-self.xd2, -self.ra]])
         object.__setattr__(self, "_z_inverse", np.linalg.inv(impedance))
@@ -166,13 +236,8 @@ class FluxMachine:
         sat, dsat = self.saturation(s, self.ad, self.aq)
         sdot = self.M @ s + self.N @ i + self.F * efd + sat
         two_h = 2 * self.inertia
-        slip = omega - 1.0
-        if self.swing == "classical":
-            wdot = ((pm - te) / omega - self.damping * slip) / two_h
-        elif self.swing == "power":
-            wdot = ((pm - self.damping * slip) / omega - te) / two_h
-        else:
-            wdot = (pm - te - self.damping * slip) / two_h
+        swing = SWING_FORMS[self.swing]
+        wdot = swing.rate(omega, pm, te, self.damping) / two_h
         f = np.concatenate([[self.omega_b * (omega - 1.0), wdot], sdot])
         back = np.exp(1j * (delta - np.pi / 2))            # (d + jq) -> network
         current = self.scale * (i_d + 1j * i_q) * back
@@ -199,16 +264,8 @@ class FluxMachine:
         n_x, n_u = n + 2, 4
         fx, fu = np.zeros((n_x, n_x)), np.zeros((n_x, n_u))
         fx[0, 1] = self.omega_b
-        k, d_pm = -1.0 / two_h, 1.0 / two_h
-        if self.swing == "classical":
-            fx[1, 1] = (-(pm - te) / omega ** 2 - self.damping) / two_h
-            k, d_pm = -1.0 / (omega * two_h), 1.0 / (omega * two_h)
-        elif self.swing == "power":
-            fx[1, 1] = (-(pm - self.damping * (omega - 1.0)) / omega ** 2
-                        - self.damping / omega) / two_h
-            d_pm = 1.0 / (omega * two_h)
-        else:
-            fx[1, 1] = -self.damping / two_h
+        d_omega, d_te, d_pm = swing.partials(omega, pm, te, self.damping)
+        fx[1, 1], k, d_pm = d_omega / two_h, d_te / two_h, d_pm / two_h
         fx[1, 0], fx[1, 2:] = k * dte_v[0], k * dte_s
         fu[1, :2], fu[1, 2], fu[1, 3] = k * dte_v[1:], k * dte_f, d_pm
         fx[2:, 0] = self.N @ di_v[:, 0]
@@ -241,6 +298,30 @@ class FluxMachine:
 
     def f(self, x, u):
         return self._evaluate(x, u, False)[0]
+
+    def in_coordinates(self, flux_states: tuple, transform) -> "FluxMachine":
+        """The same machine in the flux states ``s_new = T s`` named ``flux_states``
+        (``T`` = ``transform``, invertible): ``M T^-1`` conjugated, ``N``, ``F`` and the EMF
+        rows carried over (``T M T^-1``, ``T N``, ``T F``, ``a T^-1``). The field row must
+        stay a state of its own (a row of ``T`` picking it). A saturated machine is refused:
+        its saturation term is written in its own states.
+        """
+        if self.saturation.kind != "none":
+            raise ModelError(f"{self.name}: a saturated machine keeps its own flux states")
+        transform = np.asarray(transform, float)
+        inverse = np.linalg.inv(transform)
+        field_row = None
+        if self.field_row is not None:
+            unit = np.eye(len(self.flux_states))[self.field_row]
+            rows = [r for r in range(len(transform)) if np.array_equal(transform[r], unit)]
+            if not rows:
+                raise ModelError(f"{self.name}: the new states must keep "
+                                 f"{self.flux_states[self.field_row]} as a state")
+            field_row = rows[0]
+        return replace(self, flux_states=tuple(flux_states), M=transform @ self.M @ inverse,
+                       N=transform @ self.N, F=transform @ self.F,
+                       ad=_row_in(self.ad, transform, inverse),
+                       aq=_row_in(self.aq, transform, inverse), field_row=field_row)
 
     def h(self, x, u):
         return self._evaluate(x, u, False)[1]

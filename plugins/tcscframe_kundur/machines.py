@@ -1,0 +1,60 @@
+"""The four generators as the grid library's sixth-order machines, in the paper's states.
+
+Each generator is the library's Sauer & Pai subtransient machine
+(:func:`tcscframe.grid.components.machines.sauer_pai`, Sauer & Pai 1998 eqs.
+(6.110)-(6.116); equations in ``docs/kundur.md``) with the data of :class:`MachineData`,
+rewritten (:meth:`~tcscframe.grid.components.flux_machine.FluxMachine.in_coordinates`) in
+the flux states of Kuiava et al. 2007 eqs. (2)-(9): ``(E'q, E'd, E''q, E''d)`` with
+``E''q = psi''d`` and ``E''d = -psi''q`` in place of the damper fluxes ``psi_1d, psi_2q``,
+the states the paper's model and every shipped result name. The plant evaluates them together
+as a :class:`~tcscframe.grid.components.machine_set.FluxMachineSet` (stator currents as
+algebraic variables).
+
+References
+----------
+P. W. Sauer, M. A. Pai, *Power System Dynamics and Stability*, Prentice Hall 1998, ch. 6-7.
+R. Kuiava, R. A. Ramos, N. G. Bretas, IEEE PES General Meeting 2007, eqs. (2)-(9).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from tcscframe.grid.components.machine_set import FluxMachineSet
+from tcscframe.grid.components.machines import sauer_pai
+
+from . import data
+
+#: The flux states in the paper's order (E'q, E'd, E''q, E''d).
+FLUX_STATES = ("Eq_t", "Ed_t", "Eq_st", "Ed_st")
+#: Every state of a generator, in the plant's order (``Efd``: the exciter's, when modelled).
+MACHINE_STATES = ("delta", "omega") + FLUX_STATES + ("Efd",)
+
+#: The plant's swing form per ``mechanical_input``: constant mechanical power (torque
+#: ``P_m/omega``) or constant torque, damping ``K_D (omega - 1)`` a torque in both.
+SWING = {"power": "mechanical_power", "torque": "torque"}
+
+
+def machine(name: str, m: data.MachineData, mechanical_input: str = "power"):
+    """Generator ``name`` (:data:`data.GENERATORS`) as a library machine in
+    :data:`FLUX_STATES`, pu on its rating ``m.rating_mva``."""
+    block = sauer_pai(name, data.GENERATORS[name]["inertia_s"], m.damping, m.xd, m.xq,
+                      m.xd_transient, m.xq_transient, m.xd_subtransient, m.xq_subtransient,
+                      m.xl, m.td0_transient, m.tq0_transient, m.td0_subtransient,
+                      m.tq0_subtransient, m.ra, machine_base_mva=m.rating_mva,
+                      system_base_mva=data.SYSTEM_BASE_MVA,
+                      base_frequency_hz=data.NOMINAL_FREQUENCY_HZ)
+    # (E'q, psi_1d, E'd, psi_2q) -> (E'q, E'd, E''q = a_q . s, E''d = a_d . s)
+    unit = np.eye(4)
+    transform = np.vstack([unit[0], unit[2], block.aq, block.ad])
+    return replace(block.in_coordinates(FLUX_STATES, transform),
+                   swing=SWING[mechanical_input])
+
+
+def machine_set(names: Sequence[str], m: data.MachineData,
+                mechanical_input: str = "power") -> FluxMachineSet:
+    """The generators ``names`` as one library machine set."""
+    return FluxMachineSet.from_machines([machine(n, m, mechanical_input) for n in names])
