@@ -9,7 +9,6 @@ from tcscframe.grid.loads import ZipLoads, ZipShares
 from tcscframe.types import Equilibrium
 
 from .case import remove_lines
-from .machines import initialise
 from .network import solve_load_flow
 
 
@@ -53,7 +52,11 @@ def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
                  + 1j * flow.q_gen[m_bus] * case.machine["q_share"])
     vb = voltage[m_bus]
     current = np.conj(s_machine / vb) / ms.scale          # machine base
-    delta, i_d, i_q, s, e0, efd, te = initialise(ms, vb, current)
+    rest = ms.initialise(vb, current)
+    delta, i_d, i_q, s, te = rest.delta, rest.i_d, rest.i_q, rest.s, rest.torque
+    # a mac_em machine's field input is its constant |E'|, PST's e0 (its E_fd is 0)
+    classical = ms.field_gain > 0
+    e0, efd = np.where(classical, rest.efd, 0.0), np.where(classical, 0.0, rest.efd)
     reference_angle = float(delta[plant.reference]) if plant.reference is not None else 0.0
     xc, vref = _controls_at_rest(plant, delta, s, i_d, i_q, vb, efd)
     # Generation at a bus without a machine (datane.m's bus 29) is a negative load of the
@@ -138,7 +141,7 @@ def _diagnostics(plant, flow, s_machine, delta, efd, vref, in_service, lines_out
                           "q_mvar": float(s_machine[k].imag * base),
                           "v_pu": float(abs(voltage[plant.machine_bus[k]])),
                           "rotor_angle_deg": float(np.rad2deg(delta[k])),
-                          "efd_pu": float(efd[k]), "model": str(plant.machines.models[k])}
+                          "efd_pu": float(efd[k]), "model": str(plant.machine_models[k])}
                   for k, label in enumerate(plant.labels)}
     return {
         "load_flow": {"iterations": flow.iterations, "mismatch_pu": flow.mismatch,

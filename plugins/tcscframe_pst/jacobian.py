@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 from .controls import SIGNALS
-from .machines import field_current_partials
 
 
 def _complex_linear(rows_re, rows_im, cols_re, cols_im, matrix, target, sign=1.0):
@@ -47,20 +46,20 @@ def analytic_jacobians(plant, x, z, u) -> dict:
     fx[d_rows, lay.omega[has_delta]] = plant.omega_s
     if plant.reference is not None:
         fx[d_rows, lay.omega[plant.reference]] -= plant.omega_s
-    two_h = 2 * ms.h
+    two_h = 2 * ms.inertia
     w_rows = lay.omega
     fx[w_rows, w_rows] = -ms.damping / two_h
-    # Te = psi''d iq - psi''q id, psi = c . s
+    # Te = E''d id + E''q iq, E'' = a . s (the library machine set's rows)
     for j in range(4):
         present = lay.flux[:, j] >= 0
         cols = lay.flux[present, j]
-        fx[w_rows[present], cols] += -(ms.cd[present, j] * i_q[present]
-                                       - ms.cq[present, j] * i_d[present]) / two_h[present]
+        fx[w_rows[present], cols] += -(ms.aq[present, j] * i_q[present]
+                                       + ms.ad[present, j] * i_d[present]) / two_h[present]
     fz[w_rows, zd] = q["psi_q"] / two_h
     fz[w_rows, zq] = -q["psi_d"] / two_h
 
     # -- flux equations -----------------------------------------------------------------
-    _, sat_slope = _saturation_slope(plant, q["s"][:, 0])
+    sat_slope = ms.saturation(q["s"])[1][:, 0, 0]
     for i in range(4):
         rows_present = lay.flux[:, i] >= 0
         rows = lay.flux[rows_present, i]
@@ -108,8 +107,8 @@ def analytic_jacobians(plant, x, z, u) -> dict:
 
     # -- stator equations (rows 0..n_m-1: d axis, n_m..2n_m-1: q axis) ---------------------
     rd, rq = mach, n_m + mach
-    gz[rd, zd], gz[rd, zq] = ms.ra, -ms.xpp
-    gz[rq, zd], gz[rq, zq] = ms.xpp, ms.ra
+    gz[rd, zd], gz[rd, zq] = ms.ra, -ms.xq2
+    gz[rq, zd], gz[rq, zq] = ms.xd2, ms.ra
     gz[rd, zre[bus]] += sin
     gz[rd, zim[bus]] += -cos
     gz[rq, zre[bus]] += cos
@@ -118,8 +117,8 @@ def analytic_jacobians(plant, x, z, u) -> dict:
     gx[rq[has_delta], d_rows] = -v_d[has_delta]
     for j in range(4):
         present = lay.flux[:, j] >= 0
-        gx[rd[present], lay.flux[present, j]] += ms.cq[present, j]
-        gx[rq[present], lay.flux[present, j]] += -ms.cd[present, j]
+        gx[rd[present], lay.flux[present, j]] += -ms.ad[present, j]
+        gx[rq[present], lay.flux[present, j]] += -ms.aq[present, j]
 
     # -- network: generation - loads - Y V - TCSC ------------------------------------------
     nre, nim = 2 * n_m + np.arange(lay.n_b), 2 * n_m + lay.n_b + np.arange(lay.n_b)
@@ -189,7 +188,7 @@ def _signal_derivatives(plant, q, n, k, m):
             ds_du[row["Vref"][signal.index], col] = 1.0
     st3 = np.flatnonzero(c.st3)
     if st3.size:
-        d_s, d_i = field_current_partials(ms, q["s"], mach[st3])
+        d_s, d_i = (d[mach[st3]] for d in ms.field_current_partials(q["s"]))
         for j in range(4):
             present = lay.flux[mach[st3], j] >= 0
             ds_dx[row["Ifd"][st3[present]], lay.flux[mach[st3[present]], j]] = d_s[present, j]
@@ -242,12 +241,6 @@ def _svc_blocks(plant, q, J):
     np.add.at(gz, (nre, re_col), 0.0)
     np.add.at(gz, (nre, im_col), b)       # Re(-jB (e + jf)) = B f
     np.add.at(gz, (nim, re_col), -b)      # Im(-jB (e + jf)) = -B e
-
-
-def _saturation_slope(plant, eq_t):
-    from .machines import saturation_term
-
-    return saturation_term(plant.machines, eq_t)
 
 
 def _output_blocks(plant, q, J):

@@ -25,7 +25,7 @@ from tcscframe.types import Equilibrium, OperatingPoint
 from .case import PstCase, load_case, remove_lines
 from .controls import SIGNALS, Controls
 from .layout import build_layout, machine_labels, parse_inputs, parse_outputs
-from .machines import build_machines, field_current, saturation_term
+from .machines import build_machines, machine_models
 from .network import admittance_matrix, branch_admittances, check_connected, solve_load_flow
 from .params import EventChanges, OperatingPointParameters, PstParameters
 
@@ -87,8 +87,10 @@ class PstCasePlant(Plant):
         p = self.parameters
         self.case: PstCase = load_case(p.file, p.overrides)
         case = self.case
-        self.machines = build_machines(case.machine, case.base_mva)
         self.labels = machine_labels(case)
+        self.machines = build_machines(case.machine, case.base_mva, self.labels,
+                                       p.frequency_hz)
+        self.machine_models = machine_models(case.machine)
         self.controls = Controls(case, self.labels, 1.0 / self.machines.scale)
         self.reference = self._reference_machine()
         self.layout = build_layout(case, self.machines, self.controls, self.reference)
@@ -287,8 +289,10 @@ class PstCasePlant(Plant):
         vb = voltage[self.machine_bus]
         v_d = vb.real * sin - vb.imag * cos
         v_q = vb.real * cos + vb.imag * sin
-        psi_d = np.sum(ms.cd * s, axis=1) + sp.e0
-        psi_q = np.sum(ms.cq * s, axis=1)
+        # the library's E''d, E''q (a mac_em machine's constant |E'| = e0 its field input);
+        # PST's subtransient fluxes psi''d = E''q, psi''q = -E''d
+        e_d, e_q = ms.emf(s, sp.e0)
+        psi_d, psi_q = e_q, -e_d
         n_e = self.controls.n_exciters
         vref_sig, pm_sig = np.zeros(n_e), np.zeros(lay.n_m)
         tcsc_sig = np.zeros(len(lay.tcsc))
@@ -299,7 +303,8 @@ class PstCasePlant(Plant):
         vt = np.abs(vb)
         pe_gen = v_d * i_d + v_q * i_q
         return dict(delta=delta, omega=omega, s=s, i_d=i_d, i_q=i_q, V=voltage, sin=sin,
-                    cos=cos, v_d=v_d, v_q=v_q, psi_d=psi_d, psi_q=psi_q, xc=x[lay.controls],
+                    cos=cos, v_d=v_d, v_q=v_q, e_d=e_d, e_q=e_q, psi_d=psi_d, psi_q=psi_q,
+                    xc=x[lay.controls],
                     vref=sp.vref + vref_sig,
                     pm_sig=pm_sig, tcsc_sig=tcsc_sig, B=x[lay.tcsc], vt=vt, pe_gen=pe_gen,
                     svc_sig=svc_sig, B_svc=x[lay.svc],
@@ -317,7 +322,9 @@ class PstCasePlant(Plant):
         st3 = np.flatnonzero(c.st3)
         if st3.size:
             rows = m[st3]
-            signals[4, st3] = field_current(ms, q["s"], q["i_d"], q["i_q"], rows)
+            # PST's fldcur; E_fd = 0 as it cancels (the exciter's output is not known yet)
+            signals[4, st3] = ms.field_current(q["s"], q["i_d"], q["i_q"],
+                                               np.zeros(ms.size))[rows]
             voltage = q["V"][self.machine_bus[rows]]
             current = (ms.scale * (q["i_d"] + 1j * q["i_q"]) * (q["sin"] - 1j * q["cos"]))[rows]
             signals[5:, st3] = voltage.real, voltage.imag, current.real, current.imag
@@ -344,12 +351,9 @@ class PstCasePlant(Plant):
         frame = q["omega"][self.reference] if self.reference is not None else 1.0
         has = lay.delta >= 0
         dx[lay.delta[has]] = self.omega_s * (q["omega"][has] - frame)
-        te = q["psi_d"] * q["i_q"] - q["psi_q"] * q["i_d"]
-        dx[lay.omega] = (sp.pm + q["pm_sig"] - te - ms.damping * (q["omega"] - 1.0)) / (2 * ms.h)
-        rate = (np.einsum("kij,kj->ki", ms.M, q["s"])
-                + np.einsum("kij,kj->ki", ms.N, np.column_stack([q["i_d"], q["i_q"]]))
-                + ms.F * efd[:, None])
-        rate[:, 0] += saturation_term(ms, q["s"][:, 0])[0]
+        te = ms.torque(q["e_d"], q["e_q"], q["i_d"], q["i_q"])
+        dx[lay.omega] = ms.swing_rate(q["omega"], sp.pm + q["pm_sig"], te)
+        rate = ms.flux_rates(q["s"], q["i_d"], q["i_q"], efd)
         present = lay.flux >= 0
         dx[lay.flux[present]] = rate[present]
         if len(lay.tcsc):
@@ -386,10 +390,11 @@ class PstCasePlant(Plant):
     def g(self, x, z, u):
         ms = self.machines
         q = self.unpack(x, z, u)
-        stator_d = q["v_d"] + ms.ra * q["i_d"] + q["psi_q"] - ms.xpp * q["i_q"]
-        stator_q = q["v_q"] + ms.ra * q["i_q"] - q["psi_d"] + ms.xpp * q["i_d"]
+        # PST's stator rows (ed, eq of mac_*.m) are minus the library's residuals
+        stator_d, stator_q = ms.stator_residuals(q["e_d"], q["e_q"], q["i_d"], q["i_q"],
+                                                 q["v_d"], q["v_q"])
         injection = self.network_residual(q)
-        return np.concatenate([stator_d, stator_q, injection.real, injection.imag])
+        return np.concatenate([-stator_d, -stator_q, injection.real, injection.imag])
 
     def line_flow(self, q, line: int) -> complex:
         """Complex power into line ``line`` at its from end (charging included), pu."""

@@ -95,15 +95,36 @@ def test_a_machine_in_other_flux_states_is_the_same_machine():
         block.in_coordinates(("a", "b", "c", "d"), transform[[1, 0, 2, 3]] + 0.5)
 
 
-def test_mac_sub_reproduces_the_pst_plugin_machine():
-    from tcscframe_pst.machines import build_machines, saturation_term
+def _pst_mac_sub_rates(k, s, i_d, i_q, efd, s10, s12):
+    """PST's mac_sub.m written out with mac_pot's constants m6..m15 (x''q = x''d), states
+    (E'q, psi_kd, E'd, psi_kq): the flux rates and psi''d, psi''q."""
+    xd, xq, xdt, xqt, xdst, xl = k["xd"], k["xq"], k["xd_t"], k["xq_t"], k["xd_s"], k["xl"]
+    xqst = xdst
+    m8 = xdt - xl
+    m9 = (xdst - xl) / m8
+    m7 = (xd - xdt) * m9
+    m10 = (xdt - xdst) / m8
+    m6 = (xd - xdt) / m8 * m10
+    m13 = xqt - xl
+    m14 = (xqst - xl) / m13
+    m12 = (xq - xqt) * m14
+    m15 = (xqt - xqst) / m13
+    m11 = (xq - xqt) / m13 * m15
+    eq_t, psi_kd, ed_t, psi_kq = s
+    # E_Isat through (0.8, 0.8), (1, 1 + S(1.0)), (1.2, 1.2 (1 + S(1.2))) above E'q = 0.8
+    a, b, c = np.linalg.solve([[0.64, 0.8, 1], [1, 1, 1], [1.44, 1.2, 1]],
+                              [0.8, 1 + s10, 1.2 * (1 + s12)])
+    e_isat = a * eq_t ** 2 + b * eq_t + c if eq_t >= 0.8 else eq_t
+    fldcur = e_isat + m6 * (eq_t - psi_kd) + m7 * i_d
+    rates = np.array([(efd - fldcur) / k["td0_t"],
+                      (-psi_kd + eq_t - m8 * i_d) / k["td0_s"],
+                      (-ed_t - m11 * (ed_t - psi_kq) - m12 * i_q) / k["tq0_t"],
+                      (ed_t - psi_kq - m13 * i_q) / k["tq0_s"]])
+    return rates, m9 * eq_t + m10 * psi_kd, m14 * ed_t + m15 * psi_kq
+
+
+def test_mac_sub_is_pst_mac_sub_written_out():
     k = KUNDUR
-    pst = build_machines({"xd": [k["xd"]], "xq": [k["xq"]], "xd_t": [k["xd_t"]],
-                          "xq_t": [k["xq_t"]], "xd_st": [k["xd_s"]], "xq_st": [0.0],
-                          "xl": [k["xl"]], "ra": [0.0025], "td0_t": [k["td0_t"]],
-                          "tq0_t": [k["tq0_t"]], "td0_st": [k["td0_s"]],
-                          "tq0_st": [k["tq0_s"]], "s10": [0.1], "s12": [0.4], "h": [6.5],
-                          "d0": [0.5], "d1": [0.0], "base_mva": [900.0]}, 100.0)
     block = models()["mac_sub"]
     rng = np.random.default_rng(11)
     for _ in range(5):
@@ -112,20 +133,45 @@ def test_mac_sub_reproduces_the_pst_plugin_machine():
         u = np.array([*rng.uniform(-1, 1, 2), rng.uniform(1, 3), 0.7])
         current = complex(*block.h(x, u)[:2]) * 100 / 900
         i = current * 1j * np.exp(-1j * x[0])
-        sat, _ = saturation_term(pst, s[:1])
-        rates = pst.M[0] @ s + pst.N[0] @ [i.real, i.imag] + pst.F[0] * u[2]
-        rates[0] += sat[0]
+        rates, psi_d, psi_q = _pst_mac_sub_rates(k, s, i.real, i.imag, u[2], 0.1, 0.4)
         assert block.f(x, u)[2:] == pytest.approx(rates, rel=1e-12, abs=1e-12)
-        # PST's swing (plant.py): 2H omega' = P_m - T_e - D (omega - 1), at omega = 1.01
+        # PST's swing: 2H omega' = P_m - T_e - D (omega - 1), T_e = psi''d iq - psi''q id
         x[1] = 1.01
-        psi_d, psi_q = pst.cd[0] @ s, pst.cq[0] @ s
         current = complex(*block.h(x, u)[:2]) * 100 / 900
         i = current * 1j * np.exp(-1j * x[0])
         te = psi_d * i.imag - psi_q * i.real
         assert block.f(x, u)[1] == pytest.approx((0.7 - te - 0.5 * 0.01) / 13.0, rel=1e-12)
-        # PST's subtransient fluxes: psi''d = cd . s = E''q, psi''q = cq . s = -E''d
-        assert block.aq @ s == pytest.approx(pst.cd[0] @ s, rel=1e-12)
-        assert -block.ad @ s == pytest.approx(pst.cq[0] @ s, rel=1e-12)
+        # PST's subtransient fluxes: psi''d = E''q, psi''q = -E''d
+        assert block.aq @ s == pytest.approx(psi_d, rel=1e-12)
+        assert -block.ad @ s == pytest.approx(psi_q, rel=1e-12)
+
+
+def test_mac_tra_and_mac_em_are_pst_written_out():
+    """PST's mac_tra.m: T'do E'q' = Efd - E_Isat(E'q) - (xd - x'd) id, T'qo E'd' = -E'd +
+    (xq - x'q) iq with x'q = x'd, psi''d = E'q, psi''q = -E'd behind x'd; mac_em.m: |E'|
+    behind x'd; both with PST's constant-torque swing."""
+    k = KUNDUR
+    tra = mc.mac_tra("G", k["h"], k["d"], k["xd"], k["xq"], k["xd_t"], k["td0_t"], 0.0,
+                     0.1, 0.4, 0.0025, **BASES)
+    assert (tra.xd2, tra.xq2, tra.swing) == (k["xd_t"], k["xd_t"], "torque")
+    a, b, c = mc.pst_saturation(0.1, 0.4)
+    rng = np.random.default_rng(13)
+    for _ in range(3):
+        s = rng.uniform(0.6, 1.3, 2)
+        x = np.concatenate([[rng.uniform(-1, 1), 1.0], s])
+        u = np.array([*rng.uniform(-1, 1, 2), rng.uniform(1, 3), 0.7])
+        i = complex(*tra.h(x, u)[:2]) * 100 / 900 * 1j * np.exp(-1j * x[0])
+        e_isat = a * s[0] ** 2 + b * s[0] + c if s[0] >= 0.8 else s[0]
+        expected = [(u[2] - e_isat - (k["xd"] - k["xd_t"]) * i.real) / k["td0_t"],
+                    (-s[1] + (k["xq"] - k["xd_t"]) * i.imag) / 999.0]
+        assert tra.f(x, u)[2:] == pytest.approx(expected, rel=1e-12, abs=1e-12)
+        te = s[0] * i.imag + s[1] * i.real          # psi''d iq - psi''q id
+        assert tra.h(x, u)[4] == pytest.approx(te, rel=1e-12)
+    em = mc.mac_em("G", k["h"], k["d"], k["xd_t"], 0.0025, **BASES)
+    x, u, ports = rest(em)
+    assert ports["Efd"] == pytest.approx(abs(VOLTAGE + (0.0025 + 0.3j) * CURRENT * 100 / 900),
+                                         rel=1e-12)
+    assert em.swing == "torque" and em.states == ("delta", "omega")
 
 
 def test_genrou_saturation_through_its_two_points_at_open_circuit():

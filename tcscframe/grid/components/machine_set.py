@@ -91,6 +91,9 @@ class FluxMachineSet:
         Per machine ``None`` or ``(Saturation, slots of its own states)``.
     machines : tuple of FluxMachine
         The blocks stacked.
+    field_saturation : tuple
+        ``(machines, coefficients, slot)`` of the machines with PST's ``E_Isat`` saturation,
+        evaluated as arrays (the others' saturation machine by machine).
     """
 
     names: tuple
@@ -114,6 +117,7 @@ class FluxMachineSet:
     swing: str
     saturations: tuple
     machines: tuple
+    field_saturation: tuple = ()
 
     @classmethod
     def from_machines(cls, machines: Sequence[FluxMachine],
@@ -148,11 +152,20 @@ class FluxMachineSet:
         column = lambda name: np.array([float(getattr(m, name)) for m in machines])  # noqa: E731
         field_time = np.array([m.field_time if m.field_row is not None else 0.0
                                for m in machines])
+        pst = [j for j, m in enumerate(machines) if m.saturation.kind == "pst"]
+        field_saturation = (np.array(pst, int),
+                            np.array([machines[j].saturation.coefficients for j in pst]
+                                     ).reshape(len(pst), 3),
+                            np.array([slots.index(machines[j].flux_states[0]) for j in pst],
+                                     int),
+                            np.array([machines[j].saturation.gains[0] for j in pst]))
+        for j in pst:      # PST's E_Isat enters the E'q row, the first state, alone
+            assert machines[j].saturation.rows == (0,)
         return cls(tuple(m.name for m in machines), slots, present, M, N, F, ad, aq,
                    column("field_gain"), column("xd2"), column("xq2"), column("ra"),
                    column("inertia"), column("damping"), column("scale"), column("omega_b"),
                    column("xq_angle"), field_time, swings.pop(), tuple(saturations),
-                   machines)
+                   machines, field_saturation)
 
     @property
     def size(self) -> int:
@@ -222,20 +235,35 @@ class FluxMachineSet:
                  + np.einsum("kij,kj->ki", self.N, np.column_stack([i_d, i_q]))
                  + self.F * np.asarray(efd, float)[:, None])
         if any(self.saturations):
-            rates += self.saturation(s)[0]
+            rates += self.saturation(s, slopes=False)[0]
         return rates
 
-    def saturation(self, s):
-        """``sat(s)`` (n, k) and its Jacobian ``d sat / ds`` (n, k, k): each machine's
-        :class:`~tcscframe.grid.components.flux_machine.Saturation` on its own slots."""
-        term, slope = np.zeros(s.shape), np.zeros(s.shape + (s.shape[1],))
+    def saturation(self, s, slopes: bool = True):
+        """``sat(s)`` (n, k) and its Jacobian ``d sat / ds`` (n, k, k; ``None`` unless
+        ``slopes``): each machine's :class:`~tcscframe.grid.components.flux_machine.
+        Saturation` on its own slots, PST's ``E_Isat`` as arrays over machines."""
+        term = np.zeros(s.shape)
+        slope = np.zeros(s.shape + (s.shape[1],)) if slopes else None
+        index, (a, b, c), slot, gain = (self.field_saturation[0], self.field_saturation[1].T,
+                                        self.field_saturation[2], self.field_saturation[3])
+        if index.size:
+            # Saturation "pst" (flux_machine.py): -gain (a E'q^2 + (b - 1) E'q + c) at
+            # E'q >= 0.8
+            eq = s[index, slot]
+            active = eq >= 0.8
+            term[index, slot] = np.where(active, -gain * (a * eq ** 2 + (b - 1.0) * eq + c),
+                                         0.0)
+            if slopes:
+                slope[index, slot, slot] = np.where(active, -gain * (2 * a * eq + b - 1.0),
+                                                    0.0)
         for j, entry in enumerate(self.saturations):
-            if entry is None:
+            if entry is None or entry[0].kind == "pst":
                 continue
             sat, own = entry
             value, jac = sat(s[j, own], self.ad[j, own], self.aq[j, own])
             term[j, own] = value
-            slope[j][np.ix_(own, own)] = jac
+            if slopes:
+                slope[j][np.ix_(own, own)] = jac
         return term, slope
 
     def field_current(self, s, i_d, i_q, efd):
@@ -243,6 +271,17 @@ class FluxMachineSet:
         machine with a field winding; ``E_fd`` for a classical machine)."""
         rate = self.flux_rates(s, i_d, i_q, efd)[:, 0] if s.shape[1] else 0.0
         return efd - self.field_time * rate
+
+    def field_current_partials(self, s):
+        """``d(X_ad I_fd) / d s`` (n, k) and ``/ d(i_d, i_q)`` (n, 2) of
+        :meth:`field_current` (its ``E_fd`` terms cancel: ``E_fd - T'_d0 F E_fd = 0``)."""
+        slope = self.saturation(s)[1] if any(self.saturations) else None
+        d_s = self.M[:, 0, :].copy() if s.shape[1] else np.zeros((self.size, 0))
+        if slope is not None:
+            d_s += slope[:, 0, :]
+        time = self.field_time[:, None]
+        d_i = self.N[:, 0, :] if s.shape[1] else np.zeros((self.size, 2))
+        return -time * d_s, -time * d_i
 
     # -- steady state ------------------------------------------------------------------------
     def initialise(self, voltage, current) -> MachineRest:
@@ -275,11 +314,19 @@ class FluxMachineSet:
         rhs[:, k] = e_q
         unknown = np.linalg.solve(lhs, rhs[:, :, None])[:, :, 0]
         s, efd = unknown[:, :k], unknown[:, k]
-        for j, entry in enumerate(self.saturations):
-            if entry is not None:
-                # saturation moves the rotor angle too (GENROU's q axis): the block's own
-                # Newton's method on angle, fluxes and E_fd
-                delta[j], s[j], efd[j] = self._saturated_rest(j, voltage[j], current[j])
+        if any(self.saturations):
+            # a saturation in the field row alone, of E'q alone (PST's E_Isat, GENSAL's),
+            # leaves the fluxes where they are and moves E_fd; any other moves the rotor
+            # angle too (GENROU's q axis): the block's own Newton's method on all of them
+            term = self.saturation(s, slopes=False)[0]
+            for j, entry in enumerate(self.saturations):
+                if entry is None:
+                    continue
+                if entry[0].kind in ("pst", "eq"):
+                    slot = entry[1][0]
+                    efd[j] -= term[j, slot] / self.F[j, slot]
+                else:
+                    delta[j], s[j], efd[j] = self._saturated_rest(j, voltage[j], current[j])
         i_d, i_q = park(delta, current)
         ed, eq = self.emf(s, efd)
         return MachineRest(delta, s, efd, i_d, i_q, self.torque(ed, eq, i_d, i_q))

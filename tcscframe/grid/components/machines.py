@@ -44,6 +44,8 @@ Models (:data:`DYR_MODELS` reads the first four from PSS/E DYR records):
   ``(E'_q, psi_kd, E'_d, psi_kq)`` (PST's ``E'_d`` is minus Sauer & Pai's) with PST's
   saturation ``E_Isat(E'_q) = a E'_q^2 + b E'_q + c`` through
   ``(0.8, 0.8), (1, 1 + S(1.0)), (1.2, 1.2 (1 + S(1.2)))`` above ``E'_q = 0.8``.
+- ``mac_tra`` (PST's transient machine, ``mac_tra.m``): ``two_axis`` with ``X'_q = X'_d``,
+  PST's ``E_Isat`` and swing; ``mac_em`` (``mac_em.m``): ``GENCLS`` with PST's swing.
 
 PSS/E quadratic saturation: ``S_e(x) = B (x - A)^2 / x`` above ``A``, with ``A, B`` through
 ``S_e(1.0) = S(1.0)`` and ``S_e(1.2) = S(1.2)``.
@@ -62,6 +64,8 @@ terms and the swing equation read there).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from tcscframe.errors import ModelError
@@ -69,7 +73,8 @@ from tcscframe.errors import ModelError
 from .flux_machine import NO_SATURATION, FluxMachine, Saturation, quadratic_saturation
 
 __all__ = ["FluxMachine", "DYR_MODELS", "DYR_PARAMETERS", "classical", "two_axis", "sauer_pai",
-           "genrou", "gensal", "mac_sub", "pst_saturation", "quadratic_saturation"]
+           "genrou", "gensal", "mac_sub", "mac_tra", "mac_em", "pst_saturation",
+           "quadratic_saturation"]
 
 
 # -- the models ----------------------------------------------------------------------------
@@ -200,6 +205,24 @@ def mac_sub(name, h, d, xd, xq, xd_t, xq_t, xd_s, xl, td0_t, tq0_t, td0_s, tq0_s
                        ra=machine.ra, inertia=machine.inertia, damping=machine.damping,
                        scale=machine.scale, omega_b=machine.omega_b, name=name, field_row=0,
                        field_time=td0_t, saturation=sat, xq_angle=xq, swing="torque")
+
+
+def mac_tra(name, h, d, xd, xq, xd_t, td0_t, tq0_t, s10=0.0, s12=0.0, ra=0.0,
+            **bases) -> FluxMachine:
+    """PST's ``mac_tra`` (``mac_tra.m``): the ``two_axis`` machine with PST's ``X'_q = X'_d``,
+    zero ``T'_q0`` as 999 s, PST's ``E_Isat`` saturation and constant-torque swing."""
+    tq0_t = tq0_t or 999.0
+    machine = two_axis(name, h, d, xd, xq, xd_t, xd_t, td0_t, tq0_t, ra, **bases)
+    coefficients = pst_saturation(s10, s12)
+    sat = (Saturation("pst", coefficients, rows=(0,), gains=(1.0 / td0_t,))
+           if any(coefficients) else NO_SATURATION)
+    return replace(machine, saturation=sat, swing="torque")
+
+
+def mac_em(name, h, d, xd_t, ra=0.0, **bases) -> FluxMachine:
+    """PST's ``mac_em`` (``mac_em.m``): the classical machine, constant ``|E'| = E_fd`` behind
+    ``R_a + j X'_d``, with PST's constant-torque swing."""
+    return replace(classical(name, h, d, xd_t, ra, **bases), swing="torque")
 
 
 # -- DYR records ----------------------------------------------------------------------------
