@@ -47,6 +47,10 @@ def _machine_blocks(plant, s, blocks):
     d_ed, d_eq, d_id, d_iq = ms.torque_partials(ed, eq, s["Id"], s["Iq"])
     te = ms.torque(ed, eq, s["Id"], s["Iq"])
     d_omega, d_te, _ = ms.swing_partials(s["omega"], sp.mechanical, te)
+    # the swing rows' columns over the flux states and the stator currents, every machine
+    torque_flux = (d_te * d_ed)[:, None] * ms.ad + (d_te * d_eq)[:, None] * ms.aq
+    torque_current = np.column_stack([d_te * d_id, d_te * d_iq])
+    d_omega = np.broadcast_to(d_omega, te.shape)
     for j, bus in enumerate(plant.machine_bus):
         delta = s["delta"][j]
         sin, cos = np.sin(delta), np.cos(delta)
@@ -59,17 +63,16 @@ def _machine_blocks(plant, s, blocks):
                 fx[col_d, ix["omega"][plant.reference_index]] -= OMEGA_S
         rows = [ix[name][j] for name in ms.flux_states]
         fx[row_w, row_w] = d_omega[j]
-        fx[row_w, rows] = d_te[j] * (d_ed[j] * ms.ad[j] + d_eq[j] * ms.aq[j])
-        fz[row_w, i_col] = d_te[j] * d_id[j]
-        fz[row_w, i_col + 1] = d_te[j] * d_iq[j]
+        fx[row_w, rows] = torque_flux[j]
+        fz[row_w, i_col:i_col + 2] = torque_current[j]
         fx[np.ix_(rows, rows)] = ms.M[j]
         fz[np.ix_(rows, [i_col, i_col + 1])] = ms.N[j]
         if p.field_voltage == "exciter":
-            row_e, te_exc = ix["Efd"][j], plant.exciter_time_constant[j]
+            row_e, exciters = ix["Efd"][j], plant.exciters
             fx[rows, row_e] = ms.F[j]
-            fx[row_e, row_e] = -1.0 / te_exc
+            fx[row_e, row_e] = exciters.a[j]
             if v_col >= 0:
-                gain = -plant.exciter_gain[j] / te_exc / abs(s["V"][bus])
+                gain = exciters.b_vt[j] / abs(s["V"][bus])      # |Vt| = |V|
                 fz[row_e, v_col] = gain * s["V"][bus].real
                 fz[row_e, v_col + 1] = gain * s["V"][bus].imag
         # stator equations: rows i_col (d axis) and i_col + 1 (q axis) of g

@@ -1,4 +1,5 @@
-"""The four generators as the grid library's sixth-order machines, in the paper's states.
+"""The four generators as the grid library's sixth-order machines, in the paper's states,
+and their static exciters as the library's PST ``smpexc``.
 
 Each generator is the library's Sauer & Pai subtransient machine
 (:func:`tcscframe.grid.components.machines.sauer_pai`, Sauer & Pai 1998 eqs.
@@ -10,6 +11,13 @@ the states the paper's model and every shipped result name. The plant evaluates 
 as a :class:`~tcscframe.grid.components.machine_set.FluxMachineSet` (stator currents as
 algebraic variables).
 
+The exciter ``T_E Efd' = K_A (Vref - |Vt|) - Efd`` (paper sec. V) is the library's
+:class:`~tcscframe.grid.components.pst_controls.PSTSimpleExciter` with ``T_R = T_B = T_C = 0``
+and no limits, a linear block: the plant evaluates all of them through their state-space
+rows (:func:`tcscframe.grid.components.linear.affine_form`), since one Python call per block
+and evaluation costs more than the whole of the plant's ``f`` (85 us against 77 us for the
+design plant's three exciters, measured when they were first tried block by block).
+
 References
 ----------
 P. W. Sauer, M. A. Pai, *Power System Dynamics and Stability*, Prentice Hall 1998, ch. 6-7.
@@ -19,12 +27,14 @@ R. Kuiava, R. A. Ramos, N. G. Bretas, IEEE PES General Meeting 2007, eqs. (2)-(9
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from tcscframe.grid.components.linear import affine_form
 from tcscframe.grid.components.machine_set import FluxMachineSet
 from tcscframe.grid.components.machines import sauer_pai
+from tcscframe.grid.components.pst_controls import PSTSimpleExciter
 
 from . import data
 
@@ -58,3 +68,33 @@ def machine_set(names: Sequence[str], m: data.MachineData,
                 mechanical_input: str = "power") -> FluxMachineSet:
     """The generators ``names`` as one library machine set."""
     return FluxMachineSet.from_machines([machine(n, m, mechanical_input) for n in names])
+
+
+@dataclass(frozen=True)
+class ExciterRows:
+    """The exciters' rate rows ``Efd' = a Efd + b_vt |Vt| + b_ref Vref + c`` (arrays over
+    machines; 1/s), from the library blocks' state-space form."""
+
+    a: np.ndarray
+    b_vt: np.ndarray
+    b_ref: np.ndarray
+    c: np.ndarray
+
+    def reference(self, efd, terminal):
+        """``Vref`` that puts each exciter at rest at ``efd`` and ``|Vt| = terminal``."""
+        return -(self.a * efd + self.b_vt * terminal + self.c) / self.b_ref
+
+
+def exciter_rows(names: Sequence[str], gains, time_constants) -> ExciterRows:
+    """The static exciters of generators ``names`` (gains ``K_A``, time constants ``T_E``,
+    s) as library blocks, in their state-space rows."""
+    rows = []
+    for name, gain, time_constant in zip(names, gains, time_constants):
+        block = PSTSimpleExciter(f"{name}.exc", 0.0, float(gain), float(time_constant), 0.0,
+                                 0.0)
+        assert block.states == ("Efd",) and block.inputs == ("Vt", "Vref", "Vs")
+        form = affine_form(block, [1.0], [1.0, 1.0, 0.0])
+        rows.append((form.A[0, 0], form.B[0, 0], form.B[0, 1], form.c[0]))
+    a, b_vt, b_ref, c = (np.array(column, float) for column in zip(*rows)) if rows else \
+        (np.zeros(0),) * 4
+    return ExciterRows(a, b_vt, b_ref, c)

@@ -23,7 +23,7 @@ from tcscframe.interfaces import Plant, PlantVocabulary
 from tcscframe.types import Equilibrium, OperatingPoint
 
 from . import data
-from .machines import MACHINE_STATES, machine_set
+from .machines import MACHINE_STATES, exciter_rows, machine_set
 from .network import build_network, solve_power_flow
 from .params import KundurParameters, OperatingPointParameters
 from .residuals import OMEGA_S, BoundResiduals
@@ -95,6 +95,8 @@ class KundurTwoArea(Plant):
         self.exciter_gain = np.array(p.per_machine("exciter_gain", self.machines))
         self.exciter_time_constant = np.array(p.per_machine("exciter_time_constant",
                                                             self.machines))
+        self.exciters = exciter_rows(self.machines, self.exciter_gain,
+                                     self.exciter_time_constant)
         per_machine = [s for s in MACHINE_STATES if s != "Efd" or p.field_voltage == "exciter"]
         self.reference_index = (self.machines.index(p.reference_machine)
                                 if p.variant == "full" else None)
@@ -350,7 +352,7 @@ class KundurTwoArea(Plant):
             raise ModelError(f"operating point {operating_point.name!r}: {exc}") from None
         init = initialise_machines(self.generator_set, flow)
         setpoints = initial_setpoints(self, init, flow.voltage, load_p, load_q)
-        bound = type(self)(p, setpoints)
+        bound = self._with_setpoints(setpoints)
         p_tie = bound.tie_line_power(flow.voltage, self.tcsc_reactance)
         x, z, u = initial_vectors(self, init, flow.voltage, p_tie)
         diagnostics = equilibrium_diagnostics(self, flow, load_p, load_q, p_tie)

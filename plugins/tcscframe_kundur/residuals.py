@@ -82,13 +82,13 @@ class BoundResiduals:
         else:
             self.flux_matrix = np.hstack([states, np.zeros((4, 1)), currents])
             self.flux_constant = np.outer(field, sp.field_voltage)
-        self.exciter_gain = plant.exciter_gain
-        self.exciter_time_constant = plant.exciter_time_constant
+        self.exciters = plant.exciters
         self.voltage_reference = np.array(sp.voltage_reference, float)
         # stator: (E''d + j E''q) + Id (-Ra - j X''d) + Iq (X''q - j Ra) - (Vd + j Vq)
         #       = Es + (-Ra - j X''d) I + (X''q - X''d) Iq - (Vd + j Vq),   I = Id + j Iq
         self.stator_current = -machines.ra - 1j * machines.xd2
         self.gap = machines.xq2 - machines.xd2
+        self.has_gap = bool(np.any(self.gap))
         # (E''d, E''q) pairs of every machine gathered side by side: viewed as E''d + j E''q
         slot_d, slot_q = machines.emf_slots()
         # f's table holds the flux states in the set's order after delta and omega
@@ -184,7 +184,8 @@ class BoundResiduals:
         residual = out.view(complex)
         stator = (x[self.stator_source].view(complex) + self.stator_current * current
                   + voltage[self.machine_bus] * rotation.conjugate())
-        stator += self.gap * current.imag
+        if self.has_gap:
+            stator += self.gap * current.imag
         residual[:n] = stator
         injection = residual[n:]
         np.matmul(self.negative_admittance, voltage, out=injection)
@@ -216,8 +217,9 @@ class BoundResiduals:
         voltage = z[2 * n:].view(complex)
         if self.exciter:
             terminal = np.abs(voltage[self.machine_bus])
-            rates[6] = (self.exciter_gain * (self.voltage_reference - terminal)
-                        - table[6]) / self.exciter_time_constant
+            e = self.exciters
+            rates[6] = e.a * table[6] + e.b_vt * terminal + e.b_ref * self.voltage_reference \
+                + e.c
         dx = np.empty(self.n_states + 1)
         dx[self.scatter] = rates
         x_state = float(x[self.ix_tcsc])

@@ -71,7 +71,7 @@ def initial_setpoints(plant, init, voltage, load_p, load_q) -> Setpoints:
     terminal = np.abs(voltage[plant.machine_bus])
     return Setpoints(
         mechanical=np.array([s["torque"] for s in states]),
-        voltage_reference=terminal + efd / plant.exciter_gain, field_voltage=efd,
+        voltage_reference=plant.exciters.reference(efd, terminal), field_voltage=efd,
         load_p=np.asarray(load_p, float), load_q=np.asarray(load_q, float),
         load_v0=np.abs(voltage[plant.load_bus]), fixed_voltage=np.array(voltage, complex),
         reference_angle=init[p.reference_machine]["delta"] if p.variant == "full" else 0.0,

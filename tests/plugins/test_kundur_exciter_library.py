@@ -1,8 +1,10 @@
 """The Kundur plugin's static exciter, T_E Efd' = K_A (Vref - |V|) - Efd (docs/kundur.md), is
 the library's PST smpexc with T_R = T_B = T_C = 0 and no limits, and PSS/E's SEXS with
 T_A/T_B = T_B = 0: at the plugin's equilibrium the library block returns the plugin's
-reference, and its f and Jacobian equal the plugin's exciter rows (1e-12) there and at
-points off it."""
+reference, and its f and Jacobian equal the plugin's exciter rows (1e-12; f to 1e-11 absolute,
+the rounding of its K_A/T_E = 2e4 terms) there and at points off it. (The plugin takes its
+exciter rows from the smpexc block's state-space form, tcscframe_kundur.machines; the SEXS
+block is a second, independent reading of the same equation.)"""
 
 import numpy as np
 import pytest
@@ -52,7 +54,8 @@ def test_library_exciter_is_the_kundur_exciter(bound, which):
             u = np.array([abs(v), ports["Vref"], 0.0])
             state = np.array([x[row]])
             rate = block.f(state, u)[0]
-            assert rate == pytest.approx(plant.f(x, z, eq.u)[row], rel=1e-12, abs=1e-12)
+            # the rate is a difference of terms K_A/T_E |V| ~ 2e4: rounding ~1e-16 of those
+            assert rate == pytest.approx(plant.f(x, z, eq.u)[row], rel=1e-12, abs=1e-11)
             j_block = block.jacobians(state, u)
             j_plant = plant.jacobians(type(eq)(eq.operating_point, x, z, eq.u, eq.y,
                                                eq.diagnostics)) if step else jac

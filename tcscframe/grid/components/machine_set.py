@@ -167,6 +167,15 @@ class FluxMachineSet:
                    column("xq_angle"), field_time, swings.pop(), tuple(saturations),
                    machines, field_saturation)
 
+    def __post_init__(self):
+        # constants of the per-call equations, computed once (f runs thousands of times)
+        object.__setattr__(self, "_gap", self.xq2 - self.xd2)
+        object.__setattr__(self, "_has_gap", bool(np.any(self._gap)))
+        object.__setattr__(self, "_two_h", 2 * self.inertia)
+        object.__setattr__(self, "_swing", SWING_FORMS[self.swing])
+        object.__setattr__(self, "_emf_slots", self.emf_slots())
+        object.__setattr__(self, "_rows", np.arange(len(self.names)))
+
     @property
     def size(self) -> int:
         return len(self.names)
@@ -199,6 +208,9 @@ class FluxMachineSet:
     # -- equations ---------------------------------------------------------------------------
     def emf(self, s, efd):
         """``(E''_d, E''_q)`` of every machine from its flux slots ``s`` (n, k) and ``E_fd``."""
+        if self._emf_slots is not None:        # the EMFs are states: read them
+            slot_d, slot_q = self._emf_slots
+            return s[self._rows, slot_d], s[self._rows, slot_q]
         ed = np.einsum("kj,kj->k", self.ad, s)
         eq = np.einsum("kj,kj->k", self.aq, s) + self.field_gain * efd
         return ed, eq
@@ -210,7 +222,10 @@ class FluxMachineSet:
 
     def torque(self, ed, eq, i_d, i_q):
         """Air-gap torque ``T_e`` (pu on the machine base)."""
-        return ed * i_d + eq * i_q + (self.xq2 - self.xd2) * i_d * i_q
+        torque = ed * i_d + eq * i_q
+        if self._has_gap:       # X''q = X''d for most models: the term is zero
+            torque += self._gap * i_d * i_q
+        return torque
 
     def torque_partials(self, ed, eq, i_d, i_q):
         """``dT_e / d(E''_d, E''_q, i_d, i_q)``, four arrays."""
@@ -220,7 +235,7 @@ class FluxMachineSet:
     def swing_rate(self, omega, pm, te):
         """``omega'`` (1/s) by :attr:`swing`: ``pm`` is the mechanical power (``power``,
         ``classical``, ``mechanical_power``) or torque (``torque``), machine base."""
-        return SWING_FORMS[self.swing].rate(omega, pm, te, self.damping) / (2 * self.inertia)
+        return self._swing.rate(omega, pm, te, self.damping) / self._two_h
 
     def swing_partials(self, omega, pm, te):
         """``d omega' / d(omega, T_e, P_m)`` at ``omega``, ``pm``, ``te`` (three arrays)."""
