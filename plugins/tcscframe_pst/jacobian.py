@@ -1,7 +1,9 @@
-"""Analytic Jacobians of a PST-case plant's f, g, h (derived by hand from the equations in
-:mod:`tcscframe_pst.machines` and :mod:`tcscframe_pst.plant`; the exciters' and
-stabilisers' are the library blocks' own, :mod:`tcscframe_pst.controls`), checked against
-central differences in ``tests/plugins/test_pst_*``.
+"""Analytic Jacobians of a PST-case plant's f, g, h: the machines' from the grid library's
+machine set (its flux matrices, EMF rows, stator reactances and saturation slope,
+:mod:`tcscframe_pst.machines`), the network's, TCSC's and SVC's derived by hand from
+:mod:`tcscframe_pst.plant`, the exciters' and stabilisers' the library blocks' own
+(:mod:`tcscframe_pst.controls`); checked against central differences in
+``tests/plugins/test_pst_*``.
 
 Written out because the project depends on numpy/scipy only (no automatic differentiation);
 every block is filled with fancy indexing over all machines or buses at once. Rectangular
