@@ -92,8 +92,8 @@ class FluxMachineSet:
     machines : tuple of FluxMachine
         The blocks stacked.
     field_saturation : tuple
-        ``(machines, coefficients, slot)`` of the machines with PST's ``E_Isat`` saturation,
-        evaluated as arrays (the others' saturation machine by machine).
+        ``(machines, coefficients (m, 3), slot, gain)`` of the ``m`` machines with PST's
+        ``E_Isat`` saturation, evaluated as arrays (the others' machine by machine).
     """
 
     names: tuple
@@ -117,7 +117,7 @@ class FluxMachineSet:
     swing: str
     saturations: tuple
     machines: tuple
-    field_saturation: tuple = ()
+    field_saturation: tuple
 
     @classmethod
     def from_machines(cls, machines: Sequence[FluxMachine],
