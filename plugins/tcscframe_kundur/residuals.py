@@ -84,6 +84,9 @@ class BoundResiduals:
             self.flux_constant = np.outer(field, sp.field_voltage)
         self.exciters = plant.exciters
         self.voltage_reference = np.array(sp.voltage_reference, float)
+        # the exciters' rows at the bound set point: Efd' = a Efd + b_vt |Vt| + offset
+        self.exciter_offset = (self.exciters.b_ref * self.voltage_reference
+                               + self.exciters.c)
         # stator: (E''d + j E''q) + Id (-Ra - j X''d) + Iq (X''q - j Ra) - (Vd + j Vq)
         #       = Es + (-Ra - j X''d) I + (X''q - X''d) Iq - (Vd + j Vq),   I = Id + j Iq
         self.stator_current = -machines.ra - 1j * machines.xd2
@@ -218,8 +221,7 @@ class BoundResiduals:
         if self.exciter:
             terminal = np.abs(voltage[self.machine_bus])
             e = self.exciters
-            rates[6] = e.a * table[6] + e.b_vt * terminal + e.b_ref * self.voltage_reference \
-                + e.c
+            rates[6] = e.a * table[6] + e.b_vt * terminal + self.exciter_offset
         dx = np.empty(self.n_states + 1)
         dx[self.scatter] = rates
         x_state = float(x[self.ix_tcsc])
