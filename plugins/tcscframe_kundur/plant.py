@@ -238,8 +238,6 @@ class KundurTwoArea(Plant):
         if self.reference_index is not None:
             delta[self.reference_index] = sp.reference_angle
         s["delta"] = delta
-        # (d + jq) = V e^{-j(delta - pi/2)}: the rotation is shared by g's two uses
-        s["rotation"] = np.exp(1j * (delta - np.pi / 2))
         if p.field_voltage != "exciter":
             s["Efd"] = sp.field_voltage
         s["Id"], s["Iq"] = z[0:2 * len(self.machines):2], z[1:2 * len(self.machines):2]
