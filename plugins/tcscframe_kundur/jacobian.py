@@ -47,10 +47,11 @@ def _machine_blocks(plant, s, blocks):
     d_ed, d_eq, d_id, d_iq = ms.torque_partials(ed, eq, s["Id"], s["Iq"])
     te = ms.torque(ed, eq, s["Id"], s["Iq"])
     d_omega, d_te, _ = ms.swing_partials(s["omega"], sp.mechanical, te)
-    # the swing rows' columns over the flux states and the stator currents, every machine
-    torque_flux = (d_te * d_ed)[:, None] * ms.ad + (d_te * d_eq)[:, None] * ms.aq
-    torque_current = np.column_stack([d_te * d_id, d_te * d_iq])
-    d_omega = np.broadcast_to(d_omega, te.shape)
+    # per machine as Python floats: the loop below sets single entries
+    d_omega = np.broadcast_to(d_omega, te.shape).tolist()
+    swing_d, swing_q = (d_te * d_ed).tolist(), (d_te * d_eq).tolist()
+    swing_id, swing_iq = (d_te * d_id).tolist(), (d_te * d_iq).tolist()
+    ra, xd2, xq2, scales = ms.ra.tolist(), ms.xd2.tolist(), ms.xq2.tolist(), ms.scale.tolist()
     for j, bus in enumerate(plant.machine_bus):
         delta = s["delta"][j]
         sin, cos = np.sin(delta), np.cos(delta)
@@ -62,9 +63,15 @@ def _machine_blocks(plant, s, blocks):
             if plant.reference_index is not None:
                 fx[col_d, ix["omega"][plant.reference_index]] -= OMEGA_S
         rows = [ix[name][j] for name in ms.flux_states]
+        (cols_d, vals_d), (cols_q, vals_q) = plant.emf_columns[j]
         fx[row_w, row_w] = d_omega[j]
-        fx[row_w, rows] = torque_flux[j]
-        fz[row_w, i_col:i_col + 2] = torque_current[j]
+        # T_e depends on the states through E''d = a_d . s and E''q = a_q . s
+        for cols, vals, slope, row in ((cols_d, vals_d, swing_d[j], i_col),
+                                       (cols_q, vals_q, swing_q[j], i_col + 1)):
+            for col, coefficient in zip(cols, vals):
+                fx[row_w, col] += slope * coefficient
+                gx[row, col] = coefficient       # the stator residuals' E'' terms
+        fz[row_w, i_col], fz[row_w, i_col + 1] = swing_id[j], swing_iq[j]
         fx[np.ix_(rows, rows)] = ms.M[j]
         fz[np.ix_(rows, [i_col, i_col + 1])] = ms.N[j]
         if p.field_voltage == "exciter":
@@ -76,14 +83,12 @@ def _machine_blocks(plant, s, blocks):
                 fz[row_e, v_col] = gain * s["V"][bus].real
                 fz[row_e, v_col + 1] = gain * s["V"][bus].imag
         # stator equations: rows i_col (d axis) and i_col + 1 (q axis) of g
-        gz[i_col, i_col], gz[i_col, i_col + 1] = -ms.ra[j], ms.xq2[j]
-        gz[i_col + 1, i_col], gz[i_col + 1, i_col + 1] = -ms.xd2[j], -ms.ra[j]
-        gx[i_col, rows] = ms.ad[j]
-        gx[i_col + 1, rows] = ms.aq[j]
+        gz[i_col, i_col], gz[i_col, i_col + 1] = -ra[j], xq2[j]
+        gz[i_col + 1, i_col], gz[i_col + 1, i_col + 1] = -xd2[j], -ra[j]
         if plant.has_delta[j]:
             gx[i_col, col_d], gx[i_col + 1, col_d] = -v_q, v_d
         if v_col >= 0:
-            scale = ms.scale[j]
+            scale = scales[j]
             gz[i_col, v_col], gz[i_col, v_col + 1] = -sin, cos
             gz[i_col + 1, v_col], gz[i_col + 1, v_col + 1] = -cos, -sin
             # the machine's current injection into its bus's current balance

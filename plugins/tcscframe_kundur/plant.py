@@ -136,6 +136,13 @@ class KundurTwoArea(Plant):
         self._state_table = np.vstack([index[name] for name in MACHINE_STATES])
         self._state_present = self._state_table >= 0
         self._state_gather = np.maximum(self._state_table, 0)
+        # each machine's E''d, E''q as (state indices, coefficients): the nonzeros of its EMF
+        # rows, which the Jacobian sets entry by entry
+        flux = np.vstack([index[name] for name in self.machine_set.flux_states])
+        self.emf_columns = [
+            tuple((flux[np.flatnonzero(row), j].tolist(), row[np.flatnonzero(row)].tolist())
+                  for row in (self.machine_set.ad[j], self.machine_set.aq[j]))
+            for j in range(len(self.machines))]
 
     @property
     def state_names(self):
