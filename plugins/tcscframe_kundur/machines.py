@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -66,8 +67,25 @@ def machine(name: str, m: data.MachineData, mechanical_input: str = "power"):
 
 def machine_set(names: Sequence[str], m: data.MachineData,
                 mechanical_input: str = "power") -> FluxMachineSet:
-    """The generators ``names`` as one library machine set."""
-    return FluxMachineSet.from_machines([machine(n, m, mechanical_input) for n in names])
+    """The generators ``names`` as one library machine set (built once per data: a plant is
+    constructed for every parameter variant a run tries, and building the blocks costs more
+    than the rest of a plant)."""
+    return _machine_set(tuple(names), m.model_dump_json(), mechanical_input)
+
+
+@lru_cache(maxsize=64)
+def _machine_set(names: tuple, machine_json: str, mechanical_input: str) -> FluxMachineSet:
+    m = data.MachineData.model_validate_json(machine_json)
+    return _read_only(FluxMachineSet.from_machines([machine(n, m, mechanical_input)
+                                                    for n in names]))
+
+
+def _read_only(value):
+    """``value`` with its array fields made read-only: cached objects are shared by plants."""
+    for item in vars(value).values():
+        if isinstance(item, np.ndarray):
+            item.setflags(write=False)
+    return value
 
 
 @dataclass(frozen=True)
@@ -87,7 +105,14 @@ class ExciterRows:
 
 def exciter_rows(names: Sequence[str], gains, time_constants) -> ExciterRows:
     """The static exciters of generators ``names`` (gains ``K_A``, time constants ``T_E``,
-    s) as library blocks, in their state-space rows."""
+    s) as library blocks, in their state-space rows (built once per data, as
+    :func:`machine_set`)."""
+    return _exciter_rows(tuple(names), tuple(float(g) for g in gains),
+                         tuple(float(t) for t in time_constants))
+
+
+@lru_cache(maxsize=64)
+def _exciter_rows(names: tuple, gains: tuple, time_constants: tuple) -> ExciterRows:
     rows = []
     for name, gain, time_constant in zip(names, gains, time_constants):
         block = PSTSimpleExciter(f"{name}.exc", 0.0, float(gain), float(time_constant), 0.0,
@@ -97,4 +122,4 @@ def exciter_rows(names: Sequence[str], gains, time_constants) -> ExciterRows:
         rows.append((form.A[0, 0], form.B[0, 0], form.B[0, 1], form.c[0]))
     a, b_vt, b_ref, c = (np.array(column, float) for column in zip(*rows)) if rows else \
         (np.zeros(0),) * 4
-    return ExciterRows(a, b_vt, b_ref, c)
+    return _read_only(ExciterRows(a, b_vt, b_ref, c))
