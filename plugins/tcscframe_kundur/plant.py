@@ -23,14 +23,13 @@ from tcscframe.interfaces import Plant, PlantVocabulary
 from tcscframe.types import Equilibrium, OperatingPoint
 
 from . import data
-from .machine import MachineCoefficients, flux_jacobian
+from .machines import MACHINE_STATES, exciter_rows, machine_set
 from .network import build_network, solve_power_flow
 from .params import KundurParameters, OperatingPointParameters
 from .residuals import OMEGA_S, BoundResiduals
 from .setpoints import (Setpoints, equilibrium_diagnostics, initial_setpoints,
                         initial_vectors, initialise_machines)
 
-MACHINE_STATES = ("delta", "omega", "Eq_t", "Ed_t", "Eq_st", "Ed_st", "Efd")
 
 
 class KundurTwoArea(Plant):
@@ -65,7 +64,10 @@ class KundurTwoArea(Plant):
         super().__init__(parameters)
         p = self.parameters
         self.network = build_network(p.network, p.machine.rating_mva)
-        self.coefficients = MachineCoefficients.from_data(p.machine)
+        # all four generators, whose rest states the power flow fixes (the design variant's
+        # infinite bus too: its angle and voltage are part of the setpoints)
+        self.generator_set = machine_set(tuple(data.GENERATORS), p.machine,
+                                         p.mechanical_input)
         self._setpoints = setpoints
         self._residuals = None
         self._loads = None
@@ -89,10 +91,12 @@ class KundurTwoArea(Plant):
             self.machines = tuple(names)
             fixed_buses = set()
         self.machine_bus = np.array([data.GENERATORS[n]["bus"] - 1 for n in self.machines])
-        self.inertia = np.array([data.GENERATORS[n]["inertia_s"] for n in self.machines])
+        self.machine_set = machine_set(self.machines, p.machine, p.mechanical_input)
         self.exciter_gain = np.array(p.per_machine("exciter_gain", self.machines))
         self.exciter_time_constant = np.array(p.per_machine("exciter_time_constant",
                                                             self.machines))
+        self.exciters = exciter_rows(self.machines, self.exciter_gain,
+                                     self.exciter_time_constant)
         per_machine = [s for s in MACHINE_STATES if s != "Efd" or p.field_voltage == "exciter"]
         self.reference_index = (self.machines.index(p.reference_machine)
                                 if p.variant == "full" else None)
@@ -132,8 +136,13 @@ class KundurTwoArea(Plant):
         self._state_table = np.vstack([index[name] for name in MACHINE_STATES])
         self._state_present = self._state_table >= 0
         self._state_gather = np.maximum(self._state_table, 0)
-        self._flux_matrices = flux_jacobian(p.machine, self.coefficients)
-        self._current_scale = p.machine.rating_mva / data.SYSTEM_BASE_MVA
+        # each machine's E''d, E''q as (state indices, coefficients): the nonzeros of its EMF
+        # rows, which the Jacobian sets entry by entry
+        flux = np.vstack([index[name] for name in self.machine_set.flux_states])
+        self.emf_columns = [
+            tuple((flux[np.flatnonzero(row), j].tolist(), row[np.flatnonzero(row)].tolist())
+                  for row in (self.machine_set.ad[j], self.machine_set.aq[j]))
+            for j in range(len(self.machines))]
 
     @property
     def state_names(self):
@@ -236,8 +245,6 @@ class KundurTwoArea(Plant):
         if self.reference_index is not None:
             delta[self.reference_index] = sp.reference_angle
         s["delta"] = delta
-        # (d + jq) = V e^{-j(delta - pi/2)}: the rotation is shared by g's two uses
-        s["rotation"] = np.exp(1j * (delta - np.pi / 2))
         if p.field_voltage != "exciter":
             s["Efd"] = sp.field_voltage
         s["Id"], s["Iq"] = z[0:2 * len(self.machines):2], z[1:2 * len(self.machines):2]
@@ -348,9 +355,9 @@ class KundurTwoArea(Plant):
             flow = self._power_flow(load_p, load_q)
         except ModelError as exc:
             raise ModelError(f"operating point {operating_point.name!r}: {exc}") from None
-        init = initialise_machines(p.machine, flow)
+        init = initialise_machines(self.generator_set, flow)
         setpoints = initial_setpoints(self, init, flow.voltage, load_p, load_q)
-        bound = type(self)(p, setpoints)
+        bound = self._with_setpoints(setpoints)
         p_tie = bound.tie_line_power(flow.voltage, self.tcsc_reactance)
         x, z, u = initial_vectors(self, init, flow.voltage, p_tie)
         diagnostics = equilibrium_diagnostics(self, flow, load_p, load_q, p_tie)
