@@ -29,7 +29,8 @@ class Loop(RecordModel):
 
     modes: list[Mode] = field("the oscillatory modes")
     min_damping_ratio: Number = field("minimum damping ratio over every mode of the model "
-                                      "(not only the listed ones), a fraction")
+                                      "(not only the listed ones) but its rigid-body modes, "
+                                      "a fraction")
 
 
 class ClosedLoop(Loop):
@@ -66,7 +67,7 @@ class UncertaintyRecord(RecordModel):
     vertices: list[str] = field("vertex names")
     n_states: int = field("states of every vertex")
     open_loop_min_damping_ratio: dict[str, Number] = field(
-        "minimum open-loop damping ratio per vertex, a fraction")
+        "minimum open-loop damping ratio per vertex (rigid-body modes left out), a fraction")
     rigid_body_removed: Optional[list[Any]] = absent(
         "the rigid-body / reference modes taken out of the design model")
     open_loop: Optional[dict[str, Loop]] = absent(

@@ -19,9 +19,20 @@ from .state import (ClosedLoopPoint, ControllerKind, ControllerVerification, Run
 
 
 def min_damping(model: LinearModel) -> float:
-    """The smallest damping ratio over every pole of ``model`` (NaN without states)."""
+    """The smallest damping ratio over every pole of ``model`` but its rigid-body modes (NaN
+    without states).
+
+    A rigid-body mode (the equal-angle null vector, the speed drift of constant mechanical
+    power: :func:`tcscframe.analysis.rigid_body.rigid_body_modes`, found from the model's
+    structure) sits at the origin up to rounding, so its damping ratio is -1 or +1 by the
+    sign of a 1e-15; it says nothing about damping and is reported where it is removed."""
+    from ..analysis.rigid_body import rigid_body_mask
+
     poles = model.poles()
-    return float(min(damping_ratio(poles))) if poles.size else float("nan")
+    if not poles.size:
+        return float("nan")
+    kept = poles[~rigid_body_mask(model, poles)]
+    return float(min(damping_ratio(kept))) if kept.size else float("nan")
 
 
 def verification_backend(context: RunContext, design_backend):
