@@ -323,9 +323,10 @@ def _check_simulation(checker: _Checker, plant: dict) -> None:
                         f"the window ends at {window[1]} s, after the simulation's duration "
                         f"({duration} s)")
         point = ring.get("operating_point")
-        if isinstance(point, str) and names and point not in names:
+        if isinstance(point, str) and names and point not in names + ["trajectory"]:
             checker.add(("simulation", "ring_downs", index, "operating_point"),
-                        f"unknown operating point; defined: {', '.join(map(str, names))}")
+                        f"unknown operating point; defined: {', '.join(map(str, names))} "
+                        "(or 'trajectory')")
     instance = plant.get("simulation")
     if instance is None:
         return

@@ -201,19 +201,37 @@ class EventSpec(StrictParameters):
 
 
 class RingDownSpec(StrictParameters):
-    """A window of the simulated responses whose dominant mode in a band (matrix pencil,
-    :func:`tcscframe.analysis.identification.dominant_mode`) is compared with the linear
-    prediction: the eigenvalues of the simulated plant's linear model at ``operating_point``,
-    with each run's controller in the loop (:mod:`tcscframe.run.ringdown`)."""
+    """A window of the simulated responses whose modes in a band (matrix pencil,
+    :func:`tcscframe.analysis.identification.matrix_pencil`) are compared with the linear
+    prediction: the eigenvalues the signal observes of the simulated plant's linear model at
+    ``operating_point`` (or on the trajectory), with each run's controller in the loop
+    (:mod:`tcscframe.run.ringdown`)."""
 
     label: str = Field("", description="the disturbance in words")
     signal: str = Field(description="an output or state of the simulated plant")
     window_s: tuple[float, float] = Field(description="fitting window [start, end], s")
     band_hz: tuple[float, float] = Field(description="the modes compared, Hz")
-    operating_point: str = Field(description="the condition the response rings down at "
-                                 "(name of an operating point): its linear model predicts")
+    operating_point: str = Field(description="the condition the response rings down at: "
+                                 "the name of an operating point (its linear model "
+                                 "predicts), or 'trajectory' (the plant after the window's "
+                                 "last event linearised on the simulated trajectory)")
     damping_tolerance: float = Field(0.005, gt=0.0, description="agreement of the damping "
                                      "ratios, a fraction (0.005: half a point)")
+    min_relative_amplitude: float = Field(0.1, gt=0.0, le=1.0, description="a linear mode "
+                                          "is compared when its predicted RMS in the signal "
+                                          "over the window is at least this fraction of the "
+                                          "largest in the band")
+    pairing_distance: float = Field(0.1, gt=0.0, description="largest |s_identified - "
+                                    "s_linear| / |s_linear| of a pair")
+    singular_value_tolerance: float = Field(1e-5, gt=0.0, lt=1.0, description="order of "
+                                            "the matrix pencil: singular values above this "
+                                            "fraction of the largest (a simulated response "
+                                            "is exact to about the integrator's rtol, 1e-6)")
+    trajectory_average_s: float | None = Field(None, ge=0.0, description="with "
+                                               "'trajectory': states and inputs averaged "
+                                               "over this long from the window's start, s "
+                                               "(default one period of the band's lower "
+                                               "frequency)")
 
     @model_validator(mode="after")
     def _ordered(self):

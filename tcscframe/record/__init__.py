@@ -24,7 +24,7 @@ from .maps import FailedPoint, MapAxis, MapVertex, MapWorst, RobustnessMap
 from .plant import ClosedLoop, DesignModel, Loop, Mode, OperatingPointRecord, UncertaintyRecord
 from .run import PluginVersion, RunRecord, Software, result_schema
 from .simulation import (DominantMode, InputEffort, OutputResponse, RingDownComparison,
-                         RingDownMode, Simulation, SimulationEvent, SimulationRun)
+                         RingDownMode, RingDownPair, Simulation, SimulationEvent, SimulationRun)
 from .siting import Site, SiteMeasure, Siting, TargetMode
 from .verification import (ClassVerdict, ControllerCheck, EngineerSpecification, ModeVerdict,
                            PeakGain, ValidationModel, Verification, VertexCheck)
@@ -35,7 +35,7 @@ __all__ = ["RESULT_SCHEMA_VERSION", "Certificate", "ClassVerdict", "ClosedLoop",
            "GivenDesign", "InputEffort", "LeadLag", "LeadLagChain", "LeadLagForm", "LeadLagStage",
            "Loop", "LostMode", "MapAxis", "MapVertex", "MapWorst", "Mode", "ModeVerdict", "Number",
            "OperatingPointRecord", "OrderCandidate", "OrderSelection", "OutputResponse", "PeakGain", "PluginObject", "PluginVersion",
-           "RecordModel", "Reduction", "RingDownComparison", "RingDownMode", "RobustnessMap", "RunRecord", "SecondOrderSection",
+           "RecordModel", "Reduction", "RingDownComparison", "RingDownMode", "RingDownPair", "RobustnessMap", "RunRecord", "SecondOrderSection",
            "Simulation", "SimulationEvent", "SimulationRun", "Site", "SiteMeasure", "Siting",
            "Software", "SpecificationRecord", "Stage", "SynthesisedDesign", "TargetMode",
            "UncertaintyRecord", "ValidationModel", "Verification", "VertexCheck",

@@ -52,23 +52,40 @@ class RingDownMode(RecordModel):
     fit_residual: Number = absent("relative residual of the whole fit (identified modes)")
 
 
+class RingDownPair(RecordModel):
+    """One oscillatory eigenvalue of the linear prediction in a window's band, whether the
+    signal observes it and, when it does, the identified mode paired with it."""
+
+    linear: RingDownMode = field("the linear model's eigenvalue")
+    predicted_amplitude: float = field("its amplitude in the signal's free linear response "
+                                       "from the simulated state at the window's start, "
+                                       "signal units")
+    predicted_rms: float = field("its RMS over the window in that response, signal units")
+    observed: bool = field("predicted_rms at least min_relative_amplitude of the largest in "
+                           "the band: compared")
+    identified: Optional[RingDownMode] = absent("the identified mode paired with it")
+    distance: Number = absent("|s_identified - s_linear| / |s_linear|")
+    damping_difference: Number = absent("identified minus linear damping ratio, a fraction")
+    agrees: bool = field("paired and |damping_difference| within damping_tolerance (true "
+                         "for a mode not observed)")
+
+
 class RingDownComparison(RecordModel):
-    """The dominant mode of a window of one simulated response (matrix pencil) against the
-    nearest eigenvalue in the band of the linear model at the condition it rings down at,
-    with the run's controller in the loop (``simulation.ring_downs``,
-    :mod:`tcscframe.run.ringdown`)."""
+    """Every mode of a window of one simulated response (matrix pencil) against the
+    eigenvalues in the band of the linear prediction that the signal observes, with the run's
+    controller in the loop (``simulation.ring_downs``, :mod:`tcscframe.run.ringdown`)."""
 
     label: str = field("the disturbance in words")
     signal: str = field("the signal identified")
     window_s: tuple[float, float] = field("fitting window, s")
     band_hz: tuple[float, float] = field("the modes compared, Hz")
-    operating_point: str = field("the linear model's operating point")
+    operating_point: str = field("the linear model's operating point, or 'trajectory'")
     damping_tolerance: float = field("agreement asked for, a fraction")
-    identified: Optional[RingDownMode] = absent("the dominant mode of the response in the band")
-    linear: Optional[RingDownMode] = absent("the linear model's eigenvalue nearest to it")
-    damping_difference: Number = absent("identified minus linear damping ratio, a fraction")
-    agrees: bool = field("|damping_difference| within damping_tolerance")
-    error: Optional[str] = absent("why there is no comparison")
+    fit_residual: Number = absent("relative residual of the window's matrix-pencil fit")
+    modes: list[RingDownPair] = field("the linear modes in the band, by frequency", [])
+    agrees: bool = field("every observed mode paired and within damping_tolerance")
+    error: Optional[str] = absent("why there is no comparison, or an observed mode with no "
+                                  "identified mode near it")
 
 
 class SimulationRun(RecordModel):

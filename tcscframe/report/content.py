@@ -465,26 +465,33 @@ def _simulation(report, result, figures):
 
 
 def _ring_downs(report, sim) -> None:
-    """The table of ``simulation.ring_downs``: identified against linear damping per run."""
+    """The table of ``simulation.ring_downs``: per run and window, each linear mode in the
+    band the signal observes against the identified mode paired with it."""
     rows = []
     for label, run in sim.runs.items():
         for c in run.ring_downs:
-            found, linear = c.identified, c.linear
-            rows.append([label, c.label, c.signal, f"{fmt(c.window_s[0])}-{fmt(c.window_s[1])}",
-                         f"{fmt(c.band_hz[0])}-{fmt(c.band_hz[1])}", c.operating_point,
-                         fmt(found and found.frequency_hz, 4),
-                         _percent_cell(found and found.damping_ratio),
-                         fmt(linear and linear.frequency_hz, 4),
-                         _percent_cell(linear and linear.damping_ratio),
-                         fmt(None if c.damping_difference is None
-                             else 100 * c.damping_difference, 3),
-                         "yes" if c.agrees else f"no{': ' + c.error if c.error else ''}"])
+            head = [label, c.label, c.signal, f"{fmt(c.window_s[0])}-{fmt(c.window_s[1])}",
+                    f"{fmt(c.band_hz[0])}-{fmt(c.band_hz[1])}", c.operating_point]
+            if not c.modes:
+                rows.append(head + ["", "", "", "", "", f"no: {c.error}"])
+            for m in c.modes:
+                if not m.observed:
+                    continue
+                found = m.identified
+                rows.append(head + [
+                    fmt(found and found.frequency_hz, 4),
+                    _percent_cell(found and found.damping_ratio),
+                    fmt(m.linear.frequency_hz, 4), _percent_cell(m.linear.damping_ratio),
+                    fmt(None if m.damping_difference is None else 100 * m.damping_difference,
+                        3),
+                    "yes" if m.agrees else ("no" if found else "no: not identified")])
     if not rows:
         return
-    report.paragraph("Ring-downs: the dominant mode of each window in its band (matrix pencil) "
-                     "against the nearest eigenvalue in the band of the linear model at the "
-                     "condition it rings down at, the run's controller in the loop; agreement "
-                     "within the window's tolerance of damping.")
+    report.paragraph("Ring-downs: each eigenvalue in the band of the linear prediction (at "
+                     "the named condition, or on the trajectory) that the signal observes, "
+                     "the run's controller in the loop, against the identified mode (matrix "
+                     "pencil of the window) paired with it; agreement within the window's "
+                     "tolerance of damping.")
     report.table(["run", "disturbance", "signal", "window (s)", "band (Hz)", "linear model at",
                   "identified (Hz)", "identified damping (%)", "linear (Hz)",
                   "linear damping (%)", "difference (points)", "agrees"], rows)

@@ -145,6 +145,7 @@ def write_outputs(state, record: RunRecord, folder: Path, workers: int | None = 
             arrays[f"run{k}_x"] = sim.x
             arrays[f"run{k}_y"] = sim.y
             arrays[f"run{k}_u"] = sim.u
+            arrays[f"run{k}_xc"] = sim.xc
             arrays[f"run{k}_state_names"] = np.array(sim.state_names, dtype=str)
             arrays[f"run{k}_output_names"] = np.array(sim.output_names, dtype=str)
             arrays[f"run{k}_input_names"] = np.array(sim.input_names, dtype=str)

@@ -6,25 +6,50 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from scipy.signal import lsim
+
 from tcscframe.errors import ConfigurationError
+from tcscframe.lti.loops import closed_loop
 from tcscframe.run.ringdown import compare_ring_down
 from tcscframe.schema import RingDownSpec, load_experiment
-from tcscframe.types import SimulationResult
+from tcscframe.types import LinearModel, SimulationResult
 
 SLOW = complex(-0.05, 2 * np.pi * 0.4)     # 0.4 Hz, 1.99 %
+CLOSE = complex(-0.3, 2 * np.pi * 0.43)    # 0.43 Hz, 11.0 %: beside SLOW in the band
 FAST = complex(-0.6, 2 * np.pi * 1.3)      # 1.3 Hz, 7.33 %
 
 
-def _response(poles, t_event=1.0, duration=20.0):
-    """A plant at rest until ``t_event``, then a sum of exactly damped cosines (one per pole)
-    and a constant offset: a ring-down whose modes are known exactly."""
+def _modal(poles, observe=None, name="plant"):
+    """A real modal model: one 2x2 block ``[[s, w], [-w, s]]`` per pole, the output the sum
+    of the blocks' first states (weights ``observe``); its free response from ``x0`` is an
+    exact sum of damped cosines."""
+    n = 2 * len(poles)
+    A = np.zeros((n, n))
+    for k, p in enumerate(poles):
+        A[2 * k:2 * k + 2, 2 * k:2 * k + 2] = [[p.real, p.imag], [-p.imag, p.real]]
+    weights = np.ones(len(poles)) if observe is None else np.asarray(observe, float)
+    C = np.zeros((1, n))
+    C[0, 0::2] = weights
+    return LinearModel(A, np.ones((n, 1)), C, np.zeros((1, 1)), name=name,
+                       state_names=[f"x{k}" for k in range(n)], input_names=["u"],
+                       output_names=["y"])
+
+
+def _free_response(loop, x0, t_event=1.0, duration=20.0, n_plant=None):
+    """The loop at rest until ``t_event``, then its free response from ``x0`` (scipy's lsim
+    of the loop), split into plant and controller states as a simulator records them."""
     t = np.arange(0.0, duration + 1e-9, 0.01)
-    tau = np.clip(t - t_event, 0.0, None)
-    y = 0.3 + sum(np.exp(p.real * tau) * np.cos(p.imag * tau + k) * (t >= t_event)
-                  for k, p in enumerate(poles))
-    y = np.asarray(y, float)[:, None]
-    return SimulationResult(t=t, x=y, y=y, u=np.zeros((t.size, 0)), xc=np.zeros((t.size, 0)),
-                            state_names=("x",), output_names=("y",), input_names=())
+    after = t >= t_event
+    _, y, x = lsim((loop.A, loop.B, loop.C, loop.D), np.zeros(after.sum()), t[after] - t_event,
+                   X0=x0)
+    states = np.zeros((t.size, loop.n_states))
+    states[after] = x
+    outputs = np.zeros((t.size, loop.n_outputs))
+    outputs[after] = np.reshape(y, (after.sum(), -1))
+    n_plant = loop.n_states if n_plant is None else n_plant
+    return SimulationResult(t=t, x=states[:, :n_plant], y=outputs, u=np.zeros((t.size, 1)),
+                            xc=states[:, n_plant:], state_names=loop.state_names[:n_plant],
+                            output_names=loop.output_names, input_names=("u",))
 
 
 def _ring(**changes):
@@ -36,34 +61,89 @@ def _damping(s):
     return -s.real / abs(s)
 
 
-def test_the_identified_mode_is_paired_with_the_nearest_linear_eigenvalue_in_the_band():
-    sim = _response([SLOW, FAST])
-    # the linear model: the slow mode off by one point of damping, a neighbour in the band,
-    # the fast mode outside it
-    shifted = complex(-(0.0199 + 0.01) * abs(SLOW), SLOW.imag)
-    linear = np.array([shifted, shifted.conjugate(), complex(-0.9, 2 * np.pi * 0.47),
-                       FAST, FAST.conjugate(), -3.0])
-    out = compare_ring_down(sim, _ring(), linear)
-    assert out["identified"]["frequency_hz"] == pytest.approx(0.4, abs=1e-8)
-    assert out["identified"]["damping_ratio"] == pytest.approx(_damping(SLOW), abs=1e-8)
-    assert out["linear"]["eigenvalue"] == pytest.approx([shifted.real, shifted.imag])
-    assert out["damping_difference"] == pytest.approx(_damping(SLOW) - _damping(shifted),
-                                                      abs=1e-8)
-    assert not out["agrees"]                   # 1 point apart, half a point allowed
-    assert compare_ring_down(sim, _ring(damping_tolerance=0.011), linear)["agrees"]
-    exact = compare_ring_down(sim, _ring(), np.array([SLOW, FAST]))
-    assert exact["agrees"] and abs(exact["damping_difference"]) < 1e-8
+def test_every_observed_mode_of_a_closed_loop_free_response_is_recovered():
+    """The closed loop of a plant with two close modes in the band (0.40 Hz at 2 %, 0.43 Hz at
+    11 %) and a fast one outside it, with a one-state controller; its own lsim response:
+    both in-band eigenvalues (numpy) are observed and identified to 1e-7 (with the default order; the pencil's own default 1e-3 drops the controller's pole and misses by 3e-4), each paired with
+    itself, not with its neighbour."""
+    plant = _modal([SLOW, CLOSE, FAST])
+    controller = LinearModel(np.array([[-2.0]]), np.array([[1.0]]), np.array([[0.05]]),
+                             np.array([[0.02]]), name="k", state_names=["c"],
+                             input_names=["y"], output_names=["u"])
+    loop = closed_loop(plant, controller)
+    x0 = np.r_[1.0, 0.0, 0.8, 0.3, 0.5, 0.0, 0.0]
+    sim = _free_response(loop, x0, n_plant=plant.n_states)
+    out = compare_ring_down(sim, _ring(), loop, np.zeros(loop.n_states))
+    eigenvalues = np.linalg.eigvals(loop.A)
+    in_band = eigenvalues[(eigenvalues.imag >= 2 * np.pi * 0.3)
+                          & (eigenvalues.imag <= 2 * np.pi * 0.5)]
+    in_band = in_band[np.argsort(in_band.imag)]
+    assert len(out["modes"]) == 2 and out["agrees"] and "error" not in out
+    for mode, expected in zip(out["modes"], in_band):
+        assert mode["observed"]
+        assert complex(*mode["linear"]["eigenvalue"]) == pytest.approx(expected, abs=1e-9)
+        assert complex(*mode["identified"]["eigenvalue"]) == pytest.approx(expected, abs=1e-7)
+        assert abs(mode["damping_difference"]) < 1e-8
+    # the predicted amplitudes (at the window's start) are those the fit finds
+    for mode in out["modes"]:
+        assert mode["identified"]["amplitude"] == pytest.approx(mode["predicted_amplitude"],
+                                                                rel=1e-6)
+
+
+def test_a_mode_off_by_a_point_fails_and_a_distant_one_is_not_paired():
+    sim = _free_response(_modal([SLOW, FAST]), np.r_[1.0, 0.0, 1.0, 0.0])
+    shifted = complex(-(_damping(SLOW) + 0.01) * abs(SLOW), SLOW.imag)
+    prediction = _modal([shifted, FAST])
+    out = compare_ring_down(sim, _ring(), prediction, np.zeros(4))
+    [mode] = out["modes"]
+    assert mode["identified"]["damping_ratio"] == pytest.approx(_damping(SLOW), abs=1e-7)
+    assert mode["damping_difference"] == pytest.approx(_damping(SLOW) - _damping(shifted),
+                                                       abs=1e-8)
+    assert not mode["agrees"] and not out["agrees"]
+    assert compare_ring_down(sim, _ring(damping_tolerance=0.011), prediction,
+                             np.zeros(4))["agrees"]
+    # a prediction at 0.47 Hz, 15 % lies 20 % of |s| from the response's 0.40 Hz mode
+    distant = complex(-0.15 * 2 * np.pi * 0.47 / np.sqrt(1 - 0.15 ** 2), 2 * np.pi * 0.47)
+    far = compare_ring_down(sim, _ring(), _modal([distant, FAST]), np.zeros(4))
+    assert "identified" not in far["modes"][0] and not far["agrees"]
+    assert "no identified mode within 0.1 |s|" in far["error"]
+    assert compare_ring_down(sim, _ring(pairing_distance=0.3), _modal([distant, FAST]),
+                             np.zeros(4))["modes"][0]["identified"]
+
+
+def test_a_mode_the_signal_does_not_observe_is_reported_not_compared():
+    """The output does not see the 0.43 Hz block (weight 0): its predicted amplitude is zero,
+    it is not compared, and the 0.40 Hz mode alone decides."""
+    model = _modal([SLOW, CLOSE, FAST], observe=[1.0, 0.0, 1.0])
+    sim = _free_response(model, np.r_[1.0, 0.0, 1.0, 0.0, 1.0, 0.0])
+    out = compare_ring_down(sim, _ring(), model, np.zeros(6))
+    slow, close = out["modes"]
+    assert slow["observed"] and slow["agrees"] and abs(slow["damping_difference"]) < 1e-7
+    assert not close["observed"] and close["predicted_amplitude"] < 1e-12
+    assert "identified" not in close and out["agrees"]
+    # RMS over the 18.5 s window: 0.212 of the initial amplitude at 11 % damping, 0.477 at
+    # 2 %; a weight of 0.2 gives 0.089 of the slow mode's RMS (below 10 %: not compared),
+    # 0.5 gives 0.22 (compared, and here not identified: the response has no such mode)
+    weak = _modal([SLOW, CLOSE, FAST], observe=[1.0, 0.2, 1.0])
+    assert not compare_ring_down(sim, _ring(), weak, np.zeros(6))["modes"][1]["observed"]
+    strong = compare_ring_down(sim, _ring(), _modal([SLOW, CLOSE, FAST],
+                                                    observe=[1.0, 0.5, 1.0]), np.zeros(6))
+    assert strong["modes"][1]["observed"] and not strong["agrees"]
 
 
 def test_a_band_without_a_linear_mode_or_an_identified_one_is_said_and_does_not_agree():
-    sim = _response([SLOW, FAST])
-    none_linear = compare_ring_down(sim, _ring(), np.array([FAST, FAST.conjugate()]))
+    model = _modal([SLOW, FAST])
+    sim = _free_response(model, np.r_[1.0, 0.0, 1.0, 0.0])
+    outside = complex(-1.0, 2 * np.pi * 2.0)
+    none_linear = compare_ring_down(sim, _ring(), _modal([FAST, outside]), np.zeros(4))
     assert not none_linear["agrees"] and "no mode in the band" in none_linear["error"]
-    assert none_linear["identified"]["frequency_hz"] == pytest.approx(0.4, abs=1e-8)
-    silent = compare_ring_down(sim, _ring(band_hz=(2.0, 3.0)), np.array([SLOW, FAST]))
-    assert not silent["agrees"] and "no oscillatory mode" in silent["error"]
-    unrecorded = compare_ring_down(sim, _ring(signal="G1.omega"), np.array([SLOW]))
+    silent = compare_ring_down(_free_response(_modal([FAST]), np.r_[1.0, 0.0]), _ring(),
+                               _modal([SLOW]), np.zeros(2))
+    assert not silent["agrees"] and "no identified mode" in silent["error"]
+    unrecorded = compare_ring_down(sim, _ring(signal="G1.omega"), model, np.zeros(4))
     assert not unrecorded["agrees"] and "no signal 'G1.omega'" in unrecorded["error"]
+    other = compare_ring_down(sim, _ring(), _modal([SLOW]), np.zeros(2))
+    assert not other["agrees"] and "4 simulated states, 2 in the linear model" in other["error"]
 
 
 def test_windows_and_bands_must_be_ordered():
@@ -95,7 +175,7 @@ simulation:
 
 @pytest.mark.parametrize("signal, end, point, field, message", [
     ("G1.omega", 10.0, "bsae", "simulation.ring_downs.0.operating_point",
-     "unknown operating point; defined: base"),
+     "unknown operating point; defined: base (or 'trajectory')"),
     ("G1.omgea", 10.0, "base", "simulation.ring_downs.0.signal", "unknown signal 'G1.omgea'"),
     ("G1.omega", 12.0, "base", "simulation.ring_downs.0.window_s",
      "after the simulation's duration (10.0 s)"),
