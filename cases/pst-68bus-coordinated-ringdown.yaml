@@ -89,5 +89,9 @@ simulation:
        operating_point: line-8-9-out}
     - {label: "line 8-9 trip", signal: G14.omega, window_s: [15.5, 35.0],
        band_hz: [0.45, 0.56], operating_point: line-8-9-out}
+    - {label: "line 8-9 trip", signal: G9.omega, window_s: [15.5, 35.0], band_hz: [0.3, 0.45],
+       operating_point: trajectory}
+    - {label: "line 8-9 trip", signal: G14.omega, window_s: [15.5, 35.0],
+       band_hz: [0.45, 0.56], operating_point: trajectory}
 outputs:
   figures: true

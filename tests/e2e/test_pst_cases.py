@@ -125,10 +125,10 @@ def test_the_39_bus_inter_area_mode_is_that_of_a_nonlinear_ring_down():
         assert abs(fit.damping_ratio - (-slowest.real / abs(slowest))) < 5e-3, signal
 
 
-def _own_matrix_pencil(t, y, band_hz, tolerance=1e-3, max_order=30):
-    """The dominant oscillatory pole of ``y`` in the band, by a matrix pencil written here
-    with numpy alone (Hua & Sarkar 1990: SVD of the Hankel matrix, pencil parameter N/3,
-    poles of the truncated pencil, residues by least squares, energy over the window)."""
+def _own_matrix_pencil(t, y, tolerance=1e-5, max_order=30):
+    """Every pole of ``y`` with ``omega > 0``, by a matrix pencil written here with numpy
+    alone (Hua & Sarkar 1990: SVD of the Hankel matrix, pencil parameter N/3, poles of the
+    truncated pencil)."""
     dt, y = t[1] - t[0], y - np.mean(y)
     n = y.size
     pencil = n // 3
@@ -138,28 +138,60 @@ def _own_matrix_pencil(t, y, band_hz, tolerance=1e-3, max_order=30):
     basis = vh[:order].T
     z = np.linalg.eigvals(np.linalg.lstsq(basis[:-1], basis[1:], rcond=None)[0])
     s = np.log(z.astype(complex)) / dt
-    b = np.linalg.lstsq(np.exp(np.outer(t - t[0], s)), y.astype(complex), rcond=None)[0]
-    span = t[-1] - t[0]
-    low, high = (2 * np.pi * f for f in band_hz)
-    candidates = [k for k in range(s.size) if low <= s[k].imag <= high]
-    energy = [abs(b[k]) ** 2 * np.expm1(2 * s[k].real * span) / (2 * s[k].real)
-              for k in candidates]
-    return s[candidates[int(np.argmax(energy))]]
+    return s[s.imag > 0]
+
+
+def _trajectory_poles(plant, start_point, run, ring, controller):
+    """The post-trip plant linearised on the simulated trajectory, computed here: the
+    all-lines equilibrium's plant with line 8-9 out, the states and inputs averaged over one
+    period of the band's lower frequency from the window's start, the network solved by
+    scipy's root, central differences (not the plant's analytic Jacobians) at that point."""
+    from scipy.optimize import root
+
+    from tcscframe.types import Equilibrium
+    from tcscframe_linearisers.plugin import CentralDifferenceLineariser
+
+    t, x, u = run["t"], run["x"], run["u"]
+    start = ring["window_s"][0]
+    inside = (t >= start - 1e-9) & (t <= start + 1 / ring["band_hz"][0] + 1e-9)
+    x_mean, u_mean = x[inside].mean(axis=0), u[inside].mean(axis=0)
+    equilibrium = plant.equilibrium(start_point)
+    after = plant.at(equilibrium).perturbed({"lines_out": ["8-9"]})
+    solved = root(lambda z: after.g(x_mean, z, u_mean), np.array(equilibrium.z), tol=1e-12)
+    assert solved.success and np.max(np.abs(after.g(x_mean, solved.x, u_mean))) < 1e-9
+    point = Equilibrium(start_point, x_mean, solved.x, u_mean,
+                        after.h(x_mean, solved.x, u_mean),
+                        {"setpoints": after.setpoints.as_dict()})
+    model = CentralDifferenceLineariser().linearise(after, point)
+    return _closed_loop_poles(model, controller)
+
+
+def _closed_loop_poles(model, controller):
+    """Eigenvalues of the plant with the controller file's PSSs (``u = Cc xc + Dc y``)."""
+    if controller is None:
+        return np.linalg.eigvals(model.A)
+    Ac, Bc, Cc, Dc, inputs, outputs = controller
+    rows = [model.output_names.index(n) for n in inputs]
+    cols = [model.input_names.index(n) for n in outputs]
+    B, C = model.B[:, cols], model.C[rows, :]
+    return np.linalg.eigvals(np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]]))
 
 
 @pytest.mark.slow
 def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     """docs/pst-cases.md section 8.1: the coordinated PSSs in nonlinear simulations of a
     load pulse (all lines) and of the trip of line 8-9, open and closed loop. Computed here,
-    independently of the run: the linear prediction (a separate linearisation of each
-    condition, the controller file closed around it, numpy eigenvalues) and the identified
-    mode (the matrix pencil above, on every second sample of the recorded responses). The
-    lightly damped modes after the pulse agree within half a point (open loop 0.39 and
-    0.63 Hz, closed loop 0.65 Hz); after the trip the open loop's 0.37 Hz mode is half a
-    point less damped than the line-8-9-out model (the post-trip state is not that operating
-    point: the exciter references and mechanical powers of the all-lines condition); the
-    closed loop's 0.41 Hz mode (12-20 % in the linear model) is not identified to half a
-    point from one speed."""
+    independently of the run, for every mode the record compares: the linear prediction (a
+    separate linearisation at the condition, or on the trajectory by central differences
+    (_trajectory_poles), the controller file closed around it, numpy eigenvalues) and the
+    identified mode nearest to it (the matrix pencil above, on every second recorded sample).
+    The documented outcome: after the pulse the open loop's 0.39 and 0.63 Hz modes and the
+    closed loop's 0.65 Hz mode agree within half a point, the closed loop's 0.41 Hz mode
+    (11.9 %) does not (about -1.2 points); after the trip the open loop's growing 0.37 Hz
+    swing agrees with the trajectory's model (and is about half a point below the
+    line-8-9-out load flow's), the closed loop's 0.50 Hz mode agrees, G14's 0.50 and 0.54 Hz
+    modes in open loop and the closed loop's 0.54 Hz mode do not, and the closed loop's
+    0.41 Hz mode (21 %) is not identified."""
     from tcscframe import api
     from tcscframe.schema import load_experiment
 
@@ -174,54 +206,72 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     loaded = load_experiment(CASES / case)
     plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
     saved = np.load(CASES / "data" / "pst-68bus-coordinated-pss.npz")
-    Ac, Bc, Cc, Dc = (saved[k] for k in "ABCD")
-    inputs, outputs = list(saved["input_names"]), list(saved["output_names"])
+    controller = (*(saved[k] for k in "ABCD"), list(saved["input_names"]),
+                  list(saved["output_names"]))
+    controllers = {"open loop": None, "closed loop (full)": controller}
+    points = {p.name: p for p in loaded.experiment.operating_points}
     poles = {}
-    for point in loaded.experiment.operating_points[:2]:
-        _, model = api.linearise(plant, point)
-        rows = [model.output_names.index(n) for n in inputs]
-        cols = [model.input_names.index(n) for n in outputs]
-        B, C = model.B[:, cols], model.C[rows, :]
-        poles[("open loop", point.name)] = np.linalg.eigvals(model.A)
-        poles[("closed loop (full)", point.name)] = np.linalg.eigvals(
-            np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]]))
+    for name in ("all-lines", "line-8-9-out"):
+        _, model = api.linearise(plant, points[name])
+        for label, k in controllers.items():
+            poles[(label, name)] = _closed_loop_poles(model, k)
     arrays = np.load(out / "simulations.npz")
-    agreed = {}
+    found = {}
     for k, (label, run) in enumerate(runs.items()):
         assert str(arrays[f"run{k}_label"]) == label
         assert run["diagnostics"]["status"] == "completed"
-        t, x = arrays[f"run{k}_t"], arrays[f"run{k}_x"]
-        names = list(arrays[f"run{k}_state_names"])
+        recorded = {key: arrays[f"run{k}_{key}"] for key in ("t", "x", "u")}
+        t, names = recorded["t"], list(arrays[f"run{k}_state_names"])
         for ring in run["ring_downs"]:
-            ev = poles[(label, ring["operating_point"])]
-            low, high = (2 * np.pi * f for f in ring["band_hz"])
-            band = ev[(ev.imag >= low) & (ev.imag <= high)]
-            found = complex(*ring["identified"]["eigenvalue"])
-            nearest = band[np.argmin(np.abs(band - found))]
-            # the record's linear prediction is this separate model's pole nearest the
-            # identified one
-            assert abs(complex(*ring["linear"]["eigenvalue"]) - nearest) < 1e-7 * abs(nearest)
+            if ring["operating_point"] == "trajectory":
+                ev = _trajectory_poles(plant, points["all-lines"], recorded, ring,
+                                       controllers[label])
+            else:
+                ev = poles[(label, ring["operating_point"])]
             window = (t >= ring["window_s"][0] - 1e-9) & (t <= ring["window_s"][1] + 1e-9)
-            own = _own_matrix_pencil(t[window][::2], x[window, names.index(ring["signal"])][::2],
-                                     ring["band_hz"])
-            own_nearest = band[np.argmin(np.abs(band - own))]
-            difference = -own.real / abs(own) + own_nearest.real / abs(own_nearest)
-            agreed[(label, ring["label"], ring["band_hz"][0])] = (abs(difference) <= 0.005,
-                                                                  difference)
-            assert ring["agrees"] == (abs(ring["damping_difference"]) <= 0.005)
-    # the documented outcome, by the test's own identification and eigenvalues
-    assert agreed[("open loop", "load pulse", 0.3)][0]
-    assert agreed[("open loop", "load pulse", 0.55)][0]
-    assert agreed[("closed loop (full)", "load pulse", 0.55)][0]
-    assert -0.006 < agreed[("open loop", "line 8-9 trip", 0.3)][1] < -0.004
-    assert not agreed[("closed loop (full)", "line 8-9 trip", 0.3)][0]
-    # ... and the same verdicts in the record
-    verdicts = {(label, r["label"], r["band_hz"][0]): r["agrees"]
+            own = _own_matrix_pencil(t[window][::2],
+                                     recorded["x"][window, names.index(ring["signal"])][::2])
+            for mode in ring["modes"]:
+                linear = complex(*mode["linear"]["eigenvalue"])
+                mine = ev[np.argmin(np.abs(ev - linear))]
+                # the record's prediction is this separate model's pole (central differences
+                # against the analytic Jacobians on the trajectory: 1e-4 of |s|)
+                assert abs(mine - linear) < 1e-4 * abs(linear), (label, ring["label"], mode)
+                if not mode["observed"]:
+                    continue
+                nearest = own[np.argmin(np.abs(own - mine))]
+                key = (label, ring["signal"], ring["operating_point"],
+                       round(mode["linear"]["frequency_hz"], 2))
+                paired = abs(nearest - mine) <= 0.1 * abs(mine)
+                found[key] = (-nearest.real / abs(nearest) + mine.real / abs(mine)
+                              if paired else None)
+                assert ("identified" in mode) == paired, key
+                if paired:
+                    assert mode["agrees"] == (abs(mode["damping_difference"]) <= 0.005)
+    # the documented outcome, by the test's own identification and eigenvalues (points)
+    points_ = {key: None if d is None else 100 * d for key, d in found.items()}
+    open_, closed = "open loop", "closed loop (full)"
+    within = [(open_, "G9.omega", "all-lines", 0.39), (open_, "G9.omega", "all-lines", 0.63),
+              (closed, "G9.omega", "all-lines", 0.65),
+              (open_, "G9.omega", "trajectory", 0.37),
+              (closed, "G14.omega", "trajectory", 0.5), (closed, "G14.omega", "line-8-9-out", 0.5)]
+    for key in within:
+        assert abs(points_[key]) <= 0.5, (key, points_[key])
+    assert -2.0 < points_[(closed, "G9.omega", "all-lines", 0.41)] < -0.5
+    assert -0.7 < points_[(open_, "G9.omega", "line-8-9-out", 0.37)] < -0.3
+    for frequency in (0.5, 0.54):
+        assert points_[(open_, "G14.omega", "trajectory", frequency)] < -0.5, frequency
+    assert points_[(closed, "G14.omega", "trajectory", 0.54)] > 3.0
+    assert points_[(closed, "G9.omega", "trajectory", 0.41)] is None
+    # ... and the same verdicts in the record: a window agrees when all its modes do
+    verdicts = {(label, r["signal"], r["operating_point"], r["band_hz"][0]): r["agrees"]
                 for label, run in runs.items() for r in run["ring_downs"]}
-    for key in [("open loop", "load pulse", 0.3), ("open loop", "load pulse", 0.55),
-                ("closed loop (full)", "load pulse", 0.55)]:
-        assert verdicts[key], key
-    assert not verdicts[("closed loop (full)", "line 8-9 trip", 0.3)]
+    assert verdicts[(open_, "G9.omega", "all-lines", 0.3)]
+    assert verdicts[(open_, "G9.omega", "all-lines", 0.55)]
+    assert verdicts[(closed, "G9.omega", "all-lines", 0.55)]
+    assert verdicts[(open_, "G9.omega", "trajectory", 0.3)]
+    assert not verdicts[(closed, "G9.omega", "all-lines", 0.3)]
+    assert not verdicts[(closed, "G9.omega", "trajectory", 0.3)]
     report = (out / "report.md").read_text(encoding="utf-8")
     assert "| closed loop (full) | line 8-9 trip | G9.omega | 15.5-35 |" in report
     assert (out / "time-G9-omega.png").exists()
