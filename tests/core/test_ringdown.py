@@ -191,3 +191,42 @@ def test_a_wrong_ring_down_is_named_at_its_line(write_yaml, signal, end, point, 
 
 def test_a_ring_down_of_a_state_passes_validate(write_yaml):
     load_experiment(write_yaml(EXPERIMENT % ("G5.omega", 10.0, "base")))
+
+
+def test_the_trajectory_model_after_an_event_is_the_new_equilibrium_s():
+    """A machine on an infinite bus settles at a new equilibrium after a 5 % step of its
+    mechanical power: linearised on the simulated trajectory long after the step, the plant
+    after the event (it has no analytic Jacobians: central differences) is the linearisation
+    at the equilibrium of the plant with that power, computed separately; the plant before
+    the event is 1.4 % away in its swing mode."""
+    from types import SimpleNamespace
+
+    from tcscframe.run.trajectory import trajectory_model
+    from tcscframe.types import Event, OperatingPoint
+    from tcscframe_linearisers.plugin import CentralDifferenceLineariser
+    from tcscframe_simulation.example_plants import SmibPlant
+    from tcscframe_simulation.simulator import ScipyDaeSimulator
+
+    plant = SmibPlant({"damping": 20.0})
+    start = plant.equilibrium(OperatingPoint("base", {}))
+    events = [Event(1.0, {"mechanical_power": 1.05})]
+    sim = ScipyDaeSimulator({"rtol": 1e-9, "atol": 1e-11}).simulate(plant, start, None,
+                                                                    events, 20.0)
+    context = SimpleNamespace(
+        experiment=SimpleNamespace(operating_points=[SimpleNamespace(name="base",
+                                                                     parameters={})]),
+        plant=lambda parameters=None: plant)
+    spec = SimpleNamespace(events=events, operating_point=None, plant_parameters={})
+    ring = _ring(signal="speed_deviation", window_s=(15.0, 20.0), band_hz=(0.5, 2.0),
+                 operating_point="trajectory")
+    model, x_mean, xc_mean = trajectory_model(context, spec, ring, sim)
+    stepped = SmibPlant({"damping": 20.0, "mechanical_power": 0.84})
+    expected = CentralDifferenceLineariser().linearise(
+        stepped, stepped.equilibrium(OperatingPoint("base", {})))
+    assert np.allclose(model.A, expected.A, rtol=1e-5, atol=1e-6)
+    assert np.allclose(model.B, expected.B, rtol=1e-5, atol=1e-6)
+    assert xc_mean.size == 0 and x_mean[0] == pytest.approx(
+        stepped.equilibrium(OperatingPoint("base", {})).x[0], abs=1e-6)
+    before = CentralDifferenceLineariser().linearise(plant, start)
+    swing = [max(np.linalg.eigvals(a), key=lambda s: s.imag) for a in (model.A, before.A)]
+    assert abs(swing[0] - swing[1]) > 0.01 * abs(swing[1])  # 1.4 %: the test can fail
