@@ -7,9 +7,17 @@
 # line 8-9 at 15 s. Each ring-down's matrix-pencil damping is compared with the linear model of
 # the condition it rings down at (all lines; line 8-9 out). A case of its own because the two
 # 35 s simulations take about a minute of wall time, as long as the design is meant to take.
-# Outcome (section 8.1): the lightly damped modes after the pulse agree within 0.5 points
-# (open loop 0.39 and 0.63 Hz, closed loop 0.65 Hz); after the trip and for the closed loop's
-# 12-20 % damped 0.41 Hz mode they do not (the table says which and by how much).
+# Each window compares every mode in its band that the signal observes with the identified mode
+# paired with it; after the trip against the line-8-9-out operating point and against the
+# post-trip plant linearised on the simulated trajectory (the tripped system keeps its
+# exciter references and mechanical powers and drifts: it is not at that load flow).
+# Outcome (section 8.1): within 0.5 points: G9's 0.39, 0.63 Hz (open loop) and 0.65 Hz (closed
+# loop) after the pulse, the open loop's 0.37 Hz after the trip on the trajectory (+0.15;
+# -0.48 at line-8-9-out), the closed loop's 0.50 Hz (G14); not: G14's 0.50 and 0.54 Hz in open
+# loop (-0.6, -0.9) and the closed loop's 0.54 Hz (+6) after the trip (the pencil recovers
+# them from the linear model's own response: the nonlinear response differs), and the closed
+# loop's 11.9-21 % damped 0.41 Hz mode (-1.2 points after the pulse, not identified after the
+# trip: out of reach of identification from one speed, also on the linear response).
 #
 #   tcscframe run cases/pst-68bus-coordinated-ringdown.yaml --out runs/pst-68bus-coordinated-ringdown
 name: pst-68bus-coordinated-ringdown
