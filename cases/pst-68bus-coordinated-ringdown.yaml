@@ -5,7 +5,7 @@
 # controller, verified again, then simulated on the nonlinear DAE (scipy-dae), open and closed
 # loop: a 200 ms pulse of the bus-20 load (+10 %) at the all-lines condition, then the trip of
 # line 8-9 at 15 s. Each ring-down's matrix-pencil damping is compared with the linear model of
-# the condition it rings down at (all lines; line 8-9 out). A case of its own because the two
+# the condition it rings down at (all lines; line 8-9 out, or the trajectory). A case of its own because the two
 # 35 s simulations take about a minute of wall time, as long as the design is meant to take.
 # Each window compares every mode in its band that the signal observes with the identified mode
 # paired with it; after the trip against the line-8-9-out operating point and against the
@@ -79,7 +79,8 @@ validation:
 simulation:
   # docs/pst-cases.md section 8.1: a load pulse at the all-lines condition, then the trip of
   # line 8-9 (both circuits) from there, 35 s; each ring-down is compared with the linear
-  # model of the condition it rings down at (the run's controller in the loop).
+  # model of the condition it rings down at, or on the trajectory after the trip (the run's
+  # controller in the loop).
   name: scipy-dae
   duration: 35.0
   operating_point: all-lines
