@@ -5,11 +5,19 @@
 # controller, verified again, then simulated on the nonlinear DAE (scipy-dae), open and closed
 # loop: a 200 ms pulse of the bus-20 load (+10 %) at the all-lines condition, then the trip of
 # line 8-9 at 15 s. Each ring-down's matrix-pencil damping is compared with the linear model of
-# the condition it rings down at (all lines; line 8-9 out). A case of its own because the two
+# the condition it rings down at (all lines; line 8-9 out, or the trajectory). A case of its own because the two
 # 35 s simulations take about a minute of wall time, as long as the design is meant to take.
-# Outcome (section 8.1): the lightly damped modes after the pulse agree within 0.5 points
-# (open loop 0.39 and 0.63 Hz, closed loop 0.65 Hz); after the trip and for the closed loop's
-# 12-20 % damped 0.41 Hz mode they do not (the table says which and by how much).
+# Each window compares every mode in its band that the signal observes with the identified mode
+# paired with it; after the trip against the line-8-9-out operating point and against the
+# post-trip plant linearised on the simulated trajectory (the tripped system keeps its
+# exciter references and mechanical powers and drifts: it is not at that load flow).
+# Outcome (section 8.1): within 0.5 points: G9's 0.39, 0.63 Hz (open loop) and 0.65 Hz (closed
+# loop) after the pulse, the open loop's 0.37 Hz after the trip on the trajectory (+0.15;
+# -0.48 at line-8-9-out), the closed loop's 0.50 Hz (G14); not: G14's 0.50 and 0.54 Hz in open
+# loop (-0.6, -0.9) and the closed loop's 0.54 Hz (+6) after the trip (the pencil recovers
+# them from the linear model's own response: the nonlinear response differs), and the closed
+# loop's 11.9-21 % damped 0.41 Hz mode (-1.2 points after the pulse, not identified after the
+# trip: out of reach of identification from one speed, also on the linear response).
 #
 #   tcscframe run cases/pst-68bus-coordinated-ringdown.yaml --out runs/pst-68bus-coordinated-ringdown
 name: pst-68bus-coordinated-ringdown
@@ -71,7 +79,8 @@ validation:
 simulation:
   # docs/pst-cases.md section 8.1: a load pulse at the all-lines condition, then the trip of
   # line 8-9 (both circuits) from there, 35 s; each ring-down is compared with the linear
-  # model of the condition it rings down at (the run's controller in the loop).
+  # model of the condition it rings down at, or on the trajectory after the trip (the run's
+  # controller in the loop).
   name: scipy-dae
   duration: 35.0
   operating_point: all-lines
@@ -89,5 +98,9 @@ simulation:
        operating_point: line-8-9-out}
     - {label: "line 8-9 trip", signal: G14.omega, window_s: [15.5, 35.0],
        band_hz: [0.45, 0.56], operating_point: line-8-9-out}
+    - {label: "line 8-9 trip", signal: G9.omega, window_s: [15.5, 35.0], band_hz: [0.3, 0.45],
+       operating_point: trajectory}
+    - {label: "line 8-9 trip", signal: G14.omega, window_s: [15.5, 35.0],
+       band_hz: [0.45, 0.56], operating_point: trajectory}
 outputs:
   figures: true
