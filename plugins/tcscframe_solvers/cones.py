@@ -10,6 +10,15 @@ scaled step as in Vandenberghe, "The CVXOPT linear and quadratic cone program so
 sec. 4, which keeps the factorised quantities well conditioned near the optimum where ``s`` and
 ``z`` themselves are not. Reference for the direction: Todd, Toh & Tütüncü, "On the
 Nesterov-Todd direction in semidefinite programming", SIAM J. Optim. 8 (1998).
+
+Every block operation runs on *runs*: maximal sequences of consecutive blocks of one size,
+held as ``(count, k, k)`` stacks, so that one batched numpy call (``matmul``, ``cholesky``,
+``svd``, ``eigvalsh`` over the stack) replaces a Python loop over the blocks; a problem with
+many small blocks (SDPLIB's truss problems) then costs about what one with a single block
+does. A run's stack is the C-order reshape of its slice of a cone vector, a view that holds
+each block *transposed* (the vector is column-major); the maps used here (congruences ``M^T U
+M``, entrywise scalings by a symmetric matrix, eigenvalues of the symmetrised block) commute
+with transposition, so they are applied to the stack as it is and written back as it is.
 """
 
 from __future__ import annotations
@@ -19,6 +28,11 @@ from functools import cached_property
 
 import numpy as np
 import scipy.linalg
+
+#: Largest block size whose SVD in the scaling update is batched through numpy (LAPACK
+#: ``gesdd``, which for bidiagonal sizes up to 25 runs the same QR iteration as ``gesvd``);
+#: larger blocks keep ``gesvd`` one by one, the driver this method was validated with.
+BATCHED_SVD = 25
 
 
 @dataclass(frozen=True)
@@ -42,6 +56,18 @@ class ConeDims:
         return tuple((offsets[i], offsets[i + 1], k) for i, k in enumerate(self.s))
 
     @cached_property
+    def runs(self) -> tuple[tuple[int, int, int, int], ...]:
+        """``(start, stop, count, k)`` of each maximal run of consecutive blocks of size
+        ``k`` (the stacks of :meth:`stacks`)."""
+        runs = []
+        for start, stop, k in self._bounds:
+            if runs and runs[-1][3] == k:
+                runs[-1][1], runs[-1][2] = stop, runs[-1][2] + 1
+            else:
+                runs.append([start, stop, 1, k])
+        return tuple(tuple(run) for run in runs)
+
+    @cached_property
     def degree(self) -> int:
         """Barrier degree ``l + sum k`` (the number of eigenvalues of ``lambda``)."""
         return self.l + sum(self.s)
@@ -53,6 +79,18 @@ class ConeDims:
     def blocks(self, vector):
         """Views of ``vector``'s PSD blocks as ``k x k`` matrices (column-major)."""
         return [vector[start:stop].reshape(k, k, order="F") for start, stop, k in self._bounds]
+
+    def stacks(self, vector):
+        """Views of ``vector``'s runs as ``(count, k, k)`` stacks, each block transposed."""
+        return [vector[start:stop].reshape(count, k, k) for start, stop, count, k in self.runs]
+
+    def pack_stacks(self, orthant, stacks) -> np.ndarray:
+        """The cone vector of an orthant part and run stacks (each block transposed, as
+        :meth:`stacks` gives them); with one stack and no orthant, a view of it (every caller
+        passes stacks it has just computed)."""
+        if not self.l and len(stacks) == 1:
+            return stacks[0].reshape(-1)
+        return np.concatenate([orthant] + [stack.reshape(-1) for stack in stacks])
 
     def identity(self) -> np.ndarray:
         """The cone's unit ``e`` (ones, identity blocks); a fresh copy."""
@@ -68,86 +106,133 @@ class ConeDims:
 
 
 def symmetrised(U):
-    return 0.5 * (U + U.T)
+    """``(U + U^T) / 2`` of a matrix or of each matrix of a stack."""
+    return 0.5 * (U + np.swapaxes(U, -1, -2))
+
+
+def _diagonal(values):
+    """The stack of diagonal matrices with the rows of ``values`` (``(count, k)``)."""
+    count, k = values.shape
+    stack = np.zeros((count, k, k))
+    stack.reshape(count, k * k)[:, ::k + 1] = values
+    return stack
 
 
 def min_eigenvalue(dims: ConeDims, vector) -> float:
     """The smallest eigenvalue of ``vector`` in ``K`` (``inf`` for the empty cone)."""
     values = [np.min(vector[:dims.l])] if dims.l else []
-    values += [np.linalg.eigvalsh(symmetrised(U))[0] for U in dims.blocks(vector)]
+    values += [np.linalg.eigvalsh(symmetrised(U))[:, 0].min() for U in dims.stacks(vector)]
     return float(min(values)) if values else np.inf
 
 
 class NtScaling:
-    """The Nesterov-Todd scaling at ``(s, z)`` and the scaled point ``lambda``."""
+    """The Nesterov-Todd scaling at ``(s, z)`` and the scaled point ``lambda``.
+
+    Per run of equal-size blocks (:attr:`ConeDims.runs`) the stacks ``_r``, ``_rti``
+    (``(count, k, k)``), ``_lam`` (``(count, k)``); :attr:`r`, :attr:`rti`, :attr:`lam_s`
+    and :attr:`V` list them block by block."""
 
     def __init__(self, dims: ConeDims, s, z):
         self.dims = dims
         self.w = np.sqrt(s[:dims.l] / z[:dims.l])
         self.lam_l = np.sqrt(s[:dims.l] * z[:dims.l])
-        self.r, self.rti, self.lam_s = [], [], []
-        for S, Z in zip(dims.blocks(s), dims.blocks(z)):
+        self._r, self._rti, self._lam = [], [], []
+        for S, Z in zip(dims.stacks(s), dims.stacks(z)):
             r, rti, lam = _nt_factors(symmetrised(S), symmetrised(Z))
-            self.r.append(r)
-            self.rti.append(rti)
-            self.lam_s.append(lam)
+            self._r.append(r)
+            self._rti.append(rti)
+            self._lam.append(lam)
         self._refresh()
 
     def _refresh(self):
-        self.V = [rti @ rti.T for rti in self.rti]  # (W^T W)^-1 on each block: U -> V U V
+        # (W^T W)^-1 on each block is U -> V U V, W^T W is U -> R U R
+        self._V = [rti @ np.swapaxes(rti, 1, 2) for rti in self._rti]
+        self._R = [r @ np.swapaxes(r, 1, 2) for r in self._r]
+        self._rT = [np.swapaxes(r, 1, 2) for r in self._r]
+        self._rtiT = [np.swapaxes(rti, 1, 2) for rti in self._rti]
+        self.V = [V for stack in self._V for V in stack]
+
+    @property
+    def r(self) -> list:
+        return [r for stack in self._r for r in stack]
+
+    @property
+    def rti(self) -> list:
+        return [rti for stack in self._rti for rti in stack]
+
+    @property
+    def lam_s(self) -> list:
+        return [lam for stack in self._lam for lam in stack]
 
     @property
     def lam(self) -> np.ndarray:
         """``lambda`` as a cone vector."""
-        return self.dims.pack(self.lam_l, [np.diag(v) for v in self.lam_s])
+        return self.dims.pack_stacks(self.lam_l, [_diagonal(v) for v in self._lam])
 
     def gap(self) -> float:
         """``s^T z = lambda^T lambda``."""
-        return float(self.lam_l @ self.lam_l + sum(v @ v for v in self.lam_s))
+        return float(self.lam_l @ self.lam_l + sum(np.vdot(v, v) for v in self._lam))
 
     # -- the four maps -------------------------------------------------------------------------
     def apply(self, u, kind: str):
         """``W u`` ("W"), ``W^-T u`` ("W-T"), ``W^-1 u`` ("W-1") or ``W^T u`` ("WT")."""
         d = self.dims
+        stacks = d.stacks(u)
         if kind == "W":
-            orthant, maps = self.w * u[:d.l], [r.T @ U @ r for r, U in zip(self.r, d.blocks(u))]
+            orthant = self.w * u[:d.l]
+            maps = [rT @ U @ r for rT, U, r in zip(self._rT, stacks, self._r)]
         elif kind == "W-T":
             orthant = u[:d.l] / self.w
-            maps = [t.T @ U @ t for t, U in zip(self.rti, d.blocks(u))]
+            maps = [tT @ U @ t for tT, U, t in zip(self._rtiT, stacks, self._rti)]
         elif kind == "W-1":
             orthant = u[:d.l] / self.w
-            maps = [t @ U @ t.T for t, U in zip(self.rti, d.blocks(u))]
+            maps = [t @ U @ tT for tT, U, t in zip(self._rtiT, stacks, self._rti)]
         else:  # "WT"
-            orthant, maps = self.w * u[:d.l], [r @ U @ r.T for r, U in zip(self.r, d.blocks(u))]
-        return d.pack(orthant, maps)
+            orthant = self.w * u[:d.l]
+            maps = [r @ U @ rT for rT, U, r in zip(self._rT, stacks, self._r)]
+        return d.pack_stacks(orthant, maps)
 
     def inverse_hessian(self, u):
         """``(W^T W)^-1 u``: the map in the Schur complement ``G^T (W^T W)^-1 G``."""
         d = self.dims
-        return d.pack(u[:d.l] / self.w ** 2, [V @ U @ V for V, U in zip(self.V, d.blocks(u))])
+        return d.pack_stacks(u[:d.l] / self.w ** 2,
+                             [V @ U @ V for V, U in zip(self._V, d.stacks(u))])
+
+    def hessian(self, u):
+        """``W^T W u`` (``W^T (W u)`` in one product per run)."""
+        d = self.dims
+        return d.pack_stacks(u[:d.l] * self.w ** 2,
+                             [R @ U @ R for R, U in zip(self._R, d.stacks(u))])
 
     # -- products with lambda --------------------------------------------------------------------
     def lam_square(self):
         """``lambda o lambda``."""
-        return self.dims.pack(self.lam_l ** 2, [np.diag(v ** 2) for v in self.lam_s])
+        return self.dims.pack_stacks(self.lam_l ** 2, [_diagonal(v ** 2) for v in self._lam])
 
     def lam_solve(self, u):
         """``lambda \\ u``: the ``v`` with ``lambda o v = u`` (``o``: symmetrised product)."""
         d = self.dims
-        return d.pack(u[:d.l] / self.lam_l,
-                      [2.0 * U / (v[:, None] + v[None, :]) for v, U in zip(self.lam_s,
-                                                                           d.blocks(u))])
+        return d.pack_stacks(u[:d.l] / self.lam_l,
+                             [2.0 * U / (v[:, :, None] + v[:, None, :])
+                              for v, U in zip(self._lam, d.stacks(u))])
 
-    def max_step(self, du) -> float:
-        """Largest ``alpha`` with ``lambda + alpha du`` in the cone (``inf`` if unbounded)."""
+    def max_step(self, *directions) -> float:
+        """Largest ``alpha`` with ``lambda + alpha du`` in the cone for every direction ``du``
+        given (``inf`` if unbounded): the directions' blocks of a run go through one
+        batched ``eigvalsh``."""
         d = self.dims
         worst = 0.0
         if d.l:
-            worst = max(worst, float(np.max(-du[:d.l] / self.lam_l)))
-        for v, U in zip(self.lam_s, d.blocks(du)):
+            worst = max(worst, max(float(np.max(-du[:d.l] / self.lam_l)) for du in directions))
+        stacks = [d.stacks(du) for du in directions]
+        for i, v in enumerate(self._lam):
             scale = 1.0 / np.sqrt(v)
-            worst = max(worst, -np.linalg.eigvalsh(symmetrised(scale[:, None] * U *
-                                                                scale[None, :]))[0])
+            outer = scale[:, :, None] * scale[:, None, :]
+            if len(directions) == 1:
+                scaled = outer * stacks[0][i]
+            else:
+                scaled = np.concatenate([outer * du[i] for du in stacks])
+            worst = max(worst, -float(np.linalg.eigvalsh(symmetrised(scaled))[:, 0].min()))
         return np.inf if worst <= 0 else 1.0 / worst
 
     def update(self, ds_scaled, dz_scaled, step: float):
@@ -157,24 +242,35 @@ class NtScaling:
         d = self.dims
         s_l = self.lam_l + step * ds_scaled[:d.l]
         z_l = self.lam_l + step * dz_scaled[:d.l]
-        self.w = self.w * np.sqrt(s_l / z_l)
-        self.lam_l = np.sqrt(s_l * z_l)
-        for i, (dS, dZ) in enumerate(zip(d.blocks(ds_scaled), d.blocks(dz_scaled))):
-            L = np.diag(self.lam_s[i])
-            r, rti, lam = _nt_factors(symmetrised(L + step * dS), symmetrised(L + step * dZ))
-            self.r[i] = self.r[i] @ r
-            self.rti[i] = self.rti[i] @ rti
-            self.lam_s[i] = lam
+        w = self.w * np.sqrt(s_l / z_l)
+        factors = []
+        for i, (dS, dZ) in enumerate(zip(d.stacks(ds_scaled), d.stacks(dz_scaled))):
+            L = _diagonal(self._lam[i])
+            factors.append(_nt_factors(symmetrised(L + step * dS), symmetrised(L + step * dZ)))
+        # nothing changes before every factorisation succeeded (a failure leaves the old
+        # scaling for the caller to replace)
+        self.w, self.lam_l = w, np.sqrt(s_l * z_l)
+        for i, (r, rti, lam) in enumerate(factors):
+            self._r[i] = self._r[i] @ r
+            self._rti[i] = self._rti[i] @ rti
+            self._lam[i] = lam
         self._refresh()
 
 
 def _nt_factors(S, Z):
-    """``(r, rti, lambda)`` with ``r^T Z r = rti^T S rti = diag(lambda)``, ``rti = r^-T``:
-    from the Cholesky factors ``S = Ls Ls^T``, ``Z = Lz Lz^T`` and the SVD ``Lz^T Ls = U diag(
-    lambda) V^T``: ``r = Ls V lambda^-1/2``, ``rti = Lz U lambda^-1/2`` (CVXOPT's
-    ``compute_scaling``)."""
-    Ls = scipy.linalg.cholesky(S, lower=True, check_finite=False)
-    Lz = scipy.linalg.cholesky(Z, lower=True, check_finite=False)
-    U, lam, Vt = scipy.linalg.svd(Lz.T @ Ls, check_finite=False, lapack_driver="gesvd")
+    """``(r, rti, lambda)`` of each pair of a stack, with ``r^T Z r = rti^T S rti =
+    diag(lambda)``, ``rti = r^-T``: from the Cholesky factors ``S = Ls Ls^T``, ``Z = Lz
+    Lz^T`` and the SVD ``Lz^T Ls = U diag(lambda) V^T``: ``r = Ls V lambda^-1/2``, ``rti = Lz
+    U lambda^-1/2`` (CVXOPT's ``compute_scaling``). Raises ``numpy.linalg.LinAlgError`` when
+    a matrix is not numerically positive definite."""
+    Ls = np.linalg.cholesky(S)
+    Lz = np.linalg.cholesky(Z)
+    product = np.swapaxes(Lz, 1, 2) @ Ls
+    if S.shape[-1] <= BATCHED_SVD:
+        U, lam, Vt = np.linalg.svd(product)
+    else:
+        parts = [scipy.linalg.svd(M, check_finite=False, lapack_driver="gesvd")
+                 for M in product]
+        U, lam, Vt = (np.stack(part) for part in zip(*parts))
     root = 1.0 / np.sqrt(lam)
-    return Ls @ Vt.T * root[None, :], Lz @ U * root[None, :], lam
+    return (Ls @ np.swapaxes(Vt, 1, 2) * root[:, None, :], Lz @ U * root[:, None, :], lam)

@@ -203,7 +203,7 @@ class _Kkt:
         ux, uy, uz = self._once(bx, by, bz)
         size = np.sqrt(bx @ bx + bz @ bz + by @ by)
         for _ in range(self.refinement):
-            hessian_uz = self.scaling.apply(self.scaling.apply(uz, "W"), "WT")
+            hessian_uz = self.scaling.hessian(uz)
             rx, rz = bx - self.G.rmatvec(uz), bz - self.G.matvec(ux) + hessian_uz
             if self.A is not None:
                 rx = rx - self.A.T @ uy
@@ -261,8 +261,11 @@ class _Data:
 
 def _product(dims: ConeDims, u, v):
     """The symmetrised product ``u o v`` of two cone vectors."""
-    return dims.pack(u[:dims.l] * v[:dims.l],
-                     [symmetrised(U @ Vb) for U, Vb in zip(dims.blocks(u), dims.blocks(v))])
+    # on the transposed stacks of ConeDims.stacks: V^T U^T = (U V)^T, whose symmetrised
+    # form is that of U V
+    return dims.pack_stacks(u[:dims.l] * v[:dims.l],
+                            [symmetrised(Vt @ Ut) for Ut, Vt in zip(dims.stacks(u),
+                                                                     dims.stacks(v))])
 
 
 def _interior(dims: ConeDims, vector):
@@ -561,7 +564,7 @@ def _step(kkt, scaling: NtScaling, data: _Data, residuals, tau, kappa, fraction)
         ds = h * dtau - rz - G.matvec(dx)
         dz_scaled = scaling.apply(dz, "W")
         ds_scaled = scaling.apply(ds, "W-T")
-        alpha = min(scaling.max_step(ds_scaled), scaling.max_step(dz_scaled),
+        alpha = min(scaling.max_step(ds_scaled, dz_scaled),
                     tau / -dtau if dtau < 0 else np.inf,
                     kappa / -dkappa if dkappa < 0 else np.inf)
         if phase == "predictor":

@@ -78,6 +78,10 @@ def solve_lmi_ipm(problem, options: IpmOptions = IpmOptions()) -> IpmResult:
     return _structured(problem.cone_program(), options)
 
 
+#: Entries of a block's columns up to which :class:`DenseSchur` multiplies them dense.
+DENSE_KRON = 100_000
+
+
 class DenseSchur:
     """``H = G_l^T diag(w^-2) G_l + sum_k F_k^T (V_k kron V_k) F_k`` from the columns of each
     block, for problems without factored structure: per block the cheaper of ``O(m k^3)``
@@ -97,7 +101,15 @@ class DenseSchur:
             sparse = rows[:, columns].tocsc()
             kron = k ** 4 + k * k * sparse.nnz < 2 * k ** 3 * columns.size
             if kron:
-                self.blocks.append((k, columns, sparse, True, None))
+                # F^T kept as its own CSR (a transpose per call cost scipy.sparse's index
+                # checks, 8 % of SDPLIB control1), and both dense when small (a dense product
+                # that size costs about scipy.sparse's per-call overhead)
+                if k * k * columns.size <= DENSE_KRON:
+                    sparse = sparse.toarray()
+                    self.blocks.append((k, columns, sparse, True, np.ascontiguousarray(
+                        sparse.T)))
+                else:
+                    self.blocks.append((k, columns, sparse, True, sparse.T.tocsr()))
             else:
                 # the columns' matrices stacked as (columns, k, k), each transposed (C order of
                 # a column-major vec): the batched matmul V A^T V = (V A V)^T then comes out
@@ -111,8 +123,10 @@ class DenseSchur:
         H = self.orthant.T @ (self.orthant / scaling.w[:, None] ** 2)
         for (k, columns, F, kron, stacked), V in zip(self.blocks, scaling.V):
             if kron:
-                Y = (F.T @ np.kron(V, V)).T  # (V kron V) F, the sparse F on the left
-                product = F.T @ Y
+                # F^T (V kron V) F with F^T on the left of both products (sparse or dense)
+                FT = stacked
+                product = FT @ (FT @ np.multiply.outer(V, V).transpose(0, 2, 1, 3).reshape(
+                    k * k, k * k)).T
             else:
                 product = F.T @ (V @ stacked @ V).reshape(columns.size, k * k).T
             if columns.size == self.m:

@@ -18,17 +18,33 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import sys
 import time
+
+#: ``(len(sys.modules), ThreadpoolController)`` of the last scan (:func:`_controller`).
+_SCAN = None
+
+
+def _controller():
+    """A ``threadpoolctl.ThreadpoolController`` of the libraries loaded now. Its scan of the
+    process's shared libraries took 3-4 ms, as much as a small solve's whole interior-point
+    loop (SDPLIB control1: 17 ms), so it is kept and redone only when modules were imported
+    since (a solver's lazy import is what loads another BLAS)."""
+    global _SCAN
+    from threadpoolctl import ThreadpoolController
+
+    if _SCAN is None or _SCAN[0] != len(sys.modules):
+        _SCAN = (len(sys.modules), ThreadpoolController())
+    return _SCAN[1]
 
 
 def blas_limit(threads: int | None):
     """Context manager: every BLAS loaded so far uses ``threads`` threads while it is
-    entered (``None``: unchanged). Enter it after the solver's (lazy) import."""
+    entered (``None``: unchanged); the previous counts come back on exit. Enter it after the
+    solver's (lazy) import."""
     if threads is None:
         return contextlib.nullcontext()
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=int(threads), user_api="blas")
+    return _controller().limit(limits=int(threads), user_api="blas")
 
 
 class WallTimeExceeded(Exception):

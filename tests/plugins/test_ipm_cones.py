@@ -139,15 +139,38 @@ def test_step_lengths_are_the_largest_steps_kept_in_the_cone(cone, seed, shift):
     scaling = NtScaling(dims, s, z)
     ds = symmetric_vector(rng, dims) + shift * dims.identity()
     dz = symmetric_vector(rng, dims) + shift * dims.identity()
+    steps = []
     for point, direction, scaled in ((s, ds, scaling.apply(ds, "W-T")),
                                      (z, dz, scaling.apply(dz, "W"))):
         step = scaling.max_step(scaled)
+        steps.append(step)
         for reference in (bisected_step(dims, scaling.lam, scaled),
                           bisected_step(dims, point, direction)):
             if np.isinf(reference):
                 assert step > 1e5 or np.isinf(step)
             else:
                 assert step == pytest.approx(reference, rel=1e-6)
+    # both directions at once (one batched eigenvalue call per run): the smaller step
+    joint = scaling.max_step(scaling.apply(ds, "W-T"), scaling.apply(dz, "W"))
+    assert joint == min(steps)
+
+
+@INVARIANTS
+@given(cone=cones, seed=seeds)
+def test_runs_of_equal_blocks_are_stacked_views(cone, seed):
+    """``ConeDims.runs`` cover the blocks in order, each maximal run one size; ``stacks``
+    are views holding every block transposed, and ``pack_stacks`` writes them back."""
+    dims = ConeDims(*cone)
+    sizes = [k for _start, _stop, count, k in dims.runs for _ in range(count)]
+    assert sizes == list(dims.s)
+    assert all(a[3] != b[3] for a, b in zip(dims.runs, dims.runs[1:]))
+    vector = np.random.default_rng(seed).standard_normal(dims.size)
+    stacked = [block for stack in dims.stacks(vector) for block in stack]
+    for block, expected in zip(stacked, dims.blocks(vector)):
+        np.testing.assert_array_equal(block.T, expected)
+        assert np.shares_memory(block, vector)
+    np.testing.assert_array_equal(
+        dims.pack_stacks(vector[:dims.l], dims.stacks(vector)), vector)
 
 
 def test_orthant_step_length_by_hand():
