@@ -27,12 +27,17 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-import scipy.linalg
+from scipy.linalg import lapack
 
-#: Largest block size whose SVD in the scaling update is batched through numpy (LAPACK
-#: ``gesdd``, which for bidiagonal sizes up to 25 runs the same QR iteration as ``gesvd``);
-#: larger blocks keep ``gesvd`` one by one, the driver this method was validated with.
+#: Largest block size whose SVD in the scaling update is LAPACK ``gesdd`` (batched through
+#: numpy for long runs), which for bidiagonal sizes up to 25 runs the same QR iteration as
+#: ``gesvd``; larger blocks keep ``gesvd``, the driver this method was validated with.
 BATCHED_SVD = 25
+#: Runs of at most this many blocks call LAPACK block by block: numpy's batched linear
+#: algebra costs about 20 us more per call than LAPACK's own wrapper (measured on 5 x 5 to
+#: 30 x 30 blocks: eigenvalues 28 against 15 us, Cholesky 23 against 10 us), which a stack of
+#: two small blocks does not win back.
+SMALL_RUN = 2
 
 
 @dataclass(frozen=True)
@@ -121,7 +126,7 @@ def _diagonal(values):
 def min_eigenvalue(dims: ConeDims, vector) -> float:
     """The smallest eigenvalue of ``vector`` in ``K`` (``inf`` for the empty cone)."""
     values = [np.min(vector[:dims.l])] if dims.l else []
-    values += [np.linalg.eigvalsh(symmetrised(U))[:, 0].min() for U in dims.stacks(vector)]
+    values += [_smallest_eigenvalue(symmetrised(U)) for U in dims.stacks(vector)]
     return float(min(values)) if values else np.inf
 
 
@@ -232,7 +237,7 @@ class NtScaling:
                 scaled = outer * stacks[0][i]
             else:
                 scaled = np.concatenate([outer * du[i] for du in stacks])
-            worst = max(worst, -float(np.linalg.eigvalsh(symmetrised(scaled))[:, 0].min()))
+            worst = max(worst, -_smallest_eigenvalue(symmetrised(scaled)))
         return np.inf if worst <= 0 else 1.0 / worst
 
     def update(self, ds_scaled, dz_scaled, step: float):
@@ -257,20 +262,58 @@ class NtScaling:
         self._refresh()
 
 
+def _smallest_eigenvalue(stack) -> float:
+    """The smallest eigenvalue of the symmetric matrices of a stack."""
+    if len(stack) > SMALL_RUN:
+        return float(np.linalg.eigvalsh(stack)[:, 0].min())
+    values = []
+    for M in stack:
+        w, _v, info = lapack.dsyevd(M, compute_v=0, lower=1)
+        if info:
+            raise np.linalg.LinAlgError(f"dsyevd failed (info {info})")
+        values.append(w[0])
+    return float(min(values))
+
+
+def _cholesky(stack):
+    """The lower Cholesky factors of a stack (``numpy.linalg.LinAlgError`` when one is not
+    numerically positive definite)."""
+    if len(stack) > SMALL_RUN:
+        return np.linalg.cholesky(stack)
+    factors = []
+    for M in stack:
+        L, info = lapack.dpotrf(M, lower=1, clean=1)
+        if info:
+            raise np.linalg.LinAlgError(f"dpotrf failed (info {info})")
+        factors.append(L)
+    return factors[0][None] if len(factors) == 1 else np.stack(factors)
+
+
+def _svd(stack):
+    """``(U, singular values, V^T)`` of each matrix of a stack: ``gesdd`` up to
+    :data:`BATCHED_SVD` (batched for runs longer than :data:`SMALL_RUN`), ``gesvd`` above."""
+    if len(stack) > SMALL_RUN and stack.shape[-1] <= BATCHED_SVD:
+        return np.linalg.svd(stack)
+    parts = []
+    for M in stack:
+        U, values, Vt, info = (lapack.dgesdd(M) if M.shape[-1] <= BATCHED_SVD else
+                               lapack.dgesvd(M))
+        if info:
+            raise np.linalg.LinAlgError(f"SVD failed (info {info})")
+        parts.append((U, values, Vt))
+    if len(parts) == 1:
+        return tuple(part[None] for part in parts[0])
+    return tuple(np.stack(part) for part in zip(*parts))
+
+
 def _nt_factors(S, Z):
     """``(r, rti, lambda)`` of each pair of a stack, with ``r^T Z r = rti^T S rti =
     diag(lambda)``, ``rti = r^-T``: from the Cholesky factors ``S = Ls Ls^T``, ``Z = Lz
     Lz^T`` and the SVD ``Lz^T Ls = U diag(lambda) V^T``: ``r = Ls V lambda^-1/2``, ``rti = Lz
     U lambda^-1/2`` (CVXOPT's ``compute_scaling``). Raises ``numpy.linalg.LinAlgError`` when
     a matrix is not numerically positive definite."""
-    Ls = np.linalg.cholesky(S)
-    Lz = np.linalg.cholesky(Z)
-    product = np.swapaxes(Lz, 1, 2) @ Ls
-    if S.shape[-1] <= BATCHED_SVD:
-        U, lam, Vt = np.linalg.svd(product)
-    else:
-        parts = [scipy.linalg.svd(M, check_finite=False, lapack_driver="gesvd")
-                 for M in product]
-        U, lam, Vt = (np.stack(part) for part in zip(*parts))
+    Ls = _cholesky(S)
+    Lz = _cholesky(Z)
+    U, lam, Vt = _svd(np.swapaxes(Lz, 1, 2) @ Ls)
     root = 1.0 / np.sqrt(lam)
     return (Ls @ np.swapaxes(Vt, 1, 2) * root[:, None, :], Lz @ U * root[:, None, :], lam)

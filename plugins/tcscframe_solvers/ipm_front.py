@@ -78,16 +78,20 @@ def solve_lmi_ipm(problem, options: IpmOptions = IpmOptions()) -> IpmResult:
     return _structured(problem.cone_program(), options)
 
 
-#: Entries of a block's columns up to which :class:`DenseSchur` multiplies them dense.
-DENSE_KRON = 100_000
+#: Largest number of touched ``vec`` rows for which :class:`DenseSchur` forms ``(V kron
+#: V)`` restricted to them (a dense square of that size per iteration).
+TOUCHED_ROWS = 2500
 
 
 class DenseSchur:
     """``H = G_l^T diag(w^-2) G_l + sum_k F_k^T (V_k kron V_k) F_k`` from the columns of each
     block, for problems without factored structure: per block the cheaper of ``O(m k^3)``
-    (``V F_j V`` for each of its ``m`` dense columns) and ``O(k^4 + k^2 nnz)`` (``V kron V``
-    times the sparse columns: a variable of a cvxpy problem enters its PSD rows with one or two
-    entries per column, where this was 15 times cheaper at ``k = 30``)."""
+    (``V F_j V`` for each of its ``m`` dense columns) and ``O(r^2 m + r m^2)`` for the ``r``
+    rows of ``vec`` that any column touches: ``F_R^T (V kron V)_RR F_R``, where ``(V kron
+    V)[(i, j), (a, b)] = V[i, a] V[j, b]`` is formed on those rows only. A variable of a cvxpy
+    problem enters its PSD rows with one or two entries per column (max-cut: the diagonal, ``r
+    = k``; Lovasz theta: one entry pair per edge), where the rows form is far cheaper than both
+    the columns one and the full ``k^4`` Kronecker product."""
 
     def __init__(self, G, dims: ConeDims):
         G = sp.csc_matrix(G)
@@ -96,39 +100,32 @@ class DenseSchur:
         self.blocks = []
         offsets = dims.offsets
         for i, k in enumerate(dims.s):
-            rows = G[offsets[i]:offsets[i + 1]]
-            columns = np.flatnonzero(np.diff(rows.indptr))
-            sparse = rows[:, columns].tocsc()
-            kron = k ** 4 + k * k * sparse.nnz < 2 * k ** 3 * columns.size
-            if kron:
-                # F^T kept as its own CSR (a transpose per call cost scipy.sparse's index
-                # checks, 8 % of SDPLIB control1), and both dense when small (a dense product
-                # that size costs about scipy.sparse's per-call overhead)
-                if k * k * columns.size <= DENSE_KRON:
-                    sparse = sparse.toarray()
-                    self.blocks.append((k, columns, sparse, True, np.ascontiguousarray(
-                        sparse.T)))
-                else:
-                    self.blocks.append((k, columns, sparse, True, sparse.T.tocsr()))
+            block = G[offsets[i]:offsets[i + 1]]
+            columns = np.flatnonzero(np.diff(block.indptr))
+            F = block[:, columns].tocsr()
+            touched = np.flatnonzero(np.diff(F.indptr))
+            m, r = columns.size, touched.size
+            if r <= TOUCHED_ROWS and r * r * m + r * m * m < 2 * k ** 3 * m + k * k * m * m:
+                # column-major vec: entry i + j k holds U[i, j]
+                self.blocks.append((k, columns, F[touched].toarray(), touched % k,
+                                    touched // k))
             else:
                 # the columns' matrices stacked as (columns, k, k), each transposed (C order of
                 # a column-major vec): the batched matmul V A^T V = (V A V)^T then comes out
                 # in the column-major vec order of V A V; matmul instead of einsum, whose
                 # contraction-path search ran on every call
-                dense = sparse.toarray()
-                self.blocks.append((k, columns, dense, False,
-                                    np.ascontiguousarray(dense.T).reshape(-1, k, k)))
+                dense = F.toarray()
+                self.blocks.append((k, columns, dense,
+                                    np.ascontiguousarray(dense.T).reshape(-1, k, k), None))
 
     def __call__(self, scaling):
         H = self.orthant.T @ (self.orthant / scaling.w[:, None] ** 2)
-        for (k, columns, F, kron, stacked), V in zip(self.blocks, scaling.V):
-            if kron:
-                # F^T (V kron V) F with F^T on the left of both products (sparse or dense)
-                FT = stacked
-                product = FT @ (FT @ np.multiply.outer(V, V).transpose(0, 2, 1, 3).reshape(
-                    k * k, k * k)).T
+        for (k, columns, F, left, right), V in zip(self.blocks, scaling.V):
+            if right is not None:
+                kron = V[left][:, left] * V[right][:, right]  # (V kron V) on the rows
+                product = F.T @ (kron @ F)
             else:
-                product = F.T @ (V @ stacked @ V).reshape(columns.size, k * k).T
+                product = F.T @ (V @ left @ V).reshape(columns.size, k * k).T
             if columns.size == self.m:
                 H += product
             else:

@@ -115,10 +115,12 @@ def svec_to_vec(k: int) -> sp.csr_matrix:
     return sp.csr_matrix((values, (entries, columns)), shape=(k * k, rows.size))
 
 
+@lru_cache(maxsize=64)
 def cone_to_vec(dims: ConeDimensions) -> sp.csr_matrix:
     """Block-diagonal map of a cone vector to the layout with full ``vec`` PSD blocks
     (CVXOPT's ``conelp``): identity on the orthant and second-order cones, :func:`svec_to_vec`
-    on every PSD block. Its transpose maps back (and symmetrises)."""
+    on every PSD block. Its transpose maps back (and symmetrises). Cached (shared: do not
+    modify it): a solve through cvxpy built it three times, 1-2 ms each on a small problem."""
     pieces = [sp.identity(dims.l + sum(dims.q), format="csr")] + [svec_to_vec(k)
                                                                     for k in dims.s]
     return sp.block_diag(pieces, format="csr")
