@@ -22,7 +22,8 @@ CVXOPT (GPL extra) at the backend's defaults (``cvxopt``: abstol = reltol 1e-5, 
 and at CVXOPT's own (``cvxopt-lib``: 1e-7, 1e-6, 1e-7); SDPA (GPL extra, ``sdpa``). Each is
 called through the solver plugin's cvxpy adapter (``solve_cvxpy``) on a fresh cvxpy problem; the
 time is the wall time of that call (cvxpy's canonicalisation included, as a user of cvxpy
-pays it), the median of ``--repeat`` solves after an untimed warm-up.
+pays it), the median of ``--repeat`` solves after an untimed warm-up; ``--clock cpu`` measures
+the process's CPU time instead (steadier on a loaded machine).
 
 Per problem and solver: status, objective, relative error ``|v - v*| / |v*|`` and time. A
 control-class answer *meets* the target when it is ``optimal`` within 1e-6 relative or, where
@@ -160,6 +161,12 @@ def generated_problems(max_size, scale):
     return out
 
 
+#: ``--clock``: wall time, or the process's CPU time (steadier on a loaded machine; every
+#: backend here runs its BLAS on one thread, the tcscframe default).
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+clock = CLOCKS["wall"]
+
+
 def solve(label, data, time_limit):
     """``(status, value, seconds, x)`` of one solve on a freshly posed problem."""
     backend, options = SOLVERS[label]
@@ -167,9 +174,9 @@ def solve(label, data, time_limit):
     if time_limit and backend in ("ipm", "clarabel", "scs"):
         options["max_wall_time"] = time_limit
     problem, x = sdpa_to_cvxpy(data)
-    start = time.perf_counter()
+    start = clock()
     report = solve_with_backend(problem, backend, options)
-    elapsed = time.perf_counter() - start
+    elapsed = clock() - start
     value = problem.value if report.status.solved and problem.value is not None else None
     return report.status.value, value, elapsed, None if value is None else x.value
 
@@ -252,7 +259,11 @@ def main(argv=None):
     parser.add_argument("--time-limit", type=float, default=120.0,
                         help="seconds per solve for ipm, Clarabel, SCS (0: none)")
     parser.add_argument("--solvers", nargs="+", choices=list(SOLVERS), default=None)
+    parser.add_argument("--clock", choices=list(CLOCKS), default="wall",
+                        help="time measured: wall or the process's CPU time")
     args = parser.parse_args(argv)
+    global clock
+    clock = CLOCKS[args.clock]
     warnings.simplefilter("ignore")
     labels = [label for label in (args.solvers or SOLVERS)
               if importlib.util.find_spec(REQUIRES.get(label, "cvxpy")) is not None]

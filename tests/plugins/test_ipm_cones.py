@@ -229,3 +229,45 @@ def test_newton_step_solves_the_linearised_embedding(kind, seed, cone, equalitie
                   tau / -dtau if dtau < 0 else np.inf,
                   kappa / -dkappa if dkappa < 0 else np.inf)
     assert alpha == pytest.approx(min(1.0, 0.99 * largest), rel=1e-6)
+
+
+def symmetric_columns(rng, dims: ConeDims, n: int, sparse: bool):
+    """``G`` (``dims.size x n``) whose PSD rows are ``vec`` of symmetric matrices: dense
+    random ones, or (``sparse``) one symmetric entry pair per column, as cvxpy writes a
+    matrix variable."""
+    columns = []
+    for _ in range(n):
+        blocks = []
+        for k in dims.s:
+            if sparse:
+                B = np.zeros((k, k))
+                i, j = rng.integers(0, k, 2)
+                B[i, j] = B[j, i] = rng.standard_normal()
+            else:
+                B = rng.standard_normal((k, k))
+                B = B + B.T
+            blocks.append(B)
+        columns.append(dims.pack(rng.standard_normal(dims.l), blocks))
+    return np.column_stack(columns)
+
+
+@INVARIANTS
+@given(cone=cones, seed=seeds, sparse=st.booleans(), by_rows=st.booleans())
+def test_dense_schur_complement_is_g_transpose_inverse_hessian_g(cone, seed, sparse, by_rows):
+    """``DenseSchur`` gives ``G^T (W^T W)^-1 G``, recomputed column by column with
+    ``NtScaling.inverse_hessian``, in both of its forms (from the columns, or from the rows
+    of ``vec`` they touch; ``by_rows = False`` forbids the second)."""
+    import tcscframe_solvers.ipm_front as front
+
+    dims = ConeDims(*cone)
+    rng = np.random.default_rng(seed)
+    G = symmetric_columns(rng, dims, 4, sparse)
+    scaling = NtScaling(dims, interior(rng, dims), interior(rng, dims))
+    limit = front.TOUCHED_ROWS
+    try:
+        front.TOUCHED_ROWS = limit if by_rows else -1
+        H = front.DenseSchur(sp.csr_matrix(G), dims)(scaling)
+    finally:
+        front.TOUCHED_ROWS = limit
+    expected = G.T @ np.column_stack([scaling.inverse_hessian(g) for g in G.T])
+    np.testing.assert_allclose(H, expected, atol=1e-9 * max(1.0, np.abs(expected).max()))
