@@ -18,6 +18,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
 
 from tcscframe.lmi.cone import (ConeCertificate, ConeProgram, ConeSolution, cone_to_vec,
@@ -78,22 +79,42 @@ def solve_lmi_ipm(problem, options: IpmOptions = IpmOptions()) -> IpmResult:
     return _structured(problem.cone_program(), options)
 
 
+_SYRK = scipy.linalg.blas.dsyrk
+
 #: Largest number of touched ``vec`` rows for which :class:`DenseSchur` forms ``(V kron
 #: V)`` restricted to them (a dense square of that size per iteration).
 TOUCHED_ROWS = 2500
+#: Largest ``r k^2`` (entries of ``(rti kron rti)`` on ``r`` touched rows) formed per
+#: iteration by :class:`DenseSchur`'s factored rows form.
+FACTORED_ROWS = 10_000_000
+
+
+def _gram(Y):
+    """``Y Y^T`` by one symmetric rank update (BLAS ``syrk``, half the flops of a product)."""
+    upper = _SYRK(1.0, Y.T, trans=1)
+    return np.triu(upper) + np.triu(upper, 1).T
 
 
 class DenseSchur:
-    """``H = G_l^T diag(w^-2) G_l + sum_k F_k^T (V_k kron V_k) F_k`` from the columns of each
-    block, for problems without factored structure: per block the cheaper of ``O(m k^3)``
-    (``V F_j V`` for each of its ``m`` dense columns) and ``O(r^2 m + r m^2)`` for the ``r``
-    rows of ``vec`` that any column touches: ``F_R^T (V kron V)_RR F_R``, where ``(V kron
-    V)[(i, j), (a, b)] = V[i, a] V[j, b]`` is formed on those rows only. A variable of a cvxpy
-    problem enters its PSD rows with one or two entries per column (max-cut: the diagonal, ``r
-    = k``; Lovasz theta: one entry pair per edge), where the rows form is far cheaper than both
-    the columns one and the full ``k^4`` Kronecker product."""
+    """``H = G_l^T diag(w^-2) G_l + sum_k F_k^T (V_k kron V_k) F_k`` for problems without
+    factored structure, per block by the cheapest of three forms (``m`` columns of the block
+    that are not zero, ``r`` rows of ``vec`` that any of them touches, ``nnz`` entries,
+    ``V = rti rti^T``):
 
-    def __init__(self, G, dims: ConeDims):
+    * columns: ``Y_j = rti^T F_j rti`` for each column, then ``H = Y Y^T`` (``tr(F_i V F_j V)
+      = <Y_i, Y_j>``), ``O(m k^3 + m^2 k^2 / 2)``;
+    * rows: ``F_R^T (V kron V)_RR F_R`` with ``(V kron V)[(i, j), (a, b)] = V[i, a] V[j,
+      b]`` formed on the touched rows only, ``O(r^2 m + r m^2)``;
+    * factored rows: ``Y = F_R^T (rti kron rti)_R`` (``r`` rows of ``k^2``), then ``Y Y^T``,
+      ``O(r k^2 + nnz k^2 + m^2 k^2 / 2)``.
+
+    A variable of a cvxpy problem enters its PSD rows with one or two entries per column
+    (max-cut: ``r = k``, the diagonal, where the rows form wins; Lovasz theta: one entry pair
+    per edge, where the factored rows form does), where both row forms are far cheaper than
+    the columns one and than the full ``k^4`` Kronecker product. ``form`` imposes one of the
+    three on every block (tests)."""
+
+    def __init__(self, G, dims: ConeDims, form: str | None = None):
         G = sp.csc_matrix(G)
         self.m = G.shape[1]
         self.orthant = G[:dims.l].toarray()
@@ -105,27 +126,39 @@ class DenseSchur:
             F = block[:, columns].tocsr()
             touched = np.flatnonzero(np.diff(F.indptr))
             m, r = columns.size, touched.size
-            if r <= TOUCHED_ROWS and r * r * m + r * m * m < 2 * k ** 3 * m + k * k * m * m:
-                # column-major vec: entry i + j k holds U[i, j]
-                self.blocks.append((k, columns, F[touched].toarray(), touched % k,
-                                    touched // k))
+            costs = {"columns": 2 * k ** 3 * m + k * k * m * m / 2}
+            if r <= TOUCHED_ROWS:
+                costs["rows"] = r * r * m + r * m * m
+            if r * k * k <= FACTORED_ROWS:
+                costs["factored rows"] = r * k * k + F.nnz * k * k + k * k * m * m / 2
+            chosen = form or min(costs, key=costs.get)
+            # column-major vec: entry i + j k holds U[i, j]
+            left, right = touched % k, touched // k
+            if chosen == "rows":
+                data = F[touched].toarray()
+            elif chosen == "factored rows":
+                FRT = F[touched].T.tocsr()
+                # dense when small: scipy.sparse's per-call overhead exceeds the product
+                data = FRT.toarray() if m * r <= 10_000 else FRT
             else:
-                # the columns' matrices stacked as (columns, k, k), each transposed (C order of
-                # a column-major vec): the batched matmul V A^T V = (V A V)^T then comes out
-                # in the column-major vec order of V A V; matmul instead of einsum, whose
-                # contraction-path search ran on every call
-                dense = F.toarray()
-                self.blocks.append((k, columns, dense,
-                                    np.ascontiguousarray(dense.T).reshape(-1, k, k), None))
+                # the columns' matrices stacked as (columns, k, k), each transposed (C order
+                # of a column-major vec): congruences keep that, and any consistent order of
+                # Y's entries will do for Y Y^T
+                data = np.ascontiguousarray(F.T.toarray()).reshape(-1, k, k)
+            self.blocks.append((chosen, k, columns, data, left, right))
 
     def __call__(self, scaling):
         H = self.orthant.T @ (self.orthant / scaling.w[:, None] ** 2)
-        for (k, columns, F, left, right), V in zip(self.blocks, scaling.V):
-            if right is not None:
+        for (form, k, columns, data, left, right), V, rti in zip(self.blocks, scaling.V,
+                                                                 scaling.rti):
+            if form == "rows":
                 kron = V[left][:, left] * V[right][:, right]  # (V kron V) on the rows
-                product = F.T @ (kron @ F)
+                product = data.T @ (kron @ data)
+            elif form == "factored rows":
+                kron = (rti[left][:, :, None] * rti[right][:, None, :]).reshape(-1, k * k)
+                product = _gram(data @ kron)
             else:
-                product = F.T @ (V @ left @ V).reshape(columns.size, k * k).T
+                product = _gram((rti.T @ data @ rti).reshape(columns.size, k * k))
             if columns.size == self.m:
                 H += product
             else:

@@ -252,22 +252,15 @@ def symmetric_columns(rng, dims: ConeDims, n: int, sparse: bool):
 
 
 @INVARIANTS
-@given(cone=cones, seed=seeds, sparse=st.booleans(), by_rows=st.booleans())
-def test_dense_schur_complement_is_g_transpose_inverse_hessian_g(cone, seed, sparse, by_rows):
+@given(cone=cones, seed=seeds, sparse=st.booleans(),
+       form=st.sampled_from([None, "columns", "rows", "factored rows"]))
+def test_dense_schur_complement_is_g_transpose_inverse_hessian_g(cone, seed, sparse, form):
     """``DenseSchur`` gives ``G^T (W^T W)^-1 G``, recomputed column by column with
-    ``NtScaling.inverse_hessian``, in both of its forms (from the columns, or from the rows
-    of ``vec`` they touch; ``by_rows = False`` forbids the second)."""
-    import tcscframe_solvers.ipm_front as front
-
+    ``NtScaling.inverse_hessian``, in each of its three forms and in the one it chooses."""
     dims = ConeDims(*cone)
     rng = np.random.default_rng(seed)
     G = symmetric_columns(rng, dims, 4, sparse)
     scaling = NtScaling(dims, interior(rng, dims), interior(rng, dims))
-    limit = front.TOUCHED_ROWS
-    try:
-        front.TOUCHED_ROWS = limit if by_rows else -1
-        H = front.DenseSchur(sp.csr_matrix(G), dims)(scaling)
-    finally:
-        front.TOUCHED_ROWS = limit
+    H = DenseSchur(sp.csr_matrix(G), dims, form)(scaling)
     expected = G.T @ np.column_stack([scaling.inverse_hessian(g) for g in G.T])
     np.testing.assert_allclose(H, expected, atol=1e-9 * max(1.0, np.abs(expected).max()))
