@@ -139,15 +139,38 @@ def test_step_lengths_are_the_largest_steps_kept_in_the_cone(cone, seed, shift):
     scaling = NtScaling(dims, s, z)
     ds = symmetric_vector(rng, dims) + shift * dims.identity()
     dz = symmetric_vector(rng, dims) + shift * dims.identity()
+    steps = []
     for point, direction, scaled in ((s, ds, scaling.apply(ds, "W-T")),
                                      (z, dz, scaling.apply(dz, "W"))):
         step = scaling.max_step(scaled)
+        steps.append(step)
         for reference in (bisected_step(dims, scaling.lam, scaled),
                           bisected_step(dims, point, direction)):
             if np.isinf(reference):
                 assert step > 1e5 or np.isinf(step)
             else:
                 assert step == pytest.approx(reference, rel=1e-6)
+    # both directions at once (one batched eigenvalue call per run): the smaller step
+    joint = scaling.max_step(scaling.apply(ds, "W-T"), scaling.apply(dz, "W"))
+    assert joint == min(steps)
+
+
+@INVARIANTS
+@given(cone=cones, seed=seeds)
+def test_runs_of_equal_blocks_are_stacked_views(cone, seed):
+    """``ConeDims.runs`` cover the blocks in order, each maximal run one size; ``stacks``
+    are views holding every block transposed, and ``pack_stacks`` writes them back."""
+    dims = ConeDims(*cone)
+    sizes = [k for _start, _stop, count, k in dims.runs for _ in range(count)]
+    assert sizes == list(dims.s)
+    assert all(a[3] != b[3] for a, b in zip(dims.runs, dims.runs[1:]))
+    vector = np.random.default_rng(seed).standard_normal(dims.size)
+    stacked = [block for stack in dims.stacks(vector) for block in stack]
+    for block, expected in zip(stacked, dims.blocks(vector)):
+        np.testing.assert_array_equal(block.T, expected)
+        assert np.shares_memory(block, vector)
+    np.testing.assert_array_equal(
+        dims.pack_stacks(vector[:dims.l], dims.stacks(vector)), vector)
 
 
 def test_orthant_step_length_by_hand():
@@ -206,3 +229,38 @@ def test_newton_step_solves_the_linearised_embedding(kind, seed, cone, equalitie
                   tau / -dtau if dtau < 0 else np.inf,
                   kappa / -dkappa if dkappa < 0 else np.inf)
     assert alpha == pytest.approx(min(1.0, 0.99 * largest), rel=1e-6)
+
+
+def symmetric_columns(rng, dims: ConeDims, n: int, sparse: bool):
+    """``G`` (``dims.size x n``) whose PSD rows are ``vec`` of symmetric matrices: dense
+    random ones, or (``sparse``) one symmetric entry pair per column, as cvxpy writes a
+    matrix variable."""
+    columns = []
+    for _ in range(n):
+        blocks = []
+        for k in dims.s:
+            if sparse:
+                B = np.zeros((k, k))
+                i, j = rng.integers(0, k, 2)
+                B[i, j] = B[j, i] = rng.standard_normal()
+            else:
+                B = rng.standard_normal((k, k))
+                B = B + B.T
+            blocks.append(B)
+        columns.append(dims.pack(rng.standard_normal(dims.l), blocks))
+    return np.column_stack(columns)
+
+
+@INVARIANTS
+@given(cone=cones, seed=seeds, sparse=st.booleans(),
+       form=st.sampled_from([None, "columns", "rows", "factored rows"]))
+def test_dense_schur_complement_is_g_transpose_inverse_hessian_g(cone, seed, sparse, form):
+    """``DenseSchur`` gives ``G^T (W^T W)^-1 G``, recomputed column by column with
+    ``NtScaling.inverse_hessian``, in each of its three forms and in the one it chooses."""
+    dims = ConeDims(*cone)
+    rng = np.random.default_rng(seed)
+    G = symmetric_columns(rng, dims, 4, sparse)
+    scaling = NtScaling(dims, interior(rng, dims), interior(rng, dims))
+    H = DenseSchur(sp.csr_matrix(G), dims, form)(scaling)
+    expected = G.T @ np.column_stack([scaling.inverse_hessian(g) for g in G.T])
+    np.testing.assert_allclose(H, expected, atol=1e-9 * max(1.0, np.abs(expected).max()))
