@@ -235,12 +235,28 @@ def rigid_body_modes(model: LinearModel, *, angle_states: Sequence[int] | None =
     RigidBodyModes
         Empty (false) when the model has none.
     """
-    A = np.asarray(model.A, float)
+    return rigid_body_modes_of(model.A, model.state_names, angle_states=angle_states,
+                               speed_states=speed_states)
+
+
+def named_rigid_body_states(state_names: Sequence[str]) -> tuple[list[int], list[int]]:
+    """The indices of the rotor-angle and the speed states that :func:`rigid_body_modes`
+    recognises by name (``*.delta`` / ``*.angle``, ``*.omega`` / ``*.speed``): found once for
+    many models with the same states (:func:`rigid_body_modes_of`)."""
+    return (_indices(state_names, ANGLE_STATE, None), _indices(state_names, SPEED_STATE, None))
+
+
+def rigid_body_modes_of(A: np.ndarray, state_names: Sequence[str] = (), *,
+                        angle_states: Sequence[int] | None = None,
+                        speed_states: Sequence[int] | None = None) -> RigidBodyModes:
+    """:func:`rigid_body_modes` of the state matrix ``A`` (1/s) with states ``state_names``,
+    without a :class:`LinearModel` (for stacked closed loops); the same parameters."""
+    A = np.asarray(A, float)
     if A.size == 0:
         return RigidBodyModes()
     # the Frobenius norm: as good a scale as the 2-norm for relative tolerances, without an SVD
     scale = max(float(np.linalg.norm(A)), np.finfo(float).tiny)
-    names = model.state_names
+    names = tuple(state_names)
     angles = _indices(names, ANGLE_STATE, angle_states)
     speeds = _indices(names, SPEED_STATE, speed_states)
     if angles or speeds:
@@ -283,4 +299,5 @@ def rigid_body_mask(model: LinearModel, eigenvalues: np.ndarray,
 
 
 __all__ = ["BAND_FRACTION", "JORDAN_ANGLE", "KERNEL_TOLERANCE", "NAMED_TOLERANCE",
-           "RigidBodyModes", "rigid_body_mask", "rigid_body_modes"]
+           "RigidBodyModes", "named_rigid_body_states", "rigid_body_mask", "rigid_body_modes",
+           "rigid_body_modes_of"]

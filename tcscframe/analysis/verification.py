@@ -20,11 +20,12 @@ from typing import Sequence
 import numpy as np
 
 from ..lmi.regions import certified, region_certificate_margins
-from ..lti.loops import closed_loop
+from ..lti.loops import closed_loop, closed_loop_state_matrices
 from ..types import (Certificate, LinearModel, PointCheck, Specification, VerificationResult,
                      damping_ratio)
 from .certificates import AnalysisOptions, named_matrices, quadratic_certificate
-from .rigid_body import rigid_body_mask, rigid_body_modes
+from .rigid_body import (named_rigid_body_states, rigid_body_mask, rigid_body_modes,
+                         rigid_body_modes_of)
 
 
 def _point(model: LinearModel, kind: str, specification: Specification) -> PointCheck:
@@ -32,12 +33,37 @@ def _point(model: LinearModel, kind: str, specification: Specification) -> Point
     # rigid-body / reference modes left in the closed loop (recognised from the structure,
     # tcscframe.analysis.rigid_body) are no oscillation: outside every specification
     rigid = rigid_body_modes(model) if model.n_states else None
-    mask = rigid_body_mask(model, eigenvalues, rigid) if rigid else \
+    return _judged(model.name, kind, eigenvalues, rigid, specification)
+
+
+def _judged(name: str, kind: str, eigenvalues, rigid, specification) -> PointCheck:
+    mask = rigid_body_mask(None, eigenvalues, rigid) if rigid else \
         np.zeros(eigenvalues.shape, bool)
     judged = eigenvalues[~mask]
     zeta = float(np.min(damping_ratio(judged))) if judged.size else np.inf
-    return PointCheck(model.name, kind, eigenvalues, zeta, specification.contains(judged),
+    return PointCheck(name, kind, eigenvalues, zeta, specification.contains(judged),
                       tuple(complex(lam) for lam in eigenvalues[mask]))
+
+
+def _closed_loop_points(plants: Sequence[LinearModel], controller: LinearModel, kind: str,
+                        specification: Specification) -> list[PointCheck]:
+    """:func:`_point` of every plant's closed loop with ``controller``: for plants with common
+    signals (interior samples, operating points of one model) the closed loops' state matrices
+    and eigenvalues stacked (:func:`tcscframe.lti.loops.closed_loop_state_matrices`, one
+    LAPACK call per matrix from one numpy call) and the states' names read once; the same
+    numbers as one :func:`_point` per closed loop, to round-off."""
+    plants = list(plants)
+    if len(plants) < 2 or any(not p.same_signals(plants[0]) for p in plants[1:]):
+        return [_point(closed_loop(p, controller), kind, specification) for p in plants]
+    matrices = closed_loop_state_matrices(plants, controller)
+    if matrices.shape[1] == 0:
+        return [_point(closed_loop(p, controller), kind, specification) for p in plants]
+    names = plants[0].state_names + tuple(f"controller.{n}" for n in controller.state_names)
+    angles, speeds = named_rigid_body_states(names)
+    return [_judged(plant.name, kind, eigenvalues,
+                    rigid_body_modes_of(A, names, angle_states=angles, speed_states=speeds),
+                    specification)
+            for plant, A, eigenvalues in zip(plants, matrices, np.linalg.eigvals(matrices))]
 
 
 def _backend(backend):
@@ -190,11 +216,9 @@ def verify(controller: LinearModel, uncertainty, specification: Specification, b
     vertex_loops = [closed_loop(v, controller) for v in vertices]
     points = [_point(loop, "vertex", specification) for loop in vertex_loops]
     if interior_samples:
-        for model in uncertainty.sample(interior_samples, seed):
-            points.append(_point(closed_loop(model, controller), "interior", specification))
-    for model in extra_models:
-        points.append(_point(closed_loop(model, controller), "operating-point",
-                             specification))
+        points += _closed_loop_points(uncertainty.sample(interior_samples, seed), controller,
+                                      "interior", specification)
+    points += _closed_loop_points(extra_models, controller, "operating-point", specification)
     certificate = None
     if backend is not None:
         certificate = quadratic_d_stability(vertex_loops, specification, backend,

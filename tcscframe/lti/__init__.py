@@ -15,7 +15,7 @@
   state matrices), used by every LMI design and analysis.
 """
 
-from .loops import closed_loop
+from .loops import closed_loop, closed_loop_state_matrices
 from .norms import frequency_response, transfer_function_at, hinf_norm, difference_norm
 from .polytope import (check_common_signals, check_design_models, convex_combination,
                        VertexPolytope)
@@ -30,7 +30,7 @@ from .scaling import (PolytopeScaling, balance_polytope, scale_models, scale_sta
                       time_scale)
 
 __all__ = [
-    "closed_loop", "frequency_response", "transfer_function_at", "hinf_norm",
+    "closed_loop", "closed_loop_state_matrices", "frequency_response", "transfer_function_at", "hinf_norm",
     "difference_norm", "check_common_signals", "check_design_models", "convex_combination",
     "VertexPolytope",
     "PolytopeScaling", "balance_polytope", "scale_models", "scale_state_matrices", "time_scale",

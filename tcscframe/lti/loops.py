@@ -59,3 +59,43 @@ def closed_loop(plant: LinearModel, controller: LinearModel) -> LinearModel:
                            f"controller.{n}" for n in controller.state_names),
                        input_names=plant.input_names, output_names=plant.output_names,
                        name=plant.name, metadata=plant.metadata)
+
+
+def closed_loop_state_matrices(plants, controller: LinearModel) -> np.ndarray:
+    """The state matrices of :func:`closed_loop` of every plant with one ``controller``,
+    stacked ``(len(plants), n + nc, n + nc)``: the same formula on stacked arrays (numpy's
+    batched ``matmul`` and ``solve``), without building a :class:`LinearModel` per plant. For
+    the hundreds of interior samples a verification checks, the per-model construction and
+    validation cost more than the eigenvalues themselves.
+
+    Parameters
+    ----------
+    plants : sequence of LinearModel
+        With the same signal names as the first (:meth:`LinearModel.same_signals`).
+    controller : LinearModel
+
+    Returns
+    -------
+    ndarray, shape (k, n + nc, n + nc)
+        ``closed_loop(plants[i], controller).A`` (1/s) in row ``i``, equal to round-off.
+    """
+    plants = list(plants)
+    first = plants[0]
+    if any(not p.same_signals(first) for p in plants[1:]):
+        raise ValueError("closed_loop_state_matrices needs plants with common signals")
+    measure = _selector(first.output_names, controller.input_names, "controller inputs")
+    actuate = _selector(first.input_names, controller.output_names, "controller outputs").T
+    A, B, C, D = (np.stack([getattr(p, name) for p in plants]) for name in "ABCD")
+    Ac, Bc, Cc, Dc = controller.A, controller.B @ measure, actuate @ controller.C, \
+        actuate @ controller.D @ measure
+    m = first.n_inputs
+    E = np.linalg.solve(np.eye(m) - Dc @ D, np.broadcast_to(np.eye(m), D.shape[:1] + (m, m)))
+    Ax = A + B @ E @ Dc @ C
+    Axc = B @ E @ Cc
+    Ayc = Bc @ (C + D @ E @ Dc @ C)
+    Ac_cl = Ac + Bc @ D @ E @ Cc
+    return np.concatenate([np.concatenate([Ax, Axc], axis=2),
+                           np.concatenate([Ayc, np.broadcast_to(Ac_cl, Ayc.shape[:1] +
+                                                                Ac_cl.shape[1:])], axis=2)],
+                          axis=1)
+

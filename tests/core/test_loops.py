@@ -76,3 +76,27 @@ def test_unmatched_signals_are_named(field, names, message):
     with pytest.raises(ValueError) as error:
         closed_loop(_plant(rng), controller)
     assert str(error.value) == message
+
+
+@pytest.mark.parametrize("with_feedthrough", [True, False])
+def test_stacked_closed_loops_are_the_textbook_interconnection_of_each_plant(with_feedthrough):
+    from tcscframe.lti.loops import closed_loop_state_matrices
+
+    rng = np.random.default_rng(7)
+    controller = _controller(rng)
+    plants = [_plant(rng, with_feedthrough=with_feedthrough) for _ in range(4)]
+    stacked = closed_loop_state_matrices(plants, controller)
+    assert stacked.shape == (4, 8, 8)
+    for plant, A in zip(plants, stacked):
+        assert np.allclose(A, closed_loop_matrix(plant, controller), rtol=1e-12, atol=1e-12)
+
+
+def test_stacked_closed_loops_refuse_plants_with_other_signals():
+    from tcscframe.lti.loops import closed_loop_state_matrices
+
+    rng = np.random.default_rng(8)
+    plant = _plant(rng)
+    other = LinearModel(plant.A, plant.B, plant.C, plant.D, input_names=("w", "u1", "u2"),
+                        output_names=("y1", "y3"))
+    with pytest.raises(ValueError, match="common signals"):
+        closed_loop_state_matrices([plant, other], _controller(rng))

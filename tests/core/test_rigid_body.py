@@ -166,3 +166,35 @@ def test_the_68_bus_model_has_its_structural_modes(reference):
         damped = LinearModel(model.A - damping, model.B, model.C,
                              state_names=model.state_names)
         assert not rigid_body_modes(damped)
+
+
+def test_stacked_points_equal_one_closed_loop_at_a_time():
+    """verify's interior samples and operating points (their closed loops stacked, the
+    rigid-body states named once) against :func:`_point` of each closed loop built alone: the
+    same eigenvalues, damping, verdict and rigid-body mode, on models that have one."""
+    from tcscframe.analysis.verification import _point
+    from tcscframe.lti.loops import closed_loop
+
+    models = [pst_pair_model(), swing_model(epsilon=2e-8, damping=0.01),
+              swing_model(epsilon=1e-9)]
+    for k, model in enumerate(models):
+        object.__setattr__(model, "name", f"vertex-{k}")
+    controller = LinearModel([[-2.0]], [[0.5]], [[-0.3]], input_names=models[0].output_names,
+                             output_names=models[0].input_names, state_names=("q",))
+    spec = Specification(0.001)
+    hull = Hull(models)
+    result = verify(controller, hull, spec, None, interior_samples=6, seed=3,
+                    extra_models=models)
+    alone = [_point(closed_loop(m, controller), kind, spec) for kind, group in
+             (("vertex", models), ("interior", hull.sample(6, 3)), ("operating-point", models))
+             for m in group]
+    assert len(result.points) == len(alone) == 12
+    assert all(len(p.rigid_body) == 1 for p in result.points)  # the equal-angle mode
+    for stacked, single in zip(result.points, alone):
+        assert (stacked.name, stacked.kind, stacked.in_region) == \
+            (single.name, single.kind, single.in_region)
+        np.testing.assert_allclose(stacked.eigenvalues, single.eigenvalues, rtol=1e-12,
+                                   atol=1e-12)
+        assert stacked.min_damping_ratio == pytest.approx(single.min_damping_ratio, rel=1e-10)
+        np.testing.assert_allclose(stacked.rigid_body, single.rigid_body, rtol=1e-9,
+                                   atol=1e-12)
