@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-from scipy.optimize import linear_sum_assignment
 
 from tcscframe.analysis.rigid_body import rigid_body_modes
 from tcscframe.analysis.targets import EngineerSpecification, classify_modes, modal_shares
@@ -117,6 +116,8 @@ class SpecificationProblem:
         pieces, taken = [], set()
         if judged.bounds.size and oscillatory.size:
             similarity = modal_shares(judged.inverse, judged.indices, right[:n, oscillatory])
+            from scipy.optimize import linear_sum_assignment  # here: a slow import
+
             rows, cols = linear_sum_assignment(-similarity)
             for r, c in zip(rows, cols):
                 j = int(oscillatory[c])

@@ -19,7 +19,6 @@ from typing import Any, Mapping
 
 import numpy as np
 from pydantic import Field
-from scipy.optimize import fsolve
 
 from tcscframe.errors import ModelError
 from tcscframe.interfaces import Plant, StrictParameters
@@ -133,6 +132,8 @@ class SmibPlant(Plant):
                                    self.g(x, np.array([v, theta]), np.zeros(1))])
 
         guess = np.array([delta, abs(terminal), np.angle(terminal)])
+        from scipy.optimize import fsolve  # here: not at plugin discovery (a slow import)
+
         solution, info, flag, message = fsolve(residual, guess, full_output=True, xtol=1e-13)
         if flag != 1 or np.max(np.abs(residual(solution))) > 1e-10:
             raise ModelError(f"no equilibrium found for {self.name!r}: {message}")

@@ -17,15 +17,12 @@ from typing import Literal, Mapping, Sequence
 
 import numpy as np
 from pydantic import Field
-from scipy.integrate import BDF, LSODA, Radau
 
 from tcscframe.errors import ConfigurationError, ModelError
 from tcscframe.interfaces import Simulator, StrictParameters
 from tcscframe.types import Equilibrium, Event, LinearModel, SimulationResult
 
 from .dae import AlgebraicSolveError, ClosedLoopDae
-
-_METHODS = {"Radau": Radau, "BDF": BDF, "LSODA": LSODA}
 
 
 class ScipyDaeParameters(StrictParameters):
@@ -191,7 +188,11 @@ class ScipyDaeSimulator(Simulator):
                       max_step=np.inf if options.max_step is None else options.max_step)
         if options.jacobian != "solver":
             kwargs["jac"] = dae.state_jacobian
-        solver = _METHODS[options.method](dae.rhs, t_start, X, t_end, **kwargs)
+        # imported here, not when plugins are discovered (start-up of every command); the
+        # method is one of the class names of scipy.integrate (the Literal of the parameters)
+        import scipy.integrate
+
+        solver = getattr(scipy.integrate, options.method)(dae.rhs, t_start, X, t_end, **kwargs)
         recorder.sample_point(t_start, X)
         try:
             while solver.status == "running":

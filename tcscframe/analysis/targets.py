@@ -47,7 +47,6 @@ from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import linear_sum_assignment
 
 from ..types import LinearModel, damping_ratio
 from .rigid_body import rigid_body_mask
@@ -272,6 +271,8 @@ def _match(open_loop: LinearModel, modes: Sequence[ModeInfo], closed: LinearMode
     _, vec_ol = sla.eig(open_loop.A)  # the eigenvalue order of classify_modes' indices
     inverse = np.linalg.inv(vec_ol / np.linalg.norm(vec_ol, axis=0))
     similarity = modal_shares(inverse, [m.index for m in modes], vec_cl[:n, candidates])
+    from scipy.optimize import linear_sum_assignment  # here: a slow import, seldom used
+
     rows, cols = linear_sum_assignment(-similarity)
     return {modes[r].index: int(candidates[c]) for r, c in zip(rows, cols)}, lam_cl
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import linprog
 
 from ..errors import ConfigurationError, ModelError
 from ..interfaces import UncertaintySet
@@ -122,6 +121,8 @@ class VertexPolytope(UncertaintySet):
         A_ub = np.block([[V / scale, -np.ones((k, 1))], [-V / scale, -np.ones((k, 1))]])
         b_ub = np.concatenate([target / scale, -target / scale])
         A_eq = np.concatenate([np.ones(count), [0.0]])[None, :]
+        from scipy.optimize import linprog  # here: its import is a third of start-up's
+
         result = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=[1.0],
                          bounds=[(0, None)] * count + [(0, None)], method="highs")
         if result.status != 0 or result.x[-1] > tol:  # tol relative to the largest entry
