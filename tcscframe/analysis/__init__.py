@@ -36,7 +36,8 @@ from .verification import (DENSE_FALLBACK_ORDER, DENSE_FIRST_ORDER, exact_single
                            quadratic_d_stability, verify)
 from .diagnosis import (ModeDiagnosis, PreflightReport, ReferenceModeRemoval,
                         STRUCTURAL_TOLERANCE, diagnose, modal_measures, remove_reference_mode)
-from .rigid_body import RigidBodyModes, rigid_body_mask, rigid_body_modes
+from .rigid_body import (RigidBodyModes, named_rigid_body_states, rigid_body_mask,
+                         rigid_body_modes, rigid_body_modes_of)
 from .targets import (EngineerSpecification, ModeInfo, ModeSelector, ModeTarget, ModeVerdict,
                       SpecificationCheck, check_specification, classify_modes,
                       modal_shares, mode_requirement)
@@ -60,8 +61,8 @@ __all__ = [
     "DENSE_FIRST_ORDER", "exact_single_model", "ModeDiagnosis",
     "PreflightReport", "ReferenceModeRemoval", "STRUCTURAL_TOLERANCE", "diagnose",
     "modal_measures", "remove_reference_mode", "ModalBasis", "critical_groups",
-    "modal_certificate", "real_modal_basis", "RigidBodyModes", "rigid_body_mask",
-    "rigid_body_modes", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
+    "modal_certificate", "real_modal_basis", "RigidBodyModes", "named_rigid_body_states",
+    "rigid_body_mask", "rigid_body_modes", "rigid_body_modes_of", "EngineerSpecification", "ModeInfo", "ModeSelector", "ModeTarget",
     "ModeVerdict", "SpecificationCheck", "check_specification", "classify_modes",
     "modal_shares", "mode_requirement",
     "SiteMeasure", "SitingResult", "TargetMode", "modal_site_measures", "propose_sites",
