@@ -10,7 +10,8 @@ Prints, as medians over ``--repeat`` runs, with the load average beside them (th
 be shared: wall times then grow with the load, CPU times far less):
 
 1. **The whole command** ``tcscframe run CASE --out DIR`` in fresh processes (warm: the file
-   cache and compiled bytecode of the previous run): wall, CPU (user + sys of the command and
+   cache and compiled bytecode of an untimed first run of each version, whatever
+   ``PYTHONDONTWRITEBYTECODE`` says): wall, CPU (user + sys of the command and
    of its worker processes), and their split: interpreter start-up (``python -c pass``),
    imports (``import tcscframe.cli``), plugin discovery (the registry), each stage of the run
    (``timings_s`` of the command's own ``result.json``: the concurrent stages' work is the
@@ -62,6 +63,8 @@ def main(argv=None):
     versions = {"this": None} if args.baseline is None else {"baseline": args.baseline,
                                                              "this": None}
     print(f"case {args.case}; repeats {args.repeat}; load at start {_load()}")
+    for checkout in versions.values():  # untimed: file cache and bytecode, as "warm" says
+        _fresh_process_times(args.case, checkout)
     fresh = {name: defaultdict(list) for name in versions}
     for _ in range(args.repeat):
         for name, checkout in versions.items():
@@ -86,6 +89,10 @@ def _load() -> str:
 
 def _environment(checkout: Path | None) -> dict:
     env = dict(os.environ)
+    # warm means with the compiled bytecode of the previous run, as a user's second run has
+    # it: a shell that sets PYTHONDONTWRITEBYTECODE would compile tcscframe's modules anew
+    # in every process (about 0.2 s of start-up)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if checkout is not None:  # the other version's packages ahead of the installed ones
         env["PYTHONPATH"] = os.pathsep.join([str(checkout), str(checkout / "plugins")])
     return env
