@@ -202,7 +202,7 @@ def _in_process(case, repeat: int) -> None:
             wall, after = time.perf_counter() - start, os.times()
         runs.append((wall, after.user + after.system - before.user - before.system,
                      after.children_user + after.children_system - before.children_user
-                     - before.children_system, record["timings_s"]))
+                     - before.children_system, dict(record.timings_s)))
     print(f"\nin process (median of {repeat}; load {_load()}):")
     for stage in runs[0][3]:
         print(f"  stage {stage:<50}{statistics.median(r[3][stage] for r in runs):>8.2f}")
