@@ -247,15 +247,42 @@ class Structure:
         Ac, Bc, Cc, Dc = self.matrices(theta)
         return np.concatenate([Ac.ravel(), Bc.ravel(), Cc.ravel(), Dc.ravel()])
 
+    def positions(self) -> list[np.ndarray]:
+        """Per block, the indices in :meth:`vector` of its ``(A, B, C, D)`` entries (each
+        raveled row-major, in that order): where :meth:`matrices` writes them."""
+        k, p, m = self.order, len(self.inputs), len(self.outputs)
+        offsets = (0, k * k, k * k + k * p, k * k + k * p + m * k)
+        out, row = [], 0
+        for block in self.blocks:
+            states = np.arange(row, row + block.order)
+            cols = np.array([self.inputs.index(s) for s in block.reads])
+            outs = np.array([self.outputs.index(s) for s in block.drives])
+            out.append(np.concatenate([
+                offsets[0] + (states[:, None] * k + states[None, :]).ravel(),
+                offsets[1] + (states[:, None] * p + cols[None, :]).ravel(),
+                offsets[2] + (outs[:, None] * k + states[None, :]).ravel(),
+                offsets[3] + (outs[:, None] * p + cols[None, :]).ravel()]))
+            row += block.order
+        return out
+
     def jacobian(self, theta) -> np.ndarray:
-        """``d vector / d theta`` by complex step (module docstring)."""
+        """``d vector / d theta`` by complex step (module docstring), block by block: a
+        block's parameters move only its own entries, so each column is the complex step of
+        that block's small realisation, written at its :meth:`positions` (the whole
+        controller rebuilt per column cost a tenth of a 68-bus design)."""
         theta = np.asarray(theta, float)
-        columns = []
-        for j in range(theta.size):
-            shifted = theta.astype(complex)
-            shifted[j] += 1j * COMPLEX_STEP
-            columns.append(self.vector(shifted).imag / COMPLEX_STEP)
-        return np.array(columns).T
+        J = np.zeros((self.layout.size, theta.size))
+        start = 0
+        for block, where in zip(self.blocks, self.positions()):
+            part = theta[start:start + block.size]
+            for j in range(block.size):
+                shifted = part.astype(complex)
+                shifted[j] += 1j * COMPLEX_STEP
+                mats = block.form.matrices(shifted, len(block.reads), len(block.drives))
+                J[where, start + j] = np.concatenate([np.ravel(x) for x in mats]).imag \
+                    / COMPLEX_STEP
+            start += block.size
+        return J
 
     def peak_gain_bounds(self, theta) -> dict:
         """``{block label: bound}`` of the lead-lag blocks (their gain never exceeds it)."""

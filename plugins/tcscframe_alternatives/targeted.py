@@ -153,13 +153,12 @@ class SpecificationProblem:
                 violation = max(violation, float(real_con.max()))
             if not gradients:
                 continue
-            left = None
             wanted = {j for m, j, _ in pieces if m <= F + active_band} | \
                 {int(stable[i]) for i in np.flatnonzero(real_con >= -constraint_band)}
             if not wanted:
                 continue
-            left = np.linalg.inv(right).conj().T  # columns w_j with w_j^H v_j = 1
             order = sorted(wanted)
+            left = left_vectors(right, order)
             grads = dict(zip(order, eigen_gradients(A_cl, plant, self.layout, order,
                                                     eigenvalues, left, right) @ J))
             for margin, j, kind in pieces:
@@ -211,6 +210,21 @@ class SpecificationProblem:
         return worst
 
 
+def left_vectors(right: np.ndarray, indices) -> np.ndarray:
+    """Left eigenvectors ``w_j`` with ``w_j^H v_j = 1`` (the conjugated rows ``j`` of
+    ``inv(right)``) in the columns ``indices`` of an otherwise zero matrix: one LU
+    factorisation and a solve for the few modes whose gradients are wanted, instead of the
+    whole inverse (a tenth of a 68-bus design's time)."""
+    lu = scipy.linalg.lu_factor(right, check_finite=False)
+    picks = np.zeros((right.shape[0], len(indices)), right.dtype)
+    picks[list(indices), np.arange(len(indices))] = 1.0
+    left = np.zeros_like(right)
+    # row j of inv(V) solves V^T z = e_j
+    left[:, list(indices)] = scipy.linalg.lu_solve(lu, picks, trans=1,
+                                                   check_finite=False).conj()
+    return left
+
+
 def rigid_body_mask_of(eigenvalues: np.ndarray, rigid: np.ndarray) -> np.ndarray:
     """The eigenvalue nearest each open-loop rigid-body eigenvalue (a washed-out controller
     leaves them in place; :func:`tcscframe.analysis.rigid_body.rigid_body_mask`'s rule)."""
@@ -221,7 +235,8 @@ def rigid_body_mask_of(eigenvalues: np.ndarray, rigid: np.ndarray) -> np.ndarray
     return mask
 
 
-__all__ = ["JudgedModes", "SpecificationProblem", "judged_modes", "rigid_body_mask_of"]
+__all__ = ["JudgedModes", "SpecificationProblem", "judged_modes", "left_vectors",
+           "rigid_body_mask_of"]
 
 
 def smooth_merit(problem: SpecificationProblem, theta, sharpness: float, penalty: float,

@@ -132,13 +132,30 @@ def test_lead_lag_block_realises_its_transfer_function():
 
 def test_structure_jacobian_matches_central_differences():
     structure = Structure((Block(("a",), ("u",), LeadLagForm(stages=1)),
-                           Block(("b",), ("v",), StateSpaceForm(3))))
+                           Block(("b",), ("v",), StateSpaceForm(3)),
+                           Block(("a", "b"), ("w",), StateSpaceForm(4))))
     theta = np.random.default_rng(0).standard_normal(structure.size)
     J = structure.jacobian(theta)
     h = 1e-6
     fd = np.array([(structure.vector(theta + h * e) - structure.vector(theta - h * e)) / (2 * h)
                    for e in np.eye(theta.size)]).T
     assert np.allclose(J, fd, atol=1e-7)
+
+
+def test_left_vectors_are_left_eigenvectors_normalised_against_the_right_ones():
+    """``w_j^H A = lambda_j w_j^H`` and ``w_j^H v_j = 1`` for the columns asked, zero
+    elsewhere."""
+    from tcscframe_alternatives.targeted import left_vectors
+
+    A = np.random.default_rng(1).standard_normal((12, 12))
+    lam, right = np.linalg.eig(A)
+    picked = [0, 3, 7]
+    left = left_vectors(right, picked)
+    for j in picked:
+        w = left[:, j]
+        assert np.allclose(w.conj() @ A, lam[j] * w.conj(), atol=1e-10)
+        assert abs(np.vdot(w, right[:, j]) - 1) < 1e-10
+    assert not np.any(np.delete(left, picked, axis=1))
 
 
 def test_wide_area_needs_a_state_space_block():
