@@ -8,10 +8,10 @@ and a gain (the classic PSS: stable, washed out and gain-bounded by construction
 out state-space block of a chosen order. The objective is the smallest margin of the engineer's
 specification (``validation.modes``; :mod:`.targeted`) over every vertex (the fixed-order
 idea of HIFOO, Burke et al. 2006), maximised by L-BFGS-B (scipy) on a soft minimum of the
-margins and then the bundle SQP of :mod:`.nonsmooth` on the exact minimum (Curtis, Mitchell &
-Overton 2017), or by the bundle SQP alone, from a start per block built from modal residues
-(Pagola, Perez-Arriaga & Verghese 1989; Rogers 2000, ch. 7) and optional seeded perturbations
-of it.
+margins from every start, then the bundle SQP of :mod:`.nonsmooth` on the exact minimum from
+the best ends (Curtis, Mitchell & Overton 2017), or by the bundle SQP alone, from a start per
+block built from modal residues (Pagola, Perez-Arriaga & Verghese 1989; Rogers 2000, ch. 7) and
+optional seeded perturbations of it.
 
 The result is judged by :func:`tcscframe.analysis.targets.check_specification` at every
 vertex (exact eigenvalues): a controller that meets it is returned and reported as meeting the
@@ -63,7 +63,8 @@ class BlockParameters(StrictParameters):
     max_stage_ratio: float = Field(20.0, gt=1, description="T1/T2 of each stage lies in "
                                    "[1/r, r]")
     time_constant_range_s: tuple[float, float] = Field(
-        (0.02, 2.0), description="range of each stage's pole time constant T2, s")
+        (0.02, 2.0), description="range of each stage's pole time constant T2, s (its zero's "
+        "T1 = ratio x T2 lies in [T2/r, r T2], r = max_stage_ratio)")
 
     @model_validator(mode="after")
     def _range(self):
@@ -106,6 +107,10 @@ class CoordinatedParameters(StrictParameters):
         "bundle SQP on their exact minimum (fixed-order's optimiser)")
     polish_iterations: int = Field(40, ge=0, description="bundle SQP iterations on the exact "
                                    "minimum after the quasi-Newton runs")
+    refine_starts: int = Field(2, ge=1, description="the starts, best first by the merit "
+                               "of their first quasi-Newton run, that go on at 5 x sharpness")
+    polish_starts: int = Field(1, ge=1, description="of those, the starts (best first) that "
+                               "the bundle SQP polishes")
     sharpness: float = Field(400.0, gt=0, description="beta of the soft minimum (per unit "
                              "of damping ratio)")
     random_starts: int = Field(0, ge=0, description="seeded random starts besides the "
@@ -325,21 +330,14 @@ class Coordinated(Synthesiser):
             starts.append((f"random-{i}", starts[0][1] + 0.5 * rng.standard_normal(
                 structure.size)))
         deadline = time.perf_counter() + p.wall_time_s
-        runs, best = [], None
+        runs, ends = [], []
         for i, (label, theta0) in enumerate(starts):
+            counted = problem.evaluations
             initial = problem.evaluate(theta0)
             if p.method == "quasi-newton":
-                theta, final, stop, iterations = self._quasi_newton(problem, theta0, deadline)
+                theta, final, stop, iterations = self._quasi_newton(problem, theta0,
+                                                                    p.sharpness, deadline)
                 accepted = iterations
-                if p.polish_iterations:
-                    # the soft minimum lies up to log(N)/beta below the true one: the bundle
-                    # SQP then climbs the exact minimum from there (its merit never falls)
-                    polish = Options(**{**options.__dict__,
-                                        "max_iterations": p.polish_iterations})
-                    theta, final, trace = maximise_min_damping(problem, theta, polish,
-                                                               p.seed + i, deadline)
-                    stop += f"; bundle polish: {trace.stop}"
-                    iterations += trace.iterations
             else:
                 theta, final, trace = maximise_min_damping(problem, theta0, options,
                                                            p.seed + i, deadline)
@@ -348,10 +346,13 @@ class Coordinated(Synthesiser):
                          "start_violation": initial.violation,
                          "margin": final.objective, "violation": final.violation,
                          "iterations": iterations, "accepted_steps": accepted,
-                         "stop": stop, "worst_model": final.worst_model})
-            if best is None or final.merit > best[2].merit:
-                best = (label, theta, final)
-        label, theta, final = best
+                         "stop": stop, "worst_model": final.worst_model,
+                         "evaluations": problem.evaluations - counted})
+            ends.append((i, theta, final))
+        if p.method == "quasi-newton":
+            ends = self._refine(problem, options, ends, runs, deadline)
+        i, theta, final = max(ends, key=lambda end: end[2].merit)
+        label = starts[i][0]
         Ac, Bc, Cc, Dc = structure.matrices(theta)
         controller = make_controller(Ac, Bc, Cc, Dc, models[0], structure.inputs,
                                      structure.outputs, self.name,
@@ -364,10 +365,11 @@ class Coordinated(Synthesiser):
                         "form": type(b.form).__name__} for b in structure.blocks],
             "parameters": self._physical(structure, theta),
             "peak_gain_bounds": bounds, "smallest_margin": final.objective,
+            "evaluations": problem.evaluations,
             "region_violation": final.violation, "order": controller.order,
             "engineer_specification": check.as_dict(),
             "design_wall_time_s": time.perf_counter() - start,
-            "deterministic": all(r["stop"] != "wall-time limit" for r in runs)}
+            "deterministic": all("wall-time limit" not in r["stop"] for r in runs)}
         summary = (f"{self.name}: {p.structure}, {len(structure.blocks)} block(s), order "
                    f"{controller.order}, best of {len(starts)} start(s) from {label!r}: "
                    f"smallest specification margin {final.objective:+.4f} over "
@@ -392,37 +394,71 @@ class Coordinated(Synthesiser):
                             f"{summary}; the best controller found misses the engineer's "
                             f"specification ({words}{more}): no controller", diagnostics)
 
-    def _quasi_newton(self, problem: SpecificationProblem, theta0, deadline):
-        """L-BFGS-B (scipy) on :func:`.targeted.smooth_merit`, with the soft minimum's
-        sharpness ``beta`` then ``5 beta`` from where the first run stopped (the soft minimum
-        lies up to ``log(N)/beta`` below the true one: a continuation keeps the first run's
-        easy landscape and the second's accuracy); each run stops at ``max_iterations`` or
-        the wall time."""
+    def _refine(self, problem: SpecificationProblem, options: Options, ends, runs, deadline):
+        """The quasi-Newton ends refined, best first by merit (successive halving, Jamieson &
+        Talwalkar 2016): the ``refine_starts`` best go on with L-BFGS at ``5 beta`` from
+        where they stopped (the soft minimum lies up to ``log(N)/beta`` below the true one:
+        the continuation keeps the first run's easy landscape and the second's accuracy);
+        of those, the ``polish_starts`` best are polished by the bundle SQP on the exact
+        minimum (its merit never falls). The other starts keep their ends: each sharper run
+        and each polish costs about as many evaluations as the first run of a start."""
+        p = self.parameters
+        out = list(ends)
+
+        def ranked(among):
+            return sorted(among, key=lambda k: -out[k][2].merit)
+
+        def record(k, counted, final, stop, iterations):
+            runs[k].update(margin=final.objective, violation=final.violation,
+                           iterations=runs[k]["iterations"] + iterations,
+                           stop=f"{runs[k]['stop']}; {stop}", worst_model=final.worst_model,
+                           evaluations=runs[k]["evaluations"] + problem.evaluations - counted)
+
+        refined = ranked(range(len(out)))[:p.refine_starts]
+        for k in refined:
+            counted = problem.evaluations
+            i, theta, _ = out[k]
+            theta, final, stop, iterations = self._quasi_newton(problem, theta,
+                                                                5 * p.sharpness, deadline)
+            out[k] = (i, theta, final)
+            record(k, counted, final, stop, iterations)
+        if not p.polish_iterations:
+            return out
+        polish = Options(**{**options.__dict__, "max_iterations": p.polish_iterations})
+        for k in ranked(refined)[:p.polish_starts]:
+            counted = problem.evaluations
+            i, theta, _ = out[k]
+            theta, final, trace = maximise_min_damping(problem, theta, polish, p.seed + i,
+                                                       deadline)
+            out[k] = (i, theta, final)
+            record(k, counted, final, f"bundle polish: {trace.stop}", trace.iterations)
+        return out
+
+    def _quasi_newton(self, problem: SpecificationProblem, theta0, sharpness: float,
+                      deadline):
+        """L-BFGS-B (scipy) on :func:`.targeted.smooth_merit` with the soft minimum's
+        ``sharpness``, from ``theta0`` until ``max_iterations`` or the wall time; returns
+        ``(theta, evaluation, stop, iterations)``."""
         from scipy.optimize import minimize
 
         p = self.parameters
-        theta, stops, iterations = np.array(theta0, float), [], 0
-        for sharpness in (p.sharpness, 5 * p.sharpness):
-            best = {"theta": theta}
+        best = {"theta": np.array(theta0, float)}
 
-            def fun(x, sharpness=sharpness):
-                if time.perf_counter() > deadline:
-                    raise _OutOfTime
-                return smooth_merit(problem, x, sharpness, p.penalty, p.active_band)
+        def fun(x):
+            if time.perf_counter() > deadline:
+                raise _OutOfTime
+            return smooth_merit(problem, x, sharpness, p.penalty, p.active_band)
 
-            def remember(x, best=best):
-                best["theta"] = np.array(x, float)
+        def remember(x):
+            best["theta"] = np.array(x, float)
 
-            try:
-                result = minimize(fun, theta, jac=True, method="L-BFGS-B", callback=remember,
-                                  options={"maxiter": p.max_iterations})
-                theta, iterations = result.x, iterations + int(result.nit)
-                stops.append(str(result.message))
-            except _OutOfTime:
-                theta = best["theta"]
-                stops.append("wall-time limit")
-                break
-        return theta, problem.evaluate(theta), "; ".join(stops), iterations
+        try:
+            result = minimize(fun, best["theta"], jac=True, method="L-BFGS-B",
+                              callback=remember, options={"maxiter": p.max_iterations})
+            theta, stop, iterations = result.x, str(result.message), int(result.nit)
+        except _OutOfTime:
+            theta, stop, iterations = best["theta"], "wall-time limit", 0
+        return theta, problem.evaluate(theta), stop, iterations
 
     @staticmethod
     def _physical(structure: Structure, theta) -> list[dict]:

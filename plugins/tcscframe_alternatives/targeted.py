@@ -100,6 +100,8 @@ class SpecificationProblem:
         self.plants = tuple(LoopPlant.of(m, structure.inputs, structure.outputs)
                             for m in models)
         self.judged = tuple(judged_modes(m, spec) for m in models)
+        #: closed-loop evaluations so far (each: every model's eigen-decomposition)
+        self.evaluations = 0
         lowest = min((t.min_damping_ratio for t in spec.targets), default=0.0)
         self.controller_floor = spec.others_floor if spec.others_floor is not None else lowest
 
@@ -135,6 +137,7 @@ class SpecificationProblem:
     def evaluate(self, theta, gradients: bool = False, active_band: float = 0.02,
                  constraint_band: float = 0.05) -> Evaluation:
         region = self.region
+        self.evaluations += 1
         blocks = self.structure.matrices(theta)
         J = self.structure.jacobian(theta) if gradients else None
         F, worst, worst_eig, violation = np.inf, "", 0j, -np.inf

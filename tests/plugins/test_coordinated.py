@@ -106,6 +106,26 @@ def test_wide_area_state_space_block_meets_the_target():
         assert min_damping(poles) >= 0.08
 
 
+def test_successive_halving_refines_two_starts_and_polishes_one():
+    """Three starts, ``refine_starts: 2``, ``polish_starts: 1``: two starts get the sharper
+    L-BFGS run, one of them the bundle polish, and that one is the design's, with a margin at
+    least every other start's; the evaluations of the runs add up to at most the design's."""
+    synthesiser = Coordinated(Coordinated.Parameters(
+        devices=DEVICES, block={"stages": 1, "max_peak_gain": 20.0}, max_iterations=30,
+        random_starts=2, polish_iterations=10, refine_starts=2, polish_starts=1))
+    result = synthesiser.synthesise(polytope(), Specification(0.05), None, modes=TARGETS)
+    runs = result.diagnostics["runs"]
+    refined = [r for r in runs if "; " in r["stop"]]
+    polished = [r for r in runs if "bundle polish" in r["stop"]]
+    assert len(runs) == 3 and len(refined) == 2 and len(polished) == 1
+    assert polished[0] in refined
+    assert result.diagnostics["chosen_start"] == polished[0]["start"]
+    others = [r["margin"] for r in runs if r is not polished[0]]
+    assert polished[0]["margin"] >= max(others)
+    starts = sum(r["evaluations"] for r in runs)
+    assert 0 < starts <= result.diagnostics["evaluations"]
+
+
 def test_an_unreachable_target_gives_no_controller_and_says_which_mode():
     """Device 2 alone, no coupling: mode 1 cannot move, its 1 % stays below the 8 % asked."""
     models = [two_machines(0.0, "decoupled")]
