@@ -109,7 +109,7 @@ class CoordinatedParameters(StrictParameters):
                                    "minimum after the quasi-Newton runs")
     refine_starts: int = Field(2, ge=1, description="the starts, best first by the merit "
                                "of their first quasi-Newton run, that go on at 5 x sharpness")
-    polish_starts: int = Field(1, ge=1, description="of those, the starts (best first) that "
+    polish_starts: int = Field(2, ge=1, description="of those, the starts (best first) that "
                                "the bundle SQP polishes")
     sharpness: float = Field(400.0, gt=0, description="beta of the soft minimum (per unit "
                              "of damping ratio)")
