@@ -70,7 +70,7 @@ synthesis:
       washout_time_constant_s: 10.0
       max_peak_gain: 400.0        # pu Vref per pu speed, at every frequency
       max_stage_ratio: 20.0
-      time_constant_range_s: [0.01, 3.0]
+      time_constant_range_s: [0.01, 3.0]   # each stage's pole T2; its T1 = ratio x T2 (<= 60 s)
     method: quasi-newton
     random_starts: 3
     max_iterations: 150

@@ -105,11 +105,11 @@ class CoordinatedParameters(StrictParameters):
     method: Literal["quasi-newton", "bundle"] = Field(
         "quasi-newton", description="L-BFGS on a soft minimum of the margins (scipy), or the "
         "bundle SQP on their exact minimum (fixed-order's optimiser)")
-    polish_iterations: int = Field(40, ge=0, description="bundle SQP iterations on the exact "
-                                   "minimum after the quasi-Newton runs")
+    polish_iterations: int = Field(80, ge=0, description="bundle SQP iterations on the exact "
+                                   "minimum after the quasi-Newton runs, per polished start")
     refine_starts: int = Field(2, ge=1, description="the starts, best first by the merit "
                                "of their first quasi-Newton run, that go on at 5 x sharpness")
-    polish_starts: int = Field(2, ge=1, description="of those, the starts (best first) that "
+    polish_starts: int = Field(1, ge=1, description="of those, the starts (best first) that "
                                "the bundle SQP polishes")
     sharpness: float = Field(400.0, gt=0, description="beta of the soft minimum (per unit "
                              "of damping ratio)")
