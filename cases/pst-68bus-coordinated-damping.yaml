@@ -11,8 +11,9 @@
 # mode -- among them the 0.5 Hz and 0.79 Hz inter-area modes of G14-G16, which the exciters
 # barely reach (residues 25 and 1000 times smaller than G9's on the 0.39 Hz mode) -- not made
 # worse by more than 0.5 points nor below 4 % when it has 4 % in open loop; nothing unstable.
-# Outcome (section 8): met, the targets at >= 5.07 %; the design takes about a minute per
-# start (four starts).
+# Outcome (section 8): met, the targets at >= 5.07 %; four starts, the best two refined and
+# the best of those polished (about 1 300 evaluations: 52 s of design on a lightly loaded
+# 2-core machine, twice that when it is busy).
 #
 #   tcscframe run cases/pst-68bus-coordinated-damping.yaml --out runs/pst-68bus-coordinated-damping
 name: pst-68bus-coordinated-damping
@@ -70,7 +71,7 @@ synthesis:
       washout_time_constant_s: 10.0
       max_peak_gain: 400.0        # pu Vref per pu speed, at every frequency
       max_stage_ratio: 20.0
-      time_constant_range_s: [0.01, 3.0]
+      time_constant_range_s: [0.01, 3.0]   # each stage's pole T2; its T1 = ratio x T2 (<= 60 s)
     method: quasi-newton
     random_starts: 3
     max_iterations: 150

@@ -106,6 +106,26 @@ def test_wide_area_state_space_block_meets_the_target():
         assert min_damping(poles) >= 0.08
 
 
+def test_successive_halving_refines_two_starts_and_polishes_one():
+    """Three starts, ``refine_starts: 2``, ``polish_starts: 1``: two starts get the sharper
+    L-BFGS run, one of them the bundle polish, and that one is the design's, with a margin at
+    least every other start's; the evaluations of the runs add up to at most the design's."""
+    synthesiser = Coordinated(Coordinated.Parameters(
+        devices=DEVICES, block={"stages": 1, "max_peak_gain": 20.0}, max_iterations=30,
+        random_starts=2, polish_iterations=10, refine_starts=2, polish_starts=1))
+    result = synthesiser.synthesise(polytope(), Specification(0.05), None, modes=TARGETS)
+    runs = result.diagnostics["runs"]
+    refined = [r for r in runs if "; " in r["stop"]]
+    polished = [r for r in runs if "bundle polish" in r["stop"]]
+    assert len(runs) == 3 and len(refined) == 2 and len(polished) == 1
+    assert polished[0] in refined
+    assert result.diagnostics["chosen_start"] == polished[0]["start"]
+    others = [r["margin"] for r in runs if r is not polished[0]]
+    assert polished[0]["margin"] >= max(others)
+    starts = sum(r["evaluations"] for r in runs)
+    assert 0 < starts <= result.diagnostics["evaluations"]
+
+
 def test_an_unreachable_target_gives_no_controller_and_says_which_mode():
     """Device 2 alone, no coupling: mode 1 cannot move, its 1 % stays below the 8 % asked."""
     models = [two_machines(0.0, "decoupled")]
@@ -132,13 +152,30 @@ def test_lead_lag_block_realises_its_transfer_function():
 
 def test_structure_jacobian_matches_central_differences():
     structure = Structure((Block(("a",), ("u",), LeadLagForm(stages=1)),
-                           Block(("b",), ("v",), StateSpaceForm(3))))
+                           Block(("b",), ("v",), StateSpaceForm(3)),
+                           Block(("a", "b"), ("w",), StateSpaceForm(4))))
     theta = np.random.default_rng(0).standard_normal(structure.size)
     J = structure.jacobian(theta)
     h = 1e-6
     fd = np.array([(structure.vector(theta + h * e) - structure.vector(theta - h * e)) / (2 * h)
                    for e in np.eye(theta.size)]).T
     assert np.allclose(J, fd, atol=1e-7)
+
+
+def test_left_vectors_are_left_eigenvectors_normalised_against_the_right_ones():
+    """``w_j^H A = lambda_j w_j^H`` and ``w_j^H v_j = 1`` for the columns asked, zero
+    elsewhere."""
+    from tcscframe_alternatives.targeted import left_vectors
+
+    A = np.random.default_rng(1).standard_normal((12, 12))
+    lam, right = np.linalg.eig(A)
+    picked = [0, 3, 7]
+    left = left_vectors(right, picked)
+    for j in picked:
+        w = left[:, j]
+        assert np.allclose(w.conj() @ A, lam[j] * w.conj(), atol=1e-10)
+        assert abs(np.vdot(w, right[:, j]) - 1) < 1e-10
+    assert not np.any(np.delete(left, picked, axis=1))
 
 
 def test_wide_area_needs_a_state_space_block():
