@@ -314,6 +314,8 @@ def read_psse_raw(path) -> MatpowerCase:
                 raise ModelError(f"{records.where(line)}: {name} data is not supported")
     if not bus or not gen or not branch:
         raise ModelError(f"{path}: a load flow needs buses, generators and branches")
+    # the star buses of three-winding transformers were appended after the loads were read
+    load_parts = np.vstack([load_parts, np.zeros((len(bus) - len(load_parts), 4))])
     case = MatpowerCase(str(path), base_mva, np.array(bus, float), np.array(gen, float),
                         np.array(branch, float), tuple(bus_lines), tuple(gen_lines),
                         tuple(branch_lines), tuple(gen_ids), np.array(source, complex),

@@ -250,3 +250,24 @@ def test_a_transformer_with_one_winding_out_is_refused_with_its_line(tmp_path):
         next(t for t in path.read_text().splitlines() if t.startswith("4, 8, 9,"))) + 1
     with pytest.raises(ModelError, match=rf"three.raw:{line}: transformer status STAT = 2"):
         grid.read_psse_raw(path)
+
+
+def test_load_parts_stay_with_their_buses_beside_a_three_winding_transformer(tmp_path):
+    """The star bus of a three-winding transformer is appended after the file's buses: the
+    constant-current and -admittance parts of bus 5's load still belong to bus 5 (one row of
+    ``load_parts`` per bus row, the star bus's zero), and the load flow draws them there:
+    bus 5's injection is minus PL + jQL + (IP + jIQ)|V| + (YP - jYQ)|V|^2 at its solved |V|."""
+    path = _case14_three_winding(tmp_path)
+    text = path.read_text()
+    old = "5, '1', 1, 1, 1, 7.6, 1.6, 0, 0, 0, 0,"
+    assert old in text
+    pl, ql, ip, iq, yp, yq = 3.6, 0.6, 2.0, 0.5, 2.0, -0.5      # 7.6 + j1.6 at 1 pu
+    path.write_text(text.replace(old, f"5, '1', 1, 1, 1, {pl}, {ql}, {ip}, {iq}, {yp}, {yq},"))
+    case = grid.read_psse_raw(path)
+    assert case.load_parts.shape == (case.bus.shape[0], 4)
+    assert not np.any(case.load_parts[-1])                      # the star bus draws nothing
+    network, flow = grid.matpower_load_flow(case, tolerance=1e-12)
+    k = list(network.names).index("bus5")
+    v = abs(flow.voltage[k])
+    drawn = (pl + 1j * ql) + (ip + 1j * iq) * v + (yp - 1j * yq) * v ** 2
+    assert flow.injection[k] * 100.0 == pytest.approx(-drawn, abs=1e-8)
