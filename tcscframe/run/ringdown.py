@@ -42,7 +42,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..errors import at_operating_point
+from ..errors import ModelError, at_operating_point
 from ..types import LinearModel, OperatingPoint
 
 TRAJECTORY = "trajectory"
@@ -148,6 +148,13 @@ def _pairs(identified: np.ndarray, linear: np.ndarray, observed: np.ndarray, rin
     return out
 
 
+def _window_record(ring) -> dict:
+    """The fields of a window's comparison that come from its specification."""
+    return {"label": ring.label, "signal": ring.signal, "window_s": list(ring.window_s),
+            "band_hz": list(ring.band_hz), "operating_point": ring.operating_point,
+            "damping_tolerance": ring.damping_tolerance, "modes": []}
+
+
 def compare_ring_down(sim, ring, loop: LinearModel, point: np.ndarray) -> dict:
     """One window of one run: every observed linear mode in the band with its identified
     counterpart and their damping difference (identified minus linear, a fraction).
@@ -164,9 +171,7 @@ def compare_ring_down(sim, ring, loop: LinearModel, point: np.ndarray) -> dict:
     """
     from ..analysis.identification import IdentificationError, matrix_pencil
 
-    out = {"label": ring.label, "signal": ring.signal, "window_s": list(ring.window_s),
-           "band_hz": list(ring.band_hz), "operating_point": ring.operating_point,
-           "damping_tolerance": ring.damping_tolerance, "modes": []}
+    out = _window_record(ring)
     try:
         fit = matrix_pencil(sim.t, sim.signal(ring.signal), t_start=ring.window_s[0],
                             t_end=ring.window_s[1],
@@ -235,7 +240,11 @@ def ring_down_comparisons(context, simulations: Mapping, controllers: Mapping) -
         controller = controllers.get(label)
         out[label] = []
         for ring in spec.ring_downs:
-            loop, point = _prediction(context, spec, ring, sim, controller, point_models)
+            try:
+                loop, point = _prediction(context, spec, ring, sim, controller, point_models)
+            except ModelError as exc:  # no trajectory there (a truncated run): this window's
+                out[label].append({**_window_record(ring), "error": str(exc), "agrees": False})
+                continue
             out[label].append(compare_ring_down(sim, ring, loop, point))
     return out
 

@@ -230,3 +230,39 @@ def test_the_trajectory_model_after_an_event_is_the_new_equilibrium_s():
     before = CentralDifferenceLineariser().linearise(plant, start)
     swing = [max(np.linalg.eigvals(a), key=lambda s: s.imag) for a in (model.A, before.A)]
     assert abs(swing[0] - swing[1]) > 0.01 * abs(swing[1])  # 1.4 %: the test can fail
+
+
+def test_a_trajectory_window_the_run_did_not_reach_is_that_window_s_error():
+    """A run that ended before a window (``on_failure: truncate``, here a shorter simulation)
+    has no trajectory to linearise on: that window is reported as not agreeing with the
+    reason, as a window at a named operating point is ("0 samples in the window"), and the
+    other runs' comparisons are kept, instead of the whole stage failing."""
+    from types import SimpleNamespace
+
+    from tcscframe.run.ringdown import ring_down_comparisons
+    from tcscframe.types import Event, OperatingPoint
+    from tcscframe_simulation.example_plants import SmibPlant
+    from tcscframe_simulation.simulator import ScipyDaeSimulator
+
+    plant = SmibPlant({"damping": 20.0})
+    start = plant.equilibrium(OperatingPoint("base", {}))
+    events = [Event(1.0, {"mechanical_power": 1.05})]
+    simulate = ScipyDaeSimulator({"rtol": 1e-8, "atol": 1e-10}).simulate
+    full, cut = (simulate(plant, start, None, events, end) for end in (6.0, 1.2))
+    ring = _ring(signal="speed_deviation", window_s=(1.5, 6.0), band_hz=(0.5, 2.0),
+                 operating_point="trajectory", trajectory_average_s=0.0)
+    spec = SimpleNamespace(events=events, operating_point=None, plant_parameters={},
+                           ring_downs=[ring])
+    context = SimpleNamespace(
+        experiment=SimpleNamespace(operating_points=[SimpleNamespace(name="base",
+                                                                     parameters={})],
+                                   simulation=spec, lineariser=SimpleNamespace(
+                                       name="central-difference", parameters={})),
+        plant=lambda parameters=None: plant,
+        registry=SimpleNamespace(create=lambda *args: None))
+    out = ring_down_comparisons(context, {"full": full, "cut": cut},
+                                {"full": None, "cut": None})
+    assert "error" not in out["full"][0] and out["full"][0]["modes"]
+    (window,) = out["cut"]
+    assert not window["agrees"] and "no simulated sample" in window["error"]
+    assert window["label"] == "pulse" and window["window_s"] == [1.5, 6.0]
