@@ -184,7 +184,8 @@ def compare_ring_down(sim, ring, loop: LinearModel, point: np.ndarray) -> dict:
         linear, amplitude = predicted_amplitudes(loop, ring.signal, state - point,
                                                  ring.band_hz)
     except (IdentificationError, KeyError) as exc:  # KeyError: a signal or state missing
-        return {**out, "error": str(exc).strip('"'), "agrees": False}
+        message = exc.args[0] if exc.args else str(exc)  # a KeyError's str() quotes it
+        return {**out, "error": str(message), "agrees": False}
     out["fit_residual"] = fit.residual
     if linear.size == 0:
         return {**out, "error": "the linear model has no mode in the band", "agrees": False}

@@ -266,3 +266,14 @@ def test_a_trajectory_window_the_run_did_not_reach_is_that_window_s_error():
     (window,) = out["cut"]
     assert not window["agrees"] and "no simulated sample" in window["error"]
     assert window["label"] == "pulse" and window["window_s"] == [1.5, 6.0]
+
+
+def test_a_window_s_error_is_its_message_without_the_key_error_s_quotes():
+    """The record's and report's ``error`` is the message itself: neither the quotes a
+    ``KeyError`` puts around it nor a stripped quote of the message."""
+    model = _modal([SLOW, FAST])
+    sim = _free_response(model, np.r_[1.0, 0.0, 1.0, 0.0])
+    states = compare_ring_down(sim, _ring(), _modal([SLOW]), np.zeros(2))["error"]
+    assert states == "4 simulated states, 2 in the linear model"
+    signal = compare_ring_down(sim, _ring(signal="G1.omega"), model, np.zeros(4))["error"]
+    assert signal == "no signal 'G1.omega'; outputs are ['y']"
