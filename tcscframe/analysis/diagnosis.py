@@ -188,9 +188,16 @@ class PreflightReport:
                 "blocking": [m.as_dict() for m in self.blocking], "advice": list(self.advice)}
 
 
-def modal_measures(A: np.ndarray, B: np.ndarray, C: np.ndarray):
+def modal_measures(A: np.ndarray, B: np.ndarray, C: np.ndarray, input_scale=None,
+                   output_scale=None):
     """``(eigenvalues, controllability, observability, residue, participation)`` of one model
-    (participation ``[state, mode]`` normalised to sum 1 per mode)."""
+    (participation ``[state, mode]`` normalised to sum 1 per mode).
+
+    ``input_scale`` and ``output_scale`` (``Su``, ``Sy``, default ones) are those of a scaled
+    model (:class:`tcscframe.lti.scaling.PolytopeScaling`, ``u = Su u_s``, ``y = Sy y_s``):
+    the residue of the pair ``(i, j)`` is then returned in the original signals' units,
+    ``Sy_i R_ij / Su_j``. The residue is invariant under a state similarity, so the state
+    balancing needs no undoing; the time scaling (a factor ``w``) is the caller's."""
     eigenvalues, left, right = sla.eig(A, left=True, right=True)
     norm_b = max(np.linalg.norm(B), np.finfo(float).tiny)
     norm_c = max(np.linalg.norm(C), np.finfo(float).tiny)
@@ -202,7 +209,10 @@ def modal_measures(A: np.ndarray, B: np.ndarray, C: np.ndarray):
     observability = np.linalg.norm(Cv, axis=0) / (v_norm * norm_c)
     wv = np.einsum("ij,ij->j", left.conj(), right)
     scale = np.where(np.abs(wv) > 0, np.abs(wv), np.finfo(float).tiny)
-    residue = np.array([np.max(np.abs(np.outer(Cv[:, k], wB[k]))) / scale[k]
+    # the pairs' residues are compared in the original signals' units, not the scaled ones
+    ratio = np.outer(np.ones(C.shape[0]) if output_scale is None else output_scale,
+                     1.0 / (np.ones(B.shape[1]) if input_scale is None else input_scale))
+    residue = np.array([np.max(np.abs(np.outer(Cv[:, k], wB[k])) * ratio) / scale[k]
                         for k in range(len(eigenvalues))])
     products = np.abs(left.conj() * right)
     totals = products.sum(axis=0)
@@ -242,7 +252,8 @@ def diagnose(models: Sequence[LinearModel], specification: Specification, *,
     found: list[ModeDiagnosis] = []
     caps: list[tuple[float, ModeDiagnosis]] = []
     for model, (A, B, C) in zip(models, matrices):
-        eigenvalues, ctrb, obsv, residue, participation = modal_measures(A, B, C)
+        eigenvalues, ctrb, obsv, residue, participation = modal_measures(
+            A, B, C, scaling.input, scaling.output)
         eigenvalues = eigenvalues * frequency
         zeta = damping_ratio(eigenvalues)
         # recognised from the model's structure (equal-angle / speed-drift directions), not

@@ -308,3 +308,28 @@ def test_a_model_inside_every_region_has_nothing_to_report():
     assert report.modes == () and report.blocking == () and report.capping == ()
     assert report.stage1_cap is None and report.stage1_damping_ratio == pytest.approx(0.10)
     assert report.advice == () and report.feasible_in_principle
+
+
+def test_the_residue_is_in_the_model_units_whatever_the_balancing():
+    """The residue of the pair ``(y_i, u_j)`` on a normal block is ``|c_i b_j| / 2`` in the
+    model's units (Pagola et al. 1989). Two inputs and two outputs of very different sizes:
+    the balancing scales each signal, and the largest pair in model units (``y_2``, ``u_1``:
+    ``50 * 40 / 2``) is not the largest in the scaled signals, where every column of ``B``
+    and row of ``C`` has unit norm."""
+    A = np.zeros((5, 5))
+    A[:2, :2], A[2:4, 2:4], A[4, 4] = _block(0.02, 2.0), _block(0.3, 5.0), -3.0
+    B = np.zeros((5, 2))
+    B[0], B[2], B[4] = (40.0, 0.01), (1.0, 0.02), (1.0, 0.01)
+    C = np.zeros((2, 5))
+    C[:, 0], C[:, 2], C[:, 4] = (0.1, 50.0), (1.0, 1.0), (1.0, 1.0)
+    model = LinearModel(A, B, C, name="v")
+    expected = np.max(np.abs(np.outer(C[:, 0], B[0]))) / 2           # 1000
+    for balance in (False, True):
+        (mode,) = diagnose([model], Specification(0.05), balance=balance).modes
+        assert mode.damping_ratio == pytest.approx(0.02)
+        assert mode.residue == pytest.approx(expected, rel=1e-9), balance
+    # the scaled model (B_s = B Su, C_s = Sy^-1 C) and its scales give the original residue
+    Su, Sy = np.array([2.0, 0.5]), np.array([4.0, 0.25])
+    _, _, _, scaled, _ = modal_measures(A, B * Su, C / Sy[:, None], Su, Sy)
+    _, _, _, original, _ = modal_measures(A, B, C)
+    np.testing.assert_allclose(scaled, original, rtol=1e-12)
