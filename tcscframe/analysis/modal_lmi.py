@@ -195,15 +195,17 @@ def _clustered_basis(M, eigenvalues, tolerance) -> ModalBasis | None:
 
 def critical_groups(basis: ModalBasis, matrices: Mapping[str, np.ndarray],
                     specification: Specification, full_block: int) -> list[int]:
-    """Indices of the groups that get the full block: the least damped modes (worst over the
-    vertices, matched to the mean's modes by the modal coordinates' diagonal blocks) until
-    ``full_block`` coordinates are taken."""
+    """Indices of the groups that get the full block: the modes nearest the boundary of the
+    specification's region (:meth:`Specification.region_margin`, worst over the vertices,
+    matched to the mean's modes by the modal coordinates' diagonal blocks) until
+    ``full_block`` coordinates are taken. With a damping ratio alone these are the least
+    damped modes; a decay-rate strip or a disk makes the slow or the fast modes critical."""
     worst = np.full(len(basis.groups), np.inf)
     for M in matrices.values():
         modal = basis.T_inv @ M @ basis.T
         for g, idx in enumerate(basis.groups):
-            worst[g] = min(worst[g], float(np.min(damping_ratio(
-                np.linalg.eigvals(modal[np.ix_(idx, idx)])))))
+            worst[g] = min(worst[g], specification.region_margin(
+                np.linalg.eigvals(modal[np.ix_(idx, idx)])))
     chosen, size = [], 0
     for g in np.argsort(worst, kind="stable"):
         width = len(basis.groups[g])

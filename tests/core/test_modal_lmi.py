@@ -99,6 +99,30 @@ def test_critical_groups_take_the_least_damped_modes_until_the_block_is_full():
     assert critical_groups(basis, family, spec, 1) == []
 
 
+
+def test_critical_groups_follow_the_specification_region():
+    """A fast, lightly damped pair (-1.2 +- 20j, damping 0.06, decay 1.2 1/s) and a slow, well
+    damped one (-0.3 +- 1j, damping 0.29, decay 0.3 1/s). With a damping ratio of 0.03 alone
+    the fast pair is nearer the boundary (margin 0.03 against 0.26); with a decay rate of
+    0.29 1/s as well the slow pair is (its strip margin 0.01), and with a disk of radius 20.1
+    rad/s the fast pair again (its disk margin 0.003, the slow pair's 0.95)."""
+    modal = np.zeros((5, 5))
+    modal[:2, :2] = [[-1.2, 20.0], [-20.0, -1.2]]
+    modal[2:4, 2:4] = [[-0.3, 1.0], [-1.0, -0.3]]
+    modal[4, 4] = -5.0
+    rng = np.random.default_rng(3)
+    S = rng.standard_normal((5, 5)) + 4 * np.eye(5)
+    family = {"v": S @ modal @ np.linalg.inv(S)}
+    basis = real_modal_basis(family["v"])
+    frequency = np.abs(basis.eigenvalues.imag)
+    fast, slow = int(np.argmax(frequency)), int(np.argmin(np.where(frequency > 0, frequency,
+                                                                   np.inf)))
+    assert frequency[fast] == pytest.approx(20.0) and frequency[slow] == pytest.approx(1.0)
+    assert critical_groups(basis, family, Specification(0.03), 2) == [fast]
+    assert critical_groups(basis, family, Specification(0.03, min_decay_rate=0.29), 2) == [slow]
+    assert critical_groups(basis, family, Specification(0.03, min_decay_rate=0.29,
+                                                        max_pole_magnitude=20.1), 2) == [fast]
+
 @pytest.mark.parametrize("structure, full_block, label, unknowns", [
     ("blocks", 2, "blocks, full block of 2", 3 + 3 + 1),
     ("blocks", 4, "blocks, full block of 4", 10 + 1),
