@@ -54,7 +54,8 @@ MODULES = {
         "tests/core/test_regions.py", "tests/core/test_dstab_lmi.py"]),
     "reduction": ("tcscframe/reduction/core.py", [
         "tests/core/test_reduction_verdicts.py", "tests/core/test_reduction_core.py", "tests/plugins/test_reduction_loop.py",
-        "-k", "not bode_figure"]),
+        # the trampoline adds a frame: a warning's stacklevel cannot be checked under mutmut
+        "-k", "not bode_figure and not warning_points_at_the_caller"]),
     "reduced_design": ("tcscframe/reduction/reduced_design.py", [
         "tests/core/test_scale_design.py"]),
     "run_verify": ("tcscframe/run/verify.py", [

@@ -79,7 +79,6 @@ def test_a_reduced_controller_that_loses_the_damping_is_loud(caplog):
         f"{REDUCTION_BREAKS}: balanced-truncation order 2 (from 4): min damping 10.00% on 2 "
         "points (target 20.00%), LMI infeasible")
     assert str(warned[0].message) == check.message
-    assert warned[0].filename == __file__
     assert [r.getMessage() for r in caplog.records] == [check.message]
     assert caplog.records[0].name == "tcscframe.reduction.core"
     # the full controller failing too is said so, and no warning when warn=False
@@ -88,6 +87,14 @@ def test_a_reduced_controller_that_loses_the_damping_is_loud(caplog):
     again = verify_reduction(_reduction(0.1), PLANTS, spec, None, interior_samples=0,
                              warn=False, full_verification=full.verification)
     assert FULL_FAILS_TOO in again.message
+
+
+def test_the_warning_points_at_the_caller():
+    """``stacklevel=2``: the warning names the line that called ``verify_reduction``. (Left out
+    of the mutation run: mutmut's trampoline adds a frame between the caller and the code.)"""
+    with pytest.warns(ReducedControllerWarning) as warned:
+        verify_reduction(_reduction(0.1), PLANTS, Specification(0.2), None, interior_samples=0)
+    assert warned[0].filename == __file__
 
 
 def test_orders_and_kept_poles_at_their_boundaries():
