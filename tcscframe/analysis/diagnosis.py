@@ -140,7 +140,7 @@ class PreflightReport:
     stage1_cap : float or None
         The automatic rule's cap (``None``: nothing caps the default).
     capping : tuple of ModeDiagnosis
-        The modes that set the cap.
+        The modes that set the cap (at most five, the lowest caps first).
     blocking : tuple of ModeDiagnosis
         Modes outside the specification that no controller can move: the design is infeasible.
     advice : tuple of str

@@ -10,12 +10,15 @@ module's documented one: ``zeta_1 = max(zeta_0, min(zeta_0 + boost, zeta_k + boo
 best-controllable one.
 """
 
+import time
+
 import numpy as np
 import pytest
+import scipy.linalg
 
-from tcscframe.analysis.diagnosis import (STRUCTURAL_TOLERANCE, ModeDiagnosis, diagnose,
-                                          modal_measures)
-from tcscframe.types import LinearModel, Specification
+from tcscframe.analysis.diagnosis import (STRUCTURAL_TOLERANCE, ModeDiagnosis, PreflightReport,
+                                          diagnose, modal_measures)
+from tcscframe.types import LinearModel, Specification, damping_ratio
 
 SQRT2 = np.sqrt(2.0)
 
@@ -333,3 +336,162 @@ def test_the_residue_is_in_the_model_units_whatever_the_balancing():
     _, _, _, scaled, _ = modal_measures(A, B * Su, C / Sy[:, None], Su, Sy)
     _, _, _, original, _ = modal_measures(A, B, C)
     np.testing.assert_allclose(scaled, original, rtol=1e-12)
+
+
+def test_the_rigid_body_mode_of_two_machines_is_reported_as_such():
+    """The equal-angle / speed-drift Jordan pair of ``_two_machines`` (at the origin) lies
+    outside every sector; the speed-difference output does not see it, so it blocks, and it
+    is described and advised as a rigid-body mode, never as a hardest mode."""
+    started = time.perf_counter()
+    report = diagnose([_two_machines()], Specification(0.05), balance=False)
+    elapsed = time.perf_counter() - started
+    assert 0 < report.time_s <= elapsed
+    rigid = [m for m in report.modes if m.rigid_body]
+    swing = [m for m in report.modes if not m.rigid_body]
+    assert len(rigid) == 1 and abs(rigid[0].eigenvalue) < 1e-6
+    assert rigid[0].outside == ("stage-1", "specification")
+    assert rigid[0].observability < STRUCTURAL_TOLERANCE and rigid[0] in report.blocking
+    assert rigid[0].describe().startswith("rigid-body/reference-angle mode pair: ")
+    assert not swing[0].describe().startswith("rigid")
+    assert report.hardest_modes("specification") == tuple(swing)
+    assert report.advice == (
+        "a rigid-body / reference mode (equal-angle or speed-drift direction, recognised from "
+        "the model's structure) lies outside every sector: the uncertainty sets remove it "
+        "(remove_reference_mode: auto, the default, when no controller moves it; true "
+        "always), or give the model in relative angles",)
+
+
+def test_participation_of_a_non_normal_model_sums_to_one_per_mode():
+    """Perez-Arriaga et al. (1982): ``p_ki = |w_ki v_ki| / sum_k |w_ki v_ki|``, computed here
+    from numpy's eigenvectors; with unit eigenvectors of a non-normal ``A`` the unnormalised
+    sums are below 1 (Cauchy-Schwarz), so the normalisation shows."""
+    A = np.array([[-1.0, 5.0, 0.0], [0.0, -2.0, 3.0], [0.0, 0.0, -4.0]])
+    B, C = np.ones((3, 1)), np.ones((1, 3))
+    eigenvalues, *_, participation = modal_measures(A, B, C)
+    right_values, right = np.linalg.eig(A)
+    left_values, left = np.linalg.eig(A.T)
+    for k, lam in enumerate(eigenvalues):
+        v = right[:, np.argmin(np.abs(right_values - lam))]
+        w = left[:, np.argmin(np.abs(left_values - lam))]
+        products = np.abs(w * v)
+        assert products.sum() < 0.99
+        np.testing.assert_allclose(participation[:, k], products / products.sum(), rtol=1e-10)
+
+
+def test_the_measures_are_taken_in_the_balanced_coordinates_by_default():
+    """The default is the design's balanced coordinates (tcscframe.lti.scaling): on a model
+    with states of very different scales the controllability is that of the balanced
+    matrices, computed here with numpy, not that of the model's own."""
+    from tcscframe.lti.scaling import scale_models
+
+    S = np.diag([1.0, 100.0, 0.01, 1.0, 1.0])
+    model = _model((1.0, 0.2, 1.0), (1.0, 0.5, 1.0))
+    skewed = LinearModel(S @ model.A @ np.linalg.inv(S), S @ model.B,
+                         model.C @ np.linalg.inv(S), name="v", state_names=model.state_names)
+    _scaling, ((A, B, _C),) = scale_models([skewed])
+
+    def controllability(A, B, lam):
+        values, left = np.linalg.eig(A.T)
+        w = left[:, np.argmin(np.abs(values - np.conj(lam)))]
+        return abs(w.conj() @ B[:, 0]) / (np.linalg.norm(w) * np.linalg.norm(B))
+
+    report = diagnose([skewed], Specification(0.05))
+    low = min(report.modes, key=lambda m: m.frequency_hz)
+    balanced = controllability(A, B, low.eigenvalue / _scaling.frequency)
+    unbalanced = controllability(skewed.A, skewed.B, low.eigenvalue)
+    assert abs(balanced - unbalanced) > 0.05
+    assert low.controllability == pytest.approx(balanced, rel=1e-9)
+    assert diagnose([skewed], Specification(0.05), balance=False).modes[0].controllability \
+        == pytest.approx(unbalanced, rel=1e-9)
+
+
+def test_the_stage1_rule_at_its_edges():
+    # zeta_0 + boost above 0.99 is held at 0.99 (a sector needs zeta < 1)
+    high = diagnose([_model((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))], Specification(0.95),
+                    boost=0.1, balance=False)
+    assert high.stage1_damping_ratio == pytest.approx(0.99)
+    # an unstable real pole must move too: it is the best-controllable mode the others are
+    # measured against (controllability 1 / |B| against 0.2 / (sqrt 2 |B|))
+    model = _model((1.0, 0.2, 1.0), (1.0, 1.0, 1.0), real_pole=0.5)
+    report = diagnose([model], Specification(0.05), balance=False)
+    pole = next(m for m in report.modes if m.eigenvalue.imag == 0)
+    assert pole.damping_ratio == pytest.approx(-1.0) and pole.relative_controllability == 1.0
+    weak = max(report.modes, key=lambda m: m.frequency_hz)
+    assert weak.relative_controllability == pytest.approx(0.2 / SQRT2, rel=1e-12)
+    # a stage-1 ratio given below zeta_0: modes between the two only miss the specification,
+    # so nothing caps stage 1 and, with no mode stage 1 must move, each mode is measured
+    # against 1 (the measure's upper bound)
+    given = diagnose([_model((1.0, 0.2, 1.0), (1.0, 1.0, 1.0))], Specification(0.05),
+                     stage1_damping_ratio=0.01, balance=False)
+    assert [m.outside for m in given.modes] == [("specification",)] * 2
+    assert given.stage1_cap is None and given.capping == ()
+    for mode in given.modes:
+        assert mode.relative_controllability == mode.controllability
+    # a mode exactly at the stage-1 level lies on the sector's edge: inside (zeta >= zeta_1)
+    A = np.array([[-0.1, 1.0], [-1.0, -0.1]])
+    edge = float(damping_ratio(scipy.linalg.eigvals(A))[0])
+    on_edge = diagnose([LinearModel(A, np.ones((2, 1)), np.ones((1, 2)), name="e")],
+                       Specification(0.05), stage1_damping_ratio=edge, balance=False)
+    assert on_edge.modes == ()
+    # at most five capping modes, the lowest caps first
+    many = diagnose([_model((1.0, 0.1 + 0.01 * k, 1.0), (1.0, 1.0, 1.0), name=f"v{k}")
+                     for k in range(7)], Specification(0.05), balance=False)
+    assert [m.vertex for m in many.capping] == [f"v{k}" for k in range(5)]
+
+
+def test_a_summary_quotes_its_time_in_milliseconds():
+    report = PreflightReport((), 0.1, None, time_s=2.0)
+    assert report.summary() == "pre-flight (2000.0 ms): stage-1 damping allowed 0.1 (automatic)"
+
+
+def test_the_reference_rows_by_gaussian_elimination():
+    """``V``'s second column, reduced by the first at the first's reference row (0), has its
+    largest entry in row 1: the references 0 and 1 make ``V[refs]`` invertible, where the
+    second column's own largest entry (row 0 again) would not."""
+    from tcscframe.analysis.diagnosis import _reference_rows
+
+    V = np.array([[2.0, 1.0], [0.0, 0.1], [1.0, 0.5], [0.0, 0.0]])
+    assert _reference_rows(V, ["a", "b", "c", "d"], None) == [0, 1]
+    assert _reference_rows(V, ["a", "b", "c", "d"], "c") == [2, 1]
+    np.testing.assert_array_equal(V[:, 1], [1.0, 0.1, 0.5, 0.0])    # the input is kept
+
+
+def test_relative_state_names():
+    from tcscframe.analysis.diagnosis import _relative_name
+
+    assert _relative_name("x", [1.0, 0.0], ["a", "b"]) == "x-a"
+    assert _relative_name("x", [0.5, 2.0], ["a", "b"]) == "x-0.5*a-2*b"
+    assert _relative_name("x", [1.0 + 1e-7, 1e-10], ["a", "b"]) == "x-a"
+
+
+def test_the_reference_mode_of_a_model_without_machine_structure_is_its_null_vector():
+    """No machine states: the direction removed is the null vector of ``A`` (``[1, 0]``), the
+    state ``p`` is the reference, and ``q`` keeps its eigenvalue -1."""
+    from tcscframe.analysis.diagnosis import remove_reference_mode
+
+    model = LinearModel([[0.0, 1.0], [0.0, -1.0]], [[0.0], [1.0]], [[0.0, 1.0]], [[0.3]],
+                        state_names=("p", "q"), name="m")
+    removed = remove_reference_mode([model, model])
+    assert removed.kinds == ("null-space",) and removed.reference_states == ("p",)
+    np.testing.assert_allclose(np.abs(removed.directions[:, 0]), [1.0, 0.0], atol=1e-12)
+    (reduced, _) = removed.models
+    np.testing.assert_allclose(reduced.A, [[-1.0]], atol=1e-12)
+    assert reduced.state_names == ("q",)
+    np.testing.assert_array_equal(reduced.D, [[0.3]])
+    assert removed.residuals["m"] == {"A": pytest.approx(0.0, abs=1e-15),
+                                      "C": pytest.approx(0.0, abs=1e-15)}
+
+
+def test_the_residuals_say_how_much_of_the_output_sees_the_directions():
+    """An output on G1's angle, scaled by 0.1, sees the equal-angle direction: with ``Q`` the
+    orthonormal basis of the two directions ``|C Q| / |C| = 1 / sqrt 2`` whatever the scale."""
+    from tcscframe.analysis.diagnosis import remove_reference_mode
+
+    model = _two_machines()
+    seen = LinearModel(model.A, model.B, [[0.1, 0.0, 0.0, 0.0]], name="pair",
+                       state_names=model.state_names)
+    removed = remove_reference_mode([seen])
+    assert removed.residuals["pair"]["C"] == pytest.approx(1 / SQRT2, rel=1e-9)
+    with pytest.raises(ValueError, match=r"^reference state 'G1\.omega' does not move in the "
+                                         r"equal-angle direction$"):
+        remove_reference_mode([model], reference_state="G1.omega")
