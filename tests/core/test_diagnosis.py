@@ -495,3 +495,17 @@ def test_the_residuals_say_how_much_of_the_output_sees_the_directions():
     with pytest.raises(ValueError, match=r"^reference state 'G1\.omega' does not move in the "
                                          r"equal-angle direction$"):
         remove_reference_mode([model], reference_state="G1.omega")
+
+
+def test_the_residual_of_a_direction_not_invariant_at_a_vertex():
+    """The mean of ``[[0, 0.1], [+-0.01, -0.1]]`` has the null vector ``[1, 0]``, which each
+    vertex maps to ``[0, +-0.01]``: ``|A_i v - v (v^T A_i v)| / |A_i|_F = 0.01 / |A_i|_F``."""
+    from tcscframe.analysis.diagnosis import remove_reference_mode
+
+    vertices = [LinearModel([[0.0, 0.1], [s, -0.1]], [[0.0], [1.0]], [[0.0, 1.0]],
+                            state_names=("p", "q"), name=f"v{k}")
+                for k, s in enumerate((0.01, -0.01))]
+    removed = remove_reference_mode(vertices)
+    for vertex in vertices:
+        expected = 0.01 / np.linalg.norm(vertex.A)                   # 0.0705
+        assert removed.residuals[vertex.name]["A"] == pytest.approx(expected, rel=1e-9)
