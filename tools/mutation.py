@@ -53,7 +53,12 @@ MODULES = {
     "regions": ("tcscframe/lmi/regions.py", [
         "tests/core/test_regions.py", "tests/core/test_dstab_lmi.py"]),
     "reduction": ("tcscframe/reduction/core.py", [
-        "tests/core/test_reduction_verdicts.py", "tests/core/test_reduction_core.py", "tests/plugins/test_reduction_loop.py",
+        "tests/core/test_reduction_verdicts.py", "tests/core/test_reduction_core.py",
+        "tests/core/test_reduction_selection.py", "tests/plugins/test_reduction_loop.py",
+        "tests/core/test_reduction_keeps_specification.py::"
+        "test_the_smallest_order_that_keeps_the_specification_is_chosen",
+        "tests/core/test_reduction_keeps_specification.py::"
+        "test_when_no_order_keeps_it_the_record_says_what_is_lost",
         # the trampoline adds a frame: a warning's stacklevel cannot be checked under mutmut
         "-k", "not bode_figure and not warning_points_at_the_caller"]),
     "reduced_design": ("tcscframe/reduction/reduced_design.py", [

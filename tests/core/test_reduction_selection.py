@@ -220,3 +220,14 @@ def test_the_verification_criterion_passes_its_settings_on():
                                  extra_models=[_detached(0.1, "x")])(_controller())
     assert len(few.points) == 2 + 3 + 1 and few.certificate is not None
     assert not few.meets_specification
+
+
+def test_the_lost_modes_are_described_five_at_most():
+    kept = SpecificationKept(_Check(*[_Verdict(f"v{k}", 0.01, 0.05) for k in range(7)],
+                                    _Verdict("fine", 0.2, 0.05)))
+    assert not kept.meets_specification and kept.min_damping_ratio == pytest.approx(0.01)
+    assert [row["point"] for row in kept.lost()] == [f"v{k}" for k in range(7)]
+    one = "target 0.500 Hz at 1.00% (required 5.00%, 4.00 points short)"
+    assert kept.describe_lost() == "; ".join(f"v{k}: {one}" for k in range(5)) + " and 2 more"
+    assert kept.describe_lost(limit=7) == "; ".join(f"v{k}: {one}" for k in range(7))
+    assert SpecificationKept(_Check()).min_damping_ratio is None
