@@ -141,3 +141,55 @@ def test_the_split_keeps_the_signals_and_names_its_parts():
     # one state (stable): no kept part
     one = stable_unstable_split(LinearModel([[-2.0]], [[1.0]], [[1.0]]))
     assert one.kept_order == 0 and one.stable.n_states == 1
+
+
+def test_points_in_the_region_without_a_certificate_are_not_certified():
+    """Each vertex ``[[-1, 4], [0, -1]]``, ``[[-1, 0], [4, -1]]`` (and the controller's poles)
+    lies in the sector, but their midpoint ``[[-1, 2], [2, -1]]`` has the eigenvalue +1: no
+    common Lyapunov matrix exists (it would certify the hull; Chilali & Gahinet 1996), so the
+    LMI fails while every checked point (the vertices only) is in the region."""
+    plants = Hull(models=[LinearModel(A, np.zeros((2, 1)), np.zeros((1, 2)), name=f"v{k}",
+                                      input_names=("u",), output_names=("y",))
+                          for k, A in enumerate(([[-1.0, 4.0], [0.0, -1.0]],
+                                                 [[-1.0, 0.0], [4.0, -1.0]]))])
+    with pytest.warns(ReducedControllerWarning):
+        check = verify_reduction(_reduction(0.5), plants, Specification(0.2), "auto",
+                                 interior_samples=0)
+    assert check.verification.all_points_in_region and not check.meets_specification
+    assert check.message.startswith(f"{NOT_CERTIFIED}: ") and "LMI infeasible" in check.message
+
+
+def test_a_reduction_that_fails_where_the_full_controller_meets_breaks_it():
+    spec = Specification(0.2)
+    full = verify_reduction(_reduction(0.6), PLANTS, spec, None, interior_samples=0)
+    assert full.meets_specification
+    with pytest.warns(ReducedControllerWarning):
+        broken = verify_reduction(_reduction(0.1), PLANTS, spec, None, interior_samples=0,
+                                  full_verification=full.verification)
+    assert broken.message.startswith(f"{REDUCTION_BREAKS}: ")
+    assert broken.message.endswith("full controller: 30.00%")
+    # the verification's options are passed on: an extra model is one more point
+    extra = LinearModel(_block(0.1, 2.0), np.zeros((2, 1)), np.zeros((1, 2)), name="x",
+                        input_names=("u",), output_names=("y",))
+    with pytest.warns(ReducedControllerWarning):
+        more = verify_reduction(_reduction(0.5), PLANTS, spec, None, interior_samples=0,
+                                extra_models=[extra])
+    assert len(more.verification.points) == 3 and not more.meets_specification
+
+
+def test_parallel_adds_the_transfer_functions():
+    from tcscframe.reduction.core import parallel
+
+    first = LinearModel([[-1.0]], [[2.0]], [[3.0]], [[0.5]], input_names=("y",),
+                        output_names=("u",))
+    second = LinearModel([[-4.0, 0.0], [0.0, -5.0]], [[1.0], [1.0]], [[1.0, 2.0]], [[0.25]],
+                         input_names=("y",), output_names=("u",))
+    total = parallel(first, second, name="sum", metadata={"m": 1})
+    s = 2.0j
+    expected = 0.5 + 6 / (s + 1) + 0.25 + 1 / (s + 4) + 2 / (s + 5)
+    value = (total.C @ np.linalg.solve(s * np.eye(3) - total.A, total.B) + total.D)[0, 0]
+    assert value == pytest.approx(expected, rel=1e-12)
+    assert total.state_names == ("xr0", "xr1", "xr2") and total.name == "sum"
+    assert total.input_names == ("y",) and total.output_names == ("u",)
+    assert total.metadata["m"] == 1
+    assert parallel(first, second).name == ""
