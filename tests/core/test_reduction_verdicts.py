@@ -193,3 +193,30 @@ def test_parallel_adds_the_transfer_functions():
     assert total.input_names == ("y",) and total.output_names == ("u",)
     assert total.metadata["m"] == 1
     assert parallel(first, second).name == ""
+
+
+def test_the_split_of_one_stable_pole_coupled_to_an_unstable_one():
+    """``A = [[-1, 5], [0, 2]]``: one stable pole coupled to the unstable one; the two parts
+    add up to ``G(s) = C (sI - A)^-1 B + D``, computed here by hand at two points."""
+    A = np.array([[-1.0, 5.0], [0.0, 2.0]])
+    model = LinearModel(A, [[1.0], [1.0]], [[1.0, 1.0]], [[0.1]], name="K")
+    split = stable_unstable_split(model)
+    assert split.stable.n_states == 1 and split.kept_order == 1
+    assert split.stable.A[0, 0] == pytest.approx(-1.0) and split.kept.A[0, 0] == pytest.approx(2.0)
+    for s in (0.5j, 3.0):
+        # (sI - A)^-1 B for upper-triangular A: x2 = 1/(s - 2), x1 = (1 + 5 x2)/(s + 1)
+        x2 = 1 / (s - 2)
+        expected = (1 + 5 * x2) / (s + 1) + x2 + 0.1
+        value = sum((part.C @ np.linalg.solve(s * np.eye(part.n_states) - part.A, part.B)
+                     + part.D)[0, 0] for part in (split.stable, split.kept))
+        assert value == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_pole_negligible_against_the_spectrum_counts_as_on_the_axis():
+    """``-1e-9`` beside ``-1e4``: below ``1e-12`` of the spectral scale (1e-8), so kept, while
+    alone (its own scale) it is a stable real pole."""
+    wide = stable_unstable_split(LinearModel(np.diag([-1e4, -1e-9]), np.ones((2, 1)),
+                                             np.ones((1, 2))))
+    assert wide.kept_order == 1 and wide.kept.A[0, 0] == pytest.approx(-1e-9)
+    alone = stable_unstable_split(LinearModel([[-1e-9]], [[1.0]], [[1.0]]))
+    assert alone.kept_order == 0
