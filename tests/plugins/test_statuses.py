@@ -70,3 +70,54 @@ def test_the_cholesky_factor_is_of_the_first_shift_that_factors():
                                               r"1e-08\)$"):
         regularised_cholesky(negative, (0.0, 1e-12, 1e-8))
     assert CHOLESKY_SHIFTS[0] == 0.0
+
+
+def test_clarabel_words_and_its_stops():
+    """Clarabel's status names (its documentation's ``SolverStatus``); a stop short of them is
+    rescued by the residuals alone."""
+    from tcscframe_solvers.statuses import clarabel_status
+
+    assert clarabel_status("Solved", None, None) is SolverStatus.OPTIMAL
+    assert clarabel_status("PrimalInfeasible", 1.0, 1.0) is SolverStatus.INFEASIBLE
+    assert clarabel_status("AlmostDualInfeasible", 1.0, 1.0) is \
+        SolverStatus.UNBOUNDED_INACCURATE
+    for stop, status in (("MaxIterations", SolverStatus.ITERATION_LIMIT),
+                         ("MaxTime", SolverStatus.ITERATION_LIMIT),
+                         ("NumericalError", SolverStatus.SOLVER_ERROR),
+                         ("InsufficientProgress", SolverStatus.SOLVER_ERROR)):
+        assert clarabel_status(stop, 1e-2, 1e-9) is status
+        assert clarabel_status(stop, 1e-6, 1e-9) is SolverStatus.OPTIMAL_INACCURATE
+
+
+def test_scs_values_and_its_iteration_limit():
+    """SCS's ``status_val`` (1 solved, 2 solved inaccurate, -2 infeasible, ...): "solved
+    inaccurate" at the iteration limit is a stop, decided by the residuals."""
+    from tcscframe_solvers.statuses import scs_status
+
+    assert scs_status(1, 10, 100, None, None) is SolverStatus.OPTIMAL
+    assert scs_status(-2, 10, 100, 1.0, 1.0) is SolverStatus.INFEASIBLE
+    assert scs_status(-6, 10, 100, 1.0, 1.0) is SolverStatus.UNBOUNDED_INACCURATE
+    assert scs_status(2, 99, 100, 1.0, 1.0) is SolverStatus.OPTIMAL_INACCURATE
+    assert scs_status(2, 100, 100, 1.0, 1.0) is SolverStatus.ITERATION_LIMIT
+    assert scs_status(2, 100, 100, 1e-6, 1e-6) is SolverStatus.OPTIMAL_INACCURATE
+    assert scs_status(-4, 10, 100, 1.0, 1.0) is SolverStatus.SOLVER_ERROR
+    assert scs_status(-4, 10, 100, 1e-6, 1e-6) is SolverStatus.OPTIMAL_INACCURATE
+
+
+def test_the_shift_budget_counts_only_shifted_factorisations():
+    from tcscframe_solvers.statuses import ShiftBudget
+
+    rng = np.random.default_rng(1)
+    v = rng.standard_normal((4, 2))
+    singular, spd = v @ v.T, v @ v.T + np.eye(4)
+    budget = ShiftBudget(2)
+    assert budget.count == budget.remaining == 2
+    assert budget.cholesky(spd)[1] is True and budget.remaining == 2
+    budget.cholesky(singular)
+    assert budget.remaining == 1
+    budget.cholesky(singular)
+    with pytest.raises(ArithmeticError, match=r"^singular KKT matrix \(after 2 shifted "
+                                              r"factorisations\): Schur complement not "
+                                              r"positive definite \(dpotrf info \d+ with a "
+                                              r"relative shift 0\.0\)$"):
+        budget.cholesky(singular)
