@@ -155,3 +155,62 @@ def test_a_point_is_accepted_only_strictly_inside_and_when_the_caller_agrees():
     # on the boundary (slack 0) or outside: not accepted, whatever the caller says
     assert _accept(np.array([2.0]), lambda p: True, False) is None
     assert _accept(np.array([3.0]), lambda p: True, False) is None
+
+
+def _with_equality(G, c, h, dims, A, b):
+    return _Data(c, linear_map(G), h, dims, sp.csr_matrix(A), np.asarray(b, float))
+
+
+def test_a_farkas_certificate_with_an_equality_multiplier():
+    """``x <= 1`` and ``x = 2``: ``z = 1``, ``y = -1`` give ``G^T z + A^T y = 0`` and ``h^T z
+    + b^T y = 1 - 2 = -1``, an exact certificate (no ``x`` at all); ``y = +1`` is none
+    (``G^T z + A^T y = 2``)."""
+    G, h, A, b = np.array([[1.0]]), np.array([1.0]), np.array([[1.0]]), np.array([2.0])
+    exact = check_infeasibility(G, h, ConeDims(1, ()), np.array([1.0]), sp.csr_matrix(A), b,
+                                np.array([-1.0]))
+    assert exact == {"exclusion_radius": np.inf, "certificate_hz": -1.0,
+                     "certificate_min_eigenvalue": 1.0}
+    # y = -1/2: G^T z + A^T y = 1/2, h^T z + b^T y = 0: no certificate
+    assert check_infeasibility(G, h, ConeDims(1, ()), np.array([1.0]), sp.csr_matrix(A), b,
+                               np.array([-0.5])) == {"exclusion_radius": 0.0,
+                                                     "certificate_hz": 0.0}
+    data = _with_equality(G, np.array([1.0]), h, ConeDims(1, ()), A, b)
+    options = IpmOptions()
+    scales = (1.0, float(np.hypot(1.0, 2.0)), 1.0)
+    z, tau = np.array([2.0]), 1.0
+    infeasible = _verdict(data, np.array([0.0]), np.array([-2.0]), np.array([1.0]), z, tau,
+                          _metrics(hz=-2.0), options, scales, 4)
+    assert infeasible.status is SolverStatus.INFEASIBLE
+    np.testing.assert_allclose(infeasible.z, [1.0])
+    np.testing.assert_allclose(infeasible.y, [-1.0])
+    assert infeasible.residuals["certificate_hz"] == pytest.approx(-1.0)
+    assert infeasible.residuals["exclusion_radius"] == np.inf
+    assert _verdict(data, np.array([0.0]), np.array([2.0]), np.array([1.0]), z, tau,
+                    _metrics(hz=-2.0), options, scales, 4) is None
+    # an optimal point returns its multipliers scaled like the others
+    optimal = _verdict(data, np.array([2.0]), np.array([-3.0]), np.array([1.0]), z, 2.0,
+                       _metrics(pres=0.0, dres=0.0, gap=0.0), options, scales, 4)
+    assert optimal.status is SolverStatus.OPTIMAL
+    np.testing.assert_allclose(optimal.y, [-1.5])
+
+
+def test_an_accepted_point_must_meet_the_equalities():
+    """``x <= 10`` and ``x = b``: the equality residual is held to ``feastol max(1, |b|)``."""
+    options = IpmOptions()
+    tol = options.feastol
+
+    def accept(point, b, tau=1.0):
+        data = _with_equality(np.array([[1.0]]), np.array([1.0]), np.array([10.0]),
+                              ConeDims(1, ()), np.array([[1.0]]), np.array([b]))
+        return _accepted(data, np.array([point]) * tau, np.array([3.0]), np.array([1.0]),
+                         tau, lambda p: True, False, 2, _metrics(), options)
+
+    inside = accept(1.0, 1.0, tau=2.0)
+    assert inside.status is SolverStatus.ACCEPTED
+    np.testing.assert_allclose(inside.y, [1.5])
+    assert accept(tol, 0.0) is not None                       # residual feastol: accepted
+    assert accept(2 * tol, 0.0) is None
+    assert accept(4.0 + 3 * tol, 4.0) is not None             # within 4 feastol (|b| = 4)
+    assert accept(4.0 + 5 * tol, 4.0) is None
+    assert accept(1.5 + 1.8 * tol, 1.5) is None               # beyond 1.5 feastol (|b| = 1.5)
+    assert accept(1.5 + 1.2 * tol, 1.5) is not None
