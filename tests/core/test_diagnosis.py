@@ -365,7 +365,7 @@ def test_participation_of_a_non_normal_model_sums_to_one_per_mode():
     """Perez-Arriaga et al. (1982): ``p_ki = |w_ki v_ki| / sum_k |w_ki v_ki|``, computed here
     from numpy's eigenvectors; with unit eigenvectors of a non-normal ``A`` the unnormalised
     sums are below 1 (Cauchy-Schwarz), so the normalisation shows."""
-    A = np.array([[-1.0, 5.0, 0.0], [0.0, -2.0, 3.0], [0.0, 0.0, -4.0]])
+    A = np.array([[-1.0, 5.0, 0.0], [0.5, -2.0, 3.0], [0.2, 0.0, -4.0]])
     B, C = np.ones((3, 1)), np.ones((1, 3))
     eigenvalues, *_, participation = modal_measures(A, B, C)
     right_values, right = np.linalg.eig(A)
@@ -430,9 +430,13 @@ def test_the_stage1_rule_at_its_edges():
     # a mode exactly at the stage-1 level lies on the sector's edge: inside (zeta >= zeta_1)
     A = np.array([[-0.1, 1.0], [-1.0, -0.1]])
     edge = float(damping_ratio(scipy.linalg.eigvals(A))[0])
-    on_edge = diagnose([LinearModel(A, np.ones((2, 1)), np.ones((1, 2)), name="e")],
-                       Specification(0.05), stage1_damping_ratio=edge, balance=False)
+    edge_model = LinearModel(A, np.ones((2, 1)), np.ones((1, 2)), name="e")
+    on_edge = diagnose([edge_model], Specification(0.05), stage1_damping_ratio=edge,
+                       balance=False)
     assert on_edge.modes == ()
+    below_spec = diagnose([edge_model], Specification(0.2), stage1_damping_ratio=edge,
+                          balance=False)
+    assert [m.outside for m in below_spec.modes] == [("specification",)]
     # at most five capping modes, the lowest caps first
     many = diagnose([_model((1.0, 0.1 + 0.01 * k, 1.0), (1.0, 1.0, 1.0), name=f"v{k}")
                      for k in range(7)], Specification(0.05), balance=False)
@@ -454,6 +458,9 @@ def test_the_reference_rows_by_gaussian_elimination():
     assert _reference_rows(V, ["a", "b", "c", "d"], None) == [0, 1]
     assert _reference_rows(V, ["a", "b", "c", "d"], "c") == [2, 1]
     np.testing.assert_array_equal(V[:, 1], [1.0, 0.1, 0.5, 0.0])    # the input is kept
+    # the reduced second column [0, 0.5, 0] has its pivot where the first is not zero
+    assert _reference_rows(np.array([[2.0, 1.0], [1.0, 1.0], [0.0, 0.0]]), None, None) == \
+        [0, 1]
 
 
 def test_relative_state_names():
@@ -462,6 +469,7 @@ def test_relative_state_names():
     assert _relative_name("x", [1.0, 0.0], ["a", "b"]) == "x-a"
     assert _relative_name("x", [0.5, 2.0], ["a", "b"]) == "x-0.5*a-2*b"
     assert _relative_name("x", [1.0 + 1e-7, 1e-10], ["a", "b"]) == "x-a"
+    assert _relative_name("x", [1e-9], ["a"]) == "x-1e-09*a"       # 1e-9 is not below 1e-9
 
 
 def test_the_reference_mode_of_a_model_without_machine_structure_is_its_null_vector():
@@ -509,3 +517,22 @@ def test_the_residual_of_a_direction_not_invariant_at_a_vertex():
     for vertex in vertices:
         expected = 0.01 / np.linalg.norm(vertex.A)                   # 0.0705
         assert removed.residuals[vertex.name]["A"] == pytest.approx(expected, rel=1e-9)
+
+
+def test_without_a_structural_direction_the_smallest_singular_direction_is_removed():
+    """``[[-1e-6, 1], [0, -1]]``, no state names: no eigenvalue is numerically zero (1e-6 is
+    far above round-off), so no rigid-body mode is recognised and the direction removed is
+    the mean ``A``'s right singular vector of its smallest singular value: ``|A v|`` is that
+    value, the square root of the smallest eigenvalue of ``A^T A``."""
+    from tcscframe.analysis.diagnosis import remove_reference_mode
+    from tcscframe.analysis.rigid_body import rigid_body_modes
+
+    A = np.array([[-1e-6, 1.0], [0.0, -1.0]])
+    model = LinearModel(A, [[0.0], [1.0]], [[0.0, 1.0]])
+    assert not rigid_body_modes(model)
+    removed = remove_reference_mode([model])
+    assert removed.kinds == ("null-space",)
+    (v,) = removed.directions.T
+    assert np.linalg.norm(v) == pytest.approx(1.0)
+    assert np.linalg.norm(A @ v) == pytest.approx(np.sqrt(np.linalg.eigvalsh(A.T @ A)[0]),
+                                                  rel=1e-6)

@@ -126,6 +126,9 @@ def test_diagnosis_and_verification_leave_the_pair_out():
     report = diagnose([model], Specification(0.01))
     rigid = [m for m in report.modes if m.rigid_body]
     assert rigid and all(abs(abs(m.eigenvalue) - PAIR) < 1e-4 for m in rigid)
+    # both real modes of the pair, the stable one too: a damping ratio of 1 would put it
+    # inside every sector, but a rigid-body mode is outside them all
+    assert sorted(np.sign(m.eigenvalue.real) for m in rigid) == [-1.0, 1.0]
     assert not any(m.rigid_body for m in report.hardest_modes("specification", 10))
     # a zero controller: the open loop's oscillatory modes are damped, the pair is excluded
     zero = LinearModel(np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)),
