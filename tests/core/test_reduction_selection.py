@@ -51,7 +51,8 @@ class ModalTruncation:
                               output_names=controller.output_names)
         error = _error(order)
         return ReductionResult(self.name, reduced, controller.n_states, order,
-                               np.zeros(order), 2 * error if self.bound else None, error)
+                               np.zeros(order), 2 * error if self.bound else None, error,
+                               notes=f"kept {order} terms")
 
     def reduce_in_loop(self, controller, order, plant_models):
         self.plants.append(plant_models)
@@ -80,6 +81,8 @@ def test_the_error_bound_criterion_takes_the_smallest_order_at_the_tolerance():
     # every order tried when asked
     every = select_order(reducer, _controller(), [1, 2, 3], tolerance, stop_at_first=False)
     assert [c.passed for c in every.candidates] == [False, True, True] and every.order == 2
+    reduction, _ = every                                # the selected one, not the largest
+    assert reduction.order == 2 and every.fallback.order == 3
 
 
 def test_without_a_bound_the_measured_error_is_the_criterion():
@@ -115,6 +118,16 @@ def test_no_order_passing_returns_the_fallback_loudly():
     assert selection.fallback.order == 2
     reduction, trace = selection
     assert reduction is selection.fallback and trace["selected_order"] is None
+    # a reducer without a name is quoted by its repr
+    class Unnamed:
+        def reduce(self, controller, order):
+            return ModalTruncation().reduce(controller, order)
+
+        def __repr__(self):
+            return "<unnamed>"
+
+    with pytest.warns(ReducedControllerWarning, match="with reducer <unnamed>; the largest"):
+        select_order(Unnamed(), _controller(), [1], 1e-9)
     # every order refused: no fallback, nothing said about a loss
     with pytest.warns(ReducedControllerWarning) as warned:
         refused = select_order(ModalTruncation(refuse={1, 2}), _controller(), [1, 2], 1.0)
@@ -197,9 +210,13 @@ def test_compare_reducers_judges_on_the_check_models():
     full, refused, second = rows
     assert full == {"method": "full", "order": 4, "min_damping_ratio": pytest.approx(0.3),
                     "hinf_error": 0.0, "error_bound": 0.0, "unstable_order": 0, "message": ""}
-    assert refused["method"] == "modal" and refused["order"] == 1
-    assert np.isnan(refused["min_damping_ratio"]) and refused["message"] == "order 1 refused"
-    assert second["hinf_error"] == _error(2) and second["error_bound"] == 2 * _error(2)
+    assert set(refused) == set(full) and refused["method"] == "modal"
+    assert np.isnan(refused["min_damping_ratio"]) and np.isnan(refused["hinf_error"])
+    assert {k: refused[k] for k in ("order", "error_bound", "unstable_order", "message")} == \
+        {"order": 1, "error_bound": None, "unstable_order": 0, "message": "order 1 refused"}
+    assert second == {"method": "modal", "order": 2, "min_damping_ratio": pytest.approx(0.3),
+                      "hinf_error": _error(2), "error_bound": 2 * _error(2),
+                      "unstable_order": 0, "message": "kept 2 terms"}
     assert reducer.plants == [tuple(plants)] * 2
     checked = compare_reducers({"modal": ModalTruncation()}, _controller(), [2], plants,
                                check_models=[_detached(0.1, "c")])
