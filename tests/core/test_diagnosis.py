@@ -520,15 +520,15 @@ def test_the_residual_of_a_direction_not_invariant_at_a_vertex():
 
 
 def test_without_a_structural_direction_the_smallest_singular_direction_is_removed():
-    """``[[-1e-6, 1], [0, -1]]``, no state names: no eigenvalue is numerically zero (1e-6 is
-    far above round-off), so no rigid-body mode is recognised and the direction removed is
-    the mean ``A``'s right singular vector of its smallest singular value: ``|A v|`` is that
-    value, the square root of the smallest eigenvalue of ``A^T A``."""
+    """``[[-1e-6, 1, 0], [0, -1, 0], [0, 0, -2]]``, no state names: no eigenvalue is
+    numerically zero (1e-6 is far above round-off), so no rigid-body mode is recognised and
+    the direction removed is the mean ``A``'s right singular vector of its smallest singular
+    value: ``|A v|`` is that value, the square root of the smallest eigenvalue of ``A^T A``."""
     from tcscframe.analysis.diagnosis import remove_reference_mode
     from tcscframe.analysis.rigid_body import rigid_body_modes
 
-    A = np.array([[-1e-6, 1.0], [0.0, -1.0]])
-    model = LinearModel(A, [[0.0], [1.0]], [[0.0, 1.0]])
+    A = np.array([[-1e-6, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -2.0]])
+    model = LinearModel(A, [[0.0], [1.0], [1.0]], [[0.0, 1.0, 1.0]])
     assert not rigid_body_modes(model)
     removed = remove_reference_mode([model])
     assert removed.kinds == ("null-space",)
