@@ -99,3 +99,27 @@ def test_a_certificate_needs_the_margin_and_every_block_negative():
     assert stopped.feasible is True
     near, *_ = _certificate(SolverStatus.OPTIMAL, -0.2, {"v1:sector": -1e-12})  # within 1e-9
     assert near.feasible is False
+
+
+def _shear(a):
+    """``M = -I + a N`` (``N`` the 2 x 2 shift), unbalanced: ``X = diag(x1, x2)`` satisfies
+    ``M X + X M^T < 0`` iff ``x1 > a^2 x2 / 4``, so with ``X >= I`` a certificate needs an
+    eigenvalue above ``a^2 / 4`` (and no ``X`` with ``I <= X <= b I`` exists for much smaller
+    ``b``: the (1, 1) entry must exceed ``a^2 / 4`` times the (2, 2) one's ``>= 1``)."""
+    return {"M": np.array([[-1.0, a], [0.0, -1.0]])}
+
+
+def test_the_best_margin_solve_retries_with_a_larger_bound_when_the_bound_is_active():
+    from tcscframe.analysis.certificates import AnalysisOptions, quadratic_certificate
+    from tcscframe.registry import get_registry
+    from tcscframe.types import Specification
+
+    backend = get_registry().create_backend("auto")
+    options = AnalysisOptions(lyapunov_bound=10.0, balance=False)
+    # a = 20: an eigenvalue above 100 is needed; bound 10 fails, the retry at 1000 certifies
+    retried = quadratic_certificate(_shear(20.0), Specification(0.0), backend, options)
+    assert retried.feasible, retried.message
+    assert np.linalg.eigvalsh(retried.lyapunov["X"])[-1] > 100.0
+    # a = 200: above 1e4 is needed, beyond the retry's 1000 too: refused
+    refused = quadratic_certificate(_shear(200.0), Specification(0.0), backend, options)
+    assert not refused.feasible
