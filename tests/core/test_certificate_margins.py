@@ -120,6 +120,9 @@ def test_the_best_margin_solve_retries_with_a_larger_bound_when_the_bound_is_act
     retried = quadratic_certificate(_shear(20.0), Specification(0.0), backend, options)
     assert retried.feasible, retried.message
     assert np.linalg.eigvalsh(retried.lyapunov["X"])[-1] > 100.0
+    # a = 2: an eigenvalue above 1 suffices: certified within the first bound, no retry
+    first = quadratic_certificate(_shear(2.0), Specification(0.0), backend, options)
+    assert first.feasible and np.linalg.eigvalsh(first.lyapunov["X"])[-1] <= 10.0 * (1 + 1e-6)
     # a = 200: above 1e4 is needed, beyond the retry's 1000 too: refused
     refused = quadratic_certificate(_shear(200.0), Specification(0.0), backend, options)
     assert not refused.feasible
