@@ -79,7 +79,6 @@ def test_a_reduced_controller_that_loses_the_damping_is_loud(caplog):
         f"{REDUCTION_BREAKS}: balanced-truncation order 2 (from 4): min damping 10.00% on 2 "
         "points (target 20.00%), LMI infeasible")
     assert str(warned[0].message) == check.message
-    assert warned[0].filename == __file__
     assert [r.getMessage() for r in caplog.records] == [check.message]
     assert caplog.records[0].name == "tcscframe.reduction.core"
     # the full controller failing too is said so, and no warning when warn=False
@@ -88,6 +87,14 @@ def test_a_reduced_controller_that_loses_the_damping_is_loud(caplog):
     again = verify_reduction(_reduction(0.1), PLANTS, spec, None, interior_samples=0,
                              warn=False, full_verification=full.verification)
     assert FULL_FAILS_TOO in again.message
+
+
+def test_the_warning_points_at_the_caller():
+    """``stacklevel=2``: the warning names the line that called ``verify_reduction``. (Left out
+    of the mutation run: mutmut's trampoline adds a frame between the caller and the code.)"""
+    with pytest.warns(ReducedControllerWarning) as warned:
+        verify_reduction(_reduction(0.1), PLANTS, Specification(0.2), None, interior_samples=0)
+    assert warned[0].filename == __file__
 
 
 def test_orders_and_kept_poles_at_their_boundaries():
@@ -134,3 +141,82 @@ def test_the_split_keeps_the_signals_and_names_its_parts():
     # one state (stable): no kept part
     one = stable_unstable_split(LinearModel([[-2.0]], [[1.0]], [[1.0]]))
     assert one.kept_order == 0 and one.stable.n_states == 1
+
+
+def test_points_in_the_region_without_a_certificate_are_not_certified():
+    """Each vertex ``[[-1, 4], [0, -1]]``, ``[[-1, 0], [4, -1]]`` (and the controller's poles)
+    lies in the sector, but their midpoint ``[[-1, 2], [2, -1]]`` has the eigenvalue +1: no
+    common Lyapunov matrix exists (it would certify the hull; Chilali & Gahinet 1996), so the
+    LMI fails while every checked point (the vertices only) is in the region."""
+    plants = Hull(models=[LinearModel(A, np.zeros((2, 1)), np.zeros((1, 2)), name=f"v{k}",
+                                      input_names=("u",), output_names=("y",))
+                          for k, A in enumerate(([[-1.0, 4.0], [0.0, -1.0]],
+                                                 [[-1.0, 0.0], [4.0, -1.0]]))])
+    with pytest.warns(ReducedControllerWarning):
+        check = verify_reduction(_reduction(0.5), plants, Specification(0.2), "auto",
+                                 interior_samples=0)
+    assert check.verification.all_points_in_region and not check.meets_specification
+    assert check.message.startswith(f"{NOT_CERTIFIED}: ") and "LMI infeasible" in check.message
+
+
+def test_a_reduction_that_fails_where_the_full_controller_meets_breaks_it():
+    spec = Specification(0.2)
+    full = verify_reduction(_reduction(0.6), PLANTS, spec, None, interior_samples=0)
+    assert full.meets_specification
+    with pytest.warns(ReducedControllerWarning):
+        broken = verify_reduction(_reduction(0.1), PLANTS, spec, None, interior_samples=0,
+                                  full_verification=full.verification)
+    assert broken.message.startswith(f"{REDUCTION_BREAKS}: ")
+    assert broken.message.endswith("full controller: 30.00%")
+    # the verification's options are passed on: an extra model is one more point
+    extra = LinearModel(_block(0.1, 2.0), np.zeros((2, 1)), np.zeros((1, 2)), name="x",
+                        input_names=("u",), output_names=("y",))
+    with pytest.warns(ReducedControllerWarning):
+        more = verify_reduction(_reduction(0.5), PLANTS, spec, None, interior_samples=0,
+                                extra_models=[extra])
+    assert len(more.verification.points) == 3 and not more.meets_specification
+
+
+def test_parallel_adds_the_transfer_functions():
+    from tcscframe.reduction.core import parallel
+
+    first = LinearModel([[-1.0]], [[2.0]], [[3.0]], [[0.5]], input_names=("y",),
+                        output_names=("u",))
+    second = LinearModel([[-4.0, 0.0], [0.0, -5.0]], [[1.0], [1.0]], [[1.0, 2.0]], [[0.25]],
+                         input_names=("y",), output_names=("u",))
+    total = parallel(first, second, name="sum", metadata={"m": 1})
+    s = 2.0j
+    expected = 0.5 + 6 / (s + 1) + 0.25 + 1 / (s + 4) + 2 / (s + 5)
+    value = (total.C @ np.linalg.solve(s * np.eye(3) - total.A, total.B) + total.D)[0, 0]
+    assert value == pytest.approx(expected, rel=1e-12)
+    assert total.state_names == ("xr0", "xr1", "xr2") and total.name == "sum"
+    assert total.input_names == ("y",) and total.output_names == ("u",)
+    assert total.metadata["m"] == 1
+    assert parallel(first, second).name == ""
+
+
+def test_the_split_of_one_stable_pole_coupled_to_an_unstable_one():
+    """``A = [[-1, 5], [0, 2]]``: one stable pole coupled to the unstable one; the two parts
+    add up to ``G(s) = C (sI - A)^-1 B + D``, computed here by hand at two points."""
+    A = np.array([[-1.0, 5.0], [0.0, 2.0]])
+    model = LinearModel(A, [[1.0], [1.0]], [[1.0, 1.0]], [[0.1]], name="K")
+    split = stable_unstable_split(model)
+    assert split.stable.n_states == 1 and split.kept_order == 1
+    assert split.stable.A[0, 0] == pytest.approx(-1.0) and split.kept.A[0, 0] == pytest.approx(2.0)
+    for s in (0.5j, 3.0):
+        # (sI - A)^-1 B for upper-triangular A: x2 = 1/(s - 2), x1 = (1 + 5 x2)/(s + 1)
+        x2 = 1 / (s - 2)
+        expected = (1 + 5 * x2) / (s + 1) + x2 + 0.1
+        value = sum((part.C @ np.linalg.solve(s * np.eye(part.n_states) - part.A, part.B)
+                     + part.D)[0, 0] for part in (split.stable, split.kept))
+        assert value == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_pole_negligible_against_the_spectrum_counts_as_on_the_axis():
+    """``-1e-9`` beside ``-1e4``: below ``1e-12`` of the spectral scale (1e-8), so kept, while
+    alone (its own scale) it is a stable real pole."""
+    wide = stable_unstable_split(LinearModel(np.diag([-1e4, -1e-9]), np.ones((2, 1)),
+                                             np.ones((1, 2))))
+    assert wide.kept_order == 1 and wide.kept.A[0, 0] == pytest.approx(-1e-9)
+    alone = stable_unstable_split(LinearModel([[-1e-9]], [[1.0]], [[1.0]]))
+    assert alone.kept_order == 0
