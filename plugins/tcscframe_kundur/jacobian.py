@@ -100,17 +100,39 @@ def _machine_blocks(plant, s, blocks):
                 gx[v_col + 1, col_d] = scale * (i_d * sin + i_q * cos)
 
 
+def _fixed_network_block(plant):
+    """``d(-Y_fixed V)/d(Re V, Im V)`` on the free buses (the columns after the machine
+    currents, which hold the free buses' voltages in bus order), built once per plant."""
+    if plant._fixed_network_gz is None:
+        free, cols = plant.free_buses, plant.bus_column[plant.free_buses]
+        first = 2 * len(plant.machines)
+        assert np.array_equal(cols, first + 2 * np.arange(free.size))
+        y_free = np.asarray(plant.network.y_fixed_dense, complex)[np.ix_(free, free)]
+        block = np.empty((2 * free.size, 2 * free.size))
+        block[0::2, 0::2], block[0::2, 1::2] = -y_free.real, y_free.imag
+        block[1::2, 0::2], block[1::2, 1::2] = -y_free.imag, -y_free.real
+        plant._fixed_network_gz = block
+    return plant._fixed_network_gz
+
+
 def _network_blocks(plant, s, blocks):
     """-Y V and the loads on the free buses' current balances; the TCSC's effect on them."""
     gx, gz = blocks["gx"], blocks["gz"]
     voltage, x_tcsc, net = s["V"], s["X_eff"], plant.network
-    ybus = net.dense_admittance_matrix(x_tcsc)
-    cols = plant.bus_column[plant.free_buses]
-    y_free = ybus[np.ix_(plant.free_buses, plant.free_buses)]
-    gz[np.ix_(cols, cols)] -= y_free.real
-    gz[np.ix_(cols, cols + 1)] += y_free.imag
-    gz[np.ix_(cols + 1, cols)] -= y_free.imag
-    gz[np.ix_(cols + 1, cols + 1)] -= y_free.real
+    # -Y V: the fixed network's block is constant, the TCSC branch's stamps are added
+    # (-(Yf + y) = -Yf - y exactly in floating point, so this is the full matrix's block)
+    first = 2 * len(plant.machines)
+    gz[first:, first:] = _fixed_network_block(plant)
+    y = net.tcsc_branch_admittance(x_tcsc)
+    for a, b, sign in ((net.tcsc_from, net.tcsc_from, 1.0), (net.tcsc_to, net.tcsc_to, 1.0),
+                       (net.tcsc_from, net.tcsc_to, -1.0), (net.tcsc_to, net.tcsc_from, -1.0)):
+        row, column = plant.bus_column[a], plant.bus_column[b]
+        if row >= 0 and column >= 0:
+            stamp = sign * y
+            gz[row, column] -= stamp.real
+            gz[row, column + 1] += stamp.imag
+            gz[row + 1, column] -= stamp.imag
+            gz[row + 1, column + 1] -= stamp.real
     for bus, block in zip(plant.load_bus,
                           plant.loads.real_jacobian(voltage[plant.load_bus])):
         c = plant.bus_column[bus]

@@ -71,6 +71,8 @@ class KundurTwoArea(Plant):
         self._setpoints = setpoints
         self._residuals = None
         self._loads = None
+        self._bound = None
+        self._fixed_network_gz = None
         tcsc_x = p.tcsc_compensation * self.network.tie_line_reactance
         if tcsc_x >= self.network.max_tcsc_reactance:  # KundurParameters refuses it first
             raise ModelError(
@@ -178,7 +180,15 @@ class KundurTwoArea(Plant):
         except KeyError:
             raise ModelError("equilibrium was not produced by KundurTwoArea.equilibrium "
                              "(no setpoints in its diagnostics)") from None
-        return self._with_setpoints(Setpoints.from_dict(raw))
+        # The simulator asks for Jacobians at hundreds of points with one equilibrium's
+        # (read-only) diagnostics: the copy bound to them is kept, with its loads and
+        # network block, instead of being rebuilt per call (a quarter of a Jacobian's cost).
+        cached = self._bound
+        if cached is not None and cached[0] is raw:
+            return cached[1]
+        bound = self._with_setpoints(Setpoints.from_dict(raw))
+        self._bound = (raw, bound)
+        return bound
 
     def _with_setpoints(self, setpoints: Setpoints) -> "KundurTwoArea":
         """A copy bound to ``setpoints``: the network, coefficients and layout depend on the
@@ -188,6 +198,7 @@ class KundurTwoArea(Plant):
         bound._setpoints = setpoints
         bound._residuals = None
         bound._loads = None
+        bound._bound = None
         return bound
 
     def perturbed(self, changes: Mapping[str, Any]) -> "KundurTwoArea":

@@ -95,6 +95,24 @@ def test_unbound_plant_refuses_and_bound_ones_stay():
     assert np.max(np.abs(bound_stressed.g(base.x, base.z, base.u))) > 1e-3
 
 
+def test_jacobians_follow_the_equilibrium_they_are_given():
+    """The bound copy is kept between calls with one equilibrium's diagnostics; another
+    equilibrium (or a perturbed plant) gets its own, as a fresh plant would."""
+    kundur = plant(variant="full")
+    base = kundur.equilibrium(OperatingPoint("base"))
+    stressed = kundur.equilibrium(case("case-2"))
+    assert kundur.at(base) is kundur.at(base)
+    assert kundur.at(stressed) is not kundur.at(base)
+    perturbed = kundur.at(base).perturbed({"loads": {"L7": {"p": 1.1}}})
+    for point in (base, stressed, base):
+        for model in (kundur, perturbed):
+            reused = model.jacobians(point)
+            fresh = plant(variant="full").jacobians(point)
+            assert all(np.array_equal(reused[key], fresh[key]) for key in fresh)
+    # the stressed setpoints' Jacobian is not the base one's
+    assert not np.array_equal(kundur.jacobians(stressed)["gz"], kundur.jacobians(base)["gz"])
+
+
 def test_full_model_has_no_zero_eigenvalue():
     model = linearise(plant(variant="full"), OperatingPoint("base"))
     eigenvalues = np.linalg.eigvals(model.A)
