@@ -38,8 +38,38 @@ def _tie_line_partials(plant, voltage, x_tcsc):
     return d_voltage, d_x
 
 
+def _constant_machine_blocks(plant, blocks):
+    """The entries of the machines' rows that depend on the parameters only: angle rates,
+    flux and exciter matrices, stator impedances and the E'' coefficients of the stator."""
+    p, ms = plant.parameters, plant.machine_set
+    fx, fz, gx, gz = blocks["fx"], blocks["fz"], blocks["gx"], blocks["gz"]
+    ix = plant.index
+    ra, xd2, xq2 = ms.ra.tolist(), ms.xd2.tolist(), ms.xq2.tolist()
+    for j in range(len(plant.machines)):
+        row_w, i_col, col_d = ix["omega"][j], 2 * j, ix["delta"][j]
+        if plant.has_delta[j]:
+            fx[col_d, row_w] = OMEGA_S
+            if plant.reference_index is not None:
+                fx[col_d, ix["omega"][plant.reference_index]] -= OMEGA_S
+        rows = [ix[name][j] for name in ms.flux_states]
+        (cols_d, vals_d), (cols_q, vals_q) = plant.emf_columns[j]
+        for cols, vals, row in ((cols_d, vals_d, i_col), (cols_q, vals_q, i_col + 1)):
+            for col, coefficient in zip(cols, vals):
+                gx[row, col] = coefficient       # the stator residuals' E'' terms
+        fx[np.ix_(rows, rows)] = ms.M[j]
+        fz[np.ix_(rows, [i_col, i_col + 1])] = ms.N[j]
+        if p.field_voltage == "exciter":
+            row_e = ix["Efd"][j]
+            fx[rows, row_e] = ms.F[j]
+            fx[row_e, row_e] = plant.exciters.a[j]
+        gz[i_col, i_col], gz[i_col, i_col + 1] = -ra[j], xq2[j]
+        gz[i_col + 1, i_col], gz[i_col + 1, i_col + 1] = -xd2[j], -ra[j]
+
+
 def _machine_blocks(plant, s, blocks):
-    """Swing, flux, exciter and stator rows of machine j, and its current injection."""
+    """Swing and exciter rows of every machine, the stator's dependence on the angle and the
+    terminal voltage, and each machine's current injection (the entries that depend on the
+    point; the constant ones are :func:`_constant_machine_blocks`')."""
     p, sp, ms = plant.parameters, plant.setpoints, plant.machine_set
     fx, fz, gx, gz = blocks["fx"], blocks["fz"], blocks["gx"], blocks["gz"]
     ix = plant.index
@@ -47,45 +77,36 @@ def _machine_blocks(plant, s, blocks):
     d_ed, d_eq, d_id, d_iq = ms.torque_partials(ed, eq, s["Id"], s["Iq"])
     te = ms.torque(ed, eq, s["Id"], s["Iq"])
     d_omega, d_te, _ = ms.swing_partials(s["omega"], sp.mechanical, te)
-    # per machine as Python floats: the loop below sets single entries
+    # per machine as Python floats: the loop below sets single entries (numpy's sin and cos
+    # give the same bits on an array as on each element; its complex products and abs are
+    # vectorised and may not, so those stay per element)
     d_omega = np.broadcast_to(d_omega, te.shape).tolist()
     swing_d, swing_q = (d_te * d_ed).tolist(), (d_te * d_eq).tolist()
     swing_id, swing_iq = (d_te * d_id).tolist(), (d_te * d_iq).tolist()
-    ra, xd2, xq2, scales = ms.ra.tolist(), ms.xd2.tolist(), ms.xq2.tolist(), ms.scale.tolist()
-    for j, bus in enumerate(plant.machine_bus):
-        delta = s["delta"][j]
-        sin, cos = np.sin(delta), np.cos(delta)
-        v_d, v_q = park(delta, s["V"][bus])
+    scales = ms.scale.tolist()
+    sines, cosines = np.sin(s["delta"]).tolist(), np.cos(s["delta"]).tolist()
+    voltage = s["V"]
+    for j, bus in enumerate(plant.machine_bus.tolist()):
+        sin, cos = sines[j], cosines[j]
         row_w, i_col, col_d = ix["omega"][j], 2 * j, ix["delta"][j]
         v_col = plant.bus_column[bus]
-        if plant.has_delta[j]:
-            fx[col_d, row_w] = OMEGA_S
-            if plant.reference_index is not None:
-                fx[col_d, ix["omega"][plant.reference_index]] -= OMEGA_S
-        rows = [ix[name][j] for name in ms.flux_states]
         (cols_d, vals_d), (cols_q, vals_q) = plant.emf_columns[j]
         fx[row_w, row_w] = d_omega[j]
         # T_e depends on the states through E''d = a_d . s and E''q = a_q . s
-        for cols, vals, slope, row in ((cols_d, vals_d, swing_d[j], i_col),
-                                       (cols_q, vals_q, swing_q[j], i_col + 1)):
+        for cols, vals, slope in ((cols_d, vals_d, swing_d[j]), (cols_q, vals_q, swing_q[j])):
             for col, coefficient in zip(cols, vals):
                 fx[row_w, col] += slope * coefficient
-                gx[row, col] = coefficient       # the stator residuals' E'' terms
         fz[row_w, i_col], fz[row_w, i_col + 1] = swing_id[j], swing_iq[j]
-        fx[np.ix_(rows, rows)] = ms.M[j]
-        fz[np.ix_(rows, [i_col, i_col + 1])] = ms.N[j]
-        if p.field_voltage == "exciter":
-            row_e, exciters = ix["Efd"][j], plant.exciters
-            fx[rows, row_e] = ms.F[j]
-            fx[row_e, row_e] = exciters.a[j]
-            if v_col >= 0:
-                gain = exciters.b_vt[j] / abs(s["V"][bus])      # |Vt| = |V|
-                fz[row_e, v_col] = gain * s["V"][bus].real
-                fz[row_e, v_col + 1] = gain * s["V"][bus].imag
+        if p.field_voltage == "exciter" and v_col >= 0:
+            row_e = ix["Efd"][j]
+            # |Vt| = |V| (element by element: numpy's abs of a complex array is vectorised
+            # and may differ in the last bit)
+            gain = plant.exciters.b_vt[j] / abs(voltage[bus])
+            fz[row_e, v_col] = gain * voltage[bus].real
+            fz[row_e, v_col + 1] = gain * voltage[bus].imag
         # stator equations: rows i_col (d axis) and i_col + 1 (q axis) of g
-        gz[i_col, i_col], gz[i_col, i_col + 1] = -ra[j], xq2[j]
-        gz[i_col + 1, i_col], gz[i_col + 1, i_col + 1] = -xd2[j], -ra[j]
         if plant.has_delta[j]:
+            v_d, v_q = park(s["delta"][j], voltage[bus])
             gx[i_col, col_d], gx[i_col + 1, col_d] = -v_q, v_d
         if v_col >= 0:
             scale = scales[j]
@@ -175,7 +196,11 @@ def analytic_jacobians(plant, x, z, u) -> dict:
     sizes = {"f": len(plant.state_names), "g": len(plant.algebraic_names),
              "h": len(plant.output_names), "x": len(plant.state_names),
              "z": len(plant.algebraic_names), "u": len(plant.input_names)}
-    blocks = {a + b: np.zeros((sizes[a], sizes[b])) for a in "fgh" for b in "xzu"}
+    if plant._constant_jacobians is None:
+        constant = {a + b: np.zeros((sizes[a], sizes[b])) for a in "fgh" for b in "xzu"}
+        _constant_machine_blocks(plant, constant)
+        plant._constant_jacobians = constant
+    blocks = {key: block.copy() for key, block in plant._constant_jacobians.items()}
     s = plant.unpack(x, z, u)
     _machine_blocks(plant, s, blocks)
     _network_blocks(plant, s, blocks)

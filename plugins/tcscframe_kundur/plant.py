@@ -73,6 +73,7 @@ class KundurTwoArea(Plant):
         self._loads = None
         self._bound = None
         self._fixed_network_gz = None
+        self._constant_jacobians = None
         tcsc_x = p.tcsc_compensation * self.network.tie_line_reactance
         if tcsc_x >= self.network.max_tcsc_reactance:  # KundurParameters refuses it first
             raise ModelError(
