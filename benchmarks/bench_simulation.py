@@ -12,7 +12,8 @@ the folder of an earlier run (``--controllers DIR``: its ``controller-full.npz``
 Default mode: CPU time (``time.process_time``, median of ``--repeats``) and the work counters
 of each simulation: integrator steps, evaluations of the state derivatives (``nfev``),
 algebraic solves, residual evaluations of g, Jacobians; and the cost of one call of the plant's
-f, g, h. Methods: Radau (the default) and BDF at the shipped tolerances.
+f, g, h and of its Jacobians (as the simulator asks for them: at one equilibrium's
+setpoints). Methods: Radau (the default) and BDF at the shipped tolerances.
 
 ``--accuracy``: each simulation by Radau and BDF at the shipped tolerances, by BDF at 100x
 tighter ones, and by a reference (Radau at ``rtol`` 1e-9, ``atol`` 1e-11, algebraic tolerance
@@ -109,23 +110,28 @@ class PaperSimulations:
 
 
 def per_call_us(plant, eq, repeats=2000):
-    """CPU microseconds of one call of the bound plant's f, g, h (best of three batches)."""
+    """CPU microseconds of one call of the bound plant's f, g, h and of its Jacobians as the
+    simulator asks for them (best of three batches)."""
     bound = plant.at(eq)
+    calls = {name: (lambda function=getattr(bound, name): function(eq.x, eq.z, eq.u), repeats)
+             for name in ("f", "g", "h")}
+    calls["jacobians"] = (lambda: plant.jacobians(eq), max(1, repeats // 20))
     costs = {}
-    for name in ("f", "g", "h"):
-        function, best = getattr(bound, name), np.inf
+    for name, (call, count) in calls.items():
+        best = np.inf
         for _ in range(3):
             start = time.process_time()
-            for _ in range(repeats):
-                function(eq.x, eq.z, eq.u)
-            best = min(best, (time.process_time() - start) / repeats * 1e6)
+            for _ in range(count):
+                call()
+            best = min(best, (time.process_time() - start) / count * 1e6)
         costs[name] = best
     return costs
 
 
 def speed(paper, repeats):
     cost = per_call_us(paper.plant, paper.equilibrium)
-    print(f"one call (CPU): f {cost['f']:.1f} us, g {cost['g']:.1f} us, h {cost['h']:.1f} us")
+    print(f"one call (CPU): f {cost['f']:.1f} us, g {cost['g']:.1f} us, h {cost['h']:.1f} us, "
+          f"jacobians {cost['jacobians']:.0f} us")
     for method in ("Radau", "BDF"):
         total = 0.0
         print(f"\n{method} at the shipped tolerances (rtol 1e-6, atol 1e-8):")
