@@ -69,7 +69,7 @@ def _constant_machine_blocks(plant, blocks):
 def _machine_blocks(plant, s, blocks):
     """Swing and exciter rows of every machine, the stator's dependence on the angle and the
     terminal voltage, and each machine's current injection (the entries that depend on the
-    point; the constant ones are :func:`_constant_machine_blocks`')."""
+    point; the constant ones are set by :func:`_constant_machine_blocks`)."""
     p, sp, ms = plant.parameters, plant.setpoints, plant.machine_set
     fx, fz, gx, gz = blocks["fx"], blocks["fz"], blocks["gx"], blocks["gz"]
     ix = plant.index
