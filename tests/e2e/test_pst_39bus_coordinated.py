@@ -190,3 +190,40 @@ def test_39_bus_sites_one_per_mode_is_g9_alone_and_three_per_mode_adds_g7_and_g3
     assert {m["input"].split(".")[0] for m in inter_area} == {f"G{k}" for k in range(1, 10)}
     assert all(m["output"] == m["input"].replace("Vref", "omega") for m in inter_area)
     assert "up to 3 per mode" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("line", ["1-39", "16-17"])
+def test_39_bus_line_trip_from_all_lines_integrates(line):
+    """docs/pst-cases.md section 9: the trip of line 1-39 (and of 16-17) from the all-lines
+    equilibrium is integrated through the switching instant, open loop. Checked here: the
+    run completes; on recorded samples after the trip scipy's root (not the simulator's
+    Newton) solves the tripped plant's network at the recorded states and inputs, and the
+    pre-trip network's residual there is not zero (the event did change the plant); G10's
+    speed swings."""
+    from scipy.optimize import root
+
+    from tcscframe import api
+    from tcscframe.schema import load_experiment
+    from tcscframe.types import Event
+
+    loaded = load_experiment(CASE)
+    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
+    point = loaded.experiment.operating_points[0]
+    assert point.name == "all-lines"
+    equilibrium = plant.equilibrium(point)
+    trip = {"lines_out": [line]}
+    response = api.simulate(plant, equilibrium, None, [Event(1.0, trip)], 4.0)
+    assert response.diagnostics["status"] == "completed"
+    assert response.t[-1] == pytest.approx(4.0)
+    before = plant.at(equilibrium)
+    after = before.perturbed(trip)
+    z = np.array(equilibrium.z)
+    for k in np.flatnonzero(response.t > 1.0)[::100]:
+        x, u = response.x[k], response.u[k]
+        solved = root(lambda w: after.g(x, w, u), z, tol=1e-12)
+        assert solved.success and np.max(np.abs(after.g(x, solved.x, u))) < 1e-9
+        assert np.max(np.abs(before.g(x, solved.x, u))) > 1e-4
+        z = solved.x
+    omega = response.signal("G10.omega")[response.t > 1.0]
+    assert np.ptp(omega) > 1e-5
