@@ -141,9 +141,9 @@ def _own_matrix_pencil(t, y, tolerance=1e-5, max_order=30):
     return s[s.imag > 0]
 
 
-def _trajectory_poles(plant, start_point, run, ring, controller):
+def _trajectory_poles(plant, start_point, run, ring, controller, lines_out=("8-9",)):
     """The post-trip plant linearised on the simulated trajectory, computed here: the
-    all-lines equilibrium's plant with line 8-9 out, the states and inputs averaged over one
+    all-lines equilibrium's plant with ``lines_out`` out, the states and inputs averaged over one
     period of the band's lower frequency from the window's start, the network solved by
     scipy's root, central differences (not the plant's analytic Jacobians) at that point."""
     from scipy.optimize import root
@@ -156,7 +156,7 @@ def _trajectory_poles(plant, start_point, run, ring, controller):
     inside = (t >= start - 1e-9) & (t <= start + 1 / ring["band_hz"][0] + 1e-9)
     x_mean, u_mean = x[inside].mean(axis=0), u[inside].mean(axis=0)
     equilibrium = plant.equilibrium(start_point)
-    after = plant.at(equilibrium).perturbed({"lines_out": ["8-9"]})
+    after = plant.at(equilibrium).perturbed({"lines_out": list(lines_out)})
     solved = root(lambda z: after.g(x_mean, z, u_mean), np.array(equilibrium.z), tol=1e-12)
     assert solved.success and np.max(np.abs(after.g(x_mean, solved.x, u_mean))) < 1e-9
     point = Equilibrium(start_point, x_mean, solved.x, u_mean,
@@ -275,3 +275,76 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     report = (out / "report.md").read_text(encoding="utf-8")
     assert "| closed loop (full) | line 8-9 trip | G9.omega | 15.5-35 |" in report
     assert (out / "time-G9-omega.png").exists()
+
+
+@pytest.mark.slow
+def test_39_bus_coordinated_line_1_39_trip_against_the_linear_model(tmp_path):
+    """docs/pst-cases.md section 9: the coordinated PSSs (G9, G7, G3) in nonlinear simulations
+    of the trip of line 1-39 from all lines, open and closed loop, 11 s (the closed loop loses
+    G9 at about 12 s). Computed here as in the 68-bus test above: the linear prediction (a
+    separate linearisation at line-1-39-out, or on the trajectory by central differences,
+    the controller file closed around it, numpy eigenvalues) and the identified mode nearest
+    to it (the matrix pencil above). The documented outcome: the open loop's growing 0.37 Hz
+    swing agrees with line-1-39-out within half a point, with the trajectory's model it does
+    not (about +0.8 points); the closed loop's swing is less damped than the line-1-39-out
+    loop predicts (about -2.4 points), and on the trajectory the closed loop has an unstable
+    0.33 Hz mode."""
+    from tcscframe import api
+    from tcscframe.schema import load_experiment
+
+    case = "pst-39bus-coordinated-ringdown.yaml"
+    out = tmp_path / "out"
+    status, result = _run(case, out)
+    assert status == 0
+    assert result["verification"]["controllers"]["full"]["engineer_specification"]["passed"]
+    runs = result["simulation"]["runs"]
+    assert list(runs) == ["open loop", "closed loop (full)"]
+    loaded = load_experiment(CASES / case)
+    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
+    saved = np.load(CASES / "data" / "pst-39bus-coordinated-pss.npz")
+    controller = (*(saved[k] for k in "ABCD"), list(saved["input_names"]),
+                  list(saved["output_names"]))
+    controllers = {"open loop": None, "closed loop (full)": controller}
+    points = {p.name: p for p in loaded.experiment.operating_points}
+    _, model = api.linearise(plant, points["line-1-39-out"])
+    poles = {label: _closed_loop_poles(model, k) for label, k in controllers.items()}
+    arrays = np.load(out / "simulations.npz")
+    found, trajectory = {}, {}
+    for k, (label, run) in enumerate(runs.items()):
+        assert str(arrays[f"run{k}_label"]) == label
+        assert run["diagnostics"]["status"] == "completed"
+        recorded = {key: arrays[f"run{k}_{key}"] for key in ("t", "x", "u")}
+        t, names = recorded["t"], list(arrays[f"run{k}_state_names"])
+        for ring in run["ring_downs"]:
+            if ring["operating_point"] == "trajectory":
+                ev = _trajectory_poles(plant, points["all-lines"], recorded, ring,
+                                       controllers[label], lines_out=("1-39",))
+                trajectory[(label, ring["signal"])] = ev
+            else:
+                ev = poles[label]
+            window = (t >= ring["window_s"][0] - 1e-9) & (t <= ring["window_s"][1] + 1e-9)
+            own = _own_matrix_pencil(t[window][::2],
+                                     recorded["x"][window, names.index(ring["signal"])][::2])
+            for mode in ring["modes"]:
+                linear = complex(*mode["linear"]["eigenvalue"])
+                mine = ev[np.argmin(np.abs(ev - linear))]
+                assert abs(mine - linear) < 1e-4 * abs(linear), (label, ring["label"], mode)
+                if not mode["observed"] or ring["signal"] != "G10.omega":
+                    continue
+                nearest = own[np.argmin(np.abs(own - mine))]
+                key = (label, ring["operating_point"], round(mode["linear"]["frequency_hz"], 3))
+                paired = abs(nearest - mine) <= 0.1 * abs(mine)
+                found[key] = (100 * (-nearest.real / abs(nearest) + mine.real / abs(mine))
+                              if paired else None)
+    open_, closed = "open loop", "closed loop (full)"
+    swing = {key: d for key, d in found.items() if key[0] == open_ and 0.36 < key[2] < 0.38}
+    assert len(swing) == 2, found   # the 0.37 Hz swing, at line-1-39-out and on the trajectory
+    assert abs(swing[(open_, "line-1-39-out", 0.37)]) <= 0.5, found
+    assert 0.5 < next(d for key, d in swing.items() if key[1] == "trajectory") < 1.2, found
+    target = [d for key, d in found.items()
+              if key[0] == closed and key[1] == "line-1-39-out" and d is not None]
+    assert target and all(-3.0 < d < -1.5 for d in target), found
+    # the closed loop linearised on the trajectory has an unstable mode near 0.33 Hz
+    ev = trajectory[(closed, "G10.omega")]
+    band = ev[(ev.imag > 2 * np.pi * 0.3) & (ev.imag < 2 * np.pi * 0.36)]
+    assert np.any(band.real > 0), band / (2 * np.pi)
