@@ -11,7 +11,7 @@
 # mode -- among them the 0.5 Hz and 0.79 Hz inter-area modes of G14-G16, which the exciters
 # barely reach (residues 25 and 1000 times smaller than G9's on the 0.39 Hz mode) -- not made
 # worse by more than 0.5 points nor below 4 % when it has 4 % in open loop; nothing unstable.
-# Outcome (section 8): met, the targets at >= 5.07 %; four starts, the best two refined and
+# Outcome (section 8): met, the targets at >= 5.03 %; four starts, the best two refined and
 # the best of those polished (about 1 300 evaluations: 52 s of design on a lightly loaded
 # 2-core machine, twice that when it is busy).
 #

@@ -157,15 +157,27 @@ def _nonlinear_ring_down_agrees(loaded, saved):
     poles = api.closed_loop(model, controller).poles()
     pulse = [Event(0.5, {**line_out, "loads": {"20": {"p": 1.1}}}), Event(0.6, line_out)]
     response = api.simulate(plant, equilibrium, controller, pulse, 40.0)
+    resolution_hz = 1.0 / (40.0 - 3.0)   # Rayleigh: modes closer than 1/T are one beat
+    resolved = 0
     for band, signals in (((0.3, 0.45), ("G10.omega", "G1.omega")),
                           ((0.8, 1.0), ("G1.omega", "G9.omega"))):
         inside = poles[(poles.imag > 2 * np.pi * band[0]) & (poles.imag < 2 * np.pi * band[1])]
-        linear = inside[np.argmin(_zeta(inside))]
+        inside = inside[np.argsort(_zeta(inside))]
+        linear = inside[0]
+        # a second mode as lightly damped (within a point) and closer in frequency than the
+        # window resolves: one fitted mode sees the beat of the two, not either's damping
+        twins = [p for p in inside[1:] if _zeta(p) < _zeta(linear) + 0.01
+                 and abs(p.imag - linear.imag) / (2 * np.pi) < resolution_hz]
         for signal in signals:
             fit = dominant_mode(response.t, response.signal(signal), t_start=3.0,
                                 min_frequency_hz=band[0], max_frequency_hz=band[1])
-            assert abs(fit.frequency_hz - linear.imag / (2 * np.pi)) < 5e-3, signal
-            assert abs(fit.damping_ratio - _zeta(linear)) < 5e-3, signal
+            nearest = min([linear, *twins], key=lambda p: abs(p.imag / (2 * np.pi)
+                                                              - fit.frequency_hz))
+            assert abs(fit.frequency_hz - nearest.imag / (2 * np.pi)) < 5e-3, signal
+            if not twins:
+                assert abs(fit.damping_ratio - _zeta(linear)) < 5e-3, signal
+                resolved += 1
+    assert resolved >= 2   # at least one band is compared in damping, on both its signals
 
 
 def test_39_bus_sites_one_per_mode_is_g9_alone_and_three_per_mode_adds_g7_and_g3(tmp_path,

@@ -389,6 +389,7 @@ def test_68_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
     verdicts = diagnostics["engineer_specification"]["modes"]
     assert diagnostics["engineer_specification"]["passed"]
+    lowest_inter_area = []
     for point in loaded.experiment.operating_points:
         _, model = api.linearise(plant, point)
         rows = [model.output_names.index(n) for n in inputs]
@@ -408,7 +409,14 @@ def test_68_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
                 assert -p.real / abs(p) >= v["open_loop_damping_ratio"] - 0.005 - 1e-12
         low = [v for v in here if v["role"] == "target" and v["frequency_hz"] < 0.45
                and v["open_loop_damping_ratio"] < 0.4]
-        assert len(low) == 1 and low[0]["closed_loop_damping_ratio"] > 0.08
+        assert len(low) == 1
+        lowest_inter_area.append(low[0]["closed_loop_damping_ratio"])
+    # the documented range of the 0.37-0.41 Hz inter-area mode (docs/pst-cases.md section 8)
+    [row] = [r for r in markdown_table("pst-cases.md", "mode (open loop, worst condition)")
+             if r[0].startswith("0.37–0.41 Hz")]
+    low_doc, high_doc = (percent(x) for x in row[1].replace(" %", "").split("–"))
+    assert min(lowest_inter_area) == pytest.approx(low_doc, abs=5e-5)
+    assert max(lowest_inter_area) == pytest.approx(high_doc, abs=5e-4)
     assert diagnostics["smallest_margin"] == pytest.approx(0.0007, abs=5e-4)
     verified = result["verification"]["controllers"]["full"]["engineer_specification"]
     assert verified["passed"]
