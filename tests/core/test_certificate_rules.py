@@ -211,3 +211,28 @@ def test_an_empty_family_is_a_model_error(backend):
             verify(None, [], Specification(0.1), backend)
     with pytest.raises(ModelError, match="no closed-loop models"):
         quadratic_certificate({}, Specification(0.1), backend)
+
+
+@pytest.mark.parametrize("test", [quadratic_certificate, vertex_dependent_certificate])
+def test_strip_and_disk_are_certified_inside_and_refused_outside_the_vertices_bounds(backend,
+                                                                                      test):
+    """The analytic family's ``X = S S^T`` holds for the strip ``Re s <= -alpha`` below the
+    slowest vertex real part (0.2) and the disk beyond the largest vertex modulus (4.0): the
+    blocks commute and are normal in the coordinates of ``S``, strip and disk are convex. The
+    strip and disk blocks are therefore posed (certified just inside), and a vertex outside
+    refuses (necessary). Bounds computed here by numpy's eigenvalues."""
+    family, _, S = _analytic_family()
+    poles = np.concatenate([np.linalg.eigvals(A) for A in family.values()])
+    slowest, fastest = float(-poles.real.max()), float(np.abs(poles).max())
+    assert slowest == pytest.approx(0.2) and fastest == pytest.approx(4.0)
+    inside = Specification(0.0, 0.95 * slowest, 1.05 * fastest)
+    X = S @ S.T  # the analytic certificate really is one for the inside region
+    assert certificate_check(region_certificate_margins(family, X, inside, form="X")).holds
+    certified = test(family, inside, backend)
+    assert certified.feasible, certified.message
+    for name, outside in {"strip": Specification(0.0, 1.05 * slowest, 1.05 * fastest),
+                          "disk": Specification(0.0, 0.95 * slowest, 0.95 * fastest)}.items():
+        refused = test(family, outside, backend)
+        assert not refused.feasible, (name, refused.message)
+        if test is quadratic_certificate:  # the extended LMI ends inaccurate out there
+            assert "numerical failure" not in refused.message, (name, refused.message)
