@@ -8,7 +8,7 @@ or a congruence identity of the scaling.
 import numpy as np
 import pytest
 
-from tcscframe.analysis.certificates import (lmi_certificate,
+from tcscframe.analysis.certificates import (AnalysisOptions, lmi_certificate,
                                              quadratic_certificate,
                                              verify_less_conservative, verify_quadratic,
                                              vertex_dependent_certificate)
@@ -236,3 +236,47 @@ def test_strip_and_disk_are_certified_inside_and_refused_outside_the_vertices_bo
         assert not refused.feasible, (name, refused.message)
         if test is quadratic_certificate:  # the extended LMI ends inaccurate out there
             assert "numerical failure" not in refused.message, (name, refused.message)
+
+
+def test_the_certificates_record_their_matrices_conditions_and_messages(backend):
+    """What each certificate records, checked against numpy on its own matrices: the
+    specification asked, the 2-norm condition numbers (largest over smallest eigenvalue) of
+    the returned Lyapunov matrices, the scaled ``X`` within ``I <= X_s <= bound I`` (so its
+    condition at most the bound), the positivity margins of every vertex's ``P``, ipm's early
+    stop at the first point that passes the eigenvalue check, and what a refusal says."""
+    family, zeta, _ = _analytic_family()
+    spec, options = Specification(0.95 * zeta), AnalysisOptions()
+    assert backend.name == "ipm"
+    quadratic = quadratic_certificate(family, spec, backend, options)
+    assert quadratic.feasible and quadratic.specification == spec
+    assert quadratic.message.startswith("certified; stopped early at the first point that "
+                                        "passes the eigenvalue check"), quadratic.message
+    X = quadratic.lyapunov["X"]
+    eig = np.linalg.eigvalsh(X)
+    assert set(quadratic.condition_numbers) == {"X", "X (scaled)"}
+    assert quadratic.condition_numbers["X"] == pytest.approx(eig[-1] / eig[0], rel=1e-9)
+    assert 1.0 <= quadratic.condition_numbers["X (scaled)"] <= options.lyapunov_bound * 1.001
+    refused = quadratic_certificate(family, Specification(min(1.02 * zeta, 0.99)), backend)
+    assert refused.message.startswith("verification LMI not certified: solver ipm"), \
+        refused.message
+    assert refused.message.endswith("means no common Lyapunov matrix)"), refused.message
+
+    extended = vertex_dependent_certificate(family, spec, backend, options)
+    assert extended.feasible and extended.specification == spec
+    assert extended.message.startswith("certified; stopped early"), extended.message
+    assert set(extended.condition_numbers) == {f"P[{name}]" for name in family}
+    for name in family:
+        P = extended.lyapunov[f"P[{name}]"]
+        eig = np.linalg.eigvalsh(P)
+        assert extended.condition_numbers[f"P[{name}]"] == pytest.approx(eig[-1] / eig[0],
+                                                                          rel=1e-9)
+        # the positivity margin of P: minus the smallest eigenvalue of its Jacobi scaling
+        jacobi = P / np.sqrt(np.outer(np.diag(P), np.diag(P)))
+        assert extended.margins[f"{name}:P[sector]>0"] == pytest.approx(
+            -np.linalg.eigvalsh(jacobi)[0], rel=1e-9)
+        assert extended.margins[f"{name}:P[sector]>0"] < 0
+    refused = vertex_dependent_certificate(family, Specification(min(1.02 * zeta, 0.99)),
+                                           backend)
+    assert not refused.feasible
+    assert refused.message.endswith("means no vertex-dependent Lyapunov matrices)"), \
+        refused.message
