@@ -277,6 +277,6 @@ def test_the_certificates_record_their_matrices_conditions_and_messages(backend)
         assert extended.margins[f"{name}:P[sector]>0"] < 0
     refused = vertex_dependent_certificate(family, Specification(min(1.02 * zeta, 0.99)),
                                            backend)
-    assert not refused.feasible
+    assert not refused.feasible and "vertex-dependent LMI not certified" in refused.message
     assert refused.message.endswith("means no vertex-dependent Lyapunov matrices)"), \
         refused.message
