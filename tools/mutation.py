@@ -62,7 +62,9 @@ MODULES = {
         # the trampoline adds a frame: a warning's stacklevel cannot be checked under mutmut
         "-k", "not bode_figure and not warning_points_at_the_caller"]),
     "reduced_design": ("tcscframe/reduction/reduced_design.py", [
-        "tests/core/test_scale_design.py"]),
+        "tests/core/test_scale_design.py",
+        "tests/core/test_verdicts.py::test_a_too_small_design_order_says_which_order_would_do",
+        "tests/core/test_reduced_design.py"]),
     "run_verify": ("tcscframe/run/verify.py", [
         "tests/e2e/test_pipeline.py::test_design_reduce_verify_report",
         "tests/e2e/test_pipeline.py::"
