@@ -22,14 +22,14 @@ def _pair(zeta, hz):
 def _vertices(fast_real=(-3.0, -2.0)):
     """Two vertices, block-diagonal: a 1 Hz pair at 0.8 % (poorly damped), a 0.5 Hz pair at
     20 % (electromechanical), a 5 Hz pair at 20 % (out of band), a real pole at -3 or -2 and one
-    at -0.5. Inputs and outputs touch the first state of every block, so a block's dominance
-    (peak residue over |Re lambda|) is 1 / |Re lambda|: -0.5 (2) ranks before -2.5 (0.4, the
-    mean) and the 5 Hz pair (0.16)."""
+    at -0.5. Inputs and outputs touch the first state of every block (with weight 10 on the
+    5 Hz pair), so a block's dominance (peak residue over |Re lambda|) is b c / |Re lambda|:
+    the 5 Hz pair (100 / 6.28) ranks before -0.5 (2) and -2.5 (0.4, the mean)."""
     (p1, l1), (p2, l2), (p3, _) = _pair(0.008, 1.0), _pair(0.2, 0.5), _pair(0.2, 5.0)
     models = []
     for k, real in enumerate(fast_real):
         A = sla.block_diag(p1, p2, p3, [[real]], [[-0.5]])
-        B = np.array([[1.0, 0, 1, 0, 1, 0, 1, 1]]).T
+        B = np.array([[1.0, 0, 1, 0, 10, 0, 1, 1]]).T
         models.append(LinearModel(A, B, B.T.copy(), np.array([[0.25]]),
                                   input_names=("u",), output_names=("y",), name=f"v{k}"))
     return models, l1, l2
@@ -72,10 +72,19 @@ def test_modal_reduction_keeps_the_ranked_modes_exactly():
         assert (reduced.input_names, reduced.output_names, reduced.name) == \
             (("u",), ("y",), full.name)
         assert reduced.metadata["reduced_from"] == 8
-    # order 6 adds the next most dominant block that fits: the mean's real pole at -2.5
+    # at order 5 the 5 Hz pair, most dominant, does not fit and is passed over for -0.5; at
+    # order 6 it is kept
     six = reduce_polytope(models, 6)
-    assert [lam for lam, _ in six.kept][3] == pytest.approx(-2.5)
-    assert [reason for _, reason in six.kept][3] == "dominant"
+    assert [reason for _, reason in six.kept] == ["poorly damped", "electromechanical",
+                                                  "dominant"]
+    assert abs(six.kept[2][0].imag) == pytest.approx(2 * np.pi * 5.0 * np.sqrt(1 - 0.04))
+    # every mode below 30 % is poorly damped at force_damping 0.3; a narrow band around the
+    # 0.5 Hz pair's damped frequency holds it alone
+    wide = required_design_order(models, force_damping=0.3)
+    assert (wide.order, wide.poorly_damped, wide.electromechanical) == (6, 3, 0)
+    f2 = l2.imag / (2 * np.pi)
+    narrow = required_design_order(models, band_hz=(0.9 * f2, 1.1 * f2))
+    assert (narrow.order, narrow.poorly_damped, narrow.electromechanical) == (4, 1, 1)
 
 
 def test_the_kept_modes_are_found_in_every_reduced_vertex():
@@ -90,6 +99,15 @@ def test_the_kept_modes_are_found_in_every_reduced_vertex():
         for full, nearest, distance in rows:
             assert full.imag > 0 and nearest == pytest.approx(full, abs=1e-9)
             assert distance == pytest.approx(abs(nearest - full) / abs(full)) and distance < 1e-9
+    f2 = l2.imag / (2 * np.pi)
+    banded = reduced_vertices_keep_modes(models, reduction.models, band_hz=(0.9 * f2, 1.1 * f2))
+    assert all([full for full, _, _ in rows] == pytest.approx([l2]) for rows in banded.values())
+    # an inexact reduction: the distance is relative to the full eigenvalue
+    balanced = reduce_polytope(models, 4, "balanced")
+    for rows in reduced_vertices_keep_modes(models, balanced.models).values():
+        for full, nearest, distance in rows:
+            assert distance == pytest.approx(abs(nearest - full) / abs(full), rel=1e-12)
+            assert abs(nearest - full) > 0
     # below the 0.8 % pair's damping nothing is listed; above 20 % the 0.5 Hz pair joins
     only = reduced_vertices_keep_modes(models, reduction.models, specification_damping=0.1)
     assert all(len(rows) == 1 and rows[0][0].imag == pytest.approx(l1.imag)
@@ -115,6 +133,30 @@ def test_balanced_reduction_meets_the_hankel_bound():
     # the bound is not empty: the first neglected singular value is reached at some frequency
     assert max(abs(_frequency_response(model, 1j * w) - _frequency_response(reduced, 1j * w))
                for w in np.logspace(-2, 2, 400)) >= hankel[4] * 0.5
+
+
+def test_balanced_reduction_is_invariant_under_a_diagonal_scaling_and_shifts_unstable_poles():
+    """Hankel singular values are invariant under a state similarity (here a diagonal one over
+    six decades); an unstable vertex is reduced through ``A - s I`` with ``s`` 1 % beyond its
+    rightmost pole plus 1e-6, whose Gramians are computed here directly."""
+    models, _, _ = _vertices()
+    model = models[0]
+    D = np.logspace(-3, 3, 8)
+    scaled = LinearModel(model.A * D[:, None] / D[None, :], model.B * D[:, None],
+                         model.C / D[None, :], model.D)
+    np.testing.assert_allclose(reduce_polytope([scaled], 4, "balanced").hankel_singular_values,
+                               reduce_polytope([model], 4, "balanced").hankel_singular_values,
+                               rtol=1e-6)
+    A = model.A.copy()
+    A[6, 6] = 0.2  # unstable
+    unstable = LinearModel(A, model.B, model.C, model.D)
+    shifted = A - (1.01 * 0.2 + 1e-6) * np.eye(8)
+    P = sla.solve_continuous_lyapunov(shifted, -model.B @ model.B.T)
+    Q = sla.solve_continuous_lyapunov(shifted.T, -model.C.T @ model.C)
+    hankel = np.sort(np.sqrt(np.abs(np.linalg.eigvals(P @ Q))))[::-1]
+    np.testing.assert_allclose(reduce_polytope([unstable], 3, "balanced").hankel_singular_values,
+                               hankel, rtol=1e-9)
+    assert reduce_polytope([unstable], 1, "balanced").order == 1
 
 
 def test_balanced_reduction_refuses_an_order_above_the_gramians_rank():
