@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import random
 import re
 import shutil
 import subprocess
@@ -132,7 +133,17 @@ def mutant_patterns(module_file: str, functions) -> list[str]:
     return [f"{dotted}.x_{name}__mutmut_*" for name in functions]
 
 
-def run_module(key: str, jobs: int, keep: bool, functions=None, tests=None) -> dict:
+def sampled_mutants(module_file: str, function: str, numbers: range, size: int,
+                    seed: int) -> list[str]:
+    """A seeded sample of ``size`` of ``function``'s mutants numbered in ``numbers`` (mutmut
+    numbers a function's mutants from 1), for a function too large to run whole."""
+    dotted = module_file.removesuffix(".py").replace("/", ".").removeprefix("plugins.")
+    chosen = sorted(random.Random(seed).sample(numbers, min(size, len(numbers))))
+    return [f"{dotted}.x_{function}__mutmut_{k}" for k in chosen]
+
+
+def run_module(key: str, jobs: int, keep: bool, functions=None, tests=None,
+               mutants=None) -> dict:
     module_file, default_tests = MODULES[key]
     tests = tests or default_tests
     folder = Path(tempfile.mkdtemp(prefix=f"tcscframe-mutation-{key}-"))
@@ -143,7 +154,7 @@ def run_module(key: str, jobs: int, keep: bool, functions=None, tests=None) -> d
     mutmut = [sys.executable, "-m", "mutmut"]
     started = time.perf_counter()
     run = subprocess.run(mutmut + ["run", "--max-children", str(jobs),
-                                   *mutant_patterns(module_file, functions)],
+                                   *(mutants or mutant_patterns(module_file, functions))],
                          cwd=folder, env=environment, stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE, text=True, check=False)
     listing = subprocess.run(mutmut + ["results", "--all", "true"], cwd=folder,
@@ -173,6 +184,9 @@ def main(argv=None) -> int:
                         help="comma-separated function names: mutate only these (one module)")
     parser.add_argument("--tests", default=None,
                         help="comma-separated test files or node ids instead of the module's")
+    parser.add_argument("--sample", default=None, metavar="FUNCTION:FIRST-LAST:SIZE:SEED",
+                        help="run only a seeded sample of SIZE of FUNCTION's mutants numbered "
+                             "FIRST to LAST (one module)")
     parser.add_argument("--keep", action="store_true",
                         help="keep the scratch folder (to run `mutmut show NAME` there)")
     arguments = parser.parse_args(argv)
@@ -180,9 +194,20 @@ def main(argv=None) -> int:
     if unknown:
         parser.error(f"unknown module(s) {', '.join(unknown)}; choose from {', '.join(MODULES)}")
     functions = arguments.functions.split(",") if arguments.functions else None
+    mutants = None
+    if arguments.sample:
+        try:
+            function, span, size, seed = arguments.sample.split(":")
+            first, last = (int(k) for k in span.split("-"))
+            mutants = sampled_mutants(MODULES[arguments.modules[0]][0], function,
+                                      range(first, last + 1), int(size), int(seed))
+            functions = [function]
+        except (ValueError, IndexError):
+            parser.error("--sample takes FUNCTION:FIRST-LAST:SIZE:SEED and one MODULE, e.g. "
+                         "modal_certificate:57-373:30:26")
     for key in arguments.modules or list(MODULES):
         tests = arguments.tests.split(",") if arguments.tests else None
-        record = run_module(key, arguments.jobs, arguments.keep, functions, tests)
+        record = run_module(key, arguments.jobs, arguments.keep, functions, tests, mutants)
         score = "n/a" if record["score"] is None else f"{100 * record['score']:.1f} %"
         print(f"{key} ({record['module']}, functions: {record['functions']}): "
               f"{record['counts']} killed {score} "
