@@ -137,6 +137,10 @@ def test_the_modal_lmi_certifies_below_and_refuses_above_the_vertex_damping(
     assert below.feasible, below.message
     assert below.condition == f"quadratic-d-stability (modal, {label})"
     assert below.message.startswith("certified")
+    # certified in the original coordinates (the eigenvalue check below): no modal fallback
+    assert "modal coordinates" not in below.message
+    assert not below.checked_by.startswith("in the closed-loop modal coordinates")
+    assert below.solve is not None and below.solve.backend == backend.name
     assert f"; {unknowns} unknowns, " in below.message
     X = below.lyapunov["X"]
     assert np.linalg.eigvalsh(X)[0] > 0
