@@ -8,7 +8,7 @@ or a congruence identity of the scaling.
 import numpy as np
 import pytest
 
-from tcscframe.analysis.certificates import (lmi_certificate,
+from tcscframe.analysis.certificates import (AnalysisOptions, lmi_certificate,
                                              quadratic_certificate,
                                              verify_less_conservative, verify_quadratic,
                                              vertex_dependent_certificate)
@@ -211,3 +211,72 @@ def test_an_empty_family_is_a_model_error(backend):
             verify(None, [], Specification(0.1), backend)
     with pytest.raises(ModelError, match="no closed-loop models"):
         quadratic_certificate({}, Specification(0.1), backend)
+
+
+@pytest.mark.parametrize("test", [quadratic_certificate, vertex_dependent_certificate])
+def test_strip_and_disk_are_certified_inside_and_refused_outside_the_vertices_bounds(backend,
+                                                                                      test):
+    """The analytic family's ``X = S S^T`` holds for the strip ``Re s <= -alpha`` below the
+    slowest vertex real part (0.2) and the disk beyond the largest vertex modulus (4.0): the
+    blocks commute and are normal in the coordinates of ``S``, strip and disk are convex. The
+    strip and disk blocks are therefore posed (certified just inside), and a vertex outside
+    refuses (necessary). Bounds computed here by numpy's eigenvalues."""
+    family, _, S = _analytic_family()
+    poles = np.concatenate([np.linalg.eigvals(A) for A in family.values()])
+    slowest, fastest = float(-poles.real.max()), float(np.abs(poles).max())
+    assert slowest == pytest.approx(0.2) and fastest == pytest.approx(4.0)
+    inside = Specification(0.0, 0.95 * slowest, 1.05 * fastest)
+    X = S @ S.T  # the analytic certificate really is one for the inside region
+    assert certificate_check(region_certificate_margins(family, X, inside, form="X")).holds
+    certified = test(family, inside, backend)
+    assert certified.feasible, certified.message
+    for name, outside in {"strip": Specification(0.0, 1.05 * slowest, 1.05 * fastest),
+                          "disk": Specification(0.0, 0.95 * slowest, 0.95 * fastest)}.items():
+        refused = test(family, outside, backend)
+        assert not refused.feasible, (name, refused.message)
+        if test is quadratic_certificate:  # the extended LMI ends inaccurate out there
+            assert "numerical failure" not in refused.message, (name, refused.message)
+
+
+def test_the_certificates_record_their_matrices_conditions_and_messages(backend):
+    """What each certificate records, checked against numpy on its own matrices: the
+    specification asked, the 2-norm condition numbers (largest over smallest eigenvalue) of
+    the returned Lyapunov matrices, the scaled ``X`` within ``I <= X_s <= bound I`` (so its
+    condition at most the bound), the positivity margins of every vertex's ``P``, ipm's early
+    stop at the first point that passes the eigenvalue check, and what a refusal says."""
+    family, zeta, _ = _analytic_family()
+    spec, options = Specification(0.95 * zeta), AnalysisOptions()
+    assert backend.name == "ipm"
+    quadratic = quadratic_certificate(family, spec, backend, options)
+    assert quadratic.feasible and quadratic.specification == spec
+    assert quadratic.message.startswith("certified; stopped early at the first point that "
+                                        "passes the eigenvalue check"), quadratic.message
+    X = quadratic.lyapunov["X"]
+    eig = np.linalg.eigvalsh(X)
+    assert set(quadratic.condition_numbers) == {"X", "X (scaled)"}
+    assert quadratic.condition_numbers["X"] == pytest.approx(eig[-1] / eig[0], rel=1e-9)
+    assert 1.0 <= quadratic.condition_numbers["X (scaled)"] <= options.lyapunov_bound * 1.001
+    refused = quadratic_certificate(family, Specification(min(1.02 * zeta, 0.99)), backend)
+    assert refused.message.startswith("verification LMI not certified: solver ipm"), \
+        refused.message
+    assert refused.message.endswith("means no common Lyapunov matrix)"), refused.message
+
+    extended = vertex_dependent_certificate(family, spec, backend, options)
+    assert extended.feasible and extended.specification == spec
+    assert extended.message.startswith("certified; stopped early"), extended.message
+    assert set(extended.condition_numbers) == {f"P[{name}]" for name in family}
+    for name in family:
+        P = extended.lyapunov[f"P[{name}]"]
+        eig = np.linalg.eigvalsh(P)
+        assert extended.condition_numbers[f"P[{name}]"] == pytest.approx(eig[-1] / eig[0],
+                                                                          rel=1e-9)
+        # the positivity margin of P: minus the smallest eigenvalue of its Jacobi scaling
+        jacobi = P / np.sqrt(np.outer(np.diag(P), np.diag(P)))
+        assert extended.margins[f"{name}:P[sector]>0"] == pytest.approx(
+            -np.linalg.eigvalsh(jacobi)[0], rel=1e-9)
+        assert extended.margins[f"{name}:P[sector]>0"] < 0
+    refused = vertex_dependent_certificate(family, Specification(min(1.02 * zeta, 0.99)),
+                                           backend)
+    assert not refused.feasible and "vertex-dependent LMI not certified" in refused.message
+    assert refused.message.endswith("means no vertex-dependent Lyapunov matrices)"), \
+        refused.message
