@@ -11,17 +11,15 @@ record (:func:`tcscframe.run.record.packages_distributions`) is done there too.
 
 A fork must not happen while the thread runs (the child would inherit import locks held by a
 thread it does not have): the runner calls :meth:`WarmUp.join` before it submits any task
-after the design, and before leaving the run; a fork made elsewhere while it runs (the
-wall-time child a solver backend may fork during the design) waits for it too, by an
-:func:`os.register_at_fork` hook. The design imports nothing itself (measured on the paper
-case), so the two threads do not wait on each other's imports. A step that fails is ignored:
-the task that needs the module imports it again and raises there, where the error belongs.
+after the design, and before leaving the run. The design imports nothing itself (measured on
+the paper case), so the two threads do not wait on each other's imports. A step that fails is
+ignored: the task that needs the module imports it again and raises there, where the error
+belongs.
 """
 
 from __future__ import annotations
 
 import importlib
-import os
 import threading
 from functools import partial
 from typing import Callable, Sequence
@@ -44,24 +42,6 @@ def warm_up_steps(experiment) -> list[Callable[[], object]]:
     return steps
 
 
-#: The warm-up threads started in this process (the finished ones dropped at each fork).
-_THREADS: list[threading.Thread] = []
-
-
-def _join_before_fork() -> None:
-    """Wait for every warm-up thread before this process forks (``os.register_at_fork``
-    runs it before CPython takes its import lock, so a thread inside an import finishes it)."""
-    current = threading.current_thread()
-    for thread in list(_THREADS):
-        if thread is not current:
-            thread.join()
-    _THREADS[:] = [thread for thread in _THREADS if thread.is_alive()]
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(before=_join_before_fork)
-
-
 class WarmUp:
     """Run ``steps`` (zero-argument callables) one after the other in a daemon thread, started
     at once; :meth:`join` waits for them (idempotent)."""
@@ -71,7 +51,6 @@ class WarmUp:
         self._thread = threading.Thread(target=self._run, name="tcscframe-warm-up",
                                         daemon=True)
         self._thread.start()
-        _THREADS.append(self._thread)
 
     def _run(self) -> None:
         for step in self._steps:

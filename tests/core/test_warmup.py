@@ -68,25 +68,3 @@ def test_no_task_is_forked_while_the_warm_up_runs(tmp_path, monkeypatch, write_y
     run_experiment(case, tmp_path / "out", progress=Progress(None), workers=2)
     assert len(alive_at_submit) >= 3 and not any(alive_at_submit)
     assert not _alive()
-
-
-def test_a_fork_during_the_design_waits_for_the_warm_up():
-    """A fork the runner does not make (a solver's wall-time child: the SDPA backend's
-    ``call_with_wall_time`` forks during the design) still never copies the process while the
-    warm-up thread holds its import locks: the child starts from a copy in which every step
-    is done."""
-    import multiprocessing
-
-    steps_done = []
-    warm = WarmUp([lambda: time.sleep(0.5), lambda: steps_done.append(True)])
-    context = multiprocessing.get_context("fork")
-    receiver, sender = context.Pipe(duplex=False)
-    child = context.Process(target=lambda: sender.send(
-        (bool(steps_done), [t.name for t in threading.enumerate()])))
-    child.start()
-    sender.close()
-    assert receiver.poll(10)
-    copied_after_the_steps, threads = receiver.recv()
-    child.join()
-    warm.join()
-    assert copied_after_the_steps and "tcscframe-warm-up" not in threads
