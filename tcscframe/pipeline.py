@@ -41,7 +41,6 @@ from .run.simulate import simulation_outcome, simulation_tasks
 from .run.state import Linearisation, RunContext, RunState, RunStatus
 from .run.uncertainty import build_uncertainty
 from .run.verify import verification_outcome, verification_tasks
-from .run.warmup import WarmUp, warm_up_steps
 from .schema import LoadedExperiment, load_experiment
 from .types import LinearModel, Specification
 
@@ -110,9 +109,6 @@ class Pipeline:
         self.pool: TaskPool | None = None
         #: simulations submitted before the design, by run label: pool handles
         self._early_simulations: dict = {}
-        #: the imports of the later tasks, in a thread beside the design
-        #: (:mod:`tcscframe.run.warmup`); joined before any task is forked after it
-        self._warm_up: WarmUp | None = None
 
     def specification(self) -> Specification | None:
         return resolved_specification(self.experiment)
@@ -171,8 +167,6 @@ class Pipeline:
         def do_maps():
             from .run.maps import run_maps
 
-            self._join_warm_up()  # the maps' executor may fork
-
             state.maps = run_maps(context, self.controllers(), state.specification)
 
         stages = [("linearise", exp.plant is not None, do_linearise),
@@ -188,28 +182,18 @@ class Pipeline:
         started = time.perf_counter()
         with TaskPool(self.workers) as self.pool:
             self._start_open_loop_tasks(state)
-            self._warm_up = WarmUp(warm_up_steps(exp))  # after that fork, before the design
-            try:
-                for name, wanted, stage in stages:
-                    if not wanted:
-                        continue
-                    self.stage = name
-                    t0 = time.perf_counter()
-                    numerical_guard(name, stage)
-                    state.timings_s[name] = time.perf_counter() - t0
-                    if state.status is RunStatus.INFEASIBLE:
-                        break
-            finally:
-                self._join_warm_up()
+            for name, wanted, stage in stages:
+                if not wanted:
+                    continue
+                self.stage = name
+                t0 = time.perf_counter()
+                numerical_guard(name, stage)
+                state.timings_s[name] = time.perf_counter() - t0
+                if state.status is RunStatus.INFEASIBLE:
+                    break
         self.pool, self._early_simulations = None, {}
         state.timings_s["total"] = time.perf_counter() - started
         return state
-
-    def _join_warm_up(self) -> None:
-        """Wait for the warm-up thread (before a fork: :mod:`tcscframe.run.warmup`)."""
-        if self._warm_up is not None:
-            self._warm_up.join()
-            self._warm_up = None
 
     def _start_open_loop_tasks(self, state: RunState) -> None:
         """Submit the simulations that need no controller (the open loop) to the pool before
@@ -254,7 +238,6 @@ class Pipeline:
             simulations = numerical_guard("simulate", lambda: simulation_tasks(
                 context, state.controllers()))
             work["simulate"] = time.perf_counter() - t0
-        self._join_warm_up()  # its imports done, before the first fork after the design
         # the longest first (they start in order): simulations, then verifications
         for label, task in simulations.items():
             handles[("simulate", label)] = self._early_simulations.get(label) \
@@ -269,13 +252,13 @@ class Pipeline:
             handles[("deploy", label)] = pool.submit(partial(numerical_guard, "deploy", task))
         figures = {}
         if exp.outputs.figures:
-            # the figure tasks forked from here on find matplotlib imported (by the warm-up
-            # during the design), instead of importing it each
+            # the figure tasks forked from here on find matplotlib imported (while the
+            # workers above run), instead of importing it each
             prepare_figures()
             if exp.validation is not None:
                 figures.update((key, pool.submit(task)) for key, task
                                in model_figure_tasks(state, models).items())
-        packages_distributions()  # for the record (cached: the warm-up scanned them)
+        packages_distributions()  # for the record, while the workers run
         done = {key: pool.result(handle) for key, handle in handles.items()
                 if key[0] == "simulate"}
         if exp.simulation is not None:
