@@ -177,6 +177,37 @@ def _closed_loop_poles(model, controller):
     return np.linalg.eigvals(np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]]))
 
 
+def _compared_modes(out, runs, plant, start_point, controllers, poles_at, lines_out):
+    """Every mode of every recorded ring-down window, recomputed by the test: the linear pole
+    from the test's own model (``poles_at(label, operating_point)``, or the post-event plant
+    linearised on the recorded trajectory), checked to be the record's prediction, and, for
+    an observed mode, the nearest mode of the test's own matrix pencil of the window. Yields
+    ``(label, ring, mode, pole, nearest or None, the window's poles)``."""
+    arrays = np.load(out / "simulations.npz")
+    for k, (label, run) in enumerate(runs.items()):
+        assert str(arrays[f"run{k}_label"]) == label
+        assert run["diagnostics"]["status"] == "completed"
+        recorded = {key: arrays[f"run{k}_{key}"] for key in ("t", "x", "u")}
+        t, names = recorded["t"], list(arrays[f"run{k}_state_names"])
+        for ring in run["ring_downs"]:
+            if ring["operating_point"] == "trajectory":
+                ev = _trajectory_poles(plant, start_point, recorded, ring, controllers[label],
+                                       lines_out=lines_out)
+            else:
+                ev = poles_at(label, ring["operating_point"])
+            window = (t >= ring["window_s"][0] - 1e-9) & (t <= ring["window_s"][1] + 1e-9)
+            own = _own_matrix_pencil(t[window][::2],
+                                     recorded["x"][window, names.index(ring["signal"])][::2])
+            for mode in ring["modes"]:
+                linear = complex(*mode["linear"]["eigenvalue"])
+                mine = ev[np.argmin(np.abs(ev - linear))]
+                # the record's prediction is this separate model's pole (central differences
+                # against the analytic Jacobians on the trajectory: 1e-4 of |s|)
+                assert abs(mine - linear) < 1e-4 * abs(linear), (label, ring["label"], mode)
+                nearest = own[np.argmin(np.abs(own - mine))] if mode["observed"] else None
+                yield label, ring, mode, mine, nearest, ev
+
+
 @pytest.mark.slow
 def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     """docs/pst-cases.md section 8.1: the coordinated PSSs in nonlinear simulations of a
@@ -215,39 +246,20 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
         _, model = api.linearise(plant, points[name])
         for label, k in controllers.items():
             poles[(label, name)] = _closed_loop_poles(model, k)
-    arrays = np.load(out / "simulations.npz")
     found = {}
-    for k, (label, run) in enumerate(runs.items()):
-        assert str(arrays[f"run{k}_label"]) == label
-        assert run["diagnostics"]["status"] == "completed"
-        recorded = {key: arrays[f"run{k}_{key}"] for key in ("t", "x", "u")}
-        t, names = recorded["t"], list(arrays[f"run{k}_state_names"])
-        for ring in run["ring_downs"]:
-            if ring["operating_point"] == "trajectory":
-                ev = _trajectory_poles(plant, points["all-lines"], recorded, ring,
-                                       controllers[label])
-            else:
-                ev = poles[(label, ring["operating_point"])]
-            window = (t >= ring["window_s"][0] - 1e-9) & (t <= ring["window_s"][1] + 1e-9)
-            own = _own_matrix_pencil(t[window][::2],
-                                     recorded["x"][window, names.index(ring["signal"])][::2])
-            for mode in ring["modes"]:
-                linear = complex(*mode["linear"]["eigenvalue"])
-                mine = ev[np.argmin(np.abs(ev - linear))]
-                # the record's prediction is this separate model's pole (central differences
-                # against the analytic Jacobians on the trajectory: 1e-4 of |s|)
-                assert abs(mine - linear) < 1e-4 * abs(linear), (label, ring["label"], mode)
-                if not mode["observed"]:
-                    continue
-                nearest = own[np.argmin(np.abs(own - mine))]
-                key = (label, ring["signal"], ring["operating_point"],
-                       round(mode["linear"]["frequency_hz"], 2))
-                paired = abs(nearest - mine) <= 0.1 * abs(mine)
-                found[key] = (-nearest.real / abs(nearest) + mine.real / abs(mine)
-                              if paired else None)
-                assert ("identified" in mode) == paired, key
-                if paired:
-                    assert mode["agrees"] == (abs(mode["damping_difference"]) <= 0.005)
+    for label, ring, mode, mine, nearest, _ in _compared_modes(
+            out, runs, plant, points["all-lines"], controllers,
+            lambda label, point: poles[(label, point)], lines_out=("8-9",)):
+        if nearest is None:
+            continue
+        key = (label, ring["signal"], ring["operating_point"],
+               round(mode["linear"]["frequency_hz"], 2))
+        paired = abs(nearest - mine) <= 0.1 * abs(mine)
+        found[key] = (-nearest.real / abs(nearest) + mine.real / abs(mine)
+                      if paired else None)
+        assert ("identified" in mode) == paired, key
+        if paired:
+            assert mode["agrees"] == (abs(mode["damping_difference"]) <= 0.005)
     # the documented outcome, by the test's own identification and eigenvalues (points)
     points_ = {key: None if d is None else 100 * d for key, d in found.items()}
     open_, closed = "open loop", "closed loop (full)"
@@ -308,34 +320,18 @@ def test_39_bus_coordinated_line_1_39_trip_against_the_linear_model(tmp_path):
     points = {p.name: p for p in loaded.experiment.operating_points}
     _, model = api.linearise(plant, points["line-1-39-out"])
     poles = {label: _closed_loop_poles(model, k) for label, k in controllers.items()}
-    arrays = np.load(out / "simulations.npz")
     found, trajectory = {}, {}
-    for k, (label, run) in enumerate(runs.items()):
-        assert str(arrays[f"run{k}_label"]) == label
-        assert run["diagnostics"]["status"] == "completed"
-        recorded = {key: arrays[f"run{k}_{key}"] for key in ("t", "x", "u")}
-        t, names = recorded["t"], list(arrays[f"run{k}_state_names"])
-        for ring in run["ring_downs"]:
-            if ring["operating_point"] == "trajectory":
-                ev = _trajectory_poles(plant, points["all-lines"], recorded, ring,
-                                       controllers[label], lines_out=("1-39",))
-                trajectory[(label, ring["signal"])] = ev
-            else:
-                ev = poles[label]
-            window = (t >= ring["window_s"][0] - 1e-9) & (t <= ring["window_s"][1] + 1e-9)
-            own = _own_matrix_pencil(t[window][::2],
-                                     recorded["x"][window, names.index(ring["signal"])][::2])
-            for mode in ring["modes"]:
-                linear = complex(*mode["linear"]["eigenvalue"])
-                mine = ev[np.argmin(np.abs(ev - linear))]
-                assert abs(mine - linear) < 1e-4 * abs(linear), (label, ring["label"], mode)
-                if not mode["observed"] or ring["signal"] != "G10.omega":
-                    continue
-                nearest = own[np.argmin(np.abs(own - mine))]
-                key = (label, ring["operating_point"], round(mode["linear"]["frequency_hz"], 3))
-                paired = abs(nearest - mine) <= 0.1 * abs(mine)
-                found[key] = (100 * (-nearest.real / abs(nearest) + mine.real / abs(mine))
-                              if paired else None)
+    for label, ring, mode, mine, nearest, ev in _compared_modes(
+            out, runs, plant, points["all-lines"], controllers,
+            lambda label, point: poles[label], lines_out=("1-39",)):
+        if ring["operating_point"] == "trajectory":
+            trajectory[(label, ring["signal"])] = ev
+        if nearest is None or ring["signal"] != "G10.omega":
+            continue
+        key = (label, ring["operating_point"], round(mode["linear"]["frequency_hz"], 3))
+        paired = abs(nearest - mine) <= 0.1 * abs(mine)
+        found[key] = (100 * (-nearest.real / abs(nearest) + mine.real / abs(mine))
+                      if paired else None)
     open_, closed = "open loop", "closed loop (full)"
     swing = {key: d for key, d in found.items() if key[0] == open_ and 0.36 < key[2] < 0.38}
     assert len(swing) == 2, found   # the 0.37 Hz swing, at line-1-39-out and on the trajectory
