@@ -131,7 +131,10 @@ def _automatic_design_order(attempt, models, name, specification) -> DesignResul
     tried, result = [], None
     for order in orders:
         result = attempt(order)
-        tried.append({"design_order": order, "status": str(result.status),
+        # the order the reduction gave (the modal one keeps whole modes: it can be one below)
+        tried.append({"requested_design_order": order,
+                      "design_order": result.diagnostics.get("design_order", order),
+                      "status": str(result.status),
                       "verdict": result.diagnostics.get("verdict"),
                       "failed_stage": result.diagnostics.get("failed_stage")})
         # a controller, or a verdict no larger order changes (the pre-flight's)

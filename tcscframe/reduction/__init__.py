@@ -11,9 +11,10 @@ from .core import (StableUnstableSplit, is_kept_pole, stable_unstable_split, par
                    OrderCandidate, OrderSelection, select_order, compare_reducers,
                    reduction_verdict, ReductionCheck, verify_reduction, verification_criterion,
                    SpecificationKept, specification_criterion)
-from .reduced_design import (PolytopeReduction, reduce_polytope, reduce_then_design,
-                             reduced_vertices_keep_modes, RequiredOrder, required_design_order,
-                             certify_on_polytope, VERDICT_CERTIFIED, VERDICT_UNCERTIFIED)
+from .reduced_design import (PolytopeReduction, ReducedOrderWarning, reduce_polytope,
+                             reduce_then_design, reduced_vertices_keep_modes, RequiredOrder,
+                             required_design_order, certify_on_polytope, VERDICT_CERTIFIED,
+                             VERDICT_UNCERTIFIED)
 from .targeted import TargetedRegions, certify_floor, target_projection, targeted_regions
 
 __all__ = [
@@ -22,7 +23,8 @@ __all__ = [
     "OrderCandidate", "OrderSelection", "select_order", "compare_reducers",
     "reduction_verdict", "ReductionCheck", "verify_reduction", "verification_criterion",
     "SpecificationKept", "specification_criterion",
-    "PolytopeReduction", "reduce_polytope", "reduce_then_design", "reduced_vertices_keep_modes",
+    "PolytopeReduction", "ReducedOrderWarning", "reduce_polytope", "reduce_then_design",
+    "reduced_vertices_keep_modes",
     "RequiredOrder", "required_design_order", "certify_on_polytope", "VERDICT_CERTIFIED",
     "VERDICT_UNCERTIFIED", "TargetedRegions", "certify_floor", "target_projection",
     "targeted_regions",

@@ -39,6 +39,7 @@ G. E. Dullerud, F. Paganini, "A Course in Robust Control Theory", Springer 2000,
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
@@ -59,6 +60,9 @@ class PolytopeReduction:
 
     ``kept`` (modal method) lists the kept modes of the mean vertex as ``(eigenvalue,
     reason)``; ``hankel_singular_values`` (balanced) those of the summed Gramians.
+    ``requested_order`` is the order asked for (``None``: not given); the modal method keeps
+    whole modes, so :attr:`order` (the true order) can be one below it, and ``note`` then says
+    so (empty otherwise).
     """
 
     models: tuple[LinearModel, ...]
@@ -68,10 +72,18 @@ class PolytopeReduction:
     kept: tuple = ()
     hankel_singular_values: tuple[float, ...] = ()
     time_s: float = 0.0
+    requested_order: int | None = None
+    note: str = ""
 
     @property
     def order(self) -> int:
+        """The number of states of the reduced vertices (the true order)."""
         return self.V.shape[1]
+
+
+class ReducedOrderWarning(UserWarning):
+    """Issued when the modal reduction of a polytope has fewer states than asked for (a complex
+    pair does not fit in the last state): the reduced order is the true one, one below."""
 
 
 def _project(models, V, W, method) -> tuple[LinearModel, ...]:
@@ -178,7 +190,18 @@ def _modal(models, order, force_damping, band_hz):
     index = [i for g, _r in chosen for i in basis.groups[g]]
     V, W = basis.T[:, index], basis.T_inv[index].T
     kept = tuple((complex(basis.eigenvalues[g]), reason) for g, reason in chosen)
-    return V, W, kept, ()
+    return V, W, kept, (), _shortfall_note(order, size, basis.T.shape[0])
+
+
+def _shortfall_note(order: int, size: int, n: int) -> str:
+    """Why the modal reduction has ``size < order`` states: a complex pair (two states, in
+    real modal coordinates never split) is the next mode and only one state is left."""
+    if size == order:
+        return ""
+    larger = (f"design_order {order + 1} keeps the next pair" if order + 1 < n else
+              f"no larger reduction exists below the full {n} states")
+    return (f"design_order {order} asked, reduced order {size}: the modal reduction keeps "
+            f"whole modes and the next one is a complex pair (2 states); {larger}")
 
 
 def _factor(gramian):
@@ -222,7 +245,10 @@ def reduce_polytope(models: Sequence[LinearModel], order: int, method: str = "mo
     models : sequence of LinearModel
         The vertices (common states, inputs, outputs).
     order : int
-        Order of the reduced vertices (< number of states).
+        Order of the reduced vertices (< number of states). The modal method never splits a
+        complex pair: when the next mode is a pair and one state is left, the reduction has
+        ``order - 1`` states, ``PolytopeReduction.note`` says so and a
+        :class:`ReducedOrderWarning` is issued.
     method : {"modal", "balanced"}
     force_damping : float
         Modal method: every mode of the mean vertex below this damping ratio is kept (a
@@ -243,11 +269,13 @@ def reduce_polytope(models: Sequence[LinearModel], order: int, method: str = "mo
         raise ModelError(f"design_order must lie in 1..{n - 1} (the plant has {n} states), "
                          f"got {order}")
     if method == "modal":
-        V, W, kept, hsv = _modal(models, order, force_damping, band_hz)
+        V, W, kept, hsv, note = _modal(models, order, force_damping, band_hz)
     else:
-        V, W, kept, hsv = _balanced(models, order)
+        (V, W, kept, hsv), note = _balanced(models, order), ""
+    if note:
+        warnings.warn(note, ReducedOrderWarning, stacklevel=2)
     return PolytopeReduction(_project(models, V, W, method), V, W, method, kept, hsv,
-                             time.perf_counter() - start)
+                             time.perf_counter() - start, int(order), note)
 
 
 def reduced_vertices_keep_modes(full: Sequence[LinearModel], reduced: Sequence[LinearModel],
@@ -331,9 +359,14 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
         specification.min_damping_ratio + design_margin, 0.99))
     diagnostics = {"route": "reduce-design-certify", "n_states": models[0].n_states,
                    "n_vertices": len(models), "design_order": reduction.order,
-                   "model_reduction": method, "reduction_time_s": reduction.time_s,
+                   "requested_design_order": int(order), "model_reduction": method,
+                   "reduction_time_s": reduction.time_s,
                    "kept_modes": [[lam.real, lam.imag, why] for lam, why in reduction.kept],
                    "design_min_damping_ratio": inner_spec.min_damping_ratio}
+    # every message names the true order, and why it is below the one asked for
+    note = f"; {reduction.note}" if reduction.note else ""
+    if reduction.note:
+        diagnostics["design_order_note"] = reduction.note
     t0 = time.perf_counter()
     inner = design(reduction.models, inner_spec)
     diagnostics["design_time_s"] = time.perf_counter() - t0
@@ -342,7 +375,7 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
         diagnostics["wall_time_s"] = time.perf_counter() - start
         return DesignResult(name, specification, None, inner.certificate, inner.stages,
                             inner.status, f"design on the reduced polytope (order "
-                            f"{reduction.order}, {method}) failed: {inner.message}",
+                            f"{reduction.order}, {method}{note}) failed: {inner.message}",
                             diagnostics)
     controller = inner.controller
     if controller_order is not None and controller_order < controller.order:
@@ -377,7 +410,7 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
         diagnostics["verdict"] = VERDICT_UNCERTIFIED
         diagnostics["certified"] = False
         message = (f"the order-{controller.order} controller designed on the reduced polytope "
-                   f"(order {reduction.order}, {method}) meets the specification at "
+                   f"(order {reduction.order}, {method}{note}) meets the specification at "
                    f"{n_points} models ({_counts(by_kind)}) by exact eigenvalues (minimum "
                    f"damping {checked.min_damping_ratio:.2%}); no LMI certificate on the "
                    f"{models[0].n_states}-state polytope: {checked.certificate.message}")
@@ -387,7 +420,7 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
         diagnostics["uncertified_min_damping_ratio"] = checked.min_damping_ratio
         outside = [p.name for p in checked.points if not p.in_region]
         message = (f"the order-{controller.order} controller designed on the reduced polytope "
-                   f"(order {reduction.order}, {method}) misses the specification on the "
+                   f"(order {reduction.order}, {method}{note}) misses the specification on the "
                    f"full-order polytope ({models[0].n_states} states): outside the region at "
                    f"{', '.join(outside[:5])}" + (f" and {len(outside) - 5} more"
                                                    if len(outside) > 5 else "")
@@ -399,7 +432,7 @@ def reduce_then_design(design: Callable[[Sequence[LinearModel], Specification], 
     diagnostics["verdict"] = VERDICT_CERTIFIED
     diagnostics["certified"] = True
     return DesignResult(name, specification, controller, checked.certificate, inner.stages,
-                        "feasible", f"designed at order {reduction.order} ({method}), "
+                        "feasible", f"designed at order {reduction.order} ({method}{note}), "
                         f"controller of order {controller.order} certified on the "
                         f"{models[0].n_states}-state polytope ({checked.certificate.condition})",
                         diagnostics)
@@ -454,6 +487,6 @@ def certify_on_polytope(controller, uncertainty, specification: Specification, b
     return _replace(checked, certificate=certificate)
 
 
-__all__ = ["METHODS", "PolytopeReduction", "RequiredOrder", "VERDICT_CERTIFIED",
-           "VERDICT_UNCERTIFIED", "certify_on_polytope", "reduce_polytope", "reduce_then_design",
-           "required_design_order", "reduced_vertices_keep_modes"]
+__all__ = ["METHODS", "PolytopeReduction", "ReducedOrderWarning", "RequiredOrder",
+           "VERDICT_CERTIFIED", "VERDICT_UNCERTIFIED", "certify_on_polytope", "reduce_polytope",
+           "reduce_then_design", "required_design_order", "reduced_vertices_keep_modes"]

@@ -180,3 +180,68 @@ def test_orders_and_methods_outside_the_range_are_refused():
         reduce_polytope(models, 0)
     with pytest.raises(ValueError, match="method must be one of"):
         reduce_polytope(models, 4, "hankel")
+
+
+def _pairs_only(hz=(3.0, 4.0, 5.0, 6.0), weights=(4.0, 3.0, 2.0, 1.0)):
+    """Four complex pairs at 40 % damping (none forced: all ranked by dominance), the input and
+    output touching the first state of each with ``weights``: the dominance ``w^2 / |Re|``
+    ranks them 3, 4, 5, 6 Hz."""
+    blocks = [_pair(0.4, f) for f in hz]
+    A = sla.block_diag(*(block for block, _ in blocks))
+    B = np.zeros((8, 1))
+    B[0::2, 0] = weights
+    model = LinearModel(A, B, B.T.copy(), np.zeros((1, 1)), input_names=("u",),
+                        output_names=("y",), name="pairs")
+    return model, [lam for _, lam in blocks]
+
+
+def test_modal_reduction_short_of_a_pair_reports_its_true_order():
+    from tcscframe.reduction.reduced_design import ReducedOrderWarning
+
+    model, eigenvalues = _pairs_only()
+    with pytest.warns(ReducedOrderWarning, match="design_order 7 asked, reduced order 6"):
+        seven = reduce_polytope([model], 7)
+    assert seven.order == 6 and seven.requested_order == 7 and seven.models[0].n_states == 6
+    assert "no larger reduction exists below the full 8 states" in seven.note
+    expected = np.sort_complex(np.array([z for lam in eigenvalues[:3]
+                                         for z in (lam, lam.conjugate())]))
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(seven.models[0].A)), expected,
+                               atol=1e-9)
+    with pytest.warns(ReducedOrderWarning, match="design_order 4 keeps the next pair"):
+        assert reduce_polytope([model], 3).order == 2
+    # an order the pairs fill exactly: no note, no warning
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ReducedOrderWarning)
+        six = reduce_polytope([model], 6)
+    assert (six.order, six.requested_order, six.note) == (6, 6, "")
+
+
+def test_reduce_then_design_records_the_true_design_order_and_why():
+    from tcscframe.lti.polytope import VertexPolytope
+    from tcscframe.reduction.reduced_design import ReducedOrderWarning, reduce_then_design
+    from tcscframe.types import DesignResult, Specification
+
+    class Hull(VertexPolytope):
+        name = "hull"
+
+        def _load_vertices(self):
+            return list(self._input_models)
+
+    model, _ = _pairs_only()
+    seen = []
+
+    def design(models, specification):
+        seen.append(models[0].n_states)
+        return DesignResult("refused", specification, None, None, (), "infeasible", "refused")
+
+    with pytest.warns(ReducedOrderWarning):
+        result = reduce_then_design(design, Hull(models=[model]), Specification(0.05), None,
+                                    order=7)
+    assert seen == [6]
+    assert result.diagnostics["design_order"] == 6
+    assert result.diagnostics["requested_design_order"] == 7
+    assert "reduced order 6" in result.diagnostics["design_order_note"]
+    assert result.message.startswith("design on the reduced polytope (order 6, modal; "
+                                     "design_order 7 asked, reduced order 6")
