@@ -438,11 +438,13 @@ class Coordinated(Synthesiser):
                       deadline):
         """L-BFGS-B (scipy) on :func:`.targeted.smooth_merit` with the soft minimum's
         ``sharpness``, from ``theta0`` until ``max_iterations`` or the wall time; returns
-        ``(theta, evaluation, stop, iterations)``."""
+        ``(theta, evaluation, stop, iterations)``: when the wall time stops it, the last
+        completed iterate and the number of iterations completed (scipy's callback runs once
+        after each)."""
         from scipy.optimize import minimize
 
         p = self.parameters
-        best = {"theta": np.array(theta0, float)}
+        best = {"theta": np.array(theta0, float), "iterations": 0}
 
         def fun(x):
             if time.perf_counter() > deadline:
@@ -451,13 +453,14 @@ class Coordinated(Synthesiser):
 
         def remember(x):
             best["theta"] = np.array(x, float)
+            best["iterations"] += 1
 
         try:
             result = minimize(fun, best["theta"], jac=True, method="L-BFGS-B",
                               callback=remember, options={"maxiter": p.max_iterations})
             theta, stop, iterations = result.x, str(result.message), int(result.nit)
         except _OutOfTime:
-            theta, stop, iterations = best["theta"], "wall-time limit", 0
+            theta, stop, iterations = best["theta"], "wall-time limit", best["iterations"]
         return theta, problem.evaluate(theta), stop, iterations
 
     @staticmethod

@@ -126,6 +126,45 @@ def test_successive_halving_refines_two_starts_and_polishes_one():
     assert 0 < starts <= result.diagnostics["evaluations"]
 
 
+def test_a_run_stopped_by_its_wall_time_records_the_iterations_it_completed(monkeypatch):
+    """The clock of the synthesiser jumps past its wall time at the 5th merit evaluation, in
+    the first L-BFGS run: the run records the iterations it completed (not 0) and ends at their
+    last iterate, which scipy's own L-BFGS-B stopped at that many iterations reproduces."""
+    import time
+    import types
+
+    from scipy.optimize import minimize
+
+    import tcscframe_alternatives.coordinated as coordinated
+
+    offset, calls = [0.0], []
+    monkeypatch.setattr(coordinated, "time", types.SimpleNamespace(
+        perf_counter=lambda: time.perf_counter() + offset[0]))
+    merit = coordinated.smooth_merit
+
+    def counted_merit(problem, theta, *args):
+        calls.append((problem, np.array(theta, float), args))
+        if len(calls) == 5:
+            offset[0] = 1e6
+        return merit(problem, theta, *args)
+
+    monkeypatch.setattr(coordinated, "smooth_merit", counted_merit)
+    synthesiser = Coordinated(Coordinated.Parameters(
+        devices=DEVICES, block={"stages": 1, "max_peak_gain": 20.0}, max_iterations=60,
+        refine_starts=1, polish_iterations=0))
+    result = synthesiser.synthesise(polytope(), Specification(0.05), None, modes=TARGETS)
+    (run,) = result.diagnostics["runs"]
+    assert run["stop"] == "wall-time limit; wall-time limit"
+    assert 1 <= run["iterations"] < 5 and run["evaluations"] >= 5
+    assert result.diagnostics["deterministic"] is False
+    problem, theta0, args = calls[0]
+    reference = minimize(lambda x: merit(problem, x, *args), theta0, jac=True,
+                         method="L-BFGS-B", options={"maxiter": run["iterations"]})
+    assert reference.nit == run["iterations"]
+    assert run["margin"] == pytest.approx(problem.evaluate(reference.x).objective, rel=1e-9,
+                                          abs=1e-12)
+
+
 def test_an_unreachable_target_gives_no_controller_and_says_which_mode():
     """Device 2 alone, no coupling: mode 1 cannot move, its 1 % stays below the 8 % asked."""
     models = [two_machines(0.0, "decoupled")]
