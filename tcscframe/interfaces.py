@@ -134,6 +134,8 @@ class Plant(Plugin):
     ``x`` (n,) are the states, ``z`` (k,) the algebraic variables (network voltages...),
     ``u`` (m,) the inputs, ``y`` (p,) the outputs, each named and in the units the plant
     documents. Plants are immutable: a disturbance gives a new plant (:meth:`perturbed`).
+    The framework calls :meth:`f`, :meth:`g` and :meth:`h` with ``(x, z, u)`` by position;
+    the names of their parameters are the plant's own.
     """
 
     kind = "plant"

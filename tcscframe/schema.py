@@ -239,6 +239,12 @@ class RingDownSpec(StrictParameters):
             raise ValueError(f"window_s {list(self.window_s)}: needs 0 <= start < end")
         if not 0.0 <= self.band_hz[0] < self.band_hz[1]:
             raise ValueError(f"band_hz {list(self.band_hz)}: needs 0 <= low < high")
+        # the default span is one period of the band's lower edge: none at 0 Hz
+        if self.operating_point == "trajectory" and self.trajectory_average_s is None \
+                and self.band_hz[0] == 0.0:
+            raise ValueError(f"band_hz {list(self.band_hz)} starts at 0 Hz, which has no "
+                             "period to average the trajectory over: set "
+                             "trajectory_average_s (s) or a lower band edge above 0")
         return self
 
 

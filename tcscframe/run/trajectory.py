@@ -32,20 +32,22 @@ def _central_differences(plant, x, z, u) -> dict:
     """The nine partial-derivative blocks by central differences (step 6e-6 scaled to each
     variable, the central-difference lineariser's default)."""
     functions = {"f": plant.f, "g": plant.g, "h": plant.h}
-    args = {"x": x, "z": z, "u": u}
+    point = (x, z, u)
     out = {}
-    for variable, value in args.items():
+    for position, variable in enumerate("xzu"):
+        value = point[position]
         columns = {name: [] for name in functions}
         for k in range(value.size):
             step = 6e-6 * max(1.0, abs(value[k]))
-            plus, minus = dict(args), dict(args)
-            plus[variable] = value.copy()
-            minus[variable] = value.copy()
-            plus[variable][k] += step
-            minus[variable][k] -= step
+            plus, minus = list(point), list(point)
+            plus[position], minus[position] = value.copy(), value.copy()
+            plus[position][k] += step
+            minus[position][k] -= step
             for name, fn in functions.items():
-                columns[name].append((np.asarray(fn(**plus), float)
-                                      - np.asarray(fn(**minus), float)) / (2 * step))
+                # by position: the Plant interface defines f(x, z, u), g and h so, not the
+                # names of their parameters
+                columns[name].append((np.asarray(fn(*plus), float)
+                                      - np.asarray(fn(*minus), float)) / (2 * step))
         for name, fn in functions.items():
             rows = np.asarray(fn(x, z, u), float).size
             out[name + variable] = (np.column_stack(columns[name]) if columns[name]
@@ -82,6 +84,27 @@ def _after_last_event(bound_plant, events, time: float):
     return bound_plant.perturbed(before[-1].changes) if before else bound_plant
 
 
+def averaging_span(ring) -> float:
+    """How long from a window's start the trajectory is averaged over, s:
+    ``ring.trajectory_average_s``, by default one period of the band's lower edge (the slowest
+    mode compared swings once, so its swing averages out).
+
+    Raises
+    ------
+    ModelError
+        Without ``trajectory_average_s`` when the band starts at 0 Hz (no period; the schema
+        refuses it at the ring-down's line, this for a specification built without it: the
+        window's error, as for a window without a trajectory).
+    """
+    if ring.trajectory_average_s is not None:
+        return float(ring.trajectory_average_s)
+    if not ring.band_hz[0] > 0:
+        raise ModelError(f"ring-down {ring.label or ring.signal!r}: band_hz "
+                         f"{list(ring.band_hz)} starts at 0 Hz, no period to average the "
+                         "trajectory over: set trajectory_average_s")
+    return 1.0 / ring.band_hz[0]
+
+
 def trajectory_model(context, spec, ring, sim) -> tuple[LinearModel, np.ndarray, np.ndarray]:
     """The post-event plant linearised on the simulated trajectory at a window's start.
 
@@ -92,7 +115,7 @@ def trajectory_model(context, spec, ring, sim) -> tuple[LinearModel, np.ndarray,
     ring : RingDownSpec
         ``trajectory_average_s`` (s): the states and inputs are averaged over
         ``[window start, window start + trajectory_average_s]``; default one period of the
-        band's lower frequency.
+        band's lower frequency (:func:`averaging_span`; none at 0 Hz).
     sim : SimulationResult
 
     Returns
@@ -110,9 +133,7 @@ def trajectory_model(context, spec, ring, sim) -> tuple[LinearModel, np.ndarray,
     equilibrium = plant.equilibrium(start)
     after = _after_last_event(plant.at(equilibrium), sorted(spec.events, key=lambda e: e.time),
                               ring.window_s[0])
-    span = ring.trajectory_average_s
-    if span is None:
-        span = 1.0 / ring.band_hz[0] if ring.band_hz[0] > 0 else 0.0
+    span = averaging_span(ring)
     t = np.asarray(sim.t)
     inside = (t >= ring.window_s[0] - 1e-12) & (t <= ring.window_s[0] + span + 1e-12)
     if not inside.any():
@@ -140,4 +161,4 @@ def trajectory_model(context, spec, ring, sim) -> tuple[LinearModel, np.ndarray,
     return model, x, xc
 
 
-__all__ = ["trajectory_model"]
+__all__ = ["averaging_span", "trajectory_model"]

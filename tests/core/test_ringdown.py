@@ -232,6 +232,79 @@ def test_the_trajectory_model_after_an_event_is_the_new_equilibrium_s():
     assert abs(swing[0] - swing[1]) > 0.01 * abs(swing[1])  # 1.4 %: the test can fail
 
 
+def test_the_trajectory_model_calls_the_plant_s_equations_by_position():
+    """The Plant interface defines ``f(x, z, u)``, ``g`` and ``h`` by position: a plant whose
+    equations take positional-only parameters of its own names is linearised on the trajectory
+    exactly as the same plant with the interface's names."""
+    from types import SimpleNamespace
+
+    from tcscframe.run.trajectory import trajectory_model
+    from tcscframe.types import Event, OperatingPoint
+    from tcscframe_simulation.example_plants import SmibPlant
+    from tcscframe_simulation.simulator import ScipyDaeSimulator
+
+    class OwnNames(SmibPlant):
+        def f(self, states, algebraic, inputs, /):
+            return super().f(states, algebraic, inputs)
+
+        def g(self, states, algebraic, inputs, /):
+            return super().g(states, algebraic, inputs)
+
+        def h(self, states, algebraic, inputs, /):
+            return super().h(states, algebraic, inputs)
+
+        def perturbed(self, changes):
+            return OwnNames(super().perturbed(changes).parameters)
+
+    events = [Event(1.0, {"mechanical_power": 1.05})]
+    ring = _ring(signal="speed_deviation", window_s=(5.0, 10.0), band_hz=(0.5, 2.0),
+                 operating_point="trajectory")
+    spec = SimpleNamespace(events=events, operating_point=None, plant_parameters={})
+    models = []
+    for plant in (SmibPlant({"damping": 20.0}), OwnNames({"damping": 20.0})):
+        start = plant.equilibrium(OperatingPoint("base", {}))
+        sim = ScipyDaeSimulator({"rtol": 1e-9, "atol": 1e-11}).simulate(plant, start, None,
+                                                                        events, 10.0)
+        context = SimpleNamespace(
+            experiment=SimpleNamespace(operating_points=[SimpleNamespace(name="base",
+                                                                         parameters={})]),
+            plant=lambda parameters=None, plant=plant: plant)
+        models.append(trajectory_model(context, spec, ring, sim)[0])
+    np.testing.assert_allclose(models[1].A, models[0].A, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(models[1].B, models[0].B, rtol=1e-6, atol=1e-9)
+
+
+def test_a_trajectory_window_needs_a_span_when_its_band_starts_at_0_hz(write_yaml):
+    """The default span is one period of the band's lower edge, which 0 Hz does not have:
+    refused with what to set, at the ring-down's line; an explicit span, or a named operating
+    point, is accepted."""
+    from pydantic import ValidationError
+
+    path = write_yaml((EXPERIMENT % ("G1.omega", 10.0, "trajectory")).replace(
+        "band_hz: [0.45, 0.75]", "band_hz: [0.0, 0.75]"))
+    with pytest.raises(ConfigurationError) as info:
+        load_experiment(path)
+    [(file, line, _found, text)] = info.value.issues
+    assert (file, line) == (str(path), 16) and "starts at 0 Hz" in text, text
+
+    with pytest.raises(ValidationError, match=r"band_hz \[0\.0, 2\.0\] starts at 0 Hz, which "
+                                              r"has no period .*set trajectory_average_s"):
+        _ring(band_hz=(0.0, 2.0), operating_point="trajectory")
+    assert _ring(band_hz=(0.0, 2.0), operating_point="trajectory",
+                 trajectory_average_s=2.5).trajectory_average_s == 2.5
+    assert _ring(band_hz=(0.0, 2.0)).operating_point == "base"
+    from tcscframe.run.trajectory import averaging_span
+
+    assert averaging_span(_ring(band_hz=(0.4, 2.0), operating_point="trajectory")) == 2.5
+    # a specification built without the schema's check is refused by the stage itself
+    unchecked = RingDownSpec.model_construct(**{**dict(_ring()), "band_hz": (0.0, 2.0),
+                                                "operating_point": "trajectory"})
+    from tcscframe.errors import ModelError
+
+    with pytest.raises(ModelError, match="starts at 0 Hz, no period to average"):
+        averaging_span(unchecked)
+
+
 def test_a_trajectory_window_the_run_did_not_reach_is_that_window_s_error():
     """A run that ended before a window (``on_failure: truncate``, here a shorter simulation)
     has no trajectory to linearise on: that window is reported as not agreeing with the
