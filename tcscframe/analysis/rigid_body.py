@@ -220,7 +220,8 @@ def _numerical_directions(A, eigenvalues, scale):
 
 
 def rigid_body_modes(model: LinearModel, *, angle_states: Sequence[int] | None = None,
-                     speed_states: Sequence[int] | None = None) -> RigidBodyModes:
+                     speed_states: Sequence[int] | None = None,
+                     eigenvalues: np.ndarray | None = None) -> RigidBodyModes:
     """The rigid-body / reference modes of ``model`` (module docstring).
 
     Parameters
@@ -229,6 +230,9 @@ def rigid_body_modes(model: LinearModel, *, angle_states: Sequence[int] | None =
     angle_states, speed_states : sequence of int, optional
         Indices of the rotor-angle and speed states; default: the states named ``*.delta`` /
         ``*.angle`` and ``*.omega`` / ``*.speed``. Without either, the numerical criterion.
+    eigenvalues : ndarray, optional
+        The eigenvalues of ``model.A`` (1/s) when the caller has them (``model.poles()``), so
+        that they are not computed again; they must be ``A``'s own, in its coordinates.
 
     Returns
     -------
@@ -236,7 +240,7 @@ def rigid_body_modes(model: LinearModel, *, angle_states: Sequence[int] | None =
         Empty (false) when the model has none.
     """
     return rigid_body_modes_of(model.A, model.state_names, angle_states=angle_states,
-                               speed_states=speed_states)
+                               speed_states=speed_states, eigenvalues=eigenvalues)
 
 
 def named_rigid_body_states(state_names: Sequence[str]) -> tuple[list[int], list[int]]:
@@ -248,12 +252,22 @@ def named_rigid_body_states(state_names: Sequence[str]) -> tuple[list[int], list
 
 def rigid_body_modes_of(A: np.ndarray, state_names: Sequence[str] = (), *,
                         angle_states: Sequence[int] | None = None,
-                        speed_states: Sequence[int] | None = None) -> RigidBodyModes:
+                        speed_states: Sequence[int] | None = None,
+                        eigenvalues: np.ndarray | None = None) -> RigidBodyModes:
     """:func:`rigid_body_modes` of the state matrix ``A`` (1/s) with states ``state_names``,
     without a :class:`LinearModel` (for stacked closed loops); the same parameters."""
     A = np.asarray(A, float)
     if A.size == 0:
         return RigidBodyModes()
+    if eigenvalues is not None:
+        eigenvalues = np.asarray(eigenvalues, complex)
+        if eigenvalues.shape != (A.shape[0],):
+            raise ValueError(f"{eigenvalues.size} eigenvalues given for a {A.shape[0]}-state "
+                             "matrix")
+
+    def spectrum():
+        return np.linalg.eigvals(A) if eigenvalues is None else eigenvalues
+
     # the Frobenius norm: as good a scale as the 2-norm for relative tolerances, without an SVD
     scale = max(float(np.linalg.norm(A)), np.finfo(float).tiny)
     names = tuple(state_names)
@@ -263,7 +277,7 @@ def rigid_body_modes_of(A: np.ndarray, state_names: Sequence[str] = (), *,
         directions, kinds, residuals = _named_directions(A, angles, speeds)
         if not directions:      # the usual verdict, reached without any eigen-decomposition
             return RigidBodyModes()
-        eigenvalues = np.linalg.eigvals(A)
+        eigenvalues = spectrum()
         # the modes: the eigenvalues of A nearest to those of its compression on the span
         Q = np.linalg.qr(np.column_stack(directions))[0]
         chosen = []
@@ -273,7 +287,7 @@ def rigid_body_modes_of(A: np.ndarray, state_names: Sequence[str] = (), *,
             chosen.append(int(np.argmin(distance)))
         evidence = "state names"
     else:
-        eigenvalues = np.linalg.eigvals(A)
+        eigenvalues = spectrum()
         directions, kinds, residuals, chosen = _numerical_directions(A, eigenvalues, scale)
         if not directions:
             return RigidBodyModes()

@@ -26,12 +26,14 @@ def min_damping(model: LinearModel) -> float:
     power: :func:`tcscframe.analysis.rigid_body.rigid_body_modes`, found from the model's
     structure) sits at the origin up to rounding, so its damping ratio is -1 or +1 by the
     sign of a 1e-15; it says nothing about damping and is reported where it is removed."""
-    from ..analysis.rigid_body import rigid_body_mask
+    from ..analysis.rigid_body import rigid_body_mask, rigid_body_modes
 
     poles = model.poles()
     if not poles.size:
         return float("nan")
-    kept = poles[~rigid_body_mask(model, poles)]
+    # the poles are A's own eigenvalues: the structural test need not compute them again
+    modes = rigid_body_modes(model, eigenvalues=poles)
+    kept = poles[~rigid_body_mask(model, poles, modes)]
     return float(min(damping_ratio(kept))) if kept.size else float("nan")
 
 

@@ -15,7 +15,8 @@ import pytest
 
 from tcscframe.lti.polytope import VertexPolytope
 from tcscframe.run.verify import design_lyapunov_certificate, min_damping
-from tcscframe.types import CLOSED_LOOP_LYAPUNOV, Certificate, LinearModel, Specification
+from tcscframe.types import (CLOSED_LOOP_LYAPUNOV, Certificate, LinearModel, Specification,
+                             damping_ratio)
 
 
 class Hull(VertexPolytope):
@@ -119,3 +120,57 @@ def test_min_damping_is_over_every_pole_and_nan_without_states():
     assert min_damping(unstable) == -1.0
     assert np.isnan(min_damping(LinearModel(np.zeros((0, 0)), np.zeros((0, 1)),
                                             np.zeros((1, 0)))))
+
+
+def _two_machines(names=True):
+    """Two equal machines (H = 3 s, synchronising coefficient K = 1 pu/rad, omega_0 = 120 pi
+    rad/s) with damping D = 2 pu of their speed difference only: the equal-angle and the
+    speed-drift directions make a double zero (the rigid-body modes); the relative motion
+    ``s^2 + (D / 2H) s + omega_0 K / H = 0`` has ``zeta = (D / 2H) / (2 sqrt(omega_0 K / H))``."""
+    omega_0, H, K, D = 120 * np.pi, 3.0, 1.0, 2.0
+    A = np.zeros((4, 4))
+    A[0, 1] = A[2, 3] = omega_0
+    A[1, 0], A[1, 2], A[3, 0], A[3, 2] = -K / (2 * H), K / (2 * H), K / (2 * H), -K / (2 * H)
+    A[1, 1] = A[3, 3] = -D / 2 / (2 * H)
+    A[1, 3] = A[3, 1] = D / 2 / (2 * H)
+    zeta = (D / (2 * H)) / (2 * np.sqrt(omega_0 * K / H))
+    state_names = ("G1.delta", "G1.omega", "G2.delta", "G2.omega") if names else None
+    return LinearModel(A, np.zeros((4, 1)), np.zeros((1, 4)), state_names=state_names), zeta
+
+
+@pytest.mark.parametrize("names", [True, False])
+def test_min_damping_leaves_out_the_rigid_body_modes_with_one_eigen_decomposition(
+        names, monkeypatch):
+    from tcscframe.analysis.rigid_body import rigid_body_mask
+
+    model, zeta = _two_machines(names)
+    poles = model.poles()
+    # what min_damping computed when the structural test found the eigenvalues again
+    before = float(min(damping_ratio(poles[~rigid_body_mask(model, poles)])))
+    calls = []
+    eigvals = np.linalg.eigvals
+
+    def counted(a):
+        calls.append(np.shape(a))
+        return eigvals(a)
+
+    monkeypatch.setattr(np.linalg, "eigvals", counted)
+    value = min_damping(model)
+    # one eigen-decomposition of A (the named test also takes the eigenvalues of A's 2 x 2
+    # compression on the rigid-body directions)
+    assert [shape for shape in calls if shape == (4, 4)] == [(4, 4)]
+    assert value == before
+    assert value == pytest.approx(zeta, rel=1e-9)
+
+
+def test_given_eigenvalues_give_the_same_rigid_body_modes_and_must_be_the_model_s():
+    from tcscframe.analysis.rigid_body import rigid_body_modes
+
+    for names in (True, False):
+        model, _ = _two_machines(names)
+        poles = model.poles()
+        given, found = rigid_body_modes(model, eigenvalues=poles), rigid_body_modes(model)
+        assert given.eigenvalues == found.eigenvalues and given.kinds == found.kinds
+        assert len(found.eigenvalues) == 2
+        with pytest.raises(ValueError, match="3 eigenvalues given for a 4-state matrix"):
+            rigid_body_modes(model, eigenvalues=poles[:3])
