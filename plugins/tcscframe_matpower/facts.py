@@ -28,12 +28,18 @@ from tcscframe.grid.components.facts import TCSC
 from tcscframe.interfaces import StrictParameters
 
 
+#: Relative margin within which a scheduled reactance counts as on its limit: the component
+#: library's for a steady state on a limit (``tcscframe.grid.components.control``).
+ON_LIMIT = 1e-9
+
+
 class TcscData(StrictParameters):
     """A TCSC in series with one branch: ``branch`` as ``lines_out`` names one
     (``"7-8"``: the only circuit between buses 7 and 8; ``"7-8/2"``: the second listed);
     ``reactance``: its scheduled reactance ``X_0`` (pu on SBASE, capacitive positive; the set
-    point ``TCSC<k>.Xref`` is ``X_0`` at every operating point); ``time_constant``: the
-    firing-control lag (s); ``limits``: ``[X_min, X_max]`` non-windup (pu; none by default)."""
+    point ``TCSC<k>.Xref`` is ``X_0`` at every operating point), within the limits, on one
+    of them admitted (:func:`limit_reached`); ``time_constant``: the firing-control lag (s);
+    ``limits``: ``[X_min, X_max]`` non-windup, ``X_min < X_max`` (pu; none by default)."""
 
     branch: str
     reactance: float = 0.0
@@ -41,13 +47,28 @@ class TcscData(StrictParameters):
     limits: tuple[float, float] | None = None
 
     @model_validator(mode="after")
-    def _inside_limits(self):
+    def _within_limits(self):
         if self.limits is not None:
             low, high = self.limits
-            if not low < self.reactance < high:
-                raise ValueError(f"reactance {self.reactance} must lie strictly inside the "
-                                 f"limits [{low}, {high}]")
+            if not low < high:
+                raise ValueError(f"limits [{low}, {high}] must be [X_min, X_max] with "
+                                 "X_min < X_max")
+            if not low <= self.reactance <= high:
+                raise ValueError(f"reactance {self.reactance} must lie within the limits "
+                                 f"[{low}, {high}]")
         return self
+
+
+def limit_reached(data: TcscData) -> str | None:
+    """``"lower"`` or ``"upper"`` when the scheduled reactance is on that limit (within
+    :data:`ON_LIMIT`, relative), else ``None``."""
+    if data.limits is None:
+        return None
+    margin = ON_LIMIT * max(1.0, abs(data.reactance))
+    low, high = data.limits
+    if data.reactance <= low + margin:
+        return "lower"
+    return "upper" if data.reactance >= high - margin else None
 
 
 def check_names(devices: dict) -> dict:
@@ -91,11 +112,30 @@ def tcsc_devices(plant) -> list[NetworkDevice]:
     for name, k in plant.tcsc_branch.items():
         data = plant.parameters.facts[name]
         low, high = data.limits if data.limits is not None else (None, None)
+        if limit_reached(data):
+            # scheduled on a limit, its Xref is no input (check_driven_limits): X follows a
+            # constant set point and never leaves X_0, so the limits never act; the component
+            # library refuses a steady state on a limit (a limit holding a state the system
+            # drives makes the linear model one-sided), which cannot happen to this one
+            low = high = None
         block = TCSC(name, data.time_constant, float(br.resistance[k]),
                      float(br.reactance[k]), low, high)
         devices.append(NetworkDevice(name, (int(br.from_bus[k]), int(br.to_bus[k])), block,
                                      {"X": data.reactance}))
     return devices
+
+
+def check_driven_limits(plant, inputs) -> None:
+    """Refuse ``TCSC<k>.Xref`` among ``inputs`` for a TCSC scheduled on a limit: a controller
+    modulating it would move ``X`` freely into the range and not at all beyond the limit,
+    which no linear model represents."""
+    for name, data in plant.parameters.facts.items():
+        side = limit_reached(data)
+        if side and f"{name}.Xref" in inputs:
+            raise ModelError(f"inputs: {name}.Xref cannot be driven: {name}'s reactance "
+                             f"{data.reactance:g} is on its {side} limit (limits "
+                             f"{list(data.limits)}), which would hold X on one side of any "
+                             "modulation; schedule it inside the limits to drive it")
 
 
 def svc_generators(plant, records, on, row_of) -> dict[int, tuple]:

@@ -45,7 +45,8 @@ from tcscframe.grid.components.machines import classical
 from tcscframe.interfaces import Plant, PlantVocabulary, StrictParameters
 from tcscframe.types import Equilibrium, OperatingPoint
 
-from .facts import TcscData, check_names, svc_generators, tcsc_branches, tcsc_devices
+from .facts import (TcscData, check_driven_limits, check_names, limit_reached,
+                    svc_generators, tcsc_branches, tcsc_devices)
 from .plant import CASES_DIR, MachineData, resolve_case_file
 
 #: The order blocks of one generator are initialised in (a stabiliser's rest output before
@@ -316,6 +317,7 @@ class PsseCasePlant(Plant):
         if bad:
             raise ModelError(f"inputs: {bad[0]!r} is not an input of this case (inputs are set "
                              f"points: {', '.join(system.setpoint_names[:8])}...)")
+        check_driven_limits(self, p.inputs)
         self._input_columns = [system.setpoint_names.index(name) for name in p.inputs]
         try:
             self._outputs = system.signal_index(p.outputs)
@@ -429,15 +431,17 @@ class PsseCasePlant(Plant):
 
     def candidate_signals(self):
         """Every exciter's ``Vref`` (the field voltage ``Efd`` of a machine without exciter),
-        every SVC's ``Vref`` and every TCSC's ``Xref`` as inputs; every machine's speed, every
-        SVC's voltage and every TCSC's power as outputs (line flows can be named:
-        :meth:`with_signals`)."""
+        every SVC's ``Vref`` and every TCSC's ``Xref`` (but one scheduled on a limit) as
+        inputs; every machine's speed, every SVC's voltage and every TCSC's power as outputs
+        (line flows can be named: :meth:`with_signals`)."""
         names = set(self._template.setpoint_names)
         inputs = [f"{g}.Vref" if f"{g}.Vref" in names else f"{g}.Efd" for g in self.labels
                   if f"{g}.Vref" in names or f"{g}.Efd" in names]
         # a FACTS device's own signal for "local" pairing: its bus voltage, its power flow
         inputs += [f"{name}.Vref" for name, _ in self.svc.values()]
-        inputs += [f"{name}.Xref" for name in self.tcsc_branch]
+        # a TCSC scheduled on a limit cannot be modulated (facts.check_driven_limits)
+        inputs += [f"{name}.Xref" for name in self.tcsc_branch
+                   if not limit_reached(self.parameters.facts[name])]
         outputs = [f"{g}.omega" for g in self.labels]
         outputs += [f"{name}.V" for name, _ in self.svc.values()]
         outputs += [f"{name}.P" for name in self.tcsc_branch]

@@ -101,6 +101,33 @@ def test_tcsc_jacobians_and_limits(tmp_path):
     assert "TCSC1.Xref" in plant.candidate_signals()[0]
 
 
+@pytest.mark.parametrize("reactance, limits", [(0.05, [0.0, 0.05]), (0.0, [0.0, 0.05])])
+def test_a_tcsc_scheduled_on_a_limit_is_admissible_and_not_driven(reactance, limits):
+    """On its limit, with its Xref no input, X stays at its schedule: the plant has the
+    equilibrium and the linear model of the same TCSC with its limits strictly around the
+    schedule (the component library's usual path); its Xref is no candidate input."""
+    def plant(limits):
+        return _plant(raw="kundur-two-area.raw", dyr="kundur-two-area.dyr",
+                      facts={"TCSC1": {"branch": "7-8/1", "reactance": reactance,
+                                       "limits": limits}},
+                      inputs=["G1.Efd"], outputs=["TCSC1.X", "TCSC1.P", "line8-9.P"])
+
+    on, inside = plant(limits), plant([reactance - 0.01, reactance + 0.01])
+    eq_on, eq_inside = (p.equilibrium(OperatingPoint("base")) for p in (on, inside))
+    assert eq_on.y[0] == pytest.approx(reactance, abs=1e-12)
+    np.testing.assert_allclose(eq_on.x, eq_inside.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(eq_on.y, eq_inside.y, rtol=0, atol=1e-12)
+    a, b = _linear(on), _linear(inside)
+    for name in "ABCD":
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-12, atol=1e-12)
+    assert "TCSC1.Xref" not in on.candidate_signals()[0]
+    assert "TCSC1.Xref" in inside.candidate_signals()[0]
+    with pytest.raises(ModelError, match=f"TCSC1.Xref cannot be driven: TCSC1's reactance "
+                                         f"{reactance:g} is on its "
+                                         f"{'upper' if reactance else 'lower'} limit"):
+        on.with_signals(["TCSC1.Xref"], ["TCSC1.P"])
+
+
 @pytest.mark.parametrize("gain", [50.0])
 def test_an_svc_linearises_as_central_differences_say(tmp_path, gain):
     plant = _plant(**_with_svc(tmp_path, gain), inputs=["SVC1.Vref", "SVC1.Vs"],
@@ -143,7 +170,11 @@ def test_an_svc_without_gain_is_a_fixed_shunt(tmp_path):
     ({"TCSC1": {"branch": "7-8"}}, None, r"facts: TCSC1: branch '7-8' names 2 circuits"),
     ({"TCSC1": {"branch": "7-9"}}, None, r"facts: TCSC1: branch: '7-9' is not a branch"),
     ({"TCSC1": {"branch": "7-8/1", "reactance": 0.06, "limits": [0, 0.05]}}, None,
-     r"reactance 0.06 must lie strictly inside the limits"),
+     r"reactance 0.06 must lie within the limits \[0.0, 0.05\]"),
+    ({"TCSC1": {"branch": "7-8/1", "reactance": 0.02, "limits": [0.05, 0.0]}}, None,
+     r"limits \[0.05, 0.0\] must be \[X_min, X_max\] with X_min < X_max"),
+    ({"TCSC1": {"branch": "7-8/1", "limits": [0.0, 0.05]}}, None,
+     r"inputs: TCSC1.Xref cannot be driven: TCSC1's reactance 0 is on its lower limit"),
     ({"TCSC1": {"branch": "7-8/1", "reactance": 0.11}}, None,
      r"facts: TCSC1: reactance 0.11 is not below the branch's series reactance 0.11 pu"),
     ({"TCSC1": {"branch": "7-8/1"}}, {"lines_out": ["7-8/1"]},
@@ -151,7 +182,8 @@ def test_an_svc_without_gain_is_a_fixed_shunt(tmp_path):
 ])
 def test_bad_tcsc_data_are_one_line_errors(facts, op, message):
     with pytest.raises((ModelError, ValueError), match=message) as info:
-        plant = _plant(raw="kundur-two-area.raw", dyr="kundur-two-area.dyr", facts=facts)
+        plant = _plant(raw="kundur-two-area.raw", dyr="kundur-two-area.dyr", facts=facts,
+                       inputs=["TCSC1.Xref"] if "Xref" in message else ["G1.Pm"])
         plant.equilibrium(OperatingPoint("x", op or {}))
     assert "\n" not in str(info.value).strip() or "validation error" in str(info.value)
 
