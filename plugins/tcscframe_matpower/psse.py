@@ -21,9 +21,15 @@ Without an exciter a machine's field voltage is a set point (``G<n>.Efd``), with
 its mechanical power (``G<n>.Pm``); an exciter's ``Vref`` (``G<n>.Vref``) and a governor's
 ``Pref`` (``G<n>.Pref``) are set points solved at each operating point. The plant's inputs are
 set points (their values add to the solved ones), its outputs any signal of the assembled
-system (``G<n>.<port>``, ``bus<k>.V``, ``bus<k>.angle``, ``line<f>-<t>.P``, ``.Q``). Loads are ZIP loads at their
-load-flow voltage (``load_model``, constant admittance by default, PSS/E's conversion for
-dynamic simulation); the RAW file's constant-current and constant-admittance parts stay so. Angles are relative to ``reference_generator`` (default: the swing bus's).
+system (``G<n>.<port>``, ``bus<k>.V``, ``bus<k>.angle``, ``line<f>-<t>.P``, ``.Q``). Loads are
+ZIP loads at their load-flow voltage (``load_model``, constant admittance by default, PSS/E's
+conversion for dynamic simulation); the RAW file's constant-current and constant-admittance
+parts stay so. Angles are relative to ``reference_generator`` (default: the swing bus's).
+
+This module assembles the plant and holds its equations; the parameters are in
+:mod:`.psse_parameters`, the generators' blocks from the DYR file in :mod:`.psse_dynamics`,
+the RAW case at an operating point (loads, generation, lines out, admittance matrices) in
+:mod:`.psse_network`.
 
 Units: as :mod:`tcscframe.grid.components.base` (machine quantities pu on ``MBASE``, network
 pu on the system base ``SBASE``, angles rad, speeds pu).
@@ -33,177 +39,21 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-from collections import defaultdict
 
 import numpy as np
-from pydantic import Field, NonNegativeFloat, PositiveFloat, field_validator, model_validator
 
 from tcscframe import grid
 from tcscframe.errors import ModelError
 from tcscframe.grid.components import assembly
-from tcscframe.grid.components.machines import classical
-from tcscframe.interfaces import Plant, PlantVocabulary, StrictParameters
+from tcscframe.interfaces import Plant, PlantVocabulary
 from tcscframe.types import Equilibrium, OperatingPoint
 
-from .facts import (TcscData, check_driven_limits, check_names, limit_reached,
-                    svc_generators, tcsc_branches, tcsc_devices)
-from .plant import CASES_DIR, MachineData, resolve_case_file
-
-#: The order blocks of one generator are initialised in (a stabiliser's rest output before
-#: the exciter that adds it; the governor from the machine's mechanical power).
-KIND_ORDER = ("machine", "stabiliser", "exciter", "governor")
-
-
-class ZipShares(StrictParameters):
-    """Shares of a load's P (or Q) held as constant impedance, current and power."""
-
-    impedance: NonNegativeFloat = 1.0
-    current: NonNegativeFloat = 0.0
-    power: NonNegativeFloat = 0.0
-
-    @model_validator(mode="after")
-    def _sums_to_one(self):
-        if abs(self.impedance + self.current + self.power - 1.0) > 1e-9:
-            raise ValueError("ZIP shares must sum to 1")
-        return self
-
-
-class LoadModel(StrictParameters):
-    p: ZipShares = ZipShares()
-    q: ZipShares = ZipShares()
-
-
-class PsseParameters(StrictParameters):
-    """``raw``: a shipped RAW file (``case14.raw``, ``kundur-two-area.raw``) or a path; ``dyr``:
-    an optional DYR file (shipped name or path); ``ignore_models``: DYR models to drop;
-    ``default_machine`` / ``machines``: classical data of generators without a machine
-    record; ``inputs``: set points (``G<n>.Pm``, ``G<n>.Efd``, ``G<n>.Vref``...); ``outputs``:
-    signals."""
-
-    raw: str = "case14.raw"
-    dyr: str | None = None
-    ignore_models: list[str] = Field(default_factory=list)
-    default_machine: MachineData = MachineData()
-    machines: dict[str, MachineData] = Field(default_factory=dict)
-    reference_generator: str | None = Field(None, description="default: the swing bus's")
-    base_frequency_hz: PositiveFloat = 60.0
-    q_limits: bool = False
-    load_model: LoadModel = LoadModel()
-    facts: dict[str, TcscData] = Field(
-        default_factory=dict, description="TCSCs in series with lines (TCSC<k>: {branch, "
-        "reactance, time_constant, limits}); SVCs come from CSVGN1 records of the DYR file")
-    inputs: list[str] = Field(default_factory=lambda: ["G1.Pm"])
-    outputs: list[str] = Field(default_factory=lambda: ["G1.omega"])
-
-    @field_validator("facts")
-    @classmethod
-    def _facts_names(cls, devices):
-        return check_names(devices)
-
-
-class PsseOperatingPoint(StrictParameters):
-    """``load_scale`` multiplies every load (P and Q); ``loads`` single buses' loads
-    (``{"7": {"p": 1.1, "q": 1.1}}``, RAW bus numbers); ``generation_scale`` the scheduled P of
-    every generator but the swing bus's; ``lines_out`` takes branches out of service (``"7-8"``:
-    every circuit between buses 7 and 8; ``"7-8/2"``: the second one listed)."""
-
-    load_scale: PositiveFloat = 1.0
-    loads: dict[str, dict[str, NonNegativeFloat]] = Field(default_factory=dict)
-    generation_scale: PositiveFloat = 1.0
-    lines_out: list[str] = Field(default_factory=list)
-
-
-class EventChanges(PsseOperatingPoint):
-    """The ``changes`` of a simulation event: load scalings and lines out relative to the
-    bound operating point; the generation cannot be rescaled by an event (the mechanical
-    powers are set points: use ``G<n>.Pm`` inputs)."""
-
-    @model_validator(mode="after")
-    def _generation_fixed(self):
-        if self.generation_scale != 1.0:
-            raise ValueError("a disturbance cannot rescale the generation; use G<n>.Pm inputs")
-        return self
-
-
-def resolve_dyr_file(name: str):
-    """A DYR file: a path (absolute or relative to the current directory) or a shipped name."""
-    from pathlib import Path
-
-    path = Path(name).expanduser()
-    if path.is_file():
-        return path.resolve()
-    for candidate in (CASES_DIR / name, CASES_DIR / f"{name}.dyr"):
-        if candidate.is_file():
-            return candidate
-    shipped = ", ".join(sorted(p.name for p in CASES_DIR.glob("*.dyr")))
-    raise ModelError(f"dyr: {name!r} not found (neither a file nor a shipped DYR file; "
-                     f"shipped: {shipped})")
-
-
-def _dyr_blocks(plant, labels, on, rating):
-    """``({generator row: {kind: block}}, {generator row: CSVGN1 record})`` from the DYR file
-    (module docstring; ``labels`` and ``rating`` over the in-service generator rows ``on``)."""
-    p, case = plant.parameters, plant.case
-    found, svc = {}, {}
-    if p.dyr is None:
-        return found, svc
-    models = assembly.dyr_models()
-    index = {(int(case.gen[g, 0]), case.gen_ids[g]): k for k, g in enumerate(on)}
-    seen = defaultdict(dict)
-    ignored = {m.upper() for m in p.ignore_models}
-    for record in grid.read_dyr(resolve_dyr_file(p.dyr)):
-        if record.model in ignored:
-            continue
-        if record.model not in models:
-            raise ModelError(f"{record.where}: DYR model {record.model!r} is not supported "
-                             f"(supported: {', '.join(sorted(models))}); list it in "
-                             "ignore_models to drop it")
-        kind, factory = models[record.model]
-        key = (record.bus, record.identifier)
-        if key not in index:
-            raise ModelError(f"{record.where}: {record.model} for bus {record.bus} machine "
-                             f"{record.identifier!r}: no such generator in service in the "
-                             "RAW file")
-        k = index[key]
-        if kind in seen[k]:
-            raise ModelError(f"{record.where}: a second {kind} model for bus {record.bus} "
-                             f"machine {record.identifier!r} (first on line {seen[k][kind]})")
-        seen[k][kind] = record.line
-        label = labels[k]
-        if kind == "facts":
-            # checked here (the factory's parameter errors name FILE:LINE); built as a
-            # network device once its name is known
-            svc[int(on[k])] = (record, factory(record, "SVC", rating[k],
-                                               system_base_mva=case.base_mva))
-            continue
-        if kind == "machine":
-            block = factory(record, label, rating[k],
-                            source_impedance=complex(case.gen_source_impedance[on[k]]),
-                            system_base_mva=case.base_mva,
-                            base_frequency_hz=p.base_frequency_hz)
-        else:
-            # every control factory takes the system base (ESST3A's current input is on it)
-            block = factory(record, f"{label}.{record.model}", rating[k],
-                            system_base_mva=case.base_mva)
-        found.setdefault(int(on[k]), {})[kind] = block
-    for k, kinds in seen.items():
-        if "facts" in kinds and len(kinds) > 1:
-            other = min(line for kind, line in kinds.items() if kind != "facts")
-            raise ModelError(f"{p.dyr}:{other}: {labels[k]} holds a CSVGN1 SVC (line "
-                             f"{kinds['facts']}) and cannot also have machine or control "
-                             "models")
-    for g, blocks in found.items():
-        k = int(np.flatnonzero(on == g)[0])
-        if "machine" not in blocks:
-            line = min(seen[k].values())
-            raise ModelError(f"{p.dyr}:{line}: {labels[k]} has control models but no machine "
-                             "model in the DYR file")
-        for kind in ("exciter", "stabiliser"):
-            if kind in blocks and blocks["machine"].field_row is None:
-                raise ModelError(f"{p.dyr}:{seen[k][kind]}: {labels[k]} is a classical machine "
-                                 f"(no field winding): its {kind} model has nothing to act on; "
-                                 "list the model in ignore_models")
-    return found, svc
+from .facts import (check_driven_limits, limit_reached, svc_generators, tcsc_branches,
+                    tcsc_devices)
+from .plant import resolve_case_file
+from .psse_dynamics import assemble_generators, dyr_blocks
+from .psse_network import branch_rows, machine_powers, network_at
+from .psse_parameters import EventChanges, PsseOperatingPoint, PsseParameters
 
 
 class PsseCasePlant(Plant):
@@ -213,6 +63,10 @@ class PsseCasePlant(Plant):
     summary = "PSS/E RAW case (v32/v33) with its DYR dynamics (GENCLS, GENROU, GENSAL, ...)"
     Parameters = PsseParameters
     OperatingPointParameters = PsseOperatingPoint
+    # the RAW case at an operating point (.psse_network), as methods of the plant
+    _network_at = network_at
+    _branch_rows = branch_rows
+    _machine_powers = machine_powers
 
     @classmethod
     def conformance_examples(cls, workdir) -> list[dict]:
@@ -235,7 +89,7 @@ class PsseCasePlant(Plant):
         row_of = {int(b): k for k, b in enumerate(self.case.bus[self.network.buses, 0])}
         on = np.flatnonzero((gen[:, 7] > 0) & np.isin(gen[:, 0], list(row_of)))
         rating = np.where(gen[on, 6] > 0, gen[on, 6], self.case.base_mva)
-        dyr, svc = _dyr_blocks(self, [f"G{g + 1}" for g in on], on, rating)
+        dyr, svc = dyr_blocks(self, [f"G{g + 1}" for g in on], on, rating)
         case_row = {int(b): k for k, b in enumerate(self.case.bus[:, 0])}
         self.svc = svc_generators(self, {g: r for g, (r, _) in svc.items()}, on,
                                   case_row)
@@ -251,7 +105,7 @@ class PsseCasePlant(Plant):
         if unknown:
             raise ModelError(f"machines: {unknown[0]!r} is not an in-service generator "
                              f"(generators: {', '.join(self.labels)})")
-        self.generators = self._generators(on, dyr)
+        self.generators = assemble_generators(self, on, dyr)
         self.tcsc_branch = tcsc_branches(self)
         slack_bus = int(np.flatnonzero(self.network.bus_type == grid.BusType.SLACK)[0])
         self.reference = p.reference_generator or self.labels[
@@ -264,26 +118,6 @@ class PsseCasePlant(Plant):
         self._template = self._system(net.fixed.toarray(),
                                       assembly.Loads(*np.zeros((3, len(self.network.buses)))))
         self._signals()
-
-    def _generators(self, on, dyr):
-        """Each in-service machine's blocks: the DYR file's, a classical machine with the
-        parameters' data where it names no machine (module docstring)."""
-        p, case = self.parameters, self.case
-        rating = np.where(case.gen[on, 6] > 0, case.gen[on, 6], case.base_mva)
-        generators = []
-        for k, label in enumerate(self.labels):
-            blocks = dyr.get(int(on[k]), {})
-            if "machine" not in blocks:
-                data = p.machines.get(label, p.default_machine)
-                source = complex(case.gen_source_impedance[on[k]]) \
-                    if case.gen_source_impedance is not None else 0j
-                blocks["machine"] = classical(
-                    label, data.inertia_h, data.damping, data.transient_reactance,
-                    max(source.real, 0.0), machine_base_mva=rating[k],
-                    system_base_mva=case.base_mva, base_frequency_hz=p.base_frequency_hz)
-            ordered = tuple(blocks[kind] for kind in KIND_ORDER if kind in blocks)
-            generators.append(assembly.Generator(label, int(self.machine_bus[k]), ordered))
-        return generators
 
     # -- the assembled system ---------------------------------------------------------------
     def _devices(self, susceptance=None):
@@ -323,60 +157,6 @@ class PsseCasePlant(Plant):
             self._outputs = system.signal_index(p.outputs)
         except ModelError as exc:
             raise ModelError(f"outputs: {exc}") from None
-
-    def _network_at(self, op: PsseOperatingPoint):
-        """Branches, the dynamic system's and the load flow's admittance matrices, loads
-        (constant power, and the RAW file's constant-current and constant-admittance parts,
-        all scaled alike) and generation of an operating point."""
-        net = self.network
-        zero = np.zeros(len(net.buses), complex)
-        parts = [net.load, zero if net.load_current is None else net.load_current,
-                 zero if net.load_admittance is None else net.load_admittance]
-        scale = np.full(len(net.buses), op.load_scale * (1 + 1j))
-        numbers = {name[3:]: k for k, name in enumerate(net.names)}
-        for bus, factor in op.loads.items():
-            if bus not in numbers or set(factor) - {"p", "q"}:
-                raise ModelError(f"loads: {bus!r} is not a bus of {self.case.file} (or not "
-                                 "{p, q} scalings)")
-            k = numbers[bus]
-            scale[k] = scale[k].real * factor.get("p", 1.0) \
-                + 1j * scale[k].imag * factor.get("q", 1.0)
-        load = tuple(part.real * scale.real + 1j * part.imag * scale.imag for part in parts)
-        generation = net.generation.copy()
-        scaled = net.bus_type != grid.BusType.SLACK
-        generation[scaled] = generation[scaled].real * op.generation_scale \
-            + 1j * generation[scaled].imag
-        service = net.branches.in_service.copy()
-        for line in op.lines_out:
-            rows = self._branch_rows(line)
-            carrying = [n for n, k in self.tcsc_branch.items() if k in rows]
-            if carrying:
-                raise ModelError(f"lines_out: {line!r} carries {carrying[0]}; a line with a "
-                                 "TCSC cannot be taken out")
-            service[rows] = False
-        branches = net.branches.with_service(service)
-        # sparse: the load flow's sparse Newton steps are the faster from ~100 buses on
-        # (benchmarks/bench_grid.py); the assembler densifies it for the network Jacobian
-        network = self._network(branches)
-        ybus = network.admittance_matrix([self.parameters.facts[n].reactance
-                                          for n in self.tcsc_branch])
-        return branches, network.fixed, ybus, load, generation
-
-    def _branch_rows(self, line: str, field: str = "lines_out"):
-        ends, _, circuit = line.partition("/")
-        numbers = {name[3:]: k for k, name in enumerate(self.network.names)}
-        parts = ends.split("-")
-        br = self.network.branches
-        if len(parts) == 2 and all(b in numbers for b in parts):
-            f, t = (numbers[b] for b in parts)
-            rows = np.flatnonzero(((br.from_bus == f) & (br.to_bus == t))
-                                  | ((br.from_bus == t) & (br.to_bus == f)))
-            if circuit:
-                rows = rows[int(circuit) - 1:int(circuit)] if circuit.isdigit() else []
-            if len(rows):
-                return rows
-        raise ModelError(f"{field}: {line!r} is not a branch of {self.case.file} "
-                         "('<from>-<to>' or '<from>-<to>/<circuit>')")
 
     # -- names --------------------------------------------------------------------------
     @property
@@ -528,30 +308,6 @@ class PsseCasePlant(Plant):
         return {"fx": j["fx"], "fz": j["fz"], "fu": j["fs"][:, cols], "gx": j["gx"],
                 "gz": j["gz"], "gu": j["gs"][:, cols], "hx": j["hx"], "hz": j["hz"],
                 "hu": j["hs"][:, cols]}
-
-    def _machine_powers(self, bus_generation, generation_scale):
-        """Each machine's share of its bus's solved generation (pu): several machines at a bus
-        share P as scheduled (at the swing bus, the solved total in proportion to the schedule,
-        equally if all are 0) and Q in proportion to their Q ranges ``QT - QB`` (equally when a
-        range is not finite or all are 0), as MATPOWER's ``pfsoln`` divides Q."""
-        gen, base = self.case.gen[self._gen_rows], self.case.base_mva
-        bus = self.machine_bus
-        powers = bus_generation[bus].copy()
-        for b in np.unique(bus):
-            at = np.flatnonzero(bus == b)
-            if at.size == 1:
-                continue
-            total = bus_generation[b]
-            scheduled = gen[at, 1] / base
-            if self.network.bus_type[b] != grid.BusType.SLACK:
-                scheduled = scheduled * generation_scale
-            share_p = scheduled / scheduled.sum() if scheduled.sum() else np.full(at.size,
-                                                                                  1 / at.size)
-            spread = gen[at, 3] - gen[at, 4]
-            share_q = spread / spread.sum() if np.all(np.isfinite(spread)) and spread.sum() > 0 \
-                else np.full(at.size, 1 / at.size)
-            powers[at] = total.real * share_p + 1j * total.imag * share_q
-        return powers
 
     def equilibrium(self, operating_point: OperatingPoint) -> Equilibrium:
         op = PsseOperatingPoint(**dict(operating_point.parameters))
