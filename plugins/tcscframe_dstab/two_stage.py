@@ -108,26 +108,30 @@ class DStabilityParameters(StrictParameters):
         return value
 
 
-def automatic_design_orders(models) -> tuple[tuple[int, ...], str]:
+def automatic_design_orders(models, method: str = "modal") -> tuple[tuple[int, ...], str]:
     """The design orders ``design_order: auto`` tries, and why: the smallest that keeps every
     mode the modal reduction must keep (:func:`required_design_order`), then 1.5 and 2 times
-    it, each below the full order."""
-    from tcscframe.reduction.reduced_design import required_design_order
+    it, each below the full order; with the modal reduction each the order it really gives
+    (whole modes: one below when a complex pair does not fit), none twice."""
+    from tcscframe.reduction.reduced_design import modal_reduced_order, required_design_order
 
     required = required_design_order(models)
     n = models[0].n_states
     orders = []
     for factor in (1.0, 1.5, 2.0):
         order = min(int(np.ceil(factor * required.order)), n - 1)
+        if order >= 1 and method == "modal":
+            order = modal_reduced_order(models, order)
         if order >= 1 and order not in orders:
             orders.append(order)
     return tuple(orders), required.explain()
 
 
-def _automatic_design_order(attempt, models, name, specification) -> DesignResult:
+def _automatic_design_order(attempt, models, name, specification,
+                            method: str = "modal") -> DesignResult:
     from dataclasses import replace
 
-    orders, why = automatic_design_orders(models)
+    orders, why = automatic_design_orders(models, method)
     tried, result = [], None
     for order in orders:
         result = attempt(order)
@@ -247,7 +251,8 @@ class DStabilityLmi(Synthesiser):
 
             if p.design_order != "auto":
                 return attempt(p.design_order)
-            return _automatic_design_order(attempt, models, self.name, specification)
+            return _automatic_design_order(attempt, models, self.name, specification,
+                                           p.model_reduction)
         return self.design(models, specification, backend)
 
     def design(self, models, specification: Specification, backend) -> DesignResult:

@@ -178,8 +178,18 @@ def _modal(models, order, force_damping, band_hz):
     if order < required.order:
         raise ModelError(f"design_order {order} is too small for the modal reduction: "
                          f"{required.explain()}")
+    chosen, size = _select(basis, ranked, order)
+    index = [i for g, _r in chosen for i in basis.groups[g]]
+    V, W = basis.T[:, index], basis.T_inv[index].T
+    kept = tuple((complex(basis.eigenvalues[g]), reason) for g, reason in chosen)
+    return V, W, kept, (), _shortfall_note(order, size, basis.T.shape[0])
+
+
+def _select(basis, ranked, order):
+    """The ranked modes kept at ``order``, whole (a complex pair is never split): ``([(group,
+    reason)], states)``, ``states`` one below ``order`` when only a pair is left to add."""
     chosen, size = [], 0
-    for priority, _key, g, reason in ranked:
+    for _priority, _key, g, reason in ranked:
         width = len(basis.groups[g])
         if size + width > order:
             continue
@@ -187,10 +197,16 @@ def _modal(models, order, force_damping, band_hz):
         size += width
         if size == order:
             break
-    index = [i for g, _r in chosen for i in basis.groups[g]]
-    V, W = basis.T[:, index], basis.T_inv[index].T
-    kept = tuple((complex(basis.eigenvalues[g]), reason) for g, reason in chosen)
-    return V, W, kept, (), _shortfall_note(order, size, basis.T.shape[0])
+    return chosen, size
+
+
+def modal_reduced_order(models: Sequence[LinearModel], order: int, force_damping: float = 0.1,
+                        band_hz: tuple[float, float] = (0.1, 2.5)) -> int:
+    """The order :func:`reduce_polytope` gives ``models`` at ``order`` with the modal method:
+    ``order``, or one below when the next mode is a complex pair (no projection, no
+    warning; ``order`` at least :func:`required_design_order`)."""
+    basis, B_m, C_m = _mean_basis(tuple(models))
+    return _select(basis, _ranked_modes(basis, B_m, C_m, force_damping, band_hz), order)[1]
 
 
 def _shortfall_note(order: int, size: int, n: int) -> str:
@@ -488,5 +504,6 @@ def certify_on_polytope(controller, uncertainty, specification: Specification, b
 
 
 __all__ = ["METHODS", "PolytopeReduction", "ReducedOrderWarning", "RequiredOrder",
-           "VERDICT_CERTIFIED", "VERDICT_UNCERTIFIED", "certify_on_polytope", "reduce_polytope",
+           "VERDICT_CERTIFIED", "VERDICT_UNCERTIFIED", "certify_on_polytope",
+           "modal_reduced_order", "reduce_polytope",
            "reduce_then_design", "required_design_order", "reduced_vertices_keep_modes"]

@@ -137,6 +137,27 @@ def test_automatic_design_order_starts_at_the_required_order_and_records_the_tri
         assert all(t["status"] != "feasible" for t in tried[:-1])
 
 
+def test_automatic_design_orders_are_the_true_orders_none_twice():
+    """Four complex pairs, one below 10 % damping: the modal reduction must keep 2 states; 1.5
+    times that asks for 3, which whole modes cannot fill (it gives 2, the first order again),
+    so design_order auto tries 2 and 4 only."""
+    import scipy.linalg as sla
+
+    from tcscframe_dstab.two_stage import automatic_design_orders
+
+    blocks = []
+    for zeta, hz in ((0.02, 3.0), (0.4, 4.0), (0.4, 5.0), (0.4, 6.0)):
+        wn = 2 * np.pi * hz
+        sigma, wd = -zeta * wn, wn * np.sqrt(1 - zeta ** 2)
+        blocks.append(np.array([[sigma, wd], [-wd, sigma]]))
+    B = np.zeros((8, 1))
+    B[0::2, 0] = 1.0
+    model = LinearModel(sla.block_diag(*blocks), B, B.T.copy(), name="pairs")
+    orders, why = automatic_design_orders([model])
+    assert orders == (2, 4) and "needs design_order >= 2" in why
+    assert automatic_design_orders([model], "balanced")[0] == (2, 3, 4)
+
+
 def test_the_verification_stage_reuses_the_designs_certificate_of_the_controller(
         tmp_path, write_yaml, monkeypatch):
     """reduce-design-certify already solved the certificate of the controller on the full
