@@ -13,6 +13,7 @@ from .core import (StableUnstableSplit, is_kept_pole, stable_unstable_split, par
                    SpecificationKept, specification_criterion)
 from .reduced_design import (PolytopeReduction, ReducedOrderWarning, reduce_polytope,
                              reduce_then_design, reduced_vertices_keep_modes, RequiredOrder,
+                             modal_reduced_order,
                              required_design_order, certify_on_polytope, VERDICT_CERTIFIED,
                              VERDICT_UNCERTIFIED)
 from .targeted import TargetedRegions, certify_floor, target_projection, targeted_regions
@@ -24,7 +25,7 @@ __all__ = [
     "reduction_verdict", "ReductionCheck", "verify_reduction", "verification_criterion",
     "SpecificationKept", "specification_criterion",
     "PolytopeReduction", "ReducedOrderWarning", "reduce_polytope", "reduce_then_design",
-    "reduced_vertices_keep_modes",
+    "reduced_vertices_keep_modes", "modal_reduced_order",
     "RequiredOrder", "required_design_order", "certify_on_polytope", "VERDICT_CERTIFIED",
     "VERDICT_UNCERTIFIED", "TargetedRegions", "certify_floor", "target_projection",
     "targeted_regions",
