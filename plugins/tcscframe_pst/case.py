@@ -14,13 +14,16 @@ import numpy as np
 
 from tcscframe.errors import ModelError
 
-from .columns import (BUS, EXCITER, LINE, LOAD, MACHINE, PSS, SIMULATION_ONLY, TABLES, TCSC,
-                      UNSUPPORTED, column_values)
+from .columns import (BUS, EXCITER, LINE, LOAD, MACHINE, OPTIONAL, PSS, SIMULATION_ONLY,
+                      TABLES, TCSC, UNSUPPORTED, column_values)
 from .reader import CaseFileError, Table, read_case_file
 
 CASES_DIR = Path(__file__).resolve().parent / "cases"
 #: Exciter types of ``exc_con`` column 1 and the PST model file each stands for.
 EXCITER_MODELS = {0: "smpexc", 1: "exc_dc12 (DC1)", 2: "exc_dc12 (DC2)", 3: "exc_st3"}
+#: Turbine models of ``tg_con`` column 1 and the PST model file each stands for.
+GOVERNOR_MODELS = {1: "tg", 2: "tg_hydro"}
+SUPPORTED_GOVERNORS = (1,)
 SUPPORTED_EXCITERS = (0, 1, 2, 3)
 
 
@@ -47,7 +50,7 @@ class PstCase:
     file : str
     base_mva : float
         System base (PST's ``basmva``, 100 MVA).
-    bus, line, machine, exciter, pss, load, tcsc, svc : dict field -> ndarray
+    bus, line, machine, exciter, pss, load, tcsc, svc, governor : dict field -> ndarray
         One array per column (see :mod:`tcscframe_pst.columns`), rows as in the file after
         the overrides.
     line_labels : tuple of str
@@ -68,6 +71,7 @@ class PstCase:
     svc: Mapping[str, np.ndarray]
     line_labels: tuple[str, ...]
     ignored: tuple[str, ...] = field(default=())
+    governor: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def n_buses(self) -> int:
@@ -114,7 +118,8 @@ def _table(tables: dict, name: str, override, file: str) -> Table | None:
 def _check_unsupported(tables, ignore: Sequence[str], file: str) -> list[str]:
     ignored = []
     for name, table in tables.items():
-        if name in SIMULATION_ONLY:
+        if name in SIMULATION_ONLY or (name in OPTIONAL and name in ignore
+                                       and table.values.size):
             ignored.append(name)
         elif name in UNSUPPORTED and table.values.size:
             if name in ignore:
@@ -178,12 +183,17 @@ def load_case(file: str, overrides=None) -> PstCase:
         (lambda key: None)
     ignore = tuple(get("ignore_tables") or ())
     ignored = _check_unsupported(tables, ignore, file)
+    dropped = [name for name in OPTIONAL if name in ignore]
+    for name in dropped:
+        if get(name) is not None:
+            raise ModelError(f"overrides.{name} is given and listed in "
+                             "overrides.ignore_tables: give one of them")
     for required in ("bus", "line", "mac_con"):
         if required not in tables or not tables[required].values.size:
             raise CaseFileError(file, 1, f"the case has no {required!r} table")
     data = {}
     for name, spec in TABLES.items():
-        table = _table(tables, name, get(name), file)
+        table = None if name in dropped else _table(tables, name, get(name), file)
         if table is None or not table.values.size:
             data[name] = {c.field: np.zeros(0) for c in spec}
             continue
@@ -194,7 +204,8 @@ def load_case(file: str, overrides=None) -> PstCase:
                    machine=data["mac_con"], exciter=data["exc_con"], pss=data["pss_con"],
                    load=data["load_con"], tcsc=data["tcsc_con"],
                    svc=data["svc_con"],
-                   line_labels=_line_labels(data["line"]), ignored=tuple(ignored))
+                   line_labels=_line_labels(data["line"]), ignored=tuple(ignored),
+                   governor=data["tg_con"])
     _validate(case)
     _validate_topology(case)
     return case
@@ -285,6 +296,7 @@ def _validate(case: PstCase) -> None:
             raise _row_error(case, "pss_con", pss, k, f"machine {number} has no exciter")
         if pss["tw"][k] <= 0 or pss["t2"][k] <= 0:
             raise _row_error(case, "pss_con", pss, k, "T_w and the first lag T_2 must be > 0")
+    _validate_governors(case, gen_of_machine)
     load = case.load
     for k in range(len(load["bus"])):
         p = load["p_power"][k] + load["p_current"][k]
@@ -303,3 +315,18 @@ def _validate(case: PstCase) -> None:
     for k in range(len(case.tcsc["number"])):
         if case.tcsc["t"][k] <= 0:
             raise _row_error(case, "tcsc_con", case.tcsc, k, "time constant must be > 0")
+
+
+def _validate_governors(case: PstCase, machines: set) -> None:
+    tg = case.governor
+    for k, (kind, number) in enumerate(zip(tg["type"].astype(int), tg["machine"].astype(int))):
+        if kind not in GOVERNOR_MODELS:
+            raise _row_error(case, "tg_con", tg, k, f"turbine model {kind} is unknown (1: tg)")
+        if kind not in SUPPORTED_GOVERNORS:
+            raise _row_error(case, "tg_con", tg, k, f"turbine model {kind} "
+                             f"({GOVERNOR_MODELS[kind]}.m) is not supported (1: tg is); list "
+                             "tg_con in overrides.ignore_tables to drop the governors")
+        if number not in machines:
+            raise _row_error(case, "tg_con", tg, k, f"machine {number} is not in mac_con")
+    if len(set(tg["machine"].astype(int))) != len(tg["machine"]):
+        raise CaseFileError(case.file, 1, "tg_con: one turbine-governor per machine")

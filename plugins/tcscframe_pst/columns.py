@@ -1,7 +1,7 @@
 """The column mapping of every PST table tcscframe reads (1-based column numbers, as in the
 comments of PST's case files and in PST's model files ``loadflow.m``, ``y_sparse.m``,
 ``mac_sub.m``, ``mac_tra.m``, ``mac_em.m``, ``smpexc.m``, ``exc_dc12.m``, ``pss.m``,
-``nc_load.m``, ``tcsc.m``, ``svc.m``).
+``nc_load.m``, ``tcsc.m``, ``svc.m``, ``tg.m``).
 
 Each table is a tuple of :class:`Column`: ``(number, field, meaning, default when the column is
 absent)``; a default of ``None`` marks a required column. Columns not listed are ignored (and
@@ -120,6 +120,19 @@ PSS = (
     Column(10, "min", "output lower limit, pu", 0.0),
 )
 
+GOVERNOR = (
+    Column(1, "type", "turbine model: 1 tg (governor, servo, reheat; 2, tg_hydro, is refused)"),
+    Column(2, "machine", "machine number"),
+    Column(3, "speed_setpoint", "speed set point w_f, pu"),
+    Column(4, "gain", "steady-state gain 1/R, pu power per pu speed (R the droop)"),
+    Column(5, "t_max", "maximum power order T_max, pu on the machine base"),
+    Column(6, "ts", "servo time constant T_s, s"),
+    Column(7, "tc", "governor time constant T_c, s"),
+    Column(8, "t3", "transient gain time constant T_3, s"),
+    Column(9, "t4", "HP section time constant T_4, s"),
+    Column(10, "t5", "reheater time constant T_5, s"),
+)
+
 LOAD = (
     Column(1, "bus", "bus number"),
     Column(2, "p_power", "share of the bus's load P that is constant power"),
@@ -151,15 +164,17 @@ SVC = (
 )
 
 TABLES = {"bus": BUS, "line": LINE, "mac_con": MACHINE, "exc_con": EXCITER + EXCITER_ST3,
-          "pss_con": PSS,
+          "pss_con": PSS, "tg_con": GOVERNOR,
           "load_con": LOAD, "tcsc_con": TCSC, "svc_con": SVC}
 
 #: Tables that only steer PST's time simulation or plotting: read, then ignored.
 SIMULATION_ONLY = ("sw_con",)
+#: Tables of models tcscframe implements that a case may still drop by listing them in
+#: ``ignore_tables`` (the equilibrium report then says so).
+OPTIONAL = ("tg_con",)
 #: Tables of models tcscframe does not implement: an error when non-empty, unless listed in
 #: ``ignore_tables`` (then they are dropped and the equilibrium report says so).
 UNSUPPORTED = {
-    "tg_con": "turbine-governor models (tg.m, tg_hydro.m)",
     "ind_con": "induction motors (mac_ind.m)",
     "igen_con": "induction generators (mac_igen.m)",
     "mld_con": "motor loads (mac_ind.m)",

@@ -1,4 +1,5 @@
-"""Equilibrium of a PST-case plant: load flow, machines, exciters and stabilisers at rest."""
+"""Equilibrium of a PST-case plant: load flow, machines, exciters, stabilisers and
+turbine-governors at rest."""
 
 from __future__ import annotations
 
@@ -59,6 +60,8 @@ def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
     e0, efd = np.where(classical, rest.efd, 0.0), np.where(classical, 0.0, rest.efd)
     reference_angle = float(delta[plant.reference]) if plant.reference is not None else 0.0
     xc, vref = _controls_at_rest(plant, delta, s, i_d, i_q, vb, efd)
+    # each governor's P_ref so that its mechanical power is the machine's (PST's tg_pot(:, 5))
+    xg, pref = plant.governors.initialise(te)
     # Generation at a bus without a machine (datane.m's bus 29) is a negative load of the
     # bus's load model, so that the solved load flow is an equilibrium of the network.
     # An SVC bus's Q is the SVC's (PST svc.m: B_cv = Q_gen / V^2).
@@ -83,7 +86,7 @@ def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
     setpoints = Setpoints(
         pm=te, vref=vref, efd=efd, e0=e0,
         load_z=loads.impedance, load_i=loads.current, load_p=loads.power,
-        in_service=in_service, reference_angle=reference_angle, svc_vref=svc_vref)
+        in_service=in_service, reference_angle=reference_angle, svc_vref=svc_vref, pref=pref)
     x = np.zeros(len(lay.state_names))
     has = lay.delta >= 0
     x[lay.delta[has]] = delta[has]
@@ -91,6 +94,7 @@ def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
     present = lay.flux >= 0
     x[lay.flux[present]] = s[present]
     x[lay.controls] = xc
+    x[lay.governors] = xg
     x[lay.svc] = b_svc
     lead = lay.svc_lead >= 0
     x[lay.svc_lead[lead]] = (b_svc * (1 - plant.svc_ratio) / svc["gain"])[lead] \
@@ -99,7 +103,8 @@ def solve_equilibrium(plant, operating_point, op) -> Equilibrium:
     u = np.zeros(len(plant.input_names))
     bound = plant.at(Equilibrium(operating_point, x, z, u, np.zeros(len(plant.output_names)),
                                  {"setpoints": setpoints.as_dict()}))
-    diagnostics = _diagnostics(plant, flow, s_machine, delta, efd, vref, in_service, lines_out)
+    diagnostics = _diagnostics(plant, flow, s_machine, delta, efd, vref, pref, in_service,
+                               lines_out)
     diagnostics["setpoints"] = setpoints.as_dict()
     return Equilibrium(operating_point, x, z, u, bound.h(x, z, u), diagnostics)
 
@@ -133,7 +138,8 @@ def _controls_at_rest(plant, delta, s, i_d, i_q, vb, efd):
     return xc, vref
 
 
-def _diagnostics(plant, flow, s_machine, delta, efd, vref, in_service, lines_out) -> dict:
+def _diagnostics(plant, flow, s_machine, delta, efd, vref, pref, in_service,
+                 lines_out) -> dict:
     case = plant.case
     base = case.base_mva
     voltage = flow.voltage
@@ -155,4 +161,6 @@ def _diagnostics(plant, flow, s_machine, delta, efd, vref, in_service, lines_out
                          for k, n in enumerate(case.bus["number"])},
         "exciter_references": {plant.labels[m]: float(vref[e])
                                for e, m in enumerate(plant.controls.machines)},
+        "governor_references": {plant.labels[m]: float(pref[g])
+                                for g, m in enumerate(plant.governors.machines)},
     }

@@ -95,6 +95,17 @@ def analytic_jacobians(plant, x, z, u) -> dict:
         fz[rows] += b_c @ ds_dz
         fu[rows] += b_c @ ds_du
 
+    # -- turbine-governors: their states read the machine's speed, their P_m enters the
+    # swing row (constant-torque swing: d omega'/d P_m = 1/(2H)) --------------------------
+    g = plant.governors
+    if len(g):
+        a_g, b_g, c_g, d_g = g.linearise(q["xg"], q["omega"], sp.pref)
+        rows, speed = lay.governors, lay.omega[g.machines]
+        fx[np.ix_(rows, rows)] += a_g
+        fx[rows[:, None], speed[None, :]] += b_g
+        fx[np.ix_(speed, rows)] += c_g / two_h[g.machines][:, None]
+        fx[speed, speed] += d_g / two_h[g.machines]
+
     # -- mechanical power and TCSC inputs ------------------------------------------------
     for col, signal in enumerate(plant._inputs):
         if signal.kind == "Pm":

@@ -22,7 +22,8 @@ class Layout:
     """Where everything lives in ``x``, ``z`` and ``u``.
 
     x = machine states (per machine: delta unless reference, omega, its flux states), then
-    the exciter/PSS states, then one susceptance per TCSC.
+    the exciter/PSS states, then the turbine-governors' states, then one susceptance per
+    TCSC, then the SVCs'.
     z = (id, iq) of every machine (machine base), then (Re V, Im V) of every bus.
     """
 
@@ -32,6 +33,7 @@ class Layout:
     omega: np.ndarray      # (n_m,)
     flux: np.ndarray       # (n_m, 4) index or -1
     controls: np.ndarray   # (n_c,) indices of the control states
+    governors: np.ndarray  # (n_g,) indices of the turbine-governor states
     tcsc: np.ndarray       # (n_t,)
     svc: np.ndarray        # (n_s,) index of each SVC's susceptance B_cv
     svc_lead: np.ndarray   # (n_s,) index of its lead-lag state B_con, or -1
@@ -51,7 +53,7 @@ class Layout:
         return 2 * self.n_m + self.n_b + np.arange(self.n_b)
 
 
-def build_layout(case, machines, controls, reference: int | None) -> Layout:
+def build_layout(case, machines, controls, governors, reference: int | None) -> Layout:
     labels = machine_labels(case)
     names, n_m = [], case.n_machines
     delta, omega = np.full(n_m, -1), np.zeros(n_m, int)
@@ -69,6 +71,9 @@ def build_layout(case, machines, controls, reference: int | None) -> Layout:
     start = len(names)
     names += list(controls.names)
     control_idx = np.arange(start, len(names))
+    start = len(names)
+    names += list(governors.names)
+    governor_idx = np.arange(start, len(names))
     tcsc = np.arange(len(names), len(names) + len(case.tcsc["number"]))
     names += [f"TCSC{int(n)}.B" for n in case.tcsc["number"]]
     svc, svc_lead = [], []
@@ -81,7 +86,8 @@ def build_layout(case, machines, controls, reference: int | None) -> Layout:
     buses = [int(b) for b in case.bus["number"]]
     algebraic = ([f"{g}.Id" for g in labels] + [f"{g}.Iq" for g in labels]
                  + [f"bus{b}.Vre" for b in buses] + [f"bus{b}.Vim" for b in buses])
-    return Layout(tuple(names), tuple(algebraic), delta, omega, flux, control_idx, tcsc,
+    return Layout(tuple(names), tuple(algebraic), delta, omega, flux, control_idx,
+                  governor_idx, tcsc,
                   np.array(svc, int), np.array(svc_lead, int), n_m,
                   case.n_buses)
 

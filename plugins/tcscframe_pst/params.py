@@ -63,13 +63,17 @@ class Overrides(StrictParameters):
     load_con: Optional[Union[str, Rows]] = None
     tcsc_con: Optional[Union[str, Rows]] = None
     svc_con: Optional[Union[str, Rows]] = None
+    tg_con: Optional[Union[str, Rows]] = Field(
+        None, description="turbine-governors (PST tg.m rows: type 1, machine, w_f, 1/R, "
+                          "T_max, T_s, T_c, T_3, T_4, T_5)")
     load_model: Optional[LoadModel] = Field(
         None, description="one ZIP split for every load bus (replaces load_con)")
     lines_out: list[str] = Field(default_factory=list, description="lines out of service in "
                                  "every operating point, 'FROM-TO' or 'FROM-TO/CIRCUIT'")
     load_scale: PositiveFloat = Field(1.0, description="multiplies every load's P and Q")
     ignore_tables: list[str] = Field(
-        default_factory=list, description="tables of unsupported models to drop (tg_con...)")
+        default_factory=list, description="tables to drop: unsupported models (ind_con...) "
+                                          "or the file's turbine-governors (tg_con)")
 
 
 class PstParameters(StrictParameters):

@@ -9,7 +9,7 @@ the system base. See ``docs/pst-cases.md`` for the equations and their PST sourc
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Mapping
 
@@ -24,6 +24,7 @@ from tcscframe.types import Equilibrium, OperatingPoint
 
 from .case import PstCase, load_case, remove_lines
 from .controls import SIGNALS, Controls
+from .governors import Governors
 from .layout import build_layout, machine_labels, parse_inputs, parse_outputs
 from .machines import build_machines, machine_models
 from .network import admittance_matrix, branch_admittances, check_connected, solve_load_flow
@@ -44,6 +45,7 @@ class Setpoints:
     in_service: np.ndarray    # bool per line
     reference_angle: float
     svc_vref: np.ndarray      # SVC voltage references
+    pref: np.ndarray = field(default_factory=lambda: np.zeros(0))   # governors' P_ref
 
     def as_dict(self) -> dict:
         return arrays_as_dict(self.__dict__)
@@ -55,8 +57,8 @@ class Setpoints:
 
 class PstCasePlant(Plant):
     """A multimachine power system read from a PST case file (``mac_sub``, ``mac_tra``,
-    ``mac_em`` machines; ``smpexc``, ``exc_dc12`` exciters; ``pss``; non-conforming loads;
-    ``tcsc``), with PST's load flow, its network conventions and its named signals.
+    ``mac_em`` machines; ``smpexc``, ``exc_dc12``, ``exc_st3`` exciters; ``pss``; ``tg``
+    turbine-governors; non-conforming loads; ``tcsc``, ``svc``), with PST's load flow, its network conventions and its named signals.
 
     Bind to an operating point with :meth:`at` (``plant.at(plant.equilibrium(op))``).
     """
@@ -92,8 +94,10 @@ class PstCasePlant(Plant):
                                        p.frequency_hz)
         self.machine_models = machine_models(case.machine)
         self.controls = Controls(case, self.labels, 1.0 / self.machines.scale)
+        self.governors = Governors(case, self.labels)
         self.reference = self._reference_machine()
-        self.layout = build_layout(case, self.machines, self.controls, self.reference)
+        self.layout = build_layout(case, self.machines, self.controls, self.governors,
+                                   self.reference)
         self.machine_bus = case.bus_index(case.machine["bus"])
         self.omega_s = 2 * np.pi * p.frequency_hz
         n_e = self.controls.n_exciters
@@ -244,7 +248,7 @@ class PstCasePlant(Plant):
 
         loads = self.loads.scaled(p_scale, q_scale)
         new = Setpoints(sp.pm, sp.vref, sp.efd, sp.e0, loads.impedance, loads.current,
-                        loads.power, in_service, sp.reference_angle, sp.svc_vref)
+                        loads.power, in_service, sp.reference_angle, sp.svc_vref, sp.pref)
         bound = type(self).__new__(type(self))
         bound.__dict__.update(self.__dict__)
         bound._setpoints = new
@@ -306,7 +310,7 @@ class PstCasePlant(Plant):
         pe_gen = v_d * i_d + v_q * i_q
         return dict(delta=delta, omega=omega, s=s, i_d=i_d, i_q=i_q, V=voltage, sin=sin,
                     cos=cos, v_d=v_d, v_q=v_q, e_d=e_d, e_q=e_q, psi_d=psi_d, psi_q=psi_q,
-                    xc=x[lay.controls],
+                    xc=x[lay.controls], xg=x[lay.governors],
                     vref=sp.vref + vref_sig,
                     pm_sig=pm_sig, tcsc_sig=tcsc_sig, B=x[lay.tcsc], vt=vt, pe_gen=pe_gen,
                     svc_sig=svc_sig, B_svc=x[lay.svc],
@@ -354,7 +358,8 @@ class PstCasePlant(Plant):
         has = lay.delta >= 0
         dx[lay.delta[has]] = self.omega_s * (q["omega"][has] - frame)
         te = ms.torque(q["e_d"], q["e_q"], q["i_d"], q["i_q"])
-        dx[lay.omega] = ms.swing_rate(q["omega"], sp.pm + q["pm_sig"], te)
+        dx[lay.omega] = ms.swing_rate(q["omega"], self.mechanical_power(q, dx) + q["pm_sig"],
+                                      te)
         rate = ms.flux_rates(q["s"], q["i_d"], q["i_q"], efd)
         present = lay.flux >= 0
         dx[lay.flux[present]] = rate[present]
@@ -372,6 +377,18 @@ class PstCasePlant(Plant):
             dx[lay.svc_lead[lead]] = (((1 - r) * err - q["B_con"]) / np.where(
                 lead, v["tb"], 1.0))[lead]
         return dx
+
+    def mechanical_power(self, q, dx=None) -> np.ndarray:
+        """Every machine's mechanical power (machine base, without the ``G<n>.Pm`` inputs):
+        a governed machine's from its turbine-governor (whose state derivatives go into
+        ``dx`` when given), the others' the operating point's."""
+        pm = self.setpoints.pm.copy()
+        g = self.governors
+        if len(g):
+            rates, pm[g.machines] = g.evaluate(q["xg"], q["omega"], self.setpoints.pref)
+            if dx is not None:
+                dx[self.layout.governors] = rates
+        return pm
 
     def network_residual(self, q) -> np.ndarray:
         """Current balance of every bus (complex): generation - loads - Y V - TCSC."""

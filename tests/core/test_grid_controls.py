@@ -17,8 +17,10 @@ from tcscframe.grid.components import Block
 from tcscframe.grid.components import exciters as ex
 from tcscframe.grid.components import governors as gov
 from tcscframe.grid.components import stabilisers as pss
+from tcscframe.grid.components.control import ParameterError
 from tcscframe.grid.components.pst_controls import (PSTDCExciter, PSTSimpleExciter,
-                                                    PSTST3Exciter, PSTStabiliser)
+                                                    PSTST3Exciter, PSTStabiliser,
+                                                    PSTTurbineGovernor)
 from tcscframe.grid.dyr import read_dyr
 from tcscframe.testing.components import check_block_jacobians
 
@@ -66,6 +68,9 @@ GOVERNORS = {
                          0, 7, 0.4, 0, 0.5, 0.3, 0, 0.05, 0, 0),
     "HYGOV": gov.HYGOV("G1.HYGOV", 0.05, 0.38, 5.0, 0.05, 0.5, 0.2, 1.0, 0.0, 1.2, 1.2, 0.5,
                        0.08),
+    # tg_con row of PST's d2asbeg.m (w_f 1, 1/R 25, T_max 1, T_s 0.1, T_c 0.5, T_3 0,
+    # T_4 1.25, T_5 5), with a transient gain T_3 = 0.2 s so that every stage is exercised
+    "tg": PSTTurbineGovernor("G1.tg", 1.0, 25.0, 1.0, 0.1, 0.5, 0.2, 1.25, 5.0),
 }
 ALL = {**EXCITERS, **STABILISERS, **GOVERNORS}
 
@@ -172,6 +177,8 @@ def governor_gains(key):
     if key == "IEEEG1":
         share = b.k1 + b.k3 + b.k5 + b.k7
         return -b.k * share, share
+    if key == "tg":
+        return -b.gain, 1.0
     gate = MACHINE["Pm"] / b.at + b.qnl
     return -b.at / b.r - b.dturb * gate, b.at / b.r
 
@@ -188,6 +195,67 @@ def test_governor_steady_state_gain(key):
 
 def lead_lag(s, lead, lag):
     return (1 + s * lead) / (1 + s * lag)
+
+
+def pst_tg(x, omega, pref, wf, gain, t_max, ts, tc, t3, t4, t5):
+    """PST's tg.m written out: (dtg1, dtg2, dtg3), pmech."""
+    tg1, tg2, tg3 = x
+    demand = min(max(pref + (wf - omega) * gain, 0.0), t_max)
+    dtg1 = (demand - tg1) / ts
+    dtg2 = ((1 - t3 / tc) * tg1 - tg2) / tc
+    dtg3 = ((1 - t4 / t5) * (tg2 + t3 / tc * tg1) - tg3) / t5
+    return np.array([dtg1, dtg2, dtg3]), tg3 + t4 / t5 * (tg2 + t3 / tc * tg1)
+
+
+TG_PARAMETERS = ("speed_setpoint", "gain", "t_max", "ts", "tc", "t3", "t4", "t5")
+
+
+@given(x=st.lists(st.floats(-0.5, 1.5), min_size=3, max_size=3),
+       omega=st.floats(0.95, 1.05), pref=st.floats(-0.2, 1.3))
+@settings(max_examples=60, deadline=None)
+def test_pst_turbine_governor_is_tg_m(x, omega, pref):
+    """PSTTurbineGovernor's f and h are PST tg.m's equations (written out above) anywhere,
+    the demand's clip to [0, T_max] included."""
+    block = GOVERNORS["tg"]
+    p = [getattr(block, name) for name in TG_PARAMETERS]
+    rates, pm = pst_tg(x, omega, pref, *p)
+    np.testing.assert_allclose(block.f(x, [omega, pref]), rates, rtol=1e-12, atol=1e-12)
+    assert block.h(x, [omega, pref])[0] == pytest.approx(pm, rel=1e-12, abs=1e-12)
+
+
+def test_pst_turbine_governor_rest_and_response():
+    """At rest every state is PST's initial value (tg1 = P_m, tg2 = (1 - T_3/T_c) P_m,
+    tg3 = (1 - T_4/T_5) P_m) and P_ref = P_m at w_f = 1; the response from the speed is
+    -(1/R) / (1 + s T_s) (1 + s T_3)/(1 + s T_c) (1 + s T_4)/(1 + s T_5)."""
+    block = GOVERNORS["tg"]
+    x0, u0, ports = steady(block)
+    pm = MACHINE["Pm"]
+    np.testing.assert_allclose(x0, [pm, (1 - 0.2 / 0.5) * pm, (1 - 1.25 / 5.0) * pm],
+                               rtol=1e-12)
+    assert ports["Pref"] == pytest.approx(pm, rel=1e-12)
+    for hz in (0.0, 0.02, 0.1, 0.5, 2.0):
+        s = 2j * math.pi * hz
+        expected = -25.0 / (1 + s * 0.1) * lead_lag(s, 0.2, 0.5) * lead_lag(s, 1.25, 5.0)
+        assert response(block, x0, u0, s, "Pm", "omega") == pytest.approx(expected, rel=1e-9)
+    # a speed set point other than 1 moves the reference, not the state
+    shifted = PSTTurbineGovernor("G1.tg", 1.01, 25.0, 1.0, 0.1, 0.5, 0.2, 1.25, 5.0)
+    x1, ports1 = shifted.initialise(MACHINE)
+    np.testing.assert_allclose(x1, x0, rtol=1e-12)
+    assert ports1["Pref"] == pytest.approx(pm - 0.01 * 25.0, rel=1e-12)
+
+
+def test_pst_turbine_governor_refusals():
+    with pytest.raises(ModelError, match=r"G1.tg: .*demand = 1.1 at its upper limit 1"):
+        PSTTurbineGovernor("G1.tg", 1.0, 25.0, 1.0, 0.1, 0.5, 0.0, 1.25, 5.0).initialise(
+            dict(MACHINE, Pm=1.1))
+    with pytest.raises(ModelError, match=r"G1.tg: .*at its lower limit 0"):
+        PSTTurbineGovernor("G1.tg", 1.0, 25.0, 1.0, 0.1, 0.5, 0.0, 1.25, 5.0).initialise(
+            dict(MACHINE, Pm=-0.1))
+    for k, label in ((3, "TS"), (4, "TC"), (7, "T5")):
+        values = [1.0, 25.0, 1.0, 0.1, 0.5, 0.0, 1.25, 5.0]
+        values[k] = 0.0
+        with pytest.raises(ParameterError, match=rf"G1.tg: {label}: must be > 0"):
+            PSTTurbineGovernor("G1.tg", *values)
 
 
 def stabiliser_transfer(key, s):

@@ -3,6 +3,7 @@ the equivalence with the Kundur plugin."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -109,6 +110,15 @@ CASES = {
     "68-bus as shipped (smpexc, PSS on G9)": ({"file": "data16m", "reference_machine": "none",
                                                "inputs": ["G9.Vref"]}, {"load_scale": 1.1}),
     "39-bus, transient machines": ({"file": "datane", "q_limits": True}, {}),
+    "Kundur with the file's turbine-governors (tg)": (
+        {"file": "d2asbeg", "overrides": {"ignore_tables": ["lmod_con", "rlmod_con"]},
+         "inputs": ["G1.Vref", "G3.Pm"], "outputs": ["G1.Pe", "G2.omega"]},
+        {"load_scale": 1.05}),
+    "39-bus with governors on G1-G9 from overrides": (
+        {"file": "datane", "q_limits": True, "reference_machine": "none",
+         "overrides": {"tg_con": [[1, m, 1, 20, 10, 0.1, 0.5, 0.1, 1.25, 5] for m in
+                                  range(1, 10)]},
+         "inputs": ["G9.Vref", "G2.Pm"]}, {"lines_out": ["1-39"]}),
     "Kundur with saturation and PSS": ({"file": "d2asbegp", "overrides": IGNORE,
                                          "outputs": ["G1.Pe", "G2.Qe", "line3-4.Q"]}, {}),
     "SMIB with TCSC and a classical machine": (
@@ -268,6 +278,28 @@ def test_kundur_plugin_modes_reproduced_by_the_generic_plant():
 
 
 # -- parameters and errors -------------------------------------------------------------------
+def test_a_wrong_governor_row_or_rest_is_named(tmp_path):
+    """A tg_con parameter the library block refuses names the row (and the file's line); a
+    steady state beyond T_max names the row and the limit, as PST's tg.m stops there."""
+    row = [1, 1, 1, 20, 10, 0.1, 0.0, 0.1, 1.25, 5]
+    with pytest.raises(ModelError, match=r"^overrides\.tg_con row 1: TC: must be > 0"):
+        PstCasePlant({"file": "datane", "overrides": {"tg_con": [row]}})
+    source = (Path(__file__).resolve().parents[2] / "plugins" / "tcscframe_pst" / "cases"
+              / "d2asbeg.m").read_text()
+    path = tmp_path / "case.m"
+    path.write_text(source.replace("1  2  1  25.0  1.0  0.1  0.5 0.0 1.25 5.0;",
+                                   "1  2  1  25.0  1.0  0.1  0.5 0.0 1.25 0.0;"))
+    with pytest.raises(ModelError, match=rf"^{re.escape(str(path))}:\d+: tg_con row 2: T5: "
+                                         "must be > 0"):
+        PstCasePlant({"file": str(path), "overrides": {"ignore_tables": ["lmod_con",
+                                                                         "rlmod_con"]}})
+    low = [1, 1, 1, 20, 0.2, 0.1, 0.5, 0.1, 1.25, 5]      # G1 runs at 0.25 pu
+    plant = PstCasePlant({"file": "datane", "overrides": {"tg_con": [low]}})
+    with pytest.raises(ModelError, match=r"tg_con row 1: G1.tg: the steady state is on a "
+                                         r"limit: demand = .* at its upper limit 0.2"):
+        _equilibrium(plant)
+
+
 def test_unknown_signal_names_are_model_errors():
     with pytest.raises(ModelError, match="G12.Vref.*no exciter"):
         PstCasePlant({"file": "data16m", "inputs": ["G12.Vref"]})

@@ -94,6 +94,7 @@ ROWS = {
     "load_con": [2, 0.1, 0.2, 0.3, 0.4],
     "tcsc_con": [1, 1, 2, 1.5, 0.05, 0.04, -0.03],
     "svc_con": [1, 2, 110, 1.1, -0.9, 33.3, 0.051, 0.21, 0.22],
+    "tg_con": [1, 1, 0.99, 20, 1.1, 0.2, 0.4, 0.3, 1.5, 6],
 }
 
 
@@ -112,7 +113,7 @@ def test_every_column_maps_to_its_field(tmp_path, table):
     case = load_case(str(path))
     block = {"bus": case.bus, "line": case.line, "mac_con": case.machine,
              "exc_con": case.exciter, "pss_con": case.pss, "load_con": case.load,
-             "tcsc_con": case.tcsc, "svc_con": case.svc}[table]
+             "tcsc_con": case.tcsc, "svc_con": case.svc, "tg_con": case.governor}[table]
     for column in TABLES[table]:
         if column.number <= len(ROWS[table]):
             assert block[column.field][0] == ROWS[table][column.number - 1], column
@@ -138,7 +139,9 @@ def test_missing_required_column_names_table_and_line(tmp_path):
                  1.096, 6.53, 1, 6.53], "exc_con row 1: exciter type 4 is unknown"),
     ("exc_con", [3, 1, 0, 7.04, 0, 6.67, 1, 7.57, 0, 0.2, -0.2, 200, 4.365, 20, 4.83, 0.091,
                  1.096, 6.53, 1, 6.53], "exc_con row 1: ST3 exciter needs T_A > 0"),
-    ("tg_con", [1, 1, 1, 25, 1, 0.1, 0.5, 0, 1.25, 5], "tg_con row 1: turbine-governor"),
+    ("tg_con", [2, 1, 1, 0.05, 0.3, 1, 0.1, -0.1, 0.5, 5, 0.2, 5, 1],
+     "tg_con row 1: turbine model 2 (tg_hydro.m) is not supported"),
+    ("tg_con", [1, 3, 1, 25, 1, 0.1, 0.5, 0, 1.25, 5], "tg_con row 1: machine 3 is not in"),
     ("svc_con", [1, 2, 100, 1, -1, 33, 0.05, 0, 0, 1], "svc_con row 1: the SVC bus must be "
                                                        "a PV bus"),
     ("exc_con", [1, 7, 0, 40, 0.02, 0, 0, 10, -10, 1, 0.785, 3.9, 0.07, 5.2, 0.91, 0.03, 1],
@@ -161,6 +164,24 @@ def test_ignored_tables_are_dropped_and_reported(tmp_path):
     path.write_text(_case_text("tg_con", [1, 1, 1, 25, 1, 0.1, 0.5, 0, 1.25, 5]))
     case = load_case(str(path), Overrides(ignore_tables=["tg_con"]))
     assert "tg_con" in case.ignored
+    assert case.governor["type"].size == 0
+    read = load_case(str(path))
+    assert "tg_con" not in read.ignored
+    np.testing.assert_array_equal(read.governor["t5"], [5.0])
+
+
+def test_turbine_governors_from_overrides():
+    """overrides.tg_con rows land in their fields as the file's do (above); giving the table
+    and ignoring it is refused."""
+    from tcscframe.errors import ModelError
+    from tcscframe_pst.params import Overrides
+
+    row = ROWS["tg_con"]
+    case = load_case("datane", Overrides(tg_con=[row]))
+    assert [float(case.governor[c.field][0]) for c in TABLES["tg_con"]] == row
+    with pytest.raises(ModelError, match=r"overrides.tg_con is given and listed in "
+                                         r"overrides.ignore_tables"):
+        load_case("datane", Overrides(tg_con=[row], ignore_tables=["tg_con"]))
 
 
 def test_a_wrong_override_row_names_the_override():

@@ -1,7 +1,9 @@
-"""PST's exciters and stabiliser as blocks: ``smpexc`` (simple exciter), ``exc_dc12`` (IEEE
-DC1, DC2), ``exc_st3`` (IEEE ST3) and ``pss``.
+"""PST's exciters, stabiliser and turbine-governor as blocks: ``smpexc`` (simple exciter),
+``exc_dc12`` (IEEE DC1, DC2), ``exc_st3`` (IEEE ST3), ``pss`` and ``tg`` (governor, servo and
+reheat).
 
-They follow PST 3.0's source (``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``): a
+They follow PST 3.0's source (``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``,
+``tg.m``): a
 stage with a zero time constant has no state and its output is computed algebraically;
 lead-lags keep PST's state (the lag part ``(1 - T_C/T_B)``, :func:`pst_lead_lag`); the DC
 exciter's saturation is PST's exponential ``S_E(E) E = A e^{B |E|} |E|`` with
@@ -14,8 +16,10 @@ References
 ----------
 J. H. Chow, K. W. Cheung, *A toolbox for power system dynamics and control engineering
 education and research*, IEEE Trans. Power Syst. 7(4), 1992; *Power System Toolbox* 3.0
-(MIT licence), ``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``. IEEE Std 421.5-2016
-§5 (DC1A, DC2A), §7.4 (ST3A).
+(MIT licence), ``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``, ``tg.m``. IEEE Std
+421.5-2016 §5 (DC1A, DC2A), §7.4 (ST3A). P. W. Sauer, M. A. Pai, *Power System Dynamics and
+Stability*, 1998, §7.2 (the speed governor, servo and reheat turbine of ``tg.m``). G. Rogers,
+*Power System Oscillations*, Kluwer, 2000, Appendix (PST's models).
 """
 
 from __future__ import annotations
@@ -23,10 +27,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .control import Chain, ControlBlock, compound_source_voltage
 from .dual import exp, sqrt
 
-__all__ = ["PSTSimpleExciter", "PSTDCExciter", "PSTST3Exciter", "PSTStabiliser"]
+__all__ = ["PSTSimpleExciter", "PSTDCExciter", "PSTST3Exciter", "PSTStabiliser",
+           "PSTTurbineGovernor"]
 
 
 def pst_lead_lag(c: Chain, name, v, lead, lag):
@@ -234,3 +241,56 @@ class PSTStabiliser(ControlBlock):
         v = pst_lead_lag(c, "lead2", v, self.t3, self.t4)
         limited = self.vmax > self.vmin
         c.output("Vs", c.clip("Vs", v, self.vmin, self.vmax) if limited else v)
+
+
+@dataclass(frozen=True)
+class PSTTurbineGovernor(ControlBlock):
+    """PST's ``tg`` (``tg_con`` row of turbine model 1): a speed governor with droop, a servo,
+    and a reheat steam turbine, in pu on the machine base.
+
+    ``demand = P_ref + (w_f - omega)/R``, clipped (windup) to ``[0, T_max]``; servo
+    ``T_s tg1' = demand - tg1``; governor (transient gain) lead-lag ``(1 + s T_3)/(1 + s T_c)``
+    and reheater lead-lag ``(1 + s T_4)/(1 + s T_5)`` in PST's form (:func:`pst_lead_lag`: the
+    states ``tg2``, ``tg3`` are the lag parts), ``P_m`` the reheater's output. At rest
+    ``P_m = tg1 = P_ref + (w_f - 1)/R``: ``P_ref`` (PST's ``tg_pot(:, 5)``) is solved so
+    that ``P_m`` is the machine's.
+
+    Parameters are the ``tg_con`` columns 3-10: ``w_f`` speed set point (pu), ``1/R``
+    steady-state gain (pu power per pu speed; droop ``R``), ``T_max`` maximum power order (pu
+    on the machine base), ``T_s`` servo, ``T_c`` governor, ``T_3`` transient gain, ``T_4``
+    high-pressure section, ``T_5`` reheater time constants (s).
+    """
+
+    inputs = ("omega", "Pref")
+    outputs = ("Pm",)
+    setpoint, target = "Pref", "Pm"
+    rest = {}
+
+    name: str
+    speed_setpoint: float
+    gain: float
+    t_max: float
+    ts: float
+    tc: float
+    t3: float
+    t4: float
+    t5: float
+
+    def _check(self):
+        # PST's tg.m divides by T_s, T_c and T_5
+        for label in ("ts", "tc", "t5"):
+            self._require(getattr(self, label) > 0, label.upper(), "must be > 0")
+        for label in ("t3", "t4"):
+            self._require(getattr(self, label) >= 0, label.upper(), "must be >= 0")
+        self._require(self.gain >= 0, "1/R", "must be >= 0")
+        self._require(self.t_max > 0, "Tmax", "must be > 0")
+
+    def _guess(self, known):
+        pm = float(known["Pm"])
+        return np.array([pm, (1 - self.t3 / self.tc) * pm, (1 - self.t4 / self.t5) * pm])
+
+    def _chain(self, c: Chain):
+        demand = c.u["Pref"] + (self.speed_setpoint - c.u["omega"]) * self.gain
+        tg1 = c.lag("tg1", c.clip("demand", demand, 0.0, self.t_max), 1.0, self.ts)
+        governor = pst_lead_lag(c, "tg2", tg1, self.t3, self.tc)
+        c.output("Pm", pst_lead_lag(c, "tg3", governor, self.t4, self.t5))
