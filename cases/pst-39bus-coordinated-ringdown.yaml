@@ -1,19 +1,16 @@
 # Nonlinear ring-down of the trip of line 1-39 on the IEEE 39-bus New England system with the
 # coordinated PSSs of pst-39bus-coordinated-damping.yaml (docs/pst-cases.md section 9): the
-# same plant and four conditions, the three PSSs that case designs (G9, G7, G3, each from its
-# own speed; data/pst-39bus-coordinated-pss.npz, written by that case's run on main 03a3903:
-# smallest specification margin +0.0019) given as the controller, verified again, then
-# simulated on the nonlinear DAE (scipy-dae), open and closed loop: line 1-39 tripped at 1 s
-# from the all-lines equilibrium, 11 s. G10 (the New York equivalent) then hangs on line 9-39
-# alone and the inter-area mode falls to 0.37 Hz, unstable in open loop. Each window
-# (1.5-11 s) is compared with the line-1-39-out operating point's linear model and with the
-# post-trip plant linearised on the simulated trajectory. 11 s because the closed loop loses G9
-# at about 12 s: the PSSs follow the speed drift of the tripped system (no governors) through
-# their washouts and drive G9's exciter to its floor.
-# Outcome (section 9): the open loop's growing 0.37 Hz swing agrees with line-1-39-out
-# (-2.70 % identified against -2.82 %), not with the trajectory (-3.48 %); the closed loop's
-# swing is less damped than predicted (2.75 % against 5.20 %), and on the trajectory the
-# closed loop has an unstable 0.33 Hz mode.
+# same plant (turbine-governors on every machine) and four conditions, the three PSSs that
+# case designs (G9, G7, G3, each from its own speed; data/pst-39bus-coordinated-pss.npz,
+# written by that case's run: smallest specification margin +0.0010) given as the controller,
+# verified again, then simulated on the nonlinear DAE (scipy-dae), open and closed loop: line
+# 1-39 tripped at 1 s from the all-lines equilibrium, 30 s. G10 (the New York equivalent) then
+# hangs on line 9-39 alone and the inter-area mode falls to 0.38 Hz at 1.15 %. Each window
+# (1.5-30 s) is compared with the line-1-39-out operating point's linear model and with the
+# post-trip plant linearised on the simulated trajectory.
+# Outcome (section 9): both runs complete the 30 s; the local 0.9-1.0 Hz mode agrees within
+# 0.1 points; G10's slow swing is identified more damped than predicted (closed loop 6.35 %
+# against 5.10 %).
 #
 #   tcscframe run cases/pst-39bus-coordinated-ringdown.yaml --out runs/pst-39bus-coordinated-ringdown
 name: pst-39bus-coordinated-ringdown
@@ -40,6 +37,21 @@ plant:
       - [1, 7, 0, 40.00, 0.020, 0, 0, 6.5, -6.5, 1.00, 0.730, 3, 0.03, 4, 0.74, 0, 0.03, 1.000]
       - [1, 8, 0, 5.00, 0.020, 0, 0, 5, -5, -0.05, 0.528, 3, 0.09, 4, 0.28, 0, 0.09, 1.260]
       - [1, 9, 0, 40.00, 0.020, 0, 0, 10.5, -10.5, 1.00, 1.400, 3, 0.03, 4, 0.85, 0, 0.03, 1.000]
+      # turbine-governors on all ten machines (a modelling choice of the case, not in datane.m):
+      # PST's tg (tg.m) with the turbine data of PST's d2asbeg.m (T_s 0.1, T_c 0.5, T_3 0,
+      # T_4 1.25, T_5 5 s: servo, governor, reheat) and a 5 % droop (1/R = 20 pu on the
+      # 1000 MVA machine base); T_max 1.5 pu, above every condition's output (at most 1.12)
+      tg_con:
+      - [1,  1, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1,  2, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1,  3, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1,  4, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1,  5, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1,  6, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1,  7, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1,  8, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1,  9, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
+      - [1, 10, 1, 20, 1.5, 0.1, 0.5, 0, 1.25, 5]
     areas: {New-England: [1, 2, 3, 4, 5, 6, 7, 8, 9], New-York: [10]}
     inputs: [G9.Vref, G7.Vref, G3.Vref]
     outputs: [G9.omega, G7.omega, G3.omega]
@@ -68,27 +80,27 @@ validation:
   interior_samples: 0
   modes:
     targets:
-      - {band_hz: [0.1, 1.0], min_damping_ratio: 0.05}
+      - {band_hz: [0.05, 1.0], min_damping_ratio: 0.05}
     others_max_loss: 0.005
     others_floor: 0.04
-    band_hz: [0.1, 2.5]
+    band_hz: [0.05, 2.5]
 simulation:
-  # the trip of line 1-39 from the all-lines condition (11 s: see the top); each ring-down compared with the
+  # the trip of line 1-39 from the all-lines condition; each ring-down compared with the
   # line-1-39-out operating point and with the trajectory (the run's controller in the loop)
   name: scipy-dae
-  duration: 11.0
+  duration: 30.0
   operating_point: all-lines
   events:
     - {time: 1.0, label: "line 1-39 tripped", changes: {lines_out: ["1-39"]}}
   signals: [G10.omega, G1.omega, G9.omega]
   ring_downs:
-    - {label: "line 1-39 trip", signal: G10.omega, window_s: [1.5, 11.0], band_hz: [0.3, 0.45],
+    - {label: "line 1-39 trip", signal: G10.omega, window_s: [1.5, 30.0], band_hz: [0.3, 0.45],
        operating_point: line-1-39-out}
-    - {label: "line 1-39 trip", signal: G1.omega, window_s: [1.5, 11.0], band_hz: [0.8, 1.0],
+    - {label: "line 1-39 trip", signal: G1.omega, window_s: [1.5, 30.0], band_hz: [0.8, 1.0],
        operating_point: line-1-39-out}
-    - {label: "line 1-39 trip", signal: G10.omega, window_s: [1.5, 11.0], band_hz: [0.3, 0.45],
+    - {label: "line 1-39 trip", signal: G10.omega, window_s: [1.5, 30.0], band_hz: [0.3, 0.45],
        operating_point: trajectory}
-    - {label: "line 1-39 trip", signal: G1.omega, window_s: [1.5, 11.0], band_hz: [0.8, 1.0],
+    - {label: "line 1-39 trip", signal: G1.omega, window_s: [1.5, 30.0], band_hz: [0.8, 1.0],
        operating_point: trajectory}
 outputs:
   figures: true

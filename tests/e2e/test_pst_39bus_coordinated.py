@@ -18,6 +18,11 @@ from support.results import read_result
 REPO = Path(__file__).resolve().parents[2]
 CASE = REPO / "cases" / "pst-39bus-coordinated-damping.yaml"
 PSS = ["G9", "G7", "G3"]
+#: washout + three lead-lag stages per PSS
+ORDER = 4
+#: the targets' band: every electromechanical mode below 1 Hz, the governors' (about 0.08 Hz)
+#: included
+BAND_HZ = (0.05, 1.0)
 
 #: docs/pst-cases.md section 9's outcome table
 OUTCOME = markdown_table("pst-cases.md", "condition | modes below 1 Hz")
@@ -43,9 +48,9 @@ def _zeta(s):
 @pytest.mark.slow
 def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     """Three decentralised PSSs (G9, G7, G3: the run's own siting proposal, up to three sites
-    per mode) meet the engineer's specification at the four conditions. The written
-    controller, closed here around a separate linearisation of each condition: nothing
-    unstable but the speed-drift zero (the open loop with line 1-39 out is unstable); as many
+    per mode) meet the engineer's specification at the four conditions, the plant with its
+    turbine-governors. The written controller, closed here around a separate linearisation of
+    each condition: nothing unstable (the governors leave no speed-drift zero); as many
     target verdicts as electromechanical open-loop modes below 1 Hz found here, each recorded
     open- and closed-loop eigenvalue an eigenvalue of the loops built here, targets >= 5 %, the
     others within 0.5 points (and 4 % when they had it); every closed-loop pole below 1 Hz
@@ -65,7 +70,7 @@ def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     design = result["design"]
     assert "meets the engineer's specification at 4 models" in design["message"]
     diagnostics = design["diagnostics"]
-    assert diagnostics["order"] == 9 and diagnostics["controller_stable"]
+    assert diagnostics["order"] == 3 * ORDER and diagnostics["controller_stable"]
     assert diagnostics["smallest_margin"] > 0
     bounds = diagnostics["peak_gain_bounds"]
     assert set(bounds) == {f"{g}.Vref" for g in PSS} and max(bounds.values()) <= 400.0
@@ -75,12 +80,12 @@ def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     inputs, outputs = list(saved["input_names"]), list(saved["output_names"])
     assert inputs == [f"{g}.omega" for g in PSS] and outputs == [f"{g}.Vref" for g in PSS]
     for o in range(3):   # block diagonal: each PSS reads its own machine's speed only
-        assert all(np.all(Bc[3 * b:3 * b + 3, o] == 0) for b in range(3) if b != o)
-        assert all(np.all(Cc[o, 3 * b:3 * b + 3] == 0) for b in range(3) if b != o)
+        assert all(np.all(Bc[ORDER * b:ORDER * (b + 1), o] == 0) for b in range(3) if b != o)
+        assert all(np.all(Cc[o, ORDER * b:ORDER * (b + 1)] == 0) for b in range(3) if b != o)
     assert np.allclose(Dc - Cc @ np.linalg.solve(Ac, Bc), 0, atol=1e-9)   # washout
     assert np.all(np.linalg.eigvals(Ac).real < 0)                         # stable
     for w in np.geomspace(0.01, 1000, 400):    # |K(jw)| of each PSS within its bound
-        K = Cc @ np.linalg.solve(1j * w * np.eye(9) - Ac, Bc) + Dc
+        K = Cc @ np.linalg.solve(1j * w * np.eye(3 * ORDER) - Ac, Bc) + Dc
         for o, label in enumerate(outputs):
             assert abs(K[o, o]) <= bounds[label] * (1 + 1e-12)
     export = json.loads((out / "controller-full-leadlag.json").read_text(encoding="utf-8"))
@@ -96,9 +101,8 @@ def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
         C = model.C[[model.output_names.index(n) for n in inputs], :]
         closed = np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]])
         poles = np.linalg.eigvals(closed)
-        drift = np.argmin(np.abs(poles))
-        assert abs(poles[drift]) < 1e-9 and np.all(np.delete(poles, drift).real < 0)
-        below, open_poles = _electromechanical_modes(model.A, model.state_names, (0.1, 1.0))
+        assert np.all(poles.real < 0)
+        below, open_poles = _electromechanical_modes(model.A, model.state_names, BAND_HZ)
         here = [v for v in verdicts if v["point"] == point.name]
         targets = [v for v in here if v["role"] == "target"]
         assert len(targets) == len(below) >= 2
@@ -119,7 +123,7 @@ def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
         for lam in below:   # each open-loop mode below 1 Hz is one of the targets
             assert min(abs(_zeta(lam) - v["open_loop_damping_ratio"]) for v in targets) < 1e-9
         oscillatory = poles[(poles.imag > 0) & (poles.imag / (2 * np.pi) <= 1.0)
-                            & (poles.imag / (2 * np.pi) >= 0.1)]
+                            & (poles.imag / (2 * np.pi) >= BAND_HZ[0])]
         assert np.all(_zeta(oscillatory) >= 0.04)
         worst[point.name] = (min(_zeta(below)), min(_zeta(p) for p in (
             complex(*v["closed_loop"]) for v in targets)))

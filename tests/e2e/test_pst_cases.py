@@ -292,15 +292,16 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
 @pytest.mark.slow
 def test_39_bus_coordinated_line_1_39_trip_against_the_linear_model(tmp_path):
     """docs/pst-cases.md section 9: the coordinated PSSs (G9, G7, G3) in nonlinear simulations
-    of the trip of line 1-39 from all lines, open and closed loop, 11 s (the closed loop loses
-    G9 at about 12 s). Computed here as in the 68-bus test above: the linear prediction (a
-    separate linearisation at line-1-39-out, or on the trajectory by central differences,
+    of the trip of line 1-39 from all lines, open and closed loop, the plant with its
+    turbine-governors, 30 s. Computed here as in the 68-bus test above: the linear prediction
+    (a separate linearisation at line-1-39-out, or on the trajectory by central differences,
     the controller file closed around it, numpy eigenvalues) and the identified mode nearest
-    to it (the matrix pencil above). The documented outcome: the open loop's growing 0.37 Hz
-    swing agrees with line-1-39-out within half a point, with the trajectory's model it does
-    not (about +0.8 points); the closed loop's swing is less damped than the line-1-39-out
-    loop predicts (about -2.4 points), and on the trajectory the closed loop has an unstable
-    0.33 Hz mode."""
+    to it (the matrix pencil above). The documented outcome: both runs complete the 30 s; the
+    local 0.9-1.0 Hz mode (G1's speed) agrees within half a point in open and closed loop, on
+    both linear models; G10's slow swing is identified more damped than predicted (its least
+    damped linear mode: open loop by more than half a point, closed loop by 0.3-2 points),
+    the closed loop's at least at the design's 5 %; the closed loop linearised on the
+    trajectory is stable in the swing's band."""
     from tcscframe import api
     from tcscframe.schema import load_experiment
 
@@ -311,6 +312,8 @@ def test_39_bus_coordinated_line_1_39_trip_against_the_linear_model(tmp_path):
     assert result["verification"]["controllers"]["full"]["engineer_specification"]["passed"]
     runs = result["simulation"]["runs"]
     assert list(runs) == ["open loop", "closed loop (full)"]
+    arrays = np.load(out / "simulations.npz")
+    assert all(arrays[f"run{k}_t"][-1] == pytest.approx(30.0) for k in range(2))
     loaded = load_experiment(CASES / case)
     plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
     saved = np.load(CASES / "data" / "pst-39bus-coordinated-pss.npz")
@@ -325,22 +328,28 @@ def test_39_bus_coordinated_line_1_39_trip_against_the_linear_model(tmp_path):
             out, runs, plant, points["all-lines"], controllers,
             lambda label, point: poles[label], lines_out=("1-39",)):
         if ring["operating_point"] == "trajectory":
-            trajectory[(label, ring["signal"])] = ev
-        if nearest is None or ring["signal"] != "G10.omega":
+            trajectory[label] = ev
+        if nearest is None:
             continue
-        key = (label, ring["operating_point"], round(mode["linear"]["frequency_hz"], 3))
+        key = (label, ring["signal"], ring["operating_point"])
         paired = abs(nearest - mine) <= 0.1 * abs(mine)
-        found[key] = (100 * (-nearest.real / abs(nearest) + mine.real / abs(mine))
-                      if paired else None)
+        identified = -nearest.real / abs(nearest)
+        found.setdefault(key, []).append(
+            (-mine.real / abs(mine), 100 * (identified + mine.real / abs(mine)) if paired
+             else None, identified))
     open_, closed = "open loop", "closed loop (full)"
-    swing = {key: d for key, d in found.items() if key[0] == open_ and 0.36 < key[2] < 0.38}
-    assert len(swing) == 2, found   # the 0.37 Hz swing, at line-1-39-out and on the trajectory
-    assert abs(swing[(open_, "line-1-39-out", 0.37)]) <= 0.5, found
-    assert 0.5 < next(d for key, d in swing.items() if key[1] == "trajectory") < 1.2, found
-    target = [d for key, d in found.items()
-              if key[0] == closed and key[1] == "line-1-39-out" and d is not None]
-    assert target and all(-3.0 < d < -1.5 for d in target), found
-    # the closed loop linearised on the trajectory has an unstable mode near 0.33 Hz
-    ev = trajectory[(closed, "G10.omega")]
-    band = ev[(ev.imag > 2 * np.pi * 0.3) & (ev.imag < 2 * np.pi * 0.36)]
-    assert np.any(band.real > 0), band / (2 * np.pi)
+    for label in (open_, closed):
+        for point in ("line-1-39-out", "trajectory"):
+            local = found[(label, "G1.omega", point)]
+            assert local and all(d is not None and abs(d) <= 0.5 for _, d, _ in local), found
+            # G10's least damped linear mode in 0.3-0.45 Hz, and its identified partner
+            _, d, identified = min(found[(label, "G10.omega", point)])
+            assert d is not None, found
+            if label == open_:
+                assert d > 0.5, found
+            else:
+                assert 0.3 < d < 2.0 and identified >= 0.05, found
+    # the closed loop linearised on the trajectory is stable in the swing's band
+    ev = trajectory[closed]
+    band = ev[(ev.imag > 2 * np.pi * 0.3) & (ev.imag < 2 * np.pi * 0.45)]
+    assert band.size and np.all(band.real < 0), band / (2 * np.pi)
