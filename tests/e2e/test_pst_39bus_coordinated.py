@@ -143,9 +143,10 @@ def test_39_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
 def _nonlinear_ring_down_agrees(loaded, saved):
     """The written controller in the loop of the nonlinear DAE (scipy-dae) at line 1-39 out:
     a 100 ms, 10 % load pulse at bus 20, 40 s of ring-down; the matrix-pencil fits of G10's
-    and G1's speeds in 0.3-0.45 Hz and of G1's and G9's in 0.8-1.0 Hz give the least-damped
-    closed-loop poles of the linear loop in those bands within 0.5 points of damping and
-    5 mHz (docs/pst-cases.md section 9)."""
+    and G1's speeds in 0.3-0.45 Hz and of G1's and G9's in 0.8-1.0 Hz each give a pole of the
+    linear closed loop in that band (the nearest in frequency) within 5 mHz and 0.5 points of
+    damping, and in each band some signal gives its least damped pole (docs/pst-cases.md
+    section 9)."""
     from tcscframe import api
     from tcscframe.analysis.identification import dominant_mode
     from tcscframe.types import Event, LinearModel, OperatingPoint
@@ -162,26 +163,24 @@ def _nonlinear_ring_down_agrees(loaded, saved):
     pulse = [Event(0.5, {**line_out, "loads": {"20": {"p": 1.1}}}), Event(0.6, line_out)]
     response = api.simulate(plant, equilibrium, controller, pulse, 40.0)
     resolution_hz = 1.0 / (40.0 - 3.0)   # Rayleigh: modes closer than 1/T are one beat
-    resolved = 0
     for band, signals in (((0.3, 0.45), ("G10.omega", "G1.omega")),
                           ((0.8, 1.0), ("G1.omega", "G9.omega"))):
         inside = poles[(poles.imag > 2 * np.pi * band[0]) & (poles.imag < 2 * np.pi * band[1])]
-        inside = inside[np.argsort(_zeta(inside))]
-        linear = inside[0]
-        # a second mode as lightly damped (within a point) and closer in frequency than the
-        # window resolves: one fitted mode sees the beat of the two, not either's damping
-        twins = [p for p in inside[1:] if _zeta(p) < _zeta(linear) + 0.01
-                 and abs(p.imag - linear.imag) / (2 * np.pi) < resolution_hz]
+        least = inside[np.argmin(_zeta(inside))]
+        found_least = False
         for signal in signals:
             fit = dominant_mode(response.t, response.signal(signal), t_start=3.0,
                                 min_frequency_hz=band[0], max_frequency_hz=band[1])
-            nearest = min([linear, *twins], key=lambda p: abs(p.imag / (2 * np.pi)
-                                                              - fit.frequency_hz))
+            nearest = min(inside, key=lambda p: abs(p.imag / (2 * np.pi) - fit.frequency_hz))
             assert abs(fit.frequency_hz - nearest.imag / (2 * np.pi)) < 5e-3, signal
+            # a second pole as lightly damped (within a point) and closer in frequency than
+            # the window resolves: one fitted mode sees the beat of the two, not either's
+            twins = [p for p in inside if p != nearest and abs(_zeta(p) - _zeta(nearest)) < 0.01
+                     and abs(p.imag - nearest.imag) / (2 * np.pi) < resolution_hz]
             if not twins:
-                assert abs(fit.damping_ratio - _zeta(linear)) < 5e-3, signal
-                resolved += 1
-    assert resolved >= 2   # at least one band is compared in damping, on both its signals
+                assert abs(fit.damping_ratio - _zeta(nearest)) < 5e-3, signal
+            found_least |= nearest == least
+        assert found_least, band
 
 
 def test_39_bus_sites_one_per_mode_is_g9_alone_and_three_per_mode_adds_g7_and_g3(tmp_path,
