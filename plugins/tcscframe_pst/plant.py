@@ -71,15 +71,14 @@ class PstCasePlant(Plant):
     @classmethod
     def conformance_examples(cls, workdir) -> list[dict]:
         """The 68-bus small-signal variant (subtransient machines, DC1 exciters), the 39-bus
-        system (transient machines, DC1 exciters), Kundur's case with the file's PSS
-        (smpexc with PSS, constant-current loads), and the SMIB case (ST3 exciter, TCSC,
-        classical machine)."""
+        system (transient machines, DC1 exciters), Kundur's case with the file's PSS and
+        turbine-governors (smpexc with PSS, tg, constant-current loads), and the SMIB case
+        (ST3 exciter, TCSC, classical machine)."""
         return [{"file": "data16m", "overrides": {"exc_con": dc1_exciters(range(1, 10), 30.0),
                                                   "pss_con": []},
                  "inputs": ["G9.Vref"], "outputs": ["G9.omega", "line1-2.P"]},
                 {"file": "datane"},
-                {"file": "d2asbegp", "overrides": {"ignore_tables": ["tg_con", "lmod_con",
-                                                                     "rlmod_con"]},
+                {"file": "d2asbegp", "overrides": {"ignore_tables": ["lmod_con", "rlmod_con"]},
                  "inputs": ["G1.Vref", "G3.Pm"], "outputs": ["G1.Pe", "bus13.V", "line3-4.Q"]},
                 {"file": "datasmib_tcsc", "overrides": {"ignore_tables": ["tg_con", "ibus_con"]},
                  "inputs": ["G1.Vref", "TCSC1.B"], "outputs": ["G1.omega", "line3-2.P"]}]

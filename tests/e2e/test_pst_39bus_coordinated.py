@@ -237,7 +237,9 @@ def test_39_bus_line_trip_from_all_lines_integrates(line):
     for k in np.flatnonzero(response.t > 1.0)[::100]:
         x, u = response.x[k], response.u[k]
         solved = root(lambda w: after.g(x, w, u), z, tol=1e-12)
-        assert solved.success and np.max(np.abs(after.g(x, solved.x, u))) < 1e-9
+        # the residual, not hybr's flag: at 7e-14 it may still report "not making good
+        # progress" towards its step tolerance
+        assert np.max(np.abs(after.g(x, solved.x, u))) < 1e-9
         assert np.max(np.abs(before.g(x, solved.x, u))) > 1e-4
         z = solved.x
     omega = response.signal("G10.omega")[response.t > 1.0]
