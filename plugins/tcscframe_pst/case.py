@@ -23,7 +23,7 @@ CASES_DIR = Path(__file__).resolve().parent / "cases"
 EXCITER_MODELS = {0: "smpexc", 1: "exc_dc12 (DC1)", 2: "exc_dc12 (DC2)", 3: "exc_st3"}
 #: Turbine models of ``tg_con`` column 1 and the PST model file each stands for.
 GOVERNOR_MODELS = {1: "tg", 2: "tg_hydro"}
-SUPPORTED_GOVERNORS = (1,)
+SUPPORTED_GOVERNORS = (1, 2)
 SUPPORTED_EXCITERS = (0, 1, 2, 3)
 
 
@@ -321,7 +321,8 @@ def _validate_governors(case: PstCase, machines: set) -> None:
     tg = case.governor
     for k, (kind, number) in enumerate(zip(tg["type"].astype(int), tg["machine"].astype(int))):
         if kind not in GOVERNOR_MODELS:
-            raise _row_error(case, "tg_con", tg, k, f"turbine model {kind} is unknown (1: tg)")
+            raise _row_error(case, "tg_con", tg, k, f"turbine model {kind} is unknown (1: tg, "
+                             "2: tg_hydro)")
         if kind not in SUPPORTED_GOVERNORS:
             raise _row_error(case, "tg_con", tg, k, f"turbine model {kind} "
                              f"({GOVERNOR_MODELS[kind]}.m) is not supported (1: tg is); list "

@@ -121,7 +121,7 @@ PSS = (
 )
 
 GOVERNOR = (
-    Column(1, "type", "turbine model: 1 tg (governor, servo, reheat; 2, tg_hydro, is refused)"),
+    Column(1, "type", "turbine model: 1 tg (governor, servo, reheat), 2 tg_hydro"),
     Column(2, "machine", "machine number"),
     Column(3, "speed_setpoint", "speed set point w_f, pu"),
     Column(4, "gain", "steady-state gain 1/R, pu power per pu speed (R the droop)"),
@@ -131,6 +131,21 @@ GOVERNOR = (
     Column(8, "t3", "transient gain time constant T_3, s"),
     Column(9, "t4", "HP section time constant T_4, s"),
     Column(10, "t5", "reheater time constant T_5, s"),
+)
+
+#: tg_hydro reads columns 4-13 with other meanings (PST tg_hydro.m).
+GOVERNOR_HYDRO = (
+    Column(4, "rp", "hydro: permanent droop R_p, pu", 0.0),
+    Column(5, "rt", "hydro: transient droop R_t, pu", 0.0),
+    Column(6, "t_max_hydro", "hydro: maximum gate (power order) T_max, pu on the machine base",
+           0.0),
+    Column(7, "rate_max", "hydro: maximum gate rate, pu/s", 0.0),
+    Column(8, "rate_min", "hydro: minimum gate rate, pu/s", 0.0),
+    Column(9, "ts_hydro", "hydro: servo (pilot) time constant T_s, s", 0.0),
+    Column(10, "ks", "hydro: servo gain K_s", 0.0),
+    Column(11, "tg", "hydro: gate servo time constant T_g, s", 0.0),
+    Column(12, "tr", "hydro: reset (transient droop) time constant T_r, s", 0.0),
+    Column(13, "tw", "hydro: water starting time T_w, s", 0.0),
 )
 
 LOAD = (
@@ -164,7 +179,7 @@ SVC = (
 )
 
 TABLES = {"bus": BUS, "line": LINE, "mac_con": MACHINE, "exc_con": EXCITER + EXCITER_ST3,
-          "pss_con": PSS, "tg_con": GOVERNOR,
+          "pss_con": PSS, "tg_con": GOVERNOR + GOVERNOR_HYDRO,
           "load_con": LOAD, "tcsc_con": TCSC, "svc_con": SVC}
 
 #: Tables that only steer PST's time simulation or plotting: read, then ignored.

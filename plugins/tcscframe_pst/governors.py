@@ -1,8 +1,8 @@
 """A PST case's turbine-governors (``tg_con``) as blocks of the grid model library, and their
 evaluation as one subsystem of the plant.
 
-The equations are the library's (:class:`tcscframe.grid.components.pst_controls.
-PSTTurbineGovernor`, PST's ``tg.m``); this module reads a case's rows into those blocks, lays
+The equations are the library's (:mod:`tcscframe.grid.components.pst_controls`:
+``PSTTurbineGovernor``, PST's ``tg.m``; ``PSTHydroGovernor``, ``tg_hydro.m``); this module reads a case's rows into those blocks, lays
 out their states and connects them: each governor reads its machine's speed and gives its
 mechanical power (machine base), its load reference ``P_ref`` solved at the equilibrium.
 """
@@ -15,11 +15,18 @@ import numpy as np
 
 from tcscframe.errors import ModelError
 from tcscframe.grid.components.control import ParameterError
-from tcscframe.grid.components.pst_controls import PSTTurbineGovernor
+from tcscframe.grid.components.pst_controls import PSTHydroGovernor, PSTTurbineGovernor
 
 from .case import _row_error
 
-_FIELDS = ("speed_setpoint", "gain", "t_max", "ts", "tc", "t3", "t4", "t5")
+#: The library block of each turbine model (``tg_con`` column 1) and the columns it takes.
+_MODELS = {
+    1: (PSTTurbineGovernor, "tg",
+        ("speed_setpoint", "gain", "t_max", "ts", "tc", "t3", "t4", "t5")),
+    2: (PSTHydroGovernor, "tg_hydro",
+        ("speed_setpoint", "rp", "rt", "t_max_hydro", "rate_max", "rate_min", "ts_hydro", "ks",
+         "tg", "tr", "tw")),
+}
 
 
 @dataclass(frozen=True)
@@ -27,7 +34,7 @@ class Governor:
     """One machine's turbine-governor and where its states are in the governors' states."""
 
     machine: int                   # 0-based machine
-    block: PSTTurbineGovernor
+    block: PSTTurbineGovernor | PSTHydroGovernor
     states: np.ndarray             # positions in the governors' states
 
 
@@ -53,9 +60,10 @@ class Governors:
         names, units = [], []
         for g in range(n_g):
             m = int(machines[g])
+            cls, label, fields = _MODELS[int(tg["type"][g])]
             try:
-                block = PSTTurbineGovernor(f"{machine_labels[m]}.tg",
-                                           *(float(tg[key][g]) for key in _FIELDS))
+                block = cls(f"{machine_labels[m]}.{label}",
+                            *(float(tg[key][g]) for key in fields))
             except ParameterError as error:
                 raise _row_error(case, "tg_con", tg, g,
                                  f"{error.parameter}: {error.reason}") from None

@@ -20,7 +20,7 @@ from tcscframe.grid.components import stabilisers as pss
 from tcscframe.grid.components.control import ParameterError
 from tcscframe.grid.components.pst_controls import (PSTDCExciter, PSTSimpleExciter,
                                                     PSTST3Exciter, PSTStabiliser,
-                                                    PSTTurbineGovernor)
+                                                    PSTHydroGovernor, PSTTurbineGovernor)
 from tcscframe.grid.dyr import read_dyr
 from tcscframe.testing.components import check_block_jacobians
 
@@ -71,6 +71,9 @@ GOVERNORS = {
     # tg_con row of PST's d2asbeg.m (w_f 1, 1/R 25, T_max 1, T_s 0.1, T_c 0.5, T_3 0,
     # T_4 1.25, T_5 5), with a transient gain T_3 = 0.2 s so that every stage is exercised
     "tg": PSTTurbineGovernor("G1.tg", 1.0, 25.0, 1.0, 0.1, 0.5, 0.2, 1.25, 5.0),
+    # w_f, R_p, R_t, T_max, rate limits, T_s, K_s, T_g, T_r, T_w (a tg_hydro.m row)
+    "tg_hydro": PSTHydroGovernor("G1.tg_hydro", 1.0, 0.05, 0.38, 1.2, 0.1, -0.1, 0.05, 5.0,
+                                 0.2, 5.0, 1.0),
 }
 ALL = {**EXCITERS, **STABILISERS, **GOVERNORS}
 
@@ -179,6 +182,8 @@ def governor_gains(key):
         return -b.k * share, share
     if key == "tg":
         return -b.gain, 1.0
+    if key == "tg_hydro":
+        return -1 / b.rp, 1 / b.rp
     gate = MACHINE["Pm"] / b.at + b.qnl
     return -b.at / b.r - b.dturb * gate, b.at / b.r
 
@@ -242,6 +247,57 @@ def test_pst_turbine_governor_rest_and_response():
     x1, ports1 = shifted.initialise(MACHINE)
     np.testing.assert_allclose(x1, x0, rtol=1e-12)
     assert ports1["Pref"] == pytest.approx(pm - 0.01 * 25.0, rel=1e-12)
+
+
+def pst_tg_hydro(x, omega, pref, wf, rp, rt, t_max, rate_max, rate_min, ts, ks, tg, tr, tw):
+    """PST's tg_hydro.m written out: (dtg1 ... dtg5), pmech (its rate limit on dtg1, its
+    non-windup gate limits [0, T_max] on tg2)."""
+    tg1, tg2, tg3, tg4, tg5 = x
+    demand = (wf - omega) + pref
+    dtg1 = ks * (demand - tg1 - (rp + rt) * tg2 + rt * tg3) / ts
+    dtg1 = min(max(dtg1, rate_min), rate_max)
+    dtg2 = tg1
+    if (tg2 >= t_max and dtg2 > 0) or (tg2 <= 0 and dtg2 < 0):
+        dtg2 = 0.0
+    return (np.array([dtg1, dtg2, (tg2 - tg3) / tr, (tg2 - tg4) / tg, 2 * (3 * tg4 - tg5) / tw]),
+            tg5 - 2 * tg4)
+
+
+HYDRO_PARAMETERS = ("speed_setpoint", "rp", "rt", "t_max", "rate_max", "rate_min", "ts", "ks",
+                    "tg", "tr", "tw")
+
+
+@given(x=st.lists(st.floats(-0.3, 1.5), min_size=5, max_size=5),
+       omega=st.floats(0.95, 1.05), pref=st.floats(-0.2, 0.2))
+@settings(max_examples=60, deadline=None)
+def test_pst_hydro_governor_is_tg_hydro_m(x, omega, pref):
+    """PSTHydroGovernor's f and h are PST tg_hydro.m's equations (written out above)
+    anywhere, the rate limit and the gate's non-windup limits included."""
+    block = GOVERNORS["tg_hydro"]
+    rates, pm = pst_tg_hydro(x, omega, pref, *(getattr(block, n) for n in HYDRO_PARAMETERS))
+    np.testing.assert_allclose(block.f(x, [omega, pref]), rates, rtol=1e-12, atol=1e-12)
+    assert block.h(x, [omega, pref])[0] == pytest.approx(pm, rel=1e-12, abs=1e-12)
+
+
+def test_pst_hydro_governor_rest_and_response():
+    """At rest PST's initial values (tg1 = 0, tg2 = tg3 = tg4 = P_m, tg5 = 3 P_m, P_ref =
+    R_p P_m); from the speed P_m = -G(s) (1 - s T_w)/(1 + s T_w/2) / (1 + s T_g), the gate
+    G(s) = 1 / (s^2 T_s/K_s + s + R_p + R_t s T_r/(1 + s T_r))."""
+    b = GOVERNORS["tg_hydro"]
+    x0, u0, ports = steady(b)
+    pm = MACHINE["Pm"]
+    np.testing.assert_allclose(x0, [0.0, pm, pm, pm, 3 * pm], atol=1e-12)
+    assert ports["Pref"] == pytest.approx(b.rp * pm, rel=1e-12)
+    for hz in (0.0, 0.01, 0.05, 0.2, 1.0):
+        s = 2j * math.pi * hz
+        gate = 1 / (s * s * b.ts / b.ks + s + b.rp + b.rt * s * b.tr / (1 + s * b.tr))
+        expected = -gate / (1 + s * b.tg) * (1 - s * b.tw) / (1 + s * b.tw / 2)
+        assert response(b, x0, u0, s, "Pm", "omega") == pytest.approx(expected, rel=1e-9)
+    with pytest.raises(ModelError, match=r"G1.tg_hydro: .*gate = 1.3 at its upper limit 1.2"):
+        b.initialise(dict(MACHINE, Pm=1.3))
+    with pytest.raises(ParameterError, match=r"G1.tg_hydro: TW: must be > 0"):
+        PSTHydroGovernor("G1.tg_hydro", 1.0, 0.05, 0.38, 1.2, 0.1, -0.1, 0.05, 5.0, 0.2, 5.0,
+                         0.0)
 
 
 def test_pst_turbine_governor_refusals():

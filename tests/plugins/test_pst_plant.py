@@ -114,10 +114,11 @@ CASES = {
         {"file": "d2asbeg", "overrides": {"ignore_tables": ["lmod_con", "rlmod_con"]},
          "inputs": ["G1.Vref", "G3.Pm"], "outputs": ["G1.Pe", "G2.omega"]},
         {"load_scale": 1.05}),
-    "39-bus with governors on G1-G9 from overrides": (
+    "39-bus with tg on G2-G9 and tg_hydro on G1 from overrides": (
         {"file": "datane", "q_limits": True, "reference_machine": "none",
-         "overrides": {"tg_con": [[1, m, 1, 20, 10, 0.1, 0.5, 0.1, 1.25, 5] for m in
-                                  range(1, 10)]},
+         "overrides": {"tg_con": [[2, 1, 1, 0.05, 0.38, 1.5, 0.1, -0.1, 0.05, 5, 0.2, 5, 1]]
+                       + [[1, m, 1, 20, 10, 0.1, 0.5, 0.1, 1.25, 5, 0, 0, 0]
+                          for m in range(2, 10)]},
          "inputs": ["G9.Vref", "G2.Pm"]}, {"lines_out": ["1-39"]}),
     "Kundur with saturation and PSS": ({"file": "d2asbegp", "overrides": IGNORE,
                                          "outputs": ["G1.Pe", "G2.Qe", "line3-4.Q"]}, {}),

@@ -139,8 +139,8 @@ def test_missing_required_column_names_table_and_line(tmp_path):
                  1.096, 6.53, 1, 6.53], "exc_con row 1: exciter type 4 is unknown"),
     ("exc_con", [3, 1, 0, 7.04, 0, 6.67, 1, 7.57, 0, 0.2, -0.2, 200, 4.365, 20, 4.83, 0.091,
                  1.096, 6.53, 1, 6.53], "exc_con row 1: ST3 exciter needs T_A > 0"),
-    ("tg_con", [2, 1, 1, 0.05, 0.3, 1, 0.1, -0.1, 0.5, 5, 0.2, 5, 1],
-     "tg_con row 1: turbine model 2 (tg_hydro.m) is not supported"),
+    ("tg_con", [3, 1, 1, 0.05, 0.3, 1, 0.1, -0.1, 0.5, 5, 0.2, 5, 1],
+     "tg_con row 1: turbine model 3 is unknown"),
     ("tg_con", [1, 3, 1, 25, 1, 0.1, 0.5, 0, 1.25, 5], "tg_con row 1: machine 3 is not in"),
     ("svc_con", [1, 2, 100, 1, -1, 33, 0.05, 0, 0, 1], "svc_con row 1: the SVC bus must be "
                                                        "a PV bus"),
@@ -178,7 +178,9 @@ def test_turbine_governors_from_overrides():
 
     row = ROWS["tg_con"]
     case = load_case("datane", Overrides(tg_con=[row]))
-    assert [float(case.governor[c.field][0]) for c in TABLES["tg_con"]] == row
+    from tcscframe_pst.columns import GOVERNOR
+
+    assert [float(case.governor[c.field][0]) for c in GOVERNOR] == row
     with pytest.raises(ModelError, match=r"overrides.tg_con is given and listed in "
                                          r"overrides.ignore_tables"):
         load_case("datane", Overrides(tg_con=[row], ignore_tables=["tg_con"]))

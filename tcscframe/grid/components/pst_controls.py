@@ -1,9 +1,9 @@
-"""PST's exciters, stabiliser and turbine-governor as blocks: ``smpexc`` (simple exciter),
-``exc_dc12`` (IEEE DC1, DC2), ``exc_st3`` (IEEE ST3), ``pss`` and ``tg`` (governor, servo and
-reheat).
+"""PST's exciters, stabiliser and turbine-governors as blocks: ``smpexc`` (simple exciter),
+``exc_dc12`` (IEEE DC1, DC2), ``exc_st3`` (IEEE ST3), ``pss``, ``tg`` (governor, servo and
+reheat) and ``tg_hydro`` (hydro governor and water column).
 
 They follow PST 3.0's source (``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``,
-``tg.m``): a
+``tg.m``, ``tg_hydro.m``): a
 stage with a zero time constant has no state and its output is computed algebraically;
 lead-lags keep PST's state (the lag part ``(1 - T_C/T_B)``, :func:`pst_lead_lag`); the DC
 exciter's saturation is PST's exponential ``S_E(E) E = A e^{B |E|} |E|`` with
@@ -16,9 +16,12 @@ References
 ----------
 J. H. Chow, K. W. Cheung, *A toolbox for power system dynamics and control engineering
 education and research*, IEEE Trans. Power Syst. 7(4), 1992; *Power System Toolbox* 3.0
-(MIT licence), ``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``, ``tg.m``. IEEE Std
+(MIT licence), ``smpexc.m``, ``exc_dc12.m``, ``exc_st3.m``, ``pss.m``, ``tg.m``,
+``tg_hydro.m``. IEEE Std
 421.5-2016 §5 (DC1A, DC2A), §7.4 (ST3A). P. W. Sauer, M. A. Pai, *Power System Dynamics and
-Stability*, 1998, §7.2 (the speed governor, servo and reheat turbine of ``tg.m``). G. Rogers,
+Stability*, 1998, §7.2 (the speed governor, servo and reheat turbine of ``tg.m``). P. Kundur,
+*Power System Stability and Control*, 1994, §9.1-9.2 (the water column's ``(1 - s T_w)/(1 +
+s T_w/2)`` and the transient droop of ``tg_hydro.m``). G. Rogers,
 *Power System Oscillations*, Kluwer, 2000, Appendix (PST's models).
 """
 
@@ -33,7 +36,7 @@ from .control import Chain, ControlBlock, compound_source_voltage
 from .dual import exp, sqrt
 
 __all__ = ["PSTSimpleExciter", "PSTDCExciter", "PSTST3Exciter", "PSTStabiliser",
-           "PSTTurbineGovernor"]
+           "PSTTurbineGovernor", "PSTHydroGovernor"]
 
 
 def pst_lead_lag(c: Chain, name, v, lead, lag):
@@ -294,3 +297,64 @@ class PSTTurbineGovernor(ControlBlock):
         tg1 = c.lag("tg1", c.clip("demand", demand, 0.0, self.t_max), 1.0, self.ts)
         governor = pst_lead_lag(c, "tg2", tg1, self.t3, self.tc)
         c.output("Pm", pst_lead_lag(c, "tg3", governor, self.t4, self.t5))
+
+
+@dataclass(frozen=True)
+class PSTHydroGovernor(ControlBlock):
+    """PST's ``tg_hydro`` (``tg_con`` row of turbine model 2): a hydro governor with
+    permanent and transient droop, gate servo and a water column, in pu on the machine base.
+
+    ``demand = P_ref + (w_f - omega)``; pilot ``tg1' = K_s (demand - tg1 - (R_p + R_t) tg2 +
+    R_t tg3)/T_s``, the rate limited (windup) to ``[rate_min, rate_max]``; gate ``tg2' =
+    tg1`` with non-windup limits ``[0, T_max]``; transient droop ``T_r tg3' = tg2 - tg3``;
+    gate servo ``T_g tg4' = tg2 - tg4``; water column ``T_w tg5' = 2 (3 tg4 - tg5)``;
+    ``P_m = tg5 - 2 tg4`` (``(1 - s T_w)/(1 + s T_w/2)`` from ``tg4``). At rest ``tg1 = 0``,
+    ``tg2 = tg3 = tg4 = P_m``, ``tg5 = 3 P_m`` and ``P_ref = R_p P_m`` (PST's
+    ``tg_pot(:, 5)``) at ``w_f = 1``.
+
+    Parameters are the ``tg_con`` columns 3-13 of a model-2 row: ``w_f`` (pu), ``R_p``,
+    ``R_t`` (pu), ``T_max`` (pu on the machine base), the rate limits (pu/s), ``T_s`` (s),
+    ``K_s``, ``T_g``, ``T_r``, ``T_w`` (s).
+    """
+
+    inputs = ("omega", "Pref")
+    outputs = ("Pm",)
+    setpoint, target = "Pref", "Pm"
+    rest = {}
+
+    name: str
+    speed_setpoint: float
+    rp: float
+    rt: float
+    t_max: float
+    rate_max: float
+    rate_min: float
+    ts: float
+    ks: float
+    tg: float
+    tr: float
+    tw: float
+
+    def _check(self):
+        # PST's tg_hydro.m divides by T_s, T_r, T_g and T_w
+        for label in ("ts", "tg", "tr", "tw", "ks", "t_max"):
+            self._require(getattr(self, label) > 0, label.upper(), "must be > 0")
+        self._require(self.rp >= 0 and self.rt >= 0, "RP", "R_p and R_t must be >= 0")
+        self._require(self.rate_max > 0, "RATE_MAX", "must be > 0")
+        self._require(self.rate_min < 0, "RATE_MIN", "must be < 0")
+
+    def _guess(self, known):
+        pm = float(known["Pm"])
+        return np.array([0.0, pm, pm, pm, 3.0 * pm])
+
+    def _chain(self, c: Chain):
+        demand = c.u["Pref"] + (self.speed_setpoint - c.u["omega"])
+        tg1, tg2, tg3 = c.state("tg1"), c.state("tg2"), c.state("tg3")
+        pilot = (demand - tg1 - tg2 * (self.rp + self.rt) + tg3 * self.rt) * (self.ks / self.ts)
+        c.rate("tg1", c.clip("gate rate", pilot, self.rate_min, self.rate_max))
+        c.rate("tg2", c.hold("gate", tg2, tg1, 0.0, self.t_max))
+        c.rate("tg3", (tg2 - tg3) / self.tr)
+        tg4 = c.lag("tg4", tg2, 1.0, self.tg)
+        tg5 = c.state("tg5")
+        c.rate("tg5", (tg4 * 3.0 - tg5) * (2.0 / self.tw))
+        c.output("Pm", tg5 - tg4 * 2.0)
