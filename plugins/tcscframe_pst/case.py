@@ -23,7 +23,6 @@ CASES_DIR = Path(__file__).resolve().parent / "cases"
 EXCITER_MODELS = {0: "smpexc", 1: "exc_dc12 (DC1)", 2: "exc_dc12 (DC2)", 3: "exc_st3"}
 #: Turbine models of ``tg_con`` column 1 and the PST model file each stands for.
 GOVERNOR_MODELS = {1: "tg", 2: "tg_hydro"}
-SUPPORTED_GOVERNORS = (1, 2)
 SUPPORTED_EXCITERS = (0, 1, 2, 3)
 
 
@@ -323,10 +322,6 @@ def _validate_governors(case: PstCase, machines: set) -> None:
         if kind not in GOVERNOR_MODELS:
             raise _row_error(case, "tg_con", tg, k, f"turbine model {kind} is unknown (1: tg, "
                              "2: tg_hydro)")
-        if kind not in SUPPORTED_GOVERNORS:
-            raise _row_error(case, "tg_con", tg, k, f"turbine model {kind} "
-                             f"({GOVERNOR_MODELS[kind]}.m) is not supported (1: tg is); list "
-                             "tg_con in overrides.ignore_tables to drop the governors")
         if number not in machines:
             raise _row_error(case, "tg_con", tg, k, f"machine {number} is not in mac_con")
     if len(set(tg["machine"].astype(int))) != len(tg["machine"]):

@@ -1,7 +1,7 @@
 """The column mapping of every PST table tcscframe reads (1-based column numbers, as in the
 comments of PST's case files and in PST's model files ``loadflow.m``, ``y_sparse.m``,
 ``mac_sub.m``, ``mac_tra.m``, ``mac_em.m``, ``smpexc.m``, ``exc_dc12.m``, ``pss.m``,
-``nc_load.m``, ``tcsc.m``, ``svc.m``, ``tg.m``).
+``nc_load.m``, ``tcsc.m``, ``svc.m``, ``tg.m``, ``tg_hydro.m``).
 
 Each table is a tuple of :class:`Column`: ``(number, field, meaning, default when the column is
 absent)``; a default of ``None`` marks a required column. Columns not listed are ignored (and

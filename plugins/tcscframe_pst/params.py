@@ -64,8 +64,9 @@ class Overrides(StrictParameters):
     tcsc_con: Optional[Union[str, Rows]] = None
     svc_con: Optional[Union[str, Rows]] = None
     tg_con: Optional[Union[str, Rows]] = Field(
-        None, description="turbine-governors (PST tg.m rows: type 1, machine, w_f, 1/R, "
-                          "T_max, T_s, T_c, T_3, T_4, T_5)")
+        None, description="turbine-governors (rows of PST's tg.m: 1, machine, w_f, 1/R, "
+                          "T_max, T_s, T_c, T_3, T_4, T_5; or tg_hydro.m: 2, machine, w_f, "
+                          "R_p, R_t, T_max, rate max, rate min, T_s, K_s, T_g, T_r, T_w)")
     load_model: Optional[LoadModel] = Field(
         None, description="one ZIP split for every load bus (replaces load_con)")
     lines_out: list[str] = Field(default_factory=list, description="lines out of service in "
