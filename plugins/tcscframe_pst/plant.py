@@ -57,8 +57,9 @@ class Setpoints:
 
 class PstCasePlant(Plant):
     """A multimachine power system read from a PST case file (``mac_sub``, ``mac_tra``,
-    ``mac_em`` machines; ``smpexc``, ``exc_dc12``, ``exc_st3`` exciters; ``pss``; ``tg``
-    turbine-governors; non-conforming loads; ``tcsc``, ``svc``), with PST's load flow, its network conventions and its named signals.
+    ``mac_em`` machines; ``smpexc``, ``exc_dc12``, ``exc_st3`` exciters; ``pss``; ``tg``,
+    ``tg_hydro`` turbine-governors; non-conforming loads; ``tcsc``, ``svc``), with PST's load
+    flow, its network conventions and its named signals.
 
     Bind to an operating point with :meth:`at` (``plant.at(plant.equilibrium(op))``).
     """
