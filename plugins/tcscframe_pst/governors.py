@@ -2,9 +2,10 @@
 evaluation as one subsystem of the plant.
 
 The equations are the library's (:mod:`tcscframe.grid.components.pst_controls`:
-``PSTTurbineGovernor``, PST's ``tg.m``; ``PSTHydroGovernor``, ``tg_hydro.m``); this module reads a case's rows into those blocks, lays
-out their states and connects them: each governor reads its machine's speed and gives its
-mechanical power (machine base), its load reference ``P_ref`` solved at the equilibrium.
+``PSTTurbineGovernor``, PST's ``tg.m``; ``PSTHydroGovernor``, ``tg_hydro.m``); this module
+reads a case's rows into those blocks, lays out their states and connects them: each
+governor reads its machine's speed and gives its mechanical power (machine base), its load
+reference ``P_ref`` solved at the equilibrium.
 """
 
 from __future__ import annotations
