@@ -279,6 +279,23 @@ def test_kundur_plugin_modes_reproduced_by_the_generic_plant():
 
 
 # -- parameters and errors -------------------------------------------------------------------
+def test_the_file_governors_are_read_unless_ignored(bound):
+    """d2asbeg.m's tg_con: read, three states per machine after the exciters' and P_ref equal
+    to each machine's mechanical power (w_f = 1); listed in ignore_tables, dropped as before
+    (no governor state, the equilibrium's diagnostics name the table)."""
+    plant, eq = bound["Kundur with the file's turbine-governors (tg)"]
+    names = [n for n in plant.state_names if ".tg." in n]
+    assert names == [f"G{m}.tg.tg{k}" for m in range(1, 5) for k in (1, 2, 3)]
+    first = plant.state_names.index(names[0])
+    assert ".exc." in plant.state_names[first - 1]
+    setpoints = eq.diagnostics["setpoints"]
+    np.testing.assert_allclose(setpoints["pref"], setpoints["pm"], rtol=1e-12)
+    dropped = PstCasePlant({"file": "d2asbeg", "overrides": IGNORE})
+    assert not any(".tg." in n for n in dropped.state_names)
+    assert len(dropped.state_names) == len(plant.state_names) - 12
+    assert "tg_con" in _equilibrium(dropped).diagnostics["ignored_tables"]
+
+
 def test_a_wrong_governor_row_or_rest_is_named(tmp_path):
     """A tg_con parameter the library block refuses names the row (and the file's line); a
     steady state beyond T_max names the row and the limit, as PST's tg.m stops there."""
