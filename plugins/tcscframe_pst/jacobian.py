@@ -104,6 +104,13 @@ def analytic_jacobians(plant, x, z, u) -> dict:
             fu[lay.tcsc[signal.index], col] = t["gain"][signal.index] / t["t"][signal.index]
     if len(lay.tcsc):
         fx[lay.tcsc, lay.tcsc] = -1.0 / plant.case.tcsc["t"]
+    if len(lay.line_tcsc):
+        from .plant import CANDIDATE_TCSC_TIME_CONSTANT_S as T
+
+        fx[lay.line_tcsc, lay.line_tcsc] = -1.0 / T
+        for col, signal in enumerate(plant._inputs):
+            if signal.kind == "line":
+                fu[lay.line_tcsc[list(plant.modulated_lines).index(signal.index)], col] = 1 / T
     if len(lay.svc):
         _svc_blocks(plant, q, J)
 
@@ -140,23 +147,35 @@ def analytic_jacobians(plant, x, z, u) -> dict:
     gz[nre, zim] -= d_im.real
     gz[nim, zim] -= d_im.imag
     if len(lay.tcsc):
-        f_bus, t_bus = plant.tcsc_from, plant.tcsc_to
-        diff = q["V"][f_bus] - q["V"][t_bus]
-        d_b = 1j * diff                       # d(flow)/dB, flow leaves f, enters t
-        np.add.at(gx, (nre[f_bus], lay.tcsc), -d_b.real)
-        np.add.at(gx, (nim[f_bus], lay.tcsc), -d_b.imag)
-        np.add.at(gx, (nre[t_bus], lay.tcsc), d_b.real)
-        np.add.at(gx, (nim[t_bus], lay.tcsc), d_b.imag)
-        for sign_row, f_, t_ in ((-1.0, f_bus, t_bus), (1.0, t_bus, f_bus)):
-            for sign_col, bus_col in ((1.0, f_bus), (-1.0, t_bus)):
-                y = sign_row * sign_col * 1j * q["B"]
-                np.add.at(gz, (nre[f_], zre[bus_col]), y.real)
-                np.add.at(gz, (nre[f_], zim[bus_col]), -y.imag)
-                np.add.at(gz, (nim[f_], zre[bus_col]), y.imag)
-                np.add.at(gz, (nim[f_], zim[bus_col]), y.real)
+        _series_susceptance(gx, gz, (nre, nim, zre, zim), plant.tcsc_from, plant.tcsc_to,
+                            lay.tcsc, q["B"], q["V"])
+    lines = plant.modulated_lines
+    if lines.size:
+        _series_susceptance(gx, gz, (nre, nim, zre, zim), plant.line_from[lines],
+                            plant.line_to[lines], lay.line_tcsc, q["line_B"], q["V"],
+                            active=sp.in_service[lines].astype(float))
     del b
     _output_blocks(plant, q, J)
     return J
+
+
+def _series_susceptance(g_b, gz, rows_cols, f_bus, t_bus, b_cols, b, voltage, active=1.0):
+    """A series susceptance ``b`` between buses ``f_bus`` and ``t_bus`` (PST's TCSC: the
+    current ``j b (V_f - V_t)`` leaves f and enters t): its derivatives with respect to ``b``
+    (columns ``b_cols`` of ``g_b``, times ``active``) and to the voltages (``gz``)."""
+    nre, nim, zre, zim = rows_cols
+    d_b = 1j * (voltage[f_bus] - voltage[t_bus]) * active   # d(flow)/dB
+    np.add.at(g_b, (nre[f_bus], b_cols), -d_b.real)
+    np.add.at(g_b, (nim[f_bus], b_cols), -d_b.imag)
+    np.add.at(g_b, (nre[t_bus], b_cols), d_b.real)
+    np.add.at(g_b, (nim[t_bus], b_cols), d_b.imag)
+    for sign_row, f_, t_ in ((-1.0, f_bus, t_bus), (1.0, t_bus, f_bus)):
+        for sign_col, bus_col in ((1.0, f_bus), (-1.0, t_bus)):
+            y = sign_row * sign_col * 1j * b
+            np.add.at(gz, (nre[f_], zre[bus_col]), y.real)
+            np.add.at(gz, (nre[f_], zim[bus_col]), -y.imag)
+            np.add.at(gz, (nim[f_], zre[bus_col]), y.imag)
+            np.add.at(gz, (nim[f_], zim[bus_col]), y.real)
 
 
 def _signal_derivatives(plant, q, n, k, m):

@@ -4,7 +4,7 @@ outputs, and the evaluation of the named outputs' building blocks."""
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -14,7 +14,8 @@ from .machines import FLUX_STATES
 
 _OUTPUT = re.compile(r"^(?:G(\d+)\.(omega|Pe|Qe|delta)|bus(\d+)\.(V|angle)|"
                      r"line(\d+-\d+(?:/\d+)?)\.(P|Q)|TCSC(\d+)\.B|SVC(\d+)\.B)$")
-_INPUT = re.compile(r"^(?:G(\d+)\.(Vref|Pm)|TCSC(\d+)\.B|SVC(\d+)\.Vref)$")
+_INPUT = re.compile(r"^(?:G(\d+)\.(Vref|Pm)|TCSC(\d+)\.B|SVC(\d+)\.Vref|"
+                    r"line(\d+-\d+(?:/\d+)?)\.B)$")
 
 
 @dataclass(frozen=True)
@@ -22,7 +23,8 @@ class Layout:
     """Where everything lives in ``x``, ``z`` and ``u``.
 
     x = machine states (per machine: delta unless reference, omega, its flux states), then
-    the exciter/PSS states, then one susceptance per TCSC.
+    the exciter/PSS states, then one susceptance per TCSC, per SVC (and its lead-lag state),
+    and per candidate TCSC of a ``line<f>-<t>.B`` input.
     z = (id, iq) of every machine (machine base), then (Re V, Im V) of every bus.
     """
 
@@ -37,6 +39,8 @@ class Layout:
     svc_lead: np.ndarray   # (n_s,) index of its lead-lag state B_con, or -1
     n_m: int
     n_b: int
+    line_tcsc: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    # (n_l,) the susceptance state of each line<f>-<t>.B input's candidate TCSC
 
     def z_id(self):
         return np.arange(self.n_m)
@@ -51,7 +55,8 @@ class Layout:
         return 2 * self.n_m + self.n_b + np.arange(self.n_b)
 
 
-def build_layout(case, machines, controls, reference: int | None) -> Layout:
+def build_layout(case, machines, controls, reference: int | None,
+                 modulated_lines=()) -> Layout:
     labels = machine_labels(case)
     names, n_m = [], case.n_machines
     delta, omega = np.full(n_m, -1), np.zeros(n_m, int)
@@ -78,12 +83,14 @@ def build_layout(case, machines, controls, reference: int | None) -> Layout:
         svc_lead.append(len(names) if tb > 0 else -1)
         if tb > 0:
             names.append(f"SVC{int(n)}.Bcon")
+    line_tcsc = np.arange(len(names), len(names) + len(modulated_lines))
+    names += [f"line{case.line_labels[k]}.B" for k in modulated_lines]
     buses = [int(b) for b in case.bus["number"]]
     algebraic = ([f"{g}.Id" for g in labels] + [f"{g}.Iq" for g in labels]
                  + [f"bus{b}.Vre" for b in buses] + [f"bus{b}.Vim" for b in buses])
     return Layout(tuple(names), tuple(algebraic), delta, omega, flux, control_idx, tcsc,
                   np.array(svc, int), np.array(svc_lead, int), n_m,
-                  case.n_buses)
+                  case.n_buses, line_tcsc)
 
 
 def machine_labels(case) -> list[str]:
@@ -136,13 +143,19 @@ def parse_inputs(case, names) -> tuple[Signal, ...]:
     exciter_of = {int(m): e for e, m in enumerate(case.exciter["machine"])}
     tcsc_of = {int(n): k for k, n in enumerate(case.tcsc["number"])}
     svc_of = {int(n): k for k, n in enumerate(case.svc["number"])}
+    line_of = {label: k for k, label in enumerate(case.line_labels)}
     out = []
     for name in names:
         match = _INPUT.match(name)
         if not match:
             raise ModelError(f"input {name!r} is not one of G<n>.Vref, G<n>.Pm, TCSC<n>.B, "
-                             "SVC<n>.Vref")
-        g, kind, t, v = match.groups()
+                             "SVC<n>.Vref, line<f>-<t>.B")
+        g, kind, t, v, line = match.groups()
+        if line:
+            if line not in line_of:
+                raise ModelError(f"input {name!r}: no line {line} in the case")
+            out.append(Signal(name, "line", line_of[line]))
+            continue
         if v:
             if int(v) not in svc_of:
                 raise ModelError(f"input {name!r}: no SVC {v}")

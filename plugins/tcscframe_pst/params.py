@@ -78,11 +78,18 @@ class PstParameters(StrictParameters):
     file: str = Field("data16m", description="shipped case name or path to a PST .m file")
     overrides: Overrides = Overrides()
     inputs: Optional[list[str]] = Field(
-        None, description="input names (G<n>.Vref, G<n>.Pm, TCSC<n>.B, SVC<n>.Vref); default: every "
+        None, description="input names (G<n>.Vref, G<n>.Pm, TCSC<n>.B, SVC<n>.Vref, line<f>-<t>.B); "
+                          "default: every "
                           "exciter's Vref, else every machine's Pm")
     outputs: Optional[list[str]] = Field(
         None, description="output names (G<n>.omega, G<n>.Pe, bus<n>.V, bus<n>.angle, "
                           "line<f>-<t>.P, line<f>-<t>.Q, TCSC<n>.B, SVC<n>.B); default: every speed")
+    tcsc_candidate_lines: Union[Literal["all"], list[str]] = Field(
+        default_factory=list,
+        description="lines the siting stage ranks as TCSC sites (each line's series "
+                    "susceptance line<f>-<t>.B with its own power line<f>-<t>.P): labels "
+                    "('41-40', '9-30/2') or 'all' (every line that is not a transformer or a "
+                    "generator's step-up branch); default none")
     reference_machine: Union[int, Literal["swing", "none"]] = Field(
         "swing", description="machine whose rotor angle is the reference (its angle state is "
                              "dropped): a machine number, 'swing' (the first machine at the "
@@ -102,7 +109,14 @@ class PstParameters(StrictParameters):
         # reported with the YAML line by the schema, before any stage runs.
         from .case import load_case
 
-        load_case(self.file, self.overrides)
+        case = load_case(self.file, self.overrides)
+        if self.tcsc_candidate_lines != "all":
+            unknown = [label for label in self.tcsc_candidate_lines
+                       if label not in case.line_labels]
+            if unknown:
+                raise ValueError(f"tcsc_candidate_lines: {', '.join(unknown)}: no such line "
+                                 f"in {self.file} (lines are 'FROM-TO' or 'FROM-TO/CIRCUIT' "
+                                 "as in its line table)")
         return self
 
 

@@ -30,6 +30,13 @@ from .network import admittance_matrix, branch_admittances, check_connected, sol
 from .params import EventChanges, OperatingPointParameters, PstParameters
 
 
+#: the lag (s) of the TCSC a ``line<f>-<t>.B`` input puts on its line: PST's ``tcsc`` with gain 1
+#: and the time constant of the 68-bus TCSC cases (``cases/pst-68bus-coordinated-tcsc.yaml``),
+#: so that a candidate TCSC is sited as the device it would be, an actuator state like an
+#: exciter's regulator
+CANDIDATE_TCSC_TIME_CONSTANT_S = 0.05
+
+
 @dataclass(frozen=True)
 class Setpoints:
     """What an operating point fixes besides the states (JSON-able via :meth:`as_dict`)."""
@@ -93,13 +100,17 @@ class PstCasePlant(Plant):
         self.machine_models = machine_models(case.machine)
         self.controls = Controls(case, self.labels, 1.0 / self.machines.scale)
         self.reference = self._reference_machine()
-        self.layout = build_layout(case, self.machines, self.controls, self.reference)
-        self.machine_bus = case.bus_index(case.machine["bus"])
-        self.omega_s = 2 * np.pi * p.frequency_hz
         n_e = self.controls.n_exciters
         default_inputs = ([f"{self.labels[m]}.Vref" for m in self.controls.machines] if n_e
                           else [f"{g}.Pm" for g in self.labels])
         self._inputs = parse_inputs(case, p.inputs if p.inputs is not None else default_inputs)
+        # the lines whose candidate TCSC is an input (line<f>-<t>.B), in input order
+        self.modulated_lines = np.array([s.index for s in self._inputs if s.kind == "line"],
+                                        int)
+        self.layout = build_layout(case, self.machines, self.controls, self.reference,
+                                   self.modulated_lines)
+        self.machine_bus = case.bus_index(case.machine["bus"])
+        self.omega_s = 2 * np.pi * p.frequency_hz
         outputs = p.outputs if p.outputs is not None else [f"{g}.omega" for g in self.labels]
         self._outputs = parse_outputs(case, outputs)
         for names, what in ((p.inputs, "inputs"), (p.outputs, "outputs")):
@@ -109,6 +120,8 @@ class PstCasePlant(Plant):
             else np.zeros(0, int)
         self.tcsc_to = case.bus_index(case.tcsc["to_bus"]) if len(case.tcsc["number"]) \
             else np.zeros(0, int)
+        self.line_from = case.bus_index(case.line["from_bus"])
+        self.line_to = case.bus_index(case.line["to_bus"])
         self.svc_bus = case.bus_index(case.svc["bus"]) if len(case.svc["number"]) \
             else np.zeros(0, int)
         svc = case.svc
@@ -177,12 +190,34 @@ class PstCasePlant(Plant):
 
     def candidate_signals(self):
         """Every exciter's ``Vref``, TCSC's ``B`` and SVC's ``Vref`` as inputs; every machine's
-        speed as outputs (line flows and bus angles can be named: :meth:`with_signals`)."""
+        speed as outputs; and for each line of ``tcsc_candidate_lines`` (a TCSC's possible
+        sites) its series susceptance ``line<f>-<t>.B`` as an input and its active power
+        ``line<f>-<t>.P`` as an output, the TCSC's local signal (other line flows and bus
+        angles can be named: :meth:`with_signals`)."""
         case = self.case
         inputs = [f"{self.labels[m]}.Vref" for m in self.controls.machines]
         inputs += [f"TCSC{int(n)}.B" for n in case.tcsc["number"]]
         inputs += [f"SVC{int(n)}.Vref" for n in case.svc["number"]]
-        return tuple(inputs), tuple(f"{g}.omega" for g in self.labels)
+        outputs = [f"{g}.omega" for g in self.labels]
+        lines = self.tcsc_candidate_lines()
+        return (tuple(inputs + [f"line{label}.B" for label in lines]),
+                tuple(outputs + [f"line{label}.P" for label in lines]))
+
+    def tcsc_candidate_lines(self) -> tuple[str, ...]:
+        """The lines of the ``tcsc_candidate_lines`` parameter; ``"all"``: every branch that is
+        a transmission line, i.e. neither a transformer with an off-nominal tap (PST's tap
+        column not 0 or 1) nor a generator's step-up branch (ending at a machine's bus): series
+        compensation sits on lines."""
+        wanted = self.parameters.tcsc_candidate_lines
+        if wanted != "all":
+            return tuple(wanted)
+        case = self.case
+        tap = case.line["tap"]
+        machine_buses = set(self.machine_bus.tolist())
+        return tuple(label for k, label in enumerate(case.line_labels)
+                     if tap[k] in (0.0, 1.0) and case.line["phase"][k] == 0
+                     and int(self.line_from[k]) not in machine_buses
+                     and int(self.line_to[k]) not in machine_buses)
 
     def with_signals(self, inputs, outputs) -> "PstCasePlant":
         """This plant with ``inputs`` and ``outputs`` (names as in the parameters)."""
@@ -299,7 +334,11 @@ class PstCasePlant(Plant):
         vref_sig, pm_sig = np.zeros(n_e), np.zeros(lay.n_m)
         tcsc_sig = np.zeros(len(lay.tcsc))
         svc_sig = np.zeros(len(lay.svc))
+        line_sig = np.zeros(len(lay.line_tcsc))
         for value, signal in zip(u, self._inputs):
+            if signal.kind == "line":    # the candidate TCSCs are in input order
+                line_sig[list(self.modulated_lines).index(signal.index)] += value
+                continue
             {"Vref": vref_sig, "Pm": pm_sig, "tcsc": tcsc_sig,
              "svc": svc_sig}[signal.kind][signal.index] += value
         vt = np.abs(vb)
@@ -310,6 +349,9 @@ class PstCasePlant(Plant):
                     vref=sp.vref + vref_sig,
                     pm_sig=pm_sig, tcsc_sig=tcsc_sig, B=x[lay.tcsc], vt=vt, pe_gen=pe_gen,
                     svc_sig=svc_sig, B_svc=x[lay.svc],
+                    # a candidate TCSC acts only while its line is in service
+                    line_sig=line_sig, line_B=x[lay.line_tcsc] * sp.in_service[
+                        self.modulated_lines],
                     B_con=np.where(lay.svc_lead >= 0, x[np.maximum(lay.svc_lead, 0)], 0.0))
 
     def control_signals(self, q) -> np.ndarray:
@@ -361,6 +403,10 @@ class PstCasePlant(Plant):
         if len(lay.tcsc):
             t = self.case.tcsc
             dx[lay.tcsc] = (t["gain"] * q["tcsc_sig"] - q["B"]) / t["t"]
+        if len(lay.line_tcsc):
+            # a candidate TCSC (line<f>-<t>.B): PST's tcsc with K = 1 and T = the constant
+            dx[lay.line_tcsc] = ((q["line_sig"] - x[lay.line_tcsc])
+                                 / CANDIDATE_TCSC_TIME_CONSTANT_S)
         if len(lay.svc):
             # PST svc.m: err = sig + Vref - |V|; T_B B_con' = (1 - r) err - B_con;
             # T B' = K (r err + B_con) - B, r = T_C/T_B
@@ -387,6 +433,13 @@ class PstCasePlant(Plant):
             np.add.at(injection, self.tcsc_to, flow)
         if len(self.svc_bus):
             np.add.at(injection, self.svc_bus, -1j * q["B_svc"] * voltage[self.svc_bus])
+        if self.modulated_lines.size:
+            # line<f>-<t>.B: a candidate TCSC beside the line, as PST's tcsc
+            lines = self.modulated_lines
+            f_bus, t_bus = self.line_from[lines], self.line_to[lines]
+            flow = 1j * q["line_B"] * (voltage[f_bus] - voltage[t_bus])
+            np.add.at(injection, f_bus, -flow)
+            np.add.at(injection, t_bus, flow)
         return injection
 
     def g(self, x, z, u):

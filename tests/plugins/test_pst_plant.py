@@ -104,8 +104,10 @@ def test_branch_model_follows_pst_tap_and_phase_convention(tmp_path):
 
 # -- equilibria and Jacobians ----------------------------------------------------------------
 CASES = {
-    "68-bus, line 8-9 out, every output": (dict(SMALL_SIGNAL_68, inputs=["G9.Vref", "G3.Pm"],
-                                                outputs=EVERY_OUTPUT_68), {"lines_out": ["8-9"]}),
+    # line8-9.B: a candidate TCSC on a line out of service (no effect); line1-2.B: in service
+    "68-bus, line 8-9 out, every output": (dict(SMALL_SIGNAL_68, inputs=[
+        "G9.Vref", "line8-9.B", "G3.Pm", "line1-2.B"], outputs=EVERY_OUTPUT_68),
+        {"lines_out": ["8-9"]}),
     "68-bus as shipped (smpexc, PSS on G9)": ({"file": "data16m", "reference_machine": "none",
                                                "inputs": ["G9.Vref"]}, {"load_scale": 1.1}),
     "39-bus, transient machines": ({"file": "datane", "q_limits": True}, {}),
@@ -533,3 +535,57 @@ def test_numbers_beyond_a_double_in_a_case_file_are_refused_at_their_line(tmp_pa
         load_case(str(case_file))
     assert f"{case_file}:2:" in str(info.value) and number in str(info.value)
     assert "not a finite number" in str(info.value)
+
+
+# -- candidate TCSCs on lines (siting) ------------------------------------------------------
+def _transfer(plant, op, s):
+    """``C (sI - A)^-1 B + D`` of the plant's linearisation at ``op`` (1 x 1)."""
+    from tcscframe import api
+
+    _, model = api.linearise(plant, OperatingPoint("op", op))
+    n = model.A.shape[0]
+    return (model.C @ np.linalg.solve(s * np.eye(n) - model.A, model.B) + model.D)[0, 0]
+
+
+def test_a_line_input_is_psts_tcsc_on_that_line():
+    """``line41-40.B`` (a candidate TCSC of the siting stage) is PST's ``tcsc`` on line 41-40
+    with gain 1 and T = CANDIDATE_TCSC_TIME_CONSTANT_S: the same transfer function to the
+    line's power as a ``tcsc_con`` row there (a second model of the same device), at two
+    frequencies and two conditions; on a line out of service it does nothing."""
+    from tcscframe_pst.plant import CANDIDATE_TCSC_TIME_CONSTANT_S as T
+
+    overrides = dict(SMALL_SIGNAL_68["overrides"], tcsc_con=[[1, 41, 40, 1.0, T, 1.0, -1.0]])
+    candidate = PstCasePlant(dict(SMALL_SIGNAL_68, inputs=["line41-40.B"],
+                                  outputs=["line41-40.P"]))
+    row = PstCasePlant(dict(SMALL_SIGNAL_68, overrides=overrides, inputs=["TCSC1.B"],
+                            outputs=["line41-40.P"]))
+    assert "line41-40.B" in candidate.state_names
+    for op in ({}, {"lines_out": ["8-9"]}):
+        for s in (2.5j, 0.3 + 8j):
+            g = _transfer(candidate, op, s)
+            assert abs(g) > 1e-3
+            assert g == pytest.approx(_transfer(row, op, s), rel=1e-10)
+    out = PstCasePlant(dict(SMALL_SIGNAL_68, inputs=["line8-9.B"], outputs=["line1-2.P"]))
+    assert _transfer(out, {"lines_out": ["8-9"]}, 2.5j) == 0
+    assert abs(_transfer(out, {}, 2.5j)) > 1e-4
+
+
+def test_tcsc_candidate_lines_are_the_lines_not_the_transformers():
+    """``tcsc_candidate_lines: all`` lists every transmission line's candidate TCSC with the
+    line's own power (the local signal), and no transformer: neither a generator's step-up
+    branch (41-66) nor a tapped one (12-11, tap 1.06); none by default; a line the case does
+    not have is refused naming the parameter."""
+    default = PstCasePlant(SMALL_SIGNAL_68)
+    assert not any(n.startswith("line") for n in sum(default.candidate_signals(), ()))
+    inputs, outputs = PstCasePlant(dict(SMALL_SIGNAL_68,
+                                        tcsc_candidate_lines="all")).candidate_signals()
+    lines = [n[len("line"):-len(".B")] for n in inputs if n.startswith("line")]
+    assert [f"line{label}.P" for label in lines] == [n for n in outputs if n.startswith("line")]
+    assert {"41-40", "42-41", "1-27", "8-9", "9-30/2"} <= set(lines)
+    assert not {"41-66", "25-60", "12-11", "35-34"} & set(lines)
+    assert len(lines) == 66        # 86 branches less 20 transformers
+    inputs, outputs = PstCasePlant(dict(SMALL_SIGNAL_68, tcsc_candidate_lines=[
+        "41-40"])).candidate_signals()
+    assert inputs[-1] == "line41-40.B" and outputs[-1] == "line41-40.P"
+    with pytest.raises(ValueError, match="tcsc_candidate_lines: 41-39: no such line"):
+        PstCasePlant(dict(SMALL_SIGNAL_68, tcsc_candidate_lines=["41-39"]))
