@@ -18,6 +18,10 @@ per input unit, e.g. pu of TCSC reactance per pu of tie-line power on 100 MVA):
 - ``design_time_s``, ``total_time_s`` (the pipeline's), ``wall_time_s`` (with process start);
 - ``settling_time_s`` of the chosen simulation output and ``peak_effort`` (largest actuator
   deviation from its initial value) in the closed-loop simulation of the tabulated controller.
+
+With an engineer's specification (``validation.modes``) ``study.md`` also compares the
+combinations mode by mode and lists each device's peak-gain bound (:mod:`.modes`; the rows'
+``modes`` and ``device_peak_gain_bounds`` in ``study.json``).
 """
 
 from __future__ import annotations
@@ -31,6 +35,8 @@ import numpy as np
 
 from tcscframe.record import GivenDesign, RunRecord
 from tcscframe.results import to_jsonable, write_json
+
+from .modes import comparison_markdown, mode_columns
 
 METRICS = ["status", "exit_class", "design_status", "solver_status", "controller", "order",
            "certified", "certificate", "zeta_target", "zeta_vertices", "zeta_interior", "zeta_validation",
@@ -86,6 +92,7 @@ def row_from_result(result: RunRecord, settling_output: str | None = None) -> di
         "total_time_s": result.timings_s.get("total"),
         "error": None,
         **_simulation_metrics(result, label, settling_output),
+        **mode_columns(result, label),
     }
 
 
@@ -163,6 +170,7 @@ def write_tables(folder: Path, study, rows: list[dict], meta: dict) -> list[Path
     lines += ["| " + " | ".join(_md_cell(c, row[c]).replace("|", "/") for c in cols) + " |"
               for row in flat]
     lines += ["", f"![ranking]({figure.name})", ""]
+    lines += comparison_markdown(rows)
     (folder / "study.md").write_text("\n".join(lines), encoding="utf-8")
     return [folder / "study.json", folder / "study.csv", folder / "study.md", figure]
 
