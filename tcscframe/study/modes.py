@@ -90,7 +90,8 @@ def comparison_markdown(rows: list[dict]) -> list[str]:
             cells = [(_percent(found[k]["closed_loop_damping_ratio"])
                       + (" T" if found[k]["role"] == "target" else "")) if k in found else "-"
                      for k in range(len(rows))]
-            lines.append(f"| {point} | {key[1]:.3f} Hz inter-area | {_percent(key[2])} | "
+            open_loop = next(iter(found.values()))["open_loop_damping_ratio"]
+            lines.append(f"| {point} | {key[1]:.3f} Hz inter-area | {_percent(open_loop)} | "
                          + " | ".join(cells) + " |")
         kinds = sorted({m["kind"] for found in by_key.values() for m in found.values()}
                        - {"inter-area"})
@@ -102,9 +103,10 @@ def comparison_markdown(rows: list[dict]) -> list[str]:
                 closed = [by_key[key][k]["closed_loop_damping_ratio"] for key in keys
                           if k in by_key[key]]
                 cells.append(_percent(min(closed)) if closed else "-")
+            open_loop = min(m["open_loop_damping_ratio"] for key in keys
+                            for m in by_key[key].values())
             lines.append(f"| {point} | {kind}, {len(keys)} modes, least damped | "
-                         f"{_percent(min(key[2] for key in keys))} | " + " | ".join(cells)
-                         + " |")
+                         f"{_percent(open_loop)} | " + " | ".join(cells) + " |")
     lines += ["", "Controller effort: each device's peak-gain bound (its output unit per input "
               "unit, at every frequency).", "", "| combination | device | peak-gain bound |",
               "|---|---|---|"]
