@@ -53,7 +53,8 @@ def mode_columns(result: RunRecord, label: str | None) -> dict:
 
 
 def _key(mode: dict):
-    return (mode["point"], round(mode["open_loop_frequency_hz"] or 0.0, 3),
+    frequency = mode["open_loop_frequency_hz"]
+    return (mode["point"], None if frequency is None else round(frequency, 3),
             round(mode["open_loop_damping_ratio"], 4))
 
 
@@ -84,15 +85,19 @@ def comparison_markdown(rows: list[dict]) -> list[str]:
                     by_key.setdefault(_key(m), {})[k] = m
         inter = sorted((key for key, found in by_key.items()
                         if next(iter(found.values()))["kind"] == "inter-area"),
-                       key=lambda key: key[1])
+                       key=lambda key: (key[1] is None, key[1] or 0.0))
         for key in inter:
             found = by_key[key]
             cells = [(_percent(found[k]["closed_loop_damping_ratio"])
                       + (" T" if found[k]["role"] == "target" else "")) if k in found else "-"
                      for k in range(len(rows))]
             open_loop = next(iter(found.values()))["open_loop_damping_ratio"]
-            lines.append(f"| {point} | {key[1]:.3f} Hz inter-area | {_percent(open_loop)} | "
-                         + " | ".join(cells) + " |")
+            # the record lists the lightly damped open-loop modes: a well-damped one has no
+            # frequency there
+            mode = (f"{key[1]:.3f} Hz inter-area" if key[1] is not None
+                    else "inter-area, well damped in open loop")
+            lines.append(f"| {point} | {mode} | {_percent(open_loop)} | " + " | ".join(cells)
+                         + " |")
         kinds = sorted({m["kind"] for found in by_key.values() for m in found.values()}
                        - {"inter-area"})
         for kind in kinds:

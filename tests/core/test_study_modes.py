@@ -25,7 +25,8 @@ def test_modes_are_paired_by_point_and_open_loop_and_locals_reduced_to_the_least
                      _mode("base", "inter-area", "other", 0.508, 0.022, 0.025),
                      _mode("base", "local-NETS", "other", 1.1, 0.06, 0.058),
                      _mode("base", "local-NETS", "other", 1.5, 0.045, 0.047),
-                     _mode("out", "inter-area", "target", 0.370, -0.0125, 0.076)]}
+                     _mode("out", "inter-area", "target", 0.370, -0.0125, 0.076),
+                     _mode("out", "inter-area", "target", None, 0.43, 0.2)]}
     tcsc = {"id": "c001", "device_peak_gain_bounds": {"TCSC1.B": 9.0, "G9.Vref": 30.0},
             "modes": [_mode("base", "inter-area", "target", 0.391, 0.0019, 0.12),
                       _mode("base", "inter-area", "target", 0.508, 0.022, 0.061),
@@ -38,5 +39,6 @@ def test_modes_are_paired_by_point_and_open_loop_and_locals_reduced_to_the_least
     assert ["base", "0.508 Hz inter-area", "2.20", "2.50", "6.10 T"] in rows
     assert ["base", "local-NETS, 2 modes, least damped", "4.50", "4.70", "4.90"] in rows
     assert ["out", "0.370 Hz inter-area", "-1.25", "7.60 T", "-"] in rows
+    assert ["out", "inter-area, well damped in open loop", "43.00", "20.00 T", "-"] in rows
     assert ["c001", "TCSC1.B", "9"] in rows and ["c000", "G9.Vref", "283"] in rows
     assert comparison_markdown([{"id": "c000", "modes": []}]) == []
