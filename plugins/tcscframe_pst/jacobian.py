@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .controls import SIGNALS
+from .layout import CANDIDATE_TCSC_TIME_CONSTANT_S
 
 
 def _complex_linear(rows_re, rows_im, cols_re, cols_im, matrix, target, sign=1.0):
@@ -105,12 +106,12 @@ def analytic_jacobians(plant, x, z, u) -> dict:
     if len(lay.tcsc):
         fx[lay.tcsc, lay.tcsc] = -1.0 / plant.case.tcsc["t"]
     if len(lay.line_tcsc):
-        from .plant import CANDIDATE_TCSC_TIME_CONSTANT_S as T
-
-        fx[lay.line_tcsc, lay.line_tcsc] = -1.0 / T
+        lag = CANDIDATE_TCSC_TIME_CONSTANT_S
+        fx[lay.line_tcsc, lay.line_tcsc] = -1.0 / lag
         for col, signal in enumerate(plant._inputs):
             if signal.kind == "line":
-                fu[lay.line_tcsc[list(plant.modulated_lines).index(signal.index)], col] = 1 / T
+                row = lay.line_tcsc[list(plant.modulated_lines).index(signal.index)]
+                fu[row, col] = 1.0 / lag
     if len(lay.svc):
         _svc_blocks(plant, q, J)
 

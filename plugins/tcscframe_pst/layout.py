@@ -12,6 +12,12 @@ from tcscframe.errors import ModelError
 
 from .machines import FLUX_STATES
 
+#: the lag (s) of the TCSC a ``line<f>-<t>.B`` input puts on its line: PST's ``tcsc`` with gain 1
+#: and the time constant of the 68-bus TCSC cases (``cases/pst-68bus-coordinated-tcsc.yaml``),
+#: so that a candidate TCSC is sited as the device it would be, an actuator state like an
+#: exciter's regulator
+CANDIDATE_TCSC_TIME_CONSTANT_S = 0.05
+
 _OUTPUT = re.compile(r"^(?:G(\d+)\.(omega|Pe|Qe|delta)|bus(\d+)\.(V|angle)|"
                      r"line(\d+-\d+(?:/\d+)?)\.(P|Q)|TCSC(\d+)\.B|SVC(\d+)\.B)$")
 _INPUT = re.compile(r"^(?:G(\d+)\.(Vref|Pm)|TCSC(\d+)\.B|SVC(\d+)\.Vref|"

@@ -24,17 +24,11 @@ from tcscframe.types import Equilibrium, OperatingPoint
 
 from .case import PstCase, load_case, remove_lines
 from .controls import SIGNALS, Controls
-from .layout import build_layout, machine_labels, parse_inputs, parse_outputs
+from .layout import (CANDIDATE_TCSC_TIME_CONSTANT_S, build_layout, machine_labels,
+                     parse_inputs, parse_outputs)
 from .machines import build_machines, machine_models
 from .network import admittance_matrix, branch_admittances, check_connected, solve_load_flow
 from .params import EventChanges, OperatingPointParameters, PstParameters
-
-
-#: the lag (s) of the TCSC a ``line<f>-<t>.B`` input puts on its line: PST's ``tcsc`` with gain 1
-#: and the time constant of the 68-bus TCSC cases (``cases/pst-68bus-coordinated-tcsc.yaml``),
-#: so that a candidate TCSC is sited as the device it would be, an actuator state like an
-#: exciter's regulator
-CANDIDATE_TCSC_TIME_CONSTANT_S = 0.05
 
 
 @dataclass(frozen=True)

@@ -552,7 +552,7 @@ def test_a_line_input_is_psts_tcsc_on_that_line():
     with gain 1 and T = CANDIDATE_TCSC_TIME_CONSTANT_S: the same transfer function to the
     line's power as a ``tcsc_con`` row there (a second model of the same device), at two
     frequencies and two conditions; on a line out of service it does nothing."""
-    from tcscframe_pst.plant import CANDIDATE_TCSC_TIME_CONSTANT_S as T
+    from tcscframe_pst.layout import CANDIDATE_TCSC_TIME_CONSTANT_S as T
 
     overrides = dict(SMALL_SIGNAL_68["overrides"], tcsc_con=[[1, 41, 40, 1.0, T, 1.0, -1.0]])
     candidate = PstCasePlant(dict(SMALL_SIGNAL_68, inputs=["line41-40.B"],
