@@ -422,3 +422,142 @@ def test_68_bus_coordinated_pss_case_reaches_its_documented_outcome(tmp_path):
     assert verified["passed"]
     assert result["deployment"]["full"]["checks"]["has_washout"]
     assert result["deployment"]["full"]["checks"]["stable"]
+
+
+# ------------------------------------------------ 68-bus coordinated TCSC and PSS design ----
+def _closed_loop_poles(model, controller, inputs, outputs):
+    """Poles of ``model`` with the controller ``(Ac, Bc, Cc, Dc)`` from the plant outputs
+    ``inputs`` to the plant inputs ``outputs`` (numpy only)."""
+    Ac, Bc, Cc, Dc = controller
+    rows = [model.output_names.index(n) for n in inputs]
+    cols = [model.input_names.index(n) for n in outputs]
+    B, C = model.B[:, cols], model.C[rows, :]
+    return np.linalg.eigvals(np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]]))
+
+
+@pytest.mark.slow
+def test_68_bus_coordinated_tcsc_case_reaches_its_documented_outcome(tmp_path):
+    """docs/pst-cases.md section 8.2: a TCSC on line 42-41 (from the line's power) and PSSs on
+    G9 and G8 meet the engineer's specification with every inter-area mode a target. The
+    siting table shows why a TCSC: no exciter reaches the 0.79 Hz mode, the TCSC's line does.
+    The controller file is closed here around a separate linearisation of each condition
+    (numpy eigenvalues): every inter-area target at >= 5 %, the other electromechanical modes
+    within 0.5 points of open loop (or at >= 4 %), nothing unstable but the speed-drift mode;
+    block diagonal, washed out, stable, within each device's bound; the documented ranges."""
+    from tcscframe import api
+    from tcscframe.schema import load_experiment
+
+    out = tmp_path / "out"
+    status, result = _run("pst-68bus-coordinated-tcsc.yaml", out)
+    assert status == 0 and result["status"] == "ok"
+    siting = result["siting"]
+    assert [s["input"] for s in siting["proposed"]] == ["G9.Vref", "line41-40.B", "G8.Vref"]
+    slow = [m for m in siting["measures"] if m["mode"].startswith("0.791")]
+    exciters = [m for m in slow if m["input"].endswith(".Vref")]
+    assert len(exciters) == 9 and max(m["controllability"] for m in exciters) < 1.1e-6
+    [line] = [m for m in slow if m["input"] == "line42-41.B"]
+    assert line["residue"] > 1e4 * max(m["residue"] for m in exciters)
+    diagnostics = result["design"]["diagnostics"]
+    bounds = diagnostics["peak_gain_bounds"]
+    assert bounds["TCSC1.B"] <= 40.0 and bounds["G9.Vref"] <= 400 and bounds["G8.Vref"] <= 400
+    saved = np.load(out / "controller-full.npz")
+    controller = tuple(saved[k] for k in "ABCD")
+    Ac, Bc, Cc, Dc = controller
+    inputs, outputs = list(saved["input_names"]), list(saved["output_names"])
+    assert inputs == ["line42-41.P", "G9.omega", "G8.omega"]
+    assert outputs == ["TCSC1.B", "G9.Vref", "G8.Vref"]
+    for o in range(3):    # block diagonal: each device reads its own signal only
+        assert all(np.all(Bc[3 * b:3 * b + 3, o] == 0) for b in range(3) if b != o)
+        assert all(np.all(Cc[o, 3 * b:3 * b + 3] == 0) for b in range(3) if b != o)
+    assert np.allclose(Dc - Cc @ np.linalg.solve(Ac, Bc), 0, atol=1e-9)   # washout
+    assert np.all(np.linalg.eigvals(Ac).real < 0)                         # stable
+    A2, B2, C2, D2 = _lead_lag_controller(diagnostics["parameters"], inputs, outputs)
+    for w in (0.5, 3.0, 8.0):
+        K1 = Cc @ np.linalg.solve(1j * w * np.eye(9) - Ac, Bc) + Dc
+        K2 = C2 @ np.linalg.solve(1j * w * np.eye(9) - A2, B2) + D2
+        assert np.allclose(K1, K2, rtol=1e-9, atol=1e-9)
+        for o, label in enumerate(outputs):
+            assert abs(K1[o, o]) <= bounds[label] * (1 + 1e-12)
+    loaded = load_experiment(CASES / "pst-68bus-coordinated-tcsc.yaml")
+    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
+    verdicts = diagnostics["engineer_specification"]["modes"]
+    targets = []          # (open-loop frequency Hz, closed-loop damping) of every target
+    for point in loaded.experiment.operating_points:
+        _, model = api.linearise(plant, point)
+        poles = _closed_loop_poles(model, controller, inputs, outputs)
+        drift = np.argmin(np.abs(poles))
+        assert abs(poles[drift]) < 1e-9 and np.all(np.delete(poles, drift).real < 0)
+        open_loop = np.linalg.eigvals(model.A)
+        open_loop = open_loop[open_loop.imag > 0]
+        for v in (v for v in verdicts if v["point"] == point.name):
+            s = complex(*v["closed_loop"])
+            p = poles[np.argmin(np.abs(poles - s))]
+            assert abs(p - s) < 1e-8 * abs(s)
+            zeta = -p.real / abs(p)
+            if v["role"] == "target":
+                assert v["kind"] == "inter-area" and zeta >= 0.05
+                lam = open_loop[np.argmin(np.abs(-open_loop.real / np.abs(open_loop)
+                                                 - v["open_loop_damping_ratio"]))]
+                targets.append((lam.imag / (2 * np.pi), zeta))
+            elif v["role"] == "other":
+                floor = 0.04 if v["open_loop_damping_ratio"] >= 0.04 else -np.inf
+                assert zeta >= min(v["open_loop_damping_ratio"] - 0.005, floor) - 1e-12
+                assert v["kind"] != "inter-area"   # every inter-area mode is a target
+    # the documented closed-loop range of each inter-area mode (docs/pst-cases.md 8.2), the
+    # modes found by their open-loop frequency
+    table = markdown_table("pst-cases.md", "inter-area mode (open loop, worst condition)")
+    assert len(table) == 7
+    for row in table:
+        band = [float(f) for f in row[0].split(" Hz")[0].split("–")]
+        found = [z for f, z in targets if band[0] - 1e-2 <= f <= band[-1] + 1e-2]
+        assert len(found) >= 2, row[0]
+        low, high = (percent(x) for x in row[2].replace(" %", "").split("–"))
+        assert min(found) == pytest.approx(low, abs=5e-5), row[0]
+        assert max(found) == pytest.approx(high, abs=5e-5), row[0]
+    assert diagnostics["smallest_margin"] > 0
+    verified = result["verification"]["controllers"]["full"]["engineer_specification"]
+    assert verified["passed"]
+    assert result["deployment"]["full"]["checks"]["has_washout"]
+    assert result["deployment"]["full"]["checks"]["stable"]
+
+
+@pytest.mark.slow
+def test_68_bus_pss_versus_tcsc_study_tabulates_both_designs_mode_by_mode(tmp_path):
+    """cases/studies/pst-68bus-pss-vs-tcsc.yaml: both 68-bus designs meet their
+    specifications, and study.md's mode table holds, for every operating point and
+    inter-area mode, the open-loop damping and each combination's closed loop as its own
+    record states them (the verdicts of result.json, read here); the PSS-only design leaves
+    the 0.79 Hz mode within 0.5 points of open loop, the TCSC design raises it to >= 5 %."""
+    from tcscframe.study.study import run_study
+
+    out = tmp_path / "out"
+    rows = run_study(CASES / "studies" / "pst-68bus-pss-vs-tcsc.yaml", out, stream=None)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    text = (out / "study.md").read_text(encoding="utf-8")
+    lines = text[text.index("## Modes per operating point"):].splitlines()
+    table = [[c.strip() for c in line.strip("|").split("|")] for line in lines
+             if line.startswith("| ") and "---" not in line]
+    assert table[0][3:5] == ["c000", "c001"]
+    checked = 0
+    for k, row in enumerate(rows):
+        folder = next((out / "combinations").glob(f"{row['id']}-*"))
+        result = read_result(folder)
+        spec = result["verification"]["controllers"]["full"]["engineer_specification"]
+        for v in spec["modes"]:
+            if v["kind"] != "inter-area" or v["role"] not in ("target", "other"):
+                continue
+            cells = [r for r in table if r[0] == v["point"] and "inter-area" in r[1]
+                     and r[2] == f"{100 * v['open_loop_damping_ratio'] + 0.0:.2f}"]
+            assert len(cells) == 1, (v["point"], v["frequency_hz"])
+            closed = cells[0][3 + k]
+            assert closed.split()[0] == f"{100 * v['closed_loop_damping_ratio'] + 0.0:.2f}"
+            assert closed.endswith(" T") == (v["role"] == "target")
+            checked += 1
+    slow = [r for r in table if r[1] == "0.791 Hz inter-area"]
+    assert len(slow) >= 2
+    for r in slow:
+        assert abs(float(r[3]) - float(r[2])) <= 0.5 and not r[3].endswith("T")
+        assert float(r[4].split()[0]) >= 5.0 and r[4].endswith("T")
+    assert checked >= 40
+    efforts = [r for r in table if r[0] == "c001"]
+    assert {r[1] for r in efforts} == {"TCSC1.B", "G9.Vref", "G8.Vref"}
