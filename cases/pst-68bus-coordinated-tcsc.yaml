@@ -14,7 +14,8 @@
 # Each device: washout 10 s + two lead-lag stages + gain (order 3), stable, a peak-gain
 # bound by construction: 40 pu susceptance per pu power for the TCSC, 400 pu Vref per pu
 # speed for the PSSs.
-# Outcome (section 8.2): met, every inter-area mode >= 5 % at the four conditions.
+# Outcome (section 8.2): met, every inter-area mode >= 5.29 % at the four conditions; two
+# starts (random_starts: 1), the better polished (about 800 evaluations, 50 s of CPU).
 #
 #   tcscframe run cases/pst-68bus-coordinated-tcsc.yaml --out runs/pst-68bus-coordinated-tcsc
 name: pst-68bus-coordinated-tcsc
@@ -81,7 +82,7 @@ synthesis:
       max_stage_ratio: 20.0
       time_constant_range_s: [0.01, 3.0]   # each stage's pole T2; its T1 = ratio x T2 (<= 60 s)
     method: quasi-newton
-    random_starts: 3
+    random_starts: 1     # two starts: the residue start and one seeded perturbation
     max_iterations: 150
     wall_time_s: 600
   specification:
