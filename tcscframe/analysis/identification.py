@@ -9,6 +9,9 @@ that the two can be compared:
   matrix pencil method (Hua & Sarkar 1990), a noise-robust relative of Prony's method and of
   the eigensystem realisation algorithm (ERA, Juang & Pappa 1985) that power-system engineers
   use for ring-down analysis (Trudnowski, Johnson & Hauer 1999);
+- :func:`multichannel_matrix_pencil` fits several signals that share their modes at once
+  (one set of eigenvalues, residues per signal: the multiple-signal analysis of Trudnowski,
+  Johnson & Hauer 1999);
 - :func:`dominant_mode` picks the oscillatory mode that carries most of the signal's energy
   (optionally inside a frequency band, e.g. 0.1-1 Hz for inter-area modes);
 - :func:`oscillation_envelope_decay` is an independent second method: a straight-line fit of
@@ -41,7 +44,8 @@ from ..types import damping_ratio as _damping_ratio
 
 @dataclass(frozen=True)
 class ModalFit:
-    """A sum of damped exponentials fitted to a sampled signal.
+    """A sum of damped exponentials fitted to a sampled signal (or to several signals that
+    share their modes, :func:`multichannel_matrix_pencil`).
 
     Parameters
     ----------
@@ -49,14 +53,15 @@ class ModalFit:
         One per identified component; oscillatory modes appear as conjugate pairs, a constant
         offset as ``s = 0`` and monotone transients as real values.
     residues : ndarray of complex
-        ``b_k`` in ``signal(t) ~ sum_k b_k exp(s_k (t - t0))``, ``t0`` the first fitted sample.
+        ``b_k`` in ``signal(t) ~ sum_k b_k exp(s_k (t - t0))``, ``t0`` the first fitted sample;
+        ``(K, m)`` for ``m`` signals fitted jointly (a column per signal).
     t0 : float
         Time origin of the residues (s).
     residual : float
         Relative RMS fit error ``||signal - fit|| / ||signal - mean(signal)||`` (0 = exact).
-    offset : float
-        The mean of the signal, subtracted before the fit and added back by :meth:`evaluate`
-        (the constant that remains is fitted as a mode at ``s = 0``).
+    offset : float or ndarray (m,)
+        The mean of the signal (of each signal), subtracted before the fit and added back by
+        :meth:`evaluate` (the constant that remains is fitted as a mode at ``s = 0``).
     """
 
     eigenvalues: np.ndarray
@@ -66,7 +71,7 @@ class ModalFit:
     offset: float = 0.0
 
     def evaluate(self, t) -> np.ndarray:
-        """The fitted signal at times ``t`` (real part)."""
+        """The fitted signal at times ``t`` (real part; ``(len(t), m)`` for ``m`` signals)."""
         tau = np.asarray(t, dtype=float) - self.t0
         return self.offset + np.real(np.exp(np.outer(tau, self.eigenvalues)) @ self.residues)
 
@@ -206,7 +211,8 @@ def matrix_pencil(t, signal, order=None, *, t_start=None, t_end=None,
     With ``Y`` the ``(N-L) x (L+1)`` Hankel matrix of the samples and ``V`` its first ``M``
     right singular vectors, the signal poles ``z_k = exp(s_k dt)`` are the eigenvalues of
     ``pinv(V[:-1]) V[1:]`` (the SVD-filtered pencil of Sarkar & Pereira 1995); the
-    residues then solve a Vandermonde least-squares problem.
+    residues then solve a Vandermonde least-squares problem. Several signals sharing their
+    modes are fitted jointly by :func:`multichannel_matrix_pencil`.
 
     Examples
     --------
@@ -217,36 +223,103 @@ def matrix_pencil(t, signal, order=None, *, t_start=None, t_end=None,
     (-0.2, 3.0)
     """
     t, signal, step = _window(t, signal, t_start, t_end)
+    eigenvalues, residues, t0, residual, offset = _pencil(
+        t, signal[:, None], step, order, singular_value_tolerance, max_order, pencil_fraction,
+        max_samples)
+    return ModalFit(eigenvalues, residues[:, 0], t0, residual, float(offset[0]))
+
+
+def multichannel_matrix_pencil(t, signals, order=None, *, t_start=None, t_end=None,
+                               singular_value_tolerance=1e-3, max_order=30,
+                               pencil_fraction=1 / 3, max_samples=600) -> ModalFit:
+    """Fit several signals that share their modes, ``signals[:, j] ~ sum_k b_kj exp(s_k
+    (t - t0))``: one set of eigenvalues, residues per signal (multi-channel matrix pencil).
+
+    Parameters
+    ----------
+    t : array_like (N,)
+        Uniformly sampled times (s).
+    signals : array_like (N, m)
+        One column per signal, in the same units: the fit weighs every sample of every
+        column alike (scale the columns first to weigh them otherwise).
+    order, t_start, t_end, singular_value_tolerance, max_order, pencil_fraction, max_samples
+        As in :func:`matrix_pencil`; the automatic order counts the singular values of the
+        stacked Hankel matrices, so a mode that one signal carries strongly is counted once.
+
+    Returns
+    -------
+    ModalFit
+        ``residues`` of shape ``(K, m)``, ``offset`` the ``(m,)`` means; ``evaluate``
+        returns ``(len(t), m)``.
+
+    Raises
+    ------
+    IdentificationError
+        As :func:`matrix_pencil`; also a ``signals`` array that is not ``(N, m)``.
+
+    Notes
+    -----
+    Every signal of a linear system's free response is a combination of the same modes with
+    its own residues. Stacking the Hankel matrices of the ``m`` signals row-wise,
+    ``Y = [Y_1; ...; Y_m]``, keeps that shift structure: the right singular vectors of
+    ``Y`` span the common signal subspace, and the poles are the eigenvalues of its shifted
+    pencil as for one signal (the multi-channel form of Hua & Sarkar's pencil; the
+    multiple-signal Prony analysis of Trudnowski, Johnson & Hauer 1999 fits the same model
+    by linear prediction). A mode weakly seen in one signal is estimated from all, and two
+    close modes with different shapes across the signals are separated by more than their
+    frequency difference in one signal.
+    """
+    signals = np.asarray(signals, dtype=float)
+    if signals.ndim != 2:
+        raise IdentificationError(f"signals must be an (N, m) array, got shape "
+                                  f"{signals.shape}")
+    columns = [_window(t, signals[:, j], t_start, t_end) for j in range(signals.shape[1])]
+    if not columns:
+        raise IdentificationError("signals has no column")
+    t_window, _, step = columns[0]
+    stacked = np.column_stack([c[1] for c in columns])
+    eigenvalues, residues, t0, residual, offset = _pencil(
+        t_window, stacked, step, order, singular_value_tolerance, max_order, pencil_fraction,
+        max_samples)
+    return ModalFit(eigenvalues, residues, t0, residual, offset)
+
+
+def _pencil(t, signals, step, order, singular_value_tolerance, max_order, pencil_fraction,
+            max_samples):
+    """The pencil of the ``(N, m)`` windowed signals (:func:`multichannel_matrix_pencil`):
+    eigenvalues, residues ``(K, m)``, ``t0``, residual and offsets ``(m,)``."""
     if max_samples is not None and t.size > max_samples:
         stride = int(np.ceil(t.size / max_samples))
-        t, signal, step = t[::stride], signal[::stride], step * stride
+        t, signals, step = t[::stride], signals[::stride], step * stride
     n_samples = t.size
     # Without the mean, the automatic order sees the oscillation rather than a large constant
     # (a tie-line power of 400 MW swinging by 1 MW would otherwise look constant).
-    offset = float(np.mean(signal))
-    signal = signal - offset
-    if not np.any(np.abs(signal) > 1e-13 * max(abs(offset), 1e-300)):
+    offset = np.mean(signals, axis=0)
+    signals = signals - offset
+    if not np.any(np.abs(signals) > 1e-13 * max(float(np.max(np.abs(offset))), 1e-300)):
         raise IdentificationError("the signal is constant: there is no mode to identify")
     pencil = int(np.clip(round(pencil_fraction * n_samples), 2, n_samples - 2))
     rows = n_samples - pencil
-    hankel = np.lib.stride_tricks.sliding_window_view(signal, pencil + 1)[:rows]
+    hankel = np.vstack([np.lib.stride_tricks.sliding_window_view(signals[:, j],
+                                                                 pencil + 1)[:rows]
+                        for j in range(signals.shape[1])])
     _, singular_values, vh = np.linalg.svd(hankel, full_matrices=False)
     if order is None:
         order = int(np.sum(singular_values > singular_value_tolerance * singular_values[0]))
         order = max(1, min(order, max_order))
     order = int(order)
-    if not 1 <= order <= min(pencil, rows):
+    if not 1 <= order <= min(pencil, hankel.shape[0]):
         raise IdentificationError(f"order {order} cannot be identified from {n_samples} "
-                                  f"samples (at most {min(pencil, rows)})")
+                                  f"samples (at most {min(pencil, hankel.shape[0])})")
     basis = vh[:order].conj().T  # (L+1, M)
     z = np.linalg.eigvals(np.linalg.pinv(basis[:-1]) @ basis[1:])
     z = z[np.abs(z) > 1e-12]  # a pole at z = 0 is no exponential (s = -inf)
     eigenvalues = np.log(z.astype(complex)) / step
     vandermonde = np.exp(np.outer(t - t[0], eigenvalues))
-    residues = np.linalg.lstsq(vandermonde, signal.astype(complex), rcond=None)[0]
+    residues = np.linalg.lstsq(vandermonde, signals.astype(complex), rcond=None)[0]
     fitted = np.real(vandermonde @ residues)
-    residual = float(np.linalg.norm(signal - fitted) / np.linalg.norm(signal))
-    return ModalFit(eigenvalues, residues, float(t[0]), residual, offset)
+    residual = float(np.linalg.norm(signals - fitted) / np.linalg.norm(signals))
+    return eigenvalues, residues, float(t[0]), residual, offset
 
 
 def dominant_mode(t, signal, order=None, *, t_start=None, t_end=None,
@@ -449,4 +522,4 @@ def settling_time(t, signal, band=0.02, *, t_start=None, final_value=None,
 
 
 __all__ = ["DominantMode", "EnvelopeDecay", "IdentificationError", "ModalFit",
-           "dominant_mode", "matrix_pencil", "oscillation_envelope_decay", "settling_time"]
+           "dominant_mode", "matrix_pencil", "multichannel_matrix_pencil", "oscillation_envelope_decay", "settling_time"]

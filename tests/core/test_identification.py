@@ -6,6 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from tcscframe.errors import TcscframeError
 from tcscframe.analysis.identification import (IdentificationError, dominant_mode, matrix_pencil,
+                                               multichannel_matrix_pencil,
                                                oscillation_envelope_decay, settling_time)
 
 
@@ -90,6 +91,67 @@ def test_noisy_damped_sinusoid(frequency_hz, damping, seed):
     assert mode.damping_ratio == pytest.approx(damping, rel=0.1, abs=3e-3)
 
 
+def _two_close_modes(t, shapes, drift=0.0):
+    """Signals ``j``: ``shapes[j][0]`` of a 0.50 Hz mode at 1.5 % plus ``shapes[j][1]`` of a
+    0.54 Hz mode at 2.2 % (phases by channel), plus ``drift`` times a ramp and a slow real
+    pole common to every channel; the two eigenvalues."""
+    columns = []
+    for j, (a, b) in enumerate(shapes):
+        first, s1 = damped_cosine(t, 0.50, 0.015, a, 0.4 * j)
+        second, s2 = damped_cosine(t, 0.54, 0.022, b, -0.9 * j + 0.3)
+        columns.append(first + second + drift * (t - 4.0 * np.exp(-t / 6.0)))
+    return np.column_stack(columns), s1, s2
+
+
+def test_multichannel_pencil_recovers_the_modes_shared_by_the_signals():
+    """Four signals of two close modes (0.50 and 0.54 Hz) in different proportions and a
+    common drift (a ramp and a slow real pole, twice the swing): noise-free, one joint fit
+    gives both eigenvalues to 1e-7 and each signal's residues; the single-signal pencil of the
+    first signal is the special case of one column."""
+    t = np.arange(0.0, 20.0, 0.02)
+    shapes = [(1.0, 0.2), (0.3, 1.0), (-0.8, 0.6), (0.5, -0.5)]
+    signals, s1, s2 = _two_close_modes(t, shapes, drift=0.1)
+    fit = multichannel_matrix_pencil(t, signals, order=7)
+    assert fit.residues.shape == (7, 4) and fit.offset.shape == (4,)
+    for s, column in ((s1, 0), (s2, 1)):
+        found = fit.eigenvalues[np.argmin(np.abs(fit.eigenvalues - s))]
+        assert abs(found - s) < 1e-7
+        residues = fit.residues[np.argmin(np.abs(fit.eigenvalues - s))]
+        assert np.allclose(2 * np.abs(residues), np.abs([row[column] for row in shapes]),
+                           atol=1e-6)
+    assert fit.residual < 1e-8
+    assert np.allclose(fit.evaluate(t), signals, atol=1e-8)
+    one = multichannel_matrix_pencil(t, signals[:, :1], order=7)
+    single = matrix_pencil(t, signals[:, 0], order=7)
+    assert np.allclose(np.sort_complex(one.eigenvalues), np.sort_complex(single.eigenvalues))
+
+
+def test_multichannel_pencil_with_drift_and_noise_recovers_the_damping():
+    """The same signals with white noise of 1 % of the larger mode's amplitude (seeded) and
+    the automatic order: the joint fit finds both damping ratios within 0.05 points at every
+    window start from 0 to 6 s. From the signal that carries the 0.50 Hz mode at a fifth of
+    the other's amplitude alone, the single-signal pencil misses that mode by several times
+    the joint fit's error: the other signals are what the joint fit gains from."""
+    rng = np.random.default_rng(21)
+    t = np.arange(0.0, 26.0, 0.02)
+    shapes = [(0.2, 1.0), (1.0, 0.3), (-0.8, 0.6), (0.5, -0.5)]
+    clean, s1, s2 = _two_close_modes(t, shapes, drift=0.05)
+    signals = clean + 1e-2 * rng.standard_normal(clean.shape)
+    joint_errors, single_errors = [], []
+    for start in (0.0, 2.0, 4.0, 6.0):
+        fit = multichannel_matrix_pencil(t, signals, t_start=start,
+                                         singular_value_tolerance=2e-2)
+        for s in (s1, s2):
+            found = fit.eigenvalues[np.argmin(np.abs(fit.eigenvalues - s))]
+            assert abs(found - s) < 0.02 * abs(s), (start, found, s)
+            joint_errors.append(abs(-found.real / abs(found) - (-s.real / abs(s))))
+        alone = matrix_pencil(t, signals[:, 0], t_start=start, singular_value_tolerance=2e-2)
+        found = alone.eigenvalues[np.argmin(np.abs(alone.eigenvalues - s1))]
+        single_errors.append(abs(-found.real / abs(found) - (-s1.real / abs(s1))))
+    assert max(joint_errors) < 5e-4, joint_errors
+    assert max(single_errors) > 3 * max(joint_errors), (single_errors, joint_errors)
+
+
 def test_envelope_decay_agrees_with_the_exponent():
     signal, s = damped_cosine(T, 0.5, 0.05, 1.0, 0.4)
     envelope = oscillation_envelope_decay(T, 3.0 + signal, final_value=3.0)
@@ -131,6 +193,8 @@ def test_settling_time_orders_damping():
     lambda: dominant_mode(T, np.exp(-T)),  # no oscillation at all
     lambda: dominant_mode(T, np.where(T > 1, np.nan, 0.0)),
     lambda: matrix_pencil(T, np.sin(T), order=10_000),
+    lambda: multichannel_matrix_pencil(T, np.sin(T)),  # one signal, not an (N, m) array
+    lambda: multichannel_matrix_pencil(T, np.ones((T.size, 2))),
     lambda: oscillation_envelope_decay(T, np.exp(-T)),
     lambda: settling_time(T, np.sin(T), band=-1),
 ])
