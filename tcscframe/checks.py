@@ -345,11 +345,15 @@ def _check_simulation(checker: _Checker, plant: dict) -> None:
                             f"unknown signal {signal!r}; the simulated plant has "
                             f"{', '.join(vocabulary.signals)}")
         for index, ring in enumerate(rings):
-            signal = ring.get("signal")
-            if isinstance(signal, str) and signal not in known:
-                checker.add(("simulation", "ring_downs", index, "signal"),
-                            f"unknown signal {signal!r}; the simulated plant has "
-                            f"{', '.join(vocabulary.signals)}")
+            named = [(("signal",), ring.get("signal"))] + [
+                ((key, k), name) for key in ("with_signals", "reference")
+                for k, name in enumerate(ring.get(key) if isinstance(ring.get(key), list)
+                                         else [])]
+            for where, signal in named:
+                if isinstance(signal, str) and signal not in known:
+                    checker.add(("simulation", "ring_downs", index, *where),
+                                f"unknown signal {signal!r}; the simulated plant has "
+                                f"{', '.join(vocabulary.signals)}")
 
 
 # -- a given controller ------------------------------------------------------------------------

@@ -227,6 +227,14 @@ class RingDownSpec(StrictParameters):
                                             "the matrix pencil: singular values above this "
                                             "fraction of the largest (a simulated response "
                                             "is exact to about the integrator's rtol, 1e-6)")
+    with_signals: list[str] = Field(default_factory=list, description="further outputs or "
+                                    "states fitted jointly with signal (multi-channel "
+                                    "matrix pencil: one set of modes, residues per signal; "
+                                    "same units)")
+    reference: list[str] = Field(default_factory=list, description="outputs or states whose "
+                                 "mean is subtracted from every fitted signal and from the "
+                                 "prediction (speeds relative to a group's mean carry no "
+                                 "common drift)")
     trajectory_average_s: float | None = Field(None, ge=0.0, description="with "
                                                "'trajectory': states and inputs averaged "
                                                "over this long from the window's start, s "

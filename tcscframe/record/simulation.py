@@ -77,6 +77,9 @@ class RingDownComparison(RecordModel):
 
     label: str = field("the disturbance in words")
     signal: str = field("the signal identified")
+    with_signals: Optional[list[str]] = absent("further signals fitted jointly with it")
+    reference: Optional[list[str]] = absent("signals whose mean is subtracted from every "
+                                            "fitted signal")
     window_s: tuple[float, float] = field("fitting window, s")
     band_hz: tuple[float, float] = field("the modes compared, Hz")
     operating_point: str = field("the linear model's operating point, or 'trajectory'")

@@ -90,7 +90,7 @@ def _signal_row(loop: LinearModel, name: str) -> np.ndarray:
     raise KeyError(f"no signal {name!r} in the linear model")
 
 
-def predicted_amplitudes(loop: LinearModel, signal: str, deviation: np.ndarray, band_hz):
+def predicted_amplitudes(loop: LinearModel, signal, deviation: np.ndarray, band_hz):
     """The linear model's oscillatory eigenvalues in the band and the amplitude of each in
     the free response of ``signal`` from the state ``deviation``.
 
@@ -98,8 +98,8 @@ def predicted_amplitudes(loop: LinearModel, signal: str, deviation: np.ndarray, 
     ----------
     loop : LinearModel
         The (closed-loop) model.
-    signal : str
-        An output or state of ``loop``.
+    signal : str or ndarray (n,) or (m, n)
+        An output or state of ``loop``, or the rows ``c`` of the signals (``signal = c x``).
     deviation : ndarray (n,)
         Initial state minus the model's point, in the loop's states.
     band_hz : (float, float)
@@ -109,19 +109,34 @@ def predicted_amplitudes(loop: LinearModel, signal: str, deviation: np.ndarray, 
     eigenvalues : ndarray of complex
         ``omega > 0``, in the band.
     amplitudes : ndarray
-        ``2 |c v_i| |w_i^H dx0|`` (signal units): the peak of that mode's cosine at the start.
+        ``2 |c v_i| |w_i^H dx0|`` (signal units): the peak of that mode's cosine at the start;
+        ``(K, m)`` for ``m`` rows.
     """
     import scipy.linalg as sla
 
+    rows = _signal_row(loop, signal) if isinstance(signal, str) else np.asarray(signal, float)
     values, left, right = sla.eig(loop.A, left=True, right=True)
     low, high = (2 * np.pi * f for f in band_hz)
     keep = np.flatnonzero((values.imag > 0) & (values.imag >= low) & (values.imag <= high))
-    c = _signal_row(loop, signal)
     out = []
     for i in keep:
         v, w = right[:, i], left[:, i]
-        out.append(2 * abs(c @ v) * abs(w.conj() @ deviation) / abs(w.conj() @ v))
-    return values[keep], np.asarray(out, float)
+        out.append(2 * np.abs(rows @ v) * abs(w.conj() @ deviation) / abs(w.conj() @ v))
+    shape = (0,) + rows.shape[:-1]
+    return values[keep], np.asarray(out, float).reshape((-1,) + rows.shape[:-1]) if out \
+        else np.zeros(shape)
+
+
+def _channels(ring, sim, loop: LinearModel) -> tuple[np.ndarray, np.ndarray]:
+    """The window's fitted signals, ``(N, m)``: ``signal`` then ``with_signals``, each minus
+    the mean of ``reference``; and their rows ``(m, n)`` in the loop's states."""
+    names = [ring.signal, *ring.with_signals]
+    data = np.column_stack([sim.signal(name) for name in names])
+    rows = np.array([_signal_row(loop, name) for name in names])
+    if ring.reference:
+        data = data - np.mean([sim.signal(name) for name in ring.reference], axis=0)[:, None]
+        rows = rows - np.mean([_signal_row(loop, name) for name in ring.reference], axis=0)
+    return data, rows
 
 
 def window_rms(eigenvalue: complex, amplitude: float, duration: float) -> float:
@@ -150,7 +165,9 @@ def _pairs(identified: np.ndarray, linear: np.ndarray, observed: np.ndarray, rin
 
 def _window_record(ring) -> dict:
     """The fields of a window's comparison that come from its specification."""
-    return {"label": ring.label, "signal": ring.signal, "window_s": list(ring.window_s),
+    joint = {key: list(getattr(ring, key)) for key in ("with_signals", "reference")
+             if getattr(ring, key)}
+    return {"label": ring.label, "signal": ring.signal, **joint, "window_s": list(ring.window_s),
             "band_hz": list(ring.band_hz), "operating_point": ring.operating_point,
             "damping_tolerance": ring.damping_tolerance, "modes": []}
 
@@ -169,26 +186,29 @@ def compare_ring_down(sim, ring, loop: LinearModel, point: np.ndarray) -> dict:
         The loop's point (plant and controller states) that ``sim``'s state at the window's
         start deviates from.
     """
-    from ..analysis.identification import IdentificationError, matrix_pencil
+    from ..analysis.identification import IdentificationError, multichannel_matrix_pencil
 
     out = _window_record(ring)
     try:
-        fit = matrix_pencil(sim.t, sim.signal(ring.signal), t_start=ring.window_s[0],
-                            t_end=ring.window_s[1],
-                            singular_value_tolerance=ring.singular_value_tolerance)
+        data, rows = _channels(ring, sim, loop)
+        fit = multichannel_matrix_pencil(
+            sim.t, data, t_start=ring.window_s[0], t_end=ring.window_s[1],
+            singular_value_tolerance=ring.singular_value_tolerance)
         start = int(np.searchsorted(sim.t, ring.window_s[0] - 1e-12))
         state = np.concatenate([sim.x[start], sim.xc[start]]) if sim.xc.size else sim.x[start]
         if state.size != point.size or point.size != loop.n_states:
             raise KeyError(f"{state.size} simulated states, {loop.n_states} in the linear "
                            "model")
-        linear, amplitude = predicted_amplitudes(loop, ring.signal, state - point,
-                                                 ring.band_hz)
+        linear, per_signal = predicted_amplitudes(loop, rows, state - point, ring.band_hz)
     except (IdentificationError, KeyError) as exc:  # KeyError: a signal or state missing
         message = exc.args[0] if exc.args else str(exc)  # a KeyError's str() quotes it
         return {**out, "error": str(message), "agrees": False}
     out["fit_residual"] = fit.residual
     if linear.size == 0:
         return {**out, "error": "the linear model has no mode in the band", "agrees": False}
+    # several signals: a mode's amplitude and RMS are the root-sum-square over them (the
+    # stacked fit weighs every signal's samples alike)
+    amplitude = np.sqrt(np.sum(per_signal ** 2, axis=1))
     duration = ring.window_s[1] - ring.window_s[0]
     rms = np.array([window_rms(complex(s), a, duration) for s, a in zip(linear, amplitude)])
     observed = rms >= ring.min_relative_amplitude * rms.max()
@@ -200,7 +220,7 @@ def compare_ring_down(sim, ring, loop: LinearModel, point: np.ndarray) -> dict:
         if observed[i] and paired[i] is not None:
             s = complex(paired[i])
             b = fit.residues[np.flatnonzero(fit.eigenvalues == s)[0]]
-            entry["identified"] = {**_mode(s), "amplitude": 2 * abs(b)}
+            entry["identified"] = {**_mode(s), "amplitude": 2 * float(np.linalg.norm(b))}
             entry["distance"] = float(abs(s - linear[i]) / abs(linear[i]))
             entry["damping_difference"] = (entry["identified"]["damping_ratio"]
                                            - entry["linear"]["damping_ratio"])

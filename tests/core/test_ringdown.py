@@ -146,6 +146,71 @@ def test_a_band_without_a_linear_mode_or_an_identified_one_is_said_and_does_not_
     assert not other["agrees"] and "4 simulated states, 2 in the linear model" in other["error"]
 
 
+def _drifting(poles, weights, name="plant"):
+    """A modal model (blocks as in :func:`_modal`) plus a drift common to every output: states
+    ``d1' = d2``, ``d2' = -0.1 d2`` (a zero and a slow real pole: from ``d2 = v`` the outputs
+    drift by ``10 v (1 - exp(-0.1 t))``). Output ``j`` is ``weights[j] @ blocks + d1``."""
+    n = 2 * len(poles) + 2
+    A = np.zeros((n, n))
+    for k, p in enumerate(poles):
+        A[2 * k:2 * k + 2, 2 * k:2 * k + 2] = [[p.real, p.imag], [-p.imag, p.real]]
+    A[-2, -1], A[-1, -1] = 1.0, -0.1
+    C = np.zeros((len(weights), n))
+    C[:, 0:-2:2] = np.asarray(weights, float)
+    C[:, -2] = 1.0
+    return LinearModel(A, np.ones((n, 1)), C, np.zeros((len(weights), 1)), name=name,
+                       state_names=[f"x{k}" for k in range(n)], input_names=["u"],
+                       output_names=[f"y{j}" for j in range(len(weights))])
+
+
+def _joint_ring(**changes):
+    return _ring(signal="y0", with_signals=["y1"], reference=["y0", "y1", "y2"], **changes)
+
+
+def test_signals_fitted_jointly_relative_to_their_mean_drop_the_drift():
+    """Two close modes (0.40 Hz at 2 %, 0.43 Hz at 11 %) that two outputs see in opposite
+    proportions, a fast mode in a third, and a drift common to all three that is larger than
+    the swing: fitted jointly relative to the outputs' mean, both in-band eigenvalues are
+    identified to 1e-7, and the predicted amplitudes (root-sum-square over the two relative
+    signals, from the rows of the relative signals) are the fitted ones."""
+    model = _drifting([SLOW, CLOSE, FAST], [[1.0, 0.2, 0.0], [0.2, 1.0, 0.0], [0.0, 0.0, 0.5]])
+    x0 = np.r_[1.0, 0.0, 0.0, 0.8, 0.5, 0.0, 0.0, 0.5]
+    sim = _free_response(model, x0)
+    out = compare_ring_down(sim, _joint_ring(), model, np.zeros(model.n_states))
+    assert out["with_signals"] == ["y1"] and out["reference"] == ["y0", "y1", "y2"]
+    assert out["agrees"] and "error" not in out and len(out["modes"]) == 2
+    for mode, expected in zip(out["modes"], (SLOW, CLOSE)):
+        assert mode["observed"]
+        assert complex(*mode["identified"]["eigenvalue"]) == pytest.approx(expected, abs=1e-7)
+        assert mode["identified"]["amplitude"] == pytest.approx(mode["predicted_amplitude"],
+                                                                rel=1e-5)
+    # the rows subtract the outputs' mean: the 0.40 Hz block is seen with weights
+    # 1 - 0.4 and 0.2 - 0.4 (its state's amplitude exp(-0.05 * 0.5) at the window's start)
+    expected = np.hypot(0.6, 0.2) * np.exp(SLOW.real * 0.5)
+    assert out["modes"][0]["predicted_amplitude"] == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_mode_absent_from_the_response_is_not_identified_rather_than_mis_paired():
+    """The prediction has the 0.43 Hz, 11 % mode (and a 0.42 Hz mode at 25 %) beside the
+    0.40 Hz one, the response (the same model without them) has the 0.40 Hz mode only: the
+    0.40 Hz mode is identified and agrees; the other two are observed by the prediction and
+    reported as not identified, never paired with the 0.40 Hz mode that lies 12 % and 25 %
+    of their |s| away; the window does not agree and says why."""
+    heavy = complex(-0.25 * 2 * np.pi * 0.42 / np.sqrt(1 - 0.25 ** 2), 2 * np.pi * 0.42)
+    weights = [[1.0, 0.5, 0.8, 0.0], [0.2, 1.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.5]]
+    prediction = _drifting([SLOW, CLOSE, heavy, FAST], weights)
+    response = _drifting([SLOW, CLOSE, heavy, FAST], [[1.0, 0, 0, 0], [0.2, 0, 0, 0],
+                                                      [0.0, 0, 0, 0.5]])
+    x0 = np.r_[1.0, 0.0, 0.0, 0.8, 1.0, 0.0, 0.5, 0.0, 0.0, 0.5]
+    out = compare_ring_down(_free_response(response, x0), _joint_ring(), prediction,
+                            np.zeros(prediction.n_states))
+    slow, second, third = out["modes"]
+    assert slow["agrees"] and abs(slow["damping_difference"]) < 1e-7
+    for mode in (second, third):
+        assert mode["observed"] and "identified" not in mode and not mode["agrees"]
+    assert not out["agrees"] and "no identified mode within 0.1 |s|" in out["error"]
+
+
 def test_windows_and_bands_must_be_ordered():
     with pytest.raises(ValueError, match="window_s"):
         _ring(window_s=(5.0, 2.0))
@@ -179,6 +244,10 @@ simulation:
     ("G1.omgea", 10.0, "base", "simulation.ring_downs.0.signal", "unknown signal 'G1.omgea'"),
     ("G1.omega", 12.0, "base", "simulation.ring_downs.0.window_s",
      "after the simulation's duration (10.0 s)"),
+    ("G1.omega, with_signals: [G2.omega]", 10.0, "base, reference: [G2.omega, G3.omgea]",
+     "simulation.ring_downs.0.reference.1", "unknown signal 'G3.omgea'"),
+    ("G1.omega, with_signals: [G2.omgea]", 10.0, "base",
+     "simulation.ring_downs.0.with_signals.0", "unknown signal 'G2.omgea'"),
 ])
 def test_a_wrong_ring_down_is_named_at_its_line(write_yaml, signal, end, point, field, message):
     path = write_yaml(EXPERIMENT % (signal, end, point))
