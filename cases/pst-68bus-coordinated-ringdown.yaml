@@ -96,11 +96,20 @@ simulation:
        operating_point: all-lines}
     - {label: "line 8-9 trip", signal: G9.omega, window_s: [15.5, 35.0], band_hz: [0.3, 0.45],
        operating_point: line-8-9-out}
-    - {label: "line 8-9 trip", signal: G14.omega, window_s: [15.5, 35.0],
+    # G13-G16's 0.50 and 0.54 Hz modes from the four speeds fitted jointly (one set of
+    # modes, residues per speed: two close modes told apart by their shapes across the
+    # machines); on the trajectory averaged over the window, as the closed loop's poles move
+    # while it drifts (3.35 % at 15.5 s, 2.73 % at 25 s for the 0.50 Hz mode)
+    - {label: "line 8-9 trip", signal: G14.omega,
+       with_signals: [G13.omega, G15.omega, G16.omega], window_s: [15.5, 35.0],
        band_hz: [0.45, 0.56], operating_point: line-8-9-out}
     - {label: "line 8-9 trip", signal: G9.omega, window_s: [15.5, 35.0], band_hz: [0.3, 0.45],
        operating_point: trajectory}
-    - {label: "line 8-9 trip", signal: G14.omega, window_s: [15.5, 35.0],
-       band_hz: [0.45, 0.56], operating_point: trajectory}
+    - {label: "line 8-9 trip", signal: G14.omega,
+       with_signals: [G13.omega, G15.omega, G16.omega], window_s: [15.5, 35.0],
+       band_hz: [0.45, 0.56], operating_point: trajectory, trajectory_average_s: 19.5}
+    - {label: "line 8-9 trip", signal: G14.omega,
+       with_signals: [G13.omega, G15.omega, G16.omega], window_s: [20.0, 35.0],
+       band_hz: [0.45, 0.56], operating_point: trajectory, trajectory_average_s: 15.0}
 outputs:
   figures: true

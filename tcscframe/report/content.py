@@ -471,7 +471,11 @@ def _ring_downs(report, sim) -> None:
     rows = []
     for label, run in sim.runs.items():
         for c in run.ring_downs:
-            head = [label, c.label, c.signal, f"{fmt(c.window_s[0])}-{fmt(c.window_s[1])}",
+            signal = c.signal + (f" with {', '.join(c.with_signals)}" if c.with_signals
+                                 else "")
+            if c.reference:
+                signal += f" minus the mean of {', '.join(c.reference)}"
+            head = [label, c.label, signal, f"{fmt(c.window_s[0])}-{fmt(c.window_s[1])}",
                     f"{fmt(c.band_hz[0])}-{fmt(c.band_hz[1])}", c.operating_point]
             if not c.modes:
                 rows.append(head + ["", "", "", "", "", f"no: {c.error}"])

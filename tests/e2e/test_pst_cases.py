@@ -126,13 +126,16 @@ def test_the_39_bus_inter_area_mode_is_that_of_a_nonlinear_ring_down():
 
 
 def _own_matrix_pencil(t, y, tolerance=1e-5, max_order=30):
-    """Every pole of ``y`` with ``omega > 0``, by a matrix pencil written here with numpy
-    alone (Hua & Sarkar 1990: SVD of the Hankel matrix, pencil parameter N/3, poles of the
-    truncated pencil)."""
-    dt, y = t[1] - t[0], y - np.mean(y)
-    n = y.size
+    """Every pole of ``y`` (one signal, or the columns of ``(N, m)`` fitted jointly) with
+    ``omega > 0``, by a matrix pencil written here with numpy alone (Hua & Sarkar 1990: SVD
+    of the Hankel matrix, the columns' Hankel matrices stacked, pencil parameter N/3, poles of
+    the truncated pencil)."""
+    y = np.reshape(y, (len(t), -1))
+    dt, y = t[1] - t[0], y - np.mean(y, axis=0)
+    n = len(t)
     pencil = n // 3
-    hankel = np.array([y[i:i + pencil + 1] for i in range(n - pencil)])
+    hankel = np.vstack([np.array([column[i:i + pencil + 1] for i in range(n - pencil)])
+                        for column in y.T])
     _, sv, vh = np.linalg.svd(hankel, full_matrices=False)
     order = min(max_order, int(np.sum(sv > tolerance * sv[0])))
     basis = vh[:order].T
@@ -141,11 +144,25 @@ def _own_matrix_pencil(t, y, tolerance=1e-5, max_order=30):
     return s[s.imag > 0]
 
 
-def _trajectory_poles(plant, start_point, run, ring, controller, lines_out=("8-9",)):
+def _window_signals(recorded, names, ring):
+    """The window's fitted signals as the record names them: ``signal`` and
+    ``with_signals``, each minus the mean of ``reference``."""
+    def column(name):
+        return recorded["x"][:, names.index(name)]
+
+    data = np.column_stack([column(n) for n in [ring["signal"], *ring.get("with_signals", [])]])
+    if ring.get("reference"):
+        data = data - np.mean([column(n) for n in ring["reference"]], axis=0)[:, None]
+    return data
+
+
+def _trajectory_poles(plant, start_point, run, ring, controller, lines_out=("8-9",),
+                      span=None):
     """The post-trip plant linearised on the simulated trajectory, computed here: the
-    all-lines equilibrium's plant with ``lines_out`` out, the states and inputs averaged over one
-    period of the band's lower frequency from the window's start, the network solved by
-    scipy's root, central differences (not the plant's analytic Jacobians) at that point."""
+    all-lines equilibrium's plant with ``lines_out`` out, the states and inputs averaged over
+    ``span`` (default one period of the band's lower frequency) from the window's start, the
+    network solved by scipy's root, central differences (not the plant's analytic Jacobians)
+    at that point."""
     from scipy.optimize import root
 
     from tcscframe.types import Equilibrium
@@ -153,7 +170,8 @@ def _trajectory_poles(plant, start_point, run, ring, controller, lines_out=("8-9
 
     t, x, u = run["t"], run["x"], run["u"]
     start = ring["window_s"][0]
-    inside = (t >= start - 1e-9) & (t <= start + 1 / ring["band_hz"][0] + 1e-9)
+    span = 1 / ring["band_hz"][0] if span is None else span
+    inside = (t >= start - 1e-9) & (t <= start + span + 1e-9)
     x_mean, u_mean = x[inside].mean(axis=0), u[inside].mean(axis=0)
     equilibrium = plant.equilibrium(start_point)
     after = plant.at(equilibrium).perturbed({"lines_out": list(lines_out)})
@@ -177,27 +195,31 @@ def _closed_loop_poles(model, controller):
     return np.linalg.eigvals(np.block([[model.A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]]))
 
 
-def _compared_modes(out, runs, plant, start_point, controllers, poles_at, lines_out):
+def _compared_modes(out, runs, plant, start_point, controllers, poles_at, lines_out,
+                    specs=None):
     """Every mode of every recorded ring-down window, recomputed by the test: the linear pole
     from the test's own model (``poles_at(label, operating_point)``, or the post-event plant
-    linearised on the recorded trajectory), checked to be the record's prediction, and, for
-    an observed mode, the nearest mode of the test's own matrix pencil of the window. Yields
-    ``(label, ring, mode, pole, nearest or None, the window's poles)``."""
+    linearised on the recorded trajectory, averaged over the window's
+    ``trajectory_average_s`` in ``specs``, the case's windows), checked to be the record's
+    prediction, and, for an observed mode, the nearest mode of the test's own matrix pencil
+    of the window (its signals fitted jointly). Yields ``(label, ring, mode, pole, nearest or
+    None, the window's poles)``."""
     arrays = np.load(out / "simulations.npz")
     for k, (label, run) in enumerate(runs.items()):
         assert str(arrays[f"run{k}_label"]) == label
         assert run["diagnostics"]["status"] == "completed"
         recorded = {key: arrays[f"run{k}_{key}"] for key in ("t", "x", "u")}
         t, names = recorded["t"], list(arrays[f"run{k}_state_names"])
-        for ring in run["ring_downs"]:
+        for index, ring in enumerate(run["ring_downs"]):
             if ring["operating_point"] == "trajectory":
+                span = None if specs is None else specs[index].trajectory_average_s
                 ev = _trajectory_poles(plant, start_point, recorded, ring, controllers[label],
-                                       lines_out=lines_out)
+                                       lines_out=lines_out, span=span)
             else:
                 ev = poles_at(label, ring["operating_point"])
             window = (t >= ring["window_s"][0] - 1e-9) & (t <= ring["window_s"][1] + 1e-9)
             own = _own_matrix_pencil(t[window][::2],
-                                     recorded["x"][window, names.index(ring["signal"])][::2])
+                                     _window_signals(recorded, names, ring)[window][::2])
             for mode in ring["modes"]:
                 linear = complex(*mode["linear"]["eigenvalue"])
                 mine = ev[np.argmin(np.abs(ev - linear))]
@@ -249,10 +271,11 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     found = {}
     for label, ring, mode, mine, nearest, _ in _compared_modes(
             out, runs, plant, points["all-lines"], controllers,
-            lambda label, point: poles[(label, point)], lines_out=("8-9",)):
+            lambda label, point: poles[(label, point)], lines_out=("8-9",),
+            specs=loaded.experiment.simulation.ring_downs):
         if nearest is None:
             continue
-        key = (label, ring["signal"], ring["operating_point"],
+        key = (label, ring["signal"], ring["operating_point"], ring["window_s"][0],
                round(mode["linear"]["frequency_hz"], 2))
         paired = abs(nearest - mine) <= 0.1 * abs(mine)
         found[key] = (-nearest.real / abs(nearest) + mine.real / abs(mine)
@@ -263,29 +286,46 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     # the documented outcome, by the test's own identification and eigenvalues (points)
     points_ = {key: None if d is None else 100 * d for key, d in found.items()}
     open_, closed = "open loop", "closed loop (full)"
-    within = [(open_, "G9.omega", "all-lines", 0.39), (open_, "G9.omega", "all-lines", 0.63),
-              (closed, "G9.omega", "all-lines", 0.65),
-              (open_, "G9.omega", "trajectory", 0.37),
-              (closed, "G14.omega", "trajectory", 0.5), (closed, "G14.omega", "line-8-9-out", 0.5)]
+    within = [(open_, "G9.omega", "all-lines", 1.3, 0.39),
+              (open_, "G9.omega", "all-lines", 1.3, 0.63),
+              (closed, "G9.omega", "all-lines", 1.3, 0.65),
+              (open_, "G9.omega", "trajectory", 15.5, 0.37)]
+    # G13-G16's two modes from the four speeds fitted jointly, on the trajectory averaged
+    # over the window: all four within half a point from 15.5 s, and open loop from 20 s
+    within += [(run, "G14.omega", "trajectory", 15.5, f) for run in (open_, closed)
+               for f in (0.5, 0.54)]
+    within += [(open_, "G14.omega", "line-8-9-out", 15.5, f) for f in (0.5, 0.54)]
+    within += [(open_, "G14.omega", "trajectory", 20.0, 0.5),
+               (closed, "G14.omega", "trajectory", 20.0, 0.5),
+               (closed, "G14.omega", "line-8-9-out", 15.5, 0.54)]
     for key in within:
         assert abs(points_[key]) <= 0.5, (key, points_[key])
-    assert -2.0 < points_[(closed, "G9.omega", "all-lines", 0.41)] < -0.5
-    assert -0.7 < points_[(open_, "G9.omega", "line-8-9-out", 0.37)] < -0.3
-    for frequency in (0.5, 0.54):
-        assert points_[(open_, "G14.omega", "trajectory", frequency)] < -0.5, frequency
-    assert points_[(closed, "G14.omega", "trajectory", 0.54)] > 3.0
-    assert points_[(closed, "G9.omega", "trajectory", 0.41)] is None
+    assert -2.0 < points_[(closed, "G9.omega", "all-lines", 1.3, 0.41)] < -0.5
+    assert -0.7 < points_[(open_, "G9.omega", "line-8-9-out", 15.5, 0.37)] < -0.3
+    # not within: the closed loop's 0.50 Hz mode against the line-8-9-out load flow (its
+    # poles move along the trajectory), its 0.54 Hz mode from 20 s (about +1 point), the open
+    # loop's 0.54 Hz mode from 20 s at the edge (about -0.45)
+    assert -1.0 < points_[(closed, "G14.omega", "line-8-9-out", 15.5, 0.5)] < -0.5
+    assert 0.6 < points_[(closed, "G14.omega", "trajectory", 20.0, 0.54)] < 1.5
+    assert abs(points_[(open_, "G14.omega", "trajectory", 20.0, 0.54)]) < 0.6
+    assert points_[(closed, "G9.omega", "trajectory", 15.5, 0.41)] is None
     # ... and the same verdicts in the record: a window agrees when all its modes do
-    verdicts = {(label, r["signal"], r["operating_point"], r["band_hz"][0]): r["agrees"]
-                for label, run in runs.items() for r in run["ring_downs"]}
-    assert verdicts[(open_, "G9.omega", "all-lines", 0.3)]
-    assert verdicts[(open_, "G9.omega", "all-lines", 0.55)]
-    assert verdicts[(closed, "G9.omega", "all-lines", 0.55)]
-    assert verdicts[(open_, "G9.omega", "trajectory", 0.3)]
-    assert not verdicts[(closed, "G9.omega", "all-lines", 0.3)]
-    assert not verdicts[(closed, "G9.omega", "trajectory", 0.3)]
+    verdicts = {(label, r["signal"], r["operating_point"], r["window_s"][0], r["band_hz"][0]):
+                r["agrees"] for label, run in runs.items() for r in run["ring_downs"]}
+    assert verdicts[(open_, "G9.omega", "all-lines", 1.3, 0.3)]
+    assert verdicts[(open_, "G9.omega", "all-lines", 1.3, 0.55)]
+    assert verdicts[(closed, "G9.omega", "all-lines", 1.3, 0.55)]
+    assert verdicts[(open_, "G9.omega", "trajectory", 15.5, 0.3)]
+    assert verdicts[(open_, "G14.omega", "trajectory", 15.5, 0.45)]
+    assert verdicts[(closed, "G14.omega", "trajectory", 15.5, 0.45)]
+    assert verdicts[(open_, "G14.omega", "line-8-9-out", 15.5, 0.45)]
+    assert not verdicts[(closed, "G9.omega", "all-lines", 1.3, 0.3)]
+    assert not verdicts[(closed, "G9.omega", "trajectory", 15.5, 0.3)]
+    assert not verdicts[(closed, "G14.omega", "trajectory", 20.0, 0.45)]
     report = (out / "report.md").read_text(encoding="utf-8")
     assert "| closed loop (full) | line 8-9 trip | G9.omega | 15.5-35 |" in report
+    assert ("| open loop | line 8-9 trip | G14.omega with G13.omega, G15.omega, G16.omega | "
+            "20-35 |") in report
     assert (out / "time-G9-omega.png").exists()
 
 
