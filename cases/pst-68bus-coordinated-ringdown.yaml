@@ -13,11 +13,14 @@
 # exciter references and mechanical powers and drifts: it is not at that load flow).
 # Outcome (section 8.1): within 0.5 points: G9's 0.39, 0.63 Hz (open loop) and 0.65 Hz (closed
 # loop) after the pulse, the open loop's 0.37 Hz after the trip on the trajectory (+0.15;
-# -0.48 at line-8-9-out), the closed loop's 0.50 Hz (G14); not: G14's 0.50 and 0.54 Hz in open
-# loop (-0.6, -0.9) and the closed loop's 0.54 Hz (+6) after the trip (the pencil recovers
-# them from the linear model's own response: the nonlinear response differs), and the closed
-# loop's 11.9-21 % damped 0.41 Hz mode (-1.2 points after the pulse, not identified after the
-# trip: out of reach of identification from one speed, also on the linear response).
+# -0.48 at line-8-9-out), and G13-G16's 0.50 and 0.54 Hz modes after the trip, open and
+# closed loop, from the four speeds fitted jointly on the trajectory averaged over the window
+# (+0.36/-0.02 open, -0.35/-0.05 closed from 15.5 s; G14's speed alone gave -0.62/-0.88 and
+# -0.10/+6.0). Not: from 20 s the closed loop's 0.54 Hz mode (+0.96; its poles move along
+# the trajectory), against line-8-9-out the closed loop's 0.50 Hz mode (-0.71), and the
+# closed loop's 11.9-21 % damped 0.41 Hz mode (-1.2 points after the pulse, not identified
+# after the trip: out of reach of identification from one speed, also on the linear
+# response).
 #
 #   tcscframe run cases/pst-68bus-coordinated-ringdown.yaml --out runs/pst-68bus-coordinated-ringdown
 name: pst-68bus-coordinated-ringdown
