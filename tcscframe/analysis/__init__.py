@@ -29,7 +29,8 @@ from .certificates import (CONDITIONS, VERTEX_DEPENDENT, QUADRATIC, region_chara
                            verify_vertex_dependent, verify_quadratic, verify_less_conservative,
                            Bisection, bisect_damping, max_certified_damping, certified_damping)
 from .identification import (ModalFit, DominantMode, EnvelopeDecay, matrix_pencil, dominant_mode,
-                             oscillation_envelope_decay, settling_time)
+                             multichannel_matrix_pencil, oscillation_envelope_decay,
+                             settling_time)
 from .modal import (ModalAnalysis, modal_analysis, ModeRecord, classify_mode,
                     electromechanical_modes, mode_records, oscillatory_modes)
 from .verification import (DENSE_FALLBACK_ORDER, DENSE_FIRST_ORDER, exact_single_model,
@@ -54,7 +55,8 @@ __all__ = [
     "vertex_dependent_certificate", "quadratic_certificate", "verify_vertex_dependent",
     "verify_quadratic", "verify_less_conservative", "Bisection", "bisect_damping",
     "max_certified_damping", "certified_damping", "ModalFit", "DominantMode", "EnvelopeDecay",
-    "matrix_pencil", "dominant_mode", "oscillation_envelope_decay", "settling_time",
+    "matrix_pencil", "multichannel_matrix_pencil", "dominant_mode",
+    "oscillation_envelope_decay", "settling_time",
     "ModalAnalysis", "modal_analysis", "ModeRecord", "classify_mode",
     "electromechanical_modes", "mode_records", "oscillatory_modes", "quadratic_d_stability",
     "verify", "DENSE_FALLBACK_ORDER",
