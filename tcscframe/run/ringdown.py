@@ -29,6 +29,15 @@ For each window of :class:`tcscframe.schema.RingDownSpec` and each simulated run
    complex plane (:func:`scipy.optimize.linear_sum_assignment`), and a pair farther apart than
    ``pairing_distance * |lambda_i|`` is refused (reported as not identified).
 
+**Several signals** (``with_signals``, ``reference``): the window's signals, each minus the
+mean of the ``reference`` signals, are fitted jointly by the multi-channel pencil
+(:func:`tcscframe.analysis.identification.multichannel_matrix_pencil`; Trudnowski, Johnson &
+Hauer 1999), and the prediction takes the same combinations of the loop's rows; a mode's
+amplitude and RMS are then the root-sum-square over the signals, as the stacked fit weighs
+every signal's samples alike. Two close modes that one signal cannot separate have shapes of
+their own across several machines, and speeds relative to a group's mean carry no drift
+common to the group.
+
 Each pair's damping difference (identified minus linear) is compared with
 ``damping_tolerance``; the window agrees when every observed mode is paired and agrees. A
 small-signal model is only a prediction of a nonlinear response near its operating point: the
@@ -208,7 +217,8 @@ def compare_ring_down(sim, ring, loop: LinearModel, point: np.ndarray) -> dict:
         return {**out, "error": "the linear model has no mode in the band", "agrees": False}
     # several signals: a mode's amplitude and RMS are the root-sum-square over them (the
     # stacked fit weighs every signal's samples alike)
-    amplitude = np.sqrt(np.sum(per_signal ** 2, axis=1))
+    amplitude = (per_signal[:, 0] if per_signal.shape[1] == 1
+                 else np.sqrt(np.sum(per_signal ** 2, axis=1)))
     duration = ring.window_s[1] - ring.window_s[0]
     rms = np.array([window_rms(complex(s), a, duration) for s, a in zip(linear, amplitude)])
     observed = rms >= ring.min_relative_amplitude * rms.max()
