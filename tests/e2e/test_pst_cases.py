@@ -11,6 +11,7 @@ import pytest
 
 from tcscframe.cli import main
 from tcscframe.types import Event, OperatingPoint
+from support.docs import markdown_table, percent
 from support.results import read_result
 
 CASES = Path(__file__).resolve().parents[2] / "cases"
@@ -237,14 +238,15 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     independently of the run, for every mode the record compares: the linear prediction (a
     separate linearisation at the condition, or on the trajectory by central differences
     (_trajectory_poles), the controller file closed around it, numpy eigenvalues) and the
-    identified mode nearest to it (the matrix pencil above, on every second recorded sample).
-    The documented outcome: after the pulse the open loop's 0.39 and 0.63 Hz modes and the
-    closed loop's 0.65 Hz mode agree within half a point, the closed loop's 0.41 Hz mode
-    (11.9 %) does not (about -1.2 points); after the trip the open loop's growing 0.37 Hz
-    swing agrees with the trajectory's model (and is about half a point below the
-    line-8-9-out load flow's), the closed loop's 0.50 Hz mode agrees, G14's 0.50 and 0.54 Hz
-    modes in open loop and the closed loop's 0.54 Hz mode do not, and the closed loop's
-    0.41 Hz mode (21 %) is not identified."""
+    identified mode nearest to it (the matrix pencil above, on every second recorded sample,
+    a window's signals stacked). Each row of the section's table is checked against these:
+    the linear and identified damping as documented, and "within 0.5" as they say. The
+    documented outcome: after the pulse the open loop's 0.39 and 0.63 Hz modes and the closed
+    loop's 0.65 Hz mode agree within half a point, the closed loop's 0.41 Hz mode (11.9 %)
+    does not; after the trip the open loop's growing 0.37 Hz swing agrees with the
+    trajectory's model, G13-G16's 0.50 and 0.54 Hz modes (their four speeds fitted jointly)
+    agree on the trajectory open and closed loop from 15.5 s, the closed loop's 0.54 Hz mode
+    from 20 s does not, and the closed loop's 0.41 Hz mode (21 %) is not identified."""
     from tcscframe import api
     from tcscframe.schema import load_experiment
 
@@ -276,39 +278,44 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
         if nearest is None:
             continue
         key = (label, ring["signal"], ring["operating_point"], ring["window_s"][0],
-               round(mode["linear"]["frequency_hz"], 2))
+               round(mode["linear"]["frequency_hz"], 4))
         paired = abs(nearest - mine) <= 0.1 * abs(mine)
-        found[key] = (-nearest.real / abs(nearest) + mine.real / abs(mine)
-                      if paired else None)
+        found[key] = (mine, nearest if paired else None)
         assert ("identified" in mode) == paired, key
         if paired:
             assert mode["agrees"] == (abs(mode["damping_difference"]) <= 0.005)
-    # the documented outcome, by the test's own identification and eigenvalues (points)
-    points_ = {key: None if d is None else 100 * d for key, d in found.items()}
+    # the documented outcome (docs/pst-cases.md section 8.1, row by row), by the test's own
+    # identification and eigenvalues
     open_, closed = "open loop", "closed loop (full)"
-    within = [(open_, "G9.omega", "all-lines", 1.3, 0.39),
-              (open_, "G9.omega", "all-lines", 1.3, 0.63),
-              (closed, "G9.omega", "all-lines", 1.3, 0.65),
-              (open_, "G9.omega", "trajectory", 15.5, 0.37)]
-    # G13-G16's two modes from the four speeds fitted jointly, on the trajectory averaged
-    # over the window: all four within half a point from 15.5 s, and open loop from 20 s
-    within += [(run, "G14.omega", "trajectory", 15.5, f) for run in (open_, closed)
-               for f in (0.5, 0.54)]
-    within += [(open_, "G14.omega", "line-8-9-out", 15.5, f) for f in (0.5, 0.54)]
-    within += [(open_, "G14.omega", "trajectory", 20.0, 0.5),
-               (closed, "G14.omega", "trajectory", 20.0, 0.5),
-               (closed, "G14.omega", "line-8-9-out", 15.5, 0.54)]
-    for key in within:
-        assert abs(points_[key]) <= 0.5, (key, points_[key])
-    assert -2.0 < points_[(closed, "G9.omega", "all-lines", 1.3, 0.41)] < -0.5
-    assert -0.7 < points_[(open_, "G9.omega", "line-8-9-out", 15.5, 0.37)] < -0.3
-    # not within: the closed loop's 0.50 Hz mode against the line-8-9-out load flow (its
-    # poles move along the trajectory), its 0.54 Hz mode from 20 s (about +1 point), the open
-    # loop's 0.54 Hz mode from 20 s at the edge (about -0.45)
-    assert -1.0 < points_[(closed, "G14.omega", "line-8-9-out", 15.5, 0.5)] < -0.5
-    assert 0.6 < points_[(closed, "G14.omega", "trajectory", 20.0, 0.54)] < 1.5
-    assert abs(points_[(open_, "G14.omega", "trajectory", 20.0, 0.54)]) < 0.6
-    assert points_[(closed, "G9.omega", "trajectory", 15.5, 0.41)] is None
+    rows = markdown_table("pst-cases.md", "run | ring-down, signal, band")
+    assert len(rows) == 19
+    matched = set()
+    for run_cell, ring_cell, point_cell, linear_cell, identified_cell, _, within_cell in rows:
+        label = open_ if run_cell == "open loop" else closed
+        signal = "G9.omega" if ", G9," in ring_cell else "G14.omega"
+        start = 1.3 if ring_cell.startswith("pulse") else (
+            20.0 if "from 20 s" in ring_cell else 15.5)
+        point = {"all lines": "all-lines"}.get(point_cell, point_cell)
+        frequency = float(linear_cell.split(" Hz")[0])
+        [key] = [k for k in found if k[:4] == (label, signal, point, start)
+                 and abs(found[k][0].imag / (2 * np.pi) - frequency) < 5e-4]
+        matched.add(key)
+        mine, nearest = found[key]
+        assert -mine.real / abs(mine) == pytest.approx(percent(linear_cell.split(", ")[1]),
+                                                       abs=2e-4), key
+        if identified_cell.startswith("none"):
+            assert nearest is None, key
+            continue
+        ours = -nearest.real / abs(nearest)
+        # a lightly damped mode to a tenth of a point; the closed loop's 11.9 % mode, gone
+        # within two cycles, moves by half a point with the samples fitted
+        spread = 1e-3 if -mine.real / abs(mine) < 0.1 else 1e-2
+        assert ours == pytest.approx(percent(identified_cell.split(", ")[1]), abs=spread), key
+        difference = ours + mine.real / abs(mine)
+        assert (abs(difference) <= 0.005) == within_cell.startswith("yes"), (key, difference)
+    # every window's compared modes are in the table but the closed loop's 0.41 Hz mode
+    # against line-8-9-out (not identified either, in the text)
+    assert {k[:4] for k in set(found) - matched} == {(closed, "G9.omega", "line-8-9-out", 15.5)}
     # ... and the same verdicts in the record: a window agrees when all its modes do
     verdicts = {(label, r["signal"], r["operating_point"], r["window_s"][0], r["band_hz"][0]):
                 r["agrees"] for label, run in runs.items() for r in run["ring_downs"]}
