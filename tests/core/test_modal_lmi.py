@@ -198,3 +198,198 @@ def test_the_defaults_are_the_blocks_structure_with_a_full_block_of_thirty(backe
     zeta = min(min_damping(M) for M in family.values())
     result = modal_certificate(family, Specification(0.9 * zeta), backend)
     assert result.feasible and result.condition == "quadratic-d-stability (modal, dense)"
+
+
+# --------------------------------------------------------------------------------------------
+# A certificate that only the modal coordinates can resolve
+# --------------------------------------------------------------------------------------------
+#: (sigma, omega) of the two pairs of the nearly parallel family (damping 0.148 and 0.164)
+PARALLEL_PAIRS = ((-0.3, 2.0), (-0.5, 3.0))
+
+
+def _nearly_parallel(delta=1e-5):
+    """``M = S blkdiag(pairs) S^-1`` whose second pair's real eigenvector basis lies within
+    ``delta`` of the first's (``S = [a, b, a + delta u, b + delta w]``, ``a, b, u, w``
+    orthonormal): ``cond(S)`` is about ``2 / delta``. In modal coordinates ``M`` is block
+    diagonal and normal, so ``X_m = I`` already certifies every region containing its
+    eigenvalues; in the original coordinates any ``X = T X_m T^T`` has a Jacobi-scaled
+    smallest eigenvalue of order ``delta^2`` (two columns of ``T`` differ by ``delta``), far
+    inside the certificate tolerance 1e-9: that check cannot pass, whatever the solver."""
+    Q, _ = np.linalg.qr(np.random.default_rng(1).standard_normal((4, 4)))
+    a, b, u, w = Q.T
+    S = np.column_stack([a, b, a + delta * u, b + delta * w])
+    modal = np.zeros((4, 4))
+    for offset, (sigma, omega) in zip((0, 2), PARALLEL_PAIRS):
+        modal[offset:offset + 2, offset:offset + 2] = [[sigma, omega], [-omega, sigma]]
+    return {"v": S @ modal @ np.linalg.inv(S)}
+
+
+def _jacobi_extreme(block, largest=True):
+    """The largest (or smallest) eigenvalue of ``D^-1/2 B D^-1/2``, ``D = |diag B|``."""
+    block = 0.5 * (block + block.T)
+    scale = 1 / np.sqrt(np.abs(np.diag(block)))
+    values = np.linalg.eigvalsh(block * scale[:, None] * scale[None, :])
+    return values[-1] if largest else values[0]
+
+
+def _sector(N, zeta):
+    theta = np.arccos(zeta)
+    symmetric, skew = np.sin(theta) * (N + N.T), np.cos(theta) * (N - N.T)
+    return np.block([[symmetric, skew], [-skew, symmetric]])
+
+
+@pytest.mark.parametrize("structure, full_block", [("full", 30), ("blocks", 2)])
+def test_a_certificate_found_only_in_modal_coordinates_says_so(backend, structure, full_block):
+    family = _nearly_parallel()
+    M = family["v"]
+    zeta = 0.9 * min_damping(M)
+    result = modal_certificate(family, Specification(zeta), backend, structure=structure,
+                               full_block=full_block)
+    assert result.feasible, result.message
+    T, X_m, X = result.lyapunov["T"], result.lyapunov["X (modal)"], result.lyapunov["X"]
+    cond_T = np.linalg.cond(T)
+    assert 1e5 < cond_T < 1e6
+    # the original coordinates: the positivity of X is below the tolerance by eigenvalues
+    assert 0 < _jacobi_extreme(X, largest=False) < 1e-9
+    # the modal coordinates: X_m certifies T^-1 M T by the test's own sector block
+    M_m = np.linalg.solve(T, M @ T)
+    assert np.linalg.eigvalsh(X_m)[0] > 0 and sector_lmi_margin(M_m, X_m, zeta) < 0
+    # the worst modal margin reported is that of the Jacobi-scaled blocks (scale-free: the
+    # LMI's time scale drops out)
+    worst = max(_jacobi_extreme(_sector(M_m @ X_m, zeta)), -_jacobi_extreme(X_m, False))
+    assert worst < -1e-3
+    assert result.message.startswith(
+        f"certified in the closed-loop modal coordinates (worst margin {worst:.3g}); the "
+        f"check in the original coordinates is inconclusive (cond T = {cond_T:.3g}); ")
+    assert result.checked_by.startswith("in the closed-loop modal coordinates: eigenvalues "
+                                        "of 2 Jacobi-scaled blocks")
+    assert result.condition_numbers["T"] == pytest.approx(cond_T)
+    # the record keeps the original coordinates' margins, which are not a certificate
+    assert set(result.margins) == {"v:sector", "lyapunov>0"}
+    assert max(result.margins.values()) > -1e-9
+    assert result.solve is not None and result.solve.backend == backend.name
+    # above the damping of the eigenvalues no X_m exists: refused, not a numerical failure
+    above = modal_certificate(family, Specification(1.05 * min_damping(M)), backend,
+                              structure=structure, full_block=full_block)
+    assert not above.feasible
+    assert above.message.startswith("not certified: no Lyapunov matrix of this structure")
+    assert not above.checked_by.startswith("in the closed-loop modal coordinates")
+
+
+@pytest.mark.parametrize("bound", ["decay", "magnitude"])
+def test_modal_coordinates_scale_the_strip_and_the_disk(backend, bound):
+    """The modal fallback checks the strip and the disk at the LMI's time scale: certified
+    inside the eigenvalues' bounds (decay 0.3 1/s, magnitude 3.04 rad/s), refused outside."""
+    family = _nearly_parallel()
+    eigenvalues = np.linalg.eigvals(family["v"])
+    if bound == "decay":
+        edge = float(np.min(-eigenvalues.real))
+        assert edge == pytest.approx(0.3, rel=1e-5)
+
+        def spec(factor):
+            return Specification(0.05, min_decay_rate=factor * edge)
+    else:
+        edge = float(np.max(np.abs(eigenvalues)))
+        assert edge == pytest.approx(np.hypot(0.5, 3.0), rel=1e-5)
+
+        def spec(factor):
+            return Specification(0.05, max_pole_magnitude=edge / factor)
+    key = "strip" if bound == "decay" else "disk"
+    inside = modal_certificate(family, spec(0.9), backend)
+    assert inside.feasible, inside.message
+    assert inside.message.startswith("certified in the closed-loop modal coordinates")
+    assert inside.checked_by.startswith("in the closed-loop modal coordinates: eigenvalues "
+                                        "of 3 Jacobi-scaled blocks")
+    assert set(inside.margins) == {"v:sector", f"v:{key}", "lyapunov>0"}
+    outside = modal_certificate(family, spec(1.1), backend)
+    assert not outside.feasible
+    assert outside.message.startswith("not certified")
+
+
+# --------------------------------------------------------------------------------------------
+# A first solve that fails: the best-margin re-solve and the failure messages
+# --------------------------------------------------------------------------------------------
+class Scripted:
+    """The real backend, but each call to ``solve_lmi`` follows the next entry of ``script``:
+    ``"real"`` solves; ``"stall"`` returns no point with an iteration limit; ``"zero"``
+    returns the all-zero point (``X_m = 0``, no certificate) with the best-margin slack, if
+    the problem has one, at -1 (a point "feasible by 1"), called optimal."""
+
+    def __init__(self, backend, *script):
+        self.backend, self.script, self.problems = backend, list(script), []
+
+    def __getattr__(self, name):
+        return getattr(self.backend, name)
+
+    def solve_lmi(self, problem, *, verbose=False):
+        from tcscframe.types import SolveReport, SolverStatus
+
+        self.problems.append(problem.name)
+        step = self.script.pop(0)
+        if step == "real":
+            return self.backend.solve_lmi(problem, verbose=verbose)
+        if step == "stall":
+            return None, SolveReport(self.backend.name, SolverStatus.ITERATION_LIMIT,
+                                     message="stalled on purpose")
+        x = np.zeros(problem.n_unknowns)
+        for unknown in problem.unknowns:
+            if unknown.name == "best-margin":
+                x[unknown.offset] = -1.0
+        return x, SolveReport(self.backend.name, SolverStatus.OPTIMAL, message="zero point")
+
+
+def test_a_failed_first_solve_is_re_solved_with_the_best_margin(backend):
+    """The stalled feasibility solve is followed by the best-margin problem, whose point is
+    checked like any other: certified below the vertex damping (the same eigenvalue check
+    as the sector block built here), refused with the slack's value above it."""
+    family = _family()
+    zeta = min(min_damping(M) for M in family.values())
+    scripted = Scripted(backend, "stall", "real")
+    below = modal_certificate(family, Specification(0.9 * zeta), scripted, structure="full")
+    assert scripted.problems == ["verification (modal)", "verification (modal) (best margin)"]
+    assert below.feasible, below.message
+    assert below.message.startswith("certified; 15 unknowns, ")
+    assert below.solve.status.value in ("optimal", "accepted")
+    X = below.lyapunov["X"]
+    assert max(sector_lmi_margin(M, X, 0.9 * zeta) for M in family.values()) < 0
+    scripted = Scripted(backend, "stall", "real")
+    above = modal_certificate(family, Specification(1.05 * zeta), scripted, structure="full")
+    assert not above.feasible
+    assert above.message.startswith("not certified: no Lyapunov matrix of this structure "
+                                    "within the bounds; best margin reached ")
+    reached = float(above.message.split("best margin reached ")[1].split(" ")[0])
+    assert reached > 0  # the slack proves no such matrix, as the eigenvalues say
+    assert "(scaled, > 0 means no such matrix); 15 unknowns" in above.message
+
+
+def test_solves_that_give_no_certificate_are_numerical_failures(backend):
+    family = _family()
+    spec = Specification(0.9 * min(min_damping(M) for M in family.values()))
+    # both solves stall: no point, nothing checked
+    stalled = modal_certificate(family, spec, Scripted(backend, "stall", "stall"),
+                                structure="full")
+    assert not stalled.feasible
+    assert stalled.message.startswith(
+        f"numerical failure: solver {backend.name} status iteration_limit (stalled on "
+        "purpose); 15 unknowns, ")
+    assert "best margin" not in stalled.message
+    assert stalled.lyapunov == {} and stalled.margins == {}
+    assert set(stalled.condition_numbers) == {"T"}
+    assert stalled.checked_by == "not checked: no blocks to check (the solver returned no point)"
+    # the re-solve's point claims a margin of -1 but X_m = 0 is no certificate
+    zero = modal_certificate(family, spec, Scripted(backend, "stall", "zero"), structure="full")
+    assert not zero.feasible
+    assert zero.message.startswith(
+        "numerical failure: the solver's point meets the LMIs to its tolerance but fails the "
+        "eigenvalue check (worst block ")
+    assert "; best margin reached -1 (scaled, > 0 means no such matrix); 15 unknowns" in \
+        zero.message
+    np.testing.assert_array_equal(zero.lyapunov["X (modal)"], np.zeros((5, 5)))
+    assert zero.checked_by.startswith("eigenvalues of 4 Jacobi-scaled blocks")
+    # a first solve called optimal whose point fails the check: no re-solve, no best margin
+    scripted = Scripted(backend, "zero")
+    first = modal_certificate(family, spec, scripted, structure="full")
+    assert scripted.problems == ["verification (modal)"]
+    assert not first.feasible
+    assert first.message.startswith("numerical failure: the solver's point meets the LMIs")
+    assert "best margin" not in first.message
