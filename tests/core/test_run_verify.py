@@ -119,3 +119,169 @@ def test_min_damping_is_over_every_pole_and_nan_without_states():
     assert min_damping(unstable) == -1.0
     assert np.isnan(min_damping(LinearModel(np.zeros((0, 0)), np.zeros((0, 1)),
                                             np.zeros((1, 0)))))
+
+
+# --------------------------------------------------------------------------------------------
+# The stage functions, on a context that holds only what they read
+# --------------------------------------------------------------------------------------------
+def _context(**validation):
+    from tcscframe.registry import get_registry
+    from tcscframe.schema import ValidationSpec
+
+    messages = []
+    experiment = SimpleNamespace(validation=ValidationSpec(**validation), plant=None,
+                                 operating_points=[])
+    return SimpleNamespace(experiment=experiment, registry=get_registry(),
+                           progress=messages.append, messages=messages)
+
+
+def _loops_min_damping(uncertainty, controller):
+    from support.independent import loop_min_damping
+
+    return loop_min_damping(uncertainty.uncertainty.vertices(), controller)
+
+
+@pytest.fixture(scope="module")
+def auto_backend():
+    from tcscframe.registry import get_registry
+
+    return get_registry().create_backend("auto")
+
+
+def test_the_verification_backend_is_the_sections_the_designs_or_the_preferred_one(
+        auto_backend):
+    from tcscframe.run.verify import verification_backend
+
+    design_backend = object()
+    assert verification_backend(_context(lmi=False), design_backend) is None
+    chosen = verification_backend(_context(solver={"name": "scs", "options": {"eps_abs": 1e-7}}),
+                                  design_backend)
+    assert chosen.name == "scs" and chosen.parameters.eps_abs == 1e-7
+    assert verification_backend(_context(), design_backend) is design_backend
+    assert verification_backend(_context(), None).name == auto_backend.name
+
+
+def test_verify_controller_uses_the_sections_samples_and_seed(auto_backend):
+    """Plants at 0.3 and 0.35 damping, controller at 0.5 and decoupled: the closed loops'
+    least damping is 0.3 at every vertex and interior point."""
+    from tcscframe.run.verify import verify_controller
+
+    uncertainty = _uncertainty(0.3, 0.35)
+    assert _loops_min_damping(uncertainty, CONTROLLER) == pytest.approx(0.3)
+    context = _context(interior_samples=3, seed=4)
+    checked = verify_controller(context, CONTROLLER, uncertainty, Specification(0.25),
+                                auto_backend)
+    assert checked.certificate.feasible and checked.meets_specification
+    assert [p.kind for p in checked.points] == ["vertex"] * 2 + ["interior"] * 3
+    # the interior points are the section's seed's (the polytope's own sample of 3 with seed 4)
+    sampled = uncertainty.uncertainty.sample(3, 4)
+    assert [p.name for p in checked.points[2:]] == [m.name for m in sampled]
+    only_vertices = verify_controller(context, CONTROLLER, uncertainty, Specification(0.25),
+                                      auto_backend, samples=0)
+    assert len(only_vertices.points) == 2
+    eigenvalues_only = verify_controller(context, CONTROLLER, uncertainty,
+                                         Specification(0.25), auto_backend, lmi=False)
+    assert eigenvalues_only.certificate is None
+    assert context.messages == []
+
+
+def test_a_failed_quadratic_test_is_replaced_by_the_vertex_dependent_one_on_request(
+        auto_backend):
+    from tcscframe.run.verify import verify_controller
+
+    uncertainty = _uncertainty(0.3, 0.35)
+    asked = _context(interior_samples=0, lmi_condition="vertex-dependent-if-needed")
+    # above 0.3 both refuse, but the record is the vertex-dependent test's
+    refused = verify_controller(asked, CONTROLLER, uncertainty, Specification(0.32),
+                                auto_backend)
+    assert not refused.certificate.feasible
+    assert "vertex-dependent" in refused.certificate.condition
+    assert asked.messages == ["quadratic test failed; trying the vertex-dependent test"]
+    # a quadratic certificate is kept as it is
+    certified = verify_controller(asked, CONTROLLER, uncertainty, Specification(0.25),
+                                  auto_backend)
+    assert certified.certificate.condition == "quadratic-d-stability"
+    assert len(asked.messages) == 1
+    # without the request, the quadratic refusal stands
+    plain = _context(interior_samples=0)
+    quadratic = verify_controller(plain, CONTROLLER, uncertainty, Specification(0.32),
+                                  auto_backend)
+    assert quadratic.certificate.condition == "quadratic-d-stability"
+    assert plain.messages == []
+
+
+def test_the_tasks_offer_the_design_certificate_to_the_full_controller_only(auto_backend):
+    from tcscframe.run.state import FULL, ControllerKind, ControllerRole
+    from tcscframe.run.verify import verification_outcome, verification_tasks
+
+    uncertainty = _uncertainty(0.3, 0.35)
+    reduced = ControllerRole(ControllerKind.REDUCED, "r")
+    compared = ControllerRole(ControllerKind.REDUCED, "c", compared=True)
+    controllers = {FULL: CONTROLLER, reduced: CONTROLLER, compared: CONTROLLER}
+    spec = Specification(0.25)
+    context = _context(interior_samples=0)
+    models, tasks = verification_tasks(context, controllers, uncertainty, spec, auto_backend,
+                                       _design(np.eye(4)))
+    assert models == () and list(tasks) == [FULL, reduced, compared]
+    results = {role: task() for role, task in tasks.items()}
+    assert results[FULL].checked.certificate.message.startswith(
+        "certified by the design's closed-loop Lyapunov matrix")
+    for role in (reduced, compared):
+        assert results[role].role == role
+        assert results[role].checked.certificate.message.startswith("certified")
+        assert "design's" not in results[role].checked.certificate.message
+    assert context.messages == ["verifying the full controller (order 2)",
+                                "verifying the reduced controller (order 2)",
+                                "verifying the reduced:c controller (order 2)"]
+    # the section's list of labels selects the controllers verified
+    chosen = _context(interior_samples=0, controllers=["full", "reduced:c"])
+    _models, tasks = verification_tasks(chosen, controllers, uncertainty, spec, auto_backend)
+    assert list(tasks) == [FULL, compared]
+    outcome = verification_outcome(spec, (), results)
+    assert outcome.specification == spec and outcome.controllers == results
+    assert outcome.validation_models == () and dict(outcome.open_loop_modes) == {}
+
+
+def test_verify_one_reuses_the_design_verdict_only_when_asked(auto_backend):
+    from tcscframe.run.state import FULL
+    from tcscframe.run.verify import verify_one
+
+    uncertainty = _uncertainty(0.3, 0.35)
+    # P = -I fails the check: no reuse by eigenvalues
+    wrong = _design(-np.eye(4))
+    spec = Specification(0.25)
+    solved = verify_one(_context(interior_samples=0), FULL, CONTROLLER, (), uncertainty,
+                        spec, auto_backend, wrong, design_verdict=False)
+    assert solved.checked.certificate.feasible  # the LMI decided: certified
+    assert "design's" not in solved.checked.certificate.message
+    kept = verify_one(_context(interior_samples=0), FULL, CONTROLLER, (), uncertainty, spec,
+                      auto_backend, wrong, design_verdict=True)
+    assert kept.checked.certificate.message == (
+        "design (the design's certification of this controller; not solved again)")
+    # an infeasible design verdict, with the vertex-dependent test asked for, is re-tested
+    refused = Certificate(False, "quadratic-d-stability", spec, {}, {}, {}, None, "design")
+    context = _context(interior_samples=0, lmi_condition="vertex-dependent-if-needed")
+    retested = verify_one(context, FULL, CONTROLLER, (), uncertainty, spec, auto_backend,
+                          refused, design_verdict=True)
+    assert "vertex-dependent" in retested.checked.certificate.condition
+    assert retested.checked.certificate.feasible  # 0.25 < 0.3: the vertex-dependent LMI holds
+    # with the LMI switched off no certificate is reused or solved
+    off = verify_one(_context(interior_samples=0, lmi=False), FULL, CONTROLLER, (),
+                     uncertainty, spec, auto_backend, _design(np.eye(4)), design_verdict=True)
+    assert off.checked.certificate is None
+
+
+def test_verify_one_checks_every_validation_model_by_its_closed_loop_poles(auto_backend):
+    from tcscframe.run.state import FULL
+    from tcscframe.run.verify import verify_one
+
+    uncertainty = _uncertainty(0.3, 0.35)
+    models = (_plant(0.3, "op-a"), _plant(0.2, "op-b"))
+    result = verify_one(_context(interior_samples=0), FULL, CONTROLLER, models, uncertainty,
+                        Specification(0.25), auto_backend)
+    assert set(result.validation) == {"op-a", "op-b"}
+    assert result.validation["op-a"].min_damping_ratio == pytest.approx(0.3)
+    assert result.validation["op-b"].min_damping_ratio == pytest.approx(0.2)
+    assert result.validation["op-a"].in_region and not result.validation["op-b"].in_region
+    assert result.validation_min_damping_ratio == pytest.approx(0.2)
+    assert result.modes is None and result.controller is CONTROLLER
