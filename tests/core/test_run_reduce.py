@@ -1,0 +1,134 @@
+"""The reduce stage (tcscframe.run.reduce) on a context holding only the reduction and
+validation sections, with a controller whose Hankel singular values and closed loops are known.
+
+The controller ``K(s) = 9/(s + 1) + 0.01 w^2/(s^2 + 2 zeta w s + w^2)`` (``w = 10 rad/s``,
+``zeta = 0.1``) is diagonal in its two parts; its Hankel singular values are computed here with
+scipy's Lyapunov solver (tests/support). The plants neither reach nor see the controller
+(``B = 0``, ``C = 0``): every closed loop is ``blkdiag(A_plant, A_controller)``, so a controller
+meets a sector of 0.25 around plants at 0.3 exactly when its own poles do: the order-1
+reduction (one real pole) does, the full controller (its pair at 0.1) does not.
+"""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from support.independent import hankel_singular_values, loop_min_damping, min_damping
+from tcscframe.lti.polytope import VertexPolytope
+from tcscframe.types import LinearModel, Specification
+
+W, ZETA = 10.0, 0.1
+
+
+class Hull(VertexPolytope):
+    name = "hull"
+
+
+def _controller():
+    A = np.zeros((3, 3))
+    A[0, 0] = -1.0
+    A[1:, 1:] = [[0.0, 1.0], [-W ** 2, -2 * ZETA * W]]
+    B = np.array([[3.0], [0.0], [0.1 * W]])
+    C = np.array([[3.0, 0.1 * W, 0.0]])
+    return LinearModel(A, B, C, input_names=("y",), output_names=("u",), name="K")
+
+
+def _plant(zeta, name):
+    sigma, wd = -zeta * 2.0, 2.0 * np.sqrt(1 - zeta ** 2)
+    return LinearModel(np.array([[sigma, wd], [-wd, sigma]]), np.zeros((2, 1)),
+                       np.zeros((1, 2)), input_names=("u",), output_names=("y",), name=name)
+
+
+def _uncertainty():
+    models = (_plant(0.3, "v0"), _plant(0.35, "v1"))
+    return SimpleNamespace(uncertainty=Hull(models=list(models)), vertices=models)
+
+
+def _context(reduction, **validation):
+    from tcscframe.registry import get_registry
+    from tcscframe.schema import ReductionSpec, ValidationSpec
+
+    messages = []
+    experiment = SimpleNamespace(reduction=ReductionSpec(**reduction),
+                                 validation=ValidationSpec(**validation), plant=None,
+                                 operating_points=[])
+    return SimpleNamespace(experiment=experiment, registry=get_registry(),
+                           progress=messages.append, messages=messages)
+
+
+@pytest.fixture(scope="module")
+def backend():
+    from tcscframe.registry import get_registry
+
+    return get_registry().create_backend("auto")
+
+
+def test_a_fixed_order_is_reduced_and_compared_at_that_order(backend):
+    from tcscframe.run.reduce import reduce
+
+    context = _context({"name": "balanced-truncation", "order": 2,
+                        "compare": ["residualisation"]})
+    outcome = reduce(context, _controller(), _uncertainty(), Specification(0.25), backend)
+    assert outcome.reducer == "balanced-truncation" and outcome.order_selection is None
+    chosen = outcome.chosen
+    assert (chosen.method, chosen.original_order, chosen.order) == ("balanced-truncation", 3, 2)
+    # Glover's bound: twice the discarded Hankel singular value, computed here
+    hsv = hankel_singular_values(_controller())
+    assert chosen.error_bound == pytest.approx(2 * hsv[2], rel=1e-6)
+    assert chosen.hinf_error <= chosen.error_bound * (1 + 1e-6)
+    assert list(outcome.comparison) == ["residualisation"]
+    other = outcome.comparison["residualisation"]
+    assert other.method == "residualisation" and other.order == 2
+    assert context.messages == [f"reduction 'balanced-truncation': order 3 -> 2, H-inf "
+                                f"error {chosen.hinf_error:.3g}"]
+
+
+def test_the_error_bound_selects_the_smallest_order_within_the_tolerance(backend):
+    from tcscframe.run.reduce import reduce
+
+    hsv = hankel_singular_values(_controller())
+    # orders 1 and 2 discard (hsv[1] + hsv[2]) and hsv[2]: a tolerance between the two
+    # bounds admits order 2 only
+    tolerance = float(np.sqrt(2 * hsv[2] * 2 * (hsv[1] + hsv[2])))
+    assert 2 * hsv[2] < tolerance < 2 * (hsv[1] + hsv[2])
+    context = _context({"name": "balanced-truncation",
+                        "selection": {"orders": [1, 2], "criterion": "error-bound",
+                                      "tolerance": tolerance}})
+    outcome = reduce(context, _controller(), _uncertainty(), Specification(0.25), backend)
+    assert outcome.chosen.order == 2
+    trace = outcome.order_selection
+    assert trace["criterion"] == f"error bound <= {tolerance:g}"
+    assert trace["selected_order"] == 2
+    assert [c["passed"] for c in trace["candidates"]] == [False, True]
+    assert outcome.comparison == {}
+
+
+def test_the_verification_criterion_selects_the_smallest_order_that_meets_the_region(backend):
+    from tcscframe.run.reduce import reduce
+
+    assert min_damping(_controller().A) == pytest.approx(ZETA)
+    context = _context({"name": "balanced-truncation",
+                        "selection": {"orders": [1, 3], "criterion": "verification"}},
+                       interior_samples=5)
+    outcome = reduce(context, _controller(), _uncertainty(), Specification(0.25), backend)
+    # order 1 keeps one real pole: every closed loop's least damping is the plants' 0.3
+    assert outcome.chosen.order == 1
+    assert np.linalg.eigvals(outcome.chosen.controller.A).real < 0
+    trace = outcome.order_selection
+    assert trace["selected_order"] == 1 and trace["criterion"].startswith("verification")
+    assert [c["order"] for c in trace["candidates"]] == [1]
+    assert loop_min_damping(_uncertainty().vertices, outcome.chosen.controller) == \
+        pytest.approx(0.3)
+    # only the full order is asked for: its pair at 0.1 is outside the sector, none passes
+    full_only = _context({"name": "balanced-truncation",
+                          "selection": {"orders": [3], "criterion": "verification"}})
+    with pytest.warns(UserWarning, match="NO ORDER in"):
+        refused = reduce(full_only, _controller(), _uncertainty(), Specification(0.25),
+                         backend)
+    assert refused.order_selection["selected_order"] is None
+    assert [c["passed"] for c in refused.order_selection["candidates"]] == [False]
+    # the fallback is the largest order tried: the full controller, at its own 0.1
+    assert refused.chosen.order == 3
+    assert loop_min_damping(_uncertainty().vertices, refused.chosen.controller) == \
+        pytest.approx(ZETA)
