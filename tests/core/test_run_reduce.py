@@ -132,3 +132,36 @@ def test_the_verification_criterion_selects_the_smallest_order_that_meets_the_re
     assert refused.chosen.order == 3
     assert loop_min_damping(_uncertainty().vertices, refused.chosen.controller) == \
         pytest.approx(ZETA)
+
+
+def test_the_engineer_specification_is_judged_on_the_vertices(backend):
+    """Target: the modes of 0.1-1 Hz at 25 % (the plants' 0.32 Hz pairs, at 30 and 35 %, left
+    alone by the controller); the other modes of the 0.1-2.5 Hz band may not fall below the
+    lowest target: the full controller's own 1.6 Hz pair at 10 % does, the order-1 reduction
+    has none."""
+    from tcscframe.run.reduce import reduce
+
+    modes = {"targets": [{"band_hz": [0.1, 1.0], "min_damping_ratio": 0.25}]}
+    context = _context({"name": "balanced-truncation",
+                        "selection": {"orders": [1, 3], "criterion": "engineer-specification"}},
+                       modes=modes)
+    outcome = reduce(context, _controller(), _uncertainty(), Specification(0.05), backend)
+    assert outcome.chosen.order == 1
+    trace = outcome.order_selection
+    assert trace["selected_order"] == 1
+    assert trace["candidates"][0]["passed"] is True and trace["candidates"][0]["lost"] == []
+    full_only = _context({"name": "balanced-truncation",
+                          "selection": {"orders": [3], "criterion": "engineer-specification"}},
+                         modes=modes)
+    with pytest.warns(UserWarning, match="at order 3 it loses "):
+        refused = reduce(full_only, _controller(), _uncertainty(), Specification(0.05),
+                         backend)
+    assert refused.order_selection["selected_order"] is None
+    # the controller's pair, at both vertices (the only judged models: no validation plant)
+    lost = refused.order_selection["candidates"][0]["lost"]
+    assert [(r["point"], r["role"]) for r in lost] == [("v0", "controller"),
+                                                      ("v1", "controller")]
+    for record in lost:
+        assert record["frequency_hz"] == pytest.approx(W * np.sqrt(1 - ZETA ** 2) / (2 * np.pi))
+        assert record["damping_ratio"] == pytest.approx(ZETA)
+        assert record["required_damping_ratio"] == 0.25
