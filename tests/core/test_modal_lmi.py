@@ -9,6 +9,9 @@ decay rate, pole magnitude — are therefore decided by the vertices' eigenvalue
 with numpy. A certificate found is re-checked by the sector block built in tests/support.
 """
 
+import re
+import time
+
 import numpy as np
 import pytest
 
@@ -132,9 +135,19 @@ def test_the_modal_lmi_certifies_below_and_refuses_above_the_vertex_damping(
         backend, structure, full_block, label, unknowns):
     family = _family()
     zeta = min(min_damping(M) for M in family.values())
+    started = time.perf_counter()
     below = modal_certificate(family, Specification(0.9 * zeta), backend,
                               structure=structure, full_block=full_block)
+    wall = time.perf_counter() - started
     assert below.feasible, below.message
+    assert below.specification == Specification(0.9 * zeta)
+    # the times reported: the construction within the total, the total within the call
+    total, built = (float(v) for v in re.fullmatch(
+        r".*unknowns, (\d+\.\d\d) s \((\d+\.\d\d) s construction\)", below.message).groups())
+    assert built <= total <= wall + 0.01
+    assert set(below.condition_numbers) == {"T", "X", "X (modal)"}
+    assert below.condition_numbers["X (modal)"] == pytest.approx(
+        np.linalg.cond(below.lyapunov["X (modal)"]), rel=1e-6)
     assert below.condition == f"quadratic-d-stability (modal, {label})"
     assert below.message.startswith("certified")
     # certified in the original coordinates (the eigenvalue check below): no modal fallback
@@ -156,9 +169,10 @@ def test_the_modal_lmi_certifies_below_and_refuses_above_the_vertex_damping(
                               structure=structure, full_block=full_block)
     assert not above.feasible
     assert "numerical failure" not in above.message, above.message
-    assert above.message.startswith("not certified: no Lyapunov matrix of this structure")
-    assert ("(a sufficient test: the dense one may still succeed)" in above.message) is \
-        (label != "dense")
+    assert above.message.startswith(
+        "not certified: no Lyapunov matrix of this structure"
+        + (" (a sufficient test: the dense one may still succeed)" if label != "dense" else "")
+        + " within the bounds; best margin reached ")
     assert "no such matrix" in above.message
 
 
@@ -264,6 +278,8 @@ def test_a_certificate_found_only_in_modal_coordinates_says_so(backend, structur
     assert result.checked_by.startswith("in the closed-loop modal coordinates: eigenvalues "
                                         "of 2 Jacobi-scaled blocks")
     assert result.condition_numbers["T"] == pytest.approx(cond_T)
+    assert result.condition_numbers["X (modal)"] == pytest.approx(np.linalg.cond(X_m), rel=1e-6)
+    assert result.specification == Specification(zeta)
     # the record keeps the original coordinates' margins, which are not a certificate
     assert set(result.margins) == {"v:sector", "lyapunov>0"}
     assert max(result.margins.values()) > -1e-9
@@ -311,9 +327,10 @@ def test_modal_coordinates_scale_the_strip_and_the_disk(backend, bound):
 # --------------------------------------------------------------------------------------------
 class Scripted:
     """The real backend, but each call to ``solve_lmi`` follows the next entry of ``script``:
-    ``"real"`` solves; ``"stall"`` returns no point with an iteration limit; ``"zero"``
-    returns the all-zero point (``X_m = 0``, no certificate) with the best-margin slack, if
-    the problem has one, at -1 (a point "feasible by 1"), called optimal."""
+    ``"real"`` solves; ``"inaccurate"`` solves and calls the result ``optimal_inaccurate``;
+    ``"stall"`` returns no point with an iteration limit; ``("zero", slack, status)`` returns
+    the all-zero point (``X_m = 0``, no certificate) with the best-margin slack, if the
+    problem has one, at ``slack``, and ``status`` (``"zero"``: -1, optimal)."""
 
     def __init__(self, backend, *script):
         self.backend, self.script, self.problems = backend, list(script), []
@@ -322,20 +339,26 @@ class Scripted:
         return getattr(self.backend, name)
 
     def solve_lmi(self, problem, *, verbose=False):
+        from dataclasses import replace
+
         from tcscframe.types import SolveReport, SolverStatus
 
         self.problems.append(problem.name)
         step = self.script.pop(0)
         if step == "real":
             return self.backend.solve_lmi(problem, verbose=verbose)
+        if step == "inaccurate":
+            x, report = self.backend.solve_lmi(problem, verbose=verbose)
+            return x, replace(report, status=SolverStatus.OPTIMAL_INACCURATE)
         if step == "stall":
             return None, SolveReport(self.backend.name, SolverStatus.ITERATION_LIMIT,
                                      message="stalled on purpose")
+        _zero, slack, status = ("zero", -1.0, SolverStatus.OPTIMAL) if step == "zero" else step
         x = np.zeros(problem.n_unknowns)
         for unknown in problem.unknowns:
             if unknown.name == "best-margin":
-                x[unknown.offset] = -1.0
-        return x, SolveReport(self.backend.name, SolverStatus.OPTIMAL, message="zero point")
+                x[unknown.offset] = slack
+        return x, SolveReport(self.backend.name, status, message="zero point")
 
 
 def test_a_failed_first_solve_is_re_solved_with_the_best_margin(backend):
@@ -393,3 +416,58 @@ def test_solves_that_give_no_certificate_are_numerical_failures(backend):
     assert not first.feasible
     assert first.message.startswith("numerical failure: the solver's point meets the LMIs")
     assert "best margin" not in first.message
+
+
+def test_the_record_says_how_the_solves_ended(backend):
+    """A certificate from a solve called ``optimal_inaccurate`` says so (it is checked by
+    eigenvalues all the same); a point returned at an iteration limit is a solver failure
+    whatever it is; a best margin of exactly 0 (the margin of 1e-6 missed) is a refusal."""
+    from tcscframe.types import SolverStatus
+
+    family = _family()
+    spec = Specification(0.9 * min(min_damping(M) for M in family.values()))
+    inaccurate = modal_certificate(family, spec, Scripted(backend, "inaccurate"),
+                                   structure="full")
+    assert inaccurate.feasible
+    assert inaccurate.message.startswith(
+        "certified (from a solve that ended optimal_inaccurate; checked by eigenvalues); ")
+    limit = ("zero", -1.0, SolverStatus.ITERATION_LIMIT)
+    stopped = modal_certificate(family, spec, Scripted(backend, limit, limit),
+                                structure="full")
+    assert not stopped.feasible
+    assert stopped.message.startswith(
+        f"numerical failure: solver {backend.name} status iteration_limit (zero point); "
+        "best margin reached -1 ")
+    at_zero = modal_certificate(family, spec,
+                                Scripted(backend, "stall", ("zero", 0.0, SolverStatus.OPTIMAL)),
+                                structure="full")
+    assert at_zero.message.startswith("not certified: no Lyapunov matrix of this structure "
+                                      "within the bounds; best margin reached 0 ")
+
+
+def test_a_specification_just_below_the_vertex_damping_needs_the_feasibility_solve_only(
+        backend):
+    """At 1e-5 below the vertices' damping the margin of 1e-6 is within reach of ``X_m``
+    under its bound (the LMI is homogeneous in ``X_m``): one solve, no best-margin one."""
+    family = _family()
+    zeta = min(min_damping(M) for M in family.values())
+    scripted = Scripted(backend, "real", "real")
+    result = modal_certificate(family, Specification(zeta * (1 - 1e-5)), scripted,
+                               structure="full")
+    assert result.feasible, result.message
+    assert scripted.problems == ["verification (modal)"]
+
+
+def test_above_thirty_states_the_default_is_a_full_block_of_thirty(backend):
+    """31 states, 15 pairs and a real pole: the 15 pairs take the default full block of 30
+    coordinates (465 unknowns), the real pole its own 1 x 1 block."""
+    import scipy.linalg as sla
+
+    pairs = [np.array([[-0.1 * (k + 1), 1.0 + k], [-(1.0 + k), -0.1 * (k + 1)]])
+             for k in range(15)]
+    S = np.eye(31) + 0.1 * np.random.default_rng(0).standard_normal((31, 31))
+    family = {"v": S @ sla.block_diag(*pairs, [[-3.0]]) @ np.linalg.inv(S)}
+    result = modal_certificate(family, Specification(0.9 * min_damping(family["v"])), backend)
+    assert result.feasible, result.message
+    assert result.condition == "quadratic-d-stability (modal, blocks, full block of 30)"
+    assert "; 466 unknowns, " in result.message
