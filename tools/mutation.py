@@ -65,12 +65,17 @@ MODULES = {
     "reduced_design": ("tcscframe/reduction/reduced_design.py", [
         "tests/core/test_scale_design.py",
         "tests/core/test_verdicts.py::test_a_too_small_design_order_says_which_order_would_do",
-        "tests/core/test_reduced_design.py"]),
+        "tests/core/test_verdicts.py::"
+        "test_an_uncertified_controller_meeting_the_specification_is_kept",
+        "tests/core/test_verdicts.py::test_a_controller_missing_the_specification_is_still_refused",
+        "tests/core/test_reduced_design.py", "tests/core/test_reduce_then_design.py"]),
     "run_verify": ("tcscframe/run/verify.py", [
+        "tests/core/test_run_verify.py",
         "tests/e2e/test_pipeline.py::test_design_reduce_verify_report",
         "tests/e2e/test_pipeline.py::"
         "test_the_design_certificate_is_reused_and_agrees_with_the_lmi"]),
     "run_reduce": ("tcscframe/run/reduce.py", [
+        "tests/core/test_run_reduce.py",
         "tests/e2e/test_pipeline.py::test_design_reduce_verify_report",
         "tests/e2e/test_pipeline.py::"
         "test_error_bound_selection_picks_the_smallest_order_within_the_tolerance",
@@ -125,9 +130,14 @@ def configure(folder: Path, module_file: str, tests: list[str]) -> None:
         handle.write("\n".join(lines) + "\n")
 
 
+def dotted_name(module_file: str) -> str:
+    """mutmut's module name of ``module_file`` (a plugin's without its ``plugins.``)."""
+    return module_file.removesuffix(".py").replace("/", ".").removeprefix("plugins.")
+
+
 def mutant_patterns(module_file: str, functions) -> list[str]:
     """mutmut's names for the mutants of ``functions`` of ``module_file`` (all when None)."""
-    dotted = module_file.removesuffix(".py").replace("/", ".").removeprefix("plugins.")
+    dotted = dotted_name(module_file)
     if not functions:
         return []
     return [f"{dotted}.x_{name}__mutmut_*" for name in functions]
@@ -137,7 +147,7 @@ def sampled_mutants(module_file: str, function: str, numbers: range, size: int,
                     seed: int) -> list[str]:
     """A seeded sample of ``size`` of ``function``'s mutants numbered in ``numbers`` (mutmut
     numbers a function's mutants from 1), for a function too large to run whole."""
-    dotted = module_file.removesuffix(".py").replace("/", ".").removeprefix("plugins.")
+    dotted = dotted_name(module_file)
     chosen = sorted(random.Random(seed).sample(numbers, min(size, len(numbers))))
     return [f"{dotted}.x_{function}__mutmut_{k}" for k in chosen]
 
@@ -187,6 +197,9 @@ def main(argv=None) -> int:
     parser.add_argument("--sample", default=None, metavar="FUNCTION:FIRST-LAST:SIZE:SEED",
                         help="run only a seeded sample of SIZE of FUNCTION's mutants numbered "
                              "FIRST to LAST (one module)")
+    parser.add_argument("--mutants", default=None, metavar="FUNCTION:N,N,...",
+                        help="run only these numbered mutants of FUNCTION (one module), e.g. "
+                             "the survivors of an earlier run after new tests")
     parser.add_argument("--keep", action="store_true",
                         help="keep the scratch folder (to run `mutmut show NAME` there)")
     arguments = parser.parse_args(argv)
@@ -205,6 +218,15 @@ def main(argv=None) -> int:
         except (ValueError, IndexError):
             parser.error("--sample takes FUNCTION:FIRST-LAST:SIZE:SEED and one MODULE, e.g. "
                          "modal_certificate:57-373:30:26")
+    if arguments.mutants:
+        try:
+            function, numbers = arguments.mutants.split(":")
+            dotted = dotted_name(MODULES[arguments.modules[0]][0])
+            mutants = [f"{dotted}.x_{function}__mutmut_{int(k)}" for k in numbers.split(",")]
+            functions = [function]
+        except (ValueError, IndexError):
+            parser.error("--mutants takes FUNCTION:N,N,... and one MODULE, e.g. "
+                         "modal_certificate:3,4,5")
     for key in arguments.modules or list(MODULES):
         tests = arguments.tests.split(",") if arguments.tests else None
         record = run_module(key, arguments.jobs, arguments.keep, functions, tests, mutants)
