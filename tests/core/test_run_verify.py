@@ -285,3 +285,28 @@ def test_verify_one_checks_every_validation_model_by_its_closed_loop_poles(auto_
     assert result.validation["op-a"].in_region and not result.validation["op-b"].in_region
     assert result.validation_min_damping_ratio == pytest.approx(0.2)
     assert result.modes is None and result.controller is CONTROLLER
+
+
+def test_the_engineers_specification_is_judged_at_every_vertex_and_validation_model(
+        auto_backend):
+    """Target: the 0.32 Hz modes (the plants' pairs at 30 and 35 %, untouched by the
+    decoupled controller) at 25 %, met at both vertices and the validation model; at 32 %
+    the vertex at 30 % fails it."""
+    from tcscframe.run.state import FULL
+    from tcscframe.run.verify import verify_one
+
+    uncertainty = _uncertainty(0.3, 0.35)
+    models = (_plant(0.4, "op"),)
+
+    def judged(target):
+        context = _context(interior_samples=0, modes={
+            "targets": [{"band_hz": [0.1, 1.0], "min_damping_ratio": target}]})
+        return verify_one(context, FULL, CONTROLLER, models, uncertainty,
+                          Specification(0.2), auto_backend).modes
+
+    met = judged(0.25)
+    assert met.passed
+    assert {v.point for v in met.verdicts} == {"v0", "v1", "op"}
+    missed = judged(0.32)
+    assert not missed.passed
+    assert {v.point for v in missed.verdicts if not v.passed} == {"v0"}
