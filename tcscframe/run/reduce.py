@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..errors import ReductionError
 from ..reduction.core import reduce_controller, select_order, specification_criterion
 from .state import ReductionOutcome, RunContext, UncertaintyOutcome
 from .verify import validation_models, verify_controller
@@ -27,6 +28,12 @@ def reduce(context: RunContext, controller, uncertainty: UncertaintyOutcome, spe
                                          backend, samples=0).meets_specification
         reduced, trace = select_order(reducer, controller, spec.selection.orders, criterion,
                                       plant_models=plants)
+        if reduced is None:
+            # the reducer refused every order: there is no fallback to report on
+            raise ReductionError(
+                f"reducer {spec.name!r} reduced the controller at none of the orders "
+                f"{sorted(set(spec.selection.orders))}: " + "; ".join(
+                    f"order {c['order']}: {c['message']}" for c in trace["candidates"]))
     else:
         reduced = reduce_controller(reducer, controller, spec.order, plants)
     comparison = {other: reduce_controller(context.registry.create("reducer", other),

@@ -9,6 +9,7 @@ meets a sector of 0.25 around plants at 0.3 exactly when its own poles do: the o
 reduction (one real pole) does, the full controller (its pair at 0.1) does not.
 """
 
+import warnings
 from types import SimpleNamespace
 
 import numpy as np
@@ -165,3 +166,51 @@ def test_the_engineer_specification_is_judged_on_the_vertices(backend):
         assert record["frequency_hz"] == pytest.approx(W * np.sqrt(1 - ZETA ** 2) / (2 * np.pi))
         assert record["damping_ratio"] == pytest.approx(ZETA)
         assert record["required_damping_ratio"] == 0.25
+
+
+def _coupled():
+    """The same plants, reaching and seeing the controller through 0.1: a loop-weighted
+    reducer has non-zero weights."""
+    models = tuple(LinearModel(m.A, np.array([[0.1], [0.0]]), np.array([[0.1, 0.0]]),
+                               input_names=("u",), output_names=("y",), name=m.name)
+                   for m in _uncertainty().vertices)
+    return SimpleNamespace(uncertainty=Hull(models=list(models)), vertices=models)
+
+
+def test_the_reducers_parameters_and_the_plants_are_passed_on(backend):
+    """``closed-loop-weighted`` weights by the loops with the vertices (it refuses to reduce
+    without them). Around plants that see nothing the input weight ``G (I - K G)^-1`` is
+    zero: the default two-sided weighting has no controllable state left, the section's
+    ``weighting: output`` (``W_o = I``) works."""
+    from tcscframe.errors import ConfigurationError, ReductionError
+    from tcscframe.run.reduce import reduce
+
+    spec = Specification(0.25)
+    for reduction in ({"order": 2}, {"selection": {"orders": [2], "criterion": "error-bound",
+                                                   "tolerance": 1.0}}):
+        output = _context({"name": "closed-loop-weighted",
+                           "parameters": {"weighting": "output"}, **reduction})
+        chosen = reduce(output, _controller(), _uncertainty(), spec, backend).chosen
+        assert chosen.order == 2
+        assert chosen.notes == ("closed-loop weighted (output, stability-preserving Gramians) "
+                                "balanced truncation over 2 plant models")
+        two_sided = _context({"name": "closed-loop-weighted", **reduction})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the selection's "NO ORDER" warning
+            with pytest.raises(ReductionError, match="exceeds the numerical order 0") as error:
+                reduce(two_sided, _controller(), _uncertainty(), spec, backend)
+        if "selection" in reduction:
+            # every order refused: a one-line error naming them, not a crash on no result
+            assert str(error.value).startswith(
+                "reducer 'closed-loop-weighted' reduced the controller at none of the orders "
+                "[2]: order 2: order 2 exceeds the numerical order 0")
+    wrong = _context({"name": "balanced-truncation", "parameters": {"nonsense": 1},
+                      "order": 2})
+    with pytest.raises(ConfigurationError, match="nonsense: Extra inputs are not permitted"):
+        reduce(wrong, _controller(), _uncertainty(), spec, backend)
+    # the comparison reducers get the vertices too
+    compared = _context({"name": "balanced-truncation", "order": 2,
+                         "compare": ["closed-loop-weighted"]})
+    other = reduce(compared, _controller(), _coupled(), spec, backend).comparison[
+        "closed-loop-weighted"]
+    assert other.order == 2 and other.notes.endswith("over 2 plant models")
