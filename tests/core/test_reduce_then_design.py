@@ -10,6 +10,7 @@ therefore certified (each block is normal: ``X = I`` is a common Lyapunov matrix
 Gahinet 1996), one above it missed at every checked model.
 """
 
+import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -74,9 +75,11 @@ def backend():
 def test_a_controller_meeting_the_specification_is_certified_on_the_full_polytope(backend):
     design = GivenDesign(_controller())
     spec = Specification(0.15)
+    started = time.perf_counter()
     result = reduce_then_design(design, Hull(models=_vertices()), spec, backend, order=2,
                                 design_margin=0.02, interior_samples=4, seed=3,
                                 name="rd")
+    elapsed = time.perf_counter() - started
     assert result.status == "feasible" and result.certificate.feasible, result.message
     assert result.synthesiser == "rd" and result.specification == spec
     # the design saw the two reduced vertices (order 2: the pair) and zeta_0 + the margin
@@ -112,7 +115,7 @@ def test_a_controller_meeting_the_specification_is_certified_on_the_full_polytop
     for value in d["min_damping_ratio_by_kind"].values():
         assert value == pytest.approx(ZETA)
     for key in ("design_time_s", "certification_time_s", "wall_time_s", "reduction_time_s"):
-        assert d[key] >= 0
+        assert 0 <= d[key] <= elapsed
     assert d["wall_time_s"] >= d["design_time_s"] + d["certification_time_s"]
 
 
@@ -143,6 +146,7 @@ def test_a_controller_missing_the_specification_names_where(backend):
 
 def test_a_failed_design_on_the_reduced_polytope_is_reported(backend):
     design = GivenDesign(None, "no controller")
+    started = time.perf_counter()
     result = reduce_then_design(design, Hull(models=_vertices()), Specification(0.15),
                                 backend, order=2, method="balanced")
     assert result.controller is None and result.status == "infeasible"
@@ -152,6 +156,7 @@ def test_a_failed_design_on_the_reduced_polytope_is_reported(backend):
     assert result.diagnostics["model_reduction"] == "balanced"
     assert "certification_time_s" not in result.diagnostics
     assert result.diagnostics["wall_time_s"] >= result.diagnostics["design_time_s"]
+    assert result.diagnostics["wall_time_s"] <= time.perf_counter() - started
 
 
 def test_the_designed_controller_is_reduced_to_the_asked_order(backend):
