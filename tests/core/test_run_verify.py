@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from support.independent import min_damping as independent_min_damping
 from tcscframe.lti.polytope import VertexPolytope
 from tcscframe.run.verify import design_lyapunov_certificate, min_damping
 from tcscframe.types import CLOSED_LOOP_LYAPUNOV, Certificate, LinearModel, Specification
@@ -176,6 +177,13 @@ def test_verify_controller_uses_the_sections_samples_and_seed(auto_backend):
     # the interior points are the section's seed's (the polytope's own sample of 3 with seed 4)
     sampled = uncertainty.uncertainty.sample(3, 4)
     assert [p.name for p in checked.points[2:]] == [m.name for m in sampled]
+    # ... the same models: a sample's pair (between 0.3 and 0.35) is its loop's least damped
+    for point, model in zip(checked.points[2:], sampled):
+        assert point.min_damping_ratio == pytest.approx(independent_min_damping(model.A))
+    # the design's backend solves the LMI when the section names none
+    clarabel = context.registry.create_backend("clarabel")
+    assert verify_controller(context, CONTROLLER, uncertainty, Specification(0.25),
+                             clarabel).certificate.solve.backend == "clarabel"
     only_vertices = verify_controller(context, CONTROLLER, uncertainty, Specification(0.25),
                                       auto_backend, samples=0)
     assert len(only_vertices.points) == 2
@@ -310,3 +318,163 @@ def test_the_engineers_specification_is_judged_at_every_vertex_and_validation_mo
     missed = judged(0.32)
     assert not missed.passed
     assert {v.point for v in missed.verdicts if not v.passed} == {"v0"}
+
+
+class Counting:
+    """A backend that counts its solves, and a registry whose backends are such."""
+
+    def __init__(self, backend, solves):
+        self.backend, self.solves = backend, solves
+
+    def __getattr__(self, name):
+        return getattr(self.backend, name)
+
+    def solve_lmi(self, problem, *, verbose=False):
+        self.solves.append(problem.name)
+        return self.backend.solve_lmi(problem, verbose=verbose)
+
+
+def _counting_context(solves, **validation):
+    from tcscframe.registry import get_registry
+
+    context = _context(**validation)
+    registry = get_registry()
+    context.registry = SimpleNamespace(
+        create_backend=lambda *args: Counting(registry.create_backend(*args), solves))
+    return context
+
+
+#: a controller whose own pair (0.2 at 10 rad/s) is below the plants' 0.3: with it the
+#: closed loops miss a sector of 0.25 that the open loops meet
+LOW = LinearModel(_block(0.2, 10.0), np.ones((2, 1)), np.ones((1, 2)), input_names=("y",),
+                  output_names=("u",), name="K-low")
+
+
+def test_a_reused_certificate_solves_no_lmi(auto_backend):
+    from tcscframe.run.state import FULL
+    from tcscframe.run.verify import verify_one
+
+    uncertainty, spec = _uncertainty(0.3, 0.35), Specification(0.25)
+    for validation in ({}, {"lmi_condition": "vertex-dependent-if-needed"}):
+        solves = []
+        design_backend = Counting(auto_backend, solves)
+        # by eigenvalues (P = I holds), and by the design's verdict (P = -I does not)
+        for P, verdict in ((np.eye(4), False), (-np.eye(4), True)):
+            context = _counting_context(solves, interior_samples=0, **validation)
+            result = verify_one(context, FULL, CONTROLLER, (), uncertainty, spec,
+                                design_backend, _design(P), design_verdict=verdict)
+            assert result.checked.certificate.feasible
+            assert solves == [], (validation, verdict)
+            assert context.messages == ["verifying the full controller (order 2)"]
+    # a refused design verdict re-tested by the vertex-dependent LMI, with the design's
+    # backend, and no quadratic LMI before it
+    solves, elsewhere = [], []
+    context = _counting_context(elsewhere, interior_samples=0,
+                                lmi_condition="vertex-dependent-if-needed")
+    refused = Certificate(False, "quadratic-d-stability", spec, {}, {}, {}, None, "design")
+    result = verify_one(context, FULL, LOW, (), uncertainty, spec,
+                        Counting(auto_backend, solves), refused, design_verdict=True)
+    assert not result.checked.certificate.feasible  # the loop's 0.2 < 0.25
+    assert "vertex-dependent" in result.checked.certificate.condition
+    assert solves and all("vertex" in name for name in solves), solves
+    assert elsewhere == []
+    assert context.messages == ["verifying the full controller (order 2)"]
+
+
+def test_without_the_design_verdict_the_lmi_decides(auto_backend):
+    """By default a design certificate that fails the re-check is not the verdict: the LMI
+    is solved, by the design's backend; with vertex-dependent-if-needed the quadratic test
+    still comes first."""
+    from tcscframe.run.state import FULL
+    from tcscframe.run.verify import verification_tasks, verify_one
+
+    uncertainty, spec = _uncertainty(0.3, 0.35), Specification(0.25)
+    clarabel = _context().registry.create_backend("clarabel")
+    solved = verify_one(_context(interior_samples=0), FULL, CONTROLLER, (), uncertainty, spec,
+                        clarabel, _design(-np.eye(4)))
+    assert solved.checked.certificate.message.startswith("certified")
+    assert solved.checked.certificate.solve.backend == "clarabel"
+    _models, tasks = verification_tasks(_context(interior_samples=0), {FULL: CONTROLLER},
+                                        uncertainty, spec, clarabel, _design(-np.eye(4)))
+    by_task = tasks[FULL]().checked.certificate
+    assert by_task.message.startswith("certified") and "not solved again" not in \
+        by_task.message
+    assert by_task.solve.backend == "clarabel"
+    _models, tasks = verification_tasks(_context(interior_samples=0), {FULL: CONTROLLER},
+                                        uncertainty, spec, clarabel, _design(-np.eye(4)),
+                                        design_verdict=True)
+    assert tasks[FULL]().checked.certificate.message.endswith("not solved again)")
+    quadratic_first = verify_one(
+        _context(interior_samples=0, lmi_condition="vertex-dependent-if-needed"), FULL,
+        CONTROLLER, (), uncertainty, spec, clarabel)
+    assert quadratic_first.checked.certificate.condition == "quadratic-d-stability"
+
+
+def test_the_vertex_dependent_test_is_of_the_closed_loop():
+    """LOW's closed loops miss 0.25 (its own pair at 0.2) where the open loops meet it."""
+    from tcscframe.run.verify import verify_controller
+
+    uncertainty = _uncertainty(0.3, 0.35)
+    assert _loops_min_damping(uncertainty, LOW) == pytest.approx(0.2)
+    context = _context(interior_samples=0, lmi_condition="vertex-dependent-if-needed")
+    checked = verify_controller(context, LOW, uncertainty, Specification(0.25),
+                                context.registry.create_backend("clarabel"))
+    assert "vertex-dependent" in checked.certificate.condition
+    assert not checked.certificate.feasible
+
+
+def test_the_mode_tables_are_the_loops_and_the_open_loops():
+    """The loop's pairs: the plant's 0.32 Hz at 30 % and the controller's 1.38 Hz at 50 %."""
+    from tcscframe.run.state import FULL
+    from tcscframe.run.verify import verification_outcome, verify_one
+
+    plant = _plant(0.3, "op")
+    result = verify_one(_context(interior_samples=0, lmi=False), FULL, CONTROLLER, (plant,),
+                        _uncertainty(0.3, 0.35), Specification(0.25), None)
+    modes = result.validation["op"].modes
+    expected = [(2.0 * np.sqrt(1 - 0.09) / (2 * np.pi), 0.3),
+                (10.0 * np.sqrt(1 - 0.25) / (2 * np.pi), 0.5)]
+    assert [(m["frequency_hz"], m["damping_ratio"]) for m in modes] == \
+        [pytest.approx(e) for e in expected]
+    outcome = verification_outcome(Specification(0.25), (plant,), {})
+    (record,) = outcome.open_loop_modes["op"]
+    assert (record["frequency_hz"], record["damping_ratio"]) == pytest.approx(expected[0])
+
+
+def test_the_validation_models_are_the_validation_plant_at_every_point():
+    """The design points, then the section's own, each linearised from the plant built with
+    the section's parameters (a plant and a lineariser that only record what they get)."""
+    from tcscframe.run.verify import validation_models
+
+    context = _context(plant_parameters={"gain": 2.0},
+                       operating_points=[{"name": "val", "parameters": {"load": 3}}])
+    built = []
+
+    def plant(overrides=None):
+        built.append(overrides)
+        return SimpleNamespace(equilibrium=lambda point: (point.name, dict(point.parameters)))
+
+    def linearise(_plant, equilibrium):
+        name, parameters = equilibrium
+        return _plant_named(name, parameters)
+
+    def _plant_named(name, parameters):
+        return LinearModel(-np.eye(1) * (1 + len(parameters)), np.zeros((1, 1)),
+                           np.zeros((1, 1)), name=name)
+
+    from tcscframe.schema import OperatingPointSpec
+
+    context.plant = plant
+    context.experiment.plant = SimpleNamespace(name="recorded")
+    context.experiment.operating_points = [OperatingPointSpec(name="design")]
+    context.experiment.lineariser = SimpleNamespace(name="recording", parameters={"k": 1})
+    created = []
+    context.registry = SimpleNamespace(create=lambda kind, name, parameters: (
+        created.append((kind, name, parameters))
+        or SimpleNamespace(linearise=linearise)))
+    models = validation_models(context)
+    assert built == [{"gain": 2.0}]
+    assert created == [("lineariser", "recording", {"k": 1})]
+    assert [m.name for m in models] == ["design", "val"]
+    assert [float(m.A[0, 0]) for m in models] == [-1.0, -2.0]
+    assert context.messages == ["linearised 2 operating points (validation model, 1 states)"]
