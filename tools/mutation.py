@@ -197,9 +197,10 @@ def main(argv=None) -> int:
     parser.add_argument("--sample", default=None, metavar="FUNCTION:FIRST-LAST:SIZE:SEED",
                         help="run only a seeded sample of SIZE of FUNCTION's mutants numbered "
                              "FIRST to LAST (one module)")
-    parser.add_argument("--mutants", default=None, metavar="FUNCTION:N,N,...",
-                        help="run only these numbered mutants of FUNCTION (one module), e.g. "
-                             "the survivors of an earlier run after new tests")
+    parser.add_argument("--mutants", action="append", default=None,
+                        metavar="FUNCTION:N,N,...",
+                        help="run only these numbered mutants of FUNCTION (one module; may be "
+                             "repeated), e.g. the survivors of an earlier run after new tests")
     parser.add_argument("--keep", action="store_true",
                         help="keep the scratch folder (to run `mutmut show NAME` there)")
     arguments = parser.parse_args(argv)
@@ -220,10 +221,13 @@ def main(argv=None) -> int:
                          "modal_certificate:57-373:30:26")
     if arguments.mutants:
         try:
-            function, numbers = arguments.mutants.split(":")
             dotted = dotted_name(MODULES[arguments.modules[0]][0])
-            mutants = [f"{dotted}.x_{function}__mutmut_{int(k)}" for k in numbers.split(",")]
-            functions = [function]
+            mutants, functions = [], []
+            for entry in arguments.mutants:
+                function, numbers = entry.split(":")
+                mutants += [f"{dotted}.x_{function}__mutmut_{int(k)}"
+                            for k in numbers.split(",")]
+                functions.append(function)
         except (ValueError, IndexError):
             parser.error("--mutants takes FUNCTION:N,N,... and one MODULE, e.g. "
                          "modal_certificate:3,4,5")
