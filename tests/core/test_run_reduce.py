@@ -204,6 +204,16 @@ def test_the_reducers_parameters_and_the_plants_are_passed_on(backend):
             assert str(error.value).startswith(
                 "reducer 'closed-loop-weighted' reduced the controller at none of the orders "
                 "[2]: order 2: order 2 exceeds the numerical order 0")
+    both = _context({"name": "closed-loop-weighted",
+                     "selection": {"orders": [2, 1], "criterion": "error-bound",
+                                   "tolerance": 1.0}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(ReductionError) as error:
+            reduce(both, _controller(), _uncertainty(), spec, backend)
+    assert str(error.value).startswith("reducer 'closed-loop-weighted' reduced the controller "
+                                       "at none of the orders [1, 2]: order 1: ")
+    assert "; order 2: order 2 exceeds" in str(error.value)
     wrong = _context({"name": "balanced-truncation", "parameters": {"nonsense": 1},
                       "order": 2})
     with pytest.raises(ConfigurationError, match="nonsense: Extra inputs are not permitted"):
@@ -214,3 +224,31 @@ def test_the_reducers_parameters_and_the_plants_are_passed_on(backend):
     other = reduce(compared, _controller(), _coupled(), spec, backend).comparison[
         "closed-loop-weighted"]
     assert other.order == 2 and other.notes.endswith("over 2 plant models")
+
+
+def test_the_verification_criterion_solves_with_the_designs_backend(backend):
+    from tcscframe.registry import get_registry
+    from tcscframe.run.reduce import reduce
+
+    class Counting:
+        def __init__(self, inner, solves):
+            self.inner, self.solves = inner, solves
+
+        def __getattr__(self, name):
+            return getattr(self.inner, name)
+
+        def solve_lmi(self, problem, *, verbose=False):
+            self.solves.append(problem.name)
+            return self.inner.solve_lmi(problem, verbose=verbose)
+
+    design, elsewhere = [], []
+    context = _context({"name": "balanced-truncation",
+                        "selection": {"orders": [1], "criterion": "verification"}})
+    registry = get_registry()
+    context.registry = SimpleNamespace(
+        create=registry.create,
+        create_backend=lambda *args: Counting(registry.create_backend(*args), elsewhere))
+    outcome = reduce(context, _controller(), _uncertainty(), Specification(0.25),
+                     Counting(backend, design))
+    assert outcome.chosen.order == 1
+    assert design and elsewhere == []
