@@ -19,6 +19,7 @@ import pytest
 from tcscframe.lti.polytope import VertexPolytope
 from tcscframe.reduction.reduced_design import (VERDICT_CERTIFIED, certify_on_polytope,
                                                 reduce_then_design)
+from support.independent import min_damping
 from tcscframe.types import DesignResult, LinearModel, Specification
 
 ZETA, OMEGA = 0.2, 2.0
@@ -31,10 +32,10 @@ class Hull(VertexPolytope):
         return list(self._input_models)
 
 
-def _vertices():
-    sigma, wd = -ZETA * OMEGA, OMEGA * np.sqrt(1 - ZETA ** 2)
+def _vertices(zetas=(ZETA, ZETA)):
     models = []
-    for k, real in enumerate((-3.0, -2.0)):
+    for k, (real, zeta) in enumerate(zip((-3.0, -2.0), zetas)):
+        sigma, wd = -zeta * OMEGA, OMEGA * np.sqrt(1 - zeta ** 2)
         A = np.zeros((3, 3))
         A[:2, :2], A[2, 2] = [[sigma, wd], [-wd, sigma]], real
         models.append(LinearModel(A, np.array([[1.0], [0.0], [1.0]]),
@@ -55,12 +56,13 @@ class GivenDesign:
 
     def __init__(self, controller=None, message="given"):
         self.controller, self.message, self.calls = controller, message, []
+        self.certificate = None
 
     def __call__(self, models, specification):
         self.calls.append((tuple(models), specification))
         if self.controller is None:
-            return DesignResult("given", specification, None, None, (), "infeasible",
-                                self.message, {"inner": 1})
+            return DesignResult("given", specification, None, self.certificate, (),
+                                "infeasible", self.message, {"inner": 1})
         return DesignResult("given", specification, self.controller, None, (), "feasible",
                             self.message, {"inner": 2})
 
@@ -124,6 +126,36 @@ def test_the_design_margin_is_capped_below_one(backend):
     reduce_then_design(design, Hull(models=_vertices()), Specification(0.15), backend,
                        order=2, design_margin=0.9, interior_samples=0)
     assert design.calls[0][1].min_damping_ratio == 0.99
+    # by default no margin, and the design is named reduced-design
+    result = reduce_then_design(design, Hull(models=_vertices()), Specification(0.15),
+                                backend, order=2, interior_samples=0)
+    assert design.calls[1][1].min_damping_ratio == 0.15
+    assert result.synthesiser == "reduced-design" and result.controller.name == \
+        "reduced-design"
+
+
+def test_the_interior_points_are_the_seeds(backend):
+    """Vertices whose pairs are at 20 and 30 %: an interior point's least damping depends on
+    its weights, so the points checked are those of the seed asked for (and 50 with seed 0
+    by default), each checked here by its own eigenvalues."""
+    polytope = Hull(models=_vertices((0.2, 0.3)))
+    design = GivenDesign(_controller())
+    for kwargs, (count, seed) in (({"interior_samples": 4, "seed": 3}, (4, 3)), ({}, (50, 0))):
+        result = reduce_then_design(design, polytope, Specification(0.15), backend, order=2,
+                                    **kwargs)
+        expected = min(min_damping(m.A) for m in polytope.sample(count, seed))
+        assert result.diagnostics["min_damping_ratio_by_kind"]["interior"] == \
+            pytest.approx(expected, rel=1e-9)
+        assert result.diagnostics["min_damping_ratio_by_kind"]["vertex"] == pytest.approx(0.2)
+
+
+def test_the_designed_controllers_feedthrough_is_kept(backend):
+    controller = LinearModel(-np.eye(1), np.zeros((1, 1)), np.ones((1, 1)), [[1e-3]],
+                             input_names=("y",), output_names=("u",))
+    result = reduce_then_design(GivenDesign(controller), Hull(models=_vertices()),
+                                Specification(0.15), backend, order=2, interior_samples=0)
+    assert result.certificate.feasible, result.message
+    np.testing.assert_array_equal(result.controller.D, [[1e-3]])
 
 
 def test_a_controller_missing_the_specification_names_where(backend):
@@ -139,13 +171,28 @@ def test_a_controller_missing_the_specification_names_where(backend):
         "interior-0, interior-1, interior-2 and 3 more (minimum damping 20.00%); ")
     assert result.message.endswith("; try a larger design_order or a design_margin")
     assert result.certificate.message in result.message
+    assert result.synthesiser == "reduced-design"
+    assert result.specification == Specification(0.25)
     few = reduce_then_design(design, Hull(models=_vertices()), Specification(0.25), backend,
                              order=2, interior_samples=0)
     assert "outside the region at v0, v1 (minimum damping 20.00%)" in few.message
+    # five names are listed, the rest counted: 5 and 6 models outside, then the default 50
+    for samples, tail in ((3, "interior-2 (minimum"), (4, "interior-2 and 1 more (minimum")):
+        listed = reduce_then_design(design, Hull(models=_vertices()), Specification(0.25),
+                                    backend, order=2, interior_samples=samples)
+        assert f"outside the region at v0, v1, interior-0, interior-1, {tail}" in \
+            listed.message
+    default = reduce_then_design(design, Hull(models=_vertices()), Specification(0.25),
+                                 backend, order=2)
+    assert "interior-2 and 47 more (minimum" in default.message
 
 
 def test_a_failed_design_on_the_reduced_polytope_is_reported(backend):
+    from tcscframe.types import Certificate
+
     design = GivenDesign(None, "no controller")
+    design.certificate = Certificate(False, "inner", Specification(0.15), {}, {}, {}, None,
+                                     "inner")
     started = time.perf_counter()
     result = reduce_then_design(design, Hull(models=_vertices()), Specification(0.15),
                                 backend, order=2, method="balanced")
@@ -154,6 +201,10 @@ def test_a_failed_design_on_the_reduced_polytope_is_reported(backend):
                               "no controller")
     assert result.diagnostics["reduced_design"] == {"inner": 1}
     assert result.diagnostics["model_reduction"] == "balanced"
+    assert result.diagnostics["kept_modes"] == []  # a modal reduction would list its pair
+    assert result.certificate is design.certificate
+    assert result.synthesiser == "reduced-design"
+    assert result.specification == Specification(0.15)
     assert "certification_time_s" not in result.diagnostics
     assert result.diagnostics["wall_time_s"] >= result.diagnostics["design_time_s"]
     assert result.diagnostics["wall_time_s"] <= time.perf_counter() - started
@@ -233,8 +284,15 @@ def test_a_mode_no_controller_can_move_stops_before_the_design(backend):
     assert design.calls == []
     assert result.controller is None and result.certificate is None and result.stages == ()
     assert result.status == "infeasible" and result.synthesiser == "rd"
-    assert result.message.startswith("infeasible before any LMI: no controller from this "
-                                     "input and output can move ")
+    assert result.specification == Specification(0.25)
+    from tcscframe.analysis.diagnosis import diagnose
+
+    preflight = diagnose(models, Specification(0.25))
+    assert len(preflight.blocking) == 2 and preflight.advice  # the pair at each vertex
+    assert result.message == (
+        "infeasible before any LMI: no controller from this input and output can move "
+        + "; ".join(m.describe() for m in preflight.blocking) + ". "
+        + " ".join(preflight.advice))
     hz = OMEGA * np.sqrt(1 - ZETA ** 2) / (2 * np.pi)  # the damped frequency
     assert f"v0: -0.4+1.96j ({hz:.3g} Hz, damping 20.00%" in result.message
     assert result.diagnostics["route"] == "reduce-design-certify"

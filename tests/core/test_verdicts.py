@@ -64,6 +64,7 @@ def test_an_uncertified_controller_meeting_the_specification_is_kept(registry, m
                                 registry.create_backend("auto"), order=2,
                                 interior_samples=30, seed=1)
     assert result.status == "feasible" and result.controller is not None, result.message
+    assert result.synthesiser == "reduced-design" and result.specification == spec
     assert not result.certificate.feasible
     assert result.diagnostics["verdict"] == VERDICT_UNCERTIFIED
     assert result.diagnostics["certified"] is False
