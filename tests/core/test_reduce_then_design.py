@@ -298,3 +298,16 @@ def test_a_mode_no_controller_can_move_stops_before_the_design(backend):
     assert result.diagnostics["route"] == "reduce-design-certify"
     assert result.diagnostics["failed_stage"] == "pre-flight"
     assert result.diagnostics["preflight"]["blocking"]
+
+
+def test_certify_on_polytope_checks_the_seeds_interior_points(backend):
+    """On vertices whose pairs are at 20 and 30 %, the interior points checked are the
+    seed's: 50 with seed 0 by default, each one's least damping its own eigenvalues'."""
+    polytope = Hull(models=_vertices((0.2, 0.3)))
+    for kwargs, (count, seed) in (({}, (50, 0)), ({"interior_samples": 3, "seed": 5}, (3, 5))):
+        checked = certify_on_polytope(_controller(), polytope, Specification(0.15), backend,
+                                      **kwargs)
+        interior = [p for p in checked.points if p.kind == "interior"]
+        assert len(interior) == count
+        for point, model in zip(interior, polytope.sample(count, seed)):
+            assert point.min_damping_ratio == pytest.approx(min_damping(model.A), rel=1e-9)

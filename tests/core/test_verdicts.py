@@ -39,15 +39,17 @@ def no_common_lyapunov_vertices(a=100.0, eps=0.1):
 def test_an_uncertified_controller_meeting_the_specification_is_kept(registry, monkeypatch):
     from tcscframe.analysis import modal_lmi, verification
 
-    calls = []
+    calls, backends = [], []
     modal, dense = modal_lmi.modal_certificate, verification.quadratic_certificate
 
     def counted_modal(*args, structure="blocks", **kwargs):
         calls.append(f"modal-{structure}")
+        backends.append(args[2])
         return modal(*args, structure=structure, **kwargs)
 
     def counted_dense(*args, **kwargs):
         calls.append("balanced")
+        backends.append(args[2])
         return dense(*args, **kwargs)
 
     monkeypatch.setattr(modal_lmi, "modal_certificate", counted_modal)
@@ -60,8 +62,8 @@ def test_an_uncertified_controller_meeting_the_specification_is_kept(registry, m
     def design(_models, specification):
         return DesignResult("given", specification, controller, None, (), "feasible", "given")
 
-    result = reduce_then_design(design, Hull(models=models), spec,
-                                registry.create_backend("auto"), order=2,
+    backend = registry.create_backend("auto")
+    result = reduce_then_design(design, Hull(models=models), spec, backend, order=2,
                                 interior_samples=30, seed=1)
     assert result.status == "feasible" and result.controller is not None, result.message
     assert result.synthesiser == "reduced-design" and result.specification == spec
@@ -76,6 +78,9 @@ def test_an_uncertified_controller_meeting_the_specification_is_kept(registry, m
         assert np.min(damping_ratio(poles)) >= 0.0015
     # every certificate test ran once: the structured modal one, then the two dense ones
     assert sorted(calls) == ["balanced", "modal-blocks", "modal-full"]
+    # each with the backend given, and the record says what each said
+    assert all(b is backend for b in backends)
+    assert result.certificate.message.count("; then quadratic-d-stability") == 2
 
 
 def test_a_controller_missing_the_specification_is_still_refused(registry):
