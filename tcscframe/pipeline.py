@@ -38,7 +38,7 @@ from .run.linearise import linearise
 from .run.record import build_record, packages_distributions
 from .run.reduce import reduce
 from .run.simulate import simulation_outcome, simulation_tasks
-from .run.state import Linearisation, RunContext, RunState, RunStatus
+from .run.state import ControllerKind, Linearisation, RunContext, RunState, RunStatus
 from .run.uncertainty import build_uncertainty
 from .run.verify import verification_outcome, verification_tasks
 from .schema import LoadedExperiment, load_experiment
@@ -107,8 +107,14 @@ class Pipeline:
         #: the run's worker pool while :meth:`run` runs
         #: (:class:`~tcscframe.run.concurrent.TaskPool`)
         self.pool: TaskPool | None = None
-        #: simulations submitted before the design, by run label: pool handles
-        self._early_simulations: dict = {}
+        #: tasks submitted before the stage that collects them (the open-loop simulation
+        #: before the design; the full controller's simulation, verification and deployable
+        #: forms before the reduction), by ``(stage, run label or role)``: pool handles
+        self._early_tasks: dict = {}
+        #: the validation models, linearised with the full controller's verification task,
+        #: and the seconds that took (counted in the ``verify`` stage's work)
+        self._validation_models: tuple | None = None
+        self._setup_s = 0.0
 
     def specification(self) -> Specification | None:
         return resolved_specification(self.experiment)
@@ -169,20 +175,26 @@ class Pipeline:
 
             state.maps = run_maps(context, self.controllers(), state.specification)
 
-        stages = [("linearise", exp.plant is not None, do_linearise),
-                  ("siting", exp.siting is not None, do_siting),
-                  ("uncertainty", True, do_uncertainty),
-                  ("design", exp.synthesis is not None or exp.controller is not None, do_design),
-                  ("reduce", exp.reduction is not None, do_reduce),
+        def no_follow_up():
+            pass
+
+        # (name, wanted, stage, follow-up): the follow-up submits the tasks the stage's
+        # output allows to the pool, outside the stage's time
+        stages = [("linearise", exp.plant is not None, do_linearise, no_follow_up),
+                  ("siting", exp.siting is not None, do_siting, no_follow_up),
+                  ("uncertainty", True, do_uncertainty, no_follow_up),
+                  ("design", exp.synthesis is not None or exp.controller is not None, do_design,
+                   lambda: self._start_full_controller_tasks(state)),
+                  ("reduce", exp.reduction is not None, do_reduce, no_follow_up),
                   # the verify and simulate stages: their independent tasks, side by side
                   ("verify+simulate (wall)",
                    exp.validation is not None or exp.simulation is not None,
-                   lambda: self._verify_and_simulate(state)),
-                  ("maps", bool(exp.maps), do_maps)]
+                   lambda: self._verify_and_simulate(state), no_follow_up),
+                  ("maps", bool(exp.maps), do_maps, no_follow_up)]
         started = time.perf_counter()
         with TaskPool(self.workers) as self.pool:
             self._start_open_loop_tasks(state)
-            for name, wanted, stage in stages:
+            for name, wanted, stage, follow_up in stages:
                 if not wanted:
                     continue
                 self.stage = name
@@ -191,7 +203,9 @@ class Pipeline:
                 state.timings_s[name] = time.perf_counter() - t0
                 if state.status is RunStatus.INFEASIBLE:
                     break
-        self.pool, self._early_simulations = None, {}
+                follow_up()
+        self.pool, self._early_tasks, self._validation_models = None, {}, None
+        self._setup_s = 0.0
         state.timings_s["total"] = time.perf_counter() - started
         return state
 
@@ -209,8 +223,56 @@ class Pipeline:
             tasks = simulation_tasks(self.context, {})
         except Exception:  # noqa: BLE001 - raised again, in its stage, by simulation_tasks
             return
-        self._early_simulations = {label: self.pool.submit(partial(
-            numerical_guard, "simulate", task)) for label, task in tasks.items()}
+        self._early_tasks.update((("simulate", label), self.pool.submit(partial(
+            numerical_guard, "simulate", task))) for label, task in tasks.items())
+
+    def _start_full_controller_tasks(self, state: RunState) -> None:
+        """Submit the tasks of the designed controller (its closed-loop simulation, its
+        verification, its deployable forms) as soon as the design returns it, before the
+        reduction: the workers run them while this process reduces it (otherwise both cores
+        but this one wait for the reduction). Only the stages of the experiment, and only the
+        full controller's tasks; any error in setting them up is left for the
+        ``verify+simulate`` stage, which sets them up again and raises it where it always
+        did."""
+        exp, context, pool = self.experiment, self.context, self.pool
+        full = {role: c for role, c in state.controllers().items()
+                if role.kind is ControllerKind.FULL}
+        if not full or (exp.validation is None and exp.simulation is None):
+            return
+
+        def simulations():
+            return simulation_tasks(context, full) if exp.simulation is not None else {}
+
+        def verifications():
+            if exp.validation is None:
+                return {}
+            t0 = time.perf_counter()
+            self._validation_models, tasks = self._verification_tasks(state, full)
+            self._setup_s = time.perf_counter() - t0
+            return tasks
+
+        # the longest first (they start in order): the simulation, then the verification
+        for stage, tasks in (("simulate", simulations), ("verify", verifications),
+                             ("deploy", lambda: deployment_tasks(exp.outputs, state))):
+            try:
+                tasks = tasks()
+            except Exception:  # noqa: BLE001 - raised again, in its stage, by the same call
+                return
+            for key, task in tasks.items():
+                if (stage, key) not in self._early_tasks:
+                    self._early_tasks[(stage, key)] = pool.submit(
+                        partial(numerical_guard, stage, task))
+
+    def _verification_tasks(self, state: RunState, controllers):
+        """:func:`~tcscframe.run.verify.verification_tasks` of ``controllers`` with the run's
+        design certificate (the validation models linearised once, by the first call)."""
+        result = state.design.result
+        certificate = None if result is None else result.certificate
+        verdict = result is not None and bool(
+            result.diagnostics.get("certificate_is_verification"))
+        return verification_tasks(self.context, controllers, state.uncertainty,
+                                  state.specification, state.backend(), certificate, verdict,
+                                  models=self._validation_models)
 
     def _verify_and_simulate(self, state: RunState) -> None:
         """The ``verify`` and ``simulate`` stages, and the deployable forms of every
@@ -224,41 +286,37 @@ class Pipeline:
         handles, work = {}, {}
         verifications, simulations = {}, {}
         if exp.validation is not None:
-            result = state.design.result
-            certificate = None if result is None else result.certificate
-            verdict = result is not None and bool(
-                result.diagnostics.get("certificate_is_verification"))
             t0 = time.perf_counter()
-            models, verifications = numerical_guard("verify", lambda: verification_tasks(
-                context, state.controllers(), state.uncertainty, state.specification,
-                state.backend(), certificate, verdict))
-            work["verify"] = time.perf_counter() - t0
+            models, verifications = numerical_guard("verify", lambda: self._verification_tasks(
+                state, state.controllers()))
+            work["verify"] = time.perf_counter() - t0 + self._setup_s
         if exp.simulation is not None:
             t0 = time.perf_counter()
             simulations = numerical_guard("simulate", lambda: simulation_tasks(
                 context, state.controllers()))
             work["simulate"] = time.perf_counter() - t0
-        # the longest first (they start in order): simulations, then verifications
-        for label, task in simulations.items():
-            handles[("simulate", label)] = self._early_simulations.get(label) \
-                if label in self._early_simulations else pool.submit(
-                    partial(numerical_guard, "simulate", task))
-        for role, task in verifications.items():
-            handles[("verify", role)] = pool.submit(partial(numerical_guard, "verify", task))
         deployments = deployment_tasks(exp.outputs, state)
         if deployments:
             work["deploy"] = 0.0
-        for label, task in deployments.items():
-            handles[("deploy", label)] = pool.submit(partial(numerical_guard, "deploy", task))
+        # the longest first (they start in order): simulations, then verifications; a task
+        # submitted earlier (the open loop, the full controller's) is not submitted again
+        for stage, tasks in (("simulate", simulations), ("verify", verifications),
+                             ("deploy", deployments)):
+            for key, task in tasks.items():
+                handles[(stage, key)] = self._early_tasks.get((stage, key))
+                if handles[(stage, key)] is None:
+                    handles[(stage, key)] = pool.submit(partial(numerical_guard, stage, task))
         figures = {}
         if exp.outputs.figures:
             # the figure tasks forked from here on find matplotlib imported (while the
             # workers above run), instead of importing it each
             prepare_figures()
+            pool.poll()  # the workers that finished meanwhile take the next tasks
             if exp.validation is not None:
                 figures.update((key, pool.submit(task)) for key, task
                                in model_figure_tasks(state, models).items())
         packages_distributions()  # for the record, while the workers run
+        pool.poll()
         done = {key: pool.result(handle) for key, handle in handles.items()
                 if key[0] == "simulate"}
         if exp.simulation is not None:

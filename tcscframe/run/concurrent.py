@@ -214,13 +214,17 @@ class TaskPool:
         self.close()
 
     def submit(self, task: Callable[[], object]) -> int:
-        """Start ``task`` now if a worker is free, else queue it; returns its handle."""
+        """Start ``task`` now if a worker is free (the results of the workers that finished
+        are taken first), else queue it; returns its handle."""
         self._tasks.append(task)
         self._results.append(_Failed)
         self._seconds.append(0.0)
         index = len(self._tasks) - 1
         if self.forking:
             self._queued.append(index)
+            # a worker that finished since the last collection still holds its slot until
+            # its result is taken: take it now, or the task would wait for the next result()
+            self.poll()
             self._start_queued()
         return index
 

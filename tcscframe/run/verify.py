@@ -84,14 +84,15 @@ def validation_models(context: RunContext) -> tuple[LinearModel, ...]:
 def verification_tasks(context: RunContext, controllers, uncertainty: UncertaintyOutcome,
                        specification: Specification, design_backend,
                        design_certificate: Certificate | None = None,
-                       design_verdict: bool = False):
+                       design_verdict: bool = False, models=None):
     """``(validation models, {role: task})``: one zero-argument task per controller the
     validation section asks for, each returning its :class:`ControllerVerification`. The tasks
     are independent (the runner may run them side by side, :mod:`tcscframe.run.concurrent`);
-    the validation models are linearised here, once, for all of them. ``design_verdict``: the
-    design's certificate is already the verification LMI's verdict on the designed controller
+    the validation models are linearised here, once, for all of them (``models``: those of
+    an earlier call, for tasks of further controllers). ``design_verdict``: the design's
+    certificate is already the verification LMI's verdict on the designed controller
     (``diagnostics["certificate_is_verification"]``), reused instead of solved again."""
-    models = validation_models(context)
+    models = validation_models(context) if models is None else models
     wanted = context.experiment.validation.controllers  # labels; None: every controller
     tasks = {}
     for role, controller in controllers.items():
