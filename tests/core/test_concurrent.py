@@ -174,6 +174,33 @@ def test_a_submitted_task_starts_at_once_while_this_process_goes_on(tmp_path):
         assert pool.seconds(handle) >= 0
 
 
+@needs_fork
+def test_a_finished_worker_frees_its_slot_for_the_next_submit(tmp_path):
+    """TaskPool: a task submitted after the workers finished starts at once, although no
+    result was asked for (the runner submits the full controller's tasks after the design,
+    while the open-loop simulation's worker, done during it, waits to be collected)."""
+    import multiprocessing.connection
+
+    from tcscframe.run.concurrent import TaskPool
+
+    with TaskPool(workers=2) as pool:
+        first = [pool.submit(lambda k=k: k) for k in range(2)]
+        # both workers have sent their results and exited; no result() taken yet
+        sentinels = [process.sentinel for _index, process in pool._running.values()]
+        deadline = time.monotonic() + 30
+        while sentinels and time.monotonic() < deadline:
+            ready = multiprocessing.connection.wait(sentinels, timeout=1)
+            sentinels = [s for s in sentinels if s not in ready]
+        assert not sentinels
+        marker = tmp_path / "started"
+        last = pool.submit(lambda: marker.touch() or os.getpid())
+        while not marker.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)  # this process does its own work meanwhile
+        assert marker.exists()
+        assert [pool.result(h) for h in first] == [0, 1]
+        assert pool.result(last) != os.getpid()
+
+
 def test_a_serial_pool_runs_each_task_here_when_its_result_is_asked_for():
     from tcscframe.run.concurrent import TaskPool
 
