@@ -251,11 +251,15 @@ class Pipeline:
             self._setup_s = time.perf_counter() - t0
             return tasks
 
+        from .deadline import TimeLimitError
+
         # the longest first (they start in order): the simulation, then the verification
         for stage, tasks in (("simulate", simulations), ("verify", verifications),
                              ("deploy", lambda: deployment_tasks(exp.outputs, state))):
             try:
                 tasks = tasks()
+            except TimeLimitError:  # the run's deadline stops it wherever it is
+                raise
             except Exception:  # noqa: BLE001 - raised again, in its stage, by the same call
                 return
             for key, task in tasks.items():

@@ -227,6 +227,30 @@ def _without_timings(value):
     return value
 
 
+def test_the_deadline_during_the_full_controllers_early_tasks_stops_the_run(
+        design_case, tmp_path, monkeypatch):
+    """The designed controller's tasks are set up right after the design, their errors left
+    for the verify stage, which sets them up again; the run's deadline (raised there by its
+    alarm) is not one of them: it stops the run at once, though the second setup would pass."""
+    import tcscframe.run.verify as verify
+    from tcscframe.deadline import TimeLimitError
+    from tcscframe.pipeline import Progress, run_experiment
+
+    calls = []
+    original = verify.validation_models
+
+    def first_call_times_out(context):
+        calls.append(context)
+        if len(calls) == 1:
+            raise TimeLimitError("the alarm, while the early tasks were set up")
+        return original(context)
+
+    monkeypatch.setattr(verify, "validation_models", first_call_times_out)
+    with pytest.raises(TimeLimitError):
+        run_experiment(design_case, tmp_path / "out", progress=Progress(None), workers=2)
+    assert len(calls) == 1 and not (tmp_path / "out").exists()
+
+
 def test_concurrent_and_serial_runs_record_the_same(design_case, tmp_path):
     from tcscframe.pipeline import Progress, run_experiment
 
