@@ -27,6 +27,7 @@ from tcscframe.types import SolverStatus
 
 from .cones import ConeDims
 from .ipm import IpmOptions, IpmResult, conic_ipm
+from .low_rank import LowRankBlock
 from .products import FactoredProducts
 from .schur import StructuredSchur
 
@@ -87,6 +88,10 @@ TOUCHED_ROWS = 2500
 #: Largest ``r k^2`` (entries of ``(rti kron rti)`` on ``r`` touched rows) formed per
 #: iteration by :class:`DenseSchur`'s factored rows form.
 FACTORED_ROWS = 10_000_000
+#: Cost (multiply-adds per iteration) of a block's cheapest other form above which
+#: :class:`DenseSchur` factors its columns for the low-rank form (a setup of up to ``m k^3``:
+#: not worth it on small blocks, where the others cost microseconds).
+LOW_RANK_FROM = 2_000_000
 
 
 def _gram(Y):
@@ -106,13 +111,18 @@ class DenseSchur:
     * rows: ``F_R^T (V kron V)_RR F_R`` with ``(V kron V)[(i, j), (a, b)] = V[i, a] V[j,
       b]`` formed on the touched rows only, ``O(r^2 m + r m^2)``;
     * factored rows: ``Y = F_R^T (rti kron rti)_R`` (``r`` rows of ``k^2``), then ``Y Y^T``,
-      ``O(r k^2 + nnz k^2 + m^2 k^2 / 2)``.
+      ``O(r k^2 + nnz k^2 + m^2 k^2 / 2)``;
+    * low rank: every column factored once as ``sum_a d_a u_a u_a^T`` (``R`` factors in
+      all, :class:`.low_rank.LowRankBlock`), ``O(k^2 R + k R^2 / 2)``: tried only when the
+      others cost more than :data:`LOW_RANK_FROM`.
 
     A variable of a cvxpy problem enters its PSD rows with one or two entries per column
     (max-cut: ``r = k``, the diagonal, where the rows form wins; Lovasz theta: one entry pair
     per edge, where the factored rows form does), where both row forms are far cheaper than
-    the columns one and than the full ``k^4`` Kronecker product. ``form`` imposes one of the
-    three on every block (tests)."""
+    the columns one and than the full ``k^4`` Kronecker product; a column with a dense
+    pattern of low rank (graph partitioning's ``e e^T``, the control problems' ``A^T E + E
+    A``, a truss's ``b b^T``) makes the low-rank form the cheapest. ``form`` imposes one of
+    the four on every block (tests)."""
 
     def __init__(self, G, dims: ConeDims, form: str | None = None):
         G = sp.csc_matrix(G)
@@ -131,10 +141,16 @@ class DenseSchur:
                 costs["rows"] = r * r * m + r * m * m
             if r * k * k <= FACTORED_ROWS:
                 costs["factored rows"] = r * k * k + F.nnz * k * k + k * k * m * m / 2
+            low_rank = None
+            if form == "low rank" or (form is None and min(costs.values()) > LOW_RANK_FROM):
+                low_rank = LowRankBlock(F, k)
+                costs["low rank"] = low_rank.cost()
             chosen = form or min(costs, key=costs.get)
             # column-major vec: entry i + j k holds U[i, j]
             left, right = touched % k, touched // k
-            if chosen == "rows":
+            if chosen == "low rank":
+                data = low_rank
+            elif chosen == "rows":
                 data = F[touched].toarray()
             elif chosen == "factored rows":
                 FRT = F[touched].T.tocsr()
@@ -151,7 +167,9 @@ class DenseSchur:
         H = self.orthant.T @ (self.orthant / scaling.w[:, None] ** 2)
         for (form, k, columns, data, left, right), V, rti in zip(self.blocks, scaling.V,
                                                                  scaling.rti):
-            if form == "rows":
+            if form == "low rank":
+                product = data(rti)
+            elif form == "rows":
                 kron = V[left][:, left] * V[right][:, right]  # (V kron V) on the rows
                 product = data.T @ (kron @ data)
             elif form == "factored rows":

@@ -24,7 +24,17 @@ each with a reference optimum where one follows from another method:
   except for an odd cycle ``C_n``: ``n cos(pi/n) / (1 + cos(pi/n))`` (Lovasz, IEEE Trans.
   Inf. Theory 25, 1979);
 * ``mcp`` (:func:`max_cut_sdpa`): the max-cut relaxation ``max tr(L Y) / 4  s.t.  diag Y = 1``
-  of a random graph (as SDPLIB's mcp problems); no closed form.
+  of a random graph (as SDPLIB's mcp problems); no closed form;
+* ``gpp`` (:func:`graph_partition_sdpa`): the graph-bisection relaxation ``max -tr(L Y) / 4
+  s.t.  diag Y = 1, tr(J Y) = 0`` of a random graph (SDPLIB's gpp form: ``m = n + 1``, the
+  dual not strictly feasible); no closed form;
+* ``truss`` with several loads (:func:`multi_load_truss_sdpa`): one block per load, as
+  SDPLIB's truss problems; no closed form.
+
+:func:`sdplib_sized_library` poses these at the sizes of SDPLIB's own problems (its table:
+``m`` and the blocks of ``control1..11``, ``mcp124..500``, ``gpp124..500``, ``theta1..4``,
+``truss5``, ``truss8``, ``hinf``-sized bounded-real LMIs), stand-ins where the library's files
+are not at hand.
 """
 
 from __future__ import annotations
@@ -38,7 +48,9 @@ from .cone_programs import hinf_norm
 from .sdpa import SdpaProblem
 
 __all__ = ["LibraryProblem", "lyapunov_sdpa", "stabilisation_sdpa", "bounded_real_sdpa",
-           "truss_sdpa", "theta_sdpa", "theta_cycle_sdpa", "max_cut_sdpa", "generated_library"]
+           "truss_sdpa", "multi_load_truss_sdpa", "theta_sdpa", "theta_cycle_sdpa",
+           "max_cut_sdpa", "graph_partition_sdpa", "generated_library",
+           "sdplib_sized_library", "SDPLIB_SIZES"]
 
 
 @dataclass(frozen=True)
@@ -205,21 +217,36 @@ def theta_cycle_sdpa(n: int) -> LibraryProblem:
                           float(n * cos / (1.0 + cos)), "Lovasz's formula for C_n")
 
 
+def _laplacian(rng, n, density):
+    W = np.zeros((n, n))
+    for i, j in _random_edges(rng, n, density):
+        W[i, j] = W[j, i] = 1.0
+    return np.diag(W.sum(axis=1)) - W
+
+
+def _diagonal_unknowns(n, F0, extra=()):
+    """SDPA data of ``sum_i x_i E_ii (+ the dense ``extra`` matrices' unknowns) - F_0``, one
+    ``n x n`` block, from entry arrays (dense ``E_ii`` through
+    :meth:`SdpaProblem.from_blocks` cost a minute at SDPLIB's sizes)."""
+    rows, columns = np.nonzero(np.triu(F0))
+    parts = [(np.zeros(rows.size, int), rows, columns, F0[rows, columns]),
+             (np.arange(1, n + 1), np.arange(n), np.arange(n), np.ones(n))]
+    for index, M in enumerate(extra, start=n + 1):
+        r, q = np.nonzero(np.triu(M))
+        parts.append((np.full(r.size, index), r, q, M[r, q]))
+    matrix, row, column, value = (np.concatenate(p) for p in zip(*parts))
+    order = np.lexsort((column, row, matrix))
+    return matrix[order], row[order], column[order], value[order]
+
+
 def max_cut_sdpa(seed: int, n: int, density: float = 0.3) -> LibraryProblem:
     """``min sum x  s.t.  Diag(x) - L / 4 >= 0`` (``L`` the Laplacian of a random graph with
     weights 1): SDPLIB's mcp form (no reference)."""
     rng = np.random.default_rng(seed)
-    W = np.zeros((n, n))
-    for i, j in _random_edges(rng, n, density):
-        W[i, j] = W[j, i] = 1.0
-    laplacian = np.diag(W.sum(axis=1)) - W
-    matrices = [[laplacian / 4.0]]
-    for i in range(n):
-        E = np.zeros((n, n))
-        E[i, i] = 1.0
-        matrices.append([E])
-    return LibraryProblem(f"mcp-{n}-{seed}", "mcp",
-                          SdpaProblem.from_blocks(np.ones(n), (n,), matrices), None, "")
+    matrix, row, column, value = _diagonal_unknowns(n, _laplacian(rng, n, density) / 4.0)
+    problem = SdpaProblem(np.ones(n), (n,), matrix, np.zeros(matrix.size, np.int64), row,
+                          column, value)
+    return LibraryProblem(f"mcp-{n}-{seed}", "mcp", problem, None, "")
 
 
 def generated_library(scale: int = 1) -> list[LibraryProblem]:
@@ -238,4 +265,87 @@ def generated_library(scale: int = 1) -> list[LibraryProblem]:
     for seed, n in enumerate((20 * scale, 30 * scale)):
         out.append(theta_sdpa(seed, n))
     out.append(max_cut_sdpa(0, 30 * scale))
+    return out
+
+
+def graph_partition_sdpa(seed: int, n: int, density: float = 0.1) -> LibraryProblem:
+    """``min sum_i x_i  s.t.  Diag(x_1..x_n) + x_{n+1} J + L / 4 >= 0`` (SDPA form of SDPLIB's
+    gpp problems: the dual is ``max -tr(L Y) / 4  s.t.  diag Y = 1, tr(J Y) = 0, Y >= 0``,
+    ``L`` the Laplacian of a random graph with weights 1; no reference)."""
+    rng = np.random.default_rng(seed)
+    matrix, row, column, value = _diagonal_unknowns(n, -_laplacian(rng, n, density) / 4.0,
+                                                    [np.ones((n, n))])
+    problem = SdpaProblem(np.concatenate([np.ones(n), [0.0]]), (n,), matrix,
+                          np.zeros(matrix.size, np.int64), row, column, value)
+    return LibraryProblem(f"gpp-{n}-{seed}", "gpp", problem, None, "")
+
+
+def multi_load_truss_sdpa(seed: int, dof: int, bars: int, loads: int,
+                          volume: float = 1.0) -> LibraryProblem:
+    """Multi-load minimum-compliance truss design ``min tau  s.t.  [[tau, f_l^T], [f_l, sum_i
+    t_i b_i b_i^T]] >= 0`` for every load ``f_l``, ``t >= 0``, ``sum t <= V`` (Ben-Tal &
+    Nemirovski 2001, sec. 4.8; SDPLIB's truss form): unknowns ``(tau, t)``, ``m = bars + 1``,
+    ``loads`` blocks of ``dof + 1`` and the diagonal block ``-(bars + 1)``; no reference."""
+    rng = np.random.default_rng(seed)
+    b = rng.standard_normal((bars, dof))
+    forces = rng.standard_normal((loads, dof))
+    size, diagonal = dof + 1, bars + 1
+    first = []
+    for f in forces:
+        F0 = np.zeros((size, size))
+        F0[0, 1:] = F0[1:, 0] = -f
+        first.append(F0)
+    d0 = np.zeros(diagonal)
+    d0[-1] = -volume
+    tau = np.zeros((size, size))
+    tau[0, 0] = 1.0
+    matrices = [first + [d0], [tau] * loads + [np.zeros(diagonal)]]
+    for i in range(bars):
+        stiffness = np.zeros((size, size))
+        stiffness[1:, 1:] = np.outer(b[i], b[i])
+        d = np.zeros(diagonal)
+        d[i], d[-1] = 1.0, -1.0
+        matrices.append([stiffness] * loads + [d])
+    c = np.zeros(bars + 1)
+    c[0] = 1.0
+    return LibraryProblem(f"truss-{dof}x{bars}x{loads}-{seed}", "truss",
+                          SdpaProblem.from_blocks(c, (size,) * loads + (-diagonal,), matrices),
+                          None, "")
+
+
+#: SDPLIB 1.2's problems by the size they are posed at here (Borchers 1999, its table of
+#: ``m`` and block sizes): name -> (family, generator arguments). ``control<k>``: ``5k``
+#: states (``m = n(n+1)/2 + n + 1``, blocks ``2n`` and ``n``); ``mcp``/``gpp``: the graph's
+#: order (SDPLIB's ``-1`` density, about 2 %, and ``-4``, about 15 %); ``theta<k>``: graphs
+#: of ``50k`` vertices, density 0.1 as SDPLIB's (``m`` 104, 498, 1106, 1949 there); truss5
+#: and truss8: ``m`` 208 and 496, 33 loads; hinf: bounded-real LMIs of 4-12 states.
+SDPLIB_SIZES = {
+    **{f"control{k}": ("control", (k, 5 * k)) for k in range(1, 12)},
+    "mcp124-1": ("mcp", (1, 124, 0.02)), "mcp124-4": ("mcp", (4, 124, 0.15)),
+    "mcp250-1": ("mcp", (1, 250, 0.02)), "mcp250-4": ("mcp", (4, 250, 0.15)),
+    "mcp500-1": ("mcp", (1, 500, 0.02)), "mcp500-4": ("mcp", (4, 500, 0.15)),
+    "gpp124-1": ("gpp", (1, 124, 0.02)), "gpp124-4": ("gpp", (4, 124, 0.15)),
+    "gpp250-1": ("gpp", (1, 250, 0.02)), "gpp250-4": ("gpp", (4, 250, 0.15)),
+    "gpp500-1": ("gpp", (1, 500, 0.02)), "gpp500-4": ("gpp", (4, 500, 0.15)),
+    **{f"theta{k}": ("theta", (k, 50 * k, 0.1)) for k in range(1, 5)},
+    "truss5": ("truss", (5, 10, 207, 33)), "truss8": ("truss", (8, 18, 495, 33)),
+    **{f"hinf{n}": ("hinf", (n, n, 3, 3)) for n in (4, 8, 12)},
+}
+
+_FAMILIES = {"control": stabilisation_sdpa, "mcp": max_cut_sdpa, "gpp": graph_partition_sdpa,
+             "theta": theta_sdpa, "truss": multi_load_truss_sdpa, "hinf": bounded_real_sdpa}
+
+
+def sdplib_sized_library(names=None, max_size: int | None = None) -> list[LibraryProblem]:
+    """The problems of :data:`SDPLIB_SIZES` (all, or those ``names``; ``max_size``: only
+    those with at most that many unknowns ``m``), each named ``<SDPLIB name>-sized``."""
+    out = []
+    for name, (family, arguments) in SDPLIB_SIZES.items():
+        if names is not None and name not in names:
+            continue
+        item = _FAMILIES[family](*arguments)
+        if max_size is not None and item.problem.m > max_size:
+            continue
+        out.append(LibraryProblem(f"{name}-sized", family, item.problem, item.reference,
+                                  item.reference_method))
     return out

@@ -101,10 +101,13 @@ class SdpaProblem:
                     raise ValueError(f"F_{i} block {b + 1} is not a symmetric {abs(size)} x "
                                      f"{abs(size)} matrix")
                 rows, columns = np.nonzero(np.triu(M))
-                entries.extend((i, b, r, q, M[r, q]) for r, q in zip(rows, columns))
-        columns = list(zip(*entries)) if entries else [(), (), (), (), ()]
-        return cls(c, block_sizes, *(np.array(col, dtype=np.int64) for col in columns[:4]),
-                   np.array(columns[4], dtype=float))
+                entries.append((np.full(rows.size, i), np.full(rows.size, b), rows, columns,
+                                M[rows, columns]))
+        # arrays per matrix and block (tuples per entry took a minute on SDPLIB's sizes)
+        parts = [np.concatenate(part) if entries else np.zeros(0) for part in zip(*entries)] \
+            if entries else [np.zeros(0)] * 5
+        return cls(c, block_sizes, *(part.astype(np.int64) for part in parts[:4]),
+                   parts[4].astype(float))
 
     @property
     def m(self) -> int:
