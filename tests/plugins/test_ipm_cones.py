@@ -253,10 +253,10 @@ def symmetric_columns(rng, dims: ConeDims, n: int, sparse: bool):
 
 @INVARIANTS
 @given(cone=cones, seed=seeds, sparse=st.booleans(),
-       form=st.sampled_from([None, "columns", "rows", "factored rows"]))
+       form=st.sampled_from([None, "columns", "rows", "factored rows", "low rank"]))
 def test_dense_schur_complement_is_g_transpose_inverse_hessian_g(cone, seed, sparse, form):
     """``DenseSchur`` gives ``G^T (W^T W)^-1 G``, recomputed column by column with
-    ``NtScaling.inverse_hessian``, in each of its three forms and in the one it chooses."""
+    ``NtScaling.inverse_hessian``, in each of its four forms and in the one it chooses."""
     dims = ConeDims(*cone)
     rng = np.random.default_rng(seed)
     G = symmetric_columns(rng, dims, 4, sparse)
