@@ -2,8 +2,9 @@
 
 Usage::
 
-    python benchmarks/bench_sdplib.py [--dir DIR] [--max-size M] [--repeat 3]
-                                      [--solvers ipm clarabel ...] [--time-limit 120]
+    python benchmarks/bench_sdplib.py [--dir DIR | --sized [NAME ...]] [--max-size M]
+                                      [--repeat 3] [--solvers ipm clarabel ...]
+                                      [--time-limit 120] [--clock cpu]
 
 ``--dir``: a directory of SDPLIB ``.dat-s`` files (not shipped; SDPLIB 1.2, Borchers,
 Optimization Methods and Software 11, 1999): every file present whose name is in
@@ -14,7 +15,12 @@ H-infinity, truss, theta, max-cut), written to SDPA files and read back; its ref
 from a second method or, where none exists, from Clarabel on the dual formulation or, where
 that is not optimal (the SDPLIB-like control problems), the lowest value of a solver's point
 that is feasible by eigenvalues (marked ``~``: an upper bound on the optimum).
-``--max-size``: skip problems with more than ``M`` unknowns (SDPLIB's ``m``).
+``--sized``: stand-ins at SDPLIB's own sizes (:func:`tcscframe.testing.sdp_library.
+sdplib_sized_library`: control1-11 by SDPLIB's construction, mcp, gpp, theta, multi-load
+truss, hinf-sized bounded-real LMIs; all, or those named), references from their second
+method where one exists (hinf), else the lowest value of a solver's point feasible by
+eigenvalues (``~``; no dual formulation solved: at these sizes it would cost more than the
+solves). ``--max-size``: skip problems with more than ``M`` unknowns (SDPLIB's ``m``).
 
 Solvers (those installed): ``ipm``, Clarabel and SCS at their tcscframe backend defaults
 (``ipm``: gap target 1e-7 with a fallback at 1e-5; ``ipm-loose``: abstol = reltol 1e-5);
@@ -46,7 +52,7 @@ from decimal import Decimal
 import numpy as np
 from pathlib import Path
 
-from tcscframe.testing.sdp_library import generated_library
+from tcscframe.testing.sdp_library import generated_library, sdplib_sized_library
 from tcscframe.registry import get_registry
 from tcscframe_solvers.cvxpy_adapter import solve_cvxpy
 from tcscframe.testing.sdpa import (SdpaFormatError, read_sdpa, sdpa_dual_to_cvxpy,
@@ -143,17 +149,20 @@ def library_problems(directory, max_size):
     return out
 
 
-def generated_problems(max_size, scale):
-    """The seeded set, through SDPA files; references without a second method from Clarabel
-    on the dual formulation."""
+def generated_problems(max_size, scale, sized=None):
+    """The seeded set (or the SDPLIB-sized one: ``sized`` a list of names, empty for all),
+    through SDPA files; references without a second method from Clarabel on the dual
+    formulation (not for the SDPLIB-sized set)."""
     out = []
+    items = (generated_library(scale) if sized is None else
+             sdplib_sized_library(sized or None, max_size))
     with tempfile.TemporaryDirectory() as directory:
-        for item in generated_library(scale):
+        for item in items:
             if max_size is not None and item.problem.m > max_size:
                 continue
             data = read_sdpa(write_sdpa(item.problem, Path(directory) / f"{item.name}.dat-s"))
             reference = item.reference
-            if reference is None:
+            if reference is None and sized is None:
                 dual, _Y = sdpa_dual_to_cvxpy(data)
                 report = solve_with_backend(dual, "clarabel")
                 reference = float(dual.value) if report.status.value == "optimal" else None
@@ -203,10 +212,14 @@ def run_table(problems, labels, repeat, time_limit):
           "  ".join(f"{label + ': status, value, rel. err, s':>50s}" for label in labels))
     for name, kind, data, reference, tolerance in problems:
         answers, points = {}, {}
+        runs = {label: [] for label in labels}
+        for _ in range(repeat):  # alternating: every solver once per round
+            for label in labels:
+                runs[label].append(solve(label, data, time_limit))
         for label in labels:
-            runs = [solve(label, data, time_limit) for _ in range(repeat)]
-            answers[label] = (*runs[-1][:2], statistics.median(run[2] for run in runs))
-            points[label] = runs[-1][3]
+            answers[label] = (*runs[label][-1][:2],
+                              statistics.median(run[2] for run in runs[label]))
+            points[label] = runs[label][-1][3]
         if reference is None:
             reference = best_feasible_value(data, answers, points)
             name = name + " ~"
@@ -250,9 +263,39 @@ def print_summary(problems, labels, results):
                       f"the {len(both)} problems both answer optimal)")
 
 
+def print_families(problems, labels, results):
+    """Per family: problems, their sizes, each solver's total time and answers optimal, and
+    ``ipm``'s time over each other's on the problems both answer ``optimal``, with the largest
+    relative difference of their values there."""
+    print()
+    for kind in dict.fromkeys(p[1] for p in problems):
+        names = [p[0] for p in problems if p[1] == kind]
+        sizes = [p[2].m for p in problems if p[1] == kind]
+        blocks = max(max(abs(k) for k in p[2].block_sizes) for p in problems if p[1] == kind)
+        row = (f"{kind:8s} {len(names):2d} problems, m {min(sizes)}-{max(sizes)}, blocks up "
+               f"to {blocks}:")
+        for label in labels:
+            row += (f"  {label} {sum(results[n, label][4] for n in names):.3f} s "
+                    f"({sum(results[n, label][1] == 'optimal' for n in names)} optimal)")
+        print(row)
+        for label in (label for label in labels if label != "ipm" and "ipm" in labels):
+            both = [n for n in names if results[n, "ipm"][1] == "optimal"
+                    and results[n, label][1] == "optimal"]
+            if both:
+                mine = sum(results[n, "ipm"][4] for n in both)
+                theirs = sum(results[n, label][4] for n in both)
+                apart = max(_relative(results[n, "ipm"][2], results[n, label][2])
+                            for n in both)
+                print(f"         ipm/{label}: {mine / theirs:.2f} on {len(both)} "
+                      f"({mine:.3f} s / {theirs:.3f} s); values at most {apart:.1e} "
+                      f"apart (relative)")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dir", type=Path, help="directory of SDPLIB .dat-s files")
+    parser.add_argument("--sized", nargs="*", default=None, metavar="NAME",
+                        help="stand-ins at SDPLIB's sizes (all, or the names given)")
     parser.add_argument("--max-size", type=int, help="largest number of unknowns m")
     parser.add_argument("--repeat", type=int, default=3, help="timed solves (median)")
     parser.add_argument("--scale", type=int, default=1, help="size of the generated set")
@@ -268,7 +311,7 @@ def main(argv=None):
     labels = [label for label in (args.solvers or SOLVERS)
               if importlib.util.find_spec(REQUIRES.get(label, "cvxpy")) is not None]
     problems = (library_problems(args.dir, args.max_size) if args.dir else
-                generated_problems(args.max_size, args.scale))
+                generated_problems(args.max_size, args.scale, args.sized))
     if not problems:
         parser.error("no problem to solve")
     smallest = min(problems, key=lambda p: p[2].m)[2]
@@ -277,6 +320,7 @@ def main(argv=None):
 
     results = run_table(problems, labels, args.repeat, args.time_limit)
     print_summary(problems, labels, results)
+    print_families(problems, labels, results)
 
 
 if __name__ == "__main__":
