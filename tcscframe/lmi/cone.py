@@ -112,7 +112,18 @@ def svec_to_vec(k: int) -> sp.csr_matrix:
     entries = np.concatenate([rows + cols * k, (cols + rows * k)[rows != cols]])
     columns = np.concatenate([index, index[rows != cols]])
     values = np.concatenate([1.0 / scale, (1.0 / scale)[rows != cols]])
-    return sp.csr_matrix((values, (entries, columns)), shape=(k * k, rows.size))
+    return _read_only(sp.csr_matrix((values, (entries, columns)), shape=(k * k, rows.size)))
+
+
+def _read_only(matrix: sp.csr_matrix) -> sp.csr_matrix:
+    """``matrix`` with its arrays marked read-only: a cached matrix is shared by every
+    caller, so an in-place change (``M.data *= 2``, ``M[i, j] = v``) raises instead of
+    silently altering every later solve; products and slices make new arrays and are
+    unaffected (no copy, no cost)."""
+    matrix.sum_duplicates()  # canonical before locking: scipy would otherwise sort in place
+    for array in (matrix.data, matrix.indices, matrix.indptr):
+        array.flags.writeable = False
+    return matrix
 
 
 @lru_cache(maxsize=64)
@@ -120,10 +131,11 @@ def cone_to_vec(dims: ConeDimensions) -> sp.csr_matrix:
     """Block-diagonal map of a cone vector to the layout with full ``vec`` PSD blocks
     (CVXOPT's ``conelp``): identity on the orthant and second-order cones, :func:`svec_to_vec`
     on every PSD block. Its transpose maps back (and symmetrises). Cached (shared: do not
-    modify it): a solve through cvxpy built it three times, 1-2 ms each on a small problem."""
+    modify it; its arrays are read-only, :func:`_read_only`): a solve through cvxpy built it
+    three times, 1-2 ms each on a small problem."""
     pieces = [sp.identity(dims.l + sum(dims.q), format="csr")] + [svec_to_vec(k)
                                                                     for k in dims.s]
-    return sp.block_diag(pieces, format="csr")
+    return _read_only(sp.block_diag(pieces, format="csr"))
 
 
 def cone_min_eigenvalue(dims: ConeDimensions, vector) -> float:

@@ -89,3 +89,14 @@ def test_rank_one_columns_skip_the_sums():
     rti = np.tril(np.random.default_rng(1).standard_normal((k, k))) + 3 * np.eye(k)
     V = rti @ rti.T
     np.testing.assert_allclose(block(rti), V * V, rtol=1e-13)
+
+
+def test_the_shared_cone_to_vec_cannot_be_changed_in_place():
+    """``cone_to_vec`` is cached and shared by every solve: an in-place change raises."""
+    from tcscframe.lmi.cone import ConeDimensions, cone_to_vec
+
+    shared = cone_to_vec(ConeDimensions(2, (), (3,)))
+    with pytest.raises(ValueError, match="read-only"):
+        shared.data *= 2.0
+    assert shared is cone_to_vec(ConeDimensions(2, (), (3,)))
+    np.testing.assert_allclose(shared.T @ (shared @ np.arange(8.0)), np.arange(8.0), rtol=1e-15)
