@@ -99,20 +99,81 @@ INTERRUPTS = frozenset({signal.SIGINT, signal.SIGTERM})
 _INTERRUPTED = "interrupted"
 
 
+#: The handlers of SIGINT and SIGTERM that :func:`signals_deferred` replaced (signal number ->
+#: handler) while its block runs: a child forked in the block finds them here
+#: (:func:`resume_signals_in_child`).
+_DEFERRED_HANDLERS: dict = {}
+
+
 @contextlib.contextmanager
 def signals_deferred():
     """Hold SIGINT and SIGTERM for the block (a fork): a signal arriving meanwhile is delivered
     when the block ends, in the parent, at a point where it unwinds the run. Delivered inside
     the fork it would be raised in an at-fork handler (logging's ``_releaseLock``), where
-    Python only prints "Exception ignored" and the run goes on."""
+    Python only prints "Exception ignored" and the run goes on, or in ``Process.start`` after
+    the fork, where the child is left running with no handle in this process.
+
+    Two layers, because blocking the signals in this thread is not enough: a signal sent to
+    the process goes to any thread that does not block it (the BLAS library's threads are
+    alive at the first fork), whose C-level handler then has Python run this thread's
+    handler at its next bytecode, inside the block. So for the block the Python-level
+    handlers only note the signal; the first one noted is raised again at the end, once the
+    handlers are back. A child forked in the block starts with the parent's handlers and the
+    signals blocked: it calls :func:`resume_signals_in_child`."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, INTERRUPTS)
+    arrived: list[int] = []
+
+    def note(signum, frame):
+        arrived.append(signum)
+
+    previous_mask = signal.pthread_sigmask(signal.SIG_BLOCK, INTERRUPTS)
+    handlers: dict = {}
+    error = None
     try:
-        yield
+        try:
+            for signum in sorted(INTERRUPTS):
+                handler = signal.getsignal(signum)
+                if handler is not None:  # None: installed from C, which Python cannot restore
+                    handlers[signum] = handler
+                    signal.signal(signum, note)
+            _DEFERRED_HANDLERS.update(handlers)
+            yield
+        finally:
+            _DEFERRED_HANDLERS.clear()
+            error = _restore_handlers(handlers)
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        # a signal blocked meanwhile is raised here, by its own handler; one noted, just after
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous_mask)
+        if error is not None:
+            raise error
+        if arrived:
+            signal.raise_signal(arrived[0])  # its own handler, back in place, decides
+
+
+def _restore_handlers(handlers: dict):
+    """Put ``handlers`` back, each one even when a signal's handler raises meanwhile
+    (``signal.signal`` first runs the handlers of signals already arrived: a restored one may
+    raise); returns that exception, or None."""
+    error = None
+    for signum, handler in handlers.items():
+        while True:
+            try:
+                signal.signal(signum, handler)
+                break
+            except BaseException as exc:  # noqa: BLE001 - raised by the caller afterwards
+                error = error or exc
+    return error
+
+
+def resume_signals_in_child() -> None:
+    """In a child forked inside :func:`signals_deferred`: the parent's handlers of SIGINT and
+    SIGTERM back, and the signals unblocked (one sent to the child meanwhile is raised now)."""
+    for signum, handler in _DEFERRED_HANDLERS.items():
+        signal.signal(signum, handler)
+    _DEFERRED_HANDLERS.clear()
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, INTERRUPTS)
 
 
 def interruption(signum: int) -> KeyboardInterrupt:
@@ -132,7 +193,7 @@ def _child(task, connection, parent: int):
 def _child_work(task, connection, parent: int):
     try:
         # held during the fork (signals_deferred): from here on they interrupt the task
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, INTERRUPTS)
+        resume_signals_in_child()
         _die_with_parent()
         if os.getppid() != parent:  # the parent died before the request took effect
             os._exit(1)
@@ -252,10 +313,11 @@ class TaskPool:
             receiver, sender = context.Pipe(duplex=False)
             process = context.Process(target=_child, args=(self._tasks[index], sender,
                                                            os.getpid()), daemon=True)
+            # registered before a signal held during the fork is raised: close() stops it
             with signals_deferred():
                 process.start()
-            sender.close()
-            self._running[receiver] = (index, process)
+                sender.close()
+                self._running[receiver] = (index, process)
 
     def _collect(self, block: bool) -> None:
         ready = multiprocessing.connection.wait(list(self._running),
@@ -290,4 +352,4 @@ class TaskPool:
 
 
 __all__ = ["MAX_DEFAULT_WORKERS", "WORKERS_ENV", "TaskPool", "can_fork", "default_workers",
-           "interruption", "run_tasks", "signals_deferred"]
+           "interruption", "resume_signals_in_child", "run_tasks", "signals_deferred"]

@@ -143,12 +143,12 @@ def _forked_child(task: dict, connection, parent: int) -> None:
 
 def _forked_child_work(task: dict, connection, parent: int) -> None:
     from tcscframe.errors import Terminated
-    from tcscframe.run.concurrent import _die_with_parent
+    from tcscframe.run.concurrent import _die_with_parent, resume_signals_in_child
 
     _die_with_parent()
     code = 0
     try:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+        resume_signals_in_child()  # held during the fork (signals_deferred)
         if os.getppid() != parent:  # the parent died before the request took effect
             code = 1
         else:
@@ -181,22 +181,25 @@ def run_forked(task: dict) -> dict:
     started = time.perf_counter()
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(target=_forked_child, args=(task, sender, os.getpid()))
-    with signals_deferred():  # a signal during the fork: delivered here afterwards
-        process.start()
-    sender.close()
     row = None
     try:
+        # a signal during the fork is raised at the end of the block: the child is stopped
+        with signals_deferred():
+            process.start()
+        sender.close()
         try:
             row = receiver.recv()
         except (EOFError, OSError):
             pass
         process.join()
     except BaseException:
-        process.terminate()
-        process.join()
+        if process.pid is not None:
+            process.terminate()
+            process.join()
         clean_stagings(folder, before)
         raise
     finally:
+        sender.close()
         receiver.close()
     if row is not None:
         return row

@@ -203,3 +203,52 @@ def test_leaving_the_pool_stops_its_running_and_queued_tasks(tmp_path):
     started = [int(p.stem) for p in tmp_path.glob("*.pid")]
     assert len(started) == 2  # the queued one never started
     assert not any(_alive(pid) for pid in started)
+
+
+_SIGNAL_DURING_A_FORK = """
+import multiprocessing, os, signal, sys, threading, time
+from tcscframe.run.concurrent import TaskPool
+
+folder, thread = sys.argv[1], sys.argv[2] == "thread"
+if thread:  # alive and not blocking the signal, as the BLAS library's threads at a first fork
+    threading.Thread(target=threading.Event().wait, daemon=True).start()
+forks = [0]
+
+def hook():
+    forks[0] += 1
+    if forks[0] == 2:  # while the second worker is forked
+        os.kill(os.getpid(), signal.SIGINT)
+
+os.register_at_fork(before=hook)
+
+def task():
+    open(os.path.join(folder, f"{os.getpid()}.pid"), "w").close()
+    time.sleep(60)
+
+try:
+    with TaskPool(workers=2) as pool:
+        pool.submit(task)
+        pool.submit(task)
+        pool.result(0)
+    print("not interrupted")
+except KeyboardInterrupt:
+    print("interrupted;", len(multiprocessing.active_children()), "left")
+"""
+
+
+@needs_fork
+@pytest.mark.parametrize("thread", ["thread", "no-thread"])
+def test_a_signal_during_a_fork_stops_the_pool_with_every_worker(tmp_path, thread):
+    """SIGINT while the pool forks its second worker: raised once the fork is done, after that
+    worker is the pool's, so leaving the pool stops both. Also when another thread is alive
+    (the signal goes to it, and Python would run the handler inside the fork, where it was
+    printed as "Exception ignored" and the tasks went on)."""
+    done = subprocess.run([sys.executable, "-c", _SIGNAL_DURING_A_FORK, str(tmp_path), thread],
+                          capture_output=True, text=True, timeout=50)
+    assert done.stdout.strip() == "interrupted; 0 left", done.stdout + done.stderr
+    assert "Exception ignored" not in done.stderr, done.stderr
+    started = [int(p.stem) for p in tmp_path.glob("*.pid")]
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in started) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in started)

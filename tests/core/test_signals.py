@@ -4,6 +4,7 @@ finished first), no worker left, no staging folder left, the previous result unt
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -156,6 +157,33 @@ def test_a_signal_in_a_worker_stops_the_run(case, tmp_path, signum):
                   allowed=(128 + signum,))
 
 
+#: Runs the CLI with every process of the run (the workers inherit it) ready to print its
+#: Python stacks on SIGUSR1: what a run that does not end is waiting for.
+_STACKS_ON_SIGUSR1 = """
+import faulthandler, signal, sys
+faulthandler.register(signal.SIGUSR1, all_threads=True)
+from tcscframe.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _stacks_of(token: str) -> str:
+    """Each live process of the run (``token``): its state, kernel wait channel and command;
+    and SIGUSR1 sent to it (it prints its Python stacks on the run's stderr)."""
+    described = []
+    for pid in _processes_with(token):
+        try:
+            status = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()
+            wchan = (Path("/proc") / str(pid) / "wchan").read_text()
+            described.append(f"pid {pid} (parent {status[1]}): state {status[0]}, "
+                             f"waiting in {wchan or '-'}")
+            os.kill(pid, signal.SIGUSR1)
+        except OSError:
+            continue
+    time.sleep(1)  # the stacks are printed by the processes themselves
+    return "\n".join(described)
+
+
 @needs_fork
 @pytest.mark.slow
 def test_signals_at_every_phase_boundary(case, tmp_path):
@@ -165,7 +193,7 @@ def test_signals_at_every_phase_boundary(case, tmp_path):
     boundary, signums = 0, [signal.SIGINT, signal.SIGTERM]
     while True:
         token = uuid.uuid4().hex
-        process = subprocess.Popen([sys.executable, "-m", "tcscframe", "run", str(case),
+        process = subprocess.Popen([sys.executable, "-c", _STACKS_ON_SIGUSR1, "run", str(case),
                                     "--out", str(out)], stdout=subprocess.PIPE,
                                    stderr=subprocess.PIPE, text=True, env=_environment(token))
         lines, sent = [], False
@@ -178,7 +206,16 @@ def test_signals_at_every_phase_boundary(case, tmp_path):
                     process.send_signal(signums[boundary % 2])
                     sent = True
                     break
-            _, rest = process.communicate(timeout=120)
+            try:
+                _, rest = process.communicate(timeout=120)
+            except subprocess.TimeoutExpired:
+                waiting = _stacks_of(token)
+                for pid in _processes_with(token):
+                    with contextlib.suppress(OSError):
+                        os.kill(pid, signal.SIGKILL)
+                _, rest = process.communicate(timeout=30)
+                pytest.fail(f"boundary {boundary}: the run did not end within 120 s of "
+                            f"{signums[boundary % 2]!r}:\n{waiting}\n" + "".join(lines) + rest)
         finally:
             process.kill()
         err = "".join(lines) + rest
