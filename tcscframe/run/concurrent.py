@@ -323,13 +323,16 @@ class TaskPool:
         ready = multiprocessing.connection.wait(list(self._running),
                                                 timeout=None if block else 0)
         for receiver in ready:
-            index, process = self._running.pop(receiver)
+            index, process = self._running[receiver]
             try:
                 ok, value, elapsed = receiver.recv()
             except (EOFError, OSError):  # the child died (killed, out of memory)
                 ok, value, elapsed = False, None, 0.0
-            receiver.close()
             process.join()
+            # the pool's until here: a signal while its result is read (a large one, the
+            # worker still writing) or while it exits leaves it to close(), which stops it
+            del self._running[receiver]
+            receiver.close()
             if ok == _INTERRUPTED:  # SIGINT/SIGTERM reached a worker: the run stops
                 raise interruption(value)
             if process.exitcode in (-signal.SIGINT, -signal.SIGTERM):

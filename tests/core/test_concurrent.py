@@ -252,3 +252,34 @@ def test_a_signal_during_a_fork_stops_the_pool_with_every_worker(tmp_path, threa
     while any(_alive(pid) for pid in started) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(_alive(pid) for pid in started)
+
+
+_SIGNAL_WHILE_A_RESULT_IS_READ = """
+import multiprocessing, multiprocessing.connection, os, sys
+from tcscframe.run.concurrent import TaskPool
+
+reads, receive = [0], multiprocessing.connection.Connection._recv
+
+def interrupted_receive(self, size, *args):
+    reads[0] += 1
+    if reads[0] == 2:  # the header is read; the worker is still writing the rest
+        raise KeyboardInterrupt
+    return receive(self, size, *args)
+
+multiprocessing.connection.Connection._recv = interrupted_receive
+try:
+    with TaskPool(workers=2) as pool:
+        pool.result(pool.submit(lambda: b"x" * 50_000_000))  # far more than a pipe holds
+    print("not interrupted")
+except KeyboardInterrupt:
+    print("interrupted;", len(multiprocessing.active_children()), "left")
+"""
+
+
+@needs_fork
+def test_a_signal_while_a_result_is_read_stops_its_worker_too():
+    """Ctrl-C while a large result is read: its worker, still writing, is stopped when the
+    pool is left (it used to be dropped from the pool first, and left blocked on the pipe)."""
+    done = subprocess.run([sys.executable, "-c", _SIGNAL_WHILE_A_RESULT_IS_READ],
+                          capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "interrupted; 0 left", done.stdout + done.stderr
