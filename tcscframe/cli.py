@@ -5,8 +5,9 @@
 User errors (:class:`tcscframe.errors.TcscframeError`) are printed as one line each (for
 configuration errors ``FILE:LINE: dotted.path: message``) and exit with the error's code; any
 other exception is a bug: its traceback is printed, then ``tcscframe: internal error``, and the
-exit status is 1. SIGINT exits with 130 and SIGTERM with 143,
-both after removing the run's staging folder (``docs/guarantees.md``).
+exit status is 1. SIGINT exits with 130 and SIGTERM with 143 (also when a library turned the
+signal into another error), both after removing the run's staging folder
+(``docs/guarantees.md``).
 """
 
 from __future__ import annotations
@@ -354,11 +355,32 @@ def _log_to_stderr(verbose: bool, quiet: bool):
         logger.disabled = previous[1]
 
 
+def _interruption_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C or SIGTERM (:class:`Terminated`) behind ``exc``, if any: the first
+    ``KeyboardInterrupt`` among its causes and contexts. A library may turn the signal into
+    another error: a compiled extension interrupted while it is imported (scipy.optimize's
+    HiGHS module, imported by the reduction stage) raises ``ImportError: initialization
+    failed`` from it."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        with _sigterm_as_interrupt(), _log_to_stderr(args.verbose, args.quiet):
-            return int(args.handler(args))
+        try:
+            with _sigterm_as_interrupt(), _log_to_stderr(args.verbose, args.quiet):
+                return int(args.handler(args))
+        except Exception as exc:  # the signal behind another error still ends the command
+            interrupted = _interruption_in(exc)
+            if interrupted is None:
+                raise
+            raise interrupted from None
     except ConfigurationError as exc:
         for line in exc.format_lines():
             print(line, file=sys.stderr)

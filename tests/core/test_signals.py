@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from tcscframe.errors import Terminated
 from tcscframe.modelio import write_model
 from tcscframe.testing.synthetic import synthetic_polytope
 
@@ -363,3 +364,24 @@ def test_a_signal_during_a_dask_task_stops_the_study(tmp_path, signum, to_group)
                                                             ".tcscframe-manifest.json")]
     assert hidden == [] and sorted(p.name for p in tmp_path.iterdir()) == [
         "case", "out", "running"]
+
+
+@pytest.mark.parametrize("signal_error, code, line", [
+    (KeyboardInterrupt(), 130, "tcscframe: interrupted"),
+    (Terminated(signal.SIGTERM), 143, "tcscframe: terminated")])
+def test_a_signal_a_library_turned_into_another_error_is_still_the_signal(
+        monkeypatch, capsys, signal_error, code, line):
+    """What was seen: Ctrl-C as the reduction stage imported scipy.optimize, inside the
+    initialisation of its compiled HiGHS module, came out as ``ImportError: initialization
+    failed`` (from the KeyboardInterrupt): an internal error with a traceback, exit 1."""
+    from tcscframe import cli
+
+    def interrupted_import(args, stream=None):
+        try:
+            raise signal_error
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(cli, "cmd_validate", interrupted_import)
+    assert cli.main(["validate", "experiment.yaml"]) == code
+    assert capsys.readouterr().err.splitlines() == [line]
