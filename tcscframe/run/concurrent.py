@@ -212,6 +212,10 @@ def _child_work(task, connection, parent: int):
         except Exception:  # noqa: BLE001 - a broken pipe: the parent sees EOF
             pass
     finally:
+        # what is left is multiprocessing's exit (its finalizers, the flush of the standard
+        # streams): the pool's SIGTERM there printed a traceback of its bootstrap; one that
+        # arrives just before this is raised here, and _child ends quietly
+        signal.pthread_sigmask(signal.SIG_BLOCK, INTERRUPTS)
         connection.close()
 
 

@@ -283,3 +283,33 @@ def test_a_signal_while_a_result_is_read_stops_its_worker_too():
     done = subprocess.run([sys.executable, "-c", _SIGNAL_WHILE_A_RESULT_IS_READ],
                           capture_output=True, text=True, timeout=60)
     assert done.stdout.strip() == "interrupted; 0 left", done.stdout + done.stderr
+
+
+_SIGTERM_AS_A_WORKER_EXITS = """
+import multiprocessing.util, os, signal
+from tcscframe.run.concurrent import run_tasks
+
+def terminated(signum, frame):  # as the command line's handler: SIGTERM unwinds
+    raise KeyboardInterrupt("terminated")
+
+signal.signal(signal.SIGTERM, terminated)
+exit_function = multiprocessing.util._exit_function
+
+def terminated_on_the_way_out(*args, **kwargs):  # in a worker, after its result was sent
+    os.kill(os.getpid(), signal.SIGTERM)
+    return exit_function(*args, **kwargs)
+
+multiprocessing.util._exit_function = terminated_on_the_way_out  # what a worker's exit calls
+print(run_tasks([lambda: 1, lambda: 2], workers=2)[0])
+"""
+
+
+@needs_fork
+def test_a_sigterm_as_a_worker_exits_is_quiet():
+    """The pool's SIGTERM reaching a worker that has sent its result and is exiting: no
+    traceback of multiprocessing's bootstrap (seen in a loop of signals at phase boundaries:
+    ``Process ForkProcess-1: Traceback ... _run_finalizers ... Terminated``)."""
+    done = subprocess.run([sys.executable, "-c", _SIGTERM_AS_A_WORKER_EXITS],
+                          capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "[1, 2]", done.stdout + done.stderr
+    assert "Traceback" not in done.stderr, done.stderr
