@@ -230,3 +230,113 @@ def test_leaving_the_pool_stops_its_running_and_queued_tasks(tmp_path):
     started = [int(p.stem) for p in tmp_path.glob("*.pid")]
     assert len(started) == 2  # the queued one never started
     assert not any(_alive(pid) for pid in started)
+
+
+_SIGNAL_DURING_A_FORK = """
+import multiprocessing, os, signal, sys, threading, time
+from tcscframe.run.concurrent import TaskPool
+
+folder, thread = sys.argv[1], sys.argv[2] == "thread"
+if thread:  # alive and not blocking the signal, as the BLAS library's threads at a first fork
+    threading.Thread(target=threading.Event().wait, daemon=True).start()
+forks = [0]
+
+def hook():
+    forks[0] += 1
+    if forks[0] == 2:  # while the second worker is forked
+        os.kill(os.getpid(), signal.SIGINT)
+
+os.register_at_fork(before=hook)
+
+def task():
+    open(os.path.join(folder, f"{os.getpid()}.pid"), "w").close()
+    time.sleep(60)
+
+try:
+    with TaskPool(workers=2) as pool:
+        pool.submit(task)
+        pool.submit(task)
+        pool.result(0)
+    print("not interrupted")
+except KeyboardInterrupt:
+    print("interrupted;", len(multiprocessing.active_children()), "left")
+"""
+
+
+@needs_fork
+@pytest.mark.parametrize("thread", ["thread", "no-thread"])
+def test_a_signal_during_a_fork_stops_the_pool_with_every_worker(tmp_path, thread):
+    """SIGINT while the pool forks its second worker: raised once the fork is done, after that
+    worker is the pool's, so leaving the pool stops both. Also when another thread is alive
+    (the signal goes to it, and Python would run the handler inside the fork, where it was
+    printed as "Exception ignored" and the tasks went on)."""
+    done = subprocess.run([sys.executable, "-c", _SIGNAL_DURING_A_FORK, str(tmp_path), thread],
+                          capture_output=True, text=True, timeout=50)
+    assert done.stdout.strip() == "interrupted; 0 left", done.stdout + done.stderr
+    assert "Exception ignored" not in done.stderr, done.stderr
+    started = [int(p.stem) for p in tmp_path.glob("*.pid")]
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in started) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in started)
+
+
+_SIGNAL_WHILE_A_RESULT_IS_READ = """
+import multiprocessing, multiprocessing.connection, os, sys
+from tcscframe.run.concurrent import TaskPool
+
+reads, receive = [0], multiprocessing.connection.Connection._recv
+
+def interrupted_receive(self, size, *args):
+    reads[0] += 1
+    if reads[0] == 2:  # the header is read; the worker is still writing the rest
+        raise KeyboardInterrupt
+    return receive(self, size, *args)
+
+multiprocessing.connection.Connection._recv = interrupted_receive
+try:
+    with TaskPool(workers=2) as pool:
+        pool.result(pool.submit(lambda: b"x" * 50_000_000))  # far more than a pipe holds
+    print("not interrupted")
+except KeyboardInterrupt:
+    print("interrupted;", len(multiprocessing.active_children()), "left")
+"""
+
+
+@needs_fork
+def test_a_signal_while_a_result_is_read_stops_its_worker_too():
+    """Ctrl-C while a large result is read: its worker, still writing, is stopped when the
+    pool is left (it used to be dropped from the pool first, and left blocked on the pipe)."""
+    done = subprocess.run([sys.executable, "-c", _SIGNAL_WHILE_A_RESULT_IS_READ],
+                          capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "interrupted; 0 left", done.stdout + done.stderr
+
+
+_SIGTERM_AS_A_WORKER_EXITS = """
+import multiprocessing.util, os, signal
+from tcscframe.run.concurrent import run_tasks
+
+def terminated(signum, frame):  # as the command line's handler: SIGTERM unwinds
+    raise KeyboardInterrupt("terminated")
+
+signal.signal(signal.SIGTERM, terminated)
+exit_function = multiprocessing.util._exit_function
+
+def terminated_on_the_way_out(*args, **kwargs):  # in a worker, after its result was sent
+    os.kill(os.getpid(), signal.SIGTERM)
+    return exit_function(*args, **kwargs)
+
+multiprocessing.util._exit_function = terminated_on_the_way_out  # what a worker's exit calls
+print(run_tasks([lambda: 1, lambda: 2], workers=2)[0])
+"""
+
+
+@needs_fork
+def test_a_sigterm_as_a_worker_exits_is_quiet():
+    """The pool's SIGTERM reaching a worker that has sent its result and is exiting: no
+    traceback of multiprocessing's bootstrap (seen in a loop of signals at phase boundaries:
+    ``Process ForkProcess-1: Traceback ... _run_finalizers ... Terminated``)."""
+    done = subprocess.run([sys.executable, "-c", _SIGTERM_AS_A_WORKER_EXITS],
+                          capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "[1, 2]", done.stdout + done.stderr
+    assert "Traceback" not in done.stderr, done.stderr

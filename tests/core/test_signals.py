@@ -4,6 +4,7 @@ finished first), no worker left, no staging folder left, the previous result unt
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from tcscframe.errors import Terminated
 from tcscframe.modelio import write_model
 from tcscframe.testing.synthetic import synthetic_polytope
 
@@ -156,6 +158,33 @@ def test_a_signal_in_a_worker_stops_the_run(case, tmp_path, signum):
                   allowed=(128 + signum,))
 
 
+#: Runs the CLI with every process of the run (the workers inherit it) ready to print its
+#: Python stacks on SIGUSR1: what a run that does not end is waiting for.
+_STACKS_ON_SIGUSR1 = """
+import faulthandler, signal, sys
+faulthandler.register(signal.SIGUSR1, all_threads=True)
+from tcscframe.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _stacks_of(token: str) -> str:
+    """Each live process of the run (``token``): its state, kernel wait channel and command;
+    and SIGUSR1 sent to it (it prints its Python stacks on the run's stderr)."""
+    described = []
+    for pid in _processes_with(token):
+        try:
+            status = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()
+            wchan = (Path("/proc") / str(pid) / "wchan").read_text()
+            described.append(f"pid {pid} (parent {status[1]}): state {status[0]}, "
+                             f"waiting in {wchan or '-'}")
+            os.kill(pid, signal.SIGUSR1)
+        except OSError:
+            continue
+    time.sleep(1)  # the stacks are printed by the processes themselves
+    return "\n".join(described)
+
+
 @needs_fork
 @pytest.mark.slow
 def test_signals_at_every_phase_boundary(case, tmp_path):
@@ -165,7 +194,7 @@ def test_signals_at_every_phase_boundary(case, tmp_path):
     boundary, signums = 0, [signal.SIGINT, signal.SIGTERM]
     while True:
         token = uuid.uuid4().hex
-        process = subprocess.Popen([sys.executable, "-m", "tcscframe", "run", str(case),
+        process = subprocess.Popen([sys.executable, "-c", _STACKS_ON_SIGUSR1, "run", str(case),
                                     "--out", str(out)], stdout=subprocess.PIPE,
                                    stderr=subprocess.PIPE, text=True, env=_environment(token))
         lines, sent = [], False
@@ -178,7 +207,16 @@ def test_signals_at_every_phase_boundary(case, tmp_path):
                     process.send_signal(signums[boundary % 2])
                     sent = True
                     break
-            _, rest = process.communicate(timeout=120)
+            try:
+                _, rest = process.communicate(timeout=120)
+            except subprocess.TimeoutExpired:
+                waiting = _stacks_of(token)
+                for pid in _processes_with(token):
+                    with contextlib.suppress(OSError):
+                        os.kill(pid, signal.SIGKILL)
+                _, rest = process.communicate(timeout=30)
+                pytest.fail(f"boundary {boundary}: the run did not end within 120 s of "
+                            f"{signums[boundary % 2]!r}:\n{waiting}\n" + "".join(lines) + rest)
         finally:
             process.kill()
         err = "".join(lines) + rest
@@ -326,3 +364,24 @@ def test_a_signal_during_a_dask_task_stops_the_study(tmp_path, signum, to_group)
                                                             ".tcscframe-manifest.json")]
     assert hidden == [] and sorted(p.name for p in tmp_path.iterdir()) == [
         "case", "out", "running"]
+
+
+@pytest.mark.parametrize("signal_error, code, line", [
+    (KeyboardInterrupt(), 130, "tcscframe: interrupted"),
+    (Terminated(signal.SIGTERM), 143, "tcscframe: terminated")])
+def test_a_signal_a_library_turned_into_another_error_is_still_the_signal(
+        monkeypatch, capsys, signal_error, code, line):
+    """What was seen: Ctrl-C as the reduction stage imported scipy.optimize, inside the
+    initialisation of its compiled HiGHS module, came out as ``ImportError: initialization
+    failed`` (from the KeyboardInterrupt): an internal error with a traceback, exit 1."""
+    from tcscframe import cli
+
+    def interrupted_import(args, stream=None):
+        try:
+            raise signal_error
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(cli, "cmd_validate", interrupted_import)
+    assert cli.main(["validate", "experiment.yaml"]) == code
+    assert capsys.readouterr().err.splitlines() == [line]
