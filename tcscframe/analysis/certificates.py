@@ -311,7 +311,10 @@ def lmi_certificate(condition: str, specification: Specification, solution, best
     ``label`` names the LMI, ``meaning`` what ``t* > 0`` proves.
     """
     report = solution.report
-    check = certificate_check(margins if solution.x is not None else {})
+    # margins without a point (no caller makes them) are not the solver's: neither checked
+    # nor quoted as the worst block
+    checked = margins if solution.x is not None else {}
+    check = certificate_check(checked)
     if check.holds:
         message = "certified" + solve_note(report)
     else:
@@ -321,7 +324,7 @@ def lmi_certificate(condition: str, specification: Specification, solution, best
             f"{label} not certified: solver {report.backend} status {report.status.value}"
         if report.message:
             message += f" ({report.message})"
-        if margins:
+        if checked:
             message += f"; worst block {check.worst_block} margin {check.worst_margin:.3g}"
     if report.status is SolverStatus.ACCEPTED and best is not None:
         message += (f"; stopped early at the first point that passes the eigenvalue check "

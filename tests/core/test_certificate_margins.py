@@ -126,3 +126,20 @@ def test_the_best_margin_solve_retries_with_a_larger_bound_when_the_bound_is_act
     # a = 200: above 1e4 is needed, beyond the retry's 1000 too: refused
     refused = quadratic_certificate(_shear(200.0), Specification(0.0), backend, options)
     assert not refused.feasible
+
+
+def test_no_point_from_the_solver_certifies_nothing_whatever_the_margins():
+    """The documented rule of ``lmi_certificate``: certified only when the solver returned a
+    point. Margins that would certify (every block negative) do not when ``x`` is None, and
+    the message quotes no worst block (there is no point whose blocks it would be)."""
+    from tcscframe.analysis.certificates import lmi_certificate
+    from tcscframe.types import Specification
+
+    report = SimpleNamespace(status=SolverStatus.ITERATION_LIMIT, backend="hand", message="")
+    certificate = lmi_certificate("quadratic-d-stability", Specification(0.05),
+                                  SimpleNamespace(x=None, report=report), None,
+                                  {"v1:sector": -0.1}, {}, {}, margin=0.05,
+                                  label="verification LMI", meaning="no common Lyapunov matrix")
+    assert certificate.feasible is False
+    assert certificate.message == "numerical failure: verification LMI not certified: solver " \
+        "hand status iteration_limit"

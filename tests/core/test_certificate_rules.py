@@ -280,3 +280,52 @@ def test_the_certificates_record_their_matrices_conditions_and_messages(backend)
     assert not refused.feasible and "vertex-dependent LMI not certified" in refused.message
     assert refused.message.endswith("means no vertex-dependent Lyapunov matrices)"), \
         refused.message
+
+
+# ------------------------------------------------------------------- the API's entry points --
+def _shear_plant(a):
+    """``M = -I + a N`` (``N`` the 2 x 2 shift) as an open-loop plant: a diagonal ``P >= I``
+    with ``P M + M^T P < 0`` needs ``p22 > a^2 p11 / 4`` (the 2 x 2 determinant), so at
+    ``a = 200`` every Lyapunov matrix of either test has an eigenvalue above 1e4, unbalanced."""
+    return LinearModel(np.array([[-1.0, a], [0.0, -1.0]]), np.zeros((2, 1)), np.zeros((1, 2)),
+                       name="shear")
+
+
+@pytest.mark.parametrize("verify, condition", [
+    (verify_quadratic, "quadratic-d-stability"),
+    ("vertex-dependent", "vertex-dependent"),
+    (verify_less_conservative, "vertex-dependent")])
+def test_the_entry_points_pass_the_analysis_options_on(backend, verify, condition):
+    """Unbalanced and bounded by 10 (the retry at 1000), the shear at a = 200 has no
+    certificate within the bounds (``_shear_plant``); balanced with the default bound it is
+    certified. So each entry point refuses with these options and certifies without them
+    (``verify_less_conservative`` tries the vertex-dependent test last, and says so)."""
+    from tcscframe.analysis.certificates import verify_vertex_dependent
+
+    verify = verify_vertex_dependent if verify == "vertex-dependent" else verify
+    options = AnalysisOptions(lyapunov_bound=10.0, balance=False)
+    plants = [_shear_plant(200.0)]
+    bounded = verify(None, plants, Specification(0.0), backend, options)
+    assert not bounded.feasible and bounded.condition == condition, bounded.message
+    assert "numerical failure" not in bounded.message, bounded.message
+    assert verify(None, plants, Specification(0.0), backend).feasible
+
+
+@pytest.mark.parametrize("verify", [verify_quadratic, "vertex-dependent",
+                                    verify_less_conservative])
+def test_the_entry_points_close_the_loop_with_the_controller(backend, verify):
+    """The undamped oscillator ``x1' = x2, x2' = -x1 + u`` with velocity feedback ``u = -y``
+    (``y = x2``, a static controller, positive-feedback convention) closes to
+    ``s^2 + s + 1``: damping 0.5, so a sector of 0.45 is certified for one model (every test is
+    exact for one model); the open loop (damping 0) is refused."""
+    from tcscframe.analysis.certificates import verify_vertex_dependent
+
+    verify = verify_vertex_dependent if verify == "vertex-dependent" else verify
+    plant = LinearModel(np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]),
+                        np.array([[0.0, 1.0]]), name="oscillator")
+    controller = LinearModel(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[-1.0]],
+                             input_names=plant.output_names, output_names=plant.input_names,
+                             name="K")
+    closed = verify(controller, [plant], Specification(0.45), backend)
+    assert closed.feasible, closed.message
+    assert not verify(None, [plant], Specification(0.45), backend).feasible

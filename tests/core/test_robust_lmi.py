@@ -168,6 +168,16 @@ def test_bisection_finds_threshold_of_a_monotone_check():
     assert zeta == bracket[0]
 
 
+def test_bisection_defaults_are_the_documented_range_and_tolerance():
+    """Defaults ``lo = 0``, ``hi = 0.5``, ``tol = 2e-3``: a check passing everywhere returns
+    ``hi`` itself, and halving [0, 0.5] stops at the first width not above 2e-3, which is
+    0.5 / 2^8 (dyadic, so exact) with the threshold inside the bracket."""
+    assert max_certified_damping(lambda z: True) == (0.5, (0.5, 0.5))
+    zeta, bracket = max_certified_damping(lambda z: z <= 0.3141)
+    assert bracket[1] - bracket[0] == 0.5 / 2 ** 8
+    assert zeta == bracket[0] <= 0.3141 < bracket[1]
+
+
 def test_bisection_reports_failure_at_lower_end_and_success_everywhere():
     assert max_certified_damping(lambda z: False, 0.0, 0.5)[0] is None
     result = bisect_damping(lambda z: True, 0.0, 0.5)
