@@ -139,3 +139,23 @@ def test_the_defect_test_normalises_the_eigenvectors_itself():
     equal = np.array([-1.0 + 0j, -1.0 + 0j])
     assert _defective(equal, np.array([[1.0, 3.0], [0.0, 0.0]]), 1e-3)
     assert not _defective(equal, np.array([[1.0, 10.0], [0.0, 10.0]]), 1e-3)
+
+
+@pytest.mark.parametrize("omega", [0.5, 3.0])
+def test_a_pair_is_reported_by_its_eigenvalue_of_positive_imaginary_part(omega):
+    """``[[-1, w], [-w, -1]]`` has ``-1 +- w j``; the group's eigenvalue is ``-1 + w j``
+    (``Im >= 0``, the class's contract) for a slow (``w < 1``) and a fast pair alike."""
+    basis = real_modal_basis(np.array([[-1.0, omega], [-omega, -1.0]]))
+    assert basis.groups == ((0, 1),)
+    assert basis.eigenvalues[0] == pytest.approx(-1.0 + omega * 1j, abs=1e-12)
+
+
+def test_a_pair_within_rounding_of_the_real_axis_is_reported_real():
+    """``-1000 +- 1e-10 j`` (imaginary part 1e-13 of the scale, below the 1e-12 that counts
+    as rounding): a double real eigenvalue, one group whose eigenvalue is real."""
+    M = np.array([[-1e3, 1e-10], [-1e-10, -1e3]])
+    assert np.linalg.eigvals(M).imag.max() == pytest.approx(1e-10)
+    basis = real_modal_basis(M)
+    assert basis.groups == ((0, 1),)
+    assert basis.eigenvalues[0] == -1e3 + 0.0j
+    assert _off_block(basis, M) == 0.0
