@@ -159,3 +159,16 @@ def test_a_pair_within_rounding_of_the_real_axis_is_reported_real():
     assert basis.groups == ((0, 1),)
     assert basis.eigenvalues[0] == -1e3 + 0.0j
     assert _off_block(basis, M) == 0.0
+
+
+def test_no_basis_at_all_is_a_linear_algebra_error_that_says_why(monkeypatch):
+    """A Jordan block has no eigenvector basis (condition of about 1e16); with the clustered
+    blocks refused as well (``_clustered_basis`` returning None, as it does when a sorted
+    Schur form cannot separate a cluster), the error names the cause."""
+    from tcscframe.analysis import modal_lmi
+
+    monkeypatch.setattr(modal_lmi, "_clustered_basis", lambda *arguments: None)
+    with pytest.raises(np.linalg.LinAlgError) as raised:
+        real_modal_basis(np.array([[-1.0, 1.0], [0.0, -1.0]]))
+    assert str(raised.value) == ("no real modal basis: repeated eigenvalues whose invariant "
+                                 "subspaces cannot be separated in working precision")
