@@ -45,7 +45,7 @@ MODULES = {
         "tests/core/test_modal_tables.py", "tests/core/test_modal.py",
         "-k", "not eigenvalue_map"]),
     "modal_lmi": ("tcscframe/analysis/modal_lmi.py", [
-        "tests/core/test_modal_lmi.py",
+        "tests/core/test_modal_lmi.py", "tests/core/test_modal_basis.py",
         "tests/core/test_scale_design.py::test_modal_basis_block_diagonalises"]),
     "diagnosis": ("tcscframe/analysis/diagnosis.py", [
         "tests/core/test_diagnosis.py", "tests/core/test_rigid_body.py",
