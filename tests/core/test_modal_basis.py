@@ -172,3 +172,21 @@ def test_no_basis_at_all_is_a_linear_algebra_error_that_says_why(monkeypatch):
         real_modal_basis(np.array([[-1.0, 1.0], [0.0, -1.0]]))
     assert str(raised.value) == ("no real modal basis: repeated eigenvalues whose invariant "
                                  "subspaces cannot be separated in working precision")
+
+
+def test_the_defect_and_cluster_tests_include_their_tolerance():
+    """Distances exactly at the tolerance count as within it (``<=``; 0.5 and the distances
+    below are exact in binary): equal-direction eigenvectors of eigenvalues 0.5 apart, a
+    complex eigenvalue 0.5 from the real axis whose eigenvector is real (parallel to its
+    conjugate), and two eigenvalues joined only through a conjugate 0.5 away."""
+    from tcscframe.analysis.modal_lmi import _clusters, _defective
+
+    parallel = np.array([[1.0, 1.0], [0.0, 0.0]], complex)
+    assert _defective(np.array([-1.0, -0.5], complex), parallel, 0.5)
+    assert not _defective(np.array([-1.0, -0.25], complex), parallel, 0.5)
+    assert _defective(np.array([-1.0 + 0.5j]), np.array([[1.0 + 0j], [0j]]), 0.5)
+    assert not _defective(np.array([-1.0 + 0.75j]), np.array([[1.0 + 0j], [0j]]), 0.5)
+    joined = _clusters(np.array([-1.0 + 1.0j, -1.5 - 1.0j]), 0.5)
+    assert [len(c) for c in joined] == [2]
+    apart = _clusters(np.array([-1.0 + 1.0j, -1.75 - 1.0j]), 0.5)
+    assert [len(c) for c in apart] == [1, 1]
