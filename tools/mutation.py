@@ -69,6 +69,10 @@ MODULES = {
         "test_an_uncertified_controller_meeting_the_specification_is_kept",
         "tests/core/test_verdicts.py::test_a_controller_missing_the_specification_is_still_refused",
         "tests/core/test_reduced_design.py", "tests/core/test_reduce_then_design.py"]),
+    # the engineer's specification through the LMI route: the target projection, the
+    # regions and the floor certificate
+    "reduction_targeted": ("tcscframe/reduction/targeted.py", [
+        "tests/core/test_targeted_lmi.py", "tests/core/test_targeted_regions.py"]),
     "run_verify": ("tcscframe/run/verify.py", [
         "tests/core/test_run_verify.py",
         "tests/e2e/test_pipeline.py::test_design_reduce_verify_report",
