@@ -231,6 +231,29 @@ def _compared_modes(out, runs, plant, start_point, controllers, poles_at, lines_
                 yield label, ring, mode, mine, nearest, ev
 
 
+def _ring_down_case(case, controller_file, out):
+    """Run a shipped ring-down case and return what both ring-down tests recompute from: its
+    result's simulation runs, its experiment, its plant, the shipped controller of each run
+    (None: open loop) and its operating points by name."""
+    from tcscframe import api
+    from tcscframe.schema import load_experiment
+
+    status, result = _run(case, out)
+    assert status == 0
+    # the shipped controller still meets the design case's specification
+    assert result["verification"]["controllers"]["full"]["engineer_specification"]["passed"]
+    runs = result["simulation"]["runs"]
+    assert list(runs) == ["open loop", "closed loop (full)"]
+    loaded = load_experiment(CASES / case)
+    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
+    saved = np.load(CASES / "data" / controller_file)
+    controller = (*(saved[k] for k in "ABCD"), list(saved["input_names"]),
+                  list(saved["output_names"]))
+    controllers = {"open loop": None, "closed loop (full)": controller}
+    points = {p.name: p for p in loaded.experiment.operating_points}
+    return runs, loaded, plant, controllers, points
+
+
 @pytest.mark.slow
 def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     """docs/pst-cases.md section 8.1: the coordinated PSSs in nonlinear simulations of a
@@ -248,23 +271,10 @@ def test_68_bus_coordinated_ring_downs_against_the_linear_model(tmp_path):
     agree on the trajectory open and closed loop from 15.5 s, the closed loop's 0.54 Hz mode
     from 20 s does not, and the closed loop's 0.41 Hz mode (21 %) is not identified."""
     from tcscframe import api
-    from tcscframe.schema import load_experiment
 
-    case = "pst-68bus-coordinated-ringdown.yaml"
     out = tmp_path / "out"
-    status, result = _run(case, out)
-    assert status == 0
-    # the shipped controller still meets the design case's specification
-    assert result["verification"]["controllers"]["full"]["engineer_specification"]["passed"]
-    runs = result["simulation"]["runs"]
-    assert list(runs) == ["open loop", "closed loop (full)"]
-    loaded = load_experiment(CASES / case)
-    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
-    saved = np.load(CASES / "data" / "pst-68bus-coordinated-pss.npz")
-    controller = (*(saved[k] for k in "ABCD"), list(saved["input_names"]),
-                  list(saved["output_names"]))
-    controllers = {"open loop": None, "closed loop (full)": controller}
-    points = {p.name: p for p in loaded.experiment.operating_points}
+    runs, loaded, plant, controllers, points = _ring_down_case(
+        "pst-68bus-coordinated-ringdown.yaml", "pst-68bus-coordinated-pss.npz", out)
     poles = {}
     for name in ("all-lines", "line-8-9-out"):
         _, model = api.linearise(plant, points[name])
@@ -350,24 +360,12 @@ def test_39_bus_coordinated_line_1_39_trip_against_the_linear_model(tmp_path):
     the closed loop's at least at the design's 5 %; the closed loop linearised on the
     trajectory is stable in the swing's band."""
     from tcscframe import api
-    from tcscframe.schema import load_experiment
 
-    case = "pst-39bus-coordinated-ringdown.yaml"
     out = tmp_path / "out"
-    status, result = _run(case, out)
-    assert status == 0
-    assert result["verification"]["controllers"]["full"]["engineer_specification"]["passed"]
-    runs = result["simulation"]["runs"]
-    assert list(runs) == ["open loop", "closed loop (full)"]
+    runs, loaded, plant, controllers, points = _ring_down_case(
+        "pst-39bus-coordinated-ringdown.yaml", "pst-39bus-coordinated-pss.npz", out)
     arrays = np.load(out / "simulations.npz")
     assert all(arrays[f"run{k}_t"][-1] == pytest.approx(30.0) for k in range(2))
-    loaded = load_experiment(CASES / case)
-    plant = api.plant("pst-case", **loaded.experiment.plant.parameters)
-    saved = np.load(CASES / "data" / "pst-39bus-coordinated-pss.npz")
-    controller = (*(saved[k] for k in "ABCD"), list(saved["input_names"]),
-                  list(saved["output_names"]))
-    controllers = {"open loop": None, "closed loop (full)": controller}
-    points = {p.name: p for p in loaded.experiment.operating_points}
     _, model = api.linearise(plant, points["line-1-39-out"])
     poles = {label: _closed_loop_poles(model, k) for label, k in controllers.items()}
     found, trajectory = {}, {}
